@@ -1,0 +1,246 @@
+"""Registry of the keypoint layouts that pose estimators emit.
+
+A layout is an ordered tuple of keypoint names. Pose arrays are laid out in
+that order, ``x0, y0[, c0], x1, y1[, c1], ...``; DataFrames name their columns
+``<keypoint>_x``, ``<keypoint>_y`` and optionally ``<keypoint>_c``.
+"""
+
+from dataclasses import dataclass
+
+__all__ = [
+    "KeypointLayout",
+    "STABLE_KEYPOINTS",
+    "available_layouts",
+    "get_layout",
+    "keypoint_columns",
+]
+
+#: The paper's 9 most stable keypoints (Sec. III-A), in the order skcross
+#: emits them everywhere: neck first, then right before left, top to bottom.
+STABLE_KEYPOINTS = (
+    "neck",
+    "r_shoulder",
+    "l_shoulder",
+    "r_hip",
+    "l_hip",
+    "r_knee",
+    "l_knee",
+    "r_ankle",
+    "l_ankle",
+)
+
+
+@dataclass(frozen=True)
+class KeypointLayout:
+    """An ordered set of named keypoints emitted by a pose estimator.
+
+    Parameters
+    ----------
+    name : str
+        Registry name, e.g. ``"coco18"``.
+    keypoints : tuple of str
+        Keypoint names in the order the estimator emits them.
+    description : str
+        Which estimators emit this layout.
+    neck_from : tuple of str or None
+        For layouts without a neck keypoint, the two keypoints whose midpoint
+        stands in for the neck (the shoulders).
+    """
+
+    name: str
+    keypoints: tuple
+    description: str = ""
+    neck_from: tuple = None
+
+    @property
+    def n_keypoints(self):
+        """Number of keypoints in the layout."""
+        return len(self.keypoints)
+
+    def index(self, keypoint):
+        """Position of ``keypoint`` in the layout."""
+        return self.keypoints.index(keypoint)
+
+    def widths(self):
+        """Accepted 2-D array widths: without and with confidences."""
+        return (2 * self.n_keypoints, 3 * self.n_keypoints)
+
+
+_COCO17 = (
+    "nose",
+    "l_eye",
+    "r_eye",
+    "l_ear",
+    "r_ear",
+    "l_shoulder",
+    "r_shoulder",
+    "l_elbow",
+    "r_elbow",
+    "l_wrist",
+    "r_wrist",
+    "l_hip",
+    "r_hip",
+    "l_knee",
+    "r_knee",
+    "l_ankle",
+    "r_ankle",
+)
+
+_LAYOUTS = {
+    layout.name: layout
+    for layout in (
+        KeypointLayout(
+            "coco18",
+            (
+                "nose",
+                "neck",
+                "r_shoulder",
+                "r_elbow",
+                "r_wrist",
+                "l_shoulder",
+                "l_elbow",
+                "l_wrist",
+                "r_hip",
+                "r_knee",
+                "r_ankle",
+                "l_hip",
+                "l_knee",
+                "l_ankle",
+                "r_eye",
+                "l_eye",
+                "r_ear",
+                "l_ear",
+            ),
+            "OpenPose COCO model (18 keypoints, with neck)",
+        ),
+        KeypointLayout(
+            "coco17",
+            _COCO17,
+            "MS-COCO order: AlphaPose, MMPose, YOLO-pose (no neck)",
+            neck_from=("r_shoulder", "l_shoulder"),
+        ),
+        KeypointLayout(
+            "body25",
+            (
+                "nose",
+                "neck",
+                "r_shoulder",
+                "r_elbow",
+                "r_wrist",
+                "l_shoulder",
+                "l_elbow",
+                "l_wrist",
+                "mid_hip",
+                "r_hip",
+                "r_knee",
+                "r_ankle",
+                "l_hip",
+                "l_knee",
+                "l_ankle",
+                "r_eye",
+                "l_eye",
+                "r_ear",
+                "l_ear",
+                "l_big_toe",
+                "l_small_toe",
+                "l_heel",
+                "r_big_toe",
+                "r_small_toe",
+                "r_heel",
+            ),
+            "OpenPose BODY_25 model",
+        ),
+        KeypointLayout(
+            "halpe26",
+            _COCO17
+            + (
+                "head",
+                "neck",
+                "hip",
+                "l_big_toe",
+                "r_big_toe",
+                "l_small_toe",
+                "r_small_toe",
+                "l_heel",
+                "r_heel",
+            ),
+            "AlphaPose Halpe full-body 26 keypoints",
+        ),
+    )
+}
+
+
+def available_layouts():
+    """Names of the registered layouts.
+
+    Examples
+    --------
+    >>> from skcross import available_layouts
+    >>> available_layouts()
+    ('body25', 'coco17', 'coco18', 'halpe26')
+    """
+    return tuple(sorted(_LAYOUTS))
+
+
+def get_layout(layout):
+    """Return the :class:`KeypointLayout` registered under ``layout``.
+
+    Parameters
+    ----------
+    layout : str or KeypointLayout
+        A registry name (see :func:`available_layouts`) or a layout, which is
+        returned unchanged.
+
+    Returns
+    -------
+    KeypointLayout
+
+    Raises
+    ------
+    ValueError
+        If the name is not registered; the message lists the known names.
+
+    Examples
+    --------
+    >>> from skcross import get_layout
+    >>> get_layout("coco18").keypoints[:3]
+    ('nose', 'neck', 'r_shoulder')
+    >>> get_layout("coco17").neck_from
+    ('r_shoulder', 'l_shoulder')
+    """
+    if isinstance(layout, KeypointLayout):
+        return layout
+    try:
+        return _LAYOUTS[layout]
+    except (KeyError, TypeError):
+        raise ValueError(
+            f"Unknown keypoint layout {layout!r}; known layouts are "
+            f"{', '.join(map(repr, available_layouts()))}."
+        ) from None
+
+
+def keypoint_columns(layout, *, confidence=False, keypoints=None):
+    """DataFrame column names for the keypoints of ``layout``.
+
+    Parameters
+    ----------
+    layout : str or KeypointLayout
+        Layout whose keypoints name the columns.
+    confidence : bool, default=False
+        Whether to add a ``<keypoint>_c`` column after each ``_x``/``_y`` pair.
+    keypoints : sequence of str, optional
+        Restrict to these keypoints (in this order) instead of the whole layout.
+
+    Returns
+    -------
+    list of str
+
+    Examples
+    --------
+    >>> from skcross import keypoint_columns
+    >>> keypoint_columns("coco18", keypoints=["neck", "r_hip"])
+    ['neck_x', 'neck_y', 'r_hip_x', 'r_hip_y']
+    """
+    names = get_layout(layout).keypoints if keypoints is None else tuple(keypoints)
+    suffixes = ("x", "y", "c") if confidence else ("x", "y")
+    return [f"{name}_{s}" for name in names for s in suffixes]

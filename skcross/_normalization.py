@@ -1,0 +1,172 @@
+"""PoseNormalizer: centre a pose at its neck and scale it by its height."""
+
+import warnings
+from numbers import Integral
+
+import numpy as np
+from sklearn.base import BaseEstimator, OneToOneFeatureMixin, TransformerMixin, _fit_context
+from sklearn.utils._param_validation import Interval, StrOptions
+from sklearn.utils.validation import check_is_fitted, validate_data
+
+__all__ = ["InvalidPoseWarning", "PoseNormalizer", "normalize_poses"]
+
+
+class InvalidPoseWarning(UserWarning):
+    """Some poses could not be normalized and were returned as NaN rows."""
+
+
+def normalize_poses(X, *, neck_index=0):
+    """Centre poses at the neck and divide x and y by ``max(y) - min(y)``.
+
+    Parameters
+    ----------
+    X : ndarray of shape (n_samples, 2 * n_keypoints)
+        ``x, y`` pairs per keypoint, NaN where a keypoint is missing.
+    neck_index : int, default=0
+        Position of the neck among the keypoints.
+
+    Returns
+    -------
+    X_norm : ndarray of shape (n_samples, 2 * n_keypoints)
+        Normalized poses; rows that cannot be normalized are all NaN.
+    invalid : ndarray of bool of shape (n_samples,)
+        Rows whose neck is missing or whose height is 0 or undefined.
+    """
+    xy = X.reshape(X.shape[0], -1, 2)
+    neck = xy[:, neck_index, :]
+    ys = xy[:, :, 1]
+    finite = ~np.isnan(ys)
+    # max/min over present keypoints only, without all-NaN warnings
+    y_max = np.where(finite, ys, -np.inf).max(axis=1)
+    y_min = np.where(finite, ys, np.inf).min(axis=1)
+    height = y_max - y_min
+    invalid = np.isnan(neck).any(axis=1) | ~np.isfinite(height) | (height <= 0)
+    safe_height = np.where(invalid, 1.0, height)
+    out = (xy - neck[:, None, :]) / safe_height[:, None, None]
+    out[invalid] = np.nan
+    return out.reshape(X.shape), invalid
+
+
+class PoseNormalizer(OneToOneFeatureMixin, TransformerMixin, BaseEstimator):
+    """Centre each pose at its neck and divide x and y by its height.
+
+    Implements the paper's normalization (Sec. III-A): the neck becomes
+    ``(0, 0)``, then x and y are divided by ``n = max(y) - min(y)`` over the
+    pose's keypoints. Missing keypoints (NaN) stay NaN and do not enter the
+    max/min.
+
+    A pose whose neck is missing, or whose ``n`` is 0 or undefined (fewer than
+    two distinct y values), cannot be normalized. With ``on_invalid="raise"``
+    (default) :meth:`transform` raises a ``ValueError`` naming those rows;
+    with ``on_invalid="nan"`` they come out as all-NaN rows and an
+    :class:`InvalidPoseWarning` says how many and which (an imputer or the
+    caller decides what to do with them). It never emits inf.
+
+    Parameters
+    ----------
+    neck_index : int, default=0
+        Position of the neck among the keypoints (0 for the output of
+        :class:`StablePoseSelector`).
+    on_invalid : {"raise", "nan"}, default="raise"
+        What to do with poses that cannot be normalized.
+
+    Attributes
+    ----------
+    n_features_in_ : int
+        Number of input columns (``2 * n_keypoints``).
+    feature_names_in_ : ndarray of str
+        Input column names, when fitted on a DataFrame.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from skcross import PoseNormalizer
+    >>> pose = np.array([[10.0, 20.0, 12.0, 60.0]])  # neck (10, 20), hip (12, 60)
+    >>> PoseNormalizer().fit_transform(pose)
+    array([[0.  , 0.  , 0.05, 1.  ]])
+    """
+
+    _parameter_constraints = {
+        "neck_index": [Interval(Integral, 0, None, closed="left")],
+        "on_invalid": [StrOptions({"raise", "nan"})],
+    }
+
+    def __init__(self, neck_index=0, on_invalid="raise"):
+        self.neck_index = neck_index
+        self.on_invalid = on_invalid
+
+    @_fit_context(prefer_skip_nested_validation=True)
+    def fit(self, X, y=None):
+        """Check the shape of ``X``; the normalization learns nothing.
+
+        Parameters
+        ----------
+        X : array-like of shape (n_samples, 2 * n_keypoints)
+            ``x, y`` pairs per keypoint.
+        y : None
+            Ignored.
+
+        Returns
+        -------
+        self : object
+            Fitted normalizer.
+        """
+        self._check_pairs(validate_data(self, X, ensure_all_finite="allow-nan"))
+        return self
+
+    def transform(self, X):
+        """Normalize each pose.
+
+        Parameters
+        ----------
+        X : array-like of shape (n_samples, 2 * n_keypoints)
+            ``x, y`` pairs per keypoint, NaN where missing.
+
+        Returns
+        -------
+        X_norm : ndarray of shape (n_samples, 2 * n_keypoints)
+            Normalized poses.
+
+        Raises
+        ------
+        ValueError
+            With ``on_invalid="raise"``, when some poses cannot be normalized;
+            the message gives their row indices.
+        """
+        check_is_fitted(self)
+        X = validate_data(
+            self, X, reset=False, dtype=np.float64, ensure_all_finite="allow-nan"
+        )
+        X_norm, invalid = normalize_poses(X, neck_index=self.neck_index)
+        if invalid.any():
+            rows = np.flatnonzero(invalid)
+            shown = ", ".join(map(str, rows[:20])) + (" ..." if rows.size > 20 else "")
+            what = (
+                f"{rows.size} pose(s) cannot be normalized (neck missing, or "
+                f"max(y) - min(y) is 0 or undefined) at row(s) {shown}."
+            )
+            if self.on_invalid == "raise":
+                raise ValueError(
+                    f"{what} Drop them, or pass on_invalid='nan' to emit NaN "
+                    "rows instead."
+                )
+            warnings.warn(f"{what} They are returned as NaN rows.", InvalidPoseWarning)
+        return X_norm
+
+    def _check_pairs(self, X):
+        width = X.shape[1]
+        if width % 2:
+            raise ValueError(
+                "PoseNormalizer expects x, y pairs (an even number of columns); "
+                f"got {width} columns (n_features = {width})."
+            )
+        if self.neck_index >= width // 2:
+            raise ValueError(
+                f"neck_index={self.neck_index} is out of range for "
+                f"{width // 2} keypoints ({width} columns)."
+            )
+
+    def __sklearn_tags__(self):
+        tags = super().__sklearn_tags__()
+        tags.input_tags.allow_nan = True
+        return tags

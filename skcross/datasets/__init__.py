@@ -1,0 +1,3 @@
+"""Pose data: synthetic generator, JAAD annotations, pose-estimator readers."""
+
+__all__ = []

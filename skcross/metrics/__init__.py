@@ -1,0 +1,3 @@
+"""Evaluation: the paper's per-class table, confusion matrices, the TTE test."""
+
+__all__ = []

@@ -1,0 +1,3 @@
+"""Model comparison: one cross-validation + GridSearch harness for every model."""
+
+__all__ = []
