@@ -4,16 +4,16 @@ from numbers import Integral, Real
 
 import numpy as np
 import torch
-from skorch import NeuralNetClassifier
-from skorch.callbacks import LRScheduler, ProgressBar
-from skorch.dataset import Dataset
-from skorch.helper import predefined_split
 from sklearn.base import BaseEstimator, ClassifierMixin, _fit_context
 from sklearn.model_selection import train_test_split
 from sklearn.utils import check_random_state
 from sklearn.utils._param_validation import Interval
 from sklearn.utils.multiclass import check_classification_targets
 from sklearn.utils.validation import check_is_fitted, column_or_1d, validate_data
+from skorch import NeuralNetClassifier
+from skorch.callbacks import LRScheduler, ProgressBar
+from skorch.dataset import Dataset
+from skorch.helper import predefined_split
 from torch import nn
 
 __all__ = ["PoseMLP", "PoseMLPClassifier"]
@@ -116,7 +116,7 @@ class PoseMLPClassifier(ClassifierMixin, BaseEstimator):
 
     The paper does not print the layer widths. Its 2,378 KB pickle holds about
     607k float32 parameters, which matches ``18 -> 768 -> 768 -> 3``
-    (608,259 parameters), hence ``hidden_layer_sizes=(768, 768)``.
+    (607,491 parameters, 2,373 KiB as float32), hence ``hidden_layer_sizes=(768, 768)``.
 
     Parameters
     ----------

@@ -134,9 +134,7 @@ class PoseNormalizer(OneToOneFeatureMixin, TransformerMixin, BaseEstimator):
             the message gives their row indices.
         """
         check_is_fitted(self)
-        X = validate_data(
-            self, X, reset=False, dtype=np.float64, ensure_all_finite="allow-nan"
-        )
+        X = validate_data(self, X, reset=False, dtype=np.float64, ensure_all_finite="allow-nan")
         X_norm, invalid = normalize_poses(X, neck_index=self.neck_index)
         if invalid.any():
             rows = np.flatnonzero(invalid)
@@ -147,10 +145,11 @@ class PoseNormalizer(OneToOneFeatureMixin, TransformerMixin, BaseEstimator):
             )
             if self.on_invalid == "raise":
                 raise ValueError(
-                    f"{what} Drop them, or pass on_invalid='nan' to emit NaN "
-                    "rows instead."
+                    f"{what} Drop them, or pass on_invalid='nan' to emit NaN rows instead."
                 )
-            warnings.warn(f"{what} They are returned as NaN rows.", InvalidPoseWarning)
+            warnings.warn(
+                f"{what} They are returned as NaN rows.", InvalidPoseWarning, stacklevel=2
+            )
         return X_norm
 
     def _check_pairs(self, X):

@@ -46,9 +46,7 @@ def uses_keypoint_names(feature_names, layout):
     return any(name in wanted for name in feature_names)
 
 
-def keypoint_xy(
-    X, layout, keypoints=None, *, feature_names=None, min_confidence=None
-):
+def keypoint_xy(X, layout, keypoints=None, *, feature_names=None, min_confidence=None):
     """Coordinates of ``keypoints`` from validated 2-D pose data.
 
     Parameters
@@ -121,7 +119,7 @@ def _by_name(X, layout, keypoints, names):
     if not any(present):
         return xy, None
     conf = np.full((X.shape[0], len(keypoints)), np.inf)
-    for j, (name, here) in enumerate(zip(conf_names, present)):
+    for j, (name, here) in enumerate(zip(conf_names, present, strict=True)):
         if here:
             conf[:, j] = X[:, position[name]]
     return xy, conf

@@ -1,0 +1,70 @@
+import numpy as np
+import pandas as pd
+import pytest
+
+from skcross import STABLE_KEYPOINTS, available_layouts, get_layout, keypoint_columns
+from skcross._pose_input import flatten_pose_array, keypoint_xy
+
+
+def test_registry_names_and_orders():
+    assert available_layouts() == ("body25", "coco17", "coco18", "halpe26")
+    coco18 = get_layout("coco18").keypoints
+    assert coco18 == (
+        "nose", "neck", "r_shoulder", "r_elbow", "r_wrist", "l_shoulder", "l_elbow",
+        "l_wrist", "r_hip", "r_knee", "r_ankle", "l_hip", "l_knee", "l_ankle",
+        "r_eye", "l_eye", "r_ear", "l_ear",
+    )  # fmt: skip
+    coco17 = get_layout("coco17")
+    assert coco17.n_keypoints == 17 and "neck" not in coco17.keypoints
+    assert coco17.keypoints[5:7] == ("l_shoulder", "r_shoulder")
+    body25 = get_layout("body25")
+    assert body25.n_keypoints == 25
+    assert body25.keypoints[8] == "mid_hip" and body25.keypoints[24] == "r_heel"
+    assert get_layout("halpe26").index("neck") == 18
+    for name in available_layouts():
+        layout = get_layout(name)
+        assert len(set(layout.keypoints)) == layout.n_keypoints
+        missing = set(STABLE_KEYPOINTS) - set(layout.keypoints) - {"neck"}
+        assert not missing, (name, missing)
+
+
+def test_unknown_layout_lists_known_ones():
+    with pytest.raises(ValueError, match="Unknown keypoint layout 'mpii'.*'body25', 'coco17'"):
+        get_layout("mpii")
+
+
+def test_keypoint_columns():
+    assert keypoint_columns("coco18", confidence=True, keypoints=["neck"]) == [
+        "neck_x", "neck_y", "neck_c",
+    ]  # fmt: skip
+    assert len(keypoint_columns("body25")) == 50
+
+
+def test_flatten_3d_and_reject_bad_channels():
+    cube = np.arange(2 * 18 * 3, dtype=float).reshape(2, 18, 3)
+    flat = flatten_pose_array(cube)
+    assert flat.shape == (2, 54)
+    np.testing.assert_array_equal(flat[0, :3], cube[0, 0])
+    with pytest.raises(ValueError, match=r"\(n_samples, n_keypoints, 2\).*got shape \(2, 18, 4\)"):
+        flatten_pose_array(np.zeros((2, 18, 4)))
+
+
+def test_keypoint_xy_confidence_rules():
+    X = np.zeros((1, 54))
+    cube = X.reshape(1, 18, 3)
+    cube[0, :, 0] = np.arange(18)
+    cube[0, :, 2] = 0.9
+    cube[0, 2, 2] = 0.0  # r_shoulder undetected
+    cube[0, 8, 2] = 0.3  # r_hip weak
+    xy = keypoint_xy(X, "coco18", ["neck", "r_shoulder", "r_hip"])
+    assert xy[0, 0, 0] == 1 and np.isnan(xy[0, 1]).all() and xy[0, 2, 0] == 8
+    xy = keypoint_xy(X, "coco18", ["neck", "r_hip"], min_confidence=0.5)
+    assert np.isnan(xy[0, 1]).all()
+
+
+def test_keypoint_xy_by_name_ignores_order_and_reports_missing_columns():
+    df = pd.DataFrame({"neck_y": [2.0], "neck_x": [1.0], "neck_c": [0.0], "r_hip_x": [3.0]})
+    with pytest.raises(ValueError, match=r"lacks the columns \['r_hip_y'\]"):
+        keypoint_xy(df.to_numpy(), "coco18", ["neck", "r_hip"], feature_names=df.columns)
+    xy = keypoint_xy(df.to_numpy(), "coco18", ["neck"], feature_names=df.columns)
+    assert np.isnan(xy).all()  # confidence 0 -> missing

@@ -1,0 +1,139 @@
+"""Behaviour of StablePoseSelector and PoseNormalizer on hand-built poses."""
+
+import numpy as np
+import pandas as pd
+import pytest
+from sklearn.exceptions import NotFittedError
+
+from skcross import (
+    InvalidPoseWarning,
+    PoseNormalizer,
+    StablePoseSelector,
+    get_layout,
+    keypoint_columns,
+)
+
+STABLE_NAMES = [
+    "neck_x", "neck_y", "r_shoulder_x", "r_shoulder_y", "l_shoulder_x", "l_shoulder_y",
+    "r_hip_x", "r_hip_y", "l_hip_x", "l_hip_y", "r_knee_x", "r_knee_y",
+    "l_knee_x", "l_knee_y", "r_ankle_x", "r_ankle_y", "l_ankle_x", "l_ankle_y",
+]  # fmt: skip
+
+
+def _pose(layout, conf=None):
+    """One pose where keypoint i sits at (10 * i, 100 + i), optional confidences."""
+    n = get_layout(layout).n_keypoints
+    cube = np.stack([10.0 * np.arange(n), 100.0 + np.arange(n)], axis=1)
+    if conf is not None:
+        cube = np.column_stack([cube, np.broadcast_to(conf, n)])
+    return cube.reshape(1, -1)
+
+
+@pytest.mark.parametrize("layout", ["coco18", "body25", "halpe26"])
+def test_selector_picks_stable_keypoints_by_layout(layout):
+    lay = get_layout(layout)
+    out = StablePoseSelector(layout=layout).fit_transform(_pose(layout))
+    expected = []
+    for name in STABLE_NAMES[::2]:
+        i = lay.index(name[:-2])
+        expected += [10.0 * i, 100.0 + i]
+    np.testing.assert_array_equal(out[0], expected)
+
+
+def test_selector_coco17_neck_is_mid_shoulders():
+    X = _pose("coco17", conf=0.9)
+    out = StablePoseSelector(layout="coco17").fit_transform(X)
+    # coco17: l_shoulder is 5, r_shoulder is 6
+    np.testing.assert_array_equal(out[0, :2], [55.0, 105.5])
+    np.testing.assert_array_equal(out[0, 2:6], [60.0, 106.0, 50.0, 105.0])
+    X[0, 6 * 3 + 2] = 0.0  # r_shoulder undetected -> no neck
+    out = StablePoseSelector(layout="coco17").fit_transform(X)
+    assert np.isnan(out[0, :4]).all() and not np.isnan(out[0, 4:]).any()
+
+
+def test_selector_accepts_3d_dataframe_and_list_alike():
+    flat = _pose("coco18", conf=1.0)
+    expected = StablePoseSelector().fit_transform(flat)
+    cube = flat.reshape(1, 18, 3)
+    np.testing.assert_array_equal(StablePoseSelector().fit_transform(cube), expected)
+    np.testing.assert_array_equal(StablePoseSelector().fit_transform(flat.tolist()), expected)
+    df = pd.DataFrame(flat, columns=keypoint_columns("coco18", confidence=True))
+    shuffled = df[df.columns[::-1]]
+    selector = StablePoseSelector().fit(shuffled)
+    np.testing.assert_array_equal(selector.transform(shuffled), expected)
+    assert list(selector.get_feature_names_out()) == STABLE_NAMES
+
+
+def test_selector_min_confidence_and_zero_confidence():
+    X = _pose("coco18", conf=0.4)
+    X[0, 1 * 3 + 2] = 0.9  # neck confident
+    out = StablePoseSelector(min_confidence=0.5).fit_transform(X)
+    assert not np.isnan(out[0, :2]).any() and np.isnan(out[0, 2:]).all()
+    X[0, 1 * 3 + 2] = 0.0
+    assert np.isnan(StablePoseSelector().fit_transform(X)[0, :2]).all()
+
+
+def test_selector_width_errors_say_expected_and_got():
+    with pytest.raises(ValueError, match="must have 36 columns .* or 54 columns .*got 40"):
+        StablePoseSelector().fit(np.zeros((2, 40)))
+    selector = StablePoseSelector().fit(np.zeros((2, 36)))
+    with pytest.raises(ValueError, match="36 features"):
+        selector.transform(np.zeros((2, 54)))
+    with pytest.raises(ValueError, match="layout.*'coco18'"):
+        StablePoseSelector(layout="mpii").fit(np.zeros((2, 36)))
+    with pytest.raises(NotFittedError):
+        StablePoseSelector().transform(np.zeros((2, 36)))
+
+
+def test_selector_pandas_output():
+    df = StablePoseSelector().set_output(transform="pandas").fit_transform(_pose("coco18"))
+    assert list(df.columns) == STABLE_NAMES
+
+
+def test_normalizer_hand_computed_pose():
+    # neck (100, 50); keypoints span y from 40 to 240 -> n = 200
+    pose = np.array([[100.0, 50.0, 80.0, 40.0, 120.0, 240.0, np.nan, np.nan]])
+    out = PoseNormalizer().fit_transform(pose)
+    expected = [[0.0, 0.0, -0.1, -0.05, 0.1, 0.95, np.nan, np.nan]]
+    np.testing.assert_allclose(out, expected)
+
+
+def test_normalizer_is_scale_and_translation_invariant():
+    rng = np.random.RandomState(0)
+    X = rng.uniform(0, 500, size=(20, 18))
+    moved = X.copy()
+    moved[:, 0::2] = 3 * X[:, 0::2] + 17
+    moved[:, 1::2] = 3 * X[:, 1::2] - 5
+    normalizer = PoseNormalizer().fit(X)
+    np.testing.assert_allclose(normalizer.transform(X), normalizer.transform(moved))
+    ys = normalizer.transform(X)[:, 1::2]
+    np.testing.assert_allclose(ys.max(axis=1) - ys.min(axis=1), 1.0)
+
+
+def test_normalizer_invalid_rows_raise_with_indices_or_become_nan():
+    X = np.array(
+        [
+            [0.0, 0.0, 1.0, 2.0],  # fine
+            [np.nan, 0.0, 1.0, 2.0],  # no neck
+            [0.0, 5.0, 1.0, 5.0],  # height 0
+            [0.0, 5.0, np.nan, np.nan],  # one keypoint only
+        ]
+    )
+    with pytest.raises(ValueError, match=r"3 pose\(s\) cannot be normalized .* row\(s\) 1, 2, 3"):
+        PoseNormalizer().fit(X).transform(X)
+    with pytest.warns(InvalidPoseWarning, match=r"3 pose\(s\).*row\(s\) 1, 2, 3"):
+        out = PoseNormalizer(on_invalid="nan").fit_transform(X)
+    assert np.isfinite(out[0]).all() and np.isnan(out[1:]).all()
+
+
+def test_normalizer_shape_errors():
+    with pytest.raises(ValueError, match="even number of columns.*got 3"):
+        PoseNormalizer().fit(np.zeros((2, 3)))
+    with pytest.raises(ValueError, match="neck_index=5 is out of range for 2 keypoints"):
+        PoseNormalizer(neck_index=5).fit(np.zeros((2, 4)))
+
+
+def test_normalizer_keeps_feature_names():
+    df = pd.DataFrame(np.ones((1, 4)) * [0, 0, 1, 2], columns=STABLE_NAMES[:4])
+    normalizer = PoseNormalizer().fit(df)
+    assert list(normalizer.get_feature_names_out()) == STABLE_NAMES[:4]
