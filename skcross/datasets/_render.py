@@ -1,0 +1,196 @@
+"""Pedestrians in a scene -> what a pose estimator reports, vectorized.
+
+Shared by :func:`make_crossing_poses` and :func:`make_crossing_sequences`:
+per-pedestrian sampling of who they are and where they stand, and the chain
+posture -> 3-D keypoints -> ground frame -> pixels -> estimator output.
+
+Scene ranges (all uniform unless stated):
+
+- state and heading (degrees, see :mod:`._camera` for the convention):
+  C walks laterally, ``+-90 + U(-25, 25)`` (left or right with equal
+  probability); LONG walks along the camera axis, ``0`` (away) or ``180``
+  (toward) ``+ U(-20, 20)``; NC stands facing ``U(0, 360)``. Each frame
+  adds a heading wobble ``N(0, 3)``.
+- walking speed ``U(0.7, 1.8)`` m/s (slow walkers to brisk walkers).
+- distance: chosen so the person is ``h`` pixels tall, ``h`` log-uniform in
+  ``[150, 500]`` (the paper keeps boxes wider than 60 px), jittered per
+  frame by a factor ``exp(N(0, 0.08))``.
+- lateral offset from the camera axis, metres: C ``U(-6, 6)`` (in the
+  road), LONG ``+-U(2, 7)`` (on the sidewalks), NC ``+-U(1.5, 7)``; then
+  limited so the pedestrian's bearing from the camera axis is at most
+  ``MAX_BEARING_DEG`` (25 degrees; inside the image for every focal length).
+- 10 % children; a standing or walking pedestrian looks toward the camera
+  (head turned up to 70 degrees) in 30 % of the frames.
+"""
+
+import numpy as np
+
+from ._camera import place_on_ground, project, sample_cameras
+from ._estimator_noise import estimate_keypoints
+from ._motion import NC_BEHAVIOURS, sample_arm_style, sample_stance
+from ._skeleton import forward_kinematics, sample_bodies
+
+__all__ = [
+    "LABELS",
+    "render",
+    "sample_heading",
+    "sample_pedestrians",
+    "subset",
+    "walking_velocity",
+]
+
+LABELS = ("C", "NC", "LONG")
+C_HEADING_JITTER_DEG = 25.0
+LONG_HEADING_JITTER_DEG = 20.0
+HEADING_WOBBLE_SD_DEG = 3.0
+WALK_SPEED_MPS = (0.7, 1.8)
+IMAGE_HEIGHT_PX = (150.0, 500.0)
+DISTANCE_JITTER_SD = 0.08
+LATERAL_M = {"C": (-6.0, 6.0), "LONG": (2.0, 7.0), "NC": (1.5, 7.0)}
+MAX_BEARING_DEG = 25.0
+CHILD_FRACTION = 0.1
+LOOKING_PROBABILITY = 0.3
+MAX_HEAD_YAW_DEG = 70.0
+
+
+def subset(d, index):
+    """Index every array of a (possibly nested) dict of arrays."""
+    return {k: subset(v, index) if isinstance(v, dict) else v[index] for k, v in d.items()}
+
+
+def sample_heading(rng, labels):
+    """Walking heading (C, LONG) or standing facing (NC), radians."""
+    n = labels.shape[0]
+    lateral = np.where(rng.uniform(size=n) < 0.5, 90.0, -90.0)
+    lateral += rng.uniform(-C_HEADING_JITTER_DEG, C_HEADING_JITTER_DEG, size=n)
+    along = np.where(rng.uniform(size=n) < 0.5, 0.0, 180.0)
+    along += rng.uniform(-LONG_HEADING_JITTER_DEG, LONG_HEADING_JITTER_DEG, size=n)
+    facing = rng.uniform(0.0, 360.0, size=n)
+    deg = np.select([labels == "C", labels == "LONG"], [lateral, along], facing)
+    return np.deg2rad(deg)
+
+
+def sample_pedestrians(rng, labels, *, nc_behaviours=None):
+    """Who each pedestrian is, how they move and where they are.
+
+    Parameters
+    ----------
+    rng : numpy.random.RandomState
+    labels : ndarray of str of shape (n,)
+        The pedestrian's (first) state; sets the lateral offset and heading.
+    nc_behaviours : dict, optional
+        Probabilities of the standing behaviours; default
+        :data:`~._motion.NC_BEHAVIOURS`.
+
+    Returns
+    -------
+    dict
+        ``body``, ``camera``, ``arms``, ``stance``, ``pacing`` (dicts of
+        arrays) and arrays ``behaviour``, ``heading``, ``speed``,
+        ``distance``, ``lateral``, ``phase``.
+    """
+    n = labels.shape[0]
+    weights = NC_BEHAVIOURS if nc_behaviours is None else nc_behaviours
+    names = np.array(list(weights))
+    prob = np.array([weights[k] for k in names], dtype=float)
+    behaviour = names[rng.choice(names.size, size=n, p=prob / prob.sum())]
+    body = sample_bodies(rng, n, child_fraction=CHILD_FRACTION)
+    camera = sample_cameras(rng, n)
+    stance, pacing = sample_stance(rng, behaviour, body)
+    lo, hi = np.log(IMAGE_HEIGHT_PX)
+    height_px = np.exp(rng.uniform(lo, hi, size=n))
+    distance = camera["focal"] * body["stature"] / height_px
+    either = np.where(rng.uniform(size=n) < 0.5, -1.0, 1.0)
+    lateral = np.select(
+        [labels == "C", labels == "LONG"],
+        [
+            rng.uniform(*LATERAL_M["C"], size=n),
+            either * rng.uniform(*LATERAL_M["LONG"], size=n),
+        ],
+        either * rng.uniform(*LATERAL_M["NC"], size=n),
+    )
+    limit = distance * np.tan(np.deg2rad(MAX_BEARING_DEG))
+    return {
+        "body": body,
+        "camera": camera,
+        "arms": sample_arm_style(rng, n),
+        "stance": stance,
+        "pacing": pacing,
+        "behaviour": behaviour,
+        "heading": sample_heading(rng, labels),
+        "speed": rng.uniform(*WALK_SPEED_MPS, size=n),
+        "distance": distance,
+        "lateral": np.clip(lateral, -limit, limit),
+        "phase": rng.uniform(size=n),
+    }
+
+
+def walking_velocity(heading, speed):
+    """Ground velocity ``(dX, dZ)`` in m/s of walking along ``heading``."""
+    return np.stack([np.sin(heading), np.cos(heading)], axis=1) * speed[:, None]
+
+
+def _wrap(angle):
+    return (angle + np.pi) % (2 * np.pi) - np.pi
+
+
+def _view(position, facing):
+    """How much the left side and the front face the camera, in [-1, 1]."""
+    to_cam = -position / np.linalg.norm(position, axis=1, keepdims=True)
+    left = np.stack([-np.cos(facing), np.sin(facing)], axis=1)
+    front = np.stack([np.sin(facing), np.cos(facing)], axis=1)
+    return (left * to_cam).sum(axis=1), (front * to_cam).sum(axis=1)
+
+
+def render(rng, *, body, camera, posture, position, facing, looking, keypoints, noise, occlusion_rate):
+    """Estimator output for bodies in ``posture`` at ``position`` facing ``facing``.
+
+    Parameters
+    ----------
+    rng : numpy.random.RandomState
+    body, camera : dict
+        Per-pose bodies and cameras.
+    posture : dict
+        Per-pose joint angles; ``head_yaw`` is set here from ``looking``.
+    position : ndarray of shape (n, 2)
+        Ground position ``(X, Z)`` in metres.
+    facing : ndarray of shape (n,)
+        Heading of the pelvis, radians.
+    looking : ndarray of bool of shape (n,)
+        Whether the head turns toward the camera.
+    keypoints : sequence of str
+        Keypoints to report, in order.
+    noise, occlusion_rate : float
+        See :func:`~._estimator_noise.estimate_keypoints`.
+
+    Returns
+    -------
+    poses : ndarray of shape (n, len(keypoints), 3)
+        ``x, y, c`` per keypoint in pixels.
+    height_px : ndarray of shape (n,)
+        The person's true image height.
+    """
+    n = facing.shape[0]
+    # head yaw toward the camera, positive to the left (= decreasing heading)
+    to_cam = np.arctan2(-position[:, 0], -position[:, 1])
+    turn = np.clip(-_wrap(to_cam - facing), *np.deg2rad([-MAX_HEAD_YAW_DEG, MAX_HEAD_YAW_DEG]))
+    posture = dict(posture, head_yaw=np.where(looking, turn, 0.0))
+    ground = place_on_ground(forward_kinematics(body, posture), position, facing)
+    ends = {
+        "base": np.stack([position[:, 0], np.zeros(n), position[:, 1]], axis=1),
+        "top": np.stack([position[:, 0], body["stature"], position[:, 1]], axis=1),
+    }
+    ends = project(ends, camera)
+    height_px = ends["base"][:, 1] - ends["top"][:, 1]
+    side_view, front_view = _view(position, facing)
+    poses = estimate_keypoints(
+        rng,
+        project(ground, camera),
+        keypoints,
+        height_px=height_px,
+        side_view=side_view,
+        facing=front_view,
+        noise=noise,
+        occlusion_rate=occlusion_rate,
+    )
+    return poses, height_px
