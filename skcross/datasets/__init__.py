@@ -1,9 +1,12 @@
 """Pose data: synthetic generator, JAAD annotations, pose-estimator readers."""
 
+from ._sequences import TRANSITIONS, make_crossing_sequences
 from ._synthetic import PAPER_CLASS_COUNTS, load_synthetic, make_crossing_poses
 
 __all__ = [
     "PAPER_CLASS_COUNTS",
+    "TRANSITIONS",
     "load_synthetic",
     "make_crossing_poses",
+    "make_crossing_sequences",
 ]

@@ -26,12 +26,15 @@ From ``D`` follow, consistently:
   200 px person, several times more for an occluded wrist);
 - a keypoint with ``c < 0.1`` is missing: confidence 0, coordinates NaN
   (OpenPose writes ``0, 0, 0``);
-- with probability 0.004 a keypoint is a gross error, displaced by 10-25 %
-  of ``h``, confidence 0.3-0.6;
+- with probability 0.004 a keypoint is a gross error, displaced by
+  ``noise`` times 10-25 % of ``h``, confidence 0.3-0.6;
 - left/right swaps: the legs (hips excepted) swap with probability
   ``0.02 + 0.05 |v|`` (side views, where the legs overlap) and the whole
-  body with probability 0.01; swapped keypoints lose 10-40 % of their
-  confidence.
+  body with probability 0.01, both times ``min(noise, 1)``; swapped
+  keypoints lose 10-40 % of their confidence.
+
+So ``noise=0`` reports the exact projections (confidences and missing
+keypoints still vary).
 """
 
 import numpy as np
@@ -67,7 +70,17 @@ def _mirror(name):
 
 
 def estimate_keypoints(
-    rng, pixels, keypoints, *, height_px, side_view, facing, noise=1.0, occlusion_rate=0.08
+    rng,
+    pixels,
+    keypoints,
+    *,
+    height_px,
+    side_view,
+    facing,
+    noise=1.0,
+    occlusion_rate=0.08,
+    quality=None,
+    occluded=None,
 ):
     """Noisy keypoints and confidences as a pose estimator would report them.
 
@@ -86,9 +99,16 @@ def estimate_keypoints(
     facing : ndarray of shape (n,)
         How much the pedestrian faces the camera, in ``[-1, 1]``.
     noise : float
-        Scales every position error.
+        Scales every position error (jitter and gross errors) and, up to 1,
+        the swap rates.
     occlusion_rate : float
         Probability that the lower legs are hidden by the scene.
+    quality : ndarray of shape (n,), optional
+        Image-quality term of the difficulty; drawn ``N(0, 0.3)`` per row
+        when omitted (a track passes its own, persistent one).
+    occluded : ndarray of bool of shape (n,), optional
+        Which rows have their lower legs hidden; drawn with
+        ``occlusion_rate`` when omitted.
 
     Returns
     -------
@@ -96,12 +116,16 @@ def estimate_keypoints(
         ``x, y, c`` per keypoint; NaN ``x, y`` and ``c = 0`` when missing.
     """
     n = height_px.shape[0]
-    quality = rng.normal(0.0, 0.3, size=n) + 0.4 * np.log(200.0 / height_px)
-    occluded = rng.uniform(size=n) < occlusion_rate
+    if quality is None:
+        quality = rng.normal(0.0, 0.3, size=n)
+    quality = quality + 0.4 * np.log(200.0 / height_px)
+    if occluded is None:
+        occluded = rng.uniform(size=n) < occlusion_rate
     # half of the scene occlusions hide one leg only (random side)
     one_side = np.where(rng.uniform(size=n) < 0.5, "", np.where(rng.uniform(size=n) < 0.5, "r", "l"))
-    leg_swap = rng.uniform(size=n) < 0.02 + 0.05 * np.abs(side_view)
-    full_swap = rng.uniform(size=n) < 0.01
+    swap_scale = min(noise, 1.0)
+    leg_swap = rng.uniform(size=n) < swap_scale * (0.02 + 0.05 * np.abs(side_view))
+    full_swap = rng.uniform(size=n) < swap_scale * 0.01
 
     names = list(keypoints)
     k = len(names)
@@ -128,7 +152,7 @@ def estimate_keypoints(
     gross = rng.uniform(size=(n, k)) < GROSS_ERROR_RATE
     if gross.any():
         angle = rng.uniform(0, 2 * np.pi, size=(n, k))
-        dist = rng.uniform(0.10, 0.25, size=(n, k)) * height_px[:, None]
+        dist = noise * rng.uniform(0.10, 0.25, size=(n, k)) * height_px[:, None]
         offset = np.stack([np.cos(angle), np.sin(angle)], axis=2) * dist[:, :, None]
         xy = np.where(gross[:, :, None], xy + offset, xy)
         conf = np.where(gross, rng.uniform(0.3, 0.6, size=(n, k)), conf)

@@ -63,7 +63,7 @@ __all__ = [
 ]
 
 #: Standing behaviours and their default probabilities.
-NC_BEHAVIOURS = {"still": 0.7, "pacing": 0.12, "ready": 0.1, "shifting": 0.08}
+NC_BEHAVIOURS = {"still": 0.8, "pacing": 0.08, "ready": 0.07, "shifting": 0.05}
 #: "still": standard deviation of each thigh's angle (one foot ahead), degrees
 STILL_FOOT_SD_DEG = 2.5
 #: "still": the relaxed knee of a contrapposto stance flexes up to this, degrees

@@ -9,8 +9,11 @@ Scene ranges (all uniform unless stated):
 - state and heading (degrees, see :mod:`._camera` for the convention):
   C walks laterally, ``+-90 + U(-25, 25)`` (left or right with equal
   probability); LONG walks along the camera axis, ``0`` (away) or ``180``
-  (toward) ``+ U(-20, 20)``; NC stands facing ``U(0, 360)``. Each frame
-  adds a heading wobble ``N(0, 3)``.
+  (toward) ``+ U(-20, 20)``; NC stands facing any direction, mostly the
+  way JAAD's standing pedestrians do, waiting at the kerb (``NC_FACING``):
+  half face the road they are about to cross (``+-90 + U(-30, 30)``), 20 %
+  face the oncoming vehicle (``180 + U(-30, 30)``) and 30 % face
+  ``U(0, 360)``. Each frame adds a heading wobble ``N(0, 3)``.
 - walking speed ``U(0.7, 1.8)`` m/s (slow walkers to brisk walkers).
 - distance: chosen so the person is ``h`` pixels tall, ``h`` log-uniform in
   ``[150, 500]`` (the paper keeps boxes wider than 60 px), jittered per
@@ -42,6 +45,8 @@ __all__ = [
 LABELS = ("C", "NC", "LONG")
 C_HEADING_JITTER_DEG = 25.0
 LONG_HEADING_JITTER_DEG = 20.0
+NC_FACING = {"road": 0.5, "traffic": 0.2, "any": 0.3}
+NC_FACING_JITTER_DEG = 30.0
 HEADING_WOBBLE_SD_DEG = 3.0
 WALK_SPEED_MPS = (0.7, 1.8)
 IMAGE_HEIGHT_PX = (150.0, 500.0)
@@ -65,7 +70,10 @@ def sample_heading(rng, labels):
     lateral += rng.uniform(-C_HEADING_JITTER_DEG, C_HEADING_JITTER_DEG, size=n)
     along = np.where(rng.uniform(size=n) < 0.5, 0.0, 180.0)
     along += rng.uniform(-LONG_HEADING_JITTER_DEG, LONG_HEADING_JITTER_DEG, size=n)
-    facing = rng.uniform(0.0, 360.0, size=n)
+    kind = rng.choice(3, size=n, p=[NC_FACING[k] for k in ("road", "traffic", "any")])
+    jitter = rng.uniform(-NC_FACING_JITTER_DEG, NC_FACING_JITTER_DEG, size=n)
+    road = np.where(rng.uniform(size=n) < 0.5, 90.0, -90.0) + jitter
+    facing = np.select([kind == 0, kind == 1], [road, 180.0 + jitter], rng.uniform(0, 360, size=n))
     deg = np.select([labels == "C", labels == "LONG"], [lateral, along], facing)
     return np.deg2rad(deg)
 
@@ -142,7 +150,7 @@ def _view(position, facing):
     return (left * to_cam).sum(axis=1), (front * to_cam).sum(axis=1)
 
 
-def render(rng, *, body, camera, posture, position, facing, looking, keypoints, noise, occlusion_rate):
+def render(rng, *, body, camera, posture, position, facing, looking, keypoints, **errors):
     """Estimator output for bodies in ``posture`` at ``position`` facing ``facing``.
 
     Parameters
@@ -160,8 +168,9 @@ def render(rng, *, body, camera, posture, position, facing, looking, keypoints, 
         Whether the head turns toward the camera.
     keypoints : sequence of str
         Keypoints to report, in order.
-    noise, occlusion_rate : float
-        See :func:`~._estimator_noise.estimate_keypoints`.
+    **errors
+        ``noise``, ``occlusion_rate``, ``quality``, ``occluded``: see
+        :func:`~._estimator_noise.estimate_keypoints`.
 
     Returns
     -------
@@ -190,7 +199,6 @@ def render(rng, *, body, camera, posture, position, facing, looking, keypoints, 
         height_px=height_px,
         side_view=side_view,
         facing=front_view,
-        noise=noise,
-        occlusion_rate=occlusion_rate,
+        **errors,
     )
     return poses, height_px

@@ -84,6 +84,9 @@ def _split_into_tracks(rng, count, mean_size):
 def synthesize_frames(rng, peds, ped_index, *, labels, time, keypoints, noise, occlusion_rate):
     """Render one frame per row of pedestrians ``ped_index`` in state ``labels`` at ``time``.
 
+    Returns the poses ``(n, K, 3)``, the image heights and the gait phase
+    (NaN for standing rows).
+
     Walking pedestrians advance their gait phase at half their cadence
     (strides per second) and move along their heading; standing ones sway
     with a period of 4 s and pace (if they do) at 1.2 steps/s.
@@ -105,7 +108,7 @@ def synthesize_frames(rng, peds, ped_index, *, labels, time, keypoints, noise, o
     facing = p["heading"] + np.deg2rad(rng.normal(0, HEADING_WOBBLE_SD_DEG, size=n))
     distance = p["distance"] * np.exp(rng.normal(0, DISTANCE_JITTER_SD, size=n))
     position = np.stack([p["lateral"], distance], axis=1)
-    return render(
+    poses, height_px = render(
         rng,
         body=p["body"],
         camera=p["camera"],
@@ -117,6 +120,7 @@ def synthesize_frames(rng, peds, ped_index, *, labels, time, keypoints, noise, o
         noise=noise,
         occlusion_rate=occlusion_rate,
     )
+    return poses, height_px, np.where(walking, phase % 1.0, np.nan)
 
 
 @validate_params(
@@ -185,7 +189,7 @@ def make_crossing_poses(
         Probability that the scene hides a pose's lower legs.
     nc_behaviours : dict, optional
         Probabilities of the standing behaviours ``"still"``, ``"pacing"``,
-        ``"ready"``, ``"shifting"``; default 0.7 / 0.12 / 0.1 / 0.08.
+        ``"ready"``, ``"shifting"``; default 0.8 / 0.08 / 0.07 / 0.05.
     shuffle : bool, default=True
         Shuffle the rows; otherwise rows come pedestrian by pedestrian, in
         track order.
@@ -213,7 +217,8 @@ def make_crossing_poses(
         - ``frame``: DataFrame ``ped_id``, ``label`` and the keypoints;
         - ``metadata``: DataFrame of the scene per row: ``behaviour``
           (``"walking"`` or the standing behaviour), ``heading_deg``,
-          ``speed_mps`` (0 when standing), ``distance_m``, ``lateral_m``,
+          ``speed_mps`` (0 when standing), ``gait_phase`` (0 = right heel
+          strike, NaN when standing), ``distance_m``, ``lateral_m``,
           ``height_px``, ``stature_m``, ``child``;
         - ``feature_names``, ``target_names``, ``layout``, ``DESCR``.
 
@@ -252,7 +257,7 @@ def make_crossing_poses(
     labels = ped_labels[ped_index]
     # frames at random times of a track long enough for several gait cycles
     time = rng.uniform(0.0, np.maximum(2.0, sizes / 5.0)[ped_index])
-    poses, height_px = synthesize_frames(
+    poses, height_px, gait_phase = synthesize_frames(
         rng,
         peds,
         ped_index,
@@ -263,7 +268,8 @@ def make_crossing_poses(
         occlusion_rate=occlusion_rate,
     )
     rows = rng.permutation(labels.size) if shuffle else np.arange(labels.size)
-    poses, labels, ped_index, height_px = poses[rows], labels[rows], ped_index[rows], height_px[rows]
+    poses, labels, ped_index = poses[rows], labels[rows], ped_index[rows]
+    height_px, gait_phase = height_px[rows], gait_phase[rows]
     X = poses.reshape(labels.size, -1) if with_confidence else poses[:, :, :2].reshape(labels.size, -1)
     if not as_frame:
         return X, labels.astype(object), ped_index
@@ -276,6 +282,7 @@ def make_crossing_poses(
             "behaviour": np.where(walking, "walking", p["behaviour"]),
             "heading_deg": np.rad2deg(p["heading"]) % 360.0,
             "speed_mps": np.where(walking, p["speed"], 0.0),
+            "gait_phase": gait_phase,
             "distance_m": p["distance"],
             "lateral_m": p["lateral"],
             "height_px": height_px,
