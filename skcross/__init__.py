@@ -4,6 +4,7 @@ Implements Wang & Papanikolopoulos, "Estimating Pedestrian Crossing States
 Based on Single 2D Body Pose", as scikit-learn estimators.
 """
 
+from ._convert import convert_layout
 from ._layouts import (
     STABLE_KEYPOINTS,
     KeypointLayout,
@@ -27,6 +28,7 @@ __all__ = [
     "StablePoseSelector",
     "__version__",
     "available_layouts",
+    "convert_layout",
     "get_layout",
     "keypoint_columns",
     "make_paper_pipeline",

@@ -1,0 +1,124 @@
+"""Convert poses between keypoint layouts."""
+
+import numpy as np
+
+from ._layouts import get_layout, keypoint_columns
+from ._pose_input import flatten_pose_array
+
+__all__ = ["convert_layout"]
+
+# keypoints a layout may lack that are the midpoint of two it has
+_DERIVED = {
+    "neck": ("r_shoulder", "l_shoulder"),
+    "mid_hip": ("r_hip", "l_hip"),
+    "hip": ("r_hip", "l_hip"),
+}
+
+
+def _cube(X, source):
+    """``(n, K, 3)`` float array (confidence inf when the input has none)."""
+    if hasattr(X, "iloc"):
+        columns = set(X.columns)
+        absent = [c for c in keypoint_columns(source) if c not in columns]
+        if absent:
+            raise ValueError(
+                f"Pose DataFrame for layout {source.name!r} lacks the columns {absent}."
+            )
+        has_conf = all(f"{kp}_c" in columns for kp in source.keypoints)
+        names = keypoint_columns(source, confidence=has_conf)
+        values = X[names].to_numpy(dtype=np.float64)
+    else:
+        values = np.asarray(flatten_pose_array(X), dtype=np.float64)
+        if values.ndim != 2 or values.shape[1] not in source.widths():
+            raise ValueError(
+                f"Poses in layout {source.name!r} ({source.n_keypoints} keypoints) must "
+                f"have {source.widths()[0]} or {source.widths()[1]} columns; got shape "
+                f"{values.shape}."
+            )
+        has_conf = values.shape[1] == 3 * source.n_keypoints
+    n, k = values.shape[0], source.n_keypoints
+    cube = values.reshape(n, k, 3 if has_conf else 2)
+    if not has_conf:
+        cube = np.concatenate([cube, np.full((n, k, 1), np.inf)], axis=2)
+    return cube, has_conf
+
+
+def convert_layout(X, source, target):
+    """Re-express poses of layout ``source`` in layout ``target``.
+
+    Keypoints are matched by name. A keypoint ``target`` has and ``source``
+    lacks is derived when it is a midpoint: ``neck`` from the shoulders
+    (COCO-17 -> COCO-18), ``mid_hip``/``hip`` from the hips; its confidence is
+    the lower of the two and it is missing (NaN, confidence 0) when either
+    is. Keypoints that cannot be derived (e.g. feet for COCO-18 -> BODY_25)
+    raise a ``ValueError``.
+
+    Parameters
+    ----------
+    X : array-like or DataFrame
+        Poses in ``source``: 2-D ``(n, K*2)`` / ``(n, K*3)``, 3-D
+        ``(n, K, 2|3)``, or a DataFrame with ``<kp>_x``, ``<kp>_y`` (and
+        ``<kp>_c``) columns.
+    source, target : str or KeypointLayout
+        Layouts, e.g. ``"body25"`` and ``"coco18"``.
+
+    Returns
+    -------
+    ndarray or DataFrame
+        The same kind as ``X`` (a 3-D array stays 3-D): for a DataFrame,
+        its other columns are kept in front of the target's keypoint
+        columns. Confidences are kept when ``X`` has them.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from skcross import convert_layout, get_layout
+    >>> coco17 = np.zeros((1, 17, 3))
+    >>> coco17[0, 5] = [110.0, 50.0, 0.9]  # l_shoulder
+    >>> coco17[0, 6] = [90.0, 52.0, 0.7]  # r_shoulder
+    >>> coco18 = convert_layout(coco17, "coco17", "coco18")
+    >>> coco18.shape
+    (1, 18, 3)
+    >>> coco18[0, get_layout("coco18").index("neck")].round(2).tolist()
+    [100.0, 51.0, 0.7]
+    """
+    source, target = get_layout(source), get_layout(target)
+    cube, has_conf = _cube(X, source)
+    present = {name: j for j, name in enumerate(source.keypoints)}
+    cannot = [
+        kp
+        for kp in target.keypoints
+        if kp not in present and not set(_DERIVED.get(kp, ("?",))) <= set(present)
+    ]
+    if cannot:
+        raise ValueError(
+            f"Cannot convert layout {source.name!r} to {target.name!r}: "
+            f"{source.name!r} has no {cannot} and they cannot be derived."
+        )
+    out = np.empty((cube.shape[0], target.n_keypoints, 3))
+    for j, kp in enumerate(target.keypoints):
+        if kp in present:
+            out[:, j] = cube[:, present[kp]]
+            continue
+        a, b = (cube[:, present[name]] for name in _DERIVED[kp])
+        conf = np.minimum(a[:, 2], b[:, 2])
+        missing = np.isnan(conf) | (conf <= 0)
+        xy = (a[:, :2] + b[:, :2]) / 2
+        xy[missing | np.isnan(xy).any(axis=1)] = np.nan
+        out[:, j, :2] = xy
+        out[:, j, 2] = np.where(missing, 0.0, conf)
+    if not has_conf:
+        out = out[:, :, :2]
+    if hasattr(X, "iloc"):
+        import pandas as pd
+
+        kp_columns = set(keypoint_columns(source, confidence=True))
+        rest = X[[c for c in X.columns if c not in kp_columns]]
+        names = keypoint_columns(target, confidence=has_conf)
+        frame = pd.DataFrame(out.reshape(len(X), -1), columns=names, index=X.index)
+        result = pd.concat([rest, frame], axis=1)
+        result.attrs = dict(X.attrs, layout=target.name)
+        return result
+    if np.ndim(X) == 3:
+        return out
+    return out.reshape(out.shape[0], -1)

@@ -1,0 +1,532 @@
+"""JAAD 2.0 annotations joined with pose-estimator output, labelled C / NC / LONG.
+
+JAAD 2.0 layout (``jaad_root``)
+-------------------------------
+``annotations/video_XXXX.xml``
+    CVAT XML. ``<track label="pedestrian">`` holds the pedestrians with
+    behaviour annotations (ids ending in ``b``, e.g. ``0_54_239b``); ``ped``
+    and ``people`` tracks are bystanders without behaviour and are ignored.
+    Each ``<box>`` has ``frame``, ``xtl``, ``ytl``, ``xbr``, ``ybr`` (pixels),
+    ``outside`` and ``occluded`` and ``<attribute name=...>`` children:
+    ``id``, ``old_id``, ``action`` (``standing`` | ``walking``), ``cross``
+    (``not-crossing`` | ``crossing``; JAAD's tools also know
+    ``irrelevant``), ``look`` (``not-looking`` | ``looking``), ``nod``,
+    ``hand_gesture``, ``reaction`` (``__undefined__`` | ``clear_path`` |
+    ``speed_up`` | ``slow_down``) and ``occlusion`` (``none`` | ``part`` |
+    ``full``).
+``annotations_attributes/video_XXXX_attributes.xml``
+    ``<ped_attributes><pedestrian id=... motion_direction=...>`` per
+    behaviour-annotated pedestrian, ``motion_direction`` being ``LAT``
+    (lateral to the vehicle), ``LONG`` (along it) or ``n/a``.
+
+Label mappings
+--------------
+``"paper"`` (Sec. IV-B of the paper): the paper lists the JAAD 1.0 behaviour
+tags walking, crossing, moving fast/slow, slow down, speed up and clear path
+as C when the pedestrian's motion direction is LAT; in JAAD 2.0 all of them
+are boxes with ``action="walking"`` (speed and clearing the path moved to
+``reaction``, crossing to ``cross``). So, per box:
+
+- ``action="standing"`` -> NC (whatever the motion direction; the paper's
+  "stopped and standing");
+- ``action="walking"`` and ``motion_direction="LAT"`` -> C;
+- ``action="walking"`` and ``motion_direction="LONG"`` -> LONG;
+- anything else (walking with ``motion_direction="n/a"`` or a pedestrian
+  missing from the attributes file, other ``action`` values) is left out
+  and counted.
+
+``"cross"`` (the per-frame ``cross`` attribute):
+
+- ``cross="crossing"`` -> C;
+- otherwise ``action="walking"`` and ``motion_direction="LONG"`` -> LONG;
+- otherwise ``action="standing"`` -> NC;
+- the rest (walking, not crossing, LAT or n/a) is left out and counted.
+
+In both, boxes marked ``outside="1"`` (out of the image) are dropped first.
+"""
+
+import xml.etree.ElementTree as ET
+from numbers import Integral, Real
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+from sklearn.utils._param_validation import Interval, StrOptions, validate_params
+
+from .._convert import convert_layout
+from .._layouts import STABLE_KEYPOINTS, available_layouts, get_layout, keypoint_columns
+from ._readers import read_openpose
+
+__all__ = ["MAPPINGS", "FilterReport", "load_jaad", "load_jaad_boxes"]
+
+MAPPINGS = ("paper", "cross")
+BOX_COLUMNS = ["xtl", "ytl", "xbr", "ybr"]
+_BEHAVIOUR = ["action", "cross", "look", "reaction", "occlusion"]
+
+
+class FilterReport:
+    """How many items a chain of filters started with, removed and kept.
+
+    Parameters
+    ----------
+    what : str
+        What is counted, e.g. ``"annotated pedestrian boxes"``.
+    total : int
+        How many there were before the first filter.
+
+    Attributes
+    ----------
+    steps : list of (str, int)
+        Each filter's description and how many it removed, in order.
+    labels : dict
+        Label counts of what was kept (set by the loader).
+
+    Examples
+    --------
+    >>> from skcross.datasets import FilterReport
+    >>> report = FilterReport("boxes", 10)
+    >>> report.remove("box width <= 60 px", 3)
+    >>> report.kept
+    7
+    >>> print(report)
+    10 boxes
+      - 3 removed: box width <= 60 px
+      = 7 kept
+    """
+
+    def __init__(self, what, total):
+        self.what = what
+        self.total = int(total)
+        self.steps = []
+        self.labels = {}
+
+    def remove(self, reason, count):
+        """Record that the filter ``reason`` removed ``count`` items."""
+        self.steps.append((reason, int(count)))
+
+    @property
+    def kept(self):
+        """Items left after every filter."""
+        return self.total - sum(n for _, n in self.steps)
+
+    @property
+    def removed(self):
+        """``{reason: count}`` for every filter, in order."""
+        return dict(self.steps)
+
+    def to_frame(self):
+        """The report as a DataFrame: ``step``, ``removed``, ``remaining``."""
+        remaining = self.total - np.cumsum([n for _, n in self.steps], dtype=int)
+        return pd.DataFrame(
+            {
+                "step": [reason for reason, _ in self.steps],
+                "removed": [n for _, n in self.steps],
+                "remaining": remaining,
+            }
+        )
+
+    def __str__(self):
+        lines = [f"{self.total} {self.what}"]
+        lines += [f"  - {n} removed: {reason}" for reason, n in self.steps]
+        kept = f"  = {self.kept} kept"
+        if self.labels:
+            kept += " (" + ", ".join(f"{k} {v}" for k, v in self.labels.items()) + ")"
+        return "\n".join(lines + [kept])
+
+    def __repr__(self):
+        return f"<FilterReport: {self.kept} of {self.total} {self.what} kept>"
+
+
+def _video_name(video):
+    if isinstance(video, Integral):
+        return f"video_{int(video):04d}"
+    return str(video)
+
+
+def _parse_xml(path):
+    try:
+        return ET.parse(path).getroot()
+    except ET.ParseError as exc:
+        raise ValueError(f"Malformed JAAD XML in {path}: {exc}") from None
+
+
+def _read_boxes(path, video):
+    """The boxes of ``pedestrian`` tracks in one annotation file."""
+    rows = []
+    for track in _parse_xml(path).iter("track"):
+        if track.get("label") != "pedestrian":
+            continue
+        for box in track.iter("box"):
+            attrs = {a.get("name"): (a.text or "") for a in box.iter("attribute")}
+            if "id" not in attrs:
+                raise ValueError(f"{path}: a pedestrian box at frame {box.get('frame')} has no id.")
+            try:
+                coords = [float(box.get(k)) for k in BOX_COLUMNS]
+                frame = int(box.get("frame"))
+            except (TypeError, ValueError):
+                raise ValueError(
+                    f"{path}: box of {attrs['id']} lacks a numeric frame/xtl/ytl/xbr/ybr."
+                ) from None
+            rows.append(
+                [video, attrs["id"], frame, *coords, box.get("outside", "0") == "1"]
+                + [attrs.get(k) for k in _BEHAVIOUR]
+            )
+    return rows
+
+
+def _read_motion_directions(path):
+    root = _parse_xml(path)
+    return {p.get("id"): p.get("motion_direction") for p in root.iter("pedestrian")}
+
+
+def _map_labels(boxes, mapping):
+    """Label per box (None when left out) and the reason a box is left out."""
+    action, direction, cross = boxes.action, boxes.motion_direction, boxes.cross
+    walking, standing = action == "walking", action == "standing"
+    if mapping == "paper":
+        label = np.select(
+            [standing, walking & (direction == "LAT"), walking & (direction == "LONG")],
+            ["NC", "C", "LONG"],
+            None,
+        )
+    else:
+        label = np.select(
+            [cross == "crossing", walking & (direction == "LONG"), standing],
+            ["C", "LONG", "NC"],
+            None,
+        )
+    def shown(name, values, missing="missing"):
+        return f"{name}=" + values.fillna(missing).astype(str)
+
+    reason = shown("action", action)
+    if mapping == "cross":
+        reason = reason + ", " + shown("cross", cross)
+    reason = reason + ", " + shown("motion_direction", direction, "missing from the attributes file")
+    return label, reason
+
+
+@validate_params(
+    {
+        "jaad_root": [str, Path],
+        "mapping": [StrOptions(set(MAPPINGS))],
+        "videos": ["array-like", None],
+        "return_report": ["boolean"],
+    },
+    prefer_skip_nested_validation=True,
+)
+def load_jaad_boxes(jaad_root, *, mapping="paper", videos=None, return_report=False):
+    """Labelled pedestrian boxes of JAAD 2.0, without poses.
+
+    Parses ``annotations/video_XXXX.xml`` and
+    ``annotations_attributes/video_XXXX_attributes.xml`` (see the module docs
+    for the attribute values) and applies a label mapping.
+
+    Parameters
+    ----------
+    jaad_root : str or Path
+        The JAAD folder holding ``annotations/`` and ``annotations_attributes/``.
+    mapping : {"paper", "cross"}, default="paper"
+        How JAAD's attributes become C / NC / LONG (module docs).
+    videos : list of str or int, optional
+        Videos to read (``"video_0054"`` or ``54``); default every
+        annotation file.
+    return_report : bool, default=False
+        Also return the :class:`FilterReport` (it is always in
+        ``df.attrs["filter_report"]``).
+
+    Returns
+    -------
+    boxes : DataFrame
+        One row per kept box: ``video``, ``ped_id``, ``frame``, ``label``,
+        ``xtl``, ``ytl``, ``xbr``, ``ybr``, ``action``, ``cross``, ``look``,
+        ``reaction``, ``occlusion``, ``motion_direction``.
+    report : FilterReport
+        Only with ``return_report=True``.
+
+    Raises
+    ------
+    FileNotFoundError
+        If ``annotations/``, ``annotations_attributes/`` or a requested
+        video's file is missing (the message names the path).
+    ValueError
+        If an XML file is malformed (the message names the file) or the
+        mapping is unknown (it lists the choices).
+    """
+    root = Path(jaad_root)
+    ann_dir, attr_dir = root / "annotations", root / "annotations_attributes"
+    for folder in (ann_dir, attr_dir):
+        if not folder.is_dir():
+            raise FileNotFoundError(f"JAAD folder not found: {folder}")
+    if videos is None:
+        names = sorted(p.stem for p in ann_dir.glob("video_*.xml"))
+    else:
+        names = [_video_name(v) for v in videos]
+    rows, directions = [], {}
+    for name in names:
+        ann, attr = ann_dir / f"{name}.xml", attr_dir / f"{name}_attributes.xml"
+        for path in (ann, attr):
+            if not path.is_file():
+                raise FileNotFoundError(f"JAAD annotation file not found: {path}")
+        rows += _read_boxes(ann, name)
+        directions.update({(name, k): v for k, v in _read_motion_directions(attr).items()})
+    columns = ["video", "ped_id", "frame", *BOX_COLUMNS, "outside", *_BEHAVIOUR]
+    boxes = pd.DataFrame(rows, columns=columns)
+    boxes["motion_direction"] = [
+        directions.get(key) for key in zip(boxes.video, boxes.ped_id)
+    ]
+    report = FilterReport("annotated pedestrian boxes", len(boxes))
+    report.remove("outside the image (outside=1)", boxes.outside.sum())
+    boxes = boxes[~boxes.outside].drop(columns="outside")
+    label, reason = _map_labels(boxes, mapping)
+    boxes.insert(3, "label", pd.array(label, dtype=object))
+    left_out = boxes.label.isna()
+    for why, count in reason[left_out].value_counts(sort=False).sort_index().items():
+        report.remove(f"no label under mapping {mapping!r} ({why})", count)
+    boxes = boxes[~left_out].reset_index(drop=True)
+    report.labels = _label_counts(boxes.label)
+    boxes.attrs["filter_report"] = report
+    return (boxes, report) if return_report else boxes
+
+
+def _label_counts(labels):
+    counts = labels.value_counts()
+    return {k: int(counts.get(k, 0)) for k in ("C", "NC", "LONG")}
+
+
+def _detect_layout(poses, pose_layout):
+    if pose_layout is not None:
+        return get_layout(pose_layout)
+    if "layout" in poses.attrs:
+        return get_layout(poses.attrs["layout"])
+    columns = set(poses.columns)
+    fits = [n for n in available_layouts() if set(keypoint_columns(n, confidence=True)) <= columns]
+    if not fits:
+        raise ValueError(
+            "The pose table names no known layout's keypoints; pass pose_layout "
+            f"(one of {list(available_layouts())})."
+        )
+    return get_layout(max(fits, key=lambda n: get_layout(n).n_keypoints))
+
+
+def _match(boxes, poses, min_keypoints_in_box, margin):
+    """Assign each box at most one pose of its frame, each pose at most one box.
+
+    A pose is a candidate for a box when at least ``min_keypoints_in_box``
+    of its 9 stable keypoints lie in the box widened by ``margin`` of its
+    size on each side; candidates are taken greedily by that count, ties by
+    the overlap (IoU) of the box with the stable keypoints' bounding box.
+    """
+    stable = np.stack(
+        [poses[[f"{kp}_x", f"{kp}_y"]].to_numpy(dtype=float) for kp in STABLE_KEYPOINTS], axis=1
+    )
+    conf = np.stack([poses[f"{kp}_c"].to_numpy(dtype=float) for kp in STABLE_KEYPOINTS], axis=1)
+    stable[~(conf > 0)] = np.nan
+    pose_key = pd.DataFrame({"video": poses.video.to_numpy(), "frame": poses.frame.to_numpy(),
+                             "pose_row": np.arange(len(poses))})  # fmt: skip
+    box_key = pd.DataFrame({"video": boxes.video.to_numpy(), "frame": boxes.frame.to_numpy(),
+                            "box_row": np.arange(len(boxes))})  # fmt: skip
+    pairs = box_key.merge(pose_key, on=["video", "frame"])
+    match = np.full(len(boxes), -1)
+    if pairs.empty:
+        return match
+    b, p = pairs.box_row.to_numpy(), pairs.pose_row.to_numpy()
+    x1, y1, x2, y2 = (boxes[c].to_numpy(dtype=float)[b] for c in BOX_COLUMNS)
+    mx, my = margin * (x2 - x1), margin * (y2 - y1)
+    pts = stable[p]
+    with np.errstate(invalid="ignore"):
+        inside = (
+            (pts[:, :, 0] >= (x1 - mx)[:, None]) & (pts[:, :, 0] <= (x2 + mx)[:, None])
+            & (pts[:, :, 1] >= (y1 - my)[:, None]) & (pts[:, :, 1] <= (y2 + my)[:, None])
+        )  # fmt: skip
+    n_in = inside.sum(axis=1)
+    with np.errstate(all="ignore"):
+        px1, py1 = np.nanmin(pts[:, :, 0], axis=1), np.nanmin(pts[:, :, 1], axis=1)
+        px2, py2 = np.nanmax(pts[:, :, 0], axis=1), np.nanmax(pts[:, :, 1], axis=1)
+        iw = np.clip(np.minimum(x2, px2) - np.maximum(x1, px1), 0, None)
+        ih = np.clip(np.minimum(y2, py2) - np.maximum(y1, py1), 0, None)
+        union = (x2 - x1) * (y2 - y1) + (px2 - px1) * (py2 - py1) - iw * ih
+        iou = np.nan_to_num(iw * ih / union)
+    ok = n_in >= min_keypoints_in_box
+    order = np.lexsort((-iou[ok], -n_in[ok]))
+    used_pose = set()
+    for box_row, pose_row in zip(b[ok][order], p[ok][order]):
+        if match[box_row] < 0 and pose_row not in used_pose:
+            match[box_row] = pose_row
+            used_pose.add(pose_row)
+    return match
+
+
+@validate_params(
+    {
+        "jaad_root": [str, Path],
+        "poses": [str, Path, pd.DataFrame],
+        "mapping": [StrOptions(set(MAPPINGS))],
+        "min_box_width": [Interval(Real, 0, None, closed="left"), None],
+        "drop_occluded": [StrOptions({"full", "part"}), None],
+        "min_mean_confidence": [Interval(Real, 0, 1, closed="both"), None],
+        "min_keypoint_confidence": [Interval(Real, 0, 1, closed="both"), None],
+        "layout": [StrOptions(set(available_layouts()))],
+        "pose_layout": [StrOptions(set(available_layouts())), None],
+        "videos": ["array-like", None],
+        "min_keypoints_in_box": [Interval(Integral, 1, len(STABLE_KEYPOINTS), closed="both")],
+        "box_margin": [Interval(Real, 0, None, closed="left")],
+        "return_report": ["boolean"],
+    },
+    prefer_skip_nested_validation=True,
+)
+def load_jaad(
+    jaad_root,
+    poses,
+    *,
+    mapping="paper",
+    min_box_width=60,
+    drop_occluded="full",
+    min_mean_confidence=0.6,
+    min_keypoint_confidence=0.5,
+    layout="coco18",
+    pose_layout=None,
+    videos=None,
+    min_keypoints_in_box=5,
+    box_margin=0.1,
+    return_report=False,
+):
+    """JAAD pedestrian boxes joined with their poses, labelled C / NC / LONG.
+
+    The steps, each counted in the report:
+
+    1. :func:`load_jaad_boxes`: parse the annotations, drop boxes outside
+       the image, apply the label ``mapping`` (module docs);
+    2. drop boxes whose width is not greater than ``min_box_width`` pixels
+       (the paper keeps boxes wider than 60 px), then boxes JAAD marks as
+       hidden (``drop_occluded``: ``occlusion="full"`` by default; a fully
+       occluded pedestrian's box holds at best the occluder's pose);
+    3. join each box with the pose of its frame that belongs to it: at
+       least ``min_keypoints_in_box`` of the pose's 9 stable keypoints lie
+       in the box (widened by ``box_margin`` of its size), most such
+       keypoints first, ties by overlap; one pose per box and one box per
+       pose. Boxes of frames the pose estimator never processed and boxes
+       with no pose are counted separately, never invented;
+    4. drop poses whose 9 stable keypoints have a mean confidence below
+       ``min_mean_confidence`` (0.6), then those with any stable keypoint
+       below ``min_keypoint_confidence`` (0.5), as in the paper.
+
+    Parameters
+    ----------
+    jaad_root : str or Path
+        The JAAD folder with ``annotations/`` and ``annotations_attributes/``.
+    poses : str, Path or DataFrame
+        A folder of OpenPose JSON (read with :func:`read_openpose`), or a
+        pose table from :func:`read_openpose` / :func:`read_alphapose`
+        (``video``, ``frame`` and keypoint columns; video names like
+        ``"video_0054"``, frame numbers as in JAAD, from 0).
+    mapping : {"paper", "cross"}, default="paper"
+        Label mapping (module docs).
+    min_box_width : float or None, default=60
+        Keep boxes wider than this (pixels); None keeps all.
+    drop_occluded : {"full", "part"} or None, default="full"
+        Drop boxes with ``occlusion="full"``; ``"part"`` also drops
+        ``occlusion="part"``; None keeps all.
+    min_mean_confidence : float or None, default=0.6
+        Minimum mean confidence of the 9 stable keypoints; None skips.
+    min_keypoint_confidence : float or None, default=0.5
+        Minimum confidence of every stable keypoint; None skips.
+    layout : {"coco18", "coco17", "body25", "halpe26"}, default="coco18"
+        Layout of the returned keypoint columns (converted with
+        :func:`skcross.convert_layout`; COCO-17 gets a mid-shoulder neck).
+    pose_layout : str, optional
+        Layout of ``poses``; default ``poses.attrs["layout"]`` or the
+        largest layout whose columns are all present.
+    videos : list of str or int, optional
+        Restrict to these videos.
+    min_keypoints_in_box : int, default=5
+        Stable keypoints that must lie in a box for a pose to belong to it.
+    box_margin : float, default=0.1
+        Widening of the box, as a fraction of its width and height, for that
+        test (ankles often stick out of JAAD boxes).
+    return_report : bool, default=False
+        Also return the :class:`FilterReport`.
+
+    Returns
+    -------
+    data : DataFrame
+        ``video``, ``ped_id``, ``frame``, ``label``, ``xtl``, ``ytl``,
+        ``xbr``, ``ybr``, then ``keypoint_columns(layout, confidence=True)``;
+        ``X = data[keypoint_columns(layout, confidence=True)]``,
+        ``y = data.label``, ``groups = data.ped_id``.
+        ``data.attrs["filter_report"]`` holds the report.
+    report : FilterReport
+        Only with ``return_report=True``.
+
+    Raises
+    ------
+    FileNotFoundError
+        If a JAAD folder/file or the pose folder is missing (naming it).
+    ValueError
+        If an XML file is malformed, a pose file fits no layout, or an
+        option is unknown (listing the choices).
+    """
+    boxes, report = load_jaad_boxes(jaad_root, mapping=mapping, videos=videos, return_report=True)
+    report.what = "annotated pedestrian boxes"
+    if min_box_width is not None:
+        narrow = (boxes.xbr - boxes.xtl) <= min_box_width
+        report.remove(f"box width <= {min_box_width:g} px", narrow.sum())
+        boxes = boxes[~narrow].reset_index(drop=True)
+    if drop_occluded is not None:
+        hidden = ["full"] if drop_occluded == "full" else ["part", "full"]
+        occluded = boxes.occlusion.isin(hidden)
+        report.remove(f"occlusion={'/'.join(hidden)}", occluded.sum())
+        boxes = boxes[~occluded].reset_index(drop=True)
+
+    if not isinstance(poses, pd.DataFrame):
+        path = Path(poses)
+        if not path.exists():
+            raise FileNotFoundError(f"Pose output not found: {path}")
+        poses = read_openpose(path)
+    missing = [c for c in ("video", "frame") if c not in poses.columns]
+    if missing:
+        raise ValueError(f"The pose table lacks the columns {missing}.")
+    source = _detect_layout(poses, pose_layout)
+    converted = convert_layout(poses, source, layout)
+    kp_columns = keypoint_columns(layout, confidence=True)
+    # the stable keypoints (with a neck) decide the join and the filters
+    if "neck" in get_layout(layout).keypoints:
+        stable_view = converted
+    else:
+        stable_view = convert_layout(poses, source, "coco18")
+
+    processed = set(map(tuple, poses.attrs.get("frames", [])))
+    processed |= set(zip(poses.video, poses.frame.astype(int)))
+    has_output = np.array(
+        [(v, f) in processed for v, f in zip(boxes.video, boxes.frame)], dtype=bool
+    )
+    report.remove("frame not processed by the pose estimator", (~has_output).sum())
+    boxes = boxes[has_output].reset_index(drop=True)
+
+    match = _match(boxes, stable_view, min_keypoints_in_box, box_margin)
+    report.remove("no pose in the box", (match < 0).sum())
+    boxes, match = boxes[match >= 0].reset_index(drop=True), match[match >= 0]
+    keypoints = converted[kp_columns].iloc[match].reset_index(drop=True)
+    conf = stable_view[[f"{kp}_c" for kp in STABLE_KEYPOINTS]].iloc[match].to_numpy(dtype=float)
+    conf = np.nan_to_num(conf)
+
+    keep = np.ones(len(boxes), dtype=bool)
+    if min_mean_confidence is not None:
+        low_mean = conf.mean(axis=1) < min_mean_confidence
+        report.remove(
+            f"mean confidence of the 9 stable keypoints < {min_mean_confidence:g}",
+            low_mean.sum(),
+        )
+        keep &= ~low_mean
+    if min_keypoint_confidence is not None:
+        low_kp = keep & (conf < min_keypoint_confidence).any(axis=1)
+        report.remove(
+            f"a stable keypoint's confidence < {min_keypoint_confidence:g}", low_kp.sum()
+        )
+        keep &= ~low_kp
+
+    data = pd.concat(
+        [boxes[["video", "ped_id", "frame", "label", *BOX_COLUMNS]], keypoints], axis=1
+    )[keep].reset_index(drop=True)
+    report.labels = _label_counts(data.label)
+    data.attrs = {"filter_report": report, "layout": get_layout(layout).name}
+    return (data, report) if return_report else data

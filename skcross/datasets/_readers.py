@@ -1,0 +1,258 @@
+"""Read pose-estimator output into tidy pose tables.
+
+Both readers return a DataFrame with one row per detected person and frame:
+``video``, ``frame``, ``person`` (and ``score`` for AlphaPose), then
+``<kp>_x, <kp>_y, <kp>_c`` for every keypoint of the file's layout, in layout
+order (:func:`skcross.keypoint_columns` with ``confidence=True``). A keypoint
+the estimator did not find (confidence 0) has NaN coordinates. The layout's
+name is in ``df.attrs["layout"]`` and the frames that were read, with or
+without people, in ``df.attrs["frames"]`` (a list of ``(video, frame)``), so
+a consumer can tell a frame without people from a frame never processed.
+Convert to another layout with :func:`skcross.convert_layout`.
+"""
+
+import json
+import re
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from .._layouts import get_layout, keypoint_columns
+
+__all__ = ["read_alphapose", "read_openpose"]
+
+_OPENPOSE_LAYOUTS = {25: "body25", 18: "coco18"}
+_ALPHAPOSE_LAYOUTS = {17: "coco17", 26: "halpe26"}
+_OPENPOSE_NAME = re.compile(r"^(?P<video>.*?)_?(?P<frame>\d+)_keypoints\.json$")
+
+
+def _layout_for(count, known, path, forced):
+    """The layout of a file whose poses have ``count`` keypoints."""
+    if forced is not None:
+        layout = get_layout(forced)
+        if layout.n_keypoints != count:
+            raise ValueError(
+                f"{path}: poses have {count} keypoints but layout {layout.name!r} has "
+                f"{layout.n_keypoints}."
+            )
+        return layout
+    if count not in known:
+        choices = ", ".join(f"{n} ({name})" for n, name in sorted(known.items()))
+        raise ValueError(
+            f"{path}: poses have {count} keypoints, which fits no supported layout; "
+            f"expected {choices}."
+        )
+    return get_layout(known[count])
+
+
+def _keypoint_rows(flat, path, count_known, forced, layout):
+    """``(n, K*3)`` array of ``x, y, c`` with NaN where ``c == 0``; checks the layout."""
+    arr = np.asarray(flat, dtype=np.float64)
+    if arr.ndim != 1 or arr.size % 3:
+        raise ValueError(
+            f"{path}: keypoints must be a flat list of x, y, confidence triples; got "
+            f"{arr.size} numbers."
+        )
+    found = _layout_for(arr.size // 3, count_known, path, forced)
+    if layout is not None and found.name != layout.name:
+        raise ValueError(
+            f"{path}: poses in layout {found.name!r} after poses in {layout.name!r}; "
+            f"read one layout at a time."
+        )
+    cube = arr.reshape(-1, 3).copy()
+    cube[cube[:, 2] <= 0, :2] = np.nan
+    return cube.reshape(-1), found
+
+
+def _load_json(path):
+    try:
+        with open(path, encoding="utf-8") as f:
+            return json.load(f)
+    except json.JSONDecodeError as exc:
+        raise ValueError(f"{path}: not valid JSON ({exc}).") from None
+
+
+def _table(meta_rows, pose_rows, layout, frames, meta_columns):
+    names = keypoint_columns(layout, confidence=True)
+    meta = pd.DataFrame(meta_rows, columns=meta_columns)
+    meta["frame"] = meta["frame"].astype(np.int64)
+    values = np.vstack(pose_rows) if pose_rows else np.empty((0, len(names)))
+    df = pd.concat([meta, pd.DataFrame(values, columns=names)], axis=1)
+    df = df.sort_values(["video", "frame", "person"], kind="stable", ignore_index=True)
+    df.attrs["layout"] = layout.name
+    df.attrs["frames"] = sorted(set(frames))
+    return df
+
+
+def _openpose_files(dir_or_files):
+    if isinstance(dir_or_files, (str, Path)):
+        path = Path(dir_or_files)
+        if not path.exists():
+            raise FileNotFoundError(f"OpenPose output not found: {path}")
+        if path.is_dir():
+            files = sorted(path.rglob("*_keypoints.json"))
+            if not files:
+                raise FileNotFoundError(f"No *_keypoints.json files under {path}")
+            return files
+        return [path]
+    files = [Path(f) for f in dir_or_files]
+    for f in files:
+        if not f.is_file():
+            raise FileNotFoundError(f"OpenPose file not found: {f}")
+    return files
+
+
+def read_openpose(dir_or_files, *, layout=None):
+    """Read OpenPose ``*_keypoints.json`` files (``--write_json`` output).
+
+    OpenPose writes one file per frame, ``<video>_<frame>_keypoints.json``
+    (e.g. ``video_0054_000000000193_keypoints.json``), holding
+    ``{"people": [{"pose_keypoints_2d": [x0, y0, c0, x1, ...], ...}]}`` in
+    pixels; the BODY_25 model gives 25 keypoints, the COCO model 18. The
+    video name and frame number come from the file name (a file named only
+    ``<frame>_keypoints.json`` takes its folder's name as video).
+
+    Parameters
+    ----------
+    dir_or_files : str, Path or iterable of paths
+        A directory (searched recursively for ``*_keypoints.json``), one
+        file, or several files.
+    layout : {"body25", "coco18"}, optional
+        Force the layout; by default it follows the keypoint count.
+
+    Returns
+    -------
+    DataFrame
+        ``video``, ``frame``, ``person`` (index in the file's ``people``),
+        then the layout's ``<kp>_x, <kp>_y, <kp>_c`` columns; see the module
+        docs for ``attrs``.
+
+    Raises
+    ------
+    FileNotFoundError
+        If the directory or a file does not exist.
+    ValueError
+        If a file is not valid JSON, its name has no frame number, or its
+        keypoint count fits no layout (the message names the file and the
+        count).
+
+    Examples
+    --------
+    >>> import json, tempfile, pathlib
+    >>> from skcross.datasets import read_openpose
+    >>> tmp = pathlib.Path(tempfile.mkdtemp())
+    >>> pose = [10.0, 20.0, 0.9] * 18
+    >>> _ = (tmp / "clip_000000000007_keypoints.json").write_text(
+    ...     json.dumps({"people": [{"pose_keypoints_2d": pose}]}))
+    >>> df = read_openpose(tmp)
+    >>> df[["video", "frame", "person", "nose_x", "nose_c"]].to_dict("records")
+    [{'video': 'clip', 'frame': 7, 'person': 0, 'nose_x': 10.0, 'nose_c': 0.9}]
+    >>> df.attrs["layout"]
+    'coco18'
+    """
+    meta, rows, frames, found = [], [], [], None
+    for path in _openpose_files(dir_or_files):
+        match = _OPENPOSE_NAME.match(path.name)
+        if match is None:
+            raise ValueError(
+                f"{path}: an OpenPose file name must end in '_<frame>_keypoints.json'."
+            )
+        video = match["video"] or path.parent.name
+        frame = int(match["frame"])
+        frames.append((video, frame))
+        data = _load_json(path)
+        people = data.get("people", []) if isinstance(data, dict) else None
+        if people is None:
+            raise ValueError(f"{path}: expected a JSON object with a 'people' list.")
+        for person, entry in enumerate(people):
+            if "pose_keypoints_2d" not in entry:
+                raise ValueError(f"{path}: person {person} has no 'pose_keypoints_2d'.")
+            row, found = _keypoint_rows(
+                entry["pose_keypoints_2d"], path, _OPENPOSE_LAYOUTS, layout, found
+            )
+            meta.append((video, frame, person))
+            rows.append(row)
+    if found is None:
+        found = get_layout(layout or "body25")
+    return _table(meta, rows, found, frames, ["video", "frame", "person"])
+
+
+def read_alphapose(path, *, video=None, layout=None):
+    """Read an AlphaPose results JSON (``alphapose-results.json``).
+
+    AlphaPose writes a list of detections, ``{"image_id": "00193.jpg",
+    "category_id": 1, "keypoints": [x0, y0, c0, ...], "score": s, "box": [x,
+    y, w, h], "idx": track}``; 17 keypoints are COCO-17 (the default model),
+    26 are Halpe-26. The frame number is the last number in the image file
+    name's stem.
+
+    Parameters
+    ----------
+    path : str or Path
+        The results file.
+    video : str, optional
+        Video name for every row. By default the image id's folder when it
+        has one (``"video_0054/00193.jpg"``), else the results file's stem.
+    layout : {"coco17", "halpe26"}, optional
+        Force the layout; by default it follows the keypoint count.
+
+    Returns
+    -------
+    DataFrame
+        ``video``, ``frame``, ``person`` (the detection's ``idx`` when
+        present, else its rank within the image), ``score``, then the
+        layout's ``<kp>_x, <kp>_y, <kp>_c`` columns; see the module docs
+        for ``attrs``.
+
+    Raises
+    ------
+    FileNotFoundError
+        If the file does not exist.
+    ValueError
+        If it is not a list of detections, an image id has no frame number,
+        or a keypoint count fits no layout (the message names the file and
+        the count).
+
+    Examples
+    --------
+    >>> import json, tempfile, pathlib
+    >>> from skcross.datasets import read_alphapose
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "alphapose-results.json"
+    >>> det = {"image_id": "12.jpg", "category_id": 1, "score": 2.5,
+    ...        "keypoints": [5.0, 6.0, 0.8] * 17, "box": [0, 0, 10, 20], "idx": 3}
+    >>> _ = path.write_text(json.dumps([det]))
+    >>> df = read_alphapose(path, video="clip")
+    >>> df[["video", "frame", "person", "score", "l_hip_y"]].to_dict("records")
+    [{'video': 'clip', 'frame': 12, 'person': 3, 'score': 2.5, 'l_hip_y': 6.0}]
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"AlphaPose results not found: {path}")
+    data = _load_json(path)
+    if not isinstance(data, list):
+        raise ValueError(f"{path}: expected a JSON list of detections.")
+    meta, rows, frames, found = [], [], [], None
+    rank = {}
+    for i, det in enumerate(data):
+        if not isinstance(det, dict) or "image_id" not in det or "keypoints" not in det:
+            raise ValueError(f"{path}: detection {i} lacks 'image_id' or 'keypoints'.")
+        image = Path(str(det["image_id"]))
+        numbers = re.findall(r"\d+", image.stem)
+        if not numbers:
+            raise ValueError(f"{path}: image id {det['image_id']!r} has no frame number.")
+        name = video or (image.parent.name if image.parent.name else path.stem)
+        frame = int(numbers[-1])
+        frames.append((name, frame))
+        row, found = _keypoint_rows(det["keypoints"], path, _ALPHAPOSE_LAYOUTS, layout, found)
+        person = det.get("idx")
+        if isinstance(person, (list, tuple)):  # some versions wrap the id in a list
+            person = person[0] if person else None
+        if person is None:
+            person = rank.get((name, frame), 0)
+        rank[(name, frame)] = rank.get((name, frame), 0) + 1
+        meta.append((name, frame, int(person), float(det.get("score", np.nan))))
+        rows.append(row)
+    if found is None:
+        found = get_layout(layout or "coco17")
+    return _table(meta, rows, found, frames, ["video", "frame", "person", "score"])
