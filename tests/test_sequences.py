@@ -81,13 +81,19 @@ def test_long_walkers_change_scale_crossing_ones_move_sideways():
     )  # fmt: skip
     scale, sideways = {}, {}
     for ped_id, track in seq.groupby("ped_id"):
-        h = _height(track).to_numpy()
-        x = track.neck_x.to_numpy()
-        scale[ped_id] = abs(np.log(np.median(h[-5:]) / np.median(h[5:10])))
-        sideways[ped_id] = abs(x[-1] - x[10]) / np.median(h)
+        # pedestrians may walk out of the frame: use the frames they are in
+        seen = track[track.neck_x.notna() & track.r_hip_y.notna() & track.l_hip_y.notna()]
+        seen = seen[seen.frame >= 5]
+        torso = ((seen.r_hip_y + seen.l_hip_y) / 2 - seen.neck_y).to_numpy()
+        x = seen.neck_x.to_numpy()
+        scale[ped_id] = abs(np.log(np.median(torso[-5:]) / np.median(torso[:5])))
+        sideways[ped_id] = abs(x[-1] - x[0]) / np.median(torso) / (seen.frame.iloc[-1] - 5)
     kinds = seq.attrs["transitions"]
     long = [p for p in kinds if kinds[p] == "NC->LONG"]
     cross = [p for p in kinds if kinds[p] == "NC->C"]
-    assert np.median([scale[p] for p in long]) > 3 * np.median([scale[p] for p in cross])
-    # LONG walkers off the axis drift sideways as they approach or recede
-    assert np.median([sideways[p] for p in cross]) > 1.5 * np.median([sideways[p] for p in long])
+    def median(values, peds):
+        return np.median([values[p] for p in peds])
+
+    assert median(scale, long) > 3 * median(scale, cross)
+    # per frame; LONG walkers off the axis drift sideways as they approach or recede
+    assert median(sideways, cross) > 1.5 * median(sideways, long)

@@ -16,8 +16,11 @@ Scene ranges (all uniform unless stated):
   ``U(0, 360)``. Each frame adds a heading wobble ``N(0, 3)``.
 - walking speed ``U(0.7, 1.8)`` m/s (slow walkers to brisk walkers).
 - distance: chosen so the person is ``h`` pixels tall, ``h`` log-uniform in
-  ``[150, 500]`` (the paper keeps boxes wider than 60 px), jittered per
-  frame by a factor ``exp(N(0, 0.08))``.
+  ``[150, 500]`` (the paper keeps boxes wider than 60 px), but far enough
+  that the feet are at most ``FEET_BELOW_CENTRE_PX`` (480) below the image
+  centre; each frame moves the pedestrian along the line of sight by a
+  factor ``exp(N(0, 0.08))``. Keypoints that fall outside the image are
+  reported missing.
 - lateral offset from the camera axis, metres: C ``U(-6, 6)`` (in the
   road), LONG ``+-U(2, 7)`` (on the sidewalks), NC ``+-U(1.5, 7)``; then
   limited so the pedestrian's bearing from the camera axis is at most
@@ -28,7 +31,7 @@ Scene ranges (all uniform unless stated):
 
 import numpy as np
 
-from ._camera import place_on_ground, project, sample_cameras
+from ._camera import IMAGE_SIZE, place_on_ground, project, sample_cameras
 from ._estimator_noise import estimate_keypoints
 from ._motion import NC_BEHAVIOURS, sample_arm_style, sample_stance
 from ._skeleton import forward_kinematics, sample_bodies
@@ -53,6 +56,7 @@ IMAGE_HEIGHT_PX = (150.0, 500.0)
 DISTANCE_JITTER_SD = 0.08
 LATERAL_M = {"C": (-6.0, 6.0), "LONG": (2.0, 7.0), "NC": (1.5, 7.0)}
 MAX_BEARING_DEG = 25.0
+FEET_BELOW_CENTRE_PX = 480.0
 CHILD_FRACTION = 0.1
 LOOKING_PROBABILITY = 0.3
 MAX_HEAD_YAW_DEG = 70.0
@@ -108,6 +112,7 @@ def sample_pedestrians(rng, labels, *, nc_behaviours=None):
     lo, hi = np.log(IMAGE_HEIGHT_PX)
     height_px = np.exp(rng.uniform(lo, hi, size=n))
     distance = camera["focal"] * body["stature"] / height_px
+    distance = np.maximum(distance, camera["focal"] * camera["height"] / FEET_BELOW_CENTRE_PX)
     either = np.where(rng.uniform(size=n) < 0.5, -1.0, 1.0)
     lateral = np.select(
         [labels == "C", labels == "LONG"],
@@ -201,4 +206,9 @@ def render(rng, *, body, camera, posture, position, facing, looking, keypoints, 
         facing=front_view,
         **errors,
     )
+    # the estimator sees nothing outside the image
+    x, y = poses[:, :, 0], poses[:, :, 1]
+    with np.errstate(invalid="ignore"):
+        outside = (x < 0) | (x >= IMAGE_SIZE[0]) | (y < 0) | (y >= IMAGE_SIZE[1])
+    poses[outside] = [np.nan, np.nan, 0.0]
     return poses, height_px

@@ -106,8 +106,9 @@ def synthesize_frames(rng, peds, ped_index, *, labels, time, keypoints, noise, o
     posture = {k: np.where(walking, walk[k], stand[k]) for k in walk}
     posture = apply_arm_style(posture, p["arms"])
     facing = p["heading"] + np.deg2rad(rng.normal(0, HEADING_WOBBLE_SD_DEG, size=n))
-    distance = p["distance"] * np.exp(rng.normal(0, DISTANCE_JITTER_SD, size=n))
-    position = np.stack([p["lateral"], distance], axis=1)
+    # nearer or farther along the line of sight, at the same bearing
+    along = np.exp(rng.normal(0, DISTANCE_JITTER_SD, size=n))
+    position = np.stack([p["lateral"], p["distance"]], axis=1) * along[:, None]
     poses, height_px = render(
         rng,
         body=p["body"],
