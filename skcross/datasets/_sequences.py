@@ -9,7 +9,14 @@ from sklearn.utils._param_validation import Interval, StrOptions, validate_param
 
 from .._layouts import available_layouts, get_layout, keypoint_columns
 from ._motion import apply_arm_style, cadence, gait_posture, standing_posture
-from ._render import LOOKING_PROBABILITY, render, sample_heading, sample_pedestrians, subset
+from ._render import (
+    FEET_BELOW_CENTRE_PX,
+    LOOKING_PROBABILITY,
+    render,
+    sample_heading,
+    sample_pedestrians,
+    subset,
+)
 from ._skeleton import blend_postures
 
 __all__ = ["TRANSITIONS", "make_crossing_sequences"]
@@ -84,14 +91,20 @@ def make_crossing_sequences(
     pose-estimator model of :func:`make_crossing_poses`, through one state
     change:
 
-    - ``"NC->C"`` starts to cross, ``"NC->LONG"`` starts to walk along the
-      road: the gait fades in and the body turns from its standing facing
-      (within 40 degrees of the heading) to the walking heading;
-    - ``"C->NC"`` stops at the kerb, ``"LONG->NC"`` stops: the gait fades
+    - ``"NC->C"`` starts to cross (from the kerb toward the road, i.e. the
+      camera axis), ``"NC->LONG"`` starts to walk along the road: the gait
+      fades in and the body turns from its standing facing (within 40
+      degrees of the heading) to the walking heading;
+    - ``"C->NC"`` stops at the kerb (coming from the road), ``"LONG->NC"``
+      stops: the gait fades
       out and the body turns to its standing facing (half of the LONG
       walkers who stop turn to face the road, +-30 degrees);
-    - ``"LONG->C"`` turns to cross: the heading swings from along the camera
-      axis to across it while walking.
+    - ``"LONG->C"`` turns to cross toward the road: the heading swings from
+      along the camera axis to across it while walking.
+
+    Tracks that would come so close that the feet leave the image are set
+    back, but a fast crosser may still leave the image sideways late in a
+    long track (its keypoints are then missing).
 
     The change blends the two states smoothly over ``transition_duration``
     seconds centred on the event frame ``frames_before`` (the paper's
@@ -179,6 +192,14 @@ def make_crossing_sequences(
     walk_state = np.where(before == "NC", after, before)
     walk_heading = sample_heading(rng, walk_state)
     turn_to = sample_heading(rng, after)  # LONG->C: the crossing heading
+    # crossing starts from the pedestrian's kerb toward the road (the camera
+    # axis) and a stop at the kerb comes from the road: a heading of +90
+    # walks toward +X
+    toward_axis = -np.sign(peds["lateral"]) * np.sign(np.sin(walk_heading))
+    flip = np.where(before == "C", -toward_axis, toward_axis) < 0
+    walk_heading = np.where((walk_state == "C") & flip, -walk_heading, walk_heading)
+    turn_flip = np.sign(peds["lateral"]) * np.sign(np.sin(turn_to)) > 0
+    turn_to = np.where(turn_flip, -turn_to, turn_to)
     stand_facing = walk_heading + np.deg2rad(
         rng.uniform(-STAND_TURN_DEG, STAND_TURN_DEG, size=n_pedestrians)
     )
@@ -215,7 +236,11 @@ def make_crossing_sequences(
     step = np.stack([np.sin(facing), np.cos(facing)], axis=2) * (speed / fps)[:, :, None]
     travel = np.cumsum(step, axis=1) - np.cumsum(step, axis=1)[:, [frames_before]]
     position = np.stack([peds["lateral"], peds["distance"]], axis=1)[:, None, :] + travel
-    position[:, :, 1] = np.maximum(position[:, :, 1], MIN_DISTANCE_M)
+    # a track that comes closer than its first frame allows is set back, so
+    # the feet stay in the image (see make_crossing_poses' scene)
+    nearest = peds["camera"]["focal"] * peds["camera"]["height"] / FEET_BELOW_CENTRE_PX
+    nearest = np.maximum(nearest, MIN_DISTANCE_M)
+    position[:, :, 1] += np.maximum(0.0, nearest - position[:, :, 1].min(axis=1))[:, None]
 
     # flatten (pedestrian, frame) to rows
     ped = np.repeat(np.arange(n_pedestrians), n_frames)
