@@ -48,8 +48,8 @@ def test_jaad_openpose_prints_what_each_filter_removed(tmp_path, capsys, jaad_sa
 
 def test_jaad_alphapose_and_errors(tmp_path, capsys, jaad_sample_dir):
     out = tmp_path / "jaad.csv"
-    args = ["data", "jaad", "--root", str(jaad_sample_dir), "--alphapose",
-            str(DATA / "alphapose_halpe26.json"), "--videos", "video_0054", "--out", str(out)]  # fmt: skip
+    args = ["data", "jaad", "--root", str(jaad_sample_dir), "--videos", "video_0054",
+            "--alphapose", str(DATA / "alphapose_halpe26.json"), "--out", str(out)]  # fmt: skip
     assert main(args) == 0
     printed = capsys.readouterr().out
     # the fixture's one detection (frame 193) is not where 0_54_239b stands

@@ -16,7 +16,6 @@ Facts asserted here were read off the sample's XML files:
 
 import shutil
 
-import numpy as np
 import pytest
 
 from skcross import STABLE_KEYPOINTS, convert_layout, keypoint_columns, make_paper_pipeline
@@ -93,7 +92,9 @@ def test_cross_mapping_follows_the_cross_attribute(jaad_sample_dir):
     assert _frames(boxes, "0_67_319b", "NC") == set(range(150, 206))
     long_rows = boxes[boxes.video.isin(LONG_PEDESTRIANS)]
     assert set(long_rows.label) == {"LONG", "NC"}
-    reason = "no label under mapping 'cross' (action=walking, cross=not-crossing, motion_direction=LAT)"
+    reason = (
+        "no label under mapping 'cross' (action=walking, cross=not-crossing, motion_direction=LAT)"
+    )
     assert report.kept == len(boxes) and report.total - report.kept == report.removed[reason]
     # 0_66_308b contributes 124 not-crossing walking frames, 0_54_239b 23
     sample = load_jaad_boxes(jaad_sample_dir, mapping="cross", videos=[54, 66], return_report=True)
@@ -140,11 +141,9 @@ def test_every_joined_pose_lies_in_its_box(joined):
     data, _ = joined
     x = data[[f"{kp}_x" for kp in STABLE_KEYPOINTS]].to_numpy()
     y = data[[f"{kp}_y" for kp in STABLE_KEYPOINTS]].to_numpy()
-    w, h = (data.xbr - data.xtl).to_numpy()[:, None], (data.ybr - data.ytl).to_numpy()[:, None]
-    inside = (
-        (x >= data.xtl.to_numpy()[:, None] - 0.1 * w) & (x <= data.xbr.to_numpy()[:, None] + 0.1 * w)
-        & (y >= data.ytl.to_numpy()[:, None] - 0.1 * h) & (y <= data.ybr.to_numpy()[:, None] + 0.1 * h)
-    )  # fmt: skip
+    x1, y1, x2, y2 = (data[c].to_numpy()[:, None] for c in ("xtl", "ytl", "xbr", "ybr"))
+    w, h = x2 - x1, y2 - y1
+    inside = (x >= x1 - 0.1 * w) & (x <= x2 + 0.1 * w) & (y >= y1 - 0.1 * h) & (y <= y2 + 0.1 * h)
     assert (inside.sum(axis=1) >= 5).all()
     # the torso centre lies in the box itself
     cx, cy = x[:, [0, 3, 4]].mean(axis=1), y[:, [0, 3, 4]].mean(axis=1)
@@ -156,7 +155,8 @@ def test_coco17_poses_join_the_same_boxes(joined, jaad_sample_dir):
     coco17 = convert_layout(read_openpose(jaad_sample_dir / "openpose"), "body25", "coco17")
     other, report = load_jaad(jaad_sample_dir, coco17, layout="coco17", return_report=True)
     assert list(other.columns[8:]) == keypoint_columns("coco17", confidence=True)
-    same = set(zip(other.ped_id, other.frame)) & set(zip(data.ped_id, data.frame))
+    same = set(zip(other.ped_id, other.frame, strict=True))
+    same &= set(zip(data.ped_id, data.frame, strict=True))
     assert len(same) >= 0.9 * len(data)
 
 

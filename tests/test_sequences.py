@@ -91,6 +91,7 @@ def test_long_walkers_change_scale_crossing_ones_move_sideways():
     kinds = seq.attrs["transitions"]
     long = [p for p in kinds if kinds[p] == "NC->LONG"]
     cross = [p for p in kinds if kinds[p] == "NC->C"]
+
     def median(values, peds):
         return np.median([values[p] for p in peds])
 

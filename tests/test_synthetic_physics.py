@@ -53,15 +53,17 @@ def test_gait_cycle(bodies):
     # half a cycle later the legs have swapped roles
     half = gait_posture(np.full(n, 0.5), speed, bodies)
     start = gait_posture(np.zeros(n), speed, bodies)
-    assert np.allclose(half["thigh_l"], start["thigh_r"]) and np.allclose(half["knee_r"], start["knee_l"])
+    assert np.allclose(half["thigh_l"], start["thigh_r"]) and np.allclose(
+        half["knee_r"], start["knee_l"]
+    )
     # walking faster: longer steps, higher cadence, bigger thigh excursion
     H = np.full(3, 1.7)
     v = np.array([0.8, 1.35, 1.8])
     assert np.all(np.diff(step_length(v, H)) > 0) and np.all(np.diff(cadence(v, H)) > 0)
     assert cadence(np.array([1.35]), np.array([1.7]))[0] == pytest.approx(1.91, abs=0.05)
     sub = {k: val[:3] for k, val in bodies.items()}
-    amp = [np.ptp([gait_posture(np.full(3, p), v, sub)["thigh_r"] for p in np.linspace(0, 1, 21)], axis=0)]
-    assert np.all(np.diff(amp[0]) > 0)
+    thigh = [gait_posture(np.full(3, p), v, sub)["thigh_r"] for p in np.linspace(0, 1, 21)]
+    assert np.all(np.diff(np.ptp(thigh, axis=0)) > 0)
 
 
 def test_projection_of_a_pinhole_camera():
@@ -99,10 +101,12 @@ def test_confidence_is_consistent_with_the_error():
     high, low = ok & (conf > 0.7), ok & (conf > 0.1) & (conf < 0.4)
     assert np.median(err[low]) > 2 * np.median(err[high])
     # jitter scales with the person's image height
-    small = estimate_keypoints(np.random.RandomState(1), {"neck": np.zeros((n, 2))}, ["neck"],
-                               height_px=np.full(n, 100.0), side_view=side, facing=side)  # fmt: skip
-    big = estimate_keypoints(np.random.RandomState(1), {"neck": np.zeros((n, 2))}, ["neck"],
-                             height_px=np.full(n, 400.0), side_view=side, facing=side)  # fmt: skip
+    neck = {"neck": np.zeros((n, 2))}
+    small, big = (
+        estimate_keypoints(np.random.RandomState(1), neck, ["neck"],
+                           height_px=np.full(n, h), side_view=side, facing=side)
+        for h in (100.0, 400.0)
+    )  # fmt: skip
     assert np.nanmedian(np.abs(big[:, 0, 0])) > 2 * np.nanmedian(np.abs(small[:, 0, 0]))
 
 

@@ -87,7 +87,5 @@ def project(points, camera):
         x, y, z = p[:, 0], camera["height"] - p[:, 1], p[:, 2]
         y, z = y * cp - z * sp, y * sp + z * cp  # pitch down
         x, y = x * cr + y * sr, -x * sr + y * cr  # roll
-        out[name] = np.stack(
-            [cx + camera["focal"] * x / z, cy + camera["focal"] * y / z], axis=1
-        )
+        out[name] = np.stack([cx + camera["focal"] * x / z, cy + camera["focal"] * y / z], axis=1)
     return out

@@ -29,9 +29,7 @@ def _counts(labels):
 def _synth(args):
     kw = dict(layout=args.layout, with_confidence=not args.no_confidence)
     if args.sequences is not None:
-        table = make_crossing_sequences(
-            args.sequences, fps=args.fps, random_state=args.seed, **kw
-        )
+        table = make_crossing_sequences(args.sequences, fps=args.fps, random_state=args.seed, **kw)
         what = f"{args.sequences} tracks, {len(table)} frames"
     else:
         if args.n is None:
@@ -86,8 +84,12 @@ def register(subparsers):
     synth = sub.add_parser("synth", help="synthetic poses (default: the 12,756-pose set)")
     synth.add_argument("--out", required=True, help="CSV file to write")
     synth.add_argument("--n", type=int, help="number of poses (default: load_synthetic's 12,756)")
-    synth.add_argument("--sequences", type=int, metavar="N",
-                       help="write N state-change tracks instead of independent poses")
+    synth.add_argument(
+        "--sequences",
+        type=int,
+        metavar="N",
+        help="write N state-change tracks instead of independent poses",
+    )
     synth.add_argument("--fps", type=float, default=30, help="frame rate of --sequences")
     synth.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     synth.add_argument("--layout", choices=available_layouts(), default="coco18")
@@ -98,13 +100,21 @@ def register(subparsers):
     jaad.add_argument("--root", required=True, help="JAAD folder with annotations/")
     source = jaad.add_mutually_exclusive_group(required=True)
     source.add_argument("--openpose", help="folder of OpenPose *_keypoints.json files")
-    source.add_argument("--alphapose", nargs="+", metavar="FILE",
-                        help="AlphaPose results, one file per video named video_XXXX.json")
+    source.add_argument(
+        "--alphapose",
+        nargs="+",
+        metavar="FILE",
+        help="AlphaPose results, one file per video named video_XXXX.json",
+    )
     jaad.add_argument("--out", required=True, help="CSV file to write")
     jaad.add_argument("--mapping", choices=MAPPINGS, default="paper")
     jaad.add_argument("--min-box-width", type=float, default=60)
-    jaad.add_argument("--drop-occluded", choices=("full", "part", "none"), default="full",
-                      help="drop boxes JAAD marks occluded (default: fully occluded)")
+    jaad.add_argument(
+        "--drop-occluded",
+        choices=("full", "part", "none"),
+        default="full",
+        help="drop boxes JAAD marks occluded (default: fully occluded)",
+    )
     jaad.add_argument("--min-mean-confidence", type=float, default=0.6)
     jaad.add_argument("--min-keypoint-confidence", type=float, default=0.5)
     jaad.add_argument("--layout", choices=available_layouts(), default="coco18")

@@ -122,7 +122,9 @@ def estimate_keypoints(
     if occluded is None:
         occluded = rng.uniform(size=n) < occlusion_rate
     # half of the scene occlusions hide one leg only (random side)
-    one_side = np.where(rng.uniform(size=n) < 0.5, "", np.where(rng.uniform(size=n) < 0.5, "r", "l"))
+    one_side = np.where(
+        rng.uniform(size=n) < 0.5, "", np.where(rng.uniform(size=n) < 0.5, "r", "l")
+    )
     swap_scale = min(noise, 1.0)
     leg_swap = rng.uniform(size=n) < swap_scale * (0.02 + 0.05 * np.abs(side_view))
     full_swap = rng.uniform(size=n) < swap_scale * 0.01

@@ -195,13 +195,16 @@ def _map_labels(boxes, mapping):
             ["C", "LONG", "NC"],
             None,
         )
+
     def shown(name, values, missing="missing"):
         return f"{name}=" + values.fillna(missing).astype(str)
 
     reason = shown("action", action)
     if mapping == "cross":
         reason = reason + ", " + shown("cross", cross)
-    reason = reason + ", " + shown("motion_direction", direction, "missing from the attributes file")
+    reason = (
+        reason + ", " + shown("motion_direction", direction, "missing from the attributes file")
+    )
     return label, reason
 
 
@@ -272,7 +275,7 @@ def load_jaad_boxes(jaad_root, *, mapping="paper", videos=None, return_report=Fa
     columns = ["video", "ped_id", "frame", *BOX_COLUMNS, "outside", *_BEHAVIOUR]
     boxes = pd.DataFrame(rows, columns=columns)
     boxes["motion_direction"] = [
-        directions.get(key) for key in zip(boxes.video, boxes.ped_id)
+        directions.get(key) for key in zip(boxes.video, boxes.ped_id, strict=True)
     ]
     report = FilterReport("annotated pedestrian boxes", len(boxes))
     report.remove("outside the image (outside=1)", boxes.outside.sum())
@@ -349,7 +352,7 @@ def _match(boxes, poses, min_keypoints_in_box, margin):
     ok = n_in >= min_keypoints_in_box
     order = np.lexsort((-iou[ok], -n_in[ok]))
     used_pose = set()
-    for box_row, pose_row in zip(b[ok][order], p[ok][order]):
+    for box_row, pose_row in zip(b[ok][order], p[ok][order], strict=True):
         if match[box_row] < 0 and pose_row not in used_pose:
             match[box_row] = pose_row
             used_pose.add(pose_row)
@@ -495,9 +498,9 @@ def load_jaad(
         stable_view = convert_layout(poses, source, "coco18")
 
     processed = set(map(tuple, poses.attrs.get("frames", [])))
-    processed |= set(zip(poses.video, poses.frame.astype(int)))
+    processed |= set(zip(poses.video, poses.frame.astype(int), strict=True))
     has_output = np.array(
-        [(v, f) in processed for v, f in zip(boxes.video, boxes.frame)], dtype=bool
+        [(v, f) in processed for v, f in zip(boxes.video, boxes.frame, strict=True)], dtype=bool
     )
     report.remove("frame not processed by the pose estimator", (~has_output).sum())
     boxes = boxes[has_output].reset_index(drop=True)
@@ -519,9 +522,7 @@ def load_jaad(
         keep &= ~low_mean
     if min_keypoint_confidence is not None:
         low_kp = keep & (conf < min_keypoint_confidence).any(axis=1)
-        report.remove(
-            f"a stable keypoint's confidence < {min_keypoint_confidence:g}", low_kp.sum()
-        )
+        report.remove(f"a stable keypoint's confidence < {min_keypoint_confidence:g}", low_kp.sum())
         keep &= ~low_kp
 
     data = pd.concat(

@@ -49,10 +49,12 @@ by the caller.
 
 import numpy as np
 
-from ._skeleton import zero_posture
+from ._skeleton import blend_postures, zero_posture
 
 __all__ = [
     "NC_BEHAVIOURS",
+    "PACING_RATE_HZ",
+    "pedestrian_posture",
     "apply_arm_style",
     "cadence",
     "gait_posture",
@@ -61,6 +63,9 @@ __all__ = [
     "standing_posture",
     "step_length",
 ]
+
+#: Pacing in place, cycles per second.
+PACING_RATE_HZ = 0.6
 
 #: Standing behaviours and their default probabilities.
 NC_BEHAVIOURS = {"still": 0.8, "pacing": 0.08, "ready": 0.07, "shifting": 0.05}
@@ -297,3 +302,37 @@ def standing_posture(stance, pacing, body, phase, sway):
             p[key] = np.where(pacing_rows, gait[key], p[key])
         p["shift_l"] = np.where(pacing_rows, p["shift_l"] + gait["shift_l"], p["shift_l"])
     return p
+
+
+def pedestrian_posture(peds, *, gait_phase, walking, time, sway_period):
+    """Per-frame postures of pedestrians between standing and walking.
+
+    Parameters
+    ----------
+    peds : dict
+        From :func:`~._render.sample_pedestrians`, indexed per frame.
+    gait_phase : ndarray of shape (n,)
+        Gait phase of the walking posture.
+    walking : ndarray of shape (n,)
+        Share of walking in the posture: 0 stands, 1 walks, in between is a
+        person starting or stopping.
+    time : ndarray of shape (n,)
+        Seconds; drives the pacing cycle (:data:`PACING_RATE_HZ`) and the
+        sway.
+    sway_period : float or ndarray of shape (n,)
+        Period of the standing sway, seconds.
+
+    Returns
+    -------
+    dict
+        A posture, the pedestrian's arm style applied.
+    """
+    walk = gait_posture(gait_phase, peds["speed"], peds["body"])
+    stand = standing_posture(
+        peds["stance"],
+        peds["pacing"],
+        peds["body"],
+        phase=peds["phase"] + PACING_RATE_HZ * time,
+        sway=np.sin(2 * np.pi * (time / sway_period + peds["phase"])),
+    )
+    return apply_arm_style(blend_postures(stand, walk, walking), peds["arms"])

@@ -8,7 +8,7 @@ from sklearn.utils import check_random_state
 from sklearn.utils._param_validation import Interval, StrOptions, validate_params
 
 from .._layouts import available_layouts, get_layout, keypoint_columns
-from ._motion import apply_arm_style, cadence, gait_posture, standing_posture
+from ._motion import cadence, pedestrian_posture
 from ._render import (
     FEET_BELOW_CENTRE_PX,
     LOOKING_PROBABILITY,
@@ -17,7 +17,6 @@ from ._render import (
     sample_pedestrians,
     subset,
 )
-from ._skeleton import blend_postures
 
 __all__ = ["TRANSITIONS", "make_crossing_sequences"]
 
@@ -35,8 +34,6 @@ ROAD_FACING_JITTER_DEG = 30.0
 MIN_DISTANCE_M = 3.0
 #: Period of the standing sway, seconds, uniform.
 SWAY_PERIOD_S = (3.0, 6.0)
-#: Pacing in place, cycles per second.
-PACING_RATE_HZ = 0.6
 #: Per-frame variation of a track's image quality (its persistent part is
 #: ``N(0, 0.25)``).
 FRAME_QUALITY_SD = 0.1
@@ -179,9 +176,7 @@ def make_crossing_sequences(
         transitions = (transitions,)
     unknown = sorted(set(transitions) - set(TRANSITIONS))
     if unknown or len(transitions) == 0:
-        raise ValueError(
-            f"Unknown transitions {unknown}; choose from {list(TRANSITIONS)}."
-        )
+        raise ValueError(f"Unknown transitions {unknown}; choose from {list(TRANSITIONS)}.")
     kinds = np.array([transitions[i % len(transitions)] for i in range(n_pedestrians)])
     kinds = kinds[rng.permutation(n_pedestrians)]
     before = np.array([k.split("->")[0] for k in kinds])
@@ -217,7 +212,11 @@ def make_crossing_sequences(
     n_frames = frames_before + frames_after
     t = (np.arange(n_frames) - frames_before) / fps  # seconds from the event
     w = _smoothstep(t, transition_duration)[None, :]  # (1, T): 0 old -> 1 new
-    starts, stops, turns = (before == "NC")[:, None], (after == "NC")[:, None], (kinds == "LONG->C")[:, None]
+    starts, stops, turns = (
+        (before == "NC")[:, None],
+        (after == "NC")[:, None],
+        (kinds == "LONG->C")[:, None],
+    )
     amplitude = np.where(starts, w, np.where(stops, 1 - w, 1.0))  # walking share
     facing = np.where(
         starts,
@@ -225,7 +224,11 @@ def make_crossing_sequences(
         np.where(
             stops,
             _lerp_angle(walk_heading[:, None], stand_facing[:, None], w),
-            np.where(turns, _lerp_angle(walk_heading[:, None], turn_to[:, None], w), walk_heading[:, None]),
+            np.where(
+                turns,
+                _lerp_angle(walk_heading[:, None], turn_to[:, None], w),
+                walk_heading[:, None],
+            ),
         ),
     )
     speed = peds["speed"][:, None] * amplitude
@@ -244,18 +247,19 @@ def make_crossing_sequences(
 
     # flatten (pedestrian, frame) to rows
     ped = np.repeat(np.arange(n_pedestrians), n_frames)
-    flat = {name: arr.reshape(-1) for name, arr in dict(amplitude=amplitude, facing=facing, phase=phase).items()}
+    flat = {
+        name: arr.reshape(-1)
+        for name, arr in dict(amplitude=amplitude, facing=facing, phase=phase).items()
+    }
     time = np.tile(t, n_pedestrians)
     p = subset(peds, ped)
-    walk = gait_posture(flat["phase"], p["speed"], p["body"])
-    stand = standing_posture(
-        p["stance"],
-        p["pacing"],
-        p["body"],
-        phase=p["phase"] + PACING_RATE_HZ * time,
-        sway=np.sin(2 * np.pi * (time / sway_period[ped] + p["phase"])),
+    posture = pedestrian_posture(
+        p,
+        gait_phase=flat["phase"],
+        walking=flat["amplitude"],
+        time=time,
+        sway_period=sway_period[ped],
     )
-    posture = apply_arm_style(blend_postures(stand, walk, flat["amplitude"]), p["arms"])
     poses, _ = render(
         rng,
         body=p["body"],

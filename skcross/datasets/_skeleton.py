@@ -156,8 +156,8 @@ def blend_postures(a, b, weight):
 def _yaw(vec, angle):
     """Rotate body-frame vectors ``(n, 3)`` about the vertical by ``angle``."""
     c, s = np.cos(angle), np.sin(angle)
-    f, l, u = vec[:, 0], vec[:, 1], vec[:, 2]
-    return np.stack([f * c - l * s, f * s + l * c, u], axis=1)
+    fwd, left, up = vec[:, 0], vec[:, 1], vec[:, 2]
+    return np.stack([fwd * c - left * s, fwd * s + left * c, up], axis=1)
 
 
 def _limb(angle, abduction, side):
@@ -172,8 +172,8 @@ def _limb(angle, abduction, side):
     )
 
 
-def _vec(f, l, u):
-    return np.stack(np.broadcast_arrays(f, l, u), axis=1).astype(float)
+def _vec(fwd, left, up):
+    return np.stack(np.broadcast_arrays(fwd, left, up), axis=1).astype(float)
 
 
 def forward_kinematics(body, posture):
@@ -223,9 +223,7 @@ def forward_kinematics(body, posture):
     neck = pelvis + trunk
     girdle = p["pelvis_yaw"] + p["trunk_yaw"]
     for s, side in (("r", -1.0), ("l", 1.0)):
-        shoulder = neck + _yaw(
-            _vec(zeros, side * body["shoulder_width"] / 2, -0.012 * H), girdle
-        )
+        shoulder = neck + _yaw(_vec(zeros, side * body["shoulder_width"] / 2, -0.012 * H), girdle)
         upper = _limb(p[f"shoulder_{s}"], p[f"arm_abd_{s}"], side)
         fore = _limb(p[f"shoulder_{s}"] + p[f"elbow_{s}"], p[f"arm_abd_{s}"], side)
         elbow = shoulder + body["upper_arm"][:, None] * _yaw(upper, girdle)
@@ -237,8 +235,8 @@ def forward_kinematics(body, posture):
     head_yaw = girdle + p["head_yaw"]
     centre = neck + _vec(0.012 * head * np.sin(lean), zeros, 0.085 * head)
 
-    def on_head(f, l, u):
-        return centre + _yaw(_vec(f * head, l * head, u * head), head_yaw)
+    def on_head(fwd, left, up):
+        return centre + _yaw(_vec(fwd * head, left * head, up * head), head_yaw)
 
     pts["neck"] = neck
     pts["nose"] = on_head(0.060, 0.0, -0.010)

@@ -8,7 +8,7 @@ from sklearn.utils import Bunch, check_random_state
 from sklearn.utils._param_validation import Interval, StrOptions, validate_params
 
 from .._layouts import available_layouts, get_layout, keypoint_columns
-from ._motion import apply_arm_style, cadence, gait_posture, standing_posture
+from ._motion import cadence, pedestrian_posture
 from ._render import (
     DISTANCE_JITTER_SD,
     HEADING_WOBBLE_SD_DEG,
@@ -67,7 +67,7 @@ def _class_counts(n_samples, weights):
     counts = np.floor(exact).astype(int)
     # largest remainders get the leftover samples
     counts[np.argsort(counts - exact)[: n_samples - counts.sum()]] += 1
-    return dict(zip(LABELS, counts.tolist()))
+    return dict(zip(LABELS, counts.tolist(), strict=True))
 
 
 def _split_into_tracks(rng, count, mean_size):
@@ -88,23 +88,16 @@ def synthesize_frames(rng, peds, ped_index, *, labels, time, keypoints, noise, o
     (NaN for standing rows).
 
     Walking pedestrians advance their gait phase at half their cadence
-    (strides per second) and move along their heading; standing ones sway
-    with a period of 4 s and pace (if they do) at 1.2 steps/s.
+    (strides per second); standing ones sway with a period of 4 s and pace
+    (if they do) at 0.6 cycles/s.
     """
     p = subset(peds, ped_index)
     n = ped_index.shape[0]
     walking = labels != "NC"
     phase = p["phase"] + 0.5 * cadence(p["speed"], p["body"]["stature"]) * time
-    walk = gait_posture(phase, p["speed"], p["body"])
-    stand = standing_posture(
-        p["stance"],
-        p["pacing"],
-        p["body"],
-        phase=p["phase"] + 0.6 * time,
-        sway=np.sin(2 * np.pi * (time / 4.0 + p["phase"])),
+    posture = pedestrian_posture(
+        p, gait_phase=phase, walking=walking.astype(float), time=time, sway_period=4.0
     )
-    posture = {k: np.where(walking, walk[k], stand[k]) for k in walk}
-    posture = apply_arm_style(posture, p["arms"])
     facing = p["heading"] + np.deg2rad(rng.normal(0, HEADING_WOBBLE_SD_DEG, size=n))
     # nearer or farther along the line of sight, at the same bearing
     along = np.exp(rng.normal(0, DISTANCE_JITTER_SD, size=n))
@@ -271,7 +264,11 @@ def make_crossing_poses(
     rows = rng.permutation(labels.size) if shuffle else np.arange(labels.size)
     poses, labels, ped_index = poses[rows], labels[rows], ped_index[rows]
     height_px, gait_phase = height_px[rows], gait_phase[rows]
-    X = poses.reshape(labels.size, -1) if with_confidence else poses[:, :, :2].reshape(labels.size, -1)
+    X = (
+        poses.reshape(labels.size, -1)
+        if with_confidence
+        else poses[:, :, :2].reshape(labels.size, -1)
+    )
     if not as_frame:
         return X, labels.astype(object), ped_index
 
