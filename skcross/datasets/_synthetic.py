@@ -219,6 +219,41 @@ def make_crossing_poses(
     See Also
     --------
     load_synthetic : The default data set, sized and mixed like the paper's.
+
+    Notes
+    -----
+    The model, with its ranges (uniform unless stated):
+
+    - **Body**: stature ``N(1.76, 0.07)`` m for men, ``N(1.63, 0.065)`` for
+      women, ``U(1.00, 1.45)`` for the 10 % children (shorter legs, larger
+      head); segment lengths as fractions of stature (Winter); shoulder and
+      hip keypoint widths 0.21-0.225 and 0.15-0.165 of stature, each
+      ``x N(1, 0.07)`` per person.
+    - **Walking** (C, LONG): speed ``U(0.7, 1.8)`` m/s; step ``0.415 H (v /
+      1.35)^0.55``, cadence ``v / step``; thigh, knee and ankle follow
+      Winter's normal-gait curves over the phase, scaled with speed; arms
+      swing in counter-phase, ``4 + 12 v / 1.35`` degrees; 40 % of
+      pedestrians hold one or both forearms up (phone, bag).
+    - **Standing** (NC): ``"still"`` (weight shift, sway, a relaxed knee up
+      to 10 degrees), ``"pacing"`` in place (15-45 % of the walking thigh
+      swing), ``"ready"`` to walk (one foot 10-22 degrees forward, trunk
+      leaning 3-10 degrees), ``"shifting"`` (a foot lifted or set aside).
+    - **Heading** (0 walks away along the camera axis, 90 to its right): C
+      ``+-90 + U(-25, 25)``; LONG ``0`` or ``180 + U(-20, 20)``; NC faces the
+      road (``+-90 + U(-30, 30)``, 50 %), the vehicle (``180 + U(-30, 30)``,
+      20 %) or anywhere (30 %); ``N(0, 3)`` wobble per frame.
+    - **Camera**: 1920 x 1080 pinhole, focal length ``U(900, 1500)`` px,
+      height ``U(1.2, 1.6)`` m, pitch ``U(-2, 4)`` degrees, roll ``N(0, 1)``.
+      The pedestrian is 150-500 px tall (log-uniform), at most 25 degrees
+      off the camera axis, laterally ``U(-6, 6)`` m (C), ``+-U(2, 7)`` m
+      (LONG) or ``+-U(1.5, 7)`` m (NC); 30 % of frames look at the camera.
+    - **Pose estimator**: per keypoint a difficulty from its kind, the side
+      turned away from the camera (the far arm most), scene occlusion of the
+      lower legs (``occlusion_rate``), image quality and size; confidence
+      falls and the position error (``noise x 0.8 %`` of the person's height
+      and up) grows with it; confidence below 0.1 or outside the image is
+      missing; 0.4 % gross errors; left/right leg swaps (2-7 %, most in side
+      views) and whole-body swaps (1 %).
     make_crossing_sequences : Tracks whose state changes over time.
 
     Examples
