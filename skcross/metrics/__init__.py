@@ -1,3 +1,10 @@
 """Evaluation: the paper's per-class table, confusion matrices, the TTE test."""
 
-__all__ = []
+from ._tte import TTEReport, find_transitions, response_frame, tte_report
+
+__all__ = [
+    "TTEReport",
+    "find_transitions",
+    "response_frame",
+    "tte_report",
+]
