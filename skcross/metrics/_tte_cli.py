@@ -52,6 +52,10 @@ def register(subparsers):
         f"{_QUICK_PEDESTRIANS} with --quick)",
     )
     parser.add_argument("--seed", type=int, default=0, help="seed of training and sequences")
+    parser.add_argument(
+        "--threads", type=int,
+        help="torch threads (default: torch's choice; 1 is much faster on a busy machine)",
+    )
     parser.add_argument("--by", default="ped_id", help="pedestrian column(s), comma-separated")
     parser.add_argument("--frame", default="frame", help="frame-number column")
     parser.add_argument("--label", default="label", help="ground-truth column")
@@ -120,6 +124,10 @@ def run(args):
 
     if args.predictions is not None and (args.data is None or args.model is not None):
         raise SystemExit("skcross tte: --predictions needs --data and no --model.")
+    if args.threads is not None:
+        import torch
+
+        torch.set_num_threads(args.threads)
     frames = _sequences(args)
     estimator = None if args.predictions is not None else _model(args)
     report = tte_report(
