@@ -51,7 +51,7 @@ def test_histogram_counts_every_response():
 
 
 def test_sequence_strip_shows_truth_and_prediction_per_frame():
-    report = tte_report(None, frames_with([4, -3]), predictions="pred")
+    report = tte_report(None, frames_with([4, -5, -3]), predictions="pred")
     ax = plot_tte_sequence(report, 0, show_poses=False)
     colors = state_colors(["C", "NC"])
     cells = [p for p in ax.patches if p.get_fill()]
@@ -61,7 +61,8 @@ def test_sequence_strip_shows_truth_and_prediction_per_frame():
     assert truth == [colors["NC"]] * 5 + [colors["C"]] * 15
     assert pred == [colors["NC"]] * 9 + [colors["C"]] * 11  # RF = 4
     assert "RF = 4" in ax.get_title()
-    # the default is the transition answered before its TTEF, as in the paper's figure
+    # the default is the transition answered before its TTEF (not merely from the window's
+    # first frame on), as in the paper's figure
     assert "RF = -3" in plot_tte_sequence(report, show_poses=False).get_title()
 
 

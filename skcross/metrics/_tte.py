@@ -474,6 +474,8 @@ def _frame_predictions(estimator, predictions, frames, sorted_frames, order, col
         )
     if estimator is not None:
         X = sorted_frames[_model_columns(estimator, sorted_frames, columns, layout)]
+        if getattr(estimator, "feature_names_in_", None) is None:
+            X = X.to_numpy()  # fitted on an array: columns go by position
         predicted = np.asarray(estimator.predict(X))
     elif isinstance(predictions, str):
         if predictions not in frames.columns:

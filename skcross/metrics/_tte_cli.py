@@ -8,9 +8,10 @@ from pathlib import Path
 __all__ = ["register", "run"]
 
 # --quick: a small, fast model and fewer synthetic pedestrians (CI, README)
-_QUICK_MLP = {"hidden_layer_sizes": (64, 64), "max_epochs": 10}
+_QUICK_MLP = {"hidden_layer_sizes": (256, 256), "max_epochs": 20}
 _QUICK_PEDESTRIANS = 40
-_DEFAULT_PEDESTRIANS = 120
+# 20 tracks of each of the 5 kinds of state change
+_DEFAULT_PEDESTRIANS = 100
 
 
 def register(subparsers):
@@ -44,7 +45,8 @@ def register(subparsers):
     parser.add_argument("--out", type=Path, default=Path("tte-results"), help="output folder")
     parser.add_argument(
         "--quick", action="store_true",
-        help=f"small fast model {_QUICK_MLP} and {_QUICK_PEDESTRIANS} synthetic pedestrians",
+        help=f"small fast model {_QUICK_MLP}, {_QUICK_PEDESTRIANS} synthetic pedestrians "
+        "and one torch thread (unless --threads)",
     )
     parser.add_argument(
         "--n-pedestrians", type=int,
@@ -70,7 +72,7 @@ def register(subparsers):
     parser.add_argument(
         "--transition", type=int,
         help="row of tte_transitions.csv to draw in tte_sequence.png "
-        "(default: the first answered before its TTEF)",
+        "(default: the first answered before its TTEF, after offset -before)",
     )
     parser.set_defaults(func=run)
     return parser
@@ -90,8 +92,15 @@ def _sequences(args):
     from ..datasets import make_crossing_sequences
 
     n = args.n_pedestrians or (_QUICK_PEDESTRIANS if args.quick else _DEFAULT_PEDESTRIANS)
-    # a different seed from the training set's, so no test pedestrian is a training one
-    frames = make_crossing_sequences(n, random_state=args.seed + 1)
+    # a different seed from the training set's, so no test pedestrian is a training one;
+    # tracks long enough to see a response start as late as the horizon
+    frames = make_crossing_sequences(
+        n,
+        frames_before=max(15, args.before),
+        frames_after=max(30, args.horizon + args.min_correct),
+        layout=args.layout,
+        random_state=args.seed + 1,
+    )
     _log(f"synthetic sequences: {n} pedestrians, {len(frames):,} frames")
     return frames
 
@@ -120,14 +129,24 @@ def _model(args):
 
 def run(args):
     """Run the TTE test as the command line asked; returns the exit code."""
-    from ._tte import tte_report
-
     if args.predictions is not None and (args.data is None or args.model is not None):
         raise SystemExit("skcross tte: --predictions needs --data and no --model.")
-    if args.threads is not None:
-        import torch
+    threads = 1 if args.threads is None and args.quick else args.threads
+    if threads is None:
+        return _run(args)
+    import torch
 
-        torch.set_num_threads(args.threads)
+    previous = torch.get_num_threads()
+    torch.set_num_threads(threads)
+    try:
+        return _run(args)
+    finally:  # main() may be called in-process (tests, notebooks)
+        torch.set_num_threads(previous)
+
+
+def _run(args):
+    from ._tte import tte_report
+
     frames = _sequences(args)
     estimator = None if args.predictions is not None else _model(args)
     report = tte_report(

@@ -116,13 +116,14 @@ def plot_rf_histogram(report, *, ax=None):
 
 
 def _default_transition(report):
-    """The first evaluated transition answered before its TTEF (like the
-    paper's Fig. 6), else the first evaluated one."""
+    """The first transition answered before its TTEF but after the window's
+    first frame (like the paper's Fig. 6), else the first evaluated one."""
     t = report.transitions
     evaluated = t.index[t["evaluated"]]
     if not len(evaluated):
         raise ValueError("The report has no evaluated transition to plot.")
-    early = t.index[t["before_ttef"].fillna(False).astype(bool)]
+    rf = t["rf"].astype("Float64")
+    early = t.index[((rf < 0) & (rf > -report.params["before"])).fillna(False).astype(bool)]
     return early[0] if len(early) else evaluated[0]
 
 
@@ -163,8 +164,8 @@ def plot_tte_sequence(report, transition=None, *, show_poses="auto", ax=None):
         Result of :func:`tte_report`.
     transition : int, default=None
         Row label in ``report.transitions`` of an evaluated transition;
-        default the first one answered before its TTEF (as in the paper's
-        figure), else the first evaluated one.
+        default the first one answered before its TTEF yet after offset
+        ``-before`` (as in the paper's figure), else the first evaluated one.
     show_poses : bool or "auto", default="auto"
         Draw stick figures; "auto" draws them when the frames have the
         ``report.params["layout"]`` keypoint columns.
