@@ -74,7 +74,8 @@ def test_never_responding_and_horizon():
     assert not row["censored"]  # 40 new-state frames >= horizon + min_correct
     # a response starting at offset 31 is past the default horizon of 30
     late = predicted_from(LABELS, 10, 31, "C", "NC")
-    assert pd.isna(tte_report(None, sequence(1, LABELS, late), predictions="pred").transitions.at[0, "rf"])
+    report = tte_report(None, sequence(1, LABELS, late), predictions="pred")
+    assert pd.isna(report.transitions.at[0, "rf"])
     report = tte_report(None, sequence(1, LABELS, late), predictions="pred", horizon=31)
     assert report.transitions.at[0, "rf"] == 31
 
@@ -112,7 +113,9 @@ def test_skip_rules_are_counted_not_dropped():
     )
     table = find_transitions(frames)
     assert table["ped_id"].tolist() == [1, 2, 3, 4]
-    assert table["skip_reason"].tolist() == ["", "short_before", "short_after", "short_before+short_after"]
+    assert table["skip_reason"].tolist() == [
+        "", "short_before", "short_after", "short_before+short_after"
+    ]
     assert table["evaluated"].tolist() == [True, False, False, False]
     assert table["n_before"].tolist() == [5, 4, 10, 3]
     assert table["n_after"].tolist() == [15, 20, 14, 3]
@@ -146,7 +149,8 @@ def test_several_pedestrian_columns_and_any_row_order():
     assert table[["video", "ped_id"]].values.tolist() == [["v1", 7], ["v2", 7]]
     assert table["rf"].tolist() == [-2, 6]
     # an array of predictions is taken in the order of the rows given
-    report = tte_report(None, frames, predictions=frames["pred"].to_numpy(), by=["video", "ped_id"])
+    given = frames["pred"].to_numpy()
+    report = tte_report(None, frames, predictions=given, by=["video", "ped_id"])
     assert report.transitions["rf"].tolist() == [-2, 6]
 
 
@@ -207,7 +211,8 @@ def test_bad_input_is_named():
     with pytest.raises(ValueError, match="not a column"):
         tte_report(None, frames, predictions="nope")
     with pytest.raises(ValueError, match="no prediction"):
-        tte_report(None, frames.assign(pred=lambda d: d["pred"].where(d["frame"] != 3)), predictions="pred")
+        gap = frames.assign(pred=lambda d: d["pred"].where(d["frame"] != 3))
+        tte_report(None, gap, predictions="pred")
     with pytest.raises(ValueError, match="horizon=10 must be at least after=15"):
         tte_report(None, frames, predictions="pred", horizon=10)
     with pytest.raises(ValueError, match="'label' has 1 missing"):

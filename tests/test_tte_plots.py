@@ -71,8 +71,9 @@ def test_late_response_extends_the_strip_and_poses_are_drawn():
     ax = report.plot_sequence(0)
     cells = [p for p in ax.patches if p.get_fill()]
     assert len(cells) == 2 * (5 + 22 + 9)  # up to the end of the late CE
-    assert len(ax.lines) >= 36 * 9  # nine limbs per frame
-    assert len(plot_tte_sequence(report, 0, show_poses=False).lines) < 36
+    figures = ax.child_axes
+    assert len(figures) == 36 and all(len(f.lines) == 9 + 1 for f in figures)  # limbs, joints
+    assert not plot_tte_sequence(report, 0, show_poses=False).child_axes
 
 
 def test_sequence_plot_refuses_bad_choices():

@@ -1,35 +1,7 @@
 """The paper's Time-To-Event (TTE) test (Sec. IV-D): how soon after a
 pedestrian changes state does a per-frame classifier follow?
 
-Definitions, exactly as implemented here:
-
-- A pedestrian's *sequence* is their rows of a tidy per-frame table, sorted
-  by frame number. A *transition* is a change of label between two
-  consecutive rows of one sequence. Its *TTE frame* (TTEF) is the first
-  frame of the new state; offsets count frames from it (TTEF = offset 0,
-  the frame before it is offset -1).
-- A *run* is a stretch of rows with the same label and consecutive frame
-  numbers (a missing frame ends a run). ``n_before`` is the length of the
-  old-state run that ends right before the TTEF (0 when the frame before
-  the TTEF is missing) and ``n_after`` the length of the new-state run that
-  starts at the TTEF.
-- An *evaluation window* is ``before`` frames of the old state followed by
-  ``after`` frames of the new state (the paper's 5 + 15 = 20 frames). A
-  transition with ``n_before < before`` or ``n_after < after`` is skipped
-  and counted under the reason ``"short_before"`` / ``"short_after"``.
-- A *confident estimation* (CE) is a run of ``min_correct`` consecutive
-  predictions of the new state. The *response frame* (RF) is the offset of
-  the first frame of the first such run that starts at or after offset
-  ``-before`` and at or before offset ``horizon``. Predictions are read from
-  offset ``-before`` on, for as long as the new state lasts, up to offset
-  ``horizon + min_correct - 1``: a response that starts after the window's
-  last frame (RF > ``after``, *late*, like the paper's RF = 19 and 22) is
-  still measured when the sequence goes on. No such run means *no
-  response*; it is *censored* when the new state ended before offset
-  ``horizon + min_correct - 1``, so a later response could not be seen.
-- The classifier's response time is ``CRT = RF / fps`` seconds. A CE
-  *within* the window has RF <= ``after``; a response *before the TTEF* has
-  RF < 0.
+The definitions, exactly as implemented, are in the Notes of :func:`tte_report`.
 """
 
 from numbers import Integral, Real
@@ -151,7 +123,7 @@ def find_transitions(frames, *, label="label", by="ped_id", frame="frame", befor
     first frame of the new state. It is evaluated by the TTE test when the
     old state holds for ``before`` consecutive frames right before the TTEF
     and the new state for ``after`` consecutive frames from the TTEF
-    (see :mod:`skcross.metrics._tte` for the exact definitions); otherwise
+    (see the Notes of :func:`tte_report` for the exact definitions); otherwise
     it is listed with its skip reason, never dropped.
 
     Parameters
@@ -534,7 +506,7 @@ def tte_report(
     ``-before`` (and at or before ``horizon``); ``CRT = RF / fps``.
     Predictions past the window are read while the new state lasts, up to
     offset ``horizon + min_correct - 1``, so late responses are measured.
-    The exact definitions are in :mod:`skcross.metrics._tte`.
+    The exact definitions are in the Notes below.
 
     Parameters
     ----------
@@ -578,6 +550,38 @@ def tte_report(
         ``report.transitions`` (per-transition DataFrame), ``summary()``,
         ``to_text()``, ``by_transition()``, ``plot_histogram()``,
         ``plot_sequence()``.
+
+    Notes
+    -----
+    Definitions, exactly as implemented:
+
+    - A pedestrian's *sequence* is their rows of a tidy per-frame table, sorted
+      by frame number. A *transition* is a change of label between two
+      consecutive rows of one sequence. Its *TTE frame* (TTEF) is the first
+      frame of the new state; offsets count frames from it (TTEF = offset 0,
+      the frame before it is offset -1).
+    - A *run* is a stretch of rows with the same label and consecutive frame
+      numbers (a missing frame ends a run). ``n_before`` is the length of the
+      old-state run that ends right before the TTEF (0 when the frame before
+      the TTEF is missing) and ``n_after`` the length of the new-state run that
+      starts at the TTEF.
+    - An *evaluation window* is ``before`` frames of the old state followed by
+      ``after`` frames of the new state (the paper's 5 + 15 = 20 frames). A
+      transition with ``n_before < before`` or ``n_after < after`` is skipped
+      and counted under the reason ``"short_before"`` / ``"short_after"``.
+    - A *confident estimation* (CE) is a run of ``min_correct`` consecutive
+      predictions of the new state. The *response frame* (RF) is the offset of
+      the first frame of the first such run that starts at or after offset
+      ``-before`` and at or before offset ``horizon``. Predictions are read from
+      offset ``-before`` on, for as long as the new state lasts, up to offset
+      ``horizon + min_correct - 1``: a response that starts after the window's
+      last frame (RF > ``after``, *late*, like the paper's RF = 19 and 22) is
+      still measured when the sequence goes on. No such run means *no
+      response*; it is *censored* when the new state ended before offset
+      ``horizon + min_correct - 1``, so a later response could not be seen.
+    - The classifier's response time is ``CRT = RF / fps`` seconds. A CE
+      *within* the window has RF <= ``after``; a response *before the TTEF* has
+      RF < 0.
 
     Examples
     --------

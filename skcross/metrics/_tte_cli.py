@@ -45,8 +45,7 @@ def register(subparsers):
     parser.add_argument("--out", type=Path, default=Path("tte-results"), help="output folder")
     parser.add_argument(
         "--quick", action="store_true",
-        help=f"small fast model {_QUICK_MLP}, {_QUICK_PEDESTRIANS} synthetic pedestrians "
-        "and one torch thread (unless --threads)",
+        help=f"small fast model {_QUICK_MLP} and {_QUICK_PEDESTRIANS} synthetic pedestrians",
     )
     parser.add_argument(
         "--n-pedestrians", type=int,
@@ -55,8 +54,9 @@ def register(subparsers):
     )
     parser.add_argument("--seed", type=int, default=0, help="seed of training and sequences")
     parser.add_argument(
-        "--threads", type=int,
-        help="torch threads (default: torch's choice; 1 is much faster on a busy machine)",
+        "--threads", type=int, default=1,
+        help="torch threads; the paper's small MLP trains no faster on more, and far "
+        "slower on a busy machine (0: torch's default)",
     )
     parser.add_argument("--by", default="ped_id", help="pedestrian column(s), comma-separated")
     parser.add_argument("--frame", default="frame", help="frame-number column")
@@ -131,13 +131,12 @@ def run(args):
     """Run the TTE test as the command line asked; returns the exit code."""
     if args.predictions is not None and (args.data is None or args.model is not None):
         raise SystemExit("skcross tte: --predictions needs --data and no --model.")
-    threads = 1 if args.threads is None and args.quick else args.threads
-    if threads is None:
+    if not args.threads:
         return _run(args)
     import torch
 
     previous = torch.get_num_threads()
-    torch.set_num_threads(threads)
+    torch.set_num_threads(args.threads)
     try:
         return _run(args)
     finally:  # main() may be called in-process (tests, notebooks)

@@ -93,9 +93,10 @@ def plot_rf_histogram(report, *, ax=None):
     values = np.arange(lo, hi + 1)
     counts = np.array([(rf == v).sum() for v in values])
     late = values > p["after"]
-    ax.bar(values[~late], counts[~late], width=0.8, color="#1f77b4", label=f"CE, RF ≤ {p['after']}")
+    within_label, late_label = f"CE, RF ≤ {p['after']}", f"late CE, RF > {p['after']}"
+    ax.bar(values[~late], counts[~late], width=0.8, color="#1f77b4", label=within_label)
     if late.any():
-        ax.bar(values[late], counts[late], width=0.8, color="#ff7f0e", label=f"late CE, RF > {p['after']}")
+        ax.bar(values[late], counts[late], width=0.8, color="#ff7f0e", label=late_label)
     ax.axvline(-0.5, color="k", linestyle="--", linewidth=1)
     ax.text(-0.4, 1.0, " TTEF", transform=ax.get_xaxis_transform(), va="top", fontsize=8)
     ax.axvspan(p["after"] + 0.5, hi + 0.5, color="0.92", zorder=0)
@@ -139,12 +140,18 @@ def _stable_poses(window, layout):
 
 
 def _draw_poses(ax, poses, bottom, height):
+    """One stick figure per frame, in an inset with a true aspect ratio."""
     for i, pose in enumerate(poses):
-        x = i + 0.5 * height * pose[:, 0]
-        y = bottom + height * (1.0 - pose[:, 1])  # image y points down
+        inset = ax.inset_axes([i - 0.45, bottom, 0.9, height], transform=ax.transData)
+        x, y = pose[:, 0], -pose[:, 1]  # image y points down
+        # a stride may reach past the cell: draw it unclipped
         for a, b in _LIMBS:
-            ax.plot([x[a], x[b]], [y[a], y[b]], color="0.25", linewidth=1)
-        ax.plot(x, y, "o", color="0.25", markersize=1.5)
+            inset.plot([x[a], x[b]], [y[a], y[b]], color="0.25", linewidth=1, clip_on=False)
+        inset.plot(x, y, "o", color="0.25", markersize=1.5, clip_on=False)
+        inset.set_ylim(-1.05, 0.1)
+        inset.set_xlim(-0.3, 0.3)
+        inset.set_aspect("equal", adjustable="box")  # same scale in every frame
+        inset.set_axis_off()
 
 
 def plot_tte_sequence(report, transition=None, *, show_poses="auto", ax=None):
