@@ -224,3 +224,14 @@ def test_bad_input_is_named():
     with pytest.raises(ValueError, match="neck_x"):
         model = DecisionTreeClassifier().fit(pd.DataFrame({"neck_x": [0, 1]}), ["C", "NC"])
         tte_report(model, frames)
+
+
+def test_a_table_without_state_changes_gives_an_empty_report():
+    frames = sequence("a", ["C"] * 30)
+    report = tte_report(None, frames, predictions="pred")
+    assert len(report.transitions) == 0
+    s = report.summary()
+    assert (s["n_transitions"], s["n_sequences"], s["n_skipped"]) == (0, 0, 0)
+    assert np.isnan(s["rf_mean"]) and s["skipped"] == {"short_before": 0, "short_after": 0}
+    assert "TTE test: 0 sequences" in report.to_text()
+    assert report.by_transition().empty

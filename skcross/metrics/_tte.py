@@ -108,7 +108,7 @@ def _transitions(sorted_frames, *, label, by, frame, before, after):
     table["n_before"] = n_before
     table["n_after"] = n_after
     table["evaluated"] = np.array([r == "" for r in skip_reason], dtype=bool)
-    table["skip_reason"] = skip_reason
+    table["skip_reason"] = pd.Series(skip_reason, dtype=str)
     return table, ttef
 
 
@@ -293,11 +293,11 @@ class TTEReport:
         def stat(fn, values):
             return float(fn(values)) if values.size else float("nan")
 
-        reasons = t.loc[~t["evaluated"], "skip_reason"]
+        reasons = [r.split("+") for r in t.loc[~t["evaluated"], "skip_reason"]]
         return {
             "n_transitions": len(t),
             "n_skipped": int((~t["evaluated"]).sum()),
-            "skipped": {r: int(reasons.str.contains(r, regex=False).sum()) for r in SKIP_REASONS},
+            "skipped": {r: sum(r in parts for parts in reasons) for r in SKIP_REASONS},
             "n_sequences": len(done),
             "n_within": int(within.size),
             "n_late": int(rf.size - within.size),
