@@ -4,6 +4,11 @@ import os
 from pathlib import Path
 
 import pytest
+import torch
+
+# The test models are tiny: a second intra-op thread only adds synchronisation
+# (and on a busy 2-core machine makes training several times slower).
+torch.set_num_threads(1)
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
 JAAD_SAMPLE = REPO_ROOT.parent / "shared" / "data" / "jaad-openpose-sample"
