@@ -4,6 +4,8 @@ Implements Wang & Papanikolopoulos, "Estimating Pedestrian Crossing States
 Based on Single 2D Body Pose", as scikit-learn estimators.
 """
 
+from ._export import export_onnx
+from ._inference import CompiledPipeline, compile_pipeline
 from ._layouts import (
     STABLE_KEYPOINTS,
     KeypointLayout,
@@ -19,6 +21,7 @@ from ._version import __version__
 
 __all__ = [
     "STABLE_KEYPOINTS",
+    "CompiledPipeline",
     "InvalidPoseWarning",
     "KeypointLayout",
     "PoseMLP",
@@ -27,6 +30,8 @@ __all__ = [
     "StablePoseSelector",
     "__version__",
     "available_layouts",
+    "compile_pipeline",
+    "export_onnx",
     "get_layout",
     "keypoint_columns",
     "make_paper_pipeline",

@@ -5,9 +5,11 @@ from numbers import Integral, Real
 import numpy as np
 import torch
 from skorch import NeuralNetClassifier
-from skorch.callbacks import LRScheduler, ProgressBar
+from skorch.callbacks import Callback, LRScheduler, ProgressBar
 from skorch.dataset import Dataset
 from skorch.helper import predefined_split
+from skorch.history import History
+from skorch.utils import TeeGenerator
 from sklearn.base import BaseEstimator, ClassifierMixin, _fit_context
 from sklearn.model_selection import train_test_split
 from sklearn.utils import check_random_state
@@ -15,6 +17,8 @@ from sklearn.utils._param_validation import Interval
 from sklearn.utils.multiclass import check_classification_targets
 from sklearn.utils.validation import check_is_fitted, column_or_1d, validate_data
 from torch import nn
+
+from ._validation import validate_fitted_input
 
 __all__ = ["PoseMLP", "PoseMLPClassifier"]
 
@@ -80,12 +84,82 @@ class _TensorBatches:
             yield self.X[rows], (None if self.y is None else self.y[rows])
 
 
+class _EpochHistory(History):
+    """skorch ``History`` whose writes go straight to the current epoch.
+
+    ``History.__getitem__`` copies the whole epoch list to support its
+    multi-axis indexing, and skorch writes two batch entries per batch through
+    it, so every batch cost grew with the epoch count. Reads are unchanged.
+    """
+
+    def new_batch(self):
+        list.__getitem__(self, -1)["batches"].append({})
+
+    def record(self, attr, value):
+        if not self:
+            raise ValueError("Call new_epoch before recording for the first time.")
+        list.__getitem__(self, -1)[attr] = value
+
+    def record_batch(self, attr, value):
+        list.__getitem__(self, -1)["batches"][-1][attr] = value
+
+
 class _PoseNet(NeuralNetClassifier):
-    """skorch classifier that batches by tensor slicing (see _TensorBatches)."""
+    """skorch classifier with lean per-batch bookkeeping.
+
+    Same training semantics as ``NeuralNetClassifier`` (callbacks, history,
+    scoring); what changes is only the cost per batch:
+
+    - batches are sliced from tensors (see :class:`_TensorBatches`);
+    - a hook is dispatched only to callbacks that implement it;
+    - the optimizer is stepped without a closure (SGD calls it exactly once);
+    - the train/eval mode is switched once per epoch, not per batch;
+    - history writes do not copy the epoch list (see :class:`_EpochHistory`).
+    """
 
     def __init__(self, *args, shuffle_seed=0, **kwargs):
         super().__init__(*args, **kwargs)
         self.shuffle_seed = shuffle_seed
+
+    def initialize_history(self):
+        if not isinstance(self.history_, _EpochHistory):
+            self.history_ = _EpochHistory(self.history_ or ())
+        return super().initialize_history()
+
+    def notify(self, method_name, **cb_kwargs):
+        if method_name == "on_train_begin":
+            self._callback_hooks = {}
+        hooks = getattr(self, "_callback_hooks", None)
+        if hooks is None:  # called outside fit: skorch's own dispatch
+            return super().notify(method_name, **cb_kwargs)
+        targets = hooks.get(method_name)
+        if targets is None:
+            default = getattr(Callback, method_name)
+            targets = hooks[method_name] = [
+                getattr(cb, method_name)
+                for _, cb in self.callbacks_
+                if getattr(type(cb), method_name, default) is not default
+            ]
+        getattr(self, method_name)(self, **cb_kwargs)
+        for hook in targets:
+            hook(self, **cb_kwargs)
+
+    def train_step(self, batch, **fit_params):
+        self._zero_grad_optimizer()
+        step = self.train_step_single(batch, **fit_params)
+        self.notify(
+            "on_grad_computed",
+            named_parameters=TeeGenerator(self.get_all_learnable_params()),
+            batch=batch,
+            training=True,
+        )
+        self._step_optimizer(None)
+        return step
+
+    def _set_training(self, training=True):
+        # Module.train() walks every submodule; skip it when already set
+        if self.module_.training is not training or self.criterion_.training is not training:
+            super()._set_training(training)
 
     def get_iterator(self, dataset, training=False):
         if not isinstance(dataset, Dataset):  # anything else: skorch's own path
@@ -103,6 +177,7 @@ class _PoseNet(NeuralNetClassifier):
     def __getstate__(self):
         state = super().__getstate__()
         state.pop("_shuffle_generator", None)  # torch generators do not pickle
+        state.pop("_callback_hooks", None)  # bound methods of the callbacks
         return state
 
 
@@ -294,6 +369,7 @@ class PoseMLPClassifier(ClassifierMixin, BaseEstimator):
             torch.manual_seed(seed)
             net.fit(X_train, y_train)
         net._shuffle_generator = None
+        net._callback_hooks = None
         self.net_ = net
         return self
 
@@ -335,15 +411,17 @@ class PoseMLPClassifier(ClassifierMixin, BaseEstimator):
         proba : ndarray of shape (n_samples, n_classes)
             Probabilities in the order of ``classes_``; rows sum to 1.
         """
-        check_is_fitted(self)
-        X = validate_data(self, X, reset=False, dtype=np.float32)
+        if "net_" not in self.__dict__:
+            check_is_fitted(self)
+        X = validate_fitted_input(self, X, dtype=np.float32, allow_nan=False)
         return self._proba(X)
 
     def _proba(self, X):
         # The torch module directly: skorch's predict_proba builds a
         # DataLoader per call, which costs far more than the forward itself.
         module = self.net_.module_
-        module.eval()
+        if module.training:  # eval() walks every submodule: only when needed
+            module.eval()
         parts = []
         with torch.inference_mode():
             for start in range(0, max(len(X), 1), _PREDICT_CHUNK):

@@ -8,6 +8,8 @@ from sklearn.base import BaseEstimator, OneToOneFeatureMixin, TransformerMixin, 
 from sklearn.utils._param_validation import Interval, StrOptions
 from sklearn.utils.validation import check_is_fitted, validate_data
 
+from ._validation import validate_fitted_input
+
 __all__ = ["InvalidPoseWarning", "PoseNormalizer", "normalize_poses"]
 
 
@@ -134,9 +136,7 @@ class PoseNormalizer(OneToOneFeatureMixin, TransformerMixin, BaseEstimator):
             the message gives their row indices.
         """
         check_is_fitted(self)
-        X = validate_data(
-            self, X, reset=False, dtype=np.float64, ensure_all_finite="allow-nan"
-        )
+        X = validate_fitted_input(self, X, dtype=np.float64, allow_nan=True)
         X_norm, invalid = normalize_poses(X, neck_index=self.neck_index)
         if invalid.any():
             rows = np.flatnonzero(invalid)

@@ -9,6 +9,7 @@ from sklearn.utils.validation import check_is_fitted, validate_data
 
 from ._layouts import STABLE_KEYPOINTS, available_layouts, get_layout, keypoint_columns
 from ._pose_input import flatten_pose_array, keypoint_xy
+from ._validation import validate_fitted_input
 
 __all__ = ["StablePoseSelector"]
 
@@ -110,13 +111,13 @@ class StablePoseSelector(TransformerMixin, BaseEstimator):
         return self._select(X, reset=False)
 
     def _select(self, X, *, reset):
-        X = validate_data(
-            self,
-            flatten_pose_array(X),
-            reset=reset,
-            dtype=np.float64,
-            ensure_all_finite="allow-nan",
-        )
+        X = flatten_pose_array(X)
+        if reset:
+            X = validate_data(
+                self, X, reset=True, dtype=np.float64, ensure_all_finite="allow-nan"
+            )
+        else:
+            X = validate_fitted_input(self, X, dtype=np.float64, allow_nan=True)
         layout = get_layout(self.layout)
         names = getattr(self, "feature_names_in_", None)
         if layout.neck_from is None:
