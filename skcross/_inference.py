@@ -194,7 +194,7 @@ def compile_pipeline(pipeline):
     >>> float(np.abs(fast.predict_proba(X) - pipe.predict_proba(X)).max()) < 1e-5
     True
     >>> fast(X[0]).tolist()  # one pose, as a flat row
-    ['C']
+    ['LONG']
     """
     return CompiledPipeline(paper_pipeline_parts(pipeline))
 

@@ -1,0 +1,90 @@
+"""export_onnx: onnxruntime runs the whole pipeline as the pipeline does."""
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from skcross import export_onnx, keypoint_columns, make_paper_pipeline
+
+onnx = pytest.importorskip("onnx")
+ort = pytest.importorskip("onnxruntime")
+
+from test_inference import fit_pipeline, make_raw_poses  # noqa: E402
+
+pytestmark = pytest.mark.filterwarnings("ignore::skcross.InvalidPoseWarning")
+
+
+def run(model, X, dtype=np.float32):
+    session = ort.InferenceSession(model.SerializeToString())
+    return session.run(None, {"poses": np.asarray(X, dtype=dtype)})
+
+
+def normalizable(pipe, X):
+    return ~np.isnan(pipe[:2].transform(X)).all(axis=1)
+
+
+@pytest.mark.parametrize(
+    "layout, confidence, params",
+    [
+        ("coco18", True, {}),
+        ("coco18", False, {}),
+        ("coco18", True, {"min_confidence": 0.4}),
+        ("coco17", True, {}),
+    ],
+)
+@pytest.mark.parametrize("input_dtype", ["float32", "float64"])
+def test_onnx_matches_predict_proba(layout, confidence, params, input_dtype):
+    X, y = make_raw_poses(300, layout, confidence=confidence, seed=1)
+    pipe = fit_pipeline(X, y, layout=layout, **params)
+    model = export_onnx(pipe, input_dtype=input_dtype)
+    labels, proba, ok = run(model, X, dtype=input_dtype)
+    expected = pipe.predict_proba(X)
+    assert proba.shape == expected.shape
+    np.testing.assert_allclose(proba, expected, rtol=0, atol=1e-5)
+    np.testing.assert_array_equal(labels.astype(str), pipe.predict(X))
+    np.testing.assert_array_equal(ok, normalizable(pipe, X))
+    # both kinds of missing keypoints and some non-normalizable poses occur
+    assert np.isnan(X).any()
+    if confidence:
+        assert (X[:, 2::3] == 0).any()
+    assert 0 < (~ok).sum() < len(X)
+
+
+def test_onnx_one_pose_and_missing_keypoints_by_hand():
+    X, y = make_raw_poses(200, seed=2)
+    pipe = fit_pipeline(X, y)
+    pose = X[:1].copy()
+    pose[0, 3:6] = [200.0, 100.0, 0.9]  # a present neck
+    variants = [pose.copy() for _ in range(4)]
+    variants[1][0, 27:29] = np.nan  # r_hip coordinates NaN
+    variants[2][0, 29] = 0.0  # r_knee confidence 0
+    variants[3][0, 5] = 0.0  # neck confidence 0: not normalizable
+    batch = np.vstack(variants)
+    labels, proba, ok = run(export_onnx(pipe), batch)
+    np.testing.assert_allclose(proba, pipe.predict_proba(batch), atol=1e-5)
+    np.testing.assert_array_equal(ok, [True, True, True, False])
+    one_label, one_proba, _ = run(export_onnx(pipe), batch[:1])
+    np.testing.assert_allclose(one_proba, proba[:1], atol=1e-6)
+
+
+def test_onnx_from_dataframe_pipeline_and_integer_labels(tmp_path):
+    X, y = make_raw_poses(200, seed=3)
+    frame = pd.DataFrame(X, columns=keypoint_columns("coco18", confidence=True))
+    frame = frame.drop(columns=["l_knee_c"])
+    y_int = np.searchsorted(np.unique(y), y)
+    pipe = fit_pipeline(frame, y_int)
+    path = tmp_path / "pipe.onnx"
+    model = export_onnx(pipe, path)
+    assert path.stat().st_size > 0
+    labels, proba, _ = run(onnx.load(path), frame.to_numpy())
+    np.testing.assert_allclose(proba, pipe.predict_proba(frame), atol=1e-5)
+    assert labels.dtype == np.int64
+    np.testing.assert_array_equal(labels, pipe.predict(frame))
+    assert model.opset_import[0].version == 17
+
+
+def test_onnx_errors():
+    with pytest.raises(ValueError, match="input_dtype"):
+        export_onnx(make_paper_pipeline(), input_dtype="int8")
+    with pytest.raises(Exception, match="not fitted"):
+        export_onnx(make_paper_pipeline())
