@@ -155,15 +155,13 @@ def export_onnx(pipeline, path=None, *, input_dtype="float32"):
     normalized = graph.node("Div", [graph.node("Sub", [xy, neck_tiled]), safe_height])
 
     # 3. impute: missing values and whole non-normalizable poses get the fill values
-    fill = graph.node(
-        "Or", [graph.node("IsNaN", [normalized]), graph.node("Not", [valid])]
-    )
+    fill = graph.node("Or", [graph.node("IsNaN", [normalized]), graph.node("Not", [valid])])
     features = graph.node("Where", [fill, graph.const(parts["fill_values"]), normalized])
 
     # 4. mlp and softmax, in float32 like the torch module
     h = graph.node("Cast", [features], to=TensorProto.FLOAT)
     last = len(parts["weights"]) - 1
-    for i, (w, b) in enumerate(zip(parts["weights"], parts["biases"])):
+    for i, (w, b) in enumerate(zip(parts["weights"], parts["biases"], strict=True)):
         h = graph.node("Gemm", [h, graph.const(w), graph.const(b)], transB=1)
         if i < last:
             h = graph.node("Relu", [h])
@@ -171,7 +169,9 @@ def export_onnx(pipeline, path=None, *, input_dtype="float32"):
     best = graph.node("ArgMax", [h], axis=1, keepdims=0)
     labels = _label_array(parts["classes"])
     graph.node("Gather", [graph.const(labels), best], output="label")
-    graph.node("Squeeze", [valid, graph.const(np.array([1], dtype=np.int64))], output="normalizable")
+    graph.node(
+        "Squeeze", [valid, graph.const(np.array([1], dtype=np.int64))], output="normalizable"
+    )
 
     elem = TensorProto.FLOAT if input_dtype == "float32" else TensorProto.DOUBLE
     classes = parts["classes"]
@@ -186,9 +186,7 @@ def export_onnx(pipeline, path=None, *, input_dtype="float32"):
         [helper.make_tensor_value_info(poses, elem, ["N", parts["n_features_in"]])],
         [
             helper.make_tensor_value_info("label", label_elem, ["N"]),
-            helper.make_tensor_value_info(
-                "probabilities", TensorProto.FLOAT, ["N", len(classes)]
-            ),
+            helper.make_tensor_value_info("probabilities", TensorProto.FLOAT, ["N", len(classes)]),
             helper.make_tensor_value_info("normalizable", TensorProto.BOOL, ["N"]),
         ],
         initializer=graph.initializers,
@@ -237,9 +235,7 @@ class _GraphBuilder:
         name = self._name("const")
         array = np.asarray(value)
         if array.dtype == object:  # strings
-            tensor = self._helper.make_tensor(
-                name, self._string_type, array.shape, array.tolist()
-            )
+            tensor = self._helper.make_tensor(name, self._string_type, array.shape, array.tolist())
         else:
             tensor = self._numpy_helper.from_array(array, name)
         self.initializers.append(tensor)

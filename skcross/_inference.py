@@ -72,9 +72,7 @@ def paper_pipeline_parts(pipeline):
         (mlp, PoseMLPClassifier),
     ):
         if not isinstance(step, kind):
-            raise TypeError(
-                f"Expected a {kind.__name__} in the paper pipeline; got {step!r}."
-            )
+            raise TypeError(f"Expected a {kind.__name__} in the paper pipeline; got {step!r}.")
         check_is_fitted(step)
     if normalizer.neck_index != 0:
         raise ValueError(
@@ -96,9 +94,7 @@ def paper_pipeline_parts(pipeline):
 
     layout = get_layout(selector.layout)
     gathered = (
-        STABLE_KEYPOINTS
-        if layout.neck_from is None
-        else layout.neck_from + STABLE_KEYPOINTS[1:]
+        STABLE_KEYPOINTS if layout.neck_from is None else layout.neck_from + STABLE_KEYPOINTS[1:]
     )
     names = getattr(selector, "feature_names_in_", None)
     if uses_keypoint_names(names, layout):
@@ -116,9 +112,7 @@ def paper_pipeline_parts(pipeline):
     return {
         "xy_columns": np.asarray(xy_columns, dtype=np.int64),
         "confidence_columns": (
-            None
-            if confidence_columns is None
-            else np.asarray(confidence_columns, dtype=np.int64)
+            None if confidence_columns is None else np.asarray(confidence_columns, dtype=np.int64)
         ),
         "min_confidence": selector.min_confidence,
         "neck_from_pair": layout.neck_from is not None,
@@ -147,8 +141,7 @@ def _linear_layers(module):
     )
     if not kinds_ok or len(layers) % 2 == 0:
         raise ValueError(
-            "Only a PoseMLP of Linear and ReLU layers (dropout=0) can be compiled; "
-            f"got {module!r}."
+            f"Only a PoseMLP of Linear and ReLU layers (dropout=0) can be compiled; got {module!r}."
         )
     weights = [m.weight.detach().cpu().numpy().astype(np.float32) for m in linears]
     biases = [m.bias.detach().cpu().numpy().astype(np.float32) for m in linears]
@@ -302,7 +295,7 @@ class CompiledPipeline:
     def _logits(self, X):
         h = self._features(self._rows(X)).astype(np.float32)
         last = len(self._weights_t) - 1
-        for i, (w_t, b) in enumerate(zip(self._weights_t, self._biases)):
+        for i, (w_t, b) in enumerate(zip(self._weights_t, self._biases, strict=True)):
             h = h @ w_t
             h += b
             if i < last:
@@ -385,7 +378,7 @@ class CompiledPipeline:
                 f"{what} Drop them, or build the pipeline with "
                 "normalize__on_invalid='nan' to impute them instead."
             )
-        warnings.warn(f"{what} They are imputed as NaN rows.", InvalidPoseWarning)
+        warnings.warn(f"{what} They are imputed as NaN rows.", InvalidPoseWarning, stacklevel=3)
 
     def __repr__(self):
         widths = [w.shape[1] for w in self._weights_t]

@@ -4,18 +4,18 @@ from numbers import Integral, Real
 
 import numpy as np
 import torch
-from skorch import NeuralNetClassifier
-from skorch.callbacks import Callback, LRScheduler, ProgressBar
-from skorch.dataset import Dataset
-from skorch.helper import predefined_split
-from skorch.history import History
-from skorch.utils import TeeGenerator
 from sklearn.base import BaseEstimator, ClassifierMixin, _fit_context
 from sklearn.model_selection import train_test_split
 from sklearn.utils import check_random_state
 from sklearn.utils._param_validation import Interval
 from sklearn.utils.multiclass import check_classification_targets
 from sklearn.utils.validation import check_is_fitted, column_or_1d, validate_data
+from skorch import NeuralNetClassifier
+from skorch.callbacks import Callback, LRScheduler, ProgressBar
+from skorch.dataset import Dataset
+from skorch.helper import predefined_split
+from skorch.history import History
+from skorch.utils import TeeGenerator
 from torch import nn
 
 from ._validation import validate_fitted_input
@@ -191,7 +191,7 @@ class PoseMLPClassifier(ClassifierMixin, BaseEstimator):
 
     The paper does not print the layer widths. Its 2,378 KB pickle holds about
     607k float32 parameters, which matches ``18 -> 768 -> 768 -> 3``
-    (608,259 parameters), hence ``hidden_layer_sizes=(768, 768)``.
+    (607,491 parameters, 2,373 KiB as float32), hence ``hidden_layer_sizes=(768, 768)``.
 
     Parameters
     ----------
@@ -390,9 +390,7 @@ class PoseMLPClassifier(ClassifierMixin, BaseEstimator):
         if n_valid == 0 or len(y) - n_valid < 1:
             return X, y, None
         counts = np.bincount(y)
-        stratify = (
-            y if counts[counts > 0].min() >= 2 and n_valid >= len(counts) else None
-        )
+        stratify = y if counts[counts > 0].min() >= 2 and n_valid >= len(counts) else None
         X_train, X_valid, y_train, y_valid = train_test_split(
             X, y, test_size=n_valid, random_state=seed, stratify=stratify
         )

@@ -147,10 +147,11 @@ class PoseNormalizer(OneToOneFeatureMixin, TransformerMixin, BaseEstimator):
             )
             if self.on_invalid == "raise":
                 raise ValueError(
-                    f"{what} Drop them, or pass on_invalid='nan' to emit NaN "
-                    "rows instead."
+                    f"{what} Drop them, or pass on_invalid='nan' to emit NaN rows instead."
                 )
-            warnings.warn(f"{what} They are returned as NaN rows.", InvalidPoseWarning)
+            warnings.warn(
+                f"{what} They are returned as NaN rows.", InvalidPoseWarning, stacklevel=2
+            )
         return X_norm
 
     def _check_pairs(self, X):

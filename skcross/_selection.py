@@ -113,9 +113,7 @@ class StablePoseSelector(TransformerMixin, BaseEstimator):
     def _select(self, X, *, reset):
         X = flatten_pose_array(X)
         if reset:
-            X = validate_data(
-                self, X, reset=True, dtype=np.float64, ensure_all_finite="allow-nan"
-            )
+            X = validate_data(self, X, reset=True, dtype=np.float64, ensure_all_finite="allow-nan")
         else:
             X = validate_fitted_input(self, X, dtype=np.float64, allow_nan=True)
         layout = get_layout(self.layout)

@@ -37,9 +37,7 @@ def make_raw_poses(n, layout="coco18", *, confidence=True, seed=0):
 
 
 def fit_pipeline(X, y, **params):
-    pipe = make_paper_pipeline(
-        hidden_layer_sizes=(16, 16), max_epochs=2, random_state=0, **params
-    )
+    pipe = make_paper_pipeline(hidden_layer_sizes=(16, 16), max_epochs=2, random_state=0, **params)
     pipe.set_params(normalize__on_invalid="nan")
     return pipe.fit(X, y)
 
