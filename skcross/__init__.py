@@ -4,6 +4,7 @@ Implements Wang & Papanikolopoulos, "Estimating Pedestrian Crossing States
 Based on Single 2D Body Pose", as scikit-learn estimators.
 """
 
+from ._fang import FangFeatures
 from ._layouts import (
     STABLE_KEYPOINTS,
     KeypointLayout,
@@ -19,6 +20,7 @@ from ._version import __version__
 
 __all__ = [
     "STABLE_KEYPOINTS",
+    "FangFeatures",
     "InvalidPoseWarning",
     "KeypointLayout",
     "PoseMLP",

@@ -1,8 +1,9 @@
 """scikit-learn's estimator checks over every public estimator.
 
-The two pose transformers read a fixed layout: ``StablePoseSelector`` needs
-``2K`` or ``3K`` columns for its layout (36 or 54 for COCO-18) and
-``PoseNormalizer`` needs ``x, y`` pairs (an even width). Some of
+The pose transformers read a fixed layout: ``StablePoseSelector`` needs
+``2K`` or ``3K`` columns for its layout (36 or 54 for COCO-18),
+``PoseNormalizer`` needs ``x, y`` pairs (an even width) and ``FangFeatures``
+needs ``x, y`` pairs of at least two keypoints (an even width >= 4). Some of
 scikit-learn's checks fit on 1, 3 or 5 arbitrary columns, which no pose has,
 so those checks are listed below as expected failures, each with the reason.
 What they verify (pickling, idempotent fit, order and subset invariance,
@@ -12,7 +13,7 @@ pose-shaped data in ``test_estimator_contract.py``.
 
 from sklearn.utils.estimator_checks import parametrize_with_checks
 
-from skcross import PoseMLPClassifier, PoseNormalizer, StablePoseSelector
+from skcross import FangFeatures, PoseMLPClassifier, PoseNormalizer, StablePoseSelector
 
 # checks that fit on an odd number of arbitrary columns (1, 3 or 5)
 _ODD_WIDTH_CHECKS = [
@@ -46,6 +47,15 @@ _OTHER_WIDTH_CHECKS = [
     "check_positive_only_tag_during_fit",
     "check_readonly_memmap_input",
 ]
+# the checks among those that fit on 2 columns: a single keypoint, which has
+# no pairs or triangles to describe
+_TWO_COLUMN_CHECKS = [
+    "check_estimators_fit_returns_self",
+    "check_estimators_overwrite_params",
+    "check_fit_check_is_fitted",
+    "check_n_features_in",
+    "check_readonly_memmap_input",
+]
 
 
 def _expected_failed_checks(estimator):
@@ -61,6 +71,13 @@ def _expected_failed_checks(estimator):
             "odd width is rejected with a ValueError"
         )
         return dict.fromkeys(_ODD_WIDTH_CHECKS, reason)
+    if isinstance(estimator, FangFeatures):
+        reason = (
+            "the check fits on 1, 2, 3 or 5 arbitrary columns; Fang features need "
+            "x, y pairs of at least 2 keypoints and other widths are rejected "
+            "with a ValueError"
+        )
+        return dict.fromkeys(_ODD_WIDTH_CHECKS + _TWO_COLUMN_CHECKS, reason)
     return {}
 
 
@@ -68,6 +85,7 @@ def _estimators():
     return [
         StablePoseSelector(),
         PoseNormalizer(),
+        FangFeatures(),
         PoseMLPClassifier(hidden_layer_sizes=(16, 16), max_epochs=20, random_state=0),
     ]
 
