@@ -4,6 +4,7 @@ Implements Wang & Papanikolopoulos, "Estimating Pedestrian Crossing States
 Based on Single 2D Body Pose", as scikit-learn estimators.
 """
 
+from ._baselines import make_logreg_baseline, make_svm_baseline
 from ._fang import FangFeatures
 from ._layouts import (
     STABLE_KEYPOINTS,
@@ -13,6 +14,7 @@ from ._layouts import (
     keypoint_columns,
 )
 from ._mlp import PoseMLP, PoseMLPClassifier
+from ._models import available_models, default_param_grid, make_model
 from ._normalization import InvalidPoseWarning, PoseNormalizer, normalize_poses
 from ._pipeline import make_paper_pipeline
 from ._selection import StablePoseSelector
@@ -29,8 +31,13 @@ __all__ = [
     "StablePoseSelector",
     "__version__",
     "available_layouts",
+    "available_models",
+    "default_param_grid",
     "get_layout",
     "keypoint_columns",
+    "make_logreg_baseline",
+    "make_model",
     "make_paper_pipeline",
+    "make_svm_baseline",
     "normalize_poses",
 ]
