@@ -13,7 +13,7 @@ from ._version import __version__
 __all__ = ["main"]
 
 # modules that provide ``register(subparsers)``; each adds one subcommand
-_SUBCOMMANDS = []
+_SUBCOMMANDS = ["skcross.model_selection._cli"]
 
 
 def build_parser():

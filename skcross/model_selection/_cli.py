@@ -1,0 +1,188 @@
+"""``skcross compare``: the main job, the paper MLP against the baselines."""
+
+import sys
+import time
+from pathlib import Path
+
+import pandas as pd
+
+from .._layouts import STABLE_KEYPOINTS, available_layouts, get_layout, keypoint_columns
+from .._models import available_models
+from ..metrics import format_per_class_report
+from ._compare import compare_models
+
+__all__ = ["register", "run_compare"]
+
+# --quick: small models and data, for CI and a first look (about a minute)
+_QUICK_SAMPLES = 2000
+_QUICK_FOLDS = 3
+_QUICK_GRIDS = {
+    "mlp": {"mlp__hidden_layer_sizes": [(64, 64)], "mlp__max_epochs": [8]},
+    "svm": {"svm__C": [10.0]},
+    "logreg": {"logreg__C": [0.1, 1.0]},
+}
+_FIGURE_METRICS = ("accuracy", "balanced_accuracy")
+
+
+def register(subparsers):
+    """Add the ``compare`` subcommand."""
+    parser = subparsers.add_parser(
+        "compare",
+        help="compare the paper MLP with the SVM and logistic-regression baselines",
+        description=(
+            "Score models on the same grouped outer folds, each tuned by a nested "
+            "grid search, and print the paper's Table I per model and a summary. "
+            "Without a data argument it runs on the embedded synthetic data set."
+        ),
+    )
+    source = parser.add_mutually_exclusive_group()
+    source.add_argument(
+        "--data", metavar="CSV", type=Path,
+        help="poses as CSV: <kp>_x, <kp>_y (optionally <kp>_c) columns, a label "
+        "column and a pedestrian column (see --label-column, --group-column)",
+    )
+    source.add_argument(
+        "--jaad", metavar="ROOT", type=Path,
+        help="JAAD annotations root (with annotations/); needs --openpose",
+    )
+    parser.add_argument(
+        "--openpose", metavar="DIR", type=Path,
+        help="OpenPose JSON output for the JAAD videos (with --jaad)",
+    )
+    parser.add_argument(
+        "--models", default=",".join(available_models()),
+        help="comma-separated models among %(default)s (default: all)",
+    )
+    parser.add_argument("--folds", type=int, default=None,
+                        help=f"outer folds (default 5; {_QUICK_FOLDS} with --quick)")
+    parser.add_argument("--quick", action="store_true",
+                        help="small models, grids and data: about a minute")
+    parser.add_argument("--out", metavar="DIR", type=Path,
+                        help="write CSV results and PNG figures here")
+    parser.add_argument("--n-jobs", type=int, default=None,
+                        help="model/fold fits in parallel (default 1; -1: all cores)")
+    parser.add_argument("--scheduler", metavar="ADDRESS",
+                        help="run the fits on this Dask scheduler (tcp://host:8786)")
+    parser.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    parser.add_argument("--layout", default="coco18", choices=available_layouts(),
+                        help="keypoint layout of --data (default coco18)")
+    parser.add_argument("--label-column", default="label", help="label column of --data")
+    parser.add_argument("--group-column", default="ped_id",
+                        help="pedestrian column of --data; folds never split one")
+    parser.set_defaults(func=run_compare)
+    return parser
+
+
+def run_compare(args):
+    """Run ``skcross compare``; returns the exit code."""
+    try:
+        return _run(args)
+    except (ValueError, FileNotFoundError) as error:
+        print(f"skcross compare: error: {error}", file=sys.stderr)
+        return 2
+
+
+def _run(args):
+    started = time.perf_counter()
+    models = [name.strip() for name in args.models.split(",") if name.strip()]
+    X, y, groups, description = _load(args)
+    folds = args.folds or (_QUICK_FOLDS if args.quick else 5)
+    grids = {name: _QUICK_GRIDS[name] for name in models if name in _QUICK_GRIDS} if args.quick else None
+    print(f"skcross compare: {description}; {folds} outer folds; models {', '.join(models)}",
+          file=sys.stderr)
+    kwargs = dict(groups=groups, cv=folds, param_grids=grids, layout=args.layout,
+                  random_state=args.seed, verbose=1)
+    if args.scheduler:
+        from distributed import Client
+
+        with Client(args.scheduler):
+            n_jobs = -1 if args.n_jobs is None else args.n_jobs
+            result = compare_models(models, X, y, n_jobs=n_jobs, backend="dask", **kwargs)
+    else:
+        result = compare_models(models, X, y, n_jobs=args.n_jobs, **kwargs)
+    for model in result.models:
+        print(f"\nTable I - {model} (out-of-fold predictions over {result.n_folds} folds)")
+        print(format_per_class_report(result.per_class_report(model)))
+    print()
+    print(result)
+    if args.out:
+        _write(result, args.out)
+        print(f"\nResults written to {args.out}/", file=sys.stdout)
+    print(f"skcross compare: done in {time.perf_counter() - started:.1f} s", file=sys.stderr)
+    return 0
+
+
+def _load(args):
+    if args.openpose and not args.jaad:
+        raise ValueError("--openpose needs --jaad ROOT (the JAAD annotations).")
+    if args.jaad:
+        if not args.openpose:
+            raise ValueError("--jaad needs --openpose DIR (the OpenPose JSON output).")
+        from ..datasets import load_jaad, read_openpose
+
+        frame = load_jaad(args.jaad, read_openpose(args.openpose), mapping="paper")
+        X, y, groups = _from_frame(frame, "coco18", "label", "ped_id", str(args.jaad))
+        return X, y, groups, f"JAAD {args.jaad} with OpenPose {args.openpose}, {len(y)} poses"
+    if args.data:
+        frame = pd.read_csv(args.data)
+        X, y, groups = _from_frame(
+            frame, args.layout, args.label_column, args.group_column, str(args.data)
+        )
+        return X, y, groups, f"{args.data}, {len(y)} poses"
+    from ..datasets import load_synthetic, make_crossing_poses
+
+    if args.quick:
+        X, y, groups = make_crossing_poses(_QUICK_SAMPLES, random_state=args.seed)
+        return X, y, groups, f"synthetic data, {len(y)} poses (--quick)"
+    X, y, groups = load_synthetic()
+    return X, y, groups, f"synthetic default data set, {len(y)} poses"
+
+
+def _from_frame(frame, layout, label_column, group_column, source):
+    """Pose columns, labels and pedestrians of a tidy pose table."""
+    if label_column not in frame:
+        raise ValueError(
+            f"{source} has no label column {label_column!r}; its columns are "
+            f"{list(frame.columns)[:12]}... (set --label-column)."
+        )
+    spec = get_layout(layout)
+    columns = [name for name in keypoint_columns(spec, confidence=True) if name in frame]
+    used = (spec.neck_from or ()) + STABLE_KEYPOINTS[1 if spec.neck_from else 0 :]
+    absent = [name for name in keypoint_columns(spec, keypoints=used) if name not in frame]
+    if absent:
+        raise ValueError(
+            f"{source} lacks the {layout} keypoint columns {absent}; it needs "
+            "<keypoint>_x, <keypoint>_y (and optionally <keypoint>_c) columns for "
+            f"{list(used)} (set --layout for another keypoint layout)."
+        )
+    if group_column in frame:
+        groups = frame[group_column].to_numpy()
+    else:
+        groups = None
+        print(
+            f"skcross compare: warning: {source} has no pedestrian column "
+            f"{group_column!r}; folds are stratified by class only, so one "
+            "pedestrian's poses may sit on both sides (set --group-column).",
+            file=sys.stderr,
+        )
+    return frame[columns], frame[label_column].to_numpy(dtype=object), groups
+
+
+def _write(result, out):
+    out.mkdir(parents=True, exist_ok=True)
+    result.scores.to_csv(out / "scores.csv", index=False)
+    summary = result.summary()
+    summary.columns = [f"{metric}_{stat}" for metric, stat in summary.columns]
+    summary.to_csv(out / "summary.csv")
+    result.difference_summary().to_csv(out / "paired_differences.csv")
+    best = result.best_params.assign(params=result.best_params["params"].map(repr))
+    best.to_csv(out / "best_params.csv", index=False)
+    result.predictions.to_csv(out / "predictions.csv", index=False)
+    for model in result.models:
+        result.per_class_report(model).to_csv(out / f"per_class_{model}.csv", index=False)
+        figure = result.plot_confusion_matrix(model).figure_
+        figure.savefig(out / f"confusion_{model}.png", dpi=120)
+    for metric in _FIGURE_METRICS:
+        if metric in result.metrics:
+            result.plot(metric).figure.savefig(out / f"fold_scores_{metric}.png", dpi=120)
+

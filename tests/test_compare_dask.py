@@ -1,0 +1,54 @@
+"""compare_models on a Dask cluster gives the local run's results."""
+
+import joblib
+import pandas as pd
+import pytest
+
+from harness_poses import crossing_poses
+from skcross.model_selection import compare_models
+
+distributed = pytest.importorskip("distributed")
+
+GRIDS = {
+    "mlp": {"mlp__hidden_layer_sizes": [(8, 8)], "mlp__max_epochs": [5]},
+    "svm": {"svm__C": [1.0, 10.0]},
+    "logreg": {"logreg__C": [0.1, 1.0]},
+}
+
+
+def _run(**kwargs):
+    X, y, groups = crossing_poses(n_pedestrians=12, poses_per_pedestrian=6)
+    return compare_models(None, X, y, groups=groups, cv=3, inner_cv=2,
+                          param_grids=GRIDS, random_state=0, **kwargs)
+
+
+def _without_times(result):
+    scores = result.scores
+    return scores[~scores["metric"].isin(["fit_time", "predict_time"])].reset_index(drop=True)
+
+
+@pytest.fixture
+def client():
+    # two threads: with a single slot joblib would run the tasks in the caller
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=True,
+                                  dashboard_address=None) as cluster:
+        with distributed.Client(cluster) as client:
+            yield client
+
+
+def test_dask_backend_reproduces_the_local_run(client):
+    local = _run()
+    with distributed.get_task_stream(client) as stream:
+        on_dask = _run(backend="dask", n_jobs=-1)
+    assert len(stream.data) >= 9  # the 3 models x 3 folds ran on the cluster
+    pd.testing.assert_frame_equal(_without_times(on_dask), _without_times(local))
+    pd.testing.assert_frame_equal(on_dask.predictions, local.predictions)
+    pd.testing.assert_frame_equal(on_dask.best_params, local.best_params)
+    with joblib.parallel_config("dask"):
+        in_context = _run()
+    pd.testing.assert_frame_equal(_without_times(in_context), _without_times(local))
+
+
+def test_dask_backend_without_a_client_says_how_to_start_one():
+    with pytest.raises(ValueError, match="needs a running distributed.Client"):
+        _run(backend="dask")
