@@ -238,6 +238,11 @@ class CompiledPipeline:
         self._weights_t = [np.ascontiguousarray(w.T) for w in parts["weights"]]
         self._biases = parts["biases"]
         self._n_xy = 2 * k
+        # the same, as Python lists, for the one-pose path
+        self._x_list = xy_columns[:, 0].tolist()
+        self._y_list = xy_columns[:, 1].tolist()
+        self._conf_list = None if conf is None else conf.tolist()
+        self._fill_list = self._fill_values.tolist()
 
     def __call__(self, X):
         """Same as :meth:`predict`."""
@@ -334,6 +339,8 @@ class CompiledPipeline:
         return X
 
     def _features(self, X):
+        if X.shape[0] == 1:
+            return self._features_one(X[0].tolist())
         n, n_xy = X.shape[0], self._n_xy
         gathered = X[:, self._columns]
         xy = gathered[:, :n_xy]
@@ -365,6 +372,37 @@ class CompiledPipeline:
         if missing.any():
             features = np.where(missing, self._fill_values, features)
         return features
+
+    def _features_one(self, row):
+        """One pose with Python floats: the same IEEE operations as the array
+        path, without the dozen numpy calls that would cost more than the
+        arithmetic (and evict the weights from cache)."""
+        nan = float("nan")
+        xs = [row[i] for i in self._x_list]
+        ys = [row[i] for i in self._y_list]
+        if self._conf_list is not None:
+            strict, threshold = self._strict, self._threshold
+            for j, column in enumerate(self._conf_list):
+                if column < 0:  # no confidence column: present
+                    continue
+                c = row[column]  # NaN compares False: missing
+                if not (c > 0 if strict else c >= threshold):
+                    xs[j] = ys[j] = nan
+        if self._neck_from_pair:  # mid-shoulder neck: NaN if either is
+            xs[0:2] = [0.5 * (xs[0] + xs[1])]
+            ys[0:2] = [0.5 * (ys[0] + ys[1])]
+        neck_x, neck_y = xs[0], ys[0]
+        present = [y for y in ys if y == y]
+        height = max(present) - min(present) if present else nan
+        if not height > 0 or neck_x != neck_x or neck_y != neck_y:
+            self._handle_invalid(np.ones(1, dtype=bool))
+            return self._fill_values[None].copy()
+        features = []
+        for x, y in zip(xs, ys, strict=True):
+            features.append((x - neck_x) / height)
+            features.append((y - neck_y) / height)
+        fill = self._fill_list
+        return np.array([[v if v == v else fill[i] for i, v in enumerate(features)]])
 
     def _handle_invalid(self, invalid):
         rows = np.flatnonzero(invalid)

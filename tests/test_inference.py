@@ -72,6 +72,13 @@ def test_compiled_matches_pipeline(layout, confidence, params):
     assert_same_predictions(fast, pipe, X)
     # the missing keypoints really were exercised
     assert np.isnan(pipe[:1].transform(X)).any()
+    assert_one_pose_path_is_exact(fast, X)
+
+
+def assert_one_pose_path_is_exact(fast, X):
+    """One pose takes a Python-float path: it must give the batch's bits."""
+    one_by_one = np.vstack([fast.transform(X[i : i + 1]) for i in range(len(X))])
+    np.testing.assert_array_equal(one_by_one, fast.transform(X))
 
 
 def test_compiled_matches_pipeline_on_dataframes_by_name():
@@ -84,6 +91,7 @@ def test_compiled_matches_pipeline_on_dataframes_by_name():
     fast = compile_pipeline(pipe)
     assert list(fast.feature_names_in_) == list(frame.columns)
     assert_same_predictions(fast, pipe, frame)
+    assert_one_pose_path_is_exact(fast, frame.to_numpy())
     # unlike the pipeline, it also reads a frame with the columns in another order
     np.testing.assert_array_equal(
         fast.predict_proba(frame[sorted(frame.columns)]), fast.predict_proba(frame)
