@@ -44,9 +44,7 @@ def base_parser(description):
     parser.add_argument(
         "--quick", action="store_true", help="tiny sizes: proves the script works (CI)"
     )
-    parser.add_argument(
-        "--threads", type=int, default=1, help="torch and BLAS threads (default 1)"
-    )
+    parser.add_argument("--threads", type=int, default=1, help="torch and BLAS threads (default 1)")
     parser.add_argument("--repeats", type=int, default=None, help="interleaved repeats")
     parser.add_argument("--json", type=Path, default=None, help="where to write the results")
     return parser

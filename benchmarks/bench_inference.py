@@ -228,8 +228,9 @@ def main(argv=None):
     batch_rows = _rows(
         time_interleaved(batch, repeats=repeats, calls=batch_calls), CONTENDERS[BATCH]
     )
-    print_table(f"One pose (raw COCO-18 keypoints -> label), {single_calls} calls x {repeats}",
-                single_rows)
+    print_table(
+        f"One pose (raw COCO-18 keypoints -> label), {single_calls} calls x {repeats}", single_rows
+    )
     print_table(f"Batch of {n_batch} poses, {batch_calls} calls x {repeats}", batch_rows)
     targets = _targets(single_rows, batch_rows)
     print("\nTargets")

@@ -24,6 +24,11 @@ from ._selection import StablePoseSelector
 
 __all__ = ["CompiledPipeline", "compile_pipeline", "paper_pipeline_parts"]
 
+_INF = float("inf")
+# layers larger than this are swept in alternating halves for one pose
+_SWEPT_LAYER_BYTES = 2**20
+_INF_MESSAGE = "Input X contains infinity; missing keypoints are NaN."
+
 
 def paper_pipeline_parts(pipeline):
     """The pieces of a fitted paper pipeline as plain arrays.
@@ -148,6 +153,17 @@ def _linear_layers(module):
     return weights, biases
 
 
+def _column_halves(weights):
+    """``(start, stop, block)`` column halves of a weight matrix over 1 MiB, else None."""
+    if weights.nbytes <= _SWEPT_LAYER_BYTES:
+        return None
+    middle = weights.shape[1] // 2
+    return [
+        (0, middle, np.ascontiguousarray(weights[:, :middle])),
+        (middle, weights.shape[1], np.ascontiguousarray(weights[:, middle:])),
+    ]
+
+
 def compile_pipeline(pipeline):
     """Turn a fitted paper pipeline into a lean numpy predictor.
 
@@ -237,6 +253,8 @@ class CompiledPipeline:
         # (in, out) C-contiguous: x @ W.T on torch's layout is 2x slower for batches
         self._weights_t = [np.ascontiguousarray(w.T) for w in parts["weights"]]
         self._biases = parts["biases"]
+        self._halves = [_column_halves(w) for w in self._weights_t]
+        self._sweep_forward = True
         self._n_xy = 2 * k
         # the same, as Python lists, for the one-pose path
         self._x_list = xy_columns[:, 0].tolist()
@@ -295,13 +313,28 @@ class CompiledPipeline:
         X_features : ndarray of shape (n_poses, 18)
             float64, as the pipeline's ``impute`` step outputs.
         """
-        return self._features(self._rows(X))
+        return self._features(self._rows(X), np.float64)
 
     def _logits(self, X):
-        h = self._features(self._rows(X)).astype(np.float32)
+        h = self._features(self._rows(X), np.float32)
+        one_pose = h.shape[0] == 1
+        if one_pose:
+            self._sweep_forward = forward = not self._sweep_forward
         last = len(self._weights_t) - 1
         for i, (w_t, b) in enumerate(zip(self._weights_t, self._biases, strict=True)):
-            h = h @ w_t
+            halves = self._halves[i]
+            if one_pose and halves is not None:
+                # One pose reads every weight once, so a large layer costs its
+                # memory traffic. Sweeping its two column halves in alternating
+                # order lets back-to-back calls (every pedestrian of a frame)
+                # start with the half the previous call left in cache. The
+                # 768 x 768 float32 layer (2.4 MB) just exceeds a 2 MB L2.
+                out = np.empty((1, w_t.shape[1]), dtype=np.float32)
+                for start, stop, part in halves if forward else halves[::-1]:
+                    np.matmul(h, part, out=out[:, start:stop])
+                h = out
+            else:
+                h = h @ w_t
             h += b
             if i < last:
                 np.maximum(h, 0, out=h)
@@ -316,8 +349,6 @@ class CompiledPipeline:
             X = X.astype(np.float64)
         if X.shape[0] == 0:
             raise ValueError("Expected at least one pose; got 0 rows.")
-        if np.isinf(X).any():
-            raise ValueError("Input X contains infinity; missing keypoints are NaN.")
         return X
 
     def _reshape(self, X):
@@ -338,9 +369,15 @@ class CompiledPipeline:
             )
         return X
 
-    def _features(self, X):
+    def _features(self, X, dtype):
+        """Selected, normalized, imputed poses as ``dtype``; rejects infinity."""
         if X.shape[0] == 1:
-            return self._features_one(X[0].tolist())
+            row = X[0].tolist()
+            if _INF in row or -_INF in row:
+                raise ValueError(_INF_MESSAGE)
+            return np.array([self._features_one(row)], dtype=dtype)
+        if np.isinf(X).any():
+            raise ValueError(_INF_MESSAGE)
         n, n_xy = X.shape[0], self._n_xy
         gathered = X[:, self._columns]
         xy = gathered[:, :n_xy]
@@ -371,7 +408,7 @@ class CompiledPipeline:
         missing = np.isnan(features)
         if missing.any():
             features = np.where(missing, self._fill_values, features)
-        return features
+        return features.astype(dtype, copy=False)
 
     def _features_one(self, row):
         """One pose with Python floats: the same IEEE operations as the array
@@ -396,13 +433,13 @@ class CompiledPipeline:
         height = max(present) - min(present) if present else nan
         if not height > 0 or neck_x != neck_x or neck_y != neck_y:
             self._handle_invalid(np.ones(1, dtype=bool))
-            return self._fill_values[None].copy()
+            return list(self._fill_list)
         features = []
         for x, y in zip(xs, ys, strict=True):
             features.append((x - neck_x) / height)
             features.append((y - neck_y) / height)
         fill = self._fill_list
-        return np.array([[v if v == v else fill[i] for i, v in enumerate(features)]])
+        return [v if v == v else fill[i] for i, v in enumerate(features)]
 
     def _handle_invalid(self, invalid):
         rows = np.flatnonzero(invalid)

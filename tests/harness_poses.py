@@ -14,9 +14,16 @@ _LAYOUT = get_layout("coco18")
 
 # (x, y) per keypoint for a pose 100 units tall, neck at the origin
 _BASE = {
-    "nose": (0, -12), "neck": (0, 0), "r_eye": (-3, -15), "l_eye": (3, -15),
-    "r_ear": (-6, -13), "l_ear": (6, -13), "r_elbow": (-20, 22), "l_elbow": (20, 22),
-    "r_wrist": (-21, 42), "l_wrist": (21, 42),
+    "nose": (0, -12),
+    "neck": (0, 0),
+    "r_eye": (-3, -15),
+    "l_eye": (3, -15),
+    "r_ear": (-6, -13),
+    "l_ear": (6, -13),
+    "r_elbow": (-20, 22),
+    "l_elbow": (20, 22),
+    "r_wrist": (-21, 42),
+    "l_wrist": (21, 42),
 }
 
 
@@ -24,19 +31,37 @@ def _body(state, rng):
     wide = 18 if state != "C" else 4
     hips = 10 if state != "C" else 3
     body = dict(_BASE)
-    body.update({"r_shoulder": (-wide, 4), "l_shoulder": (wide, 4),
-                 "r_hip": (-hips, 45), "l_hip": (hips, 45)})
+    body.update(
+        {
+            "r_shoulder": (-wide, 4),
+            "l_shoulder": (wide, 4),
+            "r_hip": (-hips, 45),
+            "l_hip": (hips, 45),
+        }
+    )
     if state == "NC":
-        legs = {"r_knee": (-hips, 70), "l_knee": (hips, 70),
-                "r_ankle": (-hips, 95), "l_ankle": (hips, 95)}
+        legs = {
+            "r_knee": (-hips, 70),
+            "l_knee": (hips, 70),
+            "r_ankle": (-hips, 95),
+            "l_ankle": (hips, 95),
+        }
     elif state == "C":
         stride = rng.uniform(14, 24)
-        legs = {"r_knee": (-stride / 2, 70), "l_knee": (stride / 2, 70),
-                "r_ankle": (-stride, 95), "l_ankle": (stride, 94)}
+        legs = {
+            "r_knee": (-stride / 2, 70),
+            "l_knee": (stride / 2, 70),
+            "r_ankle": (-stride, 95),
+            "l_ankle": (stride, 94),
+        }
     else:
         lift = rng.uniform(6, 12)
-        legs = {"r_knee": (-hips, 70 - lift / 2), "l_knee": (hips, 70),
-                "r_ankle": (-hips, 95 - lift), "l_ankle": (hips, 95)}
+        legs = {
+            "r_knee": (-hips, 70 - lift / 2),
+            "l_knee": (hips, 70),
+            "r_ankle": (-hips, 95 - lift),
+            "l_ankle": (hips, 95),
+        }
     body.update(legs)
     return np.array([body[name] for name in _LAYOUT.keypoints], dtype=float)
 

@@ -18,8 +18,9 @@ GRIDS = {
 
 def _run(**kwargs):
     X, y, groups = crossing_poses(n_pedestrians=12, poses_per_pedestrian=6)
-    return compare_models(None, X, y, groups=groups, cv=3, inner_cv=2,
-                          param_grids=GRIDS, random_state=0, **kwargs)
+    return compare_models(
+        None, X, y, groups=groups, cv=3, inner_cv=2, param_grids=GRIDS, random_state=0, **kwargs
+    )
 
 
 def _without_times(result):
@@ -30,8 +31,9 @@ def _without_times(result):
 @pytest.fixture
 def client():
     # two threads: with a single slot joblib would run the tasks in the caller
-    with distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=True,
-                                  dashboard_address=None) as cluster:
+    with distributed.LocalCluster(
+        n_workers=1, threads_per_worker=2, processes=True, dashboard_address=None
+    ) as cluster:
         with distributed.Client(cluster) as client:
             yield client
 

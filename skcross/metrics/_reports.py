@@ -108,9 +108,7 @@ def _axes(ax, figsize):
     return Figure(figsize=figsize, layout="constrained").subplots() if ax is None else ax
 
 
-def plot_confusion_matrix(
-    y_true, y_pred, *, labels=CLASSES, normalize=None, ax=None, title=None
-):
+def plot_confusion_matrix(y_true, y_pred, *, labels=CLASSES, normalize=None, ax=None, title=None):
     """Confusion matrix of crossing states, via scikit-learn's ``ConfusionMatrixDisplay``.
 
     Parameters

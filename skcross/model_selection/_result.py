@@ -114,8 +114,13 @@ class ComparisonResult:
         metric_order = {metric: k for k, metric in enumerate(self.metrics)}
         tidy = tidy.sort_values(
             ["model", "fold", "metric"],
-            key=lambda col: col.map(order) if col.name == "model"
-            else col.map(metric_order) if col.name == "metric" else col,
+            key=lambda col: (
+                col.map(order)
+                if col.name == "model"
+                else col.map(metric_order)
+                if col.name == "metric"
+                else col
+            ),
         )
         return tidy[["model", "fold", "metric", "value"]].reset_index(drop=True)
 
@@ -154,8 +159,12 @@ class ComparisonResult:
         """Confusion matrix of ``model``'s pooled out-of-fold predictions."""
         rows = self.predictions[self.predictions["model"] == self._check_model(model)]
         return plot_confusion_matrix(
-            rows["y_true"], rows["y_pred"], labels=self.labels, normalize=normalize,
-            ax=ax, title=f"{model} (out-of-fold, {self.n_folds} folds)",
+            rows["y_true"],
+            rows["y_pred"],
+            labels=self.labels,
+            normalize=normalize,
+            ax=ax,
+            title=f"{model} (out-of-fold, {self.n_folds} folds)",
         )
 
     def plot(self, metric="accuracy", *, ax=None):
@@ -164,7 +173,9 @@ class ComparisonResult:
 
     def _check_model(self, model):
         if model not in self.models:
-            raise ValueError(f"Unknown model {model!r}; the compared models are {list(self.models)}.")
+            raise ValueError(
+                f"Unknown model {model!r}; the compared models are {list(self.models)}."
+            )
         return model
 
     def __str__(self):
