@@ -1,0 +1,76 @@
+"""``skcross compare``: the main job on a pose CSV, its outputs and its errors."""
+
+import pandas as pd
+import pytest
+
+from harness_poses import crossing_poses
+from skcross import keypoint_columns
+from skcross._cli import main
+
+PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.fixture(scope="module")
+def poses_csv(tmp_path_factory):
+    X, y, groups = crossing_poses(n_pedestrians=15, poses_per_pedestrian=6)
+    frame = pd.DataFrame(X, columns=keypoint_columns("coco18", confidence=True))
+    frame.insert(0, "label", y)
+    frame.insert(0, "ped_id", groups)
+    path = tmp_path_factory.mktemp("data") / "poses.csv"
+    frame.to_csv(path, index=False)
+    return path
+
+
+def test_quick_run_on_a_csv_prints_tables_and_writes_results(poses_csv, tmp_path, capsys):
+    out = tmp_path / "results"
+    code = main(["compare", "--data", str(poses_csv), "--quick", "--out", str(out)])
+    captured = capsys.readouterr()
+    assert code == 0, captured.err
+    for model in ("mlp", "svm", "logreg"):
+        assert f"Table I - {model} (out-of-fold predictions over 3 folds)" in captured.out
+        assert (out / f"confusion_{model}.png").read_bytes()[:8] == PNG_MAGIC
+        table = pd.read_csv(out / f"per_class_{model}.csv")
+        assert table["Class"].tolist() == ["C", "NC", "LONG", "ALL"]
+        assert table["Total"].tolist() == [30, 30, 30, 90]
+    assert "Paired differences (model - mlp)" in captured.out
+    assert "fold 3/3" in captured.err  # the progress lines
+    scores = pd.read_csv(out / "scores.csv")
+    assert set(scores["model"]) == {"mlp", "svm", "logreg"} and scores["fold"].nunique() == 3
+    assert (out / "fold_scores_accuracy.png").read_bytes()[:8] == PNG_MAGIC
+    best = pd.read_csv(out / "best_params.csv")
+    assert best.query("model == 'svm'")["params"].eq("{'svm__C': 10.0}").all()
+    summary = pd.read_csv(out / "summary.csv", index_col="model")
+    assert summary.loc["logreg", "accuracy_mean"] == pytest.approx(
+        scores.query("model == 'logreg' and metric == 'accuracy'")["value"].mean())
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["--models", "mlp,forest"], "Unknown model 'forest'; known models are"),
+        (["--models", "logreg", "--folds", "20"], "20 folds need at least 20 pedestrians"),
+        (["--models", "logreg", "--label-column", "state"], "no label column 'state'"),
+    ],
+)
+def test_bad_input_exits_2_with_the_reason(poses_csv, capsys, args, message):
+    assert main(["compare", "--data", str(poses_csv), *args]) == 2
+    assert message in capsys.readouterr().err
+
+
+def test_a_csv_without_a_stable_keypoint_says_which_columns(poses_csv, tmp_path, capsys):
+    path = tmp_path / "no_knee.csv"
+    pd.read_csv(poses_csv).drop(columns="r_knee_x").to_csv(path, index=False)
+    assert main(["compare", "--data", str(path), "--layout", "coco17"]) == 2
+    assert "lacks the coco17 keypoint columns ['r_knee_x']" in capsys.readouterr().err
+
+
+def test_openpose_needs_jaad(tmp_path, capsys):
+    assert main(["compare", "--openpose", str(tmp_path)]) == 2
+    assert "--openpose needs --jaad" in capsys.readouterr().err
+
+
+def test_a_csv_without_pedestrians_warns_that_folds_are_not_grouped(poses_csv, tmp_path, capsys):
+    path = tmp_path / "no_groups.csv"
+    pd.read_csv(poses_csv).drop(columns="ped_id").to_csv(path, index=False)
+    assert main(["compare", "--data", str(path), "--models", "logreg", "--quick"]) == 0
+    assert "no pedestrian column 'ped_id'" in capsys.readouterr().err
