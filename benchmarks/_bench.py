@@ -211,7 +211,7 @@ def print_table(title, rows, *, extra=()):
         )
         for key, _ in extra:
             value = row.get(key)
-            line += f" {value:10.1f}" if isinstance(value, float) else f" {str(value):>10s}"
+            line += f" {value:10,.0f}" if isinstance(value, (int, float)) else f" {value!s:>10}"
         print(line)
 
 

@@ -65,9 +65,7 @@ def _split(features, codes, seed):
     from sklearn.model_selection import train_test_split
 
     n_valid = int(np.ceil(VALID_FRACTION * len(codes)))
-    return train_test_split(
-        features, codes, test_size=n_valid, random_state=seed, stratify=codes
-    )
+    return train_test_split(features, codes, test_size=n_valid, random_state=seed, stratify=codes)
 
 
 def fit_skcross(features, y, hidden, epochs, seed):
@@ -240,8 +238,10 @@ def main(argv=None):
     if args.worker is not None:
         return worker(args)
 
-    threads = f"each fit in a subprocess with torch.set_num_threads({args.threads}), " \
+    threads = (
+        f"each fit in a subprocess with torch.set_num_threads({args.threads}), "
         f"threadpoolctl limits={args.threads}"
+    )
     _, _, source = raw_poses(2, random_state=0)
     print(
         f"bench_training: MLP 18 -> {tuple(args.hidden)} -> 3, {args.epochs} epochs, "
@@ -285,8 +285,10 @@ def main(argv=None):
             "met": ratio <= 1.2,
         }
     ]
-    print(f"\nTarget: {targets[0]['target']}: {ratio:.2f} x -> "
-          f"{'met' if targets[0]['met'] else 'NOT met'}")
+    print(
+        f"\nTarget: {targets[0]['target']}: {ratio:.2f} x -> "
+        f"{'met' if targets[0]['met'] else 'NOT met'}"
+    )
     main_row = run_main_job(main_job)
     if "peak_rss_mb" in main_row:
         print(

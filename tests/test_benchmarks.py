@@ -1,0 +1,86 @@
+"""The benchmark scripts run (``--quick``) and report every contender.
+
+No timing is asserted: the machine and its load decide those. What is
+checked is that each script finishes, prints its table and writes JSON with
+a row for each contender, the floor, the targets and peak RSS.
+"""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+BENCHMARKS = Path(__file__).resolve().parents[1] / "benchmarks"
+
+EXPECTED = {
+    "bench_inference.py": {
+        "single_pose": [
+            "skcross compile_pipeline(pipe).predict",
+            "onnxruntime run of export_onnx(pipe)",
+            "skcross pipe.predict (Pipeline + PoseMLPClassifier)",
+            "plain sklearn Pipeline + skorch NeuralNetClassifier",
+            "raw torch module forward on features",
+            "numpy forward on features [floor]",
+        ],
+        "batch": [
+            "PoseMLPClassifier.predict on features",
+            "raw torch module forward on features",
+            "plain skorch NeuralNetClassifier.predict on features",
+            "skcross compile_pipeline(pipe).predict",
+            "onnxruntime run of export_onnx(pipe)",
+            "skcross pipe.predict (Pipeline + PoseMLPClassifier)",
+            "plain sklearn Pipeline + skorch NeuralNetClassifier",
+            "numpy forward on features [floor]",
+        ],
+    },
+    "bench_training.py": {
+        "rows": [
+            "skcross PoseMLPClassifier.fit",
+            "plain skorch NeuralNetClassifier.fit",
+            "hand-written torch loop [floor]",
+            "sklearn MLPClassifier.fit (same widths, no validation)",
+        ],
+    },
+    "bench_features.py": {
+        "rows": [
+            "skcross FangFeatures.transform",
+            "select -> normalize -> FangFeatures (raw poses)",
+            "per-pose pure Python reference",
+            "write the (n, 396) output once [floor]",
+        ],
+    },
+}
+
+
+@pytest.mark.parametrize("script", sorted(EXPECTED))
+def test_benchmark_quick_run_reports_every_contender(script, tmp_path):
+    out = tmp_path / "result.json"
+    completed = subprocess.run(
+        [sys.executable, str(BENCHMARKS / script), "--quick", "--json", str(out)],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert completed.returncode == 0, completed.stderr
+    assert "threads pinned" in completed.stdout
+    result = json.loads(out.read_text())
+    assert result["quick"] is True
+    assert result["environment"]["threads"].startswith(
+        ("torch.set_num_threads(1)", "each fit in a subprocess")
+    )
+    for table, names in EXPECTED[script].items():
+        rows = {row["name"]: row for row in result[table]}
+        assert list(rows) == names
+        floor = [name for name in names if rows[name]["ratio_to_floor"] == 1.0]
+        assert result["config"]["floor"] in floor
+        for row in rows.values():
+            assert row["median_s"] > 0 and row["p25_s"] <= row["median_s"] <= row["p75_s"]
+            assert row["name"] in completed.stdout  # printed in the table too
+    assert result["targets"] and all(isinstance(t["met"], bool) for t in result["targets"])
+    if script == "bench_training.py":
+        assert all(row["peak_rss_mb"] > 0 for row in result["rows"])
+        assert result["main_job"]["name"] == "main job: skcross compare"
+    else:
+        assert result["peak_rss_mb"] > 0
