@@ -199,7 +199,7 @@ def print_table(title, rows, *, extra=()):
     """Print ``rows`` (dicts from :func:`summarize` plus ``name``) as a table."""
     print(f"\n{title}")
     header = f"{'contender':58s} {'median':>11s} {'p25 - p75':>23s} {'x floor':>8s}"
-    for key, label in extra:
+    for _, label in extra:
         header += f" {label:>10s}"
     print(header)
     print("-" * len(header))

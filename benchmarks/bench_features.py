@@ -16,6 +16,7 @@ import math
 import warnings
 from itertools import combinations
 
+import numpy as np
 from _bench import (
     REPO_ROOT,
     base_parser,
@@ -28,8 +29,6 @@ from _bench import (
     time_interleaved,
     write_json,
 )
-
-import numpy as np  # noqa: I001  (after _bench, which puts the checkout on sys.path)
 
 FANG = "skcross FangFeatures.transform"
 RAW = "select -> normalize -> FangFeatures (raw poses)"

@@ -16,6 +16,7 @@ Run ``python benchmarks/bench_inference.py`` (``--quick`` for a smoke run).
 
 import warnings
 
+import numpy as np
 from _bench import (
     REPO_ROOT,
     base_parser,
@@ -28,8 +29,6 @@ from _bench import (
     time_interleaved,
     write_json,
 )
-
-import numpy as np  # noqa: I001  (after _bench, which puts the checkout on sys.path)
 
 SINGLE = "single_pose"
 BATCH = "batch"

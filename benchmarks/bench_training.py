@@ -23,6 +23,7 @@ import sys
 import time
 import warnings
 
+import numpy as np
 from _bench import (
     REPO_ROOT,
     base_parser,
@@ -35,8 +36,6 @@ from _bench import (
     summarize,
     write_json,
 )
-
-import numpy as np  # noqa: I001  (after _bench, which puts the checkout on sys.path)
 
 SKCROSS = "skcross PoseMLPClassifier.fit"
 SKORCH = "plain skorch NeuralNetClassifier.fit"
