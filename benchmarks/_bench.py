@@ -196,10 +196,13 @@ def format_seconds(seconds):
 
 
 def print_table(title, rows, *, extra=()):
-    """Print ``rows`` (dicts from :func:`summarize` plus ``name``) as a table."""
+    """Print ``rows`` (dicts from :func:`summarize` plus ``name``) as a table.
+
+    ``extra`` adds columns: ``(key, label, format spec)`` triples.
+    """
     print(f"\n{title}")
     header = f"{'contender':58s} {'median':>11s} {'p25 - p75':>23s} {'x floor':>8s}"
-    for _, label in extra:
+    for _, label, _ in extra:
         header += f" {label:>10s}"
     print(header)
     print("-" * len(header))
@@ -209,9 +212,8 @@ def print_table(title, rows, *, extra=()):
             f"{row['name']:58s} {format_seconds(row['median_s'])} {spread:>23s} "
             f"{row['ratio_to_floor']:8.2f}"
         )
-        for key, _ in extra:
-            value = row.get(key)
-            line += f" {value:10,.0f}" if isinstance(value, (int, float)) else f" {value!s:>10}"
+        for key, _, spec in extra:
+            line += f" {format(row[key], spec):>10s}"
         print(line)
 
 
@@ -220,24 +222,42 @@ def peak_rss_mb():
     return _rss_mb(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)
 
 
-def run_child(argv, *, cwd=REPO_ROOT):
-    """Run a subprocess; returns its exit code, wall time, peak RSS and output.
+# A minimal Python that starts the command and reports the command's own
+# rusage. Linux carries the peak RSS of the process that execs a command over
+# into the command's ru_maxrss, so a big benchmark process would inflate its
+# children's figures; this launcher is about 10 MiB.
+_LAUNCHER = """
+import json, os, sys
+pid = os.posix_spawn(sys.argv[2], sys.argv[2:], os.environ)
+_, status, usage = os.wait4(pid, 0)
+with open(sys.argv[1], "w") as report:
+    json.dump({"status": status, "ru_maxrss": usage.ru_maxrss}, report)
+"""
 
-    The peak RSS is the child's own high-water mark, read with ``wait4`` on
-    its pid (``RUSAGE_CHILDREN`` would be the maximum over all children).
+
+def run_child(argv, *, cwd=REPO_ROOT):
+    """Run a command; returns its exit code, wall time, peak RSS and output.
+
+    The peak RSS is the command's own high-water mark, from ``wait4`` in a
+    small launcher process (see ``_LAUNCHER``).
     """
-    with tempfile.TemporaryFile("w+") as out, tempfile.TemporaryFile("w+") as err:
+    with (
+        tempfile.TemporaryFile("w+") as out,
+        tempfile.TemporaryFile("w+") as err,
+        tempfile.TemporaryDirectory() as scratch,
+    ):
+        report_path = Path(scratch) / "rusage.json"
+        launcher = [sys.executable, "-S", "-c", _LAUNCHER, str(report_path), *argv]
         start = time.perf_counter()
-        process = subprocess.Popen(argv, cwd=cwd, stdout=out, stderr=err, text=True)
-        _, status, usage = os.wait4(process.pid, 0)
+        subprocess.run(launcher, cwd=cwd, stdout=out, stderr=err, check=False)
         wall = time.perf_counter() - start
-        process.returncode = os.waitstatus_to_exitcode(status)
+        report = json.loads(report_path.read_text())
         out.seek(0)
         err.seek(0)
         return {
-            "returncode": process.returncode,
+            "returncode": os.waitstatus_to_exitcode(report["status"]),
             "wall_s": wall,
-            "peak_rss_mb": _rss_mb(usage.ru_maxrss),
+            "peak_rss_mb": _rss_mb(report["ru_maxrss"]),
             "stdout": out.read(),
             "stderr": err.read(),
         }

@@ -111,7 +111,7 @@ def main(argv=None):
     print_table(
         f"Per pose (median over {repeats} calls on 'poses' poses)",
         rows,
-        extra=[("poses", "poses"), ("poses_per_s", "poses/s")],
+        extra=[("poses", "poses", ","), ("poses_per_s", "poses/s", ",.0f")],
     )
     rate = rows[0]["poses_per_s"]
     targets = [

@@ -11,9 +11,12 @@ for the validation loss that drives ReduceLROnPlateau(0.5, patience 3)):
 - scikit-learn's ``MLPClassifier`` with the same widths, SGD settings and
   epochs (it has no validation pass and no plateau scheduler).
 
-Each fit runs in its own subprocess, the contenders interleaved, so that
-each reports its own peak RSS. The main job (``skcross compare``) is run
-once in a subprocess for its peak RSS.
+The timing fits run in this process, a few epochs each, the contenders
+interleaved round by round, so that the load of other processes falls on
+all alike (the cost per epoch is what differs; setup is milliseconds). Then
+each contender trains once with the full recipe in its own subprocess, which
+reports that fit's time and the subprocess's peak RSS. The main job
+(``skcross compare``) is run once in a subprocess for its peak RSS.
 
 Run ``python benchmarks/bench_training.py`` (``--quick`` for a smoke run).
 """
@@ -34,6 +37,7 @@ from _bench import (
     raw_poses,
     run_child,
     summarize,
+    time_interleaved,
     write_json,
 )
 
@@ -213,7 +217,15 @@ def run_main_job(mode):
 def main(argv=None):
     parser = base_parser(__doc__.splitlines()[0])
     parser.add_argument("--worker", type=int, default=None, help=argparse_hidden())
-    parser.add_argument("--epochs", type=int, default=None, help="epochs (default 50)")
+    parser.add_argument(
+        "--epochs", type=int, default=None, help="epochs of the full fits (default 50)"
+    )
+    parser.add_argument(
+        "--timing-epochs",
+        type=int,
+        default=None,
+        help="epochs of each interleaved timing fit (default 10)",
+    )
     parser.add_argument("--n-samples", type=int, default=None, help="poses (default 12756)")
     parser.add_argument("--hidden", type=int, nargs="+", default=None, help="hidden widths")
     parser.add_argument("--seed", type=int, default=0)
@@ -226,10 +238,12 @@ def main(argv=None):
     )
     args = parser.parse_args(argv)
     if args.quick:
-        defaults = {"epochs": 2, "n_samples": 600, "hidden": [32, 32], "repeats": 1}
+        defaults = {"epochs": 2, "timing_epochs": 1, "n_samples": 600, "hidden": [32, 32],
+                    "repeats": 1}  # fmt: skip
         main_job = args.main_job or "none"
     else:
-        defaults = {"epochs": 50, "n_samples": 12756, "hidden": [768, 768], "repeats": 3}
+        defaults = {"epochs": 50, "timing_epochs": 10, "n_samples": 12756,
+                    "hidden": [768, 768], "repeats": 5}  # fmt: skip
         main_job = args.main_job or "quick"
     for key, value in defaults.items():
         if getattr(args, key) is None:
@@ -237,55 +251,70 @@ def main(argv=None):
     if args.worker is not None:
         return worker(args)
 
-    threads = (
-        f"each fit in a subprocess with torch.set_num_threads({args.threads}), "
-        f"threadpoolctl limits={args.threads}"
-    )
-    _, _, source = raw_poses(2, random_state=0)
+    threads = pin_threads(args.threads)
+    hidden = tuple(args.hidden)
+    features, y, source = training_data(args.n_samples, args.seed)
+    print(f"bench_training: MLP 18 -> {hidden} -> 3 on {args.n_samples} poses from {source}")
     print(
-        f"bench_training: MLP 18 -> {tuple(args.hidden)} -> 3, {args.epochs} epochs, "
-        f"{args.n_samples} poses from {source}"
+        f"threads pinned: {threads} (here and in every subprocess); {args.repeats} "
+        f"interleaved repeats of {args.timing_epochs}-epoch fits, then one "
+        f"{args.epochs}-epoch fit per contender in its own subprocess for peak RSS"
     )
-    print(f"threads pinned: {threads}; {args.repeats} interleaved repeats")
+    # Timing: fits of a few epochs, interleaved, so that the load of other
+    # processes (which drifts over minutes) falls on every contender alike.
+    fits = {name: _FITS[name] for name in CONTENDERS}
+    for fit in fits.values():  # untimed: one-time lazy imports
+        fit(features[:256], y[:256], (4, 4), 1, args.seed)
+    samples = time_interleaved(
+        {
+            name: (lambda fit=fit: fit(features, y, hidden, args.timing_epochs, args.seed))
+            for name, fit in fits.items()
+        },
+        repeats=args.repeats,
+        calls=1,
+        warmup=0,
+    )
+    # Memory: the paper's full recipe, one subprocess per contender
     base = [
         sys.executable, __file__, "--threads", str(args.threads), "--epochs", str(args.epochs),
         "--n-samples", str(args.n_samples), "--seed", str(args.seed), "--hidden",
         *map(str, args.hidden),
     ]  # fmt: skip
-    samples = {name: [] for name in CONTENDERS}
-    rss = {name: [] for name in CONTENDERS}
-    for repeat in range(args.repeats):
-        shift = repeat % len(CONTENDERS)
-        for name in CONTENDERS[shift:] + CONTENDERS[:shift]:
-            result = run_child(base + ["--worker", str(CONTENDERS.index(name))])
-            if result["returncode"] != 0:
-                raise RuntimeError(f"{name} failed:\n{result['stderr']}")
-            report = json.loads(result["stdout"].strip().splitlines()[-1])
-            samples[name].append(report["fit_s"])
-            rss[name].append(result["peak_rss_mb"])
-            print(f"  repeat {repeat + 1}: {name}: {report['fit_s']:.2f} s", flush=True)
+    full = {}
+    for name in CONTENDERS:
+        result = run_child(base + ["--worker", str(CONTENDERS.index(name))])
+        if result["returncode"] != 0:
+            raise RuntimeError(f"{name} failed:\n{result['stderr']}")
+        report = json.loads(result["stdout"].strip().splitlines()[-1])
+        full[name] = {"full_fit_s": report["fit_s"], "peak_rss_mb": result["peak_rss_mb"]}
+        print(f"  {args.epochs}-epoch fit: {name}: {report['fit_s']:.1f} s", flush=True)
+
     floor = float(np.median(samples[TORCH]))
     rows = []
     for name in CONTENDERS:
-        row = {"name": name, **summarize(np.array(samples[name]), floor)}
-        row["peak_rss_mb"] = float(np.max(rss[name]))
+        row = {"name": name, **summarize(samples[name], floor), **full[name]}
+        # the same round's floor ran minutes apart at most: a paired ratio
+        row["paired_ratio_to_floor"] = float(np.median(samples[name] / samples[TORCH]))
         rows.append(row)
     print_table(
-        f"Training, {args.epochs} epochs on {args.n_samples} poses, {args.repeats} repeats",
+        f"Training, {args.timing_epochs}-epoch fits x {args.repeats} interleaved; "
+        f"then one {args.epochs}-epoch fit each",
         rows,
-        extra=[("peak_rss_mb", "RSS MiB")],
+        extra=[("full_fit_s", f"{args.epochs} ep. s", ".2f"), ("peak_rss_mb", "RSS MiB", ".0f")],
     )
-    ratio = rows[0]["median_s"] / floor
+    ratio = rows[0]["ratio_to_floor"]
     targets = [
         {
             "target": "PoseMLPClassifier.fit <= 1.2x hand-written torch loop",
             "value": ratio,
+            "paired_value": rows[0]["paired_ratio_to_floor"],
             "unit": "x",
             "met": ratio <= 1.2,
         }
     ]
     print(
-        f"\nTarget: {targets[0]['target']}: {ratio:.2f} x -> "
+        f"\nTarget: {targets[0]['target']}: {ratio:.2f} x (paired per round: "
+        f"{rows[0]['paired_ratio_to_floor']:.2f} x) -> "
         f"{'met' if targets[0]['met'] else 'NOT met'}"
     )
     main_row = run_main_job(main_job)
@@ -296,6 +325,8 @@ def main(argv=None):
         )
     else:
         print(f"\nPeak RSS: {main_row['command']}: {main_row['status']}")
+    rss = peak_rss_mb()
+    print(f"peak RSS of this benchmark process (all timing fits): {rss:.0f} MiB")
     payload = {
         "benchmark": "training",
         "quick": args.quick,
@@ -303,6 +334,7 @@ def main(argv=None):
         "config": {
             "hidden_layer_sizes": args.hidden,
             "epochs": args.epochs,
+            "timing_epochs": args.timing_epochs,
             "n_samples": args.n_samples,
             "repeats": args.repeats,
             "poses": source,
@@ -311,7 +343,7 @@ def main(argv=None):
         "rows": rows,
         "targets": targets,
         "main_job": main_row,
-        "peak_rss_mb_orchestrator": peak_rss_mb(),
+        "peak_rss_mb": rss,
     }
     write_json(args.json or REPO_ROOT / "benchmarks" / "results" / "training.json", payload)
     return 0

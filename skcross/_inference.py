@@ -18,7 +18,7 @@ from sklearn.utils.validation import check_is_fitted
 
 from ._layouts import STABLE_KEYPOINTS, get_layout
 from ._mlp import PoseMLPClassifier
-from ._normalization import InvalidPoseWarning, PoseNormalizer
+from ._normalization import InvalidPoseWarning, PoseNormalizer, describe_invalid_poses
 from ._pose_input import uses_keypoint_names
 from ._selection import StablePoseSelector
 
@@ -442,12 +442,7 @@ class CompiledPipeline:
         return [v if v == v else fill[i] for i, v in enumerate(features)]
 
     def _handle_invalid(self, invalid):
-        rows = np.flatnonzero(invalid)
-        shown = ", ".join(map(str, rows[:20])) + (" ..." if rows.size > 20 else "")
-        what = (
-            f"{rows.size} pose(s) cannot be normalized (neck missing, or max(y) - "
-            f"min(y) is 0 or undefined) at row(s) {shown}."
-        )
+        what = describe_invalid_poses(invalid)
         if self._on_invalid == "raise":
             raise ValueError(
                 f"{what} Drop them, or build the pipeline with "

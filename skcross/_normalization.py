@@ -10,7 +10,7 @@ from sklearn.utils.validation import check_is_fitted, validate_data
 
 from ._validation import validate_fitted_input
 
-__all__ = ["InvalidPoseWarning", "PoseNormalizer", "normalize_poses"]
+__all__ = ["InvalidPoseWarning", "PoseNormalizer", "describe_invalid_poses", "normalize_poses"]
 
 
 class InvalidPoseWarning(UserWarning):
@@ -47,6 +47,16 @@ def normalize_poses(X, *, neck_index=0):
     out = (xy - neck[:, None, :]) / safe_height[:, None, None]
     out[invalid] = np.nan
     return out.reshape(X.shape), invalid
+
+
+def describe_invalid_poses(invalid):
+    """How many poses cannot be normalized and where, for errors and warnings."""
+    rows = np.flatnonzero(invalid)
+    shown = ", ".join(map(str, rows[:20])) + (" ..." if rows.size > 20 else "")
+    return (
+        f"{rows.size} pose(s) cannot be normalized (neck missing, or "
+        f"max(y) - min(y) is 0 or undefined) at row(s) {shown}."
+    )
 
 
 class PoseNormalizer(OneToOneFeatureMixin, TransformerMixin, BaseEstimator):
@@ -139,12 +149,7 @@ class PoseNormalizer(OneToOneFeatureMixin, TransformerMixin, BaseEstimator):
         X = validate_fitted_input(self, X, dtype=np.float64, allow_nan=True)
         X_norm, invalid = normalize_poses(X, neck_index=self.neck_index)
         if invalid.any():
-            rows = np.flatnonzero(invalid)
-            shown = ", ".join(map(str, rows[:20])) + (" ..." if rows.size > 20 else "")
-            what = (
-                f"{rows.size} pose(s) cannot be normalized (neck missing, or "
-                f"max(y) - min(y) is 0 or undefined) at row(s) {shown}."
-            )
+            what = describe_invalid_poses(invalid)
             if self.on_invalid == "raise":
                 raise ValueError(
                     f"{what} Drop them, or pass on_invalid='nan' to emit NaN rows instead."

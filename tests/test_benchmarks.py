@@ -67,9 +67,7 @@ def test_benchmark_quick_run_reports_every_contender(script, tmp_path):
     assert "threads pinned" in completed.stdout
     result = json.loads(out.read_text())
     assert result["quick"] is True
-    assert result["environment"]["threads"].startswith(
-        ("torch.set_num_threads(1)", "each fit in a subprocess")
-    )
+    assert result["environment"]["threads"].startswith("torch.set_num_threads(1)")
     for table, names in EXPECTED[script].items():
         rows = {row["name"]: row for row in result[table]}
         assert list(rows) == names
@@ -80,7 +78,6 @@ def test_benchmark_quick_run_reports_every_contender(script, tmp_path):
             assert row["name"] in completed.stdout  # printed in the table too
     assert result["targets"] and all(isinstance(t["met"], bool) for t in result["targets"])
     if script == "bench_training.py":
-        assert all(row["peak_rss_mb"] > 0 for row in result["rows"])
+        assert all(row["peak_rss_mb"] > 0 and row["full_fit_s"] > 0 for row in result["rows"])
         assert result["main_job"]["name"] == "main job: skcross compare"
-    else:
-        assert result["peak_rss_mb"] > 0
+    assert result["peak_rss_mb"] > 0

@@ -9,7 +9,7 @@ from skcross import export_onnx, keypoint_columns, make_paper_pipeline
 onnx = pytest.importorskip("onnx")
 ort = pytest.importorskip("onnxruntime")
 
-from test_inference import fit_pipeline, make_raw_poses  # noqa: E402
+from test_inference import PIPELINE_CONFIGS, fit_pipeline, make_raw_poses  # noqa: E402
 
 pytestmark = pytest.mark.filterwarnings("ignore::skcross.InvalidPoseWarning")
 
@@ -23,15 +23,7 @@ def normalizable(pipe, X):
     return ~np.isnan(pipe[:2].transform(X)).all(axis=1)
 
 
-@pytest.mark.parametrize(
-    "layout, confidence, params",
-    [
-        ("coco18", True, {}),
-        ("coco18", False, {}),
-        ("coco18", True, {"min_confidence": 0.4}),
-        ("coco17", True, {}),
-    ],
-)
+@pytest.mark.parametrize("layout, confidence, params", PIPELINE_CONFIGS)
 @pytest.mark.parametrize("input_dtype", ["float32", "float64"])
 def test_onnx_matches_predict_proba(layout, confidence, params, input_dtype):
     X, y = make_raw_poses(300, layout, confidence=confidence, seed=1)

@@ -54,16 +54,17 @@ def assert_same_predictions(fast, pipe, X):
     assert labels.dtype == pipe.classes_.dtype
 
 
-@pytest.mark.parametrize(
-    "layout, confidence, params",
-    [
-        ("coco18", True, {}),
-        ("coco18", False, {}),
-        ("coco18", True, {"min_confidence": 0.4}),
-        ("coco17", True, {}),
-        ("body25", True, {"min_confidence": 0.2}),
-    ],
-)
+#: (layout, confidences in the input, pipeline parameters) to check against
+PIPELINE_CONFIGS = [
+    ("coco18", True, {}),
+    ("coco18", False, {}),
+    ("coco18", True, {"min_confidence": 0.4}),
+    ("coco17", True, {}),
+    ("body25", True, {"min_confidence": 0.2}),
+]
+
+
+@pytest.mark.parametrize("layout, confidence, params", PIPELINE_CONFIGS)
 def test_compiled_matches_pipeline(layout, confidence, params):
     X, y = make_raw_poses(300, layout, confidence=confidence)
     pipe = fit_pipeline(X, y, layout=layout, **params)
