@@ -242,6 +242,16 @@ class PoseMLPClassifier(ClassifierMixin, BaseEstimator):
     See Also
     --------
     make_paper_pipeline : Selection, normalization, imputation and this model.
+    compile_pipeline : A fitted pipeline as a lean numpy predictor.
+
+    Notes
+    -----
+    The skorch net batches by slicing tensors and keeps its per-batch
+    bookkeeping lean (hooks only to callbacks that implement them, no optimizer
+    closure, one train/eval switch per epoch); it computes the same losses and
+    weights as skorch's own loop, within about 1.1x of a hand-written torch
+    loop (``benchmarks/bench_training.py``). :meth:`predict_proba` runs the
+    torch module directly.
 
     Examples
     --------

@@ -29,6 +29,8 @@ def test_same_array_as_validate_data(dtype, order):
     np.testing.assert_array_equal(fast, slow)
 
 
+# 1e300 does not fit float32: numpy warns on the cast, for sklearn too
+@pytest.mark.filterwarnings("ignore:overflow encountered in cast:RuntimeWarning")
 def test_rejects_what_validate_data_rejects():
     X, selector, normalizer = _fitted()
     bad = X.copy()
