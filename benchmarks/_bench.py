@@ -30,9 +30,11 @@ __all__ = [
     "peak_rss_mb",
     "pin_threads",
     "print_table",
+    "print_targets",
     "raw_poses",
     "run_child",
     "summarize",
+    "target",
     "time_interleaved",
     "write_json",
 ]
@@ -215,6 +217,19 @@ def print_table(title, rows, *, extra=()):
         for key, _, spec in extra:
             line += f" {format(row[key], spec):>10s}"
         print(line)
+
+
+def target(description, value, unit, met, **extra):
+    """One target of the issue, measured: a JSON-ready dict."""
+    return {"target": description, "value": float(value), "unit": unit, "met": bool(met), **extra}
+
+
+def print_targets(targets):
+    """Print each target with its measured value and whether it is met."""
+    print("\nTargets")
+    for entry in targets:
+        status = "met" if entry["met"] else "NOT met"
+        print(f"  {entry['target']}: {entry['value']:,.2f} {entry['unit']} -> {status}")
 
 
 def peak_rss_mb():

@@ -24,8 +24,10 @@ from _bench import (
     peak_rss_mb,
     pin_threads,
     print_table,
+    print_targets,
     raw_poses,
     summarize,
+    target,
     time_interleaved,
     write_json,
 )
@@ -115,17 +117,9 @@ def main(argv=None):
     )
     rate = rows[0]["poses_per_s"]
     targets = [
-        {
-            "target": f"FangFeatures >= 200k poses/s on {n} poses",
-            "value": rate,
-            "unit": "poses/s",
-            "met": rate >= 200_000,
-        }
+        target(f"FangFeatures >= 200k poses/s on {n} poses", rate, "poses/s", rate >= 200_000)
     ]
-    print(
-        f"\nTarget: {targets[0]['target']}: {rate:,.0f} poses/s -> "
-        f"{'met' if targets[0]['met'] else 'NOT met'}"
-    )
+    print_targets(targets)
     rss = peak_rss_mb()
     print(f"peak RSS of this benchmark process: {rss:.0f} MiB")
     payload = {

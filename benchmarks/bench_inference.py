@@ -24,8 +24,10 @@ from _bench import (
     peak_rss_mb,
     pin_threads,
     print_table,
+    print_targets,
     raw_poses,
     summarize,
+    target,
     time_interleaved,
     write_json,
 )
@@ -184,24 +186,21 @@ def _targets(single_rows, batch_rows):
     speedup = single[PLAIN]["median_s"] / compiled_s
     batch_ratio = batch[MLP]["median_s"] / batch[TORCH]["median_s"]
     return [
-        {
-            "target": "single pose, compiled, median <= 100 us",
-            "value": compiled_s * 1e6,
-            "unit": "us",
-            "met": compiled_s <= 100e-6,
-        },
-        {
-            "target": "single pose, compiled >= 10x faster than plain sklearn + skorch",
-            "value": speedup,
-            "unit": "x",
-            "met": speedup >= 10,
-        },
-        {
-            "target": "batch, PoseMLPClassifier.predict <= 1.5x raw torch forward",
-            "value": batch_ratio,
-            "unit": "x",
-            "met": batch_ratio <= 1.5,
-        },
+        target(
+            "single pose, compiled, median <= 100 us", compiled_s * 1e6, "us", compiled_s <= 100e-6
+        ),
+        target(
+            "single pose, compiled >= 10x faster than plain sklearn + skorch",
+            speedup,
+            "x",
+            speedup >= 10,
+        ),
+        target(
+            "batch, PoseMLPClassifier.predict <= 1.5x raw torch forward",
+            batch_ratio,
+            "x",
+            batch_ratio <= 1.5,
+        ),
     ]
 
 
@@ -232,10 +231,7 @@ def main(argv=None):
     )
     print_table(f"Batch of {n_batch} poses, {batch_calls} calls x {repeats}", batch_rows)
     targets = _targets(single_rows, batch_rows)
-    print("\nTargets")
-    for target in targets:
-        status = "met" if target["met"] else "NOT met"
-        print(f"  {target['target']}: {target['value']:.2f} {target['unit']} -> {status}")
+    print_targets(targets)
     rss = peak_rss_mb()
     print(f"\npeak RSS of this benchmark process: {rss:.0f} MiB")
     payload = {

@@ -34,9 +34,11 @@ from _bench import (
     peak_rss_mb,
     pin_threads,
     print_table,
+    print_targets,
     raw_poses,
     run_child,
     summarize,
+    target,
     time_interleaved,
     write_json,
 )
@@ -303,20 +305,18 @@ def main(argv=None):
         extra=[("full_fit_s", f"{args.epochs} ep. s", ".2f"), ("peak_rss_mb", "RSS MiB", ".0f")],
     )
     ratio = rows[0]["ratio_to_floor"]
+    paired = rows[0]["paired_ratio_to_floor"]
     targets = [
-        {
-            "target": "PoseMLPClassifier.fit <= 1.2x hand-written torch loop",
-            "value": ratio,
-            "paired_value": rows[0]["paired_ratio_to_floor"],
-            "unit": "x",
-            "met": ratio <= 1.2,
-        }
+        target(
+            "PoseMLPClassifier.fit <= 1.2x hand-written torch loop",
+            ratio,
+            "x",
+            ratio <= 1.2,
+            paired_value=paired,
+        )
     ]
-    print(
-        f"\nTarget: {targets[0]['target']}: {ratio:.2f} x (paired per round: "
-        f"{rows[0]['paired_ratio_to_floor']:.2f} x) -> "
-        f"{'met' if targets[0]['met'] else 'NOT met'}"
-    )
+    print_targets(targets)
+    print(f"  (the same ratio paired round by round: {paired:.2f} x)")
     main_row = run_main_job(main_job)
     if "peak_rss_mb" in main_row:
         print(
