@@ -46,7 +46,9 @@ def export_onnx(pipeline, path=None, *, input_dtype="float32"):
 
     The preprocessing runs in float64 and the MLP in float32, as in the
     pipeline, so the probabilities match ``pipeline.predict_proba`` to about
-    ``1e-6``.
+    ``1e-6``. Missing keypoints are NaN coordinates or a confidence of 0 /
+    NaN / below ``min_confidence``, as in the pipeline; infinite values,
+    which the pipeline rejects, are not checked by the graph.
 
     Parameters
     ----------
