@@ -13,7 +13,11 @@ from ._version import __version__
 __all__ = ["main"]
 
 # modules that provide ``register(subparsers)``; each adds one subcommand
-_SUBCOMMANDS = ["skcross.datasets._cli", "skcross.metrics._tte_cli"]
+_SUBCOMMANDS = [
+    "skcross.datasets._cli",
+    "skcross.model_selection._cli",
+    "skcross.metrics._tte_cli",
+]
 
 
 def build_parser():
