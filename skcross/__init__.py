@@ -5,6 +5,7 @@ Based on Single 2D Body Pose", as scikit-learn estimators.
 """
 
 from ._baselines import make_logreg_baseline, make_svm_baseline
+from ._convert import convert_layout
 from ._fang import FangFeatures
 from ._layouts import (
     STABLE_KEYPOINTS,
@@ -32,6 +33,7 @@ __all__ = [
     "__version__",
     "available_layouts",
     "available_models",
+    "convert_layout",
     "default_param_grid",
     "get_layout",
     "keypoint_columns",
