@@ -52,3 +52,24 @@ def test_dask_backend_reproduces_the_local_run(client):
 def test_dask_backend_without_a_client_says_how_to_start_one():
     with pytest.raises(ValueError, match="needs a running distributed.Client"):
         _run(backend="dask")
+
+
+def test_cli_scheduler_option_runs_on_that_cluster(tmp_path, capsys):
+    from skcross import keypoint_columns
+    from skcross._cli import main
+
+    X, y, groups = crossing_poses(n_pedestrians=9, poses_per_pedestrian=4)
+    frame = pd.DataFrame(X, columns=keypoint_columns("coco18", confidence=True))
+    frame = frame.assign(label=y, ped_id=groups)
+    path = tmp_path / "poses.csv"
+    frame.to_csv(path, index=False)
+    args = ["compare", "--data", str(path), "--models", "logreg,svm", "--quick"]
+    assert main(args) == 0
+    local = capsys.readouterr().out
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=False,
+                                  dashboard_address=None) as cluster:
+        with distributed.Client(cluster) as client, distributed.get_task_stream(client) as stream:
+            assert main([*args, "--scheduler", cluster.scheduler_address]) == 0
+    assert len(stream.data) >= 6
+    tables = [text.split("ComparisonResult")[0] for text in (local, capsys.readouterr().out)]
+    assert tables[0] == tables[1] and "Table I - svm" in tables[0]

@@ -17,7 +17,7 @@ __all__ = ["register", "run_compare"]
 _QUICK_SAMPLES = 2000
 _QUICK_FOLDS = 3
 _QUICK_GRIDS = {
-    "mlp": {"mlp__hidden_layer_sizes": [(64, 64)], "mlp__max_epochs": [8]},
+    "mlp": {"mlp__hidden_layer_sizes": [(128, 128)], "mlp__max_epochs": [30]},
     "svm": {"svm__C": [10.0]},
     "logreg": {"logreg__C": [0.1, 1.0]},
 }
@@ -120,8 +120,13 @@ def _load(args):
             raise ValueError("--jaad needs --openpose DIR (the OpenPose JSON output).")
         from ..datasets import load_jaad, read_openpose
 
-        frame = load_jaad(args.jaad, read_openpose(args.openpose), mapping="paper")
-        X, y, groups = _from_frame(frame, "coco18", "label", "ped_id", str(args.jaad))
+        frame, report = load_jaad(
+            args.jaad, read_openpose(args.openpose), mapping="paper", return_report=True
+        )
+        print(f"skcross compare: JAAD filters:\n{report}", file=sys.stderr)
+        # JAAD pedestrian ids are per video: the pedestrian is (video, ped_id)
+        frame = frame.assign(pedestrian=frame["video"].astype(str) + "/" + frame["ped_id"].astype(str))
+        X, y, groups = _from_frame(frame, "coco18", "label", "pedestrian", str(args.jaad))
         return X, y, groups, f"JAAD {args.jaad} with OpenPose {args.openpose}, {len(y)} poses"
     if args.data:
         frame = pd.read_csv(args.data)
