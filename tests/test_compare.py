@@ -136,7 +136,7 @@ def test_the_inner_search_never_sees_the_test_part(poses):
 def test_same_seed_reproduces_and_another_seed_changes_the_folds(poses):
     X, y, groups = poses
     models = {"mlp": None, "logreg": None}
-    grids = {"mlp": TINY_MLP}
+    grids = {"mlp": {**TINY_MLP, "mlp__max_epochs": [5]}, "logreg": {"logreg__C": [1.0]}}
     runs = [compare_models(models, X, y, groups=groups, cv=3, param_grids=grids,
                            random_state=seed) for seed in (1, 1, 2)]
     scores = [run.scores[~run.scores["metric"].str.endswith("_time")] for run in runs]

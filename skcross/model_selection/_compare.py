@@ -296,7 +296,7 @@ def _outer_splits(cv, X, y, groups, seed):
 
 
 def _check_training_parts(splits, y, labels):
-    for fold, (train, test) in enumerate(splits):
+    for fold, (train, _) in enumerate(splits):
         absent = [label for label in labels if not np.any(y[train] == label)]
         if absent:
             raise ValueError(
@@ -305,6 +305,7 @@ def _check_training_parts(splits, y, labels):
                 "no model can learn them; use fewer folds or data with more "
                 "pedestrians of that class."
             )
+    for fold, (_, test) in enumerate(splits):
         untested = [label for label in labels if not np.any(y[test] == label)]
         if untested:
             warnings.warn(
