@@ -56,3 +56,17 @@ def crossing_poses(n_pedestrians=24, poses_per_pedestrian=8, *, noise=4.0, seed=
             y.append(state)
             groups.append(f"ped_{ped}")
     return np.array(X), np.array(y, dtype=object), np.array(groups)
+
+
+def write_poses_csv(path, **kwargs):
+    """:func:`crossing_poses` as the CSV ``skcross compare --data`` reads."""
+    import pandas as pd
+
+    from skcross import keypoint_columns
+
+    X, y, groups = crossing_poses(**kwargs)
+    frame = pd.DataFrame(X, columns=keypoint_columns("coco18", confidence=True))
+    frame.insert(0, "label", y)
+    frame.insert(0, "ped_id", groups)
+    frame.to_csv(path, index=False)
+    return path

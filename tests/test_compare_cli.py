@@ -3,8 +3,7 @@
 import pandas as pd
 import pytest
 
-from harness_poses import crossing_poses
-from skcross import keypoint_columns
+from harness_poses import write_poses_csv
 from skcross._cli import main
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
@@ -12,13 +11,8 @@ PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
 @pytest.fixture(scope="module")
 def poses_csv(tmp_path_factory):
-    X, y, groups = crossing_poses(n_pedestrians=15, poses_per_pedestrian=6)
-    frame = pd.DataFrame(X, columns=keypoint_columns("coco18", confidence=True))
-    frame.insert(0, "label", y)
-    frame.insert(0, "ped_id", groups)
     path = tmp_path_factory.mktemp("data") / "poses.csv"
-    frame.to_csv(path, index=False)
-    return path
+    return write_poses_csv(path, n_pedestrians=15, poses_per_pedestrian=6)
 
 
 def test_quick_run_on_a_csv_prints_tables_and_writes_results(poses_csv, tmp_path, capsys):

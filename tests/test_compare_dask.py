@@ -1,10 +1,21 @@
-"""compare_models on a Dask cluster gives the local run's results."""
+"""compare_models on a Dask cluster gives the local run's results.
+
+Float results only reproduce bit for bit under the same thread counts (the
+order of a parallel reduction changes the last bits, and a near-tie can flip
+a prediction), so both the local runs and the worker use one thread for
+torch and BLAS, as Dask workers do by default.
+"""
+
+from contextlib import contextmanager
 
 import joblib
 import pandas as pd
 import pytest
+import threadpoolctl
+import torch
 
-from harness_poses import crossing_poses
+from harness_poses import crossing_poses, write_poses_csv
+from skcross._cli import main
 from skcross.model_selection import compare_models
 
 distributed = pytest.importorskip("distributed")
@@ -22,6 +33,25 @@ def _run(**kwargs):
                           param_grids=GRIDS, random_state=0, **kwargs)
 
 
+@contextmanager
+def _single_threaded():
+    before = torch.get_num_threads()
+    torch.set_num_threads(1)
+    try:
+        with threadpoolctl.threadpool_limits(1):
+            yield
+    finally:
+        torch.set_num_threads(before)
+
+
+def _one_thread_on_worker():
+    import threadpoolctl
+    import torch
+
+    torch.set_num_threads(1)
+    threadpoolctl.threadpool_limits(1)
+
+
 def _without_times(result):
     scores = result.scores
     return scores[~scores["metric"].isin(["fit_time", "predict_time"])].reset_index(drop=True)
@@ -37,14 +67,16 @@ def client():
 
 
 def test_dask_backend_reproduces_the_local_run(client):
-    local = _run()
+    client.run(_one_thread_on_worker)
+    with _single_threaded():
+        local = _run()
     with distributed.get_task_stream(client) as stream:
         on_dask = _run(backend="dask", n_jobs=-1)
     assert len(stream.data) >= 9  # the 3 models x 3 folds ran on the cluster
     pd.testing.assert_frame_equal(_without_times(on_dask), _without_times(local))
     pd.testing.assert_frame_equal(on_dask.predictions, local.predictions)
     pd.testing.assert_frame_equal(on_dask.best_params, local.best_params)
-    with joblib.parallel_config("dask"):
+    with _single_threaded(), joblib.parallel_config("dask"):
         in_context = _run()
     pd.testing.assert_frame_equal(_without_times(in_context), _without_times(local))
 
@@ -55,21 +87,17 @@ def test_dask_backend_without_a_client_says_how_to_start_one():
 
 
 def test_cli_scheduler_option_runs_on_that_cluster(tmp_path, capsys):
-    from skcross import keypoint_columns
-    from skcross._cli import main
-
-    X, y, groups = crossing_poses(n_pedestrians=9, poses_per_pedestrian=4)
-    frame = pd.DataFrame(X, columns=keypoint_columns("coco18", confidence=True))
-    frame = frame.assign(label=y, ped_id=groups)
-    path = tmp_path / "poses.csv"
-    frame.to_csv(path, index=False)
+    path = write_poses_csv(tmp_path / "poses.csv", n_pedestrians=9, poses_per_pedestrian=4)
     args = ["compare", "--data", str(path), "--models", "logreg,svm", "--quick"]
-    assert main(args) == 0
+    with _single_threaded():
+        assert main(args) == 0
     local = capsys.readouterr().out
     with distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=False,
                                   dashboard_address=None) as cluster:
+        # processes=False: the worker threads share this process's settings
         with distributed.Client(cluster) as client, distributed.get_task_stream(client) as stream:
-            assert main([*args, "--scheduler", cluster.scheduler_address]) == 0
+            with _single_threaded():
+                assert main([*args, "--scheduler", cluster.scheduler_address]) == 0
     assert len(stream.data) >= 6
     tables = [text.split("ComparisonResult")[0] for text in (local, capsys.readouterr().out)]
     assert tables[0] == tables[1] and "Table I - svm" in tables[0]

@@ -109,7 +109,10 @@ def compare_models(
     random_state : int, RandomState instance or None, default=None
         Seeds the default folds and every unset ``random_state`` of the
         models (one seed per model, the same on every fold). An int makes
-        the run reproducible, locally or on a cluster.
+        the run reproducible, locally or on a cluster (bit for bit under
+        the same torch and BLAS thread counts: Dask workers default to one
+        thread each, and a different count may change the last bits of a
+        fit, enough to flip a near-tie prediction).
     verbose : int, default=0
         1 prints a progress bar line on stderr as each model/fold finishes.
 
