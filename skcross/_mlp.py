@@ -1,5 +1,6 @@
 """PoseMLPClassifier: the paper's shallow MLP, trained with skorch."""
 
+import threading
 from numbers import Integral, Real
 
 import numpy as np
@@ -20,6 +21,11 @@ __all__ = ["PoseMLP", "PoseMLPClassifier"]
 
 # rows per forward pass in predict_proba: bounds memory on huge inputs
 _PREDICT_CHUNK = 65536
+
+# The weights (and dropout) draw from torch's process-wide RNG, so seeded fits
+# running in concurrent threads (joblib's threading backend, Dask workers with
+# several threads) would interleave their draws: one fit at a time seeds it.
+_SEEDED_FIT = threading.Lock()
 
 
 class PoseMLP(nn.Module):
@@ -290,7 +296,7 @@ class PoseMLPClassifier(ClassifierMixin, BaseEstimator):
         )
         if valid is None:  # no valid_acc column without validation data
             net.set_params(callbacks__valid_acc=None)
-        with torch.random.fork_rng(devices=[]):
+        with _SEEDED_FIT, torch.random.fork_rng(devices=[]):
             torch.manual_seed(seed)
             net.fit(X_train, y_train)
         net._shuffle_generator = None

@@ -1,8 +1,11 @@
 """compare_models: shared grouped outer folds, nested search, tidy results, bad input."""
 
+from concurrent.futures import ThreadPoolExecutor
+
 import numpy as np
 import pandas as pd
 import pytest
+from joblib import parallel_config
 from sklearn.base import BaseEstimator, ClassifierMixin
 from sklearn.dummy import DummyClassifier
 from sklearn.metrics import accuracy_score
@@ -229,3 +232,29 @@ def test_too_few_pedestrians_for_the_inner_folds_is_an_error():
     message = "needs 7 inner folds, but outer fold 0's training part holds only 6 pedestrians"
     with pytest.raises(ValueError, match=message):
         compare_models(["logreg"], X, y, groups=groups, cv=3, inner_cv=7)
+
+
+def test_threaded_fits_reproduce_the_sequential_run(poses):
+    # torch seeds from a process-wide RNG: concurrent MLP fits must not mix draws
+    X, y, groups = poses
+    grids = {"mlp": {"mlp__hidden_layer_sizes": [(8, 8)], "mlp__max_epochs": [3]}}
+    run = dict(groups=groups, cv=4, param_grids=grids, random_state=0)
+    sequential = compare_models(["mlp"], X, y, **run)
+    with parallel_config("threading", n_jobs=2):
+        threaded = compare_models(["mlp"], X, y, **run)
+    pd.testing.assert_frame_equal(threaded.predictions, sequential.predictions)
+
+
+def test_mlp_fits_in_concurrent_threads_match_sequential_fits(poses):
+    X, y, _ = poses
+
+    def proba(seed):
+        mlp = make_model("mlp", hidden_layer_sizes=(8, 8), max_epochs=3, random_state=seed)
+        return mlp.fit(X, y).predict_proba(X)
+
+    seeds = [1, 2]
+    expected = [proba(seed) for seed in seeds]
+    with ThreadPoolExecutor(2) as pool:
+        for _ in range(30):  # unguarded, some rounds mix the two fits' seeds
+            for got, want in zip(pool.map(proba, seeds), expected):
+                np.testing.assert_array_equal(got, want)

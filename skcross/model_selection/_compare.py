@@ -373,6 +373,8 @@ def _backend_config(backend):
 def _fit_and_score(estimator, grid, X, y, groups, train, test, inner, scoring,
                    search_scoring, labels):
     """Fit one model on one outer training part and score it on the test part."""
+    # a fresh copy: with threads (joblib threading, Dask) tasks share arguments
+    estimator = clone(estimator)
     X_train, y_train = _safe_indexing(X, train), y[train]
     X_test, y_test = _safe_indexing(X, test), y[test]
     candidates = ParameterGrid(grid)
