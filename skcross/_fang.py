@@ -127,7 +127,7 @@ class FangFeatures(TransformerMixin, BaseEstimator):
         pair_index = {tuple(pair): k for k, pair in enumerate(self.pairs_.tolist())}
         a, b, c = (self.triads_[:, k] for k in range(3))
         ab, ac, bc = (
-            np.array([pair_index[p] for p in zip(u, v)], dtype=np.intp)
+            np.array([pair_index[p] for p in zip(u, v, strict=True)], dtype=np.intp)
             for u, v in ((a, b), (a, c), (b, c))
         )
         self._sides = (ab, ac)
@@ -212,11 +212,9 @@ class FangFeatures(TransformerMixin, BaseEstimator):
 
 def _keypoint_names(columns):
     """Keypoint names from ``<kp>_x, <kp>_y`` column pairs, else a default."""
-    xs, ys = list(columns[0::2]), list(columns[1::2])
-    if all(
-        str(cx).endswith("_x") and str(cy) == str(cx)[:-2] + "_y" for cx, cy in zip(xs, ys)
-    ):
-        return [str(cx)[:-2] for cx in xs]
+    xs, ys = [str(c) for c in columns[0::2]], [str(c) for c in columns[1::2]]
+    if all(x.endswith("_x") and y == x[:-2] + "_y" for x, y in zip(xs, ys, strict=True)):
+        return [x[:-2] for x in xs]
     if len(xs) == len(STABLE_KEYPOINTS):
         return list(STABLE_KEYPOINTS)
     return [f"kp{k}" for k in range(len(xs))]

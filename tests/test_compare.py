@@ -10,9 +10,10 @@ from sklearn.base import BaseEstimator, ClassifierMixin
 from sklearn.dummy import DummyClassifier
 from sklearn.metrics import accuracy_score
 
-from harness_poses import crossing_poses
 from skcross import default_param_grid, make_model
 from skcross.model_selection import ComparisonResult, PaperSplit, compare_models
+
+from harness_poses import crossing_poses
 
 TINY_MLP = {"mlp__hidden_layer_sizes": [(16, 16)], "mlp__max_epochs": [30]}
 SCORES = ["accuracy", "balanced_accuracy", "recall_C", "recall_NC", "recall_LONG"]
@@ -60,7 +61,8 @@ def test_all_models_share_the_same_grouped_outer_splits(result, poses):
 def test_scores_and_summaries_agree_with_the_predictions(result):
     pred, scores = result.predictions, result.scores
     for (model, fold), rows in pred.groupby(["model", "fold"]):
-        recorded = scores.query("model == @model and fold == @fold").set_index("metric")["value"]
+        here = (scores["model"] == model) & (scores["fold"] == fold)
+        recorded = scores[here].set_index("metric")["value"]
         assert recorded["accuracy"] == pytest.approx(accuracy_score(rows["y_true"], rows["y_pred"]))
         long_rows = rows[rows["y_true"] == "LONG"]
         assert recorded["recall_LONG"] == pytest.approx((long_rows["y_pred"] == "LONG").mean())
@@ -194,7 +196,8 @@ def test_models_are_given_by_name_pair_or_dict(poses):
 @pytest.mark.parametrize(
     "kwargs, message",
     [
-        ({"models": ["mlp", "xgboost"]}, "Unknown model 'xgboost'; known models are 'mlp', 'svm', 'logreg'"),
+        ({"models": ["mlp", "xgboost"]},
+         "Unknown model 'xgboost'; known models are 'mlp', 'svm', 'logreg'"),
         ({"models": ["svm"], "param_grids": {"svm": {"svm__gama": [1]}}},
          r"model 'svm' sets \['svm__gama'\], which it does not have; its parameters include"),
         ({"models": ["svm"], "param_grids": {"logreg": {}}}, "not being compared"),
@@ -212,7 +215,8 @@ def test_bad_arguments_say_what_and_what_works(poses, kwargs, message):
 def test_a_missing_or_unknown_class_is_an_error(poses):
     X, y, groups = poses
     no_long = y != "LONG"
-    with pytest.raises(ValueError, match=r"y has no poses of class \['LONG'\].*found C: 64, NC: 64"):
+    message = r"y has no poses of class \['LONG'\].*found C: 64, NC: 64"
+    with pytest.raises(ValueError, match=message):
         compare_models(["logreg"], X[no_long], y[no_long], groups=groups[no_long])
     y_other = y.copy()
     y_other[:5] = "walking"
@@ -256,5 +260,5 @@ def test_mlp_fits_in_concurrent_threads_match_sequential_fits(poses):
     expected = [proba(seed) for seed in seeds]
     with ThreadPoolExecutor(2) as pool:
         for _ in range(30):  # unguarded, some rounds mix the two fits' seeds
-            for got, want in zip(pool.map(proba, seeds), expected):
+            for got, want in zip(pool.map(proba, seeds), expected, strict=True):
                 np.testing.assert_array_equal(got, want)

@@ -3,8 +3,9 @@
 import pandas as pd
 import pytest
 
-from harness_poses import write_poses_csv
 from skcross._cli import main
+
+from harness_poses import write_poses_csv
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 

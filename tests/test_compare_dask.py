@@ -14,9 +14,10 @@ import pytest
 import threadpoolctl
 import torch
 
-from harness_poses import crossing_poses, write_poses_csv
 from skcross._cli import main
 from skcross.model_selection import compare_models
+
+from harness_poses import crossing_poses, write_poses_csv
 
 distributed = pytest.importorskip("distributed")
 

@@ -1,6 +1,5 @@
 """The harness on the real JAAD + OpenPose sample."""
 
-import numpy as np
 import pandas as pd
 import pytest
 
@@ -52,5 +51,6 @@ def test_real_openpose_poses_flow_through_every_model(real_poses):
         assert sorted(rows["sample"]) == list(range(len(y)))
         assert set(rows["y_pred"]) <= {"C", "NC", "LONG"}
     n_groups = len(set(groups))
-    with pytest.raises(ValueError, match=f"50 folds need at least 50 pedestrians .* the data has {n_groups}"):
+    message = f"50 folds need at least 50 pedestrians .* the data has {n_groups}"
+    with pytest.raises(ValueError, match=message):
         compare_models(["logreg"], X, y, groups=groups, cv=50)

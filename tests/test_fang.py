@@ -19,8 +19,8 @@ def _reference(pose):
     pairs = list(combinations(range(len(points)), 2))
     dx = [points[b, 0] - points[a, 0] for a, b in pairs]
     dy = [points[b, 1] - points[a, 1] for a, b in pairs]
-    dist = [math.hypot(u, v) for u, v in zip(dx, dy)]
-    direction = [math.atan2(v, u) for u, v in zip(dx, dy)]
+    dist = [math.hypot(u, v) for u, v in zip(dx, dy, strict=True)]
+    direction = [math.atan2(v, u) for u, v in zip(dx, dy, strict=True)]
     angles = []
     for triad in combinations(range(len(points)), 3):
         for vertex in triad:
@@ -51,7 +51,7 @@ def test_feature_names_are_readable_and_match_columns():
     names = fang.get_feature_names_out()
     assert len(names) == 396 == len(set(names))
     out = fang.transform(X)
-    column = dict(zip(names, out.T))
+    column = dict(zip(names, out.T, strict=True))
     neck, r_hip = X[:, 0:2], X[:, 6:8]
     np.testing.assert_allclose(column["dist_neck_r_hip"], np.linalg.norm(r_hip - neck, axis=1))
     np.testing.assert_allclose(column["dx_neck_r_hip"], r_hip[:, 0] - neck[:, 0])
@@ -92,7 +92,7 @@ def test_degenerate_triangles_have_defined_values_without_warnings():
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         fang = FangFeatures().fit(pose)
-        out = dict(zip(fang.get_feature_names_out(), fang.transform(pose)[0]))
+        out = dict(zip(fang.get_feature_names_out(), fang.transform(pose)[0], strict=True))
     assert all(np.isfinite(list(out.values())))
     assert out["dist_kp0_kp1"] == 0 and out["angle_kp0_kp1"] == 0
     assert out["angle_kp0_kp1_kp2_at_kp0"] == 0  # zero-length side

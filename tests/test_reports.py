@@ -70,7 +70,8 @@ def test_fold_scores_plot_pairs_the_folds(tmp_path):
     ax = plot_fold_scores(scores)
     assert [t.get_text() for t in ax.get_xticklabels()] == ["mlp", "svm"]
     fold_lines = [line for line in ax.get_lines() if len(line.get_xdata()) == 2]
-    assert [tuple(line.get_ydata()) for line in fold_lines][:3] == [(0.8, 0.7), (0.82, 0.75), (0.79, 0.72)]
+    pairs = [tuple(line.get_ydata()) for line in fold_lines][:3]
+    assert pairs == [(0.8, 0.7), (0.82, 0.75), (0.79, 0.72)]
     ax.figure.savefig(tmp_path / "folds.png")
     with pytest.raises(ValueError, match="No 'f1' scores; the metrics are"):
         plot_fold_scores(scores, "f1")

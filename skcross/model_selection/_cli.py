@@ -87,7 +87,9 @@ def _run(args):
     models = [name.strip() for name in args.models.split(",") if name.strip()]
     X, y, groups, description = _load(args)
     folds = args.folds or (_QUICK_FOLDS if args.quick else 5)
-    grids = {name: _QUICK_GRIDS[name] for name in models if name in _QUICK_GRIDS} if args.quick else None
+    grids = None
+    if args.quick:
+        grids = {name: _QUICK_GRIDS[name] for name in models if name in _QUICK_GRIDS}
     print(f"skcross compare: {description}; {folds} outer folds; models {', '.join(models)}",
           file=sys.stderr)
     kwargs = dict(groups=groups, cv=folds, param_grids=grids, layout=args.layout,
@@ -125,7 +127,8 @@ def _load(args):
         )
         print(f"skcross compare: JAAD filters:\n{report}", file=sys.stderr)
         # JAAD pedestrian ids are per video: the pedestrian is (video, ped_id)
-        frame = frame.assign(pedestrian=frame["video"].astype(str) + "/" + frame["ped_id"].astype(str))
+        pedestrian = frame["video"].astype(str) + "/" + frame["ped_id"].astype(str)
+        frame = frame.assign(pedestrian=pedestrian)
         X, y, groups = _from_frame(frame, "coco18", "label", "pedestrian", str(args.jaad))
         return X, y, groups, f"JAAD {args.jaad} with OpenPose {args.openpose}, {len(y)} poses"
     if args.data:

@@ -10,7 +10,12 @@ import pandas as pd
 from joblib import parallel_config
 from sklearn.base import clone, is_classifier
 from sklearn.metrics import accuracy_score, balanced_accuracy_score, check_scoring, recall_score
-from sklearn.model_selection import GridSearchCV, ParameterGrid, StratifiedGroupKFold, StratifiedKFold
+from sklearn.model_selection import (
+    GridSearchCV,
+    ParameterGrid,
+    StratifiedGroupKFold,
+    StratifiedKFold,
+)
 from sklearn.utils import check_random_state, indexable
 from sklearn.utils._indexing import _safe_indexing
 from sklearn.utils.parallel import Parallel, delayed
@@ -183,7 +188,7 @@ def compare_models(
             )
             for name, fold, estimator, train, test in tasks
         )
-        for (name, fold, _, _, test), outcome in zip(tasks, results):
+        for (name, fold, _, _, test), outcome in zip(tasks, results, strict=True):
             outcomes.append((name, fold, test, outcome))
             if progress:
                 progress.update(name, fold, outcome)
@@ -416,7 +421,7 @@ def _default_metrics(y_true, y_pred, labels):
         }
         recalls = recall_score(y_true, y_pred, labels=list(labels), average=None,
                                zero_division=np.nan)
-    metrics.update({f"recall_{label}": value for label, value in zip(labels, recalls)})
+    metrics.update({f"recall_{label}": value for label, value in zip(labels, recalls, strict=True)})
     return metrics
 
 

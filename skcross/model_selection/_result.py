@@ -164,7 +164,9 @@ class ComparisonResult:
 
     def _check_model(self, model):
         if model not in self.models:
-            raise ValueError(f"Unknown model {model!r}; the compared models are {list(self.models)}.")
+            raise ValueError(
+                f"Unknown model {model!r}; the compared models are {list(self.models)}."
+            )
         return model
 
     def __str__(self):
@@ -184,7 +186,8 @@ class ComparisonResult:
                         "mean": table["mean"].map("{:+.4f}".format),
                         "std": table["std"].map("{:.4f}".format),
                         "better in": [
-                            f"{b}/{n} folds" for b, n in zip(table["better"], table["folds"])
+                            f"{better}/{folds} folds"
+                            for better, folds in zip(table["better"], table["folds"], strict=True)
                         ],
                     }
                 ).to_string(),
