@@ -13,7 +13,7 @@ from ._compare import compare_models
 
 __all__ = ["register", "run_compare"]
 
-# --quick: less data, fewer folds, a smaller MLP and one-point grids, for CI
+# --quick: less data, fewer folds, a smaller MLP and smaller grids, for CI
 # and a first look (about 12 s on 2 idle cores; the default run takes 4 min)
 _QUICK_SAMPLES = 3000
 _QUICK_FOLDS = 3
