@@ -8,7 +8,7 @@ from sklearn.utils import Bunch, check_random_state
 from sklearn.utils._param_validation import Interval, StrOptions, validate_params
 
 from .._layouts import available_layouts, get_layout, keypoint_columns
-from ._motion import apply_arm_style, cadence, gait_posture, standing_posture
+from ._motion import cadence, pedestrian_posture
 from ._render import (
     DISTANCE_JITTER_SD,
     HEADING_WOBBLE_SD_DEG,
@@ -67,7 +67,7 @@ def _class_counts(n_samples, weights):
     counts = np.floor(exact).astype(int)
     # largest remainders get the leftover samples
     counts[np.argsort(counts - exact)[: n_samples - counts.sum()]] += 1
-    return dict(zip(LABELS, counts.tolist()))
+    return dict(zip(LABELS, counts.tolist(), strict=True))
 
 
 def _split_into_tracks(rng, count, mean_size):
@@ -88,26 +88,20 @@ def synthesize_frames(rng, peds, ped_index, *, labels, time, keypoints, noise, o
     (NaN for standing rows).
 
     Walking pedestrians advance their gait phase at half their cadence
-    (strides per second) and move along their heading; standing ones sway
-    with a period of 4 s and pace (if they do) at 1.2 steps/s.
+    (strides per second); standing ones sway with a period of 4 s and pace
+    (if they do) at 0.6 cycles/s.
     """
     p = subset(peds, ped_index)
     n = ped_index.shape[0]
     walking = labels != "NC"
     phase = p["phase"] + 0.5 * cadence(p["speed"], p["body"]["stature"]) * time
-    walk = gait_posture(phase, p["speed"], p["body"])
-    stand = standing_posture(
-        p["stance"],
-        p["pacing"],
-        p["body"],
-        phase=p["phase"] + 0.6 * time,
-        sway=np.sin(2 * np.pi * (time / 4.0 + p["phase"])),
+    posture = pedestrian_posture(
+        p, gait_phase=phase, walking=walking.astype(float), time=time, sway_period=4.0
     )
-    posture = {k: np.where(walking, walk[k], stand[k]) for k in walk}
-    posture = apply_arm_style(posture, p["arms"])
     facing = p["heading"] + np.deg2rad(rng.normal(0, HEADING_WOBBLE_SD_DEG, size=n))
-    distance = p["distance"] * np.exp(rng.normal(0, DISTANCE_JITTER_SD, size=n))
-    position = np.stack([p["lateral"], distance], axis=1)
+    # nearer or farther along the line of sight, at the same bearing
+    along = np.exp(rng.normal(0, DISTANCE_JITTER_SD, size=n))
+    position = np.stack([p["lateral"], p["distance"]], axis=1) * along[:, None]
     poses, height_px = render(
         rng,
         body=p["body"],
@@ -225,6 +219,41 @@ def make_crossing_poses(
     See Also
     --------
     load_synthetic : The default data set, sized and mixed like the paper's.
+
+    Notes
+    -----
+    The model, with its ranges (uniform unless stated):
+
+    - **Body**: stature ``N(1.76, 0.07)`` m for men, ``N(1.63, 0.065)`` for
+      women, ``U(1.00, 1.45)`` for the 10 % children (shorter legs, larger
+      head); segment lengths as fractions of stature (Winter); shoulder and
+      hip keypoint widths 0.21-0.225 and 0.15-0.165 of stature, each
+      ``x N(1, 0.07)`` per person.
+    - **Walking** (C, LONG): speed ``U(0.7, 1.8)`` m/s; step ``0.415 H (v /
+      1.35)^0.55``, cadence ``v / step``; thigh, knee and ankle follow
+      Winter's normal-gait curves over the phase, scaled with speed; arms
+      swing in counter-phase, ``4 + 12 v / 1.35`` degrees; 40 % of
+      pedestrians hold one or both forearms up (phone, bag).
+    - **Standing** (NC): ``"still"`` (weight shift, sway, a relaxed knee up
+      to 10 degrees), ``"pacing"`` in place (15-45 % of the walking thigh
+      swing), ``"ready"`` to walk (one foot 10-22 degrees forward, trunk
+      leaning 3-10 degrees), ``"shifting"`` (a foot lifted or set aside).
+    - **Heading** (0 walks away along the camera axis, 90 to its right): C
+      ``+-90 + U(-25, 25)``; LONG ``0`` or ``180 + U(-20, 20)``; NC faces the
+      road (``+-90 + U(-30, 30)``, 50 %), the vehicle (``180 + U(-30, 30)``,
+      20 %) or anywhere (30 %); ``N(0, 3)`` wobble per frame.
+    - **Camera**: 1920 x 1080 pinhole, focal length ``U(900, 1500)`` px,
+      height ``U(1.2, 1.6)`` m, pitch ``U(-2, 4)`` degrees, roll ``N(0, 1)``.
+      The pedestrian is 150-500 px tall (log-uniform), at most 25 degrees
+      off the camera axis, laterally ``U(-6, 6)`` m (C), ``+-U(2, 7)`` m
+      (LONG) or ``+-U(1.5, 7)`` m (NC); 30 % of frames look at the camera.
+    - **Pose estimator**: per keypoint a difficulty from its kind, the side
+      turned away from the camera (the far arm most), scene occlusion of the
+      lower legs (``occlusion_rate``), image quality and size; confidence
+      falls and the position error (``noise x 0.8 %`` of the person's height
+      and up) grows with it; confidence below 0.1 or outside the image is
+      missing; 0.4 % gross errors; left/right leg swaps (2-7 %, most in side
+      views) and whole-body swaps (1 %).
     make_crossing_sequences : Tracks whose state changes over time.
 
     Examples
@@ -270,7 +299,11 @@ def make_crossing_poses(
     rows = rng.permutation(labels.size) if shuffle else np.arange(labels.size)
     poses, labels, ped_index = poses[rows], labels[rows], ped_index[rows]
     height_px, gait_phase = height_px[rows], gait_phase[rows]
-    X = poses.reshape(labels.size, -1) if with_confidence else poses[:, :, :2].reshape(labels.size, -1)
+    X = (
+        poses.reshape(labels.size, -1)
+        if with_confidence
+        else poses[:, :, :2].reshape(labels.size, -1)
+    )
     if not as_frame:
         return X, labels.astype(object), ped_index
 
