@@ -16,7 +16,7 @@ _FACTORIES = {
 _GRIDS = {
     "mlp": {},
     "svm": {"svm__C": [1.0, 10.0]},
-    "logreg": {"logreg__C": [0.01, 0.1, 1.0, 10.0]},
+    "logreg": {"logreg__C": [0.0001, 0.001, 0.01, 0.1, 1.0]},
 }
 
 
@@ -75,7 +75,7 @@ def default_param_grid(name):
 
     ``"mlp"`` has an empty grid (the paper's fixed recipe, fitted as is),
     ``"svm"`` searches ``svm__C`` in ``[1, 10]`` (RBF kernel, ``gamma="scale"``)
-    and ``"logreg"`` searches ``logreg__C`` in ``[0.01, 0.1, 1, 10]``. A copy
+    and ``"logreg"`` searches ``logreg__C`` in ``[1e-4, 1e-3, 0.01, 0.1, 1]``. A copy
     is returned, so it can be edited and passed as ``param_grids``.
 
     Parameters
