@@ -195,7 +195,8 @@ class ComparisonResult:
                         "mean": table["mean"].map("{:+.4f}".format),
                         "std": table["std"].map("{:.4f}".format),
                         "better in": [
-                            f"{b}/{n} folds" for b, n in zip(table["better"], table["folds"])
+                            f"{better}/{folds} folds"
+                            for better, folds in zip(table["better"], table["folds"], strict=True)
                         ],
                     }
                 ).to_string(),
