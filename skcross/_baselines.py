@@ -1,27 +1,14 @@
 """The paper's baselines: Fang features + SVM, and logistic regression."""
 
-from sklearn.impute import SimpleImputer
 from sklearn.linear_model import LogisticRegression
 from sklearn.pipeline import Pipeline
 from sklearn.preprocessing import StandardScaler
 from sklearn.svm import SVC
 
 from ._fang import FangFeatures
-from ._normalization import PoseNormalizer
-from ._selection import StablePoseSelector
+from ._pipeline import impute_step, pose_steps
 
 __all__ = ["make_logreg_baseline", "make_svm_baseline"]
-
-
-def _pose_steps(layout, min_confidence):
-    return [
-        ("select", StablePoseSelector(layout=layout, min_confidence=min_confidence)),
-        ("normalize", PoseNormalizer()),
-    ]
-
-
-def _impute():
-    return ("impute", SimpleImputer(strategy="mean", keep_empty_features=True))
 
 
 def make_svm_baseline(layout="coco18", *, min_confidence=None, **svc_params):
@@ -66,10 +53,10 @@ def make_svm_baseline(layout="coco18", *, min_confidence=None, **svc_params):
     10.0
     """
     return Pipeline(
-        _pose_steps(layout, min_confidence)
+        pose_steps(layout, min_confidence)
         + [
             ("fang", FangFeatures()),
-            _impute(),
+            impute_step(),
             ("scale", StandardScaler()),
             ("svm", SVC(**svc_params)),
         ]
@@ -107,9 +94,9 @@ def make_logreg_baseline(layout="coco18", *, min_confidence=None, **logreg_param
     """
     logreg_params.setdefault("max_iter", 1000)
     return Pipeline(
-        _pose_steps(layout, min_confidence)
+        pose_steps(layout, min_confidence)
         + [
-            _impute(),
+            impute_step(),
             ("scale", StandardScaler()),
             ("logreg", LogisticRegression(**logreg_params)),
         ]

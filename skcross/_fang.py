@@ -118,9 +118,9 @@ class FangFeatures(TransformerMixin, BaseEstimator):
             )
         n_keypoints = width // 2
         self.pairs_ = np.array(list(combinations(range(n_keypoints), 2)), dtype=np.intp)
-        self.triads_ = np.array(
-            list(combinations(range(n_keypoints), 3)), dtype=np.intp
-        ).reshape(-1, 3)
+        self.triads_ = np.array(list(combinations(range(n_keypoints), 3)), dtype=np.intp).reshape(
+            -1, 3
+        )
         # Inner angles come from pair quantities: the cross product of two
         # sides is the same at all three vertices (twice the area), and the dot
         # product at vertex a is (|ab|^2 + |ac|^2 - |bc|^2) / 2.
@@ -133,8 +133,7 @@ class FangFeatures(TransformerMixin, BaseEstimator):
         self._sides = (ab, ac)
         # squared sides (adjacent, adjacent, opposite) for the angle at a, b, c
         self._law_of_cosines = tuple(
-            np.stack(parts, axis=1).ravel()
-            for parts in ((ab, ab, ac), (ac, bc, bc), (bc, ac, ab))
+            np.stack(parts, axis=1).ravel() for parts in ((ab, ab, ac), (ac, bc, bc), (bc, ac, ab))
         )
         return self
 
@@ -152,9 +151,7 @@ class FangFeatures(TransformerMixin, BaseEstimator):
             float64 features, NaN where they use a missing keypoint.
         """
         check_is_fitted(self)
-        X = validate_data(
-            self, X, reset=False, dtype=np.float64, ensure_all_finite="allow-nan"
-        )
+        X = validate_data(self, X, reset=False, dtype=np.float64, ensure_all_finite="allow-nan")
         n_pairs = len(self.pairs_)
         out = np.empty((X.shape[0], 4 * n_pairs + 3 * len(self.triads_)))
         for start in range(0, X.shape[0], _CHUNK_ROWS):
@@ -179,9 +176,7 @@ class FangFeatures(TransformerMixin, BaseEstimator):
         twice_dot = squared[:, adjacent] + squared[:, other] - squared[:, opposite]
         # a view: columns a, b, c of each triad are adjacent in ``out``
         angles = out[:, 4 * n_pairs :].reshape(len(out), -1, 3)
-        np.arctan2(
-            2.0 * cross[:, :, None], twice_dot.reshape(angles.shape), out=angles
-        )
+        np.arctan2(2.0 * cross[:, :, None], twice_dot.reshape(angles.shape), out=angles)
 
     def get_feature_names_out(self, input_features=None):
         """Names such as ``dist_neck_r_hip`` and ``angle_r_hip_r_knee_r_ankle_at_r_knee``.

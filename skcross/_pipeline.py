@@ -10,6 +10,19 @@ from ._selection import StablePoseSelector
 __all__ = ["make_paper_pipeline"]
 
 
+def pose_steps(layout, min_confidence):
+    """The ``select`` and ``normalize`` steps every skcross model starts with."""
+    return [
+        ("select", StablePoseSelector(layout=layout, min_confidence=min_confidence)),
+        ("normalize", PoseNormalizer()),
+    ]
+
+
+def impute_step():
+    """Mean imputation of missing normalized values, keeping every column."""
+    return ("impute", SimpleImputer(strategy="mean", keep_empty_features=True))
+
+
 def make_paper_pipeline(layout="coco18", *, min_confidence=None, **mlp_params):
     """Build the paper's classifier as a scikit-learn :class:`~sklearn.pipeline.Pipeline`.
 
@@ -48,10 +61,6 @@ def make_paper_pipeline(layout="coco18", *, min_confidence=None, **mlp_params):
     0.2
     """
     return Pipeline(
-        [
-            ("select", StablePoseSelector(layout=layout, min_confidence=min_confidence)),
-            ("normalize", PoseNormalizer()),
-            ("impute", SimpleImputer(strategy="mean", keep_empty_features=True)),
-            ("mlp", PoseMLPClassifier(**mlp_params)),
-        ]
+        pose_steps(layout, min_confidence)
+        + [impute_step(), ("mlp", PoseMLPClassifier(**mlp_params))]
     )

@@ -28,7 +28,12 @@ def poses():
 def result(poses):
     X, y, groups = poses
     return compare_models(
-        None, X, y, groups=groups, cv=3, random_state=0,
+        None,
+        X,
+        y,
+        groups=groups,
+        cv=3,
+        random_state=0,
         param_grids={"mlp": TINY_MLP, "svm": {"svm__C": [1.0, 10.0]}},
     )
 
@@ -94,8 +99,10 @@ def test_paired_differences_are_per_fold_score_differences(result):
 
 def test_best_params_come_from_each_models_grid(result):
     best = result.best_params.set_index(["model", "fold"])
-    assert all(p == {"mlp__hidden_layer_sizes": (16, 16), "mlp__max_epochs": 30}
-               for p in best.loc["mlp", "params"])
+    assert all(
+        p == {"mlp__hidden_layer_sizes": (16, 16), "mlp__max_epochs": 30}
+        for p in best.loc["mlp", "params"]
+    )
     assert best.loc["mlp", "inner_score"].isna().all()  # one candidate: no search
     assert all(p["svm__C"] in (1.0, 10.0) for p in best.loc["svm", "params"])
     logreg_grid = default_param_grid("logreg")["logreg__C"]
@@ -126,8 +133,14 @@ def test_the_inner_search_never_sees_the_test_part(poses):
     X = np.arange(len(y), dtype=float)[:, None]  # column 0 is the row id
     _RecordingClassifier.fits = []
     result = compare_models(
-        {"rec": _RecordingClassifier()}, X, y, groups=groups, cv=3, inner_cv=2,
-        param_grids={"rec": {"tag": [0, 1]}}, random_state=0,
+        {"rec": _RecordingClassifier()},
+        X,
+        y,
+        groups=groups,
+        cv=3,
+        inner_cv=2,
+        param_grids={"rec": {"tag": [0, 1]}},
+        random_state=0,
     )
     fits = _RecordingClassifier.fits
     assert len(fits) == 3 * (2 * 2 + 1)  # per fold: 2 candidates x 2 inner folds + refit
@@ -142,8 +155,10 @@ def test_same_seed_reproduces_and_another_seed_changes_the_folds(poses):
     X, y, groups = poses
     models = {"mlp": None, "logreg": None}
     grids = {"mlp": {**TINY_MLP, "mlp__max_epochs": [5]}, "logreg": {"logreg__C": [1.0]}}
-    runs = [compare_models(models, X, y, groups=groups, cv=3, param_grids=grids,
-                           random_state=seed) for seed in (1, 1, 2)]
+    runs = [
+        compare_models(models, X, y, groups=groups, cv=3, param_grids=grids, random_state=seed)
+        for seed in (1, 1, 2)
+    ]
     scores = [run.scores[~run.scores["metric"].str.endswith("_time")] for run in runs]
     pd.testing.assert_frame_equal(scores[0], scores[1])
     pd.testing.assert_frame_equal(runs[0].predictions, runs[1].predictions)
@@ -159,16 +174,18 @@ def test_without_groups_folds_are_stratified(poses):
 
 def test_paper_split_as_outer_cv(poses):
     X, y, groups = poses
-    result = compare_models({"dummy": DummyClassifier()}, X, y, groups=groups,
-                            cv=PaperSplit(test_size=48))
+    result = compare_models(
+        {"dummy": DummyClassifier()}, X, y, groups=groups, cv=PaperSplit(test_size=48)
+    )
     assert result.n_folds == 1
     assert result.predictions["sample"].tolist() == list(range(len(y) - 48, len(y)))
 
 
 def test_custom_scoring_replaces_the_default_metrics(poses):
     X, y, groups = poses
-    result = compare_models(["logreg"], X, y, groups=groups, cv=3, random_state=0,
-                            scoring=["accuracy", "f1_macro"])
+    result = compare_models(
+        ["logreg"], X, y, groups=groups, cv=3, random_state=0, scoring=["accuracy", "f1_macro"]
+    )
     assert result.metrics == ("accuracy", "f1_macro", "fit_time", "predict_time")
 
 
@@ -177,8 +194,9 @@ def test_a_test_part_without_a_class_gets_nan_recall_and_a_warning():
     keep = (y != "LONG") | np.isin(groups, ["ped_2", "ped_5", "ped_8"])  # 3 LONG peds
     X, y, groups = X[keep], y[keep], groups[keep]
     with pytest.warns(UserWarning, match="test part has no poses of class"):
-        result = compare_models({"dummy": DummyClassifier()}, X, y, groups=groups,
-                                cv=4, random_state=0)
+        result = compare_models(
+            {"dummy": DummyClassifier()}, X, y, groups=groups, cv=4, random_state=0
+        )
     recall = result.scores.query("metric == 'recall_LONG'")["value"]
     assert recall.isna().sum() == 1
     assert np.isfinite(result.summary().loc["dummy", ("recall_LONG", "mean")])
@@ -187,8 +205,7 @@ def test_a_test_part_without_a_class_gets_nan_recall_and_a_warning():
 def test_models_are_given_by_name_pair_or_dict(poses):
     X, y, groups = poses
     dummy = DummyClassifier(strategy="most_frequent")
-    result = compare_models(["logreg", ("dummy", dummy)], X, y, groups=groups, cv=3,
-                            random_state=0)
+    result = compare_models(["logreg", ("dummy", dummy)], X, y, groups=groups, cv=3, random_state=0)
     assert result.models == ("logreg", "dummy") and result.reference == "logreg"
     assert make_model("svm").get_params()["svm__kernel"] == "rbf"
 
@@ -196,10 +213,14 @@ def test_models_are_given_by_name_pair_or_dict(poses):
 @pytest.mark.parametrize(
     "kwargs, message",
     [
-        ({"models": ["mlp", "xgboost"]},
-         "Unknown model 'xgboost'; known models are 'mlp', 'svm', 'logreg'"),
-        ({"models": ["svm"], "param_grids": {"svm": {"svm__gama": [1]}}},
-         r"model 'svm' sets \['svm__gama'\], which it does not have; its parameters include"),
+        (
+            {"models": ["mlp", "xgboost"]},
+            "Unknown model 'xgboost'; known models are 'mlp', 'svm', 'logreg'",
+        ),
+        (
+            {"models": ["svm"], "param_grids": {"svm": {"svm__gama": [1]}}},
+            r"model 'svm' sets \['svm__gama'\], which it does not have; its parameters include",
+        ),
         ({"models": ["svm"], "param_grids": {"logreg": {}}}, "not being compared"),
         ({"models": ["logreg"], "cv": 30}, "30 folds need at least 30 pedestrians"),
         ({"models": ["logreg"], "reference": "mlp"}, "reference='mlp' is not among"),

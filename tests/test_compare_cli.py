@@ -36,7 +36,8 @@ def test_quick_run_on_a_csv_prints_tables_and_writes_results(poses_csv, tmp_path
     assert best.query("model == 'svm'")["params"].eq("{'svm__C': 10.0}").all()
     summary = pd.read_csv(out / "summary.csv", index_col="model")
     assert summary.loc["logreg", "accuracy_mean"] == pytest.approx(
-        scores.query("model == 'logreg' and metric == 'accuracy'")["value"].mean())
+        scores.query("model == 'logreg' and metric == 'accuracy'")["value"].mean()
+    )
 
 
 @pytest.mark.parametrize(

@@ -95,8 +95,9 @@ def test_cli_scheduler_option_runs_on_that_cluster(tmp_path, capsys):
     with _single_threaded():
         assert main(args) == 0
     local = capsys.readouterr().out
-    with distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=False,
-                                  dashboard_address=None) as cluster:
+    with distributed.LocalCluster(
+        n_workers=1, threads_per_worker=2, processes=False, dashboard_address=None
+    ) as cluster:
         # processes=False: the worker threads share this process's settings
         with distributed.Client(cluster) as client, distributed.get_task_stream(client) as stream:
             with _single_threaded():

@@ -19,8 +19,16 @@ def test_compare_on_the_sample_names_the_missing_classes(jaad_sample_dir, real_p
     present = sorted(set(real_poses["label"]))
     missing = [label for label in ("C", "NC", "LONG") if label not in present]
     assert missing, "the sample now has every class: test a full run instead"
-    code = main(["compare", "--jaad", str(jaad_sample_dir),
-                 "--openpose", str(jaad_sample_dir / "openpose"), "--quick"])
+    code = main(
+        [
+            "compare",
+            "--jaad",
+            str(jaad_sample_dir),
+            "--openpose",
+            str(jaad_sample_dir / "openpose"),
+            "--quick",
+        ]
+    )
     err = capsys.readouterr().err
     assert code == 2
     assert "JAAD filters:" in err and f"= {len(real_poses)} kept" in err
@@ -34,17 +42,27 @@ def _real_with_synthetic_others(real_poses):
     synthetic = make_crossing_poses(240, random_state=0, as_frame=True).frame
     synthetic = synthetic[synthetic["label"] != "C"]
     synthetic = synthetic.assign(pedestrian="synthetic/" + synthetic["ped_id"].astype(str))
-    both = pd.concat([real[["pedestrian", "label", *columns]],
-                      synthetic[["pedestrian", "label", *columns]]], ignore_index=True)
+    both = pd.concat(
+        [real[["pedestrian", "label", *columns]], synthetic[["pedestrian", "label", *columns]]],
+        ignore_index=True,
+    )
     return both[columns], both["label"].to_numpy(dtype=object), both["pedestrian"].to_numpy()
 
 
 def test_real_openpose_poses_flow_through_every_model(real_poses):
     X, y, groups = _real_with_synthetic_others(real_poses)
     result = compare_models(
-        None, X, y, groups=groups, cv=3, random_state=0,
-        param_grids={"mlp": {"mlp__hidden_layer_sizes": [(16, 16)], "mlp__max_epochs": [10]},
-                     "svm": {"svm__C": [1.0]}, "logreg": {"logreg__C": [1.0]}},
+        None,
+        X,
+        y,
+        groups=groups,
+        cv=3,
+        random_state=0,
+        param_grids={
+            "mlp": {"mlp__hidden_layer_sizes": [(16, 16)], "mlp__max_epochs": [10]},
+            "svm": {"svm__C": [1.0]},
+            "logreg": {"logreg__C": [1.0]},
+        },
     )
     for model in result.models:
         rows = result.predictions[result.predictions["model"] == model]

@@ -18,8 +18,11 @@ PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 def _paper_predictions():
     """Predictions with the counts of the paper's Table I."""
     parts = []
-    for label, total, correct, wrong_as in (("C", 626, 439, "NC"), ("NC", 862, 797, "C"),
-                                            ("LONG", 724, 561, "NC")):
+    for label, total, correct, wrong_as in (
+        ("C", 626, 439, "NC"),
+        ("NC", 862, 797, "C"),
+        ("LONG", 724, 561, "NC"),
+    ):
         parts.append(([label] * total, [label] * correct + [wrong_as] * (total - correct)))
     y_true = sum((t for t, _ in parts), [])
     y_pred = sum((p for _, p in parts), [])
@@ -63,10 +66,14 @@ def test_confusion_matrix_figure_saves_as_png(tmp_path):
 
 
 def test_fold_scores_plot_pairs_the_folds(tmp_path):
-    scores = pd.DataFrame({
-        "model": ["mlp"] * 3 + ["svm"] * 3, "fold": [0, 1, 2] * 2,
-        "metric": "accuracy", "value": [0.8, 0.82, 0.79, 0.7, 0.75, 0.72],
-    })
+    scores = pd.DataFrame(
+        {
+            "model": ["mlp"] * 3 + ["svm"] * 3,
+            "fold": [0, 1, 2] * 2,
+            "metric": "accuracy",
+            "value": [0.8, 0.82, 0.79, 0.7, 0.75, 0.72],
+        }
+    )
     ax = plot_fold_scores(scores)
     assert [t.get_text() for t in ax.get_xticklabels()] == ["mlp", "svm"]
     fold_lines = [line for line in ax.get_lines() if len(line.get_xdata()) == 2]

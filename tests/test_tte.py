@@ -114,7 +114,10 @@ def test_skip_rules_are_counted_not_dropped():
     table = find_transitions(frames)
     assert table["ped_id"].tolist() == [1, 2, 3, 4]
     assert table["skip_reason"].tolist() == [
-        "", "short_before", "short_after", "short_before+short_after"
+        "",
+        "short_before",
+        "short_after",
+        "short_before+short_after",
     ]
     assert table["evaluated"].tolist() == [True, False, False, False]
     assert table["n_before"].tolist() == [5, 4, 10, 3]

@@ -20,8 +20,13 @@ def table(rfs):
         else:
             pred[10 : 10 + rf] = ["NC"] * rf
         part = pd.DataFrame(
-            {"video": f"video_{ped % 2:04d}", "ped_id": ped // 2, "frame": range(50),
-             "label": LABELS, "pred": pred}
+            {
+                "video": f"video_{ped % 2:04d}",
+                "ped_id": ped // 2,
+                "frame": range(50),
+                "label": LABELS,
+                "pred": pred,
+            }
         )
         part["neck_x"] = np.where(part["pred"] == "C", 1.0, -1.0)
         parts.append(part)
@@ -32,14 +37,28 @@ def test_cli_with_given_predictions(tmp_path, capsys):
     csv = tmp_path / "frames.csv"
     table([-2, 0, 3, 18]).to_csv(csv, index=False)
     out = tmp_path / "out"
-    code = main(["tte", "--data", str(csv), "--predictions", "pred", "--by", "video,ped_id",
-                 "--out", str(out)])
+    code = main(
+        [
+            "tte",
+            "--data",
+            str(csv),
+            "--predictions",
+            "pred",
+            "--by",
+            "video,ped_id",
+            "--out",
+            str(out),
+        ]
+    )
     assert code == 0
     printed = capsys.readouterr().out
     assert "CE within 15 frames of the TTEF: 3 / 4" in printed and "RF 18" in printed
     written = pd.read_csv(out / "tte_transitions.csv")
     assert written[["video", "ped_id", "rf"]].values.tolist() == [
-        ["video_0000", 0, -2], ["video_0000", 1, 3], ["video_0001", 0, 0], ["video_0001", 1, 18]
+        ["video_0000", 0, -2],
+        ["video_0000", 1, 3],
+        ["video_0001", 0, 0],
+        ["video_0001", 1, 18],
     ]
     assert (out / "tte_summary.txt").read_text().startswith("TTE test: 4 sequences")
     for png in ("tte_rf_histogram.png", "tte_sequence.png"):
@@ -51,8 +70,23 @@ def test_cli_with_a_saved_model(tmp_path, capsys):
     table([5, 1]).to_csv(csv, index=False)
     model = DecisionTreeClassifier().fit(pd.DataFrame({"neck_x": [-1.0, 1.0]}), ["NC", "C"])
     joblib.dump(model, model_path)
-    code = main(["tte", "--data", str(csv), "--model", str(model_path), "--by", "video,ped_id",
-                 "--min-correct", "20", "--fps", "10", "--out", str(tmp_path)])
+    code = main(
+        [
+            "tte",
+            "--data",
+            str(csv),
+            "--model",
+            str(model_path),
+            "--by",
+            "video,ped_id",
+            "--min-correct",
+            "20",
+            "--fps",
+            "10",
+            "--out",
+            str(tmp_path),
+        ]
+    )
     assert code == 0
     written = pd.read_csv(tmp_path / "tte_transitions.csv")
     assert written["rf"].tolist() == [5, 1]

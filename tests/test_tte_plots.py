@@ -42,9 +42,7 @@ def test_histogram_counts_every_response():
     heights = bar_heights(ax)
     assert set(heights) == set(range(-5, 20))  # one bar per RF from -before to the latest
     assert {rf: h for rf, h in heights.items() if h} == {-3: 2, 0: 1, 4: 1, 19: 1}
-    within, late = (
-        {to_hex(p.get_facecolor()) for p in c if p.get_height()} for c in ax.containers
-    )
+    within, late = ({to_hex(p.get_facecolor()) for p in c if p.get_height()} for c in ax.containers)
     assert len(late) == len(within) == 1 and late != within
     assert "1 without response" in ax.get_title()
     assert bar_heights(report.plot_histogram()) == heights  # the method draws the same

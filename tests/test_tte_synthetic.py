@@ -21,9 +21,9 @@ def one_torch_thread():
 
 def test_trained_pipeline_follows_most_state_changes(one_torch_thread):
     X, y, _ = load_synthetic()
-    model = make_paper_pipeline(
-        hidden_layer_sizes=(256, 256), max_epochs=50, random_state=0
-    ).fit(X, y)
+    model = make_paper_pipeline(hidden_layer_sizes=(256, 256), max_epochs=50, random_state=0).fit(
+        X, y
+    )
     # 12 tracks of each kind of change, long enough to see late responses
     frames = make_crossing_sequences(60, frames_after=30 + 9, random_state=1)
     report = tte_report(model, frames)

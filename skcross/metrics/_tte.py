@@ -63,10 +63,7 @@ def _sort_frames(frames, *, label, by, frame):
                 f"{first!r}); every row needs a pedestrian, a frame number and a label."
             )
     frame_numbers = frames[frame].to_numpy()
-    if not (
-        pd.api.types.is_numeric_dtype(frames[frame])
-        and np.all(np.mod(frame_numbers, 1) == 0)
-    ):
+    if not (pd.api.types.is_numeric_dtype(frames[frame]) and np.all(np.mod(frame_numbers, 1) == 0)):
         raise ValueError(f"Column {frame!r} must hold integer frame numbers.")
     duplicated = frames.duplicated([*by, frame])
     if duplicated.any():
@@ -98,9 +95,7 @@ def _transitions(sorted_frames, *, label, by, frame, before, after):
     n_after = run_length[run_id[ttef]]
     n_before = np.where(contiguous[ttef], run_length[run_id[ttef - 1]], 0)
     short = {"short_before": n_before < before, "short_after": n_after < after}
-    skip_reason = [
-        "+".join(r for r in SKIP_REASONS if short[r][i]) for i in range(len(ttef))
-    ]
+    skip_reason = ["+".join(r for r in SKIP_REASONS if short[r][i]) for i in range(len(ttef))]
     table = sorted_frames.loc[ttef, by].reset_index(drop=True)
     table["from_state"] = labels[ttef - 1]
     table["to_state"] = labels[ttef]
@@ -112,9 +107,7 @@ def _transitions(sorted_frames, *, label, by, frame, before, after):
     return table, ttef
 
 
-@validate_params(
-    {**_TABLE_CONSTRAINTS, **_WINDOW_CONSTRAINTS}, prefer_skip_nested_validation=True
-)
+@validate_params({**_TABLE_CONSTRAINTS, **_WINDOW_CONSTRAINTS}, prefer_skip_nested_validation=True)
 def find_transitions(frames, *, label="label", by="ped_id", frame="frame", before=5, after=15):
     """Every change of state in a tidy per-frame table, with the skip rule.
 

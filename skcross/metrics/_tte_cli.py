@@ -29,12 +29,14 @@ def register(subparsers):
         formatter_class=argparse.ArgumentDefaultsHelpFormatter,
     )
     parser.add_argument(
-        "--data", type=Path,
+        "--data",
+        type=Path,
         help="tidy per-frame CSV (pedestrian columns, frame, label, keypoint columns); "
         "default: make_crossing_sequences()",
     )
     parser.add_argument(
-        "--model", type=Path,
+        "--model",
+        type=Path,
         help="fitted estimator saved with joblib; default: train make_paper_pipeline() "
         "on load_synthetic()",
     )
@@ -44,17 +46,21 @@ def register(subparsers):
     )
     parser.add_argument("--out", type=Path, default=Path("tte-results"), help="output folder")
     parser.add_argument(
-        "--quick", action="store_true",
+        "--quick",
+        action="store_true",
         help=f"small fast model {_QUICK_MLP} and {_QUICK_PEDESTRIANS} synthetic pedestrians",
     )
     parser.add_argument(
-        "--n-pedestrians", type=int,
+        "--n-pedestrians",
+        type=int,
         help=f"synthetic pedestrians (default {_DEFAULT_PEDESTRIANS}, "
         f"{_QUICK_PEDESTRIANS} with --quick)",
     )
     parser.add_argument("--seed", type=int, default=0, help="seed of training and sequences")
     parser.add_argument(
-        "--threads", type=int, default=1,
+        "--threads",
+        type=int,
+        default=1,
         help="torch threads; the paper's small MLP trains no faster on more, and far "
         "slower on a busy machine (0: torch's default)",
     )
@@ -70,7 +76,8 @@ def register(subparsers):
     parser.add_argument("--horizon", type=int, default=30, help="latest response frame measured")
     parser.add_argument("--fps", type=float, default=30.0, help="frame rate (JAAD: 30)")
     parser.add_argument(
-        "--transition", type=int,
+        "--transition",
+        type=int,
         help="row of tte_transitions.csv to draw in tte_sequence.png "
         "(default: the first answered before its TTEF, after offset -before)",
     )

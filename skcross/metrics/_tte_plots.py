@@ -209,7 +209,7 @@ def plot_tte_sequence(report, transition=None, *, show_poses="auto", ax=None):
             f"show_poses=True but the frames lack the {p['layout']!r} keypoint columns."
         )
     ax = _new_axes(ax, (max(6.0, 0.45 * len(window)), 3.2 if poses is not None else 2.0))
-    for i, (gt, pr) in enumerate(zip(truth, predicted)):
+    for i, (gt, pr) in enumerate(zip(truth, predicted, strict=True)):
         ax.add_patch(Rectangle((i - 0.45, 1.05), 0.9, 0.8, color=colors[gt]))
         ax.add_patch(Rectangle((i - 0.45, 0.05), 0.9, 0.8, color=colors[pr]))
     top = 1.9
@@ -223,8 +223,12 @@ def plot_tte_sequence(report, transition=None, *, show_poses="auto", ax=None):
         end = start + p["min_correct"] - 1
         ax.plot([start - 0.4, end + 0.4], [-0.12, -0.12], color="k", linewidth=2)
         ax.text(
-            (start + end) / 2, -0.2, f"CE: RF = {rf} (CRT {rf / p['fps']:.2f} s)",
-            ha="center", va="top", fontsize=8,
+            (start + end) / 2,
+            -0.2,
+            f"CE: RF = {rf} (CRT {rf / p['fps']:.2f} s)",
+            ha="center",
+            va="top",
+            fontsize=8,
         )
         response = f"RF = {rf}"
     else:
@@ -245,6 +249,9 @@ def plot_tte_sequence(report, transition=None, *, show_poses="auto", ax=None):
     ax.set_xlabel("frame offset from the TTEF", fontsize=8)
     ax.legend(
         handles=[Patch(color=c, label=str(s)) for s, c in colors.items()],
-        fontsize=7, loc="upper left", bbox_to_anchor=(1.0, 1.0), frameon=False,
+        fontsize=7,
+        loc="upper left",
+        bbox_to_anchor=(1.0, 1.0),
+        frameon=False,
     )
     return ax

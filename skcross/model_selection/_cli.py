@@ -38,38 +38,67 @@ def register(subparsers):
     )
     source = parser.add_mutually_exclusive_group()
     source.add_argument(
-        "--data", metavar="CSV", type=Path,
+        "--data",
+        metavar="CSV",
+        type=Path,
         help="poses as CSV: <kp>_x, <kp>_y (optionally <kp>_c) columns, a label "
         "column and a pedestrian column (see --label-column, --group-column)",
     )
     source.add_argument(
-        "--jaad", metavar="ROOT", type=Path,
+        "--jaad",
+        metavar="ROOT",
+        type=Path,
         help="JAAD annotations root (with annotations/); needs --openpose",
     )
     parser.add_argument(
-        "--openpose", metavar="DIR", type=Path,
+        "--openpose",
+        metavar="DIR",
+        type=Path,
         help="OpenPose JSON output for the JAAD videos (with --jaad)",
     )
     parser.add_argument(
-        "--models", default=",".join(available_models()),
+        "--models",
+        default=",".join(available_models()),
         help="comma-separated models among %(default)s (default: all)",
     )
-    parser.add_argument("--folds", type=int, default=None,
-                        help=f"outer folds (default 5; {_QUICK_FOLDS} with --quick)")
-    parser.add_argument("--quick", action="store_true",
-                        help="less data, fewer folds, smaller MLP and grids: seconds, not minutes")
-    parser.add_argument("--out", metavar="DIR", type=Path,
-                        help="write CSV results and PNG figures here")
-    parser.add_argument("--n-jobs", type=int, default=None,
-                        help="model/fold fits in parallel (default 1; -1: all cores)")
-    parser.add_argument("--scheduler", metavar="ADDRESS",
-                        help="run the fits on this Dask scheduler (tcp://host:8786)")
+    parser.add_argument(
+        "--folds",
+        type=int,
+        default=None,
+        help=f"outer folds (default 5; {_QUICK_FOLDS} with --quick)",
+    )
+    parser.add_argument(
+        "--quick",
+        action="store_true",
+        help="less data, fewer folds, smaller MLP and grids: seconds, not minutes",
+    )
+    parser.add_argument(
+        "--out", metavar="DIR", type=Path, help="write CSV results and PNG figures here"
+    )
+    parser.add_argument(
+        "--n-jobs",
+        type=int,
+        default=None,
+        help="model/fold fits in parallel (default 1; -1: all cores)",
+    )
+    parser.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="run the fits on this Dask scheduler (tcp://host:8786)",
+    )
     parser.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
-    parser.add_argument("--layout", default="coco18", choices=available_layouts(),
-                        help="keypoint layout of --data (default coco18)")
+    parser.add_argument(
+        "--layout",
+        default="coco18",
+        choices=available_layouts(),
+        help="keypoint layout of --data (default coco18)",
+    )
     parser.add_argument("--label-column", default="label", help="label column of --data")
-    parser.add_argument("--group-column", default="ped_id",
-                        help="pedestrian column of --data; folds never split one")
+    parser.add_argument(
+        "--group-column",
+        default="ped_id",
+        help="pedestrian column of --data; folds never split one",
+    )
     parser.set_defaults(func=run_compare)
     return parser
 
@@ -91,10 +120,18 @@ def _run(args):
     grids = None
     if args.quick:
         grids = {name: _QUICK_GRIDS[name] for name in models if name in _QUICK_GRIDS}
-    print(f"skcross compare: {description}; {folds} outer folds; models {', '.join(models)}",
-          file=sys.stderr)
-    kwargs = dict(groups=groups, cv=folds, param_grids=grids, layout=args.layout,
-                  random_state=args.seed, verbose=1)
+    print(
+        f"skcross compare: {description}; {folds} outer folds; models {', '.join(models)}",
+        file=sys.stderr,
+    )
+    kwargs = dict(
+        groups=groups,
+        cv=folds,
+        param_grids=grids,
+        layout=args.layout,
+        random_state=args.seed,
+        verbose=1,
+    )
     if args.scheduler:
         from distributed import Client
 
@@ -194,4 +231,3 @@ def _write(result, out):
     for metric in _FIGURE_METRICS:
         if metric in result.metrics:
             result.plot(metric).figure.savefig(out / f"fold_scores_{metric}.png", dpi=120)
-

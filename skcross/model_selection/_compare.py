@@ -183,8 +183,17 @@ def compare_models(
     with context:
         results = Parallel(n_jobs=n_jobs, return_as="generator")(
             delayed(_fit_and_score)(
-                estimator, grids[name], X, y, groups, train, test,
-                inner, scoring, search_scoring, labels,
+                estimator,
+                grids[name],
+                X,
+                y,
+                groups,
+                train,
+                test,
+                inner,
+                scoring,
+                search_scoring,
+                labels,
             )
             for name, fold, estimator, train, test in tasks
         )
@@ -201,9 +210,11 @@ def _resolve_models(models, layout):
         models = available_models()
     if isinstance(models, str):
         models = [models]
-    items = models.items() if isinstance(models, dict) else [
-        item if isinstance(item, tuple) else (item, None) for item in models
-    ]
+    items = (
+        models.items()
+        if isinstance(models, dict)
+        else [item if isinstance(item, tuple) else (item, None) for item in models]
+    )
     estimators = {}
     for name, estimator in items:
         if not isinstance(name, str):
@@ -375,8 +386,9 @@ def _backend_config(backend):
     return parallel_config(backend=backend)
 
 
-def _fit_and_score(estimator, grid, X, y, groups, train, test, inner, scoring,
-                   search_scoring, labels):
+def _fit_and_score(
+    estimator, grid, X, y, groups, train, test, inner, scoring, search_scoring, labels
+):
     """Fit one model on one outer training part and score it on the test part."""
     # a fresh copy: with threads (joblib threading, Dask) tasks share arguments
     estimator = clone(estimator)
@@ -388,12 +400,16 @@ def _fit_and_score(estimator, grid, X, y, groups, train, test, inner, scoring,
         best_params, inner_score = candidates[0], np.nan
         fitted = estimator.set_params(**best_params).fit(X_train, y_train)
     else:
-        search = GridSearchCV(estimator, grid, scoring=search_scoring, cv=inner,
-                              refit=True, error_score="raise")
-        search.fit(X_train, y_train,
-                   groups=None if groups is None else _safe_indexing(groups, train))
+        search = GridSearchCV(
+            estimator, grid, scoring=search_scoring, cv=inner, refit=True, error_score="raise"
+        )
+        search.fit(
+            X_train, y_train, groups=None if groups is None else _safe_indexing(groups, train)
+        )
         fitted, best_params, inner_score = (
-            search.best_estimator_, search.best_params_, search.best_score_,
+            search.best_estimator_,
+            search.best_params_,
+            search.best_score_,
         )
     fit_time = time.perf_counter() - start
     start = time.perf_counter()
@@ -406,8 +422,12 @@ def _fit_and_score(estimator, grid, X, y, groups, train, test, inner, scoring,
         metrics = score if isinstance(score, dict) else {_scorer_name(scoring): score}
     metrics = {key: float(value) for key, value in metrics.items()}
     metrics.update(fit_time=fit_time, predict_time=predict_time)
-    return {"metrics": metrics, "y_pred": y_pred, "best_params": best_params,
-            "inner_score": float(inner_score)}
+    return {
+        "metrics": metrics,
+        "y_pred": y_pred,
+        "best_params": best_params,
+        "inner_score": float(inner_score),
+    }
 
 
 def _default_metrics(y_true, y_pred, labels):
@@ -419,8 +439,9 @@ def _default_metrics(y_true, y_pred, labels):
             "accuracy": accuracy_score(y_true, y_pred),
             "balanced_accuracy": balanced_accuracy_score(y_true, y_pred),
         }
-        recalls = recall_score(y_true, y_pred, labels=list(labels), average=None,
-                               zero_division=np.nan)
+        recalls = recall_score(
+            y_true, y_pred, labels=list(labels), average=None, zero_division=np.nan
+        )
     metrics.update({f"recall_{label}": value for label, value in zip(labels, recalls, strict=True)})
     return metrics
 
@@ -454,10 +475,17 @@ def _collect(outcomes, y, labels, reference, models):
     for name, fold, test, outcome in outcomes:
         scores += [(name, fold, metric, value) for metric, value in outcome["metrics"].items()]
         params.append((name, fold, outcome["best_params"], outcome["inner_score"]))
-        predictions.append(pd.DataFrame({
-            "model": name, "fold": fold, "sample": test,
-            "y_true": y[test], "y_pred": outcome["y_pred"],
-        }))
+        predictions.append(
+            pd.DataFrame(
+                {
+                    "model": name,
+                    "fold": fold,
+                    "sample": test,
+                    "y_true": y[test],
+                    "y_pred": outcome["y_pred"],
+                }
+            )
+        )
     return ComparisonResult(
         scores=pd.DataFrame(scores, columns=["model", "fold", "metric", "value"]),
         best_params=pd.DataFrame(params, columns=["model", "fold", "params", "inner_score"]),
