@@ -13,14 +13,13 @@ from ._compare import compare_models
 
 __all__ = ["register", "run_compare"]
 
-# --quick: less data, fewer folds, a smaller MLP and smaller grids, for CI
-# and a first look (about 12 s on 2 idle cores; the default run takes 4 min)
-_QUICK_SAMPLES = 3000
+# --quick: less data, fewer folds and smaller baseline grids, for CI and a
+# first look; the MLP is the paper's own (768x768, 50 epochs, no search)
+_QUICK_SAMPLES = 6000
 _QUICK_FOLDS = 3
 _QUICK_GRIDS = {
-    "mlp": {"mlp__hidden_layer_sizes": [(256, 256)], "mlp__max_epochs": [50]},
     "svm": {"svm__C": [10.0]},
-    "logreg": {"logreg__C": [0.1, 1.0]},
+    "logreg": {"logreg__C": [1e-3, 1e-2]},
 }
 _FIGURE_METRICS = ("accuracy", "balanced_accuracy")
 
@@ -70,7 +69,7 @@ def register(subparsers):
     parser.add_argument(
         "--quick",
         action="store_true",
-        help="less data, fewer folds, smaller MLP and grids: seconds, not minutes",
+        help="6,000 poses, 3 folds, smaller baseline grids: well under a minute",
     )
     parser.add_argument(
         "--out", metavar="DIR", type=Path, help="write CSV results and PNG figures here"
