@@ -16,6 +16,7 @@ Facts asserted here were read off the sample's XML files:
 
 import shutil
 
+import pandas as pd
 import pytest
 
 from skcross import STABLE_KEYPOINTS, convert_layout, keypoint_columns, make_paper_pipeline
@@ -224,3 +225,17 @@ def test_a_frame_without_any_pose_counts_its_box(jaad_sample_dir):
     assert 170 in set(kept.frame) and 170 not in set(data.frame)
     assert report.removed["no pose in the box"] == full.removed["no pose in the box"] + 1
     assert report.kept == full.kept - 1
+
+
+def test_pose_table_without_frame_list_says_empty_frames_look_unprocessed(jaad_sample_dir):
+    poses = read_openpose(jaad_sample_dir / "openpose" / "video_0054")
+    poses = poses[poses.frame != 200]  # processed frame 200 now has nobody in it
+    rebuilt = pd.DataFrame(poses.to_dict("list"))  # as read back from CSV: no attrs
+    with_list = load_jaad(jaad_sample_dir, poses, videos=[54]).attrs["filter_report"]
+    without = load_jaad(jaad_sample_dir, rebuilt, videos=[54]).attrs["filter_report"]
+    assert with_list.kept == without.kept
+    step = "frame not processed by the pose estimator"
+    assert (
+        with_list.removed[step] + 1
+        == without.removed[step + " (or nobody detected: the pose table has no attrs['frames'])"]
+    )

@@ -48,6 +48,16 @@ def test_openpose_frame_only_names_take_the_folder(tmp_path):
     assert df[["video", "frame"]].values.tolist() == [["video_0007", 42]]
 
 
+def test_openpose_empty_body_entries_are_skipped_and_counted(tmp_path):
+    pose = [1.0, 2.0, 0.5] * 25
+    people = [{"pose_keypoints_2d": []}, {"pose_keypoints_2d": pose}]
+    (tmp_path / "clip_000000000001_keypoints.json").write_text(json.dumps({"people": people}))
+    with pytest.warns(UserWarning, match=r"Skipped 1 OpenPose person entry .*#0"):
+        df = read_openpose(tmp_path)
+    assert len(df) == 1 and df["person"].tolist() == [1]
+    assert df.attrs["empty_poses"] == 1 and df.attrs["layout"] == "body25"
+
+
 def test_openpose_bad_input(tmp_path):
     with pytest.raises(FileNotFoundError, match="nowhere"):
         read_openpose(tmp_path / "nowhere")

@@ -45,6 +45,9 @@ def test_class_counts_exact_dict_and_weights():
     assert [(y == c).sum() for c in ("C", "NC", "LONG")] == [25, 25, 50]
     with pytest.raises(ValueError, match="unknown labels.*'X'"):
         make_crossing_poses({"X": 3})
+    for bad in ({"C": 0, "NC": 0, "LONG": 0}, {"C": -5, "NC": 3}, {"C": 2.5}):
+        with pytest.raises(ValueError, match="non-negative integers, not all 0"):
+            make_crossing_poses(bad)
 
 
 def test_unknown_layout_lists_the_choices():

@@ -502,7 +502,12 @@ def load_jaad(
     has_output = np.array(
         [(v, f) in processed for v, f in zip(boxes.video, boxes.frame, strict=True)], dtype=bool
     )
-    report.remove("frame not processed by the pose estimator", (~has_output).sum())
+    # without the reader's list of frames (e.g. a table read back from CSV), a
+    # processed frame in which nobody was detected looks unprocessed: say so
+    unprocessed = "frame not processed by the pose estimator"
+    if "frames" not in poses.attrs:
+        unprocessed += " (or nobody detected: the pose table has no attrs['frames'])"
+    report.remove(unprocessed, (~has_output).sum())
     boxes = boxes[has_output].reset_index(drop=True)
 
     match = _match(boxes, stable_view, min_keypoints_in_box, box_margin)

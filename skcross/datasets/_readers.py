@@ -8,11 +8,14 @@ the estimator did not find (confidence 0) has NaN coordinates. The layout's
 name is in ``df.attrs["layout"]`` and the frames that were read, with or
 without people, in ``df.attrs["frames"]`` (a list of ``(video, frame)``), so
 a consumer can tell a frame without people from a frame never processed.
+OpenPose person entries with an empty ``pose_keypoints_2d`` (a run without the
+body model) are skipped with a warning and counted in ``df.attrs["empty_poses"]``.
 Convert to another layout with :func:`skcross.convert_layout`.
 """
 
 import json
 import re
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -151,7 +154,7 @@ def read_openpose(dir_or_files, *, layout=None):
     >>> df.attrs["layout"]
     'coco18'
     """
-    meta, rows, frames, found = [], [], [], None
+    meta, rows, frames, found, empty = [], [], [], None, []
     for path in _openpose_files(dir_or_files):
         match = _OPENPOSE_NAME.match(path.name)
         if match is None:
@@ -168,6 +171,9 @@ def read_openpose(dir_or_files, *, layout=None):
         for person, entry in enumerate(people):
             if "pose_keypoints_2d" not in entry:
                 raise ValueError(f"{path}: person {person} has no 'pose_keypoints_2d'.")
+            if len(entry["pose_keypoints_2d"]) == 0:  # face/hand-only runs (--body 0)
+                empty.append(f"{path.name}#{person}")
+                continue
             row, found = _keypoint_rows(
                 entry["pose_keypoints_2d"], path, _OPENPOSE_LAYOUTS, layout, found
             )
@@ -175,7 +181,17 @@ def read_openpose(dir_or_files, *, layout=None):
             rows.append(row)
     if found is None:
         found = get_layout(layout or "body25")
-    return _table(meta, rows, found, frames, ["video", "frame", "person"])
+    table = _table(meta, rows, found, frames, ["video", "frame", "person"])
+    table.attrs["empty_poses"] = len(empty)
+    if empty:
+        warnings.warn(
+            f"Skipped {len(empty)} OpenPose person entr{'y' if len(empty) == 1 else 'ies'} "
+            f"with an empty 'pose_keypoints_2d' (OpenPose run without the body model?), "
+            f"e.g. {', '.join(empty[:3])}.",
+            UserWarning,
+            stacklevel=2,
+        )
+    return table
 
 
 def read_alphapose(path, *, video=None, layout=None):

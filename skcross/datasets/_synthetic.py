@@ -54,7 +54,13 @@ def _class_counts(n_samples, weights):
             raise ValueError(
                 f"n_samples has unknown labels {unknown}; the labels are {list(LABELS)}."
             )
-        return {label: int(n_samples.get(label, 0)) for label in LABELS}
+        counts = {label: n_samples.get(label, 0) for label in LABELS}
+        bad = {k: v for k, v in counts.items() if not isinstance(v, Integral) or v < 0}
+        if bad or sum(counts.values()) == 0:
+            raise ValueError(
+                f"n_samples per label must be non-negative integers, not all 0; got {n_samples}."
+            )
+        return {label: int(count) for label, count in counts.items()}
     if weights is None:
         weights = PAPER_CLASS_COUNTS
     unknown = sorted(set(weights) - set(LABELS))
