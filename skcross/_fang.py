@@ -191,7 +191,8 @@ class FangFeatures(TransformerMixin, BaseEstimator):
         feature_names_out : ndarray of str
         """
         check_is_fitted(self)
-        names = _keypoint_names(_check_feature_names_in(self, input_features))
+        named = input_features is not None or hasattr(self, "feature_names_in_")
+        names = _keypoint_names(_check_feature_names_in(self, input_features), named)
         pairs = ["_".join(names[k] for k in pair) for pair in self.pairs_]
         out = [f"{kind}_{pair}" for kind in ("dx", "dy", "dist", "angle") for pair in pairs]
         for triad in self.triads_:
@@ -205,11 +206,15 @@ class FangFeatures(TransformerMixin, BaseEstimator):
         return tags
 
 
-def _keypoint_names(columns):
-    """Keypoint names from ``<kp>_x, <kp>_y`` column pairs, else a default."""
+def _keypoint_names(columns, named):
+    """Keypoint names from ``<kp>_x, <kp>_y`` column pairs, else a default.
+
+    Unnamed 18-column input is taken to be :class:`StablePoseSelector` output;
+    named columns that are not such pairs get neutral ``kp<k>`` names.
+    """
     xs, ys = [str(c) for c in columns[0::2]], [str(c) for c in columns[1::2]]
     if all(x.endswith("_x") and y == x[:-2] + "_y" for x, y in zip(xs, ys, strict=True)):
         return [x[:-2] for x in xs]
-    if len(xs) == len(STABLE_KEYPOINTS):
+    if not named and len(xs) == len(STABLE_KEYPOINTS):
         return list(STABLE_KEYPOINTS)
     return [f"kp{k}" for k in range(len(xs))]

@@ -139,14 +139,16 @@ def _linear_layers(module):
     """Weights and biases of a PoseMLP, checked to be Linear/ReLU only."""
     from torch import nn
 
-    layers = list(module.layers)
+    # dropout is the identity at inference: drop it before checking the layers
+    layers = [m for m in module.layers if not isinstance(m, nn.Dropout)]
     linears = layers[::2]
     kinds_ok = all(isinstance(m, nn.Linear) for m in linears) and all(
         isinstance(m, nn.ReLU) for m in layers[1::2]
     )
     if not kinds_ok or len(layers) % 2 == 0:
         raise ValueError(
-            f"Only a PoseMLP of Linear and ReLU layers (dropout=0) can be compiled; got {module!r}."
+            "Only a PoseMLP of Linear and ReLU (and Dropout) layers can be compiled; "
+            f"got {module!r}."
         )
     weights = [m.weight.detach().cpu().numpy().astype(np.float32) for m in linears]
     biases = [m.bias.detach().cpu().numpy().astype(np.float32) for m in linears]
@@ -354,7 +356,16 @@ class CompiledPipeline:
     def _reshape(self, X):
         if hasattr(X, "iloc"):
             names = self.feature_names_in_
-            X = X.to_numpy() if names is None else X.loc[:, list(names)].to_numpy()
+            if names is not None:
+                absent = [name for name in names if name not in X.columns]
+                if absent:
+                    raise ValueError(
+                        f"The DataFrame lacks the fitted columns {absent[:10]}"
+                        f"{' ...' if len(absent) > 10 else ''}."
+                    )
+                X = X.loc[:, list(names)]
+            # nullable dtypes (pd.NA) become NaN, as scikit-learn's validation does
+            X = X.to_numpy(dtype=np.float64, na_value=np.nan)
         X = np.asarray(X, dtype=np.float64)
         width = self.n_features_in_
         if X.ndim == 1 and X.shape[0] == width:

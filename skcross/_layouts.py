@@ -241,6 +241,15 @@ def keypoint_columns(layout, *, confidence=False, keypoints=None):
     >>> keypoint_columns("coco18", keypoints=["neck", "r_hip"])
     ['neck_x', 'neck_y', 'r_hip_x', 'r_hip_y']
     """
-    names = get_layout(layout).keypoints if keypoints is None else tuple(keypoints)
+    spec = get_layout(layout)
+    names = spec.keypoints if keypoints is None else tuple(keypoints)
+    # a layout without a neck still gets the derived neck's columns
+    known = set(spec.keypoints) | ({"neck"} if spec.neck_from else set())
+    unknown = [name for name in names if name not in known]
+    if unknown:
+        raise ValueError(
+            f"Layout {spec.name!r} has no keypoints {unknown}; its keypoints are "
+            f"{list(spec.keypoints)}."
+        )
     suffixes = ("x", "y", "c") if confidence else ("x", "y")
     return [f"{name}_{s}" for name in names for s in suffixes]

@@ -215,7 +215,8 @@ class PoseMLPClassifier(ClassifierMixin, BaseEstimator):
         Number of training epochs.
     validation_fraction : float, default=0.1
         Fraction of the training data held out (stratified by class when every
-        class has at least two samples, else a plain shuffled split) to
+        class has at least two samples and both sides can hold every class,
+        else a plain shuffled split) to
         compute the validation loss that drives the learning-rate scheduler.
         With 0, or with fewer than 2 samples, nothing is held out and the
         scheduler follows the training loss.
@@ -406,7 +407,11 @@ class PoseMLPClassifier(ClassifierMixin, BaseEstimator):
         if n_valid == 0 or len(y) - n_valid < 1:
             return X, y, None
         counts = np.bincount(y)
-        stratify = y if counts[counts > 0].min() >= 2 and n_valid >= len(counts) else None
+        n_classes = int((counts > 0).sum())
+        can_stratify = (
+            counts[counts > 0].min() >= 2 and n_valid >= n_classes and len(y) - n_valid >= n_classes
+        )
+        stratify = y if can_stratify else None
         X_train, X_valid, y_train, y_valid = train_test_split(
             X, y, test_size=n_valid, random_state=seed, stratify=stratify
         )

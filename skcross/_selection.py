@@ -7,7 +7,13 @@ from sklearn.base import BaseEstimator, TransformerMixin, _fit_context
 from sklearn.utils._param_validation import Interval, StrOptions
 from sklearn.utils.validation import check_is_fitted, validate_data
 
-from ._layouts import STABLE_KEYPOINTS, available_layouts, get_layout, keypoint_columns
+from ._layouts import (
+    STABLE_KEYPOINTS,
+    KeypointLayout,
+    available_layouts,
+    get_layout,
+    keypoint_columns,
+)
 from ._pose_input import flatten_pose_array, keypoint_xy
 from ._validation import validate_fitted_input
 
@@ -30,8 +36,11 @@ class StablePoseSelector(TransformerMixin, BaseEstimator):
 
     Parameters
     ----------
-    layout : {"coco18", "coco17", "body25", "halpe26"}, default="coco18"
-        Keypoint layout of the input (see :func:`skcross.get_layout`).
+    layout : {"coco18", "coco17", "body25", "halpe26"} or KeypointLayout, \
+            default="coco18"
+        Keypoint layout of the input (see :func:`skcross.get_layout`); a
+        custom :class:`KeypointLayout` must name the stable keypoints (or give
+        ``neck_from`` when it has no neck).
     min_confidence : float or None, default=None
         When the input carries confidences, keypoints whose confidence is
         below this become NaN. A confidence of 0 always means missing.
@@ -67,7 +76,7 @@ class StablePoseSelector(TransformerMixin, BaseEstimator):
     """
 
     _parameter_constraints = {
-        "layout": [StrOptions(set(available_layouts()))],
+        "layout": [StrOptions(set(available_layouts())), KeypointLayout],
         "min_confidence": [Interval(Real, 0, None, closed="left"), None],
     }
 
@@ -118,6 +127,13 @@ class StablePoseSelector(TransformerMixin, BaseEstimator):
             X = validate_fitted_input(self, X, dtype=np.float64, allow_nan=True)
         layout = get_layout(self.layout)
         names = getattr(self, "feature_names_in_", None)
+        needed = (layout.neck_from or ()) + STABLE_KEYPOINTS[1 if layout.neck_from else 0 :]
+        absent = [kp for kp in needed if kp not in layout.keypoints]
+        if absent:
+            raise ValueError(
+                f"Layout {layout.name!r} lacks the stable keypoints {absent}; a layout "
+                "needs the shoulders, hips, knees and ankles, and a neck or neck_from."
+            )
         if layout.neck_from is None:
             xy = keypoint_xy(
                 X,

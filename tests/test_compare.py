@@ -283,3 +283,15 @@ def test_mlp_fits_in_concurrent_threads_match_sequential_fits(poses):
         for _ in range(30):  # unguarded, some rounds mix the two fits' seeds
             for got, want in zip(pool.map(proba, seeds), expected, strict=True):
                 np.testing.assert_array_equal(got, want)
+
+
+def test_missing_labels_or_pedestrians_are_named(poses):
+    X, y, groups = poses
+    y = np.asarray(y, dtype=object).copy()
+    y[5] = np.nan
+    with pytest.raises(ValueError, match=r"y has 1 missing value\(s\) .* row\(s\) 5;"):
+        compare_models(["logreg"], X, y, groups=groups, cv=3, random_state=0)
+    groups = np.asarray(groups, dtype=object).copy()
+    groups[[2, 9]] = None
+    with pytest.raises(ValueError, match=r"groups has 2 missing value\(s\) .* row\(s\) 2, 9;"):
+        compare_models(["logreg"], X, poses[1], groups=groups, cv=3, random_state=0)

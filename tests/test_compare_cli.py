@@ -70,3 +70,13 @@ def test_a_csv_without_pedestrians_warns_that_folds_are_not_grouped(poses_csv, t
     pd.read_csv(poses_csv).drop(columns="ped_id").to_csv(path, index=False)
     assert main(["compare", "--data", str(path), "--models", "logreg", "--quick"]) == 0
     assert "no pedestrian column 'ped_id'" in capsys.readouterr().err
+
+
+def test_a_pose_without_neck_is_named_by_its_table_row(poses_csv, tmp_path, capsys):
+    path = tmp_path / "no_neck.csv"
+    frame = pd.read_csv(poses_csv)
+    frame.loc[7, ["neck_x", "neck_y"]] = float("nan")
+    frame.to_csv(path, index=False)
+    assert main(["compare", "--data", str(path), "--models", "logreg"]) == 2
+    assert "1 pose(s) cannot be normalized" in (err := capsys.readouterr().err)
+    assert "at table row(s) 7 (0-based, header excluded)" in err

@@ -80,3 +80,10 @@ def test_onnx_errors():
         export_onnx(make_paper_pipeline(), input_dtype="int8")
     with pytest.raises(Exception, match="not fitted"):
         export_onnx(make_paper_pipeline())
+
+
+def test_onnx_exports_a_dropout_model():
+    X, y = make_raw_poses(80)
+    pipe = fit_pipeline(X, y, dropout=0.3)
+    label, proba, _ = run(export_onnx(pipe), X)
+    np.testing.assert_allclose(proba, pipe.predict_proba(X), rtol=0, atol=1e-5)

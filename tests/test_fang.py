@@ -118,3 +118,15 @@ def test_rejects_a_different_width_after_fit():
     fang = FangFeatures().fit(_poses(3))
     with pytest.raises(ValueError, match="features"):
         fang.transform(_poses(3)[:, :16])
+
+
+def test_named_columns_that_are_not_pairs_get_neutral_names():
+    from skcross import keypoint_columns
+
+    cols = keypoint_columns("coco18", keypoints=STABLE_KEYPOINTS)
+    df = pd.DataFrame(np.random.RandomState(0).rand(4, 18), columns=cols)
+    assert FangFeatures().fit(df).get_feature_names_out()[0] == "dx_neck_r_shoulder"
+    reversed_names = FangFeatures().fit(df[df.columns[::-1]]).get_feature_names_out()
+    assert reversed_names[0] == "dx_kp0_kp1"
+    unnamed = FangFeatures().fit(df.to_numpy()).get_feature_names_out()
+    assert unnamed[0] == "dx_neck_r_shoulder"  # unnamed 18 columns: the selector's order

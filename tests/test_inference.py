@@ -188,3 +188,23 @@ def test_one_pose_through_a_swept_wide_layer():
     np.testing.assert_allclose(one_by_one, expected, atol=1e-5)
     np.testing.assert_allclose(again, one_by_one, atol=1e-6)
     np.testing.assert_allclose(fast.predict_proba(X[:6]), expected, atol=1e-5)
+
+
+def test_dropout_models_compile_and_nullable_dataframes_work():
+    X, y = make_raw_poses(120)
+    pipe = fit_pipeline(X, y, dropout=0.3)
+    fast = compile_pipeline(pipe)  # dropout is the identity at inference
+    assert_same_predictions(fast, pipe, X)
+    columns = keypoint_columns("coco18", confidence=True)
+    df = pd.DataFrame(X, columns=columns)
+    pipe_df = fit_pipeline(df, y)
+    nullable = df.convert_dtypes()  # Float64 columns, pd.NA where missing
+    assert nullable.isna().to_numpy().any()
+    np.testing.assert_allclose(
+        compile_pipeline(pipe_df).predict_proba(nullable),
+        pipe_df.predict_proba(nullable),
+        rtol=0,
+        atol=1e-5,
+    )
+    with pytest.raises(ValueError, match=r"lacks the fitted columns \['neck_x'\]"):
+        compile_pipeline(pipe_df).predict(df.drop(columns="neck_x"))

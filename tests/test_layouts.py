@@ -68,3 +68,9 @@ def test_keypoint_xy_by_name_ignores_order_and_reports_missing_columns():
         keypoint_xy(df.to_numpy(), "coco18", ["neck", "r_hip"], feature_names=df.columns)
     xy = keypoint_xy(df.to_numpy(), "coco18", ["neck"], feature_names=df.columns)
     assert np.isnan(xy).all()  # confidence 0 -> missing
+
+
+def test_keypoint_columns_rejects_names_outside_the_layout():
+    assert keypoint_columns("coco17", keypoints=["neck"]) == ["neck_x", "neck_y"]
+    with pytest.raises(ValueError, match=r"'coco17' has no keypoints \['banana'\]"):
+        keypoint_columns("coco17", keypoints=["neck", "banana"])

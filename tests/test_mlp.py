@@ -139,3 +139,12 @@ def test_bad_parameters():
         _small().fit(X, np.linspace(0, 1, len(X)))
     with pytest.raises(ValueError, match="Input X contains NaN"):
         _small().fit(np.full_like(X, np.nan), y)
+
+
+def test_split_falls_back_to_shuffled_when_training_side_cannot_hold_every_class():
+    X = np.random.RandomState(0).rand(6, 4)
+    y = np.array(["C", "NC", "LONG"] * 2)
+    clf = PoseMLPClassifier((4,), max_epochs=1, validation_fraction=0.7, random_state=0)
+    batches = clf.fit(X, y).net_.history[0]["batches"]
+    assert sum(b.get("train_batch_size", 0) for b in batches) == 1
+    assert sum(b.get("valid_batch_size", 0) for b in batches) == 5

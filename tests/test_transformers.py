@@ -137,3 +137,19 @@ def test_normalizer_keeps_feature_names():
     df = pd.DataFrame(np.ones((1, 4)) * [0, 0, 1, 2], columns=STABLE_NAMES[:4])
     normalizer = PoseNormalizer().fit(df)
     assert list(normalizer.get_feature_names_out()) == STABLE_NAMES[:4]
+
+
+def test_selector_accepts_a_custom_layout():
+    from skcross import STABLE_KEYPOINTS, KeypointLayout
+
+    custom = KeypointLayout("stable-only", STABLE_KEYPOINTS[::-1])
+    X = _pose("coco18")
+    stable = StablePoseSelector().fit_transform(X)
+    reordered = stable.reshape(1, 9, 2)[:, ::-1].reshape(1, 18)
+    out = StablePoseSelector(layout=custom).fit_transform(reordered)
+    np.testing.assert_array_equal(out, stable)
+    headless = KeypointLayout("headless", ("r_shoulder", "l_shoulder"))
+    with pytest.raises(
+        ValueError, match=r"'headless' lacks the stable keypoints \['neck', 'r_hip'"
+    ):
+        StablePoseSelector(layout=headless).fit(np.zeros((1, 4)))

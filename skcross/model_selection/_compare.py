@@ -157,6 +157,9 @@ def compare_models(
     grids = _resolve_grids(estimators, param_grids)
     X, y, groups = indexable(X, y, groups)
     y = np.asarray(y, dtype=object)
+    _check_no_missing("y", y)
+    if groups is not None:
+        _check_no_missing("groups", np.asarray(groups, dtype=object))
     labels = _check_labels(y, labels)
     if reference is None:
         reference = "mlp" if "mlp" in estimators else next(iter(estimators))
@@ -261,6 +264,17 @@ def _resolve_grids(estimators, param_grids):
         ParameterGrid(grid)  # scikit-learn's own checks of the values
         grids[name] = grid
     return grids
+
+
+def _check_no_missing(name, values):
+    """Missing labels or pedestrian ids would crash deep inside the splitters."""
+    rows = np.flatnonzero(pd.isna(values))
+    if rows.size:
+        shown = ", ".join(map(str, rows[:10])) + (" ..." if rows.size > 10 else "")
+        raise ValueError(
+            f"{name} has {rows.size} missing value(s) (NaN/None) at row(s) {shown}; "
+            "drop those poses or fill them in first."
+        )
 
 
 def _check_labels(y, labels):
