@@ -8,7 +8,7 @@ from sklearn.base import BaseEstimator, OneToOneFeatureMixin, TransformerMixin, 
 from sklearn.utils._param_validation import Interval, StrOptions
 from sklearn.utils.validation import check_is_fitted, validate_data
 
-from ._validation import validate_fitted_input
+from ._validation import format_rows, validate_fitted_input
 
 __all__ = ["InvalidPoseWarning", "PoseNormalizer", "describe_invalid_poses", "normalize_poses"]
 
@@ -49,13 +49,18 @@ def normalize_poses(X, *, neck_index=0):
     return out.reshape(X.shape), invalid
 
 
-def describe_invalid_poses(invalid):
-    """How many poses cannot be normalized and where, for errors and warnings."""
+def describe_invalid_poses(invalid, row_labels=None):
+    """How many poses cannot be normalized and where, for errors and warnings.
+
+    ``row_labels`` names the rows (e.g. a DataFrame's index); default their
+    positions.
+    """
     rows = np.flatnonzero(invalid)
-    shown = ", ".join(map(str, rows[:20])) + (" ..." if rows.size > 20 else "")
+    if row_labels is not None:
+        rows = np.asarray(row_labels)[rows]
     return (
-        f"{rows.size} pose(s) cannot be normalized (neck missing, or "
-        f"max(y) - min(y) is 0 or undefined) at row(s) {shown}."
+        f"{len(rows)} pose(s) cannot be normalized (neck missing, or "
+        f"max(y) - min(y) is 0 or undefined) at row(s) {format_rows(rows)}."
     )
 
 

@@ -10,7 +10,13 @@ other input goes through ``validate_data`` unchanged.
 import numpy as np
 from sklearn.utils.validation import validate_data
 
-__all__ = ["validate_fitted_input"]
+__all__ = ["format_rows", "validate_fitted_input"]
+
+
+def format_rows(rows, limit=20):
+    """``"3, 8, 12 ..."``: the first ``limit`` row labels, for error messages."""
+    rows = list(rows)
+    return ", ".join(map(str, rows[:limit])) + (" ..." if len(rows) > limit else "")
 
 
 def validate_fitted_input(estimator, X, *, dtype, allow_nan):

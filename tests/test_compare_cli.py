@@ -79,4 +79,4 @@ def test_a_pose_without_neck_is_named_by_its_table_row(poses_csv, tmp_path, caps
     frame.to_csv(path, index=False)
     assert main(["compare", "--data", str(path), "--models", "logreg"]) == 2
     assert "1 pose(s) cannot be normalized" in (err := capsys.readouterr().err)
-    assert "at table row(s) 7 (0-based, header excluded)" in err
+    assert "at row(s) 7. Rows count from 0, header excluded" in err

@@ -8,7 +8,7 @@ import pandas as pd
 
 from .._layouts import STABLE_KEYPOINTS, available_layouts, get_layout, keypoint_columns
 from .._models import available_models
-from .._normalization import normalize_poses
+from .._normalization import describe_invalid_poses, normalize_poses
 from .._selection import StablePoseSelector
 from ..metrics import format_per_class_report
 from ._compare import compare_models
@@ -217,12 +217,9 @@ def _from_frame(frame, layout, label_column, group_column, source):
     # named by its row in that fold: check the whole table once, by its own rows
     _, invalid = normalize_poses(StablePoseSelector(layout=layout).fit_transform(poses))
     if invalid.any():
-        rows = frame.index[invalid]
-        shown = ", ".join(map(str, rows[:10])) + (" ..." if len(rows) > 10 else "")
         raise ValueError(
-            f"{source}: {len(rows)} pose(s) cannot be normalized (neck missing, or "
-            f"max(y) - min(y) is 0 or undefined) at table row(s) {shown} (0-based, "
-            "header excluded); drop them first."
+            f"{source}: {describe_invalid_poses(invalid, frame.index)} Rows count "
+            "from 0, header excluded; drop them first."
         )
     return poses, frame[label_column].to_numpy(dtype=object), groups
 

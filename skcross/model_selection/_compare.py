@@ -21,6 +21,7 @@ from sklearn.utils._indexing import _safe_indexing
 from sklearn.utils.parallel import Parallel, delayed
 
 from .._models import available_models, default_param_grid, make_model
+from .._validation import format_rows
 from ..metrics import CLASSES
 from ._result import ComparisonResult
 
@@ -270,9 +271,9 @@ def _check_no_missing(name, values):
     """Missing labels or pedestrian ids would crash deep inside the splitters."""
     rows = np.flatnonzero(pd.isna(values))
     if rows.size:
-        shown = ", ".join(map(str, rows[:10])) + (" ..." if rows.size > 10 else "")
         raise ValueError(
-            f"{name} has {rows.size} missing value(s) (NaN/None) at row(s) {shown}; "
+            f"{name} has {rows.size} missing value(s) (NaN/None) at row(s) "
+            f"{format_rows(rows)}; "
             "drop those poses or fill them in first."
         )
 
