@@ -8,6 +8,8 @@ torch and BLAS, as Dask workers do by default.
 
 from contextlib import contextmanager
 
+# distributed comes with the `test` extra: a missing one fails here
+import distributed
 import joblib
 import pandas as pd
 import pytest
@@ -18,8 +20,6 @@ from skcross._cli import main
 from skcross.model_selection import compare_models
 
 from harness_poses import crossing_poses, write_poses_csv
-
-distributed = pytest.importorskip("distributed")
 
 GRIDS = {
     "mlp": {"mlp__hidden_layer_sizes": [(8, 8)], "mlp__max_epochs": [5]},

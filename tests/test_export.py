@@ -1,15 +1,15 @@
 """export_onnx: onnxruntime runs the whole pipeline as the pipeline does."""
 
+# onnx and onnxruntime come with the `test` extra: a missing one fails here
 import numpy as np
+import onnx
+import onnxruntime as ort
 import pandas as pd
 import pytest
 
 from skcross import export_onnx, keypoint_columns, make_paper_pipeline
 
-onnx = pytest.importorskip("onnx")
-ort = pytest.importorskip("onnxruntime")
-
-from test_inference import PIPELINE_CONFIGS, fit_pipeline, make_raw_poses  # noqa: E402
+from test_inference import PIPELINE_CONFIGS, fit_pipeline, make_raw_poses
 
 pytestmark = pytest.mark.filterwarnings("ignore::skcross.InvalidPoseWarning")
 
