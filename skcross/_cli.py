@@ -2,12 +2,20 @@
 
 Each subcommand lives beside the code it drives and registers itself with a
 ``register(subparsers)`` function in the modules listed in ``_SUBCOMMANDS``.
+Those modules import only argparse-level code at module level, so that
+``skcross --version`` and ``skcross --help`` stay cheap (no torch, no skorch).
+
+Errors: a subcommand raises :class:`skcross._io.CommandError` (or
+``ValueError`` / ``FileNotFoundError`` / ``OSError``) and ``main`` prints one
+line, ``skcross <command>: error: <message>``, and returns 2; ``--debug``
+shows the traceback instead.
 """
 
 import argparse
 import importlib
 import sys
 
+from ._io import CommandError
 from ._version import __version__
 
 __all__ = ["main"]
@@ -19,6 +27,9 @@ _SUBCOMMANDS = [
     "skcross.metrics._tte_cli",
 ]
 
+# the errors a user can cause and fix; anything else is a bug and shows its traceback
+USER_ERRORS = (CommandError, ValueError, FileNotFoundError, OSError)
+
 
 def build_parser():
     """The argument parser with every registered subcommand."""
@@ -27,6 +38,9 @@ def build_parser():
         description="Pedestrian crossing states (C / NC / LONG) from single 2D poses.",
     )
     parser.add_argument("--version", action="version", version=f"skcross {__version__}")
+    parser.add_argument(
+        "--debug", action="store_true", help="show the full traceback of an error"
+    )
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND")
     for module in _SUBCOMMANDS:
         importlib.import_module(module).register(subparsers)
@@ -40,7 +54,18 @@ def main(argv=None):
     if getattr(args, "func", None) is None:
         parser.print_help(sys.stderr)
         return 2
-    return int(args.func(args) or 0)
+    try:
+        return int(args.func(args) or 0)
+    except USER_ERRORS as error:
+        if args.debug:
+            raise
+        print(f"skcross {args.command}: error: {error}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        if args.debug:
+            raise
+        print(f"skcross {args.command}: interrupted; no partial output was kept", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":  # pragma: no cover
