@@ -63,7 +63,7 @@ def build(hidden, n_fit, n_batch, threads):
     from skorch import NeuralNetClassifier
 
     from skcross import PoseMLP, compile_pipeline, export_onnx, make_paper_pipeline
-    from skcross._inference import paper_pipeline_parts
+    from skcross.deploy._compiled import paper_pipeline_parts
 
     X, y, source = raw_poses(n_fit + n_batch, random_state=0)
     X_fit, y_fit, X_batch = X[:n_fit], y[:n_fit], X[n_fit:]

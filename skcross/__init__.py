@@ -2,26 +2,46 @@
 
 Implements Wang & Papanikolopoulos, "Estimating Pedestrian Crossing States
 Based on Single 2D Body Pose", as scikit-learn estimators.
+
+The public names below load on first use (PEP 562, via ``lazy_loader``), so
+``import skcross`` and ``skcross --version`` do not import torch or skorch.
 """
 
-from ._baselines import make_logreg_baseline, make_svm_baseline
-from ._convert import convert_layout
-from ._export import export_onnx
-from ._fang import FangFeatures
-from ._inference import CompiledPipeline, compile_pipeline
-from ._layouts import (
-    STABLE_KEYPOINTS,
-    KeypointLayout,
-    available_layouts,
-    get_layout,
-    keypoint_columns,
-)
-from ._mlp import PoseMLP, PoseMLPClassifier
-from ._models import available_models, default_param_grid, make_model
-from ._normalization import InvalidPoseWarning, PoseNormalizer, normalize_poses
-from ._pipeline import make_paper_pipeline
-from ._selection import StablePoseSelector
+import lazy_loader as _lazy
+
 from ._version import __version__
+
+# public name -> the private module (relative to this package) that defines it
+_SUBMODULE_ATTRS = {
+    "_pipelines": [
+        "available_models",
+        "default_param_grid",
+        "make_logreg_baseline",
+        "make_model",
+        "make_paper_pipeline",
+        "make_svm_baseline",
+    ],
+    "deploy._compiled": ["CompiledPipeline", "compile_pipeline"],
+    "deploy._onnx": ["export_onnx"],
+    "estimators._fang": ["FangFeatures"],
+    "estimators._mlp": ["PoseMLP", "PoseMLPClassifier"],
+    "pose._convert": ["convert_layout"],
+    "pose._layouts": [
+        "STABLE_KEYPOINTS",
+        "KeypointLayout",
+        "available_layouts",
+        "get_layout",
+        "keypoint_columns",
+    ],
+    "pose._normalization": ["InvalidPoseWarning", "PoseNormalizer", "normalize_poses"],
+    "pose._selection": ["StablePoseSelector"],
+}
+
+__getattr__, __dir__, _ = _lazy.attach(
+    __name__,
+    submodules=["datasets", "metrics", "model_selection"],
+    submod_attrs=_SUBMODULE_ATTRS,
+)
 
 __all__ = [
     "STABLE_KEYPOINTS",

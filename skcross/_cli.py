@@ -1,9 +1,10 @@
 """The ``skcross`` command line.
 
 Each subcommand lives beside the code it drives and registers itself with a
-``register(subparsers)`` function in the modules listed in ``_SUBCOMMANDS``.
-Those modules import only argparse-level code at module level, so that
-``skcross --version`` and ``skcross --help`` stay cheap (no torch, no skorch).
+``register(subparsers)`` function in the module listed in ``_SUBCOMMANDS``.
+Only the module of the command being run is imported: ``skcross --version``
+and ``skcross --help`` list the commands from ``_SUBCOMMANDS`` alone and so
+import neither torch nor skorch (nor pandas and scikit-learn).
 
 Errors: a subcommand raises :class:`skcross._io.CommandError` (or
 ``ValueError`` / ``FileNotFoundError`` / ``OSError``) and ``main`` prints one
@@ -20,36 +21,62 @@ from ._version import __version__
 
 __all__ = ["main"]
 
-# modules that provide ``register(subparsers)``; each adds one subcommand
-_SUBCOMMANDS = [
-    "skcross.datasets._cli",
-    "skcross.model_selection._cli",
-    "skcross.metrics._tte_cli",
-]
+# command -> (module providing ``register(subparsers)``, one-line summary for --help)
+_SUBCOMMANDS = {
+    "data": ("skcross.datasets._cli", "write a labelled pose table to CSV"),
+    "compare": (
+        "skcross.model_selection._cli",
+        "compare the paper MLP with the SVM and logistic-regression baselines",
+    ),
+    "tte": (
+        "skcross.metrics._tte_cli",
+        "Time-To-Event test: how soon the classifier follows a state change",
+    ),
+}
 
 # the errors a user can cause and fix; anything else is a bug and shows its traceback
 USER_ERRORS = (CommandError, ValueError, FileNotFoundError, OSError)
 
 
-def build_parser():
-    """The argument parser with every registered subcommand."""
+def build_parser(command=None):
+    """The argument parser; ``command``'s own arguments are registered, the others listed.
+
+    Every subcommand appears in ``skcross --help``; only ``command`` (if any)
+    has its module imported and its arguments added.
+    """
     parser = argparse.ArgumentParser(
         prog="skcross",
         description="Pedestrian crossing states (C / NC / LONG) from single 2D poses.",
     )
     parser.add_argument("--version", action="version", version=f"skcross {__version__}")
-    parser.add_argument(
-        "--debug", action="store_true", help="show the full traceback of an error"
-    )
+    parser.add_argument("--debug", action="store_true", help="show the full traceback of an error")
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND")
-    for module in _SUBCOMMANDS:
-        importlib.import_module(module).register(subparsers)
+    for name, (module, summary) in _SUBCOMMANDS.items():
+        if name == command:
+            importlib.import_module(module).register(subparsers)
+        else:
+            subparsers.add_parser(name, help=summary, add_help=False)
     return parser
+
+
+def _command(argv):
+    """The subcommand named in ``argv`` (its first argument that is not an option).
+
+    None when top-level help is asked for before any command, so that
+    ``skcross --help compare`` lists every command with its summary.
+    """
+    for arg in argv:
+        if arg in ("-h", "--help"):
+            return None
+        if not arg.startswith("-"):
+            return arg
+    return None
 
 
 def main(argv=None):
     """Run the command line; returns the process exit code."""
-    parser = build_parser()
+    argv = sys.argv[1:] if argv is None else list(argv)
+    parser = build_parser(_command(argv))
     args = parser.parse_args(argv)
     if getattr(args, "func", None) is None:
         parser.print_help(sys.stderr)

@@ -10,7 +10,7 @@ import pytest
 from sklearn.pipeline import make_pipeline
 
 from skcross import STABLE_KEYPOINTS, FangFeatures, PoseNormalizer, StablePoseSelector
-from skcross._fang import _CHUNK_ROWS
+from skcross.estimators._fang import _CHUNK_ROWS
 
 
 def _reference(pose):

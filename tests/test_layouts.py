@@ -3,7 +3,7 @@ import pandas as pd
 import pytest
 
 from skcross import STABLE_KEYPOINTS, available_layouts, get_layout, keypoint_columns
-from skcross._pose_input import flatten_pose_array, keypoint_xy
+from skcross.pose._input import flatten_pose_array, keypoint_xy
 
 
 def test_registry_names_and_orders():

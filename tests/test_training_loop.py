@@ -12,7 +12,7 @@ from skorch.helper import predefined_split
 from skorch.history import History
 
 from skcross import PoseMLP, PoseMLPClassifier
-from skcross._mlp import _PoseNet
+from skcross.estimators._mlp import _PoseNet
 
 
 class _StockBookkeeping(_PoseNet):

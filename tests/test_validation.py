@@ -6,7 +6,7 @@ import pytest
 from sklearn.utils.validation import validate_data
 
 from skcross import PoseMLPClassifier, PoseNormalizer, StablePoseSelector
-from skcross._validation import validate_fitted_input
+from skcross.pose._validation import validate_fitted_input
 
 
 def _fitted():

@@ -1,9 +1,17 @@
 """Pose data: synthetic generator, JAAD annotations, pose-estimator readers."""
 
-from ._jaad import MAPPINGS, FilterReport, load_jaad, load_jaad_boxes
-from ._readers import read_alphapose, read_openpose
-from ._sequences import TRANSITIONS, make_crossing_sequences
-from ._synthetic import PAPER_CLASS_COUNTS, load_synthetic, make_crossing_poses
+import lazy_loader as _lazy
+
+# names load on first use (PEP 562), so the command line stays cheap
+__getattr__, __dir__, _ = _lazy.attach(
+    __name__,
+    submod_attrs={
+        "_jaad": ["FilterReport", "MAPPINGS", "load_jaad", "load_jaad_boxes"],
+        "_readers": ["read_alphapose", "read_openpose"],
+        "_sequences": ["TRANSITIONS", "make_crossing_sequences"],
+        "_synthetic": ["PAPER_CLASS_COUNTS", "load_synthetic", "make_crossing_poses"],
+    },
+)
 
 __all__ = [
     "FilterReport",

@@ -12,7 +12,7 @@ import sys
 
 import pandas as pd
 
-from .._layouts import available_layouts
+from ..pose._layouts import available_layouts
 from ._jaad import MAPPINGS, load_jaad
 from ._readers import read_alphapose
 from ._sequences import make_crossing_sequences
@@ -78,7 +78,9 @@ def _jaad(args):
 
 def register(subparsers):
     """Add ``skcross data synth`` and ``skcross data jaad``."""
-    data = subparsers.add_parser("data", help="write a labelled pose table to CSV")
+    data = subparsers.add_parser(
+        "data", description="Write a labelled pose table (synthetic or JAAD) to CSV."
+    )
     sub = data.add_subparsers(dest="data_command", metavar="SOURCE", required=True)
 
     synth = sub.add_parser("synth", help="synthetic poses (default: the 12,756-pose set)")

@@ -53,8 +53,8 @@ import numpy as np
 import pandas as pd
 from sklearn.utils._param_validation import Interval, StrOptions, validate_params
 
-from .._convert import convert_layout
-from .._layouts import STABLE_KEYPOINTS, available_layouts, get_layout, keypoint_columns
+from ..pose._convert import convert_layout
+from ..pose._layouts import STABLE_KEYPOINTS, available_layouts, get_layout, keypoint_columns
 from ._readers import read_openpose
 
 __all__ = ["MAPPINGS", "FilterReport", "load_jaad", "load_jaad_boxes"]

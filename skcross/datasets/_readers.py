@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .._layouts import get_layout, keypoint_columns
+from ..pose._layouts import get_layout, keypoint_columns
 
 __all__ = ["read_alphapose", "read_openpose"]
 

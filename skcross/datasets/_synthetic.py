@@ -7,7 +7,7 @@ import pandas as pd
 from sklearn.utils import Bunch, check_random_state
 from sklearn.utils._param_validation import Interval, StrOptions, validate_params
 
-from .._layouts import available_layouts, get_layout, keypoint_columns
+from ..pose._layouts import available_layouts, get_layout, keypoint_columns
 from ._motion import cadence, pedestrian_posture
 from ._render import (
     DISTANCE_JITTER_SD,

@@ -1,14 +1,22 @@
 """Evaluation: the paper's per-class table, confusion matrices, the TTE test."""
 
-from ._reports import (
-    CLASSES,
-    format_per_class_report,
-    per_class_report,
-    plot_confusion_matrix,
-    plot_fold_scores,
+import lazy_loader as _lazy
+
+# names load on first use (PEP 562), so the command line stays cheap
+__getattr__, __dir__, _ = _lazy.attach(
+    __name__,
+    submod_attrs={
+        "_reports": [
+            "CLASSES",
+            "format_per_class_report",
+            "per_class_report",
+            "plot_confusion_matrix",
+            "plot_fold_scores",
+        ],
+        "_tte": ["TTEReport", "find_transitions", "response_frame", "tte_report"],
+        "_tte_plots": ["plot_rf_histogram", "plot_tte_sequence", "state_colors"],
+    },
 )
-from ._tte import TTEReport, find_transitions, response_frame, tte_report
-from ._tte_plots import plot_rf_histogram, plot_tte_sequence, state_colors
 
 __all__ = [
     "CLASSES",

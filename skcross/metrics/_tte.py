@@ -11,7 +11,7 @@ import pandas as pd
 from numpy.lib.stride_tricks import sliding_window_view
 from sklearn.utils._param_validation import HasMethods, Interval, validate_params
 
-from .._layouts import keypoint_columns
+from ..pose._layouts import keypoint_columns
 
 __all__ = ["TTEReport", "find_transitions", "response_frame", "tte_report"]
 

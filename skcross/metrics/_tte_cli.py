@@ -18,7 +18,6 @@ def register(subparsers):
     """Add the ``tte`` subcommand."""
     parser = subparsers.add_parser(
         "tte",
-        help="Time-To-Event test: how soon the classifier follows a state change",
         description=(
             "The paper's TTE test (Sec. IV-D). Trains the paper pipeline on the synthetic "
             "training set (or loads --model), predicts every frame of the sequences "
@@ -118,7 +117,7 @@ def _model(args):
     if args.model is not None:
         _log(f"loading model from {args.model}")
         return joblib.load(args.model)
-    from .._pipeline import make_paper_pipeline
+    from .._pipelines import make_paper_pipeline
     from ..datasets import load_synthetic
 
     X, y, _ = load_synthetic()

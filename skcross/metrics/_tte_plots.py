@@ -6,9 +6,9 @@ import pandas as pd
 from matplotlib.figure import Figure
 from matplotlib.patches import Patch, Rectangle
 
-from .._layouts import STABLE_KEYPOINTS, keypoint_columns
-from .._normalization import normalize_poses
-from .._selection import StablePoseSelector
+from ..pose._layouts import STABLE_KEYPOINTS, keypoint_columns
+from ..pose._normalization import normalize_poses
+from ..pose._selection import StablePoseSelector
 
 __all__ = ["plot_rf_histogram", "plot_tte_sequence", "state_colors"]
 

@@ -6,11 +6,11 @@ from pathlib import Path
 
 import pandas as pd
 
-from .._layouts import STABLE_KEYPOINTS, available_layouts, get_layout, keypoint_columns
-from .._models import available_models
-from .._normalization import describe_invalid_poses, normalize_poses
-from .._selection import StablePoseSelector
+from .._pipelines import available_models
 from ..metrics import format_per_class_report
+from ..pose._layouts import STABLE_KEYPOINTS, available_layouts, get_layout, keypoint_columns
+from ..pose._normalization import describe_invalid_poses, normalize_poses
+from ..pose._selection import StablePoseSelector
 from ._compare import compare_models
 
 __all__ = ["register", "run_compare"]
@@ -30,7 +30,6 @@ def register(subparsers):
     """Add the ``compare`` subcommand."""
     parser = subparsers.add_parser(
         "compare",
-        help="compare the paper MLP with the SVM and logistic-regression baselines",
         description=(
             "Score models on the same grouped outer folds, each tuned by a nested "
             "grid search, and print the paper's Table I per model and a summary. "
@@ -59,8 +58,8 @@ def register(subparsers):
     )
     parser.add_argument(
         "--models",
-        default=",".join(available_models()),
-        help="comma-separated models among %(default)s (default: all)",
+        default=None,
+        help="comma-separated model names (default: all of skcross.available_models())",
     )
     parser.add_argument(
         "--folds",
@@ -115,7 +114,8 @@ def run_compare(args):
 
 def _run(args):
     started = time.perf_counter()
-    models = [name.strip() for name in args.models.split(",") if name.strip()]
+    names = args.models if args.models is not None else ",".join(available_models())
+    models = [name.strip() for name in names.split(",") if name.strip()]
     X, y, groups, description = _load(args)
     folds = args.folds or (_QUICK_FOLDS if args.quick else 5)
     grids = None

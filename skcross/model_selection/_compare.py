@@ -20,9 +20,9 @@ from sklearn.utils import check_random_state, indexable
 from sklearn.utils._indexing import _safe_indexing
 from sklearn.utils.parallel import Parallel, delayed
 
-from .._models import available_models, default_param_grid, make_model
-from .._validation import format_rows
+from .._pipelines import available_models, default_param_grid, make_model
 from ..metrics import CLASSES
+from ..pose._validation import format_rows
 from ._result import ComparisonResult
 
 __all__ = ["compare_models"]

@@ -7,6 +7,7 @@ from sklearn.base import BaseEstimator, TransformerMixin, _fit_context
 from sklearn.utils._param_validation import Interval, StrOptions
 from sklearn.utils.validation import check_is_fitted, validate_data
 
+from ._input import flatten_pose_array, keypoint_xy
 from ._layouts import (
     STABLE_KEYPOINTS,
     KeypointLayout,
@@ -14,7 +15,6 @@ from ._layouts import (
     get_layout,
     keypoint_columns,
 )
-from ._pose_input import flatten_pose_array, keypoint_xy
 from ._validation import validate_fitted_input
 
 __all__ = ["StablePoseSelector"]

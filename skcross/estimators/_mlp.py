@@ -19,7 +19,7 @@ from skorch.history import History
 from skorch.utils import TeeGenerator
 from torch import nn
 
-from ._validation import validate_fitted_input
+from ..pose._validation import validate_fitted_input
 
 __all__ = ["PoseMLP", "PoseMLPClassifier"]
 

@@ -16,11 +16,11 @@ from sklearn.impute import SimpleImputer
 from sklearn.pipeline import Pipeline
 from sklearn.utils.validation import check_is_fitted
 
-from ._layouts import STABLE_KEYPOINTS, get_layout
-from ._mlp import PoseMLPClassifier
-from ._normalization import InvalidPoseWarning, PoseNormalizer, describe_invalid_poses
-from ._pose_input import uses_keypoint_names
-from ._selection import StablePoseSelector
+from ..estimators._mlp import PoseMLPClassifier
+from ..pose._input import uses_keypoint_names
+from ..pose._layouts import STABLE_KEYPOINTS, get_layout
+from ..pose._normalization import InvalidPoseWarning, PoseNormalizer, describe_invalid_poses
+from ..pose._selection import StablePoseSelector
 
 __all__ = ["CompiledPipeline", "compile_pipeline", "paper_pipeline_parts"]
 

@@ -2,8 +2,8 @@
 
 import numpy as np
 
+from ._input import flatten_pose_array
 from ._layouts import get_layout, keypoint_columns
-from ._pose_input import flatten_pose_array
 
 __all__ = ["convert_layout"]
 

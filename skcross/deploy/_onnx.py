@@ -8,7 +8,7 @@ pipeline is spelled out where it can be read.
 
 import numpy as np
 
-from ._inference import paper_pipeline_parts
+from ._compiled import paper_pipeline_parts
 
 __all__ = ["export_onnx"]
 

@@ -1,0 +1,269 @@
+"""The pipeline builders: the paper's MLP, the baselines, and the named models.
+
+- ``make_paper_pipeline``: select -> normalize -> impute -> mlp (the paper);
+- ``make_svm_baseline``: Fang & Lopez's features + SVM, and
+  ``make_logreg_baseline``: logistic regression on the normalized coordinates;
+- ``available_models`` / ``make_model`` / ``default_param_grid``: the names the
+  comparison harness knows (``mlp``, ``svm``, ``logreg``).
+"""
+
+from sklearn.impute import SimpleImputer
+from sklearn.linear_model import LogisticRegression
+from sklearn.pipeline import Pipeline
+from sklearn.preprocessing import StandardScaler
+from sklearn.svm import SVC
+
+from .estimators._fang import FangFeatures
+from .estimators._mlp import PoseMLPClassifier
+from .pose._normalization import PoseNormalizer
+from .pose._selection import StablePoseSelector
+
+__all__ = [
+    "available_models",
+    "default_param_grid",
+    "make_logreg_baseline",
+    "make_model",
+    "make_paper_pipeline",
+    "make_svm_baseline",
+]
+
+
+def pose_steps(layout, min_confidence):
+    """The ``select`` and ``normalize`` steps every skcross model starts with."""
+    return [
+        ("select", StablePoseSelector(layout=layout, min_confidence=min_confidence)),
+        ("normalize", PoseNormalizer()),
+    ]
+
+
+def impute_step():
+    """Mean imputation of missing normalized values, keeping every column."""
+    return ("impute", SimpleImputer(strategy="mean", keep_empty_features=True))
+
+
+def make_paper_pipeline(layout="coco18", *, min_confidence=None, **mlp_params):
+    """Build the paper's classifier as a scikit-learn :class:`~sklearn.pipeline.Pipeline`.
+
+    Steps, by name:
+
+    - ``select``: :class:`StablePoseSelector` keeps the 9 stable keypoints;
+    - ``normalize``: :class:`PoseNormalizer` centres at the neck and scales
+      by the pose height;
+    - ``impute``: :class:`~sklearn.impute.SimpleImputer` fills missing
+      normalized coordinates with their training mean, so a pose with a
+      missing knee still gets a prediction (a pose without a neck cannot be
+      normalized; see ``normalize__on_invalid``);
+    - ``mlp``: :class:`PoseMLPClassifier`.
+
+    Parameters
+    ----------
+    layout : str, default="coco18"
+        Keypoint layout of the raw poses.
+    min_confidence : float or None, default=None
+        Keypoints below this confidence count as missing.
+    **mlp_params
+        Passed to :class:`PoseMLPClassifier` (``hidden_layer_sizes``,
+        ``max_epochs``, ``random_state``, ...).
+
+    Returns
+    -------
+    Pipeline
+
+    Examples
+    --------
+    >>> from skcross import make_paper_pipeline
+    >>> pipe = make_paper_pipeline(max_epochs=5, random_state=0)
+    >>> list(pipe.named_steps)
+    ['select', 'normalize', 'impute', 'mlp']
+    >>> pipe.get_params()["mlp__lr"]
+    0.2
+    """
+    return Pipeline(
+        pose_steps(layout, min_confidence)
+        + [impute_step(), ("mlp", PoseMLPClassifier(**mlp_params))]
+    )
+
+
+def make_svm_baseline(layout="coco18", *, min_confidence=None, **svc_params):
+    """The SVM on Fang & Lopez's pose features, as a :class:`~sklearn.pipeline.Pipeline`.
+
+    The paper cites this as the earlier single-frame approach (Sec. III-A):
+    396 handcrafted features of the 9 stable keypoints fed to an SVM.
+    Steps, by name:
+
+    - ``select``: :class:`StablePoseSelector`;
+    - ``normalize``: :class:`PoseNormalizer`;
+    - ``fang``: :class:`FangFeatures` (396 features);
+    - ``impute``: :class:`~sklearn.impute.SimpleImputer` (training mean), for
+      the features of missing keypoints;
+    - ``scale``: :class:`~sklearn.preprocessing.StandardScaler`;
+    - ``svm``: :class:`~sklearn.svm.SVC` (RBF kernel by default).
+
+    Parameters
+    ----------
+    layout : str, default="coco18"
+        Keypoint layout of the raw poses.
+    min_confidence : float or None, default=None
+        Keypoints below this confidence count as missing.
+    **svc_params
+        Passed to :class:`~sklearn.svm.SVC` (``C``, ``gamma``, ``kernel``, ...).
+
+    Returns
+    -------
+    Pipeline
+
+    See Also
+    --------
+    default_param_grid : The grid the comparison harness searches for ``"svm"``.
+
+    Examples
+    --------
+    >>> from skcross import make_svm_baseline
+    >>> pipe = make_svm_baseline(C=10.0)
+    >>> list(pipe.named_steps)
+    ['select', 'normalize', 'fang', 'impute', 'scale', 'svm']
+    >>> pipe.get_params()["svm__C"]
+    10.0
+    """
+    return Pipeline(
+        pose_steps(layout, min_confidence)
+        + [
+            ("fang", FangFeatures()),
+            impute_step(),
+            ("scale", StandardScaler()),
+            ("svm", SVC(**svc_params)),
+        ]
+    )
+
+
+def make_logreg_baseline(layout="coco18", *, min_confidence=None, **logreg_params):
+    """Logistic regression on the normalized 18 coordinates, as a Pipeline.
+
+    A linear reference with the paper MLP's input: how much do the hidden
+    layers add? Steps, by name: ``select``, ``normalize``, ``impute``,
+    ``scale`` (:class:`~sklearn.preprocessing.StandardScaler`) and
+    ``logreg`` (:class:`~sklearn.linear_model.LogisticRegression`,
+    multinomial).
+
+    Parameters
+    ----------
+    layout : str, default="coco18"
+        Keypoint layout of the raw poses.
+    min_confidence : float or None, default=None
+        Keypoints below this confidence count as missing.
+    **logreg_params
+        Passed to :class:`~sklearn.linear_model.LogisticRegression`;
+        ``max_iter`` defaults to 1000 here.
+
+    Returns
+    -------
+    Pipeline
+
+    Examples
+    --------
+    >>> from skcross import make_logreg_baseline
+    >>> list(make_logreg_baseline().named_steps)
+    ['select', 'normalize', 'impute', 'scale', 'logreg']
+    """
+    logreg_params.setdefault("max_iter", 1000)
+    return Pipeline(
+        pose_steps(layout, min_confidence)
+        + [
+            impute_step(),
+            ("scale", StandardScaler()),
+            ("logreg", LogisticRegression(**logreg_params)),
+        ]
+    )
+
+
+_FACTORIES = {
+    "mlp": make_paper_pipeline,
+    "svm": make_svm_baseline,
+    "logreg": make_logreg_baseline,
+}
+
+# The paper fixes the MLP's recipe (Sec. IV-C), so there is nothing to search;
+# the baselines get small grids over their regularization strength.
+_GRIDS = {
+    "mlp": {},
+    "svm": {"svm__C": [1.0, 10.0]},
+    "logreg": {"logreg__C": [0.0001, 0.001, 0.01, 0.1, 1.0]},
+}
+
+
+def available_models():
+    """Names accepted by :func:`make_model` and :func:`compare_models`.
+
+    Examples
+    --------
+    >>> from skcross import available_models
+    >>> available_models()
+    ('mlp', 'svm', 'logreg')
+    """
+    return tuple(_FACTORIES)
+
+
+def _check_name(name):
+    if name not in _FACTORIES:
+        raise ValueError(
+            f"Unknown model {name!r}; known models are "
+            f"{', '.join(map(repr, available_models()))} (or pass your own "
+            "estimator as {name: estimator})."
+        )
+
+
+def make_model(name, layout="coco18", *, min_confidence=None, **params):
+    """Build the named model's pipeline on raw poses.
+
+    Parameters
+    ----------
+    name : {"mlp", "svm", "logreg"}
+        ``"mlp"``: :func:`make_paper_pipeline`; ``"svm"``:
+        :func:`make_svm_baseline`; ``"logreg"``: :func:`make_logreg_baseline`.
+    layout : str, default="coco18"
+        Keypoint layout of the raw poses.
+    min_confidence : float or None, default=None
+        Keypoints below this confidence count as missing.
+    **params
+        Passed to the final estimator.
+
+    Returns
+    -------
+    Pipeline
+
+    Examples
+    --------
+    >>> from skcross import make_model
+    >>> make_model("logreg", C=0.1).get_params()["logreg__C"]
+    0.1
+    """
+    _check_name(name)
+    return _FACTORIES[name](layout, min_confidence=min_confidence, **params)
+
+
+def default_param_grid(name):
+    """The grid that :func:`compare_models` searches for the named model.
+
+    ``"mlp"`` has an empty grid (the paper's fixed recipe, fitted as is),
+    ``"svm"`` searches ``svm__C`` in ``[1, 10]`` (RBF kernel, ``gamma="scale"``)
+    and ``"logreg"`` searches ``logreg__C`` in ``[1e-4, 1e-3, 0.01, 0.1, 1]``. A copy
+    is returned, so it can be edited and passed as ``param_grids``.
+
+    Parameters
+    ----------
+    name : {"mlp", "svm", "logreg"}
+        Model name.
+
+    Returns
+    -------
+    dict
+        Pipeline parameter name -> list of values.
+
+    Examples
+    --------
+    >>> from skcross import default_param_grid
+    >>> default_param_grid("svm")
+    {'svm__C': [1.0, 10.0]}
+    """
+    _check_name(name)
+    return {key: list(values) for key, values in _GRIDS[name].items()}
