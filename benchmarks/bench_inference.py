@@ -105,8 +105,8 @@ def build(hidden, n_fit, n_batch, threads):
     )
 
     parts = paper_pipeline_parts(pipe)
-    weights = [np.ascontiguousarray(w.T) for w in parts["weights"]]
-    biases = parts["biases"]
+    weights = [np.ascontiguousarray(w.T) for w in parts.weights]
+    biases = parts.biases
 
     def numpy_forward(features):
         h = features

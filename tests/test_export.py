@@ -9,7 +9,7 @@ import pytest
 
 from skcross import export_onnx, keypoint_columns, make_paper_pipeline
 
-from test_inference import PIPELINE_CONFIGS, fit_pipeline, make_raw_poses
+from pose_cases import PIPELINE_CONFIGS, fit_pipeline, make_raw_poses
 
 pytestmark = pytest.mark.filterwarnings("ignore::skcross.InvalidPoseWarning")
 
@@ -47,14 +47,17 @@ def test_onnx_one_pose_and_missing_keypoints_by_hand():
     pipe = fit_pipeline(X, y)
     pose = X[:1].copy()
     pose[0, 3:6] = [200.0, 100.0, 0.9]  # a present neck
-    variants = [pose.copy() for _ in range(4)]
-    variants[1][0, 27:29] = np.nan  # r_hip coordinates NaN
-    variants[2][0, 29] = 0.0  # r_knee confidence 0
-    variants[3][0, 5] = 0.0  # neck confidence 0: not normalizable
+    variants = [pose.copy() for _ in range(5)]
+    variants[1][0, 24:26] = np.nan  # r_hip (keypoint 8) coordinates NaN
+    variants[2][0, 29] = 0.0  # r_knee (keypoint 9) confidence 0
+    variants[3][0, 27:29] = np.nan  # r_knee coordinates NaN
+    variants[4][0, 5] = 0.0  # neck confidence 0: not normalizable
     batch = np.vstack(variants)
     labels, proba, ok = run(export_onnx(pipe), batch)
     np.testing.assert_allclose(proba, pipe.predict_proba(batch), atol=1e-5)
-    np.testing.assert_array_equal(ok, [True, True, True, False])
+    np.testing.assert_array_equal(ok, [True, True, True, True, False])
+    # the hip really is missing in the pipeline's selected keypoints (r_hip is 3rd)
+    assert np.isnan(pipe[:1].transform(batch[1:2])[0, 6:8]).all()
     one_label, one_proba, _ = run(export_onnx(pipe), batch[:1])
     np.testing.assert_allclose(one_proba, proba[:1], atol=1e-6)
 

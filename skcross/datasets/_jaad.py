@@ -55,6 +55,7 @@ from sklearn.utils._param_validation import Interval, StrOptions, validate_param
 
 from ..pose._convert import convert_layout
 from ..pose._layouts import STABLE_KEYPOINTS, available_layouts, get_layout, keypoint_columns
+from ..pose._rules import missing_mask
 from ._readers import read_openpose
 
 __all__ = ["MAPPINGS", "FilterReport", "load_jaad", "load_jaad_boxes"]
@@ -323,7 +324,7 @@ def _match(boxes, poses, min_keypoints_in_box, margin):
         [poses[[f"{kp}_x", f"{kp}_y"]].to_numpy(dtype=float) for kp in STABLE_KEYPOINTS], axis=1
     )
     conf = np.stack([poses[f"{kp}_c"].to_numpy(dtype=float) for kp in STABLE_KEYPOINTS], axis=1)
-    stable[~(conf > 0)] = np.nan
+    stable[missing_mask(conf)] = np.nan
     pose_key = pd.DataFrame({"video": poses.video.to_numpy(), "frame": poses.frame.to_numpy(),
                              "pose_row": np.arange(len(poses))})  # fmt: skip
     box_key = pd.DataFrame({"video": boxes.video.to_numpy(), "frame": boxes.frame.to_numpy(),

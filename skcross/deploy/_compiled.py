@@ -10,6 +10,7 @@ handful of numpy calls.
 """
 
 import warnings
+from dataclasses import dataclass
 
 import numpy as np
 from sklearn.impute import SimpleImputer
@@ -17,12 +18,21 @@ from sklearn.pipeline import Pipeline
 from sklearn.utils.validation import check_is_fitted
 
 from ..estimators._mlp import PoseMLPClassifier
-from ..pose._input import uses_keypoint_names
-from ..pose._layouts import STABLE_KEYPOINTS, get_layout
+from ..pose._input import check_keypoint_count, pose_frame, uses_keypoint_names
+from ..pose._layouts import get_layout
 from ..pose._normalization import InvalidPoseWarning, PoseNormalizer, describe_invalid_poses
+from ..pose._rules import (
+    gathered_keypoints,
+    impute,
+    missing_mask,
+    normalize_xy,
+    presence_threshold,
+    source_positions,
+    stable_xy,
+)
 from ..pose._selection import StablePoseSelector
 
-__all__ = ["CompiledPipeline", "compile_pipeline", "paper_pipeline_parts"]
+__all__ = ["CompiledPipeline", "PipelineParts", "compile_pipeline", "paper_pipeline_parts"]
 
 _INF = float("inf")
 # layers larger than this are swept in alternating halves for one pose
@@ -30,11 +40,60 @@ _SWEPT_LAYER_BYTES = 2**20
 _INF_MESSAGE = "Input X contains infinity; missing keypoints are NaN."
 
 
+@dataclass(frozen=True, eq=False)
+class PipelineParts:
+    """What a fitted paper pipeline learned, as plain values.
+
+    Read once by :func:`paper_pipeline_parts`, shared by
+    :class:`CompiledPipeline` and :func:`export_onnx` so both read a fitted
+    pipeline the same way; the rules they apply to it are
+    :mod:`skcross.pose._rules`.
+
+    Attributes
+    ----------
+    layout : KeypointLayout
+        The input's keypoint layout.
+    xy_columns : ndarray of int64, shape (n_gathered, 2)
+        Input column of the x and y of each gathered keypoint
+        (:func:`~skcross.pose._rules.gathered_keypoints`).
+    confidence_columns : ndarray of int64, shape (n_gathered,), or None
+        Input column of each gathered keypoint's confidence, -1 where it has
+        none (by-name input); None when the input has no confidences.
+    min_confidence : float or None
+        The selector's threshold.
+    sources : tuple of tuple of int
+        For each stable keypoint, the gathered keypoints it is (the midpoint
+        of), :func:`~skcross.pose._rules.source_positions`.
+    on_invalid : {"raise", "nan"}
+        The normalizer's choice for poses that cannot be normalized.
+    fill_values : ndarray of float64, shape (18,)
+        The imputer's statistics.
+    weights, biases : tuple of ndarray of float32
+        The MLP's Linear layers, in torch's ``(out, in)`` layout.
+    classes : ndarray
+        Class labels.
+    n_features_in : int
+        Input width the pipeline was fitted on.
+    feature_names_in : ndarray of str or None
+        Input column names when fitted on a DataFrame.
+    """
+
+    layout: object
+    xy_columns: np.ndarray
+    confidence_columns: np.ndarray
+    min_confidence: float
+    sources: tuple
+    on_invalid: str
+    fill_values: np.ndarray
+    weights: tuple
+    biases: tuple
+    classes: np.ndarray
+    n_features_in: int
+    feature_names_in: np.ndarray = None
+
+
 def paper_pipeline_parts(pipeline):
     """The pieces of a fitted paper pipeline as plain arrays.
-
-    Shared by :func:`compile_pipeline` and the ONNX export so that both read
-    a fitted pipeline the same way.
 
     Parameters
     ----------
@@ -44,16 +103,7 @@ def paper_pipeline_parts(pipeline):
 
     Returns
     -------
-    parts : dict
-        ``xy_columns`` (int64, ``(k, 2)``: input column of each gathered
-        keypoint's x and y), ``confidence_columns`` (int64 ``(k,)``, -1 where
-        a keypoint has no confidence column, or None when the input has no
-        confidences), ``min_confidence`` (float or None), ``neck_from_pair``
-        (bool: the first two gathered keypoints are averaged into the neck),
-        ``on_invalid`` ("raise" or "nan"), ``fill_values`` (float64
-        ``(18,)``), ``weights`` / ``biases`` (float32, torch's
-        ``(out, in)`` layout), ``classes``, ``n_features_in``,
-        ``feature_names_in`` (or None).
+    PipelineParts
 
     Raises
     ------
@@ -98,9 +148,7 @@ def paper_pipeline_parts(pipeline):
         )
 
     layout = get_layout(selector.layout)
-    gathered = (
-        STABLE_KEYPOINTS if layout.neck_from is None else layout.neck_from + STABLE_KEYPOINTS[1:]
-    )
+    gathered = gathered_keypoints(layout)
     names = getattr(selector, "feature_names_in_", None)
     if uses_keypoint_names(names, layout):
         position = {name: i for i, name in enumerate(names)}
@@ -114,21 +162,22 @@ def paper_pipeline_parts(pipeline):
         confidence_columns = [i + 2 for i in index] if channels == 3 else None
 
     weights, biases = _linear_layers(mlp.net_.module_)
-    return {
-        "xy_columns": np.asarray(xy_columns, dtype=np.int64),
-        "confidence_columns": (
+    return PipelineParts(
+        layout=layout,
+        xy_columns=np.asarray(xy_columns, dtype=np.int64),
+        confidence_columns=(
             None if confidence_columns is None else np.asarray(confidence_columns, dtype=np.int64)
         ),
-        "min_confidence": selector.min_confidence,
-        "neck_from_pair": layout.neck_from is not None,
-        "on_invalid": normalizer.on_invalid,
-        "fill_values": fill_values,
-        "weights": weights,
-        "biases": biases,
-        "classes": mlp.classes_.copy(),
-        "n_features_in": selector.n_features_in_,
-        "feature_names_in": None if names is None else np.asarray(names, dtype=object),
-    }
+        min_confidence=selector.min_confidence,
+        sources=source_positions(layout),
+        on_invalid=normalizer.on_invalid,
+        fill_values=fill_values,
+        weights=tuple(weights),
+        biases=tuple(biases),
+        classes=mlp.classes_.copy(),
+        n_features_in=selector.n_features_in_,
+        feature_names_in=None if names is None else np.asarray(names, dtype=object),
+    )
 
 
 def _is_nan(value):
@@ -231,12 +280,12 @@ class CompiledPipeline:
     """
 
     def __init__(self, parts):
-        self.classes_ = parts["classes"]
-        self.n_features_in_ = int(parts["n_features_in"])
-        self.feature_names_in_ = parts["feature_names_in"]
-        xy_columns = parts["xy_columns"]
-        self._n_gathered = k = xy_columns.shape[0]
-        conf = parts["confidence_columns"]
+        self.classes_ = parts.classes
+        self.n_features_in_ = int(parts.n_features_in)
+        self.feature_names_in_ = parts.feature_names_in
+        self._layout = parts.layout
+        xy_columns = parts.xy_columns
+        conf = parts.confidence_columns
         # one gather per call: x, y of each keypoint, then its confidence
         if conf is None:
             self._columns = xy_columns.ravel()
@@ -245,24 +294,23 @@ class CompiledPipeline:
         self._has_confidence = conf is not None
         # keypoints without a confidence column (by-name input) count as present
         self._no_conf_column = None if conf is None or (conf >= 0).all() else conf < 0
-        # "present" is conf > 0 and conf >= min_confidence: a single comparison
-        threshold = parts["min_confidence"]
-        self._strict = threshold is None or threshold <= 0
-        self._threshold = 0.0 if self._strict else float(threshold)
-        self._neck_from_pair = parts["neck_from_pair"]
-        self._on_invalid = parts["on_invalid"]
-        self._fill_values = parts["fill_values"]
+        self._min_confidence = parts.min_confidence
+        self._sources = parts.sources
+        self._on_invalid = parts.on_invalid
+        self._fill_values = parts.fill_values
         # (in, out) C-contiguous: x @ W.T on torch's layout is 2x slower for batches
-        self._weights_t = [np.ascontiguousarray(w.T) for w in parts["weights"]]
-        self._biases = parts["biases"]
+        self._weights_t = [np.ascontiguousarray(w.T) for w in parts.weights]
+        self._biases = list(parts.biases)
         self._halves = [_column_halves(w) for w in self._weights_t]
         self._sweep_forward = True
-        self._n_xy = 2 * k
+        self._n_xy = 2 * xy_columns.shape[0]
         # the same, as Python lists, for the one-pose path
+        self._strict, self._threshold = presence_threshold(parts.min_confidence)
         self._x_list = xy_columns[:, 0].tolist()
         self._y_list = xy_columns[:, 1].tolist()
         self._conf_list = None if conf is None else conf.tolist()
         self._fill_list = self._fill_values.tolist()
+        self._sources_are_gathered = all(len(p) == 1 for p in parts.sources)
 
     def __call__(self, X):
         """Same as :meth:`predict`."""
@@ -354,9 +402,17 @@ class CompiledPipeline:
         return X
 
     def _reshape(self, X):
+        if hasattr(X, "iloc") and not hasattr(X, "columns"):  # a Series: one row
+            X = X.to_frame().T
         if hasattr(X, "iloc"):
             names = self.feature_names_in_
-            if names is not None:
+            X = pose_frame(
+                X,
+                self._layout,
+                feature_names=names,
+                n_features=None if names is not None else self.n_features_in_,
+            )
+            if names is not None and hasattr(X, "columns"):
                 absent = [name for name in names if name not in X.columns]
                 if absent:
                     raise ValueError(
@@ -364,13 +420,16 @@ class CompiledPipeline:
                         f"{' ...' if len(absent) > 10 else ''}."
                     )
                 X = X.loc[:, list(names)]
-            # nullable dtypes (pd.NA) become NaN, as scikit-learn's validation does
-            X = X.to_numpy(dtype=np.float64, na_value=np.nan)
+            if hasattr(X, "iloc"):
+                # nullable dtypes (pd.NA) become NaN, as scikit-learn's validation does
+                X = X.to_numpy(dtype=np.float64, na_value=np.nan)
         X = np.asarray(X, dtype=np.float64)
         width = self.n_features_in_
         if X.ndim == 1 and X.shape[0] == width:
             X = X.reshape(1, width)
         elif X.ndim == 3 or (X.ndim == 2 and X.shape[1] in (2, 3)):
+            if self.feature_names_in_ is None:
+                check_keypoint_count(X.shape, self._layout)
             X = X.reshape(-1 if X.ndim == 3 else 1, X.shape[-2] * X.shape[-1])
         if X.ndim != 2 or X.shape[1] != width:
             raise ValueError(
@@ -391,40 +450,23 @@ class CompiledPipeline:
             raise ValueError(_INF_MESSAGE)
         n, n_xy = X.shape[0], self._n_xy
         gathered = X[:, self._columns]
-        xy = gathered[:, :n_xy]
+        xy = gathered[:, :n_xy].reshape(n, -1, 2)
         if self._has_confidence:
-            conf = gathered[:, n_xy:]  # NaN compares False: missing
-            present = conf > 0 if self._strict else conf >= self._threshold
+            conf = gathered[:, n_xy:]
             if self._no_conf_column is not None:
-                present |= self._no_conf_column
-            xy.reshape(n, -1, 2)[~present] = np.nan
-        if self._neck_from_pair:  # mid-shoulder neck: NaN if either is
-            neck = 0.5 * (xy[:, 0:2] + xy[:, 2:4])
-            xy = np.concatenate([neck, xy[:, 4:]], axis=1)
-        else:
-            neck = xy[:, 0:2].copy()
-        ys = xy[:, 1::2]
-        height = np.fmax.reduce(ys, axis=1) - np.fmin.reduce(ys, axis=1)
-        valid = height > 0  # NaN height (no y at all) compares False
-        valid &= neck[:, 0] == neck[:, 0]
-        valid &= neck[:, 1] == neck[:, 1]
+                conf[:, self._no_conf_column] = _INF
+            xy[missing_mask(conf, self._min_confidence)] = np.nan
+        features, valid = normalize_xy(stable_xy(xy, self._sources))
         if not valid.all():
             self._handle_invalid(~valid)
-            height[~valid] = 1.0
-        features = xy.reshape(n, -1, 2) - neck[:, None, :]
-        features /= height[:, None, None]
-        features = features.reshape(n, -1)
-        if not valid.all():
-            features[~valid] = np.nan
-        missing = np.isnan(features)
-        if missing.any():
-            features = np.where(missing, self._fill_values, features)
+        features = impute(features.reshape(n, -1), self._fill_values)
         return features.astype(dtype, copy=False)
 
     def _features_one(self, row):
-        """One pose with Python floats: the same IEEE operations as the array
-        path, without the dozen numpy calls that would cost more than the
-        arithmetic (and evict the weights from cache)."""
+        """One pose with Python floats: the rules of :mod:`skcross.pose._rules`
+        as the same IEEE operations as the array path, without the dozen numpy
+        calls that would cost more than the arithmetic (and evict the weights
+        from cache)."""
         nan = float("nan")
         xs = [row[i] for i in self._x_list]
         ys = [row[i] for i in self._y_list]
@@ -436,13 +478,13 @@ class CompiledPipeline:
                 c = row[column]  # NaN compares False: missing
                 if not (c > 0 if strict else c >= threshold):
                     xs[j] = ys[j] = nan
-        if self._neck_from_pair:  # mid-shoulder neck: NaN if either is
-            xs[0:2] = [0.5 * (xs[0] + xs[1])]
-            ys[0:2] = [0.5 * (ys[0] + ys[1])]
+        if not self._sources_are_gathered:  # midpoints: NaN if either source is
+            xs = [xs[p[0]] if len(p) == 1 else 0.5 * (xs[p[0]] + xs[p[1]]) for p in self._sources]
+            ys = [ys[p[0]] if len(p) == 1 else 0.5 * (ys[p[0]] + ys[p[1]]) for p in self._sources]
         neck_x, neck_y = xs[0], ys[0]
         present = [y for y in ys if y == y]
         height = max(present) - min(present) if present else nan
-        if not height > 0 or neck_x != neck_x or neck_y != neck_y:
+        if not 0 < height < _INF or neck_x != neck_x or neck_y != neck_y:
             self._handle_invalid(np.ones(1, dtype=bool))
             return list(self._fill_list)
         features = []

@@ -8,6 +8,7 @@ pipeline is spelled out where it can be read.
 
 import numpy as np
 
+from ..pose._rules import presence_threshold
 from ._compiled import paper_pipeline_parts
 
 __all__ = ["export_onnx"]
@@ -99,35 +100,58 @@ def export_onnx(pipeline, path=None, *, input_dtype="float32"):
 
     parts = paper_pipeline_parts(pipeline)
     graph = _GraphBuilder(helper, numpy_helper, TensorProto)
-    poses = "poses"
-    rows = graph.node("Cast", [poses], to=TensorProto.DOUBLE)
-    xy_columns = parts["xy_columns"]
-    n_gathered = xy_columns.shape[0]
+    rows = graph.node("Cast", ["poses"], to=TensorProto.DOUBLE)
+    xy = _select(graph, rows, parts)
+    features, valid = _normalize(graph, xy)
+    features = _impute(graph, features, valid, parts)
+    _mlp(graph, features, parts, TensorProto)
+    graph.node(
+        "Squeeze", [valid, graph.const(np.array([1], dtype=np.int64))], output="normalizable"
+    )
+    model = _model(graph, parts, input_dtype, helper, TensorProto)
+    onnx.checker.check_model(model)
+    if path is not None:
+        onnx.save(model, path)
+    return model
 
-    # 1. select: gather x, y of each keypoint; confidences repeated per coordinate
-    xy = graph.node("Gather", [rows, graph.const(xy_columns.ravel())], axis=1)
-    conf_columns = parts["confidence_columns"]
-    if conf_columns is not None:
+
+def _select(graph, rows, parts):
+    """The stable keypoints' ``x, y`` ``(N, 18)``, NaN where missing
+    (:func:`~skcross.pose._rules.missing_mask`, then
+    :func:`~skcross.pose._rules.stable_xy`)."""
+    xy = graph.node("Gather", [rows, graph.const(parts.xy_columns.ravel())], axis=1)
+    conf_columns = parts.confidence_columns
+    if conf_columns is not None:  # confidences repeated per coordinate
         conf = graph.node(
             "Gather", [rows, graph.const(np.repeat(np.maximum(conf_columns, 0), 2))], axis=1
         )
-        threshold = parts["min_confidence"]
-        if threshold is None or threshold <= 0:  # NaN compares False: missing
-            present = graph.node("Greater", [conf, graph.const(np.float64(0.0))])
-        else:
-            present = graph.node("GreaterOrEqual", [conf, graph.const(np.float64(threshold))])
+        strict, threshold = presence_threshold(parts.min_confidence)
+        # one comparison, as in the rule; NaN compares False: missing
+        compare = "Greater" if strict else "GreaterOrEqual"
+        present = graph.node(compare, [conf, graph.const(np.float64(threshold))])
         if (conf_columns < 0).any():  # by-name input without some "<kp>_c" columns
             present = graph.node("Or", [present, graph.const(np.repeat(conf_columns < 0, 2))])
         xy = graph.node("Where", [present, xy, graph.const(np.float64(np.nan))])
-    if parts["neck_from_pair"]:  # mid-shoulder neck: NaN if either shoulder is
-        pair = [graph.slice(xy, 0, 2), graph.slice(xy, 2, 4)]
-        neck = graph.node("Mul", [graph.node("Add", pair), graph.const(np.float64(0.5))])
-        xy = graph.node("Concat", [neck, graph.slice(xy, 4, 2 * n_gathered)], axis=1)
-    else:
-        neck = graph.slice(xy, 0, 2)
+    if all(len(p) == 1 for p in parts.sources) and [p[0] for p in parts.sources] == list(
+        range(len(parts.xy_columns))
+    ):
+        return xy
+    columns = []
+    for p in parts.sources:  # a midpoint is NaN if either source is
+        if len(p) == 1:
+            columns.append(graph.slice(xy, 2 * p[0], 2 * p[0] + 2))
+        else:
+            pair = [graph.slice(xy, 2 * i, 2 * i + 2) for i in p]
+            columns.append(
+                graph.node("Mul", [graph.node("Add", pair), graph.const(np.float64(0.5))])
+            )
+    return graph.node("Concat", columns, axis=1)
 
-    # 2. normalize: height over present keypoints, NaN ignored
-    n_keypoints = xy_columns.shape[0] - int(parts["neck_from_pair"])
+
+def _normalize(graph, xy):
+    """:func:`~skcross.pose._rules.normalize_xy`: centred at the neck, divided
+    by the height over the present keypoints; and the ``(N, 1)`` valid mask."""
+    n_keypoints = 9
     ys = graph.node("Gather", [xy, graph.const(np.arange(1, 2 * n_keypoints, 2))], axis=1)
     ys_nan = graph.node("IsNaN", [ys])
     y_max = graph.node(
@@ -143,53 +167,66 @@ def export_onnx(pipeline, path=None, *, input_dtype="float32"):
         keepdims=1,
     )
     height = graph.node("Sub", [y_max, y_min])  # (N, 1); -inf when no y
+    neck = graph.slice(xy, 0, 2)
     # x + y of the neck is NaN when either is (inputs are finite or NaN)
     neck_sum = graph.node("Add", [graph.slice(neck, 0, 1), graph.slice(neck, 1, 2)])
     valid = graph.node(
         "And",
         [
-            graph.node("Greater", [height, graph.const(np.float64(0.0))]),
+            graph.node(
+                "And",
+                [
+                    graph.node("Greater", [height, graph.const(np.float64(0.0))]),
+                    graph.node("Less", [height, graph.const(np.float64(np.inf))]),
+                ],
+            ),
             graph.node("Not", [graph.node("IsNaN", [neck_sum])]),
         ],
     )  # (N, 1)
     safe_height = graph.node("Where", [valid, height, graph.const(np.float64(1.0))])
     neck_tiled = graph.node("Tile", [neck, graph.const(np.array([1, n_keypoints], dtype=np.int64))])
-    normalized = graph.node("Div", [graph.node("Sub", [xy, neck_tiled]), safe_height])
+    return graph.node("Div", [graph.node("Sub", [xy, neck_tiled]), safe_height]), valid
 
-    # 3. impute: missing values and whole non-normalizable poses get the fill values
-    fill = graph.node("Or", [graph.node("IsNaN", [normalized]), graph.node("Not", [valid])])
-    features = graph.node("Where", [fill, graph.const(parts["fill_values"]), normalized])
 
-    # 4. mlp and softmax, in float32 like the torch module
-    h = graph.node("Cast", [features], to=TensorProto.FLOAT)
-    last = len(parts["weights"]) - 1
-    for i, (w, b) in enumerate(zip(parts["weights"], parts["biases"], strict=True)):
+def _impute(graph, features, valid, parts):
+    """:func:`~skcross.pose._rules.impute`: missing values and whole
+    non-normalizable poses get the fill values."""
+    fill = graph.node("Or", [graph.node("IsNaN", [features]), graph.node("Not", [valid])])
+    return graph.node("Where", [fill, graph.const(parts.fill_values), features])
+
+
+def _mlp(graph, features, parts, tensor_proto):
+    """The MLP and a softmax in float32 like the torch module: outputs
+    ``probabilities`` and ``label``."""
+    h = graph.node("Cast", [features], to=tensor_proto.FLOAT)
+    last = len(parts.weights) - 1
+    for i, (w, b) in enumerate(zip(parts.weights, parts.biases, strict=True)):
         h = graph.node("Gemm", [h, graph.const(w), graph.const(b)], transB=1)
         if i < last:
             h = graph.node("Relu", [h])
     graph.node("Softmax", [h], axis=1, output="probabilities")
     best = graph.node("ArgMax", [h], axis=1, keepdims=0)
-    labels = _label_array(parts["classes"])
-    graph.node("Gather", [graph.const(labels), best], output="label")
-    graph.node(
-        "Squeeze", [valid, graph.const(np.array([1], dtype=np.int64))], output="normalizable"
-    )
+    graph.node("Gather", [graph.const(_label_array(parts.classes)), best], output="label")
 
-    elem = TensorProto.FLOAT if input_dtype == "float32" else TensorProto.DOUBLE
-    classes = parts["classes"]
+
+def _model(graph, parts, input_dtype, helper, tensor_proto):
+    """The graph's interface and metadata around its nodes."""
+    elem = tensor_proto.FLOAT if input_dtype == "float32" else tensor_proto.DOUBLE
+    labels = _label_array(parts.classes)
     label_elem = (
-        TensorProto.STRING
+        tensor_proto.STRING
         if labels.dtype == object
         else helper.np_dtype_to_tensor_dtype(labels.dtype)
     )
+    classes = parts.classes
     model_graph = helper.make_graph(
         graph.nodes,
         "skcross_paper_pipeline",
-        [helper.make_tensor_value_info(poses, elem, ["N", parts["n_features_in"]])],
+        [helper.make_tensor_value_info("poses", elem, ["N", parts.n_features_in])],
         [
             helper.make_tensor_value_info("label", label_elem, ["N"]),
-            helper.make_tensor_value_info("probabilities", TensorProto.FLOAT, ["N", len(classes)]),
-            helper.make_tensor_value_info("normalizable", TensorProto.BOOL, ["N"]),
+            helper.make_tensor_value_info("probabilities", tensor_proto.FLOAT, ["N", len(classes)]),
+            helper.make_tensor_value_info("normalizable", tensor_proto.BOOL, ["N"]),
         ],
         initializer=graph.initializers,
     )
@@ -203,9 +240,6 @@ def export_onnx(pipeline, path=None, *, input_dtype="float32"):
         "skcross paper pipeline: select -> normalize -> impute -> MLP -> softmax; "
         f"classes {[str(c) for c in classes]}"
     )
-    onnx.checker.check_model(model)
-    if path is not None:
-        onnx.save(model, path)
     return model
 
 
@@ -213,7 +247,9 @@ def _label_array(classes):
     classes = np.asarray(classes)
     if classes.dtype.kind in "OUS":
         return np.array([str(c).encode() for c in classes], dtype=object)
-    if classes.dtype.kind in "iub":
+    if classes.dtype.kind == "b":  # bool labels stay bool
+        return classes.astype(bool)
+    if classes.dtype.kind in "iu":
         return classes.astype(np.int64)
     return classes.astype(np.float64)
 

@@ -2,8 +2,9 @@
 
 import numpy as np
 
-from ._input import flatten_pose_array
-from ._layouts import get_layout, keypoint_columns
+from ._input import flatten_pose_array, missing_columns_error
+from ._layouts import canonical_column, get_layout, keypoint_columns
+from ._rules import missing_mask
 
 __all__ = ["convert_layout"]
 
@@ -16,31 +17,38 @@ _DERIVED = {
 
 
 def _cube(X, source):
-    """``(n, K, 3)`` float array (confidence inf when the input has none)."""
+    """``(n, K, 3)`` float array (confidence inf where the input has none) and,
+    per keypoint, whether the input has its confidence."""
     if hasattr(X, "iloc"):
-        columns = set(X.columns)
+        canonical = [canonical_column(c) for c in X.columns]
+        columns = set(canonical)
         absent = [c for c in keypoint_columns(source) if c not in columns]
         if absent:
-            raise ValueError(
-                f"Pose DataFrame for layout {source.name!r} lacks the columns {absent}."
-            )
-        has_conf = all(f"{kp}_c" in columns for kp in source.keypoints)
-        names = keypoint_columns(source, confidence=has_conf)
-        values = X[names].to_numpy(dtype=np.float64)
-    else:
-        values = np.asarray(flatten_pose_array(X), dtype=np.float64)
-        if values.ndim != 2 or values.shape[1] not in source.widths():
-            raise ValueError(
-                f"Poses in layout {source.name!r} ({source.n_keypoints} keypoints) must "
-                f"have {source.widths()[0]} or {source.widths()[1]} columns; got shape "
-                f"{values.shape}."
-            )
-        has_conf = values.shape[1] == 3 * source.n_keypoints
+            raise missing_columns_error(source, absent, canonical)
+        frame = X.set_axis(canonical, axis=1)
+        has_conf = np.array([f"{kp}_c" in columns for kp in source.keypoints])
+        cube = np.full((len(X), source.n_keypoints, 3), np.inf)
+        cube[:, :, :2] = (
+            frame[keypoint_columns(source)]
+            .to_numpy(dtype=np.float64, na_value=np.nan)
+            .reshape(len(X), -1, 2)
+        )
+        conf_names = [f"{kp}_c" for kp in np.asarray(source.keypoints)[has_conf]]
+        cube[:, has_conf, 2] = frame[conf_names].to_numpy(dtype=np.float64, na_value=np.nan)
+        return cube, has_conf
+    values = np.asarray(flatten_pose_array(X, source), dtype=np.float64)
+    if values.ndim != 2 or values.shape[1] not in source.widths():
+        raise ValueError(
+            f"Poses in layout {source.name!r} ({source.n_keypoints} keypoints) must "
+            f"have {source.widths()[0]} or {source.widths()[1]} columns; got shape "
+            f"{values.shape}."
+        )
+    conf = values.shape[1] == 3 * source.n_keypoints
     n, k = values.shape[0], source.n_keypoints
-    cube = values.reshape(n, k, 3 if has_conf else 2)
-    if not has_conf:
+    cube = values.reshape(n, k, 3 if conf else 2)
+    if not conf:
         cube = np.concatenate([cube, np.full((n, k, 1), np.inf)], axis=2)
-    return cube, has_conf
+    return cube, np.full(k, conf)
 
 
 def convert_layout(X, source, target):
@@ -67,7 +75,11 @@ def convert_layout(X, source, target):
     ndarray or DataFrame
         The same kind as ``X`` (a 3-D array stays 3-D): for a DataFrame,
         its other columns are kept in front of the target's keypoint
-        columns. Confidences are kept when ``X`` has them.
+        columns. Confidences are kept when ``X`` has them: a DataFrame with
+        only some ``<kp>_c`` columns comes back with the confidences of those
+        keypoints (and of midpoints derived from one of them), no other.
+        Column names are read through the alias table
+        (``left_shoulder_x`` is ``l_shoulder_x``, ``<kp>_score`` is ``<kp>_c``).
 
     Examples
     --------
@@ -83,7 +95,7 @@ def convert_layout(X, source, target):
     [100.0, 51.0, 0.7]
     """
     source, target = get_layout(source), get_layout(target)
-    cube, has_conf = _cube(X, source)
+    cube, has_conf = _cube(X, source)  # has_conf: (K,) bool
     present = {name: j for j, name in enumerate(source.keypoints)}
     cannot = [
         kp
@@ -96,29 +108,43 @@ def convert_layout(X, source, target):
             f"{source.name!r} has no {cannot} and they cannot be derived."
         )
     out = np.empty((cube.shape[0], target.n_keypoints, 3))
+    known = np.empty(target.n_keypoints, dtype=bool)  # has a confidence
     for j, kp in enumerate(target.keypoints):
         if kp in present:
             out[:, j] = cube[:, present[kp]]
+            known[j] = has_conf[present[kp]]
             continue
-        a, b = (cube[:, present[name]] for name in _DERIVED[kp])
-        conf = np.minimum(a[:, 2], b[:, 2])
-        missing = np.isnan(conf) | (conf <= 0)
+        sources = [present[name] for name in _DERIVED[kp]]
+        a, b = (cube[:, i] for i in sources)
+        conf = np.minimum(a[:, 2], b[:, 2])  # inf where neither has one
+        missing = missing_mask(conf)
         xy = (a[:, :2] + b[:, :2]) / 2
         xy[missing | np.isnan(xy).any(axis=1)] = np.nan
         out[:, j, :2] = xy
         out[:, j, 2] = np.where(missing, 0.0, conf)
-    if not has_conf:
-        out = out[:, :, :2]
+        known[j] = has_conf[sources].any()
     if hasattr(X, "iloc"):
         import pandas as pd
 
         kp_columns = set(keypoint_columns(source, confidence=True))
-        rest = X[[c for c in X.columns if c not in kp_columns]]
-        names = keypoint_columns(target, confidence=has_conf)
-        frame = pd.DataFrame(out.reshape(len(X), -1), columns=names, index=X.index)
+        rest = X[[c for c, name in zip(X.columns, canonical_names(X), strict=True)
+                  if name not in kp_columns]]  # fmt: skip
+        names, values = [], []
+        for j, kp in enumerate(target.keypoints):
+            axes = "xyc" if known[j] else "xy"
+            names += [f"{kp}_{a}" for a in axes]
+            values.append(out[:, j, : len(axes)])
+        frame = pd.DataFrame(np.hstack(values), columns=names, index=X.index)
         result = pd.concat([rest, frame], axis=1)
         result.attrs = dict(X.attrs, layout=target.name)
         return result
+    if not has_conf.all():
+        out = out[:, :, :2]
     if np.ndim(X) == 3:
         return out
     return out.reshape(out.shape[0], -1)
+
+
+def canonical_names(X):
+    """The DataFrame's column names with aliases resolved."""
+    return [canonical_column(c) for c in X.columns]

@@ -5,27 +5,69 @@ Accepted input, everywhere in skcross:
 - a 2-D array ``(n, K*2)`` laid out ``x0, y0, x1, y1, ...`` or ``(n, K*3)``
   with a confidence after each pair, ``K`` being the layout's keypoint count;
 - a 3-D array ``(n, K, 2)`` or ``(n, K, 3)``;
-- a pandas DataFrame whose columns are named ``<keypoint>_x``,
-  ``<keypoint>_y`` and optionally ``<keypoint>_c`` (any order, extra keypoint
-  columns are ignored).
+- a pandas DataFrame with ``<keypoint>_x``, ``<keypoint>_y`` and optionally
+  ``<keypoint>_c`` columns, read by the DataFrame rule below.
 
-A keypoint is missing when a coordinate is NaN, when its confidence is 0 (how
-OpenPose marks an undetected keypoint), or when its confidence is below
-``min_confidence``; missing keypoints come out as NaN coordinates.
+**The DataFrame rule** (the same in the pipeline, :func:`compile_pipeline`
+and :func:`convert_layout`). A DataFrame whose columns name keypoints of the
+layout is read by column name:
+
+- column names are read through the alias table of
+  :mod:`skcross.pose._layouts`: ``left_shoulder_x`` is ``l_shoulder_x``
+  (MMPose, ultralytics and COCO spell COCO-17 names that way) and
+  ``<kp>_score`` is ``<kp>_c``;
+- columns may come in any order; the known metadata columns
+  (:data:`METADATA_COLUMNS`: ``video``, ``frame``, ``person``, the box
+  ``xtl, ytl, xbr, ybr``, ...) and keypoint columns the estimator does not use
+  (other keypoints, other layouts' keypoints) are ignored, so a reader's table
+  (:func:`skcross.datasets.read_openpose`, ``read_alphapose``, ``load_jaad``)
+  goes in as it is;
+- any other column is an error naming it (nothing is dropped unseen);
+- an estimator fitted on a DataFrame needs the keypoint columns it was
+  fitted on (its ``feature_names_in_``); one fitted on arrays takes the
+  layout's columns in layout order, with ``<kp>_c`` when it was fitted with
+  confidences;
+- missing keypoint columns are an error that names the layout the columns
+  look like and points to :func:`skcross.convert_layout`.
+
+A DataFrame whose columns name no keypoint of the layout is read by position,
+like an array.
+
+A keypoint is missing when a coordinate is NaN, or when its confidence is 0
+or below (how OpenPose marks an undetected keypoint), NaN, or below
+``min_confidence`` (the rule is :func:`skcross.pose._rules.missing_mask`);
+missing keypoints come out as NaN coordinates.
 """
 
 import numpy as np
 
-from ._layouts import get_layout
+from ._layouts import available_layouts, canonical_column, get_layout, keypoint_columns
+from ._rules import missing_mask
 
-__all__ = ["flatten_pose_array", "keypoint_xy", "uses_keypoint_names"]
+__all__ = [
+    "METADATA_COLUMNS",
+    "flatten_pose_array",
+    "keypoint_xy",
+    "pose_frame",
+    "uses_keypoint_names",
+]
+
+#: Columns of pose tables that are not keypoints and that estimators ignore:
+#: the readers' and loaders' identifiers, labels and detection boxes.
+METADATA_COLUMNS = (
+    "video", "frame", "person", "track", "ped_id", "image", "image_id",
+    "label", "score", "xtl", "ytl", "xbr", "ybr", "usable",
+)  # fmt: skip
+
+_AXES = ("x", "y", "c")
 
 
-def flatten_pose_array(X):
+def flatten_pose_array(X, layout=None):
     """Reshape a 3-D ``(n, K, 2|3)`` array to 2-D ``(n, K*2|K*3)``.
 
     Anything that is not a 3-D array (DataFrames, lists, 2-D arrays) is
     returned unchanged, so that scikit-learn's validation sees it as is.
+    With ``layout``, ``K`` must be its keypoint count.
     """
     if hasattr(X, "iloc") or np.ndim(X) != 3:
         return X
@@ -35,7 +77,19 @@ def flatten_pose_array(X):
             "A 3-D pose array must have shape (n_samples, n_keypoints, 2) or "
             f"(n_samples, n_keypoints, 3); got shape {arr.shape}."
         )
+    if layout is not None:
+        check_keypoint_count(arr.shape, get_layout(layout))
     return arr.reshape(arr.shape[0], -1)
+
+
+def check_keypoint_count(shape, layout):
+    """A ``(..., K, 2|3)`` pose array must have the layout's ``K`` keypoints."""
+    if shape[-2] != layout.n_keypoints:
+        raise ValueError(
+            f"A 3-D pose array for layout {layout.name!r} must have "
+            f"{layout.n_keypoints} keypoints, shape (n_samples, {layout.n_keypoints}, 2|3); "
+            f"got shape {tuple(shape)}."
+        )
 
 
 def uses_keypoint_names(feature_names, layout):
@@ -43,7 +97,125 @@ def uses_keypoint_names(feature_names, layout):
     if feature_names is None:
         return False
     wanted = {f"{kp}_{axis}" for kp in get_layout(layout).keypoints for axis in "xy"}
-    return any(name in wanted for name in feature_names)
+    return any(canonical_column(name) in wanted for name in feature_names)
+
+
+def _keypoint_like(name, layout):
+    """Whether a canonical column name is ``<keypoint of some layout>_x|y|c``."""
+    if not isinstance(name, str):
+        return False
+    keypoint, sep, axis = name.rpartition("_")
+    known = keypoint in _ALL_KEYPOINTS or keypoint in layout.keypoints
+    return bool(sep) and axis in _AXES and known
+
+
+_ALL_KEYPOINTS = frozenset(
+    kp for name in available_layouts() for kp in get_layout(name).keypoints
+) | {"neck"}
+
+
+def looks_like_layout(columns):
+    """The registered layout whose keypoints ``columns`` name most closely.
+
+    The layout with the largest overlap (Jaccard index) between its keypoints
+    and the keypoints named by ``<kp>_x|y|c`` columns; None when the columns
+    name no keypoint.
+    """
+    named = set()
+    for column in columns:
+        keypoint, sep, axis = str(canonical_column(column)).rpartition("_")
+        if sep and axis in _AXES:
+            named.add(keypoint)
+    best, best_score = None, 0.0
+    for name in available_layouts():
+        keypoints = set(get_layout(name).keypoints)
+        score = len(keypoints & named) / len(keypoints | named)
+        if score > best_score:
+            best, best_score = name, score
+    return best
+
+
+def missing_columns_error(layout, absent, columns, *, fitted=False):
+    """The ValueError for a pose DataFrame that lacks keypoint columns."""
+    listed = f"{absent[:10]}{' ...' if len(absent) > 10 else ''}"
+    if fitted:
+        message = f"The DataFrame lacks the fitted columns {listed}"
+    else:
+        message = f"Pose DataFrame for layout {layout.name!r} lacks the columns {listed}"
+    guess = looks_like_layout(columns)
+    if guess is not None and guess != layout.name:
+        message += (
+            f"; its columns look like layout {guess!r}: pass layout={guess!r}, or "
+            f"convert the poses with skcross.convert_layout(X, {guess!r}, {layout.name!r})"
+        )
+    return ValueError(message + ".")
+
+
+def pose_frame(X, layout, *, needed=None, feature_names=None, n_features=None):
+    """Apply the DataFrame rule (see the module docs) to ``X``.
+
+    Parameters
+    ----------
+    X : object
+        Pose input; anything but a DataFrame naming keypoints of ``layout`` is
+        returned unchanged.
+    layout : str or KeypointLayout
+        Layout of the poses.
+    needed : sequence of str, optional
+        Keypoints whose ``_x``/``_y`` columns must be there (fitting).
+    feature_names : sequence of str, optional
+        Fitted keypoint column names: the result has these columns, in this
+        order.
+    n_features : int, optional
+        Fitted width of an estimator fitted on arrays (no ``feature_names``):
+        the result is the layout's columns as an array of this width.
+
+    Returns
+    -------
+    X : DataFrame or ndarray or object
+        Without ``feature_names`` and ``n_features`` (fitting), a DataFrame of
+        the layout's keypoint columns (canonical names, in ``X``'s order).
+    """
+    if not hasattr(X, "iloc") or not hasattr(X, "columns"):
+        return X
+    layout = get_layout(layout)
+    canonical = [canonical_column(c) for c in X.columns]
+    if not uses_keypoint_names(canonical, layout):
+        return X
+    unknown = [
+        original
+        for original, name in zip(X.columns, canonical, strict=True)
+        if name not in METADATA_COLUMNS and not _keypoint_like(name, layout)
+    ]
+    if unknown:
+        raise ValueError(
+            f"Pose DataFrame has columns {unknown[:10]} that are neither keypoint "
+            f"columns ('<keypoint>_x', '_y', '_c') nor known metadata columns "
+            f"{list(METADATA_COLUMNS)}; drop them before passing the poses."
+        )
+    if len(set(canonical)) != len(canonical):
+        doubled = sorted({c for c in canonical if canonical.count(c) > 1}, key=str)
+        raise ValueError(
+            f"Pose DataFrame names the columns {doubled} twice (aliases such as "
+            "'left_shoulder_x' and 'l_shoulder_x' are the same column)."
+        )
+    frame = X.set_axis(canonical, axis=1)
+    if feature_names is None and n_features is not None:
+        channels = n_features // layout.n_keypoints
+        feature_names = keypoint_columns(layout, confidence=channels == 3)
+    if feature_names is not None:
+        present = set(canonical)
+        absent = [name for name in feature_names if name not in present]
+        if absent:
+            raise missing_columns_error(layout, absent, canonical, fitted=True)
+        frame = frame.loc[:, list(feature_names)]
+        return frame if n_features is None else frame.to_numpy(dtype=np.float64, na_value=np.nan)
+    own = set(keypoint_columns(layout, confidence=True))
+    needed = [] if needed is None else keypoint_columns(layout, keypoints=needed)
+    absent = [name for name in needed if name not in frame.columns]
+    if absent:
+        raise missing_columns_error(layout, absent, canonical)
+    return frame.loc[:, [name for name in canonical if name in own]]
 
 
 def keypoint_xy(X, layout, keypoints=None, *, feature_names=None, min_confidence=None):
@@ -77,11 +249,7 @@ def keypoint_xy(X, layout, keypoints=None, *, feature_names=None, min_confidence
         xy, conf = _by_position(X, layout, keypoints)
     xy = np.array(xy, dtype=np.float64, copy=True)
     if conf is not None:
-        missing = conf <= 0
-        if min_confidence is not None:
-            missing |= conf < min_confidence
-        missing |= np.isnan(conf)
-        xy[missing] = np.nan
+        xy[missing_mask(conf, min_confidence)] = np.nan
     return xy
 
 

@@ -8,6 +8,8 @@ that order, ``x0, y0[, c0], x1, y1[, c1], ...``; DataFrames name their columns
 from dataclasses import dataclass
 
 __all__ = [
+    "CONFIDENCE_SUFFIX_ALIASES",
+    "KEYPOINT_ALIASES",
     "KeypointLayout",
     "STABLE_KEYPOINTS",
     "available_layouts",
@@ -64,6 +66,39 @@ class KeypointLayout:
     def widths(self):
         """Accepted 2-D array widths: without and with confidences."""
         return (2 * self.n_keypoints, 3 * self.n_keypoints)
+
+    def stable_sources(self):
+        """Where each of the 9 :data:`STABLE_KEYPOINTS` comes from in this layout.
+
+        Returns
+        -------
+        sources : tuple of (str, tuple of str)
+            ``(stable keypoint, source keypoints)`` in :data:`STABLE_KEYPOINTS`
+            order: one source when the layout has the keypoint, two whose
+            midpoint stands in for it otherwise (``neck_from``, the shoulders).
+
+        Raises
+        ------
+        ValueError
+            If the layout lacks a stable keypoint and cannot derive it.
+
+        Examples
+        --------
+        >>> from skcross import get_layout
+        >>> get_layout("coco17").stable_sources()[:2]
+        (('neck', ('r_shoulder', 'l_shoulder')), ('r_shoulder', ('r_shoulder',)))
+        >>> get_layout("coco18").stable_sources()[0]
+        ('neck', ('neck',))
+        """
+        derived = {"neck": self.neck_from} if self.neck_from else {}
+        sources = tuple((kp, derived.get(kp, (kp,))) for kp in STABLE_KEYPOINTS)
+        absent = [name for _, names in sources for name in names if name not in self.keypoints]
+        if absent:
+            raise ValueError(
+                f"Layout {self.name!r} lacks the stable keypoints {absent}; a layout "
+                "needs the shoulders, hips, knees and ankles, and a neck or neck_from."
+            )
+        return sources
 
 
 _COCO17 = (
@@ -168,6 +203,40 @@ _LAYOUTS = {
         ),
     )
 }
+
+
+#: Keypoint names as other tools spell them (MMPose, ultralytics YOLO-pose and
+#: the COCO annotations: ``left_shoulder``) -> skcross's name (``l_shoulder``).
+#: DataFrame columns are read through this table (see :mod:`skcross.pose._input`).
+KEYPOINT_ALIASES = {
+    f"{side}_{part}": f"{side[0]}_{part}"
+    for side in ("left", "right")
+    for part in (
+        "eye", "ear", "shoulder", "elbow", "wrist", "hip", "knee", "ankle",
+        "big_toe", "small_toe", "heel",
+    )
+}  # fmt: skip
+
+#: Column suffixes other tools give a keypoint's confidence -> skcross's ``_c``.
+CONFIDENCE_SUFFIX_ALIASES = {"_score": "_c"}
+
+
+def canonical_column(name):
+    """skcross's spelling of a keypoint column name, aliases resolved.
+
+    ``"left_shoulder_score"`` -> ``"l_shoulder_c"``; a name that is not an
+    alias is returned unchanged.
+    """
+    if not isinstance(name, str):
+        return name
+    for suffix, canonical in CONFIDENCE_SUFFIX_ALIASES.items():
+        if name.endswith(suffix):
+            name = name[: -len(suffix)] + canonical
+            break
+    keypoint, sep, axis = name.rpartition("_")
+    if sep and keypoint in KEYPOINT_ALIASES:
+        return f"{KEYPOINT_ALIASES[keypoint]}_{axis}"
+    return name
 
 
 def available_layouts():

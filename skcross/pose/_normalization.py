@@ -8,6 +8,7 @@ from sklearn.base import BaseEstimator, OneToOneFeatureMixin, TransformerMixin, 
 from sklearn.utils._param_validation import Interval, StrOptions
 from sklearn.utils.validation import check_is_fitted, validate_data
 
+from ._rules import normalize_xy
 from ._validation import format_rows, validate_fitted_input
 
 __all__ = ["InvalidPoseWarning", "PoseNormalizer", "describe_invalid_poses", "normalize_poses"]
@@ -34,18 +35,8 @@ def normalize_poses(X, *, neck_index=0):
     invalid : ndarray of bool of shape (n_samples,)
         Rows whose neck is missing or whose height is 0 or undefined.
     """
-    xy = X.reshape(X.shape[0], -1, 2)
-    neck = xy[:, neck_index, :]
-    ys = xy[:, :, 1]
-    finite = ~np.isnan(ys)
-    # max/min over present keypoints only, without all-NaN warnings
-    y_max = np.where(finite, ys, -np.inf).max(axis=1)
-    y_min = np.where(finite, ys, np.inf).min(axis=1)
-    height = y_max - y_min
-    invalid = np.isnan(neck).any(axis=1) | ~np.isfinite(height) | (height <= 0)
-    safe_height = np.where(invalid, 1.0, height)
-    out = (xy - neck[:, None, :]) / safe_height[:, None, None]
-    out[invalid] = np.nan
+    out, valid = normalize_xy(X.reshape(X.shape[0], -1, 2), neck_index)
+    invalid = ~valid
     return out.reshape(X.shape), invalid
 
 

@@ -7,7 +7,7 @@ from sklearn.base import BaseEstimator, TransformerMixin, _fit_context
 from sklearn.utils._param_validation import Interval, StrOptions
 from sklearn.utils.validation import check_is_fitted, validate_data
 
-from ._input import flatten_pose_array, keypoint_xy
+from ._input import flatten_pose_array, keypoint_xy, pose_frame
 from ._layouts import (
     STABLE_KEYPOINTS,
     KeypointLayout,
@@ -15,6 +15,7 @@ from ._layouts import (
     get_layout,
     keypoint_columns,
 )
+from ._rules import gathered_keypoints, source_positions, stable_xy
 from ._validation import validate_fitted_input
 
 __all__ = ["StablePoseSelector"]
@@ -60,8 +61,15 @@ class StablePoseSelector(TransformerMixin, BaseEstimator):
     Notes
     -----
     Input is a 2-D array ``(n, K*2)`` / ``(n, K*3)`` (``x, y[, c]`` per
-    keypoint, in layout order), a 3-D array ``(n, K, 2|3)``, or a DataFrame
-    with ``<keypoint>_x``, ``<keypoint>_y`` (and ``<keypoint>_c``) columns.
+    keypoint, in layout order), a 3-D array ``(n, K, 2|3)`` (``K`` the
+    layout's keypoint count), or a DataFrame with ``<keypoint>_x``,
+    ``<keypoint>_y`` (and ``<keypoint>_c``) columns, read by name: columns
+    in any order, metadata columns (``video``, ``frame``, ``person``, the
+    box, ...) ignored, COCO-17 names as MMPose spells them
+    (``left_shoulder_x``, ``left_shoulder_score``) accepted; the rule is
+    written once in :mod:`skcross.pose._input`. When fitted on a DataFrame,
+    ``n_features_in_`` and ``feature_names_in_`` count only its keypoint
+    columns.
 
     Examples
     --------
@@ -120,38 +128,25 @@ class StablePoseSelector(TransformerMixin, BaseEstimator):
         return self._select(X, reset=False)
 
     def _select(self, X, *, reset):
-        X = flatten_pose_array(X)
+        layout = get_layout(self.layout)
+        gathered = gathered_keypoints(layout)  # checks the layout has them
+        X = flatten_pose_array(X, layout)
         if reset:
+            X = pose_frame(X, layout, needed=gathered)
             X = validate_data(self, X, reset=True, dtype=np.float64, ensure_all_finite="allow-nan")
         else:
+            names = getattr(self, "feature_names_in_", None)
+            width = None if names is not None else self.n_features_in_
+            X = pose_frame(X, layout, feature_names=names, n_features=width)
             X = validate_fitted_input(self, X, dtype=np.float64, allow_nan=True)
-        layout = get_layout(self.layout)
-        names = getattr(self, "feature_names_in_", None)
-        needed = (layout.neck_from or ()) + STABLE_KEYPOINTS[1 if layout.neck_from else 0 :]
-        absent = [kp for kp in needed if kp not in layout.keypoints]
-        if absent:
-            raise ValueError(
-                f"Layout {layout.name!r} lacks the stable keypoints {absent}; a layout "
-                "needs the shoulders, hips, knees and ankles, and a neck or neck_from."
-            )
-        if layout.neck_from is None:
-            xy = keypoint_xy(
-                X,
-                layout,
-                STABLE_KEYPOINTS,
-                feature_names=names,
-                min_confidence=self.min_confidence,
-            )
-        else:
-            body = keypoint_xy(
-                X,
-                layout,
-                layout.neck_from + STABLE_KEYPOINTS[1:],
-                feature_names=names,
-                min_confidence=self.min_confidence,
-            )
-            neck = body[:, :2].mean(axis=1, keepdims=True)  # NaN if either is
-            xy = np.concatenate([neck, body[:, 2:]], axis=1)
+        xy = keypoint_xy(
+            X,
+            layout,
+            gathered,
+            feature_names=getattr(self, "feature_names_in_", None),
+            min_confidence=self.min_confidence,
+        )
+        xy = stable_xy(xy, source_positions(layout))
         return xy.reshape(X.shape[0], 2 * len(STABLE_KEYPOINTS))
 
     def get_feature_names_out(self, input_features=None):

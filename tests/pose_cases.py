@@ -1,0 +1,177 @@
+"""Shared test helpers: raw random poses, a tiny fitted pipeline, and THE
+table of edge-case poses that every backend (pipeline, compiled batch,
+compiled one pose, ONNX) is run on for every layout (``test_pose_cases.py``).
+
+A case is a list of edits to one complete pose, named by stable keypoint;
+``neck`` in a layout without one (COCO-17) edits its first source, the right
+shoulder, so "missing neck" still means "no neck". Confidence edits on poses
+without confidences become NaN coordinates when the rule says missing.
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from skcross import get_layout, make_paper_pipeline
+from skcross.pose._rules import missing_mask
+
+LABELS = np.array(["C", "LONG", "NC"])
+
+#: (layout, confidences in the input, pipeline parameters) to check against
+PIPELINE_CONFIGS = [
+    ("coco18", True, {}),
+    ("coco18", False, {}),
+    ("coco18", True, {"min_confidence": 0.4}),
+    ("coco17", True, {}),
+    ("body25", True, {"min_confidence": 0.2}),
+]
+
+
+def make_raw_poses(n, layout="coco18", *, confidence=True, seed=0):
+    """Random raw poses with missing keypoints of both kinds (NaN and conf 0)."""
+    rng = np.random.RandomState(seed)
+    k = get_layout(layout).n_keypoints
+    xy = rng.uniform(0, 400, size=(n, k, 2))
+    missing_nan = rng.rand(n, k) < 0.08
+    xy[missing_nan] = np.nan
+    if not confidence:
+        return xy.reshape(n, 2 * k), LABELS[rng.randint(0, 3, n)]
+    conf = rng.uniform(0.05, 1.0, size=(n, k, 1))
+    conf[rng.rand(n, k) < 0.1] = 0.0  # OpenPose's "not detected"
+    return np.concatenate([xy, conf], axis=2).reshape(n, 3 * k), LABELS[rng.randint(0, 3, n)]
+
+
+def fit_pipeline(X, y, **params):
+    """A tiny paper pipeline that imputes non-normalizable poses."""
+    pipe = make_paper_pipeline(hidden_layer_sizes=(16, 16), max_epochs=2, random_state=0, **params)
+    pipe.set_params(normalize__on_invalid="nan")
+    return pipe.fit(X, y)
+
+
+# a standing body in pixels (y down): x, y per keypoint; the right shoulder a
+# little lower than the left, so COCO-17's mid-shoulder neck is not trivial
+_BODY = {
+    "nose": (300, 60), "neck": (300, 100), "r_shoulder": (260, 103), "l_shoulder": (340, 97),
+    "r_elbow": (250, 160), "l_elbow": (350, 160), "r_wrist": (248, 210), "l_wrist": (352, 210),
+    "r_hip": (276, 210), "l_hip": (324, 212), "mid_hip": (300, 211), "hip": (300, 211),
+    "r_knee": (274, 290), "l_knee": (326, 288), "r_ankle": (272, 370), "l_ankle": (330, 368),
+    "r_eye": (294, 55), "l_eye": (306, 55), "r_ear": (286, 58), "l_ear": (314, 58),
+    "head": (300, 40),
+}  # fmt: skip
+_FEET_Y = 378  # toes and heels: below the ankles
+
+
+def base_pose(layout):
+    """One complete pose ``(K, 3)`` of ``layout``, confidence 0.9 everywhere."""
+    names = get_layout(layout).keypoints
+    xy = [_BODY.get(kp, (300 + 5 * (i % 4), _FEET_Y)) for i, kp in enumerate(names)]
+    return np.column_stack([np.array(xy, dtype=float), np.full(len(names), 0.9)])
+
+
+def _where(layout, keypoint):
+    layout = get_layout(layout)
+    if keypoint in layout.keypoints:
+        return layout.index(keypoint)
+    return layout.index(layout.neck_from[0])  # "neck" of COCO-17: a shoulder
+
+
+def conf(value, *keypoints):
+    """Edit: set the confidence of ``keypoints``."""
+
+    def edit(cube, layout):
+        for kp in keypoints:
+            cube[_where(layout, kp), 2] = value
+
+    return edit
+
+
+def coords(value, *keypoints, axis=slice(0, 2)):
+    """Edit: set the coordinates (or one axis) of ``keypoints``."""
+
+    def edit(cube, layout):
+        for kp in keypoints:
+            cube[_where(layout, kp), axis] = value
+
+    return edit
+
+
+def flat_y(height):
+    """Edit: every keypoint at the neck's height, the left ankle ``height`` below."""
+
+    def edit(cube, layout):
+        y0 = cube[_where(layout, "neck"), 1]
+        cube[:, 1] = y0
+        cube[_where(layout, "l_ankle"), 1] = y0 + height
+
+    return edit
+
+
+def all_conf(value):
+    def edit(cube, layout):
+        cube[:, 2] = value
+
+    return edit
+
+
+@dataclass(frozen=True)
+class PoseCase:
+    """One edge case: its edits, whether it can be normalized (with a neck
+    keypoint, with COCO-17's mid-shoulder neck), and whether input validation
+    rejects it outright."""
+
+    name: str
+    edits: tuple
+    normalizable: tuple = (True, True)
+    rejected: bool = False
+    needs_confidence: bool = False
+
+
+NOT = (False, False)
+_LEGS = ("r_hip", "l_hip", "r_knee", "l_knee", "r_ankle", "l_ankle")
+CASES = [
+    PoseCase("complete", ()),
+    PoseCase("neck missing (confidence 0)", (conf(0.0, "neck"),), NOT),
+    PoseCase("neck coordinates NaN", (coords(np.nan, "neck"),), NOT),
+    PoseCase("neck x NaN only", (coords(np.nan, "neck", axis=0),), NOT),
+    PoseCase("one shoulder missing", (conf(0.0, "l_shoulder"),), (True, False)),
+    PoseCase("both shoulders missing", (conf(0.0, "r_shoulder", "l_shoulder"),), (True, False)),
+    PoseCase("r_hip coordinates NaN", (coords(np.nan, "r_hip"),)),
+    PoseCase("hips missing", (conf(0.0, "r_hip", "l_hip"),)),
+    PoseCase("r_knee missing", (conf(0.0, "r_knee"),)),
+    PoseCase("ankles missing", (conf(0.0, "r_ankle", "l_ankle"),)),
+    PoseCase("lower body missing", (conf(0.0, "r_knee", "l_knee", "r_ankle", "l_ankle"),)),
+    PoseCase("zero height", (flat_y(0.0),), NOT),
+    PoseCase("near-zero height (0.001 px)", (flat_y(1e-3),)),
+    PoseCase("all keypoints missing", (all_conf(0.0),), NOT),
+    PoseCase("only neck and shoulders", (conf(0.0, *_LEGS),)),
+    PoseCase(
+        "only the neck", (conf(0.0, "r_shoulder", "l_shoulder", *_LEGS), conf(0.9, "neck")), NOT
+    ),  # fmt: skip
+    PoseCase("confidence NaN", (conf(np.nan, "r_ankle"),)),
+    PoseCase("confidence negative", (conf(-1.0, "l_knee"),)),
+    PoseCase("confidence just above 0", (conf(1e-9, "l_knee"),)),
+    PoseCase("confidence 0.3 (below a 0.4 threshold)", (conf(0.3, "r_knee", "l_hip"),)),
+    PoseCase("confidence at the threshold", (conf(0.4, "r_knee"), conf(0.2, "l_hip"))),
+    PoseCase("a shoulder NaN with confidence", (coords(np.nan, "r_shoulder"),), (True, False)),
+    PoseCase("infinite coordinate", (coords(np.inf, "r_knee"),), rejected=True),
+    PoseCase(
+        "infinite coordinate outside the stable ones", (coords(-np.inf, "nose"),), rejected=True
+    ),  # fmt: skip
+    PoseCase("infinite confidence", (conf(np.inf, "r_hip"),), rejected=True, needs_confidence=True),
+]
+
+
+def case_pose(case, layout, *, confidence=True):
+    """The flat raw row of ``case`` in ``layout`` (x, y[, c] per keypoint)."""
+    cube = base_pose(layout)
+    for edit in case.edits:
+        edit(cube, get_layout(layout))
+    if not confidence:
+        xy = cube[:, :2].copy()
+        xy[missing_mask(cube[:, 2])] = np.nan
+        return xy.ravel()
+    return cube.ravel()
+
+
+def expected_normalizable(case, layout):
+    return case.normalizable[get_layout(layout).neck_from is not None]
