@@ -90,3 +90,12 @@ def test_onnx_exports_a_dropout_model():
     pipe = fit_pipeline(X, y, dropout=0.3)
     label, proba, _ = run(export_onnx(pipe), X)
     np.testing.assert_allclose(proba, pipe.predict_proba(X), rtol=0, atol=1e-5)
+
+
+def test_onnx_bool_classes_give_bool_labels():
+    X, y = make_raw_poses(120, seed=4)
+    y_bool = y == "C"
+    pipe = fit_pipeline(X, y_bool)
+    labels, proba, _ = run(export_onnx(pipe), X)
+    assert labels.dtype == np.bool_
+    np.testing.assert_array_equal(labels, pipe.predict(X))

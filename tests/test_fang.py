@@ -130,3 +130,15 @@ def test_named_columns_that_are_not_pairs_get_neutral_names():
     assert reversed_names[0] == "dx_kp0_kp1"
     unnamed = FangFeatures().fit(df.to_numpy()).get_feature_names_out()
     assert unnamed[0] == "dx_neck_r_shoulder"  # unnamed 18 columns: the selector's order
+
+
+def test_rejects_raw_poses_with_confidences():
+    from skcross import keypoint_columns
+
+    raw = np.random.RandomState(0).uniform(0, 1, (3, 54))  # COCO-18 x, y, c
+    with pytest.raises(ValueError, match=r"54 columns look like raw 'coco18' poses"):
+        FangFeatures().fit(raw)
+    frame = pd.DataFrame(raw[:, :27], columns=keypoint_columns("coco18", confidence=True)[:27])
+    with pytest.raises(ValueError, match="confidence columns"):
+        FangFeatures().fit(frame)
+    assert FangFeatures().fit(raw[:, :36]).n_features_in_ == 36  # x, y pairs are fine

@@ -177,3 +177,76 @@ def test_dropout_models_compile_and_nullable_dataframes_work():
     )
     with pytest.raises(ValueError, match=r"lacks the fitted columns \['neck_x'\]"):
         compile_pipeline(pipe_df).predict(df.drop(columns="neck_x"))
+
+
+def _table(X, layout="coco18", seed=0):
+    """X as a reader's table: metadata columns in front, keypoint columns by name."""
+    rng = np.random.RandomState(seed)
+    frame = pd.DataFrame(X, columns=keypoint_columns(layout, confidence=True))
+    meta = pd.DataFrame(
+        {
+            "video": "video_0001",
+            "frame": np.arange(len(X)),
+            "person": rng.randint(0, 3, len(X)),
+            "xtl": 1.0,
+            "ytl": 2.0,
+            "xbr": 3.0,
+            "ybr": 4.0,
+        }
+    )
+    return pd.concat([meta, frame], axis=1)
+
+
+def test_dataframes_one_rule_in_every_backend():
+    X, y = make_raw_poses(150, seed=7)
+    table = _table(X)
+    pipe = fit_pipeline(table, y)
+    fast = compile_pipeline(pipe)
+    # fitted on the keypoint columns only: the metadata is not a feature
+    assert pipe.n_features_in_ == 54 and "video" not in pipe.feature_names_in_
+    expected = fit_pipeline(X, y).predict_proba(X)
+    np.testing.assert_allclose(pipe.predict_proba(table), expected, atol=1e-12)
+    # any order, extra columns (metadata, another layout's keypoints): same answer
+    other = table.assign(l_big_toe_x=1.0, l_big_toe_y=2.0, label="C")
+    other = other[other.columns[::-1]]
+    for backend in (pipe, fast):
+        np.testing.assert_allclose(backend.predict_proba(other), expected, atol=1e-6)
+        with pytest.raises(ValueError, match=r"columns \['speed'\] that are neither"):
+            backend.predict(table.assign(speed=1.0))
+        with pytest.raises(ValueError, match=r"lacks the fitted columns \['neck_c'\]"):
+            backend.predict(table.drop(columns="neck_c"))
+
+
+def test_reader_table_into_a_pipeline_fitted_on_arrays():
+    X, y = make_raw_poses(150, seed=8)
+    pipe = fit_pipeline(X, y)
+    fast = compile_pipeline(pipe)
+    expected = pipe.predict_proba(X)
+    table = _table(X)
+    # MMPose / ultralytics spelling of the COCO names and of the confidences
+    spelled = {"l": "left", "r": "right", "c": "score"}
+    renamed = table.rename(
+        columns=lambda c: "_".join(spelled.get(part, part) for part in c.split("_"))
+    )
+    assert "left_shoulder_score" in renamed
+    for backend in (pipe, fast):
+        np.testing.assert_allclose(backend.predict_proba(table), expected, atol=1e-6)
+        np.testing.assert_allclose(backend.predict_proba(renamed), expected, atol=1e-6)
+    with pytest.raises(ValueError, match=r"look like layout 'coco17'.*convert_layout"):
+        coco17 = keypoint_columns("coco17", confidence=True)
+        pipe.predict(table[["video", *coco17]])
+
+
+def test_one_pose_as_a_series():
+    X, y = make_raw_poses(100, seed=9)
+    pipe = fit_pipeline(X, y)
+    fast = compile_pipeline(pipe)
+    row = pd.Series(X[0], index=keypoint_columns("coco18", confidence=True))
+    np.testing.assert_allclose(fast.predict_proba(row), fast.predict_proba(X[:1]))
+    np.testing.assert_allclose(fast.predict_proba(pd.Series(X[0])), fast.predict_proba(X[:1]))
+    table = _table(X)
+    pipe_df = fit_pipeline(table, y)
+    fast_df = compile_pipeline(pipe_df)
+    np.testing.assert_allclose(
+        fast_df.predict_proba(table.iloc[3]), pipe_df.predict_proba(table.iloc[3:4]), atol=1e-6
+    )

@@ -74,3 +74,56 @@ def test_keypoint_columns_rejects_names_outside_the_layout():
     assert keypoint_columns("coco17", keypoints=["neck"]) == ["neck_x", "neck_y"]
     with pytest.raises(ValueError, match=r"'coco17' has no keypoints \['banana'\]"):
         keypoint_columns("coco17", keypoints=["neck", "banana"])
+
+
+def test_convert_layout_keeps_the_confidences_it_has():
+    from skcross import StablePoseSelector, convert_layout
+
+    cube = np.zeros((1, 17, 3))
+    cube[0, :, 0] = 10.0 + np.arange(17)
+    cube[0, :, 1] = 100.0 + np.arange(17)
+    cube[0, :, 2] = 0.8
+    coco17 = get_layout("coco17")
+    cube[0, coco17.index("l_knee"), :] = [0.0, 0.0, 0.0]  # undetected
+    df = pd.DataFrame(cube.reshape(1, -1), columns=keypoint_columns("coco17", confidence=True))
+    df = df.drop(columns=["nose_c", "r_shoulder_c"])  # only some confidences
+    out = convert_layout(df, "coco17", "coco18")
+    assert out.loc[0, "l_knee_c"] == 0.0  # still marked missing
+    assert "nose_c" not in out and "r_shoulder_c" not in out
+    assert out.loc[0, "neck_c"] == 0.8  # from the one shoulder that has one
+    stable = StablePoseSelector().fit_transform(out)
+    l_knee = STABLE_KEYPOINTS.index("l_knee")
+    assert np.isnan(stable[0, 2 * l_knee : 2 * l_knee + 2]).all()
+    assert not np.isnan(np.delete(stable[0], [2 * l_knee, 2 * l_knee + 1])).any()
+
+
+@pytest.mark.parametrize("shape", [(2, 27, 2), (2, 12, 3)])
+def test_3d_input_needs_the_layouts_keypoint_count(shape):
+    from skcross import StablePoseSelector, convert_layout
+
+    X = np.ones(shape)
+    with pytest.raises(ValueError, match=r"'coco18' must have 18 keypoints.*got shape"):
+        StablePoseSelector().fit(X)
+    with pytest.raises(ValueError, match=r"'coco18' must have 18 keypoints"):
+        convert_layout(X, "coco18", "coco17")
+    selector = StablePoseSelector().fit(np.ones((2, 54)))
+    with pytest.raises(ValueError, match=r"'coco18' must have 18 keypoints"):
+        selector.transform(X)
+
+
+def test_aliases_and_layout_guess():
+    from skcross.pose._input import looks_like_layout
+    from skcross.pose._layouts import canonical_column
+
+    assert canonical_column("left_shoulder_x") == "l_shoulder_x"
+    assert canonical_column("right_ankle_score") == "r_ankle_c"
+    assert canonical_column("nose_score") == "nose_c"
+    assert canonical_column("video") == "video"
+    mmpose = [
+        f"{kp.replace('l_', 'left_').replace('r_', 'right_')}_{a}"
+        for kp in get_layout("coco17").keypoints
+        for a in ("x", "y", "score")
+    ]
+    assert looks_like_layout(mmpose) == "coco17"
+    assert looks_like_layout(keypoint_columns("body25")) == "body25"
+    assert looks_like_layout(["video", "frame"]) is None

@@ -34,7 +34,9 @@ def export_onnx(pipeline, path=None, *, input_dtype="float32"):
     Graph interface (operator set 17, IR version 8, batch size free):
 
     - input ``poses``: ``(N, n_features_in_)`` raw rows as the pipeline was
-      fitted on (``x, y[, c]`` per keypoint of the layout);
+      fitted on (``x, y[, c]`` per keypoint of the layout; for a pipeline
+      fitted on a DataFrame, its keypoint columns ``feature_names_in_`` in
+      that order, metadata columns left out);
     - output ``label``: ``(N,)`` the predicted class (strings when the
       classes are strings);
     - output ``probabilities``: ``(N, n_classes)`` float32, in the order of

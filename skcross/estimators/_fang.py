@@ -6,7 +6,7 @@ import numpy as np
 from sklearn.base import BaseEstimator, TransformerMixin, _fit_context
 from sklearn.utils.validation import _check_feature_names_in, check_is_fitted, validate_data
 
-from ..pose._layouts import STABLE_KEYPOINTS
+from ..pose._layouts import STABLE_KEYPOINTS, available_layouts, canonical_column, get_layout
 
 __all__ = ["FangFeatures"]
 
@@ -34,6 +34,10 @@ class FangFeatures(TransformerMixin, BaseEstimator):
     Feed it poses normalized by :class:`PoseNormalizer` (neck at the origin,
     unit height), as :func:`make_svm_baseline` does; angles do not depend on
     the scale, distances and offsets do.
+
+    The input must be ``x, y`` pairs: a table with confidence columns
+    (``<kp>_c``), or an unnamed array as wide as a registered layout's raw
+    ``x, y, c`` rows (54 columns for COCO-18), is rejected.
 
     A missing keypoint (NaN) makes exactly the features that use it NaN.
     Degenerate triangles have defined values: an inner angle is computed as
@@ -108,6 +112,7 @@ class FangFeatures(TransformerMixin, BaseEstimator):
         self : object
             Fitted transformer.
         """
+        _reject_raw_poses(X)
         X = validate_data(self, X, dtype=np.float64, ensure_all_finite="allow-nan")
         width = X.shape[1]
         if width % 2 or width < 4:
@@ -204,6 +209,35 @@ class FangFeatures(TransformerMixin, BaseEstimator):
         tags = super().__sklearn_tags__()
         tags.input_tags.allow_nan = True
         return tags
+
+
+def _reject_raw_poses(X):
+    """Input must be ``x, y`` pairs, not raw poses with confidences.
+
+    Named columns may not hold a confidence (``<kp>_c`` / ``<kp>_score``);
+    an unnamed width of ``3 * K`` for a registered layout's ``K`` is a raw
+    ``x, y, c`` table (54 columns for COCO-18), which would otherwise be read
+    as ``3K / 2`` keypoints with confidences taken for coordinates.
+    """
+    columns = getattr(X, "columns", None)
+    if columns is not None:
+        confidences = [c for c in columns if str(canonical_column(c)).endswith("_c")]
+        if confidences:
+            raise ValueError(
+                f"FangFeatures expects x, y pairs of normalized keypoints; the input has "
+                f"confidence columns {confidences[:5]}. Pass raw poses through "
+                "StablePoseSelector and PoseNormalizer first (see make_svm_baseline)."
+            )
+        return
+    width = np.shape(X)[1] if np.ndim(X) == 2 else None
+    raw = {3 * get_layout(name).n_keypoints: name for name in available_layouts()}
+    if width in raw:
+        raise ValueError(
+            f"FangFeatures expects x, y pairs of normalized keypoints; {width} columns "
+            f"look like raw {raw[width]!r} poses with confidences (x, y, c per keypoint). "
+            "Pass raw poses through StablePoseSelector and PoseNormalizer first (see "
+            "make_svm_baseline)."
+        )
 
 
 def _keypoint_names(columns, named):
