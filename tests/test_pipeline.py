@@ -1,12 +1,14 @@
 """The paper pipeline, end to end on raw COCO-18 pixels."""
 
+import json
 import pickle
 
 import numpy as np
 import pytest
 from sklearn.model_selection import GridSearchCV, cross_val_score
 
-from skcross import make_paper_pipeline
+from skcross import compile_pipeline, convert_layout, make_paper_pipeline
+from skcross.datasets import read_alphapose, read_openpose
 
 from toy_poses import make_toy_poses
 
@@ -70,3 +72,53 @@ def test_cross_val_score_and_grid_search(toy):
         cv=2,
     ).fit(X, y)
     assert set(grid.best_params_) == {"mlp__hidden_layer_sizes", "mlp__lr"}
+
+
+def _write_openpose(folder, poses):
+    for frame, pose in enumerate(poses):
+        people = {"people": [{"pose_keypoints_2d": pose.tolist()}]}
+        (folder / f"clip_{frame:012d}_keypoints.json").write_text(json.dumps(people))
+
+
+def test_reader_tables_go_straight_into_predict(fitted, tmp_path):
+    X, _ = make_toy_poses(n_per_class=5, seed=3)
+    _write_openpose(tmp_path, X)
+    table = read_openpose(tmp_path)  # video, frame, person, then the keypoints
+    assert {"video", "frame", "person"} <= set(table.columns)
+    expected = fitted.predict_proba(X[table.frame.to_numpy()])
+    np.testing.assert_allclose(fitted.predict_proba(table), expected, atol=1e-12)
+    np.testing.assert_allclose(compile_pipeline(fitted).predict_proba(table), expected, atol=1e-6)
+
+    # AlphaPose (COCO-17, with a score column) into a COCO-18 model: the error
+    # names the layout and the conversion, which then works
+    coco17 = convert_layout(X, "coco18", "coco17")
+    detections = [
+        {"image_id": f"{i}.jpg", "category_id": 1, "score": 2.0, "keypoints": pose.tolist()}
+        for i, pose in enumerate(coco17)
+    ]
+    path = tmp_path / "alphapose-results.json"
+    path.write_text(json.dumps(detections))
+    alpha = read_alphapose(path, video="clip")
+    with pytest.raises(ValueError, match=r"look like layout 'coco17'.*convert_layout\(X, 'coco17'"):
+        fitted.predict(alpha)
+    converted = convert_layout(alpha, "coco17", "coco18")
+    assert "score" in converted and "person" in converted
+    assert len(fitted.predict(converted)) == len(alpha)
+    np.testing.assert_array_equal(
+        compile_pipeline(fitted).predict(converted), fitted.predict(converted)
+    )
+
+
+def test_pipeline_fitted_on_a_reader_table(tmp_path):
+    X, y = make_toy_poses(n_per_class=8, seed=4)
+    _write_openpose(tmp_path, X)
+    table = read_openpose(tmp_path)
+    labels = y[table.frame.to_numpy()]
+    pipe = make_paper_pipeline(hidden_layer_sizes=(8,), max_epochs=2, random_state=0)
+    pipe.fit(table, labels)
+    assert "frame" not in pipe.feature_names_in_
+    shuffled = table.sample(frac=1.0, axis=1, random_state=0)
+    np.testing.assert_array_equal(pipe.predict_proba(shuffled), pipe.predict_proba(table))
+    np.testing.assert_allclose(
+        compile_pipeline(pipe).predict_proba(shuffled), pipe.predict_proba(table), atol=1e-6
+    )
