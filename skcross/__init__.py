@@ -20,6 +20,7 @@ _SUBMODULE_ATTRS = {
         "make_model",
         "make_paper_pipeline",
         "make_svm_baseline",
+        "usable_mask",
     ],
     "deploy._compiled": ["CompiledPipeline", "compile_pipeline"],
     "deploy._onnx": ["export_onnx"],
@@ -67,4 +68,5 @@ __all__ = [
     "make_paper_pipeline",
     "make_svm_baseline",
     "normalize_poses",
+    "usable_mask",
 ]

@@ -15,7 +15,9 @@ from sklearn.svm import SVC
 
 from .estimators._fang import FangFeatures
 from .estimators._mlp import PoseMLPClassifier
+from .pose._layouts import KeypointLayout
 from .pose._normalization import PoseNormalizer
+from .pose._rules import normalize_xy, usable
 from .pose._selection import StablePoseSelector
 
 __all__ = [
@@ -25,6 +27,7 @@ __all__ = [
     "make_model",
     "make_paper_pipeline",
     "make_svm_baseline",
+    "usable_mask",
 ]
 
 
@@ -267,3 +270,63 @@ def default_param_grid(name):
     """
     _check_name(name)
     return {key: list(values) for key, values in _GRIDS[name].items()}
+
+
+def usable_mask(model, X):
+    """Which poses a prediction can be trusted on.
+
+    A pose is *usable* when it can be normalized -- its centre (the neck, or
+    with ``center="neck_or_hips"`` the hips) is present, its scale is a
+    positive finite number and it is not flat (``max(y) - min(y)`` at least
+    1 % of ``max(x) - min(x)``) -- and at least 4 of its 9 stable keypoints
+    are present. The rule is :func:`skcross.pose._rules.usable`; the ONNX
+    graph's ``normalizable`` output is its first half.
+
+    ``predict`` still answers for an unusable pose (an imputed or
+    indicator-coded guess, or an error with ``normalize__on_invalid="raise"``);
+    mask those answers with this.
+
+    Parameters
+    ----------
+    model : Pipeline, CompiledPipeline, str or KeypointLayout
+        A fitted pipeline starting ``select -> normalize`` (its selector's
+        layout and threshold, its normalizer's ``scale`` and ``center``), a
+        :class:`CompiledPipeline`, or a layout (the paper's defaults).
+    X : array-like or DataFrame
+        Raw poses, as ``model.predict`` takes them.
+
+    Returns
+    -------
+    usable : ndarray of bool of shape (n_poses,)
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from skcross import get_layout, usable_mask
+    >>> poses = np.tile(np.arange(36, dtype=float), (3, 1))  # COCO-18, x, y
+    >>> neck = get_layout("coco18").index("neck")
+    >>> poses[1, 2 * neck : 2 * neck + 2] = np.nan  # no neck
+    >>> poses[2, 1::2] = 7.0  # flat: every keypoint at one height
+    >>> usable_mask("coco18", poses).tolist()
+    [True, False, False]
+    """
+    if hasattr(model, "usable_mask"):  # CompiledPipeline
+        return model.usable_mask(X)
+    if isinstance(model, (str, KeypointLayout)):
+        selector, normalizer = StablePoseSelector(layout=model).fit(X), PoseNormalizer()
+    else:
+        steps = [step for _, step in getattr(model, "steps", [])]
+        if len(steps) < 2 or not (
+            isinstance(steps[0], StablePoseSelector) and isinstance(steps[1], PoseNormalizer)
+        ):
+            raise TypeError(
+                "usable_mask needs a pipeline starting with StablePoseSelector and "
+                f"PoseNormalizer, a CompiledPipeline or a layout; got {model!r}."
+            )
+        selector, normalizer = steps[0], steps[1]
+    stable = selector.transform(X)
+    xy = stable.reshape(len(stable), -1, 2)
+    _, valid = normalize_xy(
+        xy, normalizer.neck_index, scale=normalizer.scale, center=normalizer.center
+    )
+    return usable(xy, valid)

@@ -11,8 +11,15 @@ without confidences become NaN coordinates when the rule says missing.
 from dataclasses import dataclass
 
 import numpy as np
+from sklearn.pipeline import Pipeline
 
-from skcross import get_layout, make_paper_pipeline
+from skcross import (
+    PoseMLPClassifier,
+    PoseNormalizer,
+    StablePoseSelector,
+    get_layout,
+    make_paper_pipeline,
+)
 from skcross.pose._rules import missing_mask
 
 LABELS = np.array(["C", "LONG", "NC"])
@@ -45,6 +52,45 @@ def fit_pipeline(X, y, **params):
     """A tiny paper pipeline that imputes non-normalizable poses."""
     pipe = make_paper_pipeline(hidden_layer_sizes=(16, 16), max_epochs=2, random_state=0, **params)
     pipe.set_params(normalize__on_invalid="nan")
+    return pipe.fit(X, y)
+
+
+class IndicatorMLP(PoseMLPClassifier):
+    """Stand-in for ``PoseMLPClassifier(missing_indicator=True)`` (the spec
+    deploy/ implements): NaN inputs become 0 and one 0/1 indicator per
+    keypoint (x, y pair; 1 where either is NaN) is appended before the first
+    Linear layer."""
+
+    def __init__(self, hidden_layer_sizes=(16, 16), max_epochs=2, random_state=0):
+        super().__init__(
+            hidden_layer_sizes=hidden_layer_sizes, max_epochs=max_epochs, random_state=random_state
+        )
+
+    missing_indicator = True
+
+    @staticmethod
+    def _encode(X):
+        X = np.asarray(X, dtype=np.float32)
+        nan = np.isnan(X)
+        indicator = nan.reshape(len(X), -1, 2).any(axis=2).astype(np.float32)
+        return np.hstack([np.where(nan, np.float32(0), X), indicator])
+
+    def fit(self, X, y):
+        return super().fit(self._encode(X), y)
+
+    def predict_proba(self, X):
+        return super().predict_proba(self._encode(X))
+
+
+def fit_indicator_pipeline(X, y, *, layout="coco18", min_confidence=None, **normalize):
+    """select -> normalize(on_invalid="nan") -> IndicatorMLP: no impute step."""
+    pipe = Pipeline(
+        [
+            ("select", StablePoseSelector(layout=layout, min_confidence=min_confidence)),
+            ("normalize", PoseNormalizer(on_invalid="nan", **normalize)),
+            ("mlp", IndicatorMLP()),
+        ]
+    )
     return pipe.fit(X, y)
 
 
@@ -124,35 +170,64 @@ class PoseCase:
     normalizable: tuple = (True, True)
     rejected: bool = False
     needs_confidence: bool = False
+    #: normalizable with center="neck_or_hips" (default: as ``normalizable``)
+    hip_center: tuple = None
+    #: has a body segment for scale="body" (shoulder-hip, hip-knee, knee-ankle)
+    body_segment: bool = True
 
 
 NOT = (False, False)
+YES = (True, True)
 _LEGS = ("r_hip", "l_hip", "r_knee", "l_knee", "r_ankle", "l_ankle")
 CASES = [
     PoseCase("complete", ()),
-    PoseCase("neck missing (confidence 0)", (conf(0.0, "neck"),), NOT),
-    PoseCase("neck coordinates NaN", (coords(np.nan, "neck"),), NOT),
-    PoseCase("neck x NaN only", (coords(np.nan, "neck", axis=0),), NOT),
-    PoseCase("one shoulder missing", (conf(0.0, "l_shoulder"),), (True, False)),
-    PoseCase("both shoulders missing", (conf(0.0, "r_shoulder", "l_shoulder"),), (True, False)),
+    PoseCase("neck missing (confidence 0)", (conf(0.0, "neck"),), NOT, hip_center=YES),
+    PoseCase("neck coordinates NaN", (coords(np.nan, "neck"),), NOT, hip_center=YES),
+    PoseCase("neck x NaN only", (coords(np.nan, "neck", axis=0),), NOT, hip_center=YES),
+    PoseCase("neck and hips missing", (conf(0.0, "neck", "r_hip", "l_hip"),), NOT),
+    PoseCase("neck and one hip missing", (conf(0.0, "neck", "l_hip"),), NOT),
+    PoseCase("one shoulder missing", (conf(0.0, "l_shoulder"),), (True, False), hip_center=YES),
+    PoseCase(
+        "both shoulders missing",
+        (conf(0.0, "r_shoulder", "l_shoulder"),),
+        (True, False),
+        hip_center=YES,
+    ),
     PoseCase("r_hip coordinates NaN", (coords(np.nan, "r_hip"),)),
     PoseCase("hips missing", (conf(0.0, "r_hip", "l_hip"),)),
     PoseCase("r_knee missing", (conf(0.0, "r_knee"),)),
     PoseCase("ankles missing", (conf(0.0, "r_ankle", "l_ankle"),)),
     PoseCase("lower body missing", (conf(0.0, "r_knee", "l_knee", "r_ankle", "l_ankle"),)),
     PoseCase("zero height", (flat_y(0.0),), NOT),
-    PoseCase("near-zero height (0.001 px)", (flat_y(1e-3),)),
-    PoseCase("all keypoints missing", (all_conf(0.0),), NOT),
-    PoseCase("only neck and shoulders", (conf(0.0, *_LEGS),)),
+    PoseCase("near-zero height (0.001 px)", (flat_y(1e-3),), NOT),
+    PoseCase("flat: height under 1 % of the width", (flat_y(0.5),), NOT),
+    PoseCase("low but not flat: height 2 % of the width", (flat_y(1.7),)),
+    PoseCase("all keypoints missing", (all_conf(0.0),), NOT, body_segment=False),
+    PoseCase("only neck and shoulders", (conf(0.0, *_LEGS),), body_segment=False),
     PoseCase(
-        "only the neck", (conf(0.0, "r_shoulder", "l_shoulder", *_LEGS), conf(0.9, "neck")), NOT
-    ),  # fmt: skip
+        "only the neck",
+        (conf(0.0, "r_shoulder", "l_shoulder", *_LEGS), conf(0.9, "neck")),
+        NOT,
+        body_segment=False,
+    ),
+    PoseCase(
+        "only hips and knees",
+        (conf(0.0, "neck", "r_shoulder", "l_shoulder", "r_ankle", "l_ankle"),),
+        NOT,
+        hip_center=YES,
+    ),
+    PoseCase("one leg only", (conf(0.0, "r_hip", "r_knee", "r_ankle"),)),
     PoseCase("confidence NaN", (conf(np.nan, "r_ankle"),)),
     PoseCase("confidence negative", (conf(-1.0, "l_knee"),)),
     PoseCase("confidence just above 0", (conf(1e-9, "l_knee"),)),
     PoseCase("confidence 0.3 (below a 0.4 threshold)", (conf(0.3, "r_knee", "l_hip"),)),
     PoseCase("confidence at the threshold", (conf(0.4, "r_knee"), conf(0.2, "l_hip"))),
-    PoseCase("a shoulder NaN with confidence", (coords(np.nan, "r_shoulder"),), (True, False)),
+    PoseCase(
+        "a shoulder NaN with confidence",
+        (coords(np.nan, "r_shoulder"),),
+        (True, False),
+        hip_center=YES,
+    ),
     PoseCase("infinite coordinate", (coords(np.inf, "r_knee"),), rejected=True),
     PoseCase(
         "infinite coordinate outside the stable ones", (coords(-np.inf, "nose"),), rejected=True
@@ -173,5 +248,9 @@ def case_pose(case, layout, *, confidence=True):
     return cube.ravel()
 
 
-def expected_normalizable(case, layout):
-    return case.normalizable[get_layout(layout).neck_from is not None]
+def expected_normalizable(case, layout, scale="yrange", center="neck"):
+    """Whether ``case`` can be normalized in ``layout`` with the normalizer's
+    ``scale`` and ``center``."""
+    derived = get_layout(layout).neck_from is not None
+    ok = case.normalizable if center == "neck" else case.hip_center or case.normalizable
+    return ok[derived] and (scale != "body" or case.body_segment)

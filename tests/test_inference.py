@@ -250,3 +250,56 @@ def test_one_pose_as_a_series():
     np.testing.assert_allclose(
         fast_df.predict_proba(table.iloc[3]), pipe_df.predict_proba(table.iloc[3:4]), atol=1e-6
     )
+
+
+def test_nan_probabilities_never_become_a_label():
+    import dataclasses
+
+    import torch
+
+    from skcross.deploy._compiled import CompiledPipeline, paper_pipeline_parts
+
+    X, y = make_raw_poses(80, seed=11)
+    pipe = fit_pipeline(X, y)
+    parts = paper_pipeline_parts(pipe)
+    biases = list(parts.biases)
+    biases[-1] = np.full_like(biases[-1], np.nan)
+    broken = CompiledPipeline(dataclasses.replace(parts, biases=tuple(biases)))
+    assert np.isnan(broken.predict_proba(X[:3])).all()
+    with pytest.raises(ValueError, match=r"3 pose\(s\) have NaN probabilities"):
+        broken.predict(X[:3])
+    with pytest.raises(ValueError, match="NaN probabilities"):
+        broken(X[0])  # the one-pose path too
+    with torch.no_grad():
+        pipe[-1].net_.module_.layers[0].weight[0, 0] = float("nan")
+    with pytest.raises(ValueError, match="non-finite weights"):
+        compile_pipeline(pipe)
+
+
+def test_pipelines_without_an_impute_step():
+    from sklearn.pipeline import Pipeline
+
+    from skcross import PoseMLPClassifier, PoseNormalizer, StablePoseSelector
+
+    from pose_cases import CASES, case_pose, fit_indicator_pipeline
+
+    X, y = make_raw_poses(80, seed=12)
+    plain = Pipeline(
+        [
+            ("select", StablePoseSelector()),
+            ("normalize", PoseNormalizer(on_invalid="nan")),
+            ("mlp", PoseMLPClassifier(hidden_layer_sizes=(8,), max_epochs=1, random_state=0)),
+        ]
+    )
+    complete = case_pose(CASES[0], "coco18") + np.random.RandomState(0).uniform(0, 5, (15, 54))
+    plain.fit(complete, y[:15])
+    with pytest.raises(ValueError, match="missing_indicator=True"):
+        compile_pipeline(plain)  # NaN would reach the network
+    pipe = fit_indicator_pipeline(X, y)
+    fast = compile_pipeline(pipe)
+    assert "layers=[27, 16, 16, 3]" in repr(fast)
+    np.testing.assert_allclose(fast.predict_proba(X), pipe.predict_proba(X), atol=1e-6)
+    imputing = fit_pipeline(X, y)
+    imputing[-1].missing_indicator = True  # claims indicators its first layer cannot read
+    with pytest.raises(ValueError, match="reads 18 inputs; the compiled form feeds it 27"):
+        compile_pipeline(imputing)

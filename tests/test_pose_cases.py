@@ -11,24 +11,45 @@ import numpy as np
 import onnxruntime as ort
 import pytest
 
-from skcross import available_layouts, compile_pipeline, export_onnx
+from skcross import available_layouts, compile_pipeline, export_onnx, usable_mask
 
-from pose_cases import CASES, case_pose, expected_normalizable, fit_pipeline, make_raw_poses
+from pose_cases import (
+    CASES,
+    case_pose,
+    expected_normalizable,
+    fit_indicator_pipeline,
+    fit_pipeline,
+    make_raw_poses,
+)
 
 pytestmark = pytest.mark.filterwarnings("ignore::skcross.InvalidPoseWarning")
 
-CONFIGS = [
-    (layout, confidence, min_confidence)
-    for layout in available_layouts()
-    for confidence, min_confidence in ((True, None), (True, 0.4), (False, None))
-]
+#: (confidences in the input, min_confidence, normalizer's scale, center, the
+#: MLP reads missing values itself instead of an impute step)
+_VARIANTS = (
+    (True, None, "yrange", "neck", False),
+    (True, 0.4, "yrange", "neck", False),
+    (False, None, "yrange", "neck", False),
+    (True, None, "body", "neck", False),
+    (True, 0.4, "yrange", "neck_or_hips", False),
+    (False, None, "body", "neck_or_hips", False),
+    (True, None, "body", "neck_or_hips", True),
+    (False, None, "yrange", "neck", True),
+)
+CONFIGS = [(layout, *variant) for layout in available_layouts() for variant in _VARIANTS]
 
 
-@pytest.fixture(scope="module", params=CONFIGS, ids=lambda c: f"{c[0]}-conf{c[1]}-min{c[2]}")
+@pytest.fixture(scope="module", params=CONFIGS, ids=lambda c: "-".join(map(str, c)))
 def fitted(request):
-    layout, confidence, min_confidence = request.param
+    layout, confidence, min_confidence, scale, center, indicator = request.param
     X, y = make_raw_poses(150, layout, confidence=confidence, seed=5)
-    pipe = fit_pipeline(X, y, layout=layout, min_confidence=min_confidence)
+    if indicator:
+        pipe = fit_indicator_pipeline(
+            X, y, layout=layout, min_confidence=min_confidence, scale=scale, center=center
+        )
+    else:
+        pipe = fit_pipeline(X, y, layout=layout, min_confidence=min_confidence)
+        pipe.set_params(normalize__scale=scale, normalize__center=center).fit(X, y)
     model = export_onnx(pipe, input_dtype="float64")
     session = ort.InferenceSession(model.SerializeToString())
     return request.param, pipe, compile_pipeline(pipe), session
@@ -43,20 +64,20 @@ def _cases(confidence, rejected):
 
 
 def test_backends_agree_on_every_case(fitted):
-    (layout, confidence, _), pipe, fast, session = fitted
+    (layout, confidence, _, scale, center, _), pipe, fast, session = fitted
     cases = _cases(confidence, rejected=False)
     X = np.vstack([case_pose(case, layout, confidence=confidence) for case in cases])
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         expected = pipe.predict_proba(X)
-        features = pipe[:-1].transform(X)
+        features = pipe[:-1].transform(X)  # NaN left for an MLP that reads them
         normalizable = ~np.isnan(pipe[:2].transform(X)).all(axis=1)
         batch = fast.predict_proba(X)
         one_by_one = np.vstack([fast.predict_proba(row) for row in X])
         one_features = np.vstack([fast.transform(row) for row in X])
         labels, onnx_proba, onnx_ok = session.run(None, {"poses": X})
     names = [case.name for case in cases]
-    want = [expected_normalizable(case, layout) for case in cases]
+    want = [expected_normalizable(case, layout, scale, center) for case in cases]
     assert dict(zip(names, normalizable.tolist(), strict=True)) == dict(
         zip(names, want, strict=True)
     )
@@ -64,6 +85,7 @@ def test_backends_agree_on_every_case(fitted):
     # the one-pose path repeats the batch rules with Python floats: same bits
     np.testing.assert_array_equal(one_features, fast.transform(X))
     np.testing.assert_allclose(fast.transform(X), features, rtol=1e-12, atol=1e-12)
+    assert not np.isnan(expected).any()
     for name, got in (("compiled batch", batch), ("compiled one pose", one_by_one),
                       ("onnx", onnx_proba)):  # fmt: skip
         bad = np.abs(got - expected).max(axis=1) > 1e-6
@@ -72,13 +94,13 @@ def test_backends_agree_on_every_case(fitted):
 
 
 def test_invalid_poses_raise_in_every_python_backend(fitted):
-    (layout, confidence, _), pipe, _, _ = fitted
+    (layout, confidence, _, scale, center, _), pipe, _, _ = fitted
     strict_pipe = pipe.set_params(normalize__on_invalid="raise")
     strict = compile_pipeline(strict_pipe)
     try:
         for case in _cases(confidence, rejected=False):
             row = case_pose(case, layout, confidence=confidence)
-            raises = not expected_normalizable(case, layout)
+            raises = not expected_normalizable(case, layout, scale, center)
             for _name, predict in (("pipeline", strict_pipe.predict), ("compiled batch",
                                   lambda X: strict.predict(np.vstack([X, X]))),
                                   ("compiled one pose", strict.predict)):  # fmt: skip
@@ -92,7 +114,7 @@ def test_invalid_poses_raise_in_every_python_backend(fitted):
 
 
 def test_rejected_cases_raise_in_every_python_backend(fitted):
-    (layout, confidence, _), pipe, fast, _ = fitted
+    (layout, confidence, *_), pipe, fast, _ = fitted
     for case in _cases(confidence, rejected=True):
         row = case_pose(case, layout, confidence=confidence)
         with pytest.raises(ValueError, match="infinity"):
@@ -101,3 +123,21 @@ def test_rejected_cases_raise_in_every_python_backend(fitted):
             fast.predict(row)
         with pytest.raises(ValueError, match="infinity"):
             fast.predict(np.vstack([row, row]))
+
+
+#: cases whose usability differs from their normalizability (a pipeline with
+#: the paper's normalizer): too few stable keypoints present
+_TOO_FEW = {"only neck and shoulders"}
+
+
+def test_usable_mask_is_the_same_everywhere(fitted):
+    (layout, confidence, _, scale, center, _), pipe, fast, _ = fitted
+    cases = _cases(confidence, rejected=False)
+    X = np.vstack([case_pose(case, layout, confidence=confidence) for case in cases])
+    mask = usable_mask(pipe, X)
+    np.testing.assert_array_equal(usable_mask(fast, X), mask)
+    for case, got in zip(cases, mask, strict=True):
+        want = expected_normalizable(case, layout, scale, center) and case.name not in _TOO_FEW
+        assert got == want, case.name
+    if (scale, center) == ("yrange", "neck"):
+        np.testing.assert_array_equal(usable_mask(layout, X), mask)

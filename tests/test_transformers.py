@@ -6,6 +6,7 @@ import pytest
 from sklearn.exceptions import NotFittedError
 
 from skcross import (
+    STABLE_KEYPOINTS,
     InvalidPoseWarning,
     PoseNormalizer,
     StablePoseSelector,
@@ -153,3 +154,60 @@ def test_selector_accepts_a_custom_layout():
         ValueError, match=r"'headless' lacks the stable keypoints \['neck', 'r_hip'"
     ):
         StablePoseSelector(layout=headless).fit(np.zeros((1, 4)))
+
+
+def _standing(scale=1.0):
+    """Stable keypoints of an upright body (neck at y=0), ``scale`` px per unit."""
+    body = {
+        "neck": (0, 0), "r_shoulder": (-20, 2), "l_shoulder": (20, -2), "r_hip": (-12, 30),
+        "l_hip": (12, 30), "r_knee": (-12, 55), "l_knee": (12, 55), "r_ankle": (-12, 80),
+        "l_ankle": (12, 80),
+    }  # fmt: skip
+    return scale * np.array([body[kp] for kp in STABLE_KEYPOINTS], dtype=float).reshape(1, 18)
+
+
+def test_near_zero_height_pose_cannot_be_normalized():
+    pose = _standing()
+    pose[0, 1::2] = 10.0
+    pose[0, -1] = 10.001  # 0.001 px tall, 40 px wide
+    with pytest.raises(ValueError, match=r"1 pose\(s\) cannot be normalized.*1% of the width"):
+        PoseNormalizer().fit(pose).transform(pose)
+    pose[0, -1] = 11.0  # 1 px tall: 2.5 % of the width, accepted
+    assert np.isfinite(PoseNormalizer().fit(pose).transform(pose)).all()
+
+
+def test_body_scale_keeps_the_size_when_ankles_are_missing():
+    pose = _standing(scale=3.0)
+    no_ankles = pose.copy()
+    no_ankles[0, 14:] = np.nan
+    body = PoseNormalizer(scale="body").fit(pose)
+    # complete: the mean of the two shoulder-hip-knee-ankle chains
+    chain = (np.hypot(8, 28) + np.hypot(8, 32)) / 2 + 25 + 25
+    np.testing.assert_allclose(body.transform(pose)[0, 17], 3 * 80 / (3 * chain))
+    full, partial = body.transform(pose), body.transform(no_ankles)
+    np.testing.assert_allclose(partial[0, :14], full[0, :14], rtol=0.05)
+    yrange = PoseNormalizer().fit(pose)
+    # the paper's scale shrinks to neck-to-knee: the same body gets bigger
+    assert yrange.transform(no_ankles)[0, 13] > 1.3 * yrange.transform(pose)[0, 13]
+
+
+def test_center_falls_back_to_the_hips():
+    pose = _standing(scale=2.0)
+    pose[0, :2] = np.nan  # no neck
+    with pytest.raises(ValueError, match="cannot be normalized"):
+        PoseNormalizer().fit(pose).transform(pose)
+    out = PoseNormalizer(center="neck_or_hips").fit(pose).transform(pose)
+    assert np.isnan(out[0, :2]).all()  # the neck stays missing
+    height = 2 * (80 - -2)  # y-range of the remaining keypoints
+    neck_y = 2 * 30 - (0.818 - 0.530) / (0.818 - 0.039) * height
+    np.testing.assert_allclose(out[0, 7], (2 * 30 - neck_y) / height)  # r_hip y
+    np.testing.assert_allclose(out[0, 6], -2 * 12 / height)  # r_hip x: mid-hip x is 0
+
+
+def test_scale_and_center_need_the_stable_keypoints():
+    with pytest.raises(ValueError, match=r"scale='body' needs the 9 stable keypoints"):
+        PoseNormalizer(scale="body").fit(np.zeros((2, 4)))
+    with pytest.raises(ValueError, match=r"center='neck_or_hips' needs"):
+        PoseNormalizer(center="neck_or_hips", neck_index=1).fit(np.zeros((2, 18)))
+    with pytest.raises(ValueError, match="scale"):
+        PoseNormalizer(scale="box").fit(np.zeros((2, 18)))

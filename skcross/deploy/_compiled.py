@@ -9,6 +9,7 @@ float arrays, and :class:`CompiledPipeline` runs the same computation with a
 handful of numpy calls.
 """
 
+import math
 import warnings
 from dataclasses import dataclass
 
@@ -19,9 +20,14 @@ from sklearn.utils.validation import check_is_fitted
 
 from ..estimators._mlp import PoseMLPClassifier
 from ..pose._input import check_keypoint_count, pose_frame, uses_keypoint_names
-from ..pose._layouts import get_layout
+from ..pose._layouts import STABLE_KEYPOINTS, get_layout
 from ..pose._normalization import InvalidPoseWarning, PoseNormalizer, describe_invalid_poses
 from ..pose._rules import (
+    BODY_SEGMENTS,
+    HIPS,
+    MIN_HEIGHT_RATIO,
+    NECK_TO_ANKLE,
+    TORSO_OFFSET,
     gathered_keypoints,
     impute,
     missing_mask,
@@ -29,6 +35,7 @@ from ..pose._rules import (
     presence_threshold,
     source_positions,
     stable_xy,
+    usable,
 )
 from ..pose._selection import StablePoseSelector
 
@@ -66,8 +73,13 @@ class PipelineParts:
         of), :func:`~skcross.pose._rules.source_positions`.
     on_invalid : {"raise", "nan"}
         The normalizer's choice for poses that cannot be normalized.
-    fill_values : ndarray of float64, shape (18,)
-        The imputer's statistics.
+    scale, center : str
+        The normalizer's ``scale`` and ``center``.
+    fill_values : ndarray of float64, shape (18,), or None
+        The imputer's statistics; None for a pipeline without an impute step.
+    missing_indicator : bool
+        The MLP replaces NaN inputs by 0 and appends one 0/1 indicator per
+        keypoint (1 where its x or y is NaN) before its first Linear layer.
     weights, biases : tuple of ndarray of float32
         The MLP's Linear layers, in torch's ``(out, in)`` layout.
     classes : ndarray
@@ -84,7 +96,10 @@ class PipelineParts:
     min_confidence: float
     sources: tuple
     on_invalid: str
+    scale: str
+    center: str
     fill_values: np.ndarray
+    missing_indicator: bool
     weights: tuple
     biases: tuple
     classes: np.ndarray
@@ -114,18 +129,22 @@ def paper_pipeline_parts(pipeline):
         (imputer with an indicator or non-NaN missing marker, a neck other
         than the first keypoint, a network with dropout or other modules).
     """
-    if not isinstance(pipeline, Pipeline) or len(pipeline.steps) != 4:
+    if not isinstance(pipeline, Pipeline) or len(pipeline.steps) not in (3, 4):
         raise TypeError(
-            "Expected a fitted paper pipeline (select -> normalize -> impute -> "
+            "Expected a fitted paper pipeline (select -> normalize -> [impute ->] "
             f"mlp, see make_paper_pipeline); got {pipeline!r}."
         )
-    selector, normalizer, imputer, mlp = (step for _, step in pipeline.steps)
+    steps = [step for _, step in pipeline.steps]
+    selector, normalizer, mlp = steps[0], steps[1], steps[-1]
+    imputer = steps[2] if len(steps) == 4 else None
     for step, kind in (
         (selector, StablePoseSelector),
         (normalizer, PoseNormalizer),
         (imputer, SimpleImputer),
         (mlp, PoseMLPClassifier),
     ):
+        if step is None:
+            continue
         if not isinstance(step, kind):
             raise TypeError(f"Expected a {kind.__name__} in the paper pipeline; got {step!r}.")
         check_is_fitted(step)
@@ -134,18 +153,29 @@ def paper_pipeline_parts(pipeline):
             "Only neck_index=0 (the layout of StablePoseSelector's output) can be "
             f"compiled; got neck_index={normalizer.neck_index}."
         )
-    if imputer.add_indicator or not _is_nan(imputer.missing_values):
-        raise ValueError(
-            "Only a SimpleImputer filling NaN without an indicator can be compiled; "
-            f"got missing_values={imputer.missing_values!r}, "
-            f"add_indicator={imputer.add_indicator}."
-        )
-    fill_values = np.asarray(imputer.statistics_, dtype=np.float64)
-    if np.isnan(fill_values).any():  # such columns would be dropped
-        raise ValueError(
-            "The imputer has no fill value for some columns (all missing in fit "
-            "and keep_empty_features=False); refit it with keep_empty_features=True."
-        )
+    # read as the fitted MLP's parameter once it has one; absent means False
+    missing_indicator = bool(getattr(mlp, "missing_indicator", False))
+    if imputer is None:
+        fill_values = None
+        if not missing_indicator:
+            raise ValueError(
+                "A pipeline without an impute step can be compiled only when its MLP "
+                "reads missing values itself (missing_indicator=True); otherwise NaN "
+                "features would reach the network."
+            )
+    else:
+        if imputer.add_indicator or not _is_nan(imputer.missing_values):
+            raise ValueError(
+                "Only a SimpleImputer filling NaN without an indicator can be compiled; "
+                f"got missing_values={imputer.missing_values!r}, "
+                f"add_indicator={imputer.add_indicator}."
+            )
+        fill_values = np.asarray(imputer.statistics_, dtype=np.float64)
+        if np.isnan(fill_values).any():  # such columns would be dropped
+            raise ValueError(
+                "The imputer has no fill value for some columns (all missing in fit "
+                "and keep_empty_features=False); refit it with keep_empty_features=True."
+            )
 
     layout = get_layout(selector.layout)
     gathered = gathered_keypoints(layout)
@@ -162,6 +192,19 @@ def paper_pipeline_parts(pipeline):
         confidence_columns = [i + 2 for i in index] if channels == 3 else None
 
     weights, biases = _linear_layers(mlp.net_.module_)
+    if not all(np.isfinite(a).all() for a in weights + biases):
+        # with finite inputs (imputed or indicator-coded, never flat) this is the
+        # only way to NaN probabilities, which argmax would turn into classes_[0]
+        raise ValueError(
+            "The MLP has non-finite weights (did training diverge?); it cannot be compiled."
+        )
+    n_inputs = 2 * len(STABLE_KEYPOINTS) + (len(STABLE_KEYPOINTS) if missing_indicator else 0)
+    if weights[0].shape[1] != n_inputs:
+        raise ValueError(
+            f"The MLP's first layer reads {weights[0].shape[1]} inputs; the compiled form "
+            f"feeds it {n_inputs} (18 normalized coordinates"
+            f"{' and 9 missing indicators' if missing_indicator else ''})."
+        )
     return PipelineParts(
         layout=layout,
         xy_columns=np.asarray(xy_columns, dtype=np.int64),
@@ -171,7 +214,10 @@ def paper_pipeline_parts(pipeline):
         min_confidence=selector.min_confidence,
         sources=source_positions(layout),
         on_invalid=normalizer.on_invalid,
+        scale=normalizer.scale,
+        center=normalizer.center,
         fill_values=fill_values,
+        missing_indicator=missing_indicator,
         weights=tuple(weights),
         biases=tuple(biases),
         classes=mlp.classes_.copy(),
@@ -297,7 +343,12 @@ class CompiledPipeline:
         self._min_confidence = parts.min_confidence
         self._sources = parts.sources
         self._on_invalid = parts.on_invalid
+        self._scale = parts.scale
+        self._center = parts.center
+        self._body_scale = parts.scale == "body"
+        self._hip_center = parts.center == "neck_or_hips"
         self._fill_values = parts.fill_values
+        self._missing_indicator = parts.missing_indicator
         # (in, out) C-contiguous: x @ W.T on torch's layout is 2x slower for batches
         self._weights_t = [np.ascontiguousarray(w.T) for w in parts.weights]
         self._biases = list(parts.biases)
@@ -309,7 +360,7 @@ class CompiledPipeline:
         self._x_list = xy_columns[:, 0].tolist()
         self._y_list = xy_columns[:, 1].tolist()
         self._conf_list = None if conf is None else conf.tolist()
-        self._fill_list = self._fill_values.tolist()
+        self._fill_list = None if self._fill_values is None else self._fill_values.tolist()
         self._sources_are_gathered = all(len(p) == 1 for p in parts.sources)
 
     def __call__(self, X):
@@ -329,7 +380,42 @@ class CompiledPipeline:
         y_pred : ndarray of shape (n_poses,)
             Labels from ``classes_``.
         """
-        return self.classes_[self._logits(X).argmax(axis=1)]
+        logits = self._logits(X)
+        best = logits.argmax(axis=1)
+        if len(best) == 1:
+            unknown = logits[0, best[0]] != logits[0, best[0]]
+        else:
+            unknown = np.isnan(logits[np.arange(len(best)), best]).any()
+        if unknown:  # never classes_[0] by argmax's NaN convention
+            rows = np.flatnonzero(np.isnan(logits).any(axis=1))
+            raise ValueError(
+                f"{len(rows)} pose(s) have NaN probabilities, at row(s) "
+                f"{', '.join(map(str, rows[:20]))}; no label can be given."
+            )
+        return self.classes_[best]
+
+    def usable_mask(self, X):
+        """Which poses a prediction can be trusted on.
+
+        A pose is usable when it can be normalized (see
+        :class:`PoseNormalizer`) and at least 4 of its 9 stable keypoints are
+        present; see :func:`skcross.usable_mask`.
+
+        Parameters
+        ----------
+        X : array-like or DataFrame
+            Raw poses (see the class description for accepted shapes).
+
+        Returns
+        -------
+        usable : ndarray of bool of shape (n_poses,)
+        """
+        X = self._rows(X)
+        if np.isinf(X).any():
+            raise ValueError(_INF_MESSAGE)
+        xy = self._stable(X)
+        _, valid = normalize_xy(xy, scale=self._scale, center=self._center)
+        return usable(xy, valid)
 
     def predict_proba(self, X):
         """Class probabilities of each pose, in the order of ``classes_``.
@@ -361,12 +447,17 @@ class CompiledPipeline:
         Returns
         -------
         X_features : ndarray of shape (n_poses, 18)
-            float64, as the pipeline's ``impute`` step outputs.
+            float64, as the pipeline's ``impute`` step outputs (or its
+            ``normalize`` step, without an impute step).
         """
         return self._features(self._rows(X), np.float64)
 
     def _logits(self, X):
         h = self._features(self._rows(X), np.float32)
+        if self._missing_indicator:  # NaN -> 0, then 1 per keypoint whose x or y is NaN
+            nan = np.isnan(h)
+            indicator = nan.reshape(len(h), -1, 2).any(axis=2).astype(np.float32)
+            h = np.concatenate([np.where(nan, np.float32(0), h), indicator], axis=1)
         one_pose = h.shape[0] == 1
         if one_pose:
             self._sweep_forward = forward = not self._sweep_forward
@@ -448,6 +539,17 @@ class CompiledPipeline:
             return np.array([self._features_one(row)], dtype=dtype)
         if np.isinf(X).any():
             raise ValueError(_INF_MESSAGE)
+        n = X.shape[0]
+        features, valid = normalize_xy(self._stable(X), scale=self._scale, center=self._center)
+        if not valid.all():
+            self._handle_invalid(~valid)
+        features = features.reshape(n, -1)
+        if self._fill_values is not None:
+            features = impute(features, self._fill_values)
+        return features.astype(dtype, copy=False)
+
+    def _stable(self, X):
+        """The 9 stable keypoints ``(n, 9, 2)``, NaN where missing."""
         n, n_xy = X.shape[0], self._n_xy
         gathered = X[:, self._columns]
         xy = gathered[:, :n_xy].reshape(n, -1, 2)
@@ -456,11 +558,7 @@ class CompiledPipeline:
             if self._no_conf_column is not None:
                 conf[:, self._no_conf_column] = _INF
             xy[missing_mask(conf, self._min_confidence)] = np.nan
-        features, valid = normalize_xy(stable_xy(xy, self._sources))
-        if not valid.all():
-            self._handle_invalid(~valid)
-        features = impute(features.reshape(n, -1), self._fill_values)
-        return features.astype(dtype, copy=False)
+        return stable_xy(xy, self._sources)
 
     def _features_one(self, row):
         """One pose with Python floats: the rules of :mod:`skcross.pose._rules`
@@ -481,17 +579,42 @@ class CompiledPipeline:
         if not self._sources_are_gathered:  # midpoints: NaN if either source is
             xs = [xs[p[0]] if len(p) == 1 else 0.5 * (xs[p[0]] + xs[p[1]]) for p in self._sources]
             ys = [ys[p[0]] if len(p) == 1 else 0.5 * (ys[p[0]] + ys[p[1]]) for p in self._sources]
-        neck_x, neck_y = xs[0], ys[0]
         present = [y for y in ys if y == y]
-        height = max(present) - min(present) if present else nan
-        if not 0 < height < _INF or neck_x != neck_x or neck_y != neck_y:
+        height = max(present) - min(present) if present else -_INF
+        present = [x for x in xs if x == x]
+        width = max(present) - min(present) if present else -_INF
+        if self._body_scale:  # rules.body_scale, in the same order
+            total = ratios = 0.0
+            for a, b, ratio in BODY_SEGMENTS:
+                dx, dy = xs[a] - xs[b], ys[a] - ys[b]
+                length = math.sqrt(dx * dx + dy * dy)
+                if length == length:
+                    total += length
+                    ratios += ratio
+            size = total / ratios * NECK_TO_ANKLE if ratios > 0 else nan
+        else:
+            size = height
+        neck_x, neck_y = xs[0], ys[0]
+        if self._hip_center and (neck_x != neck_x or neck_y != neck_y):
+            a, b = HIPS
+            neck_x = 0.5 * (xs[a] + xs[b])
+            neck_y = 0.5 * (ys[a] + ys[b]) - TORSO_OFFSET * size
+        if (
+            not 0 < size < _INF
+            or not height > 0
+            or not height >= MIN_HEIGHT_RATIO * width
+            or neck_x != neck_x
+            or neck_y != neck_y
+        ):
             self._handle_invalid(np.ones(1, dtype=bool))
-            return list(self._fill_list)
+            return [nan] * (2 * len(xs)) if self._fill_list is None else list(self._fill_list)
         features = []
         for x, y in zip(xs, ys, strict=True):
-            features.append((x - neck_x) / height)
-            features.append((y - neck_y) / height)
+            features.append((x - neck_x) / size)
+            features.append((y - neck_y) / size)
         fill = self._fill_list
+        if fill is None:
+            return features
         return [v if v == v else fill[i] for i, v in enumerate(features)]
 
     def _handle_invalid(self, invalid):

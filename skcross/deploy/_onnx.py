@@ -8,7 +8,14 @@ pipeline is spelled out where it can be read.
 
 import numpy as np
 
-from ..pose._rules import presence_threshold
+from ..pose._rules import (
+    BODY_SEGMENTS,
+    HIPS,
+    MIN_HEIGHT_RATIO,
+    NECK_TO_ANKLE,
+    TORSO_OFFSET,
+    presence_threshold,
+)
 from ._compiled import paper_pipeline_parts
 
 __all__ = ["export_onnx"]
@@ -104,9 +111,9 @@ def export_onnx(pipeline, path=None, *, input_dtype="float32"):
     graph = _GraphBuilder(helper, numpy_helper, TensorProto)
     rows = graph.node("Cast", ["poses"], to=TensorProto.DOUBLE)
     xy = _select(graph, rows, parts)
-    features, valid = _normalize(graph, xy)
-    features = _impute(graph, features, valid, parts)
-    _mlp(graph, features, parts, TensorProto)
+    features, valid = _normalize(graph, xy, parts)
+    features = _impute(graph, features, parts)
+    _mlp(graph, _missing_indicator(graph, features, parts), parts, TensorProto)
     graph.node(
         "Squeeze", [valid, graph.const(np.array([1], dtype=np.int64))], output="normalizable"
     )
@@ -150,51 +157,113 @@ def _select(graph, rows, parts):
     return graph.node("Concat", columns, axis=1)
 
 
-def _normalize(graph, xy):
-    """:func:`~skcross.pose._rules.normalize_xy`: centred at the neck, divided
-    by the height over the present keypoints; and the ``(N, 1)`` valid mask."""
-    n_keypoints = 9
-    ys = graph.node("Gather", [xy, graph.const(np.arange(1, 2 * n_keypoints, 2))], axis=1)
-    ys_nan = graph.node("IsNaN", [ys])
-    y_max = graph.node(
-        "ReduceMax",
-        [graph.node("Where", [ys_nan, graph.const(np.float64(-np.inf)), ys])],
-        axes=[1],
-        keepdims=1,
-    )
-    y_min = graph.node(
-        "ReduceMin",
-        [graph.node("Where", [ys_nan, graph.const(np.float64(np.inf)), ys])],
-        axes=[1],
-        keepdims=1,
-    )
-    height = graph.node("Sub", [y_max, y_min])  # (N, 1); -inf when no y
-    neck = graph.slice(xy, 0, 2)
-    # x + y of the neck is NaN when either is (inputs are finite or NaN)
-    neck_sum = graph.node("Add", [graph.slice(neck, 0, 1), graph.slice(neck, 1, 2)])
-    valid = graph.node(
-        "And",
+def _range(graph, values):
+    """``max - min`` over the non-NaN columns of each row, ``(N, 1)``; -inf if none."""
+    nan = graph.node("IsNaN", [values])
+    high = graph.node("Where", [nan, graph.const(np.float64(-np.inf)), values])
+    low = graph.node("Where", [nan, graph.const(np.float64(np.inf)), values])
+    return graph.node(
+        "Sub",
         [
-            graph.node(
-                "And",
-                [
-                    graph.node("Greater", [height, graph.const(np.float64(0.0))]),
-                    graph.node("Less", [height, graph.const(np.float64(np.inf))]),
-                ],
-            ),
-            graph.node("Not", [graph.node("IsNaN", [neck_sum])]),
+            graph.node("ReduceMax", [high], axes=[1], keepdims=1),
+            graph.node("ReduceMin", [low], axes=[1], keepdims=1),
         ],
-    )  # (N, 1)
-    safe_height = graph.node("Where", [valid, height, graph.const(np.float64(1.0))])
+    )
+
+
+def _body_scale(graph, xy):
+    """:func:`~skcross.pose._rules.body_scale`, summed in the same order."""
+    zero = graph.const(np.float64(0.0))
+    total = ratios = None
+    for a, b, ratio in BODY_SEGMENTS:
+        dx = graph.node(
+            "Sub", [graph.slice(xy, 2 * a, 2 * a + 1), graph.slice(xy, 2 * b, 2 * b + 1)]
+        )
+        dy = graph.node(
+            "Sub", [graph.slice(xy, 2 * a + 1, 2 * a + 2), graph.slice(xy, 2 * b + 1, 2 * b + 2)]
+        )
+        squared = graph.node("Add", [graph.node("Mul", [dx, dx]), graph.node("Mul", [dy, dy])])
+        length = graph.node("Sqrt", [squared])
+        missing = graph.node("IsNaN", [length])
+        length = graph.node("Where", [missing, zero, length])
+        here = graph.node("Where", [missing, zero, graph.const(np.float64(ratio))])
+        total = length if total is None else graph.node("Add", [total, length])
+        ratios = here if ratios is None else graph.node("Add", [ratios, here])
+    quotient = graph.node("Div", [total, ratios])  # NaN (0 / 0) without segments
+    return graph.node("Mul", [quotient, graph.const(np.float64(NECK_TO_ANKLE))])
+
+
+def _normalize(graph, xy, parts):
+    """:func:`~skcross.pose._rules.normalize_xy`: centred, divided by the
+    scale; rows that cannot be normalized all NaN; and the ``(N, 1)`` valid mask."""
+    n_keypoints = 9
+    height = _range(graph, graph.node("Gather", [xy, graph.const(np.arange(1, 18, 2))], axis=1))
+    width = _range(graph, graph.node("Gather", [xy, graph.const(np.arange(0, 18, 2))], axis=1))
+    size = height if parts.scale == "yrange" else _body_scale(graph, xy)
+    neck = graph.slice(xy, 0, 2)
+    neck_nan = graph.node(
+        "IsNaN", [graph.node("Add", [graph.slice(neck, 0, 1), graph.slice(neck, 1, 2)])]
+    )  # x + y is NaN when either is (inputs are finite or NaN)
+    if parts.center == "neck_or_hips":
+        a, b = HIPS
+        mid_hip = graph.node(
+            "Mul",
+            [
+                graph.node(
+                    "Add", [graph.slice(xy, 2 * a, 2 * a + 2), graph.slice(xy, 2 * b, 2 * b + 2)]
+                ),
+                graph.const(np.float64(0.5)),
+            ],
+        )
+        offset = graph.node("Mul", [graph.const(np.float64(TORSO_OFFSET)), size])
+        up = graph.node(
+            "Concat", [graph.node("Mul", [offset, graph.const(np.float64(0.0))]), offset], axis=1
+        )
+        estimate = graph.node("Sub", [mid_hip, up])
+        neck = graph.node("Where", [neck_nan, estimate, neck])
+        neck_nan = graph.node(
+            "IsNaN", [graph.node("Add", [graph.slice(neck, 0, 1), graph.slice(neck, 1, 2)])]
+        )
+    checks = [
+        graph.node("Not", [neck_nan]),
+        graph.node("Greater", [size, graph.const(np.float64(0.0))]),
+        graph.node("Less", [size, graph.const(np.float64(np.inf))]),
+        graph.node("Greater", [height, graph.const(np.float64(0.0))]),
+        graph.node(
+            "GreaterOrEqual",
+            [height, graph.node("Mul", [graph.const(np.float64(MIN_HEIGHT_RATIO)), width])],
+        ),
+    ]
+    valid = checks[0]
+    for check in checks[1:]:
+        valid = graph.node("And", [valid, check])  # (N, 1)
+    safe_size = graph.node("Where", [valid, size, graph.const(np.float64(1.0))])
     neck_tiled = graph.node("Tile", [neck, graph.const(np.array([1, n_keypoints], dtype=np.int64))])
-    return graph.node("Div", [graph.node("Sub", [xy, neck_tiled]), safe_height]), valid
+    normalized = graph.node("Div", [graph.node("Sub", [xy, neck_tiled]), safe_size])
+    normalized = graph.node("Where", [valid, normalized, graph.const(np.float64(np.nan))])
+    return normalized, valid
 
 
-def _impute(graph, features, valid, parts):
-    """:func:`~skcross.pose._rules.impute`: missing values and whole
-    non-normalizable poses get the fill values."""
-    fill = graph.node("Or", [graph.node("IsNaN", [features]), graph.node("Not", [valid])])
-    return graph.node("Where", [fill, graph.const(parts.fill_values), features])
+def _impute(graph, features, parts):
+    """:func:`~skcross.pose._rules.impute`: missing values (and so every value
+    of a non-normalizable pose) get the fill values."""
+    if parts.fill_values is None:
+        return features
+    missing = graph.node("IsNaN", [features])
+    return graph.node("Where", [missing, graph.const(parts.fill_values), features])
+
+
+def _missing_indicator(graph, features, parts):
+    """The MLP's own handling of missing values, when it has one: NaN -> 0,
+    then one 0/1 indicator per keypoint whose x or y is NaN."""
+    if not parts.missing_indicator:
+        return features
+    nan = graph.node("IsNaN", [features])
+    x_nan = graph.node("Gather", [nan, graph.const(np.arange(0, 18, 2))], axis=1)
+    y_nan = graph.node("Gather", [nan, graph.const(np.arange(1, 18, 2))], axis=1)
+    indicator = graph.node("Cast", [graph.node("Or", [x_nan, y_nan])], to=11)  # DOUBLE
+    zeroed = graph.node("Where", [nan, graph.const(np.float64(0.0)), features])
+    return graph.node("Concat", [zeroed, indicator], axis=1)
 
 
 def _mlp(graph, features, parts, tensor_proto):

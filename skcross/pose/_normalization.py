@@ -8,7 +8,8 @@ from sklearn.base import BaseEstimator, OneToOneFeatureMixin, TransformerMixin, 
 from sklearn.utils._param_validation import Interval, StrOptions
 from sklearn.utils.validation import check_is_fitted, validate_data
 
-from ._rules import normalize_xy
+from ._layouts import STABLE_KEYPOINTS
+from ._rules import CENTERS, MIN_HEIGHT_RATIO, SCALES, normalize_xy
 from ._validation import format_rows, validate_fitted_input
 
 __all__ = ["InvalidPoseWarning", "PoseNormalizer", "describe_invalid_poses", "normalize_poses"]
@@ -18,7 +19,7 @@ class InvalidPoseWarning(UserWarning):
     """Some poses could not be normalized and were returned as NaN rows."""
 
 
-def normalize_poses(X, *, neck_index=0):
+def normalize_poses(X, *, neck_index=0, scale="yrange", center="neck"):
     """Centre poses at the neck and divide x and y by ``max(y) - min(y)``.
 
     Parameters
@@ -27,15 +28,21 @@ def normalize_poses(X, *, neck_index=0):
         ``x, y`` pairs per keypoint, NaN where a keypoint is missing.
     neck_index : int, default=0
         Position of the neck among the keypoints.
+    scale : {"yrange", "body"}, default="yrange"
+        See :class:`PoseNormalizer`.
+    center : {"neck", "neck_or_hips"}, default="neck"
+        See :class:`PoseNormalizer`.
 
     Returns
     -------
     X_norm : ndarray of shape (n_samples, 2 * n_keypoints)
         Normalized poses; rows that cannot be normalized are all NaN.
     invalid : ndarray of bool of shape (n_samples,)
-        Rows whose neck is missing or whose height is 0 or undefined.
+        Rows that cannot be normalized: no centre (neck), a scale that is
+        0 or undefined, or a flat pose.
     """
-    out, valid = normalize_xy(X.reshape(X.shape[0], -1, 2), neck_index)
+    xy = X.reshape(X.shape[0], -1, 2)
+    out, valid = normalize_xy(xy, neck_index, scale=scale, center=center)
     invalid = ~valid
     return out.reshape(X.shape), invalid
 
@@ -51,7 +58,8 @@ def describe_invalid_poses(invalid, row_labels=None):
         rows = np.asarray(row_labels)[rows]
     return (
         f"{len(rows)} pose(s) cannot be normalized (neck missing, or "
-        f"max(y) - min(y) is 0 or undefined) at row(s) {format_rows(rows)}."
+        f"max(y) - min(y) is 0, undefined or under {MIN_HEIGHT_RATIO:.0%} of the "
+        f"width) at row(s) {format_rows(rows)}."
     )
 
 
@@ -63,8 +71,10 @@ class PoseNormalizer(OneToOneFeatureMixin, TransformerMixin, BaseEstimator):
     pose's keypoints. Missing keypoints (NaN) stay NaN and do not enter the
     max/min.
 
-    A pose whose neck is missing, or whose ``n`` is 0 or undefined (fewer than
-    two distinct y values), cannot be normalized. With ``on_invalid="raise"``
+    A pose whose neck is missing, whose ``n`` is 0 or undefined (fewer than
+    two distinct y values), or that is flat (``n`` under 1 % of
+    ``max(x) - min(x)``: a 0.001 px tall pose would come out with values of
+    1e5) cannot be normalized. With ``on_invalid="raise"``
     (default) :meth:`transform` raises a ``ValueError`` naming those rows;
     with ``on_invalid="nan"`` they come out as all-NaN rows and an
     :class:`InvalidPoseWarning` says how many and which (an imputer or the
@@ -77,6 +87,22 @@ class PoseNormalizer(OneToOneFeatureMixin, TransformerMixin, BaseEstimator):
         :class:`StablePoseSelector`).
     on_invalid : {"raise", "nan"}, default="raise"
         What to do with poses that cannot be normalized.
+    scale : {"yrange", "body"}, default="yrange"
+        What ``n`` is. ``"yrange"``: the paper's ``max(y) - min(y)``.
+        ``"body"``: the neck-to-ankle span estimated from whichever body
+        segments are present (shoulder-hip, hip-knee, knee-ankle of each
+        side), with the segment lengths of Drillis, Contini & Bluestein
+        (1964) as fractions of stature (shoulder-hip 0.288, hip-knee 0.245,
+        knee-ankle 0.246, neck-to-ankle 0.779): the same body gets the same
+        size when its ankles are missing, where the y-range shrinks to
+        neck-to-knee. Needs the 9 stable keypoints (18 columns, in
+        :data:`STABLE_KEYPOINTS` order).
+    center : {"neck", "neck_or_hips"}, default="neck"
+        ``"neck"``: the paper's. ``"neck_or_hips"``: when the neck is missing
+        and both hips are present, centre at the mid-hip moved up by
+        0.288 / 0.779 of ``n`` (the torso's share of the neck-to-ankle span
+        in the same table); the neck columns stay NaN. Needs the 9 stable
+        keypoints.
 
     Attributes
     ----------
@@ -97,11 +123,15 @@ class PoseNormalizer(OneToOneFeatureMixin, TransformerMixin, BaseEstimator):
     _parameter_constraints = {
         "neck_index": [Interval(Integral, 0, None, closed="left")],
         "on_invalid": [StrOptions({"raise", "nan"})],
+        "scale": [StrOptions(set(SCALES))],
+        "center": [StrOptions(set(CENTERS))],
     }
 
-    def __init__(self, neck_index=0, on_invalid="raise"):
+    def __init__(self, neck_index=0, on_invalid="raise", scale="yrange", center="neck"):
         self.neck_index = neck_index
         self.on_invalid = on_invalid
+        self.scale = scale
+        self.center = center
 
     @_fit_context(prefer_skip_nested_validation=True)
     def fit(self, X, y=None):
@@ -143,7 +173,9 @@ class PoseNormalizer(OneToOneFeatureMixin, TransformerMixin, BaseEstimator):
         """
         check_is_fitted(self)
         X = validate_fitted_input(self, X, dtype=np.float64, allow_nan=True)
-        X_norm, invalid = normalize_poses(X, neck_index=self.neck_index)
+        X_norm, invalid = normalize_poses(
+            X, neck_index=self.neck_index, scale=self.scale, center=self.center
+        )
         if invalid.any():
             what = describe_invalid_poses(invalid)
             if self.on_invalid == "raise":
@@ -166,6 +198,20 @@ class PoseNormalizer(OneToOneFeatureMixin, TransformerMixin, BaseEstimator):
             raise ValueError(
                 f"neck_index={self.neck_index} is out of range for "
                 f"{width // 2} keypoints ({width} columns)."
+            )
+        needs_stable = [
+            f"{name}={value!r}"
+            for name, value, default in (
+                ("scale", self.scale, "yrange"),
+                ("center", self.center, "neck"),
+            )
+            if value != default
+        ]
+        if needs_stable and (width != 2 * len(STABLE_KEYPOINTS) or self.neck_index != 0):
+            raise ValueError(
+                f"{', '.join(needs_stable)} needs the 9 stable keypoints in "
+                "STABLE_KEYPOINTS order (18 columns, neck_index=0, the output of "
+                f"StablePoseSelector); got {width} columns, neck_index={self.neck_index}."
             )
 
     def __sklearn_tags__(self):

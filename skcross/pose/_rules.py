@@ -13,10 +13,15 @@ here:
   ``min_confidence`` (:func:`presence_threshold`, :func:`missing_mask`);
 - **the midpoint** of two source keypoints (:func:`stable_xy`): NaN when
   either is missing;
-- **normalization** (:func:`pose_height`, :func:`normalize_xy`): centre at
-  the neck, divide by ``max(y) - min(y)`` over the present keypoints; a pose
-  is *not normalizable* when its neck is missing or its height is not a
-  positive finite number;
+- **normalization** (:func:`normalize_xy`): centre at the neck (or, with
+  ``center="neck_or_hips"``, at a neck estimated from the hips), divide by
+  the scale: the paper's ``max(y) - min(y)`` over the present keypoints
+  (``"yrange"``) or the body height estimated from the segments present
+  (``"body"``, :func:`body_scale`); a pose is *not normalizable* when its
+  centre is missing, its scale is not a positive finite number, or it is flat
+  (height under :data:`MIN_HEIGHT_RATIO` of its width);
+- **usable** poses (:func:`usable`): normalizable with at least
+  :data:`MIN_STABLE_KEYPOINTS` stable keypoints present;
 - **imputation** (:func:`impute`): missing values, and every value of a pose
   that is not normalizable, take the fitted fill value of their column.
 
@@ -30,6 +35,15 @@ import numpy as np
 from ._layouts import get_layout
 
 __all__ = [
+    "BODY_SEGMENTS",
+    "CENTERS",
+    "HIPS",
+    "MIN_HEIGHT_RATIO",
+    "MIN_STABLE_KEYPOINTS",
+    "NECK_TO_ANKLE",
+    "SCALES",
+    "TORSO_OFFSET",
+    "body_scale",
     "gathered_keypoints",
     "impute",
     "is_normalizable",
@@ -39,6 +53,7 @@ __all__ = [
     "presence_threshold",
     "source_positions",
     "stable_xy",
+    "usable",
 ]
 
 
@@ -128,24 +143,97 @@ def stable_xy(gathered_xy, positions):
     return np.stack(columns, axis=1)
 
 
+#: Scales a pose can be divided by (:class:`PoseNormalizer`'s ``scale``).
+SCALES = ("yrange", "body")
+#: Where a pose can be centred (:class:`PoseNormalizer`'s ``center``).
+CENTERS = ("neck", "neck_or_hips")
+
+#: A pose flatter than this (``max(y) - min(y)`` below this fraction of
+#: ``max(x) - min(x)``) is degenerate: dividing by its height would blow its
+#: coordinates up (a 0.001 px tall pose gave normalized values of 1e5).
+MIN_HEIGHT_RATIO = 0.01
+#: A pose is *usable* (:func:`usable`) when it can be normalized and at least
+#: this many of its 9 stable keypoints are present.
+MIN_STABLE_KEYPOINTS = 4
+
+# Segment lengths as fractions of stature H, from Drillis, Contini &
+# Bluestein (1964), "Body segment parameters", Artificial Limbs 8:44-66, as
+# tabulated in D. A. Winter, "Biomechanics and Motor Control of Human
+# Movement" (4th ed., 2009), Fig. 4.1: shoulder height 0.818 H, hip (greater
+# trochanter) 0.530 H, knee 0.285 H, ankle 0.039 H.
+_SHOULDER, _HIP, _KNEE, _ANKLE = 0.818, 0.530, 0.285, 0.039
+#: (keypoint, keypoint, length / H) of the body segments the "body" scale
+#: reads, by position among the 9 stable keypoints: shoulder-hip, hip-knee,
+#: knee-ankle, right then left.
+BODY_SEGMENTS = (
+    (1, 3, _SHOULDER - _HIP),
+    (2, 4, _SHOULDER - _HIP),
+    (3, 5, _HIP - _KNEE),
+    (4, 6, _HIP - _KNEE),
+    (5, 7, _KNEE - _ANKLE),
+    (6, 8, _KNEE - _ANKLE),
+)
+#: The neck-to-ankle span as a fraction of H: the paper's y-range of a
+#: complete upright pose, which the "body" scale estimates.
+NECK_TO_ANKLE = _SHOULDER - _ANKLE
+#: Neck above mid-hip, as a fraction of the neck-to-ankle span ("neck_or_hips").
+TORSO_OFFSET = (_SHOULDER - _HIP) / NECK_TO_ANKLE
+#: Positions of the hips among the 9 stable keypoints.
+HIPS = (3, 4)
+
+
+def _range(values):
+    """``max - min`` over the present (non-NaN) values of each row; -inf if none."""
+    return np.fmax.reduce(values, axis=1, initial=-np.inf) - np.fmin.reduce(
+        values, axis=1, initial=np.inf
+    )
+
+
 def pose_height(ys):
     """``max(y) - min(y)`` over the present (non-NaN) ``ys`` of each row.
 
     ``-inf`` for a row without any y (never NaN, never a warning).
     """
-    y_max = np.fmax.reduce(ys, axis=1, initial=-np.inf)
-    y_min = np.fmin.reduce(ys, axis=1, initial=np.inf)
-    return y_max - y_min
+    return _range(ys)
 
 
-def is_normalizable(neck, height):
-    """A pose can be normalized when its neck is present and its height is
-    a positive finite number."""
-    return ~np.isnan(neck).any(axis=1) & (height > 0) & (height < np.inf)
+def body_scale(xy):
+    """The "body" scale: the neck-to-ankle span estimated from the segments present.
+
+    Each present segment of :data:`BODY_SEGMENTS` (both ends present) of
+    length ``L`` and stature fraction ``r`` says ``H = L / r``; the estimate
+    is ``NECK_TO_ANKLE * sum(L) / sum(r)`` (so a complete upright pose gets
+    the mean of its two shoulder-hip-knee-ankle chains). NaN without any
+    segment. Summed in :data:`BODY_SEGMENTS` order (the one-pose path and the
+    ONNX graph add in the same order, for the same bits).
+    """
+    total = np.zeros(len(xy))
+    ratios = np.zeros(len(xy))
+    for a, b, ratio in BODY_SEGMENTS:
+        d = xy[:, a] - xy[:, b]
+        length = np.sqrt(d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1])
+        here = ~np.isnan(length)
+        total += np.where(here, length, 0.0)
+        ratios += np.where(here, ratio, 0.0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(ratios > 0, total / ratios, np.nan) * NECK_TO_ANKLE
 
 
-def normalize_xy(xy, neck_index=0):
-    """Centre poses at the neck and divide x and y by the pose height.
+def is_normalizable(center, scale, height, width):
+    """A pose can be normalized when its centre is present, its scale is a
+    positive finite number, and it is not flat (``height`` at least
+    :data:`MIN_HEIGHT_RATIO` of ``width``, both over the present keypoints)."""
+    return (
+        ~np.isnan(center).any(axis=1)
+        & (scale > 0)
+        & (scale < np.inf)
+        & (height > 0)
+        & (height >= MIN_HEIGHT_RATIO * width)
+    )
+
+
+def normalize_xy(xy, neck_index=0, *, scale="yrange", center="neck"):
+    """Centre poses and divide x and y by their scale.
 
     Parameters
     ----------
@@ -153,6 +241,14 @@ def normalize_xy(xy, neck_index=0):
         Coordinates, NaN where a keypoint is missing.
     neck_index : int, default=0
         Position of the neck among the ``k`` keypoints.
+    scale : {"yrange", "body"}, default="yrange"
+        ``"yrange"``: the paper's ``max(y) - min(y)`` over the present
+        keypoints; ``"body"``: :func:`body_scale` (the 9 stable keypoints in
+        :data:`~skcross.STABLE_KEYPOINTS` order).
+    center : {"neck", "neck_or_hips"}, default="neck"
+        ``"neck"``: the neck; ``"neck_or_hips"``: the neck, or when it is
+        missing and both hips are present, the mid-hip moved up by
+        :data:`TORSO_OFFSET` times the scale (stable keypoint order).
 
     Returns
     -------
@@ -161,14 +257,28 @@ def normalize_xy(xy, neck_index=0):
     valid : ndarray of bool of shape (n,)
         Rows that could be normalized (:func:`is_normalizable`).
     """
+    height = _range(xy[:, :, 1])
+    width = _range(xy[:, :, 0])
+    size = height if scale == "yrange" else body_scale(xy)
     neck = xy[:, neck_index, :]
-    height = pose_height(xy[:, :, 1])
-    valid = is_normalizable(neck, height)
-    safe_height = np.where(valid, height, 1.0)
+    if center == "neck_or_hips":
+        a, b = (xy[:, i] for i in HIPS)
+        estimate = 0.5 * (a + b)
+        estimate[:, 1] -= TORSO_OFFSET * size
+        neck = np.where(np.isnan(neck).any(axis=1, keepdims=True), estimate, neck)
+    valid = is_normalizable(neck, size, height, width)
+    safe_size = np.where(valid, size, 1.0)
     out = xy - neck[:, None, :]
-    out /= safe_height[:, None, None]
+    out /= safe_size[:, None, None]
     out[~valid] = np.nan
     return out, valid
+
+
+def usable(xy, valid):
+    """Poses to trust a prediction on: normalizable (``valid``) and at least
+    :data:`MIN_STABLE_KEYPOINTS` keypoints present in ``xy`` ``(n, k, 2)``."""
+    present = ~np.isnan(xy).any(axis=2)
+    return valid & (present.sum(axis=1) >= MIN_STABLE_KEYPOINTS)
 
 
 def impute(features, fill_values):
