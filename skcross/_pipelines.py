@@ -325,8 +325,15 @@ def usable_mask(model, X):
             )
         selector, normalizer = steps[0], steps[1]
     stable = selector.transform(X)
+    box_height = None
+    if normalizer.scale == "box":  # the selector's box_height column
+        stable, box_height = stable[:, :-1], stable[:, -1]
     xy = stable.reshape(len(stable), -1, 2)
     _, valid = normalize_xy(
-        xy, normalizer.neck_index, scale=normalizer.scale, center=normalizer.center
+        xy,
+        normalizer.neck_index,
+        scale=normalizer.scale,
+        center=normalizer.center,
+        box_height=box_height,
     )
     return usable(xy, valid)

@@ -82,11 +82,11 @@ class IndicatorMLP(PoseMLPClassifier):
         return super().predict_proba(self._encode(X))
 
 
-def fit_indicator_pipeline(X, y, *, layout="coco18", min_confidence=None, **normalize):
+def fit_indicator_pipeline(X, y, *, layout="coco18", min_confidence=None, box=False, **normalize):
     """select -> normalize(on_invalid="nan") -> IndicatorMLP: no impute step."""
     pipe = Pipeline(
         [
-            ("select", StablePoseSelector(layout=layout, min_confidence=min_confidence)),
+            ("select", StablePoseSelector(layout, min_confidence=min_confidence, box=box)),
             ("normalize", PoseNormalizer(on_invalid="nan", **normalize)),
             ("mlp", IndicatorMLP()),
         ]
@@ -254,3 +254,26 @@ def expected_normalizable(case, layout, scale="yrange", center="neck"):
     derived = get_layout(layout).neck_from is not None
     ok = case.normalizable if center == "neck" else case.hip_center or case.normalizable
     return ok[derived] and (scale != "body" or case.body_segment)
+
+
+#: the box around :func:`base_pose` (``ytl``, ``ybr``), and box edge cases:
+#: (name, ytl, ybr, normalizable with scale="box")
+BOX = (30.0, 390.0)
+BOX_CASES = [
+    ("box of zero height", 200.0, 200.0, False),
+    ("box NaN", np.nan, 390.0, False),
+    ("box upside down", 390.0, 30.0, False),
+    ("box much taller than the pose", 0.0, 2000.0, True),
+]
+
+
+def with_box(rows, layout, *, confidence=True, boxes=None):
+    """``rows`` as a pose table with ``xtl, ytl, xbr, ybr`` columns (box
+    ``BOX`` unless ``boxes`` gives ``(ytl, ybr)`` per row)."""
+    import pandas as pd
+
+    from skcross import keypoint_columns
+
+    frame = pd.DataFrame(rows, columns=keypoint_columns(layout, confidence=confidence))
+    ytl, ybr = np.transpose(boxes) if boxes is not None else BOX
+    return frame.assign(xtl=200.0, ytl=ytl, xbr=400.0, ybr=ybr)

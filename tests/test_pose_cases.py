@@ -14,12 +14,15 @@ import pytest
 from skcross import available_layouts, compile_pipeline, export_onnx, usable_mask
 
 from pose_cases import (
+    BOX,
+    BOX_CASES,
     CASES,
     case_pose,
     expected_normalizable,
     fit_indicator_pipeline,
     fit_pipeline,
     make_raw_poses,
+    with_box,
 )
 
 pytestmark = pytest.mark.filterwarnings("ignore::skcross.InvalidPoseWarning")
@@ -35,6 +38,8 @@ _VARIANTS = (
     (False, None, "body", "neck_or_hips", False),
     (True, None, "body", "neck_or_hips", True),
     (False, None, "yrange", "neck", True),
+    (True, None, "box", "neck", False),
+    (False, 0.4, "box", "neck_or_hips", True),
 )
 CONFIGS = [(layout, *variant) for layout in available_layouts() for variant in _VARIANTS]
 
@@ -43,13 +48,19 @@ CONFIGS = [(layout, *variant) for layout in available_layouts() for variant in _
 def fitted(request):
     layout, confidence, min_confidence, scale, center, indicator = request.param
     X, y = make_raw_poses(150, layout, confidence=confidence, seed=5)
+    box = scale == "box"
+    if box:  # boxes of random heights, some degenerate
+        tops = np.random.RandomState(6).uniform(0, 100, len(X))
+        heights = np.random.RandomState(7).choice([0.0, 150.0, 300.0], len(X))
+        X = with_box(X, layout, confidence=confidence, boxes=np.c_[tops, tops + heights])
     if indicator:
         pipe = fit_indicator_pipeline(
-            X, y, layout=layout, min_confidence=min_confidence, scale=scale, center=center
+            X, y, layout=layout, min_confidence=min_confidence, box=box, scale=scale, center=center
         )
     else:
         pipe = fit_pipeline(X, y, layout=layout, min_confidence=min_confidence)
-        pipe.set_params(normalize__scale=scale, normalize__center=center).fit(X, y)
+        pipe.set_params(normalize__scale=scale, normalize__center=center, select__box=box)
+        pipe.fit(X, y)
     model = export_onnx(pipe, input_dtype="float64")
     session = ort.InferenceSession(model.SerializeToString())
     return request.param, pipe, compile_pipeline(pipe), session
@@ -63,27 +74,43 @@ def _cases(confidence, rejected):
     ]
 
 
-def test_backends_agree_on_every_case(fitted):
-    (layout, confidence, _, scale, center, _), pipe, fast, session = fitted
+def _inputs(fitted):
+    """The non-rejected cases as the pipeline takes them, their numeric rows
+    (the ONNX input), names and whether each can be normalized."""
+    (layout, confidence, _, scale, center, _), pipe, _, _ = fitted
     cases = _cases(confidence, rejected=False)
-    X = np.vstack([case_pose(case, layout, confidence=confidence) for case in cases])
+    rows = np.vstack([case_pose(case, layout, confidence=confidence) for case in cases])
+    names = [case.name for case in cases]
+    want = [expected_normalizable(case, layout, scale, center) for case in cases]
+    if scale != "box":
+        return rows, rows, names, want
+    boxes = [BOX] * len(rows) + [(top, bottom) for _, top, bottom, _ in BOX_CASES]
+    complete = case_pose(CASES[0], layout, confidence=confidence)
+    rows = np.vstack([rows] + [complete] * len(BOX_CASES))
+    names += [name for name, *_ in BOX_CASES]
+    want += [ok for *_, ok in BOX_CASES]
+    X = with_box(rows, layout, confidence=confidence, boxes=boxes)
+    return X, X[pipe.feature_names_in_].to_numpy(), names, want
+
+
+def test_backends_agree_on_every_case(fitted):
+    pipe, fast, session = fitted[1:]
+    X, rows, names, want = _inputs(fitted)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         expected = pipe.predict_proba(X)
         features = pipe[:-1].transform(X)  # NaN left for an MLP that reads them
         normalizable = ~np.isnan(pipe[:2].transform(X)).all(axis=1)
         batch = fast.predict_proba(X)
-        one_by_one = np.vstack([fast.predict_proba(row) for row in X])
-        one_features = np.vstack([fast.transform(row) for row in X])
-        labels, onnx_proba, onnx_ok = session.run(None, {"poses": X})
-    names = [case.name for case in cases]
-    want = [expected_normalizable(case, layout, scale, center) for case in cases]
+        one_by_one = np.vstack([fast.predict_proba(row) for row in rows])
+        one_features = np.vstack([fast.transform(row) for row in rows])
+        labels, onnx_proba, onnx_ok = session.run(None, {"poses": rows})
     assert dict(zip(names, normalizable.tolist(), strict=True)) == dict(
         zip(names, want, strict=True)
     )
     np.testing.assert_array_equal(onnx_ok, normalizable)
     # the one-pose path repeats the batch rules with Python floats: same bits
-    np.testing.assert_array_equal(one_features, fast.transform(X))
+    np.testing.assert_array_equal(one_features, fast.transform(rows))
     np.testing.assert_allclose(fast.transform(X), features, rtol=1e-12, atol=1e-12)
     assert not np.isnan(expected).any()
     for name, got in (("compiled batch", batch), ("compiled one pose", one_by_one),
@@ -94,31 +121,39 @@ def test_backends_agree_on_every_case(fitted):
 
 
 def test_invalid_poses_raise_in_every_python_backend(fitted):
-    (layout, confidence, _, scale, center, _), pipe, _, _ = fitted
+    pipe = fitted[1]
+    X, rows, _, want = _inputs(fitted)
     strict_pipe = pipe.set_params(normalize__on_invalid="raise")
     strict = compile_pipeline(strict_pipe)
     try:
-        for case in _cases(confidence, rejected=False):
-            row = case_pose(case, layout, confidence=confidence)
-            raises = not expected_normalizable(case, layout, scale, center)
-            for _name, predict in (("pipeline", strict_pipe.predict), ("compiled batch",
-                                  lambda X: strict.predict(np.vstack([X, X]))),
-                                  ("compiled one pose", strict.predict)):  # fmt: skip
-                if raises:
+        for i, ok in enumerate(want):
+            row = X.iloc[i : i + 1] if hasattr(X, "iloc") else X[i : i + 1]
+            one = rows[i]
+            for predict in (
+                strict_pipe.predict,
+                lambda _, one=one: strict.predict(np.vstack([one, one])),
+                lambda _, one=one: strict.predict(one),
+            ):
+                if not ok:
                     with pytest.raises(ValueError, match="cannot be normalized"):
-                        predict(row[None, :])
+                        predict(row)
                 else:
-                    predict(row[None, :])
+                    predict(row)
     finally:
         pipe.set_params(normalize__on_invalid="nan")
 
 
 def test_rejected_cases_raise_in_every_python_backend(fitted):
-    (layout, confidence, *_), pipe, fast, _ = fitted
+    (layout, confidence, _, scale, *_), pipe, fast, _ = fitted
     for case in _cases(confidence, rejected=True):
         row = case_pose(case, layout, confidence=confidence)
+        if scale == "box":
+            frame = with_box(row[None, :], layout, confidence=confidence)
+            row = frame[pipe.feature_names_in_].to_numpy()[0]
+        else:
+            frame = row[None, :]
         with pytest.raises(ValueError, match="infinity"):
-            pipe.predict(row[None, :])
+            pipe.predict(frame)
         with pytest.raises(ValueError, match="infinity"):
             fast.predict(row)
         with pytest.raises(ValueError, match="infinity"):
@@ -131,13 +166,12 @@ _TOO_FEW = {"only neck and shoulders"}
 
 
 def test_usable_mask_is_the_same_everywhere(fitted):
-    (layout, confidence, _, scale, center, _), pipe, fast, _ = fitted
-    cases = _cases(confidence, rejected=False)
-    X = np.vstack([case_pose(case, layout, confidence=confidence) for case in cases])
+    (layout, _, _, scale, center, _), pipe, fast, _ = fitted
+    X, rows, names, want = _inputs(fitted)
     mask = usable_mask(pipe, X)
     np.testing.assert_array_equal(usable_mask(fast, X), mask)
-    for case, got in zip(cases, mask, strict=True):
-        want = expected_normalizable(case, layout, scale, center) and case.name not in _TOO_FEW
-        assert got == want, case.name
+    np.testing.assert_array_equal(usable_mask(fast, rows), mask)
+    for name, got, ok in zip(names, mask, want, strict=True):
+        assert got == (ok and name not in _TOO_FEW), name
     if (scale, center) == ("yrange", "neck"):
         np.testing.assert_array_equal(usable_mask(layout, X), mask)

@@ -210,4 +210,27 @@ def test_scale_and_center_need_the_stable_keypoints():
     with pytest.raises(ValueError, match=r"center='neck_or_hips' needs"):
         PoseNormalizer(center="neck_or_hips", neck_index=1).fit(np.zeros((2, 18)))
     with pytest.raises(ValueError, match="scale"):
-        PoseNormalizer(scale="box").fit(np.zeros((2, 18)))
+        PoseNormalizer(scale="area").fit(np.zeros((2, 18)))
+
+
+def test_box_scale_reads_the_detection_box():
+    flat = _pose("coco18", conf=0.9)
+    df = pd.DataFrame(flat, columns=keypoint_columns("coco18", confidence=True))
+    df = df.assign(video="v", xtl=0.0, ytl=50.0, xbr=99.0, ybr=250.0)
+    selector = StablePoseSelector(box=True).fit(df)
+    stable = selector.transform(df)
+    assert stable.shape == (1, 19) and stable[0, -1] == 200.0
+    assert list(selector.get_feature_names_out()[-2:]) == ["l_ankle_y", "box_height"]
+    normalizer = PoseNormalizer(scale="box").fit(stable)
+    out = normalizer.transform(stable)
+    plain = StablePoseSelector().fit_transform(df)
+    np.testing.assert_allclose(out[0], (plain[0] - np.tile(plain[0, :2], 9)) / 200.0)
+    assert normalizer.get_feature_names_out(selector.get_feature_names_out()).tolist() == (
+        STABLE_NAMES
+    )
+    with pytest.raises(ValueError, match=r"box=True needs a DataFrame"):
+        StablePoseSelector(box=True).fit(flat)
+    with pytest.raises(ValueError, match=r"lacks the columns \['ybr'\]"):
+        StablePoseSelector(box=True).fit(df.drop(columns="ybr"))
+    with pytest.raises(ValueError, match="19 columns"):
+        PoseNormalizer(scale="box").fit(plain)

@@ -24,6 +24,7 @@ from ..pose._layouts import STABLE_KEYPOINTS, get_layout
 from ..pose._normalization import InvalidPoseWarning, PoseNormalizer, describe_invalid_poses
 from ..pose._rules import (
     BODY_SEGMENTS,
+    BOX_COLUMNS,
     HIPS,
     MIN_HEIGHT_RATIO,
     NECK_TO_ANKLE,
@@ -75,6 +76,8 @@ class PipelineParts:
         The normalizer's choice for poses that cannot be normalized.
     scale, center : str
         The normalizer's ``scale`` and ``center``.
+    box_columns : tuple of int or None
+        Input columns of the box's ``ytl`` and ``ybr`` (``scale="box"``).
     fill_values : ndarray of float64, shape (18,), or None
         The imputer's statistics; None for a pipeline without an impute step.
     missing_indicator : bool
@@ -98,6 +101,7 @@ class PipelineParts:
     on_invalid: str
     scale: str
     center: str
+    box_columns: tuple
     fill_values: np.ndarray
     missing_indicator: bool
     weights: tuple
@@ -114,7 +118,8 @@ def paper_pipeline_parts(pipeline):
     ----------
     pipeline : Pipeline
         A fitted ``select -> normalize -> impute -> mlp`` pipeline as built by
-        :func:`make_paper_pipeline`.
+        :func:`make_paper_pipeline`, or ``select -> normalize -> mlp`` whose
+        MLP has ``missing_indicator=True``.
 
     Returns
     -------
@@ -216,6 +221,9 @@ def paper_pipeline_parts(pipeline):
         on_invalid=normalizer.on_invalid,
         scale=normalizer.scale,
         center=normalizer.center,
+        box_columns=(
+            tuple(int(list(names).index(c)) for c in BOX_COLUMNS) if selector.box else None
+        ),
         fill_values=fill_values,
         missing_indicator=missing_indicator,
         weights=tuple(weights),
@@ -347,6 +355,7 @@ class CompiledPipeline:
         self._center = parts.center
         self._body_scale = parts.scale == "body"
         self._hip_center = parts.center == "neck_or_hips"
+        self._box_columns = parts.box_columns
         self._fill_values = parts.fill_values
         self._missing_indicator = parts.missing_indicator
         # (in, out) C-contiguous: x @ W.T on torch's layout is 2x slower for batches
@@ -414,8 +423,16 @@ class CompiledPipeline:
         if np.isinf(X).any():
             raise ValueError(_INF_MESSAGE)
         xy = self._stable(X)
-        _, valid = normalize_xy(xy, scale=self._scale, center=self._center)
+        _, valid = normalize_xy(
+            xy, scale=self._scale, center=self._center, box_height=self._box_height(X)
+        )
         return usable(xy, valid)
+
+    def _box_height(self, X):
+        if self._box_columns is None:
+            return None
+        top, bottom = self._box_columns
+        return X[:, bottom] - X[:, top]
 
     def predict_proba(self, X):
         """Class probabilities of each pose, in the order of ``classes_``.
@@ -540,7 +557,9 @@ class CompiledPipeline:
         if np.isinf(X).any():
             raise ValueError(_INF_MESSAGE)
         n = X.shape[0]
-        features, valid = normalize_xy(self._stable(X), scale=self._scale, center=self._center)
+        features, valid = normalize_xy(
+            self._stable(X), scale=self._scale, center=self._center, box_height=self._box_height(X)
+        )
         if not valid.all():
             self._handle_invalid(~valid)
         features = features.reshape(n, -1)
@@ -592,6 +611,8 @@ class CompiledPipeline:
                     total += length
                     ratios += ratio
             size = total / ratios * NECK_TO_ANKLE if ratios > 0 else nan
+        elif self._box_columns is not None:
+            size = row[self._box_columns[1]] - row[self._box_columns[0]]
         else:
             size = height
         neck_x, neck_y = xs[0], ys[0]

@@ -25,17 +25,22 @@ __all__ = ["export_onnx"]
 ONNX_OPSET = 17
 # IR version 8 is what onnxruntime >= 1.13 reads for opset 17
 _IR_VERSION = 8
+_DOUBLE = 11  # onnx.TensorProto.DOUBLE, without importing onnx at module import
 
 
 def export_onnx(pipeline, path=None, *, input_dtype="float32"):
     """Export a fitted paper pipeline as one ONNX graph.
 
-    The graph does every step of ``pipeline.predict_proba``: it gathers the
-    stable keypoints from the raw pose row, marks a keypoint missing when its
-    confidence is 0, NaN or below ``min_confidence`` (or its coordinate is
-    NaN), centres the pose at the neck and divides by ``max(y) - min(y)``
-    over the present keypoints, fills missing values with the imputer's
-    statistics, and runs the MLP and a softmax. An AV stack can run it with
+    The graph does every step of ``pipeline.predict_proba``, by the rules of
+    :mod:`skcross.pose._rules`: it gathers the stable keypoints from the raw
+    pose row, marks a keypoint missing when its confidence is 0, NaN or below
+    ``min_confidence`` (or its coordinate is NaN), centres the pose at the
+    neck (or its hips, ``normalize__center="neck_or_hips"``) and divides by
+    the normalizer's scale (``max(y) - min(y)`` over the present keypoints,
+    the body estimate, or the box height), fills missing values with the
+    imputer's statistics (or, for an MLP with ``missing_indicator=True`` and
+    no impute step, zeroes them and appends the indicators), and runs the MLP
+    and a softmax. An AV stack can run it with
     onnxruntime, without Python or scikit-learn.
 
     Graph interface (operator set 17, IR version 8, batch size free):
@@ -48,8 +53,10 @@ def export_onnx(pipeline, path=None, *, input_dtype="float32"):
       classes are strings);
     - output ``probabilities``: ``(N, n_classes)`` float32, in the order of
       ``pipeline.classes_``;
-    - output ``normalizable``: ``(N,)`` bool, False for a pose whose neck is
-      missing or whose height is 0 or undefined. Such a pose comes out
+    - output ``normalizable``: ``(N,)`` bool, False for a pose that cannot
+      be normalized (no centre, a scale 0 or undefined, or flat); a
+      *usable* pose (:func:`skcross.usable_mask`) is normalizable with at
+      least 4 stable keypoints present. Such a pose comes out
       imputed (as with ``normalize__on_invalid="nan"``); a graph cannot
       raise, so where the pipeline would raise (``on_invalid="raise"``)
       the caller must check this output.
@@ -111,7 +118,7 @@ def export_onnx(pipeline, path=None, *, input_dtype="float32"):
     graph = _GraphBuilder(helper, numpy_helper, TensorProto)
     rows = graph.node("Cast", ["poses"], to=TensorProto.DOUBLE)
     xy = _select(graph, rows, parts)
-    features, valid = _normalize(graph, xy, parts)
+    features, valid = _normalize(graph, xy, parts, rows)
     features = _impute(graph, features, parts)
     _mlp(graph, _missing_indicator(graph, features, parts), parts, TensorProto)
     graph.node(
@@ -193,13 +200,19 @@ def _body_scale(graph, xy):
     return graph.node("Mul", [quotient, graph.const(np.float64(NECK_TO_ANKLE))])
 
 
-def _normalize(graph, xy, parts):
+def _normalize(graph, xy, parts, rows):
     """:func:`~skcross.pose._rules.normalize_xy`: centred, divided by the
     scale; rows that cannot be normalized all NaN; and the ``(N, 1)`` valid mask."""
     n_keypoints = 9
     height = _range(graph, graph.node("Gather", [xy, graph.const(np.arange(1, 18, 2))], axis=1))
     width = _range(graph, graph.node("Gather", [xy, graph.const(np.arange(0, 18, 2))], axis=1))
-    size = height if parts.scale == "yrange" else _body_scale(graph, xy)
+    if parts.box_columns is not None:  # ybr - ytl
+        top, bottom = (graph.slice(rows, c, c + 1) for c in parts.box_columns)
+        size = graph.node("Sub", [bottom, top])
+    elif parts.scale == "body":
+        size = _body_scale(graph, xy)
+    else:
+        size = height
     neck = graph.slice(xy, 0, 2)
     neck_nan = graph.node(
         "IsNaN", [graph.node("Add", [graph.slice(neck, 0, 1), graph.slice(neck, 1, 2)])]
@@ -215,11 +228,10 @@ def _normalize(graph, xy, parts):
                 graph.const(np.float64(0.5)),
             ],
         )
+        # mid-hip moved up by TORSO_OFFSET times the scale
         offset = graph.node("Mul", [graph.const(np.float64(TORSO_OFFSET)), size])
-        up = graph.node(
-            "Concat", [graph.node("Mul", [offset, graph.const(np.float64(0.0))]), offset], axis=1
-        )
-        estimate = graph.node("Sub", [mid_hip, up])
+        estimate_y = graph.node("Sub", [graph.slice(mid_hip, 1, 2), offset])
+        estimate = graph.node("Concat", [graph.slice(mid_hip, 0, 1), estimate_y], axis=1)
         neck = graph.node("Where", [neck_nan, estimate, neck])
         neck_nan = graph.node(
             "IsNaN", [graph.node("Add", [graph.slice(neck, 0, 1), graph.slice(neck, 1, 2)])]
@@ -261,7 +273,7 @@ def _missing_indicator(graph, features, parts):
     nan = graph.node("IsNaN", [features])
     x_nan = graph.node("Gather", [nan, graph.const(np.arange(0, 18, 2))], axis=1)
     y_nan = graph.node("Gather", [nan, graph.const(np.arange(1, 18, 2))], axis=1)
-    indicator = graph.node("Cast", [graph.node("Or", [x_nan, y_nan])], to=11)  # DOUBLE
+    indicator = graph.node("Cast", [graph.node("Or", [x_nan, y_nan])], to=_DOUBLE)
     zeroed = graph.node("Where", [nan, graph.const(np.float64(0.0)), features])
     return graph.node("Concat", [zeroed, indicator], axis=1)
 

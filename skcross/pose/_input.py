@@ -151,7 +151,7 @@ def missing_columns_error(layout, absent, columns, *, fitted=False):
     return ValueError(message + ".")
 
 
-def pose_frame(X, layout, *, needed=None, feature_names=None, n_features=None):
+def pose_frame(X, layout, *, needed=None, feature_names=None, n_features=None, keep=()):
     """Apply the DataFrame rule (see the module docs) to ``X``.
 
     Parameters
@@ -169,6 +169,9 @@ def pose_frame(X, layout, *, needed=None, feature_names=None, n_features=None):
     n_features : int, optional
         Fitted width of an estimator fitted on arrays (no ``feature_names``):
         the result is the layout's columns as an array of this width.
+    keep : sequence of str, default=()
+        Metadata columns to keep (fitting), after the keypoint columns; they
+        must be there.
 
     Returns
     -------
@@ -215,7 +218,10 @@ def pose_frame(X, layout, *, needed=None, feature_names=None, n_features=None):
     absent = [name for name in needed if name not in frame.columns]
     if absent:
         raise missing_columns_error(layout, absent, canonical)
-    return frame.loc[:, [name for name in canonical if name in own]]
+    absent = [name for name in keep if name not in frame.columns]
+    if absent:
+        raise ValueError(f"Pose DataFrame lacks the columns {absent}.")
+    return frame.loc[:, [name for name in canonical if name in own] + list(keep)]
 
 
 def keypoint_xy(X, layout, keypoints=None, *, feature_names=None, min_confidence=None):

@@ -19,7 +19,7 @@ class InvalidPoseWarning(UserWarning):
     """Some poses could not be normalized and were returned as NaN rows."""
 
 
-def normalize_poses(X, *, neck_index=0, scale="yrange", center="neck"):
+def normalize_poses(X, *, neck_index=0, scale="yrange", center="neck", box_height=None):
     """Centre poses at the neck and divide x and y by ``max(y) - min(y)``.
 
     Parameters
@@ -32,6 +32,9 @@ def normalize_poses(X, *, neck_index=0, scale="yrange", center="neck"):
         See :class:`PoseNormalizer`.
     center : {"neck", "neck_or_hips"}, default="neck"
         See :class:`PoseNormalizer`.
+    box_height : ndarray of shape (n_samples,), optional
+        Each pose's detection box height; given, it is the scale
+        (``scale="box"``).
 
     Returns
     -------
@@ -42,7 +45,9 @@ def normalize_poses(X, *, neck_index=0, scale="yrange", center="neck"):
         0 or undefined, or a flat pose.
     """
     xy = X.reshape(X.shape[0], -1, 2)
-    out, valid = normalize_xy(xy, neck_index, scale=scale, center=center)
+    if box_height is not None:
+        scale = "box"
+    out, valid = normalize_xy(xy, neck_index, scale=scale, center=center, box_height=box_height)
     invalid = ~valid
     return out.reshape(X.shape), invalid
 
@@ -87,8 +92,11 @@ class PoseNormalizer(OneToOneFeatureMixin, TransformerMixin, BaseEstimator):
         :class:`StablePoseSelector`).
     on_invalid : {"raise", "nan"}, default="raise"
         What to do with poses that cannot be normalized.
-    scale : {"yrange", "body"}, default="yrange"
-        What ``n`` is. ``"yrange"``: the paper's ``max(y) - min(y)``.
+    scale : {"yrange", "body", "box"}, default="yrange"
+        What ``n`` is. ``"box"``: the detection box's height, the last input
+        column (``box_height``, from ``StablePoseSelector(box=True)``, which
+        reads the ``ytl`` and ``ybr`` columns of the pose table); the output
+        drops it. ``"yrange"``: the paper's ``max(y) - min(y)``.
         ``"body"``: the neck-to-ankle span estimated from whichever body
         segments are present (shoulder-hip, hip-knee, knee-ankle of each
         side), with the segment lengths of Drillis, Contini & Bluestein
@@ -173,9 +181,14 @@ class PoseNormalizer(OneToOneFeatureMixin, TransformerMixin, BaseEstimator):
         """
         check_is_fitted(self)
         X = validate_fitted_input(self, X, dtype=np.float64, allow_nan=True)
-        X_norm, invalid = normalize_poses(
-            X, neck_index=self.neck_index, scale=self.scale, center=self.center
-        )
+        if self.scale == "box":  # the selector's last column: the box height
+            X_norm, invalid = normalize_poses(
+                X[:, :-1], neck_index=self.neck_index, center=self.center, box_height=X[:, -1]
+            )
+        else:
+            X_norm, invalid = normalize_poses(
+                X, neck_index=self.neck_index, scale=self.scale, center=self.center
+            )
         if invalid.any():
             what = describe_invalid_poses(invalid)
             if self.on_invalid == "raise":
@@ -187,8 +200,29 @@ class PoseNormalizer(OneToOneFeatureMixin, TransformerMixin, BaseEstimator):
             )
         return X_norm
 
+    def get_feature_names_out(self, input_features=None):
+        """Output column names: the input's, without ``box_height`` for ``scale="box"``.
+
+        Parameters
+        ----------
+        input_features : array-like of str or None
+            Input column names.
+
+        Returns
+        -------
+        feature_names_out : ndarray of str
+        """
+        names = super().get_feature_names_out(input_features)
+        return names[:-1] if self.scale == "box" else names
+
     def _check_pairs(self, X):
-        width = X.shape[1]
+        width = X.shape[1] - (self.scale == "box")
+        if self.scale == "box" and width != 2 * len(STABLE_KEYPOINTS):
+            raise ValueError(
+                "scale='box' needs the 9 stable keypoints and the box height (19 columns, "
+                "the output of StablePoseSelector(box=True)); got "
+                f"{X.shape[1]} columns."
+            )
         if width % 2:
             raise ValueError(
                 "PoseNormalizer expects x, y pairs (an even number of columns); "

@@ -36,6 +36,7 @@ from ._layouts import get_layout
 
 __all__ = [
     "BODY_SEGMENTS",
+    "BOX_COLUMNS",
     "CENTERS",
     "HIPS",
     "MIN_HEIGHT_RATIO",
@@ -144,7 +145,9 @@ def stable_xy(gathered_xy, positions):
 
 
 #: Scales a pose can be divided by (:class:`PoseNormalizer`'s ``scale``).
-SCALES = ("yrange", "body")
+SCALES = ("yrange", "body", "box")
+#: The box columns the "box" scale reads (its height is ``ybr - ytl``).
+BOX_COLUMNS = ("ytl", "ybr")
 #: Where a pose can be centred (:class:`PoseNormalizer`'s ``center``).
 CENTERS = ("neck", "neck_or_hips")
 
@@ -232,7 +235,7 @@ def is_normalizable(center, scale, height, width):
     )
 
 
-def normalize_xy(xy, neck_index=0, *, scale="yrange", center="neck"):
+def normalize_xy(xy, neck_index=0, *, scale="yrange", center="neck", box_height=None):
     """Centre poses and divide x and y by their scale.
 
     Parameters
@@ -241,14 +244,16 @@ def normalize_xy(xy, neck_index=0, *, scale="yrange", center="neck"):
         Coordinates, NaN where a keypoint is missing.
     neck_index : int, default=0
         Position of the neck among the ``k`` keypoints.
-    scale : {"yrange", "body"}, default="yrange"
+    scale : {"yrange", "body", "box"}, default="yrange"
         ``"yrange"``: the paper's ``max(y) - min(y)`` over the present
         keypoints; ``"body"``: :func:`body_scale` (the 9 stable keypoints in
-        :data:`~skcross.STABLE_KEYPOINTS` order).
+        :data:`~skcross.STABLE_KEYPOINTS` order); ``"box"``: ``box_height``.
     center : {"neck", "neck_or_hips"}, default="neck"
         ``"neck"``: the neck; ``"neck_or_hips"``: the neck, or when it is
         missing and both hips are present, the mid-hip moved up by
         :data:`TORSO_OFFSET` times the scale (stable keypoint order).
+    box_height : ndarray of shape (n,), optional
+        The detection box's height ``ybr - ytl``, for ``scale="box"``.
 
     Returns
     -------
@@ -259,7 +264,10 @@ def normalize_xy(xy, neck_index=0, *, scale="yrange", center="neck"):
     """
     height = _range(xy[:, :, 1])
     width = _range(xy[:, :, 0])
-    size = height if scale == "yrange" else body_scale(xy)
+    if scale == "box":
+        size = np.asarray(box_height, dtype=np.float64)
+    else:
+        size = height if scale == "yrange" else body_scale(xy)
     neck = xy[:, neck_index, :]
     if center == "neck_or_hips":
         a, b = (xy[:, i] for i in HIPS)

@@ -15,7 +15,7 @@ from ._layouts import (
     get_layout,
     keypoint_columns,
 )
-from ._rules import gathered_keypoints, source_positions, stable_xy
+from ._rules import BOX_COLUMNS, gathered_keypoints, source_positions, stable_xy
 from ._validation import validate_fitted_input
 
 __all__ = ["StablePoseSelector"]
@@ -45,6 +45,12 @@ class StablePoseSelector(TransformerMixin, BaseEstimator):
     min_confidence : float or None, default=None
         When the input carries confidences, keypoints whose confidence is
         below this become NaN. A confidence of 0 always means missing.
+    box : bool, default=False
+        Pass the detection box's height through, for
+        ``PoseNormalizer(scale="box")``: the input must be a DataFrame with
+        ``ytl`` and ``ybr`` columns (as ``load_jaad`` and most detectors
+        give), and a 19th output column ``box_height = ybr - ytl`` follows the
+        18 keypoint columns.
 
     Attributes
     ----------
@@ -86,11 +92,13 @@ class StablePoseSelector(TransformerMixin, BaseEstimator):
     _parameter_constraints = {
         "layout": [StrOptions(set(available_layouts())), KeypointLayout],
         "min_confidence": [Interval(Real, 0, None, closed="left"), None],
+        "box": ["boolean"],
     }
 
-    def __init__(self, layout="coco18", min_confidence=None):
+    def __init__(self, layout="coco18", min_confidence=None, box=False):
         self.layout = layout
         self.min_confidence = min_confidence
+        self.box = box
 
     @_fit_context(prefer_skip_nested_validation=True)
     def fit(self, X, y=None):
@@ -121,8 +129,9 @@ class StablePoseSelector(TransformerMixin, BaseEstimator):
 
         Returns
         -------
-        X_stable : ndarray of shape (n_samples, 18)
-            ``x, y`` of each stable keypoint, NaN where missing.
+        X_stable : ndarray of shape (n_samples, 18) or (n_samples, 19)
+            ``x, y`` of each stable keypoint, NaN where missing (then the box
+            height with ``box=True``).
         """
         check_is_fitted(self)
         return self._select(X, reset=False)
@@ -132,8 +141,16 @@ class StablePoseSelector(TransformerMixin, BaseEstimator):
         gathered = gathered_keypoints(layout)  # checks the layout has them
         X = flatten_pose_array(X, layout)
         if reset:
-            X = pose_frame(X, layout, needed=gathered)
-            X = validate_data(self, X, reset=True, dtype=np.float64, ensure_all_finite="allow-nan")
+            keep = BOX_COLUMNS if self.box else ()
+            framed = pose_frame(X, layout, needed=gathered, keep=keep)
+            if self.box and framed is X:
+                raise ValueError(
+                    "box=True needs a DataFrame with keypoint columns and the box's "
+                    f"{list(BOX_COLUMNS)} columns; got {type(X).__name__}."
+                )
+            X = validate_data(
+                self, framed, reset=True, dtype=np.float64, ensure_all_finite="allow-nan"
+            )
         else:
             names = getattr(self, "feature_names_in_", None)
             width = None if names is not None else self.n_features_in_
@@ -146,8 +163,12 @@ class StablePoseSelector(TransformerMixin, BaseEstimator):
             feature_names=getattr(self, "feature_names_in_", None),
             min_confidence=self.min_confidence,
         )
-        xy = stable_xy(xy, source_positions(layout))
-        return xy.reshape(X.shape[0], 2 * len(STABLE_KEYPOINTS))
+        xy = stable_xy(xy, source_positions(layout)).reshape(X.shape[0], -1)
+        if self.box:
+            position = {name: i for i, name in enumerate(self.feature_names_in_)}
+            top, bottom = (X[:, position[name]] for name in BOX_COLUMNS)
+            xy = np.column_stack([xy, bottom - top])
+        return xy
 
     def get_feature_names_out(self, input_features=None):
         """Names of the 18 output columns, ``neck_x, neck_y, ...``.
@@ -163,7 +184,7 @@ class StablePoseSelector(TransformerMixin, BaseEstimator):
         """
         check_is_fitted(self, "n_features_in_")
         names = keypoint_columns(self.layout, keypoints=STABLE_KEYPOINTS)
-        return np.asarray(names, dtype=object)
+        return np.asarray(names + (["box_height"] if self.box else []), dtype=object)
 
     def __sklearn_tags__(self):
         tags = super().__sklearn_tags__()
