@@ -1,6 +1,5 @@
 """Shared fixtures."""
 
-import os
 from pathlib import Path
 
 import pytest
@@ -10,20 +9,13 @@ import torch
 # (and on a busy 2-core machine makes training several times slower).
 torch.set_num_threads(1)
 
-REPO_ROOT = Path(__file__).resolve().parents[1]
-JAAD_SAMPLE = REPO_ROOT.parent / "shared" / "data" / "jaad-openpose-sample"
+JAAD_SAMPLE = Path(__file__).resolve().parent / "data" / "jaad_sample"
 
 
 @pytest.fixture(scope="session")
 def jaad_sample_dir():
-    """The real JAAD + OpenPose sample at ``../shared`` from the repo root.
+    """The real JAAD + OpenPose sample vendored in ``tests/data/jaad_sample``.
 
-    CI always provides it, so there a missing sample fails the test; on a
-    developer's machine without it the test is skipped.
+    A trimmed copy (see its README): every test runs on a fresh clone.
     """
-    if not JAAD_SAMPLE.is_dir():
-        message = f"real data sample not found at {JAAD_SAMPLE}"
-        if os.environ.get("CI"):
-            pytest.fail(f"{message}; CI must have ../shared beside the clone")
-        pytest.skip(message)
     return JAAD_SAMPLE
