@@ -13,7 +13,7 @@ from sklearn.metrics import accuracy_score
 from skcross import default_param_grid, make_model
 from skcross.model_selection import ComparisonResult, PaperSplit, compare_models
 
-from harness_poses import crossing_poses
+from helpers import crossing_poses
 
 TINY_MLP = {"mlp__hidden_layer_sizes": [(16, 16)], "mlp__max_epochs": [30]}
 SCORES = ["accuracy", "balanced_accuracy", "recall_C", "recall_NC", "recall_LONG"]

@@ -5,7 +5,7 @@ import pytest
 
 from skcross._cli import main
 
-from harness_poses import write_poses_csv
+from helpers import write_poses_csv
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 

@@ -19,7 +19,7 @@ import torch
 from skcross._cli import main
 from skcross.model_selection import compare_models
 
-from harness_poses import crossing_poses, write_poses_csv
+from helpers import crossing_poses, write_poses_csv
 
 GRIDS = {
     "mlp": {"mlp__hidden_layer_sizes": [(8, 8)], "mlp__max_epochs": [5]},

@@ -9,7 +9,7 @@ import pytest
 
 from skcross import export_onnx, keypoint_columns, make_paper_pipeline
 
-from test_inference import PIPELINE_CONFIGS, fit_pipeline, make_raw_poses
+from helpers import PIPELINE_CONFIGS, fit_pipeline, make_raw_poses
 
 pytestmark = pytest.mark.filterwarnings("ignore::skcross.InvalidPoseWarning")
 

@@ -11,35 +11,14 @@ from sklearn.preprocessing import StandardScaler
 from skcross import (
     InvalidPoseWarning,
     compile_pipeline,
-    get_layout,
     keypoint_columns,
     make_paper_pipeline,
 )
 
+from helpers import PIPELINE_CONFIGS, fit_pipeline, make_raw_poses
+
 # the random poses below include some without a neck: imputed, with a warning
 pytestmark = pytest.mark.filterwarnings("ignore::skcross.InvalidPoseWarning")
-
-LABELS = np.array(["C", "LONG", "NC"])
-
-
-def make_raw_poses(n, layout="coco18", *, confidence=True, seed=0):
-    """Random raw poses with missing keypoints of both kinds (NaN and conf 0)."""
-    rng = np.random.RandomState(seed)
-    k = get_layout(layout).n_keypoints
-    xy = rng.uniform(0, 400, size=(n, k, 2))
-    missing_nan = rng.rand(n, k) < 0.08
-    xy[missing_nan] = np.nan
-    if not confidence:
-        return xy.reshape(n, 2 * k), LABELS[rng.randint(0, 3, n)]
-    conf = rng.uniform(0.05, 1.0, size=(n, k, 1))
-    conf[rng.rand(n, k) < 0.1] = 0.0  # OpenPose's "not detected"
-    return np.concatenate([xy, conf], axis=2).reshape(n, 3 * k), LABELS[rng.randint(0, 3, n)]
-
-
-def fit_pipeline(X, y, **params):
-    pipe = make_paper_pipeline(hidden_layer_sizes=(16, 16), max_epochs=2, random_state=0, **params)
-    pipe.set_params(normalize__on_invalid="nan")
-    return pipe.fit(X, y)
 
 
 def assert_same_predictions(fast, pipe, X):
@@ -52,16 +31,6 @@ def assert_same_predictions(fast, pipe, X):
     np.testing.assert_allclose(proba, expected_proba, rtol=0, atol=1e-5)
     np.testing.assert_array_equal(labels, pipe.classes_[expected_proba.argmax(axis=1)])
     assert labels.dtype == pipe.classes_.dtype
-
-
-#: (layout, confidences in the input, pipeline parameters) to check against
-PIPELINE_CONFIGS = [
-    ("coco18", True, {}),
-    ("coco18", False, {}),
-    ("coco18", True, {"min_confidence": 0.4}),
-    ("coco17", True, {}),
-    ("body25", True, {"min_confidence": 0.2}),
-]
 
 
 @pytest.mark.parametrize("layout, confidence, params", PIPELINE_CONFIGS)

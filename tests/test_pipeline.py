@@ -8,7 +8,7 @@ from sklearn.model_selection import GridSearchCV, cross_val_score
 
 from skcross import make_paper_pipeline
 
-from toy_poses import make_toy_poses
+from helpers import make_toy_poses
 
 FAST = {"hidden_layer_sizes": (32, 32), "max_epochs": 40, "batch_size": 16, "random_state": 0}
 
