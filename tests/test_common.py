@@ -1,19 +1,40 @@
 """scikit-learn's estimator checks over every public estimator.
 
+The estimators are found, not listed: every class in a public namespace's
+``__all__`` that is a scikit-learn ``BaseEstimator`` is checked, so a new
+estimator cannot be left out.
+
 The pose transformers read a fixed layout: ``StablePoseSelector`` needs
 ``2K`` or ``3K`` columns for its layout (36 or 54 for COCO-18),
 ``PoseNormalizer`` needs ``x, y`` pairs (an even width) and ``FangFeatures``
 needs ``x, y`` pairs of at least two keypoints (an even width >= 4). Some of
-scikit-learn's checks fit on 1, 3 or 5 arbitrary columns, which no pose has,
-so those checks are listed below as expected failures, each with the reason.
-What they verify (pickling, idempotent fit, order and subset invariance,
-read-only input, DataFrames, feature-count errors ...) is tested on
-pose-shaped data in ``test_estimator_contract.py``.
+scikit-learn's checks fit on 1, 2, 3, 5 or 10 arbitrary columns, which no pose
+has, so those checks are listed below as expected failures, each with the
+reason. The xfails are strict: a listed check that passes fails the run, so
+the list cannot outlive the reason. What those checks verify (pickling,
+idempotent fit, order and subset invariance, read-only input, DataFrames,
+feature-count errors ...) is tested on pose-shaped data in
+``test_estimator_contract.py``.
 """
 
-from sklearn.utils.estimator_checks import parametrize_with_checks
+from functools import partial
 
-from skcross import FangFeatures, PoseMLPClassifier, PoseNormalizer, StablePoseSelector
+import pytest
+from sklearn.base import BaseEstimator
+from sklearn.utils.estimator_checks import (
+    check_param_validation,
+    estimator_checks_generator,
+    parametrize_with_checks,
+)
+
+import skcross
+
+PUBLIC_NAMESPACES = ["skcross", "skcross.datasets", "skcross.metrics", "skcross.model_selection"]
+
+# small and fast: the defaults of PoseMLPClassifier are the paper's 768x768 net
+FAST_PARAMS = {
+    "PoseMLPClassifier": {"hidden_layer_sizes": (16, 16), "max_epochs": 20, "random_state": 0},
+}
 
 # checks that fit on an odd number of arbitrary columns (1, 3 or 5)
 _ODD_WIDTH_CHECKS = [
@@ -21,7 +42,6 @@ _ODD_WIDTH_CHECKS = [
     "check_dont_overwrite_parameters",
     "check_estimators_dtypes",
     "check_estimators_pickle",
-    "check_estimators_pickle(readonly_memmap=True)",
     "check_f_contiguous_array_estimator",
     "check_fit2d_predict1d",
     "check_fit_idempotent",
@@ -31,7 +51,6 @@ _ODD_WIDTH_CHECKS = [
     "check_pipeline_consistency",
     "check_transformer_data_not_an_array",
     "check_transformer_general",
-    "check_transformer_general(readonly_memmap=True)",
     "check_transformer_preserve_dtypes",
 ]
 # further checks that fit on 2, 4 or 10 arbitrary columns: even, but not
@@ -57,39 +76,81 @@ _TWO_COLUMN_CHECKS = [
     "check_readonly_memmap_input",
 ]
 
+EXPECTED_FAILED_CHECKS = {
+    "StablePoseSelector": dict.fromkeys(
+        _ODD_WIDTH_CHECKS + _OTHER_WIDTH_CHECKS,
+        "the check fits on arbitrary column counts; a coco18 pose has 36 or 54 columns "
+        "and any other width is rejected with a ValueError",
+    ),
+    "PoseNormalizer": dict.fromkeys(
+        _ODD_WIDTH_CHECKS,
+        "the check fits on an odd column count; poses are x, y pairs and an odd width "
+        "is rejected with a ValueError",
+    ),
+    "FangFeatures": dict.fromkeys(
+        _ODD_WIDTH_CHECKS + _TWO_COLUMN_CHECKS,
+        "the check fits on 1, 2, 3 or 5 arbitrary columns; Fang features need x, y pairs "
+        "of at least 2 keypoints and other widths are rejected with a ValueError",
+    ),
+}
 
-def _expected_failed_checks(estimator):
-    if isinstance(estimator, StablePoseSelector):
-        reason = (
-            "the check fits on arbitrary column counts; a coco18 pose has 36 or "
-            "54 columns and any other width is rejected with a ValueError"
-        )
-        return dict.fromkeys(_ODD_WIDTH_CHECKS + _OTHER_WIDTH_CHECKS, reason)
-    if isinstance(estimator, PoseNormalizer):
-        reason = (
-            "the check fits on an odd column count; poses are x, y pairs and an "
-            "odd width is rejected with a ValueError"
-        )
-        return dict.fromkeys(_ODD_WIDTH_CHECKS, reason)
-    if isinstance(estimator, FangFeatures):
-        reason = (
-            "the check fits on 1, 2, 3 or 5 arbitrary columns; Fang features need "
-            "x, y pairs of at least 2 keypoints and other widths are rejected "
-            "with a ValueError"
-        )
-        return dict.fromkeys(_ODD_WIDTH_CHECKS + _TWO_COLUMN_CHECKS, reason)
-    return {}
+
+def _public_estimator_classes():
+    """``{name: class}`` of every BaseEstimator named in a public ``__all__``."""
+    found = {}
+    for namespace in PUBLIC_NAMESPACES:
+        module = skcross if namespace == "skcross" else getattr(skcross, namespace.split(".")[1])
+        for name in module.__all__:
+            obj = getattr(module, name)
+            if isinstance(obj, type) and issubclass(obj, BaseEstimator):
+                found[name] = obj
+    return dict(sorted(found.items()))
+
+
+ESTIMATOR_CLASSES = _public_estimator_classes()
 
 
 def _estimators():
-    return [
-        StablePoseSelector(),
-        PoseNormalizer(),
-        FangFeatures(),
-        PoseMLPClassifier(hidden_layer_sizes=(16, 16), max_epochs=20, random_state=0),
-    ]
+    return [cls(**FAST_PARAMS.get(name, {})) for name, cls in ESTIMATOR_CLASSES.items()]
 
 
-@parametrize_with_checks(_estimators(), expected_failed_checks=_expected_failed_checks)
+def _expected_failed_checks(estimator):
+    return EXPECTED_FAILED_CHECKS.get(type(estimator).__name__, {})
+
+
+@parametrize_with_checks(
+    _estimators(), expected_failed_checks=_expected_failed_checks, xfail_strict=True
+)
 def test_sklearn_compatible_estimator(estimator, check):
     check(estimator)
+
+
+@pytest.mark.parametrize("estimator", _estimators(), ids=list(ESTIMATOR_CLASSES))
+def test_param_validation(estimator):
+    # not among parametrize_with_checks' checks: a constraint per parameter,
+    # and a bad type or value raises InvalidParameterError naming it
+    check_param_validation(type(estimator).__name__, estimator)
+
+
+def test_every_public_estimator_is_found():
+    assert {"FangFeatures", "PoseMLPClassifier", "PoseNormalizer", "StablePoseSelector"} <= set(
+        ESTIMATOR_CLASSES
+    )
+    # the tables above name only estimators that exist
+    assert set(FAST_PARAMS) <= set(ESTIMATOR_CLASSES)
+    assert set(EXPECTED_FAILED_CHECKS) <= set(ESTIMATOR_CLASSES)
+
+
+def _check_name(check):
+    # the name parametrize_with_checks matches expected_failed_checks against:
+    # the function's, without the keyword arguments of a partial
+    check = getattr(check, "__wrapped__", check)
+    return check.func.__name__ if isinstance(check, partial) else check.__name__
+
+
+@pytest.mark.parametrize("estimator", _estimators(), ids=list(ESTIMATOR_CLASSES))
+def test_expected_failures_name_checks_that_run(estimator):
+    # a misspelt or retired check name would mark nothing and stay unnoticed
+    generated = {_check_name(check) for _, check in estimator_checks_generator(estimator)}
+    listed = set(_expected_failed_checks(estimator))
+    assert listed <= generated, sorted(listed - generated)
