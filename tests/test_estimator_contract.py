@@ -1,12 +1,16 @@
 """What the width-dependent sklearn checks verify, on pose-shaped data.
 
-tests/test_common.py lists some checks as expected failures for the pose
-transformers because those checks fit on 1, 3 or 5 arbitrary columns. The
-properties behind them are tested here with inputs a pose layout accepts.
+tests/test_common.py lists some checks as expected failures for the three pose
+transformers because those checks fit on 1, 2, 3 or 5 arbitrary columns. The
+properties behind them are tested here, for each of the three, with inputs a
+pose layout accepts: raw COCO-18 poses for the selector, its 9 stable
+keypoints for the normalizer, normalized poses (NaN where missing) for the
+Fang features.
 """
 
 import copy
 import pickle
+import warnings
 
 import joblib
 import numpy as np
@@ -16,7 +20,13 @@ from sklearn.base import clone
 from sklearn.pipeline import make_pipeline
 from sklearn.utils._testing import create_memmap_backed_data
 
-from skcross import PoseNormalizer, StablePoseSelector, keypoint_columns
+from skcross import (
+    FangFeatures,
+    InvalidPoseWarning,
+    PoseNormalizer,
+    StablePoseSelector,
+    keypoint_columns,
+)
 
 
 def _poses(n=40, seed=0, conf=True):
@@ -30,9 +40,19 @@ def _stable(n=40, seed=0):
     return StablePoseSelector().fit_transform(_poses(n, seed))
 
 
+def _normalized(n=40, seed=0):
+    # min_confidence 0.3 leaves some keypoints missing: NaN reaches the features
+    # (and some poses lose their neck: all-NaN rows, which Fang takes as well)
+    stable = StablePoseSelector(min_confidence=0.3).fit_transform(_poses(n, seed))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", InvalidPoseWarning)
+        return PoseNormalizer(on_invalid="nan").fit_transform(stable)
+
+
 CASES = [
     pytest.param((StablePoseSelector(min_confidence=0.3), _poses), id="selector"),
     pytest.param((PoseNormalizer(on_invalid="nan"), _stable), id="normalizer"),
+    pytest.param((FangFeatures(), _normalized), id="fang"),
 ]
 
 
@@ -128,3 +148,6 @@ def test_pipeline_consistency():
     X = _poses()
     np.testing.assert_array_equal(pipe.fit_transform(X), pipe.fit(X).transform(X))
     assert list(pipe.get_feature_names_out())[:2] == ["neck_x", "neck_y"]
+    pipe.steps.append(("fang", FangFeatures()))
+    np.testing.assert_array_equal(pipe.fit_transform(X), pipe.fit(X).transform(X))
+    assert list(pipe.get_feature_names_out())[:2] == ["dx_neck_r_shoulder", "dx_neck_l_shoulder"]
