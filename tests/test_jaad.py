@@ -16,6 +16,7 @@ Facts asserted here were read off the sample's XML files:
 
 import shutil
 
+import numpy as np
 import pandas as pd
 import pytest
 
@@ -179,8 +180,9 @@ def test_report_prints_and_tabulates(joined):
     assert "removed: box width <= 60 px" in text
     table = report.to_frame()
     assert table.remaining.iloc[-1] == report.kept
-    assert repr(report).startswith("<FilterReport:")
-    assert isinstance(FilterReport("x", 3), FilterReport)
+    assert repr(report) == f"<FilterReport: {report.kept} of {report.total} {report.what} kept>"
+    untouched = FilterReport("x", 3)  # no filter yet: all kept
+    assert untouched.kept == 3 and str(untouched) == "3 x\n  = 3 kept"
 
 
 def test_xy_groups_train_the_paper_pipeline(joined):
@@ -189,7 +191,12 @@ def test_xy_groups_train_the_paper_pipeline(joined):
     both = data.copy()
     both.loc[both.index[::2], "label"] = "NC"  # any second label, to be able to fit
     pipe = make_paper_pipeline(hidden_layer_sizes=(8,), max_epochs=1, random_state=0)
-    assert len(pipe.fit(X, both.label).predict(X)) == len(data)
+    pipe.fit(X, both.label)
+    np.testing.assert_array_equal(pipe.feature_names_in_, X.columns)
+    # the confidence filters keep only poses whose 9 stable keypoints are all
+    # there: every kept pose normalizes, nothing is left for the imputer
+    assert np.isfinite(pipe[:2].transform(X)).all()
+    assert set(pipe.predict(X)) <= {"C", "NC"}
     assert data.ped_id.nunique() >= 5  # groups for a grouped split
 
 

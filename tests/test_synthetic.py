@@ -132,7 +132,14 @@ def test_the_states_are_learnable_from_the_stable_keypoints():
     assert (clf.predict(X[~train]) == y[~train]).mean() > 0.62  # chance is 1/3
 
 
-def test_paper_pipeline_fits_it():
-    X, y, _ = make_crossing_poses(200, random_state=0)
-    pipe = make_paper_pipeline(hidden_layer_sizes=(16, 16), max_epochs=2, random_state=0)
-    assert set(pipe.fit(X, y).predict(X)) <= {"C", "NC", "LONG"}
+def test_paper_pipeline_learns_it():
+    X, y, groups = make_crossing_poses(1500, random_state=0)
+    train = groups % 3 != 0  # unseen pedestrians for testing
+    pipe = make_paper_pipeline(
+        hidden_layer_sizes=(64, 64),
+        batch_size=16,
+        max_epochs=30,
+        validation_fraction=None,
+        random_state=0,
+    ).fit(X[train], y[train])
+    assert (pipe.predict(X[~train]) == y[~train]).mean() > 0.55  # chance is 1/3
