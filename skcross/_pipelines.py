@@ -68,6 +68,7 @@ def make_paper_pipeline(layout="coco18", *, min_confidence=None, **mlp_params):
     Returns
     -------
     Pipeline
+        The unfitted select -> normalize -> impute -> mlp pipeline.
 
     Examples
     --------
@@ -111,6 +112,7 @@ def make_svm_baseline(layout="coco18", *, min_confidence=None, **svc_params):
     Returns
     -------
     Pipeline
+        The unfitted select -> normalize -> fang -> impute -> scale -> svm pipeline.
 
     See Also
     --------
@@ -158,6 +160,7 @@ def make_logreg_baseline(layout="coco18", *, min_confidence=None, **logreg_param
     Returns
     -------
     Pipeline
+        The unfitted logistic-regression baseline.
 
     Examples
     --------
@@ -192,7 +195,12 @@ _GRIDS = {
 
 
 def available_models():
-    """Names accepted by :func:`make_model` and :func:`compare_models`.
+    """Return the names accepted by :func:`make_model` and :func:`compare_models`.
+
+    Returns
+    -------
+    tuple of str
+        The model names, in the order :func:`compare_models` runs them.
 
     Examples
     --------
@@ -230,6 +238,7 @@ def make_model(name, layout="coco18", *, min_confidence=None, **params):
     Returns
     -------
     Pipeline
+        The unfitted pipeline of that model.
 
     Examples
     --------

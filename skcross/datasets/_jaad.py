@@ -101,7 +101,15 @@ class FilterReport:
         self.labels = {}
 
     def remove(self, reason, count):
-        """Record that the filter ``reason`` removed ``count`` items."""
+        """Record that the filter ``reason`` removed ``count`` items.
+
+        Parameters
+        ----------
+        reason : str
+            What the filter removes, e.g. ``"box width <= 60 px"``.
+        count : int
+            How many items it removed.
+        """
         self.steps.append((reason, int(count)))
 
     @property
@@ -115,7 +123,13 @@ class FilterReport:
         return dict(self.steps)
 
     def to_frame(self):
-        """The report as a DataFrame: ``step``, ``removed``, ``remaining``."""
+        """Return the report as a DataFrame.
+
+        Returns
+        -------
+        DataFrame
+            One row per filter: ``step``, ``removed``, ``remaining``.
+        """
         remaining = self.total - np.cumsum([n for _, n in self.steps], dtype=int)
         return pd.DataFrame(
             {

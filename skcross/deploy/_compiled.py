@@ -220,6 +220,12 @@ class CompiledPipeline:
     ``(K*2|K*3,)`` or a ``(K, 2|3)`` array; outputs always have one row per
     pose.
 
+    Parameters
+    ----------
+    parts : object
+        The fitted pipeline's arrays and settings, as :func:`compile_pipeline`
+        gathers them; build instances with :func:`compile_pipeline`.
+
     Attributes
     ----------
     classes_ : ndarray
@@ -228,6 +234,19 @@ class CompiledPipeline:
         Input columns the pipeline was fitted on.
     feature_names_in_ : ndarray of str or None
         Input column names when fitted on a DataFrame.
+
+    Examples
+    --------
+    >>> from skcross import compile_pipeline, make_paper_pipeline
+    >>> from skcross.datasets import make_crossing_poses
+    >>> X, y, _ = make_crossing_poses(60, random_state=0)
+    >>> pipe = make_paper_pipeline(hidden_layer_sizes=(8,), max_epochs=1,
+    ...                            random_state=0).fit(X, y)
+    >>> fast = compile_pipeline(pipe)
+    >>> fast.classes_.tolist(), fast.n_features_in_
+    (['C', 'LONG', 'NC'], 54)
+    >>> fast.predict_proba(X[:2]).shape, fast.transform(X[:2]).shape
+    ((2, 3), (2, 18))
     """
 
     def __init__(self, parts):
@@ -294,7 +313,7 @@ class CompiledPipeline:
         Returns
         -------
         proba : ndarray of shape (n_poses, n_classes)
-            float64 probabilities; rows sum to 1.
+            Float64 probabilities; rows sum to 1.
         """
         logits = self._logits(X).astype(np.float64)
         logits -= logits.max(axis=1, keepdims=True)
@@ -303,7 +322,7 @@ class CompiledPipeline:
         return logits
 
     def transform(self, X):
-        """The MLP's input: selected, normalized and imputed poses.
+        """Return the MLP's input: selected, normalized and imputed poses.
 
         Parameters
         ----------
@@ -313,7 +332,7 @@ class CompiledPipeline:
         Returns
         -------
         X_features : ndarray of shape (n_poses, 18)
-            float64, as the pipeline's ``impute`` step outputs.
+            Float64, as the pipeline's ``impute`` step outputs.
         """
         return self._features(self._rows(X), np.float64)
 

@@ -62,6 +62,7 @@ def export_onnx(pipeline, path=None, *, input_dtype="float32"):
     Returns
     -------
     model : onnx.ModelProto
+        The graph (also written to ``path`` when given).
 
     Raises
     ------

@@ -148,7 +148,7 @@ class FangFeatures(TransformerMixin, BaseEstimator):
         Returns
         -------
         X_fang : ndarray of shape (n_samples, 4 * n_pairs + 3 * n_triads)
-            float64 features, NaN where they use a missing keypoint.
+            Float64 features, NaN where they use a missing keypoint.
         """
         check_is_fitted(self)
         X = validate_data(self, X, reset=False, dtype=np.float64, ensure_all_finite="allow-nan")
@@ -179,7 +179,7 @@ class FangFeatures(TransformerMixin, BaseEstimator):
         np.arctan2(2.0 * cross[:, :, None], twice_dot.reshape(angles.shape), out=angles)
 
     def get_feature_names_out(self, input_features=None):
-        """Names such as ``dist_neck_r_hip`` and ``angle_r_hip_r_knee_r_ankle_at_r_knee``.
+        """Return names such as ``dist_neck_r_hip`` and ``angle_r_hip_r_knee_r_ankle_at_r_knee``.
 
         Parameters
         ----------
@@ -189,6 +189,8 @@ class FangFeatures(TransformerMixin, BaseEstimator):
         Returns
         -------
         feature_names_out : ndarray of str
+            ``dx_``, ``dy_``, ``dist_``, ``angle_`` per pair, then the three
+            angles of each triad, in the order of :meth:`transform`'s columns.
         """
         check_is_fitted(self)
         named = input_features is not None or hasattr(self, "feature_names_in_")

@@ -45,6 +45,14 @@ class PoseMLP(nn.Module):
         Width of each hidden layer.
     dropout : float
         Dropout probability after each hidden ReLU (0 disables it).
+
+    Examples
+    --------
+    >>> import torch
+    >>> from skcross import PoseMLP
+    >>> module = PoseMLP(n_features=18, n_classes=3, hidden_layer_sizes=(16,))
+    >>> module(torch.zeros(4, 18)).shape
+    torch.Size([4, 3])
     """
 
     def __init__(self, n_features=18, n_classes=3, hidden_layer_sizes=(768, 768), dropout=0.0):
@@ -59,6 +67,18 @@ class PoseMLP(nn.Module):
         self.layers = nn.Sequential(*layers)
 
     def forward(self, X):
+        """Return the logits of a batch.
+
+        Parameters
+        ----------
+        X : torch.Tensor of shape (n_samples, n_features)
+            Input features.
+
+        Returns
+        -------
+        torch.Tensor of shape (n_samples, n_classes)
+            Unnormalized class scores.
+        """
         return self.layers(X)
 
 

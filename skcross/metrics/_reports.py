@@ -98,6 +98,14 @@ def format_per_class_report(report):
     Returns
     -------
     str
+        The table, one line per row of ``report``.
+
+    Examples
+    --------
+    >>> from skcross.metrics import per_class_report, format_per_class_report
+    >>> report = per_class_report(["C", "NC", "NC", "LONG"], ["C", "NC", "C", "LONG"])
+    >>> print(format_per_class_report(report).splitlines()[2])
+       NC      2        1    50.00%
     """
     return report.to_string(
         index=False, formatters={"Accuracy": lambda value: f"{100 * value:.2f}%"}
@@ -128,6 +136,7 @@ def plot_confusion_matrix(y_true, y_pred, *, labels=CLASSES, normalize=None, ax=
     Returns
     -------
     display : sklearn.metrics.ConfusionMatrixDisplay
+        The drawn display; ``display.ax_`` holds the axes.
 
     Examples
     --------
@@ -168,6 +177,7 @@ def plot_fold_scores(scores, metric="accuracy", *, ax=None):
     Returns
     -------
     ax : matplotlib Axes
+        The axes drawn on.
 
     Examples
     --------

@@ -223,6 +223,21 @@ def response_frame(predictions, new_state, *, before=5, min_correct=9, horizon=3
 class TTEReport:
     """Result of :func:`tte_report`: per-transition table, summary, figures.
 
+    Built by :func:`tte_report`, not by hand.
+
+    Parameters
+    ----------
+    transitions : DataFrame
+        Stored as :attr:`transitions`.
+    frames : DataFrame
+        Stored as :attr:`frames`.
+    predictions : ndarray
+        Stored as :attr:`predictions`.
+    ttef_rows : ndarray of int
+        Position in ``frames`` of each transition's TTEF.
+    params : dict
+        Stored as :attr:`params`.
+
     Attributes
     ----------
     transitions : DataFrame
@@ -240,6 +255,22 @@ class TTEReport:
     params : dict
         ``label``, ``by``, ``frame``, ``before``, ``after``, ``min_correct``,
         ``horizon``, ``fps`` and ``layout`` used.
+
+    Examples
+    --------
+    >>> import pandas as pd
+    >>> from skcross.metrics import tte_report
+    >>> frames = pd.DataFrame({
+    ...     "ped_id": 1, "frame": range(40),
+    ...     "label": ["NC"] * 10 + ["C"] * 30,
+    ...     "pred": ["NC"] * 13 + ["C"] * 27,   # follows 3 frames late
+    ... })
+    >>> report = tte_report(None, frames, predictions="pred")
+    >>> report.summary()["n_within"], report.by_transition()["rf_median"].tolist()
+    (1, [3.0])
+    >>> window = report.window(0)
+    >>> window.loc[window.offset.between(-1, 1), ["offset", "label", "predicted"]].values.tolist()
+    [[-1, 'NC', 'NC'], [0, 'C', 'NC'], [1, 'C', 'NC']]
     """
 
     def __init__(self, transitions, frames, predictions, ttef_rows, params):
@@ -311,7 +342,7 @@ class TTEReport:
         }
 
     def by_transition(self):
-        """Counts and median RF per kind of transition (``from -> to``).
+        """Count transitions and take the median RF per kind (``from -> to``).
 
         Returns
         -------
@@ -339,7 +370,13 @@ class TTEReport:
         )
 
     def to_text(self):
-        """Plain-text summary in the paper's terms."""
+        """Summarize the test in plain text, in the paper's terms.
+
+        Returns
+        -------
+        str
+            The lines ``print(report)`` shows.
+        """
         s, p = self.summary(), self.params
         skipped = ", ".join(f"{n} {r}" for r, n in s["skipped"].items() if n)
         late = f" (RF {', '.join(map(str, s['late_rf']))})" if s["late_rf"] else ""
@@ -363,7 +400,7 @@ class TTEReport:
         return "\n".join(lines)
 
     def window(self, transition):
-        """Rows and predictions around one transition, with their offsets.
+        """Return the rows and predictions around one transition, with their offsets.
 
         Parameters
         ----------
@@ -390,14 +427,42 @@ class TTEReport:
         return window
 
     def plot_histogram(self, ax=None):
-        """Histogram of RF like the paper's Fig. 7; see :func:`plot_rf_histogram`."""
+        """Plot the histogram of RF like the paper's Fig. 7; see :func:`plot_rf_histogram`.
+
+        Parameters
+        ----------
+        ax : matplotlib Axes, default=None
+            Where to draw; a new figure when None.
+
+        Returns
+        -------
+        ax : matplotlib Axes
+            The axes drawn on.
+        """
         from ._tte_plots import plot_rf_histogram
 
         return plot_rf_histogram(self, ax=ax)
 
     def plot_sequence(self, transition=None, ax=None, **kwargs):
-        """Strip plot of one transition like the paper's Fig. 6; see
-        :func:`plot_tte_sequence`."""
+        """Plot one transition as a strip like the paper's Fig. 6.
+
+        See :func:`plot_tte_sequence`, which this calls.
+
+        Parameters
+        ----------
+        transition : int, default=None
+            Row label in :attr:`transitions`; default as in
+            :func:`plot_tte_sequence`.
+        ax : matplotlib Axes, default=None
+            Where to draw; a new figure when None.
+        **kwargs
+            Passed to :func:`plot_tte_sequence` (``show_poses``).
+
+        Returns
+        -------
+        ax : matplotlib Axes
+            The axes drawn on.
+        """
         from ._tte_plots import plot_tte_sequence
 
         return plot_tte_sequence(self, transition, ax=ax, **kwargs)

@@ -83,6 +83,21 @@ def plot_rf_histogram(report, *, ax=None):
     Returns
     -------
     ax : matplotlib Axes
+        The axes drawn on.
+
+    Examples
+    --------
+    >>> import pandas as pd
+    >>> from skcross.metrics import tte_report, plot_rf_histogram
+    >>> frames = pd.DataFrame({
+    ...     "ped_id": 1, "frame": range(40),
+    ...     "label": ["NC"] * 10 + ["C"] * 30,
+    ...     "pred": ["NC"] * 13 + ["C"] * 27,
+    ... })
+    >>> report = tte_report(None, frames, predictions="pred")
+    >>> ax = plot_rf_histogram(report)
+    >>> ax.get_title()
+    'TTE test: 1 sequences, 1 CE within 15 frames, 0 late, 0 without response'
     """
     p, s = report.params, report.summary()
     ax = _new_axes(ax, (7, 3.6))
@@ -155,8 +170,7 @@ def _draw_poses(ax, poses, bottom, height):
 
 
 def plot_tte_sequence(report, transition=None, *, show_poses="auto", ax=None):
-    """Ground truth vs prediction per frame around one transition, like the
-    paper's Fig. 6.
+    """Plot ground truth vs prediction per frame around a transition, like Fig. 6.
 
     The top bar row is the ground truth, the bottom one the prediction, one
     cell per frame from offset ``-before``; the TTEF column is outlined and
@@ -182,6 +196,21 @@ def plot_tte_sequence(report, transition=None, *, show_poses="auto", ax=None):
     Returns
     -------
     ax : matplotlib Axes
+        The axes drawn on.
+
+    Examples
+    --------
+    >>> import pandas as pd
+    >>> from skcross.metrics import tte_report, plot_tte_sequence
+    >>> frames = pd.DataFrame({
+    ...     "ped_id": 1, "frame": range(40),
+    ...     "label": ["NC"] * 10 + ["C"] * 30,
+    ...     "pred": ["NC"] * 13 + ["C"] * 27,
+    ... })
+    >>> report = tte_report(None, frames, predictions="pred")
+    >>> ax = plot_tte_sequence(report)
+    >>> ax.figure is not None
+    True
     """
     p = report.params
     if transition is None:

@@ -109,7 +109,7 @@ def compare_models(
         Model/fold fits run in parallel through joblib (None: one at a time,
         unless a joblib context says otherwise).
     backend : str, optional
-        joblib backend for those fits, e.g. ``"dask"`` (needs the ``dask``
+        The joblib backend for those fits, e.g. ``"dask"`` (needs the ``dask``
         extra and a running ``distributed.Client``). None uses the active
         ``joblib.parallel_config``.
     random_state : int, RandomState instance or None, default=None

@@ -77,7 +77,18 @@ class ComparisonResult:
         return table.reindex(index=list(self.models), columns=columns)
 
     def summary_table(self, digits=4):
-        """:meth:`summary` as ``mean ± std`` strings, one column per metric."""
+        """Return :meth:`summary` as ``mean ± std`` strings, one column per metric.
+
+        Parameters
+        ----------
+        digits : int, default=4
+            Decimals of the mean and the standard deviation.
+
+        Returns
+        -------
+        DataFrame
+            Indexed by model, one string column per metric.
+        """
         summary = self.summary()
         return pd.DataFrame(
             {
@@ -125,7 +136,12 @@ class ComparisonResult:
         return tidy[["model", "fold", "metric", "value"]].reset_index(drop=True)
 
     def difference_summary(self, reference=None):
-        """How each model fares against ``reference``, fold by fold.
+        """Compare each model with ``reference``, fold by fold.
+
+        Parameters
+        ----------
+        reference : str, optional
+            Defaults to :attr:`reference`.
 
         Returns
         -------
@@ -151,12 +167,38 @@ class ComparisonResult:
         )
 
     def per_class_report(self, model):
-        """The paper's Table I for ``model``, on its pooled out-of-fold predictions."""
+        """Return the paper's Table I for ``model``, on its pooled out-of-fold predictions.
+
+        Parameters
+        ----------
+        model : str
+            One of :attr:`models`.
+
+        Returns
+        -------
+        DataFrame
+            As :func:`skcross.metrics.per_class_report` returns it.
+        """
         rows = self.predictions[self.predictions["model"] == self._check_model(model)]
         return per_class_report(rows["y_true"], rows["y_pred"], labels=self.labels)
 
     def plot_confusion_matrix(self, model, *, normalize=None, ax=None):
-        """Confusion matrix of ``model``'s pooled out-of-fold predictions."""
+        """Plot the confusion matrix of ``model``'s pooled out-of-fold predictions.
+
+        Parameters
+        ----------
+        model : str
+            One of :attr:`models`.
+        normalize : {"true", "pred", "all"} or None, default=None
+            As in :func:`skcross.metrics.plot_confusion_matrix`.
+        ax : matplotlib Axes, default=None
+            Where to draw; a new figure when None.
+
+        Returns
+        -------
+        display : sklearn.metrics.ConfusionMatrixDisplay
+            The drawn display.
+        """
         rows = self.predictions[self.predictions["model"] == self._check_model(model)]
         return plot_confusion_matrix(
             rows["y_true"],
@@ -168,7 +210,20 @@ class ComparisonResult:
         )
 
     def plot(self, metric="accuracy", *, ax=None):
-        """Each model's ``metric`` on each outer fold (see :func:`plot_fold_scores`)."""
+        """Plot each model's ``metric`` on each outer fold (see :func:`plot_fold_scores`).
+
+        Parameters
+        ----------
+        metric : str, default="accuracy"
+            One of :attr:`metrics`.
+        ax : matplotlib Axes, default=None
+            Where to draw; a new figure when None.
+
+        Returns
+        -------
+        ax : matplotlib Axes
+            The axes drawn on.
+        """
         return plot_fold_scores(self.scores, metric, ax=ax)
 
     def _check_model(self, model):

@@ -79,7 +79,18 @@ class PaperSplit(BaseCrossValidator):
         yield indices[:n_train], indices[n_train:]
 
     def get_n_splits(self, X=None, y=None, groups=None):
-        """Always 1."""
+        """Return the number of splits: always 1.
+
+        Parameters
+        ----------
+        X, y, groups : object
+            Ignored; present for API compatibility.
+
+        Returns
+        -------
+        int
+            1.
+        """
         return 1
 
 

@@ -45,6 +45,13 @@ class KeypointLayout:
     neck_from : tuple of str or None
         For layouts without a neck keypoint, the two keypoints whose midpoint
         stands in for the neck (the shoulders).
+
+    Examples
+    --------
+    >>> from skcross import get_layout
+    >>> layout = get_layout("coco18")
+    >>> layout.n_keypoints, layout.index("neck"), layout.widths()
+    (18, 1, (36, 54))
     """
 
     name: str
@@ -58,11 +65,28 @@ class KeypointLayout:
         return len(self.keypoints)
 
     def index(self, keypoint):
-        """Position of ``keypoint`` in the layout."""
+        """Return the position of ``keypoint`` in the layout.
+
+        Parameters
+        ----------
+        keypoint : str
+            A keypoint name of the layout.
+
+        Returns
+        -------
+        int
+            Its index in :attr:`keypoints`.
+        """
         return self.keypoints.index(keypoint)
 
     def widths(self):
-        """Accepted 2-D array widths: without and with confidences."""
+        """Return the accepted 2-D array widths: without and with confidences.
+
+        Returns
+        -------
+        tuple of int
+            ``(2 * n_keypoints, 3 * n_keypoints)``.
+        """
         return (2 * self.n_keypoints, 3 * self.n_keypoints)
 
 
@@ -171,7 +195,12 @@ _LAYOUTS = {
 
 
 def available_layouts():
-    """Names of the registered layouts.
+    """Return the names of the registered layouts.
+
+    Returns
+    -------
+    tuple of str
+        The names :func:`get_layout` accepts, sorted.
 
     Examples
     --------
@@ -194,6 +223,7 @@ def get_layout(layout):
     Returns
     -------
     KeypointLayout
+        The registered layout.
 
     Raises
     ------
@@ -234,6 +264,7 @@ def keypoint_columns(layout, *, confidence=False, keypoints=None):
     Returns
     -------
     list of str
+        ``<keypoint>_x``, ``<keypoint>_y`` (and ``<keypoint>_c``) per keypoint.
 
     Examples
     --------

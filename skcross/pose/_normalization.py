@@ -14,7 +14,23 @@ __all__ = ["InvalidPoseWarning", "PoseNormalizer", "describe_invalid_poses", "no
 
 
 class InvalidPoseWarning(UserWarning):
-    """Some poses could not be normalized and were returned as NaN rows."""
+    """Some poses could not be normalized and were returned as NaN rows.
+
+    Emitted by :class:`PoseNormalizer` with ``on_invalid="nan"``; the message
+    counts the poses and names their rows.
+
+    Examples
+    --------
+    >>> import warnings
+    >>> import numpy as np
+    >>> from skcross import InvalidPoseWarning, PoseNormalizer
+    >>> pose = np.full((1, 18), np.nan)  # nothing detected
+    >>> with warnings.catch_warnings(record=True) as caught:
+    ...     warnings.simplefilter("always")
+    ...     _ = PoseNormalizer(on_invalid="nan").fit_transform(pose)
+    >>> caught[0].category is InvalidPoseWarning
+    True
+    """
 
 
 def normalize_poses(X, *, neck_index=0):
@@ -33,6 +49,15 @@ def normalize_poses(X, *, neck_index=0):
         Normalized poses; rows that cannot be normalized are all NaN.
     invalid : ndarray of bool of shape (n_samples,)
         Rows whose neck is missing or whose height is 0 or undefined.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from skcross import normalize_poses
+    >>> poses = np.array([[10.0, 20.0, 10.0, 70.0], [np.nan, np.nan, 0.0, 5.0]])
+    >>> X_norm, invalid = normalize_poses(poses)  # neck first, then one keypoint
+    >>> X_norm[0].tolist(), invalid.tolist()
+    ([0.0, 0.0, 0.0, 1.0], [False, True])
     """
     xy = X.reshape(X.shape[0], -1, 2)
     neck = xy[:, neck_index, :]

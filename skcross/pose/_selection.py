@@ -155,7 +155,7 @@ class StablePoseSelector(TransformerMixin, BaseEstimator):
         return xy.reshape(X.shape[0], 2 * len(STABLE_KEYPOINTS))
 
     def get_feature_names_out(self, input_features=None):
-        """Names of the 18 output columns, ``neck_x, neck_y, ...``.
+        """Return the names of the 18 output columns, ``neck_x, neck_y, ...``.
 
         Parameters
         ----------
@@ -165,6 +165,7 @@ class StablePoseSelector(TransformerMixin, BaseEstimator):
         Returns
         -------
         feature_names_out : ndarray of str
+            ``<keypoint>_x, <keypoint>_y`` of the 9 stable keypoints.
         """
         check_is_fitted(self, "n_features_in_")
         names = keypoint_columns(self.layout, keypoints=STABLE_KEYPOINTS)
