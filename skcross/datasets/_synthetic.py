@@ -225,6 +225,7 @@ def make_crossing_poses(
     See Also
     --------
     load_synthetic : The default data set, sized and mixed like the paper's.
+    make_crossing_sequences : Tracks whose state changes over time.
 
     Notes
     -----
@@ -260,7 +261,6 @@ def make_crossing_poses(
       and up) grows with it; confidence below 0.1 or outside the image is
       missing; 0.4 % gross errors; left/right leg swaps (2-7 %, most in side
       views) and whole-body swaps (1 %).
-    make_crossing_sequences : Tracks whose state changes over time.
 
     Examples
     --------

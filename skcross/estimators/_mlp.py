@@ -33,7 +33,7 @@ _SEEDED_FIT = threading.Lock()
 
 
 class PoseMLP(nn.Module):
-    """Fully connected ReLU network: ``n_features -> hidden... -> n_classes``.
+    """Fully connected ReLU network: ``n_features -> hidden layers -> n_classes``.
 
     Parameters
     ----------
