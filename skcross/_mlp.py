@@ -12,11 +12,9 @@ from sklearn.utils._param_validation import Interval
 from sklearn.utils.multiclass import check_classification_targets
 from sklearn.utils.validation import check_is_fitted, column_or_1d, validate_data
 from skorch import NeuralNetClassifier
-from skorch.callbacks import Callback, LRScheduler, ProgressBar
+from skorch.callbacks import LRScheduler, ProgressBar
 from skorch.dataset import Dataset
 from skorch.helper import predefined_split
-from skorch.history import History
-from skorch.utils import TeeGenerator
 from torch import nn
 
 from ._validation import validate_fitted_input
@@ -63,128 +61,49 @@ class PoseMLP(nn.Module):
 
 
 class _TensorBatches:
-    """Mini-batches sliced straight from tensors.
+    """Mini-batches sliced straight from the tensors of a skorch ``Dataset``.
 
-    skorch's default ``DataLoader`` fetches each sample through
-    ``Dataset.__getitem__`` and collates them again, which dominates the cost
-    of an epoch for 18-number inputs; slicing whole batches avoids that.
+    A stand-in for ``torch.utils.data.DataLoader`` as skorch's
+    ``iterator_train`` / ``iterator_valid``: skorch calls it as
+    ``iterator(dataset, batch_size=..., **iterator_train__*)``. The default
+    ``DataLoader`` fetches each sample through ``Dataset.__getitem__`` and
+    collates them again, which dominates the cost of an epoch for 18-number
+    inputs; slicing whole batches avoids that. Shuffling draws from torch's
+    global RNG, like the ``DataLoader``'s default sampler, so a fit seeded
+    with ``torch.manual_seed`` reproduces.
+
+    Parameters
+    ----------
+    dataset : skorch.dataset.Dataset
+        Holds the arrays ``X`` and ``y`` (``y`` may be None).
+    batch_size : int, default=1
+        Rows per batch; the last batch may be shorter.
+    shuffle : bool, default=False
+        Draw a new order of the rows on every pass.
     """
 
-    def __init__(self, X, y, batch_size, shuffle, generator):
-        self.X, self.y = X, y
+    def __init__(self, dataset, batch_size=1, shuffle=False):
+        if not isinstance(dataset, Dataset):
+            raise TypeError(
+                f"_TensorBatches slices a skorch Dataset of arrays; got {type(dataset).__name__}."
+            )
+        self.X = torch.as_tensor(dataset.X)
+        self.y = None if dataset.y is None else torch.as_tensor(dataset.y)
         self.batch_size = batch_size
         self.shuffle = shuffle
-        self.generator = generator
 
     def __len__(self):
         return -(-len(self.X) // self.batch_size)
 
     def __iter__(self):
         n = len(self.X)
-        order = torch.randperm(n, generator=self.generator) if self.shuffle else None
+        order = torch.randperm(n) if self.shuffle else None
         for start in range(0, n, self.batch_size):
             if order is None:
                 rows = slice(start, start + self.batch_size)
             else:
                 rows = order[start : start + self.batch_size]
             yield self.X[rows], (None if self.y is None else self.y[rows])
-
-
-class _EpochHistory(History):
-    """skorch ``History`` whose writes go straight to the current epoch.
-
-    ``History.__getitem__`` copies the whole epoch list to support its
-    multi-axis indexing, and skorch writes two batch entries per batch through
-    it, so every batch cost grew with the epoch count. Reads are unchanged.
-    """
-
-    def new_batch(self):
-        list.__getitem__(self, -1)["batches"].append({})
-
-    def record(self, attr, value):
-        if not self:
-            raise ValueError("Call new_epoch before recording for the first time.")
-        list.__getitem__(self, -1)[attr] = value
-
-    def record_batch(self, attr, value):
-        list.__getitem__(self, -1)["batches"][-1][attr] = value
-
-
-class _PoseNet(NeuralNetClassifier):
-    """skorch classifier with lean per-batch bookkeeping.
-
-    Same training semantics as ``NeuralNetClassifier`` (callbacks, history,
-    scoring); what changes is only the cost per batch:
-
-    - batches are sliced from tensors (see :class:`_TensorBatches`);
-    - a hook is dispatched only to callbacks that implement it;
-    - the optimizer is stepped without a closure (SGD calls it exactly once);
-    - the train/eval mode is switched once per epoch, not per batch;
-    - history writes do not copy the epoch list (see :class:`_EpochHistory`).
-    """
-
-    def __init__(self, *args, shuffle_seed=0, **kwargs):
-        super().__init__(*args, **kwargs)
-        self.shuffle_seed = shuffle_seed
-
-    def initialize_history(self):
-        if not isinstance(self.history_, _EpochHistory):
-            self.history_ = _EpochHistory(self.history_ or ())
-        return super().initialize_history()
-
-    def notify(self, method_name, **cb_kwargs):
-        if method_name == "on_train_begin":
-            self._callback_hooks = {}
-        hooks = getattr(self, "_callback_hooks", None)
-        if hooks is None:  # called outside fit: skorch's own dispatch
-            return super().notify(method_name, **cb_kwargs)
-        targets = hooks.get(method_name)
-        if targets is None:
-            default = getattr(Callback, method_name)
-            targets = hooks[method_name] = [
-                getattr(cb, method_name)
-                for _, cb in self.callbacks_
-                if getattr(type(cb), method_name, default) is not default
-            ]
-        getattr(self, method_name)(self, **cb_kwargs)
-        for hook in targets:
-            hook(self, **cb_kwargs)
-
-    def train_step(self, batch, **fit_params):
-        self._zero_grad_optimizer()
-        step = self.train_step_single(batch, **fit_params)
-        self.notify(
-            "on_grad_computed",
-            named_parameters=TeeGenerator(self.get_all_learnable_params()),
-            batch=batch,
-            training=True,
-        )
-        self._step_optimizer(None)
-        return step
-
-    def _set_training(self, training=True):
-        # Module.train() walks every submodule; skip it when already set
-        if self.module_.training is not training or self.criterion_.training is not training:
-            super()._set_training(training)
-
-    def get_iterator(self, dataset, training=False):
-        if not isinstance(dataset, Dataset):  # anything else: skorch's own path
-            return super().get_iterator(dataset, training=training)
-        X = torch.as_tensor(dataset.X)
-        y = None if dataset.y is None else torch.as_tensor(dataset.y)
-        generator = None
-        if training:
-            # one generator per fit so epochs draw different, reproducible orders
-            if getattr(self, "_shuffle_generator", None) is None:
-                self._shuffle_generator = torch.Generator().manual_seed(self.shuffle_seed)
-            generator = self._shuffle_generator
-        return _TensorBatches(X, y, self.batch_size, training, generator)
-
-    def __getstate__(self):
-        state = super().__getstate__()
-        state.pop("_shuffle_generator", None)  # torch generators do not pickle
-        state.pop("_callback_hooks", None)  # bound methods of the callbacks
-        return state
 
 
 class PoseMLPClassifier(ClassifierMixin, BaseEstimator):
@@ -229,7 +148,8 @@ class PoseMLPClassifier(ClassifierMixin, BaseEstimator):
         dropout. The same integer gives identical predictions on refit; the
         global torch random state is left untouched.
     device : str, default="cpu"
-        Torch device to train and predict on.
+        Torch device to train on; :meth:`predict` runs on the device the
+        model was fitted on.
     verbose : int, default=0
         0 is silent; 1 shows a progress bar per epoch (skorch's
         ``ProgressBar``) and skorch's epoch log.
@@ -253,12 +173,12 @@ class PoseMLPClassifier(ClassifierMixin, BaseEstimator):
 
     Notes
     -----
-    The skorch net batches by slicing tensors and keeps its per-batch
-    bookkeeping lean (hooks only to callbacks that implement them, no optimizer
-    closure, one train/eval switch per epoch); it computes the same losses and
-    weights as skorch's own loop, within about 1.1x of a hand-written torch
-    loop (``benchmarks/bench_training.py``). :meth:`predict_proba` runs the
-    torch module directly.
+    ``net_`` is a stock skorch ``NeuralNetClassifier`` whose ``iterator_train``
+    and ``iterator_valid`` slice batches straight from tensors instead of
+    collating samples one by one; that is what brings training near a
+    hand-written torch loop (``benchmarks/bench_training.py``).
+    :meth:`predict_proba` runs the fitted torch module directly, on the device
+    it was fitted on.
 
     Examples
     --------
@@ -343,7 +263,7 @@ class PoseMLPClassifier(ClassifierMixin, BaseEstimator):
         self.classes_, y_encoded = np.unique(y, return_inverse=True)
         hidden = self._hidden_sizes()
         rng = check_random_state(self.random_state)
-        seed, split_seed, shuffle_seed = (int(s) for s in rng.randint(0, 2**31 - 1, size=3))
+        seed, split_seed = (int(s) for s in rng.randint(0, 2**31 - 1, size=2))
 
         X_train, y_train, valid = self._split(X, y_encoded.astype(np.int64), split_seed)
         monitor = "valid_loss" if valid is not None else "train_loss"
@@ -361,7 +281,7 @@ class PoseMLPClassifier(ClassifierMixin, BaseEstimator):
         ]
         if self.verbose:
             callbacks.append(("progress_bar", ProgressBar()))
-        net = _PoseNet(
+        net = NeuralNetClassifier(
             PoseMLP,
             module__n_features=X.shape[1],
             module__n_classes=len(self.classes_),
@@ -374,19 +294,20 @@ class PoseMLPClassifier(ClassifierMixin, BaseEstimator):
             batch_size=self.batch_size,
             max_epochs=self.max_epochs,
             train_split=None if valid is None else predefined_split(valid),
+            iterator_train=_TensorBatches,
+            iterator_train__shuffle=True,
+            iterator_valid=_TensorBatches,
             callbacks=callbacks,
             classes=list(range(len(self.classes_))),
             device=self.device,
             verbose=int(bool(self.verbose)),
-            shuffle_seed=shuffle_seed,
         )
         if valid is None:  # no valid_acc column without validation data
             net.set_params(callbacks__valid_acc=None)
+        # initialization, shuffling and dropout all draw from this seed
         with _SEEDED_FIT, torch.random.fork_rng(devices=[]):
             torch.manual_seed(seed)
             net.fit(X_train, y_train)
-        net._shuffle_generator = None
-        net._callback_hooks = None
         self.net_ = net
         return self
 
@@ -439,13 +360,15 @@ class PoseMLPClassifier(ClassifierMixin, BaseEstimator):
         # The torch module directly: skorch's predict_proba builds a
         # DataLoader per call, which costs far more than the forward itself.
         module = self.net_.module_
+        # the fitted module's device, not ``self.device``: a parameter set after fit
+        device = next(module.parameters()).device
         if module.training:  # eval() walks every submodule: only when needed
             module.eval()
         parts = []
         with torch.inference_mode():
             for start in range(0, max(len(X), 1), _PREDICT_CHUNK):
                 chunk = torch.from_numpy(np.ascontiguousarray(X[start : start + _PREDICT_CHUNK]))
-                logits = module(chunk.to(self.device)).double()
+                logits = module(chunk.to(device)).double()
                 parts.append(torch.softmax(logits, dim=1).cpu().numpy())
         return np.concatenate(parts) if len(parts) > 1 else parts[0]
 

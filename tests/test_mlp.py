@@ -148,3 +148,12 @@ def test_split_falls_back_to_shuffled_when_training_side_cannot_hold_every_class
     batches = clf.fit(X, y).net_.history[0]["batches"]
     assert sum(b.get("train_batch_size", 0) for b in batches) == 1
     assert sum(b.get("valid_batch_size", 0) for b in batches) == 5
+
+
+def test_predict_reads_only_fitted_state():
+    X, y = _data()
+    clf = _small(max_epochs=2).fit(X, y)
+    proba = clf.predict_proba(X)
+    clf.set_params(device="meta")  # not where the module lives: must not matter
+    np.testing.assert_array_equal(clf.predict_proba(X), proba)
+    np.testing.assert_array_equal(clf.predict(X), clf.classes_[proba.argmax(1)])

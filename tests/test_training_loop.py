@@ -1,4 +1,4 @@
-"""The lean skorch loop behind PoseMLPClassifier trains exactly like skorch's."""
+"""PoseMLPClassifier trains with stock skorch; only its batch iterator is its own."""
 
 import pickle
 
@@ -12,16 +12,7 @@ from skorch.helper import predefined_split
 from skorch.history import History
 
 from skcross import PoseMLP, PoseMLPClassifier
-from skcross._mlp import _PoseNet
-
-
-class _StockBookkeeping(_PoseNet):
-    """The same batches, with skorch's own dispatch, closure and history."""
-
-    notify = NeuralNetClassifier.notify
-    train_step = NeuralNetClassifier.train_step
-    _set_training = NeuralNetClassifier._set_training
-    initialize_history = NeuralNetClassifier.initialize_history
+from skcross._mlp import _TensorBatches
 
 
 class _Counter(Callback):
@@ -46,14 +37,14 @@ class _Counter(Callback):
         self._count("on_epoch_end")
 
 
-def _net(cls, valid, **kwargs):
+def _net(valid, dropout=0.1, **kwargs):
     torch.manual_seed(0)
-    return cls(
+    return NeuralNetClassifier(
         PoseMLP,
         module__n_features=6,
         module__n_classes=3,
         module__hidden_layer_sizes=(12, 12),
-        module__dropout=0.1,
+        module__dropout=dropout,
         criterion=torch.nn.CrossEntropyLoss,
         optimizer=torch.optim.SGD,
         optimizer__momentum=0.5,
@@ -62,10 +53,17 @@ def _net(cls, valid, **kwargs):
         max_epochs=4,
         train_split=predefined_split(valid),
         classes=[0, 1, 2],
-        shuffle_seed=3,
         verbose=0,
         **kwargs,
     )
+
+
+def _tensor_batches(shuffle):
+    return {
+        "iterator_train": _TensorBatches,
+        "iterator_train__shuffle": shuffle,
+        "iterator_valid": _TensorBatches,
+    }
 
 
 def _data(n=150):
@@ -75,23 +73,59 @@ def _data(n=150):
     return X[:120], y[:120], Dataset(X[120:], y[120:])
 
 
-def test_lean_bookkeeping_trains_bit_for_bit_like_skorch():
-    X, y, valid = _data()
-    lean = _net(_PoseNet, valid).fit(X, y)
-    stock = _net(_StockBookkeeping, valid).fit(X, y)
+def _assert_same_training(a, b):
     for key in ("train_loss", "valid_loss", "valid_acc"):
-        assert lean.history[:, key] == stock.history[:, key]
-    assert (
-        lean.history[:, "batches", :, "train_loss"] == stock.history[:, "batches", :, "train_loss"]
-    )
-    for a, b in zip(lean.module_.parameters(), stock.module_.parameters(), strict=True):
-        assert torch.equal(a, b)
+        assert a.history[:, key] == b.history[:, key]
+    assert a.history[:, "batches", :, "train_loss"] == b.history[:, "batches", :, "train_loss"]
+    for pa, pb in zip(a.module_.parameters(), b.module_.parameters(), strict=True):
+        assert torch.equal(pa, pb)
+
+
+def test_tensor_batches_train_bit_for_bit_like_skorchs_dataloader():
+    # in order and without dropout, the DataLoader draws nothing that matters
+    X, y, valid = _data()
+    sliced = _net(valid, dropout=0.0, **_tensor_batches(shuffle=False)).fit(X, y)
+    stock = _net(valid, dropout=0.0).fit(X, y)
+    _assert_same_training(sliced, stock)
+
+
+def test_classifier_net_is_stock_skorch_with_the_tensor_batches():
+    rng = np.random.RandomState(0)
+    X = rng.normal(size=(80, 4))
+    y = np.array(["C", "NC"] * 40)
+    net = PoseMLPClassifier((8,), max_epochs=2, random_state=0).fit(X, y).net_
+    assert type(net) is NeuralNetClassifier
+    assert net.iterator_train is _TensorBatches and net.iterator_valid is _TensorBatches
+    assert net.get_params()["iterator_train__shuffle"] is True
+
+
+def test_shuffled_tensor_batches_follow_the_torch_seed():
+    X, y, valid = _data()
+    a = _net(valid, **_tensor_batches(shuffle=True)).fit(X, y)
+    b = _net(valid, **_tensor_batches(shuffle=True)).fit(X, y)
+    _assert_same_training(a, b)
+    in_order = _net(valid, **_tensor_batches(shuffle=False)).fit(X, y)
+    assert a.history[:, "train_loss"] != in_order.history[:, "train_loss"]
+
+
+def test_tensor_batches_cover_every_row_once_per_pass():
+    X, y, _ = _data()
+    batches = _TensorBatches(Dataset(X, y), batch_size=16, shuffle=True)
+    assert len(batches) == 8
+    for _ in range(2):
+        rows = torch.cat([yb for _, yb in batches])
+        assert sorted(rows.tolist()) == sorted(y.tolist())
+    assert [len(Xb) for Xb, _ in batches] == [16] * 7 + [8]
+    Xb, yb = next(iter(_TensorBatches(Dataset(X, None), batch_size=5)))
+    assert yb is None and torch.equal(Xb, torch.from_numpy(X[:5]))
+    with pytest.raises(TypeError, match="skorch Dataset"):
+        _TensorBatches(torch.utils.data.TensorDataset(torch.from_numpy(X)))
 
 
 def test_every_callback_that_implements_a_hook_gets_every_call():
     X, y, valid = _data()
     counter = _Counter()
-    net = _net(_PoseNet, valid, callbacks=[("counter", counter)]).fit(X, y)
+    net = _net(valid, callbacks=[("counter", counter)], **_tensor_batches(True)).fit(X, y)
     n_train, n_valid = -(-120 // 16), -(-30 // 16)
     assert counter.calls == {
         "on_batch_begin": 4 * (n_train + n_valid),
@@ -120,10 +154,3 @@ def test_history_is_skorchs_and_survives_pickling():
     # a refit of the restored model starts a fresh history
     restored.fit(X, y)
     assert len(restored.net_.history) == 3
-
-
-def test_history_record_needs_an_epoch():
-    X, y, valid = _data()
-    net = _net(_PoseNet, valid).initialize()
-    with pytest.raises(ValueError, match="new_epoch"):
-        net.history.record("x", 1)
