@@ -19,6 +19,7 @@ from ._layouts import (
 from ._mlp import PoseMLP, PoseMLPClassifier
 from ._models import available_models, default_param_grid, make_model
 from ._normalization import InvalidPoseWarning, PoseNormalizer, normalize_poses
+from ._persistence import InconsistentSkcrossVersionWarning
 from ._pipeline import make_paper_pipeline
 from ._selection import StablePoseSelector
 from ._version import __version__
@@ -27,6 +28,7 @@ __all__ = [
     "STABLE_KEYPOINTS",
     "CompiledPipeline",
     "FangFeatures",
+    "InconsistentSkcrossVersionWarning",
     "InvalidPoseWarning",
     "KeypointLayout",
     "PoseMLP",

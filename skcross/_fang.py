@@ -7,6 +7,7 @@ from sklearn.base import BaseEstimator, TransformerMixin, _fit_context
 from sklearn.utils.validation import _check_feature_names_in, check_is_fitted, validate_data
 
 from ._layouts import STABLE_KEYPOINTS
+from ._persistence import _VersionedPickleMixin
 
 __all__ = ["FangFeatures"]
 
@@ -14,7 +15,7 @@ __all__ = ["FangFeatures"]
 _CHUNK_ROWS = 256
 
 
-class FangFeatures(TransformerMixin, BaseEstimator):
+class FangFeatures(_VersionedPickleMixin, TransformerMixin, BaseEstimator):
     """Pairwise and triangle features of a normalized pose (Fang & Lopez).
 
     The paper's SVM baseline (Sec. III-A) feeds Fang & Lopez's 396

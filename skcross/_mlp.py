@@ -17,6 +17,7 @@ from skorch.dataset import Dataset
 from skorch.helper import predefined_split
 from torch import nn
 
+from ._persistence import _VersionedPickleMixin
 from ._validation import validate_fitted_input
 
 __all__ = ["PoseMLP", "PoseMLPClassifier"]
@@ -106,7 +107,7 @@ class _TensorBatches:
             yield self.X[rows], (None if self.y is None else self.y[rows])
 
 
-class PoseMLPClassifier(ClassifierMixin, BaseEstimator):
+class PoseMLPClassifier(_VersionedPickleMixin, ClassifierMixin, BaseEstimator):
     """The paper's shallow MLP for C / NC / LONG, as a scikit-learn classifier.
 
     A PyTorch network with two hidden fully connected ReLU layers, trained by

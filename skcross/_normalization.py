@@ -8,6 +8,7 @@ from sklearn.base import BaseEstimator, OneToOneFeatureMixin, TransformerMixin, 
 from sklearn.utils._param_validation import Interval, StrOptions
 from sklearn.utils.validation import check_is_fitted, validate_data
 
+from ._persistence import _VersionedPickleMixin
 from ._validation import format_rows, validate_fitted_input
 
 __all__ = ["InvalidPoseWarning", "PoseNormalizer", "describe_invalid_poses", "normalize_poses"]
@@ -64,7 +65,7 @@ def describe_invalid_poses(invalid, row_labels=None):
     )
 
 
-class PoseNormalizer(OneToOneFeatureMixin, TransformerMixin, BaseEstimator):
+class PoseNormalizer(_VersionedPickleMixin, OneToOneFeatureMixin, TransformerMixin, BaseEstimator):
     """Centre each pose at its neck and divide x and y by its height.
 
     Implements the paper's normalization (Sec. III-A): the neck becomes

@@ -14,13 +14,14 @@ from ._layouts import (
     get_layout,
     keypoint_columns,
 )
+from ._persistence import _VersionedPickleMixin
 from ._pose_input import flatten_pose_array, keypoint_xy
 from ._validation import validate_fitted_input
 
 __all__ = ["StablePoseSelector"]
 
 
-class StablePoseSelector(TransformerMixin, BaseEstimator):
+class StablePoseSelector(_VersionedPickleMixin, TransformerMixin, BaseEstimator):
     """Keep the 9 stable keypoints of a pose as 18 ``x, y`` columns.
 
     The paper (Sec. III-A) prunes a pose to the keypoints that stay visible
