@@ -17,8 +17,8 @@ from skorch.dataset import Dataset
 from skorch.helper import predefined_split
 from torch import nn
 
-from ._persistence import _VersionedPickleMixin
-from ._validation import validate_fitted_input
+from .._persistence import _VersionedPickleMixin
+from ..pose._validation import validate_fitted_input
 
 __all__ = ["PoseMLP", "PoseMLPClassifier"]
 
