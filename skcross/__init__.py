@@ -13,6 +13,7 @@ from ._version import __version__
 
 # public name -> the private module (relative to this package) that defines it
 _SUBMODULE_ATTRS = {
+    "_persistence": ["InconsistentSkcrossVersionWarning"],
     "_pipelines": [
         "available_models",
         "default_param_grid",
@@ -47,6 +48,7 @@ __all__ = [
     "STABLE_KEYPOINTS",
     "CompiledPipeline",
     "FangFeatures",
+    "InconsistentSkcrossVersionWarning",
     "InvalidPoseWarning",
     "KeypointLayout",
     "PoseMLP",
