@@ -16,7 +16,7 @@ from skcross import (
     StablePoseSelector,
 )
 
-from toy_poses import make_toy_poses
+from helpers import make_toy_poses
 
 ESTIMATORS = ["StablePoseSelector", "PoseNormalizer", "FangFeatures", "PoseMLPClassifier"]
 
