@@ -16,6 +16,7 @@ Facts asserted here were read off the sample's XML files:
 
 import shutil
 
+import numpy as np
 import pandas as pd
 import pytest
 
@@ -239,3 +240,14 @@ def test_pose_table_without_frame_list_says_empty_frames_look_unprocessed(jaad_s
         with_list.removed[step] + 1
         == without.removed[step + " (or nobody detected: the pose table has no attrs['frames'])"]
     )
+
+
+def test_pose_index_joins_rows_back_to_their_detections(jaad_sample_dir):
+    poses = read_openpose(jaad_sample_dir / "openpose")
+    poses.index = poses.index * 10 + 3  # labels, not positions
+    data = load_jaad(jaad_sample_dir, poses)
+    source = poses.loc[data.attrs["pose_index"]]
+    assert source.video.tolist() == data.video.tolist()
+    assert source.frame.tolist() == data.frame.tolist()
+    columns = keypoint_columns("coco18", confidence=True)
+    np.testing.assert_array_equal(source[columns].to_numpy(), data[columns].to_numpy())

@@ -456,7 +456,10 @@ def load_jaad(
         ``xbr``, ``ybr``, then ``keypoint_columns(layout, confidence=True)``;
         ``X = data[keypoint_columns(layout, confidence=True)]``,
         ``y = data.label``, ``groups = data.ped_id``.
-        ``data.attrs["filter_report"]`` holds the report.
+        ``data.attrs["filter_report"]`` holds the report and
+        ``data.attrs["pose_index"]`` the index label, in ``poses`` (or in
+        :func:`read_openpose`'s table of the folder), of each row's pose, to
+        join a row back to its detection (e.g. its ``person`` or ``track``).
     report : FilterReport
         Only with ``return_report=True``.
 
@@ -534,5 +537,9 @@ def load_jaad(
         [boxes[["video", "ped_id", "frame", "label", *BOX_COLUMNS]], keypoints], axis=1
     )[keep].reset_index(drop=True)
     report.labels = _label_counts(data.label)
-    data.attrs = {"filter_report": report, "layout": get_layout(layout).name}
+    data.attrs = {
+        "filter_report": report,
+        "layout": get_layout(layout).name,
+        "pose_index": poses.index[match][keep],
+    }
     return (data, report) if return_report else data

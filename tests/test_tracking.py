@@ -1,0 +1,197 @@
+"""link_tracks and track_agreement on hand-made detections (and the vendored JAAD sample)."""
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from skcross import keypoint_columns
+from skcross.tracking import link_tracks, track_agreement
+
+# a standing pedestrian in coco18 order, 1 unit tall (feet at y = 0.5), image y down
+_SHAPE = np.array(
+    [
+        [0.00, -0.45],  # nose
+        [0.00, -0.33],  # neck
+        [-0.10, -0.32],  # r_shoulder
+        [-0.13, -0.15],  # r_elbow
+        [-0.14, 0.00],  # r_wrist
+        [0.10, -0.32],  # l_shoulder
+        [0.13, -0.15],  # l_elbow
+        [0.14, 0.00],  # l_wrist
+        [-0.07, 0.02],  # r_hip
+        [-0.07, 0.26],  # r_knee
+        [-0.07, 0.50],  # r_ankle
+        [0.07, 0.02],  # l_hip
+        [0.07, 0.26],  # l_knee
+        [0.07, 0.50],  # l_ankle
+        [-0.03, -0.47],  # r_eye
+        [0.03, -0.47],  # l_eye
+        [-0.06, -0.46],  # r_ear
+        [0.06, -0.46],  # l_ear
+    ]
+)
+JAAD_SAMPLE = Path(__file__).parent / "data" / "jaad_sample"
+
+
+def _pose(x, y, height, rng, noise=2.0):
+    """One detection's ``x, y, c`` values: the shape at (x, y), ``height`` px tall."""
+    xy = _SHAPE * height + [x, y] + rng.normal(0, noise, size=_SHAPE.shape)
+    return np.c_[xy, np.full(len(xy), 0.9)].ravel()
+
+
+def _table(detections, video="clip"):
+    """Pose table from ``(frame, name, x, y, height)``; ``name`` is kept as ``truth``."""
+    rng = np.random.default_rng(0)
+    rows = [[video, f, i, name, *_pose(x, y, h, rng)] for i, (f, name, x, y, h) in
+            enumerate(detections)]  # fmt: skip
+    columns = ["video", "frame", "person", "truth", *keypoint_columns("coco18", confidence=True)]
+    table = pd.DataFrame(rows, columns=columns)
+    table.attrs["layout"] = "coco18"
+    return table
+
+
+def _one_track_per_truth(linked):
+    per_truth = linked.groupby("truth").track.nunique()
+    per_track = linked.groupby("track").truth.nunique()
+    return (per_truth == 1).all() and (per_track == 1).all()
+
+
+def test_two_pedestrians_walking_past_each_other():
+    # A walks right, B walks left, slightly farther away: they overlap mid-way
+    detections = []
+    for f in range(40):
+        detections.append((f, "A", 600 + 12 * f, 500, 250))
+        detections.append((f, "B", 1080 - 12 * f, 480, 230))
+    linked = link_tracks(_table(detections))
+    assert linked.track.nunique() == 2
+    assert _one_track_per_truth(linked)
+
+
+def test_a_gap_of_missed_frames_keeps_the_track():
+    frames = [*range(0, 20), *range(26, 40)]  # frames 20-25 without detections
+    detections = [(f, "A", 300 + 8 * f, 500, 250) for f in frames]
+    assert link_tracks(_table(detections), max_gap=10).track.nunique() == 1
+    # a gap longer than max_gap ends the track
+    assert link_tracks(_table(detections), max_gap=3).track.nunique() == 2
+
+
+def test_a_young_track_survives_only_as_many_missed_frames_as_it_has_detections():
+    # detected twice, then 3 missed frames: a new track
+    detections = [(f, "A", 300, 500, 250) for f in (0, 1, 5)]
+    assert link_tracks(_table(detections), max_gap=10).track.nunique() == 2
+    detections = [(f, "A", 300, 500, 250) for f in (0, 1, 2, 5)]
+    assert link_tracks(_table(detections), max_gap=10).track.nunique() == 1
+
+
+def test_a_new_pedestrian_entering_gets_the_next_track():
+    detections = [(f, "A", 300 + 8 * f, 500, 250) for f in range(20)]
+    detections += [(f, "B", 1500 - 8 * f, 520, 260) for f in range(8, 20)]
+    detections.sort(key=lambda d: d[0])
+    linked = link_tracks(_table(detections))
+    assert _one_track_per_truth(linked)
+    assert linked.groupby("truth").track.first().to_dict() == {"A": 0, "B": 1}
+
+
+def test_rows_and_columns_are_kept_in_order():
+    detections = [(f, n, x + 8 * f, 500, 250) for f in range(10) for n, x in (("A", 0), ("B", 900))]
+    table = _table(detections).sample(frac=1.0, random_state=0)  # rows in any order
+    linked = link_tracks(table)
+    assert linked.index.equals(table.index)
+    assert list(linked.columns) == [*table.columns, "track"]
+    pd.testing.assert_frame_equal(linked.drop(columns="track"), table)
+    assert linked.track.dtype == np.int64
+    assert _one_track_per_truth(linked)
+    # numbered by first appearance whatever the row order
+    assert sorted(linked.track.unique()) == [0, 1]
+    assert link_tracks(table).track.equals(linked.track)  # deterministic
+
+
+def test_an_existing_track_column_is_replaced():
+    table = _table([(f, "A", 300, 500, 250) for f in range(5)]).assign(track=7)
+    assert link_tracks(table).track.tolist() == [0] * 5
+
+
+def test_tracks_never_span_videos():
+    one = _table([(f, "A", 300 + 8 * f, 500, 250) for f in range(10)], video="v1")
+    two = _table([(f, "B", 300 + 8 * f, 500, 250) for f in range(10)], video="v2")
+    both = pd.concat([one, two], ignore_index=True)
+    both.attrs["layout"] = "coco18"
+    linked = link_tracks(both)
+    assert linked.groupby("video").track.unique().map(list).to_dict() == {"v1": [0], "v2": [1]}
+
+
+def test_missing_keypoints_and_unusable_detections():
+    table = _table([(f, "A", 300 + 8 * f, 500, 250) for f in range(10)])
+    table.loc[3, ["l_ankle_x", "l_ankle_y"]] = np.nan  # not found: NaN
+    table.loc[4, "r_knee_c"] = 0.0  # not found: confidence 0
+    blank = table.iloc[[5]].assign(person=9, truth="nobody")
+    blank[[c for c in table.columns if c.endswith(("_x", "_y"))]] = np.nan
+    table = pd.concat([table, blank], ignore_index=True)
+    linked = link_tracks(table, layout="coco18")
+    assert linked.track[linked.truth == "A"].nunique() == 1
+    # a detection without any keypoint cannot be linked: a track of its own
+    assert linked.track.iloc[-1] not in set(linked.track[linked.truth == "A"])
+    assert len(linked) == len(table)
+
+
+def test_layout_from_columns_without_attrs():
+    table = _table([(f, "A", 300, 500, 250) for f in range(3)])
+    table.attrs = {}
+    assert link_tracks(table).track.tolist() == [0, 0, 0]
+    with pytest.raises(ValueError, match="no known layout"):
+        link_tracks(table.drop(columns=["nose_x"]))
+
+
+@pytest.mark.parametrize(
+    ("change", "match"),
+    [
+        (lambda t: t.drop(columns="video"), r"lacks the columns \['video'\]"),
+        (lambda t: t.assign(frame=t.frame + 0.5), "integer frame numbers; rows"),
+        (
+            lambda t: t.assign(video=[None, "clip", "clip"]),
+            r"'video' has missing values in rows",
+        ),
+        (lambda t: t.drop(columns="l_ear_y"), r"lacks the 'coco18' keypoint columns \['l_ear_y'\]"),
+    ],
+)
+def test_bad_tables_are_named(change, match):
+    table = _table([(f, "A", 300, 500, 250) for f in range(3)])
+    with pytest.raises(ValueError, match=match):
+        link_tracks(change(table), layout="coco18")
+
+
+@pytest.mark.parametrize("params", [{"max_gap": 0}, {"max_distance": 0}, {"layout": "mpii"}])
+def test_bad_parameters(params):
+    table = _table([(0, "A", 300, 500, 250)])
+    with pytest.raises(ValueError, match=next(iter(params))):
+        link_tracks(table, **params)
+
+
+def test_track_agreement():
+    assert track_agreement(["a", "a", "b", "b"], [5, 5, 6, 6]) == 1.0
+    # a pedestrian split in two tracks loses its smaller part
+    assert track_agreement(["a"] * 4 + ["b"] * 2, [0, 0, 0, 1, 2, 2]) == pytest.approx(5 / 6)
+    # a track cannot be the track of two pedestrians
+    assert track_agreement(["a"] * 3 + ["b"] * 2, [0] * 5) == pytest.approx(3 / 5)
+    # both pedestrians' majority is track 0: b (3) gets it, a gets track 1 (1)
+    ids = ["a", "a", "a", "b", "b", "b", "b"]
+    assert track_agreement(ids, [0, 0, 1, 0, 0, 0, 1]) == pytest.approx(4 / 7)
+    with pytest.raises(ValueError, match="same length"):
+        track_agreement(["a"], [0, 1])
+    with pytest.raises(ValueError, match="empty"):
+        track_agreement([], [])
+    with pytest.raises(ValueError, match=r"tracks has missing values at positions \[1\]"):
+        track_agreement(["a", "b"], [0, None])
+
+
+@pytest.mark.skipif(not JAAD_SAMPLE.is_dir(), reason="tests/data/jaad_sample not vendored yet")
+def test_tracks_agree_with_jaad_ids_on_the_vendored_sample():
+    from skcross.datasets import load_jaad, read_openpose
+
+    poses = read_openpose(JAAD_SAMPLE / "openpose")
+    linked = link_tracks(poses)
+    data = load_jaad(JAAD_SAMPLE, poses)
+    tracks = linked.track.loc[data.attrs["pose_index"]]
+    assert track_agreement(list(zip(data.video, data.ped_id, strict=True)), tracks) >= 0.95
