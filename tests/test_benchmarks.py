@@ -81,3 +81,24 @@ def test_benchmark_quick_run_reports_every_contender(script, tmp_path):
         assert all(row["peak_rss_mb"] > 0 and row["full_fit_s"] > 0 for row in result["rows"])
         assert result["main_job"]["name"] == "main job: skcross compare"
     assert result["peak_rss_mb"] > 0
+
+
+def test_filter_evaluation_quick_run_reports_the_three_figures(tmp_path):
+    out = tmp_path / "filter.json"
+    completed = subprocess.run(
+        [sys.executable, str(BENCHMARKS / "eval_filter.py"), "--quick", "--json", str(out)],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert completed.returncode == 0, completed.stderr
+    result = json.loads(out.read_text())
+    assert result["quick"] is True
+    names = [row["name"] for row in result["tuning"]]
+    assert names[0] == "raw" and len(names) == 1 + len(result["config"]["grid"])
+    picked = result["config"]["picked_switch_probability"]
+    assert [row["switch_probability"] for row in result["final"]] == [None, picked]
+    assert len(result["targets"]) == 3
+    assert all(isinstance(t["met"], bool) for t in result["targets"])
+    for row in result["final"]:
+        assert {"ce_within_15", "rf_mean", "label_switches_on_constant_stretches"} <= set(row)

@@ -2,5 +2,6 @@
 
 from ._agreement import track_agreement
 from ._link import link_tracks
+from ._state_filter import CrossingStateFilter
 
-__all__ = ["link_tracks", "track_agreement"]
+__all__ = ["CrossingStateFilter", "link_tracks", "track_agreement"]

@@ -1,0 +1,210 @@
+"""Causal per-track filtering of per-frame class probabilities (an HMM forward filter)."""
+
+from numbers import Real
+
+import numpy as np
+from sklearn.base import BaseEstimator
+from sklearn.utils._param_validation import Interval
+
+__all__ = ["CrossingStateFilter"]
+
+# rows of probabilities must sum to 1 within this (float32 softmax outputs do)
+_SUM_TOLERANCE = 1e-3
+
+
+class CrossingStateFilter(BaseEstimator):
+    """Causal filter of per-frame crossing-state probabilities, per track.
+
+    A hidden Markov model's forward filter: the state of a pedestrian stays
+    from one frame to the next with probability ``1 - switch_probability``
+    and switches to each other state with ``switch_probability / (K - 1)``;
+    a frame's class probabilities are taken as the likelihood of each state
+    (as if the classifier's training classes were balanced). The filtered
+    probability of frame ``t`` uses frames up to ``t`` only:
+
+    ``predicted = (1 - s) * prev + s / (K - 1) * (1 - prev)``,
+    ``filtered = predicted * p_t / sum(predicted * p_t)``,
+
+    starting from ``p_0`` on a track's first frame (a uniform prior). A
+    frame whose probabilities are all NaN (no usable pose) gets the
+    predicted probabilities alone: the belief drifts toward uniform and
+    nothing is emitted as NaN. The filter is the same for every class, so a
+    permutation of the columns permutes the output the same way.
+
+    Parameters
+    ----------
+    switch_probability : float, default=0.002
+        Prior probability, per frame, that a pedestrian changes state, in
+        ``(0, 1)``. Smaller values suppress more flicker and follow a real
+        change later. The default is picked on the synthetic sequences'
+        Time-To-Event test (``benchmarks/eval_filter.py``).
+    classes : sequence of str, default=("C", "NC", "LONG")
+        Names of the probability columns, in order. For a classifier's
+        ``predict_proba`` output pass ``classes=model.classes_`` (scikit-learn
+        sorts them: ``("C", "LONG", "NC")``).
+
+    Attributes
+    ----------
+    states_ : dict
+        The filtered probabilities of each track's last frame, by track id,
+        for :meth:`update` (set by the first :meth:`update`; emptied by
+        :meth:`reset`).
+
+    Examples
+    --------
+    A one-frame blip to LONG is suppressed; a lasting change to C is
+    followed:
+
+    >>> import numpy as np
+    >>> from skcross.tracking import CrossingStateFilter
+    >>> nc, long, c = [0.1, 0.8, 0.1], [0.1, 0.1, 0.8], [0.8, 0.1, 0.1]
+    >>> proba = np.array([nc] * 5 + [long] + [nc] * 5 + [c] * 10)
+    >>> filtered = CrossingStateFilter().filter(proba)
+    >>> classes = np.array(["C", "NC", "LONG"])
+    >>> "".join(classes[proba.argmax(axis=1)].astype("U1"))
+    'NNNNNLNNNNNCCCCCCCCCC'
+    >>> "".join(classes[filtered.argmax(axis=1)].astype("U1"))
+    'NNNNNNNNNNNNNNCCCCCCC'
+
+    The online API gives the same numbers, one frame at a time:
+
+    >>> online = CrossingStateFilter()
+    >>> rows = [online.update("ped-1", row) for row in proba]
+    >>> np.allclose(rows, filtered)
+    True
+    """
+
+    _parameter_constraints = {
+        "switch_probability": [Interval(Real, 0, 1, closed="neither")],
+        "classes": ["array-like"],
+    }
+
+    def __init__(self, switch_probability=0.002, classes=("C", "NC", "LONG")):
+        self.switch_probability = switch_probability
+        self.classes = classes
+
+    def _n_classes(self):
+        self._validate_params()
+        classes = list(self.classes)
+        if len(classes) < 2 or len(set(classes)) != len(classes):
+            raise ValueError(f"classes must name at least 2 distinct classes; got {classes}.")
+        return len(classes)
+
+    def _check_proba(self, proba, n_classes, where):
+        proba = np.array(proba, dtype=float, ndmin=2)
+        if proba.ndim != 2 or proba.shape[1] != n_classes:
+            raise ValueError(
+                f"{where} must have one column per class {list(self.classes)}; got shape "
+                f"{np.shape(proba)}."
+            )
+        unusable = np.isnan(proba).all(axis=1)
+        known = proba[~unusable]
+        bad = (
+            ~np.isfinite(known).all(axis=1)
+            | (known < 0).any(axis=1)
+            | (known > 1).any(axis=1)
+            | (np.abs(known.sum(axis=1) - 1) > _SUM_TOLERANCE)
+        )
+        if bad.any():
+            rows = np.flatnonzero(~unusable)[bad]
+            raise ValueError(
+                f"{where}: {bad.sum()} row(s) are not probabilities (finite, in [0, 1], "
+                f"summing to 1, or all NaN for an unusable frame), e.g. row {rows[0]}: "
+                f"{proba[rows[0]].tolist()}."
+            )
+        return proba, unusable
+
+    def _step(self, previous, proba, unusable):
+        """Filtered rows from the previous ones (NaN rows: a track's first frame)."""
+        s, k = self.switch_probability, proba.shape[1]
+        first = np.isnan(previous[:, 0])
+        predicted = (1 - s) * previous + s / (k - 1) * (1 - previous)
+        predicted[first] = 1.0 / k
+        posterior = predicted * np.where(unusable[:, None], 1.0, proba)
+        return posterior / posterior.sum(axis=1, keepdims=True)
+
+    def filter(self, proba, tracks=None):
+        """Filter a whole table of per-frame probabilities, each track on its own.
+
+        Equivalent to a fresh filter's :meth:`update` called on every row in
+        order; does not touch :attr:`states_`.
+
+        Parameters
+        ----------
+        proba : array-like of shape (n_frames, n_classes)
+            Per-frame probabilities, columns in the order of ``classes``; a
+            row of NaN is a frame without a usable pose.
+        tracks : array-like of shape (n_frames,), optional
+            Track of each row; default one track. Each track's rows are taken
+            in the order given (sort by frame first); tracks may interleave.
+
+        Returns
+        -------
+        ndarray of shape (n_frames, n_classes)
+            Filtered probabilities, rows in the input order.
+
+        Raises
+        ------
+        ValueError
+            If a row is not probabilities (naming the first such row), the
+            width is not the number of classes, or ``tracks`` has another
+            length.
+        """
+        n_classes = self._n_classes()
+        proba, unusable = self._check_proba(proba, n_classes, "proba")
+        n = len(proba)
+        if tracks is None:
+            track = np.zeros(n, dtype=np.int64)
+        else:
+            tracks = np.asarray(tracks)
+            if tracks.shape != (n,):
+                raise ValueError(
+                    f"tracks must have one value per row of proba ({n},); got {tracks.shape}."
+                )
+            track = np.unique(tracks, return_inverse=True)[1].reshape(-1)
+        # position of each row within its track: step t updates every track's row t at once
+        order = np.argsort(track, kind="stable")
+        starts = np.r_[0, np.flatnonzero(np.diff(track[order])) + 1]
+        rank = np.empty(n, dtype=np.int64)
+        rank[order] = np.arange(n) - np.repeat(starts, np.diff(np.r_[starts, n]))
+        filtered = np.empty_like(proba)
+        state = np.full((track.max() + 1 if n else 0, n_classes), np.nan)
+        by_rank = np.argsort(rank, kind="stable")
+        bounds = np.r_[0, np.flatnonzero(np.diff(rank[by_rank])) + 1, n]
+        for lo, hi in zip(bounds[:-1], bounds[1:], strict=True):
+            rows = by_rank[lo:hi]
+            state[track[rows]] = self._step(state[track[rows]], proba[rows], unusable[rows])
+            filtered[rows] = state[track[rows]]
+        return filtered
+
+    def update(self, track_id, proba_row):
+        """Filter one new frame of one track (online use).
+
+        Parameters
+        ----------
+        track_id : hashable
+            The track the frame belongs to; a new id starts a new track.
+        proba_row : array-like of shape (n_classes,)
+            The frame's probabilities (all NaN: no usable pose).
+
+        Returns
+        -------
+        ndarray of shape (n_classes,)
+            The track's filtered probabilities at this frame.
+        """
+        n_classes = self._n_classes()
+        row = np.asarray(proba_row, dtype=float)
+        if row.ndim != 1:
+            raise ValueError(f"proba_row must be one row of {n_classes}; got shape {row.shape}.")
+        proba, unusable = self._check_proba(row, n_classes, f"proba_row of track {track_id!r}")
+        if not hasattr(self, "states_"):
+            self.states_ = {}
+        previous = self.states_.get(track_id, np.full(n_classes, np.nan))
+        filtered = self._step(previous[None], proba, unusable)[0]
+        self.states_[track_id] = filtered
+        return filtered.copy()
+
+    def reset(self):
+        """Forget every track's state (:attr:`states_`); returns self."""
+        self.states_ = {}
+        return self
