@@ -136,6 +136,17 @@ def test_missing_keypoints_and_unusable_detections():
     assert len(linked) == len(table)
 
 
+def test_a_detection_with_keypoints_on_one_line_is_measured_by_its_width():
+    # only the neck and shoulders (one image row): the pose size is their width
+    table = _table([(f, "A", 300 + 3 * f, 500, 250) for f in range(6)])
+    kept = {"neck", "r_shoulder", "l_shoulder"}
+    for kp in keypoint_columns("coco18", confidence=True):
+        if kp.rsplit("_", 1)[0] not in kept and kp.endswith("_c"):
+            table[kp] = 0.0
+    table[["neck_y", "r_shoulder_y", "l_shoulder_y"]] = 420.0
+    assert link_tracks(table).track.nunique() == 1
+
+
 def test_layout_from_columns_without_attrs():
     table = _table([(f, "A", 300, 500, 250) for f in range(3)])
     table.attrs = {}

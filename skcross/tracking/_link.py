@@ -5,9 +5,11 @@ per video, a constant-velocity Kalman filter per keypoint) with a
 scale-free pose distance: the mean distance, over the keypoints found both in
 the detection and in the track's last detection, between the detection's
 keypoints and the track's predicted ones, divided by the detection's pose
-height (the vertical extent of its keypoints). A detection and a track are
-linked when that distance is below ``max_distance``, closest pairs first
-(norfair's greedy matching); a detection linked to no track starts a new one.
+size (the longer side of its keypoints' bounding box: the height of a
+standing pedestrian, the width of a detection with only the shoulders). A
+detection and a track are linked when that distance is below
+``max_distance``, closest pairs first (norfair's greedy matching); a
+detection linked to no track starts a new one.
 """
 
 from numbers import Integral, Real
@@ -22,12 +24,12 @@ from .._layouts import available_layouts, get_layout
 
 __all__ = ["link_tracks"]
 
-# below this pose height (pixels) distances are measured against 1 pixel
-_MIN_POSE_HEIGHT = 1.0
+# below this pose size (pixels) distances are measured against 1 pixel
+_MIN_POSE_SIZE = 1.0
 
 
 class _PoseDistance(Distance):
-    """Mean keypoint distance in pose heights, detections x tracks (norfair's ABC)."""
+    """Mean keypoint distance in pose sizes, detections x tracks (norfair's ABC)."""
 
     def get_distances(self, objects, candidates):
         distances = np.full((len(candidates), len(objects)), np.inf)
@@ -35,7 +37,7 @@ class _PoseDistance(Distance):
             return distances
         points = np.stack([c.points for c in candidates])  # (n, K, 2)
         found = np.stack([c.scores > 0 for c in candidates])  # (n, K)
-        height = np.array([c.data[1] for c in candidates])
+        size = np.array([c.data[1] for c in candidates])
         predicted = np.stack([o.estimate for o in objects])  # (m, K, 2)
         tracked = np.stack([o.last_detection.scores > 0 for o in objects])  # (m, K)
         gap = np.linalg.norm(points[:, None] - predicted[None], axis=-1)  # (n, m, K)
@@ -43,7 +45,7 @@ class _PoseDistance(Distance):
         count = shared.sum(axis=-1)
         total = np.where(shared, gap, 0.0).sum(axis=-1)
         with np.errstate(invalid="ignore", divide="ignore"):
-            mean = total / count / height[:, None]
+            mean = total / count / size[:, None]
         distances[count > 0] = mean[count > 0]
         return distances
 
@@ -127,9 +129,9 @@ def _link_video(points, found, frames, max_distance, max_gap):
         usable = [i for i in block if found[i].any()]
         detections = []
         for i in usable:
-            y = points[i, found[i], 1]
-            height = max(float(y.max() - y.min()), _MIN_POSE_HEIGHT)
-            detections.append(Detection(points[i], scores=found[i].astype(float), data=(i, height)))
+            extent = np.ptp(points[i, found[i]], axis=0)
+            size = max(float(extent.max()), _MIN_POSE_SIZE)
+            detections.append(Detection(points[i], scores=found[i].astype(float), data=(i, size)))
         tracker.update(detections or None)
         # each detection is the last detection of exactly one track (matched or new)
         linked = {o.last_detection.data[0]: o.id for o in tracker.tracked_objects}
@@ -166,7 +168,8 @@ def link_tracks(poses, *, layout=None, max_distance=0.3, max_gap=15):
         Layout of the keypoint columns; default ``poses.attrs["layout"]``,
         else the largest layout whose columns are all present.
     max_distance : float, default=0.3
-        Largest mean keypoint distance, in pose heights, between a detection
+        Largest mean keypoint distance, in pose sizes (a standing
+        pedestrian's height; module docs), between a detection
         and a track's predicted pose for the two to be linked.
     max_gap : int, default=15
         Most frames a track may go without a detection and still be
@@ -209,12 +212,15 @@ def link_tracks(poses, *, layout=None, max_distance=0.3, max_gap=15):
     if missing:
         raise ValueError(f"The pose table lacks the columns {missing}.")
     found_layout = _detect_layout(poses, layout)
-    points, found = _keypoints(poses, found_layout)
-    frames = _frames(poses)
-    if poses["video"].isna().any():
-        rows = np.flatnonzero(poses["video"].isna())[:5].tolist()
+    # pandas deep-copies attrs (e.g. a reader's list of frames) on every column access
+    columns = poses.copy(deep=False)
+    columns.attrs = {}
+    points, found = _keypoints(columns, found_layout)
+    frames = _frames(columns)
+    if columns["video"].isna().any():
+        rows = np.flatnonzero(columns["video"].isna())[:5].tolist()
         raise ValueError(f"Column 'video' has missing values in rows {rows}.")
-    videos = poses["video"].to_numpy()
+    videos = columns["video"].to_numpy()
     tracks = np.empty(len(poses), dtype=np.int64)
     next_track = 0
     for rows in pd.Series(np.arange(len(poses))).groupby(videos, sort=False).indices.values():
