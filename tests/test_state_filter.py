@@ -127,6 +127,8 @@ def test_bad_probability_rows_are_named(proba, match):
 def test_bad_parameters_and_shapes():
     with pytest.raises(ValueError, match="tracks must have one value per row"):
         CrossingStateFilter().filter([NC, NC], tracks=[1, 2, 3])
+    with pytest.raises(ValueError, match=r"tracks has missing values at rows \[1\]"):
+        CrossingStateFilter().filter([NC, NC], tracks=["a", None])
     with pytest.raises(ValueError, match="proba_row must be one row"):
         CrossingStateFilter().update("a", [NC])
     for s in (0, 1, 1.5):

@@ -3,6 +3,7 @@
 from numbers import Real
 
 import numpy as np
+import pandas as pd
 from sklearn.base import BaseEstimator
 from sklearn.utils._param_validation import Interval
 
@@ -161,7 +162,11 @@ class CrossingStateFilter(BaseEstimator):
                 raise ValueError(
                     f"tracks must have one value per row of proba ({n},); got {tracks.shape}."
                 )
-            track = np.unique(tracks, return_inverse=True)[1].reshape(-1)
+            track = pd.factorize(tracks)[0]
+            if (track < 0).any():
+                raise ValueError(
+                    f"tracks has missing values at rows {np.flatnonzero(track < 0)[:5].tolist()}."
+                )
         # position of each row within its track: step t updates every track's row t at once
         order = np.argsort(track, kind="stable")
         starts = np.r_[0, np.flatnonzero(np.diff(track[order])) + 1]
