@@ -130,6 +130,30 @@ def pick(rows):
     return best, bool(meeting)
 
 
+def real_tracks(model, s, root):
+    """Switches and accuracy, raw vs filtered, on the JAAD sample's labelled tracks."""
+    from skcross import keypoint_columns
+    from skcross.datasets import load_jaad
+    from skcross.tracking import CrossingStateFilter
+
+    data = load_jaad(root, root / "openpose").sort_values(["video", "ped_id", "frame"])
+    data = data.assign(ped_id=data["video"] + "/" + data["ped_id"])
+    proba = model.predict_proba(data[keypoint_columns("coco18", confidence=True)].to_numpy())
+    classes = np.asarray(model.classes_)
+    smoother = CrossingStateFilter(switch_probability=s, classes=tuple(classes))
+    filtered = smoother.filter(proba, tracks=data["ped_id"].to_numpy())
+    rows = []
+    for name, p in (("raw", proba), (f"filtered s={s:g}", filtered)):
+        labels = classes[p.argmax(1)]
+        switches, constant = label_switches(data, labels)
+        accuracy = float(np.mean(labels == data["label"].to_numpy()))
+        rows.append(
+            {"name": name, "label_switches_on_constant_stretches": switches,
+             "constant_frames": constant, "frame_accuracy": accuracy}
+        )  # fmt: skip
+    return {"n_detections": len(data), "n_tracks": int(data["ped_id"].nunique()), "rows": rows}
+
+
 def print_rows(title, rows):
     print(f"\n{title}")
     header = f"{'':22s} {'CE<=15':>7s} {'late':>5s} {'none':>5s} {'RF mean':>8s} "
@@ -176,6 +200,17 @@ def main(argv=None):
     for t in targets:
         print(f"  [{'met' if t['met'] else 'NOT met'}] {t['goal']}: {t['value']}")
 
+    sample = REPO_ROOT.parent / "shared" / "data" / "jaad-openpose-sample"
+    jaad = real_tracks(model, s, sample) if (sample / "openpose").is_dir() else None
+    if jaad is not None:
+        n, n_tracks = jaad["n_detections"], jaad["n_tracks"]
+        print(f"\nJAAD sample: {n} labelled detections in {n_tracks} tracks")
+        for r in jaad["rows"]:
+            switches, accuracy = r["label_switches_on_constant_stretches"], r["frame_accuracy"]
+            print(
+                f"  {r['name']:20s} switches on constant stretches {switches:3d}, {accuracy=:.3f}"
+            )
+
     result = {
         "quick": args.quick,
         "environment": environment(f"torch.set_num_threads({args.threads})"),
@@ -193,6 +228,7 @@ def main(argv=None):
         "tuning": tuning,
         "final": final,
         "targets": targets,
+        "jaad_sample": jaad,
         "peak_rss_mb": peak_rss_mb(),
     }
     write_json(args.json or REPO_ROOT / "benchmarks" / "results" / "filter.json", result)
