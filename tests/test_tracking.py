@@ -116,10 +116,10 @@ def test_an_existing_track_column_is_replaced():
 def test_tracks_never_span_videos():
     one = _table([(f, "A", 300 + 8 * f, 500, 250) for f in range(10)], video="v1")
     two = _table([(f, "B", 300 + 8 * f, 500, 250) for f in range(10)], video="v2")
-    both = pd.concat([one, two], ignore_index=True)
+    both = pd.concat([two, one], ignore_index=True)  # v2 first: numbered first
     both.attrs["layout"] = "coco18"
     linked = link_tracks(both)
-    assert linked.groupby("video").track.unique().map(list).to_dict() == {"v1": [0], "v2": [1]}
+    assert linked.groupby("video").track.unique().map(list).to_dict() == {"v1": [1], "v2": [0]}
 
 
 def test_missing_keypoints_and_unusable_detections():
