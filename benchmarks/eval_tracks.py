@@ -13,9 +13,17 @@ Two joins: ``load_jaad``'s defaults (boxes wider than 60 px, not fully
 occluded, confident poses: the data the classifiers see) and a loose one
 (every box width and confidence; only fully occluded boxes dropped), where
 the join itself is less sure of its pose. The defaults of ``link_tracks`` are
-measured, and a small grid of ``max_distance`` x ``max_gap`` for context.
+measured, and a small grid of ``max_distance`` x ``max_gap`` (with and
+without the constant-velocity prediction) for context.
 
-    python benchmarks/eval_tracks.py                 # ~30 s
+The defaults are chosen on synthetic scenes, not on the sample:
+``make_crossing_sequences`` pedestrians, six to a video entering at random
+frames, 10% of the detections dropped at random and five frames in a row for
+a third of the pedestrians (``synthetic_scene``); two seeds, agreement with
+the generator's ``ped_id``. Throughput is timed on 16 copies of one such
+scene as separate videos (about 100k detections, coco18).
+
+    python benchmarks/eval_tracks.py                 # ~1 min
     python benchmarks/eval_tracks.py --root PATH     # another JAAD + openpose/ folder
 """
 
@@ -28,7 +36,13 @@ from _bench import REPO_ROOT, base_parser, environment, peak_rss_mb, pin_threads
 
 SAMPLE = REPO_ROOT.parent / "shared" / "data" / "jaad-openpose-sample"
 GOAL = 0.95
-GRID = {"max_distance": (0.2, 0.3, 0.5), "max_gap": (5, 15, 30)}
+GRID = {
+    "max_distance": (0.2, 0.3, 0.5),
+    "max_gap": (5, 15, 30),
+    "constant_velocity": (True, False),
+}
+SYNTHETIC_SEEDS = (1, 2)
+THROUGHPUT_COPIES = 16
 JOINS = {
     "default": {},
     "loose": {"min_box_width": None, "min_mean_confidence": None, "min_keypoint_confidence": None},
@@ -55,6 +69,57 @@ def _main_share(tracks):
     return float(tracks.value_counts().iloc[0] / len(tracks))
 
 
+def synthetic_scene(seed, n_videos=20, per_video=6, drop=0.1):
+    """Synthetic videos of several pedestrians, ``truth`` their generator id."""
+    import numpy as np
+
+    from skcross.datasets import make_crossing_sequences
+
+    rng = np.random.default_rng(seed)
+    poses = make_crossing_sequences(n_videos * per_video, frames_after=45, random_state=seed)
+    poses = poses.rename(columns={"ped_id": "truth"})
+    poses["video"] = poses["truth"] // per_video
+    entry = rng.integers(0, 40, size=poses["truth"].max() + 1)
+    poses["frame"] += entry[poses["truth"]]
+    dropped = rng.random(len(poses)) < drop
+    # five missed frames in a row for every third pedestrian
+    own_frame = poses["frame"] - entry[poses["truth"]]
+    dropped |= (poses["truth"] % 3 == 0) & own_frame.between(20, 24)
+    scene = poses[~dropped].sort_values(["video", "frame"]).reset_index(drop=True)
+    scene.attrs = {"layout": poses.attrs.get("layout", "coco18")}
+    return scene
+
+
+def synthetic_rows(settings):
+    """Agreement on the synthetic scenes, and throughput on their copies."""
+    import pandas as pd
+
+    from skcross.tracking import link_tracks, track_agreement
+
+    scenes = {seed: synthetic_scene(seed) for seed in SYNTHETIC_SEEDS}
+    rows = []
+    for params in settings:
+        row = {"params": params}
+        for seed, scene in scenes.items():
+            linked = link_tracks(scene, **params)
+            row[f"agreement_seed{seed}"] = track_agreement(linked["truth"], linked["track"])
+        rows.append(row)
+    scene = scenes[SYNTHETIC_SEEDS[0]]
+    big = pd.concat(
+        [scene.assign(video=scene["video"] + 1000 * i) for i in range(THROUGHPUT_COPIES)],
+        ignore_index=True,
+    )
+    big.attrs = scene.attrs
+    throughput = {"n_detections": len(big), "n_videos": int(big["video"].nunique())}
+    for name, constant_velocity in (("constant_velocity", True), ("static", False)):
+        start = time.perf_counter()
+        link_tracks(big, constant_velocity=constant_velocity)
+        throughput[f"detections_per_s_{name}"] = round(len(big) / (time.perf_counter() - start))
+    info = {seed: {"n_detections": len(s), "n_pedestrians": int(s["truth"].nunique())}
+            for seed, s in scenes.items()}  # fmt: skip
+    return rows, throughput, info
+
+
 def main(argv=None):
     parser = base_parser(__doc__.splitlines()[0])
     parser.add_argument("--root", type=Path, default=SAMPLE, help="JAAD root with openpose/")
@@ -75,7 +140,10 @@ def main(argv=None):
     }
     rows = []
     settings = [defaults] + [
-        {"max_distance": d, "max_gap": g} for d in GRID["max_distance"] for g in GRID["max_gap"]
+        {"max_distance": d, "max_gap": g, "constant_velocity": v}
+        for v in GRID["constant_velocity"]
+        for d in GRID["max_distance"]
+        for g in GRID["max_gap"]
     ]
     for params in settings:
         start = time.perf_counter()
@@ -93,14 +161,26 @@ def main(argv=None):
     for name, joined in joins.items():
         n_peds = joined["ped_id"].nunique()
         print(f"  {name:8s} join: {len(joined)} detections of {n_peds} pedestrians")
-    print(f"\n{'max_distance':>12s} {'max_gap':>8s} {'tracks':>7s} {'default':>8s} {'loose':>8s}")
-    for row in rows:
+    synthetic, throughput, synthetic_info = synthetic_rows(settings)
+    print(
+        f"\n{'velocity':>8s} {'max_distance':>12s} {'max_gap':>8s} {'tracks':>7s} {'default':>8s} "
+        f"{'loose':>8s} {'synth 1':>8s} {'synth 2':>8s}"
+    )
+    for row, synth in zip(rows, synthetic, strict=True):
         p = row["params"]
+        row.update({k: v for k, v in synth.items() if k != "params"})
         tag = "  <- link_tracks defaults" if row is rows[0] else ""
         print(
-            f"{p['max_distance']:12g} {p['max_gap']:8d} {row['n_tracks']:7d} "
-            f"{row['agreement_default']:8.3f} {row['agreement_loose']:8.3f}{tag}"
+            f"{p['constant_velocity']!s:>8s} {p['max_distance']:12g} {p['max_gap']:8d} "
+            f"{row['n_tracks']:7d} {row['agreement_default']:8.3f} {row['agreement_loose']:8.3f} "
+            f"{row['agreement_seed1']:8.3f} {row['agreement_seed2']:8.3f}{tag}"
         )
+    print(
+        f"\nthroughput on {throughput['n_detections']} synthetic detections "
+        f"({throughput['n_videos']} videos): "
+        f"{throughput['detections_per_s_constant_velocity']} detections/s "
+        f"(static: {throughput['detections_per_s_static']})"
+    )
     print("\nper pedestrian, defaults, default join:")
     for ped in rows[0]["pedestrians_default"]:
         print(
@@ -112,7 +192,12 @@ def main(argv=None):
             "goal": f"track agreement on JAAD-matched detections (default join) >= {GOAL}",
             "value": round(rows[0]["agreement_default"], 3),
             "met": bool(rows[0]["agreement_default"] >= GOAL),
-        }
+        },
+        {
+            "goal": "throughput on the synthetic table > 3900 detections/s (norfair's best)",
+            "value": throughput["detections_per_s_constant_velocity"],
+            "met": bool(throughput["detections_per_s_constant_velocity"] > 3900),
+        },
     ]
     for t in targets:
         print(f"  [{'met' if t['met'] else 'NOT met'}] {t['goal']}: {t['value']}")
@@ -131,8 +216,10 @@ def main(argv=None):
                 for name, joined in joins.items()
             },  # fmt: skip
             "defaults": defaults,
+            "synthetic_scenes": synthetic_info,
         },
         "rows": rows,
+        "throughput": throughput,
         "targets": targets,
         "peak_rss_mb": peak_rss_mb(),
     }

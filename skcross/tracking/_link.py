@@ -1,23 +1,32 @@
 """Link per-frame pose detections without pedestrian ids into tracks.
 
-The linking is norfair's multi-object tracker (one :class:`norfair.Tracker`
-per video, a constant-velocity Kalman filter per keypoint) with a
-scale-free pose distance: the mean distance, over the keypoints found both in
-the detection and in the track's last detection, between the detection's
-keypoints and the track's predicted ones, divided by the detection's pose
-size (the longer side of its keypoints' bounding box: the height of a
-standing pedestrian, the width of a detection with only the shoulders). A
-detection and a track are linked when that distance is below
-``max_distance``, closest pairs first (norfair's greedy matching); a
-detection linked to no track starts a new one.
+Each video's frames are taken in order, and each frame's detections are
+assigned to the live tracks one to one (an optimal assignment, scipy's
+``linear_sum_assignment``), by a scale-free pose distance: the mean
+distance, over the keypoints found both in the detection and in the track's
+last detection, between the detection's keypoints and the track's predicted
+ones, divided by the detection's pose size (the longer side of its
+keypoints' bounding box: the height of a standing pedestrian, the width of
+a detection with only the shoulders). The prediction moves each keypoint of
+the track's last detection on with its velocity between the track's last
+two detections (constant velocity; the keypoints found in only one of them
+stay put), or, with ``constant_velocity=False``, keeps them where they were.
+Pairs farther apart than ``max_distance`` are never linked (the gate); among
+the rest, the assignment links as many pairs as it can, then the closest. A
+detection linked to no track starts a new one; a track without a detection
+survives a number of missed frames (``max_gap``) and then ends.
+
+The per-frame distances are numpy arrays (detections x tracks x keypoints),
+so a table of a million detections takes seconds. A library tracker was not
+used: norfair, the pose-aware one, requires ``numpy<2`` (and its Python
+per-object Kalman updates run at a few thousand detections per second).
 """
 
 from numbers import Integral, Real
 
 import numpy as np
 import pandas as pd
-from norfair import Detection, Tracker
-from norfair.distances import Distance
+from scipy.optimize import linear_sum_assignment
 from sklearn.utils._param_validation import Interval, StrOptions, validate_params
 
 from .._layouts import available_layouts, get_layout
@@ -26,28 +35,8 @@ __all__ = ["link_tracks"]
 
 # below this pose size (pixels) distances are measured against 1 pixel
 _MIN_POSE_SIZE = 1.0
-
-
-class _PoseDistance(Distance):
-    """Mean keypoint distance in pose sizes, detections x tracks (norfair's ABC)."""
-
-    def get_distances(self, objects, candidates):
-        distances = np.full((len(candidates), len(objects)), np.inf)
-        if not objects or not candidates:
-            return distances
-        points = np.stack([c.points for c in candidates])  # (n, K, 2)
-        found = np.stack([c.scores > 0 for c in candidates])  # (n, K)
-        size = np.array([c.data[1] for c in candidates])
-        predicted = np.stack([o.estimate for o in objects])  # (m, K, 2)
-        tracked = np.stack([o.last_detection.scores > 0 for o in objects])  # (m, K)
-        gap = np.linalg.norm(points[:, None] - predicted[None], axis=-1)  # (n, m, K)
-        shared = found[:, None] & tracked[None]
-        count = shared.sum(axis=-1)
-        total = np.where(shared, gap, 0.0).sum(axis=-1)
-        with np.errstate(invalid="ignore", divide="ignore"):
-            mean = total / count / size[:, None]
-        distances[count > 0] = mean[count > 0]
-        return distances
+# cost of a pair beyond the gate: more than any number of pairs within it
+_GATED = 1e9
 
 
 def _detect_layout(poses, layout):
@@ -101,41 +90,90 @@ def _frames(poses):
     return frames.astype(np.int64)
 
 
-def _link_video(points, found, frames, max_distance, max_gap):
-    """Norfair track ids (per video, from 1) for one video's detections."""
-    tracker = Tracker(
-        # a placeholder: the pose distance replaces it below, since the
-        # constructor takes only names or scalar callables (and the scalar path
-        # configures the root logger through logging.warning)
-        distance_function="euclidean",
-        distance_threshold=max_distance,
-        hit_counter_max=max_gap,
-        initialization_delay=0,  # every detection gets an id at once
-        pointwise_hit_counter_max=max_gap + 1,
-    )
-    tracker.distance_function = _PoseDistance()
+def _pose_distances(points, found, size, predicted, tracked):
+    """Mean distance of the shared keypoints in pose sizes, detections x tracks.
+
+    ``inf`` where a detection and a track share no keypoint.
+    """
+    diff = points[:, None] - predicted[None]  # (n, m, K, 2)
+    gap = np.sqrt(diff[..., 0] ** 2 + diff[..., 1] ** 2)
+    shared = found[:, None] & tracked[None]
+    count = shared.sum(axis=-1)
+    total = (gap * shared).sum(axis=-1)
+    mean = total / (np.maximum(count, 1) * size[:, None])
+    mean[count == 0] = np.inf
+    return mean
+
+
+def _link_video(points, found, frames, max_distance, max_gap, constant_velocity):
+    """Track ids (per video, from 1; 0 for detections without keypoints)."""
     ids = np.zeros(len(frames), dtype=np.int64)
-    order = np.argsort(frames, kind="stable")
-    starts = np.flatnonzero(np.r_[True, np.diff(frames[order]) > 0])
-    previous = None
-    for block in np.split(order, starts[1:]):
-        frame = frames[block[0]]
-        if previous is not None:
-            # frames without detections advance the tracks; past max_gap + 1
-            # every track is dead and further empty frames change nothing
-            for _ in range(min(frame - previous - 1, max_gap + 1)):
-                tracker.update(None)
-        previous = frame
-        usable = [i for i in block if found[i].any()]
-        detections = []
-        for i in usable:
-            extent = np.ptp(points[i, found[i]], axis=0)
-            size = max(float(extent.max()), _MIN_POSE_SIZE)
-            detections.append(Detection(points[i], scores=found[i].astype(float), data=(i, size)))
-        tracker.update(detections or None)
-        # each detection is the last detection of exactly one track (matched or new)
-        linked = {o.last_detection.data[0]: o.id for o in tracker.tracked_objects}
-        ids[usable] = [linked[i] for i in usable]
+    # the usable detections in frame order; a frame's detections are one slice
+    order = np.flatnonzero(found.any(axis=1))
+    order = order[np.argsort(frames[order], kind="stable")]
+    points, found, frames = points[order], found[order], frames[order]
+    mask = found[..., None]
+    high = np.where(mask, points, -np.inf).max(axis=1)
+    low = np.where(mask, points, np.inf).min(axis=1)
+    size = np.maximum((high - low).max(axis=1), _MIN_POSE_SIZE)
+    track = np.zeros(len(order), dtype=np.int64)  # of each sorted detection
+    # the live tracks (those that may still continue), one row each: id,
+    # keypoints and found mask of the last detection, velocity of the pose as
+    # a whole (pixels per frame; 0 if unknown), last frame, frames detected
+    live = np.zeros(0, dtype=np.int64)
+    last, tracked = points[:0], found[:0]
+    velocity = np.zeros((0, 2))
+    last_frame, hits = np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
+    n_tracks = 0
+    starts = np.flatnonzero(np.diff(frames, prepend=-1, append=frames[-1] + 1 if len(order) else 0))
+    for begin, stop in zip(starts[:-1].tolist(), starts[1:].tolist(), strict=True):
+        frame = frames[begin]
+        # a track detected in h frames survives min(h, max_gap) missed frames
+        alive = frame - last_frame - 1 <= np.minimum(hits, max_gap)
+        if not alive.all():
+            live, last, tracked = live[alive], last[alive], tracked[alive]
+            velocity, last_frame, hits = velocity[alive], last_frame[alive], hits[alive]
+        unmatched = np.ones(stop - begin, dtype=bool)
+        if len(live):
+            steps = frame - last_frame
+            predicted = last
+            if constant_velocity:
+                predicted = last + (velocity * steps[:, None])[:, None]
+            cost = _pose_distances(
+                points[begin:stop], found[begin:stop], size[begin:stop], predicted, tracked
+            )
+            allowed = cost <= max_distance
+            if allowed.any():
+                # pairs beyond the gate cost more than any set of allowed pairs
+                rows, cols = linear_sum_assignment(np.where(allowed, cost, _GATED))
+                keep = allowed[rows, cols]
+                rows, cols = rows[keep], cols[keep]
+                detections = begin + rows
+                unmatched[rows] = False
+                if constant_velocity:
+                    # the mean shift of the keypoints found in both: a pose's
+                    # limbs swing within the gait, the pose as a whole moves on
+                    both = found[detections] & tracked[cols]
+                    shift = (points[detections] - last[cols]) * both[..., None]
+                    count = np.maximum(both.sum(axis=1), 1) * steps[cols]
+                    velocity[cols] = shift.sum(axis=1) / count[:, None]
+                track[detections] = live[cols]
+                last[cols] = points[detections]
+                tracked[cols] = found[detections]
+                last_frame[cols] = frame
+                hits[cols] += 1
+        if unmatched.any():
+            new = begin + np.flatnonzero(unmatched)
+            new_tracks = np.arange(n_tracks, n_tracks + len(new))
+            n_tracks += len(new)
+            track[new] = new_tracks
+            live = np.concatenate([live, new_tracks])
+            last = np.concatenate([last, points[new]])
+            tracked = np.concatenate([tracked, found[new]])
+            velocity = np.concatenate([velocity, np.zeros((len(new), 2))])
+            last_frame = np.concatenate([last_frame, np.full(len(new), frame)])
+            hits = np.concatenate([hits, np.ones(len(new), dtype=np.int64)])
+    ids[order] = track + 1
     return ids
 
 
@@ -145,15 +183,17 @@ def _link_video(points, found, frames, max_distance, max_gap):
         "layout": [StrOptions(set(available_layouts())), None],
         "max_distance": [Interval(Real, 0, None, closed="neither")],
         "max_gap": [Interval(Integral, 1, None, closed="left")],
+        "constant_velocity": ["boolean"],
     },
     prefer_skip_nested_validation=True,
 )
-def link_tracks(poses, *, layout=None, max_distance=0.3, max_gap=15):
+def link_tracks(poses, *, layout=None, max_distance=0.3, max_gap=15, constant_velocity=True):
     """Link pose detections into tracks, one pedestrian per track.
 
     For pose tables without pedestrian ids (OpenPose): each video's
-    detections are linked frame by frame with norfair's tracker (module
-    docs). Every row gets a track; no row is dropped or reordered.
+    detections are linked frame by frame, each frame's detections to the
+    live tracks by an optimal one-to-one assignment (module docs). Every
+    row gets a track; no row is dropped or reordered.
 
     Parameters
     ----------
@@ -174,8 +214,11 @@ def link_tracks(poses, *, layout=None, max_distance=0.3, max_gap=15):
     max_gap : int, default=15
         Most frames a track may go without a detection and still be
         continued. A track detected in ``n`` frames so far survives
-        ``min(n, max_gap)`` missed frames (norfair's hit counter), so that
-        one-off false detections die quickly.
+        ``min(n, max_gap)`` missed frames, so that one-off false detections
+        die quickly.
+    constant_velocity : bool, default=True
+        Predict a track's keypoints from the velocity between its last two
+        detections; if False, a track is compared where it was last seen.
 
     Returns
     -------
@@ -224,7 +267,9 @@ def link_tracks(poses, *, layout=None, max_distance=0.3, max_gap=15):
     tracks = np.empty(len(poses), dtype=np.int64)
     next_track = 0
     for rows in pd.Series(np.arange(len(poses))).groupby(videos, sort=False).indices.values():
-        ids = _link_video(points[rows], found[rows], frames[rows], max_distance, max_gap)
+        ids = _link_video(
+            points[rows], found[rows], frames[rows], max_distance, max_gap, constant_velocity
+        )
         # unusable detections (id 0) become singletons; then renumber by first appearance
         singles = ids == 0
         ids[singles] = -1 - np.arange(singles.sum())
