@@ -85,6 +85,24 @@ def test_a_young_track_survives_only_as_many_missed_frames_as_it_has_detections(
     assert link_tracks(_table(detections), max_gap=10).track.nunique() == 1
 
 
+def test_a_fast_pedestrian_is_followed_across_a_gap_by_its_velocity():
+    # 60 px a frame on a 250 px pose: after 3 missed frames 0.96 pose sizes away
+    frames = [*range(0, 6), *range(9, 14)]
+    detections = [(f, "A", 300 + 60 * f, 500, 250) for f in frames]
+    assert link_tracks(_table(detections)).track.nunique() == 1
+    assert link_tracks(_table(detections), constant_velocity=False).track.nunique() == 2
+
+
+def test_the_assignment_links_as_many_tracks_as_it_can():
+    # frame 1: the detection nearest A is B's (B has no other within the
+    # gate); closest pairs first would end B's track, the assignment keeps both
+    detections = [(0, "A", 500, 500, 250), (0, "B", 555, 500, 250)]
+    detections += [(1, "B", 525, 500, 250), (1, "A", 462.5, 500, 250)]
+    linked = link_tracks(_table(detections), constant_velocity=False)
+    assert linked.track.nunique() == 2
+    assert _one_track_per_truth(linked)
+
+
 def test_a_new_pedestrian_entering_gets_the_next_track():
     detections = [(f, "A", 300 + 8 * f, 500, 250) for f in range(20)]
     detections += [(f, "B", 1500 - 8 * f, 520, 260) for f in range(8, 20)]
@@ -173,7 +191,10 @@ def test_bad_tables_are_named(change, match):
         link_tracks(change(table), layout="coco18")
 
 
-@pytest.mark.parametrize("params", [{"max_gap": 0}, {"max_distance": 0}, {"layout": "mpii"}])
+@pytest.mark.parametrize(
+    "params",
+    [{"max_gap": 0}, {"max_distance": 0}, {"layout": "mpii"}, {"constant_velocity": "yes"}],
+)
 def test_bad_parameters(params):
     table = _table([(0, "A", 300, 500, 250)])
     with pytest.raises(ValueError, match=next(iter(params))):
