@@ -21,7 +21,9 @@ The defaults are chosen on synthetic scenes, not on the sample:
 frames, 10% of the detections dropped at random and five frames in a row for
 a third of the pedestrians (``synthetic_scene``); two seeds, agreement with
 the generator's ``ped_id``. Throughput is timed on 16 copies of one such
-scene as separate videos (about 100k detections, coco18).
+scene as separate videos (about 100k detections, coco18), and on the same
+detections as one long video (the videos are linked side by side, so one
+video is the slow case).
 
     python benchmarks/eval_tracks.py                 # ~1 min
     python benchmarks/eval_tracks.py --root PATH     # another JAAD + openpose/ folder
@@ -110,10 +112,17 @@ def synthetic_rows(settings):
         ignore_index=True,
     )
     big.attrs = scene.attrs
+    # the same detections as one long video (the videos one after another)
+    one_video = big.assign(video=0, frame=big["frame"] + 1000 * big["video"])
     throughput = {"n_detections": len(big), "n_videos": int(big["video"].nunique())}
-    for name, constant_velocity in (("constant_velocity", True), ("static", False)):
+    runs = {
+        "constant_velocity": (big, True),
+        "static": (big, False),
+        "one_video": (one_video, True),
+    }
+    for name, (table, constant_velocity) in runs.items():
         start = time.perf_counter()
-        link_tracks(big, constant_velocity=constant_velocity)
+        link_tracks(table, constant_velocity=constant_velocity)
         throughput[f"detections_per_s_{name}"] = round(len(big) / (time.perf_counter() - start))
     info = {seed: {"n_detections": len(s), "n_pedestrians": int(s["truth"].nunique())}
             for seed, s in scenes.items()}  # fmt: skip
@@ -179,7 +188,8 @@ def main(argv=None):
         f"\nthroughput on {throughput['n_detections']} synthetic detections "
         f"({throughput['n_videos']} videos): "
         f"{throughput['detections_per_s_constant_velocity']} detections/s "
-        f"(static: {throughput['detections_per_s_static']})"
+        f"(static: {throughput['detections_per_s_static']}; "
+        f"as one video: {throughput['detections_per_s_one_video']})"
     )
     print("\nper pedestrian, defaults, default join:")
     for ped in rows[0]["pedestrians_default"]:

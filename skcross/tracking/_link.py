@@ -7,19 +7,26 @@ distance, over the keypoints found both in the detection and in the track's
 last detection, between the detection's keypoints and the track's predicted
 ones, divided by the detection's pose size (the longer side of its
 keypoints' bounding box: the height of a standing pedestrian, the width of
-a detection with only the shoulders). The prediction moves each keypoint of
-the track's last detection on with its velocity between the track's last
-two detections (constant velocity; the keypoints found in only one of them
-stay put), or, with ``constant_velocity=False``, keeps them where they were.
+a detection with only the shoulders). The prediction shifts the track's last detection by the pose's velocity:
+the mean shift, per frame, of the keypoints found in both of the track's
+last two detections (constant velocity; zero for a track detected once).
+One velocity for the whole pose, not one per keypoint: the limbs swing back
+and forth within the gait while the pose as a whole moves on, and per
+keypoint velocities lost more tracks than no prediction on synthetic scenes.
+With ``constant_velocity=False`` a track is compared where it was last seen.
 Pairs farther apart than ``max_distance`` are never linked (the gate); among
 the rest, the assignment links as many pairs as it can, then the closest. A
 detection linked to no track starts a new one; a track without a detection
 survives a number of missed frames (``max_gap``) and then ends.
 
-The per-frame distances are numpy arrays (detections x tracks x keypoints),
-so a table of a million detections takes seconds. A library tracker was not
-used: norfair, the pose-aware one, requires ``numpy<2`` (and its Python
-per-object Kalman updates run at a few thousand detections per second).
+The videos are independent and are linked side by side: each step takes
+the next frame of every video, with the distances of all its detection x
+track pairs in one numpy array and an assignment solved only for the videos
+where a detection or a track has more than one pair within the gate.
+
+A library tracker was not used: norfair, the pose-aware one, requires
+``numpy<2`` (and its per-object Kalman updates in Python ran at a few
+thousand detections per second).
 """
 
 from numbers import Integral, Real
@@ -91,88 +98,151 @@ def _frames(poses):
 
 
 def _pose_distances(points, found, size, predicted, tracked):
-    """Mean distance of the shared keypoints in pose sizes, detections x tracks.
+    """Mean distance of the shared keypoints in pose sizes, pair by pair.
 
-    ``inf`` where a detection and a track share no keypoint.
+    Detection ``i`` (``points[i]``, ``found[i]``, ``size[i]``) against track
+    ``i`` (``predicted[i]``, ``tracked[i]``); ``inf`` where they share no keypoint.
     """
-    diff = points[:, None] - predicted[None]  # (n, m, K, 2)
+    diff = points - predicted  # (pairs, K, 2)
     gap = np.sqrt(diff[..., 0] ** 2 + diff[..., 1] ** 2)
-    shared = found[:, None] & tracked[None]
-    count = shared.sum(axis=-1)
-    total = (gap * shared).sum(axis=-1)
-    mean = total / (np.maximum(count, 1) * size[:, None])
+    shared = found & tracked
+    count = shared.sum(axis=1)
+    mean = (gap * shared).sum(axis=1) / (np.maximum(count, 1) * size)
     mean[count == 0] = np.inf
     return mean
 
 
-def _link_video(points, found, frames, max_distance, max_gap, constant_velocity):
-    """Track ids (per video, from 1; 0 for detections without keypoints)."""
-    ids = np.zeros(len(frames), dtype=np.int64)
-    # the usable detections in frame order; a frame's detections are one slice
-    order = np.flatnonzero(found.any(axis=1))
-    order = order[np.argsort(frames[order], kind="stable")]
-    points, found, frames = points[order], found[order], frames[order]
+def _pose_sizes(points, found):
+    """Longer side of each detection's keypoint box (at least ``_MIN_POSE_SIZE``)."""
     mask = found[..., None]
     high = np.where(mask, points, -np.inf).max(axis=1)
     low = np.where(mask, points, np.inf).min(axis=1)
-    size = np.maximum((high - low).max(axis=1), _MIN_POSE_SIZE)
-    track = np.zeros(len(order), dtype=np.int64)  # of each sorted detection
-    # the live tracks (those that may still continue), one row each: id,
-    # keypoints and found mask of the last detection, velocity of the pose as
-    # a whole (pixels per frame; 0 if unknown), last frame, frames detected
+    return np.maximum((high - low).max(axis=1), _MIN_POSE_SIZE)
+
+
+def _segments(starts, lengths):
+    """Indices ``starts[i] + arange(lengths[i])``, concatenated."""
+    offsets = np.repeat(starts - np.cumsum(lengths) + lengths, lengths)
+    return offsets + np.arange(lengths.sum())
+
+
+def _link(points, found, frames, videos, max_distance, max_gap, constant_velocity):
+    """Track ids (from 1, unique over all videos; 0 for detections without keypoints).
+
+    The videos are independent, so they are linked side by side: step ``k``
+    takes the ``k``-th frame with detections of every video at once, the
+    distances of all its detection x live-track pairs in one array, and one
+    assignment per video.
+    """
+    ids = np.zeros(len(frames), dtype=np.int64)
+    usable = np.flatnonzero(found.any(axis=1))
+    usable = usable[np.lexsort((usable, frames[usable], videos[usable]))]
+    new_frame = np.r_[True, (np.diff(frames[usable]) != 0) | (np.diff(videos[usable]) != 0)]
+    new_video = np.r_[True, np.diff(videos[usable]) != 0]
+    frame_count = np.cumsum(new_frame)
+    step = frame_count - np.maximum.accumulate(np.where(new_video, frame_count, 0))
+    order = usable[np.argsort(step, kind="stable")]  # by step, then video, frame, row
+    points, found, frames, videos = points[order], found[order], frames[order], videos[order]
+    size = _pose_sizes(points, found)
+    track = np.zeros(len(order), dtype=np.int64)  # of each ordered detection
+    # the live tracks (those that may still continue), sorted by video: id,
+    # video, keypoints and found mask of the last detection, velocity of the
+    # pose as a whole (pixels per frame; 0 if unknown), last frame, detections
     live = np.zeros(0, dtype=np.int64)
+    live_video = videos[:0]
     last, tracked = points[:0], found[:0]
     velocity = np.zeros((0, 2))
     last_frame, hits = np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
     n_tracks = 0
-    starts = np.flatnonzero(np.diff(frames, prepend=-1, append=frames[-1] + 1 if len(order) else 0))
-    for begin, stop in zip(starts[:-1].tolist(), starts[1:].tolist(), strict=True):
-        frame = frames[begin]
-        # a track detected in h frames survives min(h, max_gap) missed frames
-        alive = frame - last_frame - 1 <= np.minimum(hits, max_gap)
+    bounds = np.flatnonzero(np.r_[True, np.diff(np.sort(step)) != 0, True])
+    for begin, stop in zip(bounds[:-1].tolist(), bounds[1:].tolist(), strict=True):
+        step_videos, first = np.unique(videos[begin:stop], return_index=True)
+        n_detections = np.diff(np.r_[first, stop - begin])
+        step_frames = frames[begin + first]
+        # a video without a k-th frame is done; a track detected in h frames
+        # survives min(h, max_gap) missed frames
+        where = np.minimum(np.searchsorted(step_videos, live_video), len(step_videos) - 1)
+        now = step_frames[where]
+        alive = (step_videos[where] == live_video) & (
+            now - last_frame - 1 <= np.minimum(hits, max_gap)
+        )
         if not alive.all():
-            live, last, tracked = live[alive], last[alive], tracked[alive]
-            velocity, last_frame, hits = velocity[alive], last_frame[alive], hits[alive]
+            live, live_video, now = live[alive], live_video[alive], now[alive]
+            last, tracked, velocity = last[alive], tracked[alive], velocity[alive]
+            last_frame, hits = last_frame[alive], hits[alive]
         unmatched = np.ones(stop - begin, dtype=bool)
         if len(live):
-            steps = frame - last_frame
+            steps = now - last_frame
             predicted = last
             if constant_velocity:
                 predicted = last + (velocity * steps[:, None])[:, None]
+            t_first = np.searchsorted(live_video, step_videos)
+            n_live = np.searchsorted(live_video, step_videos, side="right") - t_first
+            # every pair of a detection and a live track of its video, by video then detection
+            per_detection = np.repeat(n_live, n_detections)
+            pair_detection = np.repeat(np.arange(stop - begin), per_detection)
+            pair_track = _segments(np.repeat(t_first, n_detections), per_detection)
             cost = _pose_distances(
-                points[begin:stop], found[begin:stop], size[begin:stop], predicted, tracked
+                points[begin + pair_detection],
+                found[begin + pair_detection],
+                size[begin + pair_detection],
+                predicted[pair_track],
+                tracked[pair_track],
             )
             allowed = cost <= max_distance
-            if allowed.any():
+            p_first = np.r_[0, np.cumsum(n_detections * n_live)[:-1]]
+            # where each detection and each track has at most one allowed
+            # pair, those pairs are the assignment; elsewhere solve it
+            video_of_detection = np.repeat(np.arange(len(step_videos)), n_detections)
+            per_row = np.bincount(pair_detection, weights=allowed, minlength=stop - begin)
+            per_col = np.bincount(pair_track, weights=allowed, minlength=len(live))
+            ambiguous = (
+                np.bincount(video_of_detection, weights=per_row > 1, minlength=len(step_videos))
+                + np.bincount(
+                    np.repeat(np.arange(len(step_videos)), n_live),
+                    weights=per_col > 1,
+                    minlength=len(step_videos),
+                )
+            ) > 0
+            direct = allowed & ~ambiguous[video_of_detection[pair_detection]]
+            rows_found, cols_found = [pair_detection[direct]], [pair_track[direct]]
+            for v in np.flatnonzero(ambiguous).tolist():
+                n, m, p = int(n_detections[v]), int(n_live[v]), int(p_first[v])
+                gate = allowed[p : p + n * m].reshape(n, m)
                 # pairs beyond the gate cost more than any set of allowed pairs
-                rows, cols = linear_sum_assignment(np.where(allowed, cost, _GATED))
-                keep = allowed[rows, cols]
-                rows, cols = rows[keep], cols[keep]
-                detections = begin + rows
-                unmatched[rows] = False
-                if constant_velocity:
-                    # the mean shift of the keypoints found in both: a pose's
-                    # limbs swing within the gait, the pose as a whole moves on
-                    both = found[detections] & tracked[cols]
-                    shift = (points[detections] - last[cols]) * both[..., None]
-                    count = np.maximum(both.sum(axis=1), 1) * steps[cols]
-                    velocity[cols] = shift.sum(axis=1) / count[:, None]
-                track[detections] = live[cols]
-                last[cols] = points[detections]
-                tracked[cols] = found[detections]
-                last_frame[cols] = frame
-                hits[cols] += 1
+                block = np.where(gate, cost[p : p + n * m].reshape(n, m), _GATED)
+                rows, cols = linear_sum_assignment(block)
+                keep = gate[rows, cols]
+                rows_found.append(first[v] + rows[keep])
+                cols_found.append(t_first[v] + cols[keep])
+            rows, cols = np.concatenate(rows_found), np.concatenate(cols_found)
+            detections = begin + rows
+            unmatched[rows] = False
+            if constant_velocity:
+                # the mean shift of the keypoints found in both: a pose's limbs
+                # swing within the gait, the pose as a whole moves on
+                both = found[detections] & tracked[cols]
+                shift = (points[detections] - last[cols]) * both[..., None]
+                count = np.maximum(both.sum(axis=1), 1) * steps[cols]
+                velocity[cols] = shift.sum(axis=1) / count[:, None]
+            track[detections] = live[cols]
+            last[cols] = points[detections]
+            tracked[cols] = found[detections]
+            last_frame[cols] = frames[detections]
+            hits[cols] += 1
         if unmatched.any():
             new = begin + np.flatnonzero(unmatched)
             new_tracks = np.arange(n_tracks, n_tracks + len(new))
             n_tracks += len(new)
             track[new] = new_tracks
-            live = np.concatenate([live, new_tracks])
-            last = np.concatenate([last, points[new]])
-            tracked = np.concatenate([tracked, found[new]])
-            velocity = np.concatenate([velocity, np.zeros((len(new), 2))])
-            last_frame = np.concatenate([last_frame, np.full(len(new), frame)])
-            hits = np.concatenate([hits, np.ones(len(new), dtype=np.int64)])
+            by_video = np.argsort(np.r_[live_video, videos[new]], kind="stable")
+            live = np.r_[live, new_tracks][by_video]
+            live_video = np.r_[live_video, videos[new]][by_video]
+            last = np.concatenate([last, points[new]])[by_video]
+            tracked = np.concatenate([tracked, found[new]])[by_video]
+            velocity = np.concatenate([velocity, np.zeros((len(new), 2))])[by_video]
+            last_frame = np.r_[last_frame, frames[new]][by_video]
+            hits = np.r_[hits, np.ones(len(new), dtype=np.int64)][by_video]
     ids[order] = track + 1
     return ids
 
@@ -263,22 +333,18 @@ def link_tracks(poses, *, layout=None, max_distance=0.3, max_gap=15, constant_ve
     if columns["video"].isna().any():
         rows = np.flatnonzero(columns["video"].isna())[:5].tolist()
         raise ValueError(f"Column 'video' has missing values in rows {rows}.")
-    videos = columns["video"].to_numpy()
-    tracks = np.empty(len(poses), dtype=np.int64)
-    next_track = 0
-    for rows in pd.Series(np.arange(len(poses))).groupby(videos, sort=False).indices.values():
-        ids = _link_video(
-            points[rows], found[rows], frames[rows], max_distance, max_gap, constant_velocity
-        )
-        # unusable detections (id 0) become singletons; then renumber by first appearance
-        singles = ids == 0
-        ids[singles] = -1 - np.arange(singles.sum())
-        order = np.lexsort((rows, frames[rows]))
-        _, first, inverse = np.unique(ids[order], return_index=True, return_inverse=True)
-        rank = np.empty(len(first), dtype=np.int64)
-        rank[np.argsort(first, kind="stable")] = np.arange(len(first))
-        tracks[rows[order]] = next_track + rank[inverse]
-        next_track += len(first)
+    videos = pd.factorize(columns["video"], sort=False)[0]  # by first appearance
+    ids = _link(points, found, frames, videos, max_distance, max_gap, constant_velocity)
+    # unusable detections (id 0) become singletons; then number the tracks by
+    # first appearance (video, frame, row)
+    singles = ids == 0
+    ids[singles] = -1 - np.arange(singles.sum())
+    order = np.lexsort((np.arange(len(ids)), frames, videos))
+    _, first, inverse = np.unique(ids[order], return_index=True, return_inverse=True)
+    rank = np.empty(len(first), dtype=np.int64)
+    rank[np.argsort(first, kind="stable")] = np.arange(len(first))
+    tracks = np.empty(len(ids), dtype=np.int64)
+    tracks[order] = rank[inverse]
     linked = poses.copy()
     linked["track"] = tracks
     return linked
