@@ -7,9 +7,10 @@ distance, over the keypoints found both in the detection and in the track's
 last detection, between the detection's keypoints and the track's predicted
 ones, divided by the detection's pose size (the longer side of its
 keypoints' bounding box: the height of a standing pedestrian, the width of
-a detection with only the shoulders). The prediction shifts the track's last detection by the pose's velocity:
-the mean shift, per frame, of the keypoints found in both of the track's
-last two detections (constant velocity; zero for a track detected once).
+a detection with only the shoulders). The prediction shifts the track's
+last detection by the pose's velocity: the mean shift, per frame, of the
+keypoints found in both of the track's last two detections (constant
+velocity; zero for a track detected once).
 One velocity for the whole pose, not one per keypoint: the limbs swing back
 and forth within the gait while the pose as a whole moves on, and per
 keypoint velocities lost more tracks than no prediction on synthetic scenes.
