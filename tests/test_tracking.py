@@ -154,6 +154,13 @@ def test_missing_keypoints_and_unusable_detections():
     assert len(linked) == len(table)
 
 
+def test_empty_tables_and_tables_without_usable_keypoints():
+    table = _table([(f, "A", 300, 500, 250) for f in range(3)])
+    assert link_tracks(table.iloc[:0]).track.tolist() == []
+    table[[c for c in table.columns if c.endswith("_c")]] = 0.0
+    assert link_tracks(table).track.tolist() == [0, 1, 2]
+
+
 def test_a_detection_with_keypoints_on_one_line_is_measured_by_its_width():
     # only the neck and shoulders (one image row): the pose size is their width
     table = _table([(f, "A", 300 + 3 * f, 500, 250) for f in range(6)])

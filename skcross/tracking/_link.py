@@ -138,6 +138,8 @@ def _link(points, found, frames, videos, max_distance, max_gap, constant_velocit
     ids = np.zeros(len(frames), dtype=np.int64)
     usable = np.flatnonzero(found.any(axis=1))
     usable = usable[np.lexsort((usable, frames[usable], videos[usable]))]
+    if not len(usable):
+        return ids
     new_frame = np.r_[True, (np.diff(frames[usable]) != 0) | (np.diff(videos[usable]) != 0)]
     new_video = np.r_[True, np.diff(videos[usable]) != 0]
     frame_count = np.cumsum(new_frame)
@@ -158,7 +160,7 @@ def _link(points, found, frames, videos, max_distance, max_gap, constant_velocit
     bounds = np.flatnonzero(np.r_[True, np.diff(np.sort(step)) != 0, True])
     for begin, stop in zip(bounds[:-1].tolist(), bounds[1:].tolist(), strict=True):
         step_videos, first = np.unique(videos[begin:stop], return_index=True)
-        n_detections = np.diff(np.r_[first, stop - begin])
+        n_detections = np.diff(first, append=stop - begin)
         step_frames = frames[begin + first]
         # a video without a k-th frame is done; a track detected in h frames
         # survives min(h, max_gap) missed frames
@@ -191,7 +193,7 @@ def _link(points, found, frames, videos, max_distance, max_gap, constant_velocit
                 tracked[pair_track],
             )
             allowed = cost <= max_distance
-            p_first = np.r_[0, np.cumsum(n_detections * n_live)[:-1]]
+            p_first = np.cumsum(n_detections * n_live) - n_detections * n_live
             # where each detection and each track has at most one allowed
             # pair, those pairs are the assignment; elsewhere solve it
             video_of_detection = np.repeat(np.arange(len(step_videos)), n_detections)
@@ -236,14 +238,15 @@ def _link(points, found, frames, videos, max_distance, max_gap, constant_velocit
             new_tracks = np.arange(n_tracks, n_tracks + len(new))
             n_tracks += len(new)
             track[new] = new_tracks
-            by_video = np.argsort(np.r_[live_video, videos[new]], kind="stable")
-            live = np.r_[live, new_tracks][by_video]
-            live_video = np.r_[live_video, videos[new]][by_video]
+            live_video = np.concatenate([live_video, videos[new]])
+            by_video = np.argsort(live_video, kind="stable")
+            live_video = live_video[by_video]
+            live = np.concatenate([live, new_tracks])[by_video]
             last = np.concatenate([last, points[new]])[by_video]
             tracked = np.concatenate([tracked, found[new]])[by_video]
             velocity = np.concatenate([velocity, np.zeros((len(new), 2))])[by_video]
-            last_frame = np.r_[last_frame, frames[new]][by_video]
-            hits = np.r_[hits, np.ones(len(new), dtype=np.int64)][by_video]
+            last_frame = np.concatenate([last_frame, frames[new]])[by_video]
+            hits = np.concatenate([hits, np.ones(len(new), dtype=np.int64)])[by_video]
     ids[order] = track + 1
     return ids
 
