@@ -71,6 +71,7 @@ def make_paper_pipeline(layout="coco18", *, min_confidence=None, **mlp_params):
     Returns
     -------
     Pipeline
+        The unfitted select -> normalize -> impute -> mlp pipeline.
 
     Examples
     --------
@@ -114,6 +115,7 @@ def make_svm_baseline(layout="coco18", *, min_confidence=None, **svc_params):
     Returns
     -------
     Pipeline
+        The unfitted select -> normalize -> fang -> impute -> scale -> svm pipeline.
 
     See Also
     --------
@@ -161,6 +163,7 @@ def make_logreg_baseline(layout="coco18", *, min_confidence=None, **logreg_param
     Returns
     -------
     Pipeline
+        The unfitted logistic-regression baseline.
 
     Examples
     --------
@@ -195,7 +198,12 @@ _GRIDS = {
 
 
 def available_models():
-    """Names accepted by :func:`make_model` and :func:`compare_models`.
+    """Return the names accepted by :func:`make_model` and :func:`compare_models`.
+
+    Returns
+    -------
+    tuple of str
+        The model names, in the order :func:`compare_models` runs them.
 
     Examples
     --------
@@ -233,6 +241,7 @@ def make_model(name, layout="coco18", *, min_confidence=None, **params):
     Returns
     -------
     Pipeline
+        The unfitted pipeline of that model.
 
     Examples
     --------
@@ -298,6 +307,7 @@ def usable_mask(model, X):
     Returns
     -------
     usable : ndarray of bool of shape (n_poses,)
+        True where the pose is usable.
 
     Examples
     --------

@@ -15,7 +15,7 @@ from skcross import (
     make_paper_pipeline,
 )
 
-from pose_cases import PIPELINE_CONFIGS, fit_pipeline, make_raw_poses
+from helpers import PIPELINE_CONFIGS, fit_pipeline, make_raw_poses
 
 # the random poses below include some without a neck: imputed, with a warning
 pytestmark = pytest.mark.filterwarnings("ignore::skcross.InvalidPoseWarning")
@@ -281,7 +281,7 @@ def test_pipelines_without_an_impute_step():
 
     from skcross import PoseMLPClassifier, PoseNormalizer, StablePoseSelector
 
-    from pose_cases import CASES, case_pose, fit_indicator_pipeline
+    from helpers import CASES, case_pose, fit_indicator_pipeline
 
     X, y = make_raw_poses(80, seed=12)
     plain = Pipeline(

@@ -13,7 +13,7 @@ import pytest
 
 from skcross import available_layouts, compile_pipeline, export_onnx, usable_mask
 
-from pose_cases import (
+from helpers import (
     BOX,
     BOX_CASES,
     CASES,

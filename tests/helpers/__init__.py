@@ -1,0 +1,39 @@
+"""Helpers shared by the tests: pose sets and small fitted pipelines.
+
+Tests import from here (``from helpers import ...``), never from another
+test module.
+"""
+
+from .harness_poses import crossing_poses, write_poses_csv
+from .pose_cases import (
+    BOX,
+    BOX_CASES,
+    CASES,
+    IndicatorMLP,
+    PoseCase,
+    case_pose,
+    expected_normalizable,
+    fit_indicator_pipeline,
+    with_box,
+)
+from .raw_poses import LABELS, PIPELINE_CONFIGS, fit_pipeline, make_raw_poses
+from .toy_poses import make_toy_poses
+
+__all__ = [
+    "BOX",
+    "BOX_CASES",
+    "CASES",
+    "IndicatorMLP",
+    "LABELS",
+    "PIPELINE_CONFIGS",
+    "PoseCase",
+    "case_pose",
+    "expected_normalizable",
+    "fit_indicator_pipeline",
+    "crossing_poses",
+    "fit_pipeline",
+    "make_raw_poses",
+    "make_toy_poses",
+    "with_box",
+    "write_poses_csv",
+]
