@@ -101,7 +101,7 @@ def test_headings_follow_the_labels():
     # off-axis angle: 0 along the camera axis, 90 lateral
     off_axis = np.abs((meta.heading_deg + 90) % 180 - 90)
     assert (off_axis[y == "C"] >= 60).all()
-    assert (off_axis[y == "LONG"] <= 25).all()
+    assert (off_axis[y == "LONG"] <= 30).all()  # oblique, but along the road
     assert off_axis[y == "NC"].std() > 20  # standing faces any direction
 
 

@@ -1,60 +1,291 @@
-"""What a 2-D pose estimator (OpenPose, AlphaPose) makes of a projected body.
+"""What a 2-D pose estimator (OpenPose, a top-down COCO model) makes of a projected body.
 
+An :class:`EstimatorErrorModel` turns the true projected keypoints of a body
+into what an estimator reports: ``x, y, c`` per keypoint, NaN ``x, y`` and
+``c = 0`` where it reports nothing. The presets of :data:`ESTIMATOR_PRESETS`
+are grounded on public figures (sources below); ``"openpose"`` is calibrated
+against the OpenPose poses of PIE set 05 (``tests/data/pie_openpose_set05``).
+
+Difficulty and confidence
+-------------------------
 Each keypoint gets a *difficulty* ``D``, the sum of
 
-- a per-keypoint base (:data:`BASE_DIFFICULTY`: the torso is easy, wrists
-  and feet are hard);
+- a per-keypoint base (``EstimatorErrorModel.base_difficulty``: the torso is
+  easy, wrists and feet are hard; for ``"topdown"`` it follows the COCO OKS
+  sigma, so the hips, whose sigma is the largest, are the least reliable);
 - self-occlusion: keypoints on the side turned away from the camera get
   ``FAR_SIDE_WEIGHT[kp] * max(0, -v)``, ``v`` in ``[-1, 1]`` being how much
-  that side faces the camera (the far arm of a crossing pedestrian is
-  behind the torso); the face gets up to 1.5 more when the pedestrian faces
-  away;
-- scene occlusion: with probability ``occlusion_rate`` (default 0.08) a
-  parked car or another pedestrian hides the lower legs (knees +1.0, ankles
-  and feet +1.8);
+  that side faces the camera (the far arm of a crossing pedestrian is behind
+  the torso); the face gets up to 1.5 more when the pedestrian faces away;
+- scene occlusion from the bottom up (parked cars, kerb-side clutter, the
+  bonnet, the image's bottom border): with probability ``occlusion_rate`` an
+  occluder hides the body up to the ankles, the knees or the hips
+  (``occlusion_reach``), both legs or, for ``one_leg_share`` of them, one leg;
+  every hidden keypoint gets ``occlusion_difficulty`` more;
 - per-pose image quality ``N(0, 0.3)`` (blur, light) plus
   ``0.4 log(200 / h)`` for a person ``h`` pixels tall (small people are
-  harder);
-- per-keypoint noise ``N(0, 0.2)``.
+  harder), and per-keypoint noise ``N(0, 0.2)``.
 
 From ``D`` follow, consistently:
 
 - the confidence ``c = 0.97 / (1 + exp(2.8 (D - 0.95)))`` (about 0.9 for an
   easy, visible keypoint, 0.45 at ``D = 1``);
-- the position error, Gaussian with standard deviation
-  ``noise * 0.008 h exp(0.9 D)`` pixels (about 1.6 px on the neck of a
-  200 px person, several times more for an occluded wrist);
-- a keypoint with ``c < 0.1`` is missing: confidence 0, coordinates NaN
-  (OpenPose writes ``0, 0, 0``);
-- with probability 0.004 a keypoint is a gross error, displaced by
-  ``noise`` times 10-25 % of ``h``, confidence 0.3-0.6;
-- left/right swaps: the legs (hips excepted) swap with probability
-  ``0.02 + 0.05 |v|`` (side views, where the legs overlap) and the whole
-  body with probability 0.01, both times ``min(noise, 1)``; swapped
-  keypoints lose 10-40 % of their confidence.
+- a keypoint with ``c < min_confidence`` is missing: confidence 0,
+  coordinates NaN (OpenPose writes ``0, 0, 0``; a top-down model's output is
+  thresholded by its user, commonly at 0.3);
+- the position error, Gaussian per axis with standard deviation
+  ``noise * jitter * sigma_k * s * exp(0.9 max(D, 0))``: ``sigma_k`` is the
+  COCO OKS sigma of the keypoint (:data:`OKS_SIGMAS`), the standard deviation
+  of human annotators' error relative to the object scale ``s``, the square
+  root of the person's segmented area (``s = 0.45 h``, a standing
+  pedestrian's silhouette covering about 0.2 h^2); ``jitter = 1`` is as
+  precise as a COCO annotator on an easy keypoint (``D <= 0``), and the
+  harder a keypoint (occluded, far side, blurred, small), the lower its
+  confidence and the larger its error. ``jitter`` is 0.25 for ``"clean"``
+  (1.8 px on the neck of a 200 px person, as before), 0.6 for
+  ``"openpose"`` and 0.5 for ``"topdown"`` (which estimates at a fixed box
+  resolution): assumed, no public per-joint pixel errors for pedestrians;
+- with probability ``gross_error_rate`` a keypoint is a gross error,
+  displaced by ``noise`` times 10-25 % of ``h``, confidence 0.3-0.6;
+- left/right swaps (Ronchi and Perona's "inversion" errors): the legs (hips
+  excepted) swap with probability ``0.02 + 0.05 |v|`` (side views, where the
+  legs overlap) and the whole body with probability 0.01, both times
+  ``min(noise, 1)``; swapped keypoints lose 10-40 % of their confidence.
 
-So ``noise=0`` reports the exact projections (confidences and missing
-keypoints still vary).
+How misses go together
+----------------------
+``parsing="tree"`` is OpenPose's bottom-up grouping: part affinity fields
+attach each limb to the person from the neck outward, so a keypoint whose
+parent is missing cannot be attached and is missing too (wrist <- elbow <-
+shoulder <- neck, ankle <- knee <- hip <- neck, feet <- ankle, eye <- nose <-
+neck). In the PIE record not one of 271 poses missing a right knee has its
+right ankle, nor one of 936 missing a right elbow its wrist.
+``parsing="independent"`` is a top-down model: one heatmap per keypoint in
+the person's box, each thresholded on its own. With ``coco17_midpoints``
+(the ``"topdown"`` preset) a layout's neck (and BODY_25's ``mid_hip``), which
+COCO-17 does not predict, is the midpoint of the shoulders (hips), present
+when both are, with the smaller confidence, as converters write it.
+
+Whole-skeleton misses: with probability ``skeleton_miss_rate`` the estimator
+finds no skeleton for the pedestrian at all (every keypoint missing).
+
+Sources
+-------
+- COCO keypoint OKS sigmas (cocodataset.org, keypoint evaluation; the
+  ``sigmas`` of pycocotools' ``COCOeval``): nose .026, eyes .025, ears .035,
+  shoulders .079, elbows .072, wrists .062, hips .107, knees .087, ankles
+  .089.
+- OpenPose on PIE set 05 (PedestrianActionBenchmark release, Kotseruba,
+  MIT licence; 1,750 detected poses): presence of neck 0.998, shoulders 0.97,
+  hips 0.96, knees 0.85 / 0.86, ankles 0.78 / 0.80; 72 % have all nine stable
+  keypoints; lower-body misses run from the feet up (P(knee missing | ankle
+  missing) = 0.70, both ankles missing 16 %).
+- OpenPose BODY_25 on a JAAD test subset: about 18 % of the pedestrians'
+  skeletons are not detected at all (the ``"openpose"`` skeleton miss rate).
+- Top-down COCO-17 models with thresholded confidences (MMPose, YOLO-pose):
+  hips are the least reliable joint and most pedestrian poses miss at least
+  one stable keypoint (skcross issue 10). Their skeleton miss rate is the
+  person detector's, assumed 8 % here (no public pedestrian figure).
+- Ronchi and Perona, "Benchmarking and Error Diagnosis in Multi-Instance Pose
+  Estimation", ICCV 2017: the error taxonomy (jitter, inversion, swap, miss).
 """
+
+from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["BASE_DIFFICULTY", "FAR_SIDE_WEIGHT", "estimate_keypoints"]
+__all__ = [
+    "ESTIMATOR_PRESETS",
+    "FAR_SIDE_WEIGHT",
+    "OKS_SIGMAS",
+    "EstimatorErrorModel",
+    "estimate_keypoints",
+    "resolve_estimator",
+    "sample_occlusion",
+]
 
-BASE_DIFFICULTY = {
-    "nose": 0.15, "neck": 0.0, "head": 0.3, "eye": 0.3, "ear": 0.45,
-    "shoulder": 0.05, "elbow": 0.35, "wrist": 0.55, "mid_hip": 0.1, "hip": 0.15,
-    "knee": 0.2, "ankle": 0.3, "heel": 0.55, "big_toe": 0.55, "small_toe": 0.55,
+#: COCO OKS sigmas per keypoint kind. The neck and mid-hip, which COCO does
+#: not annotate, take the shoulders' and hips'; the head (Halpe) the nose's;
+#: the feet (BODY_25, Halpe) the ankles'.
+OKS_SIGMAS = {
+    "nose": 0.026, "eye": 0.025, "ear": 0.035, "shoulder": 0.079, "elbow": 0.072,
+    "wrist": 0.062, "hip": 0.107, "knee": 0.087, "ankle": 0.089,
+    "neck": 0.079, "mid_hip": 0.107, "head": 0.026,
+    "heel": 0.089, "big_toe": 0.089, "small_toe": 0.089,
 }  # fmt: skip
+#: How much harder a keypoint gets on the side turned away from the camera.
 FAR_SIDE_WEIGHT = {
     "eye": 0.9, "ear": 1.2, "shoulder": 0.35, "elbow": 1.0, "wrist": 1.3,
     "hip": 0.3, "knee": 0.45, "ankle": 0.55, "heel": 0.8, "big_toe": 0.8,
     "small_toe": 0.8,
 }  # fmt: skip
+#: Scale ``s`` of the OKS, the square root of the person's area, per pixel of height.
+BODY_SCALE_PER_HEIGHT = 0.45
 _FACE = ("nose", "eye")
-_LOWER_LEG = {"knee": 1.0, "ankle": 1.8, "heel": 1.8, "big_toe": 1.8, "small_toe": 1.8}
-MISSING_BELOW = 0.1
-GROSS_ERROR_RATE = 0.004
+#: Bottom-up order of what an occluder hides: reach 1 the ankles and feet,
+#: 2 also the knees, 3 also the hips.
+_REACH = {"ankle": 1, "heel": 1, "big_toe": 1, "small_toe": 1, "knee": 2, "hip": 3}
+#: OpenPose's limb tree: a keypoint is attached through the first of these
+#: parents that the layout has (same side for sided parts).
+_PARENTS = {
+    "shoulder": ("neck",), "elbow": ("shoulder",), "wrist": ("elbow",),
+    "mid_hip": ("neck",), "hip": ("mid_hip", "neck"), "knee": ("hip",), "ankle": ("knee",),
+    "heel": ("ankle",), "big_toe": ("ankle",), "small_toe": ("ankle",),
+    "nose": ("neck",), "eye": ("nose",),
+}  # fmt: skip
+#: Keypoints a COCO-17 model does not predict, and the pair they are the midpoint of.
+_DERIVED = {"neck": ("r_shoulder", "l_shoulder"), "mid_hip": ("r_hip", "l_hip")}
+
+_CLEAN_DIFFICULTY = {
+    "nose": 0.15, "neck": 0.0, "head": 0.3, "eye": 0.3, "ear": 0.45,
+    "shoulder": 0.05, "elbow": 0.35, "wrist": 0.55, "mid_hip": 0.1, "hip": 0.15,
+    "knee": 0.2, "ankle": 0.3, "heel": 0.55, "big_toe": 0.55, "small_toe": 0.55,
+}  # fmt: skip
+
+
+@dataclass(frozen=True)
+class EstimatorErrorModel:
+    """How a family of pose estimators errs: misses, confidences, jitter, swaps.
+
+    The presets are in :data:`ESTIMATOR_PRESETS`; build your own to explore,
+    e.g. ``dataclasses.replace(ESTIMATOR_PRESETS["openpose"],
+    skeleton_miss_rate=0.0)``. The module docs of
+    ``skcross.datasets._estimator_noise`` give the model and its sources.
+
+    Parameters
+    ----------
+    name : str
+        Shown in the data's ``metadata.estimator`` column.
+    parsing : {"tree", "independent"}
+        ``"tree"``: OpenPose's bottom-up grouping, a keypoint whose parent
+        limb is missing is missing too. ``"independent"``: each keypoint
+        thresholded on its own (a top-down model).
+    coco17_midpoints : bool
+        Whether the neck and mid-hip of a layout that has them are the
+        midpoints of the shoulders and hips (a COCO-17 model predicts
+        neither).
+    base_difficulty : dict
+        Base difficulty per keypoint kind (``"knee"``, ``"neck"``, ...).
+    min_confidence : float
+        Keypoints with a lower confidence are missing.
+    jitter : float
+        Position error in units of the COCO annotators' (OKS sigma times the
+        body scale).
+    occlusion_rate : float
+        Probability that an occluder hides the body from the feet up.
+    occlusion_reach : tuple of 3 float
+        Probabilities that it reaches the ankles, the knees or the hips.
+    one_leg_share : float
+        Share of the occluders that hide one leg only (either side).
+    occlusion_difficulty : float
+        Difficulty added to a hidden keypoint (3 hides it for good; about 1
+        leaves a top-down model a low-confidence guess).
+    skeleton_miss_rate : float
+        Probability that no skeleton is found at all.
+    gross_error_rate : float
+        Probability that a keypoint is grossly misplaced.
+    """
+
+    name: str
+    parsing: str = "independent"
+    coco17_midpoints: bool = False
+    base_difficulty: dict = field(default_factory=lambda: dict(_CLEAN_DIFFICULTY))
+    min_confidence: float = 0.1
+    jitter: float = 0.25
+    occlusion_rate: float = 0.08
+    occlusion_reach: tuple = (0.5, 0.5, 0.0)
+    one_leg_share: float = 0.5
+    occlusion_difficulty: float = 1.4
+    skeleton_miss_rate: float = 0.0
+    gross_error_rate: float = 0.004
+
+    def __post_init__(self):
+        if self.parsing not in ("tree", "independent"):
+            raise ValueError(f"parsing must be 'tree' or 'independent', got {self.parsing!r}.")
+        missing = sorted(set(OKS_SIGMAS) - set(self.base_difficulty))
+        if missing:
+            raise ValueError(f"base_difficulty lacks the keypoint kinds {missing}.")
+        reach = np.asarray(self.occlusion_reach, dtype=float)
+        if reach.shape != (3,) or (reach < 0).any() or not np.isclose(reach.sum(), 1.0):
+            raise ValueError(
+                f"occlusion_reach must be 3 non-negative probabilities summing to 1 "
+                f"(ankles, knees, hips); got {self.occlusion_reach}."
+            )
+        for name in ("min_confidence", "occlusion_rate", "one_leg_share",
+                     "skeleton_miss_rate", "gross_error_rate"):  # fmt: skip
+            value = getattr(self, name)
+            if not 0.0 <= value <= 1.0:
+                raise ValueError(f"{name} must be in [0, 1], got {value}.")
+        if self.skeleton_miss_rate >= 1.0:
+            raise ValueError("skeleton_miss_rate must be below 1 (some skeletons are found).")
+        if self.jitter < 0 or self.occlusion_difficulty < 0:
+            raise ValueError("jitter and occlusion_difficulty must be non-negative.")
+
+
+def _topdown_difficulty():
+    # the body keypoints' base grows with their OKS sigma: shoulders 0.45,
+    # knees 0.61, ankles 0.65, hips 1.01 (the least reliable)
+    base = {kind: 0.45 + 20.0 * (sigma - 0.079) for kind, sigma in OKS_SIGMAS.items()}
+    base.update(nose=0.2, eye=0.3, ear=0.5, elbow=0.45, wrist=0.65, head=0.3)
+    base.update(heel=0.7, big_toe=0.7, small_toe=0.7)
+    return base
+
+
+#: The named error models. ``"clean"``: the generator's near-complete poses
+#: (about 93 % with all nine stable keypoints; a well-lit, unoccluded
+#: scene). ``"openpose"``: OpenPose COCO-18 / BODY_25, calibrated on PIE set
+#: 05 (72 % complete, lower body lost from the feet up, 18 % of skeletons
+#: not found). ``"topdown"``: a top-down COCO-17 model thresholded at 0.3
+#: (hips least reliable; most poses miss a stable keypoint). The data
+#: generators also take ``"mixed"``: each pedestrian seen by ``"openpose"``
+#: or ``"topdown"`` with equal probability.
+ESTIMATOR_PRESETS = {
+    "clean": EstimatorErrorModel("clean"),
+    "openpose": EstimatorErrorModel(
+        "openpose",
+        parsing="tree",
+        base_difficulty=dict(
+            _CLEAN_DIFFICULTY, neck=-0.6, shoulder=0.9, hip=0.0, knee=0.0, ankle=0.3
+        ),
+        min_confidence=0.1,
+        jitter=0.6,
+        occlusion_rate=0.24,
+        occlusion_reach=(0.28, 0.52, 0.2),
+        one_leg_share=0.42,
+        occlusion_difficulty=3.0,
+        skeleton_miss_rate=0.18,
+    ),
+    "topdown": EstimatorErrorModel(
+        "topdown",
+        parsing="independent",
+        coco17_midpoints=True,
+        base_difficulty=_topdown_difficulty(),
+        min_confidence=0.3,
+        jitter=0.5,
+        occlusion_rate=0.2,
+        occlusion_reach=(0.3, 0.5, 0.2),
+        one_leg_share=0.35,
+        occlusion_difficulty=1.2,
+        skeleton_miss_rate=0.08,
+    ),
+}
+#: The preset names the data generators accept.
+ESTIMATOR_NAMES = (*ESTIMATOR_PRESETS, "mixed")
+
+
+def resolve_estimator(estimator):
+    """The models of ``estimator`` and their shares: list of ``(model, weight)``."""
+    if isinstance(estimator, EstimatorErrorModel):
+        return [(estimator, 1.0)]
+    if estimator == "mixed":
+        return [(ESTIMATOR_PRESETS["openpose"], 0.5), (ESTIMATOR_PRESETS["topdown"], 0.5)]
+    try:
+        return [(ESTIMATOR_PRESETS[estimator], 1.0)]
+    except (KeyError, TypeError):
+        raise ValueError(
+            f"Unknown estimator {estimator!r}; choose one of {list(ESTIMATOR_NAMES)} "
+            "or pass an EstimatorErrorModel."
+        ) from None
 
 
 def _part(name):
@@ -69,6 +300,24 @@ def _mirror(name):
     return name if side is None else f"{'l' if side == 'r' else 'r'}_{part}"
 
 
+def sample_occlusion(rng, n, model, occlusion_rate=None):
+    """How high an occluder hides each leg: int array of shape (n, 2), right then left.
+
+    0: nothing hidden; 1 the ankles and feet; 2 also the knee; 3 also the hip.
+    ``occlusion_rate`` overrides the model's.
+    """
+    rate = model.occlusion_rate if occlusion_rate is None else occlusion_rate
+    occluded = rng.uniform(size=n) < rate
+    reach = np.asarray(model.occlusion_reach, dtype=float)
+    reach = 1 + rng.choice(3, size=n, p=reach / reach.sum())
+    one_leg = rng.uniform(size=n) < model.one_leg_share
+    right = rng.uniform(size=n) < 0.5
+    level = np.where(occluded, reach, 0)
+    return np.stack(
+        [np.where(one_leg & ~right, 0, level), np.where(one_leg & right, 0, level)], axis=1
+    )
+
+
 def estimate_keypoints(
     rng,
     pixels,
@@ -77,10 +326,13 @@ def estimate_keypoints(
     height_px,
     side_view,
     facing,
+    model=None,
     noise=1.0,
-    occlusion_rate=0.08,
     quality=None,
-    occluded=None,
+    occlusion=None,
+    occlusion_rate=None,
+    skeleton_misses=True,
+    image_size=None,
 ):
     """Noisy keypoints and confidences as a pose estimator would report them.
 
@@ -98,60 +350,75 @@ def estimate_keypoints(
         (``-1``: the right side does).
     facing : ndarray of shape (n,)
         How much the pedestrian faces the camera, in ``[-1, 1]``.
+    model : EstimatorErrorModel, optional
+        Default the ``"clean"`` preset.
     noise : float
         Scales every position error (jitter and gross errors) and, up to 1,
         the swap rates.
-    occlusion_rate : float
-        Probability that the lower legs are hidden by the scene.
     quality : ndarray of shape (n,), optional
         Image-quality term of the difficulty; drawn ``N(0, 0.3)`` per row
         when omitted (a track passes its own, persistent one).
-    occluded : ndarray of bool of shape (n,), optional
-        Which rows have their lower legs hidden; drawn with
-        ``occlusion_rate`` when omitted.
+    occlusion : ndarray of int of shape (n, 2), optional
+        Occluder reach per leg (see :func:`sample_occlusion`); drawn when
+        omitted (a track passes its own).
+    occlusion_rate : float, optional
+        Overrides the model's when ``occlusion`` is drawn.
+    skeleton_misses : bool
+        Whether rows lose their whole skeleton with the model's
+        ``skeleton_miss_rate`` (a caller that draws them itself passes False).
+    image_size : tuple of 2 int, optional
+        ``(width, height)``: keypoints reported outside the image are missing
+        (before OpenPose's limb tree, which then loses their children).
 
     Returns
     -------
     ndarray of shape (n, len(keypoints), 3)
         ``x, y, c`` per keypoint; NaN ``x, y`` and ``c = 0`` when missing.
     """
+    model = ESTIMATOR_PRESETS["clean"] if model is None else model
     n = height_px.shape[0]
     if quality is None:
         quality = rng.normal(0.0, 0.3, size=n)
     quality = quality + 0.4 * np.log(200.0 / height_px)
-    if occluded is None:
-        occluded = rng.uniform(size=n) < occlusion_rate
-    # half of the scene occlusions hide one leg only (random side)
-    one_side = np.where(
-        rng.uniform(size=n) < 0.5, "", np.where(rng.uniform(size=n) < 0.5, "r", "l")
-    )
+    if occlusion is None:
+        occlusion = sample_occlusion(rng, n, model, occlusion_rate)
     swap_scale = min(noise, 1.0)
     leg_swap = rng.uniform(size=n) < swap_scale * (0.02 + 0.05 * np.abs(side_view))
     full_swap = rng.uniform(size=n) < swap_scale * 0.01
 
     names = list(keypoints)
+    derived = {}
+    if model.coco17_midpoints:
+        derived = {k: pair for k, pair in _DERIVED.items() if k in names}
+        # the pair a derived keypoint is the midpoint of is estimated even if not reported
+        names = names + [p for pair in derived.values() for p in pair if p not in names]
     k = len(names)
     difficulty = np.empty((n, k))
     for j, name in enumerate(names):
         side, part = _part(name)
-        d = BASE_DIFFICULTY[part] + quality
+        d = model.base_difficulty[part] + quality
         if side is not None:
             v = side_view if side == "l" else -side_view
             d = d + FAR_SIDE_WEIGHT.get(part, 0.0) * np.maximum(0.0, -v)
         if part in _FACE:
             d = d + 1.5 * np.maximum(0.0, -facing)
-        if part in _LOWER_LEG:
-            hit = occluded & ((one_side == "") | (one_side == side))
-            d = d + _LOWER_LEG[part] * hit
+        if part in _REACH:
+            legs = (occlusion[:, 0], occlusion[:, 1]) if side is None else (
+                occlusion[:, 0 if side == "r" else 1],
+            )  # fmt: skip
+            hidden = np.maximum.reduce(legs) >= _REACH[part]
+            d = d + model.occlusion_difficulty * hidden
         difficulty[:, j] = d
     difficulty += rng.normal(0.0, 0.2, size=(n, k))
 
     conf = 0.97 / (1.0 + np.exp(2.8 * (difficulty - 0.95)))
-    sigma = noise * 0.008 * height_px[:, None] * np.exp(0.9 * difficulty)
+    sigma = np.array([OKS_SIGMAS[_part(name)[1]] for name in names])
+    scale = BODY_SCALE_PER_HEIGHT * height_px[:, None] * sigma[None, :]
+    sd = noise * model.jitter * scale * np.exp(0.9 * np.maximum(difficulty, 0.0))
     xy = np.stack([pixels[name] for name in names], axis=1)
-    xy = xy + rng.normal(size=(n, k, 2)) * sigma[:, :, None]
+    xy = xy + rng.normal(size=(n, k, 2)) * sd[:, :, None]
 
-    gross = rng.uniform(size=(n, k)) < GROSS_ERROR_RATE
+    gross = rng.uniform(size=(n, k)) < model.gross_error_rate
     if gross.any():
         angle = rng.uniform(0, 2 * np.pi, size=(n, k))
         dist = noise * rng.uniform(0.10, 0.25, size=(n, k)) * height_px[:, None]
@@ -167,13 +434,51 @@ def estimate_keypoints(
         partner = position.get(_mirror(name))
         if side != "r" or partner is None:
             continue
-        rows = full_swap | (leg_swap & (part in _LOWER_LEG))
+        rows = full_swap | (leg_swap & (part in _REACH and part != "hip"))
         for arr in (xy, conf):
             arr[rows, j], arr[rows, partner] = arr[rows, partner].copy(), arr[rows, j].copy()
         swapped[rows, j] = swapped[rows, partner] = True
     conf = np.where(swapped, conf * rng.uniform(0.6, 0.9, size=(n, k)), conf)
 
-    missing = conf < MISSING_BELOW
+    missing = conf < model.min_confidence
+    if image_size is not None:
+        x, y = xy[:, :, 0], xy[:, :, 1]
+        missing |= (x < 0) | (x >= image_size[0]) | (y < 0) | (y >= image_size[1])
+    for name, (a, b) in derived.items():
+        j, ia, ib = position[name], position[a], position[b]
+        xy[:, j] = (xy[:, ia] + xy[:, ib]) / 2
+        conf[:, j] = np.minimum(conf[:, ia], conf[:, ib])
+        missing[:, j] = missing[:, ia] | missing[:, ib]
+    if model.parsing == "tree":
+        # parents come before children in _PARENTS' order of resolution
+        for name in sorted(names, key=_depth):
+            parent = _parent(name, position)
+            if parent is not None:
+                missing[:, position[name]] |= missing[:, position[parent]]
+    if skeleton_misses and model.skeleton_miss_rate > 0:
+        missing |= (rng.uniform(size=n) < model.skeleton_miss_rate)[:, None]
     xy[missing] = np.nan
     conf = np.where(missing, 0.0, conf)
-    return np.concatenate([xy, conf[:, :, None]], axis=2)
+    out = np.concatenate([xy, conf[:, :, None]], axis=2)
+    return out[:, : len(keypoints)]
+
+
+def _parent(name, position):
+    side, part = _part(name)
+    for candidate in _PARENTS.get(part, ()):
+        parent = candidate if _part(candidate)[1] in ("neck", "mid_hip", "nose") else None
+        if parent is None:
+            parent = f"{side}_{candidate}" if side else candidate
+        if parent in position:
+            return parent
+    return None
+
+
+def _depth(name):
+    """Distance from the neck in the limb tree (parents are resolved first)."""
+    part = _part(name)[1]
+    depth = 0
+    while part in _PARENTS:
+        part = _PARENTS[part][0]
+        depth += 1
+    return depth

@@ -8,9 +8,13 @@ Scene ranges (all uniform unless stated):
 
 - state and heading (degrees, see :mod:`._camera` for the convention):
   C walks laterally, ``+-90 + U(-25, 25)`` (left or right with equal
-  probability); LONG walks along the camera axis, ``0`` (away) or ``180``
-  (toward) ``+ U(-20, 20)``; NC stands facing any direction, mostly the
-  way JAAD's standing pedestrians do, waiting at the kerb (``NC_FACING``):
+  probability); LONG walks along the road, ``0`` (away) or ``180``
+  (toward) ``+ U(-30, 30)``: obliquely rather than exactly along the
+  camera axis, as pedestrians do on curved or angled sidewalks, on
+  diagonal paths across a square and whenever the vehicle is turning or
+  stands at an angle to the road at an intersection (JAAD's LONG poses are
+  mostly filmed there); NC stands facing any direction, mostly the way
+  JAAD's standing pedestrians do, waiting at the kerb (``NC_FACING``):
   half face the road they are about to cross (``+-90 + U(-30, 30)``), 20 %
   face the oncoming vehicle (``180 + U(-30, 30)``) and 30 % face
   ``U(0, 360)``. Each frame adds a heading wobble ``N(0, 3)``.
@@ -22,9 +26,14 @@ Scene ranges (all uniform unless stated):
   factor ``exp(N(0, 0.08))``. Keypoints that fall outside the image are
   reported missing.
 - lateral offset from the camera axis, metres: C ``U(-6, 6)`` (in the
-  road), LONG ``+-U(2, 7)`` (on the sidewalks), NC ``+-U(1.5, 7)``; then
-  limited so the pedestrian's bearing from the camera axis is at most
-  ``MAX_BEARING_DEG`` (25 degrees; inside the image for every focal length).
+  road), LONG ``+-U(1.5, 6)`` (on the sidewalks next to the vehicle), NC
+  ``+-U(1.5, 7)``; then limited so the whole body is in the image: the
+  bearing ``atan(|X| / Z)`` at most ``atan((960 - 0.3 h) / f)`` (the image
+  edge less half a body width and a margin), 33-47 degrees depending on the
+  focal length ``f``. A pedestrian on the sidewalk close to the vehicle is
+  thus seen at a large bearing, so a LONG walker shows the camera much of
+  their side, not only their front or back: on real poses a model trained
+  on LONG walkers seen square-on along the axis reads such walkers as C.
 - 10 % children; a standing or walking pedestrian looks toward the camera
   (head turned up to 70 degrees) in 30 % of the frames.
 """
@@ -47,15 +56,16 @@ __all__ = [
 
 LABELS = ("C", "NC", "LONG")
 C_HEADING_JITTER_DEG = 25.0
-LONG_HEADING_JITTER_DEG = 20.0
+LONG_HEADING_JITTER_DEG = 30.0
 NC_FACING = {"road": 0.5, "traffic": 0.2, "any": 0.3}
 NC_FACING_JITTER_DEG = 30.0
 HEADING_WOBBLE_SD_DEG = 3.0
 WALK_SPEED_MPS = (0.7, 1.8)
 IMAGE_HEIGHT_PX = (150.0, 500.0)
 DISTANCE_JITTER_SD = 0.08
-LATERAL_M = {"C": (-6.0, 6.0), "LONG": (2.0, 7.0), "NC": (1.5, 7.0)}
-MAX_BEARING_DEG = 25.0
+LATERAL_M = {"C": (-6.0, 6.0), "LONG": (1.5, 6.0), "NC": (1.5, 7.0)}
+#: Image margin kept beside the body, per pixel of its height (half a body width and some).
+EDGE_MARGIN_PER_HEIGHT = 0.3
 FEET_BELOW_CENTRE_PX = 480.0
 CHILD_FRACTION = 0.1
 LOOKING_PROBABILITY = 0.3
@@ -122,7 +132,9 @@ def sample_pedestrians(rng, labels, *, nc_behaviours=None):
         ],
         either * rng.uniform(*LATERAL_M["NC"], size=n),
     )
-    limit = distance * np.tan(np.deg2rad(MAX_BEARING_DEG))
+    # the whole body stays in the image: |X| / Z <= (half width - margin) / f
+    half_width = IMAGE_SIZE[0] / 2 - EDGE_MARGIN_PER_HEIGHT * height_px
+    limit = distance * half_width / camera["focal"]
     return {
         "body": body,
         "camera": camera,
@@ -155,7 +167,9 @@ def _view(position, facing):
     return (left * to_cam).sum(axis=1), (front * to_cam).sum(axis=1)
 
 
-def render(rng, *, body, camera, posture, position, facing, looking, keypoints, **errors):
+def render(
+    rng, *, body, camera, posture, position, facing, looking, keypoints, models, family, **errors
+):
     """Estimator output for bodies in ``posture`` at ``position`` facing ``facing``.
 
     Parameters
@@ -173,8 +187,13 @@ def render(rng, *, body, camera, posture, position, facing, looking, keypoints, 
         Whether the head turns toward the camera.
     keypoints : sequence of str
         Keypoints to report, in order.
+    models : list of EstimatorErrorModel
+        The estimators that see the poses.
+    family : ndarray of int of shape (n,)
+        Which of ``models`` sees each pose.
     **errors
-        ``noise``, ``occlusion_rate``, ``quality``, ``occluded``: see
+        ``noise``, ``occlusion_rate``, ``skeleton_misses`` and per-row
+        ``quality``, ``occlusion``: see
         :func:`~._estimator_noise.estimate_keypoints`.
 
     Returns
@@ -197,18 +216,22 @@ def render(rng, *, body, camera, posture, position, facing, looking, keypoints, 
     ends = project(ends, camera)
     height_px = ends["base"][:, 1] - ends["top"][:, 1]
     side_view, front_view = _view(position, facing)
-    poses = estimate_keypoints(
-        rng,
-        project(ground, camera),
-        keypoints,
-        height_px=height_px,
-        side_view=side_view,
-        facing=front_view,
-        **errors,
-    )
-    # the estimator sees nothing outside the image
-    x, y = poses[:, :, 0], poses[:, :, 1]
-    with np.errstate(invalid="ignore"):
-        outside = (x < 0) | (x >= IMAGE_SIZE[0]) | (y < 0) | (y >= IMAGE_SIZE[1])
-    poses[outside] = [np.nan, np.nan, 0.0]
+    pixels = project(ground, camera)
+    poses = np.empty((n, len(keypoints), 3))
+    per_row = {k: v for k, v in errors.items() if isinstance(v, np.ndarray)}
+    shared = {k: v for k, v in errors.items() if k not in per_row}
+    for index, model in enumerate(models):
+        rows = np.flatnonzero(family == index)
+        poses[rows] = estimate_keypoints(
+            rng,
+            subset(pixels, rows),
+            keypoints,
+            height_px=height_px[rows],
+            side_view=side_view[rows],
+            facing=front_view[rows],
+            model=model,
+            image_size=IMAGE_SIZE,  # the estimator sees nothing outside the image
+            **subset(per_row, rows),
+            **shared,
+        )
     return poses, height_px

@@ -8,6 +8,12 @@ from sklearn.utils import check_random_state
 from sklearn.utils._param_validation import Interval, StrOptions, validate_params
 
 from .._layouts import available_layouts, get_layout, keypoint_columns
+from ._estimator_noise import (
+    ESTIMATOR_NAMES,
+    EstimatorErrorModel,
+    resolve_estimator,
+    sample_occlusion,
+)
 from ._motion import cadence, pedestrian_posture
 from ._render import (
     FEET_BELOW_CENTRE_PX,
@@ -60,8 +66,9 @@ def _lerp_angle(a, b, w):
         "transition_duration": [Interval(Real, 0, None, closed="left")],
         "layout": [StrOptions(set(available_layouts()))],
         "with_confidence": ["boolean"],
+        "estimator": [StrOptions(set(ESTIMATOR_NAMES)), EstimatorErrorModel],
         "noise": [Interval(Real, 0, None, closed="left")],
-        "occlusion_rate": [Interval(Real, 0, 1, closed="both")],
+        "occlusion_rate": [Interval(Real, 0, 1, closed="both"), None],
         "nc_behaviours": [dict, None],
         "random_state": ["random_state"],
     },
@@ -77,8 +84,9 @@ def make_crossing_sequences(
     transition_duration=0.5,
     layout="coco18",
     with_confidence=True,
+    estimator="clean",
     noise=1.0,
-    occlusion_rate=0.08,
+    occlusion_rate=None,
     nc_behaviours=None,
     random_state=None,
 ):
@@ -109,7 +117,10 @@ def make_crossing_sequences(
     new state from it on. The gait phase advances with the current speed,
     positions integrate the velocity, standing pedestrians sway (period
     3-6 s) and pace in place if that is their behaviour. Each track keeps
-    its image quality and scene occlusion; estimator jitter is per frame.
+    its estimator, image quality and scene occlusion; estimator jitter is
+    per frame, and so are whole-skeleton misses: a frame in which the
+    estimator finds no skeleton stays in the track, every keypoint NaN with
+    confidence 0 (the frame grid of a track is fixed).
 
     Parameters
     ----------
@@ -130,10 +141,15 @@ def make_crossing_sequences(
         Keypoint layout of the output.
     with_confidence : bool, default=True
         Include the ``<kp>_c`` columns.
+    estimator : {"clean", "openpose", "topdown", "mixed"} or EstimatorErrorModel, \
+            default="clean"
+        The pose estimator's error model, as in :func:`make_crossing_poses`
+        (``"mixed"``: each track seen by ``"openpose"`` or ``"topdown"``).
     noise : float, default=1.0
         Scales the pose estimator's position errors.
-    occlusion_rate : float, default=0.08
-        Probability that a track's lower legs are hidden by the scene.
+    occlusion_rate : float, optional
+        Probability that a track's body is hidden by the scene from the feet
+        up; default the estimator model's.
     nc_behaviours : dict, optional
         Probabilities of the standing behaviours, as in
         :func:`make_crossing_poses`.
@@ -170,6 +186,7 @@ def make_crossing_sequences(
     """
     rng = check_random_state(random_state)
     layout = get_layout(layout)
+    models, shares = zip(*resolve_estimator(estimator), strict=True)
     if transitions is None:
         transitions = TRANSITIONS
     elif isinstance(transitions, str):
@@ -206,7 +223,11 @@ def make_crossing_sequences(
     to_road = (kinds == "LONG->NC") & (rng.uniform(size=n_pedestrians) < STOP_TO_ROAD)
     stand_facing = np.where(to_road, road, stand_facing)
     quality = rng.normal(0.0, 0.25, size=n_pedestrians)
-    occluded = rng.uniform(size=n_pedestrians) < occlusion_rate
+    family = rng.choice(len(models), size=n_pedestrians, p=np.array(shares) / sum(shares))
+    occlusion = np.zeros((n_pedestrians, 2), dtype=int)
+    for index, model in enumerate(models):
+        tracks = np.flatnonzero(family == index)
+        occlusion[tracks] = sample_occlusion(rng, tracks.size, model, occlusion_rate)
     sway_period = rng.uniform(*SWAY_PERIOD_S, size=n_pedestrians)
 
     n_frames = frames_before + frames_after
@@ -269,9 +290,11 @@ def make_crossing_sequences(
         facing=flat["facing"],
         looking=rng.uniform(size=ped.size) < LOOKING_PROBABILITY,
         keypoints=layout.keypoints,
+        models=models,
+        family=family[ped],
         noise=noise,
         quality=quality[ped] + rng.normal(0, FRAME_QUALITY_SD, size=ped.size),
-        occluded=occluded[ped],
+        occlusion=occlusion[ped],
     )
     frame_index = np.tile(np.arange(n_frames), n_pedestrians)
     labels = np.where(frame_index < frames_before, before[ped], after[ped])

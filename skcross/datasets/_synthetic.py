@@ -8,6 +8,7 @@ from sklearn.utils import Bunch, check_random_state
 from sklearn.utils._param_validation import Interval, StrOptions, validate_params
 
 from .._layouts import available_layouts, get_layout, keypoint_columns
+from ._estimator_noise import ESTIMATOR_NAMES, EstimatorErrorModel, resolve_estimator
 from ._motion import cadence, pedestrian_posture
 from ._render import (
     DISTANCE_JITTER_SD,
@@ -21,6 +22,9 @@ from ._render import (
 
 __all__ = ["PAPER_CLASS_COUNTS", "load_synthetic", "make_crossing_poses"]
 
+#: How often a detection without a neck is drawn again before giving up.
+_MAX_REDRAWS = 50
+
 #: Class counts of the paper's pose set (Sec. IV-B): 12,756 poses.
 PAPER_CLASS_COUNTS = {"C": 4805, "NC": 3855, "LONG": 4096}
 
@@ -32,9 +36,13 @@ Each row is one frame of one pedestrian as a pose estimator reports it: a
 3-D articulated body (adults and children with varied proportions) walking
 through a gait cycle or standing (still, pacing in place, ready to walk,
 shifting weight), placed in front of a vehicle's pinhole camera (1920 x 1080
-pixels), projected, and passed through a pose-estimator error model (jitter
-scaled by the person's image height, low-confidence and missing keypoints,
-left/right swaps).
+pixels), projected, and passed through a pose-estimator error model: jitter scaled
+by the person's size and the keypoint's COCO OKS sigma, low-confidence and
+missing keypoints, the lower body lost from the feet up behind occluders,
+left/right swaps, whole skeletons not found.
+
+Estimator: {estimator}.
+{undetected_line}
 
 Labels: C walks laterally to the camera axis, LONG walks along it (toward or
 away), NC stands. ``groups`` is the pedestrian id: rows of one pedestrian are
@@ -87,8 +95,11 @@ def _split_into_tracks(rng, count, mean_size):
     return sizes
 
 
-def synthesize_frames(rng, peds, ped_index, *, labels, time, keypoints, noise, occlusion_rate):
+def synthesize_frames(rng, peds, ped_index, *, labels, time, keypoints, models, family, **errors):
     """Render one frame per row of pedestrians ``ped_index`` in state ``labels`` at ``time``.
+
+    ``family[i]`` says which of ``models`` sees row ``i``; ``errors`` go to
+    :func:`~._render.render`.
 
     Returns the poses ``(n, K, 3)``, the image heights and the gait phase
     (NaN for standing rows).
@@ -117,8 +128,9 @@ def synthesize_frames(rng, peds, ped_index, *, labels, time, keypoints, noise, o
         facing=facing,
         looking=rng.uniform(size=n) < LOOKING_PROBABILITY,
         keypoints=keypoints,
-        noise=noise,
-        occlusion_rate=occlusion_rate,
+        models=models,
+        family=family,
+        **errors,
     )
     return poses, height_px, np.where(walking, phase % 1.0, np.nan)
 
@@ -130,8 +142,10 @@ def synthesize_frames(rng, peds, ped_index, *, labels, time, keypoints, noise, o
         "with_confidence": ["boolean"],
         "weights": [dict, None],
         "poses_per_pedestrian": [Interval(Real, 1, None, closed="left")],
+        "estimator": [StrOptions(set(ESTIMATOR_NAMES)), EstimatorErrorModel],
+        "undetected": [StrOptions({"drop", "keep"})],
         "noise": [Interval(Real, 0, None, closed="left")],
-        "occlusion_rate": [Interval(Real, 0, 1, closed="both")],
+        "occlusion_rate": [Interval(Real, 0, 1, closed="both"), None],
         "nc_behaviours": [dict, None],
         "shuffle": ["boolean"],
         "random_state": ["random_state"],
@@ -146,8 +160,10 @@ def make_crossing_poses(
     with_confidence=True,
     weights=None,
     poses_per_pedestrian=20,
+    estimator="clean",
+    undetected="drop",
     noise=1.0,
-    occlusion_rate=0.08,
+    occlusion_rate=None,
     nc_behaviours=None,
     shuffle=True,
     random_state=None,
@@ -182,11 +198,35 @@ def make_crossing_poses(
         default the paper's mix, 4,805 : 3,855 : 4,096.
     poses_per_pedestrian : float, default=20
         Mean number of frames per pedestrian (``1 + Poisson(mean - 1)``).
+    estimator : {"clean", "openpose", "topdown", "mixed"} or EstimatorErrorModel, \
+            default="clean"
+        The pose estimator's error model (see
+        :data:`~skcross.datasets.ESTIMATOR_PRESETS`): ``"clean"`` gives
+        near-complete poses (about 93 % with all nine stable keypoints),
+        ``"openpose"`` OpenPose's misses as measured on PIE (72 % complete,
+        the lower body lost from the feet up, 18 % of skeletons not found),
+        ``"topdown"`` a top-down COCO-17 model thresholded at 0.3 (hips the
+        least reliable, most poses partial), ``"mixed"`` each pedestrian seen
+        by ``"openpose"`` or ``"topdown"`` with equal probability.
+    undetected : {"drop", "keep"}, default="drop"
+        What becomes of the frames in which the estimator finds no skeleton
+        (``skeleton_miss_rate`` of the model) or one without a neck (for
+        ``"topdown"``, whose neck is the midpoint of the shoulders, a pose
+        missing a shoulder; for COCO-17 output, both shoulders), the point
+        the paper's normalization centres on. ``"drop"``: they are not rows,
+        as in a labelled data set built from an estimator's output, and the
+        ``n_samples`` rows are all detected poses with a neck; the Bunch
+        counts the others per label in ``n_undetected`` (no skeleton) and
+        ``n_without_neck`` (drawn again). ``"keep"``: the ``n_samples`` rows
+        include them, every keypoint of an undetected frame NaN with
+        confidence 0 (to see what a model does with them); ``n_undetected``
+        counts those rows.
     noise : float, default=1.0
         Scales the pose estimator's position errors (0 gives exact
         projections, confidences still vary).
-    occlusion_rate : float, default=0.08
-        Probability that the scene hides a pose's lower legs.
+    occlusion_rate : float, optional
+        Probability that the scene hides a pose's body from the feet up;
+        default the estimator model's (0.08 for ``"clean"``).
     nc_behaviours : dict, optional
         Probabilities of the standing behaviours ``"still"``, ``"pacing"``,
         ``"ready"``, ``"shifting"``; default 0.8 / 0.08 / 0.07 / 0.05.
@@ -219,7 +259,11 @@ def make_crossing_poses(
           (``"walking"`` or the standing behaviour), ``heading_deg``,
           ``speed_mps`` (0 when standing), ``gait_phase`` (0 = right heel
           strike, NaN when standing), ``distance_m``, ``lateral_m``,
-          ``height_px``, ``stature_m``, ``child``;
+          ``height_px``, ``stature_m``, ``child``, ``estimator`` (the name of
+          the error model that saw the pedestrian);
+        - ``n_undetected``, ``n_without_neck``: dicts, per label, of the
+          frames in which no skeleton was found and of the detections
+          without a neck (see ``undetected``);
         - ``feature_names``, ``target_names``, ``layout``, ``DESCR``.
 
     See Also
@@ -245,21 +289,27 @@ def make_crossing_poses(
       swing), ``"ready"`` to walk (one foot 10-22 degrees forward, trunk
       leaning 3-10 degrees), ``"shifting"`` (a foot lifted or set aside).
     - **Heading** (0 walks away along the camera axis, 90 to its right): C
-      ``+-90 + U(-25, 25)``; LONG ``0`` or ``180 + U(-20, 20)``; NC faces the
-      road (``+-90 + U(-30, 30)``, 50 %), the vehicle (``180 + U(-30, 30)``,
-      20 %) or anywhere (30 %); ``N(0, 3)`` wobble per frame.
+      ``+-90 + U(-25, 25)``; LONG ``0`` or ``180 + U(-30, 30)`` (oblique
+      walking: curved sidewalks, diagonal paths, a turning vehicle); NC
+      faces the road (``+-90 + U(-30, 30)``, 50 %), the vehicle (``180 +
+      U(-30, 30)``, 20 %) or anywhere (30 %); ``N(0, 3)`` wobble per frame.
     - **Camera**: 1920 x 1080 pinhole, focal length ``U(900, 1500)`` px,
       height ``U(1.2, 1.6)`` m, pitch ``U(-2, 4)`` degrees, roll ``N(0, 1)``.
-      The pedestrian is 150-500 px tall (log-uniform), at most 25 degrees
-      off the camera axis, laterally ``U(-6, 6)`` m (C), ``+-U(2, 7)`` m
-      (LONG) or ``+-U(1.5, 7)`` m (NC); 30 % of frames look at the camera.
-    - **Pose estimator**: per keypoint a difficulty from its kind, the side
-      turned away from the camera (the far arm most), scene occlusion of the
-      lower legs (``occlusion_rate``), image quality and size; confidence
-      falls and the position error (``noise x 0.8 %`` of the person's height
-      and up) grows with it; confidence below 0.1 or outside the image is
-      missing; 0.4 % gross errors; left/right leg swaps (2-7 %, most in side
-      views) and whole-body swaps (1 %).
+      The pedestrian is 150-500 px tall (log-uniform), anywhere the whole
+      body is in the image (bearings up to 28-46 degrees), laterally
+      ``U(-6, 6)`` m (C), ``+-U(1.5, 6)`` m (LONG: on the sidewalk next to
+      the vehicle, so the near ones are seen at large bearings, obliquely)
+      or ``+-U(1.5, 7)`` m (NC); 30 % of frames look at the camera.
+    - **Pose estimator** (``estimator``): per keypoint a difficulty from its
+      kind, the side turned away from the camera (the far arm most), scene
+      occlusion from the feet up to the ankles, knees or hips, image quality
+      and size; confidence falls and the position error (the COCO OKS sigma
+      of the keypoint times the person's size, and up) grows with it; a
+      confidence under the model's threshold or a keypoint outside the image
+      is missing; OpenPose's limb tree loses the children of a missing
+      joint; 0.4 % gross errors; left/right leg swaps (2-7 %, most in side
+      views) and whole-body swaps (1 %); whole skeletons not found
+      (``undetected``).
     make_crossing_sequences : Tracks whose state changes over time.
 
     Examples
@@ -277,6 +327,7 @@ def make_crossing_poses(
     rng = check_random_state(random_state)
     layout = get_layout(layout)
     counts = _class_counts(n_samples, weights)
+    models, shares = zip(*resolve_estimator(estimator), strict=True)
 
     ped_labels, sizes = [], []
     for label in LABELS:
@@ -287,21 +338,48 @@ def make_crossing_poses(
     ped_labels = np.array(ped_labels)[order]
     sizes = np.array(sizes)[order]
     peds = sample_pedestrians(rng, ped_labels, nc_behaviours=nc_behaviours)
+    ped_family = rng.choice(len(models), size=sizes.size, p=np.array(shares) / sum(shares))
 
     ped_index = np.repeat(np.arange(sizes.size), sizes)
     labels = ped_labels[ped_index]
     # frames at random times of a track long enough for several gait cycles
     time = rng.uniform(0.0, np.maximum(2.0, sizes / 5.0)[ped_index])
-    poses, height_px, gait_phase = synthesize_frames(
-        rng,
-        peds,
-        ped_index,
-        labels=labels,
-        time=time,
+    family = ped_family[ped_index]
+    frame_errors = dict(
         keypoints=layout.keypoints,
+        models=models,
         noise=noise,
         occlusion_rate=occlusion_rate,
+        skeleton_misses=undetected == "keep",
     )
+    poses, height_px, gait_phase = synthesize_frames(
+        rng, peds, ped_index, labels=labels, time=time, family=family, **frame_errors
+    )
+    n_without_neck = dict.fromkeys(LABELS, 0)
+    if undetected == "keep":
+        lost = np.all(poses[:, :, 2] == 0, axis=1)
+    else:
+        # frames without a skeleton before each detected one: geometric
+        miss_rate = np.array([m.skeleton_miss_rate for m in models])[family]
+        lost = rng.negative_binomial(1, 1.0 - miss_rate)
+        # a detection without a neck cannot be centred: the frame is drawn again
+        for _ in range(_MAX_REDRAWS):
+            redo = np.flatnonzero(~_has_neck(poses, layout))
+            if redo.size == 0:
+                break
+            for label in LABELS:
+                n_without_neck[label] += int((labels[redo] == label).sum())
+            poses[redo], height_px[redo], gait_phase[redo] = synthesize_frames(
+                rng, peds, ped_index[redo], labels=labels[redo], time=time[redo],
+                family=family[redo], **frame_errors,
+            )  # fmt: skip
+        else:
+            raise ValueError(
+                f"The estimator model {getattr(estimator, 'name', estimator)!r} reports the "
+                f"neck in too few poses to draw {labels.size} with one; lower its "
+                "neck and shoulder base_difficulty, or pass undetected='keep'."
+            )
+    n_undetected = {label: int(lost[labels == label].sum()) for label in LABELS}
     rows = rng.permutation(labels.size) if shuffle else np.arange(labels.size)
     poses, labels, ped_index = poses[rows], labels[rows], ped_index[rows]
     height_px, gait_phase = height_px[rows], gait_phase[rows]
@@ -327,12 +405,20 @@ def make_crossing_poses(
             "height_px": height_px,
             "stature_m": p["body"]["stature"],
             "child": p["body"]["child"],
+            "estimator": np.array([m.name for m in models], dtype=object)[ped_family[ped_index]],
         }
     )
-    return _bunch(X, labels, ped_index, names, layout, metadata)
+    counts = {"n_undetected": n_undetected, "n_without_neck": n_without_neck}
+    return _bunch(X, labels, ped_index, names, layout, metadata, counts, estimator, undetected)
 
 
-def _bunch(X, labels, groups, names, layout, metadata):
+def _has_neck(poses, layout):
+    """Which poses have a neck: the keypoint, or both shoulders it is derived from."""
+    anchor = ("neck",) if "neck" in layout.keypoints else layout.neck_from
+    return np.all([poses[:, layout.index(k), 2] > 0 for k in anchor], axis=0)
+
+
+def _bunch(X, labels, groups, names, layout, metadata, counts, estimator, undetected):
     data = pd.DataFrame(X, columns=names)
     target = pd.Series(labels, name="label", dtype=object)
     groups = pd.Series(groups, name="ped_id")
@@ -346,7 +432,23 @@ def _bunch(X, labels, groups, names, layout, metadata):
         feature_names=names,
         target_names=list(LABELS),
         layout=layout.name,
-        DESCR=_DESCR.format(layout_line=f"Layout: {layout.name} ({layout.description})."),
+        **counts,
+        DESCR=_DESCR.format(
+            layout_line=f"Layout: {layout.name} ({layout.description}).",
+            estimator=getattr(estimator, "name", estimator),
+            undetected_line=_undetected_line(counts, undetected),
+        ),
+    )
+
+
+def _undetected_line(counts, undetected):
+    lost = sum(counts["n_undetected"].values())
+    if undetected == "keep":
+        return f"{lost} rows are frames without a detected skeleton (all keypoints NaN).\n"
+    neckless = sum(counts["n_without_neck"].values())
+    return (
+        f"Not rows: {lost} frames without a detected skeleton (n_undetected)\n"
+        f"and {neckless} detections without a neck (n_without_neck).\n"
     )
 
 
@@ -356,17 +458,34 @@ def _bunch(X, labels, groups, names, layout, metadata):
         "random_state": ["random_state"],
         "layout": [StrOptions(set(available_layouts()))],
         "with_confidence": ["boolean"],
+        "estimator": [StrOptions(set(ESTIMATOR_NAMES)), EstimatorErrorModel],
+        "undetected": [StrOptions({"drop", "keep"})],
     },
     prefer_skip_nested_validation=True,
 )
-def load_synthetic(*, as_frame=False, random_state=0, layout="coco18", with_confidence=True):
+def load_synthetic(
+    *,
+    as_frame=False,
+    random_state=0,
+    layout="coco18",
+    with_confidence=True,
+    estimator="mixed",
+    undetected="drop",
+):
     """The default synthetic data set: 12,756 poses mixed like the paper's.
 
     4,805 C, 3,855 NC and 4,096 LONG poses (the counts of the paper's JAAD
     pose set, Sec. IV-B) from :func:`make_crossing_poses` with its default
-    scene, about 20 frames per pedestrian. Generated on the fly in about a
-    second; nothing is downloaded. The same ``random_state`` gives the same
-    data on every machine.
+    scene, about 20 frames per pedestrian, seen by real pose estimators'
+    errors: half of the pedestrians by the ``"openpose"`` error model, half
+    by ``"topdown"`` (``estimator="mixed"``), so about half of the poses miss
+    at least one of the nine stable keypoints and a model trained on it has
+    seen partial poses. The frames in which no skeleton was found are not
+    rows (``undetected="drop"``): the 12,756 rows are detected poses and
+    ``n_undetected`` of the Bunch counts the others. ``estimator="clean"``
+    gives the near-complete poses (about 93 % complete) of skcross 0.x.
+    Generated on the fly in about a second; nothing is downloaded. The same
+    ``random_state`` gives the same data on every machine.
 
     Parameters
     ----------
@@ -378,6 +497,12 @@ def load_synthetic(*, as_frame=False, random_state=0, layout="coco18", with_conf
         Keypoint layout of the poses.
     with_confidence : bool, default=True
         Include the ``<kp>_c`` confidence columns.
+    estimator : {"mixed", "openpose", "topdown", "clean"} or EstimatorErrorModel, \
+            default="mixed"
+        The pose estimator's error model, as in :func:`make_crossing_poses`.
+    undetected : {"drop", "keep"}, default="drop"
+        Frames without a detected skeleton, as in :func:`make_crossing_poses`
+        (``"keep"`` makes some of the 12,756 rows all-NaN).
 
     Returns
     -------
@@ -399,6 +524,8 @@ def load_synthetic(*, as_frame=False, random_state=0, layout="coco18", with_conf
         dict(PAPER_CLASS_COUNTS),
         layout=layout,
         with_confidence=with_confidence,
+        estimator=estimator,
+        undetected=undetected,
         random_state=random_state,
         as_frame=as_frame,
     )
