@@ -20,7 +20,8 @@ def one_torch_thread():
 
 
 def test_trained_pipeline_follows_most_state_changes(one_torch_thread):
-    X, y, _ = load_synthetic()
+    # the paper trained on complete poses and tested on complete tracks
+    X, y, _ = load_synthetic(estimator="clean")
     model = make_paper_pipeline(hidden_layer_sizes=(256, 256), max_epochs=50, random_state=0).fit(
         X, y
     )

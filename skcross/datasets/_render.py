@@ -66,6 +66,8 @@ DISTANCE_JITTER_SD = 0.08
 LATERAL_M = {"C": (-6.0, 6.0), "LONG": (1.5, 6.0), "NC": (1.5, 7.0)}
 #: Image margin kept beside the body, per pixel of its height (half a body width and some).
 EDGE_MARGIN_PER_HEIGHT = 0.3
+#: Largest bearing at which a track starts (it must stay in the image as it moves).
+TRACK_MAX_BEARING_DEG = 25.0
 FEET_BELOW_CENTRE_PX = 480.0
 CHILD_FRACTION = 0.1
 LOOKING_PROBABILITY = 0.3
@@ -92,7 +94,7 @@ def sample_heading(rng, labels):
     return np.deg2rad(deg)
 
 
-def sample_pedestrians(rng, labels, *, nc_behaviours=None):
+def sample_pedestrians(rng, labels, *, nc_behaviours=None, max_bearing_deg=None):
     """Who each pedestrian is, how they move and where they are.
 
     Parameters
@@ -103,6 +105,9 @@ def sample_pedestrians(rng, labels, *, nc_behaviours=None):
     nc_behaviours : dict, optional
         Probabilities of the standing behaviours; default
         :data:`~._motion.NC_BEHAVIOURS`.
+    max_bearing_deg : float, optional
+        Limit the bearing to this; default anywhere the whole body is in the
+        image.
 
     Returns
     -------
@@ -135,6 +140,8 @@ def sample_pedestrians(rng, labels, *, nc_behaviours=None):
     # the whole body stays in the image: |X| / Z <= (half width - margin) / f
     half_width = IMAGE_SIZE[0] / 2 - EDGE_MARGIN_PER_HEIGHT * height_px
     limit = distance * half_width / camera["focal"]
+    if max_bearing_deg is not None:
+        limit = np.minimum(limit, distance * np.tan(np.deg2rad(max_bearing_deg)))
     return {
         "body": body,
         "camera": camera,

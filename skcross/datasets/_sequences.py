@@ -18,6 +18,7 @@ from ._motion import cadence, pedestrian_posture
 from ._render import (
     FEET_BELOW_CENTRE_PX,
     LOOKING_PROBABILITY,
+    TRACK_MAX_BEARING_DEG,
     render,
     sample_heading,
     sample_pedestrians,
@@ -107,9 +108,11 @@ def make_crossing_sequences(
     - ``"LONG->C"`` turns to cross toward the road: the heading swings from
       along the camera axis to across it while walking.
 
-    Tracks that would come so close that the feet leave the image are set
-    back, but a fast crosser may still leave the image sideways late in a
-    long track (its keypoints are then missing).
+    Tracks start at most 25 degrees off the camera axis (independent poses
+    may be anywhere the body is in the image) and tracks that would come so
+    close that the feet leave the image are set back, but a fast crosser may
+    still leave the image sideways late in a long track (its keypoints are
+    then missing).
 
     The change blends the two states smoothly over ``transition_duration``
     seconds centred on the event frame ``frames_before`` (the paper's
@@ -199,7 +202,9 @@ def make_crossing_sequences(
     before = np.array([k.split("->")[0] for k in kinds])
     after = np.array([k.split("->")[1] for k in kinds])
 
-    peds = sample_pedestrians(rng, before, nc_behaviours=nc_behaviours)
+    peds = sample_pedestrians(
+        rng, before, nc_behaviours=nc_behaviours, max_bearing_deg=TRACK_MAX_BEARING_DEG
+    )
     # walking heading of the track (the state that walks), standing facing near it
     walk_state = np.where(before == "NC", after, before)
     walk_heading = sample_heading(rng, walk_state)

@@ -38,7 +38,7 @@ def register(subparsers):
         "--model",
         type=Path,
         help="fitted estimator saved with joblib; default: train make_paper_pipeline() "
-        "on load_synthetic()",
+        "on load_synthetic(estimator='clean'), complete poses as in the paper",
     )
     parser.add_argument("--save-model", type=Path, help="save the trained model here (joblib)")
     parser.add_argument(
@@ -121,7 +121,7 @@ def _model(args):
     from .._pipeline import make_paper_pipeline
     from ..datasets import load_synthetic
 
-    X, y, _ = load_synthetic()
+    X, y, _ = load_synthetic(estimator="clean")  # the paper trained on complete poses
     params = dict(_QUICK_MLP) if args.quick else {}
     model = make_paper_pipeline(args.layout, random_state=args.seed, **params)
     _log(f"training the paper pipeline on {len(y):,} synthetic poses {params or ''}...")
