@@ -90,8 +90,8 @@ def test_openpose_loses_the_lower_body_from_the_feet_up(real, openpose):
 
 
 def test_topdown_hips_are_least_reliable_and_most_poses_are_partial():
-    b = make_crossing_poses(4000, estimator="topdown", layout="coco17", as_frame=True,
-                            random_state=0)  # fmt: skip
+    b = make_crossing_poses(4000, estimator="topdown", layout="coco17", require_neck=False,
+                            as_frame=True, random_state=0)  # fmt: skip
     d = b.data
     present = pd.DataFrame({k: d[f"{k}_x"].notna() for k in STABLE_KEYPOINTS[1:]})
     rate = present.mean()
@@ -108,7 +108,7 @@ def test_topdown_hips_are_least_reliable_and_most_poses_are_partial():
 
 def test_topdown_neck_is_the_shoulders_midpoint():
     b = make_crossing_poses(500, estimator="topdown", noise=0.0, as_frame=True,
-                            undetected="keep", random_state=0)  # fmt: skip
+                            require_neck=False, random_state=0)  # fmt: skip
     d = b.data
     both = d.r_shoulder_x.notna() & d.l_shoulder_x.notna()
     np.testing.assert_array_equal(d.neck_x.notna(), both)
@@ -126,7 +126,9 @@ def test_clean_is_the_old_near_complete_behaviour():
 
 @pytest.mark.parametrize("estimator", ["clean", "openpose", "topdown", "mixed"])
 def test_confidences_are_consistent_with_the_misses(estimator):
-    X, _, _ = make_crossing_poses(1500, estimator=estimator, undetected="keep", random_state=0)
+    X, _, _ = make_crossing_poses(
+        1500, estimator=estimator, undetected="keep", require_neck=False, random_state=0
+    )
     cube = X.reshape(len(X), -1, 3)
     missing = np.isnan(cube[:, :, 0])
     np.testing.assert_array_equal(missing, np.isnan(cube[:, :, 1]))
@@ -165,7 +167,7 @@ def test_whole_skeleton_misses_are_counted_not_rows():
     lost = sum(b.n_undetected.values())
     assert lost / (lost + 8000) == pytest.approx(0.18, abs=0.015)  # JAAD, OpenPose
     assert set(b.n_undetected) == {"C", "NC", "LONG"}
-    assert "frames without a detected skeleton" in b.DESCR
+    assert "without a detected skeleton" in b.DESCR
 
 
 def test_whole_skeleton_misses_can_be_kept_as_empty_rows():
@@ -182,10 +184,18 @@ def test_detections_without_a_neck_are_drawn_again_and_counted():
     b = make_crossing_poses(3000, estimator="topdown", as_frame=True, random_state=0)
     assert b.data.neck_x.notna().all()
     assert sum(b.n_without_neck.values()) > 30  # a missing shoulder loses the derived neck
-    kept = make_crossing_poses(3000, estimator="topdown", undetected="keep", random_state=0)[0]
-    assert np.isnan(kept[:, 3]).sum() > 30  # neck_x
+    free = make_crossing_poses(3000, estimator="topdown", require_neck=False, as_frame=True,
+                               random_state=0)  # fmt: skip
+    assert free.data.neck_x.isna().sum() > 30 and sum(free.n_without_neck.values()) == 0
+    assert not free.data.filter(like="_x").isna().all(axis=1).any()  # still all detected
+    # kept undetected frames are not "without a neck": they stay empty
+    kept = make_crossing_poses(3000, estimator="topdown", undetected="keep", as_frame=True,
+                               random_state=0)  # fmt: skip
+    empty = kept.data.filter(like="_x").isna().all(axis=1)
+    assert empty.sum() == sum(kept.n_undetected.values()) > 100
+    assert kept.data.neck_x[~empty].notna().all()
     hopeless = EstimatorErrorModel("blind", base_difficulty=dict.fromkeys(OKS_SIGMAS, 5.0))
-    with pytest.raises(ValueError, match="'blind' reports the neck in too few poses"):
+    with pytest.raises(ValueError, match="'blind' reports a pose with a neck too rarely"):
         make_crossing_poses(20, estimator=hopeless, random_state=0)
 
 

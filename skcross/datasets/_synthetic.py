@@ -144,6 +144,7 @@ def synthesize_frames(rng, peds, ped_index, *, labels, time, keypoints, models, 
         "poses_per_pedestrian": [Interval(Real, 1, None, closed="left")],
         "estimator": [StrOptions(set(ESTIMATOR_NAMES)), EstimatorErrorModel],
         "undetected": [StrOptions({"drop", "keep"})],
+        "require_neck": ["boolean"],
         "noise": [Interval(Real, 0, None, closed="left")],
         "occlusion_rate": [Interval(Real, 0, 1, closed="both"), None],
         "nc_behaviours": [dict, None],
@@ -162,6 +163,7 @@ def make_crossing_poses(
     poses_per_pedestrian=20,
     estimator="clean",
     undetected="drop",
+    require_neck=True,
     noise=1.0,
     occlusion_rate=None,
     nc_behaviours=None,
@@ -210,17 +212,21 @@ def make_crossing_poses(
         by ``"openpose"`` or ``"topdown"`` with equal probability.
     undetected : {"drop", "keep"}, default="drop"
         What becomes of the frames in which the estimator finds no skeleton
-        (``skeleton_miss_rate`` of the model) or one without a neck (for
-        ``"topdown"``, whose neck is the midpoint of the shoulders, a pose
-        missing a shoulder; for COCO-17 output, both shoulders), the point
-        the paper's normalization centres on. ``"drop"``: they are not rows,
+        (``skeleton_miss_rate`` of the model). ``"drop"``: they are not rows,
         as in a labelled data set built from an estimator's output, and the
-        ``n_samples`` rows are all detected poses with a neck; the Bunch
-        counts the others per label in ``n_undetected`` (no skeleton) and
-        ``n_without_neck`` (drawn again). ``"keep"``: the ``n_samples`` rows
-        include them, every keypoint of an undetected frame NaN with
-        confidence 0 (to see what a model does with them); ``n_undetected``
-        counts those rows.
+        ``n_samples`` rows are all detected poses; the Bunch counts the
+        others per label in ``n_undetected``. ``"keep"``: they are among the
+        ``n_samples`` rows, every keypoint NaN with confidence 0 (to see what
+        a model does with them), counted in ``n_undetected``.
+    require_neck : bool, default=True
+        Whether every detected pose has a neck, the point the paper's
+        normalization centres on: a detection without one (for
+        ``"topdown"``, whose neck is the midpoint of the shoulders, a pose
+        missing a shoulder; for COCO-17 output, both shoulders) is drawn
+        again and counted in the Bunch's ``n_without_neck``. So with
+        ``"topdown"`` and ``require_neck=True`` both shoulders are always
+        there; pass False for the estimator's own shoulder misses (about 5 %
+        of ``"topdown"`` poses then have no neck).
     noise : float, default=1.0
         Scales the pose estimator's position errors (0 gives exact
         projections, confidences still vary).
@@ -263,7 +269,7 @@ def make_crossing_poses(
           the error model that saw the pedestrian);
         - ``n_undetected``, ``n_without_neck``: dicts, per label, of the
           frames in which no skeleton was found and of the detections
-          without a neck (see ``undetected``);
+          without a neck drawn again (see ``undetected``, ``require_neck``);
         - ``feature_names``, ``target_names``, ``layout``, ``DESCR``.
 
     See Also
@@ -356,30 +362,38 @@ def make_crossing_poses(
         rng, peds, ped_index, labels=labels, time=time, family=family, **frame_errors
     )
     n_without_neck = dict.fromkeys(LABELS, 0)
+    n_empty = dict.fromkeys(LABELS, 0)  # nothing in the image or all below threshold
+    for _ in range(_MAX_REDRAWS):
+        detected = np.any(poses[:, :, 2] > 0, axis=1)
+        # an empty detection is not a row when undetected frames are dropped,
+        # and a detection without a neck cannot be centred: both are drawn again
+        redraw = ~detected if undetected == "drop" else np.zeros_like(detected)
+        if require_neck:
+            redraw |= detected & ~_has_neck(poses, layout)
+        redo = np.flatnonzero(redraw)
+        if redo.size == 0:
+            break
+        for label in LABELS:
+            mine = labels[redo] == label
+            n_without_neck[label] += int((mine & detected[redo]).sum())
+            n_empty[label] += int((mine & ~detected[redo]).sum())
+        poses[redo], height_px[redo], gait_phase[redo] = synthesize_frames(
+            rng, peds, ped_index[redo], labels=labels[redo], time=time[redo],
+            family=family[redo], **frame_errors,
+        )  # fmt: skip
+    else:
+        raise ValueError(
+            f"The estimator model {getattr(estimator, 'name', estimator)!r} reports a "
+            f"pose with a neck too rarely to draw {labels.size} of them; lower its "
+            "neck and shoulder base_difficulty, or pass require_neck=False."
+        )
     if undetected == "keep":
         lost = np.all(poses[:, :, 2] == 0, axis=1)
     else:
         # frames without a skeleton before each detected one: geometric
         miss_rate = np.array([m.skeleton_miss_rate for m in models])[family]
         lost = rng.negative_binomial(1, 1.0 - miss_rate)
-        # a detection without a neck cannot be centred: the frame is drawn again
-        for _ in range(_MAX_REDRAWS):
-            redo = np.flatnonzero(~_has_neck(poses, layout))
-            if redo.size == 0:
-                break
-            for label in LABELS:
-                n_without_neck[label] += int((labels[redo] == label).sum())
-            poses[redo], height_px[redo], gait_phase[redo] = synthesize_frames(
-                rng, peds, ped_index[redo], labels=labels[redo], time=time[redo],
-                family=family[redo], **frame_errors,
-            )  # fmt: skip
-        else:
-            raise ValueError(
-                f"The estimator model {getattr(estimator, 'name', estimator)!r} reports the "
-                f"neck in too few poses to draw {labels.size} with one; lower its "
-                "neck and shoulder base_difficulty, or pass undetected='keep'."
-            )
-    n_undetected = {label: int(lost[labels == label].sum()) for label in LABELS}
+    n_undetected = {label: int(lost[labels == label].sum()) + n_empty[label] for label in LABELS}
     rows = rng.permutation(labels.size) if shuffle else np.arange(labels.size)
     poses, labels, ped_index = poses[rows], labels[rows], ped_index[rows]
     height_px, gait_phase = height_px[rows], gait_phase[rows]
@@ -443,12 +457,11 @@ def _bunch(X, labels, groups, names, layout, metadata, counts, estimator, undete
 
 def _undetected_line(counts, undetected):
     lost = sum(counts["n_undetected"].values())
-    if undetected == "keep":
-        return f"{lost} rows are frames without a detected skeleton (all keypoints NaN).\n"
     neckless = sum(counts["n_without_neck"].values())
+    where = "rows, all keypoints NaN" if undetected == "keep" else "not rows"
     return (
-        f"Not rows: {lost} frames without a detected skeleton (n_undetected)\n"
-        f"and {neckless} detections without a neck (n_without_neck).\n"
+        f"Frames without a detected skeleton: {lost} ({where}; n_undetected);\n"
+        f"detections without a neck drawn again: {neckless} (n_without_neck).\n"
     )
 
 
@@ -460,6 +473,7 @@ def _undetected_line(counts, undetected):
         "with_confidence": ["boolean"],
         "estimator": [StrOptions(set(ESTIMATOR_NAMES)), EstimatorErrorModel],
         "undetected": [StrOptions({"drop", "keep"})],
+        "require_neck": ["boolean"],
     },
     prefer_skip_nested_validation=True,
 )
@@ -471,6 +485,7 @@ def load_synthetic(
     with_confidence=True,
     estimator="mixed",
     undetected="drop",
+    require_neck=True,
 ):
     """The default synthetic data set: 12,756 poses mixed like the paper's.
 
@@ -481,8 +496,10 @@ def load_synthetic(
     by ``"topdown"`` (``estimator="mixed"``), so about half of the poses miss
     at least one of the nine stable keypoints and a model trained on it has
     seen partial poses. The frames in which no skeleton was found are not
-    rows (``undetected="drop"``): the 12,756 rows are detected poses and
-    ``n_undetected`` of the Bunch counts the others. ``estimator="clean"``
+    rows (``undetected="drop"``) and every pose has a neck
+    (``require_neck=True``): the 12,756 rows are detected poses that the
+    paper's normalization can centre, and ``n_undetected`` and
+    ``n_without_neck`` of the Bunch count the others. ``estimator="clean"``
     gives the near-complete poses (about 93 % complete) of skcross 0.x.
     Generated on the fly in about a second; nothing is downloaded. The same
     ``random_state`` gives the same data on every machine.
@@ -503,6 +520,9 @@ def load_synthetic(
     undetected : {"drop", "keep"}, default="drop"
         Frames without a detected skeleton, as in :func:`make_crossing_poses`
         (``"keep"`` makes some of the 12,756 rows all-NaN).
+    require_neck : bool, default=True
+        Detections without a neck drawn again, as in
+        :func:`make_crossing_poses`.
 
     Returns
     -------
@@ -526,6 +546,7 @@ def load_synthetic(
         with_confidence=with_confidence,
         estimator=estimator,
         undetected=undetected,
+        require_neck=require_neck,
         random_state=random_state,
         as_frame=as_frame,
     )
