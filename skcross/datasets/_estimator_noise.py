@@ -69,6 +69,35 @@ when both are, with the smaller confidence, as converters write it.
 Whole-skeleton misses: with probability ``skeleton_miss_rate`` the estimator
 finds no skeleton for the pedestrian at all (every keypoint missing).
 
+Calibration
+-----------
+The ``"openpose"`` preset's base difficulties of the neck, shoulders, hips,
+knees and ankles and its occluder (rate 0.24; reaching the ankles, knees or
+hips with probabilities 0.28 / 0.52 / 0.20; one leg only for 42 %) were set
+by hand to match the PIE record, its joint statistics as well as its
+marginals. Measured on 8,000 synthetic poses (seed 0) against the 1,750 real
+ones:
+
+=========================  ===========  ===========  ===========
+statistic                  PIE (real)   openpose     topdown
+=========================  ===========  ===========  ===========
+neck present               0.998        1.000        0.953
+shoulders present          0.97 / 0.97  0.98 / 0.98  0.97 / 0.98
+hips present               0.96 / 0.96  0.96 / 0.96  0.72 / 0.71
+knees present              0.85 / 0.86  0.86 / 0.86  0.82 / 0.81
+ankles present             0.78 / 0.80  0.81 / 0.80  0.74 / 0.74
+all nine present           0.718        0.720        0.455
+P(knee miss | ankle miss)  0.70 / 0.71  0.72 / 0.72  0.60 / 0.61
+P(hip miss | knee miss)    0.26         0.29         0.62
+both ankles missing        0.161        0.143        0.148
+P(l ankle | r ankle miss)  0.72         0.73         0.57
+skeletons not found        0.18 (JAAD)  0.186        0.084
+=========================  ===========  ===========  ===========
+
+(``"topdown"`` with ``require_neck=False``: its neck is the shoulders'
+midpoint. ``"topdown"`` has no real record here; it follows the OKS sigmas
+and the published observations below.)
+
 Sources
 -------
 - COCO keypoint OKS sigmas (cocodataset.org, keypoint evaluation; the
@@ -184,6 +213,17 @@ class EstimatorErrorModel:
         Probability that no skeleton is found at all.
     gross_error_rate : float
         Probability that a keypoint is grossly misplaced.
+
+    Examples
+    --------
+    >>> import dataclasses
+    >>> from skcross.datasets import ESTIMATOR_PRESETS, make_crossing_poses
+    >>> ESTIMATOR_PRESETS["openpose"].skeleton_miss_rate
+    0.18
+    >>> always_found = dataclasses.replace(ESTIMATOR_PRESETS["openpose"], skeleton_miss_rate=0.0)
+    >>> bunch = make_crossing_poses(200, estimator=always_found, as_frame=True, random_state=0)
+    >>> sum(bunch.n_undetected.values()), bunch.metadata.estimator.iloc[0]
+    (0, 'openpose')
     """
 
     name: str

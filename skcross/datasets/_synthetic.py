@@ -329,6 +329,12 @@ def make_crossing_poses(
     >>> bunch = make_crossing_poses(50, layout="coco17", as_frame=True, random_state=0)
     >>> bunch.data.columns[:3].tolist()
     ['nose_x', 'nose_y', 'nose_c']
+    >>> real = make_crossing_poses(2000, estimator="openpose", as_frame=True, random_state=0)
+    >>> ankles = real.data[["r_ankle_x", "l_ankle_x"]].notna().mean().round(1).tolist()
+    >>> ankles  # OpenPose misses about one ankle in five
+    [0.8, 0.8]
+    >>> sum(real.n_undetected.values()) > 300  # frames without a skeleton, not rows
+    True
     """
     rng = check_random_state(random_state)
     layout = get_layout(layout)
