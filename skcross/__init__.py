@@ -13,6 +13,7 @@ from ._version import __version__
 
 # public name -> the private module (relative to this package) that defines it
 _SUBMODULE_ATTRS = {
+    "_persistence": ["InconsistentSkcrossVersionWarning"],
     "_pipelines": [
         "available_models",
         "default_param_grid",
@@ -39,7 +40,7 @@ _SUBMODULE_ATTRS = {
 
 __getattr__, __dir__, _ = _lazy.attach(
     __name__,
-    submodules=["datasets", "metrics", "model_selection"],
+    submodules=["datasets", "metrics", "model_selection", "tracking"],
     submod_attrs=_SUBMODULE_ATTRS,
 )
 
@@ -47,6 +48,7 @@ __all__ = [
     "STABLE_KEYPOINTS",
     "CompiledPipeline",
     "FangFeatures",
+    "InconsistentSkcrossVersionWarning",
     "InvalidPoseWarning",
     "KeypointLayout",
     "PoseMLP",

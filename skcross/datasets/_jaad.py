@@ -101,7 +101,15 @@ class FilterReport:
         self.labels = {}
 
     def remove(self, reason, count):
-        """Record that the filter ``reason`` removed ``count`` items."""
+        """Record that the filter ``reason`` removed ``count`` items.
+
+        Parameters
+        ----------
+        reason : str
+            What the filter removes, e.g. ``"box width <= 60 px"``.
+        count : int
+            How many items it removed.
+        """
         self.steps.append((reason, int(count)))
 
     @property
@@ -115,7 +123,13 @@ class FilterReport:
         return dict(self.steps)
 
     def to_frame(self):
-        """The report as a DataFrame: ``step``, ``removed``, ``remaining``."""
+        """Return the report as a DataFrame.
+
+        Returns
+        -------
+        DataFrame
+            One row per filter: ``step``, ``removed``, ``remaining``.
+        """
         remaining = self.total - np.cumsum([n for _, n in self.steps], dtype=int)
         return pd.DataFrame(
             {
@@ -456,7 +470,10 @@ def load_jaad(
         ``xbr``, ``ybr``, then ``keypoint_columns(layout, confidence=True)``;
         ``X = data[keypoint_columns(layout, confidence=True)]``,
         ``y = data.label``, ``groups = data.ped_id``.
-        ``data.attrs["filter_report"]`` holds the report.
+        ``data.attrs["filter_report"]`` holds the report and
+        ``data.attrs["pose_index"]`` the index label, in ``poses`` (or in
+        :func:`read_openpose`'s table of the folder), of each row's pose, to
+        join a row back to its detection (e.g. its ``person`` or ``track``).
     report : FilterReport
         Only with ``return_report=True``.
 
@@ -534,5 +551,9 @@ def load_jaad(
         [boxes[["video", "ped_id", "frame", "label", *BOX_COLUMNS]], keypoints], axis=1
     )[keep].reset_index(drop=True)
     report.labels = _label_counts(data.label)
-    data.attrs = {"filter_report": report, "layout": get_layout(layout).name}
+    data.attrs = {
+        "filter_report": report,
+        "layout": get_layout(layout).name,
+        "pose_index": poses.index[match][keep],
+    }
     return (data, report) if return_report else data

@@ -275,6 +275,7 @@ def make_crossing_poses(
     See Also
     --------
     load_synthetic : The default data set, sized and mixed like the paper's.
+    make_crossing_sequences : Tracks whose state changes over time.
 
     Notes
     -----
@@ -316,7 +317,6 @@ def make_crossing_poses(
       joint; 0.4 % gross errors; left/right leg swaps (2-7 %, most in side
       views) and whole-body swaps (1 %); whole skeletons not found
       (``undetected``).
-    make_crossing_sequences : Tracks whose state changes over time.
 
     Examples
     --------

@@ -8,13 +8,30 @@ from sklearn.base import BaseEstimator, OneToOneFeatureMixin, TransformerMixin, 
 from sklearn.utils._param_validation import Interval, StrOptions
 from sklearn.utils.validation import check_is_fitted, validate_data
 
+from .._persistence import _VersionedPickleMixin
 from ._validation import format_rows, validate_fitted_input
 
 __all__ = ["InvalidPoseWarning", "PoseNormalizer", "describe_invalid_poses", "normalize_poses"]
 
 
 class InvalidPoseWarning(UserWarning):
-    """Some poses could not be normalized and were returned as NaN rows."""
+    """Some poses could not be normalized and were returned as NaN rows.
+
+    Emitted by :class:`PoseNormalizer` with ``on_invalid="nan"``; the message
+    counts the poses and names their rows.
+
+    Examples
+    --------
+    >>> import warnings
+    >>> import numpy as np
+    >>> from skcross import InvalidPoseWarning, PoseNormalizer
+    >>> pose = np.full((1, 18), np.nan)  # nothing detected
+    >>> with warnings.catch_warnings(record=True) as caught:
+    ...     warnings.simplefilter("always")
+    ...     _ = PoseNormalizer(on_invalid="nan").fit_transform(pose)
+    >>> caught[0].category is InvalidPoseWarning
+    True
+    """
 
 
 def normalize_poses(X, *, neck_index=0):
@@ -33,6 +50,15 @@ def normalize_poses(X, *, neck_index=0):
         Normalized poses; rows that cannot be normalized are all NaN.
     invalid : ndarray of bool of shape (n_samples,)
         Rows whose neck is missing or whose height is 0 or undefined.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from skcross import normalize_poses
+    >>> poses = np.array([[10.0, 20.0, 10.0, 70.0], [np.nan, np.nan, 0.0, 5.0]])
+    >>> X_norm, invalid = normalize_poses(poses)  # neck first, then one keypoint
+    >>> X_norm[0].tolist(), invalid.tolist()
+    ([0.0, 0.0, 0.0, 1.0], [False, True])
     """
     xy = X.reshape(X.shape[0], -1, 2)
     neck = xy[:, neck_index, :]
@@ -64,7 +90,7 @@ def describe_invalid_poses(invalid, row_labels=None):
     )
 
 
-class PoseNormalizer(OneToOneFeatureMixin, TransformerMixin, BaseEstimator):
+class PoseNormalizer(_VersionedPickleMixin, OneToOneFeatureMixin, TransformerMixin, BaseEstimator):
     """Centre each pose at its neck and divide x and y by its height.
 
     Implements the paper's normalization (Sec. III-A): the neck becomes
