@@ -285,10 +285,10 @@ def usable_mask(model, X):
     """Which poses a prediction can be trusted on.
 
     A pose is *usable* when it can be normalized -- its centre (the neck, or
-    with ``center="neck_or_hips"`` the hips) is present, its scale is a
-    positive finite number and it is not flat (``max(y) - min(y)`` at least
-    1 % of ``max(x) - min(x)``) -- and at least 4 of its 9 stable keypoints
-    are present. The rule is :func:`skcross.pose._rules.usable`; the ONNX
+    with ``center="neck_or_hips"`` the hips) is present and its scale is a
+    positive finite number -- it is not flat (``max(y) - min(y)`` at least
+    1 % of ``max(x) - min(x)``: a 0.001 px tall pose is not) and at least 4
+    of its 9 stable keypoints are present. The rule is :func:`skcross.pose._rules.usable`; the ONNX
     graph's ``normalizable`` output is its first half.
 
     ``predict`` still answers for an unusable pose (an imputed or

@@ -160,9 +160,7 @@ def test_rejected_cases_raise_in_every_python_backend(fitted):
             fast.predict(np.vstack([row, row]))
 
 
-#: cases whose usability differs from their normalizability (a pipeline with
-#: the paper's normalizer): too few stable keypoints present
-_TOO_FEW = {"only neck and shoulders"}
+_UNUSABLE = {case.name for case in CASES if not case.usable}
 
 
 def test_usable_mask_is_the_same_everywhere(fitted):
@@ -172,6 +170,6 @@ def test_usable_mask_is_the_same_everywhere(fitted):
     np.testing.assert_array_equal(usable_mask(fast, X), mask)
     np.testing.assert_array_equal(usable_mask(fast, rows), mask)
     for name, got, ok in zip(names, mask, want, strict=True):
-        assert got == (ok and name not in _TOO_FEW), name
+        assert got == (ok and name not in _UNUSABLE), name
     if (scale, center) == ("yrange", "neck"):
         np.testing.assert_array_equal(usable_mask(layout, X), mask)

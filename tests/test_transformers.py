@@ -156,6 +156,12 @@ def test_selector_accepts_a_custom_layout():
         StablePoseSelector(layout=headless).fit(np.zeros((1, 4)))
 
 
+def _stable_only():
+    from skcross import KeypointLayout
+
+    return KeypointLayout("stable", STABLE_KEYPOINTS)
+
+
 def _standing(scale=1.0):
     """Stable keypoints of an upright body (neck at y=0), ``scale`` px per unit."""
     body = {
@@ -166,14 +172,16 @@ def _standing(scale=1.0):
     return scale * np.array([body[kp] for kp in STABLE_KEYPOINTS], dtype=float).reshape(1, 18)
 
 
-def test_near_zero_height_pose_cannot_be_normalized():
+def test_near_zero_height_pose_is_not_usable():
+    from skcross import usable_mask
+
     pose = _standing()
     pose[0, 1::2] = 10.0
-    pose[0, -1] = 10.001  # 0.001 px tall, 40 px wide
-    with pytest.raises(ValueError, match=r"1 pose\(s\) cannot be normalized.*1% of the width"):
-        PoseNormalizer().fit(pose).transform(pose)
-    pose[0, -1] = 11.0  # 1 px tall: 2.5 % of the width, accepted
-    assert np.isfinite(PoseNormalizer().fit(pose).transform(pose)).all()
+    pose[0, -1] = 10.001  # 0.001 px tall, 40 px wide: normalizes to values of 1e4
+    assert np.abs(PoseNormalizer().fit(pose).transform(pose)).max() > 1e4
+    assert not usable_mask(_stable_only(), pose)[0]
+    pose[0, -1] = 11.0  # 1 px tall: 2.5 % of the width
+    assert usable_mask(_stable_only(), pose)[0]
 
 
 def test_body_scale_keeps_the_size_when_ankles_are_missing():

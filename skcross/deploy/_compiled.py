@@ -26,7 +26,6 @@ from ..pose._rules import (
     BODY_SEGMENTS,
     BOX_COLUMNS,
     HIPS,
-    MIN_HEIGHT_RATIO,
     NECK_TO_ANKLE,
     TORSO_OFFSET,
     gathered_keypoints,
@@ -426,8 +425,8 @@ class CompiledPipeline:
         """Which poses a prediction can be trusted on.
 
         A pose is usable when it can be normalized (see
-        :class:`PoseNormalizer`) and at least 4 of its 9 stable keypoints are
-        present; see :func:`skcross.usable_mask`.
+        :class:`PoseNormalizer`), is not flat and at least 4 of its 9 stable
+        keypoints are present; see :func:`skcross.usable_mask`.
 
         Parameters
         ----------
@@ -620,8 +619,6 @@ class CompiledPipeline:
             ys = [ys[p[0]] if len(p) == 1 else 0.5 * (ys[p[0]] + ys[p[1]]) for p in self._sources]
         present = [y for y in ys if y == y]
         height = max(present) - min(present) if present else -_INF
-        present = [x for x in xs if x == x]
-        width = max(present) - min(present) if present else -_INF
         if self._body_scale:  # rules.body_scale, in the same order
             total = ratios = 0.0
             for a, b, ratio in BODY_SEGMENTS:
@@ -640,13 +637,7 @@ class CompiledPipeline:
             a, b = HIPS
             neck_x = 0.5 * (xs[a] + xs[b])
             neck_y = 0.5 * (ys[a] + ys[b]) - TORSO_OFFSET * size
-        if (
-            not 0 < size < _INF
-            or not height > 0
-            or not height >= MIN_HEIGHT_RATIO * width
-            or neck_x != neck_x
-            or neck_y != neck_y
-        ):
+        if not 0 < size < _INF or not height > 0 or neck_x != neck_x or neck_y != neck_y:
             self._handle_invalid(np.ones(1, dtype=bool))
             return [nan] * (2 * len(xs)) if self._fill_list is None else list(self._fill_list)
         features = []

@@ -11,7 +11,6 @@ import numpy as np
 from ..pose._rules import (
     BODY_SEGMENTS,
     HIPS,
-    MIN_HEIGHT_RATIO,
     NECK_TO_ANKLE,
     TORSO_OFFSET,
     presence_threshold,
@@ -54,9 +53,9 @@ def export_onnx(pipeline, path=None, *, input_dtype="float32"):
     - output ``probabilities``: ``(N, n_classes)`` float32, in the order of
       ``pipeline.classes_``;
     - output ``normalizable``: ``(N,)`` bool, False for a pose that cannot
-      be normalized (no centre, a scale 0 or undefined, or flat); a
-      *usable* pose (:func:`skcross.usable_mask`) is normalizable with at
-      least 4 stable keypoints present. Such a pose comes out
+      be normalized (no centre, a scale 0 or undefined, no height); a
+      *usable* pose (:func:`skcross.usable_mask`) is normalizable, not flat,
+      with at least 4 stable keypoints present. Such a pose comes out
       imputed (as with ``normalize__on_invalid="nan"``); a graph cannot
       raise, so where the pipeline would raise (``on_invalid="raise"``)
       the caller must check this output.
@@ -206,7 +205,6 @@ def _normalize(graph, xy, parts, rows):
     scale; rows that cannot be normalized all NaN; and the ``(N, 1)`` valid mask."""
     n_keypoints = 9
     height = _range(graph, graph.node("Gather", [xy, graph.const(np.arange(1, 18, 2))], axis=1))
-    width = _range(graph, graph.node("Gather", [xy, graph.const(np.arange(0, 18, 2))], axis=1))
     if parts.box_columns is not None:  # ybr - ytl
         top, bottom = (graph.slice(rows, c, c + 1) for c in parts.box_columns)
         size = graph.node("Sub", [bottom, top])
@@ -242,10 +240,6 @@ def _normalize(graph, xy, parts, rows):
         graph.node("Greater", [size, graph.const(np.float64(0.0))]),
         graph.node("Less", [size, graph.const(np.float64(np.inf))]),
         graph.node("Greater", [height, graph.const(np.float64(0.0))]),
-        graph.node(
-            "GreaterOrEqual",
-            [height, graph.node("Mul", [graph.const(np.float64(MIN_HEIGHT_RATIO)), width])],
-        ),
     ]
     valid = checks[0]
     for check in checks[1:]:

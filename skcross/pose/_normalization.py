@@ -10,7 +10,7 @@ from sklearn.utils.validation import check_is_fitted, validate_data
 
 from .._persistence import _VersionedPickleMixin
 from ._layouts import STABLE_KEYPOINTS
-from ._rules import CENTERS, MIN_HEIGHT_RATIO, SCALES, normalize_xy
+from ._rules import CENTERS, SCALES, normalize_xy
 from ._validation import format_rows, validate_fitted_input
 
 __all__ = ["InvalidPoseWarning", "PoseNormalizer", "describe_invalid_poses", "normalize_poses"]
@@ -59,7 +59,7 @@ def normalize_poses(X, *, neck_index=0, scale="yrange", center="neck", box_heigh
         Normalized poses; rows that cannot be normalized are all NaN.
     invalid : ndarray of bool of shape (n_samples,)
         Rows that cannot be normalized: no centre (neck), a scale that is
-        0 or undefined, or a flat pose.
+        0 or undefined, or no height.
 
     Examples
     --------
@@ -89,8 +89,7 @@ def describe_invalid_poses(invalid, row_labels=None):
         rows = np.asarray(row_labels)[rows]
     return (
         f"{len(rows)} pose(s) cannot be normalized (neck missing, or "
-        f"max(y) - min(y) is 0, undefined or under {MIN_HEIGHT_RATIO:.0%} of the "
-        f"width) at row(s) {format_rows(rows)}."
+        f"max(y) - min(y) is 0 or undefined) at row(s) {format_rows(rows)}."
     )
 
 
@@ -102,10 +101,10 @@ class PoseNormalizer(_VersionedPickleMixin, OneToOneFeatureMixin, TransformerMix
     pose's keypoints. Missing keypoints (NaN) stay NaN and do not enter the
     max/min.
 
-    A pose whose neck is missing, whose ``n`` is 0 or undefined (fewer than
-    two distinct y values), or that is flat (``n`` under 1 % of
-    ``max(x) - min(x)``: a 0.001 px tall pose would come out with values of
-    1e5) cannot be normalized. With ``on_invalid="raise"``
+    A pose whose neck is missing, or whose ``n`` is 0 or undefined (fewer than
+    two distinct y values), cannot be normalized. A flat pose (height under
+    1 % of its width: a 0.001 px tall pose comes out with values of 1e5) is
+    normalized but not *usable* (:func:`skcross.usable_mask`). With ``on_invalid="raise"``
     (default) :meth:`transform` raises a ``ValueError`` naming those rows;
     with ``on_invalid="nan"`` they come out as all-NaN rows and an
     :class:`InvalidPoseWarning` says how many and which (an imputer or the

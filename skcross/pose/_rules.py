@@ -17,10 +17,11 @@ here:
   ``center="neck_or_hips"``, at a neck estimated from the hips), divide by
   the scale: the paper's ``max(y) - min(y)`` over the present keypoints
   (``"yrange"``) or the body height estimated from the segments present
-  (``"body"``, :func:`body_scale`); a pose is *not normalizable* when its
-  centre is missing, its scale is not a positive finite number, or it is flat
-  (height under :data:`MIN_HEIGHT_RATIO` of its width);
-- **usable** poses (:func:`usable`): normalizable with at least
+  (``"body"``, :func:`body_scale`) or the box height (``"box"``); a pose is
+  *not normalizable* when its centre is missing, its scale is not a positive
+  finite number, or its keypoints span no height;
+- **usable** poses (:func:`usable`): normalizable, not flat (height at least
+  :data:`MIN_HEIGHT_RATIO` of the width) and with at least
   :data:`MIN_STABLE_KEYPOINTS` stable keypoints present;
 - **imputation** (:func:`impute`): missing values, and every value of a pose
   that is not normalizable, take the fitted fill value of their column.
@@ -152,7 +153,7 @@ BOX_COLUMNS = ("ytl", "ybr")
 CENTERS = ("neck", "neck_or_hips")
 
 #: A pose flatter than this (``max(y) - min(y)`` below this fraction of
-#: ``max(x) - min(x)``) is degenerate: dividing by its height would blow its
+#: ``max(x) - min(x)``) is not usable: dividing by its height blows its
 #: coordinates up (a 0.001 px tall pose gave normalized values of 1e5).
 MIN_HEIGHT_RATIO = 0.01
 #: A pose is *usable* (:func:`usable`) when it can be normalized and at least
@@ -222,17 +223,10 @@ def body_scale(xy):
         return np.where(ratios > 0, total / ratios, np.nan) * NECK_TO_ANKLE
 
 
-def is_normalizable(center, scale, height, width):
+def is_normalizable(center, scale, height):
     """A pose can be normalized when its centre is present, its scale is a
-    positive finite number, and it is not flat (``height`` at least
-    :data:`MIN_HEIGHT_RATIO` of ``width``, both over the present keypoints)."""
-    return (
-        ~np.isnan(center).any(axis=1)
-        & (scale > 0)
-        & (scale < np.inf)
-        & (height > 0)
-        & (height >= MIN_HEIGHT_RATIO * width)
-    )
+    positive finite number and its keypoints span some height."""
+    return ~np.isnan(center).any(axis=1) & (scale > 0) & (scale < np.inf) & (height > 0)
 
 
 def normalize_xy(xy, neck_index=0, *, scale="yrange", center="neck", box_height=None):
@@ -263,7 +257,6 @@ def normalize_xy(xy, neck_index=0, *, scale="yrange", center="neck", box_height=
         Rows that could be normalized (:func:`is_normalizable`).
     """
     height = _range(xy[:, :, 1])
-    width = _range(xy[:, :, 0])
     if scale == "box":
         size = np.asarray(box_height, dtype=np.float64)
     else:
@@ -274,7 +267,7 @@ def normalize_xy(xy, neck_index=0, *, scale="yrange", center="neck", box_height=
         estimate = 0.5 * (a + b)
         estimate[:, 1] -= TORSO_OFFSET * size
         neck = np.where(np.isnan(neck).any(axis=1, keepdims=True), estimate, neck)
-    valid = is_normalizable(neck, size, height, width)
+    valid = is_normalizable(neck, size, height)
     safe_size = np.where(valid, size, 1.0)
     out = xy - neck[:, None, :]
     out /= safe_size[:, None, None]
@@ -283,10 +276,14 @@ def normalize_xy(xy, neck_index=0, *, scale="yrange", center="neck", box_height=
 
 
 def usable(xy, valid):
-    """Poses to trust a prediction on: normalizable (``valid``) and at least
-    :data:`MIN_STABLE_KEYPOINTS` keypoints present in ``xy`` ``(n, k, 2)``."""
+    """Poses to trust a prediction on: normalizable (``valid``), at least
+    :data:`MIN_STABLE_KEYPOINTS` keypoints present in ``xy`` ``(n, k, 2)``,
+    and not flat (``max(y) - min(y)`` at least :data:`MIN_HEIGHT_RATIO` of
+    ``max(x) - min(x)``, over the present keypoints)."""
     present = ~np.isnan(xy).any(axis=2)
-    return valid & (present.sum(axis=1) >= MIN_STABLE_KEYPOINTS)
+    height, width = _range(xy[:, :, 1]), _range(xy[:, :, 0])
+    not_flat = height >= MIN_HEIGHT_RATIO * width
+    return valid & not_flat & (present.sum(axis=1) >= MIN_STABLE_KEYPOINTS)
 
 
 def impute(features, fill_values):

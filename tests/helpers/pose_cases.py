@@ -135,6 +135,8 @@ class PoseCase:
     hip_center: tuple = None
     #: has a body segment for scale="body" (shoulder-hip, hip-knee, knee-ankle)
     body_segment: bool = True
+    #: usable when normalizable (not flat, at least 4 stable keypoints)
+    usable: bool = True
 
 
 NOT = (False, False)
@@ -160,11 +162,11 @@ CASES = [
     PoseCase("ankles missing", (conf(0.0, "r_ankle", "l_ankle"),)),
     PoseCase("lower body missing", (conf(0.0, "r_knee", "l_knee", "r_ankle", "l_ankle"),)),
     PoseCase("zero height", (flat_y(0.0),), NOT),
-    PoseCase("near-zero height (0.001 px)", (flat_y(1e-3),), NOT),
-    PoseCase("flat: height under 1 % of the width", (flat_y(0.5),), NOT),
+    PoseCase("near-zero height (0.001 px)", (flat_y(1e-3),), usable=False),
+    PoseCase("flat: height under 1 % of the width", (flat_y(0.5),), usable=False),
     PoseCase("low but not flat: height 2 % of the width", (flat_y(1.7),)),
     PoseCase("all keypoints missing", (all_conf(0.0),), NOT, body_segment=False),
-    PoseCase("only neck and shoulders", (conf(0.0, *_LEGS),), body_segment=False),
+    PoseCase("only neck and shoulders", (conf(0.0, *_LEGS),), body_segment=False, usable=False),
     PoseCase(
         "only the neck",
         (conf(0.0, "r_shoulder", "l_shoulder", *_LEGS), conf(0.9, "neck")),
