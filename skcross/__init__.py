@@ -25,6 +25,7 @@ _SUBMODULE_ATTRS = {
     "deploy._onnx": ["export_onnx"],
     "estimators._fang": ["FangFeatures"],
     "estimators._mlp": ["PoseMLP", "PoseMLPClassifier"],
+    "models._files": ["ModelVersionWarning", "load_model", "read_model_metadata", "save_model"],
     "pose._convert": ["convert_layout"],
     "pose._layouts": [
         "STABLE_KEYPOINTS",
@@ -39,7 +40,7 @@ _SUBMODULE_ATTRS = {
 
 __getattr__, __dir__, _ = _lazy.attach(
     __name__,
-    submodules=["datasets", "metrics", "model_selection"],
+    submodules=["datasets", "metrics", "model_selection", "models"],
     submod_attrs=_SUBMODULE_ATTRS,
 )
 
@@ -49,6 +50,7 @@ __all__ = [
     "FangFeatures",
     "InvalidPoseWarning",
     "KeypointLayout",
+    "ModelVersionWarning",
     "PoseMLP",
     "PoseMLPClassifier",
     "PoseNormalizer",
@@ -62,9 +64,12 @@ __all__ = [
     "export_onnx",
     "get_layout",
     "keypoint_columns",
+    "load_model",
     "make_logreg_baseline",
     "make_model",
     "make_paper_pipeline",
     "make_svm_baseline",
     "normalize_poses",
+    "read_model_metadata",
+    "save_model",
 ]

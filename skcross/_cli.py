@@ -28,6 +28,10 @@ _SUBCOMMANDS = {
         "skcross.model_selection._cli",
         "compare the paper MLP with the SVM and logistic-regression baselines",
     ),
+    "train": (
+        "skcross.models._cli",
+        "train a model, print its held-out score and write it to a model file",
+    ),
     "tte": (
         "skcross.metrics._tte_cli",
         "Time-To-Event test: how soon the classifier follows a state change",

@@ -13,7 +13,7 @@ from ..pose._normalization import describe_invalid_poses, normalize_poses
 from ..pose._selection import StablePoseSelector
 from ._compare import compare_models
 
-__all__ = ["register", "run_compare"]
+__all__ = ["load_pose_data", "register", "run_compare"]
 
 # --quick: less data, fewer folds and smaller baseline grids, for CI and a
 # first look; the MLP is the paper's own (768x768, 50 epochs, no search)
@@ -116,7 +116,7 @@ def _run(args):
     started = time.perf_counter()
     names = args.models if args.models is not None else ",".join(available_models())
     models = [name.strip() for name in names.split(",") if name.strip()]
-    X, y, groups, description = _load(args)
+    X, y, groups, description = load_pose_data(args)
     folds = args.folds or (_QUICK_FOLDS if args.quick else 5)
     grids = None
     if args.quick:
@@ -153,7 +153,11 @@ def _run(args):
     return 0
 
 
-def _load(args):
+def load_pose_data(args, command="compare"):
+    """``(X, y, groups, description)`` from ``--data`` / ``--jaad --openpose`` / the default.
+
+    Shared with ``skcross train``; ``command`` prefixes what it prints.
+    """
     if args.openpose and not args.jaad:
         raise ValueError("--openpose needs --jaad ROOT (the JAAD annotations).")
     if args.jaad:
@@ -164,16 +168,16 @@ def _load(args):
         frame, report = load_jaad(
             args.jaad, read_openpose(args.openpose), mapping="paper", return_report=True
         )
-        print(f"skcross compare: JAAD filters:\n{report}", file=sys.stderr)
+        print(f"skcross {command}: JAAD filters:\n{report}", file=sys.stderr)
         # JAAD pedestrian ids are per video: the pedestrian is (video, ped_id)
         pedestrian = frame["video"].astype(str) + "/" + frame["ped_id"].astype(str)
         frame = frame.assign(pedestrian=pedestrian)
-        X, y, groups = _from_frame(frame, "coco18", "label", "pedestrian", str(args.jaad))
+        X, y, groups = _from_frame(frame, "coco18", "label", "pedestrian", str(args.jaad), command)
         return X, y, groups, f"JAAD {args.jaad} with OpenPose {args.openpose}, {len(y)} poses"
     if args.data:
         frame = pd.read_csv(args.data)
         X, y, groups = _from_frame(
-            frame, args.layout, args.label_column, args.group_column, str(args.data)
+            frame, args.layout, args.label_column, args.group_column, str(args.data), command
         )
         return X, y, groups, f"{args.data}, {len(y)} poses"
     from ..datasets import load_synthetic, make_crossing_poses
@@ -185,7 +189,7 @@ def _load(args):
     return X, y, groups, f"synthetic default data set, {len(y)} poses"
 
 
-def _from_frame(frame, layout, label_column, group_column, source):
+def _from_frame(frame, layout, label_column, group_column, source, command):
     """Pose columns, labels and pedestrians of a tidy pose table."""
     if label_column not in frame:
         raise ValueError(
@@ -207,7 +211,7 @@ def _from_frame(frame, layout, label_column, group_column, source):
     else:
         groups = None
         print(
-            f"skcross compare: warning: {source} has no pedestrian column "
+            f"skcross {command}: warning: {source} has no pedestrian column "
             f"{group_column!r}; folds are stratified by class only, so one "
             "pedestrian's poses may sit on both sides (set --group-column).",
             file=sys.stderr,

@@ -1,0 +1,195 @@
+"""``skcross train``: train a model, print its held-out score, write a model file.
+
+::
+
+    skcross train --out model.skcross                       # synthetic default data
+    skcross train --data poses.csv --model svm --out svm.skcross
+    skcross train --jaad JAAD --openpose openpose_json --out jaad.skcross
+
+Every argument and the output path are checked before any data is read or
+any model trained; problems are one line (``skcross train: error: ...``).
+"""
+
+import json
+import os
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from ._training import TRAINABLE_MODELS
+
+__all__ = ["register", "run_train"]
+
+
+def register(subparsers):
+    """Add the ``train`` subcommand."""
+    from ..pose._layouts import available_layouts
+
+    parser = subparsers.add_parser(
+        "train",
+        help="train a model and write it to a model file",
+        description=(
+            "Score a model on held-out pedestrians (a grouped split), then fit it on all "
+            "the data and write it, with its metadata (layout, classes, data summary, "
+            "scores, version), to a model file that skcross.load_model reads. Without "
+            "a data argument it trains on the embedded synthetic data set."
+        ),
+    )
+    source = parser.add_mutually_exclusive_group()
+    source.add_argument(
+        "--data",
+        metavar="CSV",
+        type=Path,
+        help="poses as CSV: <kp>_x, <kp>_y (optionally <kp>_c) columns, a label "
+        "column and a pedestrian column (see --label-column, --group-column)",
+    )
+    source.add_argument(
+        "--jaad",
+        metavar="ROOT",
+        type=Path,
+        help="JAAD annotations root (with annotations/); needs --openpose",
+    )
+    parser.add_argument(
+        "--openpose",
+        metavar="DIR",
+        type=Path,
+        help="OpenPose JSON output for the JAAD videos (with --jaad)",
+    )
+    parser.add_argument(
+        "--model",
+        default="paper",
+        help="paper (the paper's MLP, default), robust (where this skcross has it), "
+        "svm (Fang features + SVM, Platt-calibrated probabilities) or logreg",
+    )
+    parser.add_argument(
+        "--param",
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="a parameter of the model's final estimator, VALUE read as JSON if it "
+        "parses (--param max_epochs=20 --param hidden_layer_sizes=[256,256]); repeatable",
+    )
+    parser.add_argument(
+        "--out", metavar="FILE", type=Path, required=True, help="model file to write"
+    )
+    parser.add_argument(
+        "--test-size",
+        type=float,
+        default=0.2,
+        help="held-out fraction of the pedestrians for the printed score (default 0.2)",
+    )
+    parser.add_argument(
+        "--seed", type=int, default=0, help="seed of the split and the model (default 0)"
+    )
+    parser.add_argument(
+        "--layout",
+        default="coco18",
+        choices=available_layouts(),
+        help="keypoint layout of --data (default coco18)",
+    )
+    parser.add_argument("--label-column", default="label", help="label column of --data")
+    parser.add_argument(
+        "--group-column",
+        default="ped_id",
+        help="pedestrian column of --data; the held-out split never splits one",
+    )
+    # the data loading shared with ``skcross compare`` reads its --quick
+    parser.set_defaults(func=run_train, quick=False)
+    return parser
+
+
+def _parse_params(pairs):
+    params = {}
+    for pair in pairs:
+        name, sep, text = pair.partition("=")
+        if not sep or not name:
+            raise ValueError(f"--param {pair!r}: expected NAME=VALUE, e.g. max_epochs=20.")
+        try:
+            value = json.loads(text)
+        except ValueError:
+            value = text  # a plain string, e.g. --param kernel=linear
+        params[name] = value
+    return params
+
+
+def _check_output(path):
+    """Refuse, before any work, an output path that cannot be written as a file."""
+    if path.is_dir():
+        raise ValueError(f"--out {path} is a folder; give a file name, e.g. model.skcross.")
+    if path.exists() and not os.access(path, os.W_OK):
+        raise ValueError(f"--out {path} exists and cannot be overwritten.")
+    folder = path.absolute().parent
+    while not folder.exists():  # missing folders are created on writing
+        folder = folder.parent
+    try:  # the file is written beside its final name, then renamed
+        with tempfile.TemporaryFile(dir=folder):
+            pass
+    except OSError as error:
+        raise ValueError(f"--out {path}: cannot write in {folder} ({error.strerror}).") from None
+
+
+def _check_args(args):
+    """Every argument, before any data is read: a one-line error for the first bad one."""
+    if args.model not in TRAINABLE_MODELS:
+        raise ValueError(
+            f"--model {args.model!r}: unknown model; choose one of {', '.join(TRAINABLE_MODELS)}."
+        )
+    if not 0 < args.test_size <= 0.5:
+        raise ValueError(f"--test-size must be in (0, 0.5]; got {args.test_size:g}.")
+    if args.openpose and not args.jaad:
+        raise ValueError("--openpose needs --jaad ROOT (the JAAD annotations).")
+    if args.jaad and not args.openpose:
+        raise ValueError("--jaad needs --openpose DIR (the OpenPose JSON output).")
+    if args.jaad and args.layout != "coco18":
+        raise ValueError("--layout is for --data; --jaad gives COCO-18 poses (leave --layout out).")
+    if args.data is not None and not args.data.is_file():
+        raise FileNotFoundError(f"--data {args.data}: no such file.")
+    for flag, folder in (("--jaad", args.jaad), ("--openpose", args.openpose)):
+        if folder is not None and not folder.is_dir():
+            raise FileNotFoundError(f"{flag} {folder}: no such folder.")
+    _check_output(args.out)
+
+
+def run_train(args):
+    """Run ``skcross train``; returns the exit code."""
+    from ..model_selection._cli import load_pose_data
+    from ._files import save_model
+    from ._training import make_trainable_model, train_model
+
+    _check_args(args)
+    params = _parse_params(args.param)
+    # builds the model: an unknown name or parameter fails here, before the data
+    model = make_trainable_model(args.model, args.layout, params=params, random_state=args.seed)
+    started = time.perf_counter()
+    X, y, groups, description = load_pose_data(args, command="train")
+    print(f"skcross train: {args.model} on {description}", file=sys.stderr)
+    recipe = {
+        "model": args.model,
+        "layout": args.layout,
+        "params": params,
+        "test_size": args.test_size,
+        "random_state": args.seed,
+        "command": "skcross train",
+    }
+    model, metadata = train_model(
+        model,
+        X,
+        y,
+        groups,
+        test_size=args.test_size,
+        random_state=args.seed,
+        description=description,
+        recipe=recipe,
+    )
+    scores = metadata["scores"]
+    print(
+        f"held-out score ({scores['n_test']} poses of {scores['n_test_pedestrians']} "
+        f"pedestrians; {scores['split']}):\n"
+        f"  accuracy {scores['accuracy']:.3f}  balanced accuracy "
+        f"{scores['balanced_accuracy']:.3f}  macro F1 {scores['f1_macro']:.3f}"
+    )
+    save_model(model, args.out, metadata=metadata)
+    print(f"model fitted on all {len(y)} poses written to {args.out}")
+    print(f"skcross train: done in {time.perf_counter() - started:.1f} s", file=sys.stderr)
+    return 0

@@ -1,0 +1,487 @@
+"""Model files: a fitted estimator and its metadata, in a format that runs no code on load.
+
+A skcross model file is a ZIP archive with two members:
+
+- ``metadata.json``: what the model is and how it was made (the format and
+  its version, the skcross and library versions that wrote it, the keypoint
+  layout, the classes, the input columns, and what the caller adds: the
+  training data summary, the held-out scores, the training recipe). It can be
+  read without loading the model (:func:`read_model_metadata`, or
+  ``unzip -p model.skcross metadata.json``).
+- ``estimator.skops``: the estimator, written with :mod:`skops.io`, which
+  stores objects as a schema plus numpy arrays and rebuilds on load only the
+  types it is told to trust, so loading a file runs none of its author's code
+  (unlike pickle or joblib). skops cannot hold torch tensors, so each
+  :class:`PoseMLPClassifier`'s skorch net is stored as its float32 weights
+  (numpy arrays) and module arguments, and rebuilt on load.
+
+:func:`load_model` trusts the types skcross's own pipelines are made of and
+scikit-learn's (which skops trusts by default); a file holding any other type
+is refused unless that type is passed in ``trusted=``.
+"""
+
+import copy
+import json
+import warnings
+import zipfile
+from pathlib import Path
+
+import numpy as np
+
+from .._io import atomic_output
+from .._version import __version__
+
+__all__ = [
+    "BUILTIN_MODEL",
+    "FORMAT",
+    "FORMAT_VERSION",
+    "ModelVersionWarning",
+    "load_model",
+    "read_model_metadata",
+    "save_model",
+]
+
+#: The ``format`` of a model file's metadata, and the version of its layout.
+FORMAT = "skcross-model"
+FORMAT_VERSION = 1
+
+#: The built-in model shipped with the package (see :mod:`skcross.models._builtin`).
+BUILTIN_MODEL = Path(__file__).parent / "builtin" / "default.skcross"
+
+_METADATA = "metadata.json"
+_ESTIMATOR = "estimator.skops"
+# fixed member dates, so the archive depends only on its content
+_ZIP_DATE = (1980, 1, 1, 0, 0, 0)
+
+
+# plain-data types of installed libraries that skops 0.16 does not trust by
+# default: numpy dtypes, and the per-class calibrators inside the SVM's
+# CalibratedClassifierCV (``skcross train --model svm``)
+_TRUSTED_LIBRARY_TYPES = {
+    "numpy.dtype",
+    "sklearn.calibration._CalibratedClassifier",
+    "sklearn.calibration._SigmoidCalibration",
+}
+
+
+class ModelVersionWarning(UserWarning):
+    """A model file written by another skcross version is being loaded.
+
+    It may predict differently or fail; train it again with this version
+    (``skcross train``) to be sure.
+    """
+
+
+class _MLPWeights:
+    """Stands in for a :class:`PoseMLPClassifier`'s skorch net inside a model file.
+
+    Holds the torch module's arguments and its parameters as numpy arrays,
+    which skops can store; :func:`_restore_net` turns it back into a net.
+    """
+
+    def __init__(self, module_params, state):
+        self.module_params = module_params
+        self.state = state
+
+
+def _trusted_types():
+    """Type names a model file may hold: skcross's own building blocks."""
+    from ..estimators._fang import FangFeatures
+    from ..estimators._mlp import PoseMLPClassifier
+    from ..pose._layouts import KeypointLayout
+    from ..pose._normalization import PoseNormalizer
+    from ..pose._selection import StablePoseSelector
+
+    classes = [
+        FangFeatures,
+        KeypointLayout,
+        PoseMLPClassifier,
+        PoseNormalizer,
+        StablePoseSelector,
+        _MLPWeights,
+    ]
+    own = {f"{c.__module__}.{c.__qualname__}" for c in classes}
+    return own | _TRUSTED_LIBRARY_TYPES
+
+
+def _walk(obj, seen=None):
+    """Yield every estimator reachable from ``obj`` (pipeline steps, fitted sub-estimators)."""
+    from sklearn.base import BaseEstimator
+
+    seen = set() if seen is None else seen
+    if id(obj) in seen:
+        return
+    seen.add(id(obj))
+    if isinstance(obj, BaseEstimator):
+        yield obj
+        children = vars(obj).values()
+    elif isinstance(obj, (list, tuple)):
+        children = obj
+    elif isinstance(obj, dict):
+        children = obj.values()
+    else:
+        return
+    for child in children:
+        yield from _walk(child, seen)
+
+
+def _mlps(model):
+    from ..estimators._mlp import PoseMLPClassifier
+
+    return [est for est in _walk(model) if isinstance(est, PoseMLPClassifier)]
+
+
+def _weights_of(net):
+    """The :class:`_MLPWeights` of a fitted skorch net around a :class:`PoseMLP`."""
+    from ..estimators._mlp import PoseMLP
+
+    module = getattr(net, "module_", None)
+    if type(module) is not PoseMLP:
+        raise ValueError(
+            "Only PoseMLPClassifier nets around skcross's PoseMLP can be saved; this "
+            f"one holds {type(module).__name__}."
+        )
+    # the arguments fit built the module with, as the net records them
+    params = {
+        key[len("module__") :]: value
+        for key, value in net.get_params().items()
+        if key.startswith("module__")
+    }
+    state = {name: t.detach().cpu().numpy() for name, t in module.state_dict().items()}
+    return _MLPWeights(params, state)
+
+
+def _restore_net(mlp):
+    """Give a loaded :class:`PoseMLPClassifier` a skorch net with its stored weights."""
+    import torch
+    from skorch import NeuralNetClassifier
+
+    from ..estimators._mlp import PoseMLP
+
+    weights = mlp.net_
+    net = NeuralNetClassifier(
+        PoseMLP,
+        criterion=torch.nn.CrossEntropyLoss,
+        classes=list(range(len(mlp.classes_))),
+        device=mlp.device,
+        **{f"module__{k}": v for k, v in weights.module_params.items()},
+    ).initialize()
+    net.module_.load_state_dict({k: torch.from_numpy(v) for k, v in weights.state.items()})
+    net.module_.eval()
+    mlp.net_ = net
+
+
+def _layout_of(model):
+    """The keypoint layout of the model's :class:`StablePoseSelector`, or None."""
+    from ..pose._layouts import get_layout
+    from ..pose._selection import StablePoseSelector
+
+    for est in _walk(model):
+        if isinstance(est, StablePoseSelector):
+            return get_layout(est.layout)
+    return None
+
+
+def _json_value(value):
+    """numpy scalars and arrays as plain JSON values."""
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, (tuple, set)):
+        return list(value)
+    raise TypeError(f"{type(value).__name__} is not JSON serializable")
+
+
+def _describe(model):
+    """Metadata that the model itself tells: layout, classes, input columns, steps."""
+    import sklearn
+    import skops
+    import torch
+
+    layout = _layout_of(model)
+    names = getattr(model, "feature_names_in_", None)
+    classes = getattr(model, "classes_", None)
+    described = {
+        "format": FORMAT,
+        "format_version": FORMAT_VERSION,
+        "skcross_version": __version__,
+        "versions": {
+            "scikit-learn": sklearn.__version__,
+            "skops": skops.__version__,
+            "torch": torch.__version__,
+            "numpy": np.__version__,
+        },
+        "estimator": f"{type(model).__module__}.{type(model).__qualname__}",
+        "steps": [name for name, _ in getattr(model, "steps", [])] or None,
+        "layout": None if layout is None else layout.name,
+        "layout_keypoints": None if layout is None else list(layout.keypoints),
+        "classes": None if classes is None else [_plain(c) for c in classes],
+        "n_features_in": getattr(model, "n_features_in_", None),
+        "feature_names_in": None if names is None else [str(n) for n in names],
+    }
+    return json.loads(json.dumps(described, default=_json_value))
+
+
+def _plain(value):
+    return value.item() if isinstance(value, np.generic) else value
+
+
+def save_model(model, path, *, metadata=None):
+    """Write a fitted model and its metadata to a model file, atomically.
+
+    The file is a ZIP archive of ``metadata.json`` and the estimator stored
+    with :mod:`skops.io` (see :mod:`skcross.models`): sharing it is safe, since
+    :func:`load_model` runs no code from it. The file is written to a
+    temporary name and renamed, so an interrupted save leaves no partial file.
+
+    Parameters
+    ----------
+    model : fitted estimator
+        E.g. a fitted :func:`make_paper_pipeline`, :func:`make_svm_baseline`
+        or :func:`make_logreg_baseline`; any scikit-learn estimator made of
+        scikit-learn and skcross parts.
+    path : str or path-like
+        The file to write (``.skcross`` by convention); missing parent folders
+        are created.
+    metadata : dict, optional
+        JSON-serializable facts to record with the model, e.g. ``data``,
+        ``scores``, ``recipe`` (as :func:`train_model` returns). It may not
+        contradict what the model tells of itself (``layout``, ``classes``,
+        ``skcross_version``, ...), which is recorded in any case.
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+
+    Raises
+    ------
+    ValueError
+        If the model is not fitted, holds something skops cannot store, or
+        ``metadata`` is not JSON-serializable or contradicts the model.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> import numpy as np
+    >>> from skcross import load_model, make_logreg_baseline, save_model
+    >>> from skcross.datasets import make_crossing_poses
+    >>> X, y, groups = make_crossing_poses(200, random_state=0)
+    >>> pipe = make_logreg_baseline().fit(X, y)
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "logreg.skcross"
+    >>> _ = save_model(pipe, path, metadata={"note": "a doctest"})
+    >>> loaded = load_model(path)
+    >>> bool(np.array_equal(loaded.predict_proba(X), pipe.predict_proba(X)))
+    True
+    """
+    import skops.io as sio
+    from sklearn.utils.validation import check_is_fitted
+
+    try:
+        check_is_fitted(model)
+    except Exception as error:  # NotFittedError, or not an estimator at all
+        raise ValueError(f"save_model needs a fitted estimator: {error}") from None
+    record = _describe(model)
+    for key, value in _json_object(metadata).items():
+        if key in record and record[key] is not None and record[key] != value:
+            raise ValueError(
+                f"metadata[{key!r}] = {value!r} contradicts the model, whose {key} is "
+                f"{record[key]!r}; leave it out (it is recorded from the model)."
+            )
+        if record.get(key) is None:
+            record[key] = value
+    # the copy holds each MLP's weights as arrays instead of its torch net
+    memo = {id(mlp.net_): _weights_of(mlp.net_) for mlp in _mlps(model)}
+    try:
+        stored = sio.dumps(copy.deepcopy(model, memo))
+    except Exception as error:
+        raise ValueError(f"skops cannot store this model: {error}") from error
+    path = Path(path)
+    path.absolute().parent.mkdir(parents=True, exist_ok=True)
+    with atomic_output(path) as tmp:
+        with zipfile.ZipFile(tmp, "w", compression=zipfile.ZIP_DEFLATED) as archive:
+            for name, data in (
+                (_METADATA, json.dumps(record, indent=2, sort_keys=True) + "\n"),
+                (_ESTIMATOR, stored),
+            ):
+                info = zipfile.ZipInfo(name, date_time=_ZIP_DATE)
+                info.compress_type = zipfile.ZIP_DEFLATED
+                archive.writestr(info, data)
+    return path
+
+
+def _json_object(metadata):
+    """``metadata`` as a JSON object (dict with str keys), or a clear error."""
+    if metadata is None:
+        return {}
+    if not isinstance(metadata, dict):
+        raise ValueError(f"metadata must be a dict; got {type(metadata).__name__}.")
+    try:
+        return json.loads(json.dumps(metadata, default=_json_value))
+    except (TypeError, ValueError) as error:
+        raise ValueError(f"metadata must be JSON-serializable: {error}.") from None
+
+
+def _open(path):
+    """The archive of a model file, or a clear error naming the file."""
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"model file not found: {path}")
+    try:
+        archive = zipfile.ZipFile(path)
+    except zipfile.BadZipFile:
+        raise ValueError(
+            f"{path} is not a skcross model file (not a ZIP archive); write model files "
+            "with skcross.save_model or skcross train."
+        ) from None
+    names = set(archive.namelist())
+    if not {_METADATA, _ESTIMATOR} <= names:
+        archive.close()
+        raise ValueError(
+            f"{path} is not a skcross model file: it lacks {_METADATA} / {_ESTIMATOR}."
+        )
+    return archive
+
+
+def _read_metadata(archive, path):
+    try:
+        metadata = json.loads(archive.read(_METADATA))
+    except ValueError as error:
+        raise ValueError(f"{path}: {_METADATA} is not valid JSON ({error}).") from None
+    if not isinstance(metadata, dict) or metadata.get("format") != FORMAT:
+        raise ValueError(f"{path} is not a skcross model file (its format is not {FORMAT!r}).")
+    version = metadata.get("format_version")
+    if not isinstance(version, int) or version > FORMAT_VERSION:
+        raise ValueError(
+            f"{path} has model-file format version {version!r}; this skcross "
+            f"({__version__}) reads up to {FORMAT_VERSION}: upgrade skcross."
+        )
+    return metadata
+
+
+def read_model_metadata(path=None):
+    """The metadata of a model file, without loading the model.
+
+    Parameters
+    ----------
+    path : str or path-like, optional
+        A model file; by default the built-in model's.
+
+    Returns
+    -------
+    dict
+        The parsed ``metadata.json``: ``format``, ``format_version``,
+        ``skcross_version``, ``versions``, ``estimator``, ``steps``,
+        ``layout``, ``layout_keypoints``, ``classes``, ``n_features_in``,
+        ``feature_names_in``, and whatever the writer added (``data``,
+        ``scores``, ``recipe`` for files written by ``skcross train``).
+
+    Examples
+    --------
+    >>> from skcross import read_model_metadata
+    >>> meta = read_model_metadata()  # the built-in model's
+    >>> meta["layout"], meta["classes"]
+    ('coco18', ['C', 'LONG', 'NC'])
+    """
+    path = BUILTIN_MODEL if path is None else Path(path)
+    with _open(path) as archive:
+        return _read_metadata(archive, path)
+
+
+def load_model(path=None, *, trusted=None, return_metadata=False):
+    """Load a model file written by :func:`save_model` or ``skcross train``.
+
+    Without ``path``, the built-in model: the recipe of
+    :data:`skcross.models.BUILTIN_RECIPE` (the paper pipeline on COCO-18
+    poses) trained on :func:`skcross.datasets.load_synthetic`, shipped in the
+    package so that it needs neither a download nor minutes of training on
+    first use. Its metadata records its scores on held-out pedestrians.
+
+    Loading runs no code from the file: the estimator is rebuilt by
+    :mod:`skops.io` from the types skcross trusts (scikit-learn's and
+    skcross's own); a file holding any other type is refused unless that type
+    is listed in ``trusted``.
+
+    Parameters
+    ----------
+    path : str or path-like, optional
+        A model file; by default the built-in model.
+    trusted : list of str, optional
+        Further type names to trust (as
+        :func:`skops.io.get_untrusted_types` lists them), for models with
+        your own estimators. Only list types from code you trust.
+    return_metadata : bool, default=False
+        Also return the file's metadata (see :func:`read_model_metadata`).
+
+    Returns
+    -------
+    model : fitted estimator
+        Ready to ``predict`` / ``predict_proba`` poses of the layout recorded
+        in its metadata.
+    metadata : dict
+        Only with ``return_metadata=True``.
+
+    Raises
+    ------
+    FileNotFoundError
+        If ``path`` does not exist.
+    ValueError
+        If the file is not a skcross model file, was written by a newer
+        format, or holds types that are not trusted.
+
+    Warns
+    -----
+    ModelVersionWarning
+        When the file was written by another skcross version.
+
+    Examples
+    --------
+    >>> from skcross import load_model
+    >>> from skcross.datasets import make_crossing_poses
+    >>> model, meta = load_model(return_metadata=True)
+    >>> list(model.named_steps)
+    ['select', 'normalize', 'impute', 'mlp']
+    >>> sorted(meta["scores"])
+    ['accuracy', 'balanced_accuracy', 'f1_macro', 'n_test', 'n_test_pedestrians', 'split']
+    >>> X, y, groups = make_crossing_poses(300, random_state=1)
+    >>> bool((model.predict(X) == y).mean() > 0.5)
+    True
+    """
+    import skops.io as sio
+
+    path = BUILTIN_MODEL if path is None else Path(path)
+    with _open(path) as archive:
+        metadata = _read_metadata(archive, path)
+        stored = archive.read(_ESTIMATOR)
+    written_by = metadata.get("skcross_version")
+    if written_by != __version__:
+        warnings.warn(
+            f"{path} was written by skcross {written_by} and is loaded by skcross "
+            f"{__version__}; it may predict differently or fail: train it again with "
+            "this version (skcross train) to be sure.",
+            ModelVersionWarning,
+            stacklevel=2,
+        )
+    allowed = _trusted_types() | set(trusted or ())
+    try:
+        untrusted = sio.get_untrusted_types(data=stored)
+    except Exception as error:
+        raise ValueError(f"{path}: its estimator cannot be read ({error}).") from None
+    refused = sorted(set(untrusted) - allowed)
+    if refused:
+        raise ValueError(
+            f"{path} holds types skcross does not trust: {refused}; if you trust "
+            "the code they come from, pass them as load_model(..., trusted=[...])."
+        )
+    model = sio.loads(stored, trusted=sorted(set(untrusted)))
+    for mlp in _mlps(model):
+        if isinstance(mlp.net_, _MLPWeights):
+            _restore_net(mlp)
+    recorded, found = metadata.get("layout"), _layout_of(model)
+    if found is not None and recorded not in (None, found.name):
+        raise ValueError(
+            f"{path}: its metadata says layout {recorded!r} but its model reads "
+            f"{found.name!r} poses; the file was edited or is damaged."
+        )
+    return (model, metadata) if return_metadata else model

@@ -1,0 +1,183 @@
+"""Training a model to ship: a grouped held-out score, then a fit on all the data.
+
+Used by ``skcross train`` and by the built-in model's recipe, so both record
+the same metadata (data summary, scores, recipe).
+"""
+
+from numbers import Real
+
+import numpy as np
+
+__all__ = ["TRAINABLE_MODELS", "make_trainable_model", "train_model"]
+
+#: ``skcross train --model`` names -> :func:`skcross.make_model` names.
+TRAINABLE_MODELS = {"paper": "mlp", "robust": "robust", "svm": "svm", "logreg": "logreg"}
+
+
+def make_trainable_model(name, layout="coco18", *, params=None, random_state=0):
+    """The unfitted pipeline ``skcross train --model name`` trains.
+
+    Parameters
+    ----------
+    name : {"paper", "robust", "svm", "logreg"}
+        ``"paper"`` is :func:`make_paper_pipeline`; ``"robust"`` is
+        ``make_model("robust")`` where this skcross has it; ``"svm"`` and
+        ``"logreg"`` are the baselines. The SVM's step ``svm`` is wrapped in
+        :class:`~sklearn.calibration.CalibratedClassifierCV` (sigmoid,
+        ``ensemble=False``: Platt scaling, what ``SVC(probability=True)``
+        did before scikit-learn 1.9 deprecated it), so that every trained
+        model gives class probabilities.
+    layout : str, default="coco18"
+        Keypoint layout of the poses.
+    params : dict, optional
+        Parameters of the final estimator (e.g. ``{"max_epochs": 5}``).
+    random_state : int, default=0
+        Set on every ``random_state`` parameter of the pipeline not given
+        in ``params``, so that training reproduces.
+
+    Returns
+    -------
+    Pipeline
+
+    Raises
+    ------
+    ValueError
+        For an unknown name, ``"robust"`` in a skcross without it, or
+        parameters the final estimator does not have.
+
+    Examples
+    --------
+    >>> from skcross.models import make_trainable_model
+    >>> make_trainable_model("svm", params={"C": 10.0}).get_params()["svm__estimator__C"]
+    10.0
+    """
+    from sklearn.calibration import CalibratedClassifierCV
+
+    from .._pipelines import available_models, make_model
+
+    if name not in TRAINABLE_MODELS:
+        raise ValueError(f"unknown model {name!r}; choose one of {', '.join(TRAINABLE_MODELS)}.")
+    factory = TRAINABLE_MODELS[name]
+    if factory not in available_models():
+        raise ValueError(
+            f"model {name!r} is not in this skcross yet (make_model knows "
+            f"{', '.join(available_models())}); choose one of paper, svm, logreg."
+        )
+    params = dict(params or {})
+    try:
+        model = make_model(factory, layout, **params)
+    except TypeError as error:
+        raise ValueError(f"bad parameter for model {name!r}: {error}") from None
+    if name == "svm":
+        svm = CalibratedClassifierCV(model.named_steps["svm"], method="sigmoid", ensemble=False)
+        model.set_params(svm=svm)
+    seeds = {
+        key: random_state
+        for key in model.get_params()
+        if key.endswith("random_state") and key.rpartition("__")[2] not in params
+    }
+    return model.set_params(**seeds)
+
+
+def _class_counts(y):
+    labels, counts = np.unique(np.asarray(y, dtype=object).astype(str), return_counts=True)
+    return {str(label): int(count) for label, count in zip(labels, counts, strict=True)}
+
+
+def train_model(
+    model, X, y, groups=None, *, test_size=0.2, random_state=0, description=None, recipe=None
+):
+    """Score ``model`` on held-out pedestrians, then fit it on all the data.
+
+    The held-out split is the first fold of a shuffled
+    :class:`~sklearn.model_selection.StratifiedGroupKFold` with
+    ``round(1 / test_size)`` folds: no pedestrian has poses on both sides.
+    The score is of a clone fitted on the other folds; the returned model is
+    then fitted on every pose.
+
+    Parameters
+    ----------
+    model : estimator
+        Unfitted, e.g. from :func:`make_trainable_model`.
+    X : array-like or DataFrame
+        Poses.
+    y : array-like of shape (n_samples,)
+        Labels.
+    groups : array-like of shape (n_samples,), optional
+        Pedestrian of each pose. Without it every pose is its own group and
+        the score may be optimistic (poses of one pedestrian on both sides);
+        the metadata says so.
+    test_size : float, default=0.2
+        Held-out fraction, in (0, 0.5].
+    random_state : int, default=0
+        Seed of the split.
+    description : str, optional
+        Where the data came from, recorded in the metadata.
+    recipe : dict, optional
+        How the model was made (model name, parameters, ...), recorded as is.
+
+    Returns
+    -------
+    model : estimator
+        ``model`` fitted on all of ``X``.
+    metadata : dict
+        ``data`` (description, poses, pedestrians, class counts), ``scores``
+        (``accuracy``, ``balanced_accuracy``, ``f1_macro`` on the held-out
+        poses, ``n_test``, ``n_test_pedestrians``, ``split``) and ``recipe``;
+        pass it to :func:`save_model`.
+
+    Examples
+    --------
+    >>> from skcross.datasets import make_crossing_poses
+    >>> from skcross.models import make_trainable_model, train_model
+    >>> X, y, groups = make_crossing_poses(300, random_state=0)
+    >>> model, meta = train_model(make_trainable_model("logreg"), X, y, groups)
+    >>> meta["data"]["n_poses"], meta["scores"]["n_test"] > 0
+    (300, True)
+    """
+    from sklearn.base import clone
+    from sklearn.metrics import accuracy_score, balanced_accuracy_score, f1_score
+    from sklearn.model_selection import StratifiedGroupKFold
+
+    if not isinstance(test_size, Real) or not 0 < test_size <= 0.5:
+        raise ValueError(f"test_size must be in (0, 0.5]; got {test_size!r}.")
+    y = np.asarray(y, dtype=object)
+    grouped = groups is not None
+    groups = np.asarray(groups) if grouped else np.arange(len(y))
+    if len(groups) != len(y):
+        raise ValueError(f"groups has {len(groups)} entries for {len(y)} poses.")
+    n_splits = max(2, round(1 / test_size))
+    n_groups = len(np.unique(groups))
+    if n_groups < n_splits:
+        raise ValueError(
+            f"a held-out split of {test_size:g} needs at least {n_splits} pedestrians; "
+            f"the data has {n_groups}."
+        )
+    splitter = StratifiedGroupKFold(n_splits=n_splits, shuffle=True, random_state=random_state)
+    train, test = next(splitter.split(np.zeros(len(y)), y, groups))
+    held_out = clone(model).fit(_rows(X, train), y[train])
+    predicted = held_out.predict(_rows(X, test))
+    scores = {
+        "split": (
+            f"first fold of StratifiedGroupKFold(n_splits={n_splits}, shuffle=True, "
+            f"random_state={random_state}) by "
+            + ("pedestrian" if grouped else "pose (no pedestrian ids: may be optimistic)")
+        ),
+        "n_test": int(len(test)),
+        "n_test_pedestrians": int(len(np.unique(groups[test]))),
+        "accuracy": float(accuracy_score(y[test], predicted)),
+        "balanced_accuracy": float(balanced_accuracy_score(y[test], predicted)),
+        "f1_macro": float(f1_score(y[test], predicted, average="macro")),
+    }
+    data = {
+        "description": description,
+        "n_poses": int(len(y)),
+        "n_pedestrians": int(n_groups) if grouped else None,
+        "class_counts": _class_counts(y),
+    }
+    model.fit(X, y)
+    return model, {"data": data, "scores": scores, "recipe": recipe}
+
+
+def _rows(X, index):
+    return X.iloc[index] if hasattr(X, "iloc") else np.asarray(X)[index]

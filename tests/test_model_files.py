@@ -1,0 +1,277 @@
+"""Model files (save_model / load_model), training with a held-out score, the built-in model."""
+
+import json
+import warnings
+import zipfile
+
+import numpy as np
+import pytest
+import torch
+from sklearn.base import BaseEstimator, TransformerMixin
+from sklearn.pipeline import make_pipeline
+
+import skcross
+from skcross import (
+    ModelVersionWarning,
+    load_model,
+    make_logreg_baseline,
+    read_model_metadata,
+    save_model,
+)
+from skcross.datasets import make_crossing_poses
+from skcross.models import (
+    BUILTIN_MODEL,
+    BUILTIN_RECIPE,
+    _builtin,
+    build_builtin_model,
+    make_trainable_model,
+    train_model,
+)
+from skcross.models.build_builtin import main as build_builtin_main
+
+TINY_MLP = {"hidden_layer_sizes": (16,), "max_epochs": 3}
+
+
+@pytest.fixture(scope="module")
+def poses():
+    return make_crossing_poses(240, random_state=0)
+
+
+@pytest.fixture(scope="module")
+def frame():
+    return make_crossing_poses(240, random_state=0, as_frame=True)
+
+
+def _rewrite_metadata(path, **changes):
+    """Rewrite a model file with some metadata entries changed."""
+    with zipfile.ZipFile(path) as archive:
+        members = {name: archive.read(name) for name in archive.namelist()}
+    metadata = json.loads(members["metadata.json"])
+    metadata.update(changes)
+    members["metadata.json"] = json.dumps(metadata).encode()
+    with zipfile.ZipFile(path, "w") as archive:
+        for name, data in members.items():
+            archive.writestr(name, data)
+
+
+@pytest.mark.parametrize(
+    "name, params",
+    [("paper", TINY_MLP), ("svm", {"C": 10.0}), ("logreg", {"C": 0.1})],
+)
+def test_round_trip_gives_identical_probabilities(poses, tmp_path, name, params):
+    X, y, groups = poses
+    model = make_trainable_model(name, params=params).fit(X, y)
+    path = save_model(model, tmp_path / f"{name}.skcross")
+    loaded = load_model(path)
+    assert type(loaded) is type(model)
+    np.testing.assert_array_equal(loaded.predict_proba(X), model.predict_proba(X))
+    np.testing.assert_array_equal(loaded.predict(X), model.predict(X))
+    assert loaded.classes_.tolist() == model.classes_.tolist()
+
+
+def test_the_file_holds_no_pickle_and_the_mlp_as_float32_arrays(poses, tmp_path):
+    X, y, _ = poses
+    model = make_trainable_model("paper", params=TINY_MLP).fit(X, y)
+    path = save_model(model, tmp_path / "paper.skcross")
+    with zipfile.ZipFile(path) as archive:
+        assert sorted(archive.namelist()) == ["estimator.skops", "metadata.json"]
+        inner = zipfile.ZipFile(archive.open("estimator.skops"))
+        assert not any(name.endswith((".pkl", ".pickle")) for name in inner.namelist())
+    # the loaded MLP's torch module is rebuilt from float32 weights, and refits
+    mlp = load_model(path).named_steps["mlp"]
+    weights = [p.detach().numpy() for p in mlp.net_.module_.parameters()]
+    assert all(w.dtype == np.float32 for w in weights)
+    assert sum(w.size for w in weights) == 18 * 16 + 16 + 16 * 3 + 3
+
+
+def test_saving_leaves_the_model_untouched(poses, tmp_path):
+    X, y, _ = poses
+    model = make_trainable_model("paper", params=TINY_MLP).fit(X, y)
+    net = model.named_steps["mlp"].net_
+    before = model.predict_proba(X)
+    save_model(model, tmp_path / "m.skcross")
+    assert model.named_steps["mlp"].net_ is net
+    np.testing.assert_array_equal(model.predict_proba(X), before)
+
+
+def test_metadata_records_the_model_and_what_the_caller_adds(frame, tmp_path):
+    model = make_logreg_baseline(layout="coco18").fit(frame.data, frame.target)
+    path = save_model(model, tmp_path / "m.skcross", metadata={"note": np.float32(0.5)})
+    meta = read_model_metadata(path)
+    assert meta["format"] == "skcross-model" and meta["format_version"] == 1
+    assert meta["skcross_version"] == skcross.__version__
+    assert meta["layout"] == "coco18"
+    assert meta["layout_keypoints"] == list(skcross.get_layout("coco18").keypoints)
+    assert meta["classes"] == ["C", "LONG", "NC"]
+    assert meta["n_features_in"] == 54
+    assert meta["feature_names_in"] == list(frame.data.columns)
+    assert meta["steps"] == ["select", "normalize", "impute", "scale", "logreg"]
+    assert set(meta["versions"]) == {"scikit-learn", "skops", "torch", "numpy"}
+    assert meta["note"] == 0.5
+    assert load_model(path, return_metadata=True)[1] == meta
+
+
+def test_train_model_scores_held_out_pedestrians_then_fits_everything(poses):
+    X, y, groups = poses
+    model, meta = train_model(
+        make_trainable_model("logreg"), X, y, groups, description="test poses", recipe={"a": 1}
+    )
+    assert meta["data"] == {
+        "description": "test poses",
+        "n_poses": 240,
+        "n_pedestrians": len(np.unique(groups)),
+        "class_counts": {k: int((y == k).sum()) for k in ("C", "LONG", "NC")},
+    }
+    scores = meta["scores"]
+    assert "by pedestrian" in scores["split"]
+    assert 0 < scores["n_test"] < 240 and scores["n_test_pedestrians"] >= 1
+    assert 0 <= scores["balanced_accuracy"] <= 1
+    assert meta["recipe"] == {"a": 1}
+    # the returned model saw every pose: refitting on all of them changes nothing
+    refit = make_trainable_model("logreg").fit(X, y)
+    np.testing.assert_allclose(model.predict_proba(X), refit.predict_proba(X))
+
+
+def test_train_model_needs_enough_pedestrians(poses):
+    X, y, groups = poses
+    few = np.where(groups == groups[0], 0, 1)
+    with pytest.raises(ValueError, match="needs at least 5 pedestrians; the data has 2"):
+        train_model(make_trainable_model("logreg"), X, y, few)
+    with pytest.raises(ValueError, match=r"test_size must be in \(0, 0.5\]"):
+        train_model(make_trainable_model("logreg"), X, y, groups, test_size=0.6)
+
+
+def test_loading_a_file_from_another_version_warns(poses, tmp_path):
+    X, y, _ = poses
+    path = save_model(make_logreg_baseline().fit(X, y), tmp_path / "old.skcross")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        load_model(path)  # this version: no warning
+    _rewrite_metadata(path, skcross_version="0.0.1")
+    with pytest.warns(ModelVersionWarning, match="written by skcross 0.0.1 and is loaded by"):
+        load_model(path)
+
+
+def test_a_newer_format_is_refused(poses, tmp_path):
+    X, y, _ = poses
+    path = save_model(make_logreg_baseline().fit(X, y), tmp_path / "new.skcross")
+    _rewrite_metadata(path, format_version=2)
+    with pytest.raises(ValueError, match="format version 2; this skcross .* reads up to 1"):
+        load_model(path)
+
+
+def test_predicting_poses_of_another_layout_fails(frame, tmp_path):
+    model = make_logreg_baseline(layout="coco18").fit(frame.data, frame.target)
+    loaded = load_model(save_model(model, tmp_path / "coco18.skcross"))
+    body25 = make_crossing_poses(30, random_state=1, layout="body25", as_frame=True).data
+    with pytest.raises(ValueError):
+        loaded.predict(body25)
+
+
+def test_a_file_whose_metadata_names_another_layout_is_refused(poses, tmp_path):
+    X, y, _ = poses
+    path = save_model(make_logreg_baseline().fit(X, y), tmp_path / "m.skcross")
+    _rewrite_metadata(path, layout="body25")
+    with pytest.raises(ValueError, match="metadata says layout 'body25' but its model reads"):
+        load_model(path)
+
+
+class Shift(TransformerMixin, BaseEstimator):
+    """A user's own transformer: not trusted by default."""
+
+    def fit(self, X, y=None):
+        self.n_features_in_ = np.shape(X)[1]
+        return self
+
+    def transform(self, X):
+        return np.asarray(X) + 1.0
+
+
+def test_unknown_types_are_refused_unless_trusted(poses, tmp_path):
+    X, y, _ = poses
+    model = make_pipeline(Shift(), make_logreg_baseline()).fit(X, y)
+    path = save_model(model, tmp_path / "custom.skcross")
+    with pytest.raises(ValueError, match=r"holds types skcross does not trust: \[.*Shift'\]"):
+        load_model(path)
+    trusted = [f"{Shift.__module__}.Shift"]
+    loaded = load_model(path, trusted=trusted)
+    np.testing.assert_array_equal(loaded.predict_proba(X), model.predict_proba(X))
+
+
+def test_not_a_model_file_is_a_clear_error(tmp_path):
+    with pytest.raises(FileNotFoundError, match="model file not found"):
+        load_model(tmp_path / "missing.skcross")
+    text = tmp_path / "notes.txt"
+    text.write_text("hello")
+    with pytest.raises(ValueError, match="not a skcross model file \\(not a ZIP archive\\)"):
+        load_model(text)
+    other = tmp_path / "other.zip"
+    with zipfile.ZipFile(other, "w") as archive:
+        archive.writestr("readme.txt", "hi")
+    with pytest.raises(ValueError, match="lacks metadata.json"):
+        read_model_metadata(other)
+
+
+def test_bad_models_and_metadata_are_refused_and_nothing_is_written(poses, tmp_path):
+    X, y, _ = poses
+    path = tmp_path / "m.skcross"
+    with pytest.raises(ValueError, match="needs a fitted estimator"):
+        save_model(make_logreg_baseline(), path)
+    fitted = make_logreg_baseline().fit(X, y)
+    with pytest.raises(ValueError, match="must be JSON-serializable"):
+        save_model(fitted, path, metadata={"when": object()})
+    with pytest.raises(ValueError, match=r"metadata\['layout'\] = 'body25' contradicts"):
+        save_model(fitted, path, metadata={"layout": "body25"})
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_failed_save_keeps_the_previous_file(poses, tmp_path):
+    X, y, _ = poses
+    path = save_model(make_logreg_baseline().fit(X, y), tmp_path / "m.skcross")
+    before = path.read_bytes()
+    unstorable = make_logreg_baseline().fit(X, y)
+    unstorable.named_steps["logreg"].extra_ = torch.zeros(2)  # skops stores no tensors
+    with pytest.raises(ValueError, match="skops cannot store this model"):
+        save_model(unstorable, path)
+    assert path.read_bytes() == before
+    assert [p.name for p in tmp_path.iterdir()] == ["m.skcross"]
+
+
+def test_builtin_model_loads_with_its_metadata_and_predicts_above_chance():
+    model, meta = load_model(return_metadata=True)
+    assert meta == read_model_metadata()
+    assert meta["skcross_version"] == skcross.__version__, (
+        "the built-in model was written by another version: rebuild it with "
+        "`python -m skcross.models.build_builtin`"
+    )
+    assert meta["recipe"] == BUILTIN_RECIPE
+    assert meta["layout"] == BUILTIN_RECIPE["layout"] and meta["classes"] == ["C", "LONG", "NC"]
+    assert meta["data"]["n_poses"] == 12756
+    assert "by pedestrian" in meta["scores"]["split"]
+    assert meta["scores"]["balanced_accuracy"] > 0.6
+    X, y, _ = make_crossing_poses(600, random_state=123)
+    chance = max(np.mean(y == label) for label in ("C", "NC", "LONG"))
+    assert np.mean(model.predict(X) == y) > chance + 0.2
+    # package data small enough to ship
+    assert BUILTIN_MODEL.stat().st_size < 3_000_000
+
+
+TINY_RECIPE = dict(BUILTIN_RECIPE, params={"hidden_layer_sizes": [8], "max_epochs": 2})
+
+
+def test_the_builtin_recipe_reproduces(poses):
+    X, _, _ = poses
+    first, meta = build_builtin_model(TINY_RECIPE)
+    second, again = build_builtin_model(TINY_RECIPE)
+    np.testing.assert_array_equal(first.predict_proba(X), second.predict_proba(X))
+    assert meta == again and meta["recipe"] == TINY_RECIPE
+
+
+def test_the_build_script_writes_a_loadable_builtin(monkeypatch, tmp_path, capsys):
+    monkeypatch.setattr(_builtin, "BUILTIN_RECIPE", TINY_RECIPE)
+    out = tmp_path / "default.skcross"
+    assert build_builtin_main(["--out", str(out)]) == 0
+    assert "held-out" in capsys.readouterr().out
+    model, meta = load_model(out, return_metadata=True)
+    assert meta["recipe"] == TINY_RECIPE
+    assert model.named_steps["mlp"].hidden_layer_sizes == [8]

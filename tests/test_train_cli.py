@@ -1,0 +1,128 @@
+"""``skcross train``: arguments checked before any work, a held-out score, a model file."""
+
+import numpy as np
+import pandas as pd
+import pytest
+
+import skcross.datasets
+from skcross import load_model, read_model_metadata
+from skcross._cli import main
+from skcross.datasets import make_crossing_poses
+
+TINY = ["--param", "hidden_layer_sizes=[16]", "--param", "max_epochs=2"]
+
+
+@pytest.fixture(scope="module")
+def poses_csv(tmp_path_factory):
+    path = tmp_path_factory.mktemp("data") / "poses.csv"
+    make_crossing_poses(240, random_state=0, as_frame=True).frame.to_csv(path, index=False)
+    return path
+
+
+def _fails(argv, capsys, message):
+    """The command exits 2 with one error line containing ``message`` and trains nothing."""
+    code = main(["train", *argv])
+    captured = capsys.readouterr()
+    assert code == 2
+    lines = captured.err.strip().splitlines()
+    assert lines[-1].startswith("skcross train: error: ") and message in lines[-1], captured.err
+    assert "held-out" not in captured.out
+    return lines[-1]
+
+
+def test_trains_on_a_csv_prints_the_held_out_score_and_writes_the_model(
+    poses_csv, tmp_path, capsys
+):
+    out = tmp_path / "models" / "paper.skcross"  # missing folders are created
+    code = main(["train", "--data", str(poses_csv), "--out", str(out), *TINY])
+    captured = capsys.readouterr()
+    assert code == 0, captured.err
+    assert "held-out score" in captured.out and "by pedestrian" in captured.out
+    assert "balanced accuracy" in captured.out
+    model, meta = load_model(out, return_metadata=True)
+    assert meta["data"]["n_poses"] == 240 and str(poses_csv) in meta["data"]["description"]
+    assert meta["recipe"]["model"] == "paper"
+    assert meta["recipe"]["params"] == {"hidden_layer_sizes": [16], "max_epochs": 2}
+    assert f"accuracy {meta['scores']['accuracy']:.3f}" in captured.out
+    assert meta["layout"] == "coco18" and meta["classes"] == ["C", "LONG", "NC"]
+    table = pd.read_csv(poses_csv)
+    assert model.predict(table[meta["feature_names_in"]]).shape == (240,)
+    assert [p.name for p in out.parent.iterdir()] == ["paper.skcross"]
+
+
+@pytest.mark.parametrize("name, step", [("svm", "svm"), ("logreg", "logreg")])
+def test_trains_the_baselines_with_probabilities(poses_csv, tmp_path, capsys, name, step):
+    out = tmp_path / f"{name}.skcross"
+    assert main(["train", "--data", str(poses_csv), "--model", name, "--out", str(out)]) == 0
+    model = load_model(out)
+    assert step in model.named_steps
+    X = pd.read_csv(poses_csv)[read_model_metadata(out)["feature_names_in"]]
+    np.testing.assert_allclose(model.predict_proba(X).sum(axis=1), 1.0)
+
+
+def test_synthetic_default_is_the_embedded_set(monkeypatch, tmp_path, capsys):
+    small = make_crossing_poses(300, random_state=2)
+    monkeypatch.setattr(skcross.datasets, "load_synthetic", lambda: small)
+    out = tmp_path / "m.skcross"
+    assert main(["train", "--model", "logreg", "--out", str(out), "--seed", "3"]) == 0
+    meta = read_model_metadata(out)
+    assert meta["data"]["description"].startswith("synthetic default data set")
+    assert meta["data"]["n_poses"] == 300
+    assert "random_state=3" in meta["scores"]["split"]
+    assert meta["recipe"]["random_state"] == 3
+
+
+def test_robust_is_refused_while_make_model_lacks_it(monkeypatch, tmp_path, capsys):
+    from skcross import _pipelines
+
+    monkeypatch.delitem(_pipelines._FACTORIES, "robust", raising=False)
+    _fails(["--model", "robust", "--out", str(tmp_path / "m")], capsys, "'robust' is not in")
+
+
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["--model", "forest"], "--model 'forest': unknown model; choose one of paper, robust"),
+        (["--test-size", "0"], "--test-size must be in (0, 0.5]; got 0"),
+        (["--test-size", "0.8"], "--test-size must be in (0, 0.5]; got 0.8"),
+        (["--data", "missing.csv"], "--data missing.csv: no such file"),
+        (["--jaad", "."], "--jaad needs --openpose DIR"),
+        (["--openpose", "."], "--openpose needs --jaad ROOT"),
+        (["--jaad", "no-such", "--openpose", "."], "--jaad no-such: no such folder"),
+        (["--jaad", ".", "--openpose", "no-such"], "--openpose no-such: no such folder"),
+        (["--jaad", ".", "--openpose", ".", "--layout", "body25"], "--layout is for --data"),
+        (["--param", "max_epochs"], "--param 'max_epochs': expected NAME=VALUE"),
+        (["--param", "depth=3"], "unexpected keyword argument 'depth'"),
+    ],
+)
+def test_bad_arguments_are_one_line_errors_before_any_work(
+    argv, message, tmp_path, capsys, monkeypatch
+):
+    monkeypatch.chdir(tmp_path)
+    _fails([*argv, "--out", "m.skcross"], capsys, message)
+    assert not (tmp_path / "m.skcross").exists()
+
+
+def test_bad_output_paths_are_refused_before_any_work(tmp_path, capsys):
+    _fails(["--out", str(tmp_path)], capsys, "is a folder; give a file name")
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    _fails(["--out", str(blocker / "m.skcross")], capsys, f"cannot write in {blocker}")
+
+
+@pytest.mark.parametrize(
+    "change, message",
+    [
+        (lambda t: t.drop(columns="label"), "has no label column 'label'"),
+        (lambda t: t.drop(columns=["r_knee_x", "r_knee_y"]), "lacks the coco18 keypoint columns"),
+        (lambda t: t.assign(ped_id=t.ped_id % 2), "needs at least 5 pedestrians; the data has 2"),
+    ],
+)
+def test_bad_data_is_a_one_line_error_and_writes_nothing(
+    poses_csv, tmp_path, capsys, change, message
+):
+    data = tmp_path / "bad.csv"
+    change(pd.read_csv(poses_csv)).to_csv(data, index=False)
+    out = tmp_path / "m.skcross"
+    _fails(["--data", str(data), "--model", "logreg", "--out", str(out)], capsys, message)
+    assert not out.exists()
