@@ -249,9 +249,11 @@ def test_builtin_model_loads_with_its_metadata_and_predicts_above_chance():
     assert meta["data"]["n_poses"] == 12756
     assert "by pedestrian" in meta["scores"]["split"]
     assert meta["scores"]["balanced_accuracy"] > 0.6
-    X, y, _ = make_crossing_poses(600, random_state=123)
+    assert meta["feature_names_in"] == skcross.keypoint_columns("coco18", confidence=True)
+    poses = make_crossing_poses(600, random_state=123, as_frame=True)
+    y = poses.target.to_numpy()
     chance = max(np.mean(y == label) for label in ("C", "NC", "LONG"))
-    assert np.mean(model.predict(X) == y) > chance + 0.2
+    assert np.mean(model.predict(poses.data) == y) > chance + 0.2
     # package data small enough to ship
     assert BUILTIN_MODEL.stat().st_size < 3_000_000
 
@@ -259,8 +261,8 @@ def test_builtin_model_loads_with_its_metadata_and_predicts_above_chance():
 TINY_RECIPE = dict(BUILTIN_RECIPE, params={"hidden_layer_sizes": [8], "max_epochs": 2})
 
 
-def test_the_builtin_recipe_reproduces(poses):
-    X, _, _ = poses
+def test_the_builtin_recipe_reproduces(frame):
+    X = frame.data
     first, meta = build_builtin_model(TINY_RECIPE)
     second, again = build_builtin_model(TINY_RECIPE)
     np.testing.assert_array_equal(first.predict_proba(X), second.predict_proba(X))
@@ -275,3 +277,39 @@ def test_the_build_script_writes_a_loadable_builtin(monkeypatch, tmp_path, capsy
     model, meta = load_model(out, return_metadata=True)
     assert meta["recipe"] == TINY_RECIPE
     assert model.named_steps["mlp"].hidden_layer_sizes == [8]
+
+
+def test_mlp_weights_that_do_not_fit_the_network_are_refused(poses, tmp_path):
+    import skops.io as sio
+
+    X, y, _ = poses
+    path = save_model(make_trainable_model("paper", params=TINY_MLP).fit(X, y), tmp_path / "m")
+    with zipfile.ZipFile(path) as archive:
+        members = {name: archive.read(name) for name in archive.namelist()}
+    stored = members["estimator.skops"]
+    raw = sio.loads(stored, trusted=sio.get_untrusted_types(data=stored))
+    weights = raw.named_steps["mlp"].net_  # stored as arrays, not yet a torch net
+    weights.state["layers.0.weight"] = weights.state["layers.0.weight"][:, :5]
+    members["estimator.skops"] = sio.dumps(raw)
+    with zipfile.ZipFile(path, "w") as archive:
+        for name, data in members.items():
+            archive.writestr(name, data)
+    with pytest.raises(ValueError, match="its MLP weights do not fit its network"):
+        load_model(path)
+
+
+def test_a_fitted_search_round_trips(poses, tmp_path):
+    from sklearn.model_selection import GridSearchCV
+
+    X, y, _ = poses
+    search = GridSearchCV(
+        make_trainable_model("paper", params=TINY_MLP), {"mlp__lr": [0.1, 0.2]}, cv=2
+    ).fit(X, y)
+    # its unfitted ``estimator`` holds an MLP without a net; skops does not trust
+    # the scorer and splitter objects of a search by default
+    extra = [
+        "sklearn.metrics._scorer._PassthroughScorer",
+        "sklearn.model_selection._split.StratifiedKFold",
+    ]
+    loaded = load_model(save_model(search, tmp_path / "search.skcross"), trusted=extra)
+    np.testing.assert_array_equal(loaded.predict_proba(X), search.predict_proba(X))

@@ -24,7 +24,7 @@ BUILTIN_RECIPE = {
     "model": "paper",
     "layout": "coco18",
     "params": {},
-    "data": "skcross.datasets.load_synthetic(random_state=0)",
+    "data": "skcross.datasets.load_synthetic(as_frame=True, random_state=0)",
     "data_seed": 0,
     "test_size": 0.2,
     "random_state": 0,
@@ -60,7 +60,8 @@ def build_builtin_model(recipe=None):
     from ._training import make_trainable_model, train_model
 
     recipe = dict(BUILTIN_RECIPE if recipe is None else recipe)
-    X, y, groups = load_synthetic(random_state=recipe["data_seed"], layout=recipe["layout"])
+    # a table, so that the model (and its metadata) knows its input columns by name
+    data = load_synthetic(as_frame=True, random_state=recipe["data_seed"], layout=recipe["layout"])
     model = make_trainable_model(
         recipe["model"],
         recipe["layout"],
@@ -69,9 +70,9 @@ def build_builtin_model(recipe=None):
     )
     return train_model(
         model,
-        X,
-        y,
-        groups,
+        data.data,
+        data.target.to_numpy(dtype=object),
+        data.groups.to_numpy(),
         test_size=recipe["test_size"],
         random_state=recipe["random_state"],
         description=f"synthetic default data set, {recipe['data']}",

@@ -151,14 +151,19 @@ def _weights_of(net):
     return _MLPWeights(params, state)
 
 
-def _restore_net(mlp):
+def _restore_net(mlp, path):
     """Give a loaded :class:`PoseMLPClassifier` a skorch net with its stored weights."""
+    import inspect
+
     import torch
     from skorch import NeuralNetClassifier
 
     from ..estimators._mlp import PoseMLP
 
     weights = mlp.net_
+    unknown = set(weights.module_params) - set(inspect.signature(PoseMLP).parameters)
+    if unknown:
+        raise ValueError(f"{path}: its MLP has unknown module arguments {sorted(unknown)}.")
     net = NeuralNetClassifier(
         PoseMLP,
         criterion=torch.nn.CrossEntropyLoss,
@@ -166,7 +171,10 @@ def _restore_net(mlp):
         device=mlp.device,
         **{f"module__{k}": v for k, v in weights.module_params.items()},
     ).initialize()
-    net.module_.load_state_dict({k: torch.from_numpy(v) for k, v in weights.state.items()})
+    try:
+        net.module_.load_state_dict({k: torch.from_numpy(v) for k, v in weights.state.items()})
+    except (RuntimeError, TypeError) as error:
+        raise ValueError(f"{path}: its MLP weights do not fit its network ({error}).") from None
     net.module_.eval()
     mlp.net_ = net
 
@@ -292,7 +300,8 @@ def save_model(model, path, *, metadata=None):
         if record.get(key) is None:
             record[key] = value
     # the copy holds each MLP's weights as arrays instead of its torch net
-    memo = {id(mlp.net_): _weights_of(mlp.net_) for mlp in _mlps(model)}
+    # (unfitted MLPs, e.g. a search's ``estimator``, have no net to replace)
+    memo = {id(mlp.net_): _weights_of(mlp.net_) for mlp in _mlps(model) if "net_" in vars(mlp)}
     try:
         stored = sio.dumps(copy.deepcopy(model, memo))
     except Exception as error:
@@ -444,8 +453,10 @@ def load_model(path=None, *, trusted=None, return_metadata=False):
     ['select', 'normalize', 'impute', 'mlp']
     >>> sorted(meta["scores"])
     ['accuracy', 'balanced_accuracy', 'f1_macro', 'n_test', 'n_test_pedestrians', 'split']
-    >>> X, y, groups = make_crossing_poses(300, random_state=1)
-    >>> bool((model.predict(X) == y).mean() > 0.5)
+    >>> poses = make_crossing_poses(300, random_state=1, as_frame=True)
+    >>> meta["feature_names_in"][:3]
+    ['nose_x', 'nose_y', 'nose_c']
+    >>> bool((model.predict(poses.data) == poses.target).mean() > 0.5)
     True
     """
     import skops.io as sio
@@ -476,8 +487,8 @@ def load_model(path=None, *, trusted=None, return_metadata=False):
         )
     model = sio.loads(stored, trusted=sorted(set(untrusted)))
     for mlp in _mlps(model):
-        if isinstance(mlp.net_, _MLPWeights):
-            _restore_net(mlp)
+        if isinstance(getattr(mlp, "net_", None), _MLPWeights):
+            _restore_net(mlp, path)
     recorded, found = metadata.get("layout"), _layout_of(model)
     if found is not None and recorded not in (None, found.name):
         raise ValueError(
