@@ -1,7 +1,7 @@
 """Rebuild the built-in model file: ``python -m skcross.models.build_builtin``.
 
 Trains :data:`skcross.models.BUILTIN_RECIPE` on the synthetic default data set
-(a few minutes on one core), prints its held-out scores and writes
+(4 to 8 minutes on 2 cores), prints its held-out scores and writes
 ``skcross/models/builtin/default.skcross`` (or ``--out FILE``) atomically.
 """
 
