@@ -26,7 +26,7 @@ _SUBMODULE_ATTRS = {
     "deploy._onnx": ["export_onnx"],
     "estimators._fang": ["FangFeatures"],
     "estimators._mlp": ["PoseMLP", "PoseMLPClassifier"],
-    "models._files": ["ModelVersionWarning", "load_model", "read_model_metadata", "save_model"],
+    "models._files": ["load_model", "read_model_metadata", "save_model"],
     "pose._convert": ["convert_layout"],
     "pose._layouts": [
         "STABLE_KEYPOINTS",
@@ -52,7 +52,6 @@ __all__ = [
     "InconsistentSkcrossVersionWarning",
     "InvalidPoseWarning",
     "KeypointLayout",
-    "ModelVersionWarning",
     "PoseMLP",
     "PoseMLPClassifier",
     "PoseNormalizer",

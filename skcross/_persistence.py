@@ -13,17 +13,18 @@ _UNRECORDED = "unrecorded (before versioned pickles)"
 
 
 class InconsistentSkcrossVersionWarning(UserWarning):
-    """A skcross estimator was unpickled under another skcross version.
+    """A skcross estimator or model file was loaded under another skcross version.
 
     The skcross counterpart of scikit-learn's ``InconsistentVersionWarning``
     (which covers scikit-learn's own estimators only): the model may not
     behave as it did when it was saved. Refit it, or load it under the
-    version it was saved with.
+    version it was saved with. Raised when unpickling a skcross estimator and
+    by :func:`skcross.load_model` for a model file.
 
     Parameters
     ----------
     estimator_name : str
-        Class name of the unpickled estimator.
+        Class name of the unpickled estimator, or the model file.
     current_version : str
         The skcross version loading it.
     original_version : str
@@ -35,7 +36,7 @@ class InconsistentSkcrossVersionWarning(UserWarning):
     >>> print(InconsistentSkcrossVersionWarning(
     ...     estimator_name="PoseNormalizer", current_version="0.2.0",
     ...     original_version="0.1.0"))  # doctest: +ELLIPSIS
-    Unpickling PoseNormalizer saved by skcross 0.1.0 under skcross 0.2.0: ...
+    Loading PoseNormalizer saved by skcross 0.1.0 under skcross 0.2.0: ...
     """
 
     def __init__(self, estimator_name, current_version, original_version):
@@ -47,7 +48,7 @@ class InconsistentSkcrossVersionWarning(UserWarning):
 
     def __str__(self):
         return (
-            f"Unpickling {self.estimator_name} saved by skcross {self.original_version} "
+            f"Loading {self.estimator_name} saved by skcross {self.original_version} "
             f"under skcross {self.current_version}: it may give other results or fail. "
             "Refit it, or load it with the version it was saved with."
         )

@@ -12,7 +12,7 @@ from sklearn.pipeline import make_pipeline
 
 import skcross
 from skcross import (
-    ModelVersionWarning,
+    InconsistentSkcrossVersionWarning,
     load_model,
     make_logreg_baseline,
     read_model_metadata,
@@ -148,7 +148,9 @@ def test_loading_a_file_from_another_version_warns(poses, tmp_path):
         warnings.simplefilter("error")
         load_model(path)  # this version: no warning
     _rewrite_metadata(path, skcross_version="0.0.1")
-    with pytest.warns(ModelVersionWarning, match="written by skcross 0.0.1 and is loaded by"):
+    with pytest.warns(
+        InconsistentSkcrossVersionWarning, match="saved by skcross 0.0.1 under skcross"
+    ):
         load_model(path)
 
 

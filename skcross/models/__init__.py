@@ -19,7 +19,6 @@ __getattr__, __dir__, _ = _lazy.attach(
         "_builtin": ["BUILTIN_RECIPE", "build_builtin_model"],
         "_files": [
             "BUILTIN_MODEL",
-            "ModelVersionWarning",
             "load_model",
             "read_model_metadata",
             "save_model",
@@ -32,7 +31,6 @@ __all__ = [
     "BUILTIN_MODEL",
     "BUILTIN_RECIPE",
     "TRAINABLE_MODELS",
-    "ModelVersionWarning",
     "build_builtin_model",
     "load_model",
     "make_trainable_model",

@@ -29,13 +29,13 @@ from pathlib import Path
 import numpy as np
 
 from .._io import atomic_output
+from .._persistence import InconsistentSkcrossVersionWarning
 from .._version import __version__
 
 __all__ = [
     "BUILTIN_MODEL",
     "FORMAT",
     "FORMAT_VERSION",
-    "ModelVersionWarning",
     "load_model",
     "read_model_metadata",
     "save_model",
@@ -62,14 +62,6 @@ _TRUSTED_LIBRARY_TYPES = {
     "sklearn.calibration._CalibratedClassifier",
     "sklearn.calibration._SigmoidCalibration",
 }
-
-
-class ModelVersionWarning(UserWarning):
-    """A model file written by another skcross version is being loaded.
-
-    It may predict differently or fail; train it again with this version
-    (``skcross train``) to be sure.
-    """
 
 
 class _MLPWeights:
@@ -441,8 +433,9 @@ def load_model(path=None, *, trusted=None, return_metadata=False):
 
     Warns
     -----
-    ModelVersionWarning
-        When the file was written by another skcross version.
+    InconsistentSkcrossVersionWarning
+        When the file was written by another skcross version (once per file:
+        the estimators inside it do not warn again).
 
     Examples
     --------
@@ -468,10 +461,11 @@ def load_model(path=None, *, trusted=None, return_metadata=False):
     written_by = metadata.get("skcross_version")
     if written_by != __version__:
         warnings.warn(
-            f"{path} was written by skcross {written_by} and is loaded by skcross "
-            f"{__version__}; it may predict differently or fail: train it again with "
-            "this version (skcross train) to be sure.",
-            ModelVersionWarning,
+            InconsistentSkcrossVersionWarning(
+                estimator_name=f"model file {path}",
+                current_version=__version__,
+                original_version=written_by,
+            ),
             stacklevel=2,
         )
     allowed = _trusted_types() | set(trusted or ())
@@ -485,7 +479,10 @@ def load_model(path=None, *, trusted=None, return_metadata=False):
             f"{path} holds types skcross does not trust: {refused}; if you trust "
             "the code they come from, pass them as load_model(..., trusted=[...])."
         )
-    model = sio.loads(stored, trusted=sorted(set(untrusted)))
+    with warnings.catch_warnings():
+        # the file's own version check above covers the estimators inside it
+        warnings.simplefilter("ignore", InconsistentSkcrossVersionWarning)
+        model = sio.loads(stored, trusted=sorted(set(untrusted)))
     for mlp in _mlps(model):
         if isinstance(getattr(mlp, "net_", None), _MLPWeights):
             _restore_net(mlp, path)
