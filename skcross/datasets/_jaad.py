@@ -143,6 +143,28 @@ def _video_name(video):
     return str(video)
 
 
+def _video_names(videos):
+    """``video_XXXX`` names of ``videos``; naming a video twice would double its boxes."""
+    names, given = [], {}
+    for video in videos:
+        name = _video_name(video)
+        if name in given:
+            raise ValueError(
+                f"videos names {name} twice ({given[name]!r} and {video!r}); list each video once."
+            )
+        given[name] = video
+        names.append(name)
+    return names
+
+
+def _box_table(rows):
+    """The parsed boxes as a typed table (also when there are none)."""
+    columns = ["video", "ped_id", "frame", *BOX_COLUMNS, "outside", *_BEHAVIOUR]
+    dtypes = {"video": str, "ped_id": str, "frame": np.int64, "outside": bool}
+    dtypes.update({c: np.float64 for c in BOX_COLUMNS})
+    return pd.DataFrame(rows, columns=columns).astype(dtypes)
+
+
 def _parse_xml(path):
     try:
         return ET.parse(path).getroot()
@@ -152,7 +174,7 @@ def _parse_xml(path):
 
 def _read_boxes(path, video):
     """The boxes of ``pedestrian`` tracks in one annotation file."""
-    rows = []
+    rows, seen = [], set()
     for track in _parse_xml(path).iter("track"):
         if track.get("label") != "pedestrian":
             continue
@@ -167,6 +189,12 @@ def _read_boxes(path, video):
                 raise ValueError(
                     f"{path}: box of {attrs['id']} lacks a numeric frame/xtl/ytl/xbr/ybr."
                 ) from None
+            if (attrs["id"], frame) in seen:
+                raise ValueError(
+                    f"{path}: pedestrian {attrs['id']} has two boxes in frame {frame}; "
+                    "one box per pedestrian and frame."
+                )
+            seen.add((attrs["id"], frame))
             rows.append(
                 [video, attrs["id"], frame, *coords, box.get("outside", "0") == "1"]
                 + [attrs.get(k) for k in _BEHAVIOUR]
@@ -252,8 +280,15 @@ def load_jaad_boxes(jaad_root, *, mapping="paper", videos=None, return_report=Fa
         If ``annotations/``, ``annotations_attributes/`` or a requested
         video's file is missing (the message names the path).
     ValueError
-        If an XML file is malformed (the message names the file) or the
-        mapping is unknown (it lists the choices).
+        If an XML file is malformed or gives a pedestrian two boxes in one
+        frame (the message names the file), ``videos`` names a video twice
+        (``54`` and ``"video_0054"``), or the mapping is unknown (it lists
+        the choices).
+
+    Notes
+    -----
+    No box at all (an empty ``annotations/``, ``videos=[]``, only bystanders)
+    gives an empty table with the same columns and dtypes, and its report.
     """
     root = Path(jaad_root)
     ann_dir, attr_dir = root / "annotations", root / "annotations_attributes"
@@ -263,7 +298,7 @@ def load_jaad_boxes(jaad_root, *, mapping="paper", videos=None, return_report=Fa
     if videos is None:
         names = sorted(p.stem for p in ann_dir.glob("video_*.xml"))
     else:
-        names = [_video_name(v) for v in videos]
+        names = _video_names(videos)
     rows, directions = [], {}
     for name in names:
         ann, attr = ann_dir / f"{name}.xml", attr_dir / f"{name}_attributes.xml"
@@ -272,11 +307,12 @@ def load_jaad_boxes(jaad_root, *, mapping="paper", videos=None, return_report=Fa
                 raise FileNotFoundError(f"JAAD annotation file not found: {path}")
         rows += _read_boxes(ann, name)
         directions.update({(name, k): v for k, v in _read_motion_directions(attr).items()})
-    columns = ["video", "ped_id", "frame", *BOX_COLUMNS, "outside", *_BEHAVIOUR]
-    boxes = pd.DataFrame(rows, columns=columns)
-    boxes["motion_direction"] = [
-        directions.get(key) for key in zip(boxes.video, boxes.ped_id, strict=True)
-    ]
+    boxes = _box_table(rows)
+    boxes["motion_direction"] = pd.Series(
+        [directions.get(key) for key in zip(boxes.video, boxes.ped_id, strict=True)],
+        index=boxes.index,
+        dtype=object,
+    )
     report = FilterReport("annotated pedestrian boxes", len(boxes))
     report.remove("outside the image (outside=1)", boxes.outside.sum())
     boxes = boxes[~boxes.outside].drop(columns="outside")
@@ -309,6 +345,42 @@ def _detect_layout(poses, pose_layout):
             f"(one of {list(available_layouts())})."
         )
     return get_layout(max(fits, key=lambda n: get_layout(n).n_keypoints))
+
+
+def _frame_numbers(frame):
+    """The pose table's ``frame`` column as int64, or an error naming the bad rows."""
+    if pd.api.types.is_integer_dtype(frame) and not frame.isna().any():
+        return frame.astype(np.int64)
+    values = pd.to_numeric(frame, errors="coerce")
+    with np.errstate(invalid="ignore"):
+        bad = values.isna() | (values % 1 != 0) | (values < 0)
+    if bad.any():
+        rows = np.flatnonzero(bad.to_numpy())
+        raise ValueError(
+            f"The pose table's 'frame' column must hold frame numbers (integers from 0); "
+            f"{rows.size} row(s) do not, e.g. row {rows[0]} (from 0): {frame.iloc[rows[0]]!r}."
+        )
+    return values.astype(np.int64)
+
+
+def _check_unique_detections(poses, layout):
+    """Each detection once: a repeated one would be joined to two pedestrians."""
+    keys = ["video", "frame", "person"] if "person" in poses.columns else []
+    kp = [c for c in keypoint_columns(layout) if c in poses.columns]
+    for key, what in ((keys, "(video, frame, person)"), (["video", "frame", *kp], "detection")):
+        if not key:
+            continue
+        repeated = poses.duplicated(key, keep=False)
+        if repeated.any():
+            group = poses.groupby(key, dropna=False, sort=False).ngroup().to_numpy()
+            position = np.flatnonzero(repeated.to_numpy())[0]
+            first, rows = poses.iloc[position], np.flatnonzero(group == group[position])
+            raise ValueError(
+                f"The pose table holds {int(poses.duplicated(key).sum())} repeated {what} "
+                f"row(s), e.g. rows {rows.tolist()[:2]} (from 0; {first['video']} frame "
+                f"{first['frame']}); two copies of a run merged? Each detection must "
+                "appear once, or it could be joined to two pedestrians."
+            )
 
 
 def _match(boxes, poses, min_keypoints_in_box, margin):
@@ -465,8 +537,19 @@ def load_jaad(
     FileNotFoundError
         If a JAAD folder/file or the pose folder is missing (naming it).
     ValueError
-        If an XML file is malformed, a pose file fits no layout, or an
-        option is unknown (listing the choices).
+        If an XML file is malformed, a pose file fits no layout, an option
+        is unknown (listing the choices), the pose table's ``frame`` column
+        holds something other than integer frame numbers (naming a row), or
+        the pose table repeats a detection: a repeated ``(video, frame,
+        person)`` or identical keypoints in one frame (two copies of a run
+        merged), which could otherwise be joined to two pedestrians.
+
+    Notes
+    -----
+    When no box survives (or there is none), the result is an empty table
+    with the usual columns and the report says where they went; callers for
+    which that is an error (``skcross data jaad``, ``skcross compare
+    --jaad``) raise with the report.
     """
     boxes, report = load_jaad_boxes(jaad_root, mapping=mapping, videos=videos, return_report=True)
     report.what = "annotated pedestrian boxes"
@@ -488,7 +571,9 @@ def load_jaad(
     missing = [c for c in ("video", "frame") if c not in poses.columns]
     if missing:
         raise ValueError(f"The pose table lacks the columns {missing}.")
+    poses = poses.assign(frame=_frame_numbers(poses["frame"]))
     source = _detect_layout(poses, pose_layout)
+    _check_unique_detections(poses, source)
     converted = convert_layout(poses, source, layout)
     kp_columns = keypoint_columns(layout, confidence=True)
     # the stable keypoints (with a neck) decide the join and the filters
@@ -498,7 +583,7 @@ def load_jaad(
         stable_view = convert_layout(poses, source, "coco18")
 
     processed = set(map(tuple, poses.attrs.get("frames", [])))
-    processed |= set(zip(poses.video, poses.frame.astype(int), strict=True))
+    processed |= set(zip(poses.video, poses.frame, strict=True))
     has_output = np.array(
         [(v, f) in processed for v, f in zip(boxes.video, boxes.frame, strict=True)], dtype=bool
     )

@@ -11,6 +11,11 @@ a consumer can tell a frame without people from a frame never processed.
 OpenPose person entries with an empty ``pose_keypoints_2d`` (a run without the
 body model) are skipped with a warning and counted in ``df.attrs["empty_poses"]``.
 Convert to another layout with :func:`skcross.convert_layout`.
+
+Nothing is read twice: a (video, frame) found in two OpenPose files (two
+copies of a run under the searched folder) and a person repeated within one
+AlphaPose image are errors naming both sources, never merged. Every error
+names the file and, inside it, the person or detection.
 """
 
 import json
@@ -27,6 +32,7 @@ __all__ = ["read_alphapose", "read_openpose"]
 
 _OPENPOSE_LAYOUTS = {25: "body25", 18: "coco18"}
 _ALPHAPOSE_LAYOUTS = {17: "coco17", 26: "halpe26"}
+_MAX_FRAME = np.iinfo(np.int64).max
 _OPENPOSE_NAME = re.compile(r"^(?P<video>.*?)_?(?P<frame>\d+)_keypoints\.json$")
 
 
@@ -49,23 +55,39 @@ def _layout_for(count, known, path, forced):
     return get_layout(known[count])
 
 
-def _keypoint_rows(flat, path, count_known, forced, layout):
-    """``(n, K*3)`` array of ``x, y, c`` with NaN where ``c == 0``; checks the layout."""
+def _keypoint_rows(flat, where, count_known, forced, layout):
+    """``(n, K*3)`` array of ``x, y, c`` with NaN where ``c == 0``; checks the layout.
+
+    ``where`` names the file and the entry (person or detection) in errors.
+    """
+    if not isinstance(flat, (list, tuple)):
+        raise ValueError(f"{where}: keypoints must be a list of numbers; got {flat!r:.60}.")
+    bad = next((v for v in flat if isinstance(v, bool) or not isinstance(v, (int, float))), None)
+    if bad is not None:
+        raise ValueError(f"{where}: keypoints must be numbers; got {bad!r:.60} in the list.")
     arr = np.asarray(flat, dtype=np.float64)
-    if arr.ndim != 1 or arr.size % 3:
+    if arr.size % 3:
         raise ValueError(
-            f"{path}: keypoints must be a flat list of x, y, confidence triples; got "
+            f"{where}: keypoints must be a flat list of x, y, confidence triples; got "
             f"{arr.size} numbers."
         )
-    found = _layout_for(arr.size // 3, count_known, path, forced)
+    found = _layout_for(arr.size // 3, count_known, where, forced)
     if layout is not None and found.name != layout.name:
         raise ValueError(
-            f"{path}: poses in layout {found.name!r} after poses in {layout.name!r}; "
+            f"{where}: poses in layout {found.name!r} after poses in {layout.name!r}; "
             f"read one layout at a time."
         )
     cube = arr.reshape(-1, 3).copy()
     cube[cube[:, 2] <= 0, :2] = np.nan
     return cube.reshape(-1), found
+
+
+def _frame_number(digits, where):
+    """A frame number from its digits; it must fit the int64 ``frame`` column."""
+    frame = int(digits)
+    if frame > _MAX_FRAME:
+        raise ValueError(f"{where}: frame number {digits} is too large (at most {_MAX_FRAME}).")
+    return frame
 
 
 def _load_json(path):
@@ -74,6 +96,10 @@ def _load_json(path):
             return json.load(f)
     except json.JSONDecodeError as exc:
         raise ValueError(f"{path}: not valid JSON ({exc}).") from None
+    except UnicodeDecodeError as exc:
+        raise ValueError(
+            f"{path}: not UTF-8 text (byte {exc.object[exc.start]:#04x} at offset {exc.start})."
+        ) from None
 
 
 def _table(meta_rows, pose_rows, layout, frames, meta_columns):
@@ -136,9 +162,10 @@ def read_openpose(dir_or_files, *, layout=None):
     FileNotFoundError
         If the directory or a file does not exist.
     ValueError
-        If a file is not valid JSON, its name has no frame number, or its
-        keypoint count fits no layout (the message names the file and the
-        count).
+        If a file is not valid UTF-8 JSON, its name has no frame number, an
+        entry is not a list of numbers, its keypoint count fits no layout, or
+        two files hold the same video and frame (the message names the file,
+        the person and, for duplicates, both files).
 
     Examples
     --------
@@ -155,6 +182,7 @@ def read_openpose(dir_or_files, *, layout=None):
     'coco18'
     """
     meta, rows, frames, found, empty = [], [], [], None, []
+    source = {}  # (video, frame) -> the file it came from
     for path in _openpose_files(dir_or_files):
         match = _OPENPOSE_NAME.match(path.name)
         if match is None:
@@ -162,21 +190,31 @@ def read_openpose(dir_or_files, *, layout=None):
                 f"{path}: an OpenPose file name must end in '_<frame>_keypoints.json'."
             )
         video = match["video"] or path.parent.name
-        frame = int(match["frame"])
+        frame = _frame_number(match["frame"], path)
+        if (video, frame) in source:
+            # two copies of a run (e.g. a backup folder under the searched one)
+            raise ValueError(
+                f"{path} and {source[video, frame]} both hold {video} frame {frame}; read "
+                "one copy of each run (pass the files or a folder without the copy)."
+            )
+        source[video, frame] = path
         frames.append((video, frame))
         data = _load_json(path)
         people = data.get("people", []) if isinstance(data, dict) else None
-        if people is None:
-            raise ValueError(f"{path}: expected a JSON object with a 'people' list.")
+        if not isinstance(people, list):
+            raise ValueError(
+                f"{path}: expected a JSON object with a 'people' list; got "
+                f"{'people' if isinstance(data, dict) else 'the file'} = {people or data!r:.60}."
+            )
         for person, entry in enumerate(people):
-            if "pose_keypoints_2d" not in entry:
-                raise ValueError(f"{path}: person {person} has no 'pose_keypoints_2d'.")
-            if len(entry["pose_keypoints_2d"]) == 0:  # face/hand-only runs (--body 0)
+            where = f"{path}, person {person}"
+            if not isinstance(entry, dict) or "pose_keypoints_2d" not in entry:
+                raise ValueError(f"{where}: has no 'pose_keypoints_2d'.")
+            flat = entry["pose_keypoints_2d"]
+            if isinstance(flat, (list, tuple)) and len(flat) == 0:  # face/hand-only (--body 0)
                 empty.append(f"{path.name}#{person}")
                 continue
-            row, found = _keypoint_rows(
-                entry["pose_keypoints_2d"], path, _OPENPOSE_LAYOUTS, layout, found
-            )
+            row, found = _keypoint_rows(flat, where, _OPENPOSE_LAYOUTS, layout, found)
             meta.append((video, frame, person))
             rows.append(row)
     if found is None:
@@ -192,6 +230,19 @@ def read_openpose(dir_or_files, *, layout=None):
             stacklevel=2,
         )
     return table
+
+
+def _track_id(idx, where):
+    """AlphaPose's ``idx`` as an int (None when absent); some versions wrap it in a list."""
+    if isinstance(idx, (list, tuple)):
+        idx = idx[0] if idx else None
+    if idx is None:
+        return None
+    if isinstance(idx, float) and idx.is_integer():
+        idx = int(idx)
+    if isinstance(idx, bool) or not isinstance(idx, int):
+        raise ValueError(f"{where}: 'idx' must be an integer track id; got {idx!r:.60}.")
+    return idx
 
 
 def read_alphapose(path, *, video=None, layout=None):
@@ -227,8 +278,9 @@ def read_alphapose(path, *, video=None, layout=None):
         If the file does not exist.
     ValueError
         If it is not a list of detections, an image id has no frame number,
-        or a keypoint count fits no layout (the message names the file and
-        the count).
+        an ``idx`` / ``score`` / keypoint is not a number, a keypoint count
+        fits no layout, or one image holds the same person twice (the
+        message names the file and the detection).
 
     Examples
     --------
@@ -249,25 +301,33 @@ def read_alphapose(path, *, video=None, layout=None):
     if not isinstance(data, list):
         raise ValueError(f"{path}: expected a JSON list of detections.")
     meta, rows, frames, found = [], [], [], None
-    rank = {}
+    rank, seen = {}, {}  # detections per image; (video, frame, person) -> detection
     for i, det in enumerate(data):
+        where = f"{path}, detection {i}"
         if not isinstance(det, dict) or "image_id" not in det or "keypoints" not in det:
-            raise ValueError(f"{path}: detection {i} lacks 'image_id' or 'keypoints'.")
+            raise ValueError(f"{where}: lacks 'image_id' or 'keypoints'.")
         image = Path(str(det["image_id"]))
         numbers = re.findall(r"\d+", image.stem)
         if not numbers:
-            raise ValueError(f"{path}: image id {det['image_id']!r} has no frame number.")
+            raise ValueError(f"{where}: image id {det['image_id']!r} has no frame number.")
         name = video or (image.parent.name if image.parent.name else path.stem)
-        frame = int(numbers[-1])
+        frame = _frame_number(numbers[-1], where)
         frames.append((name, frame))
-        row, found = _keypoint_rows(det["keypoints"], path, _ALPHAPOSE_LAYOUTS, layout, found)
-        person = det.get("idx")
-        if isinstance(person, (list, tuple)):  # some versions wrap the id in a list
-            person = person[0] if person else None
+        row, found = _keypoint_rows(det["keypoints"], where, _ALPHAPOSE_LAYOUTS, layout, found)
+        person = _track_id(det.get("idx"), where)
         if person is None:
             person = rank.get((name, frame), 0)
         rank[(name, frame)] = rank.get((name, frame), 0) + 1
-        meta.append((name, frame, int(person), float(det.get("score", np.nan))))
+        if (name, frame, person) in seen:
+            raise ValueError(
+                f"{where} repeats person {person} of {name} frame {frame} (detection "
+                f"{seen[name, frame, person]}); one detection per person and image."
+            )
+        seen[name, frame, person] = i
+        score = det.get("score", np.nan)
+        if isinstance(score, bool) or not isinstance(score, (int, float)):
+            raise ValueError(f"{where}: 'score' must be a number; got {score!r:.60}.")
+        meta.append((name, frame, person, float(score)))
         rows.append(row)
     if found is None:
         found = get_layout(layout or "coco17")

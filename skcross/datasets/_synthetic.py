@@ -8,7 +8,7 @@ from sklearn.utils import Bunch, check_random_state
 from sklearn.utils._param_validation import Interval, StrOptions, validate_params
 
 from .._layouts import available_layouts, get_layout, keypoint_columns
-from ._motion import cadence, pedestrian_posture
+from ._motion import NC_BEHAVIOURS, cadence, pedestrian_posture
 from ._render import (
     DISTANCE_JITTER_SD,
     HEADING_WOBBLE_SD_DEG,
@@ -66,9 +66,12 @@ def _class_counts(n_samples, weights):
     unknown = sorted(set(weights) - set(LABELS))
     if unknown:
         raise ValueError(f"weights has unknown labels {unknown}; the labels are {list(LABELS)}.")
-    w = np.array([float(weights.get(label, 0.0)) for label in LABELS])
-    if (w < 0).any() or w.sum() <= 0:
-        raise ValueError(f"weights must be non-negative and not all 0; got {weights}.")
+    try:
+        w = np.array([float(weights.get(label, 0.0)) for label in LABELS])
+    except (TypeError, ValueError):
+        raise ValueError(f"weights must map labels to numbers; got {weights}.") from None
+    if not np.isfinite(w).all() or (w < 0).any() or w.sum() <= 0:
+        raise ValueError(f"weights must be finite, non-negative and not all 0; got {weights}.")
     exact = n_samples * w / w.sum()
     counts = np.floor(exact).astype(int)
     # largest remainders get the leftover samples
@@ -274,6 +277,11 @@ def make_crossing_poses(
     >>> bunch.data.columns[:3].tolist()
     ['nose_x', 'nose_y', 'nose_c']
     """
+    unknown = sorted(set(nc_behaviours or ()) - set(NC_BEHAVIOURS))
+    if unknown:
+        raise ValueError(
+            f"nc_behaviours has unknown behaviours {unknown}; they are {list(NC_BEHAVIOURS)}."
+        )
     rng = check_random_state(random_state)
     layout = get_layout(layout)
     counts = _class_counts(n_samples, weights)

@@ -4,6 +4,7 @@ import sys
 import time
 import warnings
 from contextlib import nullcontext
+from numbers import Integral
 
 import numpy as np
 import pandas as pd
@@ -162,6 +163,7 @@ def compare_models(
     if groups is not None:
         _check_no_missing("groups", np.asarray(groups, dtype=object))
     labels = _check_labels(y, labels)
+    y = _as_class_array(y)
     if reference is None:
         reference = "mlp" if "mlp" in estimators else next(iter(estimators))
     elif reference not in estimators:
@@ -278,6 +280,17 @@ def _check_no_missing(name, values):
         )
 
 
+def _as_class_array(y):
+    """``y`` in a dtype scikit-learn's splitters recognise as classes.
+
+    An object array of integers is an 'unknown' target to them, so integer
+    labels become int64 (strings and mixed labels stay objects).
+    """
+    if all(isinstance(v, Integral) and not isinstance(v, bool) for v in y):
+        return y.astype(np.int64)
+    return y
+
+
 def _check_labels(y, labels):
     labels = tuple(labels)
     present = pd.Series(y).value_counts()
@@ -287,13 +300,15 @@ def _check_labels(y, labels):
         raise ValueError(
             f"y has no poses of class {missing}; every class of labels={labels} "
             f"must be present (found {found or 'no poses'}). Compare on data with "
-            "all classes, or pass labels= with the classes you have."
+            "all classes, or pass labels= (skcross compare --labels) with the "
+            "classes you have."
         )
     unknown = [label for label in present.index if label not in labels]
     if unknown:
         raise ValueError(
             f"y holds labels {unknown} outside labels={labels}; map them to the "
-            "crossing states first, or pass labels= with every class."
+            "crossing states first, or pass labels= (skcross compare --labels) "
+            "with every class."
         )
     return labels
 
@@ -428,7 +443,7 @@ def _fit_and_score(
         )
     fit_time = time.perf_counter() - start
     start = time.perf_counter()
-    y_pred = np.asarray(fitted.predict(X_test), dtype=object)
+    y_pred = _as_class_array(np.asarray(fitted.predict(X_test), dtype=object))
     predict_time = time.perf_counter() - start
     if scoring is None:
         metrics = _default_metrics(y_test, y_pred, labels)
