@@ -8,11 +8,13 @@ Those modules import only argparse-level code at module level, so that
 Errors: a subcommand raises :class:`skcross._io.CommandError` (or
 ``ValueError`` / ``FileNotFoundError`` / ``OSError``) and ``main`` prints one
 line, ``skcross <command>: error: <message>``, and returns 2; ``--debug``
-shows the traceback instead.
+shows the traceback instead. Usage errors (an unknown option, a bad number)
+are one line in the same form, exit 2.
 """
 
 import argparse
 import importlib
+import shlex
 import sys
 
 from ._io import CommandError
@@ -31,16 +33,25 @@ _SUBCOMMANDS = [
 USER_ERRORS = (CommandError, ValueError, FileNotFoundError, OSError)
 
 
+class _Parser(argparse.ArgumentParser):
+    """A parser whose usage errors are one line, like the subcommands' own errors.
+
+    Subparsers are built with the parser's class, so ``skcross compare
+    --folds 0`` prints ``skcross compare: error: argument --folds: ...``.
+    """
+
+    def error(self, message):
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
 def build_parser():
     """The argument parser with every registered subcommand."""
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="skcross",
         description="Pedestrian crossing states (C / NC / LONG) from single 2D poses.",
     )
     parser.add_argument("--version", action="version", version=f"skcross {__version__}")
-    parser.add_argument(
-        "--debug", action="store_true", help="show the full traceback of an error"
-    )
+    parser.add_argument("--debug", action="store_true", help="show the full traceback of an error")
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND")
     for module in _SUBCOMMANDS:
         importlib.import_module(module).register(subparsers)
@@ -50,21 +61,25 @@ def build_parser():
 def main(argv=None):
     """Run the command line; returns the process exit code."""
     parser = build_parser()
+    argv = sys.argv[1:] if argv is None else list(argv)
     args = parser.parse_args(argv)
     if getattr(args, "func", None) is None:
         parser.print_help(sys.stderr)
         return 2
+    # recorded in the manifest of what the command writes
+    args.command_line = shlex.join(["skcross", *map(str, argv)])
+    command = " ".join(filter(None, [args.command, getattr(args, "data_command", None)]))
     try:
         return int(args.func(args) or 0)
     except USER_ERRORS as error:
         if args.debug:
             raise
-        print(f"skcross {args.command}: error: {error}", file=sys.stderr)
+        print(f"skcross {command}: error: {error}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         if args.debug:
             raise
-        print(f"skcross {args.command}: interrupted; no partial output was kept", file=sys.stderr)
+        print(f"skcross {command}: interrupted; no partial output was kept", file=sys.stderr)
         return 130
 
 

@@ -1,17 +1,53 @@
-"""Output files written atomically, and the one error type of the command line.
+"""Output files written atomically, run folders with a manifest, checked input tables.
 
 Every file the package writes goes through :func:`atomic_output`: the content
 is written to a temporary name in the same folder and renamed over the target
 only once it is complete, so an interrupted run (Ctrl-C, a crash, a full disk)
 never leaves a truncated file under the final name.
+
+A command that writes several files (``skcross compare --out``, ``skcross tte
+--out``) writes them into a fresh hidden folder beside its output folder
+(:func:`output_folder`), adds ``manifest.json`` listing every file with its
+size and SHA-256, and only then puts that folder in place of the old one. So
+an output folder holds exactly one complete run: the previous one until the
+new run has finished, never a mix. A folder that holds files no skcross run
+wrote (no manifest, or files the manifest does not list) is never replaced:
+the run is refused before any work (:func:`check_output_folder`).
+
+A single table (``skcross data synth --out poses.csv``) gets a sidecar
+``poses.csv.manifest.json`` with its size, SHA-256 and row count
+(:func:`write_data_table`). :func:`read_table` checks a table against that
+sidecar (or against the manifest of the run folder holding it), so a copy cut
+short, even at a row boundary, is refused; a CSV without a manifest (a
+user's own) is only checked to end with a complete row (a final newline).
 """
 
 import contextlib
+import hashlib
+import json
 import os
+import shutil
+import signal
 import tempfile
+import threading
 from pathlib import Path
 
-__all__ = ["CommandError", "atomic_output", "write_figure", "write_table"]
+from ._version import __version__
+
+__all__ = [
+    "MANIFEST",
+    "CommandError",
+    "atomic_output",
+    "check_output_file",
+    "check_output_folder",
+    "output_folder",
+    "read_table",
+    "write_data_table",
+    "write_figure",
+    "write_table",
+]
+
+MANIFEST = "manifest.json"
 
 
 class CommandError(Exception):
@@ -21,6 +57,12 @@ class CommandError(Exception):
     ``skcross`` prints ``skcross <command>: error: <message>`` without a
     traceback unless ``--debug`` is given.
     """
+
+
+def _umask():
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
 
 
 @contextlib.contextmanager
@@ -50,6 +92,7 @@ def atomic_output(path, *, suffix=None):
     tmp = Path(tmp)
     try:
         yield tmp
+        os.chmod(tmp, 0o666 & ~_umask())  # mkstemp's 0600 is for the temporary name only
         os.replace(tmp, path)
     except BaseException:
         with contextlib.suppress(FileNotFoundError):
@@ -76,3 +119,264 @@ def write_figure(figure, path, **kwargs):
     with atomic_output(path) as tmp:
         figure.savefig(tmp, format=path.suffix.lstrip(".") or "png", **kwargs)
     return path
+
+
+def _is_parquet(path):
+    return Path(path).suffix.lower() in (".parquet", ".pq")
+
+
+def _writable_ancestor(path):
+    """Raise unless the nearest existing ancestor of ``path`` is a writable folder."""
+    parent = Path(path).absolute().parent
+    while not parent.exists():
+        parent = parent.parent
+    if not parent.is_dir():
+        raise CommandError(f"cannot write {path}: {parent} is not a folder.")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise CommandError(f"cannot write {path}: no permission to write in {parent}.")
+
+
+def check_output_file(path, what="output file"):
+    """Check, before any work, that ``path`` can be written as a file.
+
+    Raises :class:`CommandError` if it is a folder or its folder cannot be
+    written (missing parent folders are created when the file is written).
+    """
+    path = Path(path)
+    if path.is_dir():
+        raise CommandError(f"{what} {path} is a folder; give a file name.")
+    if path.exists() and not os.access(path, os.W_OK):
+        raise CommandError(f"{what} {path} exists and cannot be overwritten.")
+    _writable_ancestor(path)
+    return path
+
+
+def check_output_folder(path):
+    """Check, before any work, that a run may be written to the folder ``path``.
+
+    It may be missing, empty, or hold exactly one earlier skcross run (its
+    ``manifest.json`` and the files it lists), which the new run replaces.
+    Anything else is refused with :class:`CommandError`, so no file of the
+    user's is ever deleted and no stale file of an earlier run survives
+    beside a new one.
+    """
+    path = Path(path)
+    if path.exists() and not path.is_dir():
+        raise CommandError(f"output folder {path} is a file; give a folder name.")
+    _writable_ancestor(path / MANIFEST)
+    if not path.is_dir():
+        return path
+    present = sorted(p.name for p in path.iterdir())
+    if not present:
+        return path
+    listed = _manifest_names(path / MANIFEST)
+    if listed is None:
+        raise CommandError(
+            f"output folder {path} holds files no skcross run wrote ({_some(present)}) "
+            "and no manifest.json; give a new or empty folder."
+        )
+    foreign = [name for name in present if name not in listed and name != MANIFEST]
+    if foreign:
+        raise CommandError(
+            f"output folder {path} holds files its manifest.json does not list "
+            f"({_some(foreign)}); move them away or give a new folder."
+        )
+    return path
+
+
+def _some(names, n=3):
+    return ", ".join(names[:n]) + (f" and {len(names) - n} more" if len(names) > n else "")
+
+
+def _manifest_names(path):
+    """File names a run manifest lists, or None when there is no valid manifest."""
+    try:
+        manifest = json.loads(Path(path).read_text(encoding="utf-8"))
+        return {entry["name"] for entry in manifest["files"]}
+    except (OSError, ValueError, KeyError, TypeError):
+        return None
+
+
+def _file_record(path):
+    """Name, size, SHA-256 and (for a CSV) row count of a written file."""
+    digest, size, newlines = hashlib.sha256(), 0, 0
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            digest.update(block)
+            size += len(block)
+            newlines += block.count(b"\n")
+    record = {"name": Path(path).name, "bytes": size, "sha256": digest.hexdigest()}
+    if Path(path).suffix.lower() == ".csv":
+        record["lines"] = newlines
+    return record
+
+
+def _manifest(records, command):
+    return {
+        "written_by": f"skcross {__version__}",
+        "command": command,
+        "files": records,
+    }
+
+
+def _write_json(data, path):
+    with atomic_output(path) as tmp:
+        tmp.write_text(json.dumps(data, indent=2) + "\n", encoding="utf-8")
+
+
+@contextlib.contextmanager
+def _no_interrupt():
+    """Hold SIGINT back while a few renames run, so they happen all or none."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, previous)
+
+
+@contextlib.contextmanager
+def output_folder(path, *, command=None):
+    """Yield a fresh staging folder; on success it replaces ``path`` whole.
+
+    The files written into the staging folder get a ``manifest.json``; then
+    the staging folder is renamed to ``path`` and the previous run there (as
+    checked by :func:`check_output_folder`) is removed. On any exception,
+    including ``KeyboardInterrupt``, the staging folder is deleted and
+    ``path`` is left as it was.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The output folder.
+    command : str, optional
+        Recorded in the manifest (e.g. the command line).
+
+    Yields
+    ------
+    pathlib.Path
+        The staging folder to write the run's files into.
+    """
+    path = check_output_folder(path)
+    path.absolute().parent.mkdir(parents=True, exist_ok=True)
+    staging = Path(tempfile.mkdtemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent))
+    try:
+        os.chmod(staging, 0o777 & ~_umask())
+        yield staging
+        records = [_file_record(p) for p in sorted(staging.iterdir()) if p.is_file()]
+        _write_json(_manifest(records, command), staging / MANIFEST)
+        _replace_folder(staging, path)
+    except BaseException:
+        shutil.rmtree(staging, ignore_errors=True)
+        raise
+
+
+def _replace_folder(new, path):
+    """Put the folder ``new`` in place of ``path`` (removing the old one), all or nothing."""
+    old = None
+    if path.exists():
+        old = Path(tempfile.mkdtemp(prefix=f".{path.name}.", suffix=".old", dir=path.parent))
+    try:
+        with _no_interrupt():
+            if old is not None:
+                os.replace(path, old / path.name)
+            try:
+                os.replace(new, path)
+            except BaseException:
+                if old is not None:  # put the previous run back
+                    os.replace(old / path.name, path)
+                raise
+    finally:
+        if old is not None:
+            shutil.rmtree(old, ignore_errors=True)
+
+
+def _sidecar(path):
+    path = Path(path)
+    return path.with_name(path.name + "." + MANIFEST)
+
+
+def write_data_table(table, path, *, command=None, **kwargs):
+    """Write a table atomically with a sidecar manifest ``<name>.manifest.json``.
+
+    The sidecar records the file's size, SHA-256 and number of lines, so
+    :func:`read_table` can tell a complete copy from one cut short. An old
+    sidecar is removed first: a run interrupted between the two writes leaves
+    a complete table without a manifest, never a table with a wrong one.
+    """
+    path = Path(path)
+    path.absolute().parent.mkdir(parents=True, exist_ok=True)
+    with contextlib.suppress(FileNotFoundError):
+        _sidecar(path).unlink()
+    write_table(table, path, **kwargs)
+    record = _file_record(path)
+    record["rows"] = len(table)
+    _write_json(_manifest([record], command), _sidecar(path))
+    return path
+
+
+def _recorded(path):
+    """The manifest record of ``path``: from its sidecar or its run folder's manifest."""
+    for manifest_path in (_sidecar(path), Path(path).parent / MANIFEST):
+        if not manifest_path.is_file():
+            continue
+        try:
+            manifest = json.loads(manifest_path.read_text(encoding="utf-8"))
+            for entry in manifest["files"]:
+                if entry["name"] == Path(path).name:
+                    return entry, manifest_path
+        except (ValueError, KeyError, TypeError):
+            raise CommandError(f"{manifest_path} is not a valid skcross manifest.") from None
+    return None, None
+
+
+def read_table(path, what="data file"):
+    """Read a CSV or Parquet table, refusing a file that was cut short.
+
+    A table with a manifest (written by skcross: a sidecar
+    ``<name>.manifest.json`` or the ``manifest.json`` of its run folder) must
+    match its recorded size and SHA-256. A CSV without one must end with a
+    newline, i.e. not stop in the middle of a row; a CSV cut exactly at a row
+    boundary cannot be told from a shorter file then. Parquet files carry
+    their own footer, which pyarrow checks.
+
+    Raises
+    ------
+    FileNotFoundError
+        If ``path`` does not exist.
+    CommandError
+        If the file does not match its manifest, or a CSV ends mid-row.
+    """
+    import pandas as pd
+
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"{what} not found: {path}")
+    record, manifest_path = _recorded(path)
+    if record is not None:
+        found = _file_record(path)
+        if (found["bytes"], found["sha256"]) != (record["bytes"], record["sha256"]):
+            raise CommandError(
+                f"{path} does not match {manifest_path} ({found['bytes']:,} bytes, "
+                f"{record['bytes']:,} recorded): it was cut short or changed after "
+                "skcross wrote it; write it again."
+            )
+    elif not _is_parquet(path):
+        with open(path, "rb") as f:
+            f.seek(0, os.SEEK_END)
+            size = f.tell()
+            f.seek(max(size - 1, 0))
+            last = f.read(1)
+        if size and last not in (b"\n", b"\r"):
+            raise CommandError(
+                f"{path} ends in the middle of a row (no newline at its end): it looks "
+                "cut short. If it is complete, end it with a newline."
+            )
+    try:
+        if _is_parquet(path):
+            return pd.read_parquet(path)
+        return pd.read_csv(path)
+    except (UnicodeDecodeError, pd.errors.ParserError, pd.errors.EmptyDataError) as exc:
+        raise CommandError(f"{path}: not a readable {what} ({exc}).") from None

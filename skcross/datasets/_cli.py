@@ -6,72 +6,140 @@
     skcross data synth --out tracks.csv --sequences 40 [--fps 30]
     skcross data jaad --root JAAD --openpose OPENPOSE_DIR --out poses.csv
     skcross data jaad --root JAAD --alphapose video_0054.json ... --out poses.csv
+
+The table is written atomically with a sidecar ``<out>.manifest.json``
+(:func:`skcross._io.write_data_table`), which ``skcross compare --data`` and
+``skcross tte --data`` check, so a copy cut short is refused.
 """
 
-import sys
+from pathlib import Path
 
-import pandas as pd
-
+from .._argtypes import fraction, nonnegative_float, nonnegative_int, positive_float, positive_int
+from .._io import CommandError, check_output_file, write_data_table
 from .._layouts import available_layouts
-from ._jaad import MAPPINGS, load_jaad
-from ._readers import read_alphapose
-from ._sequences import make_crossing_sequences
-from ._synthetic import load_synthetic, make_crossing_poses
+from ._jaad import MAPPINGS
 
 __all__ = ["register"]
 
+# peak memory per generated row, measured (make_crossing_poses: about 4.2 kB per
+# pose, make_crossing_sequences about 3.3 kB per frame) and rounded up
+_BYTES_PER_ROW = 5_000
+_DEFAULT_SYNTHETIC = 12_756
+
 
 def _counts(labels):
+    import pandas as pd
+
     counts = pd.Series(labels).value_counts()
     return ", ".join(f"{k} {int(counts.get(k, 0))}" for k in ("C", "NC", "LONG"))
 
 
+def _available_memory():
+    """Bytes of memory available to a new allocation (Linux), else physical memory."""
+    try:
+        with open("/proc/meminfo") as f:
+            for line in f:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except OSError:
+        pass
+    import os
+
+    try:
+        return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    except (ValueError, OSError, AttributeError):
+        return None
+
+
+def _size(n_bytes):
+    for unit in ("B", "kB", "MB", "GB", "TB", "PB"):
+        if n_bytes < 1000 or unit == "PB":
+            return f"{n_bytes:,.0f} {unit}" if unit == "B" else f"{n_bytes:,.1f} {unit}"
+        n_bytes /= 1000
+
+
+def _check_memory(n_rows, what):
+    """Refuse, before generating anything, a table that cannot fit in memory."""
+    needed = n_rows * _BYTES_PER_ROW
+    available = _available_memory()
+    if available is not None and needed > available:
+        raise CommandError(
+            f"{what} would need about {_size(needed)} of memory ({n_rows:,} rows at about "
+            f"{_size(_BYTES_PER_ROW)} each) and {_size(available)} is available; ask for "
+            "fewer, or write several tables with different --seed."
+        )
+
+
 def _synth(args):
+    check_output_file(args.out)
     kw = dict(layout=args.layout, with_confidence=not args.no_confidence)
     if args.sequences is not None:
+        from ._sequences import make_crossing_sequences
+
+        # default tracks: frames_before=15 + frames_after=30
+        _check_memory(args.sequences * 45, f"--sequences {args.sequences}")
         table = make_crossing_sequences(args.sequences, fps=args.fps, random_state=args.seed, **kw)
         what = f"{args.sequences} tracks, {len(table)} frames"
     else:
+        from ._synthetic import load_synthetic, make_crossing_poses
+
         if args.n is None:
             bunch = load_synthetic(as_frame=True, random_state=args.seed, **kw)
         else:
+            _check_memory(args.n, f"--n {args.n}")
             bunch = make_crossing_poses(args.n, as_frame=True, random_state=args.seed, **kw)
         table = bunch.frame
         what = f"{len(table)} poses of {table.ped_id.nunique()} pedestrians"
-    table.to_csv(args.out, index=False)
+    write_data_table(table, args.out, command=args.command_line)
     print(f"wrote {what} ({_counts(table.label)}) to {args.out}")
     return 0
 
 
+def _alphapose_table(files):
+    import pandas as pd
+
+    from ._readers import read_alphapose
+
+    # one results file per video, named after it (video_0054.json)
+    tables = [read_alphapose(p) for p in files]
+    poses = pd.concat(tables, ignore_index=True)
+    poses.attrs = {
+        "layout": tables[0].attrs["layout"],
+        "frames": sorted({f for t in tables for f in t.attrs["frames"]}),
+    }
+    return poses
+
+
 def _jaad(args):
-    if args.openpose is not None:
-        poses = args.openpose
-    else:
-        # one results file per video, named after it (video_0054.json)
-        tables = [read_alphapose(p) for p in args.alphapose]
-        poses = pd.concat(tables, ignore_index=True)
-        poses.attrs = {
-            "layout": tables[0].attrs["layout"],
-            "frames": sorted({f for t in tables for f in t.attrs["frames"]}),
-        }
-    try:
-        data, report = load_jaad(
-            args.root,
-            poses,
-            mapping=args.mapping,
-            min_box_width=args.min_box_width,
-            drop_occluded=None if args.drop_occluded == "none" else args.drop_occluded,
-            min_mean_confidence=args.min_mean_confidence,
-            min_keypoint_confidence=args.min_keypoint_confidence,
-            layout=args.layout,
-            videos=args.videos,
-            return_report=True,
-        )
-    except (FileNotFoundError, ValueError) as exc:
-        print(f"skcross data jaad: {exc}", file=sys.stderr)
-        return 1
+    check_output_file(args.out)
+    for path in args.alphapose or ():
+        if not path.is_file():
+            raise FileNotFoundError(f"AlphaPose results not found: {path}")
+    if len(set(args.alphapose or ())) < len(args.alphapose or ()):
+        raise CommandError("--alphapose names a file twice; list each results file once.")
+    from ._jaad import load_jaad
+
+    poses = args.openpose if args.openpose is not None else _alphapose_table(args.alphapose)
+    data, report = load_jaad(
+        args.root,
+        poses,
+        mapping=args.mapping,
+        min_box_width=args.min_box_width,
+        drop_occluded=None if args.drop_occluded == "none" else args.drop_occluded,
+        min_mean_confidence=args.min_mean_confidence,
+        min_keypoint_confidence=args.min_keypoint_confidence,
+        layout=args.layout,
+        videos=args.videos,
+        return_report=True,
+    )
     print(report)
-    data.to_csv(args.out, index=False)
+    if data.empty:
+        raise CommandError(
+            "no pose is left after the filters above, so nothing was written; relax "
+            "--min-box-width / --min-mean-confidence / --min-keypoint-confidence or check "
+            "--videos and the pose files."
+        )
+    write_data_table(data, args.out, command=args.command_line)
     print(f"wrote {len(data)} poses of {data.ped_id.nunique()} pedestrians to {args.out}")
     return 0
 
@@ -81,42 +149,108 @@ def register(subparsers):
     data = subparsers.add_parser("data", help="write a labelled pose table to CSV")
     sub = data.add_subparsers(dest="data_command", metavar="SOURCE", required=True)
 
-    synth = sub.add_parser("synth", help="synthetic poses (default: the 12,756-pose set)")
-    synth.add_argument("--out", required=True, help="CSV file to write")
-    synth.add_argument("--n", type=int, help="number of poses (default: load_synthetic's 12,756)")
+    synth = sub.add_parser(
+        "synth",
+        help="synthetic poses (default: the 12,756-pose set)",
+        description="Write synthetic labelled poses (or state-change tracks) to a CSV, "
+        "with a sidecar <out>.manifest.json that later reads check.",
+    )
+    synth.add_argument("--out", type=Path, required=True, metavar="CSV", help="CSV file to write")
+    synth.add_argument(
+        "--n",
+        type=positive_int,
+        help=f"number of poses (default: load_synthetic's {_DEFAULT_SYNTHETIC:,}); a size "
+        "that cannot fit in memory is refused up front",
+    )
     synth.add_argument(
         "--sequences",
-        type=int,
+        type=positive_int,
         metavar="N",
         help="write N state-change tracks instead of independent poses",
     )
-    synth.add_argument("--fps", type=float, default=30, help="frame rate of --sequences")
-    synth.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
-    synth.add_argument("--layout", choices=available_layouts(), default="coco18")
+    synth.add_argument(
+        "--fps", type=positive_float, default=30, help="frame rate of --sequences (default 30)"
+    )
+    synth.add_argument("--seed", type=nonnegative_int, default=0, help="random seed (default 0)")
+    synth.add_argument(
+        "--layout",
+        choices=available_layouts(),
+        default="coco18",
+        help="keypoint layout of the columns (default coco18)",
+    )
     synth.add_argument("--no-confidence", action="store_true", help="omit the <kp>_c columns")
     synth.set_defaults(func=_synth)
 
-    jaad = sub.add_parser("jaad", help="JAAD annotations joined with pose-estimator output")
-    jaad.add_argument("--root", required=True, help="JAAD folder with annotations/")
+    jaad = sub.add_parser(
+        "jaad",
+        help="JAAD annotations joined with pose-estimator output",
+        description="Join JAAD 2.0 pedestrian boxes with OpenPose or AlphaPose poses, label "
+        "them C / NC / LONG, apply the paper's filters (each counted in the printed report) "
+        "and write the kept poses to a CSV. No kept pose is an error.",
+    )
+    jaad.add_argument(
+        "--root", type=Path, required=True, metavar="DIR", help="JAAD folder with annotations/ and "
+        "annotations_attributes/"
+    )  # fmt: skip
     source = jaad.add_mutually_exclusive_group(required=True)
-    source.add_argument("--openpose", help="folder of OpenPose *_keypoints.json files")
+    source.add_argument(
+        "--openpose", type=Path, metavar="DIR", help="folder of OpenPose *_keypoints.json files"
+    )
     source.add_argument(
         "--alphapose",
         nargs="+",
+        type=Path,
         metavar="FILE",
         help="AlphaPose results, one file per video named video_XXXX.json",
     )
-    jaad.add_argument("--out", required=True, help="CSV file to write")
-    jaad.add_argument("--mapping", choices=MAPPINGS, default="paper")
-    jaad.add_argument("--min-box-width", type=float, default=60)
+    jaad.add_argument("--out", type=Path, required=True, metavar="CSV", help="CSV file to write")
+    jaad.add_argument(
+        "--mapping",
+        choices=MAPPINGS,
+        default="paper",
+        help="how JAAD attributes become labels: 'paper' (action + motion direction, the "
+        "paper's Sec. IV-B) or 'cross' (the per-frame cross attribute); default paper",
+    )
+    jaad.add_argument(
+        "--min-box-width",
+        type=nonnegative_float,
+        metavar="PIXELS",
+        default=60,
+        help="keep boxes wider than this many pixels (default 60, as in the paper)",
+    )
     jaad.add_argument(
         "--drop-occluded",
         choices=("full", "part", "none"),
         default="full",
-        help="drop boxes JAAD marks occluded (default: fully occluded)",
+        help="drop boxes JAAD marks occluded: full, part (and full) or none (default full)",
     )
-    jaad.add_argument("--min-mean-confidence", type=float, default=0.6)
-    jaad.add_argument("--min-keypoint-confidence", type=float, default=0.5)
-    jaad.add_argument("--layout", choices=available_layouts(), default="coco18")
-    jaad.add_argument("--videos", nargs="+", help="only these videos (video_0054 ...)")
+    jaad.add_argument(
+        "--min-mean-confidence",
+        type=fraction,
+        metavar="C",
+        default=0.6,
+        help="drop poses whose 9 stable keypoints have a lower mean confidence "
+        "(0 to 1; default 0.6, as in the paper)",
+    )
+    jaad.add_argument(
+        "--min-keypoint-confidence",
+        type=fraction,
+        metavar="C",
+        default=0.5,
+        help="drop poses with any stable keypoint below this confidence "
+        "(0 to 1; default 0.5, as in the paper)",
+    )
+    jaad.add_argument(
+        "--layout",
+        choices=available_layouts(),
+        default="coco18",
+        help="keypoint layout of the written columns, converted from the estimator's "
+        "(default coco18)",
+    )
+    jaad.add_argument(
+        "--videos",
+        nargs="+",
+        metavar="VIDEO",
+        help="only these videos (video_0054 ...; default all)",
+    )
     jaad.set_defaults(func=_jaad)
