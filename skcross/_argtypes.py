@@ -8,6 +8,7 @@ import argparse
 import math
 
 __all__ = [
+    "DefaultsOnceFormatter",
     "fraction",
     "int_at_least",
     "n_jobs",
@@ -81,3 +82,17 @@ def n_jobs(text):
     if value == 0 or value < -1:
         raise argparse.ArgumentTypeError(f"must be a positive integer or -1; got {value}")
     return value
+
+
+class DefaultsOnceFormatter(argparse.HelpFormatter):
+    """Adds ``(default: X)`` to an option's help, unless it already names its default.
+
+    Options without a value (flags) or with a None default are left alone.
+    """
+
+    def _get_help_string(self, action):
+        text = action.help or ""
+        default = action.default
+        if "default" in text or default is None or default is False or default == argparse.SUPPRESS:
+            return text
+        return f"{text} (default: %(default)s)"

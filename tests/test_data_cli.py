@@ -50,11 +50,13 @@ def test_jaad_alphapose_and_errors(tmp_path, capsys, jaad_sample_dir):
     out = tmp_path / "jaad.csv"
     args = ["data", "jaad", "--root", str(jaad_sample_dir), "--videos", "video_0054",
             "--alphapose", str(DATA / "alphapose_halpe26.json"), "--out", str(out)]  # fmt: skip
-    assert main(args) == 0
-    printed = capsys.readouterr().out
+    assert main(args) == 2  # nothing kept is an error, and nothing is written
+    captured = capsys.readouterr()
     # the fixture's one detection (frame 193) is not where 0_54_239b stands
-    assert "1 removed: no pose in the box" in printed
-    assert "= 0 kept" in printed
+    assert "1 removed: no pose in the box" in captured.out
+    assert "= 0 kept" in captured.out
+    assert "skcross data jaad: error: no pose is left after the filters" in captured.err
+    assert not out.exists()
     bad = ["data", "jaad", "--root", str(tmp_path), "--openpose", str(tmp_path), "--out", str(out)]
-    assert main(bad) == 1
+    assert main(bad) == 2
     assert str(tmp_path / "annotations") in capsys.readouterr().err

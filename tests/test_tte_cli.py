@@ -84,15 +84,15 @@ def test_cli_with_a_saved_model(tmp_path, capsys):
             "--fps",
             "10",
             "--out",
-            str(tmp_path),
+            str(tmp_path / "out"),
         ]
     )
     assert code == 0
-    written = pd.read_csv(tmp_path / "tte_transitions.csv")
+    written = pd.read_csv(tmp_path / "out" / "tte_transitions.csv")
     assert written["rf"].tolist() == [5, 1]
     assert written["crt"].tolist() == pytest.approx([0.5, 0.1])
 
 
-def test_cli_refuses_predictions_without_data(tmp_path):
-    with pytest.raises(SystemExit, match="--predictions needs --data"):
-        main(["tte", "--predictions", "pred", "--out", str(tmp_path)])
+def test_cli_refuses_predictions_without_data(tmp_path, capsys):
+    assert main(["tte", "--predictions", "pred", "--out", str(tmp_path)]) == 2
+    assert "skcross tte: error: --predictions needs --data" in capsys.readouterr().err

@@ -1,9 +1,20 @@
 """``skcross tte``: the paper's Time-To-Event test from the command line."""
 
-import argparse
 import sys
 import time
 from pathlib import Path
+
+from .._argtypes import DefaultsOnceFormatter, nonnegative_int, positive_float, positive_int
+from .._io import (
+    CommandError,
+    atomic_output,
+    check_output_file,
+    check_output_folder,
+    output_folder,
+    read_table,
+    write_figure,
+    write_table,
+)
 
 __all__ = ["register", "run"]
 
@@ -24,9 +35,10 @@ def register(subparsers):
             "training set (or loads --model), predicts every frame of the sequences "
             "(synthetic by default, or --data), and reports the response frame RF and "
             "CRT = RF / fps of every transition. Writes tte_transitions.csv, "
-            "tte_summary.txt, tte_rf_histogram.png and tte_sequence.png to --out."
+            "tte_summary.txt, tte_rf_histogram.png, tte_sequence.png and manifest.json "
+            "to --out. Every argument and output path is checked before any work."
         ),
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+        formatter_class=DefaultsOnceFormatter,
     )
     parser.add_argument(
         "--data",
@@ -40,11 +52,19 @@ def register(subparsers):
         help="fitted estimator saved with joblib; default: train make_paper_pipeline() "
         "on load_synthetic()",
     )
-    parser.add_argument("--save-model", type=Path, help="save the trained model here (joblib)")
+    parser.add_argument(
+        "--save-model", type=Path, help="save the trained model to this file (joblib)"
+    )
     parser.add_argument(
         "--predictions", help="column of --data holding predictions; no model is used"
     )
-    parser.add_argument("--out", type=Path, default=Path("tte-results"), help="output folder")
+    parser.add_argument(
+        "--out",
+        type=Path,
+        default=Path("tte-results"),
+        help="output folder: new, empty or an earlier run's, which is replaced whole "
+        "once this run is done",
+    )
     parser.add_argument(
         "--quick",
         action="store_true",
@@ -52,32 +72,43 @@ def register(subparsers):
     )
     parser.add_argument(
         "--n-pedestrians",
-        type=int,
+        type=positive_int,
         help=f"synthetic pedestrians (default {_DEFAULT_PEDESTRIANS}, "
         f"{_QUICK_PEDESTRIANS} with --quick)",
     )
-    parser.add_argument("--seed", type=int, default=0, help="seed of training and sequences")
+    parser.add_argument(
+        "--seed", type=nonnegative_int, default=0, help="seed of training and sequences"
+    )
     parser.add_argument(
         "--threads",
-        type=int,
+        type=nonnegative_int,
         default=1,
         help="torch threads; the paper's small MLP trains no faster on more, and far "
-        "slower on a busy machine (0: torch's default)",
+        "slower on a busy machine (0: torch's own choice)",
     )
     parser.add_argument("--by", default="ped_id", help="pedestrian column(s), comma-separated")
     parser.add_argument("--frame", default="frame", help="frame-number column")
     parser.add_argument("--label", default="label", help="ground-truth column")
     parser.add_argument("--layout", default="coco18", help="keypoint layout of the poses")
-    parser.add_argument("--before", type=int, default=5, help="old-state frames in a window")
-    parser.add_argument("--after", type=int, default=15, help="new-state frames in a window")
     parser.add_argument(
-        "--min-correct", type=int, default=9, help="consecutive correct predictions for a CE"
+        "--before", type=nonnegative_int, default=5, help="old-state frames in a window"
     )
-    parser.add_argument("--horizon", type=int, default=30, help="latest response frame measured")
-    parser.add_argument("--fps", type=float, default=30.0, help="frame rate (JAAD: 30)")
+    parser.add_argument(
+        "--after", type=positive_int, default=15, help="new-state frames in a window"
+    )
+    parser.add_argument(
+        "--min-correct",
+        type=positive_int,
+        default=9,
+        help="consecutive correct predictions for a CE",
+    )
+    parser.add_argument(
+        "--horizon", type=nonnegative_int, default=30, help="latest response frame measured"
+    )
+    parser.add_argument("--fps", type=positive_float, default=30.0, help="frame rate (JAAD: 30)")
     parser.add_argument(
         "--transition",
-        type=int,
+        type=nonnegative_int,
         help="row of tte_transitions.csv to draw in tte_sequence.png "
         "(default: the first answered before its TTEF, after offset -before)",
     )
@@ -90,15 +121,13 @@ def _log(message):
 
 
 def _sequences(args):
-    import pandas as pd
-
     if args.data is not None:
-        frames = pd.read_csv(args.data)
+        frames = read_table(args.data, "--data file")
         _log(f"read {len(frames):,} frames from {args.data}")
         return frames
     from ..datasets import make_crossing_sequences
 
-    n = args.n_pedestrians or (_QUICK_PEDESTRIANS if args.quick else _DEFAULT_PEDESTRIANS)
+    n = _n_pedestrians(args)
     # a different seed from the training set's, so no test pedestrian is a training one;
     # tracks long enough to see a response start as late as the horizon
     frames = make_crossing_sequences(
@@ -110,6 +139,12 @@ def _sequences(args):
     )
     _log(f"synthetic sequences: {n} pedestrians, {len(frames):,} frames")
     return frames
+
+
+def _n_pedestrians(args):
+    if args.n_pedestrians is not None:
+        return args.n_pedestrians
+    return _QUICK_PEDESTRIANS if args.quick else _DEFAULT_PEDESTRIANS
 
 
 def _model(args):
@@ -129,15 +164,66 @@ def _model(args):
     model.fit(X, y)
     _log(f"trained in {time.perf_counter() - start:.1f} s")
     if args.save_model is not None:
-        joblib.dump(model, args.save_model)
+        args.save_model.absolute().parent.mkdir(parents=True, exist_ok=True)
+        with atomic_output(args.save_model) as tmp:
+            joblib.dump(model, tmp)
         _log(f"saved the model to {args.save_model}")
     return model
 
 
+def _check_arguments(args):
+    """Everything that can be checked before reading data or training a model."""
+    if args.predictions is not None and (args.data is None or args.model is not None):
+        raise CommandError("--predictions needs --data and no --model.")
+    if args.save_model is not None:
+        if args.model is not None or args.predictions is not None:
+            raise CommandError("--save-model saves a model this run trains: drop --model.")
+        check_output_file(args.save_model, "--save-model file")
+    check_output_folder(args.out)
+    if args.save_model is not None and args.save_model.absolute().is_relative_to(
+        args.out.absolute()
+    ):
+        raise CommandError(
+            f"--save-model {args.save_model} is inside --out {args.out}, which is replaced "
+            "whole by each run; save the model elsewhere."
+        )
+    for option, path in (("--data", args.data), ("--model", args.model)):
+        if path is not None and not path.is_file():
+            raise FileNotFoundError(f"{option} file not found: {path}")
+    from .._layouts import available_layouts
+
+    if args.layout not in available_layouts():
+        raise CommandError(
+            f"unknown --layout {args.layout!r}; choose from {list(available_layouts())}."
+        )
+
+
+def _check_transition(args, frames, by):
+    """--transition must name an evaluated transition; found before any training."""
+    if args.transition is None:
+        return
+    from ._tte import find_transitions
+
+    table = find_transitions(
+        frames, label=args.label, by=by, frame=args.frame, before=args.before, after=args.after
+    )
+    if args.transition not in table.index:
+        raise CommandError(
+            f"--transition {args.transition}: the sequences have {len(table)} transitions "
+            f"(rows 0 to {len(table) - 1} of tte_transitions.csv)."
+        )
+    reason = table.loc[args.transition, "skip_reason"]
+    if isinstance(reason, str) and reason:
+        evaluated = table.index[table["skip_reason"].isna()].tolist()
+        raise CommandError(
+            f"--transition {args.transition} is skipped by the TTE test ({reason}); "
+            f"evaluated transitions are rows {evaluated[:10]}."
+        )
+
+
 def run(args):
     """Run the TTE test as the command line asked; returns the exit code."""
-    if args.predictions is not None and (args.data is None or args.model is not None):
-        raise SystemExit("skcross tte: --predictions needs --data and no --model.")
+    _check_arguments(args)
     if not args.threads:
         return _run(args)
     import torch
@@ -153,14 +239,16 @@ def run(args):
 def _run(args):
     from ._tte import tte_report
 
+    by = [c.strip() for c in args.by.split(",")]
     frames = _sequences(args)
+    _check_transition(args, frames, by)
     estimator = None if args.predictions is not None else _model(args)
     report = tte_report(
         estimator,
         frames,
         predictions=args.predictions,
         label=args.label,
-        by=[c.strip() for c in args.by.split(",")],
+        by=by,
         frame=args.frame,
         before=args.before,
         after=args.after,
@@ -174,14 +262,16 @@ def _run(args):
     print()
     print(report.by_transition().to_string())
 
-    args.out.mkdir(parents=True, exist_ok=True)
-    report.transitions.to_csv(args.out / "tte_transitions.csv", index_label="transition")
-    (args.out / "tte_summary.txt").write_text(text + "\n")
-    report.plot_histogram().figure.savefig(args.out / "tte_rf_histogram.png", dpi=120)
-    if report.transitions["evaluated"].any():
-        ax = report.plot_sequence(args.transition)
-        ax.figure.savefig(args.out / "tte_sequence.png", dpi=120)
-    else:
-        _log("no evaluated transition: tte_sequence.png not written")
+    with output_folder(args.out, command=getattr(args, "command_line", None)) as folder:
+        write_table(report.transitions, folder / "tte_transitions.csv", index_label="transition",
+                    index=True)  # fmt: skip
+        with atomic_output(folder / "tte_summary.txt") as tmp:
+            tmp.write_text(text + "\n")
+        write_figure(report.plot_histogram().figure, folder / "tte_rf_histogram.png")
+        if report.transitions["evaluated"].any():
+            ax = report.plot_sequence(args.transition)
+            write_figure(ax.figure, folder / "tte_sequence.png")
+        else:
+            _log("no evaluated transition: tte_sequence.png not written")
     _log(f"wrote {args.out}/tte_transitions.csv, tte_summary.txt and the figures")
     return 0

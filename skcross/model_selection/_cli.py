@@ -2,14 +2,23 @@
 
 import sys
 import time
+from numbers import Integral
 from pathlib import Path
 
-import pandas as pd
-
+from .._argtypes import int_at_least, n_jobs, nonnegative_int
+from .._io import (
+    CommandError,
+    check_output_folder,
+    output_folder,
+    read_table,
+    write_figure,
+    write_table,
+)
 from .._layouts import STABLE_KEYPOINTS, available_layouts, get_layout, keypoint_columns
 from .._models import available_models
 from .._normalization import describe_invalid_poses, normalize_poses
 from .._selection import StablePoseSelector
+from ..datasets._jaad import MAPPINGS
 from ..metrics import format_per_class_report
 from ._compare import compare_models
 
@@ -58,15 +67,28 @@ def register(subparsers):
         help="OpenPose JSON output for the JAAD videos (with --jaad)",
     )
     parser.add_argument(
+        "--mapping",
+        choices=MAPPINGS,
+        default="paper",
+        help="JAAD label mapping (with --jaad): 'paper' (action + motion direction) or "
+        "'cross' (the cross attribute); default paper",
+    )
+    parser.add_argument(
         "--models",
         default=",".join(available_models()),
         help="comma-separated models among %(default)s (default: all)",
     )
     parser.add_argument(
+        "--labels",
+        default="C,NC,LONG",
+        help="comma-separated classes, all present in the data and nothing else "
+        "(default C,NC,LONG); integers when the label column holds integers",
+    )
+    parser.add_argument(
         "--folds",
-        type=int,
+        type=int_at_least(2),
         default=None,
-        help=f"outer folds (default 5; {_QUICK_FOLDS} with --quick)",
+        help=f"outer folds, at least 2 (default 5; {_QUICK_FOLDS} with --quick)",
     )
     parser.add_argument(
         "--quick",
@@ -74,11 +96,15 @@ def register(subparsers):
         help="6,000 poses, 3 folds, smaller baseline grids: well under a minute",
     )
     parser.add_argument(
-        "--out", metavar="DIR", type=Path, help="write CSV results and PNG figures here"
+        "--out",
+        metavar="DIR",
+        type=Path,
+        help="write CSV results, PNG figures and manifest.json here; the folder must be "
+        "new, empty or an earlier run's, which is replaced whole once this run is done",
     )
     parser.add_argument(
         "--n-jobs",
-        type=int,
+        type=n_jobs,
         default=None,
         help="model/fold fits in parallel (default 1; -1: all cores)",
     )
@@ -87,12 +113,12 @@ def register(subparsers):
         metavar="ADDRESS",
         help="run the fits on this Dask scheduler (tcp://host:8786)",
     )
-    parser.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    parser.add_argument("--seed", type=nonnegative_int, default=0, help="random seed (default 0)")
     parser.add_argument(
         "--layout",
         default="coco18",
         choices=available_layouts(),
-        help="keypoint layout of --data (default coco18)",
+        help="keypoint layout of --data, or the one JAAD poses are converted to (default coco18)",
     )
     parser.add_argument("--label-column", default="label", help="label column of --data")
     parser.add_argument(
@@ -105,19 +131,19 @@ def register(subparsers):
 
 
 def run_compare(args):
-    """Run ``skcross compare``; returns the exit code."""
-    try:
-        return _run(args)
-    except (ValueError, FileNotFoundError) as error:
-        print(f"skcross compare: error: {error}", file=sys.stderr)
-        return 2
+    """Run ``skcross compare``; returns the exit code.
 
-
-def _run(args):
+    Every argument and the output folder are checked before any data is read
+    or model trained; errors raise :class:`skcross._io.CommandError` (or
+    ``ValueError``), which ``skcross`` prints in one line with exit code 2.
+    """
     started = time.perf_counter()
-    models = [name.strip() for name in args.models.split(",") if name.strip()]
+    models = _model_names(args.models)
+    if args.out is not None:
+        check_output_folder(args.out)
     X, y, groups, description = _load(args)
-    folds = args.folds or (_QUICK_FOLDS if args.quick else 5)
+    labels = _labels(args.labels, y)
+    folds = args.folds if args.folds is not None else (_QUICK_FOLDS if args.quick else 5)
     grids = None
     if args.quick:
         grids = {name: _QUICK_GRIDS[name] for name in models if name in _QUICK_GRIDS}
@@ -129,6 +155,7 @@ def _run(args):
         groups=groups,
         cv=folds,
         param_grids=grids,
+        labels=labels,
         layout=args.layout,
         random_state=args.seed,
         verbose=1,
@@ -147,31 +174,66 @@ def _run(args):
     print()
     print(result)
     if args.out:
-        _write(result, args.out)
+        _write(result, args.out, getattr(args, "command_line", None))
         print(f"\nResults written to {args.out}/", file=sys.stdout)
     print(f"skcross compare: done in {time.perf_counter() - started:.1f} s", file=sys.stderr)
     return 0
 
 
+def _model_names(text):
+    models = [name.strip() for name in text.split(",") if name.strip()]
+    unknown = [name for name in models if name not in available_models()]
+    if unknown:
+        raise CommandError(
+            f"Unknown model {unknown[0]!r}; known models are {list(available_models())}."
+        )
+    if not models:
+        raise CommandError("--models names no model.")
+    return models
+
+
+def _labels(text, y):
+    """The --labels classes, as integers when the label column holds integers."""
+    labels = [label.strip() for label in text.split(",") if label.strip()]
+    if len(set(labels)) < len(labels) or not labels:
+        raise CommandError(f"--labels must list distinct classes; got {text!r}.")
+    if y.size and all(isinstance(v, Integral) and not isinstance(v, bool) for v in y):
+        try:
+            return tuple(int(label) for label in labels)
+        except ValueError:
+            raise CommandError(
+                f"the label column holds integers, so --labels must too; got {text!r}."
+            ) from None
+    return tuple(labels)
+
+
 def _load(args):
     if args.openpose and not args.jaad:
-        raise ValueError("--openpose needs --jaad ROOT (the JAAD annotations).")
+        raise CommandError("--openpose needs --jaad ROOT (the JAAD annotations).")
     if args.jaad:
         if not args.openpose:
-            raise ValueError("--jaad needs --openpose DIR (the OpenPose JSON output).")
+            raise CommandError("--jaad needs --openpose DIR (the OpenPose JSON output).")
         from ..datasets import load_jaad, read_openpose
 
         frame, report = load_jaad(
-            args.jaad, read_openpose(args.openpose), mapping="paper", return_report=True
+            args.jaad,
+            read_openpose(args.openpose),
+            mapping=args.mapping,
+            layout=args.layout,
+            return_report=True,
         )
         print(f"skcross compare: JAAD filters:\n{report}", file=sys.stderr)
+        if frame.empty:
+            raise CommandError("no JAAD pose is left after the filters above; nothing to compare.")
         # JAAD pedestrian ids are per video: the pedestrian is (video, ped_id)
         pedestrian = frame["video"].astype(str) + "/" + frame["ped_id"].astype(str)
         frame = frame.assign(pedestrian=pedestrian)
-        X, y, groups = _from_frame(frame, "coco18", "label", "pedestrian", str(args.jaad))
+        X, y, groups = _from_frame(frame, args.layout, "label", "pedestrian", str(args.jaad))
         return X, y, groups, f"JAAD {args.jaad} with OpenPose {args.openpose}, {len(y)} poses"
     if args.data:
-        frame = pd.read_csv(args.data)
+        frame = read_table(args.data, "--data file")
+        if frame.empty:
+            raise CommandError(f"{args.data} holds no poses (only a header).")
         X, y, groups = _from_frame(
             frame, args.layout, args.label_column, args.group_column, str(args.data)
         )
@@ -224,20 +286,21 @@ def _from_frame(frame, layout, label_column, group_column, source):
     return poses, frame[label_column].to_numpy(dtype=object), groups
 
 
-def _write(result, out):
-    out.mkdir(parents=True, exist_ok=True)
-    result.scores.to_csv(out / "scores.csv", index=False)
-    summary = result.summary()
-    summary.columns = [f"{metric}_{stat}" for metric, stat in summary.columns]
-    summary.to_csv(out / "summary.csv")
-    result.difference_summary().to_csv(out / "paired_differences.csv")
-    best = result.best_params.assign(params=result.best_params["params"].map(repr))
-    best.to_csv(out / "best_params.csv", index=False)
-    result.predictions.to_csv(out / "predictions.csv", index=False)
-    for model in result.models:
-        result.per_class_report(model).to_csv(out / f"per_class_{model}.csv", index=False)
-        figure = result.plot_confusion_matrix(model).figure_
-        figure.savefig(out / f"confusion_{model}.png", dpi=120)
-    for metric in _FIGURE_METRICS:
-        if metric in result.metrics:
-            result.plot(metric).figure.savefig(out / f"fold_scores_{metric}.png", dpi=120)
+def _write(result, out, command):
+    """Every result file, into a staging folder that replaces ``out`` once complete."""
+    with output_folder(out, command=command) as folder:
+        write_table(result.scores, folder / "scores.csv")
+        summary = result.summary()
+        summary.columns = [f"{metric}_{stat}" for metric, stat in summary.columns]
+        write_table(summary, folder / "summary.csv", index=True)
+        write_table(result.difference_summary(), folder / "paired_differences.csv", index=True)
+        best = result.best_params.assign(params=result.best_params["params"].map(repr))
+        write_table(best, folder / "best_params.csv")
+        write_table(result.predictions, folder / "predictions.csv")
+        for model in result.models:
+            write_table(result.per_class_report(model), folder / f"per_class_{model}.csv")
+            figure = result.plot_confusion_matrix(model).figure_
+            write_figure(figure, folder / f"confusion_{model}.png")
+        for metric in _FIGURE_METRICS:
+            if metric in result.metrics:
+                write_figure(result.plot(metric).figure, folder / f"fold_scores_{metric}.png")
