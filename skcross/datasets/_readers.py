@@ -62,9 +62,9 @@ def _keypoint_rows(flat, where, count_known, forced, layout):
     """
     if not isinstance(flat, (list, tuple)):
         raise ValueError(f"{where}: keypoints must be a list of numbers; got {flat!r:.60}.")
-    bad = next((v for v in flat if isinstance(v, bool) or not isinstance(v, (int, float))), None)
-    if bad is not None:
-        raise ValueError(f"{where}: keypoints must be numbers; got {bad!r:.60} in the list.")
+    bad = [v for v in flat if isinstance(v, bool) or not isinstance(v, (int, float))]
+    if bad:
+        raise ValueError(f"{where}: keypoints must be numbers; got {bad[0]!r:.60} in the list.")
     arr = np.asarray(flat, dtype=np.float64)
     if arr.size % 3:
         raise ValueError(

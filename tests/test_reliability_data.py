@@ -1,0 +1,235 @@
+"""Loaders that never lose or double data, and errors that name the file (issue 12).
+
+The JAAD cases use a tiny hand-written JAAD root (two videos, a few boxes)
+and OpenPose files written here, so they need no data set.
+"""
+
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+from sklearn.linear_model import LogisticRegression
+
+from skcross.datasets import (
+    load_jaad,
+    load_jaad_boxes,
+    make_crossing_poses,
+    read_alphapose,
+    read_openpose,
+)
+from skcross.model_selection import compare_models
+
+# a standing pedestrian 100 px wide, 200 px tall at (100, 100): COCO-18 keypoints
+_POSE = [
+    (150, 110), (150, 130), (130, 130), (120, 170), (115, 200), (170, 130), (180, 170),
+    (185, 200), (140, 200), (140, 250), (140, 290), (160, 200), (160, 250), (160, 290),
+    (145, 105), (155, 105), (140, 108), (160, 108),
+]  # fmt: skip
+
+
+def _box(frame, ped_id, action="standing", x=100):
+    attrs = {"id": ped_id, "action": action, "cross": "not-crossing", "occlusion": "none"}
+    children = "".join(f'<attribute name="{k}">{v}</attribute>' for k, v in attrs.items())
+    return (
+        f'<box frame="{frame}" xtl="{x}" ytl="100" xbr="{x + 100}" ybr="300" outside="0" '
+        f'occluded="0">{children}</box>'
+    )
+
+
+def _write_jaad(root, videos):
+    """``videos``: {name: [(track label, [box xml, ...]), ...]}."""
+    (root / "annotations").mkdir(parents=True)
+    (root / "annotations_attributes").mkdir()
+    for name, tracks in videos.items():
+        xml = "".join(f'<track label="{label}">{"".join(b)}</track>' for label, b in tracks)
+        (root / "annotations" / f"{name}.xml").write_text(f"<annotations>{xml}</annotations>")
+        peds = {b.split('"id">')[1].split("<")[0] for label, bs in tracks for b in bs if "id" in b}
+        attrs = "".join(f'<pedestrian id="{p}" motion_direction="LAT"/>' for p in sorted(peds))
+        (root / "annotations_attributes" / f"{name}_attributes.xml").write_text(
+            f"<ped_attributes>{attrs}</ped_attributes>"
+        )
+    return root
+
+
+def _write_openpose(folder, video, frame, people):
+    folder.mkdir(parents=True, exist_ok=True)
+    entries = [
+        {"pose_keypoints_2d": [v for x, y in pose for v in (x + dx, y, 0.9)]} for pose, dx in people
+    ]
+    path = folder / f"{video}_{frame:012d}_keypoints.json"
+    path.write_text(json.dumps({"people": entries}))
+    return path
+
+
+@pytest.fixture
+def jaad_root(tmp_path):
+    return _write_jaad(
+        tmp_path / "jaad",
+        {
+            "video_0001": [("pedestrian", [_box(5, "0_1_1b"), _box(6, "0_1_1b")])],
+            "video_0002": [("ped", [_box(5, "ped1")]), ("people", [_box(5, "people1")])],
+        },
+    )
+
+
+# -- 1: no box at all gives an empty typed table and its report ----------------------------
+
+
+@pytest.mark.parametrize("videos", [[], ["video_0002"]], ids=["videos=[]", "only bystanders"])
+def test_no_pedestrian_box_gives_an_empty_typed_table(jaad_root, videos):
+    boxes, report = load_jaad_boxes(jaad_root, videos=videos, return_report=True)
+    assert boxes.empty and report.total == 0 and report.kept == 0
+    assert boxes["frame"].dtype == np.int64 and boxes["xtl"].dtype == np.float64
+    full = load_jaad_boxes(jaad_root, videos=["video_0001"])
+    assert list(boxes.columns) == list(full.columns)
+
+    poses = _write_openpose(jaad_root / "op", "video_0001", 5, [(_POSE, 0)]).parent
+    data, report = load_jaad(jaad_root, poses, videos=videos, return_report=True)
+    assert data.empty and report.kept == 0
+    assert list(data.columns) == list(load_jaad(jaad_root, poses).columns)
+
+
+def test_an_empty_annotations_folder_gives_an_empty_table(tmp_path):
+    root = _write_jaad(tmp_path / "jaad", {})
+    boxes, report = load_jaad_boxes(root, return_report=True)
+    assert boxes.empty and report.total == 0
+
+
+# -- 2: duplicates are refused, naming both sources ------------------------------------------
+
+
+def test_read_openpose_refuses_two_copies_of_a_run(tmp_path):
+    first = _write_openpose(tmp_path / "run", "clip", 7, [(_POSE, 0)])
+    copy = _write_openpose(tmp_path / "run" / "backup", "clip", 7, [(_POSE, 0)])
+    with pytest.raises(ValueError, match="both hold clip frame 7") as info:
+        read_openpose(tmp_path / "run")
+    assert str(first) in str(info.value) and str(copy) in str(info.value)
+
+
+def test_read_alphapose_refuses_a_repeated_person_in_one_image(tmp_path):
+    det = {"image_id": "12.jpg", "keypoints": [5.0, 6.0, 0.8] * 17, "score": 1.0, "idx": 3}
+    path = tmp_path / "video_0001.json"
+    path.write_text(json.dumps([det, dict(det, idx=4), dict(det, idx=3)]))
+    with pytest.raises(ValueError, match=r"detection 2 repeats person 3 .*\(detection 0\)"):
+        read_alphapose(path)
+
+
+def test_load_jaad_boxes_refuses_a_video_named_twice(jaad_root):
+    with pytest.raises(ValueError, match=r"names video_0001 twice \(1 and 'video_0001'\)"):
+        load_jaad_boxes(jaad_root, videos=[1, "video_0001"])
+
+
+def test_load_jaad_boxes_refuses_two_boxes_of_one_pedestrian_in_a_frame(tmp_path):
+    root = _write_jaad(tmp_path / "jaad", {"video_0001": [("pedestrian", [_box(5, "0_1_1b")] * 2)]})
+    with pytest.raises(ValueError, match=r"video_0001.xml: pedestrian 0_1_1b has two boxes"):
+        load_jaad_boxes(root)
+
+
+def test_one_detection_is_never_joined_to_two_pedestrians(tmp_path):
+    # two pedestrians side by side in frame 5, one detection between them
+    root = _write_jaad(
+        tmp_path / "jaad",
+        {"video_0001": [("pedestrian", [_box(5, "0_1_1b")]), ("pedestrian", [_box(5, "0_1_2b")])]},
+    )
+    folder = tmp_path / "op"
+    _write_openpose(folder, "video_0001", 5, [(_POSE, 0)])
+    poses = read_openpose(folder)
+    data, report = load_jaad(root, poses, return_report=True)
+    assert len(data) == 1 and report.removed["no pose in the box"] == 1
+    # the same detection twice (two copies of a run merged) is refused, not joined twice
+    doubled = pd.concat([poses, poses.assign(person=1)], ignore_index=True)
+    with pytest.raises(ValueError, match=r"1 repeated detection row\(s\), e\.g\. rows \[0, 1\]"):
+        load_jaad(root, doubled)
+    with pytest.raises(ValueError, match=r"repeated \(video, frame, person\)"):
+        load_jaad(root, pd.concat([poses, poses], ignore_index=True))
+
+
+# -- 5: every reader error names the file and the entry --------------------------------------
+
+
+def _openpose_file(tmp_path, content, name="clip_000000000003_keypoints.json"):
+    path = tmp_path / name
+    path.write_bytes(content if isinstance(content, bytes) else json.dumps(content).encode())
+    return path
+
+
+@pytest.mark.parametrize(
+    "content, name, message",
+    [
+        (b'{"people": [], "x": "\xff"}', None, "not UTF-8 text"),
+        ({"people": [{"pose_keypoints_2d": [1.0, "a", 0.5] * 18}]}, None, "person 0: keypoints "
+         "must be numbers; got 'a'"),
+        ({"people": 5}, None, "expected a JSON object with a 'people' list"),
+        ({"people": [7]}, None, "person 0: has no 'pose_keypoints_2d'"),
+        ({"people": []}, "clip_99999999999999999999_keypoints.json", "frame number "
+         "99999999999999999999 is too large"),
+    ],
+)  # fmt: skip
+def test_openpose_errors_name_the_file_and_the_person(tmp_path, content, name, message):
+    path = _openpose_file(tmp_path, content, name or "clip_000000000003_keypoints.json")
+    with pytest.raises(ValueError, match=message) as info:
+        read_openpose(tmp_path)
+    assert str(path) in str(info.value)
+
+
+@pytest.mark.parametrize(
+    "change, message",
+    [
+        ({"idx": "seven"}, "detection 1: 'idx' must be an integer track id; got 'seven'"),
+        ({"idx": 1.5}, "detection 1: 'idx' must be an integer"),
+        ({"score": "high"}, "detection 1: 'score' must be a number; got 'high'"),
+        ({"keypoints": [None] * 51}, "detection 1: keypoints must be numbers"),
+        ({"image_id": "9" * 25 + ".jpg"}, "detection 1: frame number 9+ is too large"),
+    ],
+)
+def test_alphapose_errors_name_the_file_and_the_detection(tmp_path, change, message):
+    det = {"image_id": "12.jpg", "keypoints": [5.0, 6.0, 0.8] * 17, "score": 1.0, "idx": 3}
+    path = tmp_path / "video_0001.json"
+    path.write_text(json.dumps([det, {**det, "idx": 4, **change}]))
+    with pytest.raises(ValueError, match=message) as info:
+        read_alphapose(path)
+    assert str(path) in str(info.value)
+
+
+# -- 6: a frame column of strings or NaN ----------------------------------------------------
+
+
+def test_load_jaad_coerces_the_frame_column_or_names_the_bad_row(jaad_root, tmp_path):
+    _write_openpose(tmp_path / "op", "video_0001", 5, [(_POSE, 0)])
+    poses = read_openpose(tmp_path / "op")
+    poses.attrs = {}  # as read back from a CSV
+    as_text = poses.assign(frame=poses["frame"].astype(str))
+    assert len(load_jaad(jaad_root, as_text)) == len(load_jaad(jaad_root, poses)) == 1
+    for bad, shown in (("five", "'five'"), (np.nan, "nan"), ("5.5", "'5.5'")):
+        broken = pd.concat([poses, poses.assign(person=1, frame=6)], ignore_index=True)
+        broken["frame"] = broken["frame"].astype(object)
+        broken.loc[1, "frame"] = bad
+        with pytest.raises(ValueError, match=rf"'frame' column .* row 1 \(from 0\): {shown}"):
+            load_jaad(jaad_root, broken)
+
+
+# -- smaller: compare_models with integer labels; make_crossing_poses arguments --------------
+
+
+def test_compare_models_takes_integer_labels():
+    rng = np.random.RandomState(0)
+    y = np.repeat([0, 1, 2], 20)
+    X = rng.normal(size=(60, 3)) + y[:, None]
+    result = compare_models(
+        {"lr": LogisticRegression()}, X, y, labels=(0, 1, 2), groups=np.arange(60) % 12, cv=3,
+        random_state=0,
+    )  # fmt: skip
+    report = result.per_class_report("lr")
+    assert report["Total"].tolist() == [20, 20, 20, 60]
+
+
+@pytest.mark.parametrize("value", [np.nan, np.inf])
+def test_make_crossing_poses_refuses_non_finite_weights(value):
+    with pytest.raises(ValueError, match="weights must be finite"):
+        make_crossing_poses(30, weights={"C": value, "NC": 1.0})
+
+
+def test_make_crossing_poses_refuses_an_unknown_nc_behaviour():
+    with pytest.raises(ValueError, match=r"unknown behaviours \['stil'\]; they are \['still'"):
+        make_crossing_poses(30, nc_behaviours={"stil": 1.0})
