@@ -40,6 +40,17 @@ class _Parser(argparse.ArgumentParser):
     --folds 0`` prints ``skcross compare: error: argument --folds: ...``.
     """
 
+    def __init__(self, *args, top=False, **kwargs):
+        super().__init__(*args, **kwargs)
+        self._top = top
+
+    def parse_known_args(self, args=None, namespace=None):
+        namespace, extras = super().parse_known_args(args, namespace)
+        if extras and not self._top:
+            # a subcommand takes every argument after its name: report them as its own
+            self.error(f"unrecognized arguments: {' '.join(extras)}")
+        return namespace, extras
+
     def error(self, message):
         self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
 
@@ -47,6 +58,7 @@ class _Parser(argparse.ArgumentParser):
 def build_parser():
     """The argument parser with every registered subcommand."""
     parser = _Parser(
+        top=True,
         prog="skcross",
         description="Pedestrian crossing states (C / NC / LONG) from single 2D poses.",
     )

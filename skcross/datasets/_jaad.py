@@ -347,6 +347,16 @@ def _detect_layout(poses, pose_layout):
     return get_layout(max(fits, key=lambda n: get_layout(n).n_keypoints))
 
 
+def _convert(poses, source, layout):
+    """``convert_layout`` that also takes a table without detections."""
+    if len(poses):
+        return convert_layout(poses, source, layout)
+    columns = keypoint_columns(layout, confidence=True)
+    return pd.DataFrame(np.empty((0, len(columns))), columns=columns).assign(
+        video=pd.Series(dtype=object), frame=pd.Series(dtype=np.int64)
+    )
+
+
 def _frame_numbers(frame):
     """The pose table's ``frame`` column as int64, or an error naming the bad rows."""
     if pd.api.types.is_integer_dtype(frame) and not frame.isna().any():
@@ -574,13 +584,13 @@ def load_jaad(
     poses = poses.assign(frame=_frame_numbers(poses["frame"]))
     source = _detect_layout(poses, pose_layout)
     _check_unique_detections(poses, source)
-    converted = convert_layout(poses, source, layout)
+    converted = _convert(poses, source, layout)
     kp_columns = keypoint_columns(layout, confidence=True)
     # the stable keypoints (with a neck) decide the join and the filters
     if "neck" in get_layout(layout).keypoints:
         stable_view = converted
     else:
-        stable_view = convert_layout(poses, source, "coco18")
+        stable_view = _convert(poses, source, "coco18")
 
     processed = set(map(tuple, poses.attrs.get("frames", [])))
     processed |= set(zip(poses.video, poses.frame, strict=True))
