@@ -65,6 +65,14 @@ def _umask():
     return mask
 
 
+def _temporary(path, suffix=None):
+    """A new empty file beside ``path``, hidden, with ``path``'s suffix by default."""
+    suffix = path.suffix if suffix is None else suffix
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=f".part{suffix}", dir=path.parent)
+    os.close(fd)
+    return Path(tmp)
+
+
 @contextlib.contextmanager
 def atomic_output(path, *, suffix=None):
     """Yield a temporary path beside ``path``; rename it to ``path`` on success.
@@ -86,10 +94,7 @@ def atomic_output(path, *, suffix=None):
         Where to write the content.
     """
     path = Path(path)
-    suffix = path.suffix if suffix is None else suffix
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=f".part{suffix}", dir=path.parent)
-    os.close(fd)
-    tmp = Path(tmp)
+    tmp = _temporary(path, suffix)
     try:
         yield tmp
         os.chmod(tmp, 0o666 & ~_umask())  # mkstemp's 0600 is for the temporary name only
@@ -104,12 +109,16 @@ def write_table(table, path, **kwargs):
     """Write a DataFrame as CSV or Parquet (by the suffix of ``path``), atomically."""
     path = Path(path)
     with atomic_output(path) as tmp:
-        if path.suffix.lower() in (".parquet", ".pq"):
-            table.to_parquet(tmp, **kwargs)
-        else:
-            kwargs.setdefault("index", False)
-            table.to_csv(tmp, **kwargs)
+        _write_content(table, tmp, path, **kwargs)
     return path
+
+
+def _write_content(table, tmp, path, **kwargs):
+    if _is_parquet(path):
+        table.to_parquet(tmp, **kwargs)
+    else:
+        kwargs.setdefault("index", False)
+        table.to_csv(tmp, **kwargs)
 
 
 def write_figure(figure, path, **kwargs):
@@ -206,7 +215,7 @@ def _file_record(path):
             size += len(block)
             newlines += block.count(b"\n")
     record = {"name": Path(path).name, "bytes": size, "sha256": digest.hexdigest()}
-    if Path(path).suffix.lower() == ".csv":
+    if not _is_parquet(path):
         record["lines"] = newlines
     return record
 
@@ -301,19 +310,31 @@ def _sidecar(path):
 def write_data_table(table, path, *, command=None, **kwargs):
     """Write a table atomically with a sidecar manifest ``<name>.manifest.json``.
 
-    The sidecar records the file's size, SHA-256 and number of lines, so
-    :func:`read_table` can tell a complete copy from one cut short. An old
-    sidecar is removed first: a run interrupted between the two writes leaves
-    a complete table without a manifest, never a table with a wrong one.
+    The sidecar records the file's size, SHA-256, lines and rows, so
+    :func:`read_table` can tell a complete copy from one cut short. Both are
+    written to temporary names first and renamed together (Ctrl-C is held
+    back for those two renames), so an interrupted run leaves the previous
+    table and its manifest, and a finished one the new pair.
     """
     path = Path(path)
     path.absolute().parent.mkdir(parents=True, exist_ok=True)
-    with contextlib.suppress(FileNotFoundError):
-        _sidecar(path).unlink()
-    write_table(table, path, **kwargs)
-    record = _file_record(path)
-    record["rows"] = len(table)
-    _write_json(_manifest([record], command), _sidecar(path))
+    sidecar = _sidecar(path)
+    table_tmp, sidecar_tmp = _temporary(path), _temporary(sidecar)
+    try:
+        _write_content(table, table_tmp, path, **kwargs)
+        record = {**_file_record(table_tmp), "name": path.name, "rows": len(table)}
+        text = json.dumps(_manifest([record], command), indent=2) + "\n"
+        sidecar_tmp.write_text(text, encoding="utf-8")
+        mode = 0o666 & ~_umask()
+        with _no_interrupt():
+            for tmp, final in ((table_tmp, path), (sidecar_tmp, sidecar)):
+                os.chmod(tmp, mode)
+                os.replace(tmp, final)
+    except BaseException:
+        for tmp in (table_tmp, sidecar_tmp):
+            with contextlib.suppress(FileNotFoundError):
+                tmp.unlink()
+        raise
     return path
 
 
