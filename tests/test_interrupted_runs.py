@@ -1,6 +1,6 @@
 """Ctrl-C while a file is written leaves no truncated, partial or stale output (issue 12).
 
-Each run starts ``skcross`` in a subprocess through interrupt_harness.py,
+Each run starts ``skcross`` in a subprocess through helpers/interrupt_harness.py,
 whose writers stop halfway through the N-th file and signal the test, which
 then sends SIGINT. The output must then be exactly what it was before the
 run: absent, or the previous complete run.
@@ -19,9 +19,9 @@ import pytest
 from skcross._cli import main
 from skcross._io import read_table
 
-from harness_poses import write_poses_csv
+from helpers import tte_frames, write_poses_csv
 
-HARNESS = Path(__file__).with_name("interrupt_harness.py")
+HARNESS = Path(__file__).parent / "helpers" / "interrupt_harness.py"
 REPO = Path(__file__).resolve().parents[1]
 
 pytestmark = pytest.mark.skipif(os.name != "posix", reason="sends SIGINT")
@@ -84,9 +84,7 @@ def test_interrupted_data_synth_keeps_the_previous_table(tmp_path):
 def test_interrupted_tte_leaves_no_partial_folder(tmp_path):
     csv = tmp_path / "data" / "frames.csv"
     csv.parent.mkdir()
-    from test_tte_cli import table
-
-    table([-2, 0, 3, 18]).to_csv(csv, index=False)
+    tte_frames([-2, 0, 3, 18]).to_csv(csv, index=False)
     out = tmp_path / "runs" / "tte"
     args = ["tte", "--data", csv, "--predictions", "pred", "--by", "video,ped_id", "--out", out]
     _interrupt(tmp_path, 2, *args)  # during the summary, after tte_transitions.csv

@@ -10,7 +10,7 @@ import pytest
 from skcross._cli import build_parser, main
 from skcross._io import MANIFEST, read_table
 
-from harness_poses import write_poses_csv
+from helpers import jaad_box, write_jaad, write_poses_csv
 
 
 @pytest.fixture(scope="module")
@@ -171,7 +171,7 @@ def test_compare_jaad_passes_layout_and_mapping(tmp_path, monkeypatch, capsys):
 
 
 def _subparser(name, *more):
-    parser = build_parser()
+    parser = build_parser(name)
     for part in (name, *more):
         action = next(a for a in parser._subparsers._group_actions)
         parser = action.choices[part]
@@ -242,9 +242,7 @@ def test_a_users_csv_cut_mid_row_is_refused(poses_csv, tmp_path, capsys):
 
 
 def test_data_jaad_with_no_kept_pose_is_an_error_and_writes_nothing(tmp_path, capsys):
-    from test_reliability_data import _box, _write_jaad
-
-    root = _write_jaad(tmp_path / "jaad", {"video_0001": [("ped", [_box(5, "ped1")])]})
+    root = write_jaad(tmp_path / "jaad", {"video_0001": [("ped", [jaad_box(5, "ped1")])]})
     (tmp_path / "op").mkdir()
     (tmp_path / "op" / "video_0001_000000000005_keypoints.json").write_text('{"people": []}')
     out = tmp_path / "poses.csv"

@@ -1,7 +1,7 @@
 """Loaders that never lose or double data, and errors that name the file (issue 12).
 
 The JAAD cases use a tiny hand-written JAAD root (two videos, a few boxes)
-and OpenPose files written here, so they need no data set.
+and OpenPose files (tests/helpers/jaad_files.py), so they need no data set.
 """
 
 import json
@@ -20,55 +20,16 @@ from skcross.datasets import (
 )
 from skcross.model_selection import compare_models
 
-# a standing pedestrian 100 px wide, 200 px tall at (100, 100): COCO-18 keypoints
-_POSE = [
-    (150, 110), (150, 130), (130, 130), (120, 170), (115, 200), (170, 130), (180, 170),
-    (185, 200), (140, 200), (140, 250), (140, 290), (160, 200), (160, 250), (160, 290),
-    (145, 105), (155, 105), (140, 108), (160, 108),
-]  # fmt: skip
-
-
-def _box(frame, ped_id, action="standing", x=100):
-    attrs = {"id": ped_id, "action": action, "cross": "not-crossing", "occlusion": "none"}
-    children = "".join(f'<attribute name="{k}">{v}</attribute>' for k, v in attrs.items())
-    return (
-        f'<box frame="{frame}" xtl="{x}" ytl="100" xbr="{x + 100}" ybr="300" outside="0" '
-        f'occluded="0">{children}</box>'
-    )
-
-
-def _write_jaad(root, videos):
-    """``videos``: {name: [(track label, [box xml, ...]), ...]}."""
-    (root / "annotations").mkdir(parents=True)
-    (root / "annotations_attributes").mkdir()
-    for name, tracks in videos.items():
-        xml = "".join(f'<track label="{label}">{"".join(b)}</track>' for label, b in tracks)
-        (root / "annotations" / f"{name}.xml").write_text(f"<annotations>{xml}</annotations>")
-        peds = {b.split('"id">')[1].split("<")[0] for label, bs in tracks for b in bs if "id" in b}
-        attrs = "".join(f'<pedestrian id="{p}" motion_direction="LAT"/>' for p in sorted(peds))
-        (root / "annotations_attributes" / f"{name}_attributes.xml").write_text(
-            f"<ped_attributes>{attrs}</ped_attributes>"
-        )
-    return root
-
-
-def _write_openpose(folder, video, frame, people):
-    folder.mkdir(parents=True, exist_ok=True)
-    entries = [
-        {"pose_keypoints_2d": [v for x, y in pose for v in (x + dx, y, 0.9)]} for pose, dx in people
-    ]
-    path = folder / f"{video}_{frame:012d}_keypoints.json"
-    path.write_text(json.dumps({"people": entries}))
-    return path
+from helpers import POSE, jaad_box, write_jaad, write_openpose_frame
 
 
 @pytest.fixture
 def jaad_root(tmp_path):
-    return _write_jaad(
+    return write_jaad(
         tmp_path / "jaad",
         {
-            "video_0001": [("pedestrian", [_box(5, "0_1_1b"), _box(6, "0_1_1b")])],
-            "video_0002": [("ped", [_box(5, "ped1")]), ("people", [_box(5, "people1")])],
+            "video_0001": [("pedestrian", [jaad_box(5, "0_1_1b"), jaad_box(6, "0_1_1b")])],
+            "video_0002": [("ped", [jaad_box(5, "ped1")]), ("people", [jaad_box(5, "people1")])],
         },
     )
 
@@ -84,14 +45,14 @@ def test_no_pedestrian_box_gives_an_empty_typed_table(jaad_root, videos):
     full = load_jaad_boxes(jaad_root, videos=["video_0001"])
     assert list(boxes.columns) == list(full.columns)
 
-    poses = _write_openpose(jaad_root / "op", "video_0001", 5, [(_POSE, 0)]).parent
+    poses = write_openpose_frame(jaad_root / "op", "video_0001", 5, [(POSE, 0)]).parent
     data, report = load_jaad(jaad_root, poses, videos=videos, return_report=True)
     assert data.empty and report.kept == 0
     assert list(data.columns) == list(load_jaad(jaad_root, poses).columns)
 
 
 def test_an_empty_annotations_folder_gives_an_empty_table(tmp_path):
-    root = _write_jaad(tmp_path / "jaad", {})
+    root = write_jaad(tmp_path / "jaad", {})
     boxes, report = load_jaad_boxes(root, return_report=True)
     assert boxes.empty and report.total == 0
 
@@ -100,8 +61,8 @@ def test_an_empty_annotations_folder_gives_an_empty_table(tmp_path):
 
 
 def test_read_openpose_refuses_two_copies_of_a_run(tmp_path):
-    first = _write_openpose(tmp_path / "run", "clip", 7, [(_POSE, 0)])
-    copy = _write_openpose(tmp_path / "run" / "backup", "clip", 7, [(_POSE, 0)])
+    first = write_openpose_frame(tmp_path / "run", "clip", 7, [(POSE, 0)])
+    copy = write_openpose_frame(tmp_path / "run" / "backup", "clip", 7, [(POSE, 0)])
     with pytest.raises(ValueError, match="both hold clip frame 7") as info:
         read_openpose(tmp_path / "run")
     assert str(first) in str(info.value) and str(copy) in str(info.value)
@@ -121,19 +82,26 @@ def test_load_jaad_boxes_refuses_a_video_named_twice(jaad_root):
 
 
 def test_load_jaad_boxes_refuses_two_boxes_of_one_pedestrian_in_a_frame(tmp_path):
-    root = _write_jaad(tmp_path / "jaad", {"video_0001": [("pedestrian", [_box(5, "0_1_1b")] * 2)]})
+    root = write_jaad(
+        tmp_path / "jaad", {"video_0001": [("pedestrian", [jaad_box(5, "0_1_1b")] * 2)]}
+    )
     with pytest.raises(ValueError, match=r"video_0001.xml: pedestrian 0_1_1b has two boxes"):
         load_jaad_boxes(root)
 
 
 def test_one_detection_is_never_joined_to_two_pedestrians(tmp_path):
     # two pedestrians side by side in frame 5, one detection between them
-    root = _write_jaad(
+    root = write_jaad(
         tmp_path / "jaad",
-        {"video_0001": [("pedestrian", [_box(5, "0_1_1b")]), ("pedestrian", [_box(5, "0_1_2b")])]},
+        {
+            "video_0001": [
+                ("pedestrian", [jaad_box(5, "0_1_1b")]),
+                ("pedestrian", [jaad_box(5, "0_1_2b")]),
+            ]
+        },
     )
     folder = tmp_path / "op"
-    _write_openpose(folder, "video_0001", 5, [(_POSE, 0)])
+    write_openpose_frame(folder, "video_0001", 5, [(POSE, 0)])
     poses = read_openpose(folder)
     data, report = load_jaad(root, poses, return_report=True)
     assert len(data) == 1 and report.removed["no pose in the box"] == 1
@@ -196,7 +164,7 @@ def test_alphapose_errors_name_the_file_and_the_detection(tmp_path, change, mess
 
 
 def test_load_jaad_coerces_the_frame_column_or_names_the_bad_row(jaad_root, tmp_path):
-    _write_openpose(tmp_path / "op", "video_0001", 5, [(_POSE, 0)])
+    write_openpose_frame(tmp_path / "op", "video_0001", 5, [(POSE, 0)])
     poses = read_openpose(tmp_path / "op")
     poses.attrs = {}  # as read back from a CSV
     as_text = poses.assign(frame=poses["frame"].astype(str))

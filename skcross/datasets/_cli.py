@@ -16,7 +16,7 @@ from pathlib import Path
 
 from .._argtypes import fraction, nonnegative_float, nonnegative_int, positive_float, positive_int
 from .._io import CommandError, check_output_file, write_data_table
-from .._layouts import available_layouts
+from ..pose._layouts import available_layouts
 from ._jaad import MAPPINGS
 
 __all__ = ["register"]
@@ -146,7 +146,9 @@ def _jaad(args):
 
 def register(subparsers):
     """Add ``skcross data synth`` and ``skcross data jaad``."""
-    data = subparsers.add_parser("data", help="write a labelled pose table to CSV")
+    data = subparsers.add_parser(
+        "data", description="Write a labelled pose table (synthetic or JAAD) to CSV."
+    )
     sub = data.add_subparsers(dest="data_command", metavar="SOURCE", required=True)
 
     synth = sub.add_parser(

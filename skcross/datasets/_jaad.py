@@ -53,8 +53,8 @@ import numpy as np
 import pandas as pd
 from sklearn.utils._param_validation import Interval, StrOptions, validate_params
 
-from .._convert import convert_layout
-from .._layouts import STABLE_KEYPOINTS, available_layouts, get_layout, keypoint_columns
+from ..pose._convert import convert_layout
+from ..pose._layouts import STABLE_KEYPOINTS, available_layouts, get_layout, keypoint_columns
 from ._readers import read_openpose
 
 __all__ = ["MAPPINGS", "FilterReport", "load_jaad", "load_jaad_boxes"]
@@ -101,7 +101,15 @@ class FilterReport:
         self.labels = {}
 
     def remove(self, reason, count):
-        """Record that the filter ``reason`` removed ``count`` items."""
+        """Record that the filter ``reason`` removed ``count`` items.
+
+        Parameters
+        ----------
+        reason : str
+            What the filter removes, e.g. ``"box width <= 60 px"``.
+        count : int
+            How many items it removed.
+        """
         self.steps.append((reason, int(count)))
 
     @property
@@ -115,7 +123,13 @@ class FilterReport:
         return dict(self.steps)
 
     def to_frame(self):
-        """The report as a DataFrame: ``step``, ``removed``, ``remaining``."""
+        """Return the report as a DataFrame.
+
+        Returns
+        -------
+        DataFrame
+            One row per filter: ``step``, ``removed``, ``remaining``.
+        """
         remaining = self.total - np.cumsum([n for _, n in self.steps], dtype=int)
         return pd.DataFrame(
             {

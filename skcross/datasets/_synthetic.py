@@ -7,7 +7,7 @@ import pandas as pd
 from sklearn.utils import Bunch, check_random_state
 from sklearn.utils._param_validation import Interval, StrOptions, validate_params
 
-from .._layouts import available_layouts, get_layout, keypoint_columns
+from ..pose._layouts import available_layouts, get_layout, keypoint_columns
 from ._motion import NC_BEHAVIOURS, cadence, pedestrian_posture
 from ._render import (
     DISTANCE_JITTER_SD,
@@ -228,6 +228,7 @@ def make_crossing_poses(
     See Also
     --------
     load_synthetic : The default data set, sized and mixed like the paper's.
+    make_crossing_sequences : Tracks whose state changes over time.
 
     Notes
     -----
@@ -263,7 +264,6 @@ def make_crossing_poses(
       and up) grows with it; confidence below 0.1 or outside the image is
       missing; 0.4 % gross errors; left/right leg swaps (2-7 %, most in side
       views) and whole-body swaps (1 %).
-    make_crossing_sequences : Tracks whose state changes over time.
 
     Examples
     --------

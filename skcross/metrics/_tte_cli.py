@@ -29,7 +29,6 @@ def register(subparsers):
     """Add the ``tte`` subcommand."""
     parser = subparsers.add_parser(
         "tte",
-        help="Time-To-Event test: how soon the classifier follows a state change",
         description=(
             "The paper's TTE test (Sec. IV-D). Trains the paper pipeline on the synthetic "
             "training set (or loads --model), predicts every frame of the sequences "
@@ -153,7 +152,7 @@ def _model(args):
     if args.model is not None:
         _log(f"loading model from {args.model}")
         return joblib.load(args.model)
-    from .._pipeline import make_paper_pipeline
+    from .._pipelines import make_paper_pipeline
     from ..datasets import load_synthetic
 
     X, y, _ = load_synthetic()
@@ -190,7 +189,7 @@ def _check_arguments(args):
     for option, path in (("--data", args.data), ("--model", args.model)):
         if path is not None and not path.is_file():
             raise FileNotFoundError(f"{option} file not found: {path}")
-    from .._layouts import available_layouts
+    from ..pose._layouts import available_layouts
 
     if args.layout not in available_layouts():
         raise CommandError(

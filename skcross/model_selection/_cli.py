@@ -14,12 +14,12 @@ from .._io import (
     write_figure,
     write_table,
 )
-from .._layouts import STABLE_KEYPOINTS, available_layouts, get_layout, keypoint_columns
-from .._models import available_models
-from .._normalization import describe_invalid_poses, normalize_poses
-from .._selection import StablePoseSelector
+from .._pipelines import available_models
 from ..datasets._jaad import MAPPINGS
 from ..metrics import format_per_class_report
+from ..pose._layouts import STABLE_KEYPOINTS, available_layouts, get_layout, keypoint_columns
+from ..pose._normalization import describe_invalid_poses, normalize_poses
+from ..pose._selection import StablePoseSelector
 from ._compare import compare_models
 
 __all__ = ["register", "run_compare"]
@@ -39,7 +39,6 @@ def register(subparsers):
     """Add the ``compare`` subcommand."""
     parser = subparsers.add_parser(
         "compare",
-        help="compare the paper MLP with the SVM and logistic-regression baselines",
         description=(
             "Score models on the same grouped outer folds, each tuned by a nested "
             "grid search, and print the paper's Table I per model and a summary. "
@@ -75,8 +74,8 @@ def register(subparsers):
     )
     parser.add_argument(
         "--models",
-        default=",".join(available_models()),
-        help="comma-separated models among %(default)s (default: all)",
+        default=None,
+        help="comma-separated model names (default: all of skcross.available_models())",
     )
     parser.add_argument(
         "--labels",
@@ -181,6 +180,8 @@ def run_compare(args):
 
 
 def _model_names(text):
+    if text is None:
+        return list(available_models())
     models = [name.strip() for name in text.split(",") if name.strip()]
     unknown = [name for name in models if name not in available_models()]
     if unknown:

@@ -21,9 +21,9 @@ from sklearn.utils import check_random_state, indexable
 from sklearn.utils._indexing import _safe_indexing
 from sklearn.utils.parallel import Parallel, delayed
 
-from .._models import available_models, default_param_grid, make_model
-from .._validation import format_rows
+from .._pipelines import available_models, default_param_grid, make_model
 from ..metrics import CLASSES
+from ..pose._validation import format_rows
 from ._result import ComparisonResult
 
 __all__ = ["compare_models"]
@@ -110,7 +110,7 @@ def compare_models(
         Model/fold fits run in parallel through joblib (None: one at a time,
         unless a joblib context says otherwise).
     backend : str, optional
-        joblib backend for those fits, e.g. ``"dask"`` (needs the ``dask``
+        The joblib backend for those fits, e.g. ``"dask"`` (needs the ``dask``
         extra and a running ``distributed.Client``). None uses the active
         ``joblib.parallel_config``.
     random_state : int, RandomState instance or None, default=None

@@ -1,0 +1,415 @@
+"""PoseMLPClassifier: the paper's shallow MLP, trained with skorch."""
+
+import threading
+from numbers import Integral, Real
+
+import numpy as np
+import torch
+from sklearn.base import BaseEstimator, ClassifierMixin, _fit_context
+from sklearn.model_selection import train_test_split
+from sklearn.utils import check_random_state
+from sklearn.utils._param_validation import Interval
+from sklearn.utils.multiclass import check_classification_targets
+from sklearn.utils.validation import check_is_fitted, column_or_1d, validate_data
+from skorch import NeuralNetClassifier
+from skorch.callbacks import LRScheduler, ProgressBar
+from skorch.dataset import Dataset
+from skorch.helper import predefined_split
+from torch import nn
+
+from .._persistence import _VersionedPickleMixin
+from ..pose._validation import validate_fitted_input
+
+__all__ = ["PoseMLP", "PoseMLPClassifier"]
+
+# rows per forward pass in predict_proba: bounds memory on huge inputs
+_PREDICT_CHUNK = 65536
+
+# The weights (and dropout) draw from torch's process-wide RNG, so seeded fits
+# running in concurrent threads (joblib's threading backend, Dask workers with
+# several threads) would interleave their draws: one fit at a time seeds it.
+_SEEDED_FIT = threading.Lock()
+
+
+class PoseMLP(nn.Module):
+    """Fully connected ReLU network: ``n_features -> hidden layers -> n_classes``.
+
+    Parameters
+    ----------
+    n_features : int
+        Input width (18 for the 9 stable keypoints).
+    n_classes : int
+        Number of output logits.
+    hidden_layer_sizes : tuple of int
+        Width of each hidden layer.
+    dropout : float
+        Dropout probability after each hidden ReLU (0 disables it).
+
+    Examples
+    --------
+    >>> import torch
+    >>> from skcross import PoseMLP
+    >>> module = PoseMLP(n_features=18, n_classes=3, hidden_layer_sizes=(16,))
+    >>> module(torch.zeros(4, 18)).shape
+    torch.Size([4, 3])
+    """
+
+    def __init__(self, n_features=18, n_classes=3, hidden_layer_sizes=(768, 768), dropout=0.0):
+        super().__init__()
+        layers, width = [], n_features
+        for size in hidden_layer_sizes:
+            layers += [nn.Linear(width, size), nn.ReLU()]
+            if dropout:
+                layers.append(nn.Dropout(dropout))
+            width = size
+        layers.append(nn.Linear(width, n_classes))
+        self.layers = nn.Sequential(*layers)
+
+    def forward(self, X):
+        """Return the logits of a batch.
+
+        Parameters
+        ----------
+        X : torch.Tensor of shape (n_samples, n_features)
+            Input features.
+
+        Returns
+        -------
+        torch.Tensor of shape (n_samples, n_classes)
+            Unnormalized class scores.
+        """
+        return self.layers(X)
+
+
+class _TensorBatches:
+    """Mini-batches sliced straight from the tensors of a skorch ``Dataset``.
+
+    A stand-in for ``torch.utils.data.DataLoader`` as skorch's
+    ``iterator_train`` / ``iterator_valid``: skorch calls it as
+    ``iterator(dataset, batch_size=..., **iterator_train__*)``. The default
+    ``DataLoader`` fetches each sample through ``Dataset.__getitem__`` and
+    collates them again, which dominates the cost of an epoch for 18-number
+    inputs; slicing whole batches avoids that. Shuffling draws from torch's
+    global RNG, like the ``DataLoader``'s default sampler, so a fit seeded
+    with ``torch.manual_seed`` reproduces.
+
+    Parameters
+    ----------
+    dataset : skorch.dataset.Dataset
+        Holds the arrays ``X`` and ``y`` (``y`` may be None).
+    batch_size : int, default=1
+        Rows per batch; the last batch may be shorter.
+    shuffle : bool, default=False
+        Draw a new order of the rows on every pass.
+    """
+
+    def __init__(self, dataset, batch_size=1, shuffle=False):
+        if not isinstance(dataset, Dataset):
+            raise TypeError(
+                f"_TensorBatches slices a skorch Dataset of arrays; got {type(dataset).__name__}."
+            )
+        self.X = torch.as_tensor(dataset.X)
+        self.y = None if dataset.y is None else torch.as_tensor(dataset.y)
+        self.batch_size = batch_size
+        self.shuffle = shuffle
+
+    def __len__(self):
+        return -(-len(self.X) // self.batch_size)
+
+    def __iter__(self):
+        n = len(self.X)
+        order = torch.randperm(n) if self.shuffle else None
+        for start in range(0, n, self.batch_size):
+            if order is None:
+                rows = slice(start, start + self.batch_size)
+            else:
+                rows = order[start : start + self.batch_size]
+            yield self.X[rows], (None if self.y is None else self.y[rows])
+
+
+class PoseMLPClassifier(_VersionedPickleMixin, ClassifierMixin, BaseEstimator):
+    """The paper's shallow MLP for C / NC / LONG, as a scikit-learn classifier.
+
+    A PyTorch network with two hidden fully connected ReLU layers, trained by
+    skorch with the paper's recipe (Sec. IV-C): SGD with learning rate 0.2 and
+    momentum 0.5, ``ReduceLROnPlateau`` (factor 0.5, patience 3) on the
+    validation loss, batches of 128, 50 epochs, cross-entropy loss.
+
+    The paper does not print the layer widths. Its 2,378 KB pickle holds about
+    607k float32 parameters, which matches ``18 -> 768 -> 768 -> 3``
+    (607,491 parameters, 2,373 KiB as float32), hence ``hidden_layer_sizes=(768, 768)``.
+
+    Parameters
+    ----------
+    hidden_layer_sizes : tuple of int, default=(768, 768)
+        Width of each hidden layer (the paper has two).
+    dropout : float, default=0.0
+        Dropout probability after each hidden layer.
+    lr : float, default=0.2
+        Initial SGD learning rate.
+    momentum : float, default=0.5
+        SGD momentum.
+    batch_size : int, default=128
+        Mini-batch size.
+    max_epochs : int, default=50
+        Number of training epochs.
+    validation_fraction : float, default=0.1
+        Fraction of the training data held out (stratified by class when every
+        class has at least two samples and both sides can hold every class,
+        else a plain shuffled split) to
+        compute the validation loss that drives the learning-rate scheduler.
+        With 0, or with fewer than 2 samples, nothing is held out and the
+        scheduler follows the training loss.
+    lr_factor : float, default=0.5
+        Factor by which the scheduler cuts the learning rate.
+    lr_patience : int, default=3
+        Epochs without improvement before the scheduler cuts it.
+    random_state : int, RandomState instance or None, default=None
+        Seeds weight initialization, the validation split, shuffling and
+        dropout. The same integer gives identical predictions on refit; the
+        global torch random state is left untouched.
+    device : str, default="cpu"
+        Torch device to train on; :meth:`predict` runs on the device the
+        model was fitted on.
+    verbose : int, default=0
+        0 is silent; 1 shows a progress bar per epoch (skorch's
+        ``ProgressBar``) and skorch's epoch log.
+
+    Attributes
+    ----------
+    classes_ : ndarray of shape (n_classes,)
+        Class labels, sorted (labels are returned as given, e.g. ``"C"``).
+    n_features_in_ : int
+        Number of input features seen in :meth:`fit`.
+    feature_names_in_ : ndarray of str
+        Input feature names, when fitted on a DataFrame.
+    net_ : skorch.NeuralNetClassifier
+        The fitted skorch net; ``net_.history`` holds the per-epoch losses
+        and ``net_.module_`` the torch module.
+
+    See Also
+    --------
+    make_paper_pipeline : Selection, normalization, imputation and this model.
+    compile_pipeline : A fitted pipeline as a lean numpy predictor.
+
+    Notes
+    -----
+    ``net_`` is a stock skorch ``NeuralNetClassifier`` whose ``iterator_train``
+    and ``iterator_valid`` slice batches straight from tensors instead of
+    collating samples one by one; that is what brings training near a
+    hand-written torch loop (``benchmarks/bench_training.py``).
+    :meth:`predict_proba` runs the fitted torch module directly, on the device
+    it was fitted on.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from skcross import PoseMLPClassifier
+    >>> rng = np.random.RandomState(0)
+    >>> X = np.r_[rng.normal(-2, 1, (60, 4)), rng.normal(2, 1, (60, 4))]
+    >>> y = np.array(["NC"] * 60 + ["C"] * 60)
+    >>> clf = PoseMLPClassifier(hidden_layer_sizes=(16, 16), max_epochs=10,
+    ...                         random_state=0).fit(X, y)
+    >>> clf.classes_.tolist()
+    ['C', 'NC']
+    >>> clf.predict(X[:2]).tolist()
+    ['NC', 'NC']
+    >>> clf.predict_proba(X[:1]).sum().round(6)
+    np.float64(1.0)
+    """
+
+    _parameter_constraints = {
+        "hidden_layer_sizes": ["array-like", Interval(Integral, 1, None, closed="left")],
+        "dropout": [Interval(Real, 0, 1, closed="left")],
+        "lr": [Interval(Real, 0, None, closed="neither")],
+        "momentum": [Interval(Real, 0, None, closed="left")],
+        "batch_size": [Interval(Integral, 1, None, closed="left")],
+        "max_epochs": [Interval(Integral, 1, None, closed="left")],
+        "validation_fraction": [Interval(Real, 0, 1, closed="left"), None],
+        "lr_factor": [Interval(Real, 0, 1, closed="neither")],
+        "lr_patience": [Interval(Integral, 0, None, closed="left")],
+        "random_state": ["random_state"],
+        "device": [str, torch.device],
+        "verbose": ["verbose"],
+    }
+
+    def __init__(
+        self,
+        hidden_layer_sizes=(768, 768),
+        *,
+        dropout=0.0,
+        lr=0.2,
+        momentum=0.5,
+        batch_size=128,
+        max_epochs=50,
+        validation_fraction=0.1,
+        lr_factor=0.5,
+        lr_patience=3,
+        random_state=None,
+        device="cpu",
+        verbose=0,
+    ):
+        self.hidden_layer_sizes = hidden_layer_sizes
+        self.dropout = dropout
+        self.lr = lr
+        self.momentum = momentum
+        self.batch_size = batch_size
+        self.max_epochs = max_epochs
+        self.validation_fraction = validation_fraction
+        self.lr_factor = lr_factor
+        self.lr_patience = lr_patience
+        self.random_state = random_state
+        self.device = device
+        self.verbose = verbose
+
+    @_fit_context(prefer_skip_nested_validation=True)
+    def fit(self, X, y):
+        """Train the network on poses ``X`` with labels ``y``.
+
+        Parameters
+        ----------
+        X : array-like of shape (n_samples, n_features)
+            Normalized poses (or any numeric features); no missing values.
+        y : array-like of shape (n_samples,)
+            Class labels, e.g. ``"C"``, ``"NC"``, ``"LONG"``.
+
+        Returns
+        -------
+        self : object
+            Fitted classifier.
+        """
+        X, y = validate_data(self, X, y, dtype=np.float32, y_numeric=False)
+        y = column_or_1d(y, warn=True)
+        check_classification_targets(y)
+        self.classes_, y_encoded = np.unique(y, return_inverse=True)
+        hidden = self._hidden_sizes()
+        rng = check_random_state(self.random_state)
+        seed, split_seed = (int(s) for s in rng.randint(0, 2**31 - 1, size=2))
+
+        X_train, y_train, valid = self._split(X, y_encoded.astype(np.int64), split_seed)
+        monitor = "valid_loss" if valid is not None else "train_loss"
+        callbacks = [
+            (
+                "lr_scheduler",
+                LRScheduler(
+                    torch.optim.lr_scheduler.ReduceLROnPlateau,
+                    monitor=monitor,
+                    mode="min",
+                    factor=self.lr_factor,
+                    patience=self.lr_patience,
+                ),
+            )
+        ]
+        if self.verbose:
+            callbacks.append(("progress_bar", ProgressBar()))
+        net = NeuralNetClassifier(
+            PoseMLP,
+            module__n_features=X.shape[1],
+            module__n_classes=len(self.classes_),
+            module__hidden_layer_sizes=hidden,
+            module__dropout=self.dropout,
+            criterion=nn.CrossEntropyLoss,
+            optimizer=torch.optim.SGD,
+            optimizer__momentum=self.momentum,
+            lr=self.lr,
+            batch_size=self.batch_size,
+            max_epochs=self.max_epochs,
+            train_split=None if valid is None else predefined_split(valid),
+            iterator_train=_TensorBatches,
+            iterator_train__shuffle=True,
+            iterator_valid=_TensorBatches,
+            callbacks=callbacks,
+            classes=list(range(len(self.classes_))),
+            device=self.device,
+            verbose=int(bool(self.verbose)),
+        )
+        if valid is None:  # no valid_acc column without validation data
+            net.set_params(callbacks__valid_acc=None)
+        # initialization, shuffling and dropout all draw from this seed
+        with _SEEDED_FIT, torch.random.fork_rng(devices=[]):
+            torch.manual_seed(seed)
+            net.fit(X_train, y_train)
+        self.net_ = net
+        return self
+
+    def _hidden_sizes(self):
+        sizes = self.hidden_layer_sizes
+        sizes = (sizes,) if isinstance(sizes, Integral) else tuple(sizes)
+        if not sizes or not all(isinstance(s, Integral) and s >= 1 for s in sizes):
+            raise ValueError(
+                "hidden_layer_sizes must be a non-empty tuple of positive integers; "
+                f"got {self.hidden_layer_sizes!r}."
+            )
+        return tuple(int(s) for s in sizes)
+
+    def _split(self, X, y, seed):
+        """Hold out ``validation_fraction`` of the data for the scheduler."""
+        fraction = self.validation_fraction or 0.0
+        n_valid = int(np.ceil(fraction * len(y)))
+        if n_valid == 0 or len(y) - n_valid < 1:
+            return X, y, None
+        counts = np.bincount(y)
+        n_classes = int((counts > 0).sum())
+        can_stratify = (
+            counts[counts > 0].min() >= 2 and n_valid >= n_classes and len(y) - n_valid >= n_classes
+        )
+        stratify = y if can_stratify else None
+        X_train, X_valid, y_train, y_valid = train_test_split(
+            X, y, test_size=n_valid, random_state=seed, stratify=stratify
+        )
+        return X_train, y_train, Dataset(X_valid, y_valid)
+
+    def predict_proba(self, X):
+        """Class probabilities for each pose.
+
+        Parameters
+        ----------
+        X : array-like of shape (n_samples, n_features)
+            Poses in the form seen by :meth:`fit`.
+
+        Returns
+        -------
+        proba : ndarray of shape (n_samples, n_classes)
+            Probabilities in the order of ``classes_``; rows sum to 1.
+        """
+        if "net_" not in self.__dict__:
+            check_is_fitted(self)
+        X = validate_fitted_input(self, X, dtype=np.float32, allow_nan=False)
+        return self._proba(X)
+
+    def _proba(self, X):
+        # The torch module directly: skorch's predict_proba builds a
+        # DataLoader per call, which costs far more than the forward itself.
+        module = self.net_.module_
+        # the fitted module's device, not ``self.device``: a parameter set after fit
+        device = next(module.parameters()).device
+        if module.training:  # eval() walks every submodule: only when needed
+            module.eval()
+        parts = []
+        with torch.inference_mode():
+            for start in range(0, max(len(X), 1), _PREDICT_CHUNK):
+                chunk = torch.from_numpy(np.ascontiguousarray(X[start : start + _PREDICT_CHUNK]))
+                logits = module(chunk.to(device)).double()
+                parts.append(torch.softmax(logits, dim=1).cpu().numpy())
+        return np.concatenate(parts) if len(parts) > 1 else parts[0]
+
+    def predict(self, X):
+        """Predicted class label for each pose.
+
+        Parameters
+        ----------
+        X : array-like of shape (n_samples, n_features)
+            Poses in the form seen by :meth:`fit`.
+
+        Returns
+        -------
+        y_pred : ndarray of shape (n_samples,)
+            Labels from ``classes_``.
+        """
+        proba = self.predict_proba(X)
+        return self.classes_[np.argmax(proba, axis=1)]
+
+    def __sklearn_tags__(self):
+        tags = super().__sklearn_tags__()
+        tags.non_deterministic = False
+        return tags
