@@ -111,6 +111,10 @@ def test_one_detection_is_never_joined_to_two_pedestrians(tmp_path):
         load_jaad(root, doubled)
     with pytest.raises(ValueError, match=r"repeated \(video, frame, person\)"):
         load_jaad(root, pd.concat([poses, poses], ignore_index=True))
+    # two people without any keypoint found are alike, not a repeated detection
+    blank = poses.assign(**{c: np.nan for c in poses.columns if c.endswith(("_x", "_y"))})
+    empty_people = pd.concat([poses, blank.assign(person=1), blank.assign(person=2)])
+    assert len(load_jaad(root, empty_people.reset_index(drop=True))) == 1
 
 
 # -- 5: every reader error names the file and the entry --------------------------------------

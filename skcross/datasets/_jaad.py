@@ -395,13 +395,15 @@ def _check_unique_detections(poses, layout):
         if not key:
             continue
         repeated = poses.duplicated(key, keep=False)
+        if what == "detection":  # people with no keypoint at all are alike, not repeats
+            repeated &= poses[kp].notna().any(axis=1)
         if repeated.any():
             group = poses.groupby(key, dropna=False, sort=False).ngroup().to_numpy()
             position = np.flatnonzero(repeated.to_numpy())[0]
             first, rows = poses.iloc[position], np.flatnonzero(group == group[position])
             raise ValueError(
-                f"The pose table holds {int(poses.duplicated(key).sum())} repeated {what} "
-                f"row(s), e.g. rows {rows.tolist()[:2]} (from 0; {first['video']} frame "
+                f"The pose table holds {int((repeated & poses.duplicated(key)).sum())} repeated "
+                f"{what} row(s), e.g. rows {rows.tolist()[:2]} (from 0; {first['video']} frame "
                 f"{first['frame']}); two copies of a run merged? Each detection must "
                 "appear once, or it could be joined to two pedestrians."
             )
