@@ -45,6 +45,7 @@ are boxes with ``action="walking"`` (speed and clearing the path moved to
 In both, boxes marked ``outside="1"`` (out of the image) are dropped first.
 """
 
+import warnings
 import xml.etree.ElementTree as ET
 from numbers import Integral, Real
 from pathlib import Path
@@ -440,7 +441,9 @@ def _match(boxes, poses, min_keypoints_in_box, margin):
             & (pts[:, :, 1] >= (y1 - my)[:, None]) & (pts[:, :, 1] <= (y2 + my)[:, None])
         )  # fmt: skip
     n_in = inside.sum(axis=1)
-    with np.errstate(all="ignore"):
+    with np.errstate(all="ignore"), warnings.catch_warnings():
+        # a pose without any stable keypoint has no extent; its IoU is 0 below
+        warnings.simplefilter("ignore", RuntimeWarning)
         px1, py1 = np.nanmin(pts[:, :, 0], axis=1), np.nanmin(pts[:, :, 1], axis=1)
         px2, py2 = np.nanmax(pts[:, :, 0], axis=1), np.nanmax(pts[:, :, 1], axis=1)
         iw = np.clip(np.minimum(x2, px2) - np.maximum(x1, px1), 0, None)
