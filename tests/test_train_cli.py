@@ -107,7 +107,7 @@ def test_bad_output_paths_are_refused_before_any_work(tmp_path, capsys):
     _fails(["--out", str(tmp_path)], capsys, "is a folder; give a file name")
     blocker = tmp_path / "file"
     blocker.write_text("")
-    _fails(["--out", str(blocker / "m.skcross")], capsys, f"cannot write in {blocker}")
+    _fails(["--out", str(blocker / "m.skcross")], capsys, f"{blocker} is not a folder")
 
 
 @pytest.mark.parametrize(

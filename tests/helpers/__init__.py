@@ -5,15 +5,21 @@ test module.
 """
 
 from .harness_poses import crossing_poses, write_poses_csv
+from .jaad_files import POSE, jaad_box, tte_frames, write_jaad, write_openpose_frame
 from .raw_poses import LABELS, PIPELINE_CONFIGS, fit_pipeline, make_raw_poses
 from .toy_poses import make_toy_poses
 
 __all__ = [
     "LABELS",
     "PIPELINE_CONFIGS",
+    "POSE",
     "crossing_poses",
     "fit_pipeline",
+    "jaad_box",
     "make_raw_poses",
     "make_toy_poses",
+    "tte_frames",
+    "write_jaad",
+    "write_openpose_frame",
     "write_poses_csv",
 ]
