@@ -5,6 +5,7 @@ test module.
 """
 
 from .harness_poses import crossing_poses, write_poses_csv
+from .jaad_files import POSE, jaad_box, tte_frames, write_jaad, write_openpose_frame
 from .pose_cases import (
     BOX,
     BOX_CASES,
@@ -26,14 +27,19 @@ __all__ = [
     "IndicatorMLP",
     "LABELS",
     "PIPELINE_CONFIGS",
+    "POSE",
     "PoseCase",
     "case_pose",
+    "crossing_poses",
     "expected_normalizable",
     "fit_indicator_pipeline",
-    "crossing_poses",
     "fit_pipeline",
+    "jaad_box",
     "make_raw_poses",
     "make_toy_poses",
+    "tte_frames",
     "with_box",
+    "write_jaad",
+    "write_openpose_frame",
     "write_poses_csv",
 ]
