@@ -17,8 +17,11 @@ from pathlib import Path
 import matplotlib.figure
 import pandas as pd
 
-marker, nth = Path(sys.argv[1]), int(sys.argv[2])
+# set by _run: nothing happens on import (pytest's doctest collection imports this file)
+marker = None
+nth = None
 written = 0
+_write_text = Path.write_text
 
 
 def _stall(path):
@@ -43,11 +46,6 @@ def _wrap(method):
     return write
 
 
-pd.DataFrame.to_csv = _wrap(pd.DataFrame.to_csv)
-matplotlib.figure.Figure.savefig = _wrap(matplotlib.figure.Figure.savefig)
-_write_text = Path.write_text
-
-
 def _path_write_text(self, *args, **kwargs):
     result = _write_text(self, *args, **kwargs)
     if self != marker:
@@ -55,8 +53,17 @@ def _path_write_text(self, *args, **kwargs):
     return result
 
 
-Path.write_text = _path_write_text
+def _run(argv):
+    global marker, nth
+    marker, nth = Path(argv[0]), int(argv[1])
+    pd.DataFrame.to_csv = _wrap(pd.DataFrame.to_csv)
+    matplotlib.figure.Figure.savefig = _wrap(matplotlib.figure.Figure.savefig)
+    Path.write_text = _path_write_text
 
-from skcross._cli import main  # noqa: E402  (after the writers are wrapped)
+    from skcross._cli import main  # after the writers are wrapped
 
-sys.exit(main(sys.argv[3:]))
+    return main(argv[2:])
+
+
+if __name__ == "__main__":
+    sys.exit(_run(sys.argv[1:]))
