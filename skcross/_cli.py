@@ -28,6 +28,10 @@ _SUBCOMMANDS = {
         "skcross.model_selection._cli",
         "compare the paper MLP with the SVM and logistic-regression baselines",
     ),
+    "predict": (
+        "skcross.deploy._predict_cli",
+        "per-detection crossing states of pose-estimator output (OpenPose, YOLO, ...)",
+    ),
     "tte": (
         "skcross.metrics._tte_cli",
         "Time-To-Event test: how soon the classifier follows a state change",

@@ -8,10 +8,11 @@ never leaves a truncated file under the final name.
 
 import contextlib
 import os
+import shutil
 import tempfile
 from pathlib import Path
 
-__all__ = ["CommandError", "atomic_output", "write_figure", "write_table"]
+__all__ = ["CommandError", "atomic_output", "atomic_output_dir", "write_figure", "write_table"]
 
 
 class CommandError(Exception):
@@ -54,6 +55,28 @@ def atomic_output(path, *, suffix=None):
     except BaseException:
         with contextlib.suppress(FileNotFoundError):
             tmp.unlink()
+        raise
+
+
+@contextlib.contextmanager
+def atomic_output_dir(path):
+    """Yield a temporary folder beside ``path``; rename it to ``path`` on success.
+
+    ``path`` must not exist, or be an empty folder (which is replaced). On
+    any exception the temporary folder and its content are removed and
+    ``path`` is left as it was.
+    """
+    path = Path(path)
+    if path.exists() and (not path.is_dir() or any(path.iterdir())):
+        raise CommandError(f"{path} exists and is not an empty folder; choose a new one.")
+    tmp = Path(tempfile.mkdtemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent))
+    try:
+        yield tmp
+        if path.exists():
+            path.rmdir()
+        os.replace(tmp, path)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
         raise
 
 

@@ -1,4 +1,10 @@
-"""Pose data: synthetic generator, JAAD annotations, pose-estimator readers."""
+"""Pose data: synthetic generator, JAAD annotations, pose-estimator readers.
+
+The readers (``read_openpose``, ``read_alphapose``, ``read_mmpose``,
+``read_ultralytics``, and ``read_poses``, which detects the format) return
+tidy tables: ``video``, ``frame``, ``person``, the box when known, then
+``<kp>_x, <kp>_y[, <kp>_c]`` columns with the layout in ``attrs["layout"]``.
+"""
 
 import lazy_loader as _lazy
 
@@ -6,10 +12,13 @@ import lazy_loader as _lazy
 __getattr__, __dir__, _ = _lazy.attach(
     __name__,
     submod_attrs={
+        "_formats": ["POSE_FORMATS", "detect_pose_format", "read_poses"],
         "_jaad": ["FilterReport", "MAPPINGS", "load_jaad", "load_jaad_boxes"],
+        "_mmpose": ["read_mmpose"],
         "_readers": ["read_alphapose", "read_openpose"],
         "_sequences": ["TRANSITIONS", "make_crossing_sequences"],
         "_synthetic": ["PAPER_CLASS_COUNTS", "load_synthetic", "make_crossing_poses"],
+        "_ultralytics": ["read_ultralytics"],
     },
 )
 
@@ -17,12 +26,17 @@ __all__ = [
     "FilterReport",
     "MAPPINGS",
     "PAPER_CLASS_COUNTS",
+    "POSE_FORMATS",
     "TRANSITIONS",
+    "detect_pose_format",
     "load_jaad",
     "load_jaad_boxes",
     "load_synthetic",
     "make_crossing_poses",
     "make_crossing_sequences",
     "read_alphapose",
+    "read_mmpose",
     "read_openpose",
+    "read_poses",
+    "read_ultralytics",
 ]

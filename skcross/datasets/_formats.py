@@ -1,0 +1,372 @@
+"""Which pose-estimator format a path holds, and reading it whole or one video at a time.
+
+Formats (:data:`POSE_FORMATS`):
+
+- ``"openpose"``: a folder (or file) of OpenPose ``*_keypoints.json``
+  (:func:`read_openpose`);
+- ``"alphapose"``: an AlphaPose results JSON (:func:`read_alphapose`);
+- ``"mmpose"``: an MMPose predictions JSON (:func:`read_mmpose`);
+- ``"ultralytics"``: YOLO-pose ``save_txt`` text files or ``to_csv`` CSV
+  files, a folder or one file (:func:`read_ultralytics`);
+- ``"table"``: a tidy CSV or Parquet file (or a folder of Parquet files) with
+  ``<kp>_x, <kp>_y[, <kp>_c]`` columns of one layout, a ``frame`` column
+  and optionally ``video``, ``person``, ``track`` and box columns.
+
+Detection looks at names and the first bytes of a file only.
+"""
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from ..pose._layouts import available_layouts, get_layout, keypoint_columns
+from ._mmpose import read_mmpose
+from ._readers import _OPENPOSE_NAME, _openpose_files, read_alphapose, read_openpose
+from ._ultralytics import _files as _ultralytics_files
+from ._ultralytics import _video_frame, read_ultralytics
+
+__all__ = ["POSE_FORMATS", "detect_pose_format", "read_poses"]
+
+#: The input formats :func:`read_poses` and ``skcross predict`` understand.
+POSE_FORMATS = ("openpose", "alphapose", "mmpose", "ultralytics", "table")
+
+_PEEK_BYTES = 1 << 16
+_TABLE_SUFFIXES = (".csv", ".parquet", ".pq")
+
+
+def detect_pose_format(path):
+    """The format of pose-estimator output at ``path`` (one of :data:`POSE_FORMATS`).
+
+    Parameters
+    ----------
+    path : str or Path
+        A file or folder.
+
+    Returns
+    -------
+    str
+
+    Raises
+    ------
+    FileNotFoundError
+        If ``path`` does not exist or is a folder without pose files.
+    ValueError
+        If the content fits no supported format (the message names the
+        file and what was expected).
+
+    Examples
+    --------
+    >>> from pathlib import Path
+    >>> from skcross.datasets import detect_pose_format
+    >>> detect_pose_format(Path("tests/data/openpose_body25"))  # doctest: +SKIP
+    'openpose'
+    """
+    path = Path(path)
+    if not path.exists():
+        raise FileNotFoundError(f"{path}: no such file or folder.")
+    if path.is_dir():
+        return _folder_format(path)
+    suffix = path.suffix.lower()
+    if suffix == ".json":
+        return _json_format(path)
+    if suffix == ".txt":
+        return "ultralytics"
+    if suffix in (".parquet", ".pq"):
+        return "table"
+    if suffix == ".csv":
+        header = _csv_header(path)
+        if {"box", "keypoints"} <= set(header):
+            return "ultralytics"
+        return "table"
+    raise ValueError(
+        f"{path}: unknown pose format (suffix {path.suffix!r}); expected an OpenPose JSON "
+        "folder, an AlphaPose or MMPose .json, ultralytics .txt / .csv results, or a "
+        "tidy .csv / .parquet table of keypoints (or pass the format)."
+    )
+
+
+def _folder_format(path):
+    files = [p for p in path.rglob("*") if p.is_file() and not p.name.startswith(".")]
+    if not files:
+        raise FileNotFoundError(f"{path}: the folder is empty; no pose files to read.")
+    if any(p.name.endswith("_keypoints.json") for p in files):
+        return "openpose"
+    suffixes = {p.suffix.lower() for p in files}
+    if ".txt" in suffixes:
+        return "ultralytics"
+    if suffixes & {".parquet", ".pq"}:
+        return "table"
+    if ".csv" in suffixes:
+        first = sorted(p for p in files if p.suffix.lower() == ".csv")[0]
+        if {"box", "keypoints"} <= set(_csv_header(first)):
+            return "ultralytics"
+        raise ValueError(
+            f"{path}: a folder of CSV files that are not ultralytics results ({first.name} "
+            "has no 'box' and 'keypoints' columns); pass one tidy CSV file instead."
+        )
+    raise FileNotFoundError(
+        f"{path}: no pose files (OpenPose *_keypoints.json, ultralytics .txt/.csv, "
+        f"Parquet) in the folder; found {', '.join(sorted(suffixes))}."
+    )
+
+
+def _json_format(path):
+    with open(path, "rb") as f:
+        head = f.read(_PEEK_BYTES).decode("utf-8", errors="replace")
+    if '"pose_keypoints_2d"' in head or '"people"' in head:
+        return "openpose"
+    if '"instance_info"' in head or '"keypoint_scores"' in head:
+        return "mmpose"
+    if '"image_id"' in head:
+        return "alphapose"
+    raise ValueError(
+        f"{path}: unknown JSON pose format; expected OpenPose ('people'), AlphaPose "
+        "(a list with 'image_id') or MMPose ('instance_info' / 'keypoint_scores')."
+    )
+
+
+def _csv_header(path):
+    try:
+        return [str(c) for c in pd.read_csv(path, nrows=0).columns]
+    except (pd.errors.EmptyDataError, UnicodeDecodeError):
+        return []
+
+
+def table_layout(columns, source, layout=None):
+    """The layout whose ``<kp>_x, <kp>_y`` columns are all in ``columns`` (the largest)."""
+    columns = set(columns)
+    if layout is not None:
+        spec = get_layout(layout)
+        absent = [c for c in keypoint_columns(spec) if c not in columns]
+        if absent:
+            raise ValueError(
+                f"{source}: lacks the {spec.name} keypoint columns {absent[:6]}"
+                f"{' ...' if len(absent) > 6 else ''}."
+            )
+        return spec.name
+    complete = [
+        get_layout(name)
+        for name in available_layouts()
+        if all(c in columns for c in keypoint_columns(name))
+    ]
+    if not complete:
+        shown = sorted(columns)[:10]
+        raise ValueError(
+            f"{source}: no keypoint columns of a known layout: expected <keypoint>_x, "
+            f"<keypoint>_y (optionally <keypoint>_c) for every keypoint of one of "
+            f"{', '.join(available_layouts())}; its columns are {shown}"
+            f"{' ...' if len(columns) > 10 else ''}."
+        )
+    return max(complete, key=lambda spec: spec.n_keypoints).name
+
+
+def read_poses(path, *, format=None, layout=None, image_size=None, save_conf=None):
+    """Read pose-estimator output of any supported format into one tidy table.
+
+    Parameters
+    ----------
+    path : str or Path
+        A file or folder (see :data:`POSE_FORMATS`).
+    format : str, optional
+        One of :data:`POSE_FORMATS`; detected by default
+        (:func:`detect_pose_format`).
+    layout : str, optional
+        Keypoint layout, for OpenPose and tidy tables; detected by default.
+    image_size : (width, height), optional
+        Frame size, for ultralytics text results.
+    save_conf : bool, optional
+        For ultralytics text results (see :func:`read_ultralytics`).
+
+    Returns
+    -------
+    DataFrame
+        The reader's table: ``video``, ``frame``, ``person`` (and the box
+        when known), then keypoint columns; ``attrs["layout"]``.
+
+    Examples
+    --------
+    >>> import json, tempfile, pathlib
+    >>> from skcross.datasets import read_poses
+    >>> folder = pathlib.Path(tempfile.mkdtemp())
+    >>> _ = (folder / "clip_000000000001_keypoints.json").write_text(
+    ...     json.dumps({"people": [{"pose_keypoints_2d": [1.0, 2.0, 0.9] * 25}]}))
+    >>> df = read_poses(folder)
+    >>> df.attrs["layout"], len(df)
+    ('body25', 1)
+    """
+    videos = [
+        unit.load()
+        for unit in iter_pose_videos(
+            path, format=format, layout=layout, image_size=image_size, save_conf=save_conf
+        )
+    ]
+    if not videos:
+        raise ValueError(f"{path}: no poses to read.")
+    table = pd.concat(videos, ignore_index=True) if len(videos) > 1 else videos[0]
+    table.attrs = dict(videos[0].attrs)
+    if "frames" in table.attrs:
+        table.attrs["frames"] = sorted({f for v in videos for f in v.attrs.get("frames", [])})
+    return table
+
+
+@dataclass
+class PoseVideo:
+    """The poses of one video: a table already read, or the files to read.
+
+    ``load()`` gives the reader's table; a unit is picklable, so a worker
+    process can read its own files.
+    """
+
+    video: str
+    source: str
+    format: str
+    files: list = None
+    table: pd.DataFrame = None
+    options: dict = field(default_factory=dict)
+
+    def load(self):
+        """The video's pose table (reading its files if needed)."""
+        if self.table is not None:
+            return self.table
+        if self.format == "openpose":
+            return read_openpose(self.files, **self.options)
+        return read_ultralytics(self.files, video=self.video, **self.options)
+
+
+def iter_pose_videos(
+    path, *, format=None, layout=None, image_size=None, save_conf=None, chunk_rows=200_000
+):
+    """The poses at ``path``, one :class:`PoseVideo` per video, in input order.
+
+    Folders of per-frame files (OpenPose, ultralytics) yield the list of
+    each video's files, to be read by whoever processes it; one-file formats
+    are read once and split by video; tidy tables are read ``chunk_rows``
+    rows at a time and must be grouped by video (rows of one video
+    together), so memory stays bounded by the largest video.
+    """
+    path = Path(path)
+    format = detect_pose_format(path) if format is None else format
+    if format not in POSE_FORMATS:
+        raise ValueError(f"unknown pose format {format!r}; expected one of {POSE_FORMATS}.")
+    if not path.exists():
+        raise FileNotFoundError(f"{path}: no such file or folder.")
+    if format == "openpose":
+        yield from _file_videos(path, format, _openpose_files(path), _openpose_video,
+                                {"layout": layout})  # fmt: skip
+    elif format == "ultralytics":
+        options = {"image_size": image_size, "save_conf": save_conf}
+        files = _ultralytics_files(path)
+        yield from _file_videos(path, format, files, lambda f: _video_frame(f, None)[0], options)
+    elif format in ("alphapose", "mmpose"):
+        table = read_alphapose(path) if format == "alphapose" else read_mmpose(path)
+        yield from _split_videos(table, str(path), format)
+    else:
+        yield from _table_videos(path, layout, chunk_rows)
+
+
+def _openpose_video(file):
+    match = _OPENPOSE_NAME.match(file.name)
+    if match is None:
+        raise ValueError(f"{file}: an OpenPose file name must end in '_<frame>_keypoints.json'.")
+    return match["video"] or file.parent.name
+
+
+def _file_videos(path, format, files, video_of, options):
+    groups = {}
+    for file in files:
+        groups.setdefault(video_of(file), []).append(file)
+    for video, group in groups.items():
+        yield PoseVideo(video, str(path), format, files=group, options=options)
+
+
+def _split_videos(table, source, format):
+    attrs = dict(table.attrs)
+    frames = attrs.get("frames", [])
+    videos = list(dict.fromkeys(table["video"].tolist() + [v for v, _ in frames]))
+    for video in videos:
+        part = table[table["video"] == video].reset_index(drop=True)
+        part.attrs = {**attrs, "frames": [f for f in frames if f[0] == video]}
+        yield PoseVideo(str(video), source, format, table=part)
+
+
+def _table_chunks(path, chunk_rows):
+    """``(file, DataFrame)`` chunks of a tidy CSV / Parquet file or Parquet folder."""
+    if path.is_dir():
+        files = sorted(p for p in path.rglob("*") if p.suffix.lower() in (".parquet", ".pq"))
+    else:
+        files = [path]
+    for file in files:
+        if file.suffix.lower() == ".csv":
+            try:
+                reader = pd.read_csv(file, chunksize=chunk_rows)
+                for chunk in reader:
+                    yield file, chunk
+            except pd.errors.EmptyDataError:
+                raise ValueError(f"{file}: the CSV file is empty.") from None
+        elif file.suffix.lower() in (".parquet", ".pq"):
+            import pyarrow.parquet as pq
+
+            for batch in pq.ParquetFile(file).iter_batches(batch_size=chunk_rows):
+                yield file, batch.to_pandas()
+        else:
+            raise ValueError(
+                f"{file}: a tidy pose table must be .csv or .parquet; got {file.suffix!r}."
+            )
+
+
+def _table_videos(path, layout, chunk_rows):
+    found = None
+    done = set()
+    pending = []  # chunks of the current video
+    current = None
+    for file, chunk in _table_chunks(path, chunk_rows):
+        if found is None:
+            found = table_layout(chunk.columns, file, layout)
+            if "frame" not in chunk.columns:
+                raise ValueError(
+                    f"{file}: a tidy pose table needs a 'frame' column (integer frame "
+                    f"numbers); its columns are {list(chunk.columns)[:10]} ..."
+                )
+        if "video" not in chunk.columns:
+            chunk = chunk.assign(video=file.stem if not path.is_dir() else path.name)
+        chunk = chunk.assign(video=chunk["video"].astype(str))
+        videos = chunk["video"].to_numpy()
+        # positions where the video changes, within the chunk
+        starts = np.flatnonzero(np.r_[True, videos[1:] != videos[:-1]])
+        for start, stop in zip(starts, np.r_[starts[1:], len(chunk)], strict=True):
+            video = videos[start]
+            if video != current:
+                if current is not None:
+                    yield _table_video(pending, current, path, found)
+                    done.add(current)
+                if video in done:
+                    raise ValueError(
+                        f"{file}: rows of video {video!r} are not together (it appears "
+                        "again further on); sort the table by video, frame first."
+                    )
+                current, pending = video, []
+            pending.append(chunk.iloc[start:stop])
+    if current is not None:
+        yield _table_video(pending, current, path, found)
+
+
+def _table_video(chunks, video, path, layout):
+    table = pd.concat(chunks, ignore_index=True) if len(chunks) > 1 else chunks[0]
+    table = table.reset_index(drop=True)
+    frames = pd.to_numeric(table["frame"], errors="coerce")
+    bad = ~np.isfinite(frames.to_numpy(dtype=np.float64)) | (frames % 1 != 0).to_numpy()
+    if bad.any():
+        raise ValueError(
+            f"{path}: video {video!r} has frame values that are not integers, e.g. "
+            f"{table['frame'][bad].head(3).tolist()}."
+        )
+    table["frame"] = frames.astype(np.int64)
+    if "person" not in table.columns:
+        table["person"] = table.groupby("frame").cumcount()
+    table.attrs = {
+        "layout": layout,
+        "person_is_track": "track" in table.columns,
+    }
+    return PoseVideo(str(video), str(path), "table", table=table)

@@ -1,0 +1,194 @@
+"""Per-detection crossing states of one video's pose table (the core of ``skcross predict``).
+
+For each video: convert the poses to the model's layout when they are in
+another one, give every detection a track (the input's ``track`` column, the
+estimator's own tracker ids, or :func:`skcross.tracking.link_tracks`), find
+the poses that can be normalized (``usable``), predict their class
+probabilities (through :func:`compile_pipeline` when the model compiles,
+else the pipeline itself), and optionally filter them over time per track
+(:class:`skcross.tracking.CrossingStateFilter`). Unusable poses get no
+state and NaN probabilities; nothing is dropped.
+"""
+
+import warnings
+
+import numpy as np
+import pandas as pd
+
+from ..pose._convert import convert_layout
+from ..pose._layouts import get_layout, keypoint_columns
+from ..pose._normalization import normalize_poses
+
+__all__ = ["VideoPredictor", "tracking_available"]
+
+# output columns that describe the detection, in this order when present
+_BOX = ["xtl", "ytl", "xbr", "ybr"]
+# the paper's order of the classes in the output's probability columns
+_CLASS_ORDER = ("C", "NC", "LONG")
+
+
+def tracking_available():
+    """Whether :mod:`skcross.tracking` (``link_tracks``, ``CrossingStateFilter``) is installed."""
+    try:
+        from ..tracking import CrossingStateFilter, link_tracks  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+class VideoPredictor:
+    """A fitted skcross pipeline ready to label the detections of pose tables.
+
+    Parameters
+    ----------
+    model : Pipeline
+        A fitted skcross pipeline whose first step is ``select``
+        (:class:`StablePoseSelector`), e.g. from :func:`skcross.load_model`.
+    smooth : bool
+        Add the per-track filtered states and probabilities.
+    name : str
+        How errors name the model (its file).
+    """
+
+    def __init__(self, model, *, smooth=False, name="the model"):
+        select = getattr(model, "named_steps", {}).get("select")
+        if select is None or not hasattr(select, "layout"):
+            raise ValueError(
+                f"{name}: not a skcross pose pipeline (its first step must be 'select', "
+                f"a StablePoseSelector); got {type(model).__name__}."
+            )
+        self.model = model
+        self.name = name
+        self.layout = get_layout(select.layout).name
+        self.classes = np.asarray(model.classes_)
+        self.smooth = smooth
+        self._select = select
+        try:
+            from ._compiled import compile_pipeline
+
+            self.predictor = compile_pipeline(model)
+            self.compiled = True
+        except (TypeError, ValueError):  # a baseline, or steps compile cannot reproduce
+            self.predictor = model
+            self.compiled = False
+        order = [c for c in _CLASS_ORDER if c in set(self.classes)]
+        order += [c for c in self.classes if c not in order]
+        self._columns = [int(np.flatnonzero(self.classes == c)[0]) for c in order]
+        self.probability_columns = [f"p_{c}" for c in order]
+        if smooth:
+            from ..tracking import CrossingStateFilter
+
+            self._filter = CrossingStateFilter(classes=list(self.classes))
+
+    def output_columns(self, table):
+        """The columns :meth:`predict` gives for ``table``."""
+        columns = ["video", "frame", "track", "person"]
+        columns += [c for c in _BOX if c in table.columns]
+        columns += ["state", *self.probability_columns, "usable"]
+        if self.smooth:
+            columns += ["state_smoothed", *(f"{c}_smoothed" for c in self.probability_columns)]
+        return columns
+
+    def predict(self, table, source):
+        """One row per detection of ``table``: track, box, state, probabilities, usable.
+
+        Parameters
+        ----------
+        table : DataFrame
+            One video's reader table (``video``, ``frame``, ``person``,
+            keypoint columns, ``attrs["layout"]``), sorted by frame.
+        source : str
+            How errors name the input (its file or folder).
+
+        Returns
+        -------
+        DataFrame
+            Columns of :meth:`output_columns`, rows in the table's order.
+        """
+        layout = table.attrs.get("layout") or self.layout
+        tracks = self._tracks(table, layout, source)
+        poses = self._in_model_layout(table, layout, source)
+        X = self._model_input(poses, source)
+        n = len(table)
+        proba = np.full((n, len(self.classes)), np.nan)
+        usable = np.zeros(n, dtype=bool)
+        if n:
+            _, invalid = normalize_poses(self._select.transform(X))
+            usable = ~invalid
+            if usable.any():
+                rows = X[usable] if isinstance(X, np.ndarray) else X.loc[usable]
+                proba[usable] = self.predictor.predict_proba(rows)
+        out = table[["video", "frame", "person"] + [c for c in _BOX if c in table.columns]]
+        out = out.reset_index(drop=True)
+        out.insert(2, "track", tracks)
+        out["video"] = out["video"].astype(str)
+        self._add_states(out, proba, usable, "")
+        out["usable"] = usable
+        if self.smooth:
+            smoothed = self._filter.filter(proba, tracks=tracks) if n else proba
+            # before a track's first usable pose the filter has only its uniform prior
+            seen = pd.Series(usable).groupby(tracks).cumsum().to_numpy() > 0
+            smoothed[~seen] = np.nan
+            self._add_states(out, smoothed, np.isfinite(smoothed).all(axis=1), "_smoothed")
+        return out[self.output_columns(table)]
+
+    def _add_states(self, out, proba, known, suffix):
+        state = np.full(len(out), None, dtype=object)
+        if known.any():
+            state[known] = self.classes[np.argmax(proba[known], axis=1)]
+        out[f"state{suffix}"] = state
+        for name, column in zip(self.probability_columns, self._columns, strict=True):
+            out[f"{name}{suffix}"] = proba[:, column]
+
+    def _tracks(self, table, layout, source):
+        if "track" in table.columns:
+            return pd.to_numeric(table["track"]).to_numpy(dtype=np.int64)
+        if table.attrs.get("person_is_track"):
+            return table["person"].to_numpy(dtype=np.int64)
+        if len(table) == 0:
+            return np.zeros(0, dtype=np.int64)
+        try:
+            from ..tracking import link_tracks
+        except ImportError:
+            warnings.warn(
+                f"{source}: skcross.tracking is not available; every detection gets "
+                "track -1 (no pedestrian ids).",
+                UserWarning,
+                stacklevel=3,
+            )
+            return np.full(len(table), -1, dtype=np.int64)
+        return link_tracks(table, layout=layout)["track"].to_numpy(dtype=np.int64)
+
+    def _in_model_layout(self, table, layout, source):
+        if layout == self.layout:
+            return table
+        try:
+            return convert_layout(table, layout, self.layout)
+        except ValueError as error:
+            raise ValueError(
+                f"{source}: poses are in layout {layout!r} but {self.name} was trained on "
+                f"{self.layout!r}, and {layout} poses cannot be converted to it ({error}). "
+                f"Use a model trained on {layout} poses."
+            ) from None
+
+    def _model_input(self, poses, source):
+        names = getattr(self.model, "feature_names_in_", None)
+        if names is not None:
+            absent = [c for c in names if c not in poses.columns]
+            if absent:
+                raise ValueError(
+                    f"{source}: lacks the columns {absent[:6]}{' ...' if len(absent) > 6 else ''}"
+                    f" that {self.name} was trained on."
+                )
+            return poses.loc[:, list(names)].reset_index(drop=True)
+        k = get_layout(self.layout).n_keypoints
+        with_confidence = self.model.n_features_in_ == 3 * k
+        columns = keypoint_columns(self.layout, confidence=with_confidence)
+        absent = [c for c in columns if c not in poses.columns]
+        if absent:
+            raise ValueError(
+                f"{source}: lacks the columns {absent[:6]}{' ...' if len(absent) > 6 else ''} "
+                f"that {self.name} needs ({self.model.n_features_in_} values per pose"
+                f"{', with confidences' if with_confidence else ''})."
+            )
+        return poses[columns].to_numpy(dtype=np.float64, na_value=np.nan)

@@ -1,0 +1,401 @@
+"""``skcross predict``: per-detection crossing states from pose-estimator output.
+
+::
+
+    skcross predict openpose_json/ --out states.parquet [--model model.skops] [--smooth]
+    skcross predict alphapose-results.json --out states.csv
+    skcross predict yolo/labels --image-size 1920x1080 --out states.parquet
+    skcross predict many_videos/ --out states/ --n-jobs 4      # one Parquet file per video
+    skcross predict many_videos/ --out states/ --scheduler tcp://host:8786
+
+Every argument and path is checked before any pose is read; the output is
+written video by video to a temporary name and renamed at the end, so an
+error or Ctrl-C leaves nothing behind.
+"""
+
+import contextlib
+import re
+import sys
+import time
+import warnings
+from pathlib import Path
+
+from .._io import CommandError, atomic_output, atomic_output_dir
+
+__all__ = ["register", "run_predict"]
+
+_FILE_SUFFIXES = {".csv": "csv", ".parquet": "parquet", ".pq": "parquet"}
+_PROGRESS_SECONDS = 0.5
+
+
+def register(subparsers):
+    """Add the ``predict`` subcommand."""
+    from ..datasets._formats import POSE_FORMATS
+    from ..pose._layouts import available_layouts
+
+    parser = subparsers.add_parser(
+        "predict",
+        description=(
+            "Label every detected pose of pose-estimator output C / NC / LONG: one row "
+            "per detection with its video, frame, track, box (when known), state, class "
+            "probabilities and whether the pose was usable. The input format is detected "
+            "(OpenPose JSON folder, AlphaPose JSON, MMPose JSON, ultralytics YOLO-pose "
+            ".txt folder or CSV, tidy CSV/Parquet of keypoints) unless --format is given."
+        ),
+    )
+    parser.add_argument("input", metavar="INPUT", type=Path, help="pose file or folder")
+    parser.add_argument(
+        "--out",
+        metavar="PATH",
+        type=Path,
+        required=True,
+        help="output .csv or .parquet file; a folder (no such suffix) gets one file per "
+        "video (together one Parquet dataset)",
+    )
+    parser.add_argument(
+        "--model",
+        metavar="FILE",
+        type=Path,
+        help="model file from skcross train / save_model (default: the built-in model)",
+    )
+    parser.add_argument("--format", choices=POSE_FORMATS, help="input format (default: detect)")
+    parser.add_argument(
+        "--layout",
+        choices=available_layouts(),
+        help="keypoint layout of OpenPose or tidy-table input (default: detect)",
+    )
+    parser.add_argument(
+        "--image-size",
+        metavar="WxH",
+        help="frame size in pixels, for ultralytics .txt results (normalized coordinates)",
+    )
+    parser.add_argument(
+        "--save-conf",
+        action=argparse_boolean(),
+        default=None,
+        help="whether ultralytics .txt lines end with the box confidence (default: detect)",
+    )
+    parser.add_argument(
+        "--smooth",
+        action="store_true",
+        help="add state_smoothed and p_*_smoothed: a causal per-track filter "
+        "(CrossingStateFilter) over the per-frame probabilities",
+    )
+    parser.add_argument(
+        "--out-format",
+        choices=("parquet", "csv"),
+        default="parquet",
+        help="file format of the per-video files when --out is a folder (default parquet)",
+    )
+    parser.add_argument(
+        "--n-jobs", type=int, default=None, help="videos in parallel (default 1; -1: all cores)"
+    )
+    parser.add_argument(
+        "--scheduler", metavar="ADDRESS", help="run on this Dask scheduler (tcp://host:8786)"
+    )
+    parser.add_argument(
+        "--chunk-rows",
+        type=int,
+        default=200_000,
+        help="rows read at a time from a tidy table (default 200,000)",
+    )
+    parser.add_argument(
+        "--any-version",
+        action="store_true",
+        help="use a model file written by another skcross version (default: refuse it)",
+    )
+    parser.add_argument("--quiet", action="store_true", help="no progress or summary")
+    parser.set_defaults(func=run_predict)
+    return parser
+
+
+def argparse_boolean():
+    import argparse
+
+    return argparse.BooleanOptionalAction
+
+
+def run_predict(args):
+    """Run ``skcross predict``; returns the exit code."""
+    plan = _check(args)
+    from ..datasets._formats import iter_pose_videos
+
+    videos = iter_pose_videos(
+        args.input,
+        format=plan["format"],
+        layout=args.layout,
+        image_size=plan["image_size"],
+        save_conf=args.save_conf,
+        chunk_rows=args.chunk_rows,
+    )
+    progress = _Progress(enabled=not args.quiet and sys.stderr.isatty())
+    predictor = plan["predictor"]
+    with _sink(args.out, plan["out_kind"], args.out_format) as sink:
+        for video, result in _results(videos, predictor, args.n_jobs, args.scheduler):
+            sink.write(video, result)
+            progress.update(len(result))
+    progress.close()
+    if not args.quiet:
+        how = "compiled predictor" if predictor.compiled else "pipeline"
+        print(
+            f"skcross predict: {sink.videos} video(s), {sink.rows:,} detections "
+            f"({sink.usable:,} usable) -> {args.out} ({plan['format']} input, {how})"
+        )
+    return 0
+
+
+def _check(args):
+    """Every argument and path, checked before any work; the loaded model."""
+    from ..datasets._formats import detect_pose_format
+
+    source = args.input
+    if not source.exists():
+        raise FileNotFoundError(f"{source}: no such file or folder.")
+    fmt = args.format or detect_pose_format(source)
+    image_size = _image_size(args.image_size) if args.image_size else None
+    if fmt == "ultralytics" and image_size is None and _has_txt(source):
+        raise CommandError(
+            f"{source}: ultralytics .txt results are normalized to the image size; "
+            "pass --image-size WxH (e.g. 1920x1080)."
+        )
+    out_kind = _FILE_SUFFIXES.get(args.out.suffix.lower())
+    if out_kind is None and args.out.suffix and not args.out.is_dir():
+        raise CommandError(
+            f"{args.out}: unknown output suffix {args.out.suffix!r}; use .csv or .parquet, "
+            "or a folder name (no suffix) for one file per video."
+        )
+    if out_kind is None:
+        out_kind = "dir"
+        if args.out.exists() and (not args.out.is_dir() or any(args.out.iterdir())):
+            raise CommandError(f"{args.out}: exists and is not an empty folder.")
+    if args.out.exists() and args.out.is_dir() and out_kind != "dir":
+        raise CommandError(f"{args.out}: is a folder; the output file needs another name.")
+    if not args.out.resolve().parent.is_dir():
+        raise FileNotFoundError(f"{args.out}: its folder {args.out.parent} does not exist.")
+    needs_parquet = out_kind == "parquet" or (out_kind == "dir" and args.out_format == "parquet")
+    if needs_parquet or (fmt == "table" and source.suffix.lower() != ".csv"):
+        try:
+            import pyarrow.parquet  # noqa: F401
+        except ImportError:
+            raise CommandError(
+                "Parquet needs pyarrow (pip install pyarrow); or write --out FILE.csv."
+            ) from None
+    if args.n_jobs == 0:
+        raise CommandError("--n-jobs must not be 0 (1: one process, -1: all cores).")
+    if args.chunk_rows < 1:
+        raise CommandError(f"--chunk-rows must be at least 1; got {args.chunk_rows}.")
+    if args.scheduler:
+        try:
+            import distributed  # noqa: F401
+        except ImportError:
+            raise CommandError(
+                "--scheduler needs dask.distributed (pip install 'skcross[dask]')."
+            ) from None
+    from ._predict import VideoPredictor, tracking_available
+
+    if args.smooth and not tracking_available():
+        raise CommandError("--smooth needs skcross.tracking, which this install lacks.")
+    model, name = _load_model(args.model, any_version=args.any_version)
+    predictor = VideoPredictor(model, smooth=args.smooth, name=name)
+    return {"format": fmt, "image_size": image_size, "out_kind": out_kind, "predictor": predictor}
+
+
+def _image_size(text):
+    match = re.fullmatch(r"\s*(\d+)\s*[xX,]\s*(\d+)\s*", text)
+    if match is None or min(int(match[1]), int(match[2])) == 0:
+        raise CommandError(
+            f"--image-size must be WIDTHxHEIGHT in pixels, e.g. 1920x1080; got {text!r}."
+        )
+    return int(match[1]), int(match[2])
+
+
+def _has_txt(path):
+    if path.is_file():
+        return path.suffix.lower() == ".txt"
+    return any(p.suffix.lower() == ".txt" for p in path.rglob("*.txt"))
+
+
+def _load_model(path, *, any_version=False):
+    """The fitted model and how errors name it; file problems name the file."""
+    import skcross
+
+    load_model = getattr(skcross, "load_model", None)
+    if load_model is None:
+        raise CommandError(
+            "this skcross has no model loader (skcross.load_model); it cannot read "
+            f"{'the built-in model' if path is None else path}."
+        )
+    if path is not None and not path.is_file():
+        raise FileNotFoundError(f"{path}: no such model file.")
+    name = "the built-in model" if path is None else str(path)
+    try:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            model = load_model(path)
+    except (ValueError, KeyError, OSError) as error:
+        message = str(error)
+        raise CommandError(message if str(path) in message else f"{path}: {message}") from None
+    try:
+        from ..models import ModelVersionWarning
+    except ImportError:  # a skcross without model files
+        ModelVersionWarning = ()
+    for warning in caught:
+        if issubclass(warning.category, ModelVersionWarning) and not any_version:
+            raise CommandError(f"{warning.message} (--any-version uses it anyway)")
+        print(f"skcross predict: warning: {warning.message}", file=sys.stderr)
+    return model, name
+
+
+def _predict_video(unit, predictor):
+    return unit.video, predictor.predict(unit.load(), unit.source)
+
+
+def _results(videos, predictor, n_jobs, scheduler):
+    """``(video, result table)`` per video, in input order; in parallel when asked."""
+    if scheduler is None and n_jobs in (None, 1):
+        for unit in videos:
+            yield _predict_video(unit, predictor)
+        return
+    from joblib import Parallel, delayed, parallel_config
+
+    with contextlib.ExitStack() as stack:
+        if scheduler:
+            from distributed import Client
+
+            stack.enter_context(Client(scheduler))
+            stack.enter_context(parallel_config(backend="dask"))
+            n_jobs = -1 if n_jobs is None else n_jobs
+        # a generator: results are written as they come, not held all at once
+        parallel = Parallel(n_jobs=n_jobs, return_as="generator", pre_dispatch="2*n_jobs")
+        yield from parallel(delayed(_predict_video)(unit, predictor) for unit in videos)
+
+
+class _Progress:
+    """A one-line progress report on stderr, updated at most twice a second."""
+
+    def __init__(self, enabled):
+        self.enabled = enabled
+        self.videos = self.rows = 0
+        self.started = self.shown = time.perf_counter()
+
+    def update(self, rows):
+        self.videos += 1
+        self.rows += rows
+        now = time.perf_counter()
+        if self.enabled and now - self.shown >= _PROGRESS_SECONDS:
+            self.shown = now
+            rate = self.rows / max(now - self.started, 1e-9)
+            print(
+                f"\rskcross predict: {self.videos:,} video(s), {self.rows:,} poses, "
+                f"{rate:,.0f} poses/s",
+                end="",
+                file=sys.stderr,
+                flush=True,
+            )
+
+    def close(self):
+        if self.enabled and self.shown > self.started:
+            print(file=sys.stderr)
+
+
+@contextlib.contextmanager
+def _sink(out, kind, dir_format):
+    """An output taking one video's result at a time; renamed into place at the end."""
+    if kind == "dir":
+        with atomic_output_dir(out) as folder:
+            sink = _FolderSink(folder, dir_format)
+            yield sink
+    else:
+        with atomic_output(out) as tmp:
+            sink = _ParquetSink(tmp) if kind == "parquet" else _CsvSink(tmp)
+            try:
+                yield sink
+            finally:
+                sink.close()
+
+
+def _arrow_schema(table):
+    import pyarrow as pa
+
+    types = {"video": pa.string(), "state": pa.string(), "state_smoothed": pa.string(),
+             "frame": pa.int64(), "track": pa.int64(), "person": pa.int64(),
+             "usable": pa.bool_()}  # fmt: skip
+    return pa.schema([(c, types.get(c, pa.float64())) for c in table.columns])
+
+
+def _to_arrow(table):
+    import pyarrow as pa
+
+    return pa.Table.from_pandas(table, schema=_arrow_schema(table), preserve_index=False)
+
+
+class _Counts:
+    videos = rows = usable = 0
+
+    def count(self, table):
+        self.videos += 1
+        self.rows += len(table)
+        self.usable += int(table["usable"].sum())
+
+
+class _ParquetSink(_Counts):
+    def __init__(self, path):
+        self.path, self.writer, self.columns = path, None, None
+
+    def write(self, video, table):
+        import pyarrow.parquet as pq
+
+        self.count(table)
+        if self.writer is None:
+            self.columns = list(table.columns)
+            self.writer = pq.ParquetWriter(self.path, _arrow_schema(table))
+        elif list(table.columns) != self.columns:
+            raise CommandError(
+                f"video {video!r} gives the columns {list(table.columns)}, the videos "
+                f"before it {self.columns}: write one file per video (--out DIR)."
+            )
+        self.writer.write_table(_to_arrow(table))
+
+    def close(self):
+        if self.writer is not None:
+            self.writer.close()
+
+
+class _CsvSink(_Counts):
+    def __init__(self, path):
+        self.path, self.columns = path, None
+
+    def write(self, video, table):
+        self.count(table)
+        first = self.columns is None
+        if first:
+            self.columns = list(table.columns)
+        elif list(table.columns) != self.columns:
+            raise CommandError(
+                f"video {video!r} gives the columns {list(table.columns)}, the videos "
+                f"before it {self.columns}: write one file per video (--out DIR)."
+            )
+        table.to_csv(self.path, mode="w" if first else "a", header=first, index=False)
+
+    def close(self):
+        if self.columns is None:  # no video at all: an empty file, not a missing one
+            Path(self.path).write_text("")
+
+
+class _FolderSink(_Counts):
+    def __init__(self, folder, file_format):
+        self.folder, self.format, self.names = Path(folder), file_format, set()
+
+    def write(self, video, table):
+        import pyarrow.parquet as pq
+
+        self.count(table)
+        name = re.sub(r"[^\w.-]", "_", str(video)) or "video"
+        if name in self.names:
+            raise CommandError(f"two videos give the output file name {name!r}.")
+        self.names.add(name)
+        path = self.folder / f"{name}.{self.format}"
+        if self.format == "parquet":
+            pq.write_table(_to_arrow(table), path)
+        else:
+            table.to_csv(path, index=False)
