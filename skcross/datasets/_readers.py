@@ -76,8 +76,8 @@ def _load_json(path):
         raise ValueError(f"{path}: not valid JSON ({exc}).") from None
 
 
-def _table(meta_rows, pose_rows, layout, frames, meta_columns):
-    names = keypoint_columns(layout, confidence=True)
+def _table(meta_rows, pose_rows, layout, frames, meta_columns, *, confidence=True):
+    names = keypoint_columns(layout, confidence=confidence)
     meta = pd.DataFrame(meta_rows, columns=meta_columns)
     meta["frame"] = meta["frame"].astype(np.int64)
     values = np.vstack(pose_rows) if pose_rows else np.empty((0, len(names)))

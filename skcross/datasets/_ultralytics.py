@@ -115,10 +115,8 @@ def read_ultralytics(path, *, image_size=None, video=None, save_conf=None):
             meta.append((name, frame, person, score, *box))
             rows.append(cube.ravel())
     layout = get_layout("coco17")
-    table = _table(meta, rows, layout, frames, ["video", "frame", "person", "score", *BOX_COLUMNS])
-    if has_vis is False:
-        table = table.drop(columns=[f"{kp}_c" for kp in layout.keypoints])
-    table.attrs["layout"] = layout.name
+    columns = ["video", "frame", "person", "score", *BOX_COLUMNS]
+    table = _table(meta, rows, layout, frames, columns, confidence=has_vis is not False)
     table.attrs["person_is_track"] = bool(tracked)
     return table
 

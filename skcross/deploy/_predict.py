@@ -151,7 +151,7 @@ class VideoPredictor:
             from ..tracking import link_tracks
         except ImportError:
             warnings.warn(
-                f"{source}: skcross.tracking is not available; every detection gets "
+                "skcross.tracking is not available; detections without tracker ids get "
                 "track -1 (no pedestrian ids).",
                 UserWarning,
                 stacklevel=3,

@@ -131,9 +131,14 @@ def run_predict(args):
     progress = _Progress(enabled=not args.quiet and sys.stderr.isatty())
     predictor = plan["predictor"]
     with _sink(args.out, plan["out_kind"], args.out_format) as sink:
-        for video, result in _results(videos, predictor, args.n_jobs, args.scheduler):
+        shown = set()
+        for video, result, messages in _results(videos, predictor, args.n_jobs, args.scheduler):
             sink.write(video, result)
             progress.update(len(result))
+            for message in dict.fromkeys(messages):
+                if message not in shown:
+                    shown.add(message)
+                    progress.note(f"skcross predict: warning: {message}")
     progress.close()
     if not args.quiet:
         how = "compiled predictor" if predictor.compiled else "pipeline"
@@ -247,7 +252,11 @@ def _load_model(path, *, any_version=False):
 
 
 def _predict_video(unit, predictor):
-    return unit.video, predictor.predict(unit.load(), unit.source)
+    """One video's result and the warnings it raised (printed once by the caller)."""
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        result = predictor.predict(unit.load(), unit.source)
+    return unit.video, result, [str(w.message) for w in caught]
 
 
 def _results(videos, predictor, n_jobs, scheduler):
@@ -292,6 +301,13 @@ class _Progress:
                 file=sys.stderr,
                 flush=True,
             )
+
+    def note(self, message):
+        """A line of its own on stderr, not overwritten by the progress line."""
+        if self.enabled and self.shown > self.started:
+            print(file=sys.stderr)
+            self.shown = self.started  # the progress line starts anew
+        print(message, file=sys.stderr)
 
     def close(self):
         if self.enabled and self.shown > self.started:

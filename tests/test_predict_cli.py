@@ -1,0 +1,336 @@
+"""``skcross predict``: every input format, outputs, parallel runs, bad input.
+
+Model files: with ``skcross.save_model`` / ``load_model`` (branch model-files)
+the tests write real model files; until then they stand in with joblib files
+and a loader patched into ``skcross``.
+"""
+
+import shutil
+from pathlib import Path
+
+import joblib
+import numpy as np
+import pandas as pd
+import pytest
+
+import skcross
+from skcross import convert_layout, keypoint_columns, make_logreg_baseline, make_paper_pipeline
+from skcross._cli import main
+from skcross.datasets import make_crossing_poses, read_openpose, read_poses
+from skcross.deploy._predict import tracking_available
+
+DATA = Path(__file__).parent / "data"
+PROBA = ["p_C", "p_NC", "p_LONG"]
+
+
+def _as_coco18(poses, layout):
+    """The keypoints of a reader table as the (n, 54) COCO-18 array the models were fit on."""
+    kp = poses[keypoint_columns(layout, confidence=True)]
+    return convert_layout(kp, layout, "coco18")[
+        keypoint_columns("coco18", confidence=True)
+    ].to_numpy()
+
+
+def _fit(layout="coco18", kind="mlp"):
+    X, y, _ = make_crossing_poses(240, layout=layout, as_frame=False, random_state=0)
+    if kind == "logreg":
+        return make_logreg_baseline(layout).fit(X, y)
+    pipe = make_paper_pipeline(layout, hidden_layer_sizes=(16,), max_epochs=3, random_state=0)
+    return pipe.fit(X, y)
+
+
+@pytest.fixture(scope="module")
+def coco18_model():
+    return _fit()
+
+
+@pytest.fixture
+def save(tmp_path, monkeypatch, coco18_model):
+    """``save(pipe, name) -> path`` of a model file ``skcross predict --model`` reads."""
+    real = "save_model" in dir(skcross)
+    if not real:
+
+        def load_model(path=None):
+            return coco18_model if path is None else joblib.load(path)
+
+        monkeypatch.setattr(skcross, "load_model", load_model, raising=False)
+
+    def write(pipe, name="model.skops"):
+        path = tmp_path / name
+        skcross.save_model(pipe, path) if real else joblib.dump(pipe, path)
+        return path
+
+    return write
+
+
+def _leftovers(folder):
+    return [p.name for p in Path(folder).iterdir() if ".part" in p.name]
+
+
+def _run(args, capsys):
+    code = main(["predict", *map(str, args)])
+    captured = capsys.readouterr()
+    return code, captured.out, captured.err
+
+
+def test_openpose_folder_to_parquet(tmp_path, save, coco18_model, capsys):
+    out = tmp_path / "states.parquet"
+    model = save(coco18_model)
+    code, printed, err = _run([DATA / "openpose_body25", "--out", out, "--model", model], capsys)
+    assert code == 0, err
+    result = pd.read_parquet(out)
+    poses = read_openpose(DATA / "openpose_body25")
+    assert list(result.columns) == ["video", "frame", "track", "person", "state", *PROBA, "usable"]
+    assert result[["video", "frame", "person"]].values.tolist() == (
+        poses[["video", "frame", "person"]].values.tolist()
+    )
+    # body25 poses are converted to the model's coco18, then predicted
+    expected = coco18_model.predict_proba(_as_coco18(poses, "body25"))
+    order = [list(coco18_model.classes_).index(c) for c in ["C", "NC", "LONG"]]
+    np.testing.assert_allclose(result[PROBA].to_numpy(), expected[:, order], atol=1e-5)
+    assert result["usable"].all()
+    assert (result["state"] == coco18_model.predict(_as_coco18(poses, "body25"))).all()
+    assert "2 detections (2 usable)" in printed and "compiled predictor" in printed
+    assert "poses/s" not in err  # no progress when stderr is not a terminal
+    assert _leftovers(tmp_path) == []
+
+
+def test_default_model_and_csv_output(tmp_path, save, capsys):
+    out = tmp_path / "states.csv"
+    code, _, err = _run([DATA / "openpose_coco18", "--out", out, "--quiet"], capsys)
+    assert code == 0, err
+    result = pd.read_csv(out)
+    assert len(result) == 1 and result.loc[0, "state"] in ("C", "NC", "LONG")
+    assert result.loc[0, PROBA].sum() == pytest.approx(1.0)
+
+
+@pytest.mark.parametrize(
+    "source, extra, boxes",
+    [
+        ("mmpose_coco17.json", [], True),
+        ("alphapose_coco17.json", [], False),
+        ("ultralytics_txt", ["--image-size", "1920x1080"], True),
+        ("ultralytics_csv", [], True),
+    ],
+)
+def test_every_format_one_row_per_detection(tmp_path, save, coco18_model, capsys, source,
+                                            extra, boxes):  # fmt: skip
+    out = tmp_path / "states.parquet"
+    args = [DATA / source, "--out", out, "--model", save(coco18_model), *extra]
+    code, _, err = _run(args, capsys)
+    assert code == 0, err
+    result = pd.read_parquet(out)
+    size = (1920, 1080) if extra else None
+    poses = read_poses(DATA / source, image_size=size)
+    assert len(result) == len(poses)
+    assert ({"xtl", "ytl", "xbr", "ybr"} <= set(result.columns)) is boxes
+    if boxes:
+        np.testing.assert_allclose(result["ybr"], poses["ybr"])
+    if poses.attrs.get("person_is_track"):  # the estimator's tracker ids are the tracks
+        assert result["track"].tolist() == poses["person"].tolist()
+
+
+def test_tidy_table_streams_in_chunks(tmp_path, save, coco18_model, capsys):
+    X, _, groups = make_crossing_poses(90, as_frame=False, random_state=1)
+    table = pd.DataFrame(X, columns=keypoint_columns("coco18", confidence=True))
+    table = table.assign(video=np.repeat(["a", "b", "c"], 30), frame=np.tile(np.arange(30), 3))
+    table["track"] = 0
+    src = tmp_path / "poses.parquet"
+    table.to_parquet(src)
+    model = save(coco18_model)
+    whole, chunked = tmp_path / "whole.parquet", tmp_path / "chunked.parquet"
+    assert _run([src, "--out", whole, "--model", model], capsys)[0] == 0
+    assert _run([src, "--out", chunked, "--model", model, "--chunk-rows", "7"], capsys)[0] == 0
+    pd.testing.assert_frame_equal(pd.read_parquet(whole), pd.read_parquet(chunked))
+    result = pd.read_parquet(whole)
+    np.testing.assert_allclose(
+        result["p_C"],
+        coco18_model.predict_proba(X)[:, list(coco18_model.classes_).index("C")],
+        atol=1e-5,
+    )
+
+
+def test_unusable_poses_get_no_state(tmp_path, save, coco18_model, capsys):
+    poses = read_openpose(DATA / "openpose_body25")
+    neckless = poses.copy()
+    neckless.loc[0, ["neck_x", "neck_y", "r_shoulder_x", "r_shoulder_y"]] = np.nan
+    src = tmp_path / "poses.csv"
+    neckless.to_csv(src, index=False)
+    out = tmp_path / "states.csv"
+    code, printed, err = _run([src, "--out", out, "--model", save(coco18_model)], capsys)
+    assert code == 0, err
+    result = pd.read_csv(out)
+    assert result["usable"].tolist() == [False, True]
+    assert result.loc[0, PROBA].isna().all() and pd.isna(result.loc[0, "state"])
+    assert "2 detections (1 usable)" in printed
+
+
+def test_pipeline_used_when_the_model_does_not_compile(tmp_path, save, capsys):
+    logreg = _fit(kind="logreg")
+    out = tmp_path / "states.parquet"
+    args = [DATA / "alphapose_coco17.json", "--out", out, "--model", save(logreg)]
+    code, printed, err = _run(args, capsys)
+    assert code == 0, err
+    assert "(alphapose input, pipeline)" in printed
+    poses = _as_coco18(read_poses(DATA / "alphapose_coco17.json"), "coco17")
+    expected = logreg.predict_proba(poses)[:, list(logreg.classes_).index("NC")]
+    np.testing.assert_allclose(pd.read_parquet(out)["p_NC"], expected)
+
+
+def _two_videos(folder):
+    for video in ("video_a", "video_b"):
+        (folder / video).mkdir(parents=True)
+        for file in (DATA / "openpose_body25").iterdir():
+            shutil.copy(file, folder / video / file.name.replace("clip", video))
+    return folder
+
+
+def test_folder_output_one_file_per_video_in_parallel(tmp_path, save, coco18_model, capsys):
+    src = _two_videos(tmp_path / "in")
+    model = save(coco18_model)
+    single = tmp_path / "all.csv"
+    assert _run([src, "--out", single, "--model", model], capsys)[0] == 0
+    out = tmp_path / "states"
+    code, _, err = _run([src, "--out", out, "--model", model, "--n-jobs", "2"], capsys)
+    assert code == 0, err
+    assert sorted(p.name for p in out.iterdir()) == ["video_a.parquet", "video_b.parquet"]
+    dataset = pd.read_parquet(out).sort_values(["video", "frame", "person"], ignore_index=True)
+    together = pd.read_csv(single)
+    pd.testing.assert_frame_equal(dataset[together.columns], together, check_dtype=False,
+                                  check_categorical=False)  # fmt: skip
+    assert _leftovers(tmp_path) == []
+
+
+def test_dask_scheduler(tmp_path, save, coco18_model, capsys):
+    distributed = pytest.importorskip("distributed")
+    src = _two_videos(tmp_path / "in")
+    model = save(coco18_model)
+    local = tmp_path / "local.csv"
+    assert _run([src, "--out", local, "--model", model], capsys)[0] == 0
+    with distributed.LocalCluster(
+        n_workers=1, threads_per_worker=2, processes=False, dashboard_address=None
+    ) as cluster:
+        with distributed.Client(cluster) as client, distributed.get_task_stream(client) as stream:
+            out = tmp_path / "dask.csv"
+            args = [src, "--out", out, "--model", model, "--scheduler", cluster.scheduler_address]
+            code, _, err = _run(args, capsys)
+    assert code == 0, err
+    assert len(stream.data) >= 2  # both videos ran on the cluster
+    pd.testing.assert_frame_equal(pd.read_csv(out), pd.read_csv(local))
+
+
+def test_smooth(tmp_path, save, coco18_model, capsys):
+    out = tmp_path / "states.parquet"
+    args = [DATA / "ultralytics_csv", "--out", out, "--model", save(coco18_model), "--smooth"]
+    code, _, err = _run(args, capsys)
+    if not tracking_available():
+        assert code == 2 and "--smooth needs skcross.tracking" in err
+        return
+    assert code == 0, err
+    result = pd.read_parquet(out)
+    from skcross.tracking import CrossingStateFilter
+
+    proba = result[PROBA].to_numpy()
+    expected = CrossingStateFilter().filter(proba, tracks=result["track"])
+    np.testing.assert_allclose(result[[f"{p}_smoothed" for p in PROBA]], expected)
+    assert result["state_smoothed"].notna().all()
+
+
+# --- bad input: one line naming the file and the problem, exit 2, nothing left behind
+
+
+def _fails(args, capsys, *expected):
+    code, printed, err = _run(args, capsys)
+    assert code == 2, err
+    errors = [line for line in err.splitlines() if line.startswith("skcross predict: error: ")]
+    assert len(errors) == 1 and err.splitlines()[-1] == errors[0], err
+    err = errors[0]
+    for text in expected:
+        assert str(text) in err, err
+    return err
+
+
+def test_unknown_input_format(tmp_path, save, capsys):
+    src = tmp_path / "poses.xml"
+    src.write_text("<poses/>")
+    out = tmp_path / "states.csv"
+    _fails([src, "--out", out], capsys, src, "unknown pose format")
+    assert not out.exists() and _leftovers(tmp_path) == []
+
+
+def test_empty_input_folder(tmp_path, save, capsys):
+    (tmp_path / "empty").mkdir()
+    _fails([tmp_path / "empty", "--out", tmp_path / "s.csv"], capsys, tmp_path / "empty", "empty")
+
+
+def test_csv_missing_keypoint_columns(tmp_path, save, capsys):
+    src = tmp_path / "poses.csv"
+    pd.DataFrame({"video": ["a"], "frame": [1], "nose_x": [1.0]}).to_csv(src, index=False)
+    _fails([src, "--out", tmp_path / "s.csv"], capsys, src, "no keypoint columns")
+
+
+def test_model_of_another_layout(tmp_path, save, capsys):
+    body25 = save(_fit("body25"), "body25.skops")
+    out = tmp_path / "states.parquet"
+    # COCO-18 poses have no feet: they cannot become BODY_25 poses
+    _fails([DATA / "openpose_coco18", "--out", out, "--model", body25], capsys,
+           DATA / "openpose_coco18", "'coco18'", "'body25'")  # fmt: skip
+    assert not out.exists() and _leftovers(tmp_path) == []
+
+
+def test_model_file_errors(tmp_path, save, capsys):
+    _fails([DATA / "openpose_coco18", "--out", tmp_path / "s.csv", "--model", tmp_path / "no"],
+           capsys, tmp_path / "no")  # fmt: skip
+
+
+def test_model_of_another_version(tmp_path, save, coco18_model, capsys):
+    models = pytest.importorskip("skcross.models", reason="model files: branch model-files")
+    path = save(coco18_model)
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(skcross, "__version__", "0.0.0-other")
+        patch.setattr(models._files, "__version__", "0.0.0-other", raising=False)
+        other = save(coco18_model, "other.skops")
+    assert other != path
+    _fails([DATA / "openpose_coco18", "--out", tmp_path / "s.csv", "--model", other], capsys,
+           other, "--any-version")  # fmt: skip
+
+
+def test_argument_errors_before_any_work(tmp_path, save, capsys):
+    src = DATA / "openpose_body25"
+    _fails([src, "--out", tmp_path / "s.json"], capsys, "unknown output suffix")
+    _fails([src, "--out", tmp_path / "missing" / "s.csv"], capsys, "does not exist")
+    _fails([tmp_path / "nothing", "--out", tmp_path / "s.csv"], capsys, tmp_path / "nothing")
+    _fails([DATA / "ultralytics_txt", "--out", tmp_path / "s.csv"], capsys, "--image-size")
+    _fails([src, "--out", tmp_path / "s.csv", "--image-size", "big"], capsys, "WIDTHxHEIGHT")
+    _fails([src, "--out", tmp_path / "s.csv", "--n-jobs", "0"], capsys, "--n-jobs")
+    full = tmp_path / "full"
+    full.mkdir()
+    (full / "x").write_text("")
+    _fails([src, "--out", full], capsys, full, "not an empty folder")
+
+
+def test_error_in_a_later_video_leaves_nothing(tmp_path, save, coco18_model, capsys):
+    src = _two_videos(tmp_path / "in")
+    bad = next((src / "video_b").iterdir())
+    bad.write_text("{not json")
+    for out in (tmp_path / "states.parquet", tmp_path / "states"):
+        _fails([src, "--out", out, "--model", save(coco18_model)], capsys, bad, "not valid JSON")
+        assert not out.exists() and _leftovers(tmp_path) == []
+
+
+def test_whole_path_on_the_jaad_sample(tmp_path, save, coco18_model, jaad_sample_dir, capsys):
+    src = jaad_sample_dir / "openpose"
+    out = tmp_path / "states.parquet"
+    args = [src, "--out", out, "--model", save(coco18_model)]
+    if tracking_available():
+        args.append("--smooth")
+    code, printed, err = _run(args, capsys)
+    assert code == 0, err
+    result = pd.read_parquet(out)
+    poses = read_openpose(src)
+    assert len(result) == len(poses) and set(result["video"]) == set(poses["video"])
+    assert result["usable"].mean() > 0.5
+    assert result.loc[result["usable"], "state"].isin(["C", "NC", "LONG"]).all()
+    if tracking_available():
+        assert (result["track"] >= 0).all() and result.groupby("video")["track"].nunique().min() > 1
+        assert result["state_smoothed"].notna().sum() >= result["usable"].sum()
