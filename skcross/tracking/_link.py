@@ -18,7 +18,7 @@ from norfair import Detection, Tracker
 from norfair.distances import Distance
 from sklearn.utils._param_validation import Interval, StrOptions, validate_params
 
-from .._layouts import available_layouts, get_layout
+from ..pose._layouts import available_layouts, get_layout
 
 __all__ = ["link_tracks"]
 
