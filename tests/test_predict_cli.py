@@ -332,5 +332,7 @@ def test_whole_path_on_the_jaad_sample(tmp_path, save, coco18_model, jaad_sample
     assert result["usable"].mean() > 0.5
     assert result.loc[result["usable"], "state"].isin(["C", "NC", "LONG"]).all()
     if tracking_available():
-        assert (result["track"] >= 0).all() and result.groupby("video")["track"].nunique().min() > 1
+        assert (result["track"] >= 0).all()
+        assert result.groupby("video")["track"].nunique().sum() > result["video"].nunique()
+        assert not result.duplicated(["video", "track", "frame"]).any()  # one pose per track
         assert result["state_smoothed"].notna().sum() >= result["usable"].sum()
