@@ -43,6 +43,13 @@ EXPECTED = {
             "sklearn MLPClassifier.fit (same widths, no validation)",
         ],
     },
+    "bench_predict.py": {
+        "rows": [
+            "skcross predict per video (usable mask + compiled predictor)",
+            "compile_pipeline(pipe).predict_proba (raw poses)",
+            "numpy forward on features [floor]",
+        ],
+    },
     "bench_features.py": {
         "rows": [
             "skcross FangFeatures.transform",
@@ -80,6 +87,9 @@ def test_benchmark_quick_run_reports_every_contender(script, tmp_path):
     if script == "bench_training.py":
         assert all(row["peak_rss_mb"] > 0 and row["full_fit_s"] > 0 for row in result["rows"])
         assert result["main_job"]["name"] == "main job: skcross compare"
+    if script == "bench_predict.py":
+        streaming = result["streaming"]
+        assert streaming["poses"] > 0 and streaming["peak_rss_mb"] > 0
     assert result["peak_rss_mb"] > 0
 
 

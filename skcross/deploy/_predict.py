@@ -82,7 +82,7 @@ class VideoPredictor:
 
     def output_columns(self, table):
         """The columns :meth:`predict` gives for ``table``."""
-        columns = ["video", "frame", "track", "person"]
+        columns = ["video", "frame", "track"] + (["person"] if "person" in table.columns else [])
         columns += [c for c in _BOX if c in table.columns]
         columns += ["state", *self.probability_columns, "usable"]
         if self.smooth:
@@ -118,10 +118,13 @@ class VideoPredictor:
             if usable.any():
                 rows = X[usable] if isinstance(X, np.ndarray) else X.loc[usable]
                 proba[usable] = self.predictor.predict_proba(rows)
-        out = table[["video", "frame", "person"] + [c for c in _BOX if c in table.columns]]
-        out = out.reset_index(drop=True)
-        out.insert(2, "track", tracks)
+        # one dict of arrays, one DataFrame: column-by-column assignment costs more
+        out = {c: table[c].to_numpy() for c in ("video", "frame") if c in table.columns}
         out["video"] = out["video"].astype(str)
+        out["track"] = tracks
+        for c in ("person", *_BOX):
+            if c in table.columns:
+                out[c] = table[c].to_numpy()
         self._add_states(out, proba, usable, "")
         out["usable"] = usable
         if self.smooth:
@@ -130,10 +133,10 @@ class VideoPredictor:
             seen = pd.Series(usable).groupby(tracks).cumsum().to_numpy() > 0
             smoothed[~seen] = np.nan
             self._add_states(out, smoothed, np.isfinite(smoothed).all(axis=1), "_smoothed")
-        return out[self.output_columns(table)]
+        return pd.DataFrame(out, columns=self.output_columns(table))
 
     def _add_states(self, out, proba, known, suffix):
-        state = np.full(len(out), None, dtype=object)
+        state = np.full(len(proba), None, dtype=object)
         if known.any():
             state[known] = self.classes[np.argmax(proba[known], axis=1)]
         out[f"state{suffix}"] = state

@@ -1,0 +1,33 @@
+"""The tutorial's code blocks run as written, in order, on the JAAD sample."""
+
+import re
+from pathlib import Path
+
+import pytest
+
+import skcross
+
+TUTORIAL = Path(__file__).resolve().parents[1] / "docs" / "tutorial.rst"
+SAMPLE_IN_TEXT = "tests/data/jaad_sample/openpose"
+
+
+def _python_blocks(text):
+    blocks = re.findall(r"\.\. code-block:: python\n\n((?:(?:   .*)?\n)+)", text)
+    return ["\n".join(line[3:] for line in block.splitlines()) for block in blocks]
+
+
+def test_tutorial_blocks_run(jaad_sample_dir, tmp_path, monkeypatch):
+    if "load_model" not in dir(skcross):
+        pytest.skip("the tutorial uses skcross.load_model (branch model-files)")
+    text = TUTORIAL.read_text()
+    assert SAMPLE_IN_TEXT in text
+    blocks = _python_blocks(text)
+    assert len(blocks) == 5
+    monkeypatch.chdir(tmp_path)
+    namespace = {}
+    for block in blocks:
+        code = block.replace(SAMPLE_IN_TEXT, str(jaad_sample_dir / "openpose"))
+        exec(compile(code, str(TUTORIAL), "exec"), namespace)  # noqa: S102 - our own docs
+    assert (tmp_path / "track_states.png").stat().st_size > 10_000
+    tracks = namespace["tracks"]
+    assert {"track", "state", "state_smoothed"} <= set(tracks.columns)
