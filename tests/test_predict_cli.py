@@ -150,6 +150,18 @@ def test_tidy_table_streams_in_chunks(tmp_path, save, coco18_model, capsys):
     )
 
 
+def test_frames_without_people_give_an_empty_table(tmp_path, save, coco18_model, capsys):
+    src = tmp_path / "nobody"
+    src.mkdir()
+    shutil.copy(DATA / "openpose_body25" / "clip_000000000004_keypoints.json", src)
+    out = tmp_path / "states.parquet"
+    code, printed, err = _run([src, "--out", out, "--model", save(coco18_model)], capsys)
+    assert code == 0, err
+    result = pd.read_parquet(out)
+    assert len(result) == 0 and list(result.columns)[:3] == ["video", "frame", "track"]
+    assert "1 video(s), 0 detections" in printed
+
+
 def test_unusable_poses_get_no_state(tmp_path, save, coco18_model, capsys):
     poses = read_openpose(DATA / "openpose_body25")
     neckless = poses.copy()

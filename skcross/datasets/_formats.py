@@ -58,10 +58,12 @@ def detect_pose_format(path):
 
     Examples
     --------
-    >>> from pathlib import Path
+    >>> import json, tempfile, pathlib
     >>> from skcross.datasets import detect_pose_format
-    >>> detect_pose_format(Path("tests/data/openpose_body25"))  # doctest: +SKIP
-    'openpose'
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "alphapose-results.json"
+    >>> _ = path.write_text(json.dumps([{"image_id": "1.jpg", "keypoints": [0.0] * 51}]))
+    >>> detect_pose_format(path)
+    'alphapose'
     """
     path = Path(path)
     if not path.exists():

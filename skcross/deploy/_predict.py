@@ -107,12 +107,12 @@ class VideoPredictor:
         """
         layout = table.attrs.get("layout") or self.layout
         tracks = self._tracks(table, layout, source)
-        poses = self._in_model_layout(table, layout, source)
-        X = self._model_input(poses, source)
         n = len(table)
         proba = np.full((n, len(self.classes)), np.nan)
         usable = np.zeros(n, dtype=bool)
-        if n:
+        if n:  # a video whose frames show nobody still gives its (empty) table
+            poses = self._in_model_layout(table, layout, source)
+            X = self._model_input(poses, source)
             _, invalid = normalize_poses(self._select.transform(X))
             usable = ~invalid
             if usable.any():
