@@ -246,12 +246,13 @@ import json, os, sys
 pid = os.posix_spawn(sys.argv[2], sys.argv[2:], os.environ)
 _, status, usage = os.wait4(pid, 0)
 with open(sys.argv[1], "w") as report:
-    json.dump({"status": status, "ru_maxrss": usage.ru_maxrss}, report)
+    json.dump({"status": status, "ru_maxrss": usage.ru_maxrss,
+               "cpu_s": usage.ru_utime + usage.ru_stime}, report)
 """
 
 
 def run_child(argv, *, cwd=REPO_ROOT):
-    """Run a command; returns its exit code, wall time, peak RSS and output.
+    """Run a command; returns its exit code, wall and CPU time, peak RSS and output.
 
     The peak RSS is the command's own high-water mark, from ``wait4`` in a
     small launcher process (see ``_LAUNCHER``).
@@ -272,6 +273,7 @@ def run_child(argv, *, cwd=REPO_ROOT):
         return {
             "returncode": os.waitstatus_to_exitcode(report["status"]),
             "wall_s": wall,
+            "cpu_s": report["cpu_s"],
             "peak_rss_mb": _rss_mb(report["ru_maxrss"]),
             "stdout": out.read(),
             "stderr": err.read(),

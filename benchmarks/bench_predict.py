@@ -158,7 +158,19 @@ def main(argv=None):
     def compiled():
         return [fast.predict_proba(X[i : i + video_poses]) for i in range(0, n, video_poses)]
 
-    contenders = {PREDICT: predict_videos, COMPILED: compiled, FLOOR: forward}
+    # CPU time of each call too: on a shared machine it is the per-core figure
+    cpu = {name: [] for name in CONTENDERS}
+
+    def with_cpu(name, fn):
+        def call():
+            start = time.process_time()
+            fn()
+            cpu[name].append(time.process_time() - start)
+
+        return call
+
+    timed = {PREDICT: predict_videos, COMPILED: compiled, FLOOR: forward}
+    contenders = {name: with_cpu(name, fn) for name, fn in timed.items()}
     widths = [w.shape[1] for w in weights]
     print(f"bench_predict: {n:,} poses ({n_videos} videos of {video_poses:,}) from {source}")
     print(f"model 18 -> {' -> '.join(map(str, widths))}")
@@ -170,11 +182,12 @@ def main(argv=None):
     for name in CONTENDERS:
         row = {"name": name, "poses": n, **summarize(per_pose[name], floor)}
         row["poses_per_s"] = 1.0 / row["median_s"]
+        row["cpu_poses_per_s"] = n / float(np.median(cpu[name]))
         rows.append(row)
     print_table(
         f"Per pose (median over {repeats} calls on {n:,} poses)",
         rows,
-        extra=[("poses_per_s", "poses/s", ",.0f")],
+        extra=[("poses_per_s", "poses/s", ",.0f"), ("cpu_poses_per_s", "/CPU-s", ",.0f")],
     )
 
     import joblib
@@ -209,22 +222,28 @@ def main(argv=None):
             "write_input_s": written,
             "wall_s": child["wall_s"],
             "poses_per_s": streamed / child["wall_s"],
+            "cpu_s": child["cpu_s"],
+            "cpu_poses_per_s": streamed / child["cpu_s"],
             "peak_rss_mb": child["peak_rss_mb"],
         }
     print(
         f"\nStreaming {stream['poses']:,} poses ({stream['videos']} videos, Parquet "
         f"{stream['input_mb']:.0f} MiB in, {stream['output_mb']:.0f} MiB out): "
-        f"{stream['wall_s']:.1f} s, {stream['poses_per_s']:,.0f} poses/s end to end, "
+        f"{stream['wall_s']:.1f} s ({stream['cpu_s']:.1f} CPU-s), "
+        f"{stream['poses_per_s']:,.0f} poses/s end to end "
+        f"({stream['cpu_poses_per_s']:,.0f} per CPU-second), "
         f"peak RSS {stream['peak_rss_mb']:.0f} MiB"
     )
-    rate = rows[0]["poses_per_s"]
+    # per core: poses per CPU-second of the one-thread process (on a shared
+    # machine its wall time also counts other jobs' time slices)
+    rate = rows[0]["cpu_poses_per_s"]
     targets = [
         target(
             f"skcross predict >= 200k poses/s per core on {n:,} poses",
             rate,
-            "poses/s",
+            "poses/CPU-s",
             rate >= 200_000,
-        ),  # fmt: skip
+        ),
         target(
             f"peak RSS < 1 GiB streaming {stream['poses']:,} poses",
             stream["peak_rss_mb"],
