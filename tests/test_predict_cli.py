@@ -348,3 +348,17 @@ def test_whole_path_on_the_jaad_sample(tmp_path, save, coco18_model, jaad_sample
         assert result.groupby("video")["track"].nunique().sum() > result["video"].nunique()
         assert not result.duplicated(["video", "track", "frame"]).any()  # one pose per track
         assert result["state_smoothed"].notna().sum() >= result["usable"].sum()
+
+
+def test_progress_on_a_terminal(tmp_path, save, coco18_model, capsys, monkeypatch):
+    from skcross.deploy import _predict_cli
+
+    monkeypatch.setattr(_predict_cli, "_PROGRESS_SECONDS", 0.0)
+    monkeypatch.setattr(_predict_cli.sys.stderr, "isatty", lambda: True, raising=False)
+    src = _two_videos(tmp_path / "in")
+    args = [src, "--out", tmp_path / "s.csv", "--model", save(coco18_model)]
+    code, _, err = _run(args, capsys)
+    assert code == 0 and "\rskcross predict: 2 video(s), 4 poses" in err
+    code, printed, err = _run([*args[:1], "--out", tmp_path / "q.csv", *args[3:], "--quiet"],
+                              capsys)  # fmt: skip
+    assert code == 0 and "poses" not in err and printed == ""
