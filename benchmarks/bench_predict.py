@@ -22,9 +22,10 @@ Two questions of issue 11:
   and run-length encodings); in memory each batch is decoded in full.
   Target: < 1 GiB.
 
-The model is the paper's default network (18 -> 768 -> 768 -> 3; weights from
-a one-epoch fit: timing does not depend on them), or with ``--quick`` a tiny
-one on few poses. Run ``python benchmarks/bench_predict.py``.
+The model is the paper's default network (18 -> 768 -> 768 -> 3, as the
+built-in model; weights from a one-epoch fit: timing does not depend on
+them), another with ``--hidden W W``, or with ``--quick`` a tiny one on few
+poses. Run ``python benchmarks/bench_predict.py``.
 """
 
 import os
@@ -71,10 +72,12 @@ sys.exit(main(sys.argv[1:]))
 """
 
 
-def _model(quick, X, y):
+def _model(quick, X, y, hidden=None):
     from skcross import make_paper_pipeline
 
     size = {"hidden_layer_sizes": (16,)} if quick else {}
+    if hidden:
+        size = {"hidden_layer_sizes": tuple(hidden)}
     return make_paper_pipeline(max_epochs=1, random_state=0, **size).fit(X[:2000], y[:2000])
 
 
@@ -114,6 +117,9 @@ def main(argv=None):
     parser = base_parser(__doc__.splitlines()[0])
     parser.add_argument("--n-poses", type=int, default=None, help="throughput poses (1,000,000)")
     parser.add_argument("--stream-poses", type=int, default=None, help="streamed (10,000,000)")
+    parser.add_argument(
+        "--hidden", type=int, nargs="+", default=None, help="hidden widths (default 768 768)"
+    )
     args = parser.parse_args(argv)
     threads = pin_threads(args.threads)
     for name in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
@@ -130,7 +136,7 @@ def main(argv=None):
     video_poses = min(VIDEO_POSES, n)
     repeats = args.repeats or (2 if args.quick else 3)
     X_pool, y, source = raw_poses(DISTINCT_POSES, random_state=0)
-    pipe = _model(args.quick, X_pool, y)
+    pipe = _model(args.quick, X_pool, y, args.hidden)
     X = np.tile(X_pool, (int(np.ceil(n / len(X_pool))), 1))[:n]
     n_videos = n // video_poses
     table = _table(X[: n_videos * video_poses], n_videos, video_poses)
@@ -144,13 +150,16 @@ def main(argv=None):
     weights = [w.astype(np.float32) for w in fast._weights_t]
     biases = fast._biases
 
-    def forward():
-        h = features.astype(np.float32)
-        for i, (w, b) in enumerate(zip(weights, biases, strict=True)):
-            h = h @ w + b
-            if i < len(weights) - 1:
-                np.maximum(h, 0, out=h)
-        return h
+    def forward():  # video by video, as the others: a 1M-row batch would not fit in cache
+        out = []
+        for i in range(0, n, video_poses):
+            h = features[i : i + video_poses].astype(np.float32)
+            for j, (w, b) in enumerate(zip(weights, biases, strict=True)):
+                h = h @ w + b
+                if j < len(weights) - 1:
+                    np.maximum(h, 0, out=h)
+            out.append(h)
+        return out
 
     def predict_videos():
         return [predictor.predict(part, "bench") for part in videos]
