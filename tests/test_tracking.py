@@ -1,7 +1,5 @@
 """link_tracks and track_agreement on hand-made detections (and the vendored JAAD sample)."""
 
-from pathlib import Path
-
 import numpy as np
 import pandas as pd
 import pytest
@@ -32,7 +30,6 @@ _SHAPE = np.array(
         [0.06, -0.46],  # l_ear
     ]
 )
-JAAD_SAMPLE = Path(__file__).parent / "data" / "jaad_sample"
 
 
 def _pose(x, y, height, rng, noise=2.0):
@@ -85,6 +82,24 @@ def test_a_young_track_survives_only_as_many_missed_frames_as_it_has_detections(
     assert link_tracks(_table(detections), max_gap=10).track.nunique() == 1
 
 
+def test_a_fast_pedestrian_is_followed_across_a_gap_by_its_velocity():
+    # 60 px a frame on a 250 px pose: after 3 missed frames 0.96 pose sizes away
+    frames = [*range(0, 6), *range(9, 14)]
+    detections = [(f, "A", 300 + 60 * f, 500, 250) for f in frames]
+    assert link_tracks(_table(detections)).track.nunique() == 1
+    assert link_tracks(_table(detections), constant_velocity=False).track.nunique() == 2
+
+
+def test_the_assignment_links_as_many_tracks_as_it_can():
+    # frame 1: the detection nearest A is B's (B has no other within the
+    # gate); closest pairs first would end B's track, the assignment keeps both
+    detections = [(0, "A", 500, 500, 250), (0, "B", 555, 500, 250)]
+    detections += [(1, "B", 525, 500, 250), (1, "A", 462.5, 500, 250)]
+    linked = link_tracks(_table(detections), constant_velocity=False)
+    assert linked.track.nunique() == 2
+    assert _one_track_per_truth(linked)
+
+
 def test_a_new_pedestrian_entering_gets_the_next_track():
     detections = [(f, "A", 300 + 8 * f, 500, 250) for f in range(20)]
     detections += [(f, "B", 1500 - 8 * f, 520, 260) for f in range(8, 20)]
@@ -116,10 +131,10 @@ def test_an_existing_track_column_is_replaced():
 def test_tracks_never_span_videos():
     one = _table([(f, "A", 300 + 8 * f, 500, 250) for f in range(10)], video="v1")
     two = _table([(f, "B", 300 + 8 * f, 500, 250) for f in range(10)], video="v2")
-    both = pd.concat([one, two], ignore_index=True)
+    both = pd.concat([two, one], ignore_index=True)  # v2 first: numbered first
     both.attrs["layout"] = "coco18"
     linked = link_tracks(both)
-    assert linked.groupby("video").track.unique().map(list).to_dict() == {"v1": [0], "v2": [1]}
+    assert linked.groupby("video").track.unique().map(list).to_dict() == {"v1": [1], "v2": [0]}
 
 
 def test_missing_keypoints_and_unusable_detections():
@@ -134,6 +149,24 @@ def test_missing_keypoints_and_unusable_detections():
     # a detection without any keypoint cannot be linked: a track of its own
     assert linked.track.iloc[-1] not in set(linked.track[linked.truth == "A"])
     assert len(linked) == len(table)
+
+
+def test_empty_tables_and_tables_without_usable_keypoints():
+    table = _table([(f, "A", 300, 500, 250) for f in range(3)])
+    assert link_tracks(table.iloc[:0]).track.tolist() == []
+    table[[c for c in table.columns if c.endswith("_c")]] = 0.0
+    assert link_tracks(table).track.tolist() == [0, 1, 2]
+
+
+def test_a_detection_with_keypoints_on_one_line_is_measured_by_its_width():
+    # only the neck and shoulders (one image row): the pose size is their width
+    table = _table([(f, "A", 300 + 3 * f, 500, 250) for f in range(6)])
+    kept = {"neck", "r_shoulder", "l_shoulder"}
+    for kp in keypoint_columns("coco18", confidence=True):
+        if kp.rsplit("_", 1)[0] not in kept and kp.endswith("_c"):
+            table[kp] = 0.0
+    table[["neck_y", "r_shoulder_y", "l_shoulder_y"]] = 420.0
+    assert link_tracks(table).track.nunique() == 1
 
 
 def test_layout_from_columns_without_attrs():
@@ -162,7 +195,10 @@ def test_bad_tables_are_named(change, match):
         link_tracks(change(table), layout="coco18")
 
 
-@pytest.mark.parametrize("params", [{"max_gap": 0}, {"max_distance": 0}, {"layout": "mpii"}])
+@pytest.mark.parametrize(
+    "params",
+    [{"max_gap": 0}, {"max_distance": 0}, {"layout": "mpii"}, {"constant_velocity": "yes"}],
+)
 def test_bad_parameters(params):
     table = _table([(0, "A", 300, 500, 250)])
     with pytest.raises(ValueError, match=next(iter(params))):
@@ -186,12 +222,11 @@ def test_track_agreement():
         track_agreement(["a", "b"], [0, None])
 
 
-@pytest.mark.skipif(not JAAD_SAMPLE.is_dir(), reason="tests/data/jaad_sample not vendored yet")
-def test_tracks_agree_with_jaad_ids_on_the_vendored_sample():
+def test_tracks_agree_with_jaad_ids_on_the_vendored_sample(jaad_sample_dir):
     from skcross.datasets import load_jaad, read_openpose
 
-    poses = read_openpose(JAAD_SAMPLE / "openpose")
+    poses = read_openpose(jaad_sample_dir / "openpose")
     linked = link_tracks(poses)
-    data = load_jaad(JAAD_SAMPLE, poses)
+    data = load_jaad(jaad_sample_dir, poses)
     tracks = linked.track.loc[data.attrs["pose_index"]]
     assert track_agreement(list(zip(data.video, data.ped_id, strict=True)), tracks) >= 0.95

@@ -12,6 +12,7 @@ import lazy_loader as _lazy
 __getattr__, __dir__, _ = _lazy.attach(
     __name__,
     submod_attrs={
+        "_estimator_noise": ["ESTIMATOR_PRESETS", "EstimatorErrorModel"],
         "_formats": ["POSE_FORMATS", "detect_pose_format", "read_poses"],
         "_jaad": ["FilterReport", "MAPPINGS", "load_jaad", "load_jaad_boxes"],
         "_mmpose": ["read_mmpose"],
@@ -23,6 +24,8 @@ __getattr__, __dir__, _ = _lazy.attach(
 )
 
 __all__ = [
+    "ESTIMATOR_PRESETS",
+    "EstimatorErrorModel",
     "FilterReport",
     "MAPPINGS",
     "PAPER_CLASS_COUNTS",

@@ -8,10 +8,17 @@ from sklearn.utils import check_random_state
 from sklearn.utils._param_validation import Interval, StrOptions, validate_params
 
 from ..pose._layouts import available_layouts, get_layout, keypoint_columns
+from ._estimator_noise import (
+    ESTIMATOR_NAMES,
+    EstimatorErrorModel,
+    resolve_estimator,
+    sample_occlusion,
+)
 from ._motion import cadence, pedestrian_posture
 from ._render import (
     FEET_BELOW_CENTRE_PX,
     LOOKING_PROBABILITY,
+    TRACK_MAX_BEARING_DEG,
     render,
     sample_heading,
     sample_pedestrians,
@@ -60,8 +67,9 @@ def _lerp_angle(a, b, w):
         "transition_duration": [Interval(Real, 0, None, closed="left")],
         "layout": [StrOptions(set(available_layouts()))],
         "with_confidence": ["boolean"],
+        "estimator": [StrOptions(set(ESTIMATOR_NAMES)), EstimatorErrorModel],
         "noise": [Interval(Real, 0, None, closed="left")],
-        "occlusion_rate": [Interval(Real, 0, 1, closed="both")],
+        "occlusion_rate": [Interval(Real, 0, 1, closed="both"), None],
         "nc_behaviours": [dict, None],
         "random_state": ["random_state"],
     },
@@ -77,8 +85,9 @@ def make_crossing_sequences(
     transition_duration=0.5,
     layout="coco18",
     with_confidence=True,
+    estimator="clean",
     noise=1.0,
-    occlusion_rate=0.08,
+    occlusion_rate=None,
     nc_behaviours=None,
     random_state=None,
 ):
@@ -99,9 +108,11 @@ def make_crossing_sequences(
     - ``"LONG->C"`` turns to cross toward the road: the heading swings from
       along the camera axis to across it while walking.
 
-    Tracks that would come so close that the feet leave the image are set
-    back, but a fast crosser may still leave the image sideways late in a
-    long track (its keypoints are then missing).
+    Tracks start at most 25 degrees off the camera axis (independent poses
+    may be anywhere the body is in the image) and tracks that would come so
+    close that the feet leave the image are set back, but a fast crosser may
+    still leave the image sideways late in a long track (its keypoints are
+    then missing).
 
     The change blends the two states smoothly over ``transition_duration``
     seconds centred on the event frame ``frames_before`` (the paper's
@@ -109,7 +120,10 @@ def make_crossing_sequences(
     new state from it on. The gait phase advances with the current speed,
     positions integrate the velocity, standing pedestrians sway (period
     3-6 s) and pace in place if that is their behaviour. Each track keeps
-    its image quality and scene occlusion; estimator jitter is per frame.
+    its estimator, image quality and scene occlusion; estimator jitter is
+    per frame, and so are whole-skeleton misses: a frame in which the
+    estimator finds no skeleton stays in the track, every keypoint NaN with
+    confidence 0 (the frame grid of a track is fixed).
 
     Parameters
     ----------
@@ -130,10 +144,15 @@ def make_crossing_sequences(
         Keypoint layout of the output.
     with_confidence : bool, default=True
         Include the ``<kp>_c`` columns.
+    estimator : {"clean", "openpose", "topdown", "mixed"} or EstimatorErrorModel, \
+            default="clean"
+        The pose estimator's error model, as in :func:`make_crossing_poses`
+        (``"mixed"``: each track seen by ``"openpose"`` or ``"topdown"``).
     noise : float, default=1.0
         Scales the pose estimator's position errors.
-    occlusion_rate : float, default=0.08
-        Probability that a track's lower legs are hidden by the scene.
+    occlusion_rate : float, optional
+        Probability that a track's body is hidden by the scene from the feet
+        up; default the estimator model's.
     nc_behaviours : dict, optional
         Probabilities of the standing behaviours, as in
         :func:`make_crossing_poses`.
@@ -170,6 +189,7 @@ def make_crossing_sequences(
     """
     rng = check_random_state(random_state)
     layout = get_layout(layout)
+    models, shares = zip(*resolve_estimator(estimator), strict=True)
     if transitions is None:
         transitions = TRANSITIONS
     elif isinstance(transitions, str):
@@ -182,7 +202,9 @@ def make_crossing_sequences(
     before = np.array([k.split("->")[0] for k in kinds])
     after = np.array([k.split("->")[1] for k in kinds])
 
-    peds = sample_pedestrians(rng, before, nc_behaviours=nc_behaviours)
+    peds = sample_pedestrians(
+        rng, before, nc_behaviours=nc_behaviours, max_bearing_deg=TRACK_MAX_BEARING_DEG
+    )
     # walking heading of the track (the state that walks), standing facing near it
     walk_state = np.where(before == "NC", after, before)
     walk_heading = sample_heading(rng, walk_state)
@@ -206,7 +228,11 @@ def make_crossing_sequences(
     to_road = (kinds == "LONG->NC") & (rng.uniform(size=n_pedestrians) < STOP_TO_ROAD)
     stand_facing = np.where(to_road, road, stand_facing)
     quality = rng.normal(0.0, 0.25, size=n_pedestrians)
-    occluded = rng.uniform(size=n_pedestrians) < occlusion_rate
+    family = rng.choice(len(models), size=n_pedestrians, p=np.array(shares) / sum(shares))
+    occlusion = np.zeros((n_pedestrians, 2), dtype=int)
+    for index, model in enumerate(models):
+        tracks = np.flatnonzero(family == index)
+        occlusion[tracks] = sample_occlusion(rng, tracks.size, model, occlusion_rate)
     sway_period = rng.uniform(*SWAY_PERIOD_S, size=n_pedestrians)
 
     n_frames = frames_before + frames_after
@@ -269,9 +295,11 @@ def make_crossing_sequences(
         facing=flat["facing"],
         looking=rng.uniform(size=ped.size) < LOOKING_PROBABILITY,
         keypoints=layout.keypoints,
+        models=models,
+        family=family[ped],
         noise=noise,
         quality=quality[ped] + rng.normal(0, FRAME_QUALITY_SD, size=ped.size),
-        occluded=occluded[ped],
+        occlusion=occlusion[ped],
     )
     frame_index = np.tile(np.arange(n_frames), n_pedestrians)
     labels = np.where(frame_index < frames_before, before[ped], after[ped])

@@ -7,6 +7,7 @@ from sklearn.base import BaseEstimator, TransformerMixin, _fit_context
 from sklearn.utils._param_validation import Interval, StrOptions
 from sklearn.utils.validation import check_is_fitted, validate_data
 
+from .._persistence import _VersionedPickleMixin
 from ._input import flatten_pose_array, keypoint_xy
 from ._layouts import (
     STABLE_KEYPOINTS,
@@ -20,7 +21,7 @@ from ._validation import validate_fitted_input
 __all__ = ["StablePoseSelector"]
 
 
-class StablePoseSelector(TransformerMixin, BaseEstimator):
+class StablePoseSelector(_VersionedPickleMixin, TransformerMixin, BaseEstimator):
     """Keep the 9 stable keypoints of a pose as 18 ``x, y`` columns.
 
     The paper (Sec. III-A) prunes a pose to the keypoints that stay visible
@@ -155,7 +156,7 @@ class StablePoseSelector(TransformerMixin, BaseEstimator):
         return xy.reshape(X.shape[0], 2 * len(STABLE_KEYPOINTS))
 
     def get_feature_names_out(self, input_features=None):
-        """Names of the 18 output columns, ``neck_x, neck_y, ...``.
+        """Return the names of the 18 output columns, ``neck_x, neck_y, ...``.
 
         Parameters
         ----------
@@ -165,6 +166,7 @@ class StablePoseSelector(TransformerMixin, BaseEstimator):
         Returns
         -------
         feature_names_out : ndarray of str
+            ``<keypoint>_x, <keypoint>_y`` of the 9 stable keypoints.
         """
         check_is_fitted(self, "n_features_in_")
         names = keypoint_columns(self.layout, keypoints=STABLE_KEYPOINTS)
