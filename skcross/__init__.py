@@ -26,6 +26,7 @@ _SUBMODULE_ATTRS = {
     "deploy._onnx": ["export_onnx"],
     "estimators._fang": ["FangFeatures"],
     "estimators._mlp": ["PoseMLP", "PoseMLPClassifier"],
+    "models._files": ["ModelVersionWarning", "load_model", "read_model_metadata", "save_model"],
     "pose._convert": ["convert_layout"],
     "pose._layouts": [
         "STABLE_KEYPOINTS",
@@ -40,7 +41,7 @@ _SUBMODULE_ATTRS = {
 
 __getattr__, __dir__, _ = _lazy.attach(
     __name__,
-    submodules=["datasets", "metrics", "model_selection", "tracking"],
+    submodules=["datasets", "metrics", "model_selection", "models", "tracking"],
     submod_attrs=_SUBMODULE_ATTRS,
 )
 
@@ -51,6 +52,7 @@ __all__ = [
     "InconsistentSkcrossVersionWarning",
     "InvalidPoseWarning",
     "KeypointLayout",
+    "ModelVersionWarning",
     "PoseMLP",
     "PoseMLPClassifier",
     "PoseNormalizer",
@@ -64,9 +66,12 @@ __all__ = [
     "export_onnx",
     "get_layout",
     "keypoint_columns",
+    "load_model",
     "make_logreg_baseline",
     "make_model",
     "make_paper_pipeline",
     "make_svm_baseline",
     "normalize_poses",
+    "read_model_metadata",
+    "save_model",
 ]

@@ -28,6 +28,10 @@ _SUBCOMMANDS = {
         "skcross.model_selection._cli",
         "compare the paper MLP with the SVM and logistic-regression baselines",
     ),
+    "train": (
+        "skcross.models._cli",
+        "train a model, print its held-out score and write it to a model file",
+    ),
     "predict": (
         "skcross.deploy._predict_cli",
         "per-detection crossing states of pose-estimator output (OpenPose, YOLO, ...)",
