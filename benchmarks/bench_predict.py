@@ -203,13 +203,22 @@ def main(argv=None):
 
     with tempfile.TemporaryDirectory() as scratch:
         scratch = Path(scratch)
-        src, out, model = scratch / "poses.parquet", scratch / "states.parquet", scratch / "m.pkl"
+        src, out, model = (
+            scratch / "poses.parquet",
+            scratch / "states.parquet",
+            scratch / "model.skops",
+        )
         started = time.perf_counter()
         stream_videos = max(n_stream // VIDEO_POSES, 1)
         stream_video_poses = min(VIDEO_POSES, n_stream)
         _write_parquet(src, X_pool, stream_videos, stream_video_poses)
         written = time.perf_counter() - started
-        joblib.dump(pipe, model)
+        import skcross
+
+        if "save_model" in dir(skcross):
+            skcross.save_model(pipe, model)
+        else:
+            joblib.dump(pipe, model)
         script = scratch / "skcross_cli.py"
         script.write_text(_CHILD)
         command = [sys.executable, str(script), "predict", str(src), "--out", str(out),

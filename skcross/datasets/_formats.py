@@ -238,7 +238,7 @@ class PoseVideo:
 
 
 def iter_pose_videos(
-    path, *, format=None, layout=None, image_size=None, save_conf=None, chunk_rows=200_000
+    path, *, format=None, layout=None, image_size=None, save_conf=None, chunk_rows=50_000
 ):
     """The poses at ``path``, one :class:`PoseVideo` per video, in input order.
 
@@ -331,9 +331,11 @@ def _table_videos(path, layout, chunk_rows):
                     f"{file}: a tidy pose table needs a 'frame' column (integer frame "
                     f"numbers); its columns are {list(chunk.columns)[:10]} ..."
                 )
+        # in place: the chunk is ours, and a copy of it would double the memory
         if "video" not in chunk.columns:
-            chunk = chunk.assign(video=file.stem if not path.is_dir() else path.name)
-        chunk = chunk.assign(video=chunk["video"].astype(str))
+            chunk["video"] = file.stem if not path.is_dir() else path.name
+        elif chunk["video"].dtype != object:
+            chunk["video"] = chunk["video"].astype(str)
         videos = chunk["video"].to_numpy()
         # positions where the video changes, within the chunk
         starts = np.flatnonzero(np.r_[True, videos[1:] != videos[:-1]])
@@ -355,8 +357,8 @@ def _table_videos(path, layout, chunk_rows):
 
 
 def _table_video(chunks, video, path, layout):
-    table = pd.concat(chunks, ignore_index=True) if len(chunks) > 1 else chunks[0]
-    table = table.reset_index(drop=True)
+    table = pd.concat(chunks, ignore_index=True) if len(chunks) > 1 else chunks[0].copy()
+    table.index = pd.RangeIndex(len(table))
     frames = pd.to_numeric(table["frame"], errors="coerce")
     bad = ~np.isfinite(frames.to_numpy(dtype=np.float64)) | (frames % 1 != 0).to_numpy()
     if bad.any():

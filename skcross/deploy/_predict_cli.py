@@ -96,8 +96,8 @@ def register(subparsers):
     parser.add_argument(
         "--chunk-rows",
         type=int,
-        default=200_000,
-        help="rows read at a time from a tidy table (default 200,000)",
+        default=50_000,
+        help="rows read at a time from a tidy table (default 50,000)",
     )
     parser.add_argument(
         "--any-version",
