@@ -47,6 +47,8 @@ def detect_pose_format(path):
     Returns
     -------
     str
+        ``"openpose"``, ``"alphapose"``, ``"mmpose"``, ``"ultralytics"`` or
+        ``"table"``.
 
     Raises
     ------
