@@ -312,8 +312,12 @@ def _table_chunks(path, chunk_rows):
         elif file.suffix.lower() in (".parquet", ".pq"):
             import pyarrow.parquet as pq
 
-            for batch in pq.ParquetFile(file).iter_batches(batch_size=chunk_rows):
-                yield file, batch.to_pandas()
+            parquet = pq.ParquetFile(file)
+            # one reader per row group: a single reader over the whole file keeps
+            # memory of every group it has read (peak RSS grew with the file)
+            for group in range(parquet.num_row_groups):
+                for batch in parquet.iter_batches(batch_size=chunk_rows, row_groups=[group]):
+                    yield file, batch.to_pandas()
         else:
             raise ValueError(
                 f"{file}: a tidy pose table must be .csv or .parquet; got {file.suffix!r}."
