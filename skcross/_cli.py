@@ -34,6 +34,10 @@ _SUBCOMMANDS = {
         "skcross.models._cli",
         "train a model, print its held-out score and write it to a model file",
     ),
+    "predict": (
+        "skcross.deploy._predict_cli",
+        "per-detection crossing states of pose-estimator output (OpenPose, YOLO, ...)",
+    ),
     "tte": (
         "skcross.metrics._tte_cli",
         "Time-To-Event test: how soon the classifier follows a state change",

@@ -7,7 +7,7 @@ never leaves a truncated file under the final name.
 
 A command that writes several files (``skcross compare --out``, ``skcross tte
 --out``) writes them into a fresh hidden folder beside its output folder
-(:func:`output_folder`), adds ``manifest.json`` listing every file with its
+(:func:`output_folder`), adds ``_manifest.json`` listing every file with its
 size and SHA-256, and only then puts that folder in place of the old one. So
 an output folder holds exactly one complete run: the previous one until the
 new run has finished, never a mix. A folder that holds files no skcross run
@@ -47,7 +47,9 @@ __all__ = [
     "write_table",
 ]
 
-MANIFEST = "manifest.json"
+# leading "_": Parquet readers (pyarrow datasets) skip it, so a run folder of
+# per-video Parquet files still reads as one dataset
+MANIFEST = "_manifest.json"
 
 
 class CommandError(Exception):
@@ -77,8 +79,9 @@ def _temporary(path, suffix=None):
 def atomic_output(path, *, suffix=None):
     """Yield a temporary path beside ``path``; rename it to ``path`` on success.
 
-    On any exception (including ``KeyboardInterrupt``) the temporary file is
-    removed and ``path`` is left as it was.
+    Missing parent folders are created. On any exception (including
+    ``KeyboardInterrupt``) the temporary file is removed and ``path`` is left
+    as it was.
 
     Parameters
     ----------
@@ -94,6 +97,7 @@ def atomic_output(path, *, suffix=None):
         Where to write the content.
     """
     path = Path(path)
+    path.absolute().parent.mkdir(parents=True, exist_ok=True)  # as every skcross output
     tmp = _temporary(path, suffix)
     try:
         yield tmp
@@ -164,7 +168,7 @@ def check_output_folder(path):
     """Check, before any work, that a run may be written to the folder ``path``.
 
     It may be missing, empty, or hold exactly one earlier skcross run (its
-    ``manifest.json`` and the files it lists), which the new run replaces.
+    ``_manifest.json`` and the files it lists), which the new run replaces.
     Anything else is refused with :class:`CommandError`, so no file of the
     user's is ever deleted and no stale file of an earlier run survives
     beside a new one.
@@ -182,12 +186,12 @@ def check_output_folder(path):
     if listed is None:
         raise CommandError(
             f"output folder {path} holds files no skcross run wrote ({_some(present)}) "
-            "and no manifest.json; give a new or empty folder."
+            "and no _manifest.json; give a new or empty folder."
         )
     foreign = [name for name in present if name not in listed and name != MANIFEST]
     if foreign:
         raise CommandError(
-            f"output folder {path} holds files its manifest.json does not list "
+            f"output folder {path} holds files its _manifest.json does not list "
             f"({_some(foreign)}); move them away or give a new folder."
         )
     return path
@@ -250,7 +254,7 @@ def _no_interrupt():
 def output_folder(path, *, command=None):
     """Yield a fresh staging folder; on success it replaces ``path`` whole.
 
-    The files written into the staging folder get a ``manifest.json``; then
+    The files written into the staging folder get a ``_manifest.json``; then
     the staging folder is renamed to ``path`` and the previous run there (as
     checked by :func:`check_output_folder`) is removed. On any exception,
     including ``KeyboardInterrupt``, the staging folder is deleted and
@@ -304,7 +308,7 @@ def _replace_folder(new, path):
 
 def _sidecar(path):
     path = Path(path)
-    return path.with_name(path.name + "." + MANIFEST)
+    return path.with_name(path.name + ".manifest.json")
 
 
 def write_data_table(table, path, *, command=None, **kwargs):
@@ -357,7 +361,7 @@ def read_table(path, what="data file"):
     """Read a CSV or Parquet table, refusing a file that was cut short.
 
     A table with a manifest (written by skcross: a sidecar
-    ``<name>.manifest.json`` or the ``manifest.json`` of its run folder) must
+    ``<name>.manifest.json`` or the ``_manifest.json`` of its run folder) must
     match its recorded size and SHA-256. A CSV without one must end with a
     newline, i.e. not stop in the middle of a row; a CSV cut exactly at a row
     boundary cannot be told from a shorter file then. Parquet files carry

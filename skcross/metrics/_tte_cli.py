@@ -34,7 +34,7 @@ def register(subparsers):
             "training set (or loads --model), predicts every frame of the sequences "
             "(synthetic by default, or --data), and reports the response frame RF and "
             "CRT = RF / fps of every transition. Writes tte_transitions.csv, "
-            "tte_summary.txt, tte_rf_histogram.png, tte_sequence.png and manifest.json "
+            "tte_summary.txt, tte_rf_histogram.png, tte_sequence.png and _manifest.json "
             "to --out. Every argument and output path is checked before any work."
         ),
         formatter_class=DefaultsOnceFormatter,

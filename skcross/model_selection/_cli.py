@@ -98,7 +98,7 @@ def register(subparsers):
         "--out",
         metavar="DIR",
         type=Path,
-        help="write CSV results, PNG figures and manifest.json here; the folder must be "
+        help="write CSV results, PNG figures and _manifest.json here; the folder must be "
         "new, empty or an earlier run's, which is replaced whole once this run is done",
     )
     parser.add_argument(
