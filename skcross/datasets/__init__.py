@@ -6,6 +6,7 @@ import lazy_loader as _lazy
 __getattr__, __dir__, _ = _lazy.attach(
     __name__,
     submod_attrs={
+        "_estimator_noise": ["ESTIMATOR_PRESETS", "EstimatorErrorModel"],
         "_jaad": ["FilterReport", "MAPPINGS", "load_jaad", "load_jaad_boxes"],
         "_readers": ["read_alphapose", "read_openpose"],
         "_sequences": ["TRANSITIONS", "make_crossing_sequences"],
@@ -14,6 +15,8 @@ __getattr__, __dir__, _ = _lazy.attach(
 )
 
 __all__ = [
+    "ESTIMATOR_PRESETS",
+    "EstimatorErrorModel",
     "FilterReport",
     "MAPPINGS",
     "PAPER_CLASS_COUNTS",
