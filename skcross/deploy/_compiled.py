@@ -9,7 +9,9 @@ float arrays, and :class:`CompiledPipeline` runs the same computation with a
 handful of numpy calls.
 """
 
+import math
 import warnings
+from dataclasses import dataclass
 
 import numpy as np
 from sklearn.impute import SimpleImputer
@@ -17,12 +19,28 @@ from sklearn.pipeline import Pipeline
 from sklearn.utils.validation import check_is_fitted
 
 from ..estimators._mlp import PoseMLPClassifier
-from ..pose._input import uses_keypoint_names
+from ..pose._input import check_keypoint_count, pose_frame, uses_keypoint_names
 from ..pose._layouts import STABLE_KEYPOINTS, get_layout
 from ..pose._normalization import InvalidPoseWarning, PoseNormalizer, describe_invalid_poses
+from ..pose._rules import (
+    BODY_SEGMENTS,
+    BOX_COLUMNS,
+    HIPS,
+    MIN_HEIGHT_RATIO,
+    NECK_TO_ANKLE,
+    TORSO_OFFSET,
+    gathered_keypoints,
+    impute,
+    missing_mask,
+    normalize_xy,
+    presence_threshold,
+    source_positions,
+    stable_xy,
+    usable,
+)
 from ..pose._selection import StablePoseSelector
 
-__all__ = ["CompiledPipeline", "compile_pipeline", "paper_pipeline_parts"]
+__all__ = ["CompiledPipeline", "PipelineParts", "compile_pipeline", "paper_pipeline_parts"]
 
 _INF = float("inf")
 # layers larger than this are swept in alternating halves for one pose
@@ -30,30 +48,82 @@ _SWEPT_LAYER_BYTES = 2**20
 _INF_MESSAGE = "Input X contains infinity; missing keypoints are NaN."
 
 
+@dataclass(frozen=True, eq=False)
+class PipelineParts:
+    """What a fitted paper pipeline learned, as plain values.
+
+    Read once by :func:`paper_pipeline_parts`, shared by
+    :class:`CompiledPipeline` and :func:`export_onnx` so both read a fitted
+    pipeline the same way; the rules they apply to it are
+    :mod:`skcross.pose._rules`.
+
+    Attributes
+    ----------
+    layout : KeypointLayout
+        The input's keypoint layout.
+    xy_columns : ndarray of int64, shape (n_gathered, 2)
+        Input column of the x and y of each gathered keypoint
+        (:func:`~skcross.pose._rules.gathered_keypoints`).
+    confidence_columns : ndarray of int64, shape (n_gathered,), or None
+        Input column of each gathered keypoint's confidence, -1 where it has
+        none (by-name input); None when the input has no confidences.
+    min_confidence : float or None
+        The selector's threshold.
+    sources : tuple of tuple of int
+        For each stable keypoint, the gathered keypoints it is (the midpoint
+        of), :func:`~skcross.pose._rules.source_positions`.
+    on_invalid : {"raise", "nan"}
+        The normalizer's choice for poses that cannot be normalized.
+    scale, center : str
+        The normalizer's ``scale`` and ``center``.
+    box_columns : tuple of int or None
+        Input columns of the box's ``ytl`` and ``ybr`` (``scale="box"``).
+    fill_values : ndarray of float64, shape (18,), or None
+        The imputer's statistics; None for a pipeline without an impute step.
+    missing_indicator : bool
+        The MLP replaces NaN inputs by 0 and appends one 0/1 indicator per
+        keypoint (1 where its x or y is NaN) before its first Linear layer.
+    weights, biases : tuple of ndarray of float32
+        The MLP's Linear layers, in torch's ``(out, in)`` layout.
+    classes : ndarray
+        Class labels.
+    n_features_in : int
+        Input width the pipeline was fitted on.
+    feature_names_in : ndarray of str or None
+        Input column names when fitted on a DataFrame.
+    """
+
+    layout: object
+    xy_columns: np.ndarray
+    confidence_columns: np.ndarray
+    min_confidence: float
+    sources: tuple
+    on_invalid: str
+    scale: str
+    center: str
+    box_columns: tuple
+    fill_values: np.ndarray
+    missing_indicator: bool
+    weights: tuple
+    biases: tuple
+    classes: np.ndarray
+    n_features_in: int
+    feature_names_in: np.ndarray = None
+
+
 def paper_pipeline_parts(pipeline):
     """The pieces of a fitted paper pipeline as plain arrays.
-
-    Shared by :func:`compile_pipeline` and the ONNX export so that both read
-    a fitted pipeline the same way.
 
     Parameters
     ----------
     pipeline : Pipeline
         A fitted ``select -> normalize -> impute -> mlp`` pipeline as built by
-        :func:`make_paper_pipeline`.
+        :func:`make_paper_pipeline`, or ``select -> normalize -> mlp`` whose
+        MLP has ``missing_indicator=True``.
 
     Returns
     -------
-    parts : dict
-        ``xy_columns`` (int64, ``(k, 2)``: input column of each gathered
-        keypoint's x and y), ``confidence_columns`` (int64 ``(k,)``, -1 where
-        a keypoint has no confidence column, or None when the input has no
-        confidences), ``min_confidence`` (float or None), ``neck_from_pair``
-        (bool: the first two gathered keypoints are averaged into the neck),
-        ``on_invalid`` ("raise" or "nan"), ``fill_values`` (float64
-        ``(18,)``), ``weights`` / ``biases`` (float32, torch's
-        ``(out, in)`` layout), ``classes``, ``n_features_in``,
-        ``feature_names_in`` (or None).
+    PipelineParts
 
     Raises
     ------
@@ -64,18 +134,22 @@ def paper_pipeline_parts(pipeline):
         (imputer with an indicator or non-NaN missing marker, a neck other
         than the first keypoint, a network with dropout or other modules).
     """
-    if not isinstance(pipeline, Pipeline) or len(pipeline.steps) != 4:
+    if not isinstance(pipeline, Pipeline) or len(pipeline.steps) not in (3, 4):
         raise TypeError(
-            "Expected a fitted paper pipeline (select -> normalize -> impute -> "
+            "Expected a fitted paper pipeline (select -> normalize -> [impute ->] "
             f"mlp, see make_paper_pipeline); got {pipeline!r}."
         )
-    selector, normalizer, imputer, mlp = (step for _, step in pipeline.steps)
+    steps = [step for _, step in pipeline.steps]
+    selector, normalizer, mlp = steps[0], steps[1], steps[-1]
+    imputer = steps[2] if len(steps) == 4 else None
     for step, kind in (
         (selector, StablePoseSelector),
         (normalizer, PoseNormalizer),
         (imputer, SimpleImputer),
         (mlp, PoseMLPClassifier),
     ):
+        if step is None:
+            continue
         if not isinstance(step, kind):
             raise TypeError(f"Expected a {kind.__name__} in the paper pipeline; got {step!r}.")
         check_is_fitted(step)
@@ -84,23 +158,32 @@ def paper_pipeline_parts(pipeline):
             "Only neck_index=0 (the layout of StablePoseSelector's output) can be "
             f"compiled; got neck_index={normalizer.neck_index}."
         )
-    if imputer.add_indicator or not _is_nan(imputer.missing_values):
-        raise ValueError(
-            "Only a SimpleImputer filling NaN without an indicator can be compiled; "
-            f"got missing_values={imputer.missing_values!r}, "
-            f"add_indicator={imputer.add_indicator}."
-        )
-    fill_values = np.asarray(imputer.statistics_, dtype=np.float64)
-    if np.isnan(fill_values).any():  # such columns would be dropped
-        raise ValueError(
-            "The imputer has no fill value for some columns (all missing in fit "
-            "and keep_empty_features=False); refit it with keep_empty_features=True."
-        )
+    # read as the fitted MLP's parameter once it has one; absent means False
+    missing_indicator = bool(getattr(mlp, "missing_indicator", False))
+    if imputer is None:
+        fill_values = None
+        if not missing_indicator:
+            raise ValueError(
+                "A pipeline without an impute step can be compiled only when its MLP "
+                "reads missing values itself (missing_indicator=True); otherwise NaN "
+                "features would reach the network."
+            )
+    else:
+        if imputer.add_indicator or not _is_nan(imputer.missing_values):
+            raise ValueError(
+                "Only a SimpleImputer filling NaN without an indicator can be compiled; "
+                f"got missing_values={imputer.missing_values!r}, "
+                f"add_indicator={imputer.add_indicator}."
+            )
+        fill_values = np.asarray(imputer.statistics_, dtype=np.float64)
+        if np.isnan(fill_values).any():  # such columns would be dropped
+            raise ValueError(
+                "The imputer has no fill value for some columns (all missing in fit "
+                "and keep_empty_features=False); refit it with keep_empty_features=True."
+            )
 
     layout = get_layout(selector.layout)
-    gathered = (
-        STABLE_KEYPOINTS if layout.neck_from is None else layout.neck_from + STABLE_KEYPOINTS[1:]
-    )
+    gathered = gathered_keypoints(layout)
     names = getattr(selector, "feature_names_in_", None)
     if uses_keypoint_names(names, layout):
         position = {name: i for i, name in enumerate(names)}
@@ -114,21 +197,41 @@ def paper_pipeline_parts(pipeline):
         confidence_columns = [i + 2 for i in index] if channels == 3 else None
 
     weights, biases = _linear_layers(mlp.net_.module_)
-    return {
-        "xy_columns": np.asarray(xy_columns, dtype=np.int64),
-        "confidence_columns": (
+    if not all(np.isfinite(a).all() for a in weights + biases):
+        # with finite inputs (imputed or indicator-coded, never flat) this is the
+        # only way to NaN probabilities, which argmax would turn into classes_[0]
+        raise ValueError(
+            "The MLP has non-finite weights (did training diverge?); it cannot be compiled."
+        )
+    n_inputs = 2 * len(STABLE_KEYPOINTS) + (len(STABLE_KEYPOINTS) if missing_indicator else 0)
+    if weights[0].shape[1] != n_inputs:
+        raise ValueError(
+            f"The MLP's first layer reads {weights[0].shape[1]} inputs; the compiled form "
+            f"feeds it {n_inputs} (18 normalized coordinates"
+            f"{' and 9 missing indicators' if missing_indicator else ''})."
+        )
+    return PipelineParts(
+        layout=layout,
+        xy_columns=np.asarray(xy_columns, dtype=np.int64),
+        confidence_columns=(
             None if confidence_columns is None else np.asarray(confidence_columns, dtype=np.int64)
         ),
-        "min_confidence": selector.min_confidence,
-        "neck_from_pair": layout.neck_from is not None,
-        "on_invalid": normalizer.on_invalid,
-        "fill_values": fill_values,
-        "weights": weights,
-        "biases": biases,
-        "classes": mlp.classes_.copy(),
-        "n_features_in": selector.n_features_in_,
-        "feature_names_in": None if names is None else np.asarray(names, dtype=object),
-    }
+        min_confidence=selector.min_confidence,
+        sources=source_positions(layout),
+        on_invalid=normalizer.on_invalid,
+        scale=normalizer.scale,
+        center=normalizer.center,
+        box_columns=(
+            tuple(int(list(names).index(c)) for c in BOX_COLUMNS) if selector.box else None
+        ),
+        fill_values=fill_values,
+        missing_indicator=missing_indicator,
+        weights=tuple(weights),
+        biases=tuple(biases),
+        classes=mlp.classes_.copy(),
+        n_features_in=selector.n_features_in_,
+        feature_names_in=None if names is None else np.asarray(names, dtype=object),
+    )
 
 
 def _is_nan(value):
@@ -250,12 +353,12 @@ class CompiledPipeline:
     """
 
     def __init__(self, parts):
-        self.classes_ = parts["classes"]
-        self.n_features_in_ = int(parts["n_features_in"])
-        self.feature_names_in_ = parts["feature_names_in"]
-        xy_columns = parts["xy_columns"]
-        self._n_gathered = k = xy_columns.shape[0]
-        conf = parts["confidence_columns"]
+        self.classes_ = parts.classes
+        self.n_features_in_ = int(parts.n_features_in)
+        self.feature_names_in_ = parts.feature_names_in
+        self._layout = parts.layout
+        xy_columns = parts.xy_columns
+        conf = parts.confidence_columns
         # one gather per call: x, y of each keypoint, then its confidence
         if conf is None:
             self._columns = xy_columns.ravel()
@@ -264,24 +367,29 @@ class CompiledPipeline:
         self._has_confidence = conf is not None
         # keypoints without a confidence column (by-name input) count as present
         self._no_conf_column = None if conf is None or (conf >= 0).all() else conf < 0
-        # "present" is conf > 0 and conf >= min_confidence: a single comparison
-        threshold = parts["min_confidence"]
-        self._strict = threshold is None or threshold <= 0
-        self._threshold = 0.0 if self._strict else float(threshold)
-        self._neck_from_pair = parts["neck_from_pair"]
-        self._on_invalid = parts["on_invalid"]
-        self._fill_values = parts["fill_values"]
+        self._min_confidence = parts.min_confidence
+        self._sources = parts.sources
+        self._on_invalid = parts.on_invalid
+        self._scale = parts.scale
+        self._center = parts.center
+        self._body_scale = parts.scale == "body"
+        self._hip_center = parts.center == "neck_or_hips"
+        self._box_columns = parts.box_columns
+        self._fill_values = parts.fill_values
+        self._missing_indicator = parts.missing_indicator
         # (in, out) C-contiguous: x @ W.T on torch's layout is 2x slower for batches
-        self._weights_t = [np.ascontiguousarray(w.T) for w in parts["weights"]]
-        self._biases = parts["biases"]
+        self._weights_t = [np.ascontiguousarray(w.T) for w in parts.weights]
+        self._biases = list(parts.biases)
         self._halves = [_column_halves(w) for w in self._weights_t]
         self._sweep_forward = True
-        self._n_xy = 2 * k
+        self._n_xy = 2 * xy_columns.shape[0]
         # the same, as Python lists, for the one-pose path
+        self._strict, self._threshold = presence_threshold(parts.min_confidence)
         self._x_list = xy_columns[:, 0].tolist()
         self._y_list = xy_columns[:, 1].tolist()
         self._conf_list = None if conf is None else conf.tolist()
-        self._fill_list = self._fill_values.tolist()
+        self._fill_list = None if self._fill_values is None else self._fill_values.tolist()
+        self._sources_are_gathered = all(len(p) == 1 for p in parts.sources)
 
     def __call__(self, X):
         """Same as :meth:`predict`."""
@@ -300,7 +408,50 @@ class CompiledPipeline:
         y_pred : ndarray of shape (n_poses,)
             Labels from ``classes_``.
         """
-        return self.classes_[self._logits(X).argmax(axis=1)]
+        logits = self._logits(X)
+        best = logits.argmax(axis=1)
+        if len(best) == 1:
+            unknown = logits[0, best[0]] != logits[0, best[0]]
+        else:
+            unknown = np.isnan(logits[np.arange(len(best)), best]).any()
+        if unknown:  # never classes_[0] by argmax's NaN convention
+            rows = np.flatnonzero(np.isnan(logits).any(axis=1))
+            raise ValueError(
+                f"{len(rows)} pose(s) have NaN probabilities, at row(s) "
+                f"{', '.join(map(str, rows[:20]))}; no label can be given."
+            )
+        return self.classes_[best]
+
+    def usable_mask(self, X):
+        """Which poses a prediction can be trusted on.
+
+        A pose is usable when it can be normalized (see
+        :class:`PoseNormalizer`) and at least 4 of its 9 stable keypoints are
+        present; see :func:`skcross.usable_mask`.
+
+        Parameters
+        ----------
+        X : array-like or DataFrame
+            Raw poses (see the class description for accepted shapes).
+
+        Returns
+        -------
+        usable : ndarray of bool of shape (n_poses,)
+        """
+        X = self._rows(X)
+        if np.isinf(X).any():
+            raise ValueError(_INF_MESSAGE)
+        xy = self._stable(X)
+        _, valid = normalize_xy(
+            xy, scale=self._scale, center=self._center, box_height=self._box_height(X)
+        )
+        return usable(xy, valid)
+
+    def _box_height(self, X):
+        if self._box_columns is None:
+            return None
+        top, bottom = self._box_columns
+        return X[:, bottom] - X[:, top]
 
     def predict_proba(self, X):
         """Class probabilities of each pose, in the order of ``classes_``.
@@ -332,12 +483,17 @@ class CompiledPipeline:
         Returns
         -------
         X_features : ndarray of shape (n_poses, 18)
-            Float64, as the pipeline's ``impute`` step outputs.
+            Float64, as the pipeline's ``impute`` step outputs (or its
+            ``normalize`` step, without an impute step).
         """
         return self._features(self._rows(X), np.float64)
 
     def _logits(self, X):
         h = self._features(self._rows(X), np.float32)
+        if self._missing_indicator:  # NaN -> 0, then 1 per keypoint whose x or y is NaN
+            nan = np.isnan(h)
+            indicator = nan.reshape(len(h), -1, 2).any(axis=2).astype(np.float32)
+            h = np.concatenate([np.where(nan, np.float32(0), h), indicator], axis=1)
         one_pose = h.shape[0] == 1
         if one_pose:
             self._sweep_forward = forward = not self._sweep_forward
@@ -373,9 +529,17 @@ class CompiledPipeline:
         return X
 
     def _reshape(self, X):
+        if hasattr(X, "iloc") and not hasattr(X, "columns"):  # a Series: one row
+            X = X.to_frame().T
         if hasattr(X, "iloc"):
             names = self.feature_names_in_
-            if names is not None:
+            X = pose_frame(
+                X,
+                self._layout,
+                feature_names=names,
+                n_features=None if names is not None else self.n_features_in_,
+            )
+            if names is not None and hasattr(X, "columns"):
                 absent = [name for name in names if name not in X.columns]
                 if absent:
                     raise ValueError(
@@ -383,13 +547,16 @@ class CompiledPipeline:
                         f"{' ...' if len(absent) > 10 else ''}."
                     )
                 X = X.loc[:, list(names)]
-            # nullable dtypes (pd.NA) become NaN, as scikit-learn's validation does
-            X = X.to_numpy(dtype=np.float64, na_value=np.nan)
+            if hasattr(X, "iloc"):
+                # nullable dtypes (pd.NA) become NaN, as scikit-learn's validation does
+                X = X.to_numpy(dtype=np.float64, na_value=np.nan)
         X = np.asarray(X, dtype=np.float64)
         width = self.n_features_in_
         if X.ndim == 1 and X.shape[0] == width:
             X = X.reshape(1, width)
         elif X.ndim == 3 or (X.ndim == 2 and X.shape[1] in (2, 3)):
+            if self.feature_names_in_ is None:
+                check_keypoint_count(X.shape, self._layout)
             X = X.reshape(-1 if X.ndim == 3 else 1, X.shape[-2] * X.shape[-1])
         if X.ndim != 2 or X.shape[1] != width:
             raise ValueError(
@@ -408,42 +575,34 @@ class CompiledPipeline:
             return np.array([self._features_one(row)], dtype=dtype)
         if np.isinf(X).any():
             raise ValueError(_INF_MESSAGE)
-        n, n_xy = X.shape[0], self._n_xy
-        gathered = X[:, self._columns]
-        xy = gathered[:, :n_xy]
-        if self._has_confidence:
-            conf = gathered[:, n_xy:]  # NaN compares False: missing
-            present = conf > 0 if self._strict else conf >= self._threshold
-            if self._no_conf_column is not None:
-                present |= self._no_conf_column
-            xy.reshape(n, -1, 2)[~present] = np.nan
-        if self._neck_from_pair:  # mid-shoulder neck: NaN if either is
-            neck = 0.5 * (xy[:, 0:2] + xy[:, 2:4])
-            xy = np.concatenate([neck, xy[:, 4:]], axis=1)
-        else:
-            neck = xy[:, 0:2].copy()
-        ys = xy[:, 1::2]
-        height = np.fmax.reduce(ys, axis=1) - np.fmin.reduce(ys, axis=1)
-        valid = height > 0  # NaN height (no y at all) compares False
-        valid &= neck[:, 0] == neck[:, 0]
-        valid &= neck[:, 1] == neck[:, 1]
+        n = X.shape[0]
+        features, valid = normalize_xy(
+            self._stable(X), scale=self._scale, center=self._center, box_height=self._box_height(X)
+        )
         if not valid.all():
             self._handle_invalid(~valid)
-            height[~valid] = 1.0
-        features = xy.reshape(n, -1, 2) - neck[:, None, :]
-        features /= height[:, None, None]
         features = features.reshape(n, -1)
-        if not valid.all():
-            features[~valid] = np.nan
-        missing = np.isnan(features)
-        if missing.any():
-            features = np.where(missing, self._fill_values, features)
+        if self._fill_values is not None:
+            features = impute(features, self._fill_values)
         return features.astype(dtype, copy=False)
 
+    def _stable(self, X):
+        """The 9 stable keypoints ``(n, 9, 2)``, NaN where missing."""
+        n, n_xy = X.shape[0], self._n_xy
+        gathered = X[:, self._columns]
+        xy = gathered[:, :n_xy].reshape(n, -1, 2)
+        if self._has_confidence:
+            conf = gathered[:, n_xy:]
+            if self._no_conf_column is not None:
+                conf[:, self._no_conf_column] = _INF
+            xy[missing_mask(conf, self._min_confidence)] = np.nan
+        return stable_xy(xy, self._sources)
+
     def _features_one(self, row):
-        """One pose with Python floats: the same IEEE operations as the array
-        path, without the dozen numpy calls that would cost more than the
-        arithmetic (and evict the weights from cache)."""
+        """One pose with Python floats: the rules of :mod:`skcross.pose._rules`
+        as the same IEEE operations as the array path, without the dozen numpy
+        calls that would cost more than the arithmetic (and evict the weights
+        from cache)."""
         nan = float("nan")
         xs = [row[i] for i in self._x_list]
         ys = [row[i] for i in self._y_list]
@@ -455,20 +614,47 @@ class CompiledPipeline:
                 c = row[column]  # NaN compares False: missing
                 if not (c > 0 if strict else c >= threshold):
                     xs[j] = ys[j] = nan
-        if self._neck_from_pair:  # mid-shoulder neck: NaN if either is
-            xs[0:2] = [0.5 * (xs[0] + xs[1])]
-            ys[0:2] = [0.5 * (ys[0] + ys[1])]
-        neck_x, neck_y = xs[0], ys[0]
+        if not self._sources_are_gathered:  # midpoints: NaN if either source is
+            xs = [xs[p[0]] if len(p) == 1 else 0.5 * (xs[p[0]] + xs[p[1]]) for p in self._sources]
+            ys = [ys[p[0]] if len(p) == 1 else 0.5 * (ys[p[0]] + ys[p[1]]) for p in self._sources]
         present = [y for y in ys if y == y]
-        height = max(present) - min(present) if present else nan
-        if not height > 0 or neck_x != neck_x or neck_y != neck_y:
+        height = max(present) - min(present) if present else -_INF
+        present = [x for x in xs if x == x]
+        width = max(present) - min(present) if present else -_INF
+        if self._body_scale:  # rules.body_scale, in the same order
+            total = ratios = 0.0
+            for a, b, ratio in BODY_SEGMENTS:
+                dx, dy = xs[a] - xs[b], ys[a] - ys[b]
+                length = math.sqrt(dx * dx + dy * dy)
+                if length == length:
+                    total += length
+                    ratios += ratio
+            size = total / ratios * NECK_TO_ANKLE if ratios > 0 else nan
+        elif self._box_columns is not None:
+            size = row[self._box_columns[1]] - row[self._box_columns[0]]
+        else:
+            size = height
+        neck_x, neck_y = xs[0], ys[0]
+        if self._hip_center and (neck_x != neck_x or neck_y != neck_y):
+            a, b = HIPS
+            neck_x = 0.5 * (xs[a] + xs[b])
+            neck_y = 0.5 * (ys[a] + ys[b]) - TORSO_OFFSET * size
+        if (
+            not 0 < size < _INF
+            or not height > 0
+            or not height >= MIN_HEIGHT_RATIO * width
+            or neck_x != neck_x
+            or neck_y != neck_y
+        ):
             self._handle_invalid(np.ones(1, dtype=bool))
-            return list(self._fill_list)
+            return [nan] * (2 * len(xs)) if self._fill_list is None else list(self._fill_list)
         features = []
         for x, y in zip(xs, ys, strict=True):
-            features.append((x - neck_x) / height)
-            features.append((y - neck_y) / height)
+            features.append((x - neck_x) / size)
+            features.append((y - neck_y) / size)
         fill = self._fill_list
+        if fill is None:
+            return features
         return [v if v == v else fill[i] for i, v in enumerate(features)]
 
     def _handle_invalid(self, invalid):

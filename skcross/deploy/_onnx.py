@@ -8,6 +8,14 @@ pipeline is spelled out where it can be read.
 
 import numpy as np
 
+from ..pose._rules import (
+    BODY_SEGMENTS,
+    HIPS,
+    MIN_HEIGHT_RATIO,
+    NECK_TO_ANKLE,
+    TORSO_OFFSET,
+    presence_threshold,
+)
 from ._compiled import paper_pipeline_parts
 
 __all__ = ["export_onnx"]
@@ -17,29 +25,38 @@ __all__ = ["export_onnx"]
 ONNX_OPSET = 17
 # IR version 8 is what onnxruntime >= 1.13 reads for opset 17
 _IR_VERSION = 8
+_DOUBLE = 11  # onnx.TensorProto.DOUBLE, without importing onnx at module import
 
 
 def export_onnx(pipeline, path=None, *, input_dtype="float32"):
     """Export a fitted paper pipeline as one ONNX graph.
 
-    The graph does every step of ``pipeline.predict_proba``: it gathers the
-    stable keypoints from the raw pose row, marks a keypoint missing when its
-    confidence is 0, NaN or below ``min_confidence`` (or its coordinate is
-    NaN), centres the pose at the neck and divides by ``max(y) - min(y)``
-    over the present keypoints, fills missing values with the imputer's
-    statistics, and runs the MLP and a softmax. An AV stack can run it with
+    The graph does every step of ``pipeline.predict_proba``, by the rules of
+    :mod:`skcross.pose._rules`: it gathers the stable keypoints from the raw
+    pose row, marks a keypoint missing when its confidence is 0, NaN or below
+    ``min_confidence`` (or its coordinate is NaN), centres the pose at the
+    neck (or its hips, ``normalize__center="neck_or_hips"``) and divides by
+    the normalizer's scale (``max(y) - min(y)`` over the present keypoints,
+    the body estimate, or the box height), fills missing values with the
+    imputer's statistics (or, for an MLP with ``missing_indicator=True`` and
+    no impute step, zeroes them and appends the indicators), and runs the MLP
+    and a softmax. An AV stack can run it with
     onnxruntime, without Python or scikit-learn.
 
     Graph interface (operator set 17, IR version 8, batch size free):
 
     - input ``poses``: ``(N, n_features_in_)`` raw rows as the pipeline was
-      fitted on (``x, y[, c]`` per keypoint of the layout);
+      fitted on (``x, y[, c]`` per keypoint of the layout; for a pipeline
+      fitted on a DataFrame, its keypoint columns ``feature_names_in_`` in
+      that order, metadata columns left out);
     - output ``label``: ``(N,)`` the predicted class (strings when the
       classes are strings);
     - output ``probabilities``: ``(N, n_classes)`` float32, in the order of
       ``pipeline.classes_``;
-    - output ``normalizable``: ``(N,)`` bool, False for a pose whose neck is
-      missing or whose height is 0 or undefined. Such a pose comes out
+    - output ``normalizable``: ``(N,)`` bool, False for a pose that cannot
+      be normalized (no centre, a scale 0 or undefined, or flat); a
+      *usable* pose (:func:`skcross.usable_mask`) is normalizable with at
+      least 4 stable keypoints present. Such a pose comes out
       imputed (as with ``normalize__on_invalid="nan"``); a graph cannot
       raise, so where the pipeline would raise (``on_invalid="raise"``)
       the caller must check this output.
@@ -100,97 +117,200 @@ def export_onnx(pipeline, path=None, *, input_dtype="float32"):
 
     parts = paper_pipeline_parts(pipeline)
     graph = _GraphBuilder(helper, numpy_helper, TensorProto)
-    poses = "poses"
-    rows = graph.node("Cast", [poses], to=TensorProto.DOUBLE)
-    xy_columns = parts["xy_columns"]
-    n_gathered = xy_columns.shape[0]
+    rows = graph.node("Cast", ["poses"], to=TensorProto.DOUBLE)
+    xy = _select(graph, rows, parts)
+    features, valid = _normalize(graph, xy, parts, rows)
+    features = _impute(graph, features, parts)
+    _mlp(graph, _missing_indicator(graph, features, parts), parts, TensorProto)
+    graph.node(
+        "Squeeze", [valid, graph.const(np.array([1], dtype=np.int64))], output="normalizable"
+    )
+    model = _model(graph, parts, input_dtype, helper, TensorProto)
+    onnx.checker.check_model(model)
+    if path is not None:
+        onnx.save(model, path)
+    return model
 
-    # 1. select: gather x, y of each keypoint; confidences repeated per coordinate
-    xy = graph.node("Gather", [rows, graph.const(xy_columns.ravel())], axis=1)
-    conf_columns = parts["confidence_columns"]
-    if conf_columns is not None:
+
+def _select(graph, rows, parts):
+    """The stable keypoints' ``x, y`` ``(N, 18)``, NaN where missing
+    (:func:`~skcross.pose._rules.missing_mask`, then
+    :func:`~skcross.pose._rules.stable_xy`)."""
+    xy = graph.node("Gather", [rows, graph.const(parts.xy_columns.ravel())], axis=1)
+    conf_columns = parts.confidence_columns
+    if conf_columns is not None:  # confidences repeated per coordinate
         conf = graph.node(
             "Gather", [rows, graph.const(np.repeat(np.maximum(conf_columns, 0), 2))], axis=1
         )
-        threshold = parts["min_confidence"]
-        if threshold is None or threshold <= 0:  # NaN compares False: missing
-            present = graph.node("Greater", [conf, graph.const(np.float64(0.0))])
-        else:
-            present = graph.node("GreaterOrEqual", [conf, graph.const(np.float64(threshold))])
+        strict, threshold = presence_threshold(parts.min_confidence)
+        # one comparison, as in the rule; NaN compares False: missing
+        compare = "Greater" if strict else "GreaterOrEqual"
+        present = graph.node(compare, [conf, graph.const(np.float64(threshold))])
         if (conf_columns < 0).any():  # by-name input without some "<kp>_c" columns
             present = graph.node("Or", [present, graph.const(np.repeat(conf_columns < 0, 2))])
         xy = graph.node("Where", [present, xy, graph.const(np.float64(np.nan))])
-    if parts["neck_from_pair"]:  # mid-shoulder neck: NaN if either shoulder is
-        pair = [graph.slice(xy, 0, 2), graph.slice(xy, 2, 4)]
-        neck = graph.node("Mul", [graph.node("Add", pair), graph.const(np.float64(0.5))])
-        xy = graph.node("Concat", [neck, graph.slice(xy, 4, 2 * n_gathered)], axis=1)
-    else:
-        neck = graph.slice(xy, 0, 2)
+    if all(len(p) == 1 for p in parts.sources) and [p[0] for p in parts.sources] == list(
+        range(len(parts.xy_columns))
+    ):
+        return xy
+    columns = []
+    for p in parts.sources:  # a midpoint is NaN if either source is
+        if len(p) == 1:
+            columns.append(graph.slice(xy, 2 * p[0], 2 * p[0] + 2))
+        else:
+            pair = [graph.slice(xy, 2 * i, 2 * i + 2) for i in p]
+            columns.append(
+                graph.node("Mul", [graph.node("Add", pair), graph.const(np.float64(0.5))])
+            )
+    return graph.node("Concat", columns, axis=1)
 
-    # 2. normalize: height over present keypoints, NaN ignored
-    n_keypoints = xy_columns.shape[0] - int(parts["neck_from_pair"])
-    ys = graph.node("Gather", [xy, graph.const(np.arange(1, 2 * n_keypoints, 2))], axis=1)
-    ys_nan = graph.node("IsNaN", [ys])
-    y_max = graph.node(
-        "ReduceMax",
-        [graph.node("Where", [ys_nan, graph.const(np.float64(-np.inf)), ys])],
-        axes=[1],
-        keepdims=1,
-    )
-    y_min = graph.node(
-        "ReduceMin",
-        [graph.node("Where", [ys_nan, graph.const(np.float64(np.inf)), ys])],
-        axes=[1],
-        keepdims=1,
-    )
-    height = graph.node("Sub", [y_max, y_min])  # (N, 1); -inf when no y
-    # x + y of the neck is NaN when either is (inputs are finite or NaN)
-    neck_sum = graph.node("Add", [graph.slice(neck, 0, 1), graph.slice(neck, 1, 2)])
-    valid = graph.node(
-        "And",
+
+def _range(graph, values):
+    """``max - min`` over the non-NaN columns of each row, ``(N, 1)``; -inf if none."""
+    nan = graph.node("IsNaN", [values])
+    high = graph.node("Where", [nan, graph.const(np.float64(-np.inf)), values])
+    low = graph.node("Where", [nan, graph.const(np.float64(np.inf)), values])
+    return graph.node(
+        "Sub",
         [
-            graph.node("Greater", [height, graph.const(np.float64(0.0))]),
-            graph.node("Not", [graph.node("IsNaN", [neck_sum])]),
+            graph.node("ReduceMax", [high], axes=[1], keepdims=1),
+            graph.node("ReduceMin", [low], axes=[1], keepdims=1),
         ],
-    )  # (N, 1)
-    safe_height = graph.node("Where", [valid, height, graph.const(np.float64(1.0))])
+    )
+
+
+def _body_scale(graph, xy):
+    """:func:`~skcross.pose._rules.body_scale`, summed in the same order."""
+    zero = graph.const(np.float64(0.0))
+    total = ratios = None
+    for a, b, ratio in BODY_SEGMENTS:
+        dx = graph.node(
+            "Sub", [graph.slice(xy, 2 * a, 2 * a + 1), graph.slice(xy, 2 * b, 2 * b + 1)]
+        )
+        dy = graph.node(
+            "Sub", [graph.slice(xy, 2 * a + 1, 2 * a + 2), graph.slice(xy, 2 * b + 1, 2 * b + 2)]
+        )
+        squared = graph.node("Add", [graph.node("Mul", [dx, dx]), graph.node("Mul", [dy, dy])])
+        length = graph.node("Sqrt", [squared])
+        missing = graph.node("IsNaN", [length])
+        length = graph.node("Where", [missing, zero, length])
+        here = graph.node("Where", [missing, zero, graph.const(np.float64(ratio))])
+        total = length if total is None else graph.node("Add", [total, length])
+        ratios = here if ratios is None else graph.node("Add", [ratios, here])
+    quotient = graph.node("Div", [total, ratios])  # NaN (0 / 0) without segments
+    return graph.node("Mul", [quotient, graph.const(np.float64(NECK_TO_ANKLE))])
+
+
+def _normalize(graph, xy, parts, rows):
+    """:func:`~skcross.pose._rules.normalize_xy`: centred, divided by the
+    scale; rows that cannot be normalized all NaN; and the ``(N, 1)`` valid mask."""
+    n_keypoints = 9
+    height = _range(graph, graph.node("Gather", [xy, graph.const(np.arange(1, 18, 2))], axis=1))
+    width = _range(graph, graph.node("Gather", [xy, graph.const(np.arange(0, 18, 2))], axis=1))
+    if parts.box_columns is not None:  # ybr - ytl
+        top, bottom = (graph.slice(rows, c, c + 1) for c in parts.box_columns)
+        size = graph.node("Sub", [bottom, top])
+    elif parts.scale == "body":
+        size = _body_scale(graph, xy)
+    else:
+        size = height
+    neck = graph.slice(xy, 0, 2)
+    neck_nan = graph.node(
+        "IsNaN", [graph.node("Add", [graph.slice(neck, 0, 1), graph.slice(neck, 1, 2)])]
+    )  # x + y is NaN when either is (inputs are finite or NaN)
+    if parts.center == "neck_or_hips":
+        a, b = HIPS
+        mid_hip = graph.node(
+            "Mul",
+            [
+                graph.node(
+                    "Add", [graph.slice(xy, 2 * a, 2 * a + 2), graph.slice(xy, 2 * b, 2 * b + 2)]
+                ),
+                graph.const(np.float64(0.5)),
+            ],
+        )
+        # mid-hip moved up by TORSO_OFFSET times the scale
+        offset = graph.node("Mul", [graph.const(np.float64(TORSO_OFFSET)), size])
+        estimate_y = graph.node("Sub", [graph.slice(mid_hip, 1, 2), offset])
+        estimate = graph.node("Concat", [graph.slice(mid_hip, 0, 1), estimate_y], axis=1)
+        neck = graph.node("Where", [neck_nan, estimate, neck])
+        neck_nan = graph.node(
+            "IsNaN", [graph.node("Add", [graph.slice(neck, 0, 1), graph.slice(neck, 1, 2)])]
+        )
+    checks = [
+        graph.node("Not", [neck_nan]),
+        graph.node("Greater", [size, graph.const(np.float64(0.0))]),
+        graph.node("Less", [size, graph.const(np.float64(np.inf))]),
+        graph.node("Greater", [height, graph.const(np.float64(0.0))]),
+        graph.node(
+            "GreaterOrEqual",
+            [height, graph.node("Mul", [graph.const(np.float64(MIN_HEIGHT_RATIO)), width])],
+        ),
+    ]
+    valid = checks[0]
+    for check in checks[1:]:
+        valid = graph.node("And", [valid, check])  # (N, 1)
+    safe_size = graph.node("Where", [valid, size, graph.const(np.float64(1.0))])
     neck_tiled = graph.node("Tile", [neck, graph.const(np.array([1, n_keypoints], dtype=np.int64))])
-    normalized = graph.node("Div", [graph.node("Sub", [xy, neck_tiled]), safe_height])
+    normalized = graph.node("Div", [graph.node("Sub", [xy, neck_tiled]), safe_size])
+    normalized = graph.node("Where", [valid, normalized, graph.const(np.float64(np.nan))])
+    return normalized, valid
 
-    # 3. impute: missing values and whole non-normalizable poses get the fill values
-    fill = graph.node("Or", [graph.node("IsNaN", [normalized]), graph.node("Not", [valid])])
-    features = graph.node("Where", [fill, graph.const(parts["fill_values"]), normalized])
 
-    # 4. mlp and softmax, in float32 like the torch module
-    h = graph.node("Cast", [features], to=TensorProto.FLOAT)
-    last = len(parts["weights"]) - 1
-    for i, (w, b) in enumerate(zip(parts["weights"], parts["biases"], strict=True)):
+def _impute(graph, features, parts):
+    """:func:`~skcross.pose._rules.impute`: missing values (and so every value
+    of a non-normalizable pose) get the fill values."""
+    if parts.fill_values is None:
+        return features
+    missing = graph.node("IsNaN", [features])
+    return graph.node("Where", [missing, graph.const(parts.fill_values), features])
+
+
+def _missing_indicator(graph, features, parts):
+    """The MLP's own handling of missing values, when it has one: NaN -> 0,
+    then one 0/1 indicator per keypoint whose x or y is NaN."""
+    if not parts.missing_indicator:
+        return features
+    nan = graph.node("IsNaN", [features])
+    x_nan = graph.node("Gather", [nan, graph.const(np.arange(0, 18, 2))], axis=1)
+    y_nan = graph.node("Gather", [nan, graph.const(np.arange(1, 18, 2))], axis=1)
+    indicator = graph.node("Cast", [graph.node("Or", [x_nan, y_nan])], to=_DOUBLE)
+    zeroed = graph.node("Where", [nan, graph.const(np.float64(0.0)), features])
+    return graph.node("Concat", [zeroed, indicator], axis=1)
+
+
+def _mlp(graph, features, parts, tensor_proto):
+    """The MLP and a softmax in float32 like the torch module: outputs
+    ``probabilities`` and ``label``."""
+    h = graph.node("Cast", [features], to=tensor_proto.FLOAT)
+    last = len(parts.weights) - 1
+    for i, (w, b) in enumerate(zip(parts.weights, parts.biases, strict=True)):
         h = graph.node("Gemm", [h, graph.const(w), graph.const(b)], transB=1)
         if i < last:
             h = graph.node("Relu", [h])
     graph.node("Softmax", [h], axis=1, output="probabilities")
     best = graph.node("ArgMax", [h], axis=1, keepdims=0)
-    labels = _label_array(parts["classes"])
-    graph.node("Gather", [graph.const(labels), best], output="label")
-    graph.node(
-        "Squeeze", [valid, graph.const(np.array([1], dtype=np.int64))], output="normalizable"
-    )
+    graph.node("Gather", [graph.const(_label_array(parts.classes)), best], output="label")
 
-    elem = TensorProto.FLOAT if input_dtype == "float32" else TensorProto.DOUBLE
-    classes = parts["classes"]
+
+def _model(graph, parts, input_dtype, helper, tensor_proto):
+    """The graph's interface and metadata around its nodes."""
+    elem = tensor_proto.FLOAT if input_dtype == "float32" else tensor_proto.DOUBLE
+    labels = _label_array(parts.classes)
     label_elem = (
-        TensorProto.STRING
+        tensor_proto.STRING
         if labels.dtype == object
         else helper.np_dtype_to_tensor_dtype(labels.dtype)
     )
+    classes = parts.classes
     model_graph = helper.make_graph(
         graph.nodes,
         "skcross_paper_pipeline",
-        [helper.make_tensor_value_info(poses, elem, ["N", parts["n_features_in"]])],
+        [helper.make_tensor_value_info("poses", elem, ["N", parts.n_features_in])],
         [
             helper.make_tensor_value_info("label", label_elem, ["N"]),
-            helper.make_tensor_value_info("probabilities", TensorProto.FLOAT, ["N", len(classes)]),
-            helper.make_tensor_value_info("normalizable", TensorProto.BOOL, ["N"]),
+            helper.make_tensor_value_info("probabilities", tensor_proto.FLOAT, ["N", len(classes)]),
+            helper.make_tensor_value_info("normalizable", tensor_proto.BOOL, ["N"]),
         ],
         initializer=graph.initializers,
     )
@@ -204,9 +324,6 @@ def export_onnx(pipeline, path=None, *, input_dtype="float32"):
         "skcross paper pipeline: select -> normalize -> impute -> MLP -> softmax; "
         f"classes {[str(c) for c in classes]}"
     )
-    onnx.checker.check_model(model)
-    if path is not None:
-        onnx.save(model, path)
     return model
 
 
@@ -214,7 +331,9 @@ def _label_array(classes):
     classes = np.asarray(classes)
     if classes.dtype.kind in "OUS":
         return np.array([str(c).encode() for c in classes], dtype=object)
-    if classes.dtype.kind in "iub":
+    if classes.dtype.kind == "b":  # bool labels stay bool
+        return classes.astype(bool)
+    if classes.dtype.kind in "iu":
         return classes.astype(np.int64)
     return classes.astype(np.float64)
 

@@ -9,6 +9,8 @@ from sklearn.utils._param_validation import Interval, StrOptions
 from sklearn.utils.validation import check_is_fitted, validate_data
 
 from .._persistence import _VersionedPickleMixin
+from ._layouts import STABLE_KEYPOINTS
+from ._rules import CENTERS, MIN_HEIGHT_RATIO, SCALES, normalize_xy
 from ._validation import format_rows, validate_fitted_input
 
 __all__ = ["InvalidPoseWarning", "PoseNormalizer", "describe_invalid_poses", "normalize_poses"]
@@ -34,7 +36,7 @@ class InvalidPoseWarning(UserWarning):
     """
 
 
-def normalize_poses(X, *, neck_index=0):
+def normalize_poses(X, *, neck_index=0, scale="yrange", center="neck", box_height=None):
     """Centre poses at the neck and divide x and y by ``max(y) - min(y)``.
 
     Parameters
@@ -43,13 +45,21 @@ def normalize_poses(X, *, neck_index=0):
         ``x, y`` pairs per keypoint, NaN where a keypoint is missing.
     neck_index : int, default=0
         Position of the neck among the keypoints.
+    scale : {"yrange", "body"}, default="yrange"
+        See :class:`PoseNormalizer`.
+    center : {"neck", "neck_or_hips"}, default="neck"
+        See :class:`PoseNormalizer`.
+    box_height : ndarray of shape (n_samples,), optional
+        Each pose's detection box height; given, it is the scale
+        (``scale="box"``).
 
     Returns
     -------
     X_norm : ndarray of shape (n_samples, 2 * n_keypoints)
         Normalized poses; rows that cannot be normalized are all NaN.
     invalid : ndarray of bool of shape (n_samples,)
-        Rows whose neck is missing or whose height is 0 or undefined.
+        Rows that cannot be normalized: no centre (neck), a scale that is
+        0 or undefined, or a flat pose.
 
     Examples
     --------
@@ -61,17 +71,10 @@ def normalize_poses(X, *, neck_index=0):
     ([0.0, 0.0, 0.0, 1.0], [False, True])
     """
     xy = X.reshape(X.shape[0], -1, 2)
-    neck = xy[:, neck_index, :]
-    ys = xy[:, :, 1]
-    finite = ~np.isnan(ys)
-    # max/min over present keypoints only, without all-NaN warnings
-    y_max = np.where(finite, ys, -np.inf).max(axis=1)
-    y_min = np.where(finite, ys, np.inf).min(axis=1)
-    height = y_max - y_min
-    invalid = np.isnan(neck).any(axis=1) | ~np.isfinite(height) | (height <= 0)
-    safe_height = np.where(invalid, 1.0, height)
-    out = (xy - neck[:, None, :]) / safe_height[:, None, None]
-    out[invalid] = np.nan
+    if box_height is not None:
+        scale = "box"
+    out, valid = normalize_xy(xy, neck_index, scale=scale, center=center, box_height=box_height)
+    invalid = ~valid
     return out.reshape(X.shape), invalid
 
 
@@ -86,7 +89,8 @@ def describe_invalid_poses(invalid, row_labels=None):
         rows = np.asarray(row_labels)[rows]
     return (
         f"{len(rows)} pose(s) cannot be normalized (neck missing, or "
-        f"max(y) - min(y) is 0 or undefined) at row(s) {format_rows(rows)}."
+        f"max(y) - min(y) is 0, undefined or under {MIN_HEIGHT_RATIO:.0%} of the "
+        f"width) at row(s) {format_rows(rows)}."
     )
 
 
@@ -98,8 +102,10 @@ class PoseNormalizer(_VersionedPickleMixin, OneToOneFeatureMixin, TransformerMix
     pose's keypoints. Missing keypoints (NaN) stay NaN and do not enter the
     max/min.
 
-    A pose whose neck is missing, or whose ``n`` is 0 or undefined (fewer than
-    two distinct y values), cannot be normalized. With ``on_invalid="raise"``
+    A pose whose neck is missing, whose ``n`` is 0 or undefined (fewer than
+    two distinct y values), or that is flat (``n`` under 1 % of
+    ``max(x) - min(x)``: a 0.001 px tall pose would come out with values of
+    1e5) cannot be normalized. With ``on_invalid="raise"``
     (default) :meth:`transform` raises a ``ValueError`` naming those rows;
     with ``on_invalid="nan"`` they come out as all-NaN rows and an
     :class:`InvalidPoseWarning` says how many and which (an imputer or the
@@ -112,6 +118,25 @@ class PoseNormalizer(_VersionedPickleMixin, OneToOneFeatureMixin, TransformerMix
         :class:`StablePoseSelector`).
     on_invalid : {"raise", "nan"}, default="raise"
         What to do with poses that cannot be normalized.
+    scale : {"yrange", "body", "box"}, default="yrange"
+        What ``n`` is. ``"box"``: the detection box's height, the last input
+        column (``box_height``, from ``StablePoseSelector(box=True)``, which
+        reads the ``ytl`` and ``ybr`` columns of the pose table); the output
+        drops it. ``"yrange"``: the paper's ``max(y) - min(y)``.
+        ``"body"``: the neck-to-ankle span estimated from whichever body
+        segments are present (shoulder-hip, hip-knee, knee-ankle of each
+        side), with the segment lengths of Drillis, Contini & Bluestein
+        (1964) as fractions of stature (shoulder-hip 0.288, hip-knee 0.245,
+        knee-ankle 0.246, neck-to-ankle 0.779): the same body gets the same
+        size when its ankles are missing, where the y-range shrinks to
+        neck-to-knee. Needs the 9 stable keypoints (18 columns, in
+        :data:`STABLE_KEYPOINTS` order).
+    center : {"neck", "neck_or_hips"}, default="neck"
+        ``"neck"``: the paper's. ``"neck_or_hips"``: when the neck is missing
+        and both hips are present, centre at the mid-hip moved up by
+        0.288 / 0.779 of ``n`` (the torso's share of the neck-to-ankle span
+        in the same table); the neck columns stay NaN. Needs the 9 stable
+        keypoints.
 
     Attributes
     ----------
@@ -132,11 +157,15 @@ class PoseNormalizer(_VersionedPickleMixin, OneToOneFeatureMixin, TransformerMix
     _parameter_constraints = {
         "neck_index": [Interval(Integral, 0, None, closed="left")],
         "on_invalid": [StrOptions({"raise", "nan"})],
+        "scale": [StrOptions(set(SCALES))],
+        "center": [StrOptions(set(CENTERS))],
     }
 
-    def __init__(self, neck_index=0, on_invalid="raise"):
+    def __init__(self, neck_index=0, on_invalid="raise", scale="yrange", center="neck"):
         self.neck_index = neck_index
         self.on_invalid = on_invalid
+        self.scale = scale
+        self.center = center
 
     @_fit_context(prefer_skip_nested_validation=True)
     def fit(self, X, y=None):
@@ -178,7 +207,14 @@ class PoseNormalizer(_VersionedPickleMixin, OneToOneFeatureMixin, TransformerMix
         """
         check_is_fitted(self)
         X = validate_fitted_input(self, X, dtype=np.float64, allow_nan=True)
-        X_norm, invalid = normalize_poses(X, neck_index=self.neck_index)
+        if self.scale == "box":  # the selector's last column: the box height
+            X_norm, invalid = normalize_poses(
+                X[:, :-1], neck_index=self.neck_index, center=self.center, box_height=X[:, -1]
+            )
+        else:
+            X_norm, invalid = normalize_poses(
+                X, neck_index=self.neck_index, scale=self.scale, center=self.center
+            )
         if invalid.any():
             what = describe_invalid_poses(invalid)
             if self.on_invalid == "raise":
@@ -190,8 +226,29 @@ class PoseNormalizer(_VersionedPickleMixin, OneToOneFeatureMixin, TransformerMix
             )
         return X_norm
 
+    def get_feature_names_out(self, input_features=None):
+        """Output column names: the input's, without ``box_height`` for ``scale="box"``.
+
+        Parameters
+        ----------
+        input_features : array-like of str or None
+            Input column names.
+
+        Returns
+        -------
+        feature_names_out : ndarray of str
+        """
+        names = super().get_feature_names_out(input_features)
+        return names[:-1] if self.scale == "box" else names
+
     def _check_pairs(self, X):
-        width = X.shape[1]
+        width = X.shape[1] - (self.scale == "box")
+        if self.scale == "box" and width != 2 * len(STABLE_KEYPOINTS):
+            raise ValueError(
+                "scale='box' needs the 9 stable keypoints and the box height (19 columns, "
+                "the output of StablePoseSelector(box=True)); got "
+                f"{X.shape[1]} columns."
+            )
         if width % 2:
             raise ValueError(
                 "PoseNormalizer expects x, y pairs (an even number of columns); "
@@ -201,6 +258,20 @@ class PoseNormalizer(_VersionedPickleMixin, OneToOneFeatureMixin, TransformerMix
             raise ValueError(
                 f"neck_index={self.neck_index} is out of range for "
                 f"{width // 2} keypoints ({width} columns)."
+            )
+        needs_stable = [
+            f"{name}={value!r}"
+            for name, value, default in (
+                ("scale", self.scale, "yrange"),
+                ("center", self.center, "neck"),
+            )
+            if value != default
+        ]
+        if needs_stable and (width != 2 * len(STABLE_KEYPOINTS) or self.neck_index != 0):
+            raise ValueError(
+                f"{', '.join(needs_stable)} needs the 9 stable keypoints in "
+                "STABLE_KEYPOINTS order (18 columns, neck_index=0, the output of "
+                f"StablePoseSelector); got {width} columns, neck_index={self.neck_index}."
             )
 
     def __sklearn_tags__(self):

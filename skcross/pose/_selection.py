@@ -8,7 +8,7 @@ from sklearn.utils._param_validation import Interval, StrOptions
 from sklearn.utils.validation import check_is_fitted, validate_data
 
 from .._persistence import _VersionedPickleMixin
-from ._input import flatten_pose_array, keypoint_xy
+from ._input import flatten_pose_array, keypoint_xy, pose_frame
 from ._layouts import (
     STABLE_KEYPOINTS,
     KeypointLayout,
@@ -16,6 +16,7 @@ from ._layouts import (
     get_layout,
     keypoint_columns,
 )
+from ._rules import BOX_COLUMNS, gathered_keypoints, source_positions, stable_xy
 from ._validation import validate_fitted_input
 
 __all__ = ["StablePoseSelector"]
@@ -45,6 +46,12 @@ class StablePoseSelector(_VersionedPickleMixin, TransformerMixin, BaseEstimator)
     min_confidence : float or None, default=None
         When the input carries confidences, keypoints whose confidence is
         below this become NaN. A confidence of 0 always means missing.
+    box : bool, default=False
+        Pass the detection box's height through, for
+        ``PoseNormalizer(scale="box")``: the input must be a DataFrame with
+        ``ytl`` and ``ybr`` columns (as ``load_jaad`` and most detectors
+        give), and a 19th output column ``box_height = ybr - ytl`` follows the
+        18 keypoint columns.
 
     Attributes
     ----------
@@ -61,8 +68,15 @@ class StablePoseSelector(_VersionedPickleMixin, TransformerMixin, BaseEstimator)
     Notes
     -----
     Input is a 2-D array ``(n, K*2)`` / ``(n, K*3)`` (``x, y[, c]`` per
-    keypoint, in layout order), a 3-D array ``(n, K, 2|3)``, or a DataFrame
-    with ``<keypoint>_x``, ``<keypoint>_y`` (and ``<keypoint>_c``) columns.
+    keypoint, in layout order), a 3-D array ``(n, K, 2|3)`` (``K`` the
+    layout's keypoint count), or a DataFrame with ``<keypoint>_x``,
+    ``<keypoint>_y`` (and ``<keypoint>_c``) columns, read by name: columns
+    in any order, metadata columns (``video``, ``frame``, ``person``, the
+    box, ...) ignored, COCO-17 names as MMPose spells them
+    (``left_shoulder_x``, ``left_shoulder_score``) accepted; the rule is
+    written once in :mod:`skcross.pose._input`. When fitted on a DataFrame,
+    ``n_features_in_`` and ``feature_names_in_`` count only its keypoint
+    columns.
 
     Examples
     --------
@@ -79,11 +93,13 @@ class StablePoseSelector(_VersionedPickleMixin, TransformerMixin, BaseEstimator)
     _parameter_constraints = {
         "layout": [StrOptions(set(available_layouts())), KeypointLayout],
         "min_confidence": [Interval(Real, 0, None, closed="left"), None],
+        "box": ["boolean"],
     }
 
-    def __init__(self, layout="coco18", min_confidence=None):
+    def __init__(self, layout="coco18", min_confidence=None, box=False):
         self.layout = layout
         self.min_confidence = min_confidence
+        self.box = box
 
     @_fit_context(prefer_skip_nested_validation=True)
     def fit(self, X, y=None):
@@ -114,46 +130,46 @@ class StablePoseSelector(_VersionedPickleMixin, TransformerMixin, BaseEstimator)
 
         Returns
         -------
-        X_stable : ndarray of shape (n_samples, 18)
-            ``x, y`` of each stable keypoint, NaN where missing.
+        X_stable : ndarray of shape (n_samples, 18) or (n_samples, 19)
+            ``x, y`` of each stable keypoint, NaN where missing (then the box
+            height with ``box=True``).
         """
         check_is_fitted(self)
         return self._select(X, reset=False)
 
     def _select(self, X, *, reset):
-        X = flatten_pose_array(X)
-        if reset:
-            X = validate_data(self, X, reset=True, dtype=np.float64, ensure_all_finite="allow-nan")
-        else:
-            X = validate_fitted_input(self, X, dtype=np.float64, allow_nan=True)
         layout = get_layout(self.layout)
-        names = getattr(self, "feature_names_in_", None)
-        needed = (layout.neck_from or ()) + STABLE_KEYPOINTS[1 if layout.neck_from else 0 :]
-        absent = [kp for kp in needed if kp not in layout.keypoints]
-        if absent:
-            raise ValueError(
-                f"Layout {layout.name!r} lacks the stable keypoints {absent}; a layout "
-                "needs the shoulders, hips, knees and ankles, and a neck or neck_from."
-            )
-        if layout.neck_from is None:
-            xy = keypoint_xy(
-                X,
-                layout,
-                STABLE_KEYPOINTS,
-                feature_names=names,
-                min_confidence=self.min_confidence,
+        gathered = gathered_keypoints(layout)  # checks the layout has them
+        X = flatten_pose_array(X, layout)
+        if reset:
+            keep = BOX_COLUMNS if self.box else ()
+            framed = pose_frame(X, layout, needed=gathered, keep=keep)
+            if self.box and framed is X:
+                raise ValueError(
+                    "box=True needs a DataFrame with keypoint columns and the box's "
+                    f"{list(BOX_COLUMNS)} columns; got {type(X).__name__}."
+                )
+            X = validate_data(
+                self, framed, reset=True, dtype=np.float64, ensure_all_finite="allow-nan"
             )
         else:
-            body = keypoint_xy(
-                X,
-                layout,
-                layout.neck_from + STABLE_KEYPOINTS[1:],
-                feature_names=names,
-                min_confidence=self.min_confidence,
-            )
-            neck = body[:, :2].mean(axis=1, keepdims=True)  # NaN if either is
-            xy = np.concatenate([neck, body[:, 2:]], axis=1)
-        return xy.reshape(X.shape[0], 2 * len(STABLE_KEYPOINTS))
+            names = getattr(self, "feature_names_in_", None)
+            width = None if names is not None else self.n_features_in_
+            X = pose_frame(X, layout, feature_names=names, n_features=width)
+            X = validate_fitted_input(self, X, dtype=np.float64, allow_nan=True)
+        xy = keypoint_xy(
+            X,
+            layout,
+            gathered,
+            feature_names=getattr(self, "feature_names_in_", None),
+            min_confidence=self.min_confidence,
+        )
+        xy = stable_xy(xy, source_positions(layout)).reshape(X.shape[0], -1)
+        if self.box:
+            position = {name: i for i, name in enumerate(self.feature_names_in_)}
+            top, bottom = (X[:, position[name]] for name in BOX_COLUMNS)
+            xy = np.column_stack([xy, bottom - top])
+        return xy
 
     def get_feature_names_out(self, input_features=None):
         """Return the names of the 18 output columns, ``neck_x, neck_y, ...``.
@@ -170,7 +186,7 @@ class StablePoseSelector(_VersionedPickleMixin, TransformerMixin, BaseEstimator)
         """
         check_is_fitted(self, "n_features_in_")
         names = keypoint_columns(self.layout, keypoints=STABLE_KEYPOINTS)
-        return np.asarray(names, dtype=object)
+        return np.asarray(names + (["box_height"] if self.box else []), dtype=object)
 
     def __sklearn_tags__(self):
         tags = super().__sklearn_tags__()

@@ -5,15 +5,31 @@ test module.
 """
 
 from .harness_poses import crossing_poses, write_poses_csv
+from .pose_cases import (
+    BOX,
+    BOX_CASES,
+    CASES,
+    case_pose,
+    expected_normalizable,
+    fit_indicator_pipeline,
+    with_box,
+)
 from .raw_poses import LABELS, PIPELINE_CONFIGS, fit_pipeline, make_raw_poses
 from .toy_poses import make_toy_poses
 
 __all__ = [
+    "BOX",
+    "BOX_CASES",
+    "CASES",
     "LABELS",
     "PIPELINE_CONFIGS",
+    "case_pose",
     "crossing_poses",
+    "expected_normalizable",
+    "fit_indicator_pipeline",
     "fit_pipeline",
     "make_raw_poses",
     "make_toy_poses",
+    "with_box",
     "write_poses_csv",
 ]

@@ -1,0 +1,297 @@
+"""The pose rules, written once.
+
+Every backend -- the estimators (:class:`StablePoseSelector`,
+:class:`PoseNormalizer`), the numpy predictor (:func:`compile_pipeline`, batch
+and one-pose paths) and the ONNX graph (:func:`export_onnx`) -- takes from
+here:
+
+- **which keypoints** make the 9 stable ones and where each comes from:
+  :meth:`KeypointLayout.stable_sources` (COCO-17's neck is the mid-shoulder);
+  :func:`gathered_keypoints` and :func:`source_positions` lay them out;
+- **when a keypoint is missing**: its coordinate is NaN, or its confidence is
+  0 or below (how OpenPose marks an undetected keypoint), NaN, or below
+  ``min_confidence`` (:func:`presence_threshold`, :func:`missing_mask`);
+- **the midpoint** of two source keypoints (:func:`stable_xy`): NaN when
+  either is missing;
+- **normalization** (:func:`normalize_xy`): centre at the neck (or, with
+  ``center="neck_or_hips"``, at a neck estimated from the hips), divide by
+  the scale: the paper's ``max(y) - min(y)`` over the present keypoints
+  (``"yrange"``) or the body height estimated from the segments present
+  (``"body"``, :func:`body_scale`); a pose is *not normalizable* when its
+  centre is missing, its scale is not a positive finite number, or it is flat
+  (height under :data:`MIN_HEIGHT_RATIO` of its width);
+- **usable** poses (:func:`usable`): normalizable with at least
+  :data:`MIN_STABLE_KEYPOINTS` stable keypoints present;
+- **imputation** (:func:`impute`): missing values, and every value of a pose
+  that is not normalizable, take the fitted fill value of their column.
+
+The one-pose path of :class:`CompiledPipeline` repeats these rules with
+Python floats for speed; it reads its constants from here and is held to the
+batch path by the shared edge-case table of the tests (``tests/pose_cases.py``).
+"""
+
+import numpy as np
+
+from ._layouts import get_layout
+
+__all__ = [
+    "BODY_SEGMENTS",
+    "BOX_COLUMNS",
+    "CENTERS",
+    "HIPS",
+    "MIN_HEIGHT_RATIO",
+    "MIN_STABLE_KEYPOINTS",
+    "NECK_TO_ANKLE",
+    "SCALES",
+    "TORSO_OFFSET",
+    "body_scale",
+    "gathered_keypoints",
+    "impute",
+    "is_normalizable",
+    "missing_mask",
+    "normalize_xy",
+    "pose_height",
+    "presence_threshold",
+    "source_positions",
+    "stable_xy",
+    "usable",
+]
+
+
+def presence_threshold(min_confidence):
+    """``(strict, threshold)``: a keypoint is present when its confidence
+    ``c > 0`` (``strict``) or ``c >= threshold``.
+
+    Missing means "confidence <= 0, below ``min_confidence``, or NaN"; one
+    comparison decides it (NaN compares False): ``c > 0`` when
+    ``min_confidence`` is None or <= 0, else ``c >= min_confidence`` (which
+    implies ``c > 0``).
+    """
+    if min_confidence is None or min_confidence <= 0:
+        return True, 0.0
+    return False, float(min_confidence)
+
+
+def missing_mask(confidence, min_confidence=None):
+    """Where a keypoint is missing by its confidence.
+
+    Parameters
+    ----------
+    confidence : array-like of float
+        Confidences (any shape); NaN counts as missing.
+    min_confidence : float or None, default=None
+        Confidences below this are missing too.
+
+    Returns
+    -------
+    missing : ndarray of bool
+        Same shape as ``confidence``.
+    """
+    confidence = np.asarray(confidence, dtype=np.float64)
+    strict, threshold = presence_threshold(min_confidence)
+    with np.errstate(invalid="ignore"):
+        present = confidence > 0 if strict else confidence >= threshold
+    return ~present
+
+
+def gathered_keypoints(layout):
+    """Layout keypoints that the 9 stable keypoints are made from, in order.
+
+    ``("neck", "r_shoulder", ...)`` for COCO-18; COCO-17 starts with the two
+    shoulders its neck is the midpoint of.
+    """
+    names = []
+    for _, sources in get_layout(layout).stable_sources():
+        names += [name for name in sources if name not in names]
+    return tuple(names)
+
+
+def source_positions(layout):
+    """For each stable keypoint, the positions of its sources in :func:`gathered_keypoints`."""
+    gathered = gathered_keypoints(layout)
+    return tuple(
+        tuple(gathered.index(name) for name in sources)
+        for _, sources in get_layout(layout).stable_sources()
+    )
+
+
+def stable_xy(gathered_xy, positions):
+    """The 9 stable keypoints from the gathered ones.
+
+    Parameters
+    ----------
+    gathered_xy : ndarray of shape (n, n_gathered, 2)
+        Coordinates of :func:`gathered_keypoints`, NaN where missing.
+    positions : tuple of tuple of int
+        :func:`source_positions`.
+
+    Returns
+    -------
+    xy : ndarray of shape (n, 9, 2)
+        A keypoint with two sources is their midpoint, NaN if either is.
+    """
+    if all(len(p) == 1 for p in positions) and [p[0] for p in positions] == list(
+        range(gathered_xy.shape[1])
+    ):
+        return gathered_xy
+    columns = []
+    for p in positions:
+        if len(p) == 1:
+            columns.append(gathered_xy[:, p[0]])
+        else:
+            a, b = p
+            columns.append(0.5 * (gathered_xy[:, a] + gathered_xy[:, b]))
+    return np.stack(columns, axis=1)
+
+
+#: Scales a pose can be divided by (:class:`PoseNormalizer`'s ``scale``).
+SCALES = ("yrange", "body", "box")
+#: The box columns the "box" scale reads (its height is ``ybr - ytl``).
+BOX_COLUMNS = ("ytl", "ybr")
+#: Where a pose can be centred (:class:`PoseNormalizer`'s ``center``).
+CENTERS = ("neck", "neck_or_hips")
+
+#: A pose flatter than this (``max(y) - min(y)`` below this fraction of
+#: ``max(x) - min(x)``) is degenerate: dividing by its height would blow its
+#: coordinates up (a 0.001 px tall pose gave normalized values of 1e5).
+MIN_HEIGHT_RATIO = 0.01
+#: A pose is *usable* (:func:`usable`) when it can be normalized and at least
+#: this many of its 9 stable keypoints are present.
+MIN_STABLE_KEYPOINTS = 4
+
+# Segment lengths as fractions of stature H, from Drillis, Contini &
+# Bluestein (1964), "Body segment parameters", Artificial Limbs 8:44-66, as
+# tabulated in D. A. Winter, "Biomechanics and Motor Control of Human
+# Movement" (4th ed., 2009), Fig. 4.1: shoulder height 0.818 H, hip (greater
+# trochanter) 0.530 H, knee 0.285 H, ankle 0.039 H.
+_SHOULDER, _HIP, _KNEE, _ANKLE = 0.818, 0.530, 0.285, 0.039
+#: (keypoint, keypoint, length / H) of the body segments the "body" scale
+#: reads, by position among the 9 stable keypoints: shoulder-hip, hip-knee,
+#: knee-ankle, right then left.
+BODY_SEGMENTS = (
+    (1, 3, _SHOULDER - _HIP),
+    (2, 4, _SHOULDER - _HIP),
+    (3, 5, _HIP - _KNEE),
+    (4, 6, _HIP - _KNEE),
+    (5, 7, _KNEE - _ANKLE),
+    (6, 8, _KNEE - _ANKLE),
+)
+#: The neck-to-ankle span as a fraction of H: the paper's y-range of a
+#: complete upright pose, which the "body" scale estimates.
+NECK_TO_ANKLE = _SHOULDER - _ANKLE
+#: Neck above mid-hip, as a fraction of the neck-to-ankle span ("neck_or_hips").
+TORSO_OFFSET = (_SHOULDER - _HIP) / NECK_TO_ANKLE
+#: Positions of the hips among the 9 stable keypoints.
+HIPS = (3, 4)
+
+
+def _range(values):
+    """``max - min`` over the present (non-NaN) values of each row; -inf if none."""
+    return np.fmax.reduce(values, axis=1, initial=-np.inf) - np.fmin.reduce(
+        values, axis=1, initial=np.inf
+    )
+
+
+def pose_height(ys):
+    """``max(y) - min(y)`` over the present (non-NaN) ``ys`` of each row.
+
+    ``-inf`` for a row without any y (never NaN, never a warning).
+    """
+    return _range(ys)
+
+
+def body_scale(xy):
+    """The "body" scale: the neck-to-ankle span estimated from the segments present.
+
+    Each present segment of :data:`BODY_SEGMENTS` (both ends present) of
+    length ``L`` and stature fraction ``r`` says ``H = L / r``; the estimate
+    is ``NECK_TO_ANKLE * sum(L) / sum(r)`` (so a complete upright pose gets
+    the mean of its two shoulder-hip-knee-ankle chains). NaN without any
+    segment. Summed in :data:`BODY_SEGMENTS` order (the one-pose path and the
+    ONNX graph add in the same order, for the same bits).
+    """
+    total = np.zeros(len(xy))
+    ratios = np.zeros(len(xy))
+    for a, b, ratio in BODY_SEGMENTS:
+        d = xy[:, a] - xy[:, b]
+        length = np.sqrt(d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1])
+        here = ~np.isnan(length)
+        total += np.where(here, length, 0.0)
+        ratios += np.where(here, ratio, 0.0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(ratios > 0, total / ratios, np.nan) * NECK_TO_ANKLE
+
+
+def is_normalizable(center, scale, height, width):
+    """A pose can be normalized when its centre is present, its scale is a
+    positive finite number, and it is not flat (``height`` at least
+    :data:`MIN_HEIGHT_RATIO` of ``width``, both over the present keypoints)."""
+    return (
+        ~np.isnan(center).any(axis=1)
+        & (scale > 0)
+        & (scale < np.inf)
+        & (height > 0)
+        & (height >= MIN_HEIGHT_RATIO * width)
+    )
+
+
+def normalize_xy(xy, neck_index=0, *, scale="yrange", center="neck", box_height=None):
+    """Centre poses and divide x and y by their scale.
+
+    Parameters
+    ----------
+    xy : ndarray of shape (n, k, 2)
+        Coordinates, NaN where a keypoint is missing.
+    neck_index : int, default=0
+        Position of the neck among the ``k`` keypoints.
+    scale : {"yrange", "body", "box"}, default="yrange"
+        ``"yrange"``: the paper's ``max(y) - min(y)`` over the present
+        keypoints; ``"body"``: :func:`body_scale` (the 9 stable keypoints in
+        :data:`~skcross.STABLE_KEYPOINTS` order); ``"box"``: ``box_height``.
+    center : {"neck", "neck_or_hips"}, default="neck"
+        ``"neck"``: the neck; ``"neck_or_hips"``: the neck, or when it is
+        missing and both hips are present, the mid-hip moved up by
+        :data:`TORSO_OFFSET` times the scale (stable keypoint order).
+    box_height : ndarray of shape (n,), optional
+        The detection box's height ``ybr - ytl``, for ``scale="box"``.
+
+    Returns
+    -------
+    xy_norm : ndarray of shape (n, k, 2)
+        Normalized coordinates; rows that cannot be normalized are all NaN.
+    valid : ndarray of bool of shape (n,)
+        Rows that could be normalized (:func:`is_normalizable`).
+    """
+    height = _range(xy[:, :, 1])
+    width = _range(xy[:, :, 0])
+    if scale == "box":
+        size = np.asarray(box_height, dtype=np.float64)
+    else:
+        size = height if scale == "yrange" else body_scale(xy)
+    neck = xy[:, neck_index, :]
+    if center == "neck_or_hips":
+        a, b = (xy[:, i] for i in HIPS)
+        estimate = 0.5 * (a + b)
+        estimate[:, 1] -= TORSO_OFFSET * size
+        neck = np.where(np.isnan(neck).any(axis=1, keepdims=True), estimate, neck)
+    valid = is_normalizable(neck, size, height, width)
+    safe_size = np.where(valid, size, 1.0)
+    out = xy - neck[:, None, :]
+    out /= safe_size[:, None, None]
+    out[~valid] = np.nan
+    return out, valid
+
+
+def usable(xy, valid):
+    """Poses to trust a prediction on: normalizable (``valid``) and at least
+    :data:`MIN_STABLE_KEYPOINTS` keypoints present in ``xy`` ``(n, k, 2)``."""
+    present = ~np.isnan(xy).any(axis=2)
+    return valid & (present.sum(axis=1) >= MIN_STABLE_KEYPOINTS)
+
+
+def impute(features, fill_values):
+    """Replace NaN ``features`` by the ``fill_values`` of their column."""
+    missing = np.isnan(features)
+    if not missing.any():
+        return features
+    return np.where(missing, fill_values, features)
