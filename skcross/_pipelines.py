@@ -1,10 +1,12 @@
 """The pipeline builders: the paper's MLP, the baselines, and the named models.
 
 - ``make_paper_pipeline``: select -> normalize -> impute -> mlp (the paper);
+- ``make_robust_pipeline``: select -> normalize -> mlp reading missing
+  keypoints itself (for real, partial poses);
 - ``make_svm_baseline``: Fang & Lopez's features + SVM, and
   ``make_logreg_baseline``: logistic regression on the normalized coordinates;
 - ``available_models`` / ``make_model`` / ``default_param_grid``: the names the
-  comparison harness knows (``mlp``, ``svm``, ``logreg``).
+  comparison harness knows (``mlp``, ``robust``, ``svm``, ``logreg``).
 """
 
 from sklearn.impute import SimpleImputer
@@ -26,6 +28,7 @@ __all__ = [
     "make_logreg_baseline",
     "make_model",
     "make_paper_pipeline",
+    "make_robust_pipeline",
     "make_svm_baseline",
     "usable_mask",
 ]
@@ -85,6 +88,74 @@ def make_paper_pipeline(layout="coco18", *, min_confidence=None, **mlp_params):
     return Pipeline(
         pose_steps(layout, min_confidence)
         + [impute_step(), ("mlp", PoseMLPClassifier(**mlp_params))]
+    )
+
+
+#: the robust pipeline's keypoint-dropout defaults (see make_robust_pipeline)
+ROBUST_MLP_DEFAULTS = {"missing_indicator": True, "keypoint_dropout": 0.1, "occlusion_dropout": 0.2}
+
+
+def make_robust_pipeline(layout="coco18", *, min_confidence=None, **mlp_params):
+    """Build the recommended classifier for real, partial poses as a Pipeline.
+
+    The paper's network on the paper's keypoints, but every step keeps
+    working when a pose estimator misses keypoints. Steps, by name:
+
+    - ``select``: :class:`StablePoseSelector` keeps the 9 stable keypoints;
+    - ``normalize``: :class:`PoseNormalizer` with ``scale="body"`` (the
+      neck-to-ankle span estimated from whichever segments are present, so
+      missing ankles do not shrink the body), ``center="neck_or_hips"`` (a
+      pose without a neck is centred from its hips) and
+      ``on_invalid="nan"`` (a pose that cannot be normalized becomes a row
+      of NaN, never an error for the whole batch);
+    - ``mlp``: :class:`PoseMLPClassifier` with ``missing_indicator=True`` (no
+      imputer: the network sees which keypoints are missing),
+      ``keypoint_dropout=0.1`` and ``occlusion_dropout=0.2`` (training poses
+      lose keypoints at random and from the feet up, as real detections do).
+
+    A pose that cannot be normalized still gets a label -- the network's
+    answer for "every keypoint missing" -- so mark such answers with
+    :func:`usable_mask`. :func:`make_paper_pipeline` stays the paper's.
+
+    Parameters
+    ----------
+    layout : str, default="coco18"
+        Keypoint layout of the raw poses.
+    min_confidence : float or None, default=None
+        Keypoints below this confidence count as missing.
+    **mlp_params
+        Passed to :class:`PoseMLPClassifier`, over the defaults above
+        (``hidden_layer_sizes``, ``max_epochs``, ``keypoint_dropout``,
+        ``random_state``, ...).
+
+    Returns
+    -------
+    Pipeline
+        The unfitted select -> normalize -> mlp pipeline.
+
+    See Also
+    --------
+    make_paper_pipeline : The paper's pipeline, with mean imputation.
+    skcross.metrics.robustness_report : Accuracy by missing keypoints.
+
+    Examples
+    --------
+    >>> from skcross import make_robust_pipeline
+    >>> pipe = make_robust_pipeline(max_epochs=5, random_state=0)
+    >>> list(pipe.named_steps)
+    ['select', 'normalize', 'mlp']
+    >>> pipe.get_params()["normalize__scale"], pipe.get_params()["mlp__missing_indicator"]
+    ('body', True)
+    """
+    return Pipeline(
+        [
+            ("select", StablePoseSelector(layout=layout, min_confidence=min_confidence)),
+            (
+                "normalize",
+                PoseNormalizer(scale="body", center="neck_or_hips", on_invalid="nan"),
+            ),
+            ("mlp", PoseMLPClassifier(**{**ROBUST_MLP_DEFAULTS, **mlp_params})),
+        ]
     )
 
 
@@ -184,6 +255,7 @@ def make_logreg_baseline(layout="coco18", *, min_confidence=None, **logreg_param
 
 _FACTORIES = {
     "mlp": make_paper_pipeline,
+    "robust": make_robust_pipeline,
     "svm": make_svm_baseline,
     "logreg": make_logreg_baseline,
 }
@@ -192,6 +264,7 @@ _FACTORIES = {
 # the baselines get small grids over their regularization strength.
 _GRIDS = {
     "mlp": {},
+    "robust": {},
     "svm": {"svm__C": [1.0, 10.0]},
     "logreg": {"logreg__C": [0.0001, 0.001, 0.01, 0.1, 1.0]},
 }
@@ -209,7 +282,7 @@ def available_models():
     --------
     >>> from skcross import available_models
     >>> available_models()
-    ('mlp', 'svm', 'logreg')
+    ('mlp', 'robust', 'svm', 'logreg')
     """
     return tuple(_FACTORIES)
 
@@ -228,8 +301,9 @@ def make_model(name, layout="coco18", *, min_confidence=None, **params):
 
     Parameters
     ----------
-    name : {"mlp", "svm", "logreg"}
-        ``"mlp"``: :func:`make_paper_pipeline`; ``"svm"``:
+    name : {"mlp", "robust", "svm", "logreg"}
+        ``"mlp"``: :func:`make_paper_pipeline`; ``"robust"``:
+        :func:`make_robust_pipeline`; ``"svm"``:
         :func:`make_svm_baseline`; ``"logreg"``: :func:`make_logreg_baseline`.
     layout : str, default="coco18"
         Keypoint layout of the raw poses.
@@ -256,14 +330,15 @@ def make_model(name, layout="coco18", *, min_confidence=None, **params):
 def default_param_grid(name):
     """The grid that :func:`compare_models` searches for the named model.
 
-    ``"mlp"`` has an empty grid (the paper's fixed recipe, fitted as is),
+    ``"mlp"`` and ``"robust"`` have empty grids (the paper's fixed recipe,
+    fitted as is),
     ``"svm"`` searches ``svm__C`` in ``[1, 10]`` (RBF kernel, ``gamma="scale"``)
     and ``"logreg"`` searches ``logreg__C`` in ``[1e-4, 1e-3, 0.01, 0.1, 1]``. A copy
     is returned, so it can be edited and passed as ``param_grids``.
 
     Parameters
     ----------
-    name : {"mlp", "svm", "logreg"}
+    name : {"mlp", "robust", "svm", "logreg"}
         Model name.
 
     Returns

@@ -34,16 +34,16 @@ def result(poses):
         groups=groups,
         cv=3,
         random_state=0,
-        param_grids={"mlp": TINY_MLP, "svm": {"svm__C": [1.0, 10.0]}},
+        param_grids={"mlp": TINY_MLP, "robust": TINY_MLP, "svm": {"svm__C": [1.0, 10.0]}},
     )
 
 
 def test_every_model_is_scored_on_every_fold_and_metric(result):
     assert isinstance(result, ComparisonResult)
-    assert result.models == ("mlp", "svm", "logreg")
+    assert result.models == ("mlp", "robust", "svm", "logreg")
     assert list(result.scores.columns) == ["model", "fold", "metric", "value"]
     assert result.metrics == tuple(SCORES) + ("fit_time", "predict_time")
-    assert len(result.scores) == 3 * 3 * 7
+    assert len(result.scores) == 4 * 3 * 7
     counts = result.scores.groupby(["model", "metric"]).size()
     assert (counts == 3).all()
 
@@ -55,7 +55,7 @@ def test_all_models_share_the_same_grouped_outer_splits(result, poses):
         model: [set(rows["sample"]) for _, rows in part.groupby("fold")]
         for model, part in pred.groupby("model")
     }
-    assert by_model["mlp"] == by_model["svm"] == by_model["logreg"]
+    assert by_model["mlp"] == by_model["robust"] == by_model["svm"] == by_model["logreg"]
     folds = by_model["mlp"]
     assert sorted(set().union(*folds)) == list(range(len(groups)))  # a partition
     # no pedestrian on both sides: each one's poses are tested in one fold only
@@ -82,13 +82,13 @@ def test_scores_and_summaries_agree_with_the_predictions(result):
 
 def test_paired_differences_are_per_fold_score_differences(result):
     diffs = result.paired_differences()
-    assert set(diffs["model"]) == {"svm", "logreg"}  # reference is the mlp
+    assert set(diffs["model"]) == {"robust", "svm", "logreg"}  # reference is the mlp
     wide = result.scores.pivot_table(index=["fold", "metric"], columns="model", values="value")
     got = diffs.set_index(["model", "fold", "metric"])["value"]
     for (fold, metric), row in wide.iterrows():
         assert got[("svm", fold, metric)] == pytest.approx(row["svm"] - row["mlp"])
     against_svm = result.paired_differences("svm")
-    assert set(against_svm["model"]) == {"mlp", "logreg"}
+    assert set(against_svm["model"]) == {"mlp", "robust", "logreg"}
     summary = result.difference_summary()
     acc = diffs.query("model == 'logreg' and metric == 'accuracy'")["value"]
     assert summary.loc[("logreg", "accuracy"), "better"] == (acc > 0).sum()
@@ -215,7 +215,7 @@ def test_models_are_given_by_name_pair_or_dict(poses):
     [
         (
             {"models": ["mlp", "xgboost"]},
-            "Unknown model 'xgboost'; known models are 'mlp', 'svm', 'logreg'",
+            "Unknown model 'xgboost'; known models are 'mlp', 'robust', 'svm', 'logreg'",
         ),
         (
             {"models": ["svm"], "param_grids": {"svm": {"svm__gama": [1]}}},

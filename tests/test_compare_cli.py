@@ -21,8 +21,12 @@ def test_quick_run_on_a_csv_prints_tables_and_writes_results(poses_csv, tmp_path
     code = main(["compare", "--data", str(poses_csv), "--quick", "--out", str(out)])
     captured = capsys.readouterr()
     assert code == 0, captured.err
-    for model in ("mlp", "svm", "logreg"):
+    for model in ("mlp", "robust", "svm", "logreg"):
         assert f"Table I - {model} (out-of-fold predictions over 3 folds)" in captured.out
+        assert f"Robustness - {model}: accuracy by missing stable keypoints" in captured.out
+        assert (out / f"robustness_{model}.png").read_bytes()[:8] == PNG_MAGIC
+        robustness = pd.read_csv(out / f"robustness_{model}.csv")
+        assert robustness.query("breakdown == 'n_missing'")["n"].sum() == 90
         assert (out / f"confusion_{model}.png").read_bytes()[:8] == PNG_MAGIC
         table = pd.read_csv(out / f"per_class_{model}.csv")
         assert table["Class"].tolist() == ["C", "NC", "LONG", "ALL"]
@@ -30,7 +34,8 @@ def test_quick_run_on_a_csv_prints_tables_and_writes_results(poses_csv, tmp_path
     assert "Paired differences (model - mlp)" in captured.out
     assert "fold 3/3" in captured.err  # the progress lines
     scores = pd.read_csv(out / "scores.csv")
-    assert set(scores["model"]) == {"mlp", "svm", "logreg"} and scores["fold"].nunique() == 3
+    assert set(scores["model"]) == {"mlp", "robust", "svm", "logreg"}
+    assert scores["fold"].nunique() == 3
     assert (out / "fold_scores_accuracy.png").read_bytes()[:8] == PNG_MAGIC
     best = pd.read_csv(out / "best_params.csv")
     assert best.query("model == 'svm'")["params"].eq("{'svm__C': 10.0}").all()

@@ -12,12 +12,13 @@ from sklearn.utils._param_validation import Interval
 from sklearn.utils.multiclass import check_classification_targets
 from sklearn.utils.validation import check_is_fitted, column_or_1d, validate_data
 from skorch import NeuralNetClassifier
-from skorch.callbacks import LRScheduler, ProgressBar
+from skorch.callbacks import Callback, LRScheduler, ProgressBar
 from skorch.dataset import Dataset
 from skorch.helper import predefined_split
 from torch import nn
 
 from .._persistence import _VersionedPickleMixin
+from ..pose._layouts import STABLE_KEYPOINTS
 from ..pose._validation import validate_fitted_input
 
 __all__ = ["PoseMLP", "PoseMLPClassifier"]
@@ -44,6 +45,10 @@ class PoseMLP(nn.Module):
         Width of each hidden layer.
     dropout : float
         Dropout probability after each hidden ReLU (0 disables it).
+    missing_indicator : bool
+        Read missing values: NaN inputs become 0 and one 0/1 indicator per
+        keypoint (an ``x, y`` pair; 1.0 where either is NaN) is appended, so
+        the first Linear layer reads ``n_features + n_features // 2`` inputs.
 
     Examples
     --------
@@ -52,11 +57,23 @@ class PoseMLP(nn.Module):
     >>> module = PoseMLP(n_features=18, n_classes=3, hidden_layer_sizes=(16,))
     >>> module(torch.zeros(4, 18)).shape
     torch.Size([4, 3])
+    >>> reader = PoseMLP(n_features=18, hidden_layer_sizes=(16,), missing_indicator=True)
+    >>> reader(torch.full((2, 18), float("nan"))).isfinite().all().item()
+    True
     """
 
-    def __init__(self, n_features=18, n_classes=3, hidden_layer_sizes=(768, 768), dropout=0.0):
+    def __init__(
+        self,
+        n_features=18,
+        n_classes=3,
+        hidden_layer_sizes=(768, 768),
+        dropout=0.0,
+        missing_indicator=False,
+    ):
         super().__init__()
-        layers, width = [], n_features
+        self.missing_indicator = missing_indicator
+        width = n_features + (n_features // 2 if missing_indicator else 0)
+        layers = []
         for size in hidden_layer_sizes:
             layers += [nn.Linear(width, size), nn.ReLU()]
             if dropout:
@@ -71,14 +88,92 @@ class PoseMLP(nn.Module):
         Parameters
         ----------
         X : torch.Tensor of shape (n_samples, n_features)
-            Input features.
+            Input features (NaN for a missing value with
+            ``missing_indicator=True``).
 
         Returns
         -------
         torch.Tensor of shape (n_samples, n_classes)
             Unnormalized class scores.
         """
+        if self.missing_indicator:
+            missing = torch.isnan(X)
+            indicator = missing.view(len(X), -1, 2).any(dim=2).to(X.dtype)
+            X = torch.cat([torch.where(missing, torch.zeros_like(X), X), indicator], dim=1)
         return self.layers(X)
+
+
+# Stable keypoints (in ``STABLE_KEYPOINTS`` order) an occluder hides from the
+# feet up: reach 1 the ankles, 2 also the knees, 3 also the hips.
+_BOTTOM_UP = tuple(
+    tuple(STABLE_KEYPOINTS.index(f"{side}_{joint}") for side in "rl")
+    for joint in ("ankle", "knee", "hip")
+)
+
+
+class _KeypointDropout:
+    """Hide keypoints of training poses (set them to NaN) as a pose estimator would.
+
+    Two kinds of hiding, drawn anew for each pose of each batch:
+
+    - independent: each keypoint (an ``x, y`` pair) with probability ``rate``;
+    - occlusion (only for the 9 stable keypoints, in ``STABLE_KEYPOINTS``
+      order): with probability ``occlusion_rate`` an occluder hides the body
+      from the feet up -- the ankles, the knees too, or the hips too (each
+      reach 1/3) -- on both legs, or on one leg (a third of the occluders,
+      either side), the way parked cars and the image border hide people.
+
+    Parameters
+    ----------
+    rate, occlusion_rate : float
+        Probabilities in [0, 1).
+    generator : torch.Generator
+        The source of every draw, so the global torch RNG is left alone and a
+        seeded fit reproduces.
+    """
+
+    _ONE_LEG_SHARE = 1 / 3
+
+    def __init__(self, rate, occlusion_rate, generator):
+        self.rate = rate
+        self.occlusion_rate = occlusion_rate
+        self.generator = generator
+
+    def __call__(self, X):
+        n = len(X)
+        xy = X.reshape(n, -1, 2)
+        hidden = torch.zeros(xy.shape[:2], dtype=torch.bool)
+        if self.rate:
+            hidden |= torch.rand(hidden.shape, generator=self.generator) < self.rate
+        if self.occlusion_rate:
+            occluded = torch.rand(n, generator=self.generator) < self.occlusion_rate
+            reach = torch.randint(1, 4, (n,), generator=self.generator)
+            one_leg = torch.rand(n, generator=self.generator) < self._ONE_LEG_SHARE
+            side = torch.randint(0, 2, (n,), generator=self.generator)
+            for level, joints in enumerate(_BOTTOM_UP, start=1):
+                for which, column in enumerate(joints):
+                    hit = occluded & (reach >= level) & (~one_leg | (side == which))
+                    hidden[:, column] |= hit
+        if not hidden.any():
+            return X
+        xy = xy.clone()
+        xy[hidden] = float("nan")
+        return xy.reshape(X.shape)
+
+
+class _StopOnNonFiniteLoss(Callback):
+    """Stop ``fit`` with a clear error once an epoch's loss is not finite:
+    training has diverged and every later epoch would only carry NaN weights."""
+
+    def on_epoch_end(self, net, **kwargs):
+        row = net.history[-1]
+        for key in ("train_loss", "valid_loss"):
+            if key in row and not np.isfinite(row[key]):
+                raise ValueError(
+                    f"Training diverged: the {key.replace('_', ' ')} is {row[key]} at epoch "
+                    f"{row['epoch']} (learning rate {net.optimizer_.param_groups[0]['lr']:g}); "
+                    "lower lr, or check the inputs for huge values."
+                )
 
 
 class _TensorBatches:
@@ -101,9 +196,12 @@ class _TensorBatches:
         Rows per batch; the last batch may be shorter.
     shuffle : bool, default=False
         Draw a new order of the rows on every pass.
+    augment : callable or None, default=None
+        Applied to each batch of ``X`` (a tensor) before it is yielded; the
+        training batches of ``PoseMLPClassifier`` get its keypoint dropout here.
     """
 
-    def __init__(self, dataset, batch_size=1, shuffle=False):
+    def __init__(self, dataset, batch_size=1, shuffle=False, augment=None):
         if not isinstance(dataset, Dataset):
             raise TypeError(
                 f"_TensorBatches slices a skorch Dataset of arrays; got {type(dataset).__name__}."
@@ -112,6 +210,7 @@ class _TensorBatches:
         self.y = None if dataset.y is None else torch.as_tensor(dataset.y)
         self.batch_size = batch_size
         self.shuffle = shuffle
+        self.augment = augment
 
     def __len__(self):
         return -(-len(self.X) // self.batch_size)
@@ -124,7 +223,8 @@ class _TensorBatches:
                 rows = slice(start, start + self.batch_size)
             else:
                 rows = order[start : start + self.batch_size]
-            yield self.X[rows], (None if self.y is None else self.y[rows])
+            X = self.X[rows] if self.augment is None else self.augment(self.X[rows])
+            yield X, (None if self.y is None else self.y[rows])
 
 
 class PoseMLPClassifier(_VersionedPickleMixin, ClassifierMixin, BaseEstimator):
@@ -145,6 +245,24 @@ class PoseMLPClassifier(_VersionedPickleMixin, ClassifierMixin, BaseEstimator):
         Width of each hidden layer (the paper has two).
     dropout : float, default=0.0
         Dropout probability after each hidden layer.
+    missing_indicator : bool, default=False
+        Accept missing values (NaN) in ``X``: the network replaces them by 0
+        and reads one 0/1 indicator per keypoint (an ``x, y`` pair of
+        columns; 1.0 = missing) next to the coordinates, so it knows *which*
+        keypoints are missing instead of seeing an imputed guess. Needs an
+        even number of features. Without it, NaN input is an error.
+    keypoint_dropout : float, default=0.0
+        Training only: each keypoint of each training pose is hidden (set to
+        NaN, then read as missing) with this probability, drawn anew for
+        every batch, so the network learns partial poses. Needs
+        ``missing_indicator=True``.
+    occlusion_dropout : float, default=0.0
+        Training only: the probability that an occluder hides a training pose
+        from the feet up (the ankles; the knees too; or the hips too, each
+        reach 1/3; both legs, or one leg for a third of them), the
+        correlated lower-body loss of real detections. Needs
+        ``missing_indicator=True`` and the 18 columns of the 9 stable
+        keypoints (``StablePoseSelector``'s order).
     lr : float, default=0.2
         Initial SGD learning rate.
     momentum : float, default=0.5
@@ -165,8 +283,8 @@ class PoseMLPClassifier(_VersionedPickleMixin, ClassifierMixin, BaseEstimator):
     lr_patience : int, default=3
         Epochs without improvement before the scheduler cuts it.
     random_state : int, RandomState instance or None, default=None
-        Seeds weight initialization, the validation split, shuffling and
-        dropout. The same integer gives identical predictions on refit; the
+        Seeds weight initialization, the validation split, shuffling,
+        dropout and keypoint dropout. The same integer gives identical predictions on refit; the
         global torch random state is left untouched.
     device : str, default="cpu"
         Torch device to train on; :meth:`predict` runs on the device the
@@ -201,6 +319,22 @@ class PoseMLPClassifier(_VersionedPickleMixin, ClassifierMixin, BaseEstimator):
     :meth:`predict_proba` runs the fitted torch module directly, on the device
     it was fitted on.
 
+    Keypoint and occlusion dropout hide keypoints *after* normalization,
+    which matches what the normalizer gives for a keypoint that is really
+    missing only when the scale does not depend on it: use it with
+    ``PoseNormalizer(scale="body")`` (as :func:`make_robust_pipeline` does),
+    not with the paper's y-range scale. The draws come from a
+    ``torch.Generator`` seeded from ``random_state`` and go into the training
+    batches through skorch's ``iterator_train``; validation batches and
+    :meth:`predict` never drop anything.
+
+    A training loss that becomes NaN or infinite (a diverging learning rate,
+    huge inputs) stops :meth:`fit` with a ``ValueError``. :meth:`predict`
+    raises a ``ValueError`` naming the rows whose probabilities are NaN
+    rather than return ``classes_[0]`` for them (argmax's NaN convention);
+    with finite weights that cannot happen, since every input is finite or,
+    with ``missing_indicator=True``, read as missing.
+
     Examples
     --------
     >>> import numpy as np
@@ -221,6 +355,9 @@ class PoseMLPClassifier(_VersionedPickleMixin, ClassifierMixin, BaseEstimator):
     _parameter_constraints = {
         "hidden_layer_sizes": ["array-like", Interval(Integral, 1, None, closed="left")],
         "dropout": [Interval(Real, 0, 1, closed="left")],
+        "missing_indicator": ["boolean"],
+        "keypoint_dropout": [Interval(Real, 0, 1, closed="left")],
+        "occlusion_dropout": [Interval(Real, 0, 1, closed="left")],
         "lr": [Interval(Real, 0, None, closed="neither")],
         "momentum": [Interval(Real, 0, None, closed="left")],
         "batch_size": [Interval(Integral, 1, None, closed="left")],
@@ -238,6 +375,9 @@ class PoseMLPClassifier(_VersionedPickleMixin, ClassifierMixin, BaseEstimator):
         hidden_layer_sizes=(768, 768),
         *,
         dropout=0.0,
+        missing_indicator=False,
+        keypoint_dropout=0.0,
+        occlusion_dropout=0.0,
         lr=0.2,
         momentum=0.5,
         batch_size=128,
@@ -251,6 +391,9 @@ class PoseMLPClassifier(_VersionedPickleMixin, ClassifierMixin, BaseEstimator):
     ):
         self.hidden_layer_sizes = hidden_layer_sizes
         self.dropout = dropout
+        self.missing_indicator = missing_indicator
+        self.keypoint_dropout = keypoint_dropout
+        self.occlusion_dropout = occlusion_dropout
         self.lr = lr
         self.momentum = momentum
         self.batch_size = batch_size
@@ -269,7 +412,8 @@ class PoseMLPClassifier(_VersionedPickleMixin, ClassifierMixin, BaseEstimator):
         Parameters
         ----------
         X : array-like of shape (n_samples, n_features)
-            Normalized poses (or any numeric features); no missing values.
+            Normalized poses (or any numeric features); NaN marks a missing
+            value only with ``missing_indicator=True``.
         y : array-like of shape (n_samples,)
             Class labels, e.g. ``"C"``, ``"NC"``, ``"LONG"``.
 
@@ -278,13 +422,25 @@ class PoseMLPClassifier(_VersionedPickleMixin, ClassifierMixin, BaseEstimator):
         self : object
             Fitted classifier.
         """
-        X, y = validate_data(self, X, y, dtype=np.float32, y_numeric=False)
+        X, y = validate_data(
+            self,
+            X,
+            y,
+            dtype=np.float32,
+            y_numeric=False,
+            ensure_all_finite="allow-nan" if self.missing_indicator else True,
+        )
+        self._check_missing_params(X.shape[1])
         y = column_or_1d(y, warn=True)
         check_classification_targets(y)
         self.classes_, y_encoded = np.unique(y, return_inverse=True)
         hidden = self._hidden_sizes()
         rng = check_random_state(self.random_state)
         seed, split_seed = (int(s) for s in rng.randint(0, 2**31 - 1, size=2))
+        augment = None
+        if self.keypoint_dropout or self.occlusion_dropout:
+            generator = torch.Generator().manual_seed(int(rng.randint(0, 2**31 - 1)))
+            augment = _KeypointDropout(self.keypoint_dropout, self.occlusion_dropout, generator)
 
         X_train, y_train, valid = self._split(X, y_encoded.astype(np.int64), split_seed)
         monitor = "valid_loss" if valid is not None else "train_loss"
@@ -298,7 +454,8 @@ class PoseMLPClassifier(_VersionedPickleMixin, ClassifierMixin, BaseEstimator):
                     factor=self.lr_factor,
                     patience=self.lr_patience,
                 ),
-            )
+            ),
+            ("stop_on_non_finite_loss", _StopOnNonFiniteLoss()),
         ]
         if self.verbose:
             callbacks.append(("progress_bar", ProgressBar()))
@@ -308,6 +465,7 @@ class PoseMLPClassifier(_VersionedPickleMixin, ClassifierMixin, BaseEstimator):
             module__n_classes=len(self.classes_),
             module__hidden_layer_sizes=hidden,
             module__dropout=self.dropout,
+            module__missing_indicator=self.missing_indicator,
             criterion=nn.CrossEntropyLoss,
             optimizer=torch.optim.SGD,
             optimizer__momentum=self.momentum,
@@ -317,6 +475,7 @@ class PoseMLPClassifier(_VersionedPickleMixin, ClassifierMixin, BaseEstimator):
             train_split=None if valid is None else predefined_split(valid),
             iterator_train=_TensorBatches,
             iterator_train__shuffle=True,
+            iterator_train__augment=augment,
             iterator_valid=_TensorBatches,
             callbacks=callbacks,
             classes=list(range(len(self.classes_))),
@@ -331,6 +490,24 @@ class PoseMLPClassifier(_VersionedPickleMixin, ClassifierMixin, BaseEstimator):
             net.fit(X_train, y_train)
         self.net_ = net
         return self
+
+    def _check_missing_params(self, n_features):
+        if (self.keypoint_dropout or self.occlusion_dropout) and not self.missing_indicator:
+            raise ValueError(
+                "keypoint_dropout and occlusion_dropout hide keypoints as NaN, which only "
+                "missing_indicator=True reads; set missing_indicator=True."
+            )
+        if self.missing_indicator and n_features % 2:
+            raise ValueError(
+                "missing_indicator=True reads the columns as x, y pairs of keypoints; "
+                f"got an odd number of features ({n_features})."
+            )
+        if self.occlusion_dropout and n_features != 2 * len(STABLE_KEYPOINTS):
+            raise ValueError(
+                "occlusion_dropout hides the stable keypoints from the feet up, so it needs "
+                f"the {2 * len(STABLE_KEYPOINTS)} columns of StablePoseSelector's output; "
+                f"got {n_features} features."
+            )
 
     def _hidden_sizes(self):
         sizes = self.hidden_layer_sizes
@@ -374,7 +551,9 @@ class PoseMLPClassifier(_VersionedPickleMixin, ClassifierMixin, BaseEstimator):
         """
         if "net_" not in self.__dict__:
             check_is_fitted(self)
-        X = validate_fitted_input(self, X, dtype=np.float32, allow_nan=False)
+        X = validate_fitted_input(
+            self, X, dtype=np.float32, allow_nan=bool(self.net_.module_.missing_indicator)
+        )
         return self._proba(X)
 
     def _proba(self, X):
@@ -405,11 +584,26 @@ class PoseMLPClassifier(_VersionedPickleMixin, ClassifierMixin, BaseEstimator):
         -------
         y_pred : ndarray of shape (n_samples,)
             Labels from ``classes_``.
+
+        Raises
+        ------
+        ValueError
+            When some probabilities are NaN (non-finite weights): no label is
+            invented for them.
         """
         proba = self.predict_proba(X)
+        unknown = np.isnan(proba).any(axis=1)
+        if unknown.any():  # argmax would call them classes_[0]
+            rows = np.flatnonzero(unknown)
+            raise ValueError(
+                f"{len(rows)} pose(s) have NaN probabilities, at row(s) "
+                f"{', '.join(map(str, rows[:20]))}; no label can be given (the model's "
+                "weights are not finite)."
+            )
         return self.classes_[np.argmax(proba, axis=1)]
 
     def __sklearn_tags__(self):
         tags = super().__sklearn_tags__()
         tags.non_deterministic = False
+        tags.input_tags.allow_nan = bool(self.missing_indicator)
         return tags

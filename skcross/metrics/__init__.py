@@ -1,4 +1,5 @@
-"""Evaluation: the paper's per-class table, confusion matrices, the TTE test."""
+"""Evaluation: the paper's per-class table, confusion matrices, robustness to
+missing keypoints, the TTE test."""
 
 import lazy_loader as _lazy
 
@@ -13,6 +14,12 @@ __getattr__, __dir__, _ = _lazy.attach(
             "plot_confusion_matrix",
             "plot_fold_scores",
         ],
+        "_robustness": [
+            "JOINT_GROUPS",
+            "missing_stable_keypoints",
+            "plot_robustness",
+            "robustness_report",
+        ],
         "_tte": ["TTEReport", "find_transitions", "response_frame", "tte_report"],
         "_tte_plots": ["plot_rf_histogram", "plot_tte_sequence", "state_colors"],
     },
@@ -20,15 +27,19 @@ __getattr__, __dir__, _ = _lazy.attach(
 
 __all__ = [
     "CLASSES",
+    "JOINT_GROUPS",
     "TTEReport",
     "find_transitions",
     "format_per_class_report",
+    "missing_stable_keypoints",
     "per_class_report",
     "plot_confusion_matrix",
     "plot_fold_scores",
     "plot_rf_histogram",
+    "plot_robustness",
     "plot_tte_sequence",
     "response_frame",
+    "robustness_report",
     "state_colors",
     "tte_report",
 ]

@@ -6,6 +6,7 @@ from pathlib import Path
 
 import pandas as pd
 
+from .._io import write_figure, write_table
 from .._pipelines import available_models
 from ..metrics import format_per_class_report
 from ..pose._layouts import STABLE_KEYPOINTS, available_layouts, get_layout, keypoint_columns
@@ -144,10 +145,13 @@ def _run(args):
     for model in result.models:
         print(f"\nTable I - {model} (out-of-fold predictions over {result.n_folds} folds)")
         print(format_per_class_report(result.per_class_report(model)))
+        print(f"\nRobustness - {model}: accuracy by missing stable keypoints / joint group")
+        print(_format_robustness(result.robustness_report(model, X, layout=args.layout)))
     print()
     print(result)
     if args.out:
         _write(result, args.out)
+        _write_robustness(result, X, args.layout, args.out)
         print(f"\nResults written to {args.out}/", file=sys.stdout)
     print(f"skcross compare: done in {time.perf_counter() - started:.1f} s", file=sys.stderr)
     return 0
@@ -241,3 +245,23 @@ def _write(result, out):
     for metric in _FIGURE_METRICS:
         if metric in result.metrics:
             result.plot(metric).figure.savefig(out / f"fold_scores_{metric}.png", dpi=120)
+
+
+def _format_robustness(report):
+    return report.to_string(
+        index=False,
+        formatters={
+            "share": lambda value: f"{100 * value:.1f}%",
+            "accuracy": lambda value: "-" if value != value else f"{100 * value:.2f}%",
+        },
+    )
+
+
+def _write_robustness(result, X, layout, out):
+    """robustness_<model>.csv and .png: accuracy by missing keypoints, per model."""
+    for model in result.models:
+        write_table(
+            result.robustness_report(model, X, layout=layout), out / f"robustness_{model}.csv"
+        )
+        figure = result.plot_robustness(model, X, layout=layout).figure
+        write_figure(figure, out / f"robustness_{model}.png")

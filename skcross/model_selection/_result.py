@@ -3,7 +3,13 @@
 import numpy as np
 import pandas as pd
 
-from ..metrics import per_class_report, plot_confusion_matrix, plot_fold_scores
+from ..metrics import (
+    per_class_report,
+    plot_confusion_matrix,
+    plot_fold_scores,
+    plot_robustness,
+    robustness_report,
+)
 
 __all__ = ["ComparisonResult"]
 
@@ -208,6 +214,58 @@ class ComparisonResult:
             ax=ax,
             title=f"{model} (out-of-fold, {self.n_folds} folds)",
         )
+
+    def robustness_report(self, model, X, *, layout="coco18", min_confidence=None):
+        """Return ``model``'s accuracy by missing keypoints, on its out-of-fold predictions.
+
+        Held out by pedestrian when the comparison was given ``groups``.
+
+        Parameters
+        ----------
+        model : str
+            One of :attr:`models`.
+        X : array-like or DataFrame
+            The raw poses given to :func:`compare_models` (rows in the same order).
+        layout : str, default="coco18"
+            Keypoint layout of ``X``.
+        min_confidence : float or None, default=None
+            Keypoints below this confidence count as missing.
+
+        Returns
+        -------
+        DataFrame
+            As :func:`skcross.metrics.robustness_report` returns it.
+        """
+        rows = self.predictions[self.predictions["model"] == self._check_model(model)]
+        samples = rows["sample"].to_numpy()
+        poses = X.iloc[samples] if hasattr(X, "iloc") else np.asarray(X)[samples]
+        return robustness_report(
+            rows["y_true"], rows["y_pred"], poses, layout=layout, min_confidence=min_confidence
+        )
+
+    def plot_robustness(self, model, X, *, layout="coco18", min_confidence=None, ax=None):
+        """Plot :meth:`robustness_report` (see :func:`skcross.metrics.plot_robustness`).
+
+        Parameters
+        ----------
+        model : str
+            One of :attr:`models`.
+        X : array-like or DataFrame
+            The raw poses given to :func:`compare_models`.
+        layout : str, default="coco18"
+            Keypoint layout of ``X``.
+        min_confidence : float or None, default=None
+            Keypoints below this confidence count as missing.
+        ax : matplotlib Axes, default=None
+            Where to draw; a new figure when None.
+
+        Returns
+        -------
+        ax : matplotlib Axes
+            The axes drawn on.
+        """
+        report = self.robustness_report(model, X, layout=layout, min_confidence=min_confidence)
+        return plot_robustness(report, ax=ax, title=f"{model}: accuracy by missing keypoints")
 
     def plot(self, metric="accuracy", *, ax=None):
         """Plot each model's ``metric`` on each outer fold (see :func:`plot_fold_scores`).

@@ -16,40 +16,23 @@ from skcross import PoseMLPClassifier, PoseNormalizer, StablePoseSelector, get_l
 from skcross.pose._rules import missing_mask
 
 
-class IndicatorMLP(PoseMLPClassifier):
-    """Stand-in for ``PoseMLPClassifier(missing_indicator=True)`` (the spec
-    deploy/ implements): NaN inputs become 0 and one 0/1 indicator per
-    keypoint (x, y pair; 1 where either is NaN) is appended before the first
-    Linear layer."""
-
-    def __init__(self, hidden_layer_sizes=(16, 16), max_epochs=2, random_state=0):
-        super().__init__(
-            hidden_layer_sizes=hidden_layer_sizes, max_epochs=max_epochs, random_state=random_state
-        )
-
-    missing_indicator = True
-
-    @staticmethod
-    def _encode(X):
-        X = np.asarray(X, dtype=np.float32)
-        nan = np.isnan(X)
-        indicator = nan.reshape(len(X), -1, 2).any(axis=2).astype(np.float32)
-        return np.hstack([np.where(nan, np.float32(0), X), indicator])
-
-    def fit(self, X, y):
-        return super().fit(self._encode(X), y)
-
-    def predict_proba(self, X):
-        return super().predict_proba(self._encode(X))
-
-
 def fit_indicator_pipeline(X, y, *, layout="coco18", min_confidence=None, box=False, **normalize):
-    """select -> normalize(on_invalid="nan") -> IndicatorMLP: no impute step."""
+    """select -> normalize(on_invalid="nan") -> an MLP reading missing values
+    itself (``missing_indicator=True``, with keypoint dropout): no impute step."""
     pipe = Pipeline(
         [
             ("select", StablePoseSelector(layout, min_confidence=min_confidence, box=box)),
             ("normalize", PoseNormalizer(on_invalid="nan", **normalize)),
-            ("mlp", IndicatorMLP()),
+            (
+                "mlp",
+                PoseMLPClassifier(
+                    (16, 16),
+                    max_epochs=2,
+                    random_state=0,
+                    missing_indicator=True,
+                    keypoint_dropout=0.2,
+                ),
+            ),
         ]
     )
     return pipe.fit(X, y)

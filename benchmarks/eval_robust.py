@@ -1,0 +1,222 @@
+"""How the robust pipeline does on partial poses: issue 10's goals, measured.
+
+Not a timing benchmark: accuracy figures of held-out synthetic pedestrians
+and of the real JAAD sample, written to ``benchmarks/results/robust.json``.
+
+1. ``compare_models(["mlp", "robust", "svm"])`` on ``load_synthetic()`` (the
+   realistic ``"mixed"`` estimator-error model), outer folds
+   ``StratifiedGroupKFold`` by pedestrian, the SVM with ``C=10`` (the best of
+   the default grid on this data); each model's out-of-fold predictions
+   broken down by :func:`skcross.metrics.robustness_report`.
+2. The robust pipeline fitted on all of ``load_synthetic()``, applied to the
+   JAAD + OpenPose sample with the per-keypoint confidence filter off
+   (``min_keypoint_confidence=None``): every pedestrian there crosses, so the
+   C recall is the accuracy; which detections get a usable answer.
+
+``--quick`` (run by ``tests/test_benchmarks.py``) shrinks everything to
+seconds: it proves the script works, its figures mean nothing.
+"""
+
+import sys
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+from _bench import (
+    REPO_ROOT,
+    base_parser,
+    environment,
+    pin_threads,
+    print_targets,
+    target,
+    write_json,
+)
+
+DEFAULT_JSON = REPO_ROOT / "benchmarks" / "results" / "robust.json"
+SHARED_JAAD = Path("/work/shared/data/jaad-openpose-sample")
+VENDORED_JAAD = REPO_ROOT / "tests" / "data" / "jaad_sample"
+
+
+def main(argv=None):
+    parser = base_parser(__doc__.splitlines()[0])
+    parser.add_argument("--folds", type=int, default=None, help="outer folds (default 3)")
+    parser.add_argument(
+        "--jaad",
+        type=Path,
+        default=None,
+        help="JAAD + OpenPose sample (default: the shared one if present, else tests/data)",
+    )
+    args = parser.parse_args(argv)
+    threads = pin_threads(args.threads)
+    print(f"eval_robust: threads pinned ({threads})")
+    warnings.simplefilter("ignore")  # InvalidPoseWarning per fold: counted below instead
+
+    from sklearn.model_selection import StratifiedGroupKFold
+
+    from skcross import make_paper_pipeline, make_robust_pipeline, make_svm_baseline
+    from skcross.datasets import load_synthetic, make_crossing_poses
+    from skcross.metrics import missing_stable_keypoints, robustness_report
+    from skcross.model_selection import compare_models
+
+    started = time.perf_counter()
+    mlp = {"random_state": 0}
+    if args.quick:
+        X, y, groups = make_crossing_poses(600, estimator="mixed", random_state=0)
+        mlp.update(hidden_layer_sizes=(32, 32), max_epochs=5)
+        data = "make_crossing_poses(600, estimator='mixed')"
+    else:
+        X, y, groups = load_synthetic()
+        data = "load_synthetic() (estimator='mixed')"
+    folds = args.folds or (2 if args.quick else 3)
+    # load_synthetic() holds a few flat poses the paper's normalizer refuses
+    # (on_invalid="raise" would stop a fold): the paper MLP and the SVM impute them
+    models = {
+        "mlp": make_paper_pipeline(**mlp).set_params(normalize__on_invalid="nan"),
+        "robust": make_robust_pipeline(**mlp),
+        "svm": make_svm_baseline().set_params(normalize__on_invalid="nan"),
+    }
+    print(f"eval_robust: {data}, {len(y)} poses, {folds} grouped folds", flush=True)
+    result = compare_models(
+        models,
+        X,
+        y,
+        groups=groups,
+        cv=StratifiedGroupKFold(folds, shuffle=True, random_state=0),
+        param_grids={"svm": {"svm__C": [10.0]}},
+        random_state=0,
+    )
+    print(result)
+    n_missing = missing_stable_keypoints(X).sum(axis=1).to_numpy()
+    synthetic = {"data": data, "n_poses": len(y), "folds": folds, "models": {}}
+    for name in result.models:
+        rows = result.predictions[result.predictions["model"] == name]
+        correct = (rows["y_true"] == rows["y_pred"]).to_numpy()
+        missing = n_missing[rows["sample"].to_numpy()]
+        report = robustness_report(rows["y_true"], rows["y_pred"], X[rows["sample"].to_numpy()])
+        synthetic["models"][name] = {
+            "accuracy": float(correct.mean()),
+            "accuracy_complete": float(correct[missing == 0].mean()),
+            "accuracy_missing_2_to_4": float(correct[(missing >= 2) & (missing <= 4)].mean()),
+            "n_missing_2_to_4": int(((missing >= 2) & (missing <= 4)).sum()),
+            "robustness": report.to_dict(orient="records"),
+        }
+        print(f"\n{name}: robustness report (out-of-fold)")
+        print(report.to_string(index=False))
+    jaad = _jaad(args, make_robust_pipeline, mlp, X, y)
+    figures = synthetic["models"]
+    robust, paper, svm = figures["robust"], figures["mlp"], figures["svm"]
+    ratio = robust["accuracy_missing_2_to_4"] / robust["accuracy_complete"]
+    targets = [
+        target(
+            "robust: accuracy missing 2-4 stable keypoints / on complete poses >= 0.9",
+            ratio,
+            "ratio",
+            ratio >= 0.9,
+        ),
+        target(
+            "robust on complete poses minus paper MLP on complete poses >= -1 point",
+            100 * (robust["accuracy_complete"] - paper["accuracy_complete"]),
+            "points",
+            robust["accuracy_complete"] - paper["accuracy_complete"] >= -0.01,
+        ),
+        target(
+            "robust accuracy minus SVM (Fang features) accuracy >= 0",
+            100 * (robust["accuracy"] - svm["accuracy"]),
+            "points",
+            robust["accuracy"] >= svm["accuracy"],
+        ),
+        target(
+            "JAAD sample: detections with both shoulders that get a usable answer",
+            jaad["answered_with_shoulders"],
+            "share",
+            jaad["answered_with_shoulders"] == 1.0,
+        ),
+        target(
+            "JAAD sample: C recall of the robust pipeline trained on load_synthetic() >= 0.80",
+            jaad["c_recall"],
+            "recall",
+            jaad["c_recall"] >= 0.80,
+        ),
+    ]
+    print_targets(targets)
+    payload = {
+        "quick": args.quick,
+        "environment": environment(threads),
+        "synthetic": synthetic,
+        "jaad": jaad,
+        "targets": targets,
+        "seconds": time.perf_counter() - started,
+    }
+    if args.json or not args.quick:  # a --quick run never replaces the real figures
+        write_json(args.json or DEFAULT_JSON, payload)
+    return 0
+
+
+def _jaad(args, make_robust_pipeline, mlp, X, y):
+    """Fit on all the synthetic poses; predict the JAAD sample's detections, with
+    the per-keypoint confidence filter off, and with the mean-confidence one off too."""
+    from skcross.datasets import read_openpose
+
+    if args.jaad:
+        root = args.jaad
+    else:  # --quick (the test) never needs the shared data
+        root = SHARED_JAAD if SHARED_JAAD.is_dir() and not args.quick else VENDORED_JAAD
+    poses = read_openpose(root / "openpose")
+    pipe = make_robust_pipeline(**mlp).fit(X, y)
+    out = {"root": str(root)}
+    for name, filters in (
+        ("min_keypoint_confidence=None", {}),
+        ("min_keypoint_confidence=None, min_mean_confidence=None", {"min_mean_confidence": None}),
+    ):
+        out[name] = _jaad_figures(pipe, root, poses, filters)
+    out.update(out["min_keypoint_confidence=None"])  # the goal's setting, at the top level
+    return out
+
+
+def _jaad_figures(pipe, root, poses, filters):
+    from skcross import usable_mask
+    from skcross.datasets import load_jaad
+    from skcross.metrics import missing_stable_keypoints
+
+    frame, report = load_jaad(
+        root, poses, min_keypoint_confidence=None, return_report=True, **filters
+    )
+    print(f"\nJAAD sample {root} {filters or ''}:\n{report}")
+    predicted = pipe.predict(frame)  # never raises for a bad detection
+    usable = usable_mask(pipe, frame)
+    missing = missing_stable_keypoints(frame)
+    shoulders = ~(missing["r_shoulder"] | missing["l_shoulder"]).to_numpy()
+    labels = frame["label"].to_numpy()
+    crossing = labels == "C"
+    counts = _counts(predicted)
+    out = {
+        "n_detections": len(frame),
+        "labels": _counts(labels),
+        "n_complete": int((missing.sum(axis=1) == 0).sum()),
+        "n_with_both_shoulders": int(shoulders.sum()),
+        "n_usable": int(usable.sum()),
+        "answered_with_shoulders": float(usable[shoulders].mean()) if shoulders.any() else 1.0,
+        "c_recall": float((predicted[crossing] == "C").mean()) if crossing.any() else float("nan"),
+        "c_recall_usable": (
+            float((predicted[crossing & usable] == "C").mean())
+            if (crossing & usable).any()
+            else float("nan")
+        ),
+        "predicted": counts,
+    }
+    print(
+        f"JAAD: {out['n_detections']} detections ({out['n_complete']} complete), "
+        f"{out['n_with_both_shoulders']} with both shoulders, {out['n_usable']} usable; "
+        f"predicted {counts}; C recall {out['c_recall']:.3f}"
+    )
+    return out
+
+
+def _counts(values):
+    unique, counts = np.unique(values, return_counts=True)
+    return {str(k): int(v) for k, v in zip(unique, counts, strict=True)}
+
+
+if __name__ == "__main__":
+    sys.exit(main())
