@@ -382,6 +382,7 @@ def usable_mask(model, X):
     Returns
     -------
     usable : ndarray of bool of shape (n_poses,)
+        True where a prediction can be trusted.
 
     Examples
     --------

@@ -81,3 +81,23 @@ def test_benchmark_quick_run_reports_every_contender(script, tmp_path):
         assert all(row["peak_rss_mb"] > 0 and row["full_fit_s"] > 0 for row in result["rows"])
         assert result["main_job"]["name"] == "main job: skcross compare"
     assert result["peak_rss_mb"] > 0
+
+
+def test_robustness_evaluation_quick_run_reports_every_goal(tmp_path):
+    out = tmp_path / "robust.json"
+    completed = subprocess.run(
+        [sys.executable, str(BENCHMARKS / "eval_robust.py"), "--quick", "--json", str(out)],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert completed.returncode == 0, completed.stderr
+    result = json.loads(out.read_text())
+    assert result["quick"] is True
+    assert set(result["synthetic"]["models"]) == {"mlp", "robust", "svm"}
+    for figures in result["synthetic"]["models"].values():
+        bins = [row["bin"] for row in figures["robustness"] if row["breakdown"] == "n_missing"]
+        assert bins == ["0", "1", "2", "3", "4+"]
+    assert result["jaad"]["root"].endswith("tests/data/jaad_sample")  # never the shared data
+    assert len(result["targets"]) == 5
+    assert all(isinstance(t["met"], bool) for t in result["targets"])

@@ -5,8 +5,8 @@ import numpy as np
 import onnxruntime as ort
 import pytest
 import torch
-from skorch.dataset import Dataset
 from sklearn.utils._param_validation import InvalidParameterError
+from skorch.dataset import Dataset
 
 from skcross import (
     PoseMLP,

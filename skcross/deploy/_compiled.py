@@ -437,6 +437,7 @@ class CompiledPipeline:
         Returns
         -------
         usable : ndarray of bool of shape (n_poses,)
+            True where a prediction can be trusted.
         """
         X = self._rows(X)
         if np.isinf(X).any():

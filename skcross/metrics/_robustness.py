@@ -164,7 +164,7 @@ def _joint_groups(missing):
 
 
 def plot_robustness(report, *, ax=None, title=None):
-    """Bars of a :func:`robustness_report`: accuracy per bin, with its pose count.
+    """Plot a :func:`robustness_report` as bars: accuracy per bin, with its pose count.
 
     Parameters
     ----------

@@ -237,6 +237,7 @@ class PoseNormalizer(_VersionedPickleMixin, OneToOneFeatureMixin, TransformerMix
         Returns
         -------
         feature_names_out : ndarray of str
+            The input names, without the box height for ``scale="box"``.
         """
         names = super().get_feature_names_out(input_features)
         return names[:-1] if self.scale == "box" else names
