@@ -42,7 +42,7 @@ _SUBMODULE_ATTRS = {
 
 __getattr__, __dir__, _ = _lazy.attach(
     __name__,
-    submodules=["datasets", "metrics", "model_selection"],
+    submodules=["datasets", "metrics", "model_selection", "tracking"],
     submod_attrs=_SUBMODULE_ATTRS,
 )
 
