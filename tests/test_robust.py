@@ -177,3 +177,14 @@ def test_robust_pipeline_answers_a_batch_with_bad_detections_and_deploys_the_sam
     )
     np.testing.assert_allclose(onnx_proba, pipe.predict_proba(batch), atol=1e-6)
     np.testing.assert_array_equal(onnx_labels, labels)
+
+
+def test_a_robust_model_file_round_trips(tmp_path):
+    from skcross import load_model, save_model
+
+    X, y, _ = make_crossing_poses(150, estimator="openpose", random_state=1)
+    pipe = make_robust_pipeline(hidden_layer_sizes=(8,), max_epochs=2, random_state=0).fit(X, y)
+    path = save_model(pipe, tmp_path / "robust.skcross")
+    loaded = load_model(path)
+    assert loaded[-1].net_.module_.missing_indicator
+    np.testing.assert_array_equal(loaded.predict_proba(X), pipe.predict_proba(X))
