@@ -1,5 +1,6 @@
 """Pickled skcross estimators record the skcross version that wrote them."""
 
+import inspect
 import warnings
 
 from . import _version
@@ -75,4 +76,9 @@ class _VersionedPickleMixin:
                 ),
                 stacklevel=2,
             )
+        # a model saved before a parameter existed lacks it: that version's
+        # behaviour is the parameter's default
+        for name, param in inspect.signature(type(self).__init__).parameters.items():
+            if param.default is not inspect.Parameter.empty:
+                state.setdefault(name, param.default)
         super().__setstate__(state)

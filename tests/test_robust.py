@@ -188,3 +188,15 @@ def test_a_robust_model_file_round_trips(tmp_path):
     loaded = load_model(path)
     assert loaded[-1].net_.module_.missing_indicator
     np.testing.assert_array_equal(loaded.predict_proba(X), pipe.predict_proba(X))
+
+
+def test_a_model_pickled_before_the_new_parameters_loads_with_their_defaults():
+    X, y = normalized_poses(missing=0.0)
+    clf = PoseMLPClassifier(**TINY).fit(X, y)
+    state = clf.__getstate__()
+    for name in ("missing_indicator", "keypoint_dropout", "occlusion_dropout"):
+        del state[name]  # as an older skcross wrote it
+    old = PoseMLPClassifier.__new__(PoseMLPClassifier)
+    old.__setstate__(state)
+    assert (old.missing_indicator, old.keypoint_dropout, old.occlusion_dropout) == (False, 0, 0)
+    np.testing.assert_array_equal(old.predict(X), clf.predict(X))
