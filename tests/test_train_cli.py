@@ -75,7 +75,9 @@ def test_synthetic_default_is_the_embedded_set(monkeypatch, tmp_path, capsys):
 def test_robust_is_refused_while_make_model_lacks_it(monkeypatch, tmp_path, capsys):
     from skcross import _pipelines
 
-    monkeypatch.delitem(_pipelines._FACTORIES, "robust", raising=False)
+    # a copy without it: deleting and restoring the key would reorder available_models()
+    without = {name: make for name, make in _pipelines._FACTORIES.items() if name != "robust"}
+    monkeypatch.setattr(_pipelines, "_FACTORIES", without)
     _fails(["--model", "robust", "--out", str(tmp_path / "m")], capsys, "'robust' is not in")
 
 
