@@ -9,11 +9,13 @@ import neither torch nor skorch (nor pandas and scikit-learn).
 Errors: a subcommand raises :class:`skcross._io.CommandError` (or
 ``ValueError`` / ``FileNotFoundError`` / ``OSError``) and ``main`` prints one
 line, ``skcross <command>: error: <message>``, and returns 2; ``--debug``
-shows the traceback instead.
+shows the traceback instead. Usage errors (an unknown option, a bad number)
+are one line in the same form, exit 2.
 """
 
 import argparse
 import importlib
+import shlex
 import sys
 
 from ._io import CommandError
@@ -42,13 +44,36 @@ _SUBCOMMANDS = {
 USER_ERRORS = (CommandError, ValueError, FileNotFoundError, OSError)
 
 
+class _Parser(argparse.ArgumentParser):
+    """A parser whose usage errors are one line, like the subcommands' own errors.
+
+    Subparsers are built with the parser's class, so ``skcross compare
+    --folds 0`` prints ``skcross compare: error: argument --folds: ...``.
+    """
+
+    def __init__(self, *args, top=False, **kwargs):
+        super().__init__(*args, **kwargs)
+        self._top = top
+
+    def parse_known_args(self, args=None, namespace=None):
+        namespace, extras = super().parse_known_args(args, namespace)
+        if extras and not self._top:
+            # a subcommand takes every argument after its name: report them as its own
+            self.error(f"unrecognized arguments: {' '.join(extras)}")
+        return namespace, extras
+
+    def error(self, message):
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
 def build_parser(command=None):
     """The argument parser; ``command``'s own arguments are registered, the others listed.
 
     Every subcommand appears in ``skcross --help``; only ``command`` (if any)
     has its module imported and its arguments added.
     """
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
+        top=True,
         prog="skcross",
         description="Pedestrian crossing states (C / NC / LONG) from single 2D poses.",
     )
@@ -85,17 +110,20 @@ def main(argv=None):
     if getattr(args, "func", None) is None:
         parser.print_help(sys.stderr)
         return 2
+    # recorded in the manifest of what the command writes
+    args.command_line = shlex.join(["skcross", *map(str, argv)])
+    command = " ".join(filter(None, [args.command, getattr(args, "data_command", None)]))
     try:
         return int(args.func(args) or 0)
     except USER_ERRORS as error:
         if args.debug:
             raise
-        print(f"skcross {args.command}: error: {error}", file=sys.stderr)
+        print(f"skcross {command}: error: {error}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         if args.debug:
             raise
-        print(f"skcross {args.command}: interrupted; no partial output was kept", file=sys.stderr)
+        print(f"skcross {command}: interrupted; no partial output was kept", file=sys.stderr)
         return 130
 
 

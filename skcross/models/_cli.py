@@ -11,12 +11,11 @@ any model trained; problems are one line (``skcross train: error: ...``).
 """
 
 import json
-import os
 import sys
-import tempfile
 import time
 from pathlib import Path
 
+from .._io import check_output_file
 from ._training import TRAINABLE_MODELS
 
 __all__ = ["register", "run_train"]
@@ -113,22 +112,6 @@ def _parse_params(pairs):
     return params
 
 
-def _check_output(path):
-    """Refuse, before any work, an output path that cannot be written as a file."""
-    if path.is_dir():
-        raise ValueError(f"--out {path} is a folder; give a file name, e.g. model.skcross.")
-    if path.exists() and not os.access(path, os.W_OK):
-        raise ValueError(f"--out {path} exists and cannot be overwritten.")
-    folder = path.absolute().parent
-    while not folder.exists():  # missing folders are created on writing
-        folder = folder.parent
-    try:  # the file is written beside its final name, then renamed
-        with tempfile.TemporaryFile(dir=folder):
-            pass
-    except OSError as error:
-        raise ValueError(f"--out {path}: cannot write in {folder} ({error.strerror}).") from None
-
-
 def _check_args(args):
     """Every argument, before any data is read: a one-line error for the first bad one."""
     if args.model not in TRAINABLE_MODELS:
@@ -148,7 +131,7 @@ def _check_args(args):
     for flag, folder in (("--jaad", args.jaad), ("--openpose", args.openpose)):
         if folder is not None and not folder.is_dir():
             raise FileNotFoundError(f"{flag} {folder}: no such folder.")
-    _check_output(args.out)
+    check_output_file(args.out, "--out")
 
 
 def run_train(args):
