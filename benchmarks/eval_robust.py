@@ -69,8 +69,9 @@ def main(argv=None):
         X, y, groups = load_synthetic()
         data = "load_synthetic() (estimator='mixed')"
     folds = args.folds or (2 if args.quick else 3)
-    # load_synthetic() holds a few flat poses the paper's normalizer refuses
-    # (on_invalid="raise" would stop a fold): the paper MLP and the SVM impute them
+    # the figures in results/robust.json were measured when load_synthetic()'s
+    # few flat poses could not be normalized (on_invalid="raise" stopped a fold);
+    # kept so a rerun measures the same models: the paper MLP and the SVM impute them
     models = {
         "mlp": make_paper_pipeline(**mlp).set_params(normalize__on_invalid="nan"),
         "robust": make_robust_pipeline(**mlp),
