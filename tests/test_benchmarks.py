@@ -112,3 +112,23 @@ def test_filter_evaluation_quick_run_reports_the_three_figures(tmp_path):
     assert all(isinstance(t["met"], bool) for t in result["targets"])
     for row in result["final"]:
         assert {"ce_within_15", "rf_mean", "label_switches_on_constant_stretches"} <= set(row)
+
+
+def test_robustness_evaluation_quick_run_reports_every_goal(tmp_path):
+    out = tmp_path / "robust.json"
+    completed = subprocess.run(
+        [sys.executable, str(BENCHMARKS / "eval_robust.py"), "--quick", "--json", str(out)],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert completed.returncode == 0, completed.stderr
+    result = json.loads(out.read_text())
+    assert result["quick"] is True
+    assert set(result["synthetic"]["models"]) == {"mlp", "robust", "svm"}
+    for figures in result["synthetic"]["models"].values():
+        bins = [row["bin"] for row in figures["robustness"] if row["breakdown"] == "n_missing"]
+        assert bins == ["0", "1", "2", "3", "4+"]
+    assert result["jaad"]["root"].endswith("tests/data/jaad_sample")  # never the shared data
+    assert len(result["targets"]) == 5
+    assert all(isinstance(t["met"], bool) for t in result["targets"])

@@ -170,10 +170,12 @@ def run_compare(args):
     for model in result.models:
         print(f"\nTable I - {model} (out-of-fold predictions over {result.n_folds} folds)")
         print(format_per_class_report(result.per_class_report(model)))
+        print(f"\nRobustness - {model}: accuracy by missing stable keypoints / joint group")
+        print(_format_robustness(result.robustness_report(model, X, layout=args.layout)))
     print()
     print(result)
     if args.out:
-        _write(result, args.out, getattr(args, "command_line", None))
+        _write(result, args.out, getattr(args, "command_line", None), X, args.layout)
         print(f"\nResults written to {args.out}/", file=sys.stdout)
     print(f"skcross compare: done in {time.perf_counter() - started:.1f} s", file=sys.stderr)
     return 0
@@ -295,7 +297,7 @@ def _from_frame(frame, layout, label_column, group_column, source, command):
     return poses, frame[label_column].to_numpy(dtype=object), groups
 
 
-def _write(result, out, command):
+def _write(result, out, command, X, layout):
     """Every result file, into a staging folder that replaces ``out`` once complete."""
     with output_folder(out, command=command) as folder:
         write_table(result.scores, folder / "scores.csv")
@@ -313,3 +315,24 @@ def _write(result, out, command):
         for metric in _FIGURE_METRICS:
             if metric in result.metrics:
                 write_figure(result.plot(metric).figure, folder / f"fold_scores_{metric}.png")
+        _write_robustness(result, X, layout, folder)
+
+
+def _format_robustness(report):
+    return report.to_string(
+        index=False,
+        formatters={
+            "share": lambda value: f"{100 * value:.1f}%",
+            "accuracy": lambda value: "-" if value != value else f"{100 * value:.2f}%",
+        },
+    )
+
+
+def _write_robustness(result, X, layout, out):
+    """robustness_<model>.csv and .png: accuracy by missing keypoints, per model."""
+    for model in result.models:
+        write_table(
+            result.robustness_report(model, X, layout=layout), out / f"robustness_{model}.csv"
+        )
+        figure = result.plot_robustness(model, X, layout=layout).figure
+        write_figure(figure, out / f"robustness_{model}.png")
