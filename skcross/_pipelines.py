@@ -35,10 +35,16 @@ __all__ = [
 
 
 def pose_steps(layout, min_confidence):
-    """The ``select`` and ``normalize`` steps every skcross model starts with."""
+    """The ``select`` and ``normalize`` steps every skcross model starts with.
+
+    ``on_invalid="nan"``: one detection that cannot be normalized (no neck,
+    no height) must not abort a whole batch; it becomes a NaN row, is
+    warned about (:class:`InvalidPoseWarning`) and is flagged by
+    :func:`skcross.usable_mask`.
+    """
     return [
         ("select", StablePoseSelector(layout=layout, min_confidence=min_confidence)),
-        ("normalize", PoseNormalizer()),
+        ("normalize", PoseNormalizer(on_invalid="nan")),
     ]
 
 
@@ -57,8 +63,12 @@ def make_paper_pipeline(layout="coco18", *, min_confidence=None, **mlp_params):
       by the pose height;
     - ``impute``: :class:`~sklearn.impute.SimpleImputer` fills missing
       normalized coordinates with their training mean, so a pose with a
-      missing knee still gets a prediction (a pose without a neck cannot be
-      normalized; see ``normalize__on_invalid``);
+      missing knee still gets a prediction. A pose without a neck or height
+      cannot be normalized: with the default ``normalize__on_invalid="nan"``
+      it gets the imputed (training-mean) pose's answer, an
+      :class:`InvalidPoseWarning` names it, and :func:`skcross.usable_mask`
+      is False for it -- check that mask before trusting a row's label (set
+      ``normalize__on_invalid="raise"`` to refuse such batches instead);
     - ``mlp``: :class:`PoseMLPClassifier`.
 
     Parameters

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from sklearn.model_selection import GridSearchCV, cross_val_score
 
-from skcross import compile_pipeline, convert_layout, make_paper_pipeline
+from skcross import compile_pipeline, convert_layout, make_paper_pipeline, usable_mask
 from skcross.datasets import read_alphapose, read_openpose
 
 from helpers import make_toy_poses
@@ -48,11 +48,14 @@ def test_missing_knee_still_gets_prediction_missing_neck_is_reported(fitted):
     X_test[:, 3 * 9 + 2] = 0.0  # r_knee undetected in every pose
     assert (fitted.predict(X_test) == y_test).mean() >= 0.8
     X_test[0, 3 * 1 + 2] = 0.0  # no neck in pose 0
+    # the default: one bad detection does not abort the batch; it is warned
+    # about and flagged by usable_mask
+    with pytest.warns(UserWarning, match=r"1 pose.*row\(s\) 0\b"):
+        assert len(fitted.predict(X_test)) == len(X_test)
+    assert usable_mask(fitted, X_test).tolist() == [False] + [True] * (len(X_test) - 1)
+    strict = pickle.loads(pickle.dumps(fitted)).set_params(normalize__on_invalid="raise")
     with pytest.raises(ValueError, match=r"row\(s\) 0\b"):
-        fitted.predict(X_test)
-    lenient = pickle.loads(pickle.dumps(fitted)).set_params(normalize__on_invalid="nan")
-    with pytest.warns(UserWarning, match="1 pose"):
-        assert len(lenient.predict(X_test)) == len(X_test)
+        strict.predict(X_test)
 
 
 def test_pickle_round_trip(fitted, toy):

@@ -4,8 +4,8 @@ The model file ``skcross/models/builtin/default.skcross`` ships inside the
 package, so ``skcross.load_model()`` and ``skcross predict`` work at once:
 nothing is downloaded at run time (the package must work offline and in CI),
 and no one waits minutes for a first-use training run or needs a writable
-cache folder. The paper's 18 -> 768 -> 768 -> 3 net is about 607k float32
-parameters, so the file is about 2.3 MB.
+cache folder. Its 27 -> 768 -> 768 -> 3 net (18 coordinates and 9 missing-keypoint
+indicators in) is about 614k float32 parameters, so the file is about 2.3 MB.
 
 Rebuild it (after changing the recipe, the pipeline or the version)::
 
@@ -19,9 +19,9 @@ gives the same weights.
 __all__ = ["BUILTIN_RECIPE", "build_builtin_model"]
 
 #: How the built-in model is trained. ``model`` is a ``skcross train --model``
-#: name; switch it to ``"robust"`` once ``make_model("robust")`` exists.
+#: name: the recommended pipeline for real, partial poses (make_robust_pipeline).
 BUILTIN_RECIPE = {
-    "model": "paper",
+    "model": "robust",
     "layout": "coco18",
     "params": {},
     "data": "skcross.datasets.load_synthetic(as_frame=True, random_state=0)",
