@@ -48,6 +48,18 @@ def test_openpose_frame_only_names_take_the_folder(tmp_path):
     assert df[["video", "frame"]].values.tolist() == [["video_0007", 42]]
 
 
+def test_openpose_keypoint_with_nan_confidence_is_missing(tmp_path):
+    # the rules' missing mask: NaN confidence is missing like 0 (json writes NaN)
+    pose = [1.0, 2.0, 0.5] * 18
+    pose[2], pose[5] = float("nan"), 0.0
+    (tmp_path / "clip_000000000001_keypoints.json").write_text(
+        json.dumps({"people": [{"pose_keypoints_2d": pose}]})
+    )
+    df = read_openpose(tmp_path)
+    assert np.isnan(df.loc[0, ["nose_x", "nose_y", "neck_x", "neck_y"]].astype(float)).all()
+    assert df.loc[0, "r_shoulder_x"] == 1.0
+
+
 def test_openpose_empty_body_entries_are_skipped_and_counted(tmp_path):
     pose = [1.0, 2.0, 0.5] * 25
     people = [{"pose_keypoints_2d": []}, {"pose_keypoints_2d": pose}]

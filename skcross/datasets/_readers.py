@@ -27,6 +27,7 @@ import numpy as np
 import pandas as pd
 
 from ..pose._layouts import get_layout, keypoint_columns
+from ..pose._rules import missing_mask
 
 __all__ = ["read_alphapose", "read_openpose"]
 
@@ -78,7 +79,7 @@ def _keypoint_rows(flat, where, count_known, forced, layout):
             f"read one layout at a time."
         )
     cube = arr.reshape(-1, 3).copy()
-    cube[cube[:, 2] <= 0, :2] = np.nan
+    cube[missing_mask(cube[:, 2]), :2] = np.nan
     return cube.reshape(-1), found
 
 

@@ -8,6 +8,7 @@ from sklearn.utils import Bunch, check_random_state
 from sklearn.utils._param_validation import Interval, StrOptions, validate_params
 
 from ..pose._layouts import available_layouts, get_layout, keypoint_columns
+from ..pose._rules import missing_mask
 from ._estimator_noise import ESTIMATOR_NAMES, EstimatorErrorModel, resolve_estimator
 from ._motion import NC_BEHAVIOURS, cadence, pedestrian_posture
 from ._render import (
@@ -378,7 +379,7 @@ def make_crossing_poses(
     n_without_neck = dict.fromkeys(LABELS, 0)
     n_empty = dict.fromkeys(LABELS, 0)  # nothing in the image or all below threshold
     for _ in range(_MAX_REDRAWS):
-        detected = np.any(poses[:, :, 2] > 0, axis=1)
+        detected = ~missing_mask(poses[:, :, 2]).all(axis=1)
         # an empty detection is not a row when undetected frames are dropped,
         # and a detection without a neck cannot be centred: both are drawn again
         redraw = ~detected if undetected == "drop" else np.zeros_like(detected)
@@ -442,8 +443,8 @@ def make_crossing_poses(
 
 def _has_neck(poses, layout):
     """Which poses have a neck: the keypoint, or both shoulders it is derived from."""
-    anchor = ("neck",) if "neck" in layout.keypoints else layout.neck_from
-    return np.all([poses[:, layout.index(k), 2] > 0 for k in anchor], axis=0)
+    anchor = dict(layout.stable_sources())["neck"]
+    return np.all([~missing_mask(poses[:, layout.index(k), 2]) for k in anchor], axis=0)
 
 
 def _bunch(X, labels, groups, names, layout, metadata, counts, estimator, undetected):

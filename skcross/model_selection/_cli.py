@@ -17,8 +17,9 @@ from .._io import (
 from .._pipelines import available_models
 from ..datasets._jaad import MAPPINGS
 from ..metrics import format_per_class_report
-from ..pose._layouts import STABLE_KEYPOINTS, available_layouts, get_layout, keypoint_columns
+from ..pose._layouts import available_layouts, get_layout, keypoint_columns
 from ..pose._normalization import describe_invalid_poses, normalize_poses
+from ..pose._rules import gathered_keypoints
 from ..pose._selection import StablePoseSelector
 from ._compare import compare_models
 
@@ -265,7 +266,7 @@ def _from_frame(frame, layout, label_column, group_column, source, command):
         )
     spec = get_layout(layout)
     columns = [name for name in keypoint_columns(spec, confidence=True) if name in frame]
-    used = (spec.neck_from or ()) + STABLE_KEYPOINTS[1 if spec.neck_from else 0 :]
+    used = gathered_keypoints(spec)
     absent = [name for name in keypoint_columns(spec, keypoints=used) if name not in frame]
     if absent:
         raise ValueError(

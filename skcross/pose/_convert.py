@@ -3,17 +3,21 @@
 import numpy as np
 
 from ._input import flatten_pose_array, missing_columns_error
-from ._layouts import canonical_column, get_layout, keypoint_columns
-from ._rules import missing_mask
+from ._layouts import STABLE_KEYPOINTS, canonical_column, get_layout, keypoint_columns
+from ._rules import HIPS, missing_mask
 
 __all__ = ["convert_layout"]
 
-# keypoints a layout may lack that are the midpoint of two it has
-_DERIVED = {
-    "neck": ("r_shoulder", "l_shoulder"),
-    "mid_hip": ("r_hip", "l_hip"),
-    "hip": ("r_hip", "l_hip"),
-}
+
+def _derived(source):
+    """Keypoints a target may need that are the midpoint of two ``source`` has:
+    the neck by the source layout's own rule (``neck_from``), the mid-hip
+    (``mid_hip``, Halpe's ``hip``) from the two hips."""
+    hips = tuple(STABLE_KEYPOINTS[i] for i in HIPS)
+    derived = {"mid_hip": hips, "hip": hips}
+    if source.neck_from:
+        derived["neck"] = source.neck_from
+    return derived
 
 
 def _cube(X, source):
@@ -97,10 +101,11 @@ def convert_layout(X, source, target):
     source, target = get_layout(source), get_layout(target)
     cube, has_conf = _cube(X, source)  # has_conf: (K,) bool
     present = {name: j for j, name in enumerate(source.keypoints)}
+    derived = _derived(source)
     cannot = [
         kp
         for kp in target.keypoints
-        if kp not in present and not set(_DERIVED.get(kp, ("?",))) <= set(present)
+        if kp not in present and not set(derived.get(kp, ("?",))) <= set(present)
     ]
     if cannot:
         raise ValueError(
@@ -114,7 +119,7 @@ def convert_layout(X, source, target):
             out[:, j] = cube[:, present[kp]]
             known[j] = has_conf[present[kp]]
             continue
-        sources = [present[name] for name in _DERIVED[kp]]
+        sources = [present[name] for name in derived[kp]]
         a, b = (cube[:, i] for i in sources)
         conf = np.minimum(a[:, 2], b[:, 2])  # inf where neither has one
         missing = missing_mask(conf)

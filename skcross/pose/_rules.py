@@ -28,7 +28,7 @@ here:
 
 The one-pose path of :class:`CompiledPipeline` repeats these rules with
 Python floats for speed; it reads its constants from here and is held to the
-batch path by the shared edge-case table of the tests (``tests/pose_cases.py``).
+batch path by the shared edge-case table of the tests (``tests/helpers/pose_cases.py``).
 """
 
 import numpy as np

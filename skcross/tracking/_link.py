@@ -38,6 +38,7 @@ from scipy.optimize import linear_sum_assignment
 from sklearn.utils._param_validation import Interval, StrOptions, validate_params
 
 from ..pose._layouts import available_layouts, get_layout
+from ..pose._rules import missing_mask
 
 __all__ = ["link_tracks"]
 
@@ -85,7 +86,7 @@ def _keypoints(poses, layout):
     found = np.isfinite(xy).all(axis=2)
     for k, kp in enumerate(layout.keypoints):
         if f"{kp}_c" in poses.columns:
-            found[:, k] &= poses[f"{kp}_c"].to_numpy(dtype=float) > 0
+            found[:, k] &= ~missing_mask(poses[f"{kp}_c"].to_numpy(dtype=float))
     return np.where(found[..., None], xy, 0.0), found
 
 
