@@ -120,6 +120,28 @@ def test_readonly_float32_fortran_and_list_input(case):
         np.testing.assert_allclose(out, expected, rtol=1e-6, atol=1e-4)
 
 
+class _ArrayLike:
+    """An array-like that only converts (``__array__``): numpy functions such as
+    ``np.ndim`` on it raise, as on scikit-learn's check_transformer_data_not_an_array."""
+
+    def __init__(self, data):
+        self.data = np.asarray(data)
+
+    def __array__(self, dtype=None, copy=None):
+        return self.data if dtype is None else self.data.astype(dtype)
+
+    def __array_function__(self, func, types, args, kwargs):
+        raise TypeError(f"do not call {func.__name__} on an array-like")
+
+
+def test_array_like_input_is_converted_first(case):
+    est, make = case
+    X = make()
+    expected = clone(est).fit(X).transform(X)
+    out = clone(est).fit(_ArrayLike(X)).transform(_ArrayLike(X))
+    np.testing.assert_array_equal(out, expected)
+
+
 def test_dataframe_feature_names(case):
     est, make = case
     X = make()

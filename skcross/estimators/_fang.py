@@ -232,7 +232,9 @@ def _reject_raw_poses(X):
                 "StablePoseSelector and PoseNormalizer first (see make_svm_baseline)."
             )
         return
-    width = np.shape(X)[1] if np.ndim(X) == 2 else None
+    # an array-like is converted first: np.shape would call its __array_function__
+    shape = X.shape if hasattr(X, "shape") else np.asarray(X).shape
+    width = shape[1] if len(shape) == 2 else None
     raw = {3 * get_layout(name).n_keypoints: name for name in available_layouts()}
     if width in raw:
         raise ValueError(

@@ -69,9 +69,13 @@ def flatten_pose_array(X, layout=None):
     returned unchanged, so that scikit-learn's validation sees it as is.
     With ``layout``, ``K`` must be its keypoint count.
     """
-    if hasattr(X, "iloc") or np.ndim(X) != 3:
+    if hasattr(X, "iloc"):
         return X
-    arr = np.asarray(X)
+    # an array-like is converted first: np.ndim would call its __array_function__
+    arr = X if hasattr(X, "ndim") else np.asarray(X)
+    if arr.ndim != 3:
+        return X
+    arr = np.asarray(arr)
     if arr.shape[2] not in (2, 3):
         raise ValueError(
             "A 3-D pose array must have shape (n_samples, n_keypoints, 2) or "
