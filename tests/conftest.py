@@ -1,9 +1,16 @@
 """Shared fixtures."""
 
-from pathlib import Path
+import os
 
-import pytest
-import torch
+# scikit-learn's check_array_api_input runs only with scipy's array API
+# support on, which scipy reads when it is first imported (below: before the
+# tests import it). Without array-api-strict installed it runs on numpy.
+os.environ.setdefault("SCIPY_ARRAY_API", "1")
+
+from pathlib import Path  # noqa: E402
+
+import pytest  # noqa: E402
+import torch  # noqa: E402
 
 # The test models are tiny: a second intra-op thread only adds synchronisation
 # (and on a busy 2-core machine makes training several times slower).

@@ -1,8 +1,10 @@
 """scikit-learn's estimator checks over every public estimator.
 
-The estimators are found, not listed: every class in a public namespace's
-``__all__`` that is a scikit-learn ``BaseEstimator`` is checked, so a new
-estimator cannot be left out.
+The estimators are found, not listed: every class in the ``__all__`` of
+skcross or of a public subpackage (found by walking the package) that is a
+scikit-learn ``BaseEstimator`` is checked, so a new estimator or namespace
+cannot be left out. ``CrossingStateFilter`` learns nothing and has no fit:
+the checks that fit are expected failures for it.
 
 The pose transformers read a fixed layout: ``StablePoseSelector`` needs
 ``2K`` or ``3K`` columns for its layout (36 or 54 for COCO-18),
@@ -17,6 +19,7 @@ feature-count errors ...) is tested on pose-shaped data in
 ``test_estimator_contract.py``.
 """
 
+import importlib
 from functools import partial
 
 import pytest
@@ -27,9 +30,9 @@ from sklearn.utils.estimator_checks import (
     parametrize_with_checks,
 )
 
-import skcross
+from helpers.namespaces import public_namespaces
 
-PUBLIC_NAMESPACES = ["skcross", "skcross.datasets", "skcross.metrics", "skcross.model_selection"]
+PUBLIC_NAMESPACES = public_namespaces()
 
 # small and fast: the defaults of PoseMLPClassifier are the paper's 768x768 net
 FAST_PARAMS = {
@@ -65,6 +68,7 @@ _OTHER_WIDTH_CHECKS = [
     "check_n_features_in_after_fitting",
     "check_positive_only_tag_during_fit",
     "check_readonly_memmap_input",
+    "check_array_api_input",
 ]
 # the checks among those that fit on 2 columns: a single keypoint, which has
 # no pairs or triangles to describe
@@ -76,17 +80,58 @@ _TWO_COLUMN_CHECKS = [
     "check_readonly_memmap_input",
 ]
 
+# the checks that fit: CrossingStateFilter learns nothing and has no fit
+_FIT_CHECKS = [
+    "check_array_api_input",
+    "check_complex_data",
+    "check_dict_unchanged",
+    "check_dont_overwrite_parameters",
+    "check_dtype_object",
+    "check_estimator_sparse_array",
+    "check_estimator_sparse_matrix",
+    "check_estimator_sparse_tag",
+    "check_estimators_dtypes",
+    "check_estimators_empty_data_messages",
+    "check_estimators_fit_returns_self",
+    "check_estimators_nan_inf",
+    "check_estimators_overwrite_params",
+    "check_estimators_pickle",
+    "check_f_contiguous_array_estimator",
+    "check_fit1d",
+    "check_fit2d_1feature",
+    "check_fit2d_1sample",
+    "check_fit2d_predict1d",
+    "check_fit_check_is_fitted",
+    "check_fit_idempotent",
+    "check_methods_sample_order_invariance",
+    "check_methods_subset_invariance",
+    "check_n_features_in",
+    "check_n_features_in_after_fitting",
+    "check_pipeline_consistency",
+    "check_positive_only_tag_during_fit",
+    "check_readonly_memmap_input",
+]
+
 EXPECTED_FAILED_CHECKS = {
+    "CrossingStateFilter": dict.fromkeys(
+        _FIT_CHECKS,
+        "the check calls fit; CrossingStateFilter is a fixed causal filter of per-frame "
+        "probabilities (filter, update, reset) that learns nothing, so it has no fit",
+    ),
     "StablePoseSelector": dict.fromkeys(
         _ODD_WIDTH_CHECKS + _OTHER_WIDTH_CHECKS,
         "the check fits on arbitrary column counts; a coco18 pose has 36 or 54 columns "
         "and any other width is rejected with a ValueError",
     ),
-    "PoseNormalizer": dict.fromkeys(
-        _ODD_WIDTH_CHECKS,
-        "the check fits on an odd column count; poses are x, y pairs and an odd width "
-        "is rejected with a ValueError",
-    ),
+    "PoseNormalizer": {
+        **dict.fromkeys(
+            _ODD_WIDTH_CHECKS,
+            "the check fits on an odd column count; poses are x, y pairs and an odd width "
+            "is rejected with a ValueError",
+        ),
+        "check_fit_idempotent": "the check fits on 2 columns: one keypoint per pose, which "
+        "spans no height, so no pose can be normalized and fit raises a ValueError",
+    },
     "FangFeatures": dict.fromkeys(
         _ODD_WIDTH_CHECKS + _TWO_COLUMN_CHECKS,
         "the check fits on 1, 2, 3 or 5 arbitrary columns; Fang features need x, y pairs "
@@ -99,7 +144,7 @@ def _public_estimator_classes():
     """``{name: class}`` of every BaseEstimator named in a public ``__all__``."""
     found = {}
     for namespace in PUBLIC_NAMESPACES:
-        module = skcross if namespace == "skcross" else getattr(skcross, namespace.split(".")[1])
+        module = importlib.import_module(namespace)
         for name in module.__all__:
             obj = getattr(module, name)
             if isinstance(obj, type) and issubclass(obj, BaseEstimator):
@@ -133,9 +178,13 @@ def test_param_validation(estimator):
 
 
 def test_every_public_estimator_is_found():
-    assert {"FangFeatures", "PoseMLPClassifier", "PoseNormalizer", "StablePoseSelector"} <= set(
-        ESTIMATOR_CLASSES
-    )
+    assert {
+        "CrossingStateFilter",
+        "FangFeatures",
+        "PoseMLPClassifier",
+        "PoseNormalizer",
+        "StablePoseSelector",
+    } <= set(ESTIMATOR_CLASSES)
     # the tables above name only estimators that exist
     assert set(FAST_PARAMS) <= set(ESTIMATOR_CLASSES)
     assert set(EXPECTED_FAILED_CHECKS) <= set(ESTIMATOR_CLASSES)

@@ -11,7 +11,9 @@ import inspect
 import numpydoc.validate as numpydoc_validate
 import pytest
 
-PUBLIC_NAMESPACES = ["skcross", "skcross.datasets", "skcross.metrics", "skcross.model_selection"]
+from helpers.namespaces import public_namespaces
+
+PUBLIC_NAMESPACES = public_namespaces()
 
 # numpydoc checks not applied, each with the reason
 IGNORED_EVERYWHERE = {

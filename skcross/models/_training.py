@@ -38,6 +38,7 @@ def make_trainable_model(name, layout="coco18", *, params=None, random_state=0):
     Returns
     -------
     Pipeline
+        The unfitted model, ending in the classifier ``name`` names.
 
     Raises
     ------

@@ -210,6 +210,12 @@ class CrossingStateFilter(BaseEstimator):
         return filtered.copy()
 
     def reset(self):
-        """Forget every track's state (:attr:`states_`); returns self."""
+        """Forget every track's state (:attr:`states_`).
+
+        Returns
+        -------
+        self : CrossingStateFilter
+            The filter, with no track state.
+        """
         self.states_ = {}
         return self
