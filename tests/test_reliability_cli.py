@@ -130,6 +130,14 @@ def test_data_synth_refuses_a_size_that_cannot_fit(tmp_path, capsys):
     assert not out.exists()
 
 
+def test_tte_refuses_a_size_that_cannot_fit(tmp_path, capsys):
+    out = tmp_path / "tte"
+    assert main(["tte", "--out", str(out), "--n-pedestrians", "10000000000000"]) == 2
+    line = _error_line(capsys, "tte")
+    assert "--n-pedestrians 10000000000000 would need about" in line
+    assert "of memory" in line and not out.exists()
+
+
 # -- 13: --labels, --jaad with --layout and --mapping, help texts ---------------------------
 
 

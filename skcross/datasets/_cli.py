@@ -16,15 +16,14 @@ from pathlib import Path
 
 from .._argtypes import fraction, nonnegative_float, nonnegative_int, positive_float, positive_int
 from .._io import CommandError, check_output_file, write_data_table
+from .._memory import check_memory
 from ..pose._layouts import available_layouts
 from ._jaad import MAPPINGS
 
 __all__ = ["register"]
 
-# peak memory per generated row, measured (make_crossing_poses: about 4.2 kB per
-# pose, make_crossing_sequences about 3.3 kB per frame) and rounded up
-_BYTES_PER_ROW = 5_000
 _DEFAULT_SYNTHETIC = 12_756
+_FEWER = "ask for fewer, or write several tables with different --seed"
 
 
 def _counts(labels):
@@ -34,42 +33,6 @@ def _counts(labels):
     return ", ".join(f"{k} {int(counts.get(k, 0))}" for k in ("C", "NC", "LONG"))
 
 
-def _available_memory():
-    """Bytes of memory available to a new allocation (Linux), else physical memory."""
-    try:
-        with open("/proc/meminfo") as f:
-            for line in f:
-                if line.startswith("MemAvailable:"):
-                    return int(line.split()[1]) * 1024
-    except OSError:
-        pass
-    import os
-
-    try:
-        return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
-    except (ValueError, OSError, AttributeError):
-        return None
-
-
-def _size(n_bytes):
-    for unit in ("B", "kB", "MB", "GB", "TB", "PB"):
-        if n_bytes < 1000 or unit == "PB":
-            return f"{n_bytes:,.0f} {unit}" if unit == "B" else f"{n_bytes:,.1f} {unit}"
-        n_bytes /= 1000
-
-
-def _check_memory(n_rows, what):
-    """Refuse, before generating anything, a table that cannot fit in memory."""
-    needed = n_rows * _BYTES_PER_ROW
-    available = _available_memory()
-    if available is not None and needed > available:
-        raise CommandError(
-            f"{what} would need about {_size(needed)} of memory ({n_rows:,} rows at about "
-            f"{_size(_BYTES_PER_ROW)} each) and {_size(available)} is available; ask for "
-            "fewer, or write several tables with different --seed."
-        )
-
-
 def _synth(args):
     check_output_file(args.out)
     kw = dict(layout=args.layout, with_confidence=not args.no_confidence)
@@ -77,7 +40,7 @@ def _synth(args):
         from ._sequences import make_crossing_sequences
 
         # default tracks: frames_before=15 + frames_after=30
-        _check_memory(args.sequences * 45, f"--sequences {args.sequences}")
+        check_memory(args.sequences * 45, f"--sequences {args.sequences}", _FEWER)
         table = make_crossing_sequences(args.sequences, fps=args.fps, random_state=args.seed, **kw)
         what = f"{args.sequences} tracks, {len(table)} frames"
     else:
@@ -86,7 +49,7 @@ def _synth(args):
         if args.n is None:
             bunch = load_synthetic(as_frame=True, random_state=args.seed, **kw)
         else:
-            _check_memory(args.n, f"--n {args.n}")
+            check_memory(args.n, f"--n {args.n}", _FEWER)
             bunch = make_crossing_poses(args.n, as_frame=True, random_state=args.seed, **kw)
         table = bunch.frame
         what = f"{len(table)} poses of {table.ped_id.nunique()} pedestrians"

@@ -15,6 +15,7 @@ from .._io import (
     write_figure,
     write_table,
 )
+from .._memory import check_memory
 
 __all__ = ["register", "run"]
 
@@ -127,12 +128,14 @@ def _sequences(args):
     from ..datasets import make_crossing_sequences
 
     n = _n_pedestrians(args)
-    # a different seed from the training set's, so no test pedestrian is a training one;
     # tracks long enough to see a response start as late as the horizon
+    before, after = max(15, args.before), max(30, args.horizon + args.min_correct)
+    check_memory(n * (before + after), f"--n-pedestrians {n}")
+    # a different seed from the training set's, so no test pedestrian is a training one
     frames = make_crossing_sequences(
         n,
-        frames_before=max(15, args.before),
-        frames_after=max(30, args.horizon + args.min_correct),
+        frames_before=before,
+        frames_after=after,
         layout=args.layout,
         random_state=args.seed + 1,
     )
