@@ -14,7 +14,6 @@ from sklearn.preprocessing import StandardScaler
 from sklearn.svm import SVC
 
 from .estimators._fang import FangFeatures
-from .estimators._mlp import PoseMLPClassifier
 from .pose._layouts import KeypointLayout
 from .pose._normalization import PoseNormalizer
 from .pose._rules import normalize_xy, usable
@@ -82,6 +81,10 @@ def make_paper_pipeline(layout="coco18", *, min_confidence=None, **mlp_params):
     >>> pipe.get_params()["mlp__lr"]
     0.2
     """
+    # imported here: torch loads only when an MLP is built (not for the
+    # baselines, nor for ``skcross compare --help``)
+    from .estimators._mlp import PoseMLPClassifier
+
     return Pipeline(
         pose_steps(layout, min_confidence)
         + [impute_step(), ("mlp", PoseMLPClassifier(**mlp_params))]

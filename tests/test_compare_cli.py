@@ -1,5 +1,10 @@
 """``skcross compare``: the main job on a pose CSV, its outputs and its errors."""
 
+import os
+import subprocess
+import sys
+from pathlib import Path
+
 import pandas as pd
 import pytest
 
@@ -80,3 +85,20 @@ def test_a_pose_without_neck_is_named_by_its_table_row(poses_csv, tmp_path, caps
     assert main(["compare", "--data", str(path), "--models", "logreg"]) == 2
     assert "1 pose(s) cannot be normalized" in (err := capsys.readouterr().err)
     assert "at row(s) 7. Rows count from 0, header excluded" in err
+
+
+@pytest.mark.parametrize("command", ["compare", "train", "tte"])
+def test_help_imports_no_torch(command):
+    # --help should answer at once: the builders import the MLP (torch) only to build one
+    code = (
+        "import sys\n"
+        "from skcross._cli import main\n"
+        f"try:\n    main([{command!r}, '--help'])\n"
+        "except SystemExit:\n    pass\n"
+        "print(sorted(m for m in ('torch', 'skorch') if m in sys.modules))\n"
+    )
+    env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[1])}
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, env=env, check=True
+    ).stdout
+    assert out.strip().splitlines()[-1] == "[]"
