@@ -126,3 +126,10 @@ def test_bad_data_is_a_one_line_error_and_writes_nothing(
     out = tmp_path / "m.skcross"
     _fails(["--data", str(data), "--model", "logreg", "--out", str(out)], capsys, message)
     assert not out.exists()
+
+
+def test_train_takes_the_pose_data_arguments_of_compare(tmp_path, capsys):
+    # one function adds them to both commands: train takes --mapping too
+    out = tmp_path / "m.skcross"
+    argv = ["--openpose", str(tmp_path), "--mapping", "cross", "--out", str(out)]
+    _fails(argv, capsys, "--openpose needs --jaad ROOT")

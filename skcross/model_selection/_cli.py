@@ -46,33 +46,7 @@ def register(subparsers):
             "Without a data argument it runs on the embedded synthetic data set."
         ),
     )
-    source = parser.add_mutually_exclusive_group()
-    source.add_argument(
-        "--data",
-        metavar="CSV",
-        type=Path,
-        help="poses as CSV: <kp>_x, <kp>_y (optionally <kp>_c) columns, a label "
-        "column and a pedestrian column (see --label-column, --group-column)",
-    )
-    source.add_argument(
-        "--jaad",
-        metavar="ROOT",
-        type=Path,
-        help="JAAD annotations root (with annotations/); needs --openpose",
-    )
-    parser.add_argument(
-        "--openpose",
-        metavar="DIR",
-        type=Path,
-        help="OpenPose JSON output for the JAAD videos (with --jaad)",
-    )
-    parser.add_argument(
-        "--mapping",
-        choices=MAPPINGS,
-        default="paper",
-        help="JAAD label mapping (with --jaad): 'paper' (action + motion direction) or "
-        "'cross' (the cross attribute); default paper",
-    )
+    add_pose_data_arguments(parser, split="folds never split one")
     parser.add_argument(
         "--models",
         default=None,
@@ -114,18 +88,6 @@ def register(subparsers):
         help="run the fits on this Dask scheduler (tcp://host:8786)",
     )
     parser.add_argument("--seed", type=nonnegative_int, default=0, help="random seed (default 0)")
-    parser.add_argument(
-        "--layout",
-        default="coco18",
-        choices=available_layouts(),
-        help="keypoint layout of --data, or the one JAAD poses are converted to (default coco18)",
-    )
-    parser.add_argument("--label-column", default="label", help="label column of --data")
-    parser.add_argument(
-        "--group-column",
-        default="ped_id",
-        help="pedestrian column of --data; folds never split one",
-    )
     parser.set_defaults(func=run_compare)
     return parser
 
@@ -209,6 +171,54 @@ def _labels(text, y):
     return tuple(labels)
 
 
+def add_pose_data_arguments(parser, *, split):
+    """The arguments :func:`load_pose_data` reads: ``--data`` or ``--jaad --openpose``
+    (with ``--mapping``), ``--layout``, ``--label-column`` and ``--group-column``.
+
+    ``split`` ends the ``--group-column`` help: what never splits a pedestrian.
+    Shared with ``skcross train``.
+    """
+    source = parser.add_mutually_exclusive_group()
+    source.add_argument(
+        "--data",
+        metavar="CSV",
+        type=Path,
+        help="poses as CSV: <kp>_x, <kp>_y (optionally <kp>_c) columns, a label "
+        "column and a pedestrian column (see --label-column, --group-column)",
+    )
+    source.add_argument(
+        "--jaad",
+        metavar="ROOT",
+        type=Path,
+        help="JAAD annotations root (with annotations/); needs --openpose",
+    )
+    parser.add_argument(
+        "--openpose",
+        metavar="DIR",
+        type=Path,
+        help="OpenPose JSON output for the JAAD videos (with --jaad)",
+    )
+    parser.add_argument(
+        "--mapping",
+        choices=MAPPINGS,
+        default="paper",
+        help="JAAD label mapping (with --jaad): 'paper' (action + motion direction) or "
+        "'cross' (the cross attribute); default paper",
+    )
+    parser.add_argument(
+        "--layout",
+        default="coco18",
+        choices=available_layouts(),
+        help="keypoint layout of --data, or the one JAAD poses are converted to (default coco18)",
+    )
+    parser.add_argument("--label-column", default="label", help="label column of --data")
+    parser.add_argument(
+        "--group-column",
+        default="ped_id",
+        help=f"pedestrian column of --data; {split}",
+    )
+
+
 def load_pose_data(args, command="compare"):
     """``(X, y, groups, description)`` from ``--data`` / ``--jaad --openpose`` / the default.
 
@@ -224,7 +234,7 @@ def load_pose_data(args, command="compare"):
         frame, report = load_jaad(
             args.jaad,
             read_openpose(args.openpose),
-            mapping=getattr(args, "mapping", "paper"),
+            mapping=args.mapping,
             layout=args.layout,
             return_report=True,
         )

@@ -23,7 +23,7 @@ __all__ = ["register", "run_train"]
 
 def register(subparsers):
     """Add the ``train`` subcommand."""
-    from ..pose._layouts import available_layouts
+    from ..model_selection._cli import add_pose_data_arguments
 
     parser = subparsers.add_parser(
         "train",
@@ -35,26 +35,7 @@ def register(subparsers):
             "a data argument it trains on the embedded synthetic data set."
         ),
     )
-    source = parser.add_mutually_exclusive_group()
-    source.add_argument(
-        "--data",
-        metavar="CSV",
-        type=Path,
-        help="poses as CSV: <kp>_x, <kp>_y (optionally <kp>_c) columns, a label "
-        "column and a pedestrian column (see --label-column, --group-column)",
-    )
-    source.add_argument(
-        "--jaad",
-        metavar="ROOT",
-        type=Path,
-        help="JAAD annotations root (with annotations/); needs --openpose",
-    )
-    parser.add_argument(
-        "--openpose",
-        metavar="DIR",
-        type=Path,
-        help="OpenPose JSON output for the JAAD videos (with --jaad)",
-    )
+    add_pose_data_arguments(parser, split="the held-out split never splits one")
     parser.add_argument(
         "--model",
         default="paper",
@@ -80,18 +61,6 @@ def register(subparsers):
     )
     parser.add_argument(
         "--seed", type=int, default=0, help="seed of the split and the model (default 0)"
-    )
-    parser.add_argument(
-        "--layout",
-        default="coco18",
-        choices=available_layouts(),
-        help="keypoint layout of --data (default coco18)",
-    )
-    parser.add_argument("--label-column", default="label", help="label column of --data")
-    parser.add_argument(
-        "--group-column",
-        default="ped_id",
-        help="pedestrian column of --data; the held-out split never splits one",
     )
     # the data loading shared with ``skcross compare`` reads its --quick
     parser.set_defaults(func=run_train, quick=False)
