@@ -145,33 +145,31 @@ _COCO17 = (
     "r_ankle",
 )
 
+_COCO18 = (
+    "nose",
+    "neck",
+    "r_shoulder",
+    "r_elbow",
+    "r_wrist",
+    "l_shoulder",
+    "l_elbow",
+    "l_wrist",
+    "r_hip",
+    "r_knee",
+    "r_ankle",
+    "l_hip",
+    "l_knee",
+    "l_ankle",
+    "r_eye",
+    "l_eye",
+    "r_ear",
+    "l_ear",
+)
+
 _LAYOUTS = {
     layout.name: layout
     for layout in (
-        KeypointLayout(
-            "coco18",
-            (
-                "nose",
-                "neck",
-                "r_shoulder",
-                "r_elbow",
-                "r_wrist",
-                "l_shoulder",
-                "l_elbow",
-                "l_wrist",
-                "r_hip",
-                "r_knee",
-                "r_ankle",
-                "l_hip",
-                "l_knee",
-                "l_ankle",
-                "r_eye",
-                "l_eye",
-                "r_ear",
-                "l_ear",
-            ),
-            "OpenPose COCO model (18 keypoints, with neck)",
-        ),
+        KeypointLayout("coco18", _COCO18, "OpenPose COCO model (18 keypoints, with neck)"),
         KeypointLayout(
             "coco17",
             _COCO17,
@@ -180,33 +178,11 @@ _LAYOUTS = {
         ),
         KeypointLayout(
             "body25",
-            (
-                "nose",
-                "neck",
-                "r_shoulder",
-                "r_elbow",
-                "r_wrist",
-                "l_shoulder",
-                "l_elbow",
-                "l_wrist",
-                "mid_hip",
-                "r_hip",
-                "r_knee",
-                "r_ankle",
-                "l_hip",
-                "l_knee",
-                "l_ankle",
-                "r_eye",
-                "l_eye",
-                "r_ear",
-                "l_ear",
-                "l_big_toe",
-                "l_small_toe",
-                "l_heel",
-                "r_big_toe",
-                "r_small_toe",
-                "r_heel",
-            ),
+            # COCO-18 with the mid-hip after the wrists, then the feet
+            _COCO18[:8]
+            + ("mid_hip",)
+            + _COCO18[8:]
+            + ("l_big_toe", "l_small_toe", "l_heel", "r_big_toe", "r_small_toe", "r_heel"),
             "OpenPose BODY_25 model",
         ),
         KeypointLayout(
