@@ -1,41 +1,18 @@
 """`skcross tte` on given tables, models and the synthetic default."""
 
 import joblib
-import numpy as np
 import pandas as pd
 import pytest
 from sklearn.tree import DecisionTreeClassifier
 
 from skcross._cli import main
 
-LABELS = ["NC"] * 10 + ["C"] * 40
-
-
-def table(rfs):
-    parts = []
-    for ped, rf in enumerate(rfs):
-        pred = list(LABELS)
-        if rf < 0:
-            pred[10 + rf : 10] = ["C"] * -rf
-        else:
-            pred[10 : 10 + rf] = ["NC"] * rf
-        part = pd.DataFrame(
-            {
-                "video": f"video_{ped % 2:04d}",
-                "ped_id": ped // 2,
-                "frame": range(50),
-                "label": LABELS,
-                "pred": pred,
-            }
-        )
-        part["neck_x"] = np.where(part["pred"] == "C", 1.0, -1.0)
-        parts.append(part)
-    return pd.concat(parts, ignore_index=True)
+from helpers import tte_frames
 
 
 def test_cli_with_given_predictions(tmp_path, capsys):
     csv = tmp_path / "frames.csv"
-    table([-2, 0, 3, 18]).to_csv(csv, index=False)
+    tte_frames([-2, 0, 3, 18]).to_csv(csv, index=False)
     out = tmp_path / "out"
     code = main(
         [
@@ -67,7 +44,7 @@ def test_cli_with_given_predictions(tmp_path, capsys):
 
 def test_cli_with_a_saved_model(tmp_path, capsys):
     csv, model_path = tmp_path / "frames.csv", tmp_path / "model.joblib"
-    table([5, 1]).to_csv(csv, index=False)
+    tte_frames([5, 1]).to_csv(csv, index=False)
     model = DecisionTreeClassifier().fit(pd.DataFrame({"neck_x": [-1.0, 1.0]}), ["NC", "C"])
     joblib.dump(model, model_path)
     code = main(
