@@ -55,7 +55,13 @@ import pandas as pd
 from sklearn.utils._param_validation import Interval, StrOptions, validate_params
 
 from ..pose._convert import convert_layout
-from ..pose._layouts import STABLE_KEYPOINTS, available_layouts, get_layout, keypoint_columns
+from ..pose._layouts import (
+    STABLE_KEYPOINTS,
+    available_layouts,
+    detect_layout,
+    get_layout,
+    keypoint_columns,
+)
 from ..pose._rules import missing_mask
 from ._readers import read_openpose
 
@@ -348,21 +354,6 @@ def _label_counts(labels):
     return {k: int(counts.get(k, 0)) for k in ("C", "NC", "LONG")}
 
 
-def _detect_layout(poses, pose_layout):
-    if pose_layout is not None:
-        return get_layout(pose_layout)
-    if "layout" in poses.attrs:
-        return get_layout(poses.attrs["layout"])
-    columns = set(poses.columns)
-    fits = [n for n in available_layouts() if set(keypoint_columns(n, confidence=True)) <= columns]
-    if not fits:
-        raise ValueError(
-            "The pose table names no known layout's keypoints; pass pose_layout "
-            f"(one of {list(available_layouts())})."
-        )
-    return get_layout(max(fits, key=lambda n: get_layout(n).n_keypoints))
-
-
 def _convert(poses, source, layout):
     """``convert_layout`` that also takes a table without detections."""
     if len(poses):
@@ -605,7 +596,7 @@ def load_jaad(
     if missing:
         raise ValueError(f"The pose table lacks the columns {missing}.")
     poses = poses.assign(frame=_frame_numbers(poses["frame"]))
-    source = _detect_layout(poses, pose_layout)
+    source = detect_layout(poses, pose_layout, confidence=True, parameter="pose_layout")
     _check_unique_detections(poses, source)
     converted = _convert(poses, source, layout)
     kp_columns = keypoint_columns(layout, confidence=True)

@@ -205,6 +205,33 @@ _LAYOUTS = {
 }
 
 
+def detect_layout(poses, layout=None, *, confidence=False, parameter="layout"):
+    """The keypoint layout of a pose table.
+
+    ``layout`` when given, else the table's ``attrs["layout"]``, else the
+    largest known layout whose ``<keypoint>_x``, ``_y`` (and with
+    ``confidence`` ``_c``) columns the table has; ``parameter`` is the name
+    the error tells the caller to set.
+    """
+    if layout is not None:
+        return get_layout(layout)
+    if "layout" in poses.attrs:
+        return get_layout(poses.attrs["layout"])
+    columns = set(poses.columns)
+    fits = [
+        get_layout(name)
+        for name in available_layouts()
+        if set(keypoint_columns(name, confidence=confidence)) <= columns
+    ]
+    if not fits:
+        suffixes = "_x/_y/_c" if confidence else "_x/_y"
+        raise ValueError(
+            f"The pose table has the <keypoint>{suffixes} columns of no known layout; pass "
+            f"{parameter} (one of {list(available_layouts())})."
+        )
+    return max(fits, key=lambda found: found.n_keypoints)
+
+
 #: Keypoint names as other tools spell them (MMPose, ultralytics YOLO-pose and
 #: the COCO annotations: ``left_shoulder``) -> skcross's name (``l_shoulder``).
 #: DataFrame columns are read through this table (see :mod:`skcross.pose._input`).

@@ -37,7 +37,7 @@ import pandas as pd
 from scipy.optimize import linear_sum_assignment
 from sklearn.utils._param_validation import Interval, StrOptions, validate_params
 
-from ..pose._layouts import available_layouts, get_layout
+from ..pose._layouts import available_layouts, detect_layout
 from ..pose._rules import missing_mask
 
 __all__ = ["link_tracks"]
@@ -46,25 +46,6 @@ __all__ = ["link_tracks"]
 _MIN_POSE_SIZE = 1.0
 # cost of a pair beyond the gate: more than any number of pairs within it
 _GATED = 1e9
-
-
-def _detect_layout(poses, layout):
-    if layout is not None:
-        return get_layout(layout)
-    if "layout" in poses.attrs:
-        return get_layout(poses.attrs["layout"])
-    columns = set(poses.columns)
-    fits = [
-        get_layout(name)
-        for name in available_layouts()
-        if {f"{kp}_{axis}" for kp in get_layout(name).keypoints for axis in "xy"} <= columns
-    ]
-    if not fits:
-        raise ValueError(
-            "The pose table has the <keypoint>_x/_y columns of no known layout; pass "
-            f"layout (one of {list(available_layouts())})."
-        )
-    return max(fits, key=lambda found: found.n_keypoints)
 
 
 def _keypoints(poses, layout):
@@ -329,7 +310,7 @@ def link_tracks(poses, *, layout=None, max_distance=0.3, max_gap=15, constant_ve
     missing = [c for c in ("video", "frame") if c not in poses.columns]
     if missing:
         raise ValueError(f"The pose table lacks the columns {missing}.")
-    found_layout = _detect_layout(poses, layout)
+    found_layout = detect_layout(poses, layout)
     # pandas deep-copies attrs (e.g. a reader's list of frames) on every column access
     columns = poses.copy(deep=False)
     columns.attrs = {}
