@@ -16,7 +16,6 @@ from sklearn.preprocessing import StandardScaler
 from sklearn.svm import SVC
 
 from .estimators._fang import FangFeatures
-from .estimators._mlp import PoseMLPClassifier
 from .pose._layouts import KeypointLayout
 from .pose._normalization import PoseNormalizer
 from .pose._rules import normalize_xy, usable
@@ -95,6 +94,10 @@ def make_paper_pipeline(layout="coco18", *, min_confidence=None, **mlp_params):
     >>> pipe.get_params()["mlp__lr"]
     0.2
     """
+    # imported here: torch loads only when an MLP is built (not for the
+    # baselines, nor for ``skcross compare --help``)
+    from .estimators._mlp import PoseMLPClassifier
+
     return Pipeline(
         pose_steps(layout, min_confidence)
         + [impute_step(), ("mlp", PoseMLPClassifier(**mlp_params))]
@@ -157,6 +160,8 @@ def make_robust_pipeline(layout="coco18", *, min_confidence=None, **mlp_params):
     >>> pipe.get_params()["normalize__scale"], pipe.get_params()["mlp__missing_indicator"]
     ('body', True)
     """
+    from .estimators._mlp import PoseMLPClassifier  # torch: only when a model is built
+
     return Pipeline(
         [
             ("select", StablePoseSelector(layout=layout, min_confidence=min_confidence)),

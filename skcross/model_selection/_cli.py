@@ -17,8 +17,9 @@ from .._io import (
 from .._pipelines import available_models
 from ..datasets._jaad import MAPPINGS
 from ..metrics import format_per_class_report
-from ..pose._layouts import STABLE_KEYPOINTS, available_layouts, get_layout, keypoint_columns
+from ..pose._layouts import available_layouts, get_layout, keypoint_columns
 from ..pose._normalization import describe_invalid_poses, normalize_poses
+from ..pose._rules import gathered_keypoints
 from ..pose._selection import StablePoseSelector
 from ._compare import compare_models
 
@@ -45,33 +46,7 @@ def register(subparsers):
             "Without a data argument it runs on the embedded synthetic data set."
         ),
     )
-    source = parser.add_mutually_exclusive_group()
-    source.add_argument(
-        "--data",
-        metavar="CSV",
-        type=Path,
-        help="poses as CSV: <kp>_x, <kp>_y (optionally <kp>_c) columns, a label "
-        "column and a pedestrian column (see --label-column, --group-column)",
-    )
-    source.add_argument(
-        "--jaad",
-        metavar="ROOT",
-        type=Path,
-        help="JAAD annotations root (with annotations/); needs --openpose",
-    )
-    parser.add_argument(
-        "--openpose",
-        metavar="DIR",
-        type=Path,
-        help="OpenPose JSON output for the JAAD videos (with --jaad)",
-    )
-    parser.add_argument(
-        "--mapping",
-        choices=MAPPINGS,
-        default="paper",
-        help="JAAD label mapping (with --jaad): 'paper' (action + motion direction) or "
-        "'cross' (the cross attribute); default paper",
-    )
+    add_pose_data_arguments(parser, split="folds never split one")
     parser.add_argument(
         "--models",
         default=None,
@@ -113,18 +88,6 @@ def register(subparsers):
         help="run the fits on this Dask scheduler (tcp://host:8786)",
     )
     parser.add_argument("--seed", type=nonnegative_int, default=0, help="random seed (default 0)")
-    parser.add_argument(
-        "--layout",
-        default="coco18",
-        choices=available_layouts(),
-        help="keypoint layout of --data, or the one JAAD poses are converted to (default coco18)",
-    )
-    parser.add_argument("--label-column", default="label", help="label column of --data")
-    parser.add_argument(
-        "--group-column",
-        default="ped_id",
-        help="pedestrian column of --data; folds never split one",
-    )
     parser.set_defaults(func=run_compare)
     return parser
 
@@ -210,6 +173,54 @@ def _labels(text, y):
     return tuple(labels)
 
 
+def add_pose_data_arguments(parser, *, split):
+    """The arguments :func:`load_pose_data` reads: ``--data`` or ``--jaad --openpose``
+    (with ``--mapping``), ``--layout``, ``--label-column`` and ``--group-column``.
+
+    ``split`` ends the ``--group-column`` help: what never splits a pedestrian.
+    Shared with ``skcross train``.
+    """
+    source = parser.add_mutually_exclusive_group()
+    source.add_argument(
+        "--data",
+        metavar="CSV",
+        type=Path,
+        help="poses as CSV: <kp>_x, <kp>_y (optionally <kp>_c) columns, a label "
+        "column and a pedestrian column (see --label-column, --group-column)",
+    )
+    source.add_argument(
+        "--jaad",
+        metavar="ROOT",
+        type=Path,
+        help="JAAD annotations root (with annotations/); needs --openpose",
+    )
+    parser.add_argument(
+        "--openpose",
+        metavar="DIR",
+        type=Path,
+        help="OpenPose JSON output for the JAAD videos (with --jaad)",
+    )
+    parser.add_argument(
+        "--mapping",
+        choices=MAPPINGS,
+        default="paper",
+        help="JAAD label mapping (with --jaad): 'paper' (action + motion direction) or "
+        "'cross' (the cross attribute); default paper",
+    )
+    parser.add_argument(
+        "--layout",
+        default="coco18",
+        choices=available_layouts(),
+        help="keypoint layout of --data, or the one JAAD poses are converted to (default coco18)",
+    )
+    parser.add_argument("--label-column", default="label", help="label column of --data")
+    parser.add_argument(
+        "--group-column",
+        default="ped_id",
+        help=f"pedestrian column of --data; {split}",
+    )
+
+
 def load_pose_data(args, command="compare"):
     """``(X, y, groups, description)`` from ``--data`` / ``--jaad --openpose`` / the default.
 
@@ -225,7 +236,7 @@ def load_pose_data(args, command="compare"):
         frame, report = load_jaad(
             args.jaad,
             read_openpose(args.openpose),
-            mapping=getattr(args, "mapping", "paper"),
+            mapping=args.mapping,
             layout=args.layout,
             return_report=True,
         )
@@ -267,7 +278,7 @@ def _from_frame(frame, layout, label_column, group_column, source, command):
         )
     spec = get_layout(layout)
     columns = [name for name in keypoint_columns(spec, confidence=True) if name in frame]
-    used = (spec.neck_from or ()) + STABLE_KEYPOINTS[1 if spec.neck_from else 0 :]
+    used = gathered_keypoints(spec)
     absent = [name for name in keypoint_columns(spec, keypoints=used) if name not in frame]
     if absent:
         raise ValueError(

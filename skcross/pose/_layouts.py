@@ -145,33 +145,31 @@ _COCO17 = (
     "r_ankle",
 )
 
+_COCO18 = (
+    "nose",
+    "neck",
+    "r_shoulder",
+    "r_elbow",
+    "r_wrist",
+    "l_shoulder",
+    "l_elbow",
+    "l_wrist",
+    "r_hip",
+    "r_knee",
+    "r_ankle",
+    "l_hip",
+    "l_knee",
+    "l_ankle",
+    "r_eye",
+    "l_eye",
+    "r_ear",
+    "l_ear",
+)
+
 _LAYOUTS = {
     layout.name: layout
     for layout in (
-        KeypointLayout(
-            "coco18",
-            (
-                "nose",
-                "neck",
-                "r_shoulder",
-                "r_elbow",
-                "r_wrist",
-                "l_shoulder",
-                "l_elbow",
-                "l_wrist",
-                "r_hip",
-                "r_knee",
-                "r_ankle",
-                "l_hip",
-                "l_knee",
-                "l_ankle",
-                "r_eye",
-                "l_eye",
-                "r_ear",
-                "l_ear",
-            ),
-            "OpenPose COCO model (18 keypoints, with neck)",
-        ),
+        KeypointLayout("coco18", _COCO18, "OpenPose COCO model (18 keypoints, with neck)"),
         KeypointLayout(
             "coco17",
             _COCO17,
@@ -180,33 +178,11 @@ _LAYOUTS = {
         ),
         KeypointLayout(
             "body25",
-            (
-                "nose",
-                "neck",
-                "r_shoulder",
-                "r_elbow",
-                "r_wrist",
-                "l_shoulder",
-                "l_elbow",
-                "l_wrist",
-                "mid_hip",
-                "r_hip",
-                "r_knee",
-                "r_ankle",
-                "l_hip",
-                "l_knee",
-                "l_ankle",
-                "r_eye",
-                "l_eye",
-                "r_ear",
-                "l_ear",
-                "l_big_toe",
-                "l_small_toe",
-                "l_heel",
-                "r_big_toe",
-                "r_small_toe",
-                "r_heel",
-            ),
+            # COCO-18 with the mid-hip after the wrists, then the feet
+            _COCO18[:8]
+            + ("mid_hip",)
+            + _COCO18[8:]
+            + ("l_big_toe", "l_small_toe", "l_heel", "r_big_toe", "r_small_toe", "r_heel"),
             "OpenPose BODY_25 model",
         ),
         KeypointLayout(
@@ -227,6 +203,33 @@ _LAYOUTS = {
         ),
     )
 }
+
+
+def detect_layout(poses, layout=None, *, confidence=False, parameter="layout"):
+    """The keypoint layout of a pose table.
+
+    ``layout`` when given, else the table's ``attrs["layout"]``, else the
+    largest known layout whose ``<keypoint>_x``, ``_y`` (and with
+    ``confidence`` ``_c``) columns the table has; ``parameter`` is the name
+    the error tells the caller to set.
+    """
+    if layout is not None:
+        return get_layout(layout)
+    if "layout" in poses.attrs:
+        return get_layout(poses.attrs["layout"])
+    columns = set(poses.columns)
+    fits = [
+        get_layout(name)
+        for name in available_layouts()
+        if set(keypoint_columns(name, confidence=confidence)) <= columns
+    ]
+    if not fits:
+        suffixes = "_x/_y/_c" if confidence else "_x/_y"
+        raise ValueError(
+            f"The pose table has the <keypoint>{suffixes} columns of no known layout; pass "
+            f"{parameter} (one of {list(available_layouts())})."
+        )
+    return max(fits, key=lambda found: found.n_keypoints)
 
 
 #: Keypoint names as other tools spell them (MMPose, ultralytics YOLO-pose and
