@@ -442,8 +442,8 @@ def load_model(path=None, *, trusted=None, return_metadata=False):
     >>> from skcross import load_model
     >>> from skcross.datasets import make_crossing_poses
     >>> model, meta = load_model(return_metadata=True)
-    >>> list(model.named_steps)
-    ['select', 'normalize', 'impute', 'mlp']
+    >>> list(model.named_steps)  # the robust pipeline (make_robust_pipeline)
+    ['select', 'normalize', 'mlp']
     >>> sorted(meta["scores"])
     ['accuracy', 'balanced_accuracy', 'f1_macro', 'n_test', 'n_test_pedestrians', 'split']
     >>> poses = make_crossing_poses(300, random_state=1, as_frame=True)
