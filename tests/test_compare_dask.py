@@ -95,13 +95,18 @@ def test_cli_scheduler_option_runs_on_that_cluster(tmp_path, capsys):
     with _single_threaded():
         assert main(args) == 0
     local = capsys.readouterr().out
+    # a worker process (an in-process worker trips distributed's own state
+    # checks now and then), set to one thread like the local run
     with distributed.LocalCluster(
-        n_workers=1, threads_per_worker=2, processes=False, dashboard_address=None
+        n_workers=1, threads_per_worker=2, processes=True, dashboard_address=None
     ) as cluster:
-        # processes=False: the worker threads share this process's settings
-        with distributed.Client(cluster) as client, distributed.get_task_stream(client) as stream:
-            with _single_threaded():
-                assert main([*args, "--scheduler", cluster.scheduler_address]) == 0
-    assert len(stream.data) >= 6
+        with distributed.Client(cluster) as client:
+            client.run(_one_thread_on_worker)
+        # the command's own client is then the only one in this process; the
+        # scheduler (in this process) tells what ran there
+        with _single_threaded():
+            assert main([*args, "--scheduler", cluster.scheduler_address]) == 0
+        ran = {name for name in cluster.scheduler.task_prefixes if "fit_and_score" in name}
+    assert ran, "no cross-validation task ran on the cluster"
     tables = [text.split("ComparisonResult")[0] for text in (local, capsys.readouterr().out)]
     assert tables[0] == tables[1] and "Table I - svm" in tables[0]

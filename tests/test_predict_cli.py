@@ -17,7 +17,6 @@ import skcross
 from skcross import convert_layout, keypoint_columns, make_logreg_baseline, make_paper_pipeline
 from skcross._cli import main
 from skcross.datasets import make_crossing_poses, read_openpose, read_poses
-from skcross.deploy._predict import tracking_available
 
 DATA = Path(__file__).parent / "data"
 PROBA = ["p_C", "p_NC", "p_LONG"]
@@ -221,15 +220,17 @@ def test_dask_scheduler(tmp_path, save, coco18_model, capsys):
     model = save(coco18_model)
     local = tmp_path / "local.csv"
     assert _run([src, "--out", local, "--model", model], capsys)[0] == 0
+    # a worker process and no client of the test's own beside the command's
+    # (an in-process worker next to two clients trips distributed's state checks)
     with distributed.LocalCluster(
-        n_workers=1, threads_per_worker=2, processes=False, dashboard_address=None
+        n_workers=1, threads_per_worker=2, processes=True, dashboard_address=None
     ) as cluster:
-        with distributed.Client(cluster) as client, distributed.get_task_stream(client) as stream:
-            out = tmp_path / "dask.csv"
-            args = [src, "--out", out, "--model", model, "--scheduler", cluster.scheduler_address]
-            code, _, err = _run(args, capsys)
+        out = tmp_path / "dask.csv"
+        args = [src, "--out", out, "--model", model, "--scheduler", cluster.scheduler_address]
+        code, _, err = _run(args, capsys)
+        ran = [name for name in cluster.scheduler.task_prefixes if "predict_video" in name]
     assert code == 0, err
-    assert len(stream.data) >= 2  # both videos ran on the cluster
+    assert ran, "the videos did not run on the cluster"
     pd.testing.assert_frame_equal(pd.read_csv(out), pd.read_csv(local))
 
 
@@ -237,9 +238,6 @@ def test_smooth(tmp_path, save, coco18_model, capsys):
     out = tmp_path / "states.parquet"
     args = [DATA / "ultralytics_csv", "--out", out, "--model", save(coco18_model), "--smooth"]
     code, _, err = _run(args, capsys)
-    if not tracking_available():
-        assert code == 2 and "--smooth needs skcross.tracking" in err
-        return
     assert code == 0, err
     result = pd.read_parquet(out)
     from skcross.tracking import CrossingStateFilter
@@ -335,9 +333,7 @@ def test_error_in_a_later_video_leaves_nothing(tmp_path, save, coco18_model, cap
 def test_whole_path_on_the_jaad_sample(tmp_path, save, coco18_model, jaad_sample_dir, capsys):
     src = jaad_sample_dir / "openpose"
     out = tmp_path / "states.parquet"
-    args = [src, "--out", out, "--model", save(coco18_model)]
-    if tracking_available():
-        args.append("--smooth")
+    args = [src, "--out", out, "--model", save(coco18_model), "--smooth"]
     code, printed, err = _run(args, capsys)
     assert code == 0, err
     result = pd.read_parquet(out)
@@ -345,11 +341,10 @@ def test_whole_path_on_the_jaad_sample(tmp_path, save, coco18_model, jaad_sample
     assert len(result) == len(poses) and set(result["video"]) == set(poses["video"])
     assert result["usable"].mean() > 0.5
     assert result.loc[result["usable"], "state"].isin(["C", "NC", "LONG"]).all()
-    if tracking_available():
-        assert (result["track"] >= 0).all()
-        assert result.groupby("video")["track"].nunique().sum() > result["video"].nunique()
-        assert not result.duplicated(["video", "track", "frame"]).any()  # one pose per track
-        assert result["state_smoothed"].notna().sum() >= result["usable"].sum()
+    assert (result["track"] >= 0).all()
+    assert result.groupby("video")["track"].nunique().sum() > result["video"].nunique()
+    assert not result.duplicated(["video", "track", "frame"]).any()  # one pose per track
+    assert result["state_smoothed"].notna().sum() >= result["usable"].sum()
 
 
 def test_progress_on_a_terminal(tmp_path, save, coco18_model, capsys, monkeypatch):

@@ -19,21 +19,12 @@ from ..pose._convert import convert_layout
 from ..pose._layouts import get_layout, keypoint_columns
 from ..pose._normalization import normalize_poses
 
-__all__ = ["VideoPredictor", "tracking_available"]
+__all__ = ["VideoPredictor"]
 
 # output columns that describe the detection, in this order when present
 _BOX = ["xtl", "ytl", "xbr", "ybr"]
 # the paper's order of the classes in the output's probability columns
 _CLASS_ORDER = ("C", "NC", "LONG")
-
-
-def tracking_available():
-    """Whether :mod:`skcross.tracking` (``link_tracks``, ``CrossingStateFilter``) is installed."""
-    try:
-        from ..tracking import CrossingStateFilter, link_tracks  # noqa: F401
-    except ImportError:
-        return False
-    return True
 
 
 class VideoPredictor:

@@ -200,10 +200,8 @@ def _check(args):
             raise CommandError(
                 "--scheduler needs dask.distributed (pip install 'skcross[dask]')."
             ) from None
-    from ._predict import VideoPredictor, tracking_available
+    from ._predict import VideoPredictor
 
-    if args.smooth and not tracking_available():
-        raise CommandError("--smooth needs skcross.tracking, which this install lacks.")
     model, name = _load_model(args.model, any_version=args.any_version)
     predictor = VideoPredictor(model, smooth=args.smooth, name=name)
     return {"format": fmt, "image_size": image_size, "out_kind": out_kind, "predictor": predictor}
