@@ -28,7 +28,7 @@ _SUBCOMMANDS = {
     "data": ("skcross.datasets._cli", "write a labelled pose table to CSV"),
     "compare": (
         "skcross.model_selection._cli",
-        "compare the paper MLP with the SVM and logistic-regression baselines",
+        "compare the paper MLP, the robust MLP and the SVM and logistic-regression baselines",
     ),
     "train": (
         "skcross.models._cli",
