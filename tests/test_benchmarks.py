@@ -61,8 +61,8 @@ EXPECTED = {
 }
 
 
-@pytest.mark.parametrize("script", sorted(EXPECTED))
-def test_benchmark_quick_run_reports_every_contender(script, tmp_path):
+def _quick_run(script, tmp_path):
+    """Run ``benchmarks/<script> --quick``; its completed process and its JSON result."""
     out = tmp_path / "result.json"
     completed = subprocess.run(
         [sys.executable, str(BENCHMARKS / script), "--quick", "--json", str(out)],
@@ -71,9 +71,15 @@ def test_benchmark_quick_run_reports_every_contender(script, tmp_path):
         timeout=300,
     )
     assert completed.returncode == 0, completed.stderr
-    assert "threads pinned" in completed.stdout
     result = json.loads(out.read_text())
     assert result["quick"] is True
+    return completed, result
+
+
+@pytest.mark.parametrize("script", sorted(EXPECTED))
+def test_benchmark_quick_run_reports_every_contender(script, tmp_path):
+    completed, result = _quick_run(script, tmp_path)
+    assert "threads pinned" in completed.stdout
     assert result["environment"]["threads"].startswith("torch.set_num_threads(1)")
     for table, names in EXPECTED[script].items():
         rows = {row["name"]: row for row in result[table]}
@@ -94,16 +100,7 @@ def test_benchmark_quick_run_reports_every_contender(script, tmp_path):
 
 
 def test_filter_evaluation_quick_run_reports_the_three_figures(tmp_path):
-    out = tmp_path / "filter.json"
-    completed = subprocess.run(
-        [sys.executable, str(BENCHMARKS / "eval_filter.py"), "--quick", "--json", str(out)],
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
-    assert completed.returncode == 0, completed.stderr
-    result = json.loads(out.read_text())
-    assert result["quick"] is True
+    _, result = _quick_run("eval_filter.py", tmp_path)
     names = [row["name"] for row in result["tuning"]]
     assert names[0] == "raw" and len(names) == 1 + len(result["config"]["grid"])
     picked = result["config"]["picked_switch_probability"]
@@ -115,16 +112,7 @@ def test_filter_evaluation_quick_run_reports_the_three_figures(tmp_path):
 
 
 def test_robustness_evaluation_quick_run_reports_every_goal(tmp_path):
-    out = tmp_path / "robust.json"
-    completed = subprocess.run(
-        [sys.executable, str(BENCHMARKS / "eval_robust.py"), "--quick", "--json", str(out)],
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
-    assert completed.returncode == 0, completed.stderr
-    result = json.loads(out.read_text())
-    assert result["quick"] is True
+    _, result = _quick_run("eval_robust.py", tmp_path)
     assert set(result["synthetic"]["models"]) == {"mlp", "robust", "svm"}
     for figures in result["synthetic"]["models"].values():
         bins = [row["bin"] for row in figures["robustness"] if row["breakdown"] == "n_missing"]
