@@ -67,7 +67,10 @@ def _leftovers(folder):
 
 
 def _run(args, capsys):
-    code = main(["predict", *map(str, args)])
+    try:
+        code = main(["predict", *map(str, args)])
+    except SystemExit as usage_error:  # argparse's own checks: one line, exit 2
+        code = usage_error.code
     captured = capsys.readouterr()
     return code, captured.out, captured.err
 

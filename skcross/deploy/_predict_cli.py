@@ -20,6 +20,7 @@ import time
 import warnings
 from pathlib import Path
 
+from .._argtypes import n_jobs, positive_int
 from .._io import (
     CommandError,
     atomic_output,
@@ -94,14 +95,14 @@ def register(subparsers):
         help="file format of the per-video files when --out is a folder (default parquet)",
     )
     parser.add_argument(
-        "--n-jobs", type=int, default=None, help="videos in parallel (default 1; -1: all cores)"
+        "--n-jobs", type=n_jobs, default=None, help="videos in parallel (default 1; -1: all cores)"
     )
     parser.add_argument(
         "--scheduler", metavar="ADDRESS", help="run on this Dask scheduler (tcp://host:8786)"
     )
     parser.add_argument(
         "--chunk-rows",
-        type=int,
+        type=positive_int,
         default=50_000,
         help="rows read at a time from a tidy table (default 50,000)",
     )
@@ -189,10 +190,6 @@ def _check(args):
             raise CommandError(
                 "Parquet needs pyarrow (pip install pyarrow); or write --out FILE.csv."
             ) from None
-    if args.n_jobs == 0:
-        raise CommandError("--n-jobs must not be 0 (1: one process, -1: all cores).")
-    if args.chunk_rows < 1:
-        raise CommandError(f"--chunk-rows must be at least 1; got {args.chunk_rows}.")
     if args.scheduler:
         try:
             import distributed  # noqa: F401
