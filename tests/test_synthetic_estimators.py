@@ -18,6 +18,7 @@ from skcross.datasets import (
 from skcross.datasets._estimator_noise import OKS_SIGMAS, estimate_keypoints
 
 REAL = Path(__file__).parent / "data" / "pie_openpose_set05" / "presence.csv"
+REAL_HEIGHTS = REAL.with_name("stable_y.csv")
 LOWER = [("r_hip", "r_knee"), ("r_knee", "r_ankle"), ("l_hip", "l_knee"), ("l_knee", "l_ankle")]
 
 
@@ -87,6 +88,53 @@ def test_openpose_loses_the_lower_body_from_the_feet_up(real, openpose):
     # elbows and wrists too (not stable keypoints, but the same rule)
     d = openpose.data
     assert not (d.r_wrist_x.notna() & d.r_elbow_x.isna()).any()
+
+
+def _shape(heights):
+    """Scale-free shape statistics of complete poses, from their keypoints' heights."""
+    y = heights.dropna()
+    neck = y.neck_y
+    span = (y.r_ankle_y + y.l_ankle_y) / 2 - neck
+    return pd.DataFrame(
+        {
+            "hips below the neck": ((y.r_hip_y + y.l_hip_y) / 2 - neck) / span,
+            "knees below the neck": ((y.r_knee_y + y.l_knee_y) / 2 - neck) / span,
+            "shoulders below the neck": ((y.r_shoulder_y + y.l_shoulder_y) / 2 - neck) / span,
+            "shoulder height difference": (y.r_shoulder_y - y.l_shoulder_y) / span,
+        }
+    )
+
+
+@pytest.fixture(scope="module")
+def real_shape():
+    return _shape(pd.read_csv(REAL_HEIGHTS))
+
+
+def _openpose_shape(openpose):
+    return _shape(openpose.data[[f"{k}_y" for k in STABLE_KEYPOINTS]])
+
+
+def test_openpose_body_proportions_match_the_real_record(real_shape, openpose):
+    # where estimators mark hips and knees (not Drillis & Contini's landmarks,
+    # which give 0.37 and 0.68): the medians over 1,257 complete real poses
+    real, synthetic = real_shape.median(), _openpose_shape(openpose).median()
+    assert real["hips below the neck"] == pytest.approx(0.413, abs=0.002)
+    for name in ("hips below the neck", "knees below the neck", "shoulders below the neck"):
+        assert synthetic[name] == pytest.approx(real[name], abs=0.01), name
+
+
+def test_openpose_jitter_matches_the_real_spread(real_shape, openpose):
+    def spread(values):
+        return values.quantile(0.9) - values.quantile(0.1)
+
+    real, synthetic = real_shape, _openpose_shape(openpose)
+    # the two shoulders' heights: jitter plus a little body tilt (0.046 real;
+    # the 0.6 assumed before gave 0.24)
+    name = "shoulder height difference"
+    assert spread(synthetic[name]) == pytest.approx(spread(real[name]), rel=0.2)
+    # the neck is the shoulders' midpoint, to a few thousandths of the span
+    name = "shoulders below the neck"
+    assert spread(real[name]) < 0.01 and spread(synthetic[name]) < 0.01
 
 
 def test_topdown_hips_are_least_reliable_and_most_poses_are_partial():

@@ -207,7 +207,7 @@ def test_center_falls_back_to_the_hips():
     out = PoseNormalizer(center="neck_or_hips").fit(pose).transform(pose)
     assert np.isnan(out[0, :2]).all()  # the neck stays missing
     height = 2 * (80 - -2)  # y-range of the remaining keypoints
-    neck_y = 2 * 30 - (0.818 - 0.530) / (0.818 - 0.039) * height
+    neck_y = 2 * 30 - (0.818 - 0.506) / (0.818 - 0.039) * height  # hips at 0.506 H
     np.testing.assert_allclose(out[0, 7], (2 * 30 - neck_y) / height)  # r_hip y
     np.testing.assert_allclose(out[0, 6], -2 * 12 / height)  # r_hip x: mid-hip x is 0
 

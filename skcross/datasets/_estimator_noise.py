@@ -42,9 +42,18 @@ From ``D`` follow, consistently:
   precise as a COCO annotator on an easy keypoint (``D <= 0``), and the
   harder a keypoint (occluded, far side, blurred, small), the lower its
   confidence and the larger its error. ``jitter`` is 0.25 for ``"clean"``
-  (1.8 px on the neck of a 200 px person, as before), 0.6 for
-  ``"openpose"`` and 0.5 for ``"topdown"`` (which estimates at a fixed box
-  resolution): assumed, no public per-joint pixel errors for pedestrians;
+  (1.8 px on the neck of a 200 px person, as before). For ``"openpose"`` it
+  is 0.1, calibrated on PIE set 05: there the two shoulders' heights differ
+  by a 10-90 % range of 0.046 of the neck-to-ankle span, which 0.1 gives
+  (0.6, assumed before, gave 0.24: five times the real spread). For
+  ``"topdown"`` it is 0.16, which gives the shoulders the same spread
+  (its shoulders' base difficulty is lower): assumed as precise as
+  OpenPose, no public per-joint pixel errors of top-down models on
+  pedestrians;
+- OpenPose's neck (``neck_at_shoulders``) is the midpoint of its reported
+  shoulders plus half its own error, since OpenPose learnt the neck from
+  COCO, where it is the shoulders' midpoint: in PIE the shoulders' mean
+  height is the neck's to a 10-90 % range of 0.007 of the span;
 - with probability ``gross_error_rate`` a keypoint is a gross error,
   displaced by ``noise`` times 10-25 % of ``h``, confidence 0.3-0.6;
 - left/right swaps (Ronchi and Perona's "inversion" errors): the legs (hips
@@ -75,8 +84,9 @@ The ``"openpose"`` preset's base difficulties of the neck, shoulders, hips,
 knees and ankles and its occluder (rate 0.24; reaching the ankles, knees or
 hips with probabilities 0.28 / 0.52 / 0.20; one leg only for 42 %) were set
 by hand to match the PIE record, its joint statistics as well as its
-marginals. Measured on 8,000 synthetic poses (seed 0) against the 1,750 real
-ones:
+marginals; its ``jitter`` and the body proportions were then set to match the
+shapes of the real poses. Measured on 8,000 synthetic poses (seed 0) against
+the 1,750 real ones:
 
 =========================  ===========  ===========  ===========
 statistic                  PIE (real)   openpose     topdown
@@ -86,13 +96,24 @@ shoulders present          0.97 / 0.97  0.98 / 0.98  0.97 / 0.98
 hips present               0.96 / 0.96  0.96 / 0.96  0.72 / 0.71
 knees present              0.85 / 0.86  0.86 / 0.86  0.82 / 0.81
 ankles present             0.78 / 0.80  0.81 / 0.80  0.74 / 0.74
-all nine present           0.718        0.720        0.455
-P(knee miss | ankle miss)  0.70 / 0.71  0.72 / 0.72  0.60 / 0.61
+all nine present           0.718        0.724        0.457
+P(knee miss | ankle miss)  0.69 / 0.71  0.73 / 0.72  0.60 / 0.62
 P(hip miss | knee miss)    0.26         0.29         0.62
-both ankles missing        0.161        0.143        0.148
-P(l ankle | r ankle miss)  0.72         0.73         0.57
+both ankles missing        0.161        0.142        0.148
+P(l ankle | r ankle miss)  0.72         0.74         0.57
 skeletons not found        0.18 (JAAD)  0.186        0.084
+hips below the neck        0.413        0.414        0.414
+knees below the neck       0.713        0.713        0.713
+shoulder height diff.      0.046        0.044        0.042
+neck vs shoulders          0.007        0.006        0.000
 =========================  ===========  ===========  ===========
+
+The last four rows are shapes of the complete poses, in units of the
+neck-to-ankle span: the median height of the hips' and knees' midpoints
+below the neck (where estimators mark them; ``_skeleton`` places its
+keypoints accordingly), and the 10-90 % range of the right shoulder's
+height minus the left's (the keypoint jitter, plus a little body tilt) and
+of the shoulders' mean height minus the neck's.
 
 (``"topdown"`` with ``require_neck=False``: its neck is the shoulders'
 midpoint. ``"topdown"`` has no real record here; it follows the OKS sigmas
@@ -193,6 +214,12 @@ class EstimatorErrorModel:
         Whether the neck and mid-hip of a layout that has them are the
         midpoints of the shoulders and hips (a COCO-17 model predicts
         neither).
+    neck_at_shoulders : bool
+        Whether the reported neck lies at the midpoint of the reported
+        shoulders (plus half its own jitter), as OpenPose's does: it was
+        trained on COCO, whose neck is the shoulders' midpoint. Its presence
+        and confidence stay its own (OpenPose finds the neck of 99.8 % of
+        PIE's poses, more often than either shoulder).
     base_difficulty : dict
         Base difficulty per keypoint kind (``"knee"``, ``"neck"``, ...).
     min_confidence : float
@@ -229,6 +256,7 @@ class EstimatorErrorModel:
     name: str
     parsing: str = "independent"
     coco17_midpoints: bool = False
+    neck_at_shoulders: bool = False
     base_difficulty: dict = field(default_factory=lambda: dict(_CLEAN_DIFFICULTY))
     min_confidence: float = 0.1
     jitter: float = 0.25
@@ -287,8 +315,9 @@ ESTIMATOR_PRESETS = {
         base_difficulty=dict(
             _CLEAN_DIFFICULTY, neck=-0.6, shoulder=0.9, hip=0.0, knee=0.0, ankle=0.3
         ),
+        neck_at_shoulders=True,
         min_confidence=0.1,
-        jitter=0.6,
+        jitter=0.1,
         occlusion_rate=0.24,
         occlusion_reach=(0.28, 0.52, 0.2),
         one_leg_share=0.42,
@@ -301,7 +330,7 @@ ESTIMATOR_PRESETS = {
         coco17_midpoints=True,
         base_difficulty=_topdown_difficulty(),
         min_confidence=0.3,
-        jitter=0.5,
+        jitter=0.16,
         occlusion_rate=0.2,
         occlusion_reach=(0.3, 0.5, 0.2),
         one_leg_share=0.35,
@@ -479,6 +508,10 @@ def estimate_keypoints(
             arr[rows, j], arr[rows, partner] = arr[rows, partner].copy(), arr[rows, j].copy()
         swapped[rows, j] = swapped[rows, partner] = True
     conf = np.where(swapped, conf * rng.uniform(0.6, 0.9, size=(n, k)), conf)
+    if model.neck_at_shoulders and {"neck", "r_shoulder", "l_shoulder"} <= position.keys():
+        j, a, b = position["neck"], position["r_shoulder"], position["l_shoulder"]
+        own_error = xy[:, j] - pixels["neck"]
+        xy[:, j] = (xy[:, a] + xy[:, b]) / 2 + 0.5 * own_error
 
     missing = conf < model.min_confidence
     if image_size is not None:

@@ -72,12 +72,22 @@ POSTURE_KEYS = tuple(f"{k}_{s}" for k in _SIDED for s in "rl") + (
 ADULT_MALE_STATURE = (1.76, 0.07)
 ADULT_FEMALE_STATURE = (1.63, 0.065)
 CHILD_STATURE = (1.00, 1.45)
-# Segment lengths as fractions of stature (Drillis & Contini, Winter's
-# "Biomechanics and Motor Control of Human Movement", Fig. 4.1), adults:
-THIGH = 0.245  # hip joint to knee
-SHANK = 0.246  # knee to ankle
+# Segment lengths as fractions of stature, adults. They place the keypoints
+# where pose estimators (trained on COCO's annotations) mark them, which is
+# not quite at the bone landmarks of Drillis & Contini (Winter's
+# "Biomechanics and Motor Control of Human Movement", Fig. 4.1: hip joint
+# 0.530 H, knee 0.285 H, ankle 0.039 H). Calibrated on the 1,257 complete
+# real OpenPose poses of PIE set 05 (tests/data/pie_openpose_set05): there
+# the hips lie at a median 0.413 of the neck-to-ankle span below the neck
+# and the knees at 0.713, against 0.37 and 0.68 with Drillis & Contini's
+# landmarks; so the hip keypoints sit at 0.506 H and the knees at 0.270 H.
+THIGH = 0.236  # hip keypoint to knee keypoint
+SHANK = 0.231  # knee to ankle
 ANKLE_HEIGHT = 0.039
-TRUNK = 0.300  # pelvis centre (hip joints) to neck (OpenPose's neck, C7/sternum)
+TRUNK = 0.324  # hip keypoints to the neck of the skeleton (C7/sternum, 0.830 H)
+#: How far the shoulder keypoints lie below the skeleton's neck, as a
+#: fraction of stature (at 0.818 H, Drillis & Contini's shoulder height).
+SHOULDER_DROP = 0.012
 UPPER_ARM = 0.186
 FOREARM = 0.146
 FOOT = 0.152
@@ -123,7 +133,7 @@ def sample_bodies(rng, n, *, child_fraction=0.1):
     lo, hi = CHILD_STATURE
     childness = np.where(child, np.clip((hi - stature) / (hi - lo), 0, 1), 0.0)
     leg = (1 + CHILD_LEG * childness) * rng.normal(1, LEG_SD, size=n)
-    # the trunk takes what the legs give up, so the neck stays near 0.83 H
+    # the trunk takes what the legs give up, so the neck stays near 0.830 H
     trunk = TRUNK + (THIGH + SHANK) * (1 - leg)
     sw = np.where(male, SHOULDER_WIDTH["male"], SHOULDER_WIDTH["female"])
     hw = np.where(male, HIP_WIDTH["male"], HIP_WIDTH["female"])
@@ -223,7 +233,7 @@ def forward_kinematics(body, posture):
     neck = pelvis + trunk
     girdle = p["pelvis_yaw"] + p["trunk_yaw"]
     for s, side in (("r", -1.0), ("l", 1.0)):
-        shoulder = neck + _yaw(_vec(zeros, side * body["shoulder_width"] / 2, -0.012 * H), girdle)
+        shoulder = neck + _yaw(_vec(zeros, side * body["shoulder_width"] / 2, -SHOULDER_DROP * H), girdle)
         upper = _limb(p[f"shoulder_{s}"], p[f"arm_abd_{s}"], side)
         fore = _limb(p[f"shoulder_{s}"] + p[f"elbow_{s}"], p[f"arm_abd_{s}"], side)
         elbow = shoulder + body["upper_arm"][:, None] * _yaw(upper, girdle)

@@ -124,9 +124,11 @@ class PoseNormalizer(_VersionedPickleMixin, OneToOneFeatureMixin, TransformerMix
         drops it. ``"yrange"``: the paper's ``max(y) - min(y)``.
         ``"body"``: the neck-to-ankle span estimated from whichever body
         segments are present (shoulder-hip, hip-knee, knee-ankle of each
-        side), with the segment lengths of Drillis, Contini & Bluestein
-        (1964) as fractions of stature (shoulder-hip 0.288, hip-knee 0.245,
-        knee-ankle 0.246, neck-to-ankle 0.779): the same body gets the same
+        side), with the segment lengths as fractions of stature where pose
+        estimators mark the keypoints (shoulder-hip 0.312, hip-knee 0.236,
+        knee-ankle 0.231, neck-to-ankle 0.779: Drillis, Contini & Bluestein
+        (1964) for the shoulders and ankles, real OpenPose poses for the
+        hips and knees; see ``skcross.pose._rules``): the same body gets the same
         size when its ankles are missing, where the y-range shrinks to
         neck-to-knee. Needs the 9 stable keypoints (18 columns, in
         :data:`STABLE_KEYPOINTS` order).
