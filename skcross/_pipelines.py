@@ -18,7 +18,7 @@ from sklearn.svm import SVC
 from .estimators._fang import FangFeatures
 from .pose._layouts import KeypointLayout
 from .pose._normalization import PoseNormalizer
-from .pose._rules import normalize_xy, usable
+from .pose._rules import normalize_xy
 from .pose._selection import StablePoseSelector
 
 __all__ = [
@@ -36,10 +36,10 @@ __all__ = [
 def pose_steps(layout, min_confidence):
     """The ``select`` and ``normalize`` steps every skcross model starts with.
 
-    ``on_invalid="nan"``: one detection that cannot be normalized (no neck,
-    no height) must not abort a whole batch; it becomes a NaN row, is
-    warned about (:class:`InvalidPoseWarning`) and is flagged by
-    :func:`skcross.usable_mask`.
+    ``on_invalid="nan"``: one unusable detection (no neck, fewer than 4
+    stable keypoints, flat) must not abort a whole batch, nor be trained on
+    as a blown-up pose; it becomes a NaN row, is warned about
+    (:class:`InvalidPoseWarning`) and is flagged by :func:`skcross.usable_mask`.
     """
     return [
         ("select", StablePoseSelector(layout=layout, min_confidence=min_confidence)),
@@ -62,12 +62,14 @@ def make_paper_pipeline(layout="coco18", *, min_confidence=None, **mlp_params):
       by the pose height;
     - ``impute``: :class:`~sklearn.impute.SimpleImputer` fills missing
       normalized coordinates with their training mean, so a pose with a
-      missing knee still gets a prediction. A pose without a neck or height
-      cannot be normalized: with the default ``normalize__on_invalid="nan"``
-      it gets the imputed (training-mean) pose's answer, an
-      :class:`InvalidPoseWarning` names it, and :func:`skcross.usable_mask`
-      is False for it -- check that mask before trusting a row's label (set
-      ``normalize__on_invalid="raise"`` to refuse such batches instead);
+      missing knee still gets a prediction. An unusable pose (no neck,
+      fewer than 4 stable keypoints, flat: see :func:`skcross.usable_mask`)
+      is not normalized: with the default ``normalize__on_invalid="nan"`` it
+      becomes a row of NaN, so it trains as, and gets the answer of, the
+      imputed (training-mean) pose; an :class:`InvalidPoseWarning` counts
+      it, and :func:`skcross.usable_mask` is False for it -- check that mask
+      before trusting a row's label (set ``normalize__on_invalid="raise"`` to
+      refuse such batches instead);
     - ``mlp``: :class:`PoseMLPClassifier`.
 
     Parameters
@@ -119,15 +121,15 @@ def make_robust_pipeline(layout="coco18", *, min_confidence=None, **mlp_params):
       neck-to-ankle span estimated from whichever segments are present, so
       missing ankles do not shrink the body), ``center="neck_or_hips"`` (a
       pose without a neck is centred from its hips) and
-      ``on_invalid="nan"`` (a pose that cannot be normalized becomes a row
-      of NaN, never an error for the whole batch);
+      ``on_invalid="nan"`` (an unusable pose becomes a row of NaN, never an
+      error for the whole batch);
     - ``mlp``: :class:`PoseMLPClassifier` with ``missing_indicator=True`` (no
       imputer: the network sees which keypoints are missing),
       ``keypoint_dropout=0.1`` and ``occlusion_dropout=0.2`` (training poses
       lose keypoints at random and from the feet up, as real detections do).
 
-    A pose that cannot be normalized still gets a label -- the network's
-    answer for "every keypoint missing" -- so mark such answers with
+    An unusable pose still gets a label -- the network's answer for "every
+    keypoint missing" -- so mark such answers with
     :func:`usable_mask`. :func:`make_paper_pipeline` stays the paper's.
 
     Parameters
@@ -374,15 +376,19 @@ def default_param_grid(name):
 def usable_mask(model, X):
     """Which poses a prediction can be trusted on.
 
-    A pose is *usable* when it can be normalized -- its centre (the neck, or
-    with ``center="neck_or_hips"`` the hips) is present and its scale is a
-    positive finite number -- it is not flat (``max(y) - min(y)`` at least
-    1 % of ``max(x) - min(x)``: a 0.001 px tall pose is not) and at least 4
-    of its 9 stable keypoints are present. The rule is :func:`skcross.pose._rules.usable`; the ONNX
-    graph's ``normalizable`` output is its first half.
+    A pose is *usable* when its centre (the neck, or with
+    ``center="neck_or_hips"`` the hips) is present, at least 4 of its 9
+    stable keypoints are present, it is not flat (``max(y) - min(y)`` above
+    0 and at least 1 % of ``max(x) - min(x)``: a 0.001 px tall pose is not)
+    and its scale is a positive finite number. It is one rule,
+    :func:`skcross.pose._rules.unusable_reason`: the poses
+    :class:`PoseNormalizer` normalizes are exactly the usable ones, and the
+    ONNX graph's ``normalizable`` output is this mask.
 
-    ``predict`` still answers for an unusable pose (an imputed or
-    indicator-coded guess, or an error with ``normalize__on_invalid="raise"``);
+    ``predict`` still answers for an unusable pose -- it comes out of the
+    normalizer as a row of NaN, so the paper pipeline gives it the imputed
+    (training-mean) pose's answer and the robust pipeline its answer for
+    "every keypoint missing" -- or raises with ``normalize__on_invalid="raise"``;
     mask those answers with this.
 
     Parameters
@@ -429,11 +435,11 @@ def usable_mask(model, X):
     if normalizer.scale == "box":  # the selector's box_height column
         stable, box_height = stable[:, :-1], stable[:, -1]
     xy = stable.reshape(len(stable), -1, 2)
-    _, valid = normalize_xy(
+    _, reason = normalize_xy(
         xy,
         normalizer.neck_index,
         scale=normalizer.scale,
         center=normalizer.center,
         box_height=box_height,
     )
-    return usable(xy, valid)
+    return reason == 0

@@ -7,8 +7,15 @@ import numpy as np
 import pytest
 from sklearn.model_selection import GridSearchCV, cross_val_score
 
-from skcross import compile_pipeline, convert_layout, make_paper_pipeline, usable_mask
-from skcross.datasets import read_alphapose, read_openpose
+from skcross import (
+    InvalidPoseWarning,
+    compile_pipeline,
+    convert_layout,
+    get_layout,
+    make_paper_pipeline,
+    usable_mask,
+)
+from skcross.datasets import make_crossing_poses, read_alphapose, read_openpose
 
 from helpers import make_toy_poses
 
@@ -125,3 +132,35 @@ def test_pipeline_fitted_on_a_reader_table(tmp_path):
     np.testing.assert_allclose(
         compile_pipeline(pipe).predict_proba(shuffled), pipe.predict_proba(table), atol=1e-6
     )
+
+
+def _with_neck_and_shoulders_only(X, rows):
+    """``X`` (COCO-18, x, y, c) with ``rows`` reduced to a neck and two
+    shoulders 0.04 px apart in y: load_synthetic()'s top-down poses that made
+    the paper MLP diverge (normalized by their y-range, x reached +-1000)."""
+    cube = X.reshape(len(X), 18, 3).copy()
+    neck, right, left = (
+        get_layout("coco18").index(k) for k in ("neck", "r_shoulder", "l_shoulder")
+    )
+    others = [i for i in range(18) if i not in (neck, right, left)]
+    cube[np.ix_(rows, others, [2])] = 0.0
+    cube[rows, right, 1] = cube[rows, neck, 1] - 0.02
+    cube[rows, left, 1] = cube[rows, neck, 1] + 0.02
+    return cube.reshape(len(X), -1)
+
+
+def test_poses_of_neck_and_shoulders_only_are_no_training_samples():
+    X, y, _ = make_crossing_poses(150, random_state=0)
+    rows = np.arange(0, 150, 5)
+    X = _with_neck_and_shoulders_only(X, rows)
+    pipe = make_paper_pipeline(hidden_layer_sizes=(16,), max_epochs=8, random_state=0)
+    with pytest.warns(InvalidPoseWarning, match="30 with fewer than 4 keypoints present"):
+        pipe.fit(X, y)
+    with pytest.warns(InvalidPoseWarning):
+        normalized = pipe[:2].transform(X)
+        features = pipe[:-1].transform(X)
+    assert np.isnan(normalized[rows]).all()  # not +-1000
+    assert np.abs(features).max() < 5  # imputed as the mean pose
+    # before, the loss grew to 1e24 in 8 epochs; log(3) = 1.1 is chance
+    assert max(pipe.named_steps["mlp"].net_.history[:, "train_loss"]) < 2
+    assert not usable_mask(pipe, X)[rows].any()

@@ -2,9 +2,10 @@
 
 The pipeline, the compiled predictor (batch and one-pose paths) and the ONNX
 graph must agree within 1e-6 on each case of ``pose_cases.CASES``, and all
-must say the same about which poses can be normalized.
+must say the same about which poses are usable (and so normalized).
 """
 
+import re
 import warnings
 
 import numpy as np
@@ -122,23 +123,28 @@ def test_backends_agree_on_every_case(fitted):
 
 def test_invalid_poses_raise_in_every_python_backend(fitted):
     pipe = fitted[1]
-    X, rows, _, want = _inputs(fitted)
+    X, rows, names, want = _inputs(fitted)
     strict_pipe = pipe.set_params(normalize__on_invalid="raise")
     strict = compile_pipeline(strict_pipe)
     try:
         for i, ok in enumerate(want):
             row = X.iloc[i : i + 1] if hasattr(X, "iloc") else X[i : i + 1]
             one = rows[i]
+            reasons = set()
             for predict in (
                 strict_pipe.predict,
                 lambda _, one=one: strict.predict(np.vstack([one, one])),
                 lambda _, one=one: strict.predict(one),
             ):
                 if not ok:
-                    with pytest.raises(ValueError, match="cannot be normalized"):
+                    with pytest.raises(ValueError, match="cannot be normalized") as error:
                         predict(row)
+                    # "... cannot be normalized -- 2 flat (...) -- at row(s) 0, 1."
+                    reasons.add(re.search(r" -- \d+ (.*) -- ", str(error.value)).group(1))
                 else:
                     predict(row)
+            # every backend gives the same reason: the first rule the pose breaks
+            assert len(reasons) == (0 if ok else 1), (names[i], reasons)
     finally:
         pipe.set_params(normalize__on_invalid="nan")
 
@@ -160,16 +166,13 @@ def test_rejected_cases_raise_in_every_python_backend(fitted):
             fast.predict(np.vstack([row, row]))
 
 
-_UNUSABLE = {case.name for case in CASES if not case.usable}
-
-
 def test_usable_mask_is_the_same_everywhere(fitted):
+    # one rule: the usable poses are exactly the ones the normalizer normalizes
     (layout, _, _, scale, center, _), pipe, fast, _ = fitted
     X, rows, names, want = _inputs(fitted)
     mask = usable_mask(pipe, X)
     np.testing.assert_array_equal(usable_mask(fast, X), mask)
     np.testing.assert_array_equal(usable_mask(fast, rows), mask)
-    for name, got, ok in zip(names, mask, want, strict=True):
-        assert got == (ok and name not in _UNUSABLE), name
+    assert dict(zip(names, mask.tolist(), strict=True)) == dict(zip(names, want, strict=True))
     if (scale, center) == ("yrange", "neck"):
         np.testing.assert_array_equal(usable_mask(layout, X), mask)

@@ -179,6 +179,26 @@ def test_unusable_poses_get_no_state(tmp_path, save, coco18_model, capsys):
     assert "2 detections (1 usable)" in printed
 
 
+def test_usable_follows_the_models_normalizer(tmp_path, save, capsys):
+    # a model centring neckless poses at their hips answers for them; no model
+    # answers for a neck and two shoulders alone
+    X, y, _ = make_crossing_poses(240, as_frame=False, random_state=0)
+    pipe = make_paper_pipeline(hidden_layer_sizes=(16,), max_epochs=3, random_state=0)
+    pipe.set_params(normalize__center="neck_or_hips").fit(X, y)
+    poses = read_openpose(DATA / "openpose_body25")
+    poses.loc[0, ["neck_x", "neck_y"]] = np.nan
+    legs = ("r_hip", "l_hip", "r_knee", "l_knee", "r_ankle", "l_ankle")
+    poses.loc[1, [f"{kp}_{axis}" for kp in legs for axis in "xy"]] = np.nan
+    src = tmp_path / "poses.csv"
+    poses.to_csv(src, index=False)
+    out = tmp_path / "states.csv"
+    code, printed, err = _run([src, "--out", out, "--model", save(pipe)], capsys)
+    assert code == 0, err
+    result = pd.read_csv(out)
+    assert result["usable"].tolist() == [True, False]
+    assert result.loc[0, "state"] in ("C", "NC", "LONG") and pd.isna(result.loc[1, "state"])
+
+
 def test_pipeline_used_when_the_model_does_not_compile(tmp_path, save, capsys):
     logreg = _fit(kind="logreg")
     out = tmp_path / "states.parquet"

@@ -93,9 +93,9 @@ def test_selector_pandas_output():
 
 def test_normalizer_hand_computed_pose():
     # neck (100, 50); keypoints span y from 40 to 240 -> n = 200
-    pose = np.array([[100.0, 50.0, 80.0, 40.0, 120.0, 240.0, np.nan, np.nan]])
+    pose = np.array([[100.0, 50.0, 80.0, 40.0, 120.0, 240.0, 110.0, 140.0, np.nan, np.nan]])
     out = PoseNormalizer().fit_transform(pose)
-    expected = [[0.0, 0.0, -0.1, -0.05, 0.1, 0.95, np.nan, np.nan]]
+    expected = [[0.0, 0.0, -0.1, -0.05, 0.1, 0.95, 0.05, 0.45, np.nan, np.nan]]
     np.testing.assert_allclose(out, expected)
 
 
@@ -177,11 +177,56 @@ def test_near_zero_height_pose_is_not_usable():
 
     pose = _standing()
     pose[0, 1::2] = 10.0
-    pose[0, -1] = 10.001  # 0.001 px tall, 40 px wide: normalizes to values of 1e4
-    assert np.abs(PoseNormalizer().fit(pose).transform(pose)).max() > 1e4
+    pose[0, -1] = 10.001  # 0.001 px tall, 40 px wide: would normalize to values of 1e4
+    with pytest.raises(ValueError, match=r"1 flat \(max\(y\) - min\(y\) is 0 or under 1%"):
+        PoseNormalizer().fit(pose).transform(pose)
+    with pytest.warns(InvalidPoseWarning, match="1 flat"):
+        assert np.isnan(PoseNormalizer(on_invalid="nan").fit_transform(pose)).all()
     assert not usable_mask(_stable_only(), pose)[0]
     pose[0, -1] = 11.0  # 1 px tall: 2.5 % of the width
     assert usable_mask(_stable_only(), pose)[0]
+    assert np.isfinite(PoseNormalizer().fit_transform(pose)).all()
+
+
+def _neck_and_level_shoulders():
+    """A top-down COCO-17 pose with only its shoulders: the neck their
+    midpoint, 0.04 px of y-range between them, 80 px apart."""
+    pose = np.full((1, 18), np.nan)
+    pose[0, :6] = [300.0, 100.0, 260.0, 99.98, 340.0, 100.02]
+    return pose
+
+
+def test_neck_and_two_shoulders_are_not_normalized():
+    from skcross import usable_mask
+
+    pose = _neck_and_level_shoulders()
+    # the paper's scale is their 0.04 px y-range: x would reach +-1000
+    with pytest.raises(ValueError, match="1 with fewer than 4 keypoints present -- at row"):
+        PoseNormalizer().fit(pose).transform(pose)
+    with pytest.warns(InvalidPoseWarning, match="1 with fewer than 4 keypoints"):
+        out = PoseNormalizer(on_invalid="nan").fit_transform(pose)
+    assert np.isnan(out).all()
+    assert not usable_mask(_stable_only(), pose)[0]
+    # one more keypoint (a hip) makes it usable, and normalized
+    pose[0, 6:8] = [276.0, 210.0]
+    assert usable_mask(_stable_only(), pose)[0]
+    assert np.nanmax(np.abs(PoseNormalizer().fit_transform(pose))) < 1
+
+
+def test_the_error_says_why_each_pose_is_unusable():
+    poses = np.vstack([_standing()] * 5)
+    poses[1, :2] = np.nan  # no neck
+    poses[2, 6:] = np.nan  # neck and shoulders only
+    poses[3, 1::2] = 10.0  # flat
+    message = (
+        r"3 pose\(s\) cannot be normalized -- 1 without a centre \(neck missing.*\); "
+        r"1 with fewer than 4 keypoints present; 1 flat .* -- at row\(s\) 1, 2, 3\."
+    )
+    with pytest.raises(ValueError, match=message):
+        PoseNormalizer().fit(poses).transform(poses)
+    box = np.c_[poses, [200.0, 200.0, 200.0, 200.0, 0.0]]  # the last box has no height
+    with pytest.raises(ValueError, match=r"; 1 without a scale .* at row\(s\) 1, 2, 3, 4\."):
+        PoseNormalizer(scale="box").fit(box).transform(box)
 
 
 def test_body_scale_keeps_the_size_when_ankles_are_missing():

@@ -26,6 +26,8 @@ from ..pose._rules import (
     BODY_SEGMENTS,
     BOX_COLUMNS,
     HIPS,
+    MIN_HEIGHT_RATIO,
+    MIN_STABLE_KEYPOINTS,
     NECK_TO_ANKLE,
     TORSO_OFFSET,
     gathered_keypoints,
@@ -35,7 +37,6 @@ from ..pose._rules import (
     presence_threshold,
     source_positions,
     stable_xy,
-    usable,
 )
 from ..pose._selection import StablePoseSelector
 
@@ -72,7 +73,7 @@ class PipelineParts:
         For each stable keypoint, the gathered keypoints it is (the midpoint
         of), :func:`~skcross.pose._rules.source_positions`.
     on_invalid : {"raise", "nan"}
-        The normalizer's choice for poses that cannot be normalized.
+        The normalizer's choice for unusable poses.
     scale, center : str
         The normalizer's ``scale`` and ``center``.
     box_columns : tuple of int or None
@@ -424,9 +425,10 @@ class CompiledPipeline:
     def usable_mask(self, X):
         """Which poses a prediction can be trusted on.
 
-        A pose is usable when it can be normalized (see
-        :class:`PoseNormalizer`), is not flat and at least 4 of its 9 stable
-        keypoints are present; see :func:`skcross.usable_mask`.
+        A pose is usable when its centre is present, at least 4 of its 9
+        stable keypoints are present, it is not flat and its scale is a
+        positive finite number: the poses the normalizer normalizes (see
+        :func:`skcross.usable_mask`).
 
         Parameters
         ----------
@@ -442,10 +444,10 @@ class CompiledPipeline:
         if np.isinf(X).any():
             raise ValueError(_INF_MESSAGE)
         xy = self._stable(X)
-        _, valid = normalize_xy(
+        _, reason = normalize_xy(
             xy, scale=self._scale, center=self._center, box_height=self._box_height(X)
         )
-        return usable(xy, valid)
+        return reason == 0
 
     def _box_height(self, X):
         if self._box_columns is None:
@@ -576,11 +578,11 @@ class CompiledPipeline:
         if np.isinf(X).any():
             raise ValueError(_INF_MESSAGE)
         n = X.shape[0]
-        features, valid = normalize_xy(
+        features, reason = normalize_xy(
             self._stable(X), scale=self._scale, center=self._center, box_height=self._box_height(X)
         )
-        if not valid.all():
-            self._handle_invalid(~valid)
+        if reason.any():
+            self._handle_invalid(reason)
         features = features.reshape(n, -1)
         if self._fill_values is not None:
             features = impute(features, self._fill_values)
@@ -619,6 +621,8 @@ class CompiledPipeline:
             ys = [ys[p[0]] if len(p) == 1 else 0.5 * (ys[p[0]] + ys[p[1]]) for p in self._sources]
         present = [y for y in ys if y == y]
         height = max(present) - min(present) if present else -_INF
+        present = [x for x in xs if x == x]
+        width = max(present) - min(present) if present else -_INF
         if self._body_scale:  # rules.body_scale, in the same order
             total = ratios = 0.0
             for a, b, ratio in BODY_SEGMENTS:
@@ -637,8 +641,21 @@ class CompiledPipeline:
             a, b = HIPS
             neck_x = 0.5 * (xs[a] + xs[b])
             neck_y = 0.5 * (ys[a] + ys[b]) - TORSO_OFFSET * size
-        if not 0 < size < _INF or not height > 0 or neck_x != neck_x or neck_y != neck_y:
-            self._handle_invalid(np.ones(1, dtype=bool))
+        # rules.unusable_reason, checked in the same order
+        if neck_x != neck_x or neck_y != neck_y:
+            reason = 1
+        elif sum(x == x and y == y for x, y in zip(xs, ys, strict=True)) < min(
+            MIN_STABLE_KEYPOINTS, len(xs)
+        ):
+            reason = 2
+        elif not (height > 0 and height >= MIN_HEIGHT_RATIO * width):
+            reason = 3
+        elif not 0 < size < _INF:
+            reason = 4
+        else:
+            reason = 0
+        if reason:
+            self._handle_invalid(np.array([reason]))
             return [nan] * (2 * len(xs)) if self._fill_list is None else list(self._fill_list)
         features = []
         for x, y in zip(xs, ys, strict=True):
@@ -649,8 +666,8 @@ class CompiledPipeline:
             return features
         return [v if v == v else fill[i] for i, v in enumerate(features)]
 
-    def _handle_invalid(self, invalid):
-        what = describe_invalid_poses(invalid)
+    def _handle_invalid(self, reason):
+        what = describe_invalid_poses(reason)
         if self._on_invalid == "raise":
             raise ValueError(
                 f"{what} Drop them, or build the pipeline with "

@@ -11,6 +11,8 @@ import numpy as np
 from ..pose._rules import (
     BODY_SEGMENTS,
     HIPS,
+    MIN_HEIGHT_RATIO,
+    MIN_STABLE_KEYPOINTS,
     NECK_TO_ANKLE,
     TORSO_OFFSET,
     presence_threshold,
@@ -52,12 +54,15 @@ def export_onnx(pipeline, path=None, *, input_dtype="float32"):
       classes are strings);
     - output ``probabilities``: ``(N, n_classes)`` float32, in the order of
       ``pipeline.classes_``;
-    - output ``normalizable``: ``(N,)`` bool, False for a pose that cannot
-      be normalized (no centre, a scale 0 or undefined, no height); a
-      *usable* pose (:func:`skcross.usable_mask`) is normalizable, not flat,
-      with at least 4 stable keypoints present. Such a pose comes out
-      imputed (as with ``normalize__on_invalid="nan"``); a graph cannot
-      raise, so where the pipeline would raise (``on_invalid="raise"``)
+    - output ``normalizable``: ``(N,)`` bool, whether the pose is *usable*
+      and so normalized -- exactly :func:`skcross.usable_mask`: its centre
+      is present, at least 4 of its stable keypoints are present, it is not
+      flat (``max(y) - min(y)`` above 0 and at least 1 % of
+      ``max(x) - min(x)``) and its scale is a positive finite number. (The
+      name is kept from when it checked only the centre and the scale.) An
+      unusable pose comes out as an all-missing pose, imputed or
+      indicator-coded (as with ``normalize__on_invalid="nan"``); a graph
+      cannot raise, so where the pipeline would raise (``on_invalid="raise"``)
       the caller must check this output.
 
     The preprocessing runs in float64 and the MLP in float32, as in the
@@ -202,9 +207,19 @@ def _body_scale(graph, xy):
 
 def _normalize(graph, xy, parts, rows):
     """:func:`~skcross.pose._rules.normalize_xy`: centred, divided by the
-    scale; rows that cannot be normalized all NaN; and the ``(N, 1)`` valid mask."""
+    scale; rows of unusable poses all NaN; and the ``(N, 1)`` usable mask
+    (:func:`~skcross.pose._rules.unusable_reason`)."""
     n_keypoints = 9
-    height = _range(graph, graph.node("Gather", [xy, graph.const(np.arange(1, 18, 2))], axis=1))
+    xs, ys = (
+        graph.node("Gather", [xy, graph.const(np.arange(axis, 18, 2))], axis=1) for axis in (0, 1)
+    )
+    height, width = _range(graph, ys), _range(graph, xs)
+    # keypoints with both coordinates present, (N, 1)
+    missing = graph.node("Or", [graph.node("IsNaN", [xs]), graph.node("IsNaN", [ys])])
+    present = graph.node("Cast", [graph.node("Not", [missing])], to=_DOUBLE)
+    n_present = graph.node(
+        "ReduceSum", [present, graph.const(np.array([1], dtype=np.int64))], keepdims=1
+    )
     if parts.box_columns is not None:  # ybr - ytl
         top, bottom = (graph.slice(rows, c, c + 1) for c in parts.box_columns)
         size = graph.node("Sub", [bottom, top])
@@ -235,11 +250,17 @@ def _normalize(graph, xy, parts, rows):
         neck_nan = graph.node(
             "IsNaN", [graph.node("Add", [graph.slice(neck, 0, 1), graph.slice(neck, 1, 2)])]
         )
+    min_height = graph.node("Mul", [graph.const(np.float64(MIN_HEIGHT_RATIO)), width])
     checks = [
         graph.node("Not", [neck_nan]),
+        graph.node(
+            "GreaterOrEqual",
+            [n_present, graph.const(np.float64(min(MIN_STABLE_KEYPOINTS, n_keypoints)))],
+        ),
+        graph.node("Greater", [height, graph.const(np.float64(0.0))]),
+        graph.node("GreaterOrEqual", [height, min_height]),
         graph.node("Greater", [size, graph.const(np.float64(0.0))]),
         graph.node("Less", [size, graph.const(np.float64(np.inf))]),
-        graph.node("Greater", [height, graph.const(np.float64(0.0))]),
     ]
     valid = checks[0]
     for check in checks[1:]:

@@ -3,9 +3,9 @@
 For each video: convert the poses to the model's layout when they are in
 another one, give every detection a track (the input's ``track`` column, the
 estimator's own tracker ids, or :func:`skcross.tracking.link_tracks`), find
-the poses that can be normalized (``usable``), predict their class
-probabilities (through :func:`compile_pipeline` when the model compiles,
-else the pipeline itself), and optionally filter them over time per track
+the usable poses (:func:`skcross.usable_mask`, by the model's normalizer),
+predict their class probabilities (through :func:`compile_pipeline` when the
+model compiles, else the pipeline itself), and optionally filter them over time per track
 (:class:`skcross.tracking.CrossingStateFilter`). Unusable poses get no
 state and NaN probabilities; nothing is dropped.
 """
@@ -15,9 +15,10 @@ import warnings
 import numpy as np
 import pandas as pd
 
+from .._pipelines import usable_mask
 from ..pose._convert import convert_layout
 from ..pose._layouts import get_layout, keypoint_columns
-from ..pose._normalization import normalize_poses
+from ..pose._normalization import PoseNormalizer, normalize_poses
 
 __all__ = ["VideoPredictor"]
 
@@ -54,6 +55,9 @@ class VideoPredictor:
         self.classes = np.asarray(model.classes_)
         self.smooth = smooth
         self._select = select
+        steps = [step for _, step in getattr(model, "steps", [])]
+        # usable_mask reads the model's normalizer; without one, the paper's rule
+        self._has_normalizer = len(steps) > 1 and isinstance(steps[1], PoseNormalizer)
         try:
             from ._compiled import compile_pipeline
 
@@ -104,8 +108,7 @@ class VideoPredictor:
         if n:  # a video whose frames show nobody still gives its (empty) table
             poses = self._in_model_layout(table, layout, source)
             X = self._model_input(poses, source)
-            _, invalid = normalize_poses(self._select.transform(X))
-            usable = ~invalid
+            usable = self._usable(X)
             if usable.any():
                 rows = X[usable] if isinstance(X, np.ndarray) else X.loc[usable]
                 proba[usable] = self.predictor.predict_proba(rows)
@@ -125,6 +128,12 @@ class VideoPredictor:
             smoothed[~seen] = np.nan
             self._add_states(out, smoothed, np.isfinite(smoothed).all(axis=1), "_smoothed")
         return pd.DataFrame(out, columns=self.output_columns(table))
+
+    def _usable(self, X):
+        if self._has_normalizer:
+            return usable_mask(self.predictor, X)
+        _, invalid = normalize_poses(self._select.transform(X))
+        return ~invalid
 
     def _add_states(self, out, proba, known, suffix):
         state = np.full(len(proba), None, dtype=object)

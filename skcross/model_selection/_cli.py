@@ -18,7 +18,7 @@ from .._pipelines import available_models
 from ..datasets._jaad import MAPPINGS
 from ..metrics import format_per_class_report
 from ..pose._layouts import available_layouts, get_layout, keypoint_columns
-from ..pose._normalization import describe_invalid_poses, normalize_poses
+from ..pose._normalization import describe_invalid_poses, normalize_rows
 from ..pose._rules import gathered_keypoints
 from ..pose._selection import StablePoseSelector
 from ._compare import compare_models
@@ -297,12 +297,13 @@ def _from_frame(frame, layout, label_column, group_column, source, command):
             file=sys.stderr,
         )
     poses = frame[columns]
-    # a pose without neck or height would stop a fold deep inside the search,
-    # named by its row in that fold: check the whole table once, by its own rows
-    _, invalid = normalize_poses(StablePoseSelector(layout=layout).fit_transform(poses))
-    if invalid.any():
+    # an unusable pose (no neck, too few keypoints, flat) would be trained on as
+    # the mean pose, or stop a fold deep inside the search with
+    # on_invalid="raise": check the whole table once, by its own rows
+    _, reason = normalize_rows(StablePoseSelector(layout=layout).fit_transform(poses))
+    if reason.any():
         raise ValueError(
-            f"{source}: {describe_invalid_poses(invalid, frame.index)} Rows count "
+            f"{source}: {describe_invalid_poses(reason, frame.index)} Rows count "
             "from 0, header excluded; drop them first."
         )
     return poses, frame[label_column].to_numpy(dtype=object), groups

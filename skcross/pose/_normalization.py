@@ -10,14 +10,20 @@ from sklearn.utils.validation import check_is_fitted, validate_data
 
 from .._persistence import _VersionedPickleMixin
 from ._layouts import STABLE_KEYPOINTS
-from ._rules import CENTERS, SCALES, normalize_xy
+from ._rules import CENTERS, SCALES, UNUSABLE_REASONS, normalize_xy
 from ._validation import format_rows, validate_fitted_input
 
-__all__ = ["InvalidPoseWarning", "PoseNormalizer", "describe_invalid_poses", "normalize_poses"]
+__all__ = [
+    "InvalidPoseWarning",
+    "PoseNormalizer",
+    "describe_invalid_poses",
+    "normalize_poses",
+    "normalize_rows",
+]
 
 
 class InvalidPoseWarning(UserWarning):
-    """Some poses could not be normalized and were returned as NaN rows.
+    """Some poses were not usable and were returned as NaN rows.
 
     Emitted by :class:`PoseNormalizer` with ``on_invalid="nan"``; the message
     counts the poses and names their rows.
@@ -56,10 +62,11 @@ def normalize_poses(X, *, neck_index=0, scale="yrange", center="neck", box_heigh
     Returns
     -------
     X_norm : ndarray of shape (n_samples, 2 * n_keypoints)
-        Normalized poses; rows that cannot be normalized are all NaN.
+        Normalized poses; rows of unusable poses are all NaN.
     invalid : ndarray of bool of shape (n_samples,)
-        Rows that cannot be normalized: no centre (neck), a scale that is
-        0 or undefined, or no height.
+        Unusable poses, which are not normalized (see :class:`PoseNormalizer`):
+        no centre (neck), fewer than 4 keypoints present, flat, or a scale
+        that is 0 or undefined.
 
     Examples
     --------
@@ -70,27 +77,40 @@ def normalize_poses(X, *, neck_index=0, scale="yrange", center="neck", box_heigh
     >>> X_norm[0].tolist(), invalid.tolist()
     ([0.0, 0.0, 0.0, 1.0], [False, True])
     """
+    X_norm, reason = normalize_rows(
+        X, neck_index=neck_index, scale=scale, center=center, box_height=box_height
+    )
+    return X_norm, reason > 0
+
+
+def normalize_rows(X, *, neck_index=0, scale="yrange", center="neck", box_height=None):
+    """:func:`normalize_poses`, with why each pose is unusable
+    (:func:`~skcross.pose._rules.unusable_reason`, 0 for a usable pose)."""
     xy = X.reshape(X.shape[0], -1, 2)
     if box_height is not None:
         scale = "box"
-    out, valid = normalize_xy(xy, neck_index, scale=scale, center=center, box_height=box_height)
-    invalid = ~valid
-    return out.reshape(X.shape), invalid
+    out, reason = normalize_xy(xy, neck_index, scale=scale, center=center, box_height=box_height)
+    return out.reshape(X.shape), reason
 
 
-def describe_invalid_poses(invalid, row_labels=None):
-    """How many poses cannot be normalized and where, for errors and warnings.
+def describe_invalid_poses(reason, row_labels=None):
+    """How many poses are unusable, why and where, for errors and warnings.
 
-    ``row_labels`` names the rows (e.g. a DataFrame's index); default their
-    positions.
+    ``reason`` is :func:`~skcross.pose._rules.unusable_reason`'s (0 for a
+    usable pose); ``row_labels`` names the rows (e.g. a DataFrame's index),
+    default their positions.
     """
-    rows = np.flatnonzero(invalid)
+    reason = np.asarray(reason)
+    rows = np.flatnonzero(reason)
+    counts = np.bincount(reason[rows], minlength=len(UNUSABLE_REASONS) + 1)
+    why = "; ".join(
+        f"{counts[code]} {text}"
+        for code, text in enumerate(UNUSABLE_REASONS, start=1)
+        if counts[code]
+    )
     if row_labels is not None:
         rows = np.asarray(row_labels)[rows]
-    return (
-        f"{len(rows)} pose(s) cannot be normalized (neck missing, or "
-        f"max(y) - min(y) is 0 or undefined) at row(s) {format_rows(rows)}."
-    )
+    return f"{len(rows)} pose(s) cannot be normalized -- {why} -- at row(s) {format_rows(rows)}."
 
 
 class PoseNormalizer(_VersionedPickleMixin, OneToOneFeatureMixin, TransformerMixin, BaseEstimator):
@@ -101,14 +121,19 @@ class PoseNormalizer(_VersionedPickleMixin, OneToOneFeatureMixin, TransformerMix
     pose's keypoints. Missing keypoints (NaN) stay NaN and do not enter the
     max/min.
 
-    A pose whose neck is missing, or whose ``n`` is 0 or undefined (fewer than
-    two distinct y values), cannot be normalized. A flat pose (height under
-    1 % of its width: a 0.001 px tall pose comes out with values of 1e5) is
-    normalized but not *usable* (:func:`skcross.usable_mask`). With ``on_invalid="raise"``
-    (default) :meth:`transform` raises a ``ValueError`` naming those rows;
-    with ``on_invalid="nan"`` they come out as all-NaN rows and an
-    :class:`InvalidPoseWarning` says how many and which (an imputer or the
-    caller decides what to do with them). It never emits inf.
+    Only a *usable* pose is normalized (the rule of
+    :mod:`skcross.pose._rules`, the same as :func:`skcross.usable_mask`'s):
+    its neck is present, at least 4 of its keypoints are present (all of
+    them, for a pose of fewer), it is not flat (``max(y) - min(y)`` above 0
+    and at least 1 % of ``max(x) - min(x)``) and ``n`` is a positive finite
+    number. Any other pose has too little to go on: a neck and two
+    shoulders alone would be divided by their y-range, a pixel or so, and
+    reach values of 1000; a 0.001 px tall pose, values of 1e5. It is not a
+    training sample. With ``on_invalid="raise"`` (default) :meth:`transform`
+    raises a ``ValueError`` saying why and naming the rows; with
+    ``on_invalid="nan"`` they come out as all-NaN rows and an
+    :class:`InvalidPoseWarning` says how many, why and which (an imputer or
+    the caller decides what to do with them). It never emits inf.
 
     Parameters
     ----------
@@ -116,7 +141,7 @@ class PoseNormalizer(_VersionedPickleMixin, OneToOneFeatureMixin, TransformerMix
         Position of the neck among the keypoints (0 for the output of
         :class:`StablePoseSelector`).
     on_invalid : {"raise", "nan"}, default="raise"
-        What to do with poses that cannot be normalized.
+        What to do with unusable poses.
     scale : {"yrange", "body", "box"}, default="yrange"
         What ``n`` is. ``"box"``: the detection box's height, the last input
         column (``box_height``, from ``StablePoseSelector(box=True)``, which
@@ -201,21 +226,21 @@ class PoseNormalizer(_VersionedPickleMixin, OneToOneFeatureMixin, TransformerMix
         Raises
         ------
         ValueError
-            With ``on_invalid="raise"``, when some poses cannot be normalized;
-            the message gives their row indices.
+            With ``on_invalid="raise"``, when some poses are unusable; the
+            message says why and gives their row indices.
         """
         check_is_fitted(self)
         X = validate_fitted_input(self, X, dtype=np.float64, allow_nan=True)
         if self.scale == "box":  # the selector's last column: the box height
-            X_norm, invalid = normalize_poses(
+            X_norm, reason = normalize_rows(
                 X[:, :-1], neck_index=self.neck_index, center=self.center, box_height=X[:, -1]
             )
         else:
-            X_norm, invalid = normalize_poses(
+            X_norm, reason = normalize_rows(
                 X, neck_index=self.neck_index, scale=self.scale, center=self.center
             )
-        if invalid.any():
-            what = describe_invalid_poses(invalid)
+        if reason.any():
+            what = describe_invalid_poses(reason)
             if self.on_invalid == "raise":
                 raise ValueError(
                     f"{what} Drop them, or pass on_invalid='nan' to emit NaN rows instead."

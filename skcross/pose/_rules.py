@@ -17,14 +17,18 @@ here:
   ``center="neck_or_hips"``, at a neck estimated from the hips), divide by
   the scale: the paper's ``max(y) - min(y)`` over the present keypoints
   (``"yrange"``) or the body height estimated from the segments present
-  (``"body"``, :func:`body_scale`) or the box height (``"box"``); a pose is
-  *not normalizable* when its centre is missing, its scale is not a positive
-  finite number, or its keypoints span no height;
-- **usable** poses (:func:`usable`): normalizable, not flat (height at least
-  :data:`MIN_HEIGHT_RATIO` of the width) and with at least
-  :data:`MIN_STABLE_KEYPOINTS` stable keypoints present;
+  (``"body"``, :func:`body_scale`) or the box height (``"box"``);
+- **usable** poses (:func:`unusable_reason`), the only ones normalized: the
+  centre is present, at least :data:`MIN_STABLE_KEYPOINTS` keypoints are
+  present, the pose is not flat (``max(y) - min(y)`` above 0 and at least
+  :data:`MIN_HEIGHT_RATIO` of ``max(x) - min(x)``) and the scale is a
+  positive finite number. Any other pose has too little to go on (dividing
+  a neck and two shoulders by their 1 px y-range gives values of 1000): it
+  is not a training sample and gets no answer of its own, so
+  :func:`normalize_xy` returns it all NaN, with the first rule it breaks
+  (:data:`UNUSABLE_REASONS`);
 - **imputation** (:func:`impute`): missing values, and every value of a pose
-  that is not normalizable, take the fitted fill value of their column.
+  that is not usable, take the fitted fill value of their column.
 
 The one-pose path of :class:`CompiledPipeline` repeats these rules with
 Python floats for speed; it reads its constants from here and is held to the
@@ -45,17 +49,17 @@ __all__ = [
     "NECK_TO_ANKLE",
     "SCALES",
     "TORSO_OFFSET",
+    "UNUSABLE_REASONS",
     "body_scale",
     "gathered_keypoints",
     "impute",
-    "is_normalizable",
     "missing_mask",
     "normalize_xy",
     "pose_height",
     "presence_threshold",
     "source_positions",
     "stable_xy",
-    "usable",
+    "unusable_reason",
 ]
 
 
@@ -156,9 +160,19 @@ CENTERS = ("neck", "neck_or_hips")
 #: ``max(x) - min(x)``) is not usable: dividing by its height blows its
 #: coordinates up (a 0.001 px tall pose gave normalized values of 1e5).
 MIN_HEIGHT_RATIO = 0.01
-#: A pose is *usable* (:func:`usable`) when it can be normalized and at least
-#: this many of its 9 stable keypoints are present.
+#: A pose is usable only when at least this many of its keypoints are present
+#: (all of them, for a pose of fewer keypoints): a neck and two shoulders
+#: alone say nothing of the gait, and their y-range, the paper's scale, can
+#: be a pixel.
 MIN_STABLE_KEYPOINTS = 4
+#: Why a pose is not usable, in the order the rules are checked:
+#: :func:`unusable_reason` gives the 1-based position of the first one broken.
+UNUSABLE_REASONS = (
+    "without a centre (neck missing; with center='neck_or_hips', a hip too)",
+    f"with fewer than {MIN_STABLE_KEYPOINTS} keypoints present",
+    f"flat (max(y) - min(y) is 0 or under {MIN_HEIGHT_RATIO:.0%} of max(x) - min(x))",
+    "without a scale (0, negative or undefined)",
+)
 
 # Segment lengths as fractions of stature H, from Drillis, Contini &
 # Bluestein (1964), "Body segment parameters", Artificial Limbs 8:44-66, as
@@ -223,14 +237,44 @@ def body_scale(xy):
         return np.where(ratios > 0, total / ratios, np.nan) * NECK_TO_ANKLE
 
 
-def is_normalizable(center, scale, height):
-    """A pose can be normalized when its centre is present, its scale is a
-    positive finite number and its keypoints span some height."""
-    return ~np.isnan(center).any(axis=1) & (scale > 0) & (scale < np.inf) & (height > 0)
+def unusable_reason(xy, center, scale):
+    """Why each pose is not usable: the rule of :mod:`skcross.pose._rules`.
+
+    Parameters
+    ----------
+    xy : ndarray of shape (n, k, 2)
+        Coordinates, NaN where a keypoint is missing.
+    center : ndarray of shape (n, 2)
+        The centre each pose would be moved to.
+    scale : ndarray of shape (n,)
+        What each pose would be divided by.
+
+    Returns
+    -------
+    reason : ndarray of int8 of shape (n,)
+        0 for a usable pose, else the 1-based position in
+        :data:`UNUSABLE_REASONS` of the first rule it breaks: no centre, fewer
+        than ``min(MIN_STABLE_KEYPOINTS, k)`` keypoints with both coordinates
+        present, flat (``max(y) - min(y)`` not above 0 or under
+        :data:`MIN_HEIGHT_RATIO` of ``max(x) - min(x)``, over the present
+        values), a scale that is not a positive finite number.
+    """
+    height, width = _range(xy[:, :, 1]), _range(xy[:, :, 0])
+    n_present = (~np.isnan(xy).any(axis=2)).sum(axis=1)
+    rules = (
+        ~np.isnan(center).any(axis=1),
+        n_present >= min(MIN_STABLE_KEYPOINTS, xy.shape[1]),
+        (height > 0) & (height >= MIN_HEIGHT_RATIO * width),
+        (scale > 0) & (scale < np.inf),
+    )
+    reason = np.zeros(len(xy), dtype=np.int8)
+    for code in range(len(rules), 0, -1):  # the first broken rule wins
+        reason[~rules[code - 1]] = code
+    return reason
 
 
 def normalize_xy(xy, neck_index=0, *, scale="yrange", center="neck", box_height=None):
-    """Centre poses and divide x and y by their scale.
+    """Centre usable poses and divide x and y by their scale.
 
     Parameters
     ----------
@@ -252,38 +296,28 @@ def normalize_xy(xy, neck_index=0, *, scale="yrange", center="neck", box_height=
     Returns
     -------
     xy_norm : ndarray of shape (n, k, 2)
-        Normalized coordinates; rows that cannot be normalized are all NaN.
-    valid : ndarray of bool of shape (n,)
-        Rows that could be normalized (:func:`is_normalizable`).
+        Normalized coordinates; rows of unusable poses are all NaN.
+    reason : ndarray of int8 of shape (n,)
+        0 where the pose is usable (and normalized), else why not
+        (:func:`unusable_reason`).
     """
-    height = _range(xy[:, :, 1])
     if scale == "box":
         size = np.asarray(box_height, dtype=np.float64)
     else:
-        size = height if scale == "yrange" else body_scale(xy)
+        size = _range(xy[:, :, 1]) if scale == "yrange" else body_scale(xy)
     neck = xy[:, neck_index, :]
     if center == "neck_or_hips":
         a, b = (xy[:, i] for i in HIPS)
         estimate = 0.5 * (a + b)
         estimate[:, 1] -= TORSO_OFFSET * size
         neck = np.where(np.isnan(neck).any(axis=1, keepdims=True), estimate, neck)
-    valid = is_normalizable(neck, size, height)
+    reason = unusable_reason(xy, neck, size)
+    valid = reason == 0
     safe_size = np.where(valid, size, 1.0)
     out = xy - neck[:, None, :]
     out /= safe_size[:, None, None]
     out[~valid] = np.nan
-    return out, valid
-
-
-def usable(xy, valid):
-    """Poses to trust a prediction on: normalizable (``valid``), at least
-    :data:`MIN_STABLE_KEYPOINTS` keypoints present in ``xy`` ``(n, k, 2)``,
-    and not flat (``max(y) - min(y)`` at least :data:`MIN_HEIGHT_RATIO` of
-    ``max(x) - min(x)``, over the present keypoints)."""
-    present = ~np.isnan(xy).any(axis=2)
-    height, width = _range(xy[:, :, 1]), _range(xy[:, :, 0])
-    not_flat = height >= MIN_HEIGHT_RATIO * width
-    return valid & not_flat & (present.sum(axis=1) >= MIN_STABLE_KEYPOINTS)
+    return out, reason
 
 
 def impute(features, fill_values):

@@ -105,9 +105,9 @@ def all_conf(value):
 
 @dataclass(frozen=True)
 class PoseCase:
-    """One edge case: its edits, whether it can be normalized (with a neck
-    keypoint, with COCO-17's mid-shoulder neck), and whether input validation
-    rejects it outright."""
+    """One edge case: its edits, whether it is usable and so normalized (with
+    a neck keypoint, with COCO-17's mid-shoulder neck), and whether input
+    validation rejects it outright."""
 
     name: str
     edits: tuple
@@ -118,8 +118,6 @@ class PoseCase:
     hip_center: tuple = None
     #: has a body segment for scale="body" (shoulder-hip, hip-knee, knee-ankle)
     body_segment: bool = True
-    #: usable when normalizable (not flat, at least 4 stable keypoints)
-    usable: bool = True
 
 
 NOT = (False, False)
@@ -145,11 +143,38 @@ CASES = [
     PoseCase("ankles missing", (conf(0.0, "r_ankle", "l_ankle"),)),
     PoseCase("lower body missing", (conf(0.0, "r_knee", "l_knee", "r_ankle", "l_ankle"),)),
     PoseCase("zero height", (flat_y(0.0),), NOT),
-    PoseCase("near-zero height (0.001 px)", (flat_y(1e-3),), usable=False),
-    PoseCase("flat: height under 1 % of the width", (flat_y(0.5),), usable=False),
+    PoseCase("near-zero height (0.001 px)", (flat_y(1e-3),), NOT),
+    PoseCase("flat: height under 1 % of the width", (flat_y(0.5),), NOT),
     PoseCase("low but not flat: height 2 % of the width", (flat_y(1.7),)),
     PoseCase("all keypoints missing", (all_conf(0.0),), NOT, body_segment=False),
-    PoseCase("only neck and shoulders", (conf(0.0, *_LEGS),), body_segment=False, usable=False),
+    # 3 keypoints: too few, whatever their height
+    PoseCase("only neck and shoulders", (conf(0.0, *_LEGS),), NOT, body_segment=False),
+    # load_synthetic()'s top-down poses that blew the paper MLP up: the neck
+    # the shoulders' midpoint, a 1 px y-range, x normalized to +-40 (+-1000 at 0.04 px)
+    PoseCase(
+        "only neck and shoulders, nearly level",
+        (
+            conf(0.0, *_LEGS),
+            coords(99.5, "r_shoulder", axis=1),
+            coords(100.5, "l_shoulder", axis=1),
+        ),
+        NOT,
+        body_segment=False,
+    ),
+    PoseCase(
+        "3 keypoints: neck, a shoulder, a hip",
+        (conf(0.0, "l_shoulder", *_LEGS), conf(0.9, "r_hip")),
+        NOT,
+    ),
+    PoseCase(
+        "exactly 4 keypoints: neck, shoulders, a hip", (conf(0.0, *_LEGS), conf(0.9, "r_hip"))
+    ),
+    PoseCase(
+        "exactly 4 keypoints without a neck: shoulders, hips",
+        (conf(0.0, "neck", *_LEGS), conf(0.9, "r_hip", "l_hip")),
+        NOT,
+        hip_center=(True, False),
+    ),
     PoseCase(
         "only the neck",
         (conf(0.0, "r_shoulder", "l_shoulder", *_LEGS), conf(0.9, "neck")),
