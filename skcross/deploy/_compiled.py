@@ -390,6 +390,7 @@ class CompiledPipeline:
         self._conf_list = None if conf is None else conf.tolist()
         self._fill_list = None if self._fill_values is None else self._fill_values.tolist()
         self._sources_are_gathered = all(len(p) == 1 for p in parts.sources)
+        self._min_present = min(MIN_STABLE_KEYPOINTS, len(STABLE_KEYPOINTS))
 
     def __call__(self, X):
         """Same as :meth:`predict`."""
@@ -619,10 +620,10 @@ class CompiledPipeline:
         if not self._sources_are_gathered:  # midpoints: NaN if either source is
             xs = [xs[p[0]] if len(p) == 1 else 0.5 * (xs[p[0]] + xs[p[1]]) for p in self._sources]
             ys = [ys[p[0]] if len(p) == 1 else 0.5 * (ys[p[0]] + ys[p[1]]) for p in self._sources]
-        present = [y for y in ys if y == y]
-        height = max(present) - min(present) if present else -_INF
-        present = [x for x in xs if x == x]
-        width = max(present) - min(present) if present else -_INF
+        present_y = [y for y in ys if y == y]
+        height = max(present_y) - min(present_y) if present_y else -_INF
+        present_x = [x for x in xs if x == x]
+        width = max(present_x) - min(present_x) if present_x else -_INF
         if self._body_scale:  # rules.body_scale, in the same order
             total = ratios = 0.0
             for a, b, ratio in BODY_SEGMENTS:
@@ -644,8 +645,13 @@ class CompiledPipeline:
         # rules.unusable_reason, checked in the same order
         if neck_x != neck_x or neck_y != neck_y:
             reason = 1
-        elif sum(x == x and y == y for x, y in zip(xs, ys, strict=True)) < min(
-            MIN_STABLE_KEYPOINTS, len(xs)
+        elif (
+            # at least this many keypoints have both coordinates: the count is
+            # needed only when the bound falls short (x and y are NaN together
+            # unless a coordinate itself was NaN)
+            len(present_x) + len(present_y) - len(xs) < self._min_present
+            and len([1 for x, y in zip(xs, ys, strict=True) if x == x and y == y])
+            < self._min_present
         ):
             reason = 2
         elif not (height > 0 and height >= MIN_HEIGHT_RATIO * width):
