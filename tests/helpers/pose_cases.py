@@ -170,6 +170,11 @@ CASES = [
         "exactly 4 keypoints: neck, shoulders, a hip", (conf(0.0, *_LEGS), conf(0.9, "r_hip"))
     ),
     PoseCase(
+        "4 keypoints, but the hip's x NaN",
+        (conf(0.0, *_LEGS), conf(0.9, "r_hip"), coords(np.nan, "r_hip", axis=0)),
+        NOT,
+    ),
+    PoseCase(
         "exactly 4 keypoints without a neck: shoulders, hips",
         (conf(0.0, "neck", *_LEGS), conf(0.9, "r_hip", "l_hip")),
         NOT,
