@@ -24,7 +24,7 @@ here:
   :data:`MIN_HEIGHT_RATIO` of ``max(x) - min(x)``) and the scale is a
   positive finite number. Any other pose has too little to go on (dividing
   a neck and two shoulders by their 1 px y-range gives values of 1000): it
-  is not a training sample and gets no answer of its own, so
+  is never trained on as a pose and gets no answer of its own, so
   :func:`normalize_xy` returns it all NaN, with the first rule it breaks
   (:data:`UNUSABLE_REASONS`);
 - **imputation** (:func:`impute`): missing values, and every value of a pose
