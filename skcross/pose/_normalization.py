@@ -129,8 +129,9 @@ class PoseNormalizer(_VersionedPickleMixin, OneToOneFeatureMixin, TransformerMix
     number. Any other pose has too little to go on: a neck and two
     shoulders alone would be divided by their y-range, a pixel or so, and
     reach values of 1000; a 0.001 px tall pose, values of 1e5. It is not
-    normalized, so never trained on as a pose. With ``on_invalid="raise"`` (default) :meth:`transform`
-    raises a ``ValueError`` saying why and naming the rows; with
+    normalized, so never trained on as a pose. With ``on_invalid="raise"``
+    (default) :meth:`transform` raises a ``ValueError`` saying why and
+    naming the rows; with
     ``on_invalid="nan"`` they come out as all-NaN rows and an
     :class:`InvalidPoseWarning` says how many, why and which (an imputer or
     the caller decides what to do with them). It never emits inf.
