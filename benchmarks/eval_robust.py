@@ -3,15 +3,19 @@
 Not a timing benchmark: accuracy figures of held-out synthetic pedestrians
 and of the real JAAD sample, written to ``benchmarks/results/robust.json``.
 
-1. ``compare_models(["mlp", "robust", "svm"])`` on ``load_synthetic()`` (the
-   realistic ``"mixed"`` estimator-error model), outer folds
+1. ``compare_models`` of the paper MLP and the robust pipeline, each with
+   the seeds ``--seeds`` (a seed alone moves the accuracy on complete poses
+   by about 2 points), and the SVM on Fang features, on ``load_synthetic()``
+   (the realistic ``"mixed"`` estimator-error model), outer folds
    ``StratifiedGroupKFold`` by pedestrian, the SVM with ``C=10`` (the best of
    the default grid on this data); each model's out-of-fold predictions
-   broken down by :func:`skcross.metrics.robustness_report`.
-2. The robust pipeline fitted on all of ``load_synthetic()``, applied to the
-   JAAD + OpenPose sample with the per-keypoint confidence filter off
-   (``min_keypoint_confidence=None``): every pedestrian there crosses, so the
-   C recall is the accuracy; which detections get a usable answer.
+   broken down by :func:`skcross.metrics.robustness_report`. The goals are
+   judged on the means over the seeds.
+2. The robust pipeline fitted on all of ``load_synthetic()`` with each seed,
+   applied to the JAAD + OpenPose sample with the per-keypoint confidence
+   filter off (``min_keypoint_confidence=None``): every pedestrian there
+   crosses, so the C recall is the accuracy (mean over the seeds); which
+   detections get a usable answer.
 
 ``--quick`` (run by ``tests/test_benchmarks.py``) shrinks everything to
 seconds: it proves the script works, its figures mean nothing.
@@ -42,6 +46,9 @@ def main(argv=None):
     parser = base_parser(__doc__.splitlines()[0])
     parser.add_argument("--folds", type=int, default=None, help="outer folds (default 3)")
     parser.add_argument(
+        "--seeds", type=int, default=None, help="seeds per MLP (default 3; --quick 1)"
+    )
+    parser.add_argument(
         "--jaad",
         type=Path,
         default=None,
@@ -69,14 +76,13 @@ def main(argv=None):
         X, y, groups = load_synthetic()
         data = "load_synthetic() (estimator='mixed')"
     folds = args.folds or (2 if args.quick else 3)
-    # the figures in results/robust.json were measured when load_synthetic()'s
-    # few flat poses could not be normalized (on_invalid="raise" stopped a fold);
-    # kept so a rerun measures the same models: the paper MLP and the SVM impute them
-    models = {
-        "mlp": make_paper_pipeline(**mlp).set_params(normalize__on_invalid="nan"),
-        "robust": make_robust_pipeline(**mlp),
-        "svm": make_svm_baseline().set_params(normalize__on_invalid="nan"),
-    }
+    seeds = range(args.seeds or (1 if args.quick else 3))
+    models = {}
+    for seed in seeds:
+        params = {**mlp, "random_state": seed}
+        models[f"mlp_s{seed}"] = make_paper_pipeline(**params)
+        models[f"robust_s{seed}"] = make_robust_pipeline(**params)
+    models["svm"] = make_svm_baseline()
     print(f"eval_robust: {data}, {len(y)} poses, {folds} grouped folds", flush=True)
     result = compare_models(
         models,
@@ -104,7 +110,14 @@ def main(argv=None):
         }
         print(f"\n{name}: robustness report (out-of-fold)")
         print(report.to_string(index=False))
-    jaad = _jaad(args, make_robust_pipeline, mlp, X, y)
+    for family in ("mlp", "robust"):
+        runs = [synthetic["models"][f"{family}_s{seed}"] for seed in seeds]
+        synthetic["models"][family] = {
+            key: float(np.mean([run[key] for run in runs]))
+            for key in ("accuracy", "accuracy_complete", "accuracy_missing_2_to_4")
+        }
+        synthetic["models"][family]["seeds"] = list(seeds)
+    jaad = _jaad(args, make_robust_pipeline, mlp, seeds, X, y)
     figures = synthetic["models"]
     robust, paper, svm = figures["robust"], figures["mlp"], figures["svm"]
     ratio = robust["accuracy_missing_2_to_4"] / robust["accuracy_complete"]
@@ -116,7 +129,7 @@ def main(argv=None):
             ratio >= 0.9,
         ),
         target(
-            "robust on complete poses minus paper MLP on complete poses >= -1 point",
+            "robust on complete poses minus paper MLP on complete poses >= -1 point (seed means)",
             100 * (robust["accuracy_complete"] - paper["accuracy_complete"]),
             "points",
             robust["accuracy_complete"] - paper["accuracy_complete"] >= -0.01,
@@ -134,7 +147,8 @@ def main(argv=None):
             jaad["answered_with_shoulders"] == 1.0,
         ),
         target(
-            "JAAD sample: C recall of the robust pipeline trained on load_synthetic() >= 0.80",
+            "JAAD sample: C recall of the robust pipeline trained on load_synthetic() >= 0.80 "
+            "(seed mean)",
             jaad["c_recall"],
             "recall",
             jaad["c_recall"] >= 0.80,
@@ -154,9 +168,10 @@ def main(argv=None):
     return 0
 
 
-def _jaad(args, make_robust_pipeline, mlp, X, y):
-    """Fit on all the synthetic poses; predict the JAAD sample's detections, with
-    the per-keypoint confidence filter off, and with the mean-confidence one off too."""
+def _jaad(args, make_robust_pipeline, mlp, seeds, X, y):
+    """Fit on all the synthetic poses, once per seed; predict the JAAD sample's
+    detections, with the per-keypoint confidence filter off, and with the
+    mean-confidence one off too."""
     from skcross.datasets import read_openpose
 
     if args.jaad:
@@ -164,13 +179,19 @@ def _jaad(args, make_robust_pipeline, mlp, X, y):
     else:  # --quick (the test) never needs the shared data
         root = SHARED_JAAD if SHARED_JAAD.is_dir() and not args.quick else VENDORED_JAAD
     poses = read_openpose(root / "openpose")
-    pipe = make_robust_pipeline(**mlp).fit(X, y)
-    out = {"root": str(root)}
-    for name, filters in (
-        ("min_keypoint_confidence=None", {}),
-        ("min_keypoint_confidence=None, min_mean_confidence=None", {"min_mean_confidence": None}),
-    ):
-        out[name] = _jaad_figures(pipe, root, poses, filters)
+    settings = {
+        "min_keypoint_confidence=None": {},
+        "min_keypoint_confidence=None, min_mean_confidence=None": {"min_mean_confidence": None},
+    }
+    out = {"root": str(root), **{name: {} for name in settings}}
+    for seed in seeds:
+        pipe = make_robust_pipeline(**{**mlp, "random_state": seed}).fit(X, y)
+        for name, filters in settings.items():
+            out[name][f"seed {seed}"] = _jaad_figures(pipe, root, poses, filters)
+    for name in settings:
+        runs = list(out[name].values())
+        out[name]["c_recall"] = float(np.mean([run["c_recall"] for run in runs]))
+        out[name]["answered_with_shoulders"] = min(run["answered_with_shoulders"] for run in runs)
     out.update(out["min_keypoint_confidence=None"])  # the goal's setting, at the top level
     return out
 

@@ -113,8 +113,11 @@ def test_filter_evaluation_quick_run_reports_the_three_figures(tmp_path):
 
 def test_robustness_evaluation_quick_run_reports_every_goal(tmp_path):
     _, result = _quick_run("eval_robust.py", tmp_path)
-    assert set(result["synthetic"]["models"]) == {"mlp", "robust", "svm"}
-    for figures in result["synthetic"]["models"].values():
+    models = result["synthetic"]["models"]
+    # --quick: one seed per MLP, and the seed means the goals are judged on
+    assert set(models) == {"mlp_s0", "robust_s0", "svm", "mlp", "robust"}
+    assert models["robust"]["accuracy"] == models["robust_s0"]["accuracy"]
+    for figures in (models["mlp_s0"], models["robust_s0"], models["svm"]):
         bins = [row["bin"] for row in figures["robustness"] if row["breakdown"] == "n_missing"]
         assert bins == ["0", "1", "2", "3", "4+"]
     assert result["jaad"]["root"].endswith("tests/data/jaad_sample")  # never the shared data
