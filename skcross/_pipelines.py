@@ -106,8 +106,14 @@ def make_paper_pipeline(layout="coco18", *, min_confidence=None, **mlp_params):
     )
 
 
-#: the robust pipeline's keypoint-dropout defaults (see make_robust_pipeline)
-ROBUST_MLP_DEFAULTS = {"missing_indicator": True, "keypoint_dropout": 0.1, "occlusion_dropout": 0.2}
+#: the robust pipeline's PoseMLPClassifier defaults (see make_robust_pipeline)
+ROBUST_MLP_DEFAULTS = {
+    "missing_indicator": True,
+    "keypoint_dropout": 0.05,
+    "occlusion_dropout": 0.1,
+    "dropout": 0.2,
+    "max_epochs": 80,
+}
 
 
 def make_robust_pipeline(layout="coco18", *, min_confidence=None, **mlp_params):
@@ -125,8 +131,13 @@ def make_robust_pipeline(layout="coco18", *, min_confidence=None, **mlp_params):
       error for the whole batch);
     - ``mlp``: :class:`PoseMLPClassifier` with ``missing_indicator=True`` (no
       imputer: the network sees which keypoints are missing),
-      ``keypoint_dropout=0.1`` and ``occlusion_dropout=0.2`` (training poses
-      lose keypoints at random and from the feet up, as real detections do).
+      ``keypoint_dropout=0.05`` and ``occlusion_dropout=0.1`` (training poses
+      lose keypoints at random and from the feet up, as real detections do),
+      ``dropout=0.2`` and ``max_epochs=80``. The poses of
+      :func:`~skcross.datasets.load_synthetic` are already partial as real
+      ones are, so a little augmentation is enough: twice as much cost about
+      2 points of accuracy on complete poses and gained nothing on partial
+      ones (``benchmarks/eval_robust.py``).
 
     An unusable pose still gets a label -- the network's answer for "every
     keypoint missing" -- so mark such answers with
