@@ -26,6 +26,7 @@ import contextlib
 import hashlib
 import json
 import os
+import secrets
 import shutil
 import signal
 import tempfile
@@ -61,18 +62,38 @@ class CommandError(Exception):
     """
 
 
-def _umask():
-    mask = os.umask(0o022)
-    os.umask(mask)
-    return mask
+def _hidden_name(path, suffix):
+    """A fresh hidden name beside ``path``: ``.<name>.<random>.<suffix>``."""
+    return path.parent / f".{path.name}.{secrets.token_hex(4)}{suffix}"
 
 
 def _temporary(path, suffix=None):
-    """A new empty file beside ``path``, hidden, with ``path``'s suffix by default."""
-    suffix = path.suffix if suffix is None else suffix
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=f".part{suffix}", dir=path.parent)
-    os.close(fd)
-    return Path(tmp)
+    """A new empty file beside ``path``, hidden, with ``path``'s suffix by default.
+
+    Created with mode 0666 so that the process's umask applies, as it does to
+    any file the user writes (``tempfile.mkstemp`` would make it 0600, and
+    reading the umask to correct that means changing it for a moment, which
+    races with other threads).
+    """
+    suffix = f".part{path.suffix if suffix is None else suffix}"
+    while True:
+        tmp = _hidden_name(path, suffix)
+        try:
+            os.close(os.open(tmp, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o666))
+        except FileExistsError:  # pragma: no cover - 32 random bits
+            continue
+        return tmp
+
+
+def _staging_folder(path):
+    """A new empty folder beside ``path``, hidden, mode 0777 less the umask."""
+    while True:
+        staging = _hidden_name(path, ".part")
+        try:
+            staging.mkdir(mode=0o777)
+        except FileExistsError:  # pragma: no cover - 32 random bits
+            continue
+        return staging
 
 
 @contextlib.contextmanager
@@ -101,7 +122,6 @@ def atomic_output(path, *, suffix=None):
     tmp = _temporary(path, suffix)
     try:
         yield tmp
-        os.chmod(tmp, 0o666 & ~_umask())  # mkstemp's 0600 is for the temporary name only
         os.replace(tmp, path)
     except BaseException:
         with contextlib.suppress(FileNotFoundError):
@@ -274,9 +294,8 @@ def output_folder(path, *, command=None):
     """
     path = check_output_folder(path)
     path.absolute().parent.mkdir(parents=True, exist_ok=True)
-    staging = Path(tempfile.mkdtemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent))
+    staging = _staging_folder(path)
     try:
-        os.chmod(staging, 0o777 & ~_umask())
         yield staging
         records = [_file_record(p) for p in sorted(staging.iterdir()) if p.is_file()]
         _write_json(_manifest(records, command), staging / MANIFEST)
@@ -329,10 +348,8 @@ def write_data_table(table, path, *, command=None, **kwargs):
         record = {**_file_record(table_tmp), "name": path.name, "rows": len(table)}
         text = json.dumps(_manifest([record], command), indent=2) + "\n"
         sidecar_tmp.write_text(text, encoding="utf-8")
-        mode = 0o666 & ~_umask()
         with _no_interrupt():
             for tmp, final in ((table_tmp, path), (sidecar_tmp, sidecar)):
-                os.chmod(tmp, mode)
                 os.replace(tmp, final)
     except BaseException:
         for tmp in (table_tmp, sidecar_tmp):
