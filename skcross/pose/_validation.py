@@ -14,9 +14,10 @@ __all__ = ["format_rows", "validate_fitted_input"]
 
 
 def format_rows(rows, limit=20):
-    """``"3, 8, 12 ..."``: the first ``limit`` row labels, for error messages."""
+    """``"3, 8, 12 and 5 more"``: the first ``limit`` row labels, for error messages."""
     rows = list(rows)
-    return ", ".join(map(str, rows[:limit])) + (" ..." if len(rows) > limit else "")
+    more = len(rows) - limit
+    return ", ".join(map(str, rows[:limit])) + (f" and {more} more" if more > 0 else "")
 
 
 def validate_fitted_input(estimator, X, *, dtype, allow_nan):
