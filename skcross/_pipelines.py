@@ -109,6 +109,7 @@ def make_paper_pipeline(layout="coco18", *, min_confidence=None, **mlp_params):
 #: the robust pipeline's PoseMLPClassifier defaults (see make_robust_pipeline)
 ROBUST_MLP_DEFAULTS = {
     "missing_indicator": True,
+    "standardize": True,
     "keypoint_dropout": 0.05,
     "occlusion_dropout": 0.1,
     "dropout": 0.2,
@@ -133,7 +134,10 @@ def make_robust_pipeline(layout="coco18", *, min_confidence=None, **mlp_params):
       imputer: the network sees which keypoints are missing),
       ``keypoint_dropout=0.05`` and ``occlusion_dropout=0.1`` (training poses
       lose keypoints at random and from the feet up, as real detections do),
-      ``dropout=0.2`` and ``max_epochs=80``. The poses of
+      ``standardize=True`` (each input scaled by its training spread; a
+      missing keypoint reads as the training mean: about 5 points of
+      accuracy over the paper's raw inputs), ``dropout=0.2`` and
+      ``max_epochs=80``. The poses of
       :func:`~skcross.datasets.load_synthetic` are already partial as real
       ones are, so a little augmentation is enough: twice as much cost about
       2 points of accuracy on complete poses and gained nothing on partial

@@ -43,12 +43,43 @@ def training_batches(clf, X, y, *, training=True):
     return torch.cat([xb for xb, _ in clf.net_.get_iterator(dataset, training=training)])
 
 
-def test_indicator_module_zeroes_nan_and_appends_one_flag_per_keypoint():
+def test_indicator_module_zeroes_missing_keypoints_and_appends_one_flag_per_keypoint():
     module = PoseMLP(n_features=6, n_classes=2, hidden_layer_sizes=(4,), missing_indicator=True)
     assert module.layers[0].in_features == 9  # 6 coordinates + 3 keypoint flags
+    # the second keypoint lacks only its x: it is missing as a whole
     X = torch.tensor([[1.0, 2.0, float("nan"), 4.0, float("nan"), float("nan")]])
-    encoded = torch.tensor([[1.0, 2.0, 0.0, 4.0, 0.0, 0.0, 0.0, 1.0, 1.0]])
+    encoded = torch.tensor([[1.0, 2.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0]])
     torch.testing.assert_close(module(X), module.layers(encoded))
+
+
+def test_standardizing_module_reads_a_missing_keypoint_as_the_mean():
+    mean, scale = (1.0, 2.0, 3.0, 4.0), (2.0, 0.5, 1.0, 4.0)
+    module = PoseMLP(
+        n_features=4, n_classes=2, hidden_layer_sizes=(4,), missing_indicator=True,
+        input_mean=mean, input_scale=scale,
+    )  # fmt: skip
+    X = torch.tensor([[3.0, 1.0, float("nan"), 8.0]])
+    encoded = torch.tensor([[1.0, -2.0, 0.0, 0.0, 0.0, 1.0]])  # (x - mean) / scale
+    torch.testing.assert_close(module(X), module.layers(encoded))
+    assert set(module.state_dict()) >= {"input_mean", "input_scale"}  # saved with the weights
+
+
+def test_standardize_learns_the_training_columns_mean_and_spread_without_missing_values():
+    X, y, _ = make_crossing_poses(300, estimator="openpose", random_state=0)
+    pipe = make_robust_pipeline(hidden_layer_sizes=(8,), max_epochs=2, random_state=0).fit(X, y)
+    features = pipe[:2].transform(X)
+    module = pipe[-1].net_.module_
+    np.testing.assert_allclose(module.input_mean.numpy(), np.nanmean(features, axis=0), rtol=1e-5)
+    spread = np.nanstd(features, axis=0)
+    assert (spread[:2] == 0).all()  # the neck, the centre, does not vary: its scale stays 1
+    expected = np.where(spread > 0, spread, 1.0)
+    np.testing.assert_allclose(module.input_scale.numpy(), expected, rtol=1e-5)
+    # and the compiled predictor, which folds them into the first layer, agrees
+    batch = X[:50].copy()
+    batch[0, 3] = np.nan  # a neck without its x
+    np.testing.assert_allclose(
+        compile_pipeline(pipe).predict_proba(batch), pipe.predict_proba(batch), atol=1e-6
+    )
 
 
 def test_missing_indicator_classifier_reads_nan_and_the_plain_one_still_refuses_it():

@@ -81,10 +81,12 @@ class PipelineParts:
     fill_values : ndarray of float64, shape (18,), or None
         The imputer's statistics; None for a pipeline without an impute step.
     missing_indicator : bool
-        The MLP replaces NaN inputs by 0 and appends one 0/1 indicator per
-        keypoint (1 where its x or y is NaN) before its first Linear layer.
+        The MLP appends one 0/1 indicator per keypoint (1 where its x or y is
+        NaN) and reads that keypoint's x and y as 0, before its first Linear
+        layer.
     weights, biases : tuple of ndarray of float32
-        The MLP's Linear layers, in torch's ``(out, in)`` layout.
+        The MLP's Linear layers, in torch's ``(out, in)`` layout; a
+        standardizing MLP's statistics folded into the first.
     classes : ndarray
         Class labels.
     n_features_in : int
@@ -255,7 +257,30 @@ def _linear_layers(module):
         )
     weights = [m.weight.detach().cpu().numpy().astype(np.float32) for m in linears]
     biases = [m.bias.detach().cpu().numpy().astype(np.float32) for m in linears]
+    if getattr(module, "standardize", False):
+        weights[0], biases[0] = _fold_standardization(module, weights[0], biases[0])
     return weights, biases
+
+
+def _fold_standardization(module, weight, bias):
+    """The first layer on raw inputs: the same logits as standardizing first.
+
+    With ``z = (x - mean) / scale`` (a missing keypoint's ``z`` read as 0):
+    ``W z + b = (W / scale) x + b - (W / scale) mean`` for the present inputs,
+    and a missing keypoint's inputs, read as 0, get their ``(W / scale) mean``
+    back through its indicator's weights.
+    """
+    mean = module.input_mean.detach().cpu().numpy().astype(np.float64)
+    scale = module.input_scale.detach().cpu().numpy().astype(np.float64)
+    n = mean.shape[0]
+    w = weight.astype(np.float64)
+    w_x = w[:, :n] / scale
+    shift = w_x * mean  # (out, n): what each input's mean contributes
+    folded = np.concatenate([w_x, w[:, n:]], axis=1)
+    if module.missing_indicator:
+        folded[:, n:] += shift[:, 0::2] + shift[:, 1::2]
+    new_bias = bias.astype(np.float64) - shift.sum(axis=1)
+    return folded.astype(np.float32), new_bias.astype(np.float32)
 
 
 def _column_halves(weights):
@@ -493,10 +518,10 @@ class CompiledPipeline:
 
     def _logits(self, X):
         h = self._features(self._rows(X), np.float32)
-        if self._missing_indicator:  # NaN -> 0, then 1 per keypoint whose x or y is NaN
-            nan = np.isnan(h)
-            indicator = nan.reshape(len(h), -1, 2).any(axis=2).astype(np.float32)
-            h = np.concatenate([np.where(nan, np.float32(0), h), indicator], axis=1)
+        if self._missing_indicator:  # 1 per keypoint whose x or y is NaN; its x, y -> 0
+            missing = np.isnan(h).reshape(len(h), -1, 2).any(axis=2)
+            pairs = np.repeat(missing, 2, axis=1)
+            h = np.concatenate([np.where(pairs, np.float32(0), h), missing.astype(np.float32)], axis=1)
         one_pose = h.shape[0] == 1
         if one_pose:
             self._sweep_forward = forward = not self._sweep_forward

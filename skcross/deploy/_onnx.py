@@ -282,15 +282,18 @@ def _impute(graph, features, parts):
 
 
 def _missing_indicator(graph, features, parts):
-    """The MLP's own handling of missing values, when it has one: NaN -> 0,
-    then one 0/1 indicator per keypoint whose x or y is NaN."""
+    """The MLP's own handling of missing values, when it has one: one 0/1
+    indicator per keypoint whose x or y is NaN, and that keypoint's x, y -> 0
+    (a standardizing MLP's statistics are folded into its first layer)."""
     if not parts.missing_indicator:
         return features
     nan = graph.node("IsNaN", [features])
     x_nan = graph.node("Gather", [nan, graph.const(np.arange(0, 18, 2))], axis=1)
     y_nan = graph.node("Gather", [nan, graph.const(np.arange(1, 18, 2))], axis=1)
-    indicator = graph.node("Cast", [graph.node("Or", [x_nan, y_nan])], to=_DOUBLE)
-    zeroed = graph.node("Where", [nan, graph.const(np.float64(0.0)), features])
+    missing = graph.node("Or", [x_nan, y_nan])
+    pairs = graph.node("Gather", [missing, graph.const(np.repeat(np.arange(9), 2))], axis=1)
+    zeroed = graph.node("Where", [pairs, graph.const(np.float64(0.0)), features])
+    indicator = graph.node("Cast", [missing], to=_DOUBLE)
     return graph.node("Concat", [zeroed, indicator], axis=1)
 
 

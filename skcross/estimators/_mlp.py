@@ -46,9 +46,13 @@ class PoseMLP(nn.Module):
     dropout : float
         Dropout probability after each hidden ReLU (0 disables it).
     missing_indicator : bool
-        Read missing values: NaN inputs become 0 and one 0/1 indicator per
-        keypoint (an ``x, y`` pair; 1.0 where either is NaN) is appended, so
-        the first Linear layer reads ``n_features + n_features // 2`` inputs.
+        Read missing values: one 0/1 indicator per keypoint (an ``x, y`` pair;
+        1.0 where either is NaN) is appended and both coordinates of a
+        missing keypoint become 0, so the first Linear layer reads
+        ``n_features + n_features // 2`` inputs.
+    input_mean, input_scale : sequence of float, optional
+        Standardize the inputs first, ``(X - input_mean) / input_scale``
+        (kept as buffers); a missing value then reads as 0, the mean.
 
     Examples
     --------
@@ -69,9 +73,15 @@ class PoseMLP(nn.Module):
         hidden_layer_sizes=(768, 768),
         dropout=0.0,
         missing_indicator=False,
+        input_mean=None,
+        input_scale=None,
     ):
         super().__init__()
         self.missing_indicator = missing_indicator
+        self.standardize = input_mean is not None
+        if self.standardize:
+            self.register_buffer("input_mean", torch.tensor(input_mean, dtype=torch.float32))
+            self.register_buffer("input_scale", torch.tensor(input_scale, dtype=torch.float32))
         width = n_features + (n_features // 2 if missing_indicator else 0)
         layers = []
         for size in hidden_layer_sizes:
@@ -96,10 +106,13 @@ class PoseMLP(nn.Module):
         torch.Tensor of shape (n_samples, n_classes)
             Unnormalized class scores.
         """
+        if self.standardize:
+            X = (X - self.input_mean) / self.input_scale
         if self.missing_indicator:
-            missing = torch.isnan(X)
-            indicator = missing.view(len(X), -1, 2).any(dim=2).to(X.dtype)
-            X = torch.cat([torch.where(missing, torch.zeros_like(X), X), indicator], dim=1)
+            missing = torch.isnan(X).view(len(X), -1, 2).any(dim=2)
+            # a keypoint with one coordinate missing is missing as a whole
+            pairs = missing.repeat_interleave(2, dim=1)
+            X = torch.cat([torch.where(pairs, torch.zeros_like(X), X), missing.to(X.dtype)], dim=1)
         return self.layers(X)
 
 
@@ -251,6 +264,15 @@ class PoseMLPClassifier(_VersionedPickleMixin, ClassifierMixin, BaseEstimator):
         columns; 1.0 = missing) next to the coordinates, so it knows *which*
         keypoints are missing instead of seeing an imputed guess. Needs an
         even number of features. Without it, NaN input is an error.
+    standardize : bool, default=False
+        Standardize each input column inside the network by its mean and
+        standard deviation over the training poses (missing values left
+        out), so every input has the same spread and a missing value read
+        as 0 is the training mean. The paper's recipe does not; SGD at its
+        learning rate trains the robust pipeline's net much better with it
+        (``benchmarks/eval_robust.py``). The fitted statistics are buffers
+        of the torch module, folded into the first layer by
+        :func:`compile_pipeline` and :func:`export_onnx`.
     keypoint_dropout : float, default=0.0
         Training only: each keypoint of each training pose is hidden (set to
         NaN, then read as missing) with this probability, drawn anew for
@@ -356,6 +378,7 @@ class PoseMLPClassifier(_VersionedPickleMixin, ClassifierMixin, BaseEstimator):
         "hidden_layer_sizes": ["array-like", Interval(Integral, 1, None, closed="left")],
         "dropout": [Interval(Real, 0, 1, closed="left")],
         "missing_indicator": ["boolean"],
+        "standardize": ["boolean"],
         "keypoint_dropout": [Interval(Real, 0, 1, closed="left")],
         "occlusion_dropout": [Interval(Real, 0, 1, closed="left")],
         "lr": [Interval(Real, 0, None, closed="neither")],
@@ -376,6 +399,7 @@ class PoseMLPClassifier(_VersionedPickleMixin, ClassifierMixin, BaseEstimator):
         *,
         dropout=0.0,
         missing_indicator=False,
+        standardize=False,
         keypoint_dropout=0.0,
         occlusion_dropout=0.0,
         lr=0.2,
@@ -394,6 +418,7 @@ class PoseMLPClassifier(_VersionedPickleMixin, ClassifierMixin, BaseEstimator):
         self.missing_indicator = missing_indicator
         self.keypoint_dropout = keypoint_dropout
         self.occlusion_dropout = occlusion_dropout
+        self.standardize = standardize
         self.lr = lr
         self.momentum = momentum
         self.batch_size = batch_size
@@ -466,6 +491,7 @@ class PoseMLPClassifier(_VersionedPickleMixin, ClassifierMixin, BaseEstimator):
             module__hidden_layer_sizes=hidden,
             module__dropout=self.dropout,
             module__missing_indicator=self.missing_indicator,
+            **self._standardization(X),
             criterion=nn.CrossEntropyLoss,
             optimizer=torch.optim.SGD,
             optimizer__momentum=self.momentum,
@@ -490,6 +516,26 @@ class PoseMLPClassifier(_VersionedPickleMixin, ClassifierMixin, BaseEstimator):
             net.fit(X_train, y_train)
         self.net_ = net
         return self
+
+    def _standardization(self, X):
+        """``module__input_mean`` / ``module__input_scale``: per-column mean and
+        standard deviation of the training poses, missing values left out (a
+        column without values, or without spread, keeps 0 and 1)."""
+        if not self.standardize:
+            return {}
+        X = np.asarray(X, dtype=np.float64)
+        present = ~np.isnan(X)
+        count = present.sum(axis=0)
+        filled = np.where(present, X, 0.0)
+        mean = np.divide(filled.sum(axis=0), count, out=np.zeros(X.shape[1]), where=count > 0)
+        spread = np.where(present, X - mean, 0.0)
+        var = np.divide((spread**2).sum(axis=0), count, out=np.ones(X.shape[1]), where=count > 0)
+        scale = np.sqrt(var)
+        scale[~(scale > 1e-12)] = 1.0
+        return {
+            "module__input_mean": tuple(mean.tolist()),
+            "module__input_scale": tuple(scale.tolist()),
+        }
 
     def _check_missing_params(self, n_features):
         if (self.keypoint_dropout or self.occlusion_dropout) and not self.missing_indicator:

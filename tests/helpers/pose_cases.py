@@ -18,7 +18,9 @@ from skcross.pose._rules import missing_mask
 
 def fit_indicator_pipeline(X, y, *, layout="coco18", min_confidence=None, box=False, **normalize):
     """select -> normalize(on_invalid="nan") -> an MLP reading missing values
-    itself (``missing_indicator=True``, with keypoint dropout): no impute step."""
+    itself (``missing_indicator=True``, with keypoint dropout) and standardizing
+    its inputs (folded into the first layer by the compiled and ONNX forms): no
+    impute step."""
     pipe = Pipeline(
         [
             ("select", StablePoseSelector(layout, min_confidence=min_confidence, box=box)),
@@ -30,6 +32,7 @@ def fit_indicator_pipeline(X, y, *, layout="coco18", min_confidence=None, box=Fa
                     max_epochs=2,
                     random_state=0,
                     missing_indicator=True,
+                    standardize=True,
                     keypoint_dropout=0.2,
                 ),
             ),
