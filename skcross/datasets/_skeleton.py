@@ -233,7 +233,9 @@ def forward_kinematics(body, posture):
     neck = pelvis + trunk
     girdle = p["pelvis_yaw"] + p["trunk_yaw"]
     for s, side in (("r", -1.0), ("l", 1.0)):
-        shoulder = neck + _yaw(_vec(zeros, side * body["shoulder_width"] / 2, -SHOULDER_DROP * H), girdle)
+        shoulder = neck + _yaw(
+            _vec(zeros, side * body["shoulder_width"] / 2, -SHOULDER_DROP * H), girdle
+        )
         upper = _limb(p[f"shoulder_{s}"], p[f"arm_abd_{s}"], side)
         fore = _limb(p[f"shoulder_{s}"] + p[f"elbow_{s}"], p[f"arm_abd_{s}"], side)
         elbow = shoulder + body["upper_arm"][:, None] * _yaw(upper, girdle)

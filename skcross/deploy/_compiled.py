@@ -521,7 +521,9 @@ class CompiledPipeline:
         if self._missing_indicator:  # 1 per keypoint whose x or y is NaN; its x, y -> 0
             missing = np.isnan(h).reshape(len(h), -1, 2).any(axis=2)
             pairs = np.repeat(missing, 2, axis=1)
-            h = np.concatenate([np.where(pairs, np.float32(0), h), missing.astype(np.float32)], axis=1)
+            h = np.concatenate(
+                [np.where(pairs, np.float32(0), h), missing.astype(np.float32)], axis=1
+            )
         one_pose = h.shape[0] == 1
         if one_pose:
             self._sweep_forward = forward = not self._sweep_forward
