@@ -34,7 +34,7 @@ class CrossingStateFilter(BaseEstimator):
 
     Parameters
     ----------
-    switch_probability : float, default=0.002
+    switch_probability : float, default=0.001
         Prior probability, per frame, that a pedestrian changes state, in
         ``(0, 1)``. Smaller values suppress more flicker and follow a real
         change later. The default is picked on the synthetic sequences'
@@ -80,7 +80,7 @@ class CrossingStateFilter(BaseEstimator):
         "classes": ["array-like"],
     }
 
-    def __init__(self, switch_probability=0.002, classes=("C", "NC", "LONG")):
+    def __init__(self, switch_probability=0.001, classes=("C", "NC", "LONG")):
         self.switch_probability = switch_probability
         self.classes = classes
 
