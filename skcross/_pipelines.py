@@ -108,6 +108,7 @@ def make_paper_pipeline(layout="coco18", *, min_confidence=None, **mlp_params):
 
 #: the robust pipeline's PoseMLPClassifier defaults (see make_robust_pipeline)
 ROBUST_MLP_DEFAULTS = {
+    "hidden_layer_sizes": (256, 256),
     "missing_indicator": True,
     "standardize": True,
     "keypoint_dropout": 0.05,
@@ -120,8 +121,8 @@ ROBUST_MLP_DEFAULTS = {
 def make_robust_pipeline(layout="coco18", *, min_confidence=None, **mlp_params):
     """Build the recommended classifier for real, partial poses as a Pipeline.
 
-    The paper's network on the paper's keypoints, but every step keeps
-    working when a pose estimator misses keypoints. Steps, by name:
+    The paper's kind of network on the paper's keypoints, but every step
+    keeps working when a pose estimator misses keypoints. Steps, by name:
 
     - ``select``: :class:`StablePoseSelector` keeps the 9 stable keypoints;
     - ``normalize``: :class:`PoseNormalizer` with ``scale="body"`` (the
@@ -130,18 +131,19 @@ def make_robust_pipeline(layout="coco18", *, min_confidence=None, **mlp_params):
       pose without a neck is centred from its hips) and
       ``on_invalid="nan"`` (an unusable pose becomes a row of NaN, never an
       error for the whole batch);
-    - ``mlp``: :class:`PoseMLPClassifier` with ``missing_indicator=True`` (no
-      imputer: the network sees which keypoints are missing),
-      ``keypoint_dropout=0.05`` and ``occlusion_dropout=0.1`` (training poses
-      lose keypoints at random and from the feet up, as real detections do),
-      ``standardize=True`` (each input scaled by its training spread; a
-      missing keypoint reads as the training mean: about 5 points of
-      accuracy over the paper's raw inputs), ``dropout=0.2`` and
-      ``max_epochs=80``. The poses of
+    - ``mlp``: :class:`PoseMLPClassifier` with ``missing_indicator=True``
+      (no imputer: the network sees which keypoints are missing),
+      ``standardize=True`` (each input scaled by its training mean and
+      spread, so a missing keypoint reads as the mean: 7 points more
+      accuracy on held-out synthetic pedestrians than without),
+      ``hidden_layer_sizes=(256, 256)`` (as accurate here as the paper's
+      768 x 768, with a ninth of the arithmetic), ``keypoint_dropout=0.05``
+      and ``occlusion_dropout=0.1`` (training poses lose keypoints at random
+      and from the feet up, as real detections do: the poses of
       :func:`~skcross.datasets.load_synthetic` are already partial as real
-      ones are, so a little augmentation is enough: twice as much cost about
-      2 points of accuracy on complete poses and gained nothing on partial
-      ones (``benchmarks/eval_robust.py``).
+      ones are, so a little is enough), ``dropout=0.2`` and
+      ``max_epochs=80``. The figures are in ``benchmarks/README.md``
+      (``eval_robust.py``).
 
     An unusable pose still gets a label -- the network's answer for "every
     keypoint missing" -- so mark such answers with

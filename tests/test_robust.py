@@ -181,6 +181,7 @@ def test_robust_pipeline_steps_defaults_and_parameter_routing():
     assert params["mlp__missing_indicator"] is True
     assert (params["mlp__keypoint_dropout"], params["mlp__max_epochs"]) == (0.3, 7)
     assert (params["mlp__occlusion_dropout"], params["mlp__dropout"]) == (0.1, 0.2)
+    assert params["mlp__standardize"] and params["mlp__hidden_layer_sizes"] == (256, 256)
     # the paper pipeline stays the paper's
     paper = make_paper_pipeline().get_params()
     assert paper["normalize__scale"] == "yrange" and paper["mlp__missing_indicator"] is False
