@@ -254,7 +254,7 @@ def test_builtin_model_loads_with_its_metadata_and_predicts_above_chance():
     assert meta["layout"] == BUILTIN_RECIPE["layout"] and meta["classes"] == ["C", "LONG", "NC"]
     assert meta["data"]["n_poses"] == 12756
     assert "by pedestrian" in meta["scores"]["split"]
-    # held out on the realistic (partial-pose) synthetic set: 0.715 measured
+    # held out on the realistic (partial-pose) synthetic set: 0.725 measured
     # for the robust built-in, chance 1/3
     assert meta["scores"]["balanced_accuracy"] > 0.65
     assert meta["feature_names_in"] == skcross.keypoint_columns("coco18", confidence=True)

@@ -12,7 +12,7 @@ Rebuild it (after changing the recipe, the pipeline or the version)::
     python -m skcross.models.build_builtin
 
 which trains :data:`BUILTIN_RECIPE` on :func:`skcross.datasets.load_synthetic`
-(4 to 8 minutes on 2 cores) and writes the file atomically. The same recipe
+(about 3 minutes on 2 cores) and writes the file atomically. The same recipe
 gives the same weights.
 """
 
