@@ -4,8 +4,8 @@ The model file ``skcross/models/builtin/default.skcross`` ships inside the
 package, so ``skcross.load_model()`` and ``skcross predict`` work at once:
 nothing is downloaded at run time (the package must work offline and in CI),
 and no one waits minutes for a first-use training run or needs a writable
-cache folder. Its 27 -> 768 -> 768 -> 3 net (18 coordinates and 9 missing-keypoint
-indicators in) is about 614k float32 parameters, so the file is about 2.3 MB.
+cache folder. Its 27 -> 256 -> 256 -> 3 net (18 coordinates and 9 missing-keypoint
+indicators in) is about 74k float32 parameters, so the file is about 0.3 MB.
 
 Rebuild it (after changing the recipe, the pipeline or the version)::
 
