@@ -134,7 +134,7 @@ def make_robust_pipeline(layout="coco18", *, min_confidence=None, **mlp_params):
     - ``mlp``: :class:`PoseMLPClassifier` with ``missing_indicator=True``
       (no imputer: the network sees which keypoints are missing),
       ``standardize=True`` (each input scaled by its training mean and
-      spread, so a missing keypoint reads as the mean: 7 points more
+      spread, so a missing keypoint reads as the mean: 9 points more
       accuracy on held-out synthetic pedestrians than without),
       ``hidden_layer_sizes=(256, 256)`` (as accurate here as the paper's
       768 x 768, with a ninth of the arithmetic), ``keypoint_dropout=0.05``
