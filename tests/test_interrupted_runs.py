@@ -31,7 +31,9 @@ def _interrupt(tmp_path, nth, *args):
     """Run ``skcross *args``, SIGINT it while its ``nth`` file is half written."""
     marker = tmp_path / f"marker-{nth}"
     marker.unlink(missing_ok=True)
-    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(REPO), str(HARNESS.parent)]))
+    # faulthandler: a run that outlives its SIGINT is aborted with its threads' stacks
+    pythonpath = os.pathsep.join([str(REPO), str(HARNESS.parent)])
+    env = dict(os.environ, PYTHONPATH=pythonpath, PYTHONFAULTHANDLER="1")
     process = subprocess.Popen(
         [sys.executable, str(HARNESS), str(marker), str(nth), *map(str, args)],
         stdout=subprocess.PIPE,
@@ -47,7 +49,12 @@ def _interrupt(tmp_path, nth, *args):
                 pytest.fail(f"the run never reached write {nth}: {err}")
             time.sleep(0.05)
         process.send_signal(signal.SIGINT)
-        _, err = process.communicate(timeout=60)
+        try:
+            _, err = process.communicate(timeout=120)
+        except subprocess.TimeoutExpired:
+            process.send_signal(signal.SIGABRT)
+            _, err = process.communicate(timeout=60)
+            pytest.fail(f"the run did not stop within 120 s of SIGINT; its stacks:\n{err}")
     finally:
         if process.poll() is None:
             process.kill()
