@@ -1,8 +1,11 @@
 """A model that knows which keypoints are missing: indicators, keypoint dropout,
 the robust pipeline, and training that stops on a diverging loss."""
 
+import pickle
+
 import numpy as np
 import onnxruntime as ort
+import pandas as pd
 import pytest
 import torch
 from sklearn.utils._param_validation import InvalidParameterError
@@ -15,6 +18,7 @@ from skcross import (
     compile_pipeline,
     default_param_grid,
     export_onnx,
+    load_model,
     make_model,
     make_paper_pipeline,
     make_robust_pipeline,
@@ -74,7 +78,7 @@ def test_standardize_learns_the_training_columns_mean_and_spread_without_missing
     assert (spread[:2] == 0).all()  # the neck, the centre, does not vary: its scale stays 1
     expected = np.where(spread > 0, spread, 1.0)
     np.testing.assert_allclose(module.input_scale.numpy(), expected, rtol=1e-5)
-    # and the compiled predictor, which folds them into the first layer, agrees
+    # and the compiled predictor, which standardizes the same way, agrees
     batch = X[:50].copy()
     batch[0, 3] = np.nan  # a neck without its x
     np.testing.assert_allclose(
@@ -226,9 +230,25 @@ def test_a_model_pickled_before_the_new_parameters_loads_with_their_defaults():
     X, y = normalized_poses(missing=0.0)
     clf = PoseMLPClassifier(**TINY).fit(X, y)
     state = clf.__getstate__()
-    for name in ("missing_indicator", "keypoint_dropout", "occlusion_dropout"):
+    for name in ("missing_indicator", "standardize", "keypoint_dropout", "occlusion_dropout"):
         del state[name]  # as an older skcross wrote it
-    old = PoseMLPClassifier.__new__(PoseMLPClassifier)
-    old.__setstate__(state)
+    del clf.net_.module_.__dict__["standardize"]  # its torch module had no such attribute
+    old = pickle.loads(pickle.dumps(PoseMLPClassifier.__new__(PoseMLPClassifier)))
+    old.__setstate__(pickle.loads(pickle.dumps(state)))
     assert (old.missing_indicator, old.keypoint_dropout, old.occlusion_dropout) == (False, 0, 0)
+    assert old.standardize is False and old.net_.module_.standardize is False
     np.testing.assert_array_equal(old.predict(X), clf.predict(X))
+
+
+def test_the_builtin_model_compiles_and_exports_within_1e_6():
+    # a real-sized standardizing net (the built-in one): tiny test nets hide rounding
+    model = load_model()
+    bunch = make_crossing_poses(300, estimator="mixed", as_frame=True, random_state=5)
+    poses = bunch.data
+    expected = model.predict_proba(poses)
+    np.testing.assert_allclose(compile_pipeline(model).predict_proba(poses), expected, atol=1e-6)
+    session = ort.InferenceSession(export_onnx(model).SerializeToString())
+    rows = poses[list(model.feature_names_in_)].to_numpy(np.float32)
+    _, proba, _ = session.run(None, {"poses": rows})
+    same = pd.DataFrame(rows.astype(np.float64), columns=model.feature_names_in_)
+    np.testing.assert_allclose(proba, model.predict_proba(same), atol=1e-6)

@@ -84,9 +84,12 @@ class PipelineParts:
         The MLP appends one 0/1 indicator per keypoint (1 where its x or y is
         NaN) and reads that keypoint's x and y as 0, before its first Linear
         layer.
+    input_mean, input_scale : ndarray of float32, shape (18,), or None
+        A standardizing MLP's statistics (``standardize=True``): its input is
+        ``(x - input_mean) / input_scale``, in float32 as the torch module
+        computes it, before the missing values are read; None otherwise.
     weights, biases : tuple of ndarray of float32
-        The MLP's Linear layers, in torch's ``(out, in)`` layout; a
-        standardizing MLP's statistics folded into the first.
+        The MLP's Linear layers, in torch's ``(out, in)`` layout.
     classes : ndarray
         Class labels.
     n_features_in : int
@@ -106,6 +109,8 @@ class PipelineParts:
     box_columns: tuple
     fill_values: np.ndarray
     missing_indicator: bool
+    input_mean: np.ndarray
+    input_scale: np.ndarray
     weights: tuple
     biases: tuple
     classes: np.ndarray
@@ -228,6 +233,8 @@ def paper_pipeline_parts(pipeline):
         ),
         fill_values=fill_values,
         missing_indicator=missing_indicator,
+        input_mean=_buffer(mlp.net_.module_, "input_mean"),
+        input_scale=_buffer(mlp.net_.module_, "input_scale"),
         weights=tuple(weights),
         biases=tuple(biases),
         classes=mlp.classes_.copy(),
@@ -257,30 +264,14 @@ def _linear_layers(module):
         )
     weights = [m.weight.detach().cpu().numpy().astype(np.float32) for m in linears]
     biases = [m.bias.detach().cpu().numpy().astype(np.float32) for m in linears]
-    if getattr(module, "standardize", False):
-        weights[0], biases[0] = _fold_standardization(module, weights[0], biases[0])
     return weights, biases
 
 
-def _fold_standardization(module, weight, bias):
-    """The first layer on raw inputs: the same logits as standardizing first.
-
-    With ``z = (x - mean) / scale`` (a missing keypoint's ``z`` read as 0):
-    ``W z + b = (W / scale) x + b - (W / scale) mean`` for the present inputs,
-    and a missing keypoint's inputs, read as 0, get their ``(W / scale) mean``
-    back through its indicator's weights.
-    """
-    mean = module.input_mean.detach().cpu().numpy().astype(np.float64)
-    scale = module.input_scale.detach().cpu().numpy().astype(np.float64)
-    n = mean.shape[0]
-    w = weight.astype(np.float64)
-    w_x = w[:, :n] / scale
-    shift = w_x * mean  # (out, n): what each input's mean contributes
-    folded = np.concatenate([w_x, w[:, n:]], axis=1)
-    if module.missing_indicator:
-        folded[:, n:] += shift[:, 0::2] + shift[:, 1::2]
-    new_bias = bias.astype(np.float64) - shift.sum(axis=1)
-    return folded.astype(np.float32), new_bias.astype(np.float32)
+def _buffer(module, name):
+    """A standardizing PoseMLP's statistics as float32, or None."""
+    if not getattr(module, "standardize", False):
+        return None
+    return getattr(module, name).detach().cpu().numpy().astype(np.float32)
 
 
 def _column_halves(weights):
@@ -402,6 +393,7 @@ class CompiledPipeline:
         self._box_columns = parts.box_columns
         self._fill_values = parts.fill_values
         self._missing_indicator = parts.missing_indicator
+        self._input_mean, self._input_scale = parts.input_mean, parts.input_scale
         # (in, out) C-contiguous: x @ W.T on torch's layout is 2x slower for batches
         self._weights_t = [np.ascontiguousarray(w.T) for w in parts.weights]
         self._biases = list(parts.biases)
@@ -518,6 +510,8 @@ class CompiledPipeline:
 
     def _logits(self, X):
         h = self._features(self._rows(X), np.float32)
+        if self._input_mean is not None:  # the module's own float32 arithmetic
+            h = (h - self._input_mean) / self._input_scale
         if self._missing_indicator:  # 1 per keypoint whose x or y is NaN; its x, y -> 0
             missing = np.isnan(h).reshape(len(h), -1, 2).any(axis=2)
             pairs = np.repeat(missing, 2, axis=1)

@@ -40,8 +40,10 @@ def export_onnx(pipeline, path=None, *, input_dtype="float32"):
     the normalizer's scale (``max(y) - min(y)`` over the present keypoints,
     the body estimate, or the box height), fills missing values with the
     imputer's statistics (or, for an MLP with ``missing_indicator=True`` and
-    no impute step, zeroes them and appends the indicators), and runs the MLP
-    and a softmax. An AV stack can run it with
+    no impute step, standardizes them first when the MLP does
+    (``standardize=True``), reads a keypoint with a missing coordinate as
+    missing as a whole, zeroes it and appends the indicators), and runs the
+    MLP and a softmax. An AV stack can run it with
     onnxruntime, without Python or scikit-learn.
 
     Graph interface (operator set 17, IR version 8, batch size free):
@@ -125,6 +127,7 @@ def export_onnx(pipeline, path=None, *, input_dtype="float32"):
     xy = _select(graph, rows, parts)
     features, valid = _normalize(graph, xy, parts, rows)
     features = _impute(graph, features, parts)
+    features = _standardize(graph, features, parts, TensorProto)
     _mlp(graph, _missing_indicator(graph, features, parts), parts, TensorProto)
     graph.node(
         "Squeeze", [valid, graph.const(np.array([1], dtype=np.int64))], output="normalizable"
@@ -281,10 +284,21 @@ def _impute(graph, features, parts):
     return graph.node("Where", [missing, graph.const(parts.fill_values), features])
 
 
+def _standardize(graph, features, parts, tensor_proto):
+    """A standardizing MLP's ``(x - input_mean) / input_scale``, in float32 as
+    the torch module computes it (back in float64, exactly, for the next steps)."""
+    if parts.input_mean is None:
+        return features
+    h = graph.node("Cast", [features], to=tensor_proto.FLOAT)
+    h = graph.node("Sub", [h, graph.const(parts.input_mean)])
+    h = graph.node("Div", [h, graph.const(parts.input_scale)])
+    return graph.node("Cast", [h], to=_DOUBLE)
+
+
 def _missing_indicator(graph, features, parts):
     """The MLP's own handling of missing values, when it has one: one 0/1
     indicator per keypoint whose x or y is NaN, and that keypoint's x, y -> 0
-    (a standardizing MLP's statistics are folded into its first layer)."""
+    (after a standardizing MLP's own standardization)."""
     if not parts.missing_indicator:
         return features
     nan = graph.node("IsNaN", [features])

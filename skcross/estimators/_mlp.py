@@ -66,6 +66,9 @@ class PoseMLP(nn.Module):
     True
     """
 
+    #: set by ``input_mean``; a module pickled before it existed does not standardize
+    standardize = False
+
     def __init__(
         self,
         n_features=18,
@@ -271,7 +274,7 @@ class PoseMLPClassifier(_VersionedPickleMixin, ClassifierMixin, BaseEstimator):
         as 0 is the training mean. The paper's recipe does not; SGD at its
         learning rate trains the robust pipeline's net much better with it
         (``benchmarks/eval_robust.py``). The fitted statistics are buffers
-        of the torch module, folded into the first layer by
+        of the torch module, applied in float32 the same way by
         :func:`compile_pipeline` and :func:`export_onnx`.
     keypoint_dropout : float, default=0.0
         Training only: each keypoint of each training pose is hidden (set to

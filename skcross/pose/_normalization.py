@@ -161,8 +161,8 @@ class PoseNormalizer(_VersionedPickleMixin, OneToOneFeatureMixin, TransformerMix
     center : {"neck", "neck_or_hips"}, default="neck"
         ``"neck"``: the paper's. ``"neck_or_hips"``: when the neck is missing
         and both hips are present, centre at the mid-hip moved up by
-        0.288 / 0.779 of ``n`` (the torso's share of the neck-to-ankle span
-        in the same table); the neck columns stay NaN. Needs the 9 stable
+        0.312 / 0.779 of ``n`` (the torso's share of the neck-to-ankle span,
+        from the same keypoint heights); the neck columns stay NaN. Needs the 9 stable
         keypoints.
 
     Attributes

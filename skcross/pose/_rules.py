@@ -178,10 +178,11 @@ UNUSABLE_REASONS = (
 # shoulders 0.818 H and ankles 0.039 H (Drillis, Contini & Bluestein (1964),
 # "Body segment parameters", Artificial Limbs 8:44-66, as tabulated in D. A.
 # Winter, "Biomechanics and Motor Control of Human Movement", 4th ed., 2009,
-# Fig. 4.1), hips 0.506 H and knees 0.270 H: the medians of real OpenPose
-# poses (PIE set 05: hips 0.413 and knees 0.713 of the neck-to-ankle span
-# below the neck), lower than Drillis & Contini's hip joint (0.530 H) and
-# knee (0.285 H). The synthetic generator's skeleton uses the same heights.
+# Fig. 4.1), hips 0.506 H and knees 0.270 H: the standing heights with which
+# the synthetic generator's walking and standing poses reproduce the medians
+# of real OpenPose poses (PIE set 05: hips 0.413 and knees 0.713 of the
+# neck-to-ankle span below the neck), lower than Drillis & Contini's hip
+# joint (0.530 H) and knee (0.285 H). The generator's skeleton uses them too.
 _SHOULDER, _HIP, _KNEE, _ANKLE = 0.818, 0.506, 0.270, 0.039
 #: (keypoint, keypoint, length / H) of the body segments the "body" scale
 #: reads, by position among the 9 stable keypoints: shoulder-hip, hip-knee,

@@ -10,6 +10,7 @@ The N-th file written through pandas' ``to_csv``, matplotlib's ``savefig`` or
 SIGINT: while a file is being written. Nothing here depends on timing.
 """
 
+import signal
 import sys
 import time
 from pathlib import Path
@@ -56,6 +57,9 @@ def _path_write_text(self, *args, **kwargs):
 def _run(argv):
     global marker, nth
     marker, nth = Path(argv[0]), int(argv[1])
+    # a test suite started in the background (``cmd &`` without job control)
+    # hands its children SIGINT ignored; a user's Ctrl-C is what is tested
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     pd.DataFrame.to_csv = _wrap(pd.DataFrame.to_csv)
     matplotlib.figure.Figure.savefig = _wrap(matplotlib.figure.Figure.savefig)
     Path.write_text = _path_write_text

@@ -19,7 +19,7 @@ from skcross.pose._rules import missing_mask
 def fit_indicator_pipeline(X, y, *, layout="coco18", min_confidence=None, box=False, **normalize):
     """select -> normalize(on_invalid="nan") -> an MLP reading missing values
     itself (``missing_indicator=True``, with keypoint dropout) and standardizing
-    its inputs (folded into the first layer by the compiled and ONNX forms): no
+    its inputs (in float32, as the compiled and ONNX forms do too): no
     impute step."""
     pipe = Pipeline(
         [
