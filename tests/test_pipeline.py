@@ -149,7 +149,7 @@ def _with_neck_and_shoulders_only(X, rows):
     return cube.reshape(len(X), -1)
 
 
-def test_poses_of_neck_and_shoulders_only_are_no_training_samples():
+def test_poses_of_neck_and_shoulders_only_train_as_the_mean_pose_not_as_blown_up_values():
     X, y, _ = make_crossing_poses(150, random_state=0)
     rows = np.arange(0, 150, 5)
     X = _with_neck_and_shoulders_only(X, rows)
