@@ -39,6 +39,7 @@ from ..pose._rules import (
     stable_xy,
 )
 from ..pose._selection import StablePoseSelector
+from ..pose._validation import format_rows
 
 __all__ = ["CompiledPipeline", "PipelineParts", "compile_pipeline", "paper_pipeline_parts"]
 
@@ -436,7 +437,7 @@ class CompiledPipeline:
             rows = np.flatnonzero(np.isnan(logits).any(axis=1))
             raise ValueError(
                 f"{len(rows)} pose(s) have NaN probabilities, at row(s) "
-                f"{', '.join(map(str, rows[:20]))}; no label can be given."
+                f"{format_rows(rows)}; no label can be given."
             )
         return self.classes_[best]
 

@@ -19,7 +19,7 @@ from torch import nn
 
 from .._persistence import _VersionedPickleMixin
 from ..pose._layouts import STABLE_KEYPOINTS
-from ..pose._validation import validate_fitted_input
+from ..pose._validation import format_rows, validate_fitted_input
 
 __all__ = ["PoseMLP", "PoseMLPClassifier"]
 
@@ -646,7 +646,7 @@ class PoseMLPClassifier(_VersionedPickleMixin, ClassifierMixin, BaseEstimator):
             rows = np.flatnonzero(unknown)
             raise ValueError(
                 f"{len(rows)} pose(s) have NaN probabilities, at row(s) "
-                f"{', '.join(map(str, rows[:20]))}; no label can be given (the model's "
+                f"{format_rows(rows)}; no label can be given (the model's "
                 "weights are not finite)."
             )
         return self.classes_[np.argmax(proba, axis=1)]
