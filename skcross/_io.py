@@ -29,7 +29,6 @@ import os
 import secrets
 import shutil
 import signal
-import tempfile
 import threading
 from pathlib import Path
 
@@ -62,9 +61,20 @@ class CommandError(Exception):
     """
 
 
-def _hidden_name(path, suffix):
-    """A fresh hidden name beside ``path``: ``.<name>.<random>.<suffix>``."""
-    return path.parent / f".{path.name}.{secrets.token_hex(4)}{suffix}"
+def _create_hidden(path, suffix, create):
+    """``create`` a fresh hidden name beside ``path`` (``.<name>.<random><suffix>``)
+    and return it; ``create`` raises FileExistsError when the name is taken."""
+    while True:
+        candidate = path.parent / f".{path.name}.{secrets.token_hex(4)}{suffix}"
+        try:
+            create(candidate)
+        except FileExistsError:  # pragma: no cover - 32 random bits
+            continue
+        return candidate
+
+
+def _new_file(path):
+    os.close(os.open(path, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o666))
 
 
 def _temporary(path, suffix=None):
@@ -75,25 +85,12 @@ def _temporary(path, suffix=None):
     reading the umask to correct that means changing it for a moment, which
     races with other threads).
     """
-    suffix = f".part{path.suffix if suffix is None else suffix}"
-    while True:
-        tmp = _hidden_name(path, suffix)
-        try:
-            os.close(os.open(tmp, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o666))
-        except FileExistsError:  # pragma: no cover - 32 random bits
-            continue
-        return tmp
+    return _create_hidden(path, f".part{path.suffix if suffix is None else suffix}", _new_file)
 
 
-def _staging_folder(path):
+def _hidden_folder(path, suffix):
     """A new empty folder beside ``path``, hidden, mode 0777 less the umask."""
-    while True:
-        staging = _hidden_name(path, ".part")
-        try:
-            staging.mkdir(mode=0o777)
-        except FileExistsError:  # pragma: no cover - 32 random bits
-            continue
-        return staging
+    return _create_hidden(path, suffix, lambda folder: folder.mkdir(mode=0o777))
 
 
 @contextlib.contextmanager
@@ -294,7 +291,7 @@ def output_folder(path, *, command=None):
     """
     path = check_output_folder(path)
     path.absolute().parent.mkdir(parents=True, exist_ok=True)
-    staging = _staging_folder(path)
+    staging = _hidden_folder(path, ".part")
     try:
         yield staging
         records = [_file_record(p) for p in sorted(staging.iterdir()) if p.is_file()]
@@ -309,7 +306,7 @@ def _replace_folder(new, path):
     """Put the folder ``new`` in place of ``path`` (removing the old one), all or nothing."""
     old = None
     if path.exists():
-        old = Path(tempfile.mkdtemp(prefix=f".{path.name}.", suffix=".old", dir=path.parent))
+        old = _hidden_folder(path, ".old")
     try:
         with _no_interrupt():
             if old is not None:
