@@ -6,32 +6,21 @@ The names come from the ``__all__`` of skcross and of each public subpackage
 
 import importlib
 import inspect
-import pkgutil
 import re
 from pathlib import Path
 
 import pytest
 
-import skcross
+from helpers.namespaces import public_namespaces
 
 ROOT = Path(__file__).resolve().parents[1]
 # dunder names and re-exports that are not an API of their own
 NOT_LISTED = {"__version__"}
 
 
-def _namespaces():
-    names = ["skcross"]
-    for info in pkgutil.iter_modules(skcross.__path__):
-        if info.ispkg and not info.name.startswith("_"):
-            module = importlib.import_module(f"skcross.{info.name}")
-            if hasattr(module, "__all__"):
-                names.append(module.__name__)
-    return names
-
-
 PUBLIC = sorted(
     (namespace, name)
-    for namespace in _namespaces()
+    for namespace in public_namespaces()
     for name in importlib.import_module(namespace).__all__
     if name not in NOT_LISTED
 )
