@@ -10,12 +10,18 @@ and of the real JAAD sample, written to ``benchmarks/results/robust.json``.
    ``StratifiedGroupKFold`` by pedestrian, the SVM with ``C=10`` (the best of
    the default grid on this data); each model's out-of-fold predictions
    broken down by :func:`skcross.metrics.robustness_report`. The goals are
-   judged on the means over the seeds.
+   judged on the means over the seeds. A reference learner of another kind,
+   gradient-boosted trees (``HistGradientBoostingClassifier``, which takes
+   NaN for a missing keypoint) on the robust pipeline's normalized keypoints,
+   shows how much of the loss on partial poses lies in the poses themselves
+   rather than in the network.
 2. The robust pipeline fitted on all of ``load_synthetic()`` with each seed,
    applied to the JAAD + OpenPose sample with the per-keypoint confidence
    filter off (``min_keypoint_confidence=None``): every pedestrian there
    crosses, so the C recall is the accuracy (mean over the seeds); which
-   detections get a usable answer.
+   detections get a usable answer; per pedestrian, and how many of the
+   detections read as LONG show their back to the camera (OpenPose finds
+   both ears and neither eye: the pedestrian walks away from it).
 
 ``--quick`` (run by ``tests/test_benchmarks.py``) shrinks everything to
 seconds: it proves the script works, its figures mean nothing.
@@ -83,6 +89,7 @@ def main(argv=None):
         models[f"mlp_s{seed}"] = make_paper_pipeline(**params)
         models[f"robust_s{seed}"] = make_robust_pipeline(**params)
     models["svm"] = make_svm_baseline()
+    models["hgb_reference"] = _tree_reference(make_robust_pipeline, quick=args.quick)
     print(f"eval_robust: {data}, {len(y)} poses, {folds} grouped folds", flush=True)
     result = compare_models(
         models,
@@ -168,6 +175,18 @@ def main(argv=None):
     return 0
 
 
+def _tree_reference(make_robust_pipeline, *, quick):
+    """The robust pipeline's pose steps, then gradient-boosted trees."""
+    from sklearn.ensemble import HistGradientBoostingClassifier
+    from sklearn.pipeline import Pipeline
+
+    steps = make_robust_pipeline().steps[:-1]
+    trees = HistGradientBoostingClassifier(
+        max_iter=20 if quick else 400, learning_rate=0.05, random_state=0
+    )
+    return Pipeline([*steps, ("trees", trees)])
+
+
 def _jaad(args, make_robust_pipeline, mlp, seeds, X, y):
     """Fit on all the synthetic poses, once per seed; predict the JAAD sample's
     detections, with the per-keypoint confidence filter off, and with the
@@ -226,6 +245,11 @@ def _jaad_figures(pipe, root, poses, filters):
             else float("nan")
         ),
         "predicted": counts,
+        "by_pedestrian": {
+            str(ped): _counts(predicted[(frame["ped_id"] == ped).to_numpy()])
+            for ped in frame["ped_id"].unique()
+        },
+        "long_with_back_to_camera": _back_views(frame, predicted == "LONG"),
     }
     print(
         f"JAAD: {out['n_detections']} detections ({out['n_complete']} complete), "
@@ -233,6 +257,16 @@ def _jaad_figures(pipe, root, poses, filters):
         f"predicted {counts}; C recall {out['c_recall']:.3f}"
     )
     return out
+
+
+def _back_views(frame, rows):
+    """How many of ``rows`` show both ears and neither eye (a back view)."""
+    present = {
+        name: (frame[f"{name}_c"].fillna(0) > 0).to_numpy()
+        for name in ("r_ear", "l_ear", "r_eye", "l_eye")
+    }
+    back = present["r_ear"] & present["l_ear"] & ~present["r_eye"] & ~present["l_eye"]
+    return {"n": int(rows.sum()), "n_back_view": int((back & rows).sum())}
 
 
 def _counts(values):
