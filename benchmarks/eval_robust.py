@@ -22,6 +22,9 @@ and of the real JAAD sample, written to ``benchmarks/results/robust.json``.
    detections get a usable answer; per pedestrian, and how many of the
    detections read as LONG show their back to the camera (OpenPose finds
    both ears and neither eye: the pedestrian walks away from it).
+3. The same fitted pipelines on synthetic tracks (``make_crossing_sequences``
+   with ``estimator="mixed"``): per-frame accuracy on complete and on partial
+   frames, raw and through ``CrossingStateFilter``.
 
 ``--quick`` (run by ``tests/test_benchmarks.py``) shrinks everything to
 seconds: it proves the script works, its figures mean nothing.
@@ -124,7 +127,11 @@ def main(argv=None):
             for key in ("accuracy", "accuracy_complete", "accuracy_missing_2_to_4")
         }
         synthetic["models"][family]["seeds"] = list(seeds)
-    jaad = _jaad(args, make_robust_pipeline, mlp, seeds, X, y)
+    fitted = {  # each seed's robust pipeline on all the synthetic poses
+        seed: make_robust_pipeline(**{**mlp, "random_state": seed}).fit(X, y) for seed in seeds
+    }
+    jaad = _jaad(args, fitted)
+    tracks = _tracks(fitted, n=20 if args.quick else 200)
     figures = synthetic["models"]
     robust, paper, svm = figures["robust"], figures["mlp"], figures["svm"]
     ratio = robust["accuracy_missing_2_to_4"] / robust["accuracy_complete"]
@@ -167,6 +174,7 @@ def main(argv=None):
         "environment": environment(threads),
         "synthetic": synthetic,
         "jaad": jaad,
+        "tracks": tracks,
         "targets": targets,
         "seconds": time.perf_counter() - started,
     }
@@ -187,10 +195,10 @@ def _tree_reference(make_robust_pipeline, *, quick):
     return Pipeline([*steps, ("trees", trees)])
 
 
-def _jaad(args, make_robust_pipeline, mlp, seeds, X, y):
-    """Fit on all the synthetic poses, once per seed; predict the JAAD sample's
-    detections, with the per-keypoint confidence filter off, and with the
-    mean-confidence one off too."""
+def _jaad(args, fitted):
+    """With each seed's robust pipeline fitted on all the synthetic poses,
+    predict the JAAD sample's detections, with the per-keypoint confidence
+    filter off, and with the mean-confidence one off too."""
     from skcross.datasets import read_openpose
 
     if args.jaad:
@@ -203,8 +211,7 @@ def _jaad(args, make_robust_pipeline, mlp, seeds, X, y):
         "min_keypoint_confidence=None, min_mean_confidence=None": {"min_mean_confidence": None},
     }
     out = {"root": str(root), **{name: {} for name in settings}}
-    for seed in seeds:
-        pipe = make_robust_pipeline(**{**mlp, "random_state": seed}).fit(X, y)
+    for seed, pipe in fitted.items():
         for name, filters in settings.items():
             out[name][f"seed {seed}"] = _jaad_figures(pipe, root, poses, filters)
     for name in settings:
@@ -256,6 +263,55 @@ def _jaad_figures(pipe, root, poses, filters):
         f"{out['n_with_both_shoulders']} with both shoulders, {out['n_usable']} usable; "
         f"predicted {counts}; C recall {out['c_recall']:.3f}"
     )
+    return out
+
+
+def _tracks(fitted, *, n):
+    """Partial poses over time: per-frame accuracy of each seed's robust
+    pipeline on ``n`` synthetic tracks with one state change each
+    (``make_crossing_sequences``, ``estimator="mixed"``), raw and through
+    :class:`~skcross.tracking.CrossingStateFilter` (its defaults), on complete
+    frames and on frames missing 2-4 stable keypoints."""
+    from skcross import keypoint_columns
+    from skcross.datasets import make_crossing_sequences
+    from skcross.metrics import missing_stable_keypoints
+    from skcross.tracking import CrossingStateFilter
+
+    frames = make_crossing_sequences(
+        n, frames_before=15, frames_after=39, estimator="mixed", random_state=202
+    )
+    poses = frames[keypoint_columns("coco18", confidence=True)]
+    truth = frames["label"].to_numpy()
+    missing = missing_stable_keypoints(poses).sum(axis=1).to_numpy()
+    partial = (missing >= 2) & (missing <= 4)
+    out = {
+        "sequences": f"make_crossing_sequences({n}, frames_before=15, frames_after=39, "
+        "estimator='mixed', random_state=202)",
+        "n_frames": len(frames),
+        "share_missing_2_to_4": float(partial.mean()),
+    }
+    for seed, pipe in fitted.items():
+        proba = pipe.predict_proba(poses)
+        classes = np.asarray(pipe.classes_)
+        smoothed = CrossingStateFilter(classes=tuple(classes)).filter(
+            proba, tracks=frames["ped_id"].to_numpy()
+        )
+        for name, scores in (("raw", proba), ("filtered", smoothed)):
+            correct = classes[scores.argmax(axis=1)] == truth
+            out[f"seed {seed} {name}"] = {
+                "accuracy": float(correct.mean()),
+                "accuracy_complete": float(correct[missing == 0].mean()),
+                "accuracy_missing_2_to_4": float(correct[partial].mean()),
+            }
+    for name in ("raw", "filtered"):
+        runs = [out[f"seed {seed} {name}"] for seed in fitted]
+        out[name] = {key: float(np.mean([run[key] for run in runs])) for key in runs[0]}
+        ratio = out[name]["accuracy_missing_2_to_4"] / out[name]["accuracy_complete"]
+        print(
+            f"tracks, {name}: accuracy {out[name]['accuracy']:.3f}, complete frames "
+            f"{out[name]['accuracy_complete']:.3f}, frames missing 2-4 stable keypoints "
+            f"{out[name]['accuracy_missing_2_to_4']:.3f} (ratio {ratio:.2f})"
+        )
     return out
 
 

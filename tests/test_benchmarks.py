@@ -115,11 +115,20 @@ def test_robustness_evaluation_quick_run_reports_every_goal(tmp_path):
     _, result = _quick_run("eval_robust.py", tmp_path)
     models = result["synthetic"]["models"]
     # --quick: one seed per MLP, and the seed means the goals are judged on
-    assert set(models) == {"mlp_s0", "robust_s0", "svm", "mlp", "robust"}
+    assert set(models) == {"mlp_s0", "robust_s0", "svm", "hgb_reference", "mlp", "robust"}
     assert models["robust"]["accuracy"] == models["robust_s0"]["accuracy"]
-    for figures in (models["mlp_s0"], models["robust_s0"], models["svm"]):
+    for figures in (models["mlp_s0"], models["robust_s0"], models["svm"], models["hgb_reference"]):
         bins = [row["bin"] for row in figures["robustness"] if row["breakdown"] == "n_missing"]
         assert bins == ["0", "1", "2", "3", "4+"]
     assert result["jaad"]["root"].endswith("tests/data/jaad_sample")  # never the shared data
+    jaad = result["jaad"]["seed 0"]
+    answers = sum(sum(counts.values()) for counts in jaad["by_pedestrian"].values())
+    assert answers == jaad["n_detections"]
+    back = jaad["long_with_back_to_camera"]
+    assert back["n"] == jaad["predicted"].get("LONG", 0) >= back["n_back_view"]
+    for name in ("raw", "filtered"):  # partial poses over time
+        assert set(result["tracks"][name]) == {
+            "accuracy", "accuracy_complete", "accuracy_missing_2_to_4"
+        }  # fmt: skip
     assert len(result["targets"]) == 5
     assert all(isinstance(t["met"], bool) for t in result["targets"])

@@ -90,6 +90,33 @@ def test_a_pose_without_neck_is_named_by_its_table_row(poses_csv, tmp_path, caps
     assert main(["compare", "--data", str(path), "--models", "logreg"]) == 2
     assert "1 pose(s) cannot be normalized" in (err := capsys.readouterr().err)
     assert "at row(s) 7. Rows count from 0, header excluded" in err
+    assert "--unusable drop" in err
+
+
+@pytest.mark.parametrize("command", ["compare", "train"])
+def test_unusable_drop_drops_the_unusable_poses_and_says_so(poses_csv, tmp_path, capsys, command):
+    path = tmp_path / "no_neck.csv"
+    frame = pd.read_csv(poses_csv)
+    frame.loc[[3, 7], ["neck_x", "neck_y"]] = float("nan")
+    frame.to_csv(path, index=False)
+    model = "--models" if command == "compare" else "--model"
+    args = [command, "--data", str(path), model, "logreg", "--unusable", "drop"]
+    out = tmp_path / "out"
+    extra = ["--quick"] if command == "compare" else []
+    assert main([*args, *extra, "--out", str(out)]) == 0
+    err = capsys.readouterr().err
+    assert "2 pose(s) cannot be normalized -- 2 without a centre" in err
+    assert f"at row(s) 3, 7. Dropped them (--unusable drop): {len(frame) - 2} poses left." in err
+
+
+def test_unusable_drop_refuses_a_table_with_no_usable_pose(poses_csv, tmp_path, capsys):
+    path = tmp_path / "no_necks.csv"
+    frame = pd.read_csv(poses_csv)
+    frame[["neck_x", "neck_y"]] = float("nan")
+    frame.to_csv(path, index=False)
+    args = ["compare", "--data", str(path), "--models", "logreg", "--unusable", "drop"]
+    assert main(args) == 2
+    assert "No usable pose is left; nothing to compare." in capsys.readouterr().err
 
 
 @pytest.mark.parametrize("command", ["compare", "train", "tte"])

@@ -213,6 +213,14 @@ def add_pose_data_arguments(parser, *, split):
         choices=available_layouts(),
         help="keypoint layout of --data, or the one JAAD poses are converted to (default coco18)",
     )
+    parser.add_argument(
+        "--unusable",
+        choices=("refuse", "drop"),
+        default="refuse",
+        help="poses that cannot be normalized (no neck, fewer than 4 stable keypoints, "
+        "flat): 'refuse' the table, naming their rows (default), or 'drop' them and "
+        "print how many and why",
+    )
     parser.add_argument("--label-column", default="label", help="label column of --data")
     parser.add_argument(
         "--group-column",
@@ -249,7 +257,7 @@ def load_pose_data(args, command="compare"):
         pedestrian = frame["video"].astype(str) + "/" + frame["ped_id"].astype(str)
         frame = frame.assign(pedestrian=pedestrian)
         X, y, groups = _from_frame(
-            frame, args.layout, "label", "pedestrian", str(args.jaad), command
+            frame, args.layout, "label", "pedestrian", str(args.jaad), command, args.unusable
         )
         return X, y, groups, f"JAAD {args.jaad} with OpenPose {args.openpose}, {len(y)} poses"
     if args.data:
@@ -257,7 +265,13 @@ def load_pose_data(args, command="compare"):
         if frame.empty:
             raise CommandError(f"{args.data} holds no poses (only a header).")
         X, y, groups = _from_frame(
-            frame, args.layout, args.label_column, args.group_column, str(args.data), command
+            frame,
+            args.layout,
+            args.label_column,
+            args.group_column,
+            str(args.data),
+            command,
+            args.unusable,
         )
         return X, y, groups, f"{args.data}, {len(y)} poses"
     from ..datasets import load_synthetic, make_crossing_poses
@@ -269,8 +283,12 @@ def load_pose_data(args, command="compare"):
     return X, y, groups, f"synthetic default data set, {len(y)} poses"
 
 
-def _from_frame(frame, layout, label_column, group_column, source, command):
-    """Pose columns, labels and pedestrians of a tidy pose table."""
+def _from_frame(frame, layout, label_column, group_column, source, command, unusable="refuse"):
+    """Pose columns, labels and pedestrians of a tidy pose table.
+
+    Its unusable poses are refused (naming their rows) or, with ``unusable="drop"``,
+    dropped with a line on stderr saying how many, why and where.
+    """
     if label_column not in frame:
         raise ValueError(
             f"{source} has no label column {label_column!r}; its columns are "
@@ -286,6 +304,25 @@ def _from_frame(frame, layout, label_column, group_column, source, command):
             "<keypoint>_x, <keypoint>_y (and optionally <keypoint>_c) columns for "
             f"{list(used)} (set --layout for another keypoint layout)."
         )
+    # an unusable pose (no neck, too few keypoints, flat) would be trained on as
+    # the mean pose, or stop a fold deep inside the search with
+    # on_invalid="raise": check the whole table once, by its own rows
+    _, reason = normalize_rows(StablePoseSelector(layout=layout).fit_transform(frame[columns]))
+    if reason.any():
+        found = describe_invalid_poses(reason, frame.index)
+        if unusable == "refuse":
+            raise ValueError(
+                f"{source}: {found} Rows count from 0, header excluded; drop them first "
+                "(or pass --unusable drop)."
+            )
+        frame = frame[reason == 0]
+        if frame.empty:
+            raise ValueError(f"{source}: {found} No usable pose is left; nothing to {command}.")
+        print(
+            f"skcross {command}: {source}: {found} Dropped them (--unusable drop): "
+            f"{len(frame)} poses left.",
+            file=sys.stderr,
+        )
     if group_column in frame:
         groups = frame[group_column].to_numpy()
     else:
@@ -296,17 +333,7 @@ def _from_frame(frame, layout, label_column, group_column, source, command):
             "pedestrian's poses may sit on both sides (set --group-column).",
             file=sys.stderr,
         )
-    poses = frame[columns]
-    # an unusable pose (no neck, too few keypoints, flat) would be trained on as
-    # the mean pose, or stop a fold deep inside the search with
-    # on_invalid="raise": check the whole table once, by its own rows
-    _, reason = normalize_rows(StablePoseSelector(layout=layout).fit_transform(poses))
-    if reason.any():
-        raise ValueError(
-            f"{source}: {describe_invalid_poses(reason, frame.index)} Rows count "
-            "from 0, header excluded; drop them first."
-        )
-    return poses, frame[label_column].to_numpy(dtype=object), groups
+    return frame[columns], frame[label_column].to_numpy(dtype=object), groups
 
 
 def _write(result, out, command, X, layout):
