@@ -109,7 +109,9 @@ def test_reader_tables_go_straight_into_predict(fitted, tmp_path):
     path = tmp_path / "alphapose-results.json"
     path.write_text(json.dumps(detections))
     alpha = read_alphapose(path, video="clip")
-    with pytest.raises(ValueError, match=r"look like layout 'coco17'.*convert_layout\(X, 'coco17'"):
+    # a fitted model keeps its layout: the message says to convert, not to pass layout=
+    fitted_on = r"look like layout 'coco17', but this was fitted on 'coco18' poses: convert them"
+    with pytest.raises(ValueError, match=fitted_on + r" with skcross.convert_layout\(X, 'coco17'"):
         fitted.predict(alpha)
     converted = convert_layout(alpha, "coco17", "coco18")
     assert "score" in converted and "person" in converted

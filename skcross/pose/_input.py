@@ -148,10 +148,18 @@ def missing_columns_error(layout, absent, columns, *, fitted=False):
         message = f"Pose DataFrame for layout {layout.name!r} lacks the columns {listed}"
     guess = looks_like_layout(columns)
     if guess is not None and guess != layout.name:
-        message += (
-            f"; its columns look like layout {guess!r}: pass layout={guess!r}, or "
-            f"convert the poses with skcross.convert_layout(X, {guess!r}, {layout.name!r})"
-        )
+        convert = f"skcross.convert_layout(X, {guess!r}, {layout.name!r})"
+        if fitted:  # a fitted model keeps its layout: the poses must come to it
+            message += (
+                f"; its columns look like layout {guess!r}, but this was fitted on "
+                f"{layout.name!r} poses: convert them with {convert}, or fit with "
+                f"layout={guess!r}"
+            )
+        else:
+            message += (
+                f"; its columns look like layout {guess!r}: pass layout={guess!r}, or "
+                f"convert the poses with {convert}"
+            )
     return ValueError(message + ".")
 
 
