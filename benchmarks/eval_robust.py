@@ -21,7 +21,9 @@ and of the real JAAD sample, written to ``benchmarks/results/robust.json``.
    crosses, so the C recall is the accuracy (mean over the seeds); which
    detections get a usable answer; per pedestrian, and how many of the
    detections read as LONG show their back to the camera (OpenPose finds
-   both ears and neither eye: the pedestrian walks away from it).
+   both ears and neither eye: the pedestrian walks away from it); and the C
+   recall of the labels ``CrossingStateFilter`` gives on each pedestrian's
+   track (the per-pose goal is judged without it).
 3. The same fitted pipelines on synthetic tracks (``make_crossing_sequences``
    with ``estimator="mixed"``): per-frame accuracy on complete and on partial
    frames, raw and through ``CrossingStateFilter``.
@@ -216,7 +218,8 @@ def _jaad(args, fitted):
             out[name][f"seed {seed}"] = _jaad_figures(pipe, root, poses, filters)
     for name in settings:
         runs = list(out[name].values())
-        out[name]["c_recall"] = float(np.mean([run["c_recall"] for run in runs]))
+        for key in ("c_recall", "c_recall_filtered"):
+            out[name][key] = float(np.mean([run[key] for run in runs]))
         out[name]["answered_with_shoulders"] = min(run["answered_with_shoulders"] for run in runs)
     out.update(out["min_keypoint_confidence=None"])  # the goal's setting, at the top level
     return out
@@ -232,6 +235,7 @@ def _jaad_figures(pipe, root, poses, filters):
     )
     print(f"\nJAAD sample {root} {filters or ''}:\n{report}")
     predicted = pipe.predict(frame)  # never raises for a bad detection
+    filtered = _filtered_labels(pipe, frame)
     usable = usable_mask(pipe, frame)
     missing = missing_stable_keypoints(frame)
     shoulders = ~(missing["r_shoulder"] | missing["l_shoulder"]).to_numpy()
@@ -252,6 +256,9 @@ def _jaad_figures(pipe, root, poses, filters):
             else float("nan")
         ),
         "predicted": counts,
+        "c_recall_filtered": (
+            float((filtered[crossing] == "C").mean()) if crossing.any() else float("nan")
+        ),
         "by_pedestrian": {
             str(ped): _counts(predicted[(frame["ped_id"] == ped).to_numpy()])
             for ped in frame["ped_id"].unique()
@@ -261,7 +268,8 @@ def _jaad_figures(pipe, root, poses, filters):
     print(
         f"JAAD: {out['n_detections']} detections ({out['n_complete']} complete), "
         f"{out['n_with_both_shoulders']} with both shoulders, {out['n_usable']} usable; "
-        f"predicted {counts}; C recall {out['c_recall']:.3f}"
+        f"predicted {counts}; C recall {out['c_recall']:.3f}, through "
+        f"CrossingStateFilter on each pedestrian's track {out['c_recall_filtered']:.3f}"
     )
     return out
 
@@ -313,6 +321,22 @@ def _tracks(fitted, *, n):
             f"{out[name]['accuracy_missing_2_to_4']:.3f} (ratio {ratio:.2f})"
         )
     return out
+
+
+def _filtered_labels(pipe, frame):
+    """Labels of ``CrossingStateFilter`` (its defaults) on each JAAD pedestrian's
+    track, in ``frame``'s row order."""
+    from skcross.tracking import CrossingStateFilter
+
+    order = np.lexsort((frame["frame"], frame["ped_id"], frame["video"]))
+    tracks = (frame["video"].astype(str) + "/" + frame["ped_id"].astype(str)).to_numpy()
+    classes = np.asarray(pipe.classes_)
+    proba = pipe.predict_proba(frame)
+    smoothed = np.empty_like(proba)
+    smoothed[order] = CrossingStateFilter(classes=tuple(classes)).filter(
+        proba[order], tracks=tracks[order]
+    )
+    return classes[smoothed.argmax(axis=1)]
 
 
 def _back_views(frame, rows):

@@ -124,6 +124,7 @@ def test_robustness_evaluation_quick_run_reports_every_goal(tmp_path):
     jaad = result["jaad"]["seed 0"]
     answers = sum(sum(counts.values()) for counts in jaad["by_pedestrian"].values())
     assert answers == jaad["n_detections"]
+    assert 0.0 <= result["jaad"]["c_recall_filtered"] <= 1.0  # through the filter, per track
     back = jaad["long_with_back_to_camera"]
     assert back["n"] == jaad["predicted"].get("LONG", 0) >= back["n_back_view"]
     for name in ("raw", "filtered"):  # partial poses over time
