@@ -27,6 +27,8 @@ and of the real JAAD sample, written to ``benchmarks/results/robust.json``.
 3. The same fitted pipelines on synthetic tracks (``make_crossing_sequences``
    with ``estimator="mixed"``): per-frame accuracy on complete and on partial
    frames, raw and through ``CrossingStateFilter``.
+4. The same pipelines on top-down poses whose confidences are thresholded at
+   0.3 (as in training), at 0.1, or not at all.
 
 ``--quick`` (run by ``tests/test_benchmarks.py``) shrinks everything to
 seconds: it proves the script works, its figures mean nothing.
@@ -134,6 +136,7 @@ def main(argv=None):
     }
     jaad = _jaad(args, fitted)
     tracks = _tracks(fitted, n=20 if args.quick else 200)
+    thresholds = _topdown_thresholds(fitted, n=200 if args.quick else 4000)
     figures = synthetic["models"]
     robust, paper, svm = figures["robust"], figures["mlp"], figures["svm"]
     ratio = robust["accuracy_missing_2_to_4"] / robust["accuracy_complete"]
@@ -177,6 +180,7 @@ def main(argv=None):
         "synthetic": synthetic,
         "jaad": jaad,
         "tracks": tracks,
+        "topdown_thresholds": thresholds,
         "targets": targets,
         "seconds": time.perf_counter() - started,
     }
@@ -337,6 +341,23 @@ def _filtered_labels(pipe, frame):
         proba[order], tracks=tracks[order]
     )
     return classes[smoothed.argmax(axis=1)]
+
+
+def _topdown_thresholds(fitted, *, n):
+    """Accuracy on top-down poses thresholded at 0.3 (as trained), lower, or not
+    at all: does a user's threshold matter? ``n`` poses of new pedestrians."""
+    import dataclasses
+
+    from skcross.datasets import ESTIMATOR_PRESETS, make_crossing_poses
+
+    out = {}
+    for threshold in (0.3, 0.1, 0.0):
+        estimator = dataclasses.replace(ESTIMATOR_PRESETS["topdown"], min_confidence=threshold)
+        X, y, _ = make_crossing_poses(n, estimator=estimator, random_state=7)
+        accuracy = [float(np.mean(pipe.predict(X) == y)) for pipe in fitted.values()]
+        out[f"{threshold:g}"] = float(np.mean(accuracy))
+        print(f"top-down poses thresholded at {threshold:g}: accuracy {out[f'{threshold:g}']:.3f}")
+    return out
 
 
 def _back_views(frame, rows):

@@ -127,6 +127,7 @@ def test_robustness_evaluation_quick_run_reports_every_goal(tmp_path):
     assert 0.0 <= result["jaad"]["c_recall_filtered"] <= 1.0  # through the filter, per track
     back = jaad["long_with_back_to_camera"]
     assert back["n"] == jaad["predicted"].get("LONG", 0) >= back["n_back_view"]
+    assert set(result["topdown_thresholds"]) == {"0.3", "0.1", "0"}
     for name in ("raw", "filtered"):  # partial poses over time
         assert set(result["tracks"][name]) == {
             "accuracy", "accuracy_complete", "accuracy_missing_2_to_4"
