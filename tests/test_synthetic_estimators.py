@@ -70,6 +70,34 @@ def test_openpose_marginals_match_the_real_record(real, openpose):
     np.testing.assert_allclose(syn_n.to_numpy(), real_n.to_numpy(), atol=0.04)
 
 
+def _other_keypoints(present):
+    """Presence of the keypoints that are not stable, by kind (left and right
+    averaged), and how often both or one of a pair are found."""
+    out = {"nose": present["nose"].mean()}
+    for kind in ("eye", "ear", "elbow", "wrist"):
+        right, left = present[f"r_{kind}"], present[f"l_{kind}"]
+        out[kind] = (right.mean() + left.mean()) / 2
+        out[f"both {kind}s"] = (right & left).mean()
+        out[f"one {kind}"] = (right ^ left).mean()
+    out["both ears, no nose"] = (present["r_ear"] & present["l_ear"] & ~present["nose"]).mean()
+    return out
+
+
+def test_openpose_finds_the_other_keypoints_as_often_as_in_the_real_record():
+    names = ["nose", "r_eye", "l_eye", "r_ear", "l_ear", "r_elbow", "l_elbow", "r_wrist", "l_wrist"]
+    truth = _other_keypoints(pd.read_csv(REAL)[names].astype(bool))
+    # the face shows by where a pedestrian faces, which is drawn per pedestrian:
+    # 6,000 poses (300 pedestrians) leave the nose's share +-0.03; 30,000 do not
+    poses = make_crossing_poses(30000, estimator="openpose", as_frame=True, random_state=0).data
+    synthetic = _other_keypoints(pd.DataFrame({k: poses[f"{k}_x"].notna() for k in names}))
+    for kind in ("nose", "eye", "ear", "elbow", "wrist"):  # calibrated on these
+        assert synthetic[kind] == pytest.approx(truth[kind], abs=0.03), kind
+    # not fitted: which of a pair show follows from the viewpoint (one ear of a
+    # side view, both of a front or back view); the real record is 16 pedestrians
+    for name in truth.keys() - {"nose", "eye", "ear", "elbow", "wrist"}:
+        assert synthetic[name] == pytest.approx(truth[name], abs=0.11), name
+
+
 def test_openpose_misses_go_together_as_in_the_real_record(real, openpose):
     # the conditionals rest on ~250-400 real misses (SE ~0.025-0.03): +-0.07;
     # the joint rates on all 1,750 poses: +-0.03

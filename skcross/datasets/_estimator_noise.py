@@ -85,8 +85,14 @@ knees and ankles and its occluder (rate 0.24; reaching the ankles, knees or
 hips with probabilities 0.28 / 0.52 / 0.20; one leg only for 42 %) were set
 by hand to match the PIE record, its joint statistics as well as its
 marginals; its ``jitter`` and the body proportions were then set to match the
-shapes of the real poses. Measured on 8,000 synthetic poses (seed 0) against
-the 1,750 real ones:
+shapes of the real poses. The base difficulties of the nose, eyes, ears,
+elbows and wrists were then set, by bisection, to PIE's presence of each
+kind (left and right averaged: the record's pedestrians turn one side to the
+camera more often), the far wrist's extra difficulty (``FAR_SIDE_WEIGHT``,
+1.3 before, which lost the far wrist of 64 % of the poses) to PIE's share
+of poses with one wrist; the other view-dependent patterns follow without
+being fitted (second table). Measured on 8,000 synthetic poses (seed 0) against the 1,750
+real ones:
 
 =========================  ===========  ===========  ===========
 statistic                  PIE (real)   openpose     topdown
@@ -108,7 +114,28 @@ shoulder height diff.      0.046        0.044        0.042
 neck vs shoulders          0.007        0.006        0.000
 =========================  ===========  ===========  ===========
 
-The last four rows are shapes of the complete poses, in units of the
+The other keypoints, the ``"openpose"`` preset on 40,000 poses (seed 0;
+the face is found by where the pedestrian faces, a trait of the pedestrian,
+so it needs more poses to settle). Before this calibration the preset used
+the clean difficulties and found, e.g., 0.96 of the noses and 0.97 of the
+elbows:
+
+=========================  ===========  ===========
+statistic                  PIE (real)   openpose
+=========================  ===========  ===========
+nose present               0.71         0.71
+eyes present (mean)        0.52         0.52
+ears present (mean)        0.58         0.58
+elbows present (mean)      0.62         0.62
+wrists present (mean)      0.49         0.49
+both eyes / one eye        0.32 / 0.41  0.36 / 0.32
+both ears / one ear        0.25 / 0.67  0.25 / 0.65
+both elbows / one elbow    0.36 / 0.51  0.33 / 0.57
+both wrists / one wrist    0.23 / 0.53  0.22 / 0.54
+both ears, no nose         0.15         0.08
+=========================  ===========  ===========
+
+The last four rows of the first table are shapes of the complete poses, in units of the
 neck-to-ankle span: the median height of the hips' and knees' midpoints
 below the neck (where estimators mark them; ``_skeleton`` places its
 keypoints accordingly), and the 10-90 % range of the right shoulder's
@@ -165,7 +192,7 @@ OKS_SIGMAS = {
 }  # fmt: skip
 #: How much harder a keypoint gets on the side turned away from the camera.
 FAR_SIDE_WEIGHT = {
-    "eye": 0.9, "ear": 1.2, "shoulder": 0.35, "elbow": 1.0, "wrist": 1.3,
+    "eye": 0.9, "ear": 1.2, "shoulder": 0.35, "elbow": 1.0, "wrist": 0.75,
     "hip": 0.3, "knee": 0.45, "ankle": 0.55, "heel": 0.8, "big_toe": 0.8,
     "small_toe": 0.8,
 }  # fmt: skip
@@ -313,7 +340,9 @@ ESTIMATOR_PRESETS = {
         "openpose",
         parsing="tree",
         base_difficulty=dict(
-            _CLEAN_DIFFICULTY, neck=-0.6, shoulder=0.9, hip=0.0, knee=0.0, ankle=0.3
+            _CLEAN_DIFFICULTY,
+            **dict(neck=-0.6, shoulder=0.9, hip=0.0, knee=0.0, ankle=0.3),  # stable
+            **dict(nose=1.11, eye=1.05, ear=1.35, elbow=1.35, wrist=1.54),  # the others
         ),
         neck_at_shoulders=True,
         min_confidence=0.1,
