@@ -6,7 +6,8 @@
 - ``make_svm_baseline``: Fang & Lopez's features + SVM, and
   ``make_logreg_baseline``: logistic regression on the normalized coordinates;
 - ``available_models`` / ``make_model`` / ``default_param_grid``: the names the
-  comparison harness knows (``mlp``, ``robust``, ``svm``, ``logreg``).
+  comparison harness and ``skcross train`` know (``mlp``, ``robust``, ``svm``,
+  ``logreg``; ``paper`` is another name of ``mlp``).
 """
 
 from sklearn.impute import SimpleImputer
@@ -303,6 +304,10 @@ _GRIDS = {
     "logreg": {"logreg__C": [0.0001, 0.001, 0.01, 0.1, 1.0]},
 }
 
+# other spellings of model names (the one table both ``skcross compare --models``
+# and ``skcross train --model`` read): alias -> the name in _FACTORIES
+_ALIASES = {"paper": "mlp"}
+
 
 def available_models():
     """Return the names accepted by :func:`make_model` and :func:`compare_models`.
@@ -321,13 +326,18 @@ def available_models():
     return tuple(_FACTORIES)
 
 
-def _check_name(name):
-    if name not in _FACTORIES:
-        raise ValueError(
-            f"Unknown model {name!r}; known models are "
-            f"{', '.join(map(repr, available_models()))} (or pass your own "
-            "estimator as {name: estimator})."
-        )
+def model_names_text():
+    """The model names and aliases, for help and errors: ``'mlp', ... (alias 'paper' of 'mlp')``."""
+    aliases = ", ".join(f"{alias!r} of {name!r}" for alias, name in _ALIASES.items())
+    return ", ".join(map(repr, available_models())) + (f" (alias {aliases})" if aliases else "")
+
+
+def canonical_model_name(name):
+    """The :func:`available_models` name of ``name`` (an alias or itself), or a clear error."""
+    canonical = _ALIASES.get(name, name)
+    if canonical not in _FACTORIES:
+        raise ValueError(f"Unknown model {name!r}; known models are {model_names_text()}.")
+    return canonical
 
 
 def make_model(name, layout="coco18", *, min_confidence=None, **params):
@@ -336,7 +346,7 @@ def make_model(name, layout="coco18", *, min_confidence=None, **params):
     Parameters
     ----------
     name : {"mlp", "robust", "svm", "logreg"}
-        ``"mlp"``: :func:`make_paper_pipeline`; ``"robust"``:
+        ``"mlp"`` (or its alias ``"paper"``): :func:`make_paper_pipeline`; ``"robust"``:
         :func:`make_robust_pipeline`; ``"svm"``:
         :func:`make_svm_baseline`; ``"logreg"``: :func:`make_logreg_baseline`.
     layout : str, default="coco18"
@@ -357,8 +367,7 @@ def make_model(name, layout="coco18", *, min_confidence=None, **params):
     >>> make_model("logreg", C=0.1).get_params()["logreg__C"]
     0.1
     """
-    _check_name(name)
-    return _FACTORIES[name](layout, min_confidence=min_confidence, **params)
+    return _FACTORIES[canonical_model_name(name)](layout, min_confidence=min_confidence, **params)
 
 
 def default_param_grid(name):
@@ -386,8 +395,7 @@ def default_param_grid(name):
     >>> default_param_grid("svm")
     {'svm__C': [1.0, 10.0]}
     """
-    _check_name(name)
-    return {key: list(values) for key, values in _GRIDS[name].items()}
+    return {key: list(values) for key, values in _GRIDS[canonical_model_name(name)].items()}
 
 
 def usable_mask(model, X):

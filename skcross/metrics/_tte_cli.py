@@ -49,11 +49,21 @@ def register(subparsers):
     parser.add_argument(
         "--model",
         type=Path,
-        help="fitted estimator saved with joblib; default: train make_paper_pipeline() "
-        "on load_synthetic(estimator='clean'), complete poses as in the paper",
+        help="model file from skcross train / skcross.save_model, read as skcross "
+        "predict --model reads it (no code in the file runs; pickle/joblib files are "
+        "refused); default: train make_paper_pipeline() on "
+        "load_synthetic(estimator='clean'), complete poses as in the paper",
     )
     parser.add_argument(
-        "--save-model", type=Path, help="save the trained model to this file (joblib)"
+        "--any-version",
+        action="store_true",
+        help="use a --model file written by another skcross version (default: refuse it)",
+    )
+    parser.add_argument(
+        "--save-model",
+        type=Path,
+        help="write the trained model to this model file (skcross.save_model: what "
+        "skcross predict --model and skcross.load_model read)",
     )
     parser.add_argument(
         "--predictions", help="column of --data holding predictions; no model is used"
@@ -149,12 +159,15 @@ def _n_pedestrians(args):
     return _QUICK_PEDESTRIANS if args.quick else _DEFAULT_PEDESTRIANS
 
 
-def _model(args):
-    import joblib
+def _load(args):
+    """The --model file's model, by predict's loader: the same trust rules and errors."""
+    from ..deploy._predict_cli import _load_model
 
-    if args.model is not None:
-        _log(f"loading model from {args.model}")
-        return joblib.load(args.model)
+    _log(f"loading model from {args.model}")
+    return _load_model(args.model, any_version=args.any_version)[0]
+
+
+def _train(args):
     from .._pipelines import make_paper_pipeline
     from ..datasets import load_synthetic
 
@@ -166,9 +179,12 @@ def _model(args):
     model.fit(X, y)
     _log(f"trained in {time.perf_counter() - start:.1f} s")
     if args.save_model is not None:
-        args.save_model.absolute().parent.mkdir(parents=True, exist_ok=True)
-        with atomic_output(args.save_model) as tmp:
-            joblib.dump(model, tmp)
+        from ..models import save_model
+
+        recipe = {"command": "skcross tte", "layout": args.layout, "params": params,
+                  "random_state": args.seed}  # fmt: skip
+        data = {"description": "load_synthetic(estimator='clean')", "n_poses": int(len(y))}
+        save_model(model, args.save_model, metadata={"recipe": recipe, "data": data})
         _log(f"saved the model to {args.save_model}")
     return model
 
@@ -180,6 +196,8 @@ def _check_arguments(args):
     if args.save_model is not None:
         if args.model is not None or args.predictions is not None:
             raise CommandError("--save-model saves a model this run trains: drop --model.")
+    if args.any_version and args.model is None:
+        raise CommandError("--any-version is for --model FILE.")
         check_output_file(args.save_model, "--save-model file")
     check_output_folder(args.out)
     if args.save_model is not None and args.save_model.absolute().is_relative_to(
@@ -242,9 +260,12 @@ def _run(args):
     from ._tte import tte_report
 
     by = [c.strip() for c in args.by.split(",")]
+    # a --model file is read first: a refused one stops the run before any work
+    estimator = _load(args) if args.model is not None else None
     frames = _sequences(args)
     _check_transition(args, frames, by)
-    estimator = None if args.predictions is not None else _model(args)
+    if estimator is None and args.predictions is None:
+        estimator = _train(args)
     report = tte_report(
         estimator,
         frames,

@@ -14,7 +14,7 @@ from .._io import (
     write_figure,
     write_table,
 )
-from .._pipelines import available_models
+from .._pipelines import available_models, canonical_model_name, model_names_text
 from ..datasets._jaad import MAPPINGS
 from ..metrics import format_per_class_report
 from ..pose._layouts import available_layouts, get_layout, keypoint_columns
@@ -23,7 +23,7 @@ from ..pose._rules import gathered_keypoints
 from ..pose._selection import StablePoseSelector
 from ._compare import compare_models
 
-__all__ = ["load_pose_data", "register", "run_compare"]
+__all__ = ["add_labels_argument", "load_pose_data", "parse_labels", "register", "run_compare"]
 
 # --quick: less data, fewer folds and smaller baseline grids, for CI and a
 # first look; the MLP is the paper's own (768x768, 50 epochs, no search)
@@ -50,14 +50,9 @@ def register(subparsers):
     parser.add_argument(
         "--models",
         default=None,
-        help="comma-separated model names (default: all of skcross.available_models())",
+        help=f"comma-separated model names: {model_names_text()} (default: all)",
     )
-    parser.add_argument(
-        "--labels",
-        default="C,NC,LONG",
-        help="comma-separated classes, all present in the data and nothing else "
-        "(default C,NC,LONG); integers when the label column holds integers",
-    )
+    add_labels_argument(parser)
     parser.add_argument(
         "--folds",
         type=int_at_least(2),
@@ -104,7 +99,7 @@ def run_compare(args):
     if args.out is not None:
         check_output_folder(args.out)
     X, y, groups, description = load_pose_data(args)
-    labels = _labels(args.labels, y)
+    labels = parse_labels(args.labels, y)
     folds = args.folds if args.folds is not None else (_QUICK_FOLDS if args.quick else 5)
     grids = None
     if args.quick:
@@ -148,18 +143,29 @@ def _model_names(text):
     if text is None:
         return list(available_models())
     models = [name.strip() for name in text.split(",") if name.strip()]
-    unknown = [name for name in models if name not in available_models()]
-    if unknown:
-        raise CommandError(
-            f"Unknown model {unknown[0]!r}; known models are {list(available_models())}."
-        )
+    # raises for an unknown name; an alias ("paper") gets its model's results name ("mlp")
+    models = [canonical_model_name(name) for name in models]
     if not models:
         raise CommandError("--models names no model.")
     return models
 
 
-def _labels(text, y):
-    """The --labels classes, as integers when the label column holds integers."""
+def add_labels_argument(parser):
+    """``--labels``, which :func:`parse_labels` reads; shared with ``skcross train``."""
+    parser.add_argument(
+        "--labels",
+        default="C,NC,LONG",
+        help="comma-separated classes, at least 2, all present in the data and nothing "
+        "else (default C,NC,LONG); integers when the label column holds integers",
+    )
+
+
+def parse_labels(text, y):
+    """The --labels classes, as integers when the label column holds integers.
+
+    What they must be is :func:`skcross.model_selection._compare.check_labels`'s
+    rule, which ``compare_models`` and ``train_model`` apply.
+    """
     labels = [label.strip() for label in text.split(",") if label.strip()]
     if len(set(labels)) < len(labels) or not labels:
         raise CommandError(f"--labels must list distinct classes; got {text!r}.")

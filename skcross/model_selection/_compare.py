@@ -100,7 +100,7 @@ def compare_models(
     search_scoring : str or callable, default="accuracy"
         What the inner grid search maximizes.
     labels : sequence of str, default=("C", "NC", "LONG")
-        The classes.
+        The classes, at least 2.
     layout : str, default="coco18"
         Keypoint layout, for the pipelines of named models.
     reference : str, optional
@@ -132,8 +132,8 @@ def compare_models(
     Raises
     ------
     ValueError
-        For an unknown model name, a grid key the model lacks, a class of
-        ``labels`` missing from ``y`` (or a label outside them), fewer
+        For an unknown model name, a grid key the model lacks, fewer than 2
+        ``labels``, a class of them missing from ``y`` (or a label outside them), fewer
         pedestrians than folds, or an outer training part missing a class.
 
     Examples
@@ -162,7 +162,7 @@ def compare_models(
     _check_no_missing("y", y)
     if groups is not None:
         _check_no_missing("groups", np.asarray(groups, dtype=object))
-    labels = _check_labels(y, labels)
+    labels = check_labels(y, labels)
     y = _as_class_array(y)
     if reference is None:
         reference = "mlp" if "mlp" in estimators else next(iter(estimators))
@@ -291,23 +291,33 @@ def _as_class_array(y):
     return y
 
 
-def _check_labels(y, labels):
+def check_labels(y, labels):
+    """``labels`` as a tuple, if ``y`` holds every one of them and nothing else.
+
+    The one label rule of :func:`compare_models` and
+    :func:`skcross.models.train_model` (``skcross compare`` / ``skcross train
+    --labels``): at least 2 distinct classes, each present in ``y``, and no
+    other label in ``y``. Raises ValueError naming the classes found.
+    """
     labels = tuple(labels)
     present = pd.Series(y).value_counts()
+    found = ", ".join(f"{label}: {count}" for label, count in present.items()) or "no poses"
+    if len(set(labels)) < 2 or len(set(labels)) < len(labels):
+        raise ValueError(
+            f"labels={labels}: a classifier needs at least 2 distinct classes (y holds {found})."
+        )
     missing = [label for label in labels if label not in present.index]
     if missing:
-        found = ", ".join(f"{label}: {count}" for label, count in present.items())
         raise ValueError(
             f"y has no poses of class {missing}; every class of labels={labels} "
-            f"must be present (found {found or 'no poses'}). Compare on data with "
-            "all classes, or pass labels= (skcross compare --labels) with the "
-            "classes you have."
+            f"must be present (found {found}). Use data with all classes, or pass "
+            "labels= (--labels on the command line) with the classes you have."
         )
     unknown = [label for label in present.index if label not in labels]
     if unknown:
         raise ValueError(
             f"y holds labels {unknown} outside labels={labels}; map them to the "
-            "crossing states first, or pass labels= (skcross compare --labels) "
+            "crossing states first, or pass labels= (--labels on the command line) "
             "with every class."
         )
     return labels

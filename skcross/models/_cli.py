@@ -16,14 +16,14 @@ import time
 from pathlib import Path
 
 from .._io import check_output_file
-from ._training import TRAINABLE_MODELS
+from .._pipelines import canonical_model_name
 
 __all__ = ["register", "run_train"]
 
 
 def register(subparsers):
     """Add the ``train`` subcommand."""
-    from ..model_selection._cli import add_pose_data_arguments
+    from ..model_selection._cli import add_labels_argument, add_pose_data_arguments
 
     parser = subparsers.add_parser(
         "train",
@@ -38,10 +38,14 @@ def register(subparsers):
     add_pose_data_arguments(parser, split="the held-out split never splits one")
     parser.add_argument(
         "--model",
-        default="paper",
-        help="paper (the paper's MLP, default), robust (where this skcross has it), "
-        "svm (Fang features + SVM, Platt-calibrated probabilities) or logreg",
+        default="mlp",
+        help="one of: mlp (the paper's MLP on imputed poses; default; also called "
+        "paper), robust (an MLP that reads missing keypoints itself, for real partial "
+        "poses; what the built-in model is), svm (Fang features + SVM, Platt-calibrated "
+        "probabilities) or logreg (logistic regression on the normalized pose). "
+        "The names of skcross compare --models",
     )
+    add_labels_argument(parser)
     parser.add_argument(
         "--param",
         action="append",
@@ -83,10 +87,10 @@ def _parse_params(pairs):
 
 def _check_args(args):
     """Every argument, before any data is read: a one-line error for the first bad one."""
-    if args.model not in TRAINABLE_MODELS:
-        raise ValueError(
-            f"--model {args.model!r}: unknown model; choose one of {', '.join(TRAINABLE_MODELS)}."
-        )
+    try:
+        args.model = canonical_model_name(args.model)  # "paper" is "mlp"
+    except ValueError as error:
+        raise ValueError(f"--model: {error}") from None
     if not 0 < args.test_size <= 0.5:
         raise ValueError(f"--test-size must be in (0, 0.5]; got {args.test_size:g}.")
     if args.openpose and not args.jaad:
@@ -105,7 +109,7 @@ def _check_args(args):
 
 def run_train(args):
     """Run ``skcross train``; returns the exit code."""
-    from ..model_selection._cli import load_pose_data
+    from ..model_selection._cli import load_pose_data, parse_labels
     from ._files import save_model
     from ._training import make_trainable_model, train_model
 
@@ -115,6 +119,7 @@ def run_train(args):
     model = make_trainable_model(args.model, args.layout, params=params, random_state=args.seed)
     started = time.perf_counter()
     X, y, groups, description = load_pose_data(args, command="train")
+    labels = parse_labels(args.labels, y)
     print(f"skcross train: {args.model} on {description}", file=sys.stderr)
     recipe = {
         "model": args.model,
@@ -129,6 +134,7 @@ def run_train(args):
         X,
         y,
         groups,
+        labels=labels,
         test_size=args.test_size,
         random_state=args.seed,
         description=description,

@@ -329,6 +329,14 @@ def _open(path):
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"model file not found: {path}")
+    with path.open("rb") as file:
+        start = file.read(2)
+    # pickle protocol 2+ starts with PROTO (0x80); joblib.dump writes such a pickle
+    if len(start) == 2 and start[0] == 0x80 and 2 <= start[1] <= 5:
+        raise ValueError(
+            f"{path} is a pickle/joblib file, which would run code when loaded; skcross "
+            "reads only model files from skcross train or skcross.save_model."
+        )
     try:
         archive = zipfile.ZipFile(path)
     except zipfile.BadZipFile:

@@ -7,11 +7,16 @@ the same metadata (data summary, scores, recipe).
 from numbers import Real
 
 import numpy as np
+import pandas as pd
+
+from .._pipelines import _ALIASES, available_models, canonical_model_name
+from ..metrics import CLASSES
 
 __all__ = ["TRAINABLE_MODELS", "make_trainable_model", "train_model"]
 
-#: ``skcross train --model`` names -> :func:`skcross.make_model` names.
-TRAINABLE_MODELS = {"paper": "mlp", "robust": "robust", "svm": "svm", "logreg": "logreg"}
+#: ``skcross train --model`` names -> :func:`skcross.make_model` names: every
+#: name of :func:`skcross.available_models`, and its aliases (``"paper"``).
+TRAINABLE_MODELS = {**{name: name for name in available_models()}, **_ALIASES}
 
 
 def make_trainable_model(name, layout="coco18", *, params=None, random_state=0):
@@ -19,10 +24,11 @@ def make_trainable_model(name, layout="coco18", *, params=None, random_state=0):
 
     Parameters
     ----------
-    name : {"paper", "robust", "svm", "logreg"}
-        ``"paper"`` is :func:`make_paper_pipeline`; ``"robust"`` is
-        ``make_model("robust")`` where this skcross has it; ``"svm"`` and
-        ``"logreg"`` are the baselines. The SVM's step ``svm`` is wrapped in
+    name : {"mlp", "paper", "robust", "svm", "logreg"}
+        A name of :func:`skcross.make_model`: ``"mlp"`` (or its alias
+        ``"paper"``) is :func:`make_paper_pipeline`, ``"robust"``
+        :func:`make_robust_pipeline`; ``"svm"`` and ``"logreg"`` are the
+        baselines. The SVM's step ``svm`` is wrapped in
         :class:`~sklearn.calibration.CalibratedClassifierCV` (sigmoid,
         ``ensemble=False``: Platt scaling, what ``SVC(probability=True)``
         did before scikit-learn 1.9 deprecated it), so that every trained
@@ -43,8 +49,7 @@ def make_trainable_model(name, layout="coco18", *, params=None, random_state=0):
     Raises
     ------
     ValueError
-        For an unknown name, ``"robust"`` in a skcross without it, or
-        parameters the final estimator does not have.
+        For an unknown name, or parameters the final estimator does not have.
 
     Examples
     --------
@@ -54,22 +59,15 @@ def make_trainable_model(name, layout="coco18", *, params=None, random_state=0):
     """
     from sklearn.calibration import CalibratedClassifierCV
 
-    from .._pipelines import available_models, make_model
+    from .._pipelines import make_model
 
-    if name not in TRAINABLE_MODELS:
-        raise ValueError(f"unknown model {name!r}; choose one of {', '.join(TRAINABLE_MODELS)}.")
-    factory = TRAINABLE_MODELS[name]
-    if factory not in available_models():
-        raise ValueError(
-            f"model {name!r} is not in this skcross yet (make_model knows "
-            f"{', '.join(available_models())}); choose one of paper, svm, logreg."
-        )
+    canonical = canonical_model_name(name)
     params = dict(params or {})
     try:
-        model = make_model(factory, layout, **params)
+        model = make_model(canonical, layout, **params)
     except TypeError as error:
         raise ValueError(f"bad parameter for model {name!r}: {error}") from None
-    if name == "svm":
+    if canonical == "svm":
         svm = CalibratedClassifierCV(model.named_steps["svm"], method="sigmoid", ensemble=False)
         model.set_params(svm=svm)
     seeds = {
@@ -86,7 +84,16 @@ def _class_counts(y):
 
 
 def train_model(
-    model, X, y, groups=None, *, test_size=0.2, random_state=0, description=None, recipe=None
+    model,
+    X,
+    y,
+    groups=None,
+    *,
+    labels=CLASSES,
+    test_size=0.2,
+    random_state=0,
+    description=None,
+    recipe=None,
 ):
     """Score ``model`` on held-out pedestrians, then fit it on all the data.
 
@@ -108,6 +115,11 @@ def train_model(
         Pedestrian of each pose. Without it every pose is its own group and
         the score may be optimistic (poses of one pedestrian on both sides);
         the metadata says so.
+    labels : sequence of str or None, default=("C", "NC", "LONG")
+        The classes: ``y`` must hold each of them and nothing else, as in
+        :func:`~skcross.model_selection.compare_models` (so a model is not
+        trained on ``"WALK"`` or ``"c"`` and later writes ``p_WALK``). None
+        takes the classes of ``y``. Either way at least 2.
     test_size : float, default=0.2
         Held-out fraction, in (0, 0.5].
     random_state : int, default=0
@@ -127,6 +139,13 @@ def train_model(
         poses, ``n_test``, ``n_test_pedestrians``, ``split``) and ``recipe``;
         pass it to :func:`save_model`.
 
+    Raises
+    ------
+    ValueError
+        For labels other than ``labels`` or fewer than 2 classes (naming the
+        classes found), a bad ``test_size``, or fewer pedestrians than the
+        split needs.
+
     Examples
     --------
     >>> from skcross.datasets import make_crossing_poses
@@ -140,9 +159,13 @@ def train_model(
     from sklearn.metrics import accuracy_score, balanced_accuracy_score, f1_score
     from sklearn.model_selection import StratifiedGroupKFold
 
+    from ..model_selection._compare import check_labels
+
     if not isinstance(test_size, Real) or not 0 < test_size <= 0.5:
         raise ValueError(f"test_size must be in (0, 0.5]; got {test_size!r}.")
     y = np.asarray(y, dtype=object)
+    # a one-class model scores 1.000 and answers that class for every pose
+    check_labels(y, pd.unique(y) if labels is None else labels)
     grouped = groups is not None
     groups = np.asarray(groups) if grouped else np.arange(len(y))
     if len(groups) != len(y):
