@@ -134,3 +134,33 @@ def test_help_imports_no_torch(command):
         [sys.executable, "-c", code], capture_output=True, text=True, env=env, check=True
     ).stdout
     assert out.strip().splitlines()[-1] == "[]"
+
+
+@pytest.mark.parametrize("names, compared", [("paper,svm", ["mlp", "svm"]), ("mlp", ["mlp"])])
+def test_models_take_train_s_names_too(poses_csv, monkeypatch, capsys, names, compared):
+    # "paper" is skcross train's name of "mlp": one table of names for both commands
+    import skcross.model_selection._cli as compare_cli
+
+    seen = []
+
+    def compare_models(models, *args, **kwargs):
+        seen.append(models)
+        raise ValueError("stop here")
+
+    monkeypatch.setattr(compare_cli, "compare_models", compare_models)
+    assert main(["compare", "--data", str(poses_csv), "--models", names, "--quick"]) == 2
+    assert "stop here" in capsys.readouterr().err
+    assert seen == [compared]
+
+
+def test_models_help_lists_the_aliases(capsys):
+    with pytest.raises(SystemExit):
+        main(["compare", "--help"])
+    assert "alias 'paper' of 'mlp'" in " ".join(capsys.readouterr().out.split())
+
+
+def test_fewer_than_2_labels_are_refused_naming_the_classes_found(poses_csv, capsys):
+    argv = ["compare", "--data", str(poses_csv), "--labels", "C", "--models", "logreg"]
+    assert main([*argv, "--quick"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()[-1]
+    assert err.startswith("skcross compare: error: labels=('C',): a classifier needs at least 2")

@@ -141,6 +141,52 @@ def test_train_model_needs_enough_pedestrians(poses):
         train_model(make_trainable_model("logreg"), X, y, groups, test_size=0.6)
 
 
+def test_train_model_refuses_one_class_and_labels_outside_the_classes(poses):
+    X, y, groups = poses
+    only_c = y == "C"
+    # a one-class model would score 1.000 and answer C for every pose
+    for labels in (("C", "NC", "LONG"), None):
+        with pytest.raises(ValueError, match=r"C: \d+"):
+            train_model(
+                make_trainable_model("logreg"), X[only_c], y[only_c], groups[only_c], labels=labels
+            )
+    with pytest.raises(ValueError, match=r"at least 2 distinct classes \(y holds C: \d+\)"):
+        train_model(
+            make_trainable_model("logreg"), X[only_c], y[only_c], groups[only_c], labels=None
+        )
+    walk = y.copy()
+    walk[::7] = "WALK"
+    with pytest.raises(ValueError, match=r"y holds labels \['WALK'\] outside labels="):
+        train_model(make_trainable_model("logreg"), X, walk, groups)
+    # labels=None takes y's classes, however they are spelled
+    model, _ = train_model(make_trainable_model("logreg"), X, walk, groups, labels=None)
+    assert list(model.classes_) == ["C", "LONG", "NC", "WALK"]
+
+
+@pytest.mark.parametrize("alias, name", [("paper", "mlp"), ("mlp", "mlp")])
+def test_make_trainable_model_and_make_model_take_every_name(alias, name):
+    assert skcross.models.TRAINABLE_MODELS[alias] == name
+    built = make_trainable_model(alias, params=TINY_MLP)
+    assert list(built.named_steps) == list(skcross.make_model(alias).named_steps)
+    assert skcross.default_param_grid(alias) == skcross.default_param_grid(name)
+
+
+def test_a_pickle_is_refused_without_running_it(tmp_path):
+    import pickle
+
+    marker = tmp_path / "ran"
+
+    class RunsCode:
+        def __reduce__(self):
+            return (open, (str(marker), "w"))
+
+    path = tmp_path / "model.joblib"
+    path.write_bytes(pickle.dumps(RunsCode()))
+    with pytest.raises(ValueError, match="is a pickle/joblib file.*skcross train or skcross.save"):
+        load_model(path)
+    assert not marker.exists()
+
+
 def test_loading_a_file_from_another_version_warns(poses, tmp_path):
     X, y, _ = poses
     path = save_model(make_logreg_baseline().fit(X, y), tmp_path / "old.skcross")

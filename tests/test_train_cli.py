@@ -41,7 +41,7 @@ def test_trains_on_a_csv_prints_the_held_out_score_and_writes_the_model(
     assert "balanced accuracy" in captured.out
     model, meta = load_model(out, return_metadata=True)
     assert meta["data"]["n_poses"] == 240 and str(poses_csv) in meta["data"]["description"]
-    assert meta["recipe"]["model"] == "paper"
+    assert meta["recipe"]["model"] == "mlp"  # the default; "paper" is its alias
     assert meta["recipe"]["params"] == {"hidden_layer_sizes": [16], "max_epochs": 2}
     assert f"accuracy {meta['scores']['accuracy']:.3f}" in captured.out
     assert meta["layout"] == "coco18" and meta["classes"] == ["C", "LONG", "NC"]
@@ -72,19 +72,85 @@ def test_synthetic_default_is_the_embedded_set(monkeypatch, tmp_path, capsys):
     assert meta["recipe"]["random_state"] == 3
 
 
-def test_robust_is_refused_while_make_model_lacks_it(monkeypatch, tmp_path, capsys):
-    from skcross import _pipelines
+@pytest.mark.parametrize("name", ["mlp", "paper"])
+def test_the_paper_mlp_takes_both_its_names(poses_csv, tmp_path, capsys, name):
+    # compare calls it "mlp", train called it "paper": both names work in both
+    out = tmp_path / "m.skcross"
+    assert main(["train", "--data", str(poses_csv), "--model", name, "--out", str(out), *TINY]) == 0
+    model, meta = load_model(out, return_metadata=True)
+    assert meta["recipe"]["model"] == "mlp"
+    assert list(model.named_steps) == list(skcross.make_model("mlp").named_steps)
 
-    # a copy without it: deleting and restoring the key would reorder available_models()
-    without = {name: make for name, make in _pipelines._FACTORIES.items() if name != "robust"}
-    monkeypatch.setattr(_pipelines, "_FACTORIES", without)
-    _fails(["--model", "robust", "--out", str(tmp_path / "m")], capsys, "'robust' is not in")
+
+def test_help_lists_every_model_name_plainly(capsys):
+    with pytest.raises(SystemExit):
+        main(["train", "--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    assert "where this skcross has it" not in text
+    for name in [*skcross.available_models(), "paper"]:
+        assert f"{name} (" in text or f"called {name}" in text, name
+
+
+@pytest.mark.parametrize(
+    "relabel, labels, message",
+    [
+        (
+            lambda label: label.mask(label.index % 7 == 0, "WALK"),
+            [],
+            "y holds labels ['WALK'] outside labels=('C', 'NC', 'LONG')",
+        ),
+        (lambda label: label.str.lower(), [], "y has no poses of class ['C', 'NC', 'LONG']"),
+        (
+            lambda label: label,
+            ["--labels", "C,NC"],
+            "holds labels ['LONG'] outside labels=('C', 'NC')",
+        ),
+        (lambda label: label, ["--labels", "C"], "labels=('C',): a classifier needs at least 2"),
+    ],
+)
+def test_labels_other_than_the_classes_are_refused_as_compare_refuses_them(
+    poses_csv, tmp_path, capsys, relabel, labels, message
+):
+    data = tmp_path / "relabelled.csv"
+    table = pd.read_csv(poses_csv)
+    table.assign(label=relabel(table["label"])).to_csv(data, index=False)
+    argv = ["--data", str(data), *labels]
+    out = tmp_path / "m.skcross"
+    line = _fails([*argv, "--model", "logreg", "--out", str(out)], capsys, message)
+    assert not out.exists()
+    # one rule for both commands: compare refuses the same data with the same words
+    assert main(["compare", *argv, "--models", "logreg", "--quick"]) == 2
+    assert line.partition("error: ")[2] in capsys.readouterr().err
+
+
+def test_the_classes_of_labels_are_the_model_classes(poses_csv, tmp_path, capsys):
+    data = tmp_path / "lower.csv"
+    table = pd.read_csv(poses_csv)
+    table.assign(label=table["label"].str.lower()).to_csv(data, index=False)
+    out = tmp_path / "m.skcross"
+    argv = ["--data", str(data), "--labels", "c,nc,long", "--model", "logreg", "--out", str(out)]
+    assert main(["train", *argv]) == 0
+    assert read_model_metadata(out)["classes"] == ["c", "long", "nc"]
+
+
+def test_one_class_jaad_is_refused_naming_the_class_found(jaad_sample_dir, tmp_path, capsys):
+    out = tmp_path / "jt.skcross"
+    jaad = ["--jaad", str(jaad_sample_dir), "--openpose", str(jaad_sample_dir / "openpose")]
+    line = _fails([*jaad, "--model", "logreg", "--out", str(out)], capsys, "found C: ")
+    assert "no poses of class ['NC', 'LONG']" in line
+    line = _fails([*jaad, "--labels", "C", "--model", "logreg", "--out", str(out)], capsys, "")
+    assert "at least 2 distinct classes (y holds C: " in line
+    assert not out.exists()
 
 
 @pytest.mark.parametrize(
     "argv, message",
     [
-        (["--model", "forest"], "--model 'forest': unknown model; choose one of paper, robust"),
+        (
+            ["--model", "forest"],
+            "--model: Unknown model 'forest'; known models are 'mlp', 'robust', 'svm', "
+            "'logreg' (alias 'paper' of 'mlp')",
+        ),
         (["--test-size", "0"], "--test-size must be in (0, 0.5]; got 0"),
         (["--test-size", "0.8"], "--test-size must be in (0, 0.5]; got 0.8"),
         (["--data", "missing.csv"], "--data missing.csv: no such file"),

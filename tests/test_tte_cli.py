@@ -1,10 +1,12 @@
 """`skcross tte` on given tables, models and the synthetic default."""
 
-import joblib
+import pickle
+
 import pandas as pd
 import pytest
-from sklearn.tree import DecisionTreeClassifier
+from sklearn.linear_model import LogisticRegression
 
+from skcross import load_model, read_model_metadata, save_model
 from skcross._cli import main
 
 from helpers import tte_frames
@@ -43,10 +45,10 @@ def test_cli_with_given_predictions(tmp_path, capsys):
 
 
 def test_cli_with_a_saved_model(tmp_path, capsys):
-    csv, model_path = tmp_path / "frames.csv", tmp_path / "model.joblib"
+    csv, model_path = tmp_path / "frames.csv", tmp_path / "model.skcross"
     tte_frames([5, 1]).to_csv(csv, index=False)
-    model = DecisionTreeClassifier().fit(pd.DataFrame({"neck_x": [-1.0, 1.0]}), ["NC", "C"])
-    joblib.dump(model, model_path)
+    model = LogisticRegression().fit(pd.DataFrame({"neck_x": [-1.0, 1.0]}), ["NC", "C"])
+    save_model(model, model_path)  # a model file, as skcross train writes
     code = main(
         [
             "tte",
@@ -73,3 +75,43 @@ def test_cli_with_a_saved_model(tmp_path, capsys):
 def test_cli_refuses_predictions_without_data(tmp_path, capsys):
     assert main(["tte", "--predictions", "pred", "--out", str(tmp_path)]) == 2
     assert "skcross tte: error: --predictions needs --data" in capsys.readouterr().err
+
+
+class _RunsCode:
+    """Unpickling it opens (creates) a file: what loading a pickle can do."""
+
+    def __init__(self, path):
+        self.path = path
+
+    def __reduce__(self):
+        return (open, (str(self.path), "w"))
+
+
+def test_cli_refuses_a_pickle_in_one_line_without_running_it(tmp_path, capsys):
+    marker, model_path = tmp_path / "ran", tmp_path / "model.joblib"
+    model_path.write_bytes(pickle.dumps(_RunsCode(marker)))
+    code = main(["tte", "--quick", "--model", str(model_path), "--out", str(tmp_path / "out")])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2
+    assert err[-1].startswith(f"skcross tte: error: {model_path} is a pickle/joblib file")
+    assert "skcross train or skcross.save_model" in err[-1]
+    assert not marker.exists() and not (tmp_path / "out").exists()
+    assert not any("synthetic sequences" in line for line in err)  # refused before any work
+
+
+def test_cli_save_model_writes_a_model_file_that_tte_and_load_model_read(
+    tmp_path, capsys, monkeypatch
+):
+    import skcross.metrics._tte_cli as tte_cli
+
+    monkeypatch.setattr(tte_cli, "_QUICK_MLP", {"hidden_layer_sizes": (16,), "max_epochs": 2})
+    saved = tmp_path / "models" / "tte.skcross"
+    argv = ["tte", "--quick", "--n-pedestrians", "5", "--threads", "1"]
+    assert main([*argv, "--save-model", str(saved), "--out", str(tmp_path / "a")]) == 0
+    assert [p.name for p in saved.parent.iterdir()] == ["tte.skcross"]  # no temporary left
+    meta = read_model_metadata(saved)
+    assert meta["recipe"]["command"] == "skcross tte" and meta["classes"] == ["C", "LONG", "NC"]
+    assert list(load_model(saved).named_steps) == ["select", "normalize", "impute", "mlp"]
+    assert main([*argv, "--model", str(saved), "--out", str(tmp_path / "b")]) == 0
+    first, second = (pd.read_csv(tmp_path / d / "tte_transitions.csv") for d in "ab")
+    pd.testing.assert_frame_equal(first, second)  # the loaded model answers as the trained one
