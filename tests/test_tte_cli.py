@@ -115,3 +115,8 @@ def test_cli_save_model_writes_a_model_file_that_tte_and_load_model_read(
     assert main([*argv, "--model", str(saved), "--out", str(tmp_path / "b")]) == 0
     first, second = (pd.read_csv(tmp_path / d / "tte_transitions.csv") for d in "ab")
     pd.testing.assert_frame_equal(first, second)  # the loaded model answers as the trained one
+
+
+def test_cli_any_version_needs_a_model_file(tmp_path, capsys):
+    assert main(["tte", "--any-version", "--out", str(tmp_path / "out")]) == 2
+    assert "skcross tte: error: --any-version is for --model FILE" in capsys.readouterr().err

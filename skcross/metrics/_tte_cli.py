@@ -167,7 +167,8 @@ def _load(args):
     return _load_model(args.model, any_version=args.any_version)[0]
 
 
-def _train(args):
+def _model(args):
+    """The paper pipeline this run trains (written to --save-model when given)."""
     from .._pipelines import make_paper_pipeline
     from ..datasets import load_synthetic
 
@@ -196,9 +197,9 @@ def _check_arguments(args):
     if args.save_model is not None:
         if args.model is not None or args.predictions is not None:
             raise CommandError("--save-model saves a model this run trains: drop --model.")
+        check_output_file(args.save_model, "--save-model file")
     if args.any_version and args.model is None:
         raise CommandError("--any-version is for --model FILE.")
-        check_output_file(args.save_model, "--save-model file")
     check_output_folder(args.out)
     if args.save_model is not None and args.save_model.absolute().is_relative_to(
         args.out.absolute()
@@ -265,7 +266,7 @@ def _run(args):
     frames = _sequences(args)
     _check_transition(args, frames, by)
     if estimator is None and args.predictions is None:
-        estimator = _train(args)
+        estimator = _model(args)
     report = tte_report(
         estimator,
         frames,

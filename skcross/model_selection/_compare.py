@@ -310,15 +310,15 @@ def check_labels(y, labels):
     if missing:
         raise ValueError(
             f"y has no poses of class {missing}; every class of labels={labels} "
-            f"must be present (found {found}). Use data with all classes, or pass "
-            "labels= (--labels on the command line) with the classes you have."
+            f"must be present (found {found}). Use data with all classes, or pass labels= "
+            "(skcross train --labels, skcross compare --labels) with the classes you have."
         )
     unknown = [label for label in present.index if label not in labels]
     if unknown:
         raise ValueError(
             f"y holds labels {unknown} outside labels={labels}; map them to the "
-            "crossing states first, or pass labels= (--labels on the command line) "
-            "with every class."
+            "crossing states first, or pass labels= (skcross train --labels, skcross "
+            "compare --labels) with every class."
         )
     return labels
 
