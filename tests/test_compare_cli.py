@@ -87,7 +87,8 @@ def test_a_pose_without_neck_is_named_by_its_table_row(poses_csv, tmp_path, caps
     frame = pd.read_csv(poses_csv)
     frame.loc[7, ["neck_x", "neck_y"]] = float("nan")
     frame.to_csv(path, index=False)
-    assert main(["compare", "--data", str(path), "--models", "logreg"]) == 2
+    args = ["compare", "--data", str(path), "--models", "logreg", "--unusable", "refuse"]
+    assert main(args) == 2
     assert "1 pose(s) cannot be normalized" in (err := capsys.readouterr().err)
     assert "at row(s) 7. Rows count from 0, header excluded" in err
     assert "--unusable drop" in err
@@ -100,13 +101,13 @@ def test_unusable_drop_drops_the_unusable_poses_and_says_so(poses_csv, tmp_path,
     frame.loc[[3, 7], ["neck_x", "neck_y"]] = float("nan")
     frame.to_csv(path, index=False)
     model = "--models" if command == "compare" else "--model"
-    args = [command, "--data", str(path), model, "logreg", "--unusable", "drop"]
+    args = [command, "--data", str(path), model, "logreg"]  # --unusable drop: the default
     out = tmp_path / "out"
     extra = ["--quick"] if command == "compare" else []
     assert main([*args, *extra, "--out", str(out)]) == 0
     err = capsys.readouterr().err
     assert "2 pose(s) cannot be normalized -- 2 without a centre" in err
-    assert f"at row(s) 3, 7. Dropped them (--unusable drop): {len(frame) - 2} poses left." in err
+    assert f"at row(s) 3, 7. Dropped them: {len(frame) - 2} poses left" in err
 
 
 def test_unusable_drop_refuses_a_table_with_no_usable_pose(poses_csv, tmp_path, capsys):
@@ -134,3 +135,15 @@ def test_help_imports_no_torch(command):
         [sys.executable, "-c", code], capture_output=True, text=True, env=env, check=True
     ).stdout
     assert out.strip().splitlines()[-1] == "[]"
+
+
+def test_the_synthetic_data_loses_its_unusable_poses_as_a_table_does(capsys):
+    # one rule for every source: --quick's realistic poses include some with
+    # fewer than 4 stable keypoints, dropped and counted like a table's
+    assert main(["compare", "--quick", "--models", "logreg", "--folds", "2"]) == 0
+    err = capsys.readouterr().err
+    line = next(text for text in err.splitlines() if "cannot be normalized" in text)
+    dropped = int(line.split(": ")[2].split(" pose(s)")[0])
+    assert dropped > 0
+    assert f"Dropped them: {6000 - dropped} poses left" in line
+    assert f"estimator='mixed'), {6000 - dropped} poses; 2 outer folds" in err

@@ -3,9 +3,11 @@
 import re
 from pathlib import Path
 
+import pandas as pd
 import pytest
 
 import skcross
+from skcross._cli import main
 
 TUTORIAL = Path(__file__).resolve().parents[1] / "docs" / "tutorial.rst"
 SAMPLE_IN_TEXT = "tests/data/jaad_sample/openpose"
@@ -31,3 +33,11 @@ def test_tutorial_blocks_run(jaad_sample_dir, tmp_path, monkeypatch):
     assert (tmp_path / "track_states.png").stat().st_size > 10_000
     tracks = namespace["tracks"]
     assert {"track", "state", "state_smoothed"} <= set(tracks.columns)
+    # the tutorial says `skcross predict` does all of the above: same states
+    assert main(["predict", str(jaad_sample_dir / "openpose"), "--out", "cli.csv"]) == 0
+    cli = pd.read_csv(tmp_path / "cli.csv")
+    key = ["video", "frame", "person"]  # one detection (track numbers are per video there)
+    joined = tracks.merge(cli, on=key, suffixes=("", "_cli"), validate="one_to_one")
+    assert len(joined) == len(tracks) == len(cli)
+    assert (joined["usable"] == joined["state"].notna()).all()
+    assert (joined["state"].fillna("-") == joined["state_cli"].fillna("-")).all()

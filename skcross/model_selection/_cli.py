@@ -67,7 +67,8 @@ def register(subparsers):
     parser.add_argument(
         "--quick",
         action="store_true",
-        help="6,000 poses, 3 folds, smaller baseline grids: well under a minute",
+        help="6,000 synthetic poses with realistic estimator errors (estimator='mixed'), "
+        "3 folds, smaller baseline grids: about a minute",
     )
     parser.add_argument(
         "--out",
@@ -215,11 +216,11 @@ def add_pose_data_arguments(parser, *, split):
     )
     parser.add_argument(
         "--unusable",
-        choices=("refuse", "drop"),
-        default="refuse",
+        choices=("drop", "refuse"),
+        default="drop",
         help="poses that cannot be normalized (no neck, fewer than 4 stable keypoints, "
-        "flat): 'refuse' the table, naming their rows (default), or 'drop' them and "
-        "print how many and why",
+        "flat), which no model can learn from: 'drop' them, printing how many, why and "
+        "at which rows (default), or 'refuse' the data",
     )
     parser.add_argument("--label-column", default="label", help="label column of --data")
     parser.add_argument(
@@ -256,39 +257,68 @@ def load_pose_data(args, command="compare"):
         # JAAD pedestrian ids are per video: the pedestrian is (video, ped_id)
         pedestrian = frame["video"].astype(str) + "/" + frame["ped_id"].astype(str)
         frame = frame.assign(pedestrian=pedestrian)
-        X, y, groups = _from_frame(
-            frame, args.layout, "label", "pedestrian", str(args.jaad), command, args.unusable
-        )
+        source = str(args.jaad)
+        X, y, groups = _from_frame(frame, args.layout, "label", "pedestrian", source, command)
+        X, y, groups = _usable_only(X, y, groups, args, source, command)
         return X, y, groups, f"JAAD {args.jaad} with OpenPose {args.openpose}, {len(y)} poses"
     if args.data:
         frame = read_table(args.data, "--data file")
         if frame.empty:
             raise CommandError(f"{args.data} holds no poses (only a header).")
         X, y, groups = _from_frame(
-            frame,
-            args.layout,
-            args.label_column,
-            args.group_column,
-            str(args.data),
-            command,
-            args.unusable,
+            frame, args.layout, args.label_column, args.group_column, str(args.data), command
         )
+        X, y, groups = _usable_only(X, y, groups, args, str(args.data), command)
         return X, y, groups, f"{args.data}, {len(y)} poses"
     from ..datasets import load_synthetic, make_crossing_poses
 
     if args.quick:
-        X, y, groups = make_crossing_poses(_QUICK_SAMPLES, random_state=args.seed)
-        return X, y, groups, f"synthetic data, {len(y)} poses (--quick)"
-    X, y, groups = load_synthetic()
-    return X, y, groups, f"synthetic default data set, {len(y)} poses"
+        X, y, groups = make_crossing_poses(
+            _QUICK_SAMPLES, estimator="mixed", random_state=args.seed
+        )
+        source = "synthetic data (--quick, estimator='mixed')"
+    else:
+        X, y, groups = load_synthetic()
+        source = "synthetic default data set"
+    # the synthetic poses are COCO-18 whatever --layout says (it is for --data)
+    X, y, groups = _usable_only(X, y, groups, args, source, command, layout="coco18")
+    return X, y, groups, f"{source}, {len(y)} poses"
 
 
-def _from_frame(frame, layout, label_column, group_column, source, command, unusable="refuse"):
-    """Pose columns, labels and pedestrians of a tidy pose table.
+def _usable_only(X, y, groups, args, source, command, layout=None):
+    """The usable poses of ``X`` (with their labels and pedestrians).
 
-    Its unusable poses are refused (naming their rows) or, with ``unusable="drop"``,
-    dropped with a line on stderr saying how many, why and where.
+    An unusable pose (no neck, too few keypoints, flat) would be trained on as
+    the mean pose, or stop a fold deep inside a search with
+    ``on_invalid="raise"``: the data is checked once, by its own rows (a
+    table's rows count from 0, header excluded). ``--unusable drop`` drops
+    such poses with a line saying how many, why and where; ``refuse`` stops.
     """
+    selected = StablePoseSelector(layout=layout or args.layout).fit_transform(X)
+    _, reason = normalize_rows(selected)
+    if not reason.any():
+        return X, y, groups
+    labels = X.index if hasattr(X, "index") else None
+    found = describe_invalid_poses(reason, labels)
+    if args.unusable == "refuse":
+        raise ValueError(
+            f"{source}: {found} Rows count from 0, header excluded; drop them first "
+            "(or pass --unusable drop)."
+        )
+    keep = reason == 0
+    if not keep.any():
+        raise ValueError(f"{source}: {found} No usable pose is left; nothing to {command}.")
+    X = X[keep]
+    print(
+        f"skcross {command}: {source}: {found} Dropped them: {len(X)} poses left "
+        "(--unusable refuse stops instead).",
+        file=sys.stderr,
+    )
+    return X, y[keep], None if groups is None else groups[keep]
+
+
+def _from_frame(frame, layout, label_column, group_column, source, command):
+    """Pose columns, labels and pedestrians of a tidy pose table."""
     if label_column not in frame:
         raise ValueError(
             f"{source} has no label column {label_column!r}; its columns are "
@@ -303,25 +333,6 @@ def _from_frame(frame, layout, label_column, group_column, source, command, unus
             f"{source} lacks the {layout} keypoint columns {absent}; it needs "
             "<keypoint>_x, <keypoint>_y (and optionally <keypoint>_c) columns for "
             f"{list(used)} (set --layout for another keypoint layout)."
-        )
-    # an unusable pose (no neck, too few keypoints, flat) would be trained on as
-    # the mean pose, or stop a fold deep inside the search with
-    # on_invalid="raise": check the whole table once, by its own rows
-    _, reason = normalize_rows(StablePoseSelector(layout=layout).fit_transform(frame[columns]))
-    if reason.any():
-        found = describe_invalid_poses(reason, frame.index)
-        if unusable == "refuse":
-            raise ValueError(
-                f"{source}: {found} Rows count from 0, header excluded; drop them first "
-                "(or pass --unusable drop)."
-            )
-        frame = frame[reason == 0]
-        if frame.empty:
-            raise ValueError(f"{source}: {found} No usable pose is left; nothing to {command}.")
-        print(
-            f"skcross {command}: {source}: {found} Dropped them (--unusable drop): "
-            f"{len(frame)} poses left.",
-            file=sys.stderr,
         )
     if group_column in frame:
         groups = frame[group_column].to_numpy()
