@@ -257,3 +257,16 @@ def test_pose_index_joins_rows_back_to_their_detections(jaad_sample_dir):
     assert source.frame.tolist() == data.frame.tolist()
     columns = keypoint_columns("coco18", confidence=True)
     np.testing.assert_array_equal(source[columns].to_numpy(), data[columns].to_numpy())
+
+
+def test_the_report_counts_the_pose_detections_left_in_no_box(joined, jaad_sample_dir):
+    data, report = joined
+    poses = read_openpose(jaad_sample_dir / "openpose")
+    total = len(poses)  # every detection of the sample is in an annotated video
+    matched = len(data) + sum(n for reason, n in report.steps if "confidence" in reason)
+    assert report.notes == [
+        f"{total - matched} of the {total} pose detections in these videos lie in no box "
+        "kept above: people not annotated as pedestrians, or in boxes removed; they are "
+        "not in the table"
+    ]
+    assert f"  ({report.notes[0]})" in str(report).splitlines()

@@ -88,6 +88,9 @@ class FilterReport:
         Each filter's description and how many it removed, in order.
     labels : dict
         Label counts of what was kept (set by the loader).
+    notes : list of str
+        What else the loader left out that is not counted in ``total``,
+        printed after the counts (e.g. pose detections in no box).
 
     Examples
     --------
@@ -107,6 +110,7 @@ class FilterReport:
         self.total = int(total)
         self.steps = []
         self.labels = {}
+        self.notes = []
 
     def remove(self, reason, count):
         """Record that the filter ``reason`` removed ``count`` items.
@@ -153,7 +157,7 @@ class FilterReport:
         kept = f"  = {self.kept} kept"
         if self.labels:
             kept += " (" + ", ".join(f"{k} {v}" for k, v in self.labels.items()) + ")"
-        return "\n".join(lines + [kept])
+        return "\n".join(lines + [kept] + [f"  ({note})" for note in self.notes])
 
     def __repr__(self):
         return f"<FilterReport: {self.kept} of {self.total} {self.what} kept>"
@@ -617,11 +621,19 @@ def load_jaad(
     if "frames" not in poses.attrs:
         unprocessed += " (or nobody detected: the pose table has no attrs['frames'])"
     report.remove(unprocessed, (~has_output).sum())
+    boxes_videos = boxes.video.unique()
     boxes = boxes[has_output].reset_index(drop=True)
 
     match = _match(boxes, stable_view, min_keypoints_in_box, box_margin)
     report.remove("no pose in the box", (match < 0).sum())
     boxes, match = boxes[match >= 0].reset_index(drop=True), match[match >= 0]
+    in_videos = int(poses.video.isin(set(boxes_videos)).sum())
+    if in_videos > len(match):  # never silently: the people JAAD did not annotate
+        report.notes.append(
+            f"{in_videos - len(match)} of the {in_videos} pose detections in these videos "
+            "lie in no box kept above: people not annotated as pedestrians, or in boxes "
+            "removed; they are not in the table"
+        )
     keypoints = converted[kp_columns].iloc[match].reset_index(drop=True)
     conf = stable_view[[f"{kp}_c" for kp in STABLE_KEYPOINTS]].iloc[match].to_numpy(dtype=float)
     conf = np.nan_to_num(conf)

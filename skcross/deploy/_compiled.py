@@ -701,7 +701,11 @@ class CompiledPipeline:
                 f"{what} Drop them, or build the pipeline with "
                 "normalize__on_invalid='nan' to impute them instead."
             )
-        warnings.warn(f"{what} They are imputed as NaN rows.", InvalidPoseWarning, stacklevel=3)
+        warnings.warn(
+            f"{what} They reach the model as NaN rows, as from the pipeline's normalizer.",
+            InvalidPoseWarning,
+            stacklevel=3,
+        )
 
     def __repr__(self):
         widths = [w.shape[1] for w in self._weights_t]
