@@ -12,6 +12,7 @@ from skcross import (
     StablePoseSelector,
     get_layout,
     keypoint_columns,
+    normalize_poses,
 )
 
 STABLE_NAMES = [
@@ -287,3 +288,14 @@ def test_box_scale_reads_the_detection_box():
         StablePoseSelector(box=True).fit(df.drop(columns="ybr"))
     with pytest.raises(ValueError, match="19 columns"):
         PoseNormalizer(scale="box").fit(plain)
+
+
+@pytest.mark.parametrize("shape", [(2, 9, 3), (2, 27)])
+def test_normalize_poses_wants_xy_pairs_and_says_so(shape):
+    with pytest.raises(ValueError, match=r"x, y pairs.*got shape .*StablePoseSelector first"):
+        normalize_poses(np.full(shape, np.nan))
+
+
+def test_normalize_poses_takes_nested_lists():
+    X_norm, invalid = normalize_poses([[10.0, 20.0, 10.0, 70.0]])
+    assert X_norm.tolist() == [[0.0, 0.0, 0.0, 1.0]] and invalid.tolist() == [False]

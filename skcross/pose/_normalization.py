@@ -77,6 +77,13 @@ def normalize_poses(X, *, neck_index=0, scale="yrange", center="neck", box_heigh
     >>> X_norm[0].tolist(), invalid.tolist()
     ([0.0, 0.0, 0.0, 1.0], [False, True])
     """
+    X = np.asarray(X, dtype=np.float64)
+    if X.ndim != 2 or X.shape[1] % 2:
+        raise ValueError(
+            "normalize_poses takes x, y pairs, a 2-D array of shape (n_samples, "
+            f"2 * n_keypoints); got shape {X.shape}. Raw estimator output (x, y, c "
+            "per keypoint) goes through StablePoseSelector first."
+        )
     X_norm, reason = normalize_rows(
         X, neck_index=neck_index, scale=scale, center=center, box_height=box_height
     )
