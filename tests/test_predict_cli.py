@@ -388,3 +388,80 @@ def test_missing_output_folders_are_created(tmp_path, capsys):
     out = tmp_path / "missing" / "deeper" / "s.csv"
     assert main(["predict", str(DATA / "openpose_body25"), "--out", str(out), "--quiet"]) == 0
     assert len(pd.read_csv(out)) > 0
+
+
+def _table(path, n=20, **columns):
+    """A tidy COCO-18 CSV of ``n`` poses (frames 0..n-1) with ``columns`` set."""
+    X, _, _ = make_crossing_poses(n, as_frame=False, random_state=2)
+    table = pd.DataFrame(X, columns=keypoint_columns("coco18", confidence=True))
+    table.insert(0, "frame", np.arange(n))
+    for name, values in columns.items():
+        table[name] = values
+    table.to_csv(path, index=False)
+    return path
+
+
+def test_output_must_not_overwrite_the_input(tmp_path, save, capsys):
+    src = _table(tmp_path / "table.csv")
+    before = src.read_bytes()
+    _fails([src, "--out", src], capsys, src, "input")
+    _fails([src, "--out", tmp_path / "." / "table.csv"], capsys, "input")
+    assert src.read_bytes() == before
+    # a folder output is replaced whole: it must not be or hold the input
+    folder = tmp_path / "run"
+    folder.mkdir()
+    inside = _table(folder / "poses.csv")
+    _fails([inside, "--out", folder], capsys, inside, folder)
+    _fails([folder, "--out", folder], capsys, folder)
+    assert inside.is_file() and _leftovers(tmp_path) == []
+
+
+def test_header_only_table(tmp_path, save, capsys):
+    src = tmp_path / "header.csv"
+    _table(tmp_path / "full.csv")
+    pd.read_csv(tmp_path / "full.csv").head(0).to_csv(src, index=False)
+    out = tmp_path / "s.csv"
+    _fails([src, "--out", out], capsys, src, "holds no poses (only a header)")
+    assert not out.exists() and _leftovers(tmp_path) == []
+
+
+def test_table_format_on_a_folder_without_tables(tmp_path, save, capsys):
+    src = DATA / "openpose_coco18"
+    out = tmp_path / "s.csv"
+    _fails([src, "--out", out, "--format", "table"], capsys, src, "table", ".parquet")
+    assert not out.exists() and _leftovers(tmp_path) == []
+
+
+def test_wrong_layout_for_a_table(tmp_path, save, capsys):
+    src = _table(tmp_path / "table.csv")
+    err = _fails([src, "--out", tmp_path / "s.csv", "--layout", "coco17"], capsys,
+                 src, "'coco18'")  # fmt: skip
+    assert "twice" not in err
+
+
+def test_non_number_in_a_keypoint_column(tmp_path, save, capsys):
+    values = np.full(20, "1.5", dtype=object)
+    values[[3, 7]] = ["abc", "n/a?"]
+    src = _table(tmp_path / "table.csv", neck_x=values)
+    out = tmp_path / "s.csv"
+    err = _fails([src, "--out", out], capsys, src, "'neck_x'", "3, 7", "'abc'")
+    assert "could not convert" not in err
+    # found in whichever chunk the rows are read in: rows count in the file
+    _fails([src, "--out", out, "--chunk-rows", "5"], capsys, src, "'neck_x'", "3, 7")
+    assert not out.exists()
+
+
+def test_out_format_contradicting_the_out_suffix(tmp_path, save, capsys):
+    src = DATA / "openpose_coco18"
+    out = tmp_path / "x.parquet"
+    _fails([src, "--out", out, "--out-format", "csv"], capsys, "--out-format csv", out)
+    assert not out.exists()
+    code, _, err = _run([src, "--out", tmp_path / "x.csv", "--out-format", "csv"], capsys)
+    assert code == 0, err
+
+
+def test_frame_errors_name_the_rows(tmp_path, save, capsys):
+    frames = np.arange(20, dtype=float)
+    frames[[4, 9]] = [np.nan, 2.5]
+    src = _table(tmp_path / "table.csv", frame=frames, video="nanframe")
+    _fails([src, "--out", tmp_path / "s.csv"], capsys, src, "'nanframe'", "row(s) 4, 9")

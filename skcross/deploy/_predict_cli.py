@@ -91,8 +91,8 @@ def register(subparsers):
     parser.add_argument(
         "--out-format",
         choices=("parquet", "csv"),
-        default="parquet",
-        help="file format of the per-video files when --out is a folder (default parquet)",
+        help="file format of the per-video files when --out is a folder (default parquet); "
+        "a file --out takes its format from its suffix, and a different --out-format is refused",
     )
     parser.add_argument(
         "--n-jobs", type=n_jobs, default=None, help="videos in parallel (default 1; -1: all cores)"
@@ -137,7 +137,7 @@ def run_predict(args):
     )
     progress = _Progress(enabled=not args.quiet and sys.stderr.isatty())
     predictor = plan["predictor"]
-    with _sink(args.out, plan["out_kind"], args.out_format) as sink:
+    with _sink(args.out, plan["out_kind"], args.out_format or "parquet") as sink:
         shown = set()
         for video, result, messages in _results(videos, predictor, args.n_jobs, args.scheduler):
             sink.write(video, result)
@@ -176,13 +176,19 @@ def _check(args):
             f"{args.out}: unknown output suffix {args.out.suffix!r}; use .csv or .parquet, "
             "or a folder name (no suffix) for one file per video."
         )
+    _check_not_overlapping(source, args.out, out_kind is None)
+    if out_kind is not None and args.out_format not in (None, out_kind):
+        raise CommandError(
+            f"--out-format {args.out_format} contradicts --out {args.out} (a {out_kind} file); "
+            "--out-format is for a folder --out: drop it or change the suffix."
+        )
     if out_kind is None:
         out_kind = "dir"
         # empty, missing, or an earlier skcross run (its manifest), which is replaced whole
         check_output_folder(args.out)
     else:
         check_output_file(args.out, "--out")
-    needs_parquet = out_kind == "parquet" or (out_kind == "dir" and args.out_format == "parquet")
+    needs_parquet = out_kind == "parquet" or (out_kind == "dir" and args.out_format != "csv")
     if needs_parquet or (fmt == "table" and source.suffix.lower() != ".csv"):
         try:
             import pyarrow.parquet  # noqa: F401
@@ -202,6 +208,24 @@ def _check(args):
     model, name = _load_model(args.model, any_version=args.any_version)
     predictor = VideoPredictor(model, smooth=args.smooth, name=name)
     return {"format": fmt, "image_size": image_size, "out_kind": out_kind, "predictor": predictor}
+
+
+def _check_not_overlapping(source, out, out_is_folder):
+    """The output must not be the input, and a folder output (replaced whole) must not
+    hold it or lie in it (a later run would read its files as input)."""
+    source_path, out_path = source.resolve(), out.resolve()
+    if out_path == source_path:
+        raise CommandError(f"--out {out} is the input {source}; give another output name.")
+    if out_is_folder and source_path.is_relative_to(out_path):
+        raise CommandError(
+            f"--out {out} is replaced whole by each run, and it holds the input {source}; "
+            "give another output folder."
+        )
+    if source.is_dir() and out_path.is_relative_to(source_path):
+        raise CommandError(
+            f"--out {out} is inside the input folder {source}, where a later run would "
+            "read it as input; write it elsewhere."
+        )
 
 
 def _image_size(text):
