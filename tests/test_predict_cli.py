@@ -446,8 +446,11 @@ def test_non_number_in_a_keypoint_column(tmp_path, save, capsys):
     out = tmp_path / "s.csv"
     err = _fails([src, "--out", out], capsys, src, "'neck_x'", "3, 7", "'abc'")
     assert "could not convert" not in err
-    # found in whichever chunk the rows are read in: rows count in the file
-    _fails([src, "--out", out, "--chunk-rows", "5"], capsys, src, "'neck_x'", "3, 7")
+    # read in chunks, the first bad chunk is reported; rows still count in the file
+    _fails([src, "--out", out, "--chunk-rows", "5"], capsys, src, "'neck_x'", "row(s) 3 ")
+    values[3] = "2"
+    _table(src, neck_x=values)
+    _fails([src, "--out", out, "--chunk-rows", "5"], capsys, src, "'neck_x'", "row(s) 7 ")
     assert not out.exists()
 
 
@@ -465,3 +468,8 @@ def test_frame_errors_name_the_rows(tmp_path, save, capsys):
     frames[[4, 9]] = [np.nan, 2.5]
     src = _table(tmp_path / "table.csv", frame=frames, video="nanframe")
     _fails([src, "--out", tmp_path / "s.csv"], capsys, src, "'nanframe'", "row(s) 4, 9")
+    # a Parquet file read in batches: rows still count in the file
+    parquet = tmp_path / "table.parquet"
+    pd.read_csv(src).to_parquet(parquet)
+    _fails([parquet, "--out", tmp_path / "s.csv", "--chunk-rows", "3"], capsys, parquet,
+           "row(s) 4 ")  # fmt: skip

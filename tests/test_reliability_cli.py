@@ -260,3 +260,41 @@ def test_data_jaad_with_no_kept_pose_is_an_error_and_writes_nothing(tmp_path, ca
     assert "0 annotated pedestrian boxes" in captured.out and "= 0 kept" in captured.out
     assert "skcross data jaad: error: no pose is left after the filters" in captured.err
     assert not out.exists()
+
+
+@pytest.mark.parametrize("command", ["train", "compare"])
+def test_a_non_number_among_keypoints_names_file_column_and_rows(
+    poses_csv, tmp_path, monkeypatch, capsys, command
+):
+    import skcross.model_selection._cli as compare_cli
+
+    monkeypatch.setattr(compare_cli, "compare_models", _fail)
+    table = pd.read_csv(poses_csv)
+    table["neck_x"] = table["neck_x"].astype(object)
+    table.loc[[3, 5], "neck_x"] = ["abc", "?"]
+    bad = tmp_path / "bad.csv"
+    table.to_csv(bad, index=False)
+    out = tmp_path / ("m.skops" if command == "train" else "out")
+    assert main([command, "--data", str(bad), "--out", str(out)]) == 2
+    line = _error_line(capsys, command)
+    assert str(bad) in line and "'neck_x'" in line and "row(s) 3, 5 " in line, line
+    assert "could not convert" not in line
+    assert not out.exists()
+
+
+def test_tte_data_without_the_needed_columns_names_the_file(poses_csv, tmp_path, monkeypatch,
+                                                            capsys):  # fmt: skip
+    import skcross.metrics._tte_cli as tte_cli
+
+    monkeypatch.setattr(tte_cli, "_model", _fail)  # checked before any training
+    header = tmp_path / "h1.csv"
+    pd.read_csv(poses_csv).head(0).to_csv(header, index=False)
+    out = tmp_path / "out"
+    assert main(["tte", "--data", str(header), "--out", str(out)]) == 2
+    line = _error_line(capsys, "tte")
+    assert str(header) in line and "'frame'" in line, line
+    with_frame = tmp_path / "h2.csv"
+    pd.read_csv(poses_csv).head(0).assign(frame=[]).to_csv(with_frame, index=False)
+    assert main(["tte", "--data", str(with_frame), "--out", str(out)]) == 2
+    assert f"{with_frame} holds no frames (only a header)" in _error_line(capsys, "tte")
+    assert not out.exists()

@@ -22,6 +22,7 @@ import numpy as np
 import pandas as pd
 
 from ..pose._layouts import available_layouts, get_layout, keypoint_columns
+from ..pose._validation import check_numbers, format_rows
 from ._mmpose import read_mmpose
 from ._readers import _OPENPOSE_NAME, _openpose_files, read_alphapose, read_openpose
 from ._ultralytics import _files as _ultralytics_files
@@ -296,9 +297,15 @@ def _split_videos(table, source, format):
 
 
 def _table_chunks(path, chunk_rows):
-    """``(file, DataFrame)`` chunks of a tidy CSV / Parquet file or Parquet folder."""
+    """``(file, DataFrame)`` chunks of a tidy CSV / Parquet file or Parquet folder,
+    indexed by their rows in the file (from 0, header excluded)."""
     if path.is_dir():
         files = sorted(p for p in path.rglob("*") if p.suffix.lower() in (".parquet", ".pq"))
+        if not files:
+            raise FileNotFoundError(
+                f"{path}: the folder holds no table files (.parquet, .pq) for format "
+                "'table'; pass one tidy .csv file, or another --format."
+            )
     else:
         files = [path]
     for file in files:
@@ -313,11 +320,15 @@ def _table_chunks(path, chunk_rows):
             import pyarrow.parquet as pq
 
             parquet = pq.ParquetFile(file)
+            start = 0
             # one reader per row group: a single reader over the whole file keeps
             # memory of every group it has read (peak RSS grew with the file)
             for group in range(parquet.num_row_groups):
                 for batch in parquet.iter_batches(batch_size=chunk_rows, row_groups=[group]):
-                    yield file, batch.to_pandas()
+                    chunk = batch.to_pandas()
+                    chunk.index = pd.RangeIndex(start, start + len(chunk))
+                    start += len(chunk)
+                    yield file, chunk
         else:
             raise ValueError(
                 f"{file}: a tidy pose table must be .csv or .parquet; got {file.suffix!r}."
@@ -337,11 +348,16 @@ def _table_videos(path, layout, chunk_rows):
                     f"{file}: a tidy pose table needs a 'frame' column (integer frame "
                     f"numbers); its columns are {list(chunk.columns)[:10]} ..."
                 )
+            values = keypoint_columns(found, confidence=True)
+        if chunk.empty:
+            continue
+        check_numbers(chunk, [c for c in values if c in chunk], file)
         # in place: the chunk is ours, and a copy of it would double the memory
         if "video" not in chunk.columns:
             chunk["video"] = file.stem if not path.is_dir() else path.name
         elif chunk["video"].dtype != object:
             chunk["video"] = chunk["video"].astype(str)
+        _check_frames(chunk, file)
         videos = chunk["video"].to_numpy()
         # positions where the video changes, within the chunk
         starts = np.flatnonzero(np.r_[True, videos[1:] != videos[:-1]])
@@ -358,21 +374,28 @@ def _table_videos(path, layout, chunk_rows):
                     )
                 current, pending = video, []
             pending.append(chunk.iloc[start:stop])
-    if current is not None:
-        yield _table_video(pending, current, path, found)
+    if current is None:
+        raise ValueError(f"{path} holds no poses (only a header).")
+    yield _table_video(pending, current, path, found)
+
+
+def _check_frames(chunk, file):
+    """Every frame number of a chunk of ``file`` is an integer; else its rows are named."""
+    frames = pd.to_numeric(chunk["frame"], errors="coerce")
+    bad = ~np.isfinite(frames.to_numpy(dtype=np.float64)) | (frames % 1 != 0).to_numpy()
+    if bad.any():
+        videos = ", ".join(map(repr, dict.fromkeys(chunk["video"].to_numpy()[bad])))
+        raise ValueError(
+            f"{file}: video {videos} has frame values that are not integers at row(s) "
+            f"{format_rows(chunk.index[bad])} (rows count from 0, header excluded), e.g. "
+            f"{chunk['frame'][bad].head(3).tolist()}."
+        )
 
 
 def _table_video(chunks, video, path, layout):
     table = pd.concat(chunks, ignore_index=True) if len(chunks) > 1 else chunks[0].copy()
     table.index = pd.RangeIndex(len(table))
-    frames = pd.to_numeric(table["frame"], errors="coerce")
-    bad = ~np.isfinite(frames.to_numpy(dtype=np.float64)) | (frames % 1 != 0).to_numpy()
-    if bad.any():
-        raise ValueError(
-            f"{path}: video {video!r} has frame values that are not integers, e.g. "
-            f"{table['frame'][bad].head(3).tolist()}."
-        )
-    table["frame"] = frames.astype(np.int64)
+    table["frame"] = pd.to_numeric(table["frame"]).astype(np.int64)
     if "person" not in table.columns:
         table["person"] = table.groupby("frame").cumcount()
     table.attrs = {

@@ -200,6 +200,19 @@ def _check_arguments(args):
         )
 
 
+def _check_data(args, frames, by):
+    """The --data table, checked by the library's rule but named by its file, before training."""
+    from ._tte import _sort_frames
+
+    # a header with every needed column: there is just nothing to test
+    if frames.empty and {*by, args.frame, args.label} <= set(frames.columns):
+        raise CommandError(f"{args.data} holds no frames (only a header).")
+    try:
+        _sort_frames(frames, label=args.label, by=by, frame=args.frame)
+    except ValueError as error:
+        raise CommandError(f"{args.data}: {error}") from None
+
+
 def _check_transition(args, frames, by):
     """--transition must name an evaluated transition; found before any training."""
     if args.transition is None:
@@ -243,6 +256,8 @@ def _run(args):
 
     by = [c.strip() for c in args.by.split(",")]
     frames = _sequences(args)
+    if args.data is not None:
+        _check_data(args, frames, by)
     _check_transition(args, frames, by)
     estimator = None if args.predictions is not None else _model(args)
     report = tte_report(

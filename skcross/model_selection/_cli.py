@@ -21,6 +21,7 @@ from ..pose._layouts import available_layouts, get_layout, keypoint_columns
 from ..pose._normalization import describe_invalid_poses, normalize_rows
 from ..pose._rules import gathered_keypoints
 from ..pose._selection import StablePoseSelector
+from ..pose._validation import check_numbers
 from ._compare import compare_models
 
 __all__ = ["load_pose_data", "register", "run_compare"]
@@ -304,6 +305,7 @@ def _from_frame(frame, layout, label_column, group_column, source, command, unus
             "<keypoint>_x, <keypoint>_y (and optionally <keypoint>_c) columns for "
             f"{list(used)} (set --layout for another keypoint layout)."
         )
+    check_numbers(frame, columns, source)
     # an unusable pose (no neck, too few keypoints, flat) would be trained on as
     # the mean pose, or stop a fold deep inside the search with
     # on_invalid="raise": check the whole table once, by its own rows

@@ -10,7 +10,7 @@ other input goes through ``validate_data`` unchanged.
 import numpy as np
 from sklearn.utils.validation import validate_data
 
-__all__ = ["format_rows", "validate_fitted_input"]
+__all__ = ["check_numbers", "format_rows", "validate_fitted_input"]
 
 
 def format_rows(rows, limit=20):
@@ -18,6 +18,39 @@ def format_rows(rows, limit=20):
     rows = list(rows)
     more = len(rows) - limit
     return ", ".join(map(str, rows[:limit])) + (f" and {more} more" if more > 0 else "")
+
+
+def check_numbers(table, columns, source):
+    """Raise a ValueError naming ``source``, the column and its rows when a value
+    in one of ``columns`` of a table read from a file is not a number.
+
+    Rows are ``table``'s index labels: the file's rows, counted from 0 with the
+    header excluded, as the readers give them. Missing values (empty cells,
+    NaN) are numbers here: they mark missing keypoints.
+
+    Examples
+    --------
+    >>> import pandas as pd
+    >>> from skcross.pose._validation import check_numbers
+    >>> table = pd.DataFrame({"neck_x": ["1.5", "abc", None]})
+    >>> check_numbers(table, ["neck_x"], "poses.csv")
+    Traceback (most recent call last):
+    ...
+    ValueError: poses.csv: column 'neck_x' holds values that are not numbers at row(s) 1 (rows count from 0, header excluded), e.g. ['abc'].
+    """
+    import pandas as pd
+
+    for column in columns:
+        values = table[column]
+        if pd.api.types.is_numeric_dtype(values):
+            continue
+        bad = (pd.to_numeric(values, errors="coerce").isna() & values.notna()).to_numpy()
+        if bad.any():
+            raise ValueError(
+                f"{source}: column {column!r} holds values that are not numbers at row(s) "
+                f"{format_rows(table.index[bad])} (rows count from 0, header excluded), "
+                f"e.g. {values[bad].head(3).tolist()}."
+            )
 
 
 def validate_fitted_input(estimator, X, *, dtype, allow_nan):
