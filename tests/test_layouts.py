@@ -127,3 +127,15 @@ def test_aliases_and_layout_guess():
     assert looks_like_layout(mmpose) == "coco17"
     assert looks_like_layout(keypoint_columns("body25")) == "body25"
     assert looks_like_layout(["video", "frame"]) is None
+
+
+def test_convert_layout_refuses_columns_it_would_make_twice():
+    from skcross import convert_layout
+    from skcross.datasets import make_crossing_poses
+
+    X, _, _ = make_crossing_poses(5, as_frame=False, random_state=0)
+    coco18 = pd.DataFrame(X, columns=keypoint_columns("coco18", confidence=True))
+    # read as COCO-17, the table's own neck would sit beside the derived one
+    match = r"already has the columns \['neck_x'.*look like layout 'coco18'"
+    with pytest.raises(ValueError, match=match):
+        convert_layout(coco18, "coco17", "coco18")

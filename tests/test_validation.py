@@ -63,3 +63,17 @@ def test_other_inputs_take_the_validate_data_path():
     # an array for an estimator fitted on names: sklearn's warning is kept
     with pytest.warns(UserWarning, match="valid feature names"):
         validate_fitted_input(named, X[:, :4], dtype=np.float64, allow_nan=True)
+
+
+def test_check_numbers_names_source_column_and_rows():
+    from skcross.pose._validation import check_numbers
+
+    table = pd.DataFrame(
+        {"nose_x": [1.0, 2.0, 3.0], "neck_x": ["1.5", "abc", None], "neck_y": ["x", "2", "y"]},
+        index=[10, 11, 12],  # rows of the file, as a chunked reader gives them
+    )
+    check_numbers(table, ["nose_x"], "poses.csv")  # numeric columns pass
+    with pytest.raises(ValueError, match=r"poses.csv: column 'neck_x' .* row\(s\) 11 .*'abc'"):
+        check_numbers(table, ["nose_x", "neck_x"], "poses.csv")  # a missing value is fine
+    with pytest.raises(ValueError, match=r"'neck_y' .* row\(s\) 10, 12 "):
+        check_numbers(table, ["neck_y"], "poses.csv")

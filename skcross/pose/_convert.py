@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from ._input import flatten_pose_array, missing_columns_error
+from ._input import flatten_pose_array, looks_like_layout, missing_columns_error
 from ._layouts import STABLE_KEYPOINTS, canonical_column, get_layout, keypoint_columns
 from ._rules import HIPS, missing_mask
 
@@ -139,6 +139,16 @@ def convert_layout(X, source, target):
             axes = "xyc" if known[j] else "xy"
             names += [f"{kp}_{a}" for a in axes]
             values.append(out[:, j, : len(axes)])
+        # e.g. a COCO-18 table read as COCO-17: its own neck beside the derived one
+        clash = [c for c in rest.columns if canonical_column(c) in set(names)]
+        if clash:
+            guess = looks_like_layout(X.columns)
+            raise ValueError(
+                f"Cannot convert layout {source.name!r} to {target.name!r}: the DataFrame "
+                f"already has the columns {clash[:6]}, which the conversion makes"
+                + (f"; its columns look like layout {guess!r}" if guess != source.name else "")
+                + "."
+            )
         frame = pd.DataFrame(np.hstack(values), columns=names, index=X.index)
         result = pd.concat([rest, frame], axis=1)
         result.attrs = dict(X.attrs, layout=target.name)

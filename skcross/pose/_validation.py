@@ -36,7 +36,7 @@ def check_numbers(table, columns, source):
     >>> check_numbers(table, ["neck_x"], "poses.csv")
     Traceback (most recent call last):
     ...
-    ValueError: poses.csv: column 'neck_x' holds values that are not numbers at row(s) 1 (rows count from 0, header excluded), e.g. ['abc'].
+    ValueError: poses.csv: column 'neck_x' holds values that are not numbers at row(s) 1 ...
     """
     import pandas as pd
 
