@@ -21,6 +21,7 @@ from ..pose._layouts import available_layouts, get_layout, keypoint_columns
 from ..pose._normalization import describe_invalid_poses, normalize_rows
 from ..pose._rules import gathered_keypoints
 from ..pose._selection import StablePoseSelector
+from ..pose._validation import check_numbers
 from ._compare import compare_models
 
 __all__ = ["load_pose_data", "register", "run_compare"]
@@ -334,6 +335,7 @@ def _from_frame(frame, layout, label_column, group_column, source, command):
             "<keypoint>_x, <keypoint>_y (and optionally <keypoint>_c) columns for "
             f"{list(used)} (set --layout for another keypoint layout)."
         )
+    check_numbers(frame, columns, source)
     if group_column in frame:
         groups = frame[group_column].to_numpy()
     else:
