@@ -203,9 +203,10 @@ def _check(args):
             raise CommandError(
                 "--scheduler needs dask.distributed (pip install 'skcross[dask]')."
             ) from None
+    from ..models._cli import load_model_file
     from ._predict import VideoPredictor
 
-    model, name = _load_model(args.model, any_version=args.any_version)
+    model, name = load_model_file(args.model, command="predict", any_version=args.any_version)
     predictor = VideoPredictor(model, smooth=args.smooth, name=name)
     return {"format": fmt, "image_size": image_size, "out_kind": out_kind, "predictor": predictor}
 
@@ -241,28 +242,6 @@ def _has_txt(path):
     if path.is_file():
         return path.suffix.lower() == ".txt"
     return any(p.suffix.lower() == ".txt" for p in path.rglob("*.txt"))
-
-
-def _load_model(path, *, any_version=False):
-    """The fitted model and how errors name it; file problems name the file."""
-    from .._persistence import InconsistentSkcrossVersionWarning
-    from ..models import load_model
-
-    if path is not None and not path.is_file():
-        raise FileNotFoundError(f"{path}: no such model file.")
-    name = "the built-in model" if path is None else str(path)
-    try:
-        with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always")
-            model = load_model(path)
-    except (ValueError, KeyError, OSError) as error:
-        message = str(error)
-        raise CommandError(message if str(path) in message else f"{path}: {message}") from None
-    for warning in caught:
-        if issubclass(warning.category, InconsistentSkcrossVersionWarning) and not any_version:
-            raise CommandError(f"{warning.message} (--any-version uses it anyway)")
-        print(f"skcross predict: warning: {warning.message}", file=sys.stderr)
-    return model, name
 
 
 def _predict_video(unit, predictor):

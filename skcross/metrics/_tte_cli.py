@@ -160,11 +160,11 @@ def _n_pedestrians(args):
 
 
 def _load(args):
-    """The --model file's model, by predict's loader: the same trust rules and errors."""
-    from ..deploy._predict_cli import _load_model
+    """The --model file's model: the same trust rules and errors as predict's."""
+    from ..models._cli import load_model_file
 
     _log(f"loading model from {args.model}")
-    return _load_model(args.model, any_version=args.any_version)[0]
+    return load_model_file(args.model, command="tte", any_version=args.any_version)[0]
 
 
 def _model(args):
