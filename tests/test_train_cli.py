@@ -201,3 +201,20 @@ def test_train_takes_the_pose_data_arguments_of_compare(tmp_path, capsys):
     out = tmp_path / "m.skcross"
     argv = ["--openpose", str(tmp_path), "--mapping", "cross", "--out", str(out)]
     _fails(argv, capsys, "--openpose needs --jaad ROOT")
+
+
+@pytest.mark.parametrize("command", ["train", "compare"])
+def test_the_layout_of_a_table_is_read_from_its_columns(poses_csv, tmp_path, capsys, command):
+    from skcross import convert_layout
+
+    frame = pd.read_csv(poses_csv)
+    poses = convert_layout(frame.drop(columns=["label", "ped_id"]), "coco18", "coco17")
+    path = tmp_path / "coco17.csv"
+    poses.assign(label=frame["label"], ped_id=frame["ped_id"]).to_csv(path, index=False)
+    out = tmp_path / ("model.skcross" if command == "train" else "results")
+    args = ["--model", "logreg"] if command == "train" else ["--models", "logreg", "--quick"]
+    assert main([command, "--data", str(path), *args, "--out", str(out)]) == 0
+    assert f"{path}: layout coco17 (from its columns; --layout sets it)" in capsys.readouterr().err
+    if command == "train":
+        assert read_model_metadata(out)["layout"] == "coco17"
+        assert load_model(out).predict(poses.iloc[:3]).shape == (3,)

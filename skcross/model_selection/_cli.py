@@ -17,6 +17,7 @@ from .._io import (
 from .._pipelines import available_models, canonical_model_name, model_names_text
 from ..datasets._jaad import MAPPINGS
 from ..metrics import format_per_class_report
+from ..pose._input import looks_like_layout
 from ..pose._layouts import available_layouts, get_layout, keypoint_columns
 from ..pose._normalization import describe_invalid_poses, normalize_rows
 from ..pose._rules import gathered_keypoints
@@ -217,9 +218,10 @@ def add_pose_data_arguments(parser, *, split):
     )
     parser.add_argument(
         "--layout",
-        default="coco18",
+        default=None,
         choices=available_layouts(),
-        help="keypoint layout of --data, or the one JAAD poses are converted to (default coco18)",
+        help="keypoint layout of --data (default: the layout its columns name), or the one "
+        "JAAD poses are converted to (default coco18)",
     )
     parser.add_argument(
         "--unusable",
@@ -244,6 +246,10 @@ def load_pose_data(args, command="compare"):
     """
     if args.openpose and not args.jaad:
         raise CommandError("--openpose needs --jaad ROOT (the JAAD annotations).")
+    if not (args.jaad or args.data) and args.layout not in (None, "coco18"):
+        raise CommandError("--layout is for --data or --jaad; the synthetic poses are COCO-18.")
+    if not args.data:  # the synthetic poses are COCO-18, JAAD's are converted to it
+        args.layout = args.layout or "coco18"
     if args.jaad:
         if not args.openpose:
             raise CommandError("--jaad needs --openpose DIR (the OpenPose JSON output).")
@@ -272,6 +278,10 @@ def load_pose_data(args, command="compare"):
         frame = read_table(args.data, "--data file")
         if frame.empty:
             raise CommandError(f"{args.data} holds no poses (only a header).")
+        if args.layout is None:  # resolved here for what follows (models, reports)
+            args.layout = looks_like_layout(frame.columns) or "coco18"
+            print(f"skcross {command}: {args.data}: layout {args.layout} (from its columns; "
+                  "--layout sets it)", file=sys.stderr)  # fmt: skip
         X, y, groups = _from_frame(
             frame, args.layout, args.label_column, args.group_column, str(args.data), command
         )
@@ -287,12 +297,11 @@ def load_pose_data(args, command="compare"):
     else:
         X, y, groups = load_synthetic()
         source = "synthetic default data set"
-    # the synthetic poses are COCO-18 whatever --layout says (it is for --data)
-    X, y, groups = _usable_only(X, y, groups, args, source, command, layout="coco18")
+    X, y, groups = _usable_only(X, y, groups, args, source, command)
     return X, y, groups, f"{source}, {len(y)} poses"
 
 
-def _usable_only(X, y, groups, args, source, command, layout=None):
+def _usable_only(X, y, groups, args, source, command):
     """The usable poses of ``X`` (with their labels and pedestrians).
 
     An unusable pose (no neck, too few keypoints, flat) would be trained on as
@@ -301,7 +310,7 @@ def _usable_only(X, y, groups, args, source, command, layout=None):
     table's rows count from 0, header excluded). ``--unusable drop`` drops
     such poses with a line saying how many, why and where; ``refuse`` stops.
     """
-    selected = StablePoseSelector(layout=layout or args.layout).fit_transform(X)
+    selected = StablePoseSelector(layout=args.layout).fit_transform(X)
     _, reason = normalize_rows(selected)
     if not reason.any():
         return X, y, groups

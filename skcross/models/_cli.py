@@ -98,7 +98,7 @@ def _check_args(args):
         raise ValueError("--openpose needs --jaad ROOT (the JAAD annotations).")
     if args.jaad and not args.openpose:
         raise ValueError("--jaad needs --openpose DIR (the OpenPose JSON output).")
-    if args.jaad and args.layout != "coco18":
+    if args.jaad and args.layout not in (None, "coco18"):
         raise ValueError("--layout is for --data; --jaad gives COCO-18 poses (leave --layout out).")
     if args.data is not None and not args.data.is_file():
         raise FileNotFoundError(f"--data {args.data}: no such file.")
@@ -117,9 +117,12 @@ def run_train(args):
     _check_args(args)
     params = _parse_params(args.param)
     # builds the model: an unknown name or parameter fails here, before the data
-    model = make_trainable_model(args.model, args.layout, params=params, random_state=args.seed)
+    layout = args.layout or "coco18"
+    model = make_trainable_model(args.model, layout, params=params, random_state=args.seed)
     started = time.perf_counter()
-    X, y, groups, description = load_pose_data(args, command="train")
+    X, y, groups, description = load_pose_data(args, command="train")  # resolves --layout
+    if args.layout != layout:
+        model = make_trainable_model(args.model, args.layout, params=params, random_state=args.seed)
     labels = parse_labels(args.labels, y)
     print(f"skcross train: {args.model} on {description}", file=sys.stderr)
     recipe = {
