@@ -299,3 +299,23 @@ def test_normalize_poses_wants_xy_pairs_and_says_so(shape):
 def test_normalize_poses_takes_nested_lists():
     X_norm, invalid = normalize_poses([[10.0, 20.0, 10.0, 70.0]])
     assert X_norm.tolist() == [[0.0, 0.0, 0.0, 1.0]] and invalid.tolist() == [False]
+
+
+def test_an_unusable_pose_warning_points_at_the_callers_line():
+    # under scikit-learn's wrappers (set_output, Pipeline) no fixed stacklevel
+    # reaches the user's call; the warning must not point inside a library
+    from skcross import compile_pipeline, make_robust_pipeline
+    from skcross.datasets import make_crossing_poses
+
+    X, y, _ = make_crossing_poses(120, random_state=0)
+    X[3] = np.nan  # nothing to go on
+    pipe = make_robust_pipeline(hidden_layer_sizes=(8,), max_epochs=1, random_state=0)
+    calls = [
+        lambda: PoseNormalizer(on_invalid="nan").fit_transform(np.full((2, 18), np.nan)),
+        lambda: pipe.fit(X, y),
+        lambda: compile_pipeline(pipe).predict(X[:5]),
+    ]
+    for call in calls:
+        with pytest.warns(InvalidPoseWarning) as record:
+            call()
+        assert {w.filename for w in record if w.category is InvalidPoseWarning} == {__file__}

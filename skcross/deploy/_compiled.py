@@ -18,6 +18,7 @@ from sklearn.impute import SimpleImputer
 from sklearn.pipeline import Pipeline
 from sklearn.utils.validation import check_is_fitted
 
+from .._stacklevel import user_stacklevel
 from ..estimators._mlp import PoseMLPClassifier
 from ..pose._input import check_keypoint_count, pose_frame, uses_keypoint_names
 from ..pose._layouts import STABLE_KEYPOINTS, get_layout
@@ -704,7 +705,7 @@ class CompiledPipeline:
         warnings.warn(
             f"{what} They reach the model as NaN rows, as from the pipeline's normalizer.",
             InvalidPoseWarning,
-            stacklevel=3,
+            stacklevel=user_stacklevel(),
         )
 
     def __repr__(self):

@@ -22,6 +22,7 @@ from sklearn.utils._indexing import _safe_indexing
 from sklearn.utils.parallel import Parallel, delayed
 
 from .._pipelines import available_models, default_param_grid, make_model
+from .._stacklevel import user_stacklevel
 from ..metrics import CLASSES
 from ..pose._validation import format_rows
 from ._result import ComparisonResult
@@ -371,7 +372,7 @@ def _check_training_parts(splits, y, labels):
                 f"Outer fold {fold}'s test part has no poses of class {untested}; "
                 "their recall on that fold is NaN and left out of the summary.",
                 UserWarning,
-                stacklevel=3,
+                stacklevel=user_stacklevel(),
             )
 
 

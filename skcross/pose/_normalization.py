@@ -9,6 +9,7 @@ from sklearn.utils._param_validation import Interval, StrOptions
 from sklearn.utils.validation import check_is_fitted, validate_data
 
 from .._persistence import _VersionedPickleMixin
+from .._stacklevel import user_stacklevel
 from ._layouts import STABLE_KEYPOINTS
 from ._rules import CENTERS, SCALES, UNUSABLE_REASONS, normalize_xy
 from ._validation import format_rows, validate_fitted_input
@@ -256,7 +257,9 @@ class PoseNormalizer(_VersionedPickleMixin, OneToOneFeatureMixin, TransformerMix
                     f"{what} Drop them, or pass on_invalid='nan' to emit NaN rows instead."
                 )
             warnings.warn(
-                f"{what} They are returned as NaN rows.", InvalidPoseWarning, stacklevel=2
+                f"{what} They are returned as NaN rows.",
+                InvalidPoseWarning,
+                stacklevel=user_stacklevel(),
             )
         return X_norm
 
