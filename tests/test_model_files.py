@@ -161,6 +161,15 @@ def test_train_model_refuses_one_class_and_labels_outside_the_classes(poses):
     # labels=None takes y's classes, however they are spelled
     model, _ = train_model(make_trainable_model("logreg"), X, walk, groups, labels=None)
     assert list(model.classes_) == ["C", "LONG", "NC", "WALK"]
+    # a missing label is named by its rows, as compare_models names it
+    blank = y.astype(object)
+    blank[[2, 5]] = None
+    missing = r"y has 2 missing value\(s\) \(NaN/None\) at row\(s\) 2, 5"
+    for labels in (("C", "NC", "LONG"), None):
+        with pytest.raises(ValueError, match=missing):
+            train_model(make_trainable_model("logreg"), X, blank, groups, labels=labels)
+    with pytest.raises(ValueError, match=r"names \['C'\] twice"):
+        train_model(make_trainable_model("logreg"), X, y, groups, labels=("C", "NC", "C"))
 
 
 @pytest.mark.parametrize("alias, name", [("paper", "mlp"), ("mlp", "mlp")])

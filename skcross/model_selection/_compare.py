@@ -160,7 +160,6 @@ def compare_models(
     grids = _resolve_grids(estimators, param_grids)
     X, y, groups = indexable(X, y, groups)
     y = np.asarray(y, dtype=object)
-    _check_no_missing("y", y)
     if groups is not None:
         _check_no_missing("groups", np.asarray(groups, dtype=object))
     labels = check_labels(y, labels)
@@ -298,12 +297,17 @@ def check_labels(y, labels):
     The one label rule of :func:`compare_models` and
     :func:`skcross.models.train_model` (``skcross compare`` / ``skcross train
     --labels``): at least 2 distinct classes, each present in ``y``, and no
-    other label in ``y``. Raises ValueError naming the classes found.
+    other label in ``y``; no missing label. Raises ValueError naming the classes
+    found.
     """
+    _check_no_missing("y", y)
     labels = tuple(labels)
     present = pd.Series(y).value_counts()
     found = ", ".join(f"{label}: {count}" for label, count in present.items()) or "no poses"
-    if len(set(labels)) < 2 or len(set(labels)) < len(labels):
+    if len(set(labels)) < len(labels):
+        twice = sorted({str(label) for label in labels if labels.count(label) > 1})
+        raise ValueError(f"labels={labels} names {twice} twice.")
+    if len(set(labels)) < 2:
         raise ValueError(
             f"labels={labels}: a classifier needs at least 2 distinct classes (y holds {found})."
         )
