@@ -10,6 +10,7 @@
   ``logreg``; ``paper`` is another name of ``mlp``).
 """
 
+from sklearn.base import clone
 from sklearn.impute import SimpleImputer
 from sklearn.linear_model import LogisticRegression
 from sklearn.pipeline import Pipeline
@@ -443,6 +444,14 @@ def usable_mask(model, X):
     """
     if hasattr(model, "usable_mask"):  # CompiledPipeline
         return model.usable_mask(X)
+    return unusable_reasons(model, X) == 0
+
+
+def unusable_reasons(model, X):
+    """Why each pose is unusable by ``model``'s rule (0: usable): :func:`usable_mask`'s
+    codes (:data:`skcross.pose._rules.UNUSABLE_REASONS`). The rule reads only the
+    parameters of the pipeline's first two steps, so an unfitted pipeline works
+    too (its selector is fitted on ``X``, a clone, to read it)."""
     if isinstance(model, (str, KeypointLayout)):
         selector, normalizer = StablePoseSelector(layout=model).fit(X), PoseNormalizer()
     else:
@@ -455,6 +464,8 @@ def usable_mask(model, X):
                 f"PoseNormalizer, a CompiledPipeline or a layout; got {model!r}."
             )
         selector, normalizer = steps[0], steps[1]
+        if not hasattr(selector, "n_features_in_"):  # unfitted
+            selector = clone(selector).fit(X)
     stable = selector.transform(X)
     box_height = None
     if normalizer.scale == "box":  # the selector's box_height column
@@ -467,4 +478,4 @@ def usable_mask(model, X):
         center=normalizer.center,
         box_height=box_height,
     )
-    return reason == 0
+    return reason

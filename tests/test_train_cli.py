@@ -218,3 +218,23 @@ def test_the_layout_of_a_table_is_read_from_its_columns(poses_csv, tmp_path, cap
     if command == "train":
         assert read_model_metadata(out)["layout"] == "coco17"
         assert load_model(out).predict(poses.iloc[:3]).shape == (3,)
+
+
+def test_each_model_drops_the_poses_its_own_rule_cannot_use(poses_csv, tmp_path, capsys):
+    frame = pd.read_csv(poses_csv)
+    no_neck = ["neck_x", "neck_y"]  # the robust pipeline centres it at its hips
+    frame.loc[4, no_neck] = np.nan
+    keep = {"neck", "r_shoulder", "l_shoulder", "l_knee"}  # 4 keypoints, no body segment
+    for name in ("nose", "r_elbow", "r_wrist", "l_elbow", "l_wrist", "r_hip", "r_knee",
+                 "r_ankle", "l_hip", "l_ankle", "r_eye", "l_eye", "r_ear", "l_ear"):  # fmt: skip
+        if name not in keep:
+            frame.loc[9, [f"{name}_x", f"{name}_y"]] = np.nan
+    path = tmp_path / "poses.csv"
+    frame.to_csv(path, index=False)
+    for model, dropped in (("logreg", "at row(s) 4."), ("robust", "at row(s) 9.")):
+        out = tmp_path / f"{model}.skcross"
+        argv = ["train", "--data", str(path), "--model", model, "--out", str(out)]
+        assert main([*argv, *(TINY if model == "robust" else [])]) == 0
+        err = capsys.readouterr().err
+        assert "1 pose(s) cannot be normalized" in err and dropped in err, (model, err)
+        assert read_model_metadata(out)["data"]["n_poses"] == len(frame) - 1

@@ -5,6 +5,8 @@ import time
 from numbers import Integral
 from pathlib import Path
 
+import numpy as np
+
 from .._argtypes import int_at_least, n_jobs, nonnegative_int
 from .._io import (
     CommandError,
@@ -14,14 +16,19 @@ from .._io import (
     write_figure,
     write_table,
 )
-from .._pipelines import available_models, canonical_model_name, model_names_text
+from .._pipelines import (
+    available_models,
+    canonical_model_name,
+    make_model,
+    model_names_text,
+    unusable_reasons,
+)
 from ..datasets._jaad import MAPPINGS
 from ..metrics import format_per_class_report
 from ..pose._input import looks_like_layout
 from ..pose._layouts import available_layouts, get_layout, keypoint_columns
-from ..pose._normalization import describe_invalid_poses, normalize_rows
+from ..pose._normalization import describe_invalid_poses
 from ..pose._rules import gathered_keypoints
-from ..pose._selection import StablePoseSelector
 from ..pose._validation import check_numbers
 from ._compare import compare_models
 
@@ -101,7 +108,9 @@ def run_compare(args):
     models = _model_names(args.models)
     if args.out is not None:
         check_output_folder(args.out)
-    X, y, groups, description = load_pose_data(args)
+    X, y, groups, description = load_pose_data(
+        args, lambda layout: [make_model(name, layout) for name in models]
+    )
     labels = parse_labels(args.labels, y)
     folds = args.folds if args.folds is not None else (_QUICK_FOLDS if args.quick else 5)
     grids = None
@@ -227,9 +236,9 @@ def add_pose_data_arguments(parser, *, split):
         "--unusable",
         choices=("drop", "refuse"),
         default="drop",
-        help="poses that cannot be normalized (no neck, fewer than 4 stable keypoints, "
-        "flat), which no model can learn from: 'drop' them, printing how many, why and "
-        "at which rows (default), or 'refuse' the data",
+        help="poses a model cannot use, by its own normalizer's rule (no centre, fewer "
+        "than 4 stable keypoints, flat, no scale; compare: any of its models): 'drop' them, "
+        "printing how many, why and at which rows (default), or 'refuse' the data",
     )
     parser.add_argument("--label-column", default="label", help="label column of --data")
     parser.add_argument(
@@ -239,10 +248,13 @@ def add_pose_data_arguments(parser, *, split):
     )
 
 
-def load_pose_data(args, command="compare"):
+def load_pose_data(args, models, command="compare"):
     """``(X, y, groups, description)`` from ``--data`` / ``--jaad --openpose`` / the default.
 
-    Shared with ``skcross train``; ``command`` prefixes what it prints.
+    Shared with ``skcross train``; ``command`` prefixes what it prints;
+    ``models(layout)`` gives the (unfitted) models the poses are for, whose
+    rules say which poses are usable. Resolves ``args.layout`` (read from a
+    ``--data`` table's columns when not given).
     """
     if args.openpose and not args.jaad:
         raise CommandError("--openpose needs --jaad ROOT (the JAAD annotations).")
@@ -272,7 +284,7 @@ def load_pose_data(args, command="compare"):
         frame = frame.assign(pedestrian=pedestrian)
         source = str(args.jaad)
         X, y, groups = _from_frame(frame, args.layout, "label", "pedestrian", source, command)
-        X, y, groups = _usable_only(X, y, groups, args, source, command)
+        X, y, groups = _usable_only(X, y, groups, args, source, command, models)
         return X, y, groups, f"JAAD {args.jaad} with OpenPose {args.openpose}, {len(y)} poses"
     if args.data:
         frame = read_table(args.data, "--data file")
@@ -285,7 +297,7 @@ def load_pose_data(args, command="compare"):
         X, y, groups = _from_frame(
             frame, args.layout, args.label_column, args.group_column, str(args.data), command
         )
-        X, y, groups = _usable_only(X, y, groups, args, str(args.data), command)
+        X, y, groups = _usable_only(X, y, groups, args, str(args.data), command, models)
         return X, y, groups, f"{args.data}, {len(y)} poses"
     from ..datasets import load_synthetic, make_crossing_poses
 
@@ -297,30 +309,32 @@ def load_pose_data(args, command="compare"):
     else:
         X, y, groups = load_synthetic()
         source = "synthetic default data set"
-    X, y, groups = _usable_only(X, y, groups, args, source, command)
+    X, y, groups = _usable_only(X, y, groups, args, source, command, models)
     return X, y, groups, f"{source}, {len(y)} poses"
 
 
-def _usable_only(X, y, groups, args, source, command):
-    """The usable poses of ``X`` (with their labels and pedestrians).
+def _usable_only(X, y, groups, args, source, command, models):
+    """The poses of ``X`` that every model of ``models(layout)`` can use (with their
+    labels and pedestrians).
 
-    An unusable pose (no neck, too few keypoints, flat) would be trained on as
-    the mean pose, or stop a fold deep inside a search with
-    ``on_invalid="raise"``: the data is checked once, by its own rows (a
-    table's rows count from 0, header excluded). ``--unusable drop`` drops
-    such poses with a line saying how many, why and where; ``refuse`` stops.
+    An unusable pose (no centre, too few keypoints, flat, no scale: each model
+    by its own normalizer's rule, :func:`skcross.usable_mask`) would reach the
+    network as a row of NaN and be trained and scored on; the models of one
+    comparison are scored on the same poses. The data is checked once, by its
+    own rows. ``--unusable drop`` drops such poses with a line saying how
+    many, why and where; ``refuse`` stops.
     """
-    selected = StablePoseSelector(layout=args.layout).fit_transform(X)
-    _, reason = normalize_rows(selected)
+    reason = np.zeros(len(y), dtype=np.int8)
+    for model in models(args.layout):
+        here = unusable_reasons(model, X)
+        reason = np.where(reason == 0, here, reason)  # the first model's reason wins
     if not reason.any():
         return X, y, groups
     labels = X.index if hasattr(X, "index") else None
     found = describe_invalid_poses(reason, labels)
     if args.unusable == "refuse":
-        raise ValueError(
-            f"{source}: {found} Rows count from 0, header excluded; drop them first "
-            "(or pass --unusable drop)."
-        )
+        where = " Rows count from 0, header excluded; drop them first" if args.data else ""
+        raise ValueError(f"{source}: {found}{where} (or pass --unusable drop).")
     keep = reason == 0
     if not keep.any():
         raise ValueError(f"{source}: {found} No usable pose is left; nothing to {command}.")

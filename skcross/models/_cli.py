@@ -120,7 +120,13 @@ def run_train(args):
     layout = args.layout or "coco18"
     model = make_trainable_model(args.model, layout, params=params, random_state=args.seed)
     started = time.perf_counter()
-    X, y, groups, description = load_pose_data(args, command="train")  # resolves --layout
+    X, y, groups, description = load_pose_data(  # resolves --layout
+        args,
+        lambda layout: [
+            make_trainable_model(args.model, layout, params=params, random_state=args.seed)
+        ],
+        command="train",
+    )
     if args.layout != layout:
         model = make_trainable_model(args.model, args.layout, params=params, random_state=args.seed)
     labels = parse_labels(args.labels, y)
