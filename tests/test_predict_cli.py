@@ -437,6 +437,21 @@ def test_wrong_layout_for_a_table(tmp_path, save, capsys):
     err = _fails([src, "--out", tmp_path / "s.csv", "--layout", "coco17"], capsys,
                  src, "'coco18'")  # fmt: skip
     assert "twice" not in err
+    assert "its columns look like layout 'coco18': were they given the right layout?" in err
+
+
+def test_a_larger_layouts_table_read_as_the_models_layout_runs(tmp_path, save, capsys):
+    # BODY_25 columns include all of COCO-18's: read as COCO-18, the feet are
+    # other columns and nothing has to be converted
+    X, _, _ = make_crossing_poses(20, layout="body25", random_state=2)
+    table = pd.DataFrame(X, columns=keypoint_columns("body25", confidence=True))
+    table.insert(0, "frame", np.arange(20))
+    table.to_csv(src := tmp_path / "body25.csv", index=False)
+    out = tmp_path / "s.csv"
+    assert main(["predict", str(src), "--layout", "coco18", "--out", str(out)]) == 0, (
+        capsys.readouterr().err
+    )
+    assert len(pd.read_csv(out)) == 20
 
 
 def test_non_number_in_a_keypoint_column(tmp_path, save, capsys):

@@ -21,7 +21,6 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from ..pose._input import looks_like_layout
 from ..pose._layouts import available_layouts, get_layout, keypoint_columns
 from ..pose._validation import check_numbers, format_rows
 from ._mmpose import read_mmpose
@@ -151,16 +150,8 @@ def table_layout(columns, source, layout=None):
                 f"{source}: lacks the {spec.name} keypoint columns {absent[:6]}"
                 f"{' ...' if len(absent) > 6 else ''}."
             )
-        # a table of a larger layout read as a smaller one would keep the larger one's
-        # extra keypoints beside those converting to the model's layout derives
-        guess = looks_like_layout(columns)
-        if guess not in (None, spec.name) and set(keypoint_columns(guess)) <= columns:
-            extra = [c for c in keypoint_columns(guess) if c not in keypoint_columns(spec)]
-            raise ValueError(
-                f"{source}: layout {spec.name!r} was given, but its columns look like layout "
-                f"{guess!r} (it has every {guess} keypoint column, e.g. {extra[:3]}); give "
-                f"layout {guess!r} or let it be detected."
-            )
+        # a table of a larger layout read as a smaller one keeps the larger one's extra
+        # keypoints as other columns; convert_layout refuses to derive one of them again
         return spec.name
     complete = [
         get_layout(name)

@@ -169,9 +169,9 @@ class VideoPredictor:
             return convert_layout(table, layout, self.layout)
         except ValueError as error:
             raise ValueError(
-                f"{source}: poses are in layout {layout!r} but {self.name} was trained on "
-                f"{self.layout!r}, and {layout} poses cannot be converted to it ({error}). "
-                f"Use a model trained on {layout} poses."
+                f"{source}: its {layout} poses cannot be brought to the {self.layout!r} "
+                f"layout {self.name} was trained on: {error} (a model trained on {layout} "
+                "poses takes them as they are)"
             ) from None
 
     def _model_input(self, poses, source):

@@ -146,8 +146,11 @@ def convert_layout(X, source, target):
             raise ValueError(
                 f"Cannot convert layout {source.name!r} to {target.name!r}: the DataFrame "
                 f"already has the columns {clash[:6]}, which the conversion makes"
-                + (f"; its columns look like layout {guess!r}" if guess != source.name else "")
-                + "."
+                + (
+                    f"; its columns look like layout {guess!r}: were they given the right layout?"
+                    if guess != source.name
+                    else "."
+                )
             )
         frame = pd.DataFrame(np.hstack(values), columns=names, index=X.index)
         result = pd.concat([rest, frame], axis=1)
