@@ -203,7 +203,7 @@ def _check(args):
             raise CommandError(
                 "--scheduler needs dask.distributed (pip install 'skcross[dask]')."
             ) from None
-    from ..models._cli import load_model_file
+    from ..models._cli_model_files import load_model_file
     from ._predict import VideoPredictor
 
     model, name = load_model_file(args.model, command="predict", any_version=args.any_version)

@@ -161,7 +161,7 @@ def _n_pedestrians(args):
 
 def _load(args):
     """The --model file's model: the same trust rules and errors as predict's."""
-    from ..models._cli import load_model_file
+    from ..models._cli_model_files import load_model_file
 
     _log(f"loading model from {args.model}")
     return load_model_file(args.model, command="tte", any_version=args.any_version)[0]

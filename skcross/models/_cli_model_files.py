@@ -1,0 +1,34 @@
+"""Model files read for a command of the ``skcross`` CLI (``predict``, ``tte``):
+their errors are one line naming the file, their warnings ``skcross <command>:
+warning: ...``."""
+
+import sys
+import warnings
+
+from .._io import CommandError
+
+__all__ = ["load_model_file"]
+
+
+def load_model_file(path, *, command, any_version=False):
+    """The fitted model of a model file (the built-in one for None) for the CLI
+    ``command``, and how errors name it; file problems name the file, other load
+    warnings are printed as ``skcross <command>: warning: ...``."""
+    from .._persistence import InconsistentSkcrossVersionWarning
+    from ._files import load_model
+
+    if path is not None and not path.is_file():
+        raise FileNotFoundError(f"{path}: no such model file.")
+    name = "the built-in model" if path is None else str(path)
+    try:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            model = load_model(path)
+    except (ValueError, KeyError, OSError) as error:
+        message = str(error)
+        raise CommandError(message if str(path) in message else f"{path}: {message}") from None
+    for warning in caught:
+        if issubclass(warning.category, InconsistentSkcrossVersionWarning) and not any_version:
+            raise CommandError(f"{warning.message} (--any-version uses it anyway)")
+        print(f"skcross {command}: warning: {warning.message}", file=sys.stderr)
+    return model, name
