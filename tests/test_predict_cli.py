@@ -414,6 +414,12 @@ def test_output_must_not_overwrite_the_input(tmp_path, save, capsys):
     _fails([inside, "--out", folder], capsys, inside, folder)
     _fails([folder, "--out", folder], capsys, folder)
     assert inside.is_file() and _leftovers(tmp_path) == []
+    # nor may any output lie inside an input folder: a later run would read it
+    json_folder = tmp_path / "openpose"
+    shutil.copytree(DATA / "openpose_coco18", json_folder)
+    for out in (json_folder / "states.csv", json_folder / "states"):
+        _fails([json_folder, "--out", out], capsys, "inside the input folder", json_folder)
+        assert not out.exists()
 
 
 def test_header_only_table(tmp_path, save, capsys):
