@@ -115,19 +115,19 @@ def run_train(args):
 
     _check_args(args)
     params = _parse_params(args.param)
-    # builds the model: an unknown name or parameter fails here, before the data
-    layout = args.layout or "coco18"
-    model = make_trainable_model(args.model, layout, params=params, random_state=args.seed)
+    built = {}
+
+    def build(layout):  # the model for the data's layout, once that is known
+        built["model"] = make_trainable_model(
+            args.model, layout, params=params, random_state=args.seed
+        )
+        return [built["model"]]
+
+    # an unknown name or parameter fails here, before the data is read
+    build(args.layout or "coco18")
     started = time.perf_counter()
-    X, y, groups, description = load_pose_data(  # resolves --layout
-        args,
-        lambda layout: [
-            make_trainable_model(args.model, layout, params=params, random_state=args.seed)
-        ],
-        command="train",
-    )
-    if args.layout != layout:
-        model = make_trainable_model(args.model, args.layout, params=params, random_state=args.seed)
+    X, y, groups, description = load_pose_data(args, build, command="train")
+    model = built["model"]
     labels = parse_labels(args.labels, y)
     print(f"skcross train: {args.model} on {description}", file=sys.stderr)
     recipe = {
