@@ -75,6 +75,15 @@ def _run(args, capsys):
     return code, captured.out, captured.err
 
 
+def _predict_csv(poses, model_file, tmp_path, capsys):
+    """``skcross predict`` on ``poses`` written as a CSV: (the result table, stdout)."""
+    src, out = tmp_path / "poses.csv", tmp_path / "states.csv"
+    poses.to_csv(src, index=False)
+    code, printed, err = _run([src, "--out", out, "--model", model_file], capsys)
+    assert code == 0, err
+    return pd.read_csv(out), printed
+
+
 def test_openpose_folder_to_parquet(tmp_path, save, coco18_model, capsys):
     out = tmp_path / "states.parquet"
     model = save(coco18_model)
@@ -168,12 +177,7 @@ def test_unusable_poses_get_no_state(tmp_path, save, coco18_model, capsys):
     poses = read_openpose(DATA / "openpose_body25")
     neckless = poses.copy()
     neckless.loc[0, ["neck_x", "neck_y", "r_shoulder_x", "r_shoulder_y"]] = np.nan
-    src = tmp_path / "poses.csv"
-    neckless.to_csv(src, index=False)
-    out = tmp_path / "states.csv"
-    code, printed, err = _run([src, "--out", out, "--model", save(coco18_model)], capsys)
-    assert code == 0, err
-    result = pd.read_csv(out)
+    result, printed = _predict_csv(neckless, save(coco18_model), tmp_path, capsys)
     assert result["usable"].tolist() == [False, True]
     assert result.loc[0, PROBA].isna().all() and pd.isna(result.loc[0, "state"])
     assert "2 detections (1 usable)" in printed
@@ -189,12 +193,7 @@ def test_usable_follows_the_models_normalizer(tmp_path, save, capsys):
     poses.loc[0, ["neck_x", "neck_y"]] = np.nan
     legs = ("r_hip", "l_hip", "r_knee", "l_knee", "r_ankle", "l_ankle")
     poses.loc[1, [f"{kp}_{axis}" for kp in legs for axis in "xy"]] = np.nan
-    src = tmp_path / "poses.csv"
-    poses.to_csv(src, index=False)
-    out = tmp_path / "states.csv"
-    code, printed, err = _run([src, "--out", out, "--model", save(pipe)], capsys)
-    assert code == 0, err
-    result = pd.read_csv(out)
+    result, _ = _predict_csv(poses, save(pipe), tmp_path, capsys)
     assert result["usable"].tolist() == [True, False]
     assert result.loc[0, "state"] in ("C", "NC", "LONG") and pd.isna(result.loc[1, "state"])
 
