@@ -238,8 +238,10 @@ def _jaad_figures(pipe, root, poses, filters):
         root, poses, min_keypoint_confidence=None, return_report=True, **filters
     )
     print(f"\nJAAD sample {root} {filters or ''}:\n{report}")
-    predicted = pipe.predict(frame)  # never raises for a bad detection
-    filtered = _filtered_labels(pipe, frame)
+    proba = pipe.predict_proba(frame)  # never raises for a bad detection
+    classes = np.asarray(pipe.classes_)
+    predicted = classes[proba.argmax(axis=1)]  # what pipe.predict answers
+    filtered = _filtered_labels(classes, proba, frame)
     usable = usable_mask(pipe, frame)
     missing = missing_stable_keypoints(frame)
     shoulders = ~(missing["r_shoulder"] | missing["l_shoulder"]).to_numpy()
@@ -327,15 +329,13 @@ def _tracks(fitted, *, n):
     return out
 
 
-def _filtered_labels(pipe, frame):
-    """Labels of ``CrossingStateFilter`` (its defaults) on each JAAD pedestrian's
-    track, in ``frame``'s row order."""
+def _filtered_labels(classes, proba, frame):
+    """Labels of ``CrossingStateFilter`` (its defaults) on the per-detection ``proba``
+    along each JAAD pedestrian's track, in ``frame``'s row order."""
     from skcross.tracking import CrossingStateFilter
 
     order = np.lexsort((frame["frame"], frame["ped_id"], frame["video"]))
     tracks = (frame["video"].astype(str) + "/" + frame["ped_id"].astype(str)).to_numpy()
-    classes = np.asarray(pipe.classes_)
-    proba = pipe.predict_proba(frame)
     smoothed = np.empty_like(proba)
     smoothed[order] = CrossingStateFilter(classes=tuple(classes)).filter(
         proba[order], tracks=tracks[order]
