@@ -1,5 +1,6 @@
 """compare_models: shared grouped outer folds, nested search, tidy results, bad input."""
 
+import warnings
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
@@ -10,7 +11,15 @@ from sklearn.base import BaseEstimator, ClassifierMixin
 from sklearn.dummy import DummyClassifier
 from sklearn.metrics import accuracy_score
 
-from skcross import default_param_grid, make_model
+from skcross import (
+    InvalidPoseWarning,
+    PoseNormalizer,
+    default_param_grid,
+    make_model,
+    make_robust_pipeline,
+    usable_mask,
+)
+from skcross.datasets import make_crossing_poses
 from skcross.model_selection import ComparisonResult, PaperSplit, compare_models
 
 from helpers import crossing_poses
@@ -295,3 +304,35 @@ def test_missing_labels_or_pedestrians_are_named(poses):
     groups[[2, 9]] = None
     with pytest.raises(ValueError, match=r"groups has 2 missing value\(s\) .* row\(s\) 2, 9;"):
         compare_models(["logreg"], X, poses[1], groups=groups, cv=3, random_state=0)
+
+
+def test_unusable_poses_are_warned_about_once_per_model_not_on_every_fold():
+    X, y, groups = make_crossing_poses(300, estimator="mixed", random_state=0)
+    robust = make_robust_pipeline(hidden_layer_sizes=(16,), max_epochs=2)
+    unusable = np.flatnonzero(~usable_mask(robust, X))
+    assert unusable.size  # the mixed estimators lose poses
+    # the same normalizer rule, but a grid over it: its candidates may differ, so
+    # that model keeps its own warnings
+    searched = make_robust_pipeline(hidden_layer_sizes=(16,), max_epochs=2)
+    grids = {"searched": {"normalize__center": ["neck_or_hips"], "mlp__max_epochs": [1, 2]}}
+    with warnings.catch_warnings(record=True) as caught, parallel_config("threading", n_jobs=2):
+        warnings.simplefilter("always")
+        compare_models(
+            {"robust": robust, "searched": searched},
+            X,
+            y,
+            groups=groups,
+            cv=3,
+            param_grids=grids,
+            random_state=0,
+        )
+    messages = [str(w.message) for w in caught if w.category is InvalidPoseWarning]
+    once = [message for message in messages if message.startswith("Model 'robust': ")]
+    assert len(once) == 1
+    assert f"{unusable.size} pose(s) cannot be normalized" in once[0]
+    assert f"at row(s) {', '.join(map(str, unusable[:5]))}" in once[0]  # the rows of X
+    # the searched model's fits and predictions (inner folds too) warn themselves
+    assert len(messages) - 1 > 3 * 2
+    # and the quiet folds leave nothing behind: the caller's normalizers warn again
+    with pytest.warns(InvalidPoseWarning):
+        PoseNormalizer(on_invalid="nan").fit_transform(np.full((1, 4), np.nan))

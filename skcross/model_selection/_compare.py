@@ -21,9 +21,16 @@ from sklearn.utils import check_random_state, indexable
 from sklearn.utils._indexing import _safe_indexing
 from sklearn.utils.parallel import Parallel, delayed
 
-from .._pipelines import available_models, default_param_grid, make_model
+from .._pipelines import available_models, default_param_grid, make_model, unusable_reasons
 from .._stacklevel import user_stacklevel
 from ..metrics import CLASSES
+from ..pose._normalization import (
+    InvalidPoseWarning,
+    PoseNormalizer,
+    describe_invalid_poses,
+    invalid_poses_reported_by_caller,
+)
+from ..pose._selection import StablePoseSelector
 from ..pose._validation import format_rows
 from ._result import ComparisonResult
 
@@ -137,6 +144,13 @@ def compare_models(
         ``labels``, a class of them missing from ``y`` (or a label outside them), fewer
         pedestrians than folds, or an outer training part missing a class.
 
+    Warns
+    -----
+    InvalidPoseWarning
+        Once per skcross pipeline whose normalizer cannot use some poses (the
+        rule of :func:`skcross.usable_mask`), with their count, why and their
+        rows in ``X``; its fits and predictions on the folds do not repeat it.
+
     Examples
     --------
     >>> import numpy as np
@@ -177,6 +191,7 @@ def compare_models(
     inner = _inner_splitter(inner_cv, groups, inner_seed)
     if any(len(ParameterGrid(grid)) > 1 for grid in grids.values()):
         _check_inner_groups(inner, splits, groups)
+    reported = _report_unusable_poses(estimators, grids, X)
 
     tasks = []
     for name, estimator in estimators.items():
@@ -200,6 +215,7 @@ def compare_models(
                 scoring,
                 search_scoring,
                 labels,
+                name in reported,
             )
             for name, fold, estimator, train, test in tasks
         )
@@ -402,6 +418,50 @@ def _check_inner_groups(inner, splits, groups):
             )
 
 
+def _report_unusable_poses(estimators, grids, X):
+    """Warn once per model about the poses its normalizer cannot use; the names
+    of the models whose per-fit and per-predict warnings this replaces.
+
+    A skcross pipeline (``select -> normalize`` with ``on_invalid="nan"``) would
+    warn on every fit and transform of every fold (and of every inner fold of
+    its grid search), each time about the part of the data at hand with rows
+    counted within it; the rule (:func:`skcross.usable_mask`'s) gives the count
+    once, on the caller's rows. A model whose grid changes its first two steps,
+    or that is built otherwise, keeps its own warnings.
+    """
+    labels = X.index if hasattr(X, "index") else None
+    reported = set()
+    for name, estimator in estimators.items():
+        steps = getattr(estimator, "steps", [])
+        if not (
+            len(steps) >= 2
+            and isinstance(steps[0][1], StablePoseSelector)
+            and isinstance(steps[1][1], PoseNormalizer)
+            and steps[1][1].on_invalid == "nan"
+        ) or _grid_sets_steps(grids[name], [step_name for step_name, _ in steps[:2]]):
+            continue
+        reason = unusable_reasons(estimator, X)
+        if reason.any():
+            warnings.warn(
+                f"Model {name!r}: {describe_invalid_poses(reason, labels)} It is fitted and "
+                "scored on them as NaN rows in every fold (said once here, not on each fit "
+                "and predict); skcross.usable_mask finds them, to drop them first.",
+                InvalidPoseWarning,
+                stacklevel=user_stacklevel(),
+            )
+            reported.add(name)
+    return reported
+
+
+def _grid_sets_steps(grid, step_names):
+    """Whether any grid point sets one of these steps or their parameters."""
+    return any(
+        key.split("__", 1)[0] in step_names
+        for point in ([grid] if isinstance(grid, dict) else grid)
+        for key in point
+    )
+
+
 def _seed(estimator, seed):
     """Give every unset ``random_state`` of ``estimator`` the same seed."""
     unset = {
@@ -432,47 +492,52 @@ def _backend_config(backend):
 
 
 def _fit_and_score(
-    estimator, grid, X, y, groups, train, test, inner, scoring, search_scoring, labels
+    estimator, grid, X, y, groups, train, test, inner, scoring, search_scoring, labels, reported
 ):
-    """Fit one model on one outer training part and score it on the test part."""
-    # a fresh copy: with threads (joblib threading, Dask) tasks share arguments
-    estimator = clone(estimator)
-    X_train, y_train = _safe_indexing(X, train), y[train]
-    X_test, y_test = _safe_indexing(X, test), y[test]
-    candidates = ParameterGrid(grid)
-    start = time.perf_counter()
-    if len(candidates) == 1:  # nothing to choose: fit the one candidate
-        best_params, inner_score = candidates[0], np.nan
-        fitted = estimator.set_params(**best_params).fit(X_train, y_train)
-    else:
-        search = GridSearchCV(
-            estimator, grid, scoring=search_scoring, cv=inner, refit=True, error_score="raise"
-        )
-        search.fit(
-            X_train, y_train, groups=None if groups is None else _safe_indexing(groups, train)
-        )
-        fitted, best_params, inner_score = (
-            search.best_estimator_,
-            search.best_params_,
-            search.best_score_,
-        )
-    fit_time = time.perf_counter() - start
-    start = time.perf_counter()
-    y_pred = _as_class_array(np.asarray(fitted.predict(X_test), dtype=object))
-    predict_time = time.perf_counter() - start
-    if scoring is None:
-        metrics = _default_metrics(y_test, y_pred, labels)
-    else:
-        score = check_scoring(fitted, scoring=scoring)(fitted, X_test, y_test)
-        metrics = score if isinstance(score, dict) else {_scorer_name(scoring): score}
-    metrics = {key: float(value) for key, value in metrics.items()}
-    metrics.update(fit_time=fit_time, predict_time=predict_time)
-    return {
-        "metrics": metrics,
-        "y_pred": y_pred,
-        "best_params": best_params,
-        "inner_score": float(inner_score),
-    }
+    """Fit one model on one outer training part and score it on the test part.
+
+    ``reported``: its unusable poses were warned about once for all folds
+    (:func:`_report_unusable_poses`), so its normalizer stays quiet here.
+    """
+    with invalid_poses_reported_by_caller() if reported else nullcontext():
+        # a fresh copy: with threads (joblib threading, Dask) tasks share arguments
+        estimator = clone(estimator)
+        X_train, y_train = _safe_indexing(X, train), y[train]
+        X_test, y_test = _safe_indexing(X, test), y[test]
+        candidates = ParameterGrid(grid)
+        start = time.perf_counter()
+        if len(candidates) == 1:  # nothing to choose: fit the one candidate
+            best_params, inner_score = candidates[0], np.nan
+            fitted = estimator.set_params(**best_params).fit(X_train, y_train)
+        else:
+            search = GridSearchCV(
+                estimator, grid, scoring=search_scoring, cv=inner, refit=True, error_score="raise"
+            )
+            search.fit(
+                X_train, y_train, groups=None if groups is None else _safe_indexing(groups, train)
+            )
+            fitted, best_params, inner_score = (
+                search.best_estimator_,
+                search.best_params_,
+                search.best_score_,
+            )
+        fit_time = time.perf_counter() - start
+        start = time.perf_counter()
+        y_pred = _as_class_array(np.asarray(fitted.predict(X_test), dtype=object))
+        predict_time = time.perf_counter() - start
+        if scoring is None:
+            metrics = _default_metrics(y_test, y_pred, labels)
+        else:
+            score = check_scoring(fitted, scoring=scoring)(fitted, X_test, y_test)
+            metrics = score if isinstance(score, dict) else {_scorer_name(scoring): score}
+        metrics = {key: float(value) for key, value in metrics.items()}
+        metrics.update(fit_time=fit_time, predict_time=predict_time)
+        return {
+            "metrics": metrics,
+            "y_pred": y_pred,
+            "best_params": best_params,
+            "inner_score": float(inner_score),
+        }
 
 
 def _default_metrics(y_true, y_pred, labels):

@@ -1,6 +1,8 @@
 """PoseNormalizer: centre a pose at its neck and scale it by its height."""
 
 import warnings
+from contextlib import contextmanager
+from contextvars import ContextVar
 from numbers import Integral
 
 import numpy as np
@@ -18,6 +20,7 @@ __all__ = [
     "InvalidPoseWarning",
     "PoseNormalizer",
     "describe_invalid_poses",
+    "invalid_poses_reported_by_caller",
     "normalize_poses",
     "normalize_rows",
 ]
@@ -28,6 +31,14 @@ class InvalidPoseWarning(UserWarning):
 
     Emitted by :class:`PoseNormalizer` with ``on_invalid="nan"``; the message
     counts the poses and names their rows.
+
+    Each fit and transform warns about the poses it is given, so
+    scikit-learn's cross-validation (``cross_val_predict``,
+    ``GridSearchCV``) warns on every fit and predict of every fold, as it
+    does with its own estimators' warnings, each time counting rows within
+    that part. :func:`skcross.model_selection.compare_models` warns once per
+    model instead, on the rows of its ``X``; elsewhere, count them once with
+    :func:`skcross.usable_mask` and filter this warning.
 
     Examples
     --------
@@ -41,6 +52,25 @@ class InvalidPoseWarning(UserWarning):
     >>> caught[0].category is InvalidPoseWarning
     True
     """
+
+
+#: True while a caller has reported the unusable poses of the data itself
+#: (:func:`skcross.model_selection.compare_models`, once per model): the
+#: normalizer would repeat it on every fit and transform of every fold. A
+#: context variable, so a setting in one thread (a joblib or Dask worker)
+#: never silences another's.
+_REPORTED_BY_CALLER = ContextVar("skcross_invalid_poses_reported_by_caller", default=False)
+
+
+@contextmanager
+def invalid_poses_reported_by_caller():
+    """Within this block, :class:`PoseNormalizer` does not warn about unusable
+    poses (it still returns them as NaN rows): the caller has said it once."""
+    token = _REPORTED_BY_CALLER.set(True)
+    try:
+        yield
+    finally:
+        _REPORTED_BY_CALLER.reset(token)
 
 
 def normalize_poses(X, *, neck_index=0, scale="yrange", center="neck", box_height=None):
@@ -256,11 +286,12 @@ class PoseNormalizer(_VersionedPickleMixin, OneToOneFeatureMixin, TransformerMix
                 raise ValueError(
                     f"{what} Drop them, or pass on_invalid='nan' to emit NaN rows instead."
                 )
-            warnings.warn(
-                f"{what} They are returned as NaN rows.",
-                InvalidPoseWarning,
-                stacklevel=user_stacklevel(),
-            )
+            if not _REPORTED_BY_CALLER.get():
+                warnings.warn(
+                    f"{what} They are returned as NaN rows.",
+                    InvalidPoseWarning,
+                    stacklevel=user_stacklevel(),
+                )
         return X_norm
 
     def get_feature_names_out(self, input_features=None):
