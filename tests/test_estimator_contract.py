@@ -153,8 +153,15 @@ def test_dataframe_feature_names(case):
     df = pd.DataFrame(X, columns=columns)
     est.fit(df)
     np.testing.assert_array_equal(est.feature_names_in_, columns)
-    with pytest.warns(UserWarning, match="fitted with feature names"):
-        est.transform(X)
+    if isinstance(est, StablePoseSelector):
+        # fitted on the layout's columns in layout order, an array's order: the
+        # array is named by them (skcross.pose._input), no warning
+        with warnings.catch_warnings():
+            warnings.filterwarnings("error", "X does not have valid feature names")
+            np.testing.assert_array_equal(est.transform(X), est.transform(df))
+    else:
+        with pytest.warns(UserWarning, match="fitted with feature names"):
+            est.transform(X)
 
 
 def test_feature_count_mismatch(case):

@@ -1,6 +1,7 @@
 """compile_pipeline: the numpy predictor reproduces the fitted pipeline."""
 
 import pickle
+import warnings
 
 import numpy as np
 import pandas as pd
@@ -215,6 +216,26 @@ def test_dataframes_one_rule_in_every_backend():
             backend.predict(table.assign(speed=1.0))
         with pytest.raises(ValueError, match=r"lacks the fitted columns \['neck_c'\]"):
             backend.predict(table.drop(columns="neck_c"))
+
+
+def test_arrays_into_a_pipeline_fitted_on_a_table_in_layout_order_or_not():
+    X, y = make_raw_poses(150, seed=10)
+    table = _table(X)
+    pipe = fit_pipeline(table, y)  # the layout's columns, in layout order
+    with warnings.catch_warnings():  # scikit-learn's, for an array given by position
+        warnings.filterwarnings("error", "X does not have valid feature names")
+        np.testing.assert_array_equal(pipe.predict_proba(X), pipe.predict_proba(table))
+        reshaped = X.reshape(len(X), 18, 3)
+        np.testing.assert_array_equal(pipe.predict_proba(reshaped), pipe.predict_proba(table))
+    # fitted on the columns in another order, an array is taken in that order
+    # (scikit-learn's rule, as the compiled predictor does) and warned about
+    reversed_table = table[keypoint_columns("coco18", confidence=True)[::-1]]
+    pipe = fit_pipeline(reversed_table, y)
+    expected = compile_pipeline(pipe).predict_proba(reversed_table.to_numpy())
+    with pytest.warns(UserWarning, match="X does not have valid feature names"):
+        np.testing.assert_allclose(
+            pipe.predict_proba(reversed_table.to_numpy()), expected, atol=1e-6
+        )
 
 
 def test_reader_table_into_a_pipeline_fitted_on_arrays():

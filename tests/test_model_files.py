@@ -321,6 +321,17 @@ def test_builtin_model_loads_with_its_metadata_and_predicts_above_chance():
     assert BUILTIN_MODEL.stat().st_size < 3_000_000
 
 
+def test_the_builtin_model_takes_arrays_in_layout_order_without_a_warning():
+    model = load_model()  # fitted on a table
+    poses = make_crossing_poses(60, random_state=1, as_frame=True).data
+    array = poses[skcross.keypoint_columns("coco18", confidence=True)].to_numpy()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", skcross.InvalidPoseWarning)
+        expected = model.predict_proba(poses)
+        warnings.simplefilter("error", UserWarning)  # feature names, among others
+        np.testing.assert_array_equal(model.predict_proba(array), expected)
+
+
 TINY_RECIPE = dict(BUILTIN_RECIPE, params={"hidden_layer_sizes": [8], "max_epochs": 2})
 
 

@@ -27,6 +27,11 @@ layout is read by column name:
   fitted on (its ``feature_names_in_``); one fitted on arrays takes the
   layout's columns in layout order, with ``<kp>_c`` when it was fitted with
   confidences;
+- an array given to an estimator fitted on a DataFrame is read by position
+  as its fitted columns (scikit-learn's rule); when those are the layout's
+  columns in layout order (the readers' tables, the built-in model), an
+  array in layout order is simply named by them, without scikit-learn's
+  "X does not have valid feature names" warning;
 - missing keypoint columns are an error that names the layout the columns
   look like and points to :func:`skcross.convert_layout`.
 
@@ -191,6 +196,8 @@ def pose_frame(X, layout, *, needed=None, feature_names=None, n_features=None, k
         Without ``feature_names`` and ``n_features`` (fitting), a DataFrame of
         the layout's keypoint columns (canonical names, in ``X``'s order).
     """
+    if feature_names is not None and not hasattr(X, "iloc"):
+        X = _array_as_fitted_frame(X, layout, feature_names)
     if not hasattr(X, "iloc") or not hasattr(X, "columns"):
         return X
     layout = get_layout(layout)
@@ -234,6 +241,21 @@ def pose_frame(X, layout, *, needed=None, feature_names=None, n_features=None, k
     if absent:
         raise ValueError(f"Pose DataFrame lacks the columns {absent}.")
     return frame.loc[:, [name for name in canonical if name in own] + list(keep)]
+
+
+def _array_as_fitted_frame(X, layout, feature_names):
+    """A 2-D array as a DataFrame of ``feature_names`` when those are the layout's
+    columns in layout order, an array's order; anything else unchanged."""
+    arr = X if hasattr(X, "ndim") else np.asarray(X)
+    if arr.ndim != 2 or arr.shape[1] != len(feature_names):
+        return X
+    layout = get_layout(layout)
+    in_layout_order = keypoint_columns(layout, confidence=arr.shape[1] == 3 * layout.n_keypoints)
+    if list(feature_names) != in_layout_order:
+        return X
+    import pandas as pd
+
+    return pd.DataFrame(arr, columns=in_layout_order, copy=False)
 
 
 def keypoint_xy(X, layout, keypoints=None, *, feature_names=None, min_confidence=None):
