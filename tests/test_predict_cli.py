@@ -474,6 +474,27 @@ def test_non_number_in_a_keypoint_column(tmp_path, save, capsys):
     assert not out.exists()
 
 
+@pytest.mark.parametrize(
+    "column, value, named",
+    [
+        ("xtl", "1.5", "column 'xtl' holds values that are not numbers"),
+        ("ybr", "80", "column 'ybr' holds values that are not numbers"),
+        ("track", "1", "has track values that are not integers"),
+        ("person", "0", "has person values that are not integers"),
+    ],
+)
+@pytest.mark.parametrize("out_name", ["s.csv", "s.parquet"])
+def test_non_number_in_a_box_or_id_column(tmp_path, save, capsys, column, value, named, out_name):
+    # before: a CSV output copied the text, a Parquet one failed in pyarrow, a track
+    # failed in pandas ("Unable to parse string"), none naming the file or rows
+    values = np.full(20, value, dtype=object)
+    values[[3, 7]] = ["abc", "?"]
+    src = _table(tmp_path / "table.csv", **{column: values})
+    out = tmp_path / out_name
+    _fails([src, "--out", out], capsys, src, named, "row(s) 3, 7 ", "'abc'")
+    assert not out.exists()
+
+
 def test_out_format_contradicting_the_out_suffix(tmp_path, save, capsys):
     src = DATA / "openpose_coco18"
     out = tmp_path / "x.parquet"

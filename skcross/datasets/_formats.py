@@ -10,7 +10,10 @@ Formats (:data:`POSE_FORMATS`):
   files, a folder or one file (:func:`read_ultralytics`);
 - ``"table"``: a tidy CSV or Parquet file (or a folder of Parquet files) with
   ``<kp>_x, <kp>_y[, <kp>_c]`` columns of one layout, a ``frame`` column
-  and optionally ``video``, ``person``, ``track`` and box columns.
+  and optionally ``video``, ``person``, ``track`` and box columns
+  (``xtl, ytl, xbr, ybr``); ``frame``, ``person`` and ``track`` hold
+  integers, the keypoint and box columns numbers or nothing (anything else is
+  an error naming the file, the column and the rows).
 
 Detection looks at names and the first bytes of a file only.
 """
@@ -23,7 +26,7 @@ import pandas as pd
 
 from ..pose._layouts import available_layouts, get_layout, keypoint_columns
 from ..pose._validation import check_numbers, format_rows
-from ._mmpose import read_mmpose
+from ._mmpose import BOX_COLUMNS, read_mmpose
 from ._readers import _OPENPOSE_NAME, _openpose_files, read_alphapose, read_openpose
 from ._ultralytics import _files as _ultralytics_files
 from ._ultralytics import _video_frame, read_ultralytics
@@ -32,6 +35,11 @@ __all__ = ["POSE_FORMATS", "detect_pose_format", "read_poses"]
 
 #: The input formats :func:`read_poses` and ``skcross predict`` understand.
 POSE_FORMATS = ("openpose", "alphapose", "mmpose", "ultralytics", "table")
+
+#: Columns of a tidy table that hold integers when present (frame numbers,
+#: tracker ids, the person's number within its frame); its keypoint and box
+#: columns hold numbers or nothing.
+_INTEGER_COLUMNS = ("frame", "track", "person")
 
 _PEEK_BYTES = 1 << 16
 _TABLE_SUFFIXES = (".csv", ".parquet", ".pq")
@@ -350,7 +358,7 @@ def _table_videos(path, layout, chunk_rows):
                     f"{file}: a tidy pose table needs a 'frame' column (integer frame "
                     f"numbers); its columns are {list(chunk.columns)[:10]} ..."
                 )
-            values = keypoint_columns(found, confidence=True)
+            values = keypoint_columns(found, confidence=True) + BOX_COLUMNS
         if chunk.empty:
             continue
         check_numbers(chunk, [c for c in values if c in chunk], file)
@@ -359,7 +367,9 @@ def _table_videos(path, layout, chunk_rows):
             chunk["video"] = file.stem if not path.is_dir() else path.name
         elif chunk["video"].dtype != object:
             chunk["video"] = chunk["video"].astype(str)
-        _check_frames(chunk, file)
+        for column in _INTEGER_COLUMNS:
+            if column in chunk.columns:
+                _check_integers(chunk, column, file)
         videos = chunk["video"].to_numpy()
         # positions where the video changes, within the chunk
         starts = np.flatnonzero(np.r_[True, videos[1:] != videos[:-1]])
@@ -381,23 +391,30 @@ def _table_videos(path, layout, chunk_rows):
     yield _table_video(pending, current, path, found)
 
 
-def _check_frames(chunk, file):
-    """Every frame number of a chunk of ``file`` is an integer; else its rows are named."""
-    frames = pd.to_numeric(chunk["frame"], errors="coerce")
-    bad = ~np.isfinite(frames.to_numpy(dtype=np.float64)) | (frames % 1 != 0).to_numpy()
+def _check_integers(chunk, column, file):
+    """Every value of ``column`` in a chunk of ``file`` is an integer; else its rows are
+    named."""
+    numbers = pd.to_numeric(chunk[column], errors="coerce")
+    bad = ~np.isfinite(numbers.to_numpy(dtype=np.float64)) | (numbers % 1 != 0).to_numpy()
     if bad.any():
         videos = ", ".join(map(repr, dict.fromkeys(chunk["video"].to_numpy()[bad])))
         raise ValueError(
-            f"{file}: video {videos} has frame values that are not integers at row(s) "
+            f"{file}: video {videos} has {column} values that are not integers at row(s) "
             f"{format_rows(chunk.index[bad])} (rows count from 0, header excluded), e.g. "
-            f"{chunk['frame'][bad].head(3).tolist()}."
+            f"{chunk[column][bad].head(3).tolist()}."
         )
 
 
 def _table_video(chunks, video, path, layout):
     table = pd.concat(chunks, ignore_index=True) if len(chunks) > 1 else chunks[0].copy()
     table.index = pd.RangeIndex(len(table))
-    table["frame"] = pd.to_numeric(table["frame"]).astype(np.int64)
+    # checked above; numbers read as text (a Parquet string column) become numbers
+    for column in _INTEGER_COLUMNS:
+        if column in table.columns:
+            table[column] = pd.to_numeric(table[column]).astype(np.int64)
+    for column in BOX_COLUMNS:
+        if column in table.columns:
+            table[column] = pd.to_numeric(table[column])
     if "person" not in table.columns:
         table["person"] = table.groupby("frame").cumcount()
     table.attrs = {
