@@ -196,6 +196,30 @@ def test_a_pickle_is_refused_without_running_it(tmp_path):
     assert not marker.exists()
 
 
+@pytest.mark.parametrize("compress", [3, ("gzip", 3), ("bz2", 9), ("xz", 3), ("lzma", 3)])
+def test_a_compressed_joblib_file_is_refused_as_a_pickle_without_running_it(tmp_path, compress):
+    import joblib
+
+    marker = tmp_path / "ran"
+
+    class RunsCode:
+        def __reduce__(self):
+            return (open, (str(marker), "w"))
+
+    path = tmp_path / "model.joblib"
+    # an array first: bz2 gives no byte before a whole block (900 kB) is read
+    payload = [np.random.RandomState(0).random_sample(2**17), RunsCode()]
+    joblib.dump(payload, path, compress=compress)
+    with pytest.raises(ValueError, match="is a pickle/joblib file.*skcross train or skcross.save"):
+        load_model(path)
+    assert not marker.exists()
+    # the same compression of something else is just not a model file
+    other = tmp_path / "other.bin"
+    other.write_bytes(path.read_bytes()[:2] + b"not a compressed stream")
+    with pytest.raises(ValueError, match=r"not a skcross model file \(not a ZIP archive\)"):
+        load_model(other)
+
+
 def test_loading_a_file_from_another_version_warns(poses, tmp_path):
     X, y, _ = poses
     path = save_model(make_logreg_baseline().fit(X, y), tmp_path / "old.skcross")

@@ -20,10 +20,13 @@ scikit-learn's (which skops trusts by default); a file holding any other type
 is refused unless that type is passed in ``trusted=``.
 """
 
+import bz2
 import copy
 import json
+import lzma
 import warnings
 import zipfile
+import zlib
 from pathlib import Path
 
 import numpy as np
@@ -324,15 +327,57 @@ def _json_object(metadata):
         raise ValueError(f"metadata must be JSON-serializable: {error}.") from None
 
 
+#: The compressions of ``joblib.dump(..., compress=...)``: the magic bytes a file
+#: starts with (joblib's own prefixes) and a decompressor for its first bytes.
+#: (``compress="lz4"`` needs the lz4 package, which skcross does not use.)
+_JOBLIB_COMPRESSIONS = (
+    (b"\x78", zlib.decompressobj),  # zlib: compress=True or a level, joblib's default
+    (b"\x1f\x8b", lambda: zlib.decompressobj(16 + zlib.MAX_WBITS)),  # gzip
+    (b"BZh", bz2.BZ2Decompressor),
+    (b"\xfd7zXZ\x00", lambda: lzma.LZMADecompressor(lzma.FORMAT_XZ)),
+    (b"\x5d\x00", lambda: lzma.LZMADecompressor(lzma.FORMAT_ALONE)),
+)
+#: How much of a compressed file is read to find the pickle in it: bz2 gives
+#: nothing before a whole block (up to 900 kB of pickle) is in
+_COMPRESSED_READ_LIMIT = 4 << 20
+
+
+def _starts_a_pickle(start):
+    # pickle protocol 2+ starts with PROTO (0x80); joblib.dump writes such a pickle
+    return len(start) >= 2 and start[0] == 0x80 and 2 <= start[1] <= 5
+
+
+def _holds_a_pickle(file):
+    """Whether an open file is a pickle, plain or compressed as joblib compresses
+    one: its first bytes are read (decompressed), nothing is unpickled."""
+    start = file.read(8)
+    if _starts_a_pickle(start):
+        return True
+    for magic, decompressor in _JOBLIB_COMPRESSIONS:
+        if start.startswith(magic):
+            stream, data, read = decompressor(), start, len(start)
+            try:
+                while True:
+                    out = stream.decompress(data, 2)  # the first 2 bytes are enough
+                    if out or stream.eof or read > _COMPRESSED_READ_LIMIT:
+                        return _starts_a_pickle(out)
+                    data = file.read(64 << 10)
+                    read += len(data)
+                    if not data:
+                        return False
+            except (zlib.error, OSError, EOFError, lzma.LZMAError):
+                return False  # not that compression after all
+    return False
+
+
 def _open(path):
     """The archive of a model file, or a clear error naming the file."""
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"model file not found: {path}")
     with path.open("rb") as file:
-        start = file.read(2)
-    # pickle protocol 2+ starts with PROTO (0x80); joblib.dump writes such a pickle
-    if len(start) == 2 and start[0] == 0x80 and 2 <= start[1] <= 5:
+        pickled = _holds_a_pickle(file)
+    if pickled:
         raise ValueError(
             f"{path} is a pickle/joblib file, which would run code when loaded; skcross "
             "reads only model files from skcross train or skcross.save_model."
