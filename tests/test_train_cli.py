@@ -106,6 +106,7 @@ def test_help_lists_every_model_name_plainly(capsys):
             "holds labels ['LONG'] outside labels=('C', 'NC')",
         ),
         (lambda label: label, ["--labels", "C"], "labels=('C',): a classifier needs at least 2"),
+        (lambda label: label, ["--labels", "C,NC,C"], "labels=('C', 'NC', 'C') names ['C'] twice"),
     ],
 )
 def test_labels_other_than_the_classes_are_refused_as_compare_refuses_them(

@@ -175,12 +175,11 @@ def add_labels_argument(parser):
 def parse_labels(text, y):
     """The --labels classes, as integers when the label column holds integers.
 
-    What they must be is :func:`skcross.model_selection._compare.check_labels`'s
-    rule, which ``compare_models`` and ``train_model`` apply.
+    What they must be (at least 2, each once, ...) is
+    :func:`skcross.model_selection._compare.check_labels`'s rule, which
+    ``compare_models`` and ``train_model`` apply before any fit.
     """
     labels = [label.strip() for label in text.split(",") if label.strip()]
-    if len(set(labels)) < len(labels) or not labels:
-        raise CommandError(f"--labels must list distinct classes; got {text!r}.")
     if y.size and all(isinstance(v, Integral) and not isinstance(v, bool) for v in y):
         try:
             return tuple(int(label) for label in labels)
