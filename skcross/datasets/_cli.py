@@ -15,6 +15,7 @@ The table is written atomically with a sidecar ``<out>.manifest.json``
 from pathlib import Path
 
 from .._argtypes import fraction, nonnegative_float, nonnegative_int, positive_float, positive_int
+from .._classes import CLASSES
 from .._io import CommandError, check_output_file, write_data_table
 from .._memory import check_memory
 from ..pose._layouts import available_layouts
@@ -30,7 +31,7 @@ def _counts(labels):
     import pandas as pd
 
     counts = pd.Series(labels).value_counts()
-    return ", ".join(f"{k} {int(counts.get(k, 0))}" for k in ("C", "NC", "LONG"))
+    return ", ".join(f"{k} {int(counts.get(k, 0))}" for k in CLASSES)
 
 
 def _synth(args):

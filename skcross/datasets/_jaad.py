@@ -54,6 +54,7 @@ import numpy as np
 import pandas as pd
 from sklearn.utils._param_validation import Interval, StrOptions, validate_params
 
+from .._classes import CLASSES
 from ..pose._convert import convert_layout
 from ..pose._layouts import (
     STABLE_KEYPOINTS,
@@ -355,7 +356,7 @@ def load_jaad_boxes(jaad_root, *, mapping="paper", videos=None, return_report=Fa
 
 def _label_counts(labels):
     counts = labels.value_counts()
-    return {k: int(counts.get(k, 0)) for k in ("C", "NC", "LONG")}
+    return {k: int(counts.get(k, 0)) for k in CLASSES}
 
 
 def _convert(poses, source, layout):

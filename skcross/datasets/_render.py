@@ -46,7 +46,6 @@ from ._motion import NC_BEHAVIOURS, sample_arm_style, sample_stance
 from ._skeleton import forward_kinematics, sample_bodies
 
 __all__ = [
-    "LABELS",
     "render",
     "sample_heading",
     "sample_pedestrians",
@@ -54,7 +53,6 @@ __all__ = [
     "walking_velocity",
 ]
 
-LABELS = ("C", "NC", "LONG")
 C_HEADING_JITTER_DEG = 25.0
 LONG_HEADING_JITTER_DEG = 30.0
 NC_FACING = {"road": 0.5, "traffic": 0.2, "any": 0.3}

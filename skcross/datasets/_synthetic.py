@@ -7,6 +7,7 @@ import pandas as pd
 from sklearn.utils import Bunch, check_random_state
 from sklearn.utils._param_validation import Interval, StrOptions, validate_params
 
+from .._classes import CLASSES
 from ..pose._layouts import available_layouts, get_layout, keypoint_columns
 from ..pose._rules import missing_mask
 from ._estimator_noise import ESTIMATOR_NAMES, EstimatorErrorModel, resolve_estimator
@@ -14,7 +15,6 @@ from ._motion import NC_BEHAVIOURS, cadence, pedestrian_posture
 from ._render import (
     DISTANCE_JITTER_SD,
     HEADING_WOBBLE_SD_DEG,
-    LABELS,
     LOOKING_PROBABILITY,
     render,
     sample_pedestrians,
@@ -58,12 +58,12 @@ _estimator_noise.
 
 def _class_counts(n_samples, weights):
     if isinstance(n_samples, dict):
-        unknown = sorted(set(n_samples) - set(LABELS))
+        unknown = sorted(set(n_samples) - set(CLASSES))
         if unknown:
             raise ValueError(
-                f"n_samples has unknown labels {unknown}; the labels are {list(LABELS)}."
+                f"n_samples has unknown labels {unknown}; the labels are {list(CLASSES)}."
             )
-        counts = {label: n_samples.get(label, 0) for label in LABELS}
+        counts = {label: n_samples.get(label, 0) for label in CLASSES}
         bad = {k: v for k, v in counts.items() if not isinstance(v, Integral) or v < 0}
         if bad or sum(counts.values()) == 0:
             raise ValueError(
@@ -72,11 +72,11 @@ def _class_counts(n_samples, weights):
         return {label: int(count) for label, count in counts.items()}
     if weights is None:
         weights = PAPER_CLASS_COUNTS
-    unknown = sorted(set(weights) - set(LABELS))
+    unknown = sorted(set(weights) - set(CLASSES))
     if unknown:
-        raise ValueError(f"weights has unknown labels {unknown}; the labels are {list(LABELS)}.")
+        raise ValueError(f"weights has unknown labels {unknown}; the labels are {list(CLASSES)}.")
     try:
-        w = np.array([float(weights.get(label, 0.0)) for label in LABELS])
+        w = np.array([float(weights.get(label, 0.0)) for label in CLASSES])
     except (TypeError, ValueError):
         raise ValueError(f"weights must map labels to numbers; got {weights}.") from None
     if not np.isfinite(w).all() or (w < 0).any() or w.sum() <= 0:
@@ -85,7 +85,7 @@ def _class_counts(n_samples, weights):
     counts = np.floor(exact).astype(int)
     # largest remainders get the leftover samples
     counts[np.argsort(counts - exact)[: n_samples - counts.sum()]] += 1
-    return dict(zip(LABELS, counts.tolist(), strict=True))
+    return dict(zip(CLASSES, counts.tolist(), strict=True))
 
 
 def _split_into_tracks(rng, count, mean_size):
@@ -351,7 +351,7 @@ def make_crossing_poses(
     models, shares = zip(*resolve_estimator(estimator), strict=True)
 
     ped_labels, sizes = [], []
-    for label in LABELS:
+    for label in CLASSES:
         for size in _split_into_tracks(rng, counts[label], poses_per_pedestrian):
             ped_labels.append(label)
             sizes.append(size)
@@ -376,8 +376,8 @@ def make_crossing_poses(
     poses, height_px, gait_phase = synthesize_frames(
         rng, peds, ped_index, labels=labels, time=time, family=family, **frame_errors
     )
-    n_without_neck = dict.fromkeys(LABELS, 0)
-    n_empty = dict.fromkeys(LABELS, 0)  # nothing in the image or all below threshold
+    n_without_neck = dict.fromkeys(CLASSES, 0)
+    n_empty = dict.fromkeys(CLASSES, 0)  # nothing in the image or all below threshold
     for _ in range(_MAX_REDRAWS):
         detected = ~missing_mask(poses[:, :, 2]).all(axis=1)
         # an empty detection is not a row when undetected frames are dropped,
@@ -388,7 +388,7 @@ def make_crossing_poses(
         redo = np.flatnonzero(redraw)
         if redo.size == 0:
             break
-        for label in LABELS:
+        for label in CLASSES:
             mine = labels[redo] == label
             n_without_neck[label] += int((mine & detected[redo]).sum())
             n_empty[label] += int((mine & ~detected[redo]).sum())
@@ -408,7 +408,7 @@ def make_crossing_poses(
         # frames without a skeleton before each detected one: geometric
         miss_rate = np.array([m.skeleton_miss_rate for m in models])[family]
         lost = rng.negative_binomial(1, 1.0 - miss_rate)
-    n_undetected = {label: int(lost[labels == label].sum()) + n_empty[label] for label in LABELS}
+    n_undetected = {label: int(lost[labels == label].sum()) + n_empty[label] for label in CLASSES}
     rows = rng.permutation(labels.size) if shuffle else np.arange(labels.size)
     poses, labels, ped_index = poses[rows], labels[rows], ped_index[rows]
     height_px, gait_phase = height_px[rows], gait_phase[rows]
@@ -459,7 +459,7 @@ def _bunch(X, labels, groups, names, layout, metadata, counts, estimator, undete
         frame=frame,
         metadata=metadata,
         feature_names=names,
-        target_names=list(LABELS),
+        target_names=list(CLASSES),
         layout=layout.name,
         **counts,
         DESCR=_DESCR.format(

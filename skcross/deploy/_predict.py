@@ -15,6 +15,7 @@ import warnings
 import numpy as np
 import pandas as pd
 
+from .._classes import CLASSES
 from .._pipelines import usable_mask
 from ..pose._convert import convert_layout
 from ..pose._layouts import get_layout, keypoint_columns
@@ -24,8 +25,6 @@ __all__ = ["VideoPredictor"]
 
 # output columns that describe the detection, in this order when present
 _BOX = ["xtl", "ytl", "xbr", "ybr"]
-# the paper's order of the classes in the output's probability columns
-_CLASS_ORDER = ("C", "NC", "LONG")
 
 
 class VideoPredictor:
@@ -66,7 +65,8 @@ class VideoPredictor:
         except (TypeError, ValueError):  # a baseline, or steps compile cannot reproduce
             self.predictor = model
             self.compiled = False
-        order = [c for c in _CLASS_ORDER if c in set(self.classes)]
+        # the paper's order of the classes in the output's probability columns
+        order = [c for c in CLASSES if c in set(self.classes)]
         order += [c for c in self.classes if c not in order]
         self._columns = [int(np.flatnonzero(self.classes == c)[0]) for c in order]
         self.probability_columns = [f"p_{c}" for c in order]

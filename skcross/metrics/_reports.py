@@ -5,6 +5,8 @@ import pandas as pd
 from matplotlib.figure import Figure
 from sklearn.metrics import ConfusionMatrixDisplay
 
+from .._classes import CLASSES
+
 __all__ = [
     "CLASSES",
     "format_per_class_report",
@@ -12,9 +14,6 @@ __all__ = [
     "plot_confusion_matrix",
     "plot_fold_scores",
 ]
-
-#: The three crossing states, in the order of the paper's Table I.
-CLASSES = ("C", "NC", "LONG")
 
 
 def per_class_report(y_true, y_pred, *, labels=CLASSES):

@@ -21,9 +21,9 @@ from sklearn.utils import check_random_state, indexable
 from sklearn.utils._indexing import _safe_indexing
 from sklearn.utils.parallel import Parallel, delayed
 
+from .._classes import CLASSES
 from .._pipelines import available_models, default_param_grid, make_model
 from .._stacklevel import user_stacklevel
-from ..metrics import CLASSES
 from ..pose._validation import format_rows
 from ._result import ComparisonResult
 

@@ -9,8 +9,8 @@ from numbers import Real
 import numpy as np
 import pandas as pd
 
+from .._classes import CLASSES
 from .._pipelines import _ALIASES, available_models, canonical_model_name
-from ..metrics import CLASSES
 
 __all__ = ["TRAINABLE_MODELS", "make_trainable_model", "train_model"]
 

@@ -7,6 +7,8 @@ import pandas as pd
 from sklearn.base import BaseEstimator
 from sklearn.utils._param_validation import Interval
 
+from .._classes import CLASSES
+
 __all__ = ["CrossingStateFilter"]
 
 # rows of probabilities must sum to 1 within this (float32 softmax outputs do)
@@ -80,7 +82,7 @@ class CrossingStateFilter(BaseEstimator):
         "classes": ["array-like"],
     }
 
-    def __init__(self, switch_probability=0.001, classes=("C", "NC", "LONG")):
+    def __init__(self, switch_probability=0.001, classes=CLASSES):
         self.switch_probability = switch_probability
         self.classes = classes
 
