@@ -76,10 +76,11 @@ def test_a_bad_argument_in_a_subprocess_is_one_line_without_traceback(tmp_path):
 
 
 def test_compare_checks_out_before_reading_or_training(poses_csv, tmp_path, monkeypatch, capsys):
+    import skcross._pose_data_cli as pose_data_cli
     import skcross.model_selection._cli as compare_cli
 
     monkeypatch.setattr(compare_cli, "compare_models", _fail)
-    monkeypatch.setattr(compare_cli, "read_table", _fail)
+    monkeypatch.setattr(pose_data_cli, "read_table", _fail)
     a_file = tmp_path / "file.txt"
     a_file.write_text("mine")
     assert main(["compare", "--data", str(poses_csv), "--out", str(a_file)]) == 2

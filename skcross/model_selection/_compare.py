@@ -21,10 +21,9 @@ from sklearn.utils import check_random_state, indexable
 from sklearn.utils._indexing import _safe_indexing
 from sklearn.utils.parallel import Parallel, delayed
 
-from .._classes import CLASSES
+from .._classes import CLASSES, check_labels, check_no_missing
 from .._pipelines import available_models, default_param_grid, make_model
 from .._stacklevel import user_stacklevel
-from ..pose._validation import format_rows
 from ._result import ComparisonResult
 
 __all__ = ["compare_models"]
@@ -161,7 +160,7 @@ def compare_models(
     X, y, groups = indexable(X, y, groups)
     y = np.asarray(y, dtype=object)
     if groups is not None:
-        _check_no_missing("groups", np.asarray(groups, dtype=object))
+        check_no_missing("groups", np.asarray(groups, dtype=object))
     labels = check_labels(y, labels)
     y = _as_class_array(y)
     if reference is None:
@@ -269,17 +268,6 @@ def _resolve_grids(estimators, param_grids):
     return grids
 
 
-def _check_no_missing(name, values):
-    """Missing labels or pedestrian ids would crash deep inside the splitters."""
-    rows = np.flatnonzero(pd.isna(values))
-    if rows.size:
-        raise ValueError(
-            f"{name} has {rows.size} missing value(s) (NaN/None) at row(s) "
-            f"{format_rows(rows)}; "
-            "drop those poses or fill them in first."
-        )
-
-
 def _as_class_array(y):
     """``y`` in a dtype scikit-learn's splitters recognise as classes.
 
@@ -289,43 +277,6 @@ def _as_class_array(y):
     if all(isinstance(v, Integral) and not isinstance(v, bool) for v in y):
         return y.astype(np.int64)
     return y
-
-
-def check_labels(y, labels):
-    """``labels`` as a tuple, if ``y`` holds every one of them and nothing else.
-
-    The one label rule of :func:`compare_models` and
-    :func:`skcross.models.train_model` (``skcross compare`` / ``skcross train
-    --labels``): at least 2 distinct classes, each present in ``y``, and no
-    other label in ``y``; no missing label. Raises ValueError naming the classes
-    found.
-    """
-    _check_no_missing("y", y)
-    labels = tuple(labels)
-    present = pd.Series(y).value_counts()
-    found = ", ".join(f"{label}: {count}" for label, count in present.items()) or "no poses"
-    if len(set(labels)) < len(labels):
-        twice = sorted({str(label) for label in labels if labels.count(label) > 1})
-        raise ValueError(f"labels={labels} names {twice} twice.")
-    if len(set(labels)) < 2:
-        raise ValueError(
-            f"labels={labels}: a classifier needs at least 2 distinct classes (y holds {found})."
-        )
-    missing = [label for label in labels if label not in present.index]
-    if missing:
-        raise ValueError(
-            f"y has no poses of class {missing}; every class of labels={labels} "
-            f"must be present (found {found}). Use data with all classes, or pass labels= "
-            "(skcross train --labels, skcross compare --labels) with the classes you have."
-        )
-    unknown = [label for label in present.index if label not in labels]
-    if unknown:
-        raise ValueError(
-            f"y holds labels {unknown} outside labels={labels}; map them to the "
-            "crossing states first, or pass labels= (skcross train --labels, skcross "
-            "compare --labels) with every class."
-        )
-    return labels
 
 
 def _outer_splits(cv, X, y, groups, seed):

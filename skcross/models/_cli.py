@@ -17,14 +17,18 @@ from pathlib import Path
 
 from .._io import check_output_file
 from .._pipelines import canonical_model_name
+from .._pose_data_cli import (
+    add_labels_argument,
+    add_pose_data_arguments,
+    load_pose_data,
+    parse_labels,
+)
 
 __all__ = ["register", "run_train"]
 
 
 def register(subparsers):
     """Add the ``train`` subcommand."""
-    from ..model_selection._cli import add_labels_argument, add_pose_data_arguments
-
     parser = subparsers.add_parser(
         "train",
         help="train a model and write it to a model file",
@@ -109,7 +113,6 @@ def _check_args(args):
 
 def run_train(args):
     """Run ``skcross train``; returns the exit code."""
-    from ..model_selection._cli import load_pose_data, parse_labels
     from ._files import save_model
     from ._training import make_trainable_model, train_model
 

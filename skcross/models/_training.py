@@ -9,7 +9,7 @@ from numbers import Real
 import numpy as np
 import pandas as pd
 
-from .._classes import CLASSES
+from .._classes import CLASSES, check_labels
 from .._pipelines import _ALIASES, available_models, canonical_model_name
 
 __all__ = ["TRAINABLE_MODELS", "make_trainable_model", "train_model"]
@@ -158,8 +158,6 @@ def train_model(
     from sklearn.base import clone
     from sklearn.metrics import accuracy_score, balanced_accuracy_score, f1_score
     from sklearn.model_selection import StratifiedGroupKFold
-
-    from ..model_selection._compare import check_labels
 
     if not isinstance(test_size, Real) or not 0 < test_size <= 0.5:
         raise ValueError(f"test_size must be in (0, 0.5]; got {test_size!r}.")

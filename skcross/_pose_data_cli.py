@@ -1,0 +1,243 @@
+"""The data arguments ``skcross compare`` and ``skcross train`` share, and the loading.
+
+``--data`` / ``--jaad --openpose`` / the synthetic default, ``--layout``,
+``--unusable``, ``--label-column``, ``--group-column`` and ``--labels``: read
+into poses, labels and pedestrians the same way for both commands. A module
+of its own, below both commands, so neither imports the other.
+"""
+
+import sys
+from numbers import Integral
+from pathlib import Path
+
+import numpy as np
+
+from ._io import CommandError, read_table
+from ._pipelines import unusable_reasons
+from .datasets._jaad import MAPPINGS
+from .pose._input import looks_like_layout
+from .pose._layouts import available_layouts, get_layout, keypoint_columns
+from .pose._normalization import describe_invalid_poses
+from .pose._rules import gathered_keypoints
+from .pose._validation import check_numbers
+
+__all__ = ["add_labels_argument", "add_pose_data_arguments", "load_pose_data", "parse_labels"]
+
+# synthetic poses of --quick (skcross compare)
+_QUICK_SAMPLES = 6000
+
+
+def add_labels_argument(parser):
+    """``--labels``, which :func:`parse_labels` reads; shared with ``skcross train``."""
+    parser.add_argument(
+        "--labels",
+        default="C,NC,LONG",
+        help="comma-separated classes, at least 2, all present in the data and nothing "
+        "else (default C,NC,LONG); integers when the label column holds integers",
+    )
+
+
+def parse_labels(text, y):
+    """The --labels classes, as integers when the label column holds integers.
+
+    What they must be is :func:`skcross._classes.check_labels`'s
+    rule, which ``compare_models`` and ``train_model`` apply.
+    """
+    labels = [label.strip() for label in text.split(",") if label.strip()]
+    if len(set(labels)) < len(labels) or not labels:
+        raise CommandError(f"--labels must list distinct classes; got {text!r}.")
+    if y.size and all(isinstance(v, Integral) and not isinstance(v, bool) for v in y):
+        try:
+            return tuple(int(label) for label in labels)
+        except ValueError:
+            raise CommandError(
+                f"the label column holds integers, so --labels must too; got {text!r}."
+            ) from None
+    return tuple(labels)
+
+
+def add_pose_data_arguments(parser, *, split):
+    """The arguments :func:`load_pose_data` reads: ``--data`` or ``--jaad --openpose``
+    (with ``--mapping``), ``--layout``, ``--label-column`` and ``--group-column``.
+
+    ``split`` ends the ``--group-column`` help: what never splits a pedestrian.
+    Shared with ``skcross train``.
+    """
+    source = parser.add_mutually_exclusive_group()
+    source.add_argument(
+        "--data",
+        metavar="CSV",
+        type=Path,
+        help="poses as CSV: <kp>_x, <kp>_y (optionally <kp>_c) columns, a label "
+        "column and a pedestrian column (see --label-column, --group-column)",
+    )
+    source.add_argument(
+        "--jaad",
+        metavar="ROOT",
+        type=Path,
+        help="JAAD annotations root (with annotations/); needs --openpose",
+    )
+    parser.add_argument(
+        "--openpose",
+        metavar="DIR",
+        type=Path,
+        help="OpenPose JSON output for the JAAD videos (with --jaad)",
+    )
+    parser.add_argument(
+        "--mapping",
+        choices=MAPPINGS,
+        default="paper",
+        help="JAAD label mapping (with --jaad): 'paper' (action + motion direction) or "
+        "'cross' (the cross attribute); default paper",
+    )
+    parser.add_argument(
+        "--layout",
+        default=None,
+        choices=available_layouts(),
+        help="keypoint layout of --data (default: the layout its columns name), or the one "
+        "JAAD poses are converted to (default coco18)",
+    )
+    parser.add_argument(
+        "--unusable",
+        choices=("drop", "refuse"),
+        default="drop",
+        help="poses a model cannot use, by its own normalizer's rule (no centre, fewer "
+        "than 4 stable keypoints, flat, no scale; compare: any of its models): 'drop' them, "
+        "printing how many, why and at which rows (default), or 'refuse' the data",
+    )
+    parser.add_argument("--label-column", default="label", help="label column of --data")
+    parser.add_argument(
+        "--group-column",
+        default="ped_id",
+        help=f"pedestrian column of --data; {split}",
+    )
+
+
+def load_pose_data(args, models, command="compare"):
+    """``(X, y, groups, description)`` from ``--data`` / ``--jaad --openpose`` / the default.
+
+    Shared with ``skcross train``; ``command`` prefixes what it prints;
+    ``models(layout)`` gives the (unfitted) models the poses are for, whose
+    rules say which poses are usable. Resolves ``args.layout`` (read from a
+    ``--data`` table's columns when not given).
+    """
+    if args.openpose and not args.jaad:
+        raise CommandError("--openpose needs --jaad ROOT (the JAAD annotations).")
+    if not (args.jaad or args.data) and args.layout not in (None, "coco18"):
+        raise CommandError("--layout is for --data or --jaad; the synthetic poses are COCO-18.")
+    if not args.data:  # the synthetic poses are COCO-18, JAAD's are converted to it
+        args.layout = args.layout or "coco18"
+    if args.jaad:
+        if not args.openpose:
+            raise CommandError("--jaad needs --openpose DIR (the OpenPose JSON output).")
+        from .datasets import load_jaad, read_openpose
+
+        frame, report = load_jaad(
+            args.jaad,
+            read_openpose(args.openpose),
+            mapping=args.mapping,
+            layout=args.layout,
+            return_report=True,
+        )
+        print(f"skcross {command}: JAAD filters:\n{report}", file=sys.stderr)
+        if frame.empty:
+            raise CommandError(
+                f"no JAAD pose is left after the filters above; nothing to {command}."
+            )
+        # JAAD pedestrian ids are per video: the pedestrian is (video, ped_id)
+        pedestrian = frame["video"].astype(str) + "/" + frame["ped_id"].astype(str)
+        frame = frame.assign(pedestrian=pedestrian)
+        source = str(args.jaad)
+        X, y, groups = _from_frame(frame, args.layout, "label", "pedestrian", source, command)
+        X, y, groups = _usable_only(X, y, groups, args, source, command, models)
+        return X, y, groups, f"JAAD {args.jaad} with OpenPose {args.openpose}, {len(y)} poses"
+    if args.data:
+        frame = read_table(args.data, "--data file")
+        if frame.empty:
+            raise CommandError(f"{args.data} holds no poses (only a header).")
+        if args.layout is None:  # resolved here for what follows (models, reports)
+            args.layout = looks_like_layout(frame.columns) or "coco18"
+            print(f"skcross {command}: {args.data}: layout {args.layout} (from its columns; "
+                  "--layout sets it)", file=sys.stderr)  # fmt: skip
+        X, y, groups = _from_frame(
+            frame, args.layout, args.label_column, args.group_column, str(args.data), command
+        )
+        X, y, groups = _usable_only(X, y, groups, args, str(args.data), command, models)
+        return X, y, groups, f"{args.data}, {len(y)} poses"
+    from .datasets import load_synthetic, make_crossing_poses
+
+    if args.quick:
+        X, y, groups = make_crossing_poses(
+            _QUICK_SAMPLES, estimator="mixed", random_state=args.seed
+        )
+        source = "synthetic data (--quick, estimator='mixed')"
+    else:
+        X, y, groups = load_synthetic()
+        source = "synthetic default data set"
+    X, y, groups = _usable_only(X, y, groups, args, source, command, models)
+    return X, y, groups, f"{source}, {len(y)} poses"
+
+
+def _usable_only(X, y, groups, args, source, command, models):
+    """The poses of ``X`` that every model of ``models(layout)`` can use (with their
+    labels and pedestrians).
+
+    An unusable pose (no centre, too few keypoints, flat, no scale: each model
+    by its own normalizer's rule, :func:`skcross.usable_mask`) would reach the
+    network as a row of NaN and be trained and scored on; the models of one
+    comparison are scored on the same poses. The data is checked once, by its
+    own rows. ``--unusable drop`` drops such poses with a line saying how
+    many, why and where; ``refuse`` stops.
+    """
+    reason = np.zeros(len(y), dtype=np.int8)
+    for model in models(args.layout):
+        here = unusable_reasons(model, X)
+        reason = np.where(reason == 0, here, reason)  # the first model's reason wins
+    if not reason.any():
+        return X, y, groups
+    labels = X.index if hasattr(X, "index") else None
+    found = describe_invalid_poses(reason, labels)
+    if args.unusable == "refuse":
+        where = " Rows count from 0, header excluded; drop them first" if args.data else ""
+        raise ValueError(f"{source}: {found}{where} (or pass --unusable drop).")
+    keep = reason == 0
+    if not keep.any():
+        raise ValueError(f"{source}: {found} No usable pose is left; nothing to {command}.")
+    X = X[keep]
+    print(
+        f"skcross {command}: {source}: {found} Dropped them: {len(X)} poses left "
+        "(--unusable refuse stops instead).",
+        file=sys.stderr,
+    )
+    return X, y[keep], None if groups is None else groups[keep]
+
+
+def _from_frame(frame, layout, label_column, group_column, source, command):
+    """Pose columns, labels and pedestrians of a tidy pose table."""
+    if label_column not in frame:
+        raise ValueError(
+            f"{source} has no label column {label_column!r}; its columns are "
+            f"{list(frame.columns)[:12]}... (set --label-column)."
+        )
+    spec = get_layout(layout)
+    columns = [name for name in keypoint_columns(spec, confidence=True) if name in frame]
+    used = gathered_keypoints(spec)
+    absent = [name for name in keypoint_columns(spec, keypoints=used) if name not in frame]
+    if absent:
+        raise ValueError(
+            f"{source} lacks the {layout} keypoint columns {absent}; it needs "
+            "<keypoint>_x, <keypoint>_y (and optionally <keypoint>_c) columns for "
+            f"{list(used)} (set --layout for another keypoint layout)."
+        )
+    check_numbers(frame, columns, source)
+    if group_column in frame:
+        groups = frame[group_column].to_numpy()
+    else:
+        groups = None
+        print(
+            f"skcross {command}: warning: {source} has no pedestrian column "
+            f"{group_column!r}; folds are stratified by class only, so one "
+            "pedestrian's poses may sit on both sides (set --group-column).",
+            file=sys.stderr,
+        )
+    return frame[columns], frame[label_column].to_numpy(dtype=object), groups

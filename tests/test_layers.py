@@ -1,0 +1,132 @@
+"""The package layers: no import cycle between packages, and the pose layer at the bottom.
+
+Every ``import`` statement of every skcross module counts, at module level or
+inside a function (a function-level import only delays a cycle to the call
+that runs it). A package is a subpackage of skcross (``skcross.models``) or a
+top-level module (``skcross._io``); the ``skcross`` package itself, which
+re-exports everything, is left out.
+"""
+
+import ast
+from itertools import pairwise
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1] / "skcross"
+
+# what skcross.pose, the input layer, must not import
+ABOVE_POSE = {"estimators", "deploy", "models", "tracking", "metrics", "model_selection"}
+
+
+def _modules(root):
+    """``{dotted name: (path, is package)}`` of every module under ``root``."""
+    modules = {}
+    for path in sorted(root.rglob("*.py")):
+        parts = list(path.relative_to(root.parent).with_suffix("").parts)
+        is_package = parts[-1] == "__init__"
+        if is_package:
+            parts = parts[:-1]
+        modules[".".join(parts)] = (path, is_package)
+    return modules
+
+
+def _imported(name, is_package, node, modules):
+    """The modules of ``modules`` that one import statement of module ``name`` loads."""
+    if isinstance(node, ast.Import):
+        targets = [alias.name for alias in node.names]
+    else:
+        if node.level:
+            base = name.split(".") if is_package else name.split(".")[:-1]
+            base = base[: len(base) - (node.level - 1)]
+            prefix = ".".join(base + ([node.module] if node.module else []))
+        else:
+            prefix = node.module or ""
+        # ``from .pkg import _mod`` loads the submodule; ``from .pkg import name``, pkg
+        targets = [
+            f"{prefix}.{alias.name}" if f"{prefix}.{alias.name}" in modules else prefix
+            for alias in node.names
+        ]
+    found = set()
+    for target in targets:
+        while target not in modules and "." in target:
+            target = target.rsplit(".", 1)[0]
+        if target in modules and target != name:
+            found.add(target)
+    return found
+
+
+def import_edges(root):
+    """``[(importer, imported, "path:line")]`` of every import between modules under ``root``."""
+    modules = _modules(root)
+    edges = []
+    for name, (path, is_package) in modules.items():
+        for node in ast.walk(ast.parse(path.read_text(), filename=str(path))):
+            if isinstance(node, (ast.Import, ast.ImportFrom)):
+                where = f"{path.relative_to(root.parent)}:{node.lineno}"
+                edges += [(name, t, where) for t in _imported(name, is_package, node, modules)]
+    return edges
+
+
+def package_of(module):
+    """``skcross.models._cli`` -> ``models``; ``skcross._io`` -> ``_io``; ``skcross`` -> None."""
+    parts = module.split(".")
+    return parts[1] if len(parts) > 1 else None
+
+
+def package_cycles(edges):
+    """Each cycle of the package graph, as the import lines that make it."""
+    graph = {}
+    for importer, imported, where in edges:
+        a, b = package_of(importer), package_of(imported)
+        if a and b and a != b:
+            graph.setdefault(a, {}).setdefault(b, where)
+    cycles, done = [], set()
+
+    def visit(package, path):
+        if package in path:
+            loop = path[path.index(package) :] + [package]
+            cycles.append([f"{a} -> {b} ({graph[a][b]})" for a, b in pairwise(loop)])
+            return
+        if package in done:
+            return
+        for imported in graph.get(package, {}):
+            visit(imported, path + [package])
+        done.add(package)
+
+    for package in sorted(graph):
+        visit(package, [])
+    return cycles
+
+
+def test_no_import_cycle_between_packages():
+    cycles = package_cycles(import_edges(ROOT))
+    assert not cycles, "\n".join(" ; ".join(cycle) for cycle in cycles)
+
+
+def test_pose_imports_nothing_above_it():
+    upward = [
+        f"{where}: {importer} -> {imported}"
+        for importer, imported, where in import_edges(ROOT)
+        if package_of(importer) == "pose"
+        and (package_of(imported) in ABOVE_POSE or imported.rsplit(".", 1)[-1].endswith("_cli"))
+    ]
+    assert not upward, "\n".join(upward)
+
+
+@pytest.fixture
+def toy_package(tmp_path):
+    """A package ``toy`` whose ``a`` imports ``b`` inside a function and ``b`` imports ``a``."""
+    for sub in ("a", "b"):
+        (tmp_path / "toy" / sub).mkdir(parents=True)
+        (tmp_path / "toy" / sub / "__init__.py").write_text("")
+    (tmp_path / "toy" / "__init__.py").write_text("")
+    (tmp_path / "toy" / "a" / "_x.py").write_text("def f():\n    from ..b import _y\n")
+    (tmp_path / "toy" / "b" / "_y.py").write_text("from ..a._x import f\n")
+    return tmp_path / "toy"
+
+
+def test_a_function_level_import_makes_a_cycle(toy_package):
+    edges = import_edges(toy_package)
+    assert ("toy.a._x", "toy.b._y", "toy/a/_x.py:2") in edges
+    assert package_cycles(edges) == [["a -> b (toy/a/_x.py:2)", "b -> a (toy/b/_y.py:1)"]]
