@@ -119,6 +119,38 @@ class PoseMLP(nn.Module):
         return self.layers(X)
 
 
+def make_pose_net(module_params, n_classes, device, **net_params):
+    """The skorch net around a :class:`PoseMLP`: how fit builds it and a model file restores it.
+
+    Parameters
+    ----------
+    module_params : dict
+        The arguments of :class:`PoseMLP` (``n_features``, ``n_classes``, ...).
+    n_classes : int
+        The classes the net tells apart, encoded ``0 .. n_classes - 1`` (the
+        loss is cross-entropy).
+    device : str
+        Torch device.
+    **net_params
+        Further arguments of :class:`skorch.NeuralNetClassifier`: fit's
+        training recipe (optimizer, batches, callbacks, ...); a restored net
+        only predicts and needs none.
+
+    Returns
+    -------
+    skorch.NeuralNetClassifier
+        Not initialized.
+    """
+    return NeuralNetClassifier(
+        PoseMLP,
+        **{f"module__{name}": value for name, value in module_params.items()},
+        criterion=nn.CrossEntropyLoss,
+        classes=list(range(n_classes)),
+        device=device,
+        **net_params,
+    )
+
+
 # Stable keypoints (in ``STABLE_KEYPOINTS`` order) an occluder hides from the
 # feet up: reach 1 the ankles, 2 also the knees, 3 also the hips.
 _BOTTOM_UP = tuple(
@@ -487,15 +519,18 @@ class PoseMLPClassifier(_VersionedPickleMixin, ClassifierMixin, BaseEstimator):
         ]
         if self.verbose:
             callbacks.append(("progress_bar", ProgressBar()))
-        net = NeuralNetClassifier(
-            PoseMLP,
-            module__n_features=X.shape[1],
-            module__n_classes=len(self.classes_),
-            module__hidden_layer_sizes=hidden,
-            module__dropout=self.dropout,
-            module__missing_indicator=self.missing_indicator,
+        module_params = dict(
+            n_features=X.shape[1],
+            n_classes=len(self.classes_),
+            hidden_layer_sizes=hidden,
+            dropout=self.dropout,
+            missing_indicator=self.missing_indicator,
             **self._standardization(X),
-            criterion=nn.CrossEntropyLoss,
+        )
+        net = make_pose_net(
+            module_params,
+            len(self.classes_),
+            self.device,
             optimizer=torch.optim.SGD,
             optimizer__momentum=self.momentum,
             lr=self.lr,
@@ -507,8 +542,6 @@ class PoseMLPClassifier(_VersionedPickleMixin, ClassifierMixin, BaseEstimator):
             iterator_train__augment=augment,
             iterator_valid=_TensorBatches,
             callbacks=callbacks,
-            classes=list(range(len(self.classes_))),
-            device=self.device,
             verbose=int(bool(self.verbose)),
         )
         if valid is None:  # no valid_acc column without validation data
@@ -521,7 +554,7 @@ class PoseMLPClassifier(_VersionedPickleMixin, ClassifierMixin, BaseEstimator):
         return self
 
     def _standardization(self, X):
-        """``module__input_mean`` / ``module__input_scale``: per-column mean and
+        """PoseMLP's ``input_mean`` / ``input_scale``: per-column mean and
         standard deviation of the training poses, missing values left out (a
         column without values, or without spread, keeps 0 and 1)."""
         if not self.standardize:
@@ -536,8 +569,8 @@ class PoseMLPClassifier(_VersionedPickleMixin, ClassifierMixin, BaseEstimator):
         scale = np.sqrt(var)
         scale[~(scale > 1e-12)] = 1.0
         return {
-            "module__input_mean": tuple(mean.tolist()),
-            "module__input_scale": tuple(scale.tolist()),
+            "input_mean": tuple(mean.tolist()),
+            "input_scale": tuple(scale.tolist()),
         }
 
     def _check_missing_params(self, n_features):

@@ -148,21 +148,14 @@ def _restore_net(mlp, path):
     import inspect
 
     import torch
-    from skorch import NeuralNetClassifier
 
-    from ..estimators._mlp import PoseMLP
+    from ..estimators._mlp import PoseMLP, make_pose_net
 
     weights = mlp.net_
     unknown = set(weights.module_params) - set(inspect.signature(PoseMLP).parameters)
     if unknown:
         raise ValueError(f"{path}: its MLP has unknown module arguments {sorted(unknown)}.")
-    net = NeuralNetClassifier(
-        PoseMLP,
-        criterion=torch.nn.CrossEntropyLoss,
-        classes=list(range(len(mlp.classes_))),
-        device=mlp.device,
-        **{f"module__{k}": v for k, v in weights.module_params.items()},
-    ).initialize()
+    net = make_pose_net(weights.module_params, len(mlp.classes_), mlp.device).initialize()
     try:
         net.module_.load_state_dict({k: torch.from_numpy(v) for k, v in weights.state.items()})
     except (RuntimeError, TypeError) as error:
