@@ -15,8 +15,8 @@ has, so those checks are listed below as expected failures, each with the
 reason. The xfails are strict: a listed check that passes fails the run, so
 the list cannot outlive the reason. What those checks verify (pickling,
 idempotent fit, order and subset invariance, read-only input, DataFrames,
-feature-count errors ...) is tested on pose-shaped data in
-``test_estimator_contract.py``.
+feature-count errors, 1-D input, object and integer dtypes, one-sample fits
+...) is tested on pose-shaped data in ``test_estimator_contract.py``.
 """
 
 import importlib
@@ -34,9 +34,13 @@ from helpers.namespaces import public_namespaces
 
 PUBLIC_NAMESPACES = public_namespaces()
 
-# small and fast: the defaults of PoseMLPClassifier are the paper's 768x768 net
 FAST_PARAMS = {
+    # small and fast: the defaults of PoseMLPClassifier are the paper's 768x768 net
     "PoseMLPClassifier": {"hidden_layer_sizes": (16, 16), "max_epochs": 20, "random_state": 0},
+    # check_fit_idempotent transforms 2 columns, one keypoint, which spans no height:
+    # no pose can be normalized; the default on_invalid="raise" would raise, "nan"
+    # returns NaN rows (with an InvalidPoseWarning), which the check compares
+    "PoseNormalizer": {"on_invalid": "nan"},
 }
 
 # checks that fit on an odd number of arbitrary columns (1, 3 or 5)
@@ -47,7 +51,6 @@ _ODD_WIDTH_CHECKS = [
     "check_estimators_pickle",
     "check_f_contiguous_array_estimator",
     "check_fit2d_predict1d",
-    "check_fit_idempotent",
     "check_fit_score_takes_y",
     "check_methods_sample_order_invariance",
     "check_methods_subset_invariance",
@@ -64,10 +67,13 @@ _OTHER_WIDTH_CHECKS = [
     "check_estimators_overwrite_params",
     "check_fit2d_1sample",
     "check_fit_check_is_fitted",
+    "check_fit_idempotent",
     "check_n_features_in",
     "check_n_features_in_after_fitting",
     "check_positive_only_tag_during_fit",
     "check_readonly_memmap_input",
+    # fits on 10 columns; it runs (rather than skipping itself) because
+    # conftest.py sets SCIPY_ARRAY_API=1
     "check_array_api_input",
 ]
 # the checks among those that fit on 2 columns: a single keypoint, which has
@@ -76,6 +82,7 @@ _TWO_COLUMN_CHECKS = [
     "check_estimators_fit_returns_self",
     "check_estimators_overwrite_params",
     "check_fit_check_is_fitted",
+    "check_fit_idempotent",
     "check_n_features_in",
     "check_readonly_memmap_input",
 ]
@@ -123,15 +130,11 @@ EXPECTED_FAILED_CHECKS = {
         "the check fits on arbitrary column counts; a coco18 pose has 36 or 54 columns "
         "and any other width is rejected with a ValueError",
     ),
-    "PoseNormalizer": {
-        **dict.fromkeys(
-            _ODD_WIDTH_CHECKS,
-            "the check fits on an odd column count; poses are x, y pairs and an odd width "
-            "is rejected with a ValueError",
-        ),
-        "check_fit_idempotent": "the check fits on 2 columns: one keypoint per pose, which "
-        "spans no height, so no pose can be normalized and fit raises a ValueError",
-    },
+    "PoseNormalizer": dict.fromkeys(
+        _ODD_WIDTH_CHECKS,
+        "the check fits on an odd column count; poses are x, y pairs and an odd width "
+        "is rejected with a ValueError",
+    ),
     "FangFeatures": dict.fromkeys(
         _ODD_WIDTH_CHECKS + _TWO_COLUMN_CHECKS,
         "the check fits on 1, 2, 3 or 5 arbitrary columns; Fang features need x, y pairs "

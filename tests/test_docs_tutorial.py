@@ -4,9 +4,7 @@ import re
 from pathlib import Path
 
 import pandas as pd
-import pytest
 
-import skcross
 from skcross._cli import main
 
 TUTORIAL = Path(__file__).resolve().parents[1] / "docs" / "tutorial.rst"
@@ -19,8 +17,6 @@ def _python_blocks(text):
 
 
 def test_tutorial_blocks_run(jaad_sample_dir, tmp_path, monkeypatch):
-    if "load_model" not in dir(skcross):
-        pytest.skip("the tutorial uses skcross.load_model (branch model-files)")
     text = TUTORIAL.read_text()
     assert SAMPLE_IN_TEXT in text
     blocks = _python_blocks(text)

@@ -5,7 +5,9 @@ transformers because those checks fit on 1, 2, 3 or 5 arbitrary columns. The
 properties behind them are tested here, for each of the three, with inputs a
 pose layout accepts: raw COCO-18 poses for the selector, its 9 stable
 keypoints for the normalizer, normalized poses (NaN where missing) for the
-Fang features.
+Fang features. So are the input checks the width-dependent ones also make:
+1-D input raises, object and integer dtypes are read as floats, and fitting
+on one sample works.
 """
 
 import copy
@@ -163,6 +165,52 @@ def test_feature_count_mismatch(case):
     est.fit(X)
     with pytest.raises(ValueError, match=f"expecting {X.shape[1]} features"):
         est.transform(np.hstack([X, X]))
+
+
+def test_1d_input_raises(case):
+    # a single pose passed flat is refused, not read as one column of many poses
+    est, make = case
+    X = make()
+    with pytest.raises(ValueError, match="Expected 2D array, got 1D array"):
+        clone(est).fit(X[0])
+    est.fit(X)
+    with pytest.raises(ValueError, match="Expected 2D array, got 1D array"):
+        est.transform(X[0])
+
+
+def test_object_dtype_input(case):
+    est, make = case
+    X = make()
+    expected = clone(est).fit(X).transform(X)
+    out = clone(est).fit(X.astype(object)).transform(X.astype(object))
+    assert out.dtype == np.float64
+    np.testing.assert_array_equal(out, expected)
+    text = X.astype(object)
+    text[3, 1] = "abc"
+    with pytest.raises(ValueError, match="could not convert string to float: 'abc'"):
+        clone(est).fit(text)
+    with pytest.raises(ValueError, match="could not convert string to float: 'abc'"):
+        clone(est).fit(X).transform(text)
+
+
+def test_integer_input(case):
+    # integer pixels (and 0 / 1 confidences) are read as the same numbers in float
+    est, make = case
+    X = np.rint(np.nan_to_num(make(), nan=0.0) * 10).astype(np.int64)
+    out = clone(est).fit(X).transform(X)
+    assert out.dtype == np.float64
+    np.testing.assert_array_equal(out, clone(est).fit(X.astype(float)).transform(X.astype(float)))
+
+
+def test_fit_on_one_sample(case):
+    # fitting learns the input's width (and names), not statistics of the poses
+    est, make = case
+    one, other = make(n=1), make(seed=1)
+    fitted = clone(est).fit(one)
+    assert fitted.n_features_in_ == one.shape[1]
+    many = clone(est).fit(make())
+    np.testing.assert_array_equal(fitted.transform(other), many.transform(other))
+    np.testing.assert_array_equal(fitted.transform(one), many.transform(one))
 
 
 def test_pipeline_consistency():
