@@ -333,6 +333,11 @@ def model_names_text():
     return ", ".join(map(repr, available_models())) + (f" (alias {aliases})" if aliases else "")
 
 
+def model_aliases():
+    """The other names :func:`make_model` accepts (``"paper"``), without the models' own."""
+    return tuple(_ALIASES)
+
+
 def canonical_model_name(name):
     """The :func:`available_models` name of ``name`` (an alias or itself), or a clear error."""
     canonical = _ALIASES.get(name, name)

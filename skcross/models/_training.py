@@ -10,13 +10,15 @@ import numpy as np
 import pandas as pd
 
 from .._classes import CLASSES, check_labels
-from .._pipelines import _ALIASES, available_models, canonical_model_name
+from .._pipelines import available_models, canonical_model_name, model_aliases
 
 __all__ = ["TRAINABLE_MODELS", "make_trainable_model", "train_model"]
 
 #: ``skcross train --model`` names -> :func:`skcross.make_model` names: every
 #: name of :func:`skcross.available_models`, and its aliases (``"paper"``).
-TRAINABLE_MODELS = {**{name: name for name in available_models()}, **_ALIASES}
+TRAINABLE_MODELS = {
+    name: canonical_model_name(name) for name in (*available_models(), *model_aliases())
+}
 
 
 def make_trainable_model(name, layout="coco18", *, params=None, random_state=0):
