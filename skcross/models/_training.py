@@ -9,14 +9,16 @@ from numbers import Real
 import numpy as np
 import pandas as pd
 
-from .._pipelines import _ALIASES, available_models, canonical_model_name
-from ..metrics import CLASSES
+from .._classes import CLASSES, check_labels
+from .._pipelines import available_models, canonical_model_name, model_aliases
 
 __all__ = ["TRAINABLE_MODELS", "make_trainable_model", "train_model"]
 
 #: ``skcross train --model`` names -> :func:`skcross.make_model` names: every
 #: name of :func:`skcross.available_models`, and its aliases (``"paper"``).
-TRAINABLE_MODELS = {**{name: name for name in available_models()}, **_ALIASES}
+TRAINABLE_MODELS = {
+    name: canonical_model_name(name) for name in (*available_models(), *model_aliases())
+}
 
 
 def make_trainable_model(name, layout="coco18", *, params=None, random_state=0):
@@ -158,8 +160,6 @@ def train_model(
     from sklearn.base import clone
     from sklearn.metrics import accuracy_score, balanced_accuracy_score, f1_score
     from sklearn.model_selection import StratifiedGroupKFold
-
-    from ..model_selection._compare import check_labels
 
     if not isinstance(test_size, Real) or not 0 < test_size <= 0.5:
         raise ValueError(f"test_size must be in (0, 0.5]; got {test_size!r}.")
