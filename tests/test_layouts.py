@@ -4,6 +4,7 @@ import pytest
 
 from skcross import STABLE_KEYPOINTS, available_layouts, get_layout, keypoint_columns
 from skcross.pose._input import flatten_pose_array, keypoint_xy
+from skcross.pose._layouts import keypoint_column, split_keypoint_column
 
 
 def test_registry_names_and_orders():
@@ -68,6 +69,14 @@ def test_keypoint_xy_by_name_ignores_order_and_reports_missing_columns():
         keypoint_xy(df.to_numpy(), "coco18", ["neck", "r_hip"], feature_names=df.columns)
     xy = keypoint_xy(df.to_numpy(), "coco18", ["neck"], feature_names=df.columns)
     assert np.isnan(xy).all()  # confidence 0 -> missing
+
+
+def test_keypoint_column_names_one_channel_and_splits_back():
+    assert keypoint_column("r_hip", "c") == "r_hip_c"
+    for name in keypoint_columns("halpe26", confidence=True):
+        assert keypoint_column(*split_keypoint_column(name)) == name
+    for name in ("xtl", "r_hip_z", "hip", 3):
+        assert split_keypoint_column(name) == (None, None)
 
 
 def test_keypoint_columns_rejects_names_outside_the_layout():

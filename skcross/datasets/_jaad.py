@@ -60,6 +60,7 @@ from ..pose._layouts import (
     available_layouts,
     detect_layout,
     get_layout,
+    keypoint_column,
     keypoint_columns,
 )
 from ..pose._rules import missing_mask
@@ -414,10 +415,12 @@ def _match(boxes, poses, min_keypoints_in_box, margin):
     size on each side; candidates are taken greedily by that count, ties by
     the overlap (IoU) of the box with the stable keypoints' bounding box.
     """
-    stable = np.stack(
-        [poses[[f"{kp}_x", f"{kp}_y"]].to_numpy(dtype=float) for kp in STABLE_KEYPOINTS], axis=1
+    stable = (
+        poses[keypoint_columns("coco18", keypoints=STABLE_KEYPOINTS)]
+        .to_numpy(dtype=float, copy=True)
+        .reshape(len(poses), len(STABLE_KEYPOINTS), 2)
     )
-    conf = np.stack([poses[f"{kp}_c"].to_numpy(dtype=float) for kp in STABLE_KEYPOINTS], axis=1)
+    conf = poses[[keypoint_column(kp, "c") for kp in STABLE_KEYPOINTS]].to_numpy(dtype=float)
     stable[missing_mask(conf)] = np.nan
     pose_key = pd.DataFrame({"video": poses.video.to_numpy(), "frame": poses.frame.to_numpy(),
                              "pose_row": np.arange(len(poses))})  # fmt: skip
@@ -635,7 +638,8 @@ def load_jaad(
             "removed; they are not in the table"
         )
     keypoints = converted[kp_columns].iloc[match].reset_index(drop=True)
-    conf = stable_view[[f"{kp}_c" for kp in STABLE_KEYPOINTS]].iloc[match].to_numpy(dtype=float)
+    conf_columns = [keypoint_column(kp, "c") for kp in STABLE_KEYPOINTS]
+    conf = stable_view[conf_columns].iloc[match].to_numpy(dtype=float)
     conf = np.nan_to_num(conf)
 
     keep = np.ones(len(boxes), dtype=bool)

@@ -21,7 +21,7 @@ from sklearn.utils.validation import check_is_fitted
 from .._stacklevel import user_stacklevel
 from ..estimators._mlp import PoseMLPClassifier
 from ..pose._input import check_keypoint_count, pose_frame, uses_keypoint_names
-from ..pose._layouts import STABLE_KEYPOINTS, get_layout
+from ..pose._layouts import STABLE_KEYPOINTS, get_layout, keypoint_column
 from ..pose._normalization import InvalidPoseWarning, PoseNormalizer, describe_invalid_poses
 from ..pose._rules import (
     BODY_SEGMENTS,
@@ -196,8 +196,8 @@ def paper_pipeline_parts(pipeline):
     names = getattr(selector, "feature_names_in_", None)
     if uses_keypoint_names(names, layout):
         position = {name: i for i, name in enumerate(names)}
-        xy_columns = [[position[f"{kp}_{a}"] for a in "xy"] for kp in gathered]
-        conf = [position.get(f"{kp}_c", -1) for kp in gathered]
+        xy_columns = [[position[keypoint_column(kp, a)] for a in "xy"] for kp in gathered]
+        conf = [position.get(keypoint_column(kp, "c"), -1) for kp in gathered]
         confidence_columns = None if max(conf) < 0 else conf
     else:
         channels = selector.n_features_in_ // layout.n_keypoints

@@ -7,7 +7,14 @@ from sklearn.base import BaseEstimator, TransformerMixin, _fit_context
 from sklearn.utils.validation import _check_feature_names_in, check_is_fitted, validate_data
 
 from .._persistence import _VersionedPickleMixin
-from ..pose._layouts import STABLE_KEYPOINTS, available_layouts, canonical_column, get_layout
+from ..pose._layouts import (
+    STABLE_KEYPOINTS,
+    available_layouts,
+    canonical_column,
+    get_layout,
+    keypoint_column,
+    split_keypoint_column,
+)
 
 __all__ = ["FangFeatures"]
 
@@ -224,7 +231,9 @@ def _reject_raw_poses(X):
     """
     columns = getattr(X, "columns", None)
     if columns is not None:
-        confidences = [c for c in columns if str(canonical_column(c)).endswith("_c")]
+        confidences = [
+            c for c in columns if split_keypoint_column(str(canonical_column(c)))[1] == "c"
+        ]
         if confidences:
             raise ValueError(
                 f"FangFeatures expects x, y pairs of normalized keypoints; the input has "
@@ -251,9 +260,12 @@ def _keypoint_names(columns, named):
     Unnamed 18-column input is taken to be :class:`StablePoseSelector` output;
     named columns that are not such pairs get neutral ``kp<k>`` names.
     """
-    xs, ys = [str(c) for c in columns[0::2]], [str(c) for c in columns[1::2]]
-    if all(x.endswith("_x") and y == x[:-2] + "_y" for x, y in zip(xs, ys, strict=True)):
-        return [x[:-2] for x in xs]
+    xs = [split_keypoint_column(str(c)) for c in columns[0::2]]
+    if all(
+        channel == "x" and str(y) == keypoint_column(keypoint, "y")
+        for (keypoint, channel), y in zip(xs, columns[1::2], strict=True)
+    ):
+        return [keypoint for keypoint, _ in xs]
     if not named and len(xs) == len(STABLE_KEYPOINTS):
         return list(STABLE_KEYPOINTS)
     return [f"kp{k}" for k in range(len(xs))]

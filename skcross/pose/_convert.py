@@ -3,7 +3,14 @@
 import numpy as np
 
 from ._input import flatten_pose_array, looks_like_layout, missing_columns_error
-from ._layouts import STABLE_KEYPOINTS, canonical_column, get_layout, keypoint_columns
+from ._layouts import (
+    KEYPOINT_CHANNELS,
+    STABLE_KEYPOINTS,
+    canonical_column,
+    get_layout,
+    keypoint_column,
+    keypoint_columns,
+)
 from ._rules import HIPS, missing_mask
 
 __all__ = ["convert_layout"]
@@ -30,14 +37,14 @@ def _cube(X, source):
         if absent:
             raise missing_columns_error(source, absent, canonical)
         frame = X.set_axis(canonical, axis=1)
-        has_conf = np.array([f"{kp}_c" in columns for kp in source.keypoints])
+        has_conf = np.array([keypoint_column(kp, "c") in columns for kp in source.keypoints])
         cube = np.full((len(X), source.n_keypoints, 3), np.inf)
         cube[:, :, :2] = (
             frame[keypoint_columns(source)]
             .to_numpy(dtype=np.float64, na_value=np.nan)
             .reshape(len(X), -1, 2)
         )
-        conf_names = [f"{kp}_c" for kp in np.asarray(source.keypoints)[has_conf]]
+        conf_names = [keypoint_column(kp, "c") for kp in np.asarray(source.keypoints)[has_conf]]
         cube[:, has_conf, 2] = frame[conf_names].to_numpy(dtype=np.float64, na_value=np.nan)
         return cube, has_conf
     values = np.asarray(flatten_pose_array(X, source), dtype=np.float64)
@@ -136,9 +143,9 @@ def convert_layout(X, source, target):
                   if name not in kp_columns]]  # fmt: skip
         names, values = [], []
         for j, kp in enumerate(target.keypoints):
-            axes = "xyc" if known[j] else "xy"
-            names += [f"{kp}_{a}" for a in axes]
-            values.append(out[:, j, : len(axes)])
+            channels = KEYPOINT_CHANNELS if known[j] else KEYPOINT_CHANNELS[:2]
+            names += [keypoint_column(kp, channel) for channel in channels]
+            values.append(out[:, j, : len(channels)])
         # e.g. a COCO-18 table read as COCO-17: its own neck beside the derived one
         clash = [c for c in rest.columns if canonical_column(c) in set(names)]
         if clash:

@@ -41,7 +41,14 @@ missing keypoints come out as NaN coordinates.
 
 import numpy as np
 
-from ._layouts import available_layouts, canonical_column, get_layout, keypoint_columns
+from ._layouts import (
+    available_layouts,
+    canonical_column,
+    get_layout,
+    keypoint_column,
+    keypoint_columns,
+    split_keypoint_column,
+)
 from ._rules import missing_mask
 
 __all__ = [
@@ -58,8 +65,6 @@ METADATA_COLUMNS = (
     "video", "frame", "person", "track", "ped_id", "image", "image_id",
     "label", "score", "xtl", "ytl", "xbr", "ybr", "usable",
 )  # fmt: skip
-
-_AXES = ("x", "y", "c")
 
 
 def flatten_pose_array(X, layout=None):
@@ -100,17 +105,14 @@ def uses_keypoint_names(feature_names, layout):
     """Whether ``feature_names`` name keypoints of ``layout`` (``<kp>_x`` ...)."""
     if feature_names is None:
         return False
-    wanted = {f"{kp}_{axis}" for kp in get_layout(layout).keypoints for axis in "xy"}
+    wanted = set(keypoint_columns(layout))
     return any(canonical_column(name) in wanted for name in feature_names)
 
 
 def _keypoint_like(name, layout):
     """Whether a canonical column name is ``<keypoint of some layout>_x|y|c``."""
-    if not isinstance(name, str):
-        return False
-    keypoint, sep, axis = name.rpartition("_")
-    known = keypoint in _ALL_KEYPOINTS or keypoint in layout.keypoints
-    return bool(sep) and axis in _AXES and known
+    keypoint, channel = split_keypoint_column(name)
+    return channel is not None and (keypoint in _ALL_KEYPOINTS or keypoint in layout.keypoints)
 
 
 _ALL_KEYPOINTS = frozenset(
@@ -127,8 +129,8 @@ def looks_like_layout(columns):
     """
     named = set()
     for column in columns:
-        keypoint, sep, axis = str(canonical_column(column)).rpartition("_")
-        if sep and axis in _AXES:
+        keypoint, channel = split_keypoint_column(str(canonical_column(column)))
+        if channel is not None:
             named.add(keypoint)
     best, best_score = None, 0.0
     for name in available_layouts():
@@ -290,7 +292,7 @@ def _by_position(X, layout, keypoints):
 
 def _by_name(X, layout, keypoints, names):
     position = {name: i for i, name in enumerate(names)}
-    needed = [f"{kp}_{axis}" for kp in keypoints for axis in "xy"]
+    needed = keypoint_columns(layout, keypoints=keypoints)
     absent = [name for name in needed if name not in position]
     if absent:
         raise ValueError(
@@ -300,7 +302,7 @@ def _by_name(X, layout, keypoints, names):
         )
     cols = [position[name] for name in needed]
     xy = X[:, cols].reshape(X.shape[0], len(keypoints), 2)
-    conf_names = [f"{kp}_c" for kp in keypoints]
+    conf_names = [keypoint_column(kp, "c") for kp in keypoints]
     present = [name in position for name in conf_names]
     if not any(present):
         return xy, None

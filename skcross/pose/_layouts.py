@@ -10,11 +10,14 @@ from dataclasses import dataclass
 __all__ = [
     "CONFIDENCE_SUFFIX_ALIASES",
     "KEYPOINT_ALIASES",
+    "KEYPOINT_CHANNELS",
     "KeypointLayout",
     "STABLE_KEYPOINTS",
     "available_layouts",
     "get_layout",
+    "keypoint_column",
     "keypoint_columns",
+    "split_keypoint_column",
 ]
 
 #: The paper's 9 most stable keypoints (Sec. III-A), in the order skcross
@@ -262,7 +265,7 @@ def canonical_column(name):
             break
     keypoint, sep, axis = name.rpartition("_")
     if sep and keypoint in KEYPOINT_ALIASES:
-        return f"{KEYPOINT_ALIASES[keypoint]}_{axis}"
+        return keypoint_column(KEYPOINT_ALIASES[keypoint], axis)
     return name
 
 
@@ -321,6 +324,50 @@ def get_layout(layout):
         ) from None
 
 
+#: The channels of a keypoint in a pose table, as column suffixes: its
+#: coordinates and its confidence (``<keypoint>_x``, ``_y``, ``_c``).
+KEYPOINT_CHANNELS = ("x", "y", "c")
+
+
+def keypoint_column(keypoint, channel):
+    """The name of the pose-table column holding one channel of a keypoint.
+
+    Parameters
+    ----------
+    keypoint : str
+        A keypoint name, e.g. ``"neck"``.
+    channel : {"x", "y", "c"}
+        Which of :data:`KEYPOINT_CHANNELS`.
+
+    Returns
+    -------
+    str
+        ``"<keypoint>_<channel>"``.
+
+    Examples
+    --------
+    >>> from skcross.pose._layouts import keypoint_column
+    >>> keypoint_column("r_hip", "c")
+    'r_hip_c'
+    """
+    return f"{keypoint}_{channel}"
+
+
+def split_keypoint_column(name):
+    """The ``(keypoint, channel)`` a column name stands for.
+
+    The inverse of :func:`keypoint_column`: ``"r_hip_c"`` -> ``("r_hip", "c")``;
+    ``(None, None)`` for a name that is not a string ending in ``_x``, ``_y``
+    or ``_c``. Aliases are not resolved (see :func:`canonical_column`).
+    """
+    if not isinstance(name, str):
+        return None, None
+    keypoint, sep, channel = name.rpartition("_")
+    if not sep or channel not in KEYPOINT_CHANNELS:
+        return None, None
+    return keypoint, channel
+
+
 def keypoint_columns(layout, *, confidence=False, keypoints=None):
     """DataFrame column names for the keypoints of ``layout``.
 
@@ -354,5 +401,5 @@ def keypoint_columns(layout, *, confidence=False, keypoints=None):
             f"Layout {spec.name!r} has no keypoints {unknown}; its keypoints are "
             f"{list(spec.keypoints)}."
         )
-    suffixes = ("x", "y", "c") if confidence else ("x", "y")
-    return [f"{name}_{s}" for name in names for s in suffixes]
+    channels = KEYPOINT_CHANNELS if confidence else KEYPOINT_CHANNELS[:2]
+    return [keypoint_column(name, channel) for name in names for channel in channels]

@@ -37,7 +37,7 @@ import pandas as pd
 from scipy.optimize import linear_sum_assignment
 from sklearn.utils._param_validation import Interval, StrOptions, validate_params
 
-from ..pose._layouts import available_layouts, detect_layout
+from ..pose._layouts import available_layouts, detect_layout, keypoint_column, keypoint_columns
 from ..pose._rules import missing_mask
 
 __all__ = ["link_tracks"]
@@ -50,24 +50,21 @@ _GATED = 1e9
 
 def _keypoints(poses, layout):
     """``(n, K, 2)`` coordinates and ``(n, K)`` found mask (finite, confidence > 0)."""
-    missing = [
-        f"{kp}_{axis}"
-        for kp in layout.keypoints
-        for axis in "xy"
-        if f"{kp}_{axis}" not in poses.columns
-    ]
+    missing = [name for name in keypoint_columns(layout) if name not in poses.columns]
     if missing:
         raise ValueError(
             f"The pose table lacks the {layout.name!r} keypoint columns {missing[:6]}"
             f"{' ...' if len(missing) > 6 else ''}."
         )
-    xy = np.stack(
-        [poses[[f"{kp}_x", f"{kp}_y"]].to_numpy(dtype=float) for kp in layout.keypoints], axis=1
+    xy = (
+        poses[keypoint_columns(layout)]
+        .to_numpy(dtype=float)
+        .reshape(len(poses), layout.n_keypoints, 2)
     )
     found = np.isfinite(xy).all(axis=2)
     for k, kp in enumerate(layout.keypoints):
-        if f"{kp}_c" in poses.columns:
-            found[:, k] &= ~missing_mask(poses[f"{kp}_c"].to_numpy(dtype=float))
+        if keypoint_column(kp, "c") in poses.columns:
+            found[:, k] &= ~missing_mask(poses[keypoint_column(kp, "c")].to_numpy(dtype=float))
     return np.where(found[..., None], xy, 0.0), found
 
 
