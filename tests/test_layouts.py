@@ -65,7 +65,7 @@ def test_keypoint_xy_confidence_rules():
 
 def test_keypoint_xy_by_name_ignores_order_and_reports_missing_columns():
     df = pd.DataFrame({"neck_y": [2.0], "neck_x": [1.0], "neck_c": [0.0], "r_hip_x": [3.0]})
-    with pytest.raises(ValueError, match=r"lacks the columns \['r_hip_y'\]"):
+    with pytest.raises(ValueError, match=r"lacks the 'coco18' keypoint columns \['r_hip_y'\]"):
         keypoint_xy(df.to_numpy(), "coco18", ["neck", "r_hip"], feature_names=df.columns)
     xy = keypoint_xy(df.to_numpy(), "coco18", ["neck"], feature_names=df.columns)
     assert np.isnan(xy).all()  # confidence 0 -> missing

@@ -20,8 +20,8 @@ from sklearn.utils.validation import check_is_fitted
 
 from .._stacklevel import user_stacklevel
 from ..estimators._mlp import PoseMLPClassifier
-from ..pose._input import check_keypoint_count, pose_frame, uses_keypoint_names
-from ..pose._layouts import STABLE_KEYPOINTS, get_layout, keypoint_column
+from ..pose._input import check_keypoint_count, keypoint_column_indices, pose_frame
+from ..pose._layouts import STABLE_KEYPOINTS, get_layout
 from ..pose._normalization import InvalidPoseWarning, PoseNormalizer, describe_invalid_poses
 from ..pose._rules import (
     BODY_SEGMENTS,
@@ -194,16 +194,9 @@ def paper_pipeline_parts(pipeline):
     layout = get_layout(selector.layout)
     gathered = gathered_keypoints(layout)
     names = getattr(selector, "feature_names_in_", None)
-    if uses_keypoint_names(names, layout):
-        position = {name: i for i, name in enumerate(names)}
-        xy_columns = [[position[keypoint_column(kp, a)] for a in "xy"] for kp in gathered]
-        conf = [position.get(keypoint_column(kp, "c"), -1) for kp in gathered]
-        confidence_columns = None if max(conf) < 0 else conf
-    else:
-        channels = selector.n_features_in_ // layout.n_keypoints
-        index = [layout.index(kp) * channels for kp in gathered]
-        xy_columns = [[i, i + 1] for i in index]
-        confidence_columns = [i + 2 for i in index] if channels == 3 else None
+    xy_columns, confidence_columns = keypoint_column_indices(
+        layout, gathered, selector.n_features_in_, names
+    )
 
     weights, biases = _linear_layers(mlp.net_.module_)
     if not all(np.isfinite(a).all() for a in weights + biases):
@@ -221,10 +214,8 @@ def paper_pipeline_parts(pipeline):
         )
     return PipelineParts(
         layout=layout,
-        xy_columns=np.asarray(xy_columns, dtype=np.int64),
-        confidence_columns=(
-            None if confidence_columns is None else np.asarray(confidence_columns, dtype=np.int64)
-        ),
+        xy_columns=xy_columns,
+        confidence_columns=confidence_columns,
         min_confidence=selector.min_confidence,
         sources=source_positions(layout),
         on_invalid=normalizer.on_invalid,

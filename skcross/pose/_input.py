@@ -238,6 +238,73 @@ def pose_frame(X, layout, *, needed=None, feature_names=None, n_features=None, k
     return frame.loc[:, [name for name in canonical if name in own] + list(keep)]
 
 
+def keypoint_column_indices(layout, keypoints, n_columns, feature_names=None):
+    """Which input column holds each coordinate and confidence of ``keypoints``.
+
+    The one reading of where a keypoint is, for :func:`keypoint_xy` and
+    :func:`skcross.compile_pipeline`: by name when ``feature_names`` name
+    keypoints of ``layout`` (``<kp>_x``, ``<kp>_y``, optionally ``<kp>_c``),
+    otherwise by position in the layout's order, ``x, y`` or ``x, y, c`` per
+    keypoint.
+
+    Parameters
+    ----------
+    layout : str or KeypointLayout
+        Layout of the input.
+    keypoints : sequence of str
+        Keypoints to locate, in this order.
+    n_columns : int
+        Width of the input (by position it must be one of the layout's
+        :meth:`~KeypointLayout.widths`).
+    feature_names : sequence of str, optional
+        The input's column names.
+
+    Returns
+    -------
+    xy_columns : ndarray of int64 of shape (n_keypoints, 2)
+        Column of each keypoint's x and y.
+    confidence_columns : ndarray of int64 of shape (n_keypoints,) or None
+        Column of each keypoint's confidence, -1 for a keypoint without one
+        (by name; it counts as present); None when no keypoint has one.
+
+    Examples
+    --------
+    >>> from skcross.pose._input import keypoint_column_indices
+    >>> xy, conf = keypoint_column_indices("coco18", ["neck", "r_hip"], 54)
+    >>> xy.tolist(), conf.tolist()
+    ([[3, 4], [24, 25]], [5, 26])
+    >>> xy, conf = keypoint_column_indices("coco18", ["neck"], 3, ["neck_c", "neck_y", "neck_x"])
+    >>> xy.tolist(), conf.tolist()
+    ([[2, 1]], [0])
+    """
+    layout = get_layout(layout)
+    if uses_keypoint_names(feature_names, layout):
+        position = {name: i for i, name in enumerate(feature_names)}
+        needed = keypoint_columns(layout, keypoints=keypoints)
+        absent = [name for name in needed if name not in position]
+        if absent:
+            raise ValueError(
+                f"The pose table lacks the {layout.name!r} keypoint columns {absent[:6]}"
+                f"{' ...' if len(absent) > 6 else ''}."
+            )
+        xy = np.array([position[name] for name in needed], dtype=np.int64).reshape(-1, 2)
+        conf = np.array(
+            [position.get(keypoint_column(kp, "c"), -1) for kp in keypoints], dtype=np.int64
+        )
+        return xy, (conf if (conf >= 0).any() else None)
+    n_kp = layout.n_keypoints
+    if n_columns not in layout.widths():
+        raise ValueError(
+            f"Pose data for layout {layout.name!r} ({n_kp} keypoints) must have "
+            f"{2 * n_kp} columns (x, y per keypoint) or {3 * n_kp} columns "
+            f"(x, y, confidence per keypoint); got {n_columns} columns "
+            f"(n_features = {n_columns})."
+        )
+    channels = n_columns // n_kp
+    first = np.array([layout.index(kp) * channels for kp in keypoints], dtype=np.int64)
+    return np.stack([first, first + 1], axis=1), (first + 2 if channels == 3 else None)
+
+
 def keypoint_xy(X, layout, keypoints=None, *, feature_names=None, min_confidence=None):
     """Coordinates of ``keypoints`` from validated 2-D pose data.
 
@@ -252,7 +319,8 @@ def keypoint_xy(X, layout, keypoints=None, *, feature_names=None, min_confidence
         Keypoints to return, in this order; default all of the layout.
     feature_names : array of str, optional
         Column names; when they name keypoints (``<kp>_x``, ``<kp>_y``,
-        ``<kp>_c``) columns are taken by name, otherwise by position.
+        ``<kp>_c``) columns are taken by name, otherwise by position
+        (:func:`keypoint_column_indices`).
     min_confidence : float, optional
         Confidences below this turn the keypoint into NaN.
 
@@ -263,51 +331,10 @@ def keypoint_xy(X, layout, keypoints=None, *, feature_names=None, min_confidence
     """
     layout = get_layout(layout)
     keypoints = layout.keypoints if keypoints is None else tuple(keypoints)
-    if uses_keypoint_names(feature_names, layout):
-        xy, conf = _by_name(X, layout, keypoints, list(feature_names))
-    else:
-        xy, conf = _by_position(X, layout, keypoints)
-    xy = np.array(xy, dtype=np.float64, copy=True)
-    if conf is not None:
+    names = None if feature_names is None else list(feature_names)
+    xy_columns, conf_columns = keypoint_column_indices(layout, keypoints, X.shape[1], names)
+    xy = np.array(X[:, xy_columns], dtype=np.float64)
+    if conf_columns is not None:
+        conf = np.where(conf_columns < 0, np.inf, X[:, conf_columns])
         xy[missing_mask(conf, min_confidence)] = np.nan
     return xy
-
-
-def _by_position(X, layout, keypoints):
-    n_kp = layout.n_keypoints
-    width = X.shape[1]
-    if width not in layout.widths():
-        raise ValueError(
-            f"Pose data for layout {layout.name!r} ({n_kp} keypoints) must have "
-            f"{2 * n_kp} columns (x, y per keypoint) or {3 * n_kp} columns "
-            f"(x, y, confidence per keypoint); got {width} columns "
-            f"(n_features = {width})."
-        )
-    channels = width // n_kp
-    cube = X.reshape(X.shape[0], n_kp, channels)
-    idx = [layout.index(kp) for kp in keypoints]
-    conf = cube[:, idx, 2] if channels == 3 else None
-    return cube[:, idx, :2], conf
-
-
-def _by_name(X, layout, keypoints, names):
-    position = {name: i for i, name in enumerate(names)}
-    needed = keypoint_columns(layout, keypoints=keypoints)
-    absent = [name for name in needed if name not in position]
-    if absent:
-        raise ValueError(
-            f"Pose DataFrame for layout {layout.name!r} lacks the columns "
-            f"{absent}; it needs '<keypoint>_x' and '<keypoint>_y' for "
-            f"{list(keypoints)}."
-        )
-    cols = [position[name] for name in needed]
-    xy = X[:, cols].reshape(X.shape[0], len(keypoints), 2)
-    conf_names = [keypoint_column(kp, "c") for kp in keypoints]
-    present = [name in position for name in conf_names]
-    if not any(present):
-        return xy, None
-    conf = np.full((X.shape[0], len(keypoints)), np.inf)
-    for j, (name, here) in enumerate(zip(conf_names, present, strict=True)):
-        if here:
-            conf[:, j] = X[:, position[name]]
-    return xy, conf
