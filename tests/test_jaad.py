@@ -270,3 +270,13 @@ def test_the_report_counts_the_pose_detections_left_in_no_box(joined, jaad_sampl
         "not in the table"
     ]
     assert f"  ({report.notes[0]})" in str(report).splitlines()
+
+
+def test_an_infinite_keypoint_value_is_an_error_naming_its_row(jaad_sample_dir):
+    # as in the pipelines: a missing keypoint is NaN or confidence 0, infinity is broken input
+    poses = read_openpose(jaad_sample_dir / "openpose" / "video_0054")
+    poses.loc[poses.index[4], "r_knee_y"] = np.inf
+    with pytest.raises(
+        ValueError, match=r"infinite values in the columns \['r_knee_y'\] at row\(s\) 4;"
+    ):
+        load_jaad(jaad_sample_dir, poses, videos=[54])

@@ -71,6 +71,31 @@ def test_keypoint_xy_by_name_ignores_order_and_reports_missing_columns():
     assert np.isnan(xy).all()  # confidence 0 -> missing
 
 
+def test_keypoint_xy_reads_a_pose_table_by_name_and_rejects_infinity():
+    table = pd.DataFrame(
+        {
+            "video": ["a", "b", "c"],  # not read
+            "r_hip_y": pd.array([5.0, None, 6.0], dtype="Float64"),  # pd.NA: missing
+            "neck_x": [1.0, 2.0, 3.0],
+            "neck_y": [4.0, 5.0, 6.0],
+            "r_hip_x": [7.0, 8.0, 9.0],
+            "neck_c": [0.9, 0.0, np.nan],  # r_hip has no confidence: present
+        },
+        index=[10, 11, 12],
+    )
+    xy = keypoint_xy(table, "coco18", ["r_hip", "neck"])
+    np.testing.assert_array_equal(
+        xy, [[[7, 5], [1, 4]], [[8, np.nan], [np.nan, np.nan]], [[9, 6], [np.nan, np.nan]]]
+    )
+    with pytest.raises(ValueError, match=r"lacks the 'coco18' keypoint columns \['l_hip_x'"):
+        keypoint_xy(table, "coco18", ["neck", "l_hip"])
+    table.loc[12, "neck_c"] = -np.inf
+    with pytest.raises(
+        ValueError, match=r"infinite values in the columns \['neck_c'\] at row\(s\) 12;"
+    ):
+        keypoint_xy(table, "coco18", ["neck"])
+
+
 def test_keypoint_column_names_one_channel_and_splits_back():
     assert keypoint_column("r_hip", "c") == "r_hip_c"
     for name in keypoint_columns("halpe26", confidence=True):

@@ -187,6 +187,11 @@ def test_layout_from_columns_without_attrs():
             r"'video' has missing values in rows",
         ),
         (lambda t: t.drop(columns="l_ear_y"), r"lacks the 'coco18' keypoint columns \['l_ear_y'\]"),
+        # infinity is broken input, not a missing keypoint (NaN or confidence 0)
+        (
+            lambda t: t.assign(r_hip_x=[0.0, np.inf, 1.0]),
+            r"infinite values in the columns \['r_hip_x'\] at row\(s\) 1;",
+        ),
     ],
 )
 def test_bad_tables_are_named(change, match):

@@ -55,6 +55,7 @@ import pandas as pd
 from sklearn.utils._param_validation import Interval, StrOptions, validate_params
 
 from ..pose._convert import convert_layout
+from ..pose._input import keypoint_xy
 from ..pose._layouts import (
     STABLE_KEYPOINTS,
     available_layouts,
@@ -63,7 +64,6 @@ from ..pose._layouts import (
     keypoint_column,
     keypoint_columns,
 )
-from ..pose._rules import missing_mask
 from ._readers import read_openpose
 
 __all__ = ["MAPPINGS", "FilterReport", "load_jaad", "load_jaad_boxes"]
@@ -407,7 +407,7 @@ def _check_unique_detections(poses, layout):
             )
 
 
-def _match(boxes, poses, min_keypoints_in_box, margin):
+def _match(boxes, poses, layout, min_keypoints_in_box, margin):
     """Assign each box at most one pose of its frame, each pose at most one box.
 
     A pose is a candidate for a box when at least ``min_keypoints_in_box``
@@ -415,13 +415,7 @@ def _match(boxes, poses, min_keypoints_in_box, margin):
     size on each side; candidates are taken greedily by that count, ties by
     the overlap (IoU) of the box with the stable keypoints' bounding box.
     """
-    stable = (
-        poses[keypoint_columns("coco18", keypoints=STABLE_KEYPOINTS)]
-        .to_numpy(dtype=float, copy=True)
-        .reshape(len(poses), len(STABLE_KEYPOINTS), 2)
-    )
-    conf = poses[[keypoint_column(kp, "c") for kp in STABLE_KEYPOINTS]].to_numpy(dtype=float)
-    stable[missing_mask(conf)] = np.nan
+    stable = keypoint_xy(poses, layout, STABLE_KEYPOINTS)
     pose_key = pd.DataFrame({"video": poses.video.to_numpy(), "frame": poses.frame.to_numpy(),
                              "pose_row": np.arange(len(poses))})  # fmt: skip
     box_key = pd.DataFrame({"video": boxes.video.to_numpy(), "frame": boxes.frame.to_numpy(),
@@ -573,7 +567,8 @@ def load_jaad(
         holds something other than integer frame numbers (naming a row), or
         the pose table repeats a detection: a repeated ``(video, frame,
         person)`` or identical keypoints in one frame (two copies of a run
-        merged), which could otherwise be joined to two pedestrians.
+        merged), which could otherwise be joined to two pedestrians, or an
+        infinite keypoint value (naming its rows).
 
     Notes
     -----
@@ -609,9 +604,9 @@ def load_jaad(
     kp_columns = keypoint_columns(layout, confidence=True)
     # the stable keypoints (with a neck) decide the join and the filters
     if "neck" in get_layout(layout).keypoints:
-        stable_view = converted
+        stable_view, stable_layout = converted, layout
     else:
-        stable_view = _convert(poses, source, "coco18")
+        stable_view, stable_layout = _convert(poses, source, "coco18"), "coco18"
 
     processed = set(map(tuple, poses.attrs.get("frames", [])))
     processed |= set(zip(poses.video, poses.frame, strict=True))
@@ -627,7 +622,7 @@ def load_jaad(
     boxes_videos = boxes.video.unique()
     boxes = boxes[has_output].reset_index(drop=True)
 
-    match = _match(boxes, stable_view, min_keypoints_in_box, box_margin)
+    match = _match(boxes, stable_view, stable_layout, min_keypoints_in_box, box_margin)
     report.remove("no pose in the box", (match < 0).sum())
     boxes, match = boxes[match >= 0].reset_index(drop=True), match[match >= 0]
     in_videos = int(poses.video.isin(set(boxes_videos)).sum())

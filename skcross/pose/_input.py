@@ -50,6 +50,7 @@ from ._layouts import (
     split_keypoint_column,
 )
 from ._rules import missing_mask
+from ._validation import format_rows
 
 __all__ = [
     "METADATA_COLUMNS",
@@ -253,9 +254,10 @@ def keypoint_column_indices(layout, keypoints, n_columns, feature_names=None):
         Layout of the input.
     keypoints : sequence of str
         Keypoints to locate, in this order.
-    n_columns : int
+    n_columns : int or None
         Width of the input (by position it must be one of the layout's
-        :meth:`~KeypointLayout.widths`).
+        :meth:`~KeypointLayout.widths`); None for a pose table, which is read
+        by name only.
     feature_names : sequence of str, optional
         The input's column names.
 
@@ -278,7 +280,7 @@ def keypoint_column_indices(layout, keypoints, n_columns, feature_names=None):
     ([[2, 1]], [0])
     """
     layout = get_layout(layout)
-    if uses_keypoint_names(feature_names, layout):
+    if n_columns is None or uses_keypoint_names(feature_names, layout):
         position = {name: i for i, name in enumerate(feature_names)}
         needed = keypoint_columns(layout, keypoints=keypoints)
         absent = [name for name in needed if name not in position]
@@ -306,21 +308,26 @@ def keypoint_column_indices(layout, keypoints, n_columns, feature_names=None):
 
 
 def keypoint_xy(X, layout, keypoints=None, *, feature_names=None, min_confidence=None):
-    """Coordinates of ``keypoints`` from validated 2-D pose data.
+    """Coordinates of ``keypoints``: a pose table or validated 2-D pose data
+    as ``(n, k, 2)``, NaN where a keypoint is missing.
 
     Parameters
     ----------
-    X : ndarray of shape (n_samples, n_columns)
-        Validated float data (after :func:`flatten_pose_array` and
-        scikit-learn validation).
+    X : DataFrame or ndarray of shape (n_samples, n_columns)
+        A pose table, read by column name (``<kp>_x``, ``<kp>_y`` and, where
+        present, ``<kp>_c``; other columns are not read) and checked: an
+        infinite value in a column read is an error naming its rows, as the
+        estimators' validation has it (a missing keypoint is NaN, or has
+        confidence 0). Or validated float data (after
+        :func:`flatten_pose_array` and scikit-learn validation).
     layout : str or KeypointLayout
         Layout of the positional columns.
     keypoints : sequence of str, optional
         Keypoints to return, in this order; default all of the layout.
     feature_names : array of str, optional
-        Column names; when they name keypoints (``<kp>_x``, ``<kp>_y``,
-        ``<kp>_c``) columns are taken by name, otherwise by position
-        (:func:`keypoint_column_indices`).
+        Column names of an array; when they name keypoints (``<kp>_x``,
+        ``<kp>_y``, ``<kp>_c``) columns are taken by name, otherwise by
+        position (:func:`keypoint_column_indices`).
     min_confidence : float, optional
         Confidences below this turn the keypoint into NaN.
 
@@ -328,13 +335,50 @@ def keypoint_xy(X, layout, keypoints=None, *, feature_names=None, min_confidence
     -------
     xy : ndarray of shape (n_samples, n_keypoints, 2)
         float64 coordinates, NaN where a keypoint is missing.
+
+    Examples
+    --------
+    >>> import pandas as pd
+    >>> from skcross.pose._input import keypoint_xy
+    >>> table = pd.DataFrame({"video": ["a", "a"], "neck_x": [1.0, 2.0],
+    ...                       "neck_y": [3.0, 4.0], "neck_c": [0.9, 0.0]})
+    >>> keypoint_xy(table, "coco18", ["neck"]).tolist()
+    [[[1.0, 3.0]], [[nan, nan]]]
     """
     layout = get_layout(layout)
     keypoints = layout.keypoints if keypoints is None else tuple(keypoints)
-    names = None if feature_names is None else list(feature_names)
-    xy_columns, conf_columns = keypoint_column_indices(layout, keypoints, X.shape[1], names)
+    if hasattr(X, "columns"):
+        xy_columns, conf_columns = keypoint_column_indices(layout, keypoints, None, X.columns)
+        X, xy_columns, conf_columns = _table_values(X, xy_columns, conf_columns)
+    else:
+        names = None if feature_names is None else list(feature_names)
+        xy_columns, conf_columns = keypoint_column_indices(layout, keypoints, X.shape[1], names)
     xy = np.array(X[:, xy_columns], dtype=np.float64)
     if conf_columns is not None:
         conf = np.where(conf_columns < 0, np.inf, X[:, conf_columns])
         xy[missing_mask(conf, min_confidence)] = np.nan
     return xy
+
+
+def _table_values(table, xy_columns, conf_columns):
+    """The columns of ``table`` that the indices point to, as float64 (pd.NA as
+    NaN), and the indices into them; an infinite value is an error."""
+    used = xy_columns.ravel()
+    if conf_columns is not None:
+        used = np.concatenate([used, conf_columns[conf_columns >= 0]])
+    used = np.unique(used)
+    values = table.iloc[:, used].to_numpy(dtype=np.float64, na_value=np.nan)
+    infinite = np.isinf(values)
+    if infinite.any():
+        columns = [table.columns[i] for i in used[infinite.any(axis=0)]]
+        rows = table.index[infinite.any(axis=1)]
+        raise ValueError(
+            f"The pose table holds infinite values in the columns {columns[:6]}"
+            f"{' ...' if len(columns) > 6 else ''} at row(s) {format_rows(rows)}; "
+            "a missing keypoint is NaN (or has confidence 0)."
+        )
+    into = np.full(table.shape[1], -1, dtype=np.int64)
+    into[used] = np.arange(len(used))
+    if conf_columns is not None:
+        conf_columns = np.where(conf_columns < 0, -1, into[conf_columns])
+    return values, into[xy_columns], conf_columns

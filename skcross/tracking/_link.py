@@ -37,8 +37,8 @@ import pandas as pd
 from scipy.optimize import linear_sum_assignment
 from sklearn.utils._param_validation import Interval, StrOptions, validate_params
 
-from ..pose._layouts import available_layouts, detect_layout, keypoint_column, keypoint_columns
-from ..pose._rules import missing_mask
+from ..pose._input import keypoint_xy
+from ..pose._layouts import available_layouts, detect_layout
 
 __all__ = ["link_tracks"]
 
@@ -49,22 +49,11 @@ _GATED = 1e9
 
 
 def _keypoints(poses, layout):
-    """``(n, K, 2)`` coordinates and ``(n, K)`` found mask (finite, confidence > 0)."""
-    missing = [name for name in keypoint_columns(layout) if name not in poses.columns]
-    if missing:
-        raise ValueError(
-            f"The pose table lacks the {layout.name!r} keypoint columns {missing[:6]}"
-            f"{' ...' if len(missing) > 6 else ''}."
-        )
-    xy = (
-        poses[keypoint_columns(layout)]
-        .to_numpy(dtype=float)
-        .reshape(len(poses), layout.n_keypoints, 2)
-    )
-    found = np.isfinite(xy).all(axis=2)
-    for k, kp in enumerate(layout.keypoints):
-        if keypoint_column(kp, "c") in poses.columns:
-            found[:, k] &= ~missing_mask(poses[keypoint_column(kp, "c")].to_numpy(dtype=float))
+    """``(n, K, 2)`` coordinates (0 where missing) and ``(n, K)`` found mask: the
+    pose table read by :func:`~skcross.pose._input.keypoint_xy`, which rejects
+    infinite values."""
+    xy = keypoint_xy(poses, layout)
+    found = ~np.isnan(xy).any(axis=2)
     return np.where(found[..., None], xy, 0.0), found
 
 
@@ -255,7 +244,8 @@ def link_tracks(poses, *, layout=None, max_distance=0.3, max_gap=15, constant_ve
         ``video``, ``frame`` (integer frame numbers of the video; a missing
         number is a frame without detections) and ``<kp>_x``, ``<kp>_y``
         and optionally ``<kp>_c`` columns. A keypoint is used when its
-        coordinates are finite and its confidence, if given, is above 0.
+        coordinates are not NaN and its confidence, if given, is above 0 (the
+        pipelines' rule); an infinite value is an error, as in the pipelines.
         Other columns are carried through.
     layout : str, optional
         Layout of the keypoint columns; default ``poses.attrs["layout"]``,
@@ -285,8 +275,9 @@ def link_tracks(poses, *, layout=None, max_distance=0.3, max_gap=15, constant_ve
     Raises
     ------
     ValueError
-        If ``video``, ``frame`` or keypoint columns are missing, or a frame
-        number is not an integer (naming the rows).
+        If ``video``, ``frame`` or keypoint columns are missing, a frame
+        number is not an integer or a keypoint value is infinite (naming the
+        rows).
 
     Examples
     --------
