@@ -20,7 +20,6 @@ from sklearn.svm import SVC
 from .estimators._fang import FangFeatures
 from .pose._layouts import KeypointLayout
 from .pose._normalization import PoseNormalizer
-from .pose._rules import normalize_xy
 from .pose._selection import StablePoseSelector
 
 __all__ = [
@@ -421,8 +420,10 @@ def usable_mask(model, X):
     ----------
     model : Pipeline, CompiledPipeline, str or KeypointLayout
         A fitted pipeline starting ``select -> normalize`` (its selector's
-        layout and threshold, its normalizer's ``scale`` and ``center``), a
-        :class:`CompiledPipeline`, or a layout (the paper's defaults).
+        layout and threshold, its normalizer's ``scale`` and ``center``; a
+        pipeline whose selector no normalizer follows gets the paper's
+        normalizer), a :class:`CompiledPipeline`, or a layout (the paper's
+        defaults).
     X : array-like or DataFrame
         Raw poses, as ``model.predict`` takes them.
 
@@ -449,33 +450,24 @@ def usable_mask(model, X):
 
 def unusable_reasons(model, X):
     """Why each pose is unusable by ``model``'s rule (0: usable): :func:`usable_mask`'s
-    codes (:data:`skcross.pose._rules.UNUSABLE_REASONS`). The rule reads only the
-    parameters of the pipeline's first two steps, so an unfitted pipeline works
-    too (its selector is fitted on ``X``, a clone, to read it)."""
+    codes (:data:`skcross.pose._rules.UNUSABLE_REASONS`), by the pipeline's
+    normalizer (:meth:`PoseNormalizer.unusable_reasons`; the paper's,
+    ``PoseNormalizer()``, when no normalizer follows its selector). The rule
+    reads only the parameters of the pipeline's first two steps, so an
+    unfitted pipeline works too (its selector is fitted on ``X``, a clone, to
+    read it)."""
     if isinstance(model, (str, KeypointLayout)):
         selector, normalizer = StablePoseSelector(layout=model).fit(X), PoseNormalizer()
     else:
         steps = [step for _, step in getattr(model, "steps", [])]
-        if len(steps) < 2 or not (
-            isinstance(steps[0], StablePoseSelector) and isinstance(steps[1], PoseNormalizer)
-        ):
+        if not steps or not isinstance(steps[0], StablePoseSelector):
             raise TypeError(
-                "usable_mask needs a pipeline starting with StablePoseSelector and "
-                f"PoseNormalizer, a CompiledPipeline or a layout; got {model!r}."
+                "usable_mask needs a pipeline starting with StablePoseSelector (and "
+                f"PoseNormalizer), a CompiledPipeline or a layout; got {model!r}."
             )
-        selector, normalizer = steps[0], steps[1]
+        selector = steps[0]
+        has_normalizer = len(steps) > 1 and isinstance(steps[1], PoseNormalizer)
+        normalizer = steps[1] if has_normalizer else PoseNormalizer()
         if not hasattr(selector, "n_features_in_"):  # unfitted
             selector = clone(selector).fit(X)
-    stable = selector.transform(X)
-    box_height = None
-    if normalizer.scale == "box":  # the selector's box_height column
-        stable, box_height = stable[:, :-1], stable[:, -1]
-    xy = stable.reshape(len(stable), -1, 2)
-    _, reason = normalize_xy(
-        xy,
-        normalizer.neck_index,
-        scale=normalizer.scale,
-        center=normalizer.center,
-        box_height=box_height,
-    )
-    return reason
+    return normalizer.unusable_reasons(selector.transform(X))

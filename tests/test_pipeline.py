@@ -166,3 +166,17 @@ def test_poses_of_neck_and_shoulders_only_train_as_the_mean_pose_not_as_blown_up
     # before, the loss grew to 1e24 in 8 epochs; log(3) = 1.1 is chance
     assert max(pipe.named_steps["mlp"].net_.history[:, "train_loss"]) < 2
     assert not usable_mask(pipe, X)[rows].any()
+
+
+def test_usable_mask_of_a_pipeline_without_normalizer_is_the_paper_rule():
+    from sklearn.linear_model import LogisticRegression
+    from sklearn.pipeline import Pipeline
+
+    from skcross import StablePoseSelector
+
+    X, _, _ = make_crossing_poses(40, random_state=0)
+    X[::3, 3:5] = np.nan  # no neck
+    pipe = Pipeline([("select", StablePoseSelector()), ("clf", LogisticRegression())])
+    mask = usable_mask(pipe, X)
+    np.testing.assert_array_equal(mask, usable_mask("coco18", X))
+    assert not mask[::3].any() and mask.sum() > 20

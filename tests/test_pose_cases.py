@@ -11,6 +11,7 @@ import warnings
 import numpy as np
 import onnxruntime as ort
 import pytest
+from sklearn.base import clone
 
 from skcross import available_layouts, compile_pipeline, export_onnx, usable_mask
 
@@ -172,6 +173,10 @@ def test_usable_mask_is_the_same_everywhere(fitted):
     X, rows, names, want = _inputs(fitted)
     mask = usable_mask(pipe, X)
     np.testing.assert_array_equal(usable_mask(fast, X), mask)
+    # the normalizer's own account, unfitted, of the selector's output
+    stable = pipe.named_steps["select"].transform(X)
+    reasons = clone(pipe.named_steps["normalize"]).unusable_reasons(stable)
+    np.testing.assert_array_equal(reasons == 0, mask)
     np.testing.assert_array_equal(usable_mask(fast, rows), mask)
     assert dict(zip(names, mask.tolist(), strict=True)) == dict(zip(names, want, strict=True))
     if (scale, center) == ("yrange", "neck"):

@@ -189,6 +189,28 @@ def test_near_zero_height_pose_is_not_usable():
     assert np.isfinite(PoseNormalizer().fit_transform(pose)).all()
 
 
+def test_unusable_reasons_are_why_transform_leaves_a_pose_out_fitted_or_not():
+    from sklearn.utils._param_validation import InvalidParameterError
+
+    poses = np.vstack([_standing(), _standing(), _standing(), _neck_and_level_shoulders()])
+    poses[1, :2] = np.nan  # no neck
+    poses[2, 1::2] = 10.0  # flat
+    unfitted = PoseNormalizer(on_invalid="nan")
+    reasons = unfitted.unusable_reasons(poses)
+    assert reasons.tolist() == [0, 1, 3, 2] and not hasattr(unfitted, "n_features_in_")
+    with pytest.warns(InvalidPoseWarning):
+        out = unfitted.fit(poses).transform(poses)
+    np.testing.assert_array_equal(np.isnan(out).all(axis=1), reasons > 0)
+    np.testing.assert_array_equal(unfitted.unusable_reasons(poses), reasons)
+    # the box scale reads the last column, the box height: 0 is no scale
+    boxed = PoseNormalizer(scale="box").unusable_reasons(np.c_[_standing(), [0.0]])
+    assert boxed.tolist() == [4]
+    with pytest.raises(InvalidParameterError, match="scale"):
+        PoseNormalizer(scale="height").unusable_reasons(poses)
+    with pytest.raises(ValueError, match="x, y pairs"):
+        PoseNormalizer().unusable_reasons(poses[:, :-1])
+
+
 def _neck_and_level_shoulders():
     """A top-down COCO-17 pose with only its shoulders: the neck their
     midpoint, 0.04 px of y-range between them, 80 px apart."""

@@ -18,7 +18,6 @@ import pandas as pd
 from .._pipelines import usable_mask
 from ..pose._convert import convert_layout
 from ..pose._layouts import get_layout, keypoint_columns
-from ..pose._normalization import PoseNormalizer, normalize_poses
 
 __all__ = ["VideoPredictor"]
 
@@ -54,10 +53,6 @@ class VideoPredictor:
         self.layout = get_layout(select.layout).name
         self.classes = np.asarray(model.classes_)
         self.smooth = smooth
-        self._select = select
-        steps = [step for _, step in getattr(model, "steps", [])]
-        # usable_mask reads the model's normalizer; without one, the paper's rule
-        self._has_normalizer = len(steps) > 1 and isinstance(steps[1], PoseNormalizer)
         try:
             from ._compiled import compile_pipeline
 
@@ -108,7 +103,8 @@ class VideoPredictor:
         if n:  # a video whose frames show nobody still gives its (empty) table
             poses = self._in_model_layout(table, layout, source)
             X = self._model_input(poses, source)
-            usable = self._usable(X)
+            # by the model's normalizer (the paper's, for a model without one)
+            usable = usable_mask(self.predictor, X)
             if usable.any():
                 rows = X[usable] if isinstance(X, np.ndarray) else X.loc[usable]
                 proba[usable] = self.predictor.predict_proba(rows)
@@ -128,12 +124,6 @@ class VideoPredictor:
             smoothed[~seen] = np.nan
             self._add_states(out, smoothed, np.isfinite(smoothed).all(axis=1), "_smoothed")
         return pd.DataFrame(out, columns=self.output_columns(table))
-
-    def _usable(self, X):
-        if self._has_normalizer:
-            return usable_mask(self.predictor, X)
-        _, invalid = normalize_poses(self._select.transform(X))
-        return ~invalid
 
     def _add_states(self, out, proba, known, suffix):
         state = np.full(len(proba), None, dtype=object)

@@ -6,7 +6,7 @@ from numbers import Integral
 import numpy as np
 from sklearn.base import BaseEstimator, OneToOneFeatureMixin, TransformerMixin, _fit_context
 from sklearn.utils._param_validation import Interval, StrOptions
-from sklearn.utils.validation import check_is_fitted, validate_data
+from sklearn.utils.validation import check_array, check_is_fitted, validate_data
 
 from .._persistence import _VersionedPickleMixin
 from .._stacklevel import user_stacklevel
@@ -241,15 +241,9 @@ class PoseNormalizer(_VersionedPickleMixin, OneToOneFeatureMixin, TransformerMix
             message says why and gives their row indices.
         """
         check_is_fitted(self)
-        X = validate_fitted_input(self, X, dtype=np.float64, allow_nan=True)
-        if self.scale == "box":  # the selector's last column: the box height
-            X_norm, reason = normalize_rows(
-                X[:, :-1], neck_index=self.neck_index, center=self.center, box_height=X[:, -1]
-            )
-        else:
-            X_norm, reason = normalize_rows(
-                X, neck_index=self.neck_index, scale=self.scale, center=self.center
-            )
+        X_norm, reason = self._normalize(
+            validate_fitted_input(self, X, dtype=np.float64, allow_nan=True)
+        )
         if reason.any():
             what = describe_invalid_poses(reason)
             if self.on_invalid == "raise":
@@ -262,6 +256,50 @@ class PoseNormalizer(_VersionedPickleMixin, OneToOneFeatureMixin, TransformerMix
                 stacklevel=user_stacklevel(),
             )
         return X_norm
+
+    def unusable_reasons(self, X):
+        """Why each pose is unusable by this normalizer's rule (0: usable).
+
+        The codes of :func:`skcross.usable_mask`
+        (:data:`skcross.pose._rules.UNUSABLE_REASONS`, 1-based, the first rule
+        broken); :meth:`transform` normalizes exactly the poses with code 0.
+        The rule reads only the parameters, so the normalizer need not be
+        fitted.
+
+        Parameters
+        ----------
+        X : array-like of shape (n_samples, 2 * n_keypoints)
+            ``x, y`` pairs per keypoint, NaN where missing (then the box
+            height for ``scale="box"``), as :meth:`transform` takes them.
+
+        Returns
+        -------
+        reasons : ndarray of int8 of shape (n_samples,)
+            0 for a usable pose, else why it is not.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from skcross import PoseNormalizer
+        >>> poses = np.array([[10.0, 20.0, 12.0, 60.0], [np.nan, np.nan, 12.0, 60.0]])
+        >>> PoseNormalizer().unusable_reasons(poses).tolist()  # 1: no neck
+        [0, 1]
+        """
+        if hasattr(self, "n_features_in_"):
+            X = validate_fitted_input(self, X, dtype=np.float64, allow_nan=True)
+        else:
+            self._validate_params()
+            X = check_array(X, dtype=np.float64, ensure_all_finite="allow-nan")
+            self._check_pairs(X)
+        return self._normalize(X)[1]
+
+    def _normalize(self, X):
+        """:func:`normalize_rows` by the parameters: normalized rows and reasons."""
+        if self.scale == "box":  # the selector's last column: the box height
+            return normalize_rows(
+                X[:, :-1], neck_index=self.neck_index, center=self.center, box_height=X[:, -1]
+            )
+        return normalize_rows(X, neck_index=self.neck_index, scale=self.scale, center=self.center)
 
     def get_feature_names_out(self, input_features=None):
         """Output column names: the input's, without ``box_height`` for ``scale="box"``.
