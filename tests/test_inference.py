@@ -95,12 +95,30 @@ def test_invalid_poses_follow_on_invalid():
     with pytest.warns(InvalidPoseWarning):
         np.testing.assert_allclose(proba, pipe.predict_proba(bad), atol=1e-5)
 
+    # the compiled predictor says what the pipeline's normalizer says, word for word
+    with pytest.warns(InvalidPoseWarning) as compiled_warning:
+        fast.predict(bad)
+    with pytest.warns(InvalidPoseWarning) as pipeline_warning:
+        pipe.predict(bad)
+    message = str(compiled_warning[0].message)
+    assert message == str(pipeline_warning[0].message)
+    assert message.endswith("at row(s) 0, 1. They are returned as NaN rows.")
+
     pipe.set_params(normalize__on_invalid="raise")
     strict = compile_pipeline(pipe)
-    with pytest.raises(ValueError, match=r"row\(s\) 0, 1"):
+    with pytest.raises(ValueError, match=r"row\(s\) 0, 1") as compiled_error:
         strict.predict(bad)
-    with pytest.raises(ValueError, match=r"row\(s\) 0, 1"):
+    with pytest.raises(ValueError, match=r"row\(s\) 0, 1") as pipeline_error:
         pipe.predict(bad)
+    assert str(compiled_error.value) == str(pipeline_error.value)
+    assert str(compiled_error.value).endswith(
+        "Drop them, or pass on_invalid='nan' to emit NaN rows instead."
+    )
+    with pytest.raises(ValueError) as one_pose_error:  # the one-pose path, too
+        strict.predict(bad[1])
+    with pytest.raises(ValueError) as pipeline_error:
+        pipe.predict(bad[1:2])
+    assert str(one_pose_error.value) == str(pipeline_error.value)
 
 
 def test_bad_input_errors():

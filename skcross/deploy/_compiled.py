@@ -10,7 +10,6 @@ handful of numpy calls.
 """
 
 import math
-import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -18,11 +17,10 @@ from sklearn.impute import SimpleImputer
 from sklearn.pipeline import Pipeline
 from sklearn.utils.validation import check_is_fitted
 
-from .._stacklevel import user_stacklevel
 from ..estimators._mlp import PoseMLPClassifier
 from ..pose._input import check_keypoint_count, keypoint_column_indices, pose_frame
 from ..pose._layouts import STABLE_KEYPOINTS, get_layout
-from ..pose._normalization import InvalidPoseWarning, PoseNormalizer, describe_invalid_poses
+from ..pose._normalization import PoseNormalizer, report_invalid_poses
 from ..pose._rules import (
     BODY_SEGMENTS,
     BOX_COLUMNS,
@@ -597,7 +595,7 @@ class CompiledPipeline:
             self._stable(X), scale=self._scale, center=self._center, box_height=self._box_height(X)
         )
         if reason.any():
-            self._handle_invalid(reason)
+            report_invalid_poses(reason, self._on_invalid)
         features = features.reshape(n, -1)
         if self._fill_values is not None:
             features = impute(features, self._fill_values)
@@ -675,7 +673,7 @@ class CompiledPipeline:
         else:
             reason = 0
         if reason:
-            self._handle_invalid(np.array([reason]))
+            report_invalid_poses([reason], self._on_invalid)
             return [nan] * (2 * len(xs)) if self._fill_list is None else list(self._fill_list)
         features = []
         for x, y in zip(xs, ys, strict=True):
@@ -685,19 +683,6 @@ class CompiledPipeline:
         if fill is None:
             return features
         return [v if v == v else fill[i] for i, v in enumerate(features)]
-
-    def _handle_invalid(self, reason):
-        what = describe_invalid_poses(reason)
-        if self._on_invalid == "raise":
-            raise ValueError(
-                f"{what} Drop them, or build the pipeline with "
-                "normalize__on_invalid='nan' to impute them instead."
-            )
-        warnings.warn(
-            f"{what} They reach the model as NaN rows, as from the pipeline's normalizer.",
-            InvalidPoseWarning,
-            stacklevel=user_stacklevel(),
-        )
 
     def __repr__(self):
         widths = [w.shape[1] for w in self._weights_t]

@@ -20,6 +20,7 @@ __all__ = [
     "describe_invalid_poses",
     "normalize_poses",
     "normalize_rows",
+    "report_invalid_poses",
 ]
 
 
@@ -119,6 +120,28 @@ def describe_invalid_poses(reason, row_labels=None):
     if row_labels is not None:
         rows = np.asarray(row_labels)[rows]
     return f"{len(rows)} pose(s) cannot be normalized -- {why} -- at row(s) {format_rows(rows)}."
+
+
+def report_invalid_poses(reason, on_invalid, row_labels=None):
+    """Raise or warn about unusable poses, by ``on_invalid``: every backend's words.
+
+    ``reason`` is :func:`~skcross.pose._rules.unusable_reason`'s (0 for a
+    usable pose; nothing is said when all are); ``on_invalid="raise"`` raises
+    a ``ValueError``, ``"nan"`` warns with :class:`InvalidPoseWarning` (the
+    poses go on as NaN rows). ``row_labels`` as for
+    :func:`describe_invalid_poses`.
+    """
+    reason = np.asarray(reason)
+    if not reason.any():
+        return
+    what = describe_invalid_poses(reason, row_labels)
+    if on_invalid == "raise":
+        raise ValueError(f"{what} Drop them, or pass on_invalid='nan' to emit NaN rows instead.")
+    warnings.warn(
+        f"{what} They are returned as NaN rows.",
+        InvalidPoseWarning,
+        stacklevel=user_stacklevel(),
+    )
 
 
 class PoseNormalizer(_VersionedPickleMixin, OneToOneFeatureMixin, TransformerMixin, BaseEstimator):
@@ -245,16 +268,7 @@ class PoseNormalizer(_VersionedPickleMixin, OneToOneFeatureMixin, TransformerMix
             validate_fitted_input(self, X, dtype=np.float64, allow_nan=True)
         )
         if reason.any():
-            what = describe_invalid_poses(reason)
-            if self.on_invalid == "raise":
-                raise ValueError(
-                    f"{what} Drop them, or pass on_invalid='nan' to emit NaN rows instead."
-                )
-            warnings.warn(
-                f"{what} They are returned as NaN rows.",
-                InvalidPoseWarning,
-                stacklevel=user_stacklevel(),
-            )
+            report_invalid_poses(reason, self.on_invalid)
         return X_norm
 
     def unusable_reasons(self, X):
