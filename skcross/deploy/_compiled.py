@@ -203,12 +203,13 @@ def paper_pipeline_parts(pipeline):
         raise ValueError(
             "The MLP has non-finite weights (did training diverge?); it cannot be compiled."
         )
-    n_inputs = 2 * len(STABLE_KEYPOINTS) + (len(STABLE_KEYPOINTS) if missing_indicator else 0)
+    n_stable = len(STABLE_KEYPOINTS)
+    n_inputs = 2 * n_stable + (n_stable if missing_indicator else 0)
     if weights[0].shape[1] != n_inputs:
         raise ValueError(
             f"The MLP's first layer reads {weights[0].shape[1]} inputs; the compiled form "
-            f"feeds it {n_inputs} (18 normalized coordinates"
-            f"{' and 9 missing indicators' if missing_indicator else ''})."
+            f"feeds it {n_inputs} ({2 * n_stable} normalized coordinates"
+            f"{f' and {n_stable} missing indicators' if missing_indicator else ''})."
         )
     return PipelineParts(
         layout=layout,

@@ -8,6 +8,7 @@ pipeline is spelled out where it can be read.
 
 import numpy as np
 
+from ..pose._layouts import STABLE_KEYPOINTS
 from ..pose._rules import (
     BODY_SEGMENTS,
     HIPS,
@@ -27,6 +28,8 @@ ONNX_OPSET = 17
 # IR version 8 is what onnxruntime >= 1.13 reads for opset 17
 _IR_VERSION = 8
 _DOUBLE = 11  # onnx.TensorProto.DOUBLE, without importing onnx at module import
+# the graph works on the stable keypoints' x, y pairs after the selection
+_N_STABLE = len(STABLE_KEYPOINTS)
 
 
 def export_onnx(pipeline, path=None, *, input_dtype="float32"):
@@ -212,9 +215,10 @@ def _normalize(graph, xy, parts, rows):
     """:func:`~skcross.pose._rules.normalize_xy`: centred, divided by the
     scale; rows of unusable poses all NaN; and the ``(N, 1)`` usable mask
     (:func:`~skcross.pose._rules.unusable_reason`)."""
-    n_keypoints = 9
+    n_keypoints = _N_STABLE
     xs, ys = (
-        graph.node("Gather", [xy, graph.const(np.arange(axis, 18, 2))], axis=1) for axis in (0, 1)
+        graph.node("Gather", [xy, graph.const(np.arange(axis, 2 * n_keypoints, 2))], axis=1)
+        for axis in (0, 1)
     )
     height, width = _range(graph, ys), _range(graph, xs)
     # keypoints with both coordinates present, (N, 1)
@@ -302,10 +306,10 @@ def _missing_indicator(graph, features, parts):
     if not parts.missing_indicator:
         return features
     nan = graph.node("IsNaN", [features])
-    x_nan = graph.node("Gather", [nan, graph.const(np.arange(0, 18, 2))], axis=1)
-    y_nan = graph.node("Gather", [nan, graph.const(np.arange(1, 18, 2))], axis=1)
+    x_nan = graph.node("Gather", [nan, graph.const(np.arange(0, 2 * _N_STABLE, 2))], axis=1)
+    y_nan = graph.node("Gather", [nan, graph.const(np.arange(1, 2 * _N_STABLE, 2))], axis=1)
     missing = graph.node("Or", [x_nan, y_nan])
-    pairs = graph.node("Gather", [missing, graph.const(np.repeat(np.arange(9), 2))], axis=1)
+    pairs = graph.node("Gather", [missing, graph.const(np.repeat(np.arange(_N_STABLE), 2))], axis=1)
     zeroed = graph.node("Where", [pairs, graph.const(np.float64(0.0)), features])
     indicator = graph.node("Cast", [missing], to=_DOUBLE)
     return graph.node("Concat", [zeroed, indicator], axis=1)
