@@ -38,6 +38,18 @@ def test_upright_skeleton_stands_on_the_ground(bodies):
     assert np.allclose(pts["hip"], (pts["r_hip"] + pts["l_hip"]) / 2)
 
 
+def test_upright_keypoints_stand_at_the_body_scales_heights(bodies):
+    # the "body" scale reads segment lengths as fractions of stature from these heights
+    from skcross.pose._rules import ANKLE_HEIGHT, HIP_HEIGHT, KNEE_HEIGHT, SHOULDER_HEIGHT
+
+    pts = forward_kinematics(bodies, zero_posture(2000))
+    H, adult = bodies["stature"], ~bodies["child"]
+    assert np.allclose(pts["r_shoulder"][:, 2] / H, SHOULDER_HEIGHT)
+    assert np.allclose(pts["l_ankle"][:, 2] / H, ANKLE_HEIGHT)
+    for name, height in (("r_hip", HIP_HEIGHT), ("l_knee", KNEE_HEIGHT)):  # legs vary by 3 %
+        assert np.median(pts[name][adult, 2] / H[adult]) == pytest.approx(height, abs=0.005)
+
+
 def test_gait_cycle(bodies):
     n = bodies["stature"].size
     speed = np.full(n, 1.35)

@@ -36,6 +36,8 @@ into walking in the sequences.
 
 import numpy as np
 
+from ..pose._rules import ANKLE_HEIGHT, HIP_HEIGHT, KNEE_HEIGHT
+
 __all__ = [
     "BODY_KEYPOINTS",
     "POSTURE_KEYS",
@@ -81,12 +83,17 @@ CHILD_STATURE = (1.00, 1.45)
 # the hips lie at a median 0.413 of the neck-to-ankle span below the neck
 # and the knees at 0.713, against 0.37 and 0.68 with Drillis & Contini's
 # landmarks; so the hip keypoints sit at 0.506 H and the knees at 0.270 H.
-THIGH = 0.236  # hip keypoint to knee keypoint
-SHANK = 0.231  # knee to ankle
-ANKLE_HEIGHT = 0.039
-TRUNK = 0.324  # hip keypoints to the neck of the skeleton (C7/sternum, 0.830 H)
+# Those heights are the "body" scale's (skcross.pose._rules), taken from there
+# so that the generator and the scale stand on one set of numbers.
+THIGH = HIP_HEIGHT - KNEE_HEIGHT  # hip keypoint to knee keypoint, 0.236
+SHANK = KNEE_HEIGHT - ANKLE_HEIGHT  # knee to ankle, 0.231
+# hip keypoints to the neck of the skeleton (C7/sternum, 0.830 H): 0.830 - HIP_HEIGHT
+# (written out: the difference in floats is 0.32399999999999995, not the 0.324
+# the generator has always used)
+TRUNK = 0.324
 #: How far the shoulder keypoints lie below the skeleton's neck, as a
-#: fraction of stature (at 0.818 H, Drillis & Contini's shoulder height).
+#: fraction of stature: 0.830 - SHOULDER_HEIGHT (Drillis & Contini's
+#: shoulder height, 0.818 H), written out for the same reason.
 SHOULDER_DROP = 0.012
 UPPER_ARM = 0.186
 FOREARM = 0.146

@@ -40,14 +40,18 @@ import numpy as np
 from ._layouts import get_layout
 
 __all__ = [
+    "ANKLE_HEIGHT",
     "BODY_SEGMENTS",
     "BOX_COLUMNS",
     "CENTERS",
     "HIPS",
+    "HIP_HEIGHT",
+    "KNEE_HEIGHT",
     "MIN_HEIGHT_RATIO",
     "MIN_STABLE_KEYPOINTS",
     "NECK_TO_ANKLE",
     "SCALES",
+    "SHOULDER_HEIGHT",
     "TORSO_OFFSET",
     "UNUSABLE_REASONS",
     "body_scale",
@@ -182,24 +186,25 @@ UNUSABLE_REASONS = (
 # the synthetic generator's walking and standing poses reproduce the medians
 # of real OpenPose poses (PIE set 05: hips 0.413 and knees 0.713 of the
 # neck-to-ankle span below the neck), lower than Drillis & Contini's hip
-# joint (0.530 H) and knee (0.285 H). The generator's skeleton uses them too.
-_SHOULDER, _HIP, _KNEE, _ANKLE = 0.818, 0.506, 0.270, 0.039
+# joint (0.530 H) and knee (0.285 H). The generator's skeleton
+# (skcross.datasets._skeleton) builds its legs from these.
+SHOULDER_HEIGHT, HIP_HEIGHT, KNEE_HEIGHT, ANKLE_HEIGHT = 0.818, 0.506, 0.270, 0.039
 #: (keypoint, keypoint, length / H) of the body segments the "body" scale
 #: reads, by position among the 9 stable keypoints: shoulder-hip, hip-knee,
 #: knee-ankle, right then left.
 BODY_SEGMENTS = (
-    (1, 3, _SHOULDER - _HIP),
-    (2, 4, _SHOULDER - _HIP),
-    (3, 5, _HIP - _KNEE),
-    (4, 6, _HIP - _KNEE),
-    (5, 7, _KNEE - _ANKLE),
-    (6, 8, _KNEE - _ANKLE),
+    (1, 3, SHOULDER_HEIGHT - HIP_HEIGHT),
+    (2, 4, SHOULDER_HEIGHT - HIP_HEIGHT),
+    (3, 5, HIP_HEIGHT - KNEE_HEIGHT),
+    (4, 6, HIP_HEIGHT - KNEE_HEIGHT),
+    (5, 7, KNEE_HEIGHT - ANKLE_HEIGHT),
+    (6, 8, KNEE_HEIGHT - ANKLE_HEIGHT),
 )
 #: The neck-to-ankle span as a fraction of H: the paper's y-range of a
 #: complete upright pose, which the "body" scale estimates.
-NECK_TO_ANKLE = _SHOULDER - _ANKLE
+NECK_TO_ANKLE = SHOULDER_HEIGHT - ANKLE_HEIGHT
 #: Neck above mid-hip, as a fraction of the neck-to-ankle span ("neck_or_hips").
-TORSO_OFFSET = (_SHOULDER - _HIP) / NECK_TO_ANKLE
+TORSO_OFFSET = (SHOULDER_HEIGHT - HIP_HEIGHT) / NECK_TO_ANKLE
 #: Positions of the hips among the 9 stable keypoints.
 HIPS = (3, 4)
 
