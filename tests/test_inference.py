@@ -1,6 +1,10 @@
 """compile_pipeline: the numpy predictor reproduces the fitted pipeline."""
 
+import os
 import pickle
+import subprocess
+import sys
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -321,3 +325,17 @@ def test_pipelines_without_an_impute_step():
     imputing[-1].missing_indicator = True  # claims indicators its first layer cannot read
     with pytest.raises(ValueError, match="reads 18 inputs; the compiled form feeds it 27"):
         compile_pipeline(imputing)
+
+
+def test_importing_the_compiler_loads_no_torch():
+    # the compiled predictor is for lean deployments; only compiling reads the torch module
+    code = (
+        "import sys\n"
+        "from skcross import compile_pipeline, export_onnx, usable_mask\n"
+        "print(sorted(m for m in ('torch', 'skorch') if m in sys.modules))\n"
+    )
+    env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[1])}
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, env=env, check=True
+    ).stdout
+    assert out.strip().splitlines()[-1] == "[]"

@@ -17,7 +17,6 @@ from sklearn.impute import SimpleImputer
 from sklearn.pipeline import Pipeline
 from sklearn.utils.validation import check_is_fitted
 
-from ..estimators._mlp import PoseMLPClassifier
 from ..pose._input import check_keypoint_count, keypoint_column_indices, pose_frame
 from ..pose._layouts import STABLE_KEYPOINTS, get_layout
 from ..pose._normalization import PoseNormalizer, report_invalid_poses
@@ -146,6 +145,10 @@ def paper_pipeline_parts(pipeline):
             "Expected a fitted paper pipeline (select -> normalize -> [impute ->] "
             f"mlp, see make_paper_pipeline); got {pipeline!r}."
         )
+    # imported here, not with the module: the MLP's module loads torch and skorch,
+    # which `from skcross import compile_pipeline` should not
+    from ..estimators._mlp import PoseMLPClassifier
+
     steps = [step for _, step in pipeline.steps]
     selector, normalizer, mlp = steps[0], steps[1], steps[-1]
     imputer = steps[2] if len(steps) == 4 else None
