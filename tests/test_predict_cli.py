@@ -183,6 +183,17 @@ def test_unusable_poses_get_no_state(tmp_path, save, coco18_model, capsys):
     assert "2 detections (1 usable)" in printed
 
 
+def test_an_infinite_keypoint_value_is_refused_naming_its_row(tmp_path, save, coco18_model, capsys):
+    poses = read_openpose(DATA / "openpose_body25")
+    poses.loc[1, "r_knee_y"] = np.inf
+    src = tmp_path / "poses.csv"
+    poses.to_csv(src, index=False)
+    args = [src, "--out", tmp_path / "states.csv", "--model", save(coco18_model)]
+    code, _, err = _run(args, capsys)
+    assert code == 2
+    assert "infinite values in the columns ['r_knee_y'] at row(s) 1;" in err
+
+
 def test_usable_follows_the_models_normalizer(tmp_path, save, capsys):
     # a model centring neckless poses at their hips answers for them; no model
     # answers for a neck and two shoulders alone
