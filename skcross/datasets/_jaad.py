@@ -56,14 +56,15 @@ from sklearn.utils._param_validation import Interval, StrOptions, validate_param
 
 from .._classes import CLASSES
 from ..pose._convert import convert_layout
+from ..pose._input import keypoint_xy
 from ..pose._layouts import (
     STABLE_KEYPOINTS,
     available_layouts,
     detect_layout,
     get_layout,
+    keypoint_column,
     keypoint_columns,
 )
-from ..pose._rules import missing_mask
 from ._readers import read_openpose
 
 __all__ = ["MAPPINGS", "FilterReport", "load_jaad", "load_jaad_boxes"]
@@ -407,7 +408,7 @@ def _check_unique_detections(poses, layout):
             )
 
 
-def _match(boxes, poses, min_keypoints_in_box, margin):
+def _match(boxes, poses, layout, min_keypoints_in_box, margin):
     """Assign each box at most one pose of its frame, each pose at most one box.
 
     A pose is a candidate for a box when at least ``min_keypoints_in_box``
@@ -415,11 +416,7 @@ def _match(boxes, poses, min_keypoints_in_box, margin):
     size on each side; candidates are taken greedily by that count, ties by
     the overlap (IoU) of the box with the stable keypoints' bounding box.
     """
-    stable = np.stack(
-        [poses[[f"{kp}_x", f"{kp}_y"]].to_numpy(dtype=float) for kp in STABLE_KEYPOINTS], axis=1
-    )
-    conf = np.stack([poses[f"{kp}_c"].to_numpy(dtype=float) for kp in STABLE_KEYPOINTS], axis=1)
-    stable[missing_mask(conf)] = np.nan
+    stable = keypoint_xy(poses, layout, STABLE_KEYPOINTS)
     pose_key = pd.DataFrame({"video": poses.video.to_numpy(), "frame": poses.frame.to_numpy(),
                              "pose_row": np.arange(len(poses))})  # fmt: skip
     box_key = pd.DataFrame({"video": boxes.video.to_numpy(), "frame": boxes.frame.to_numpy(),
@@ -571,7 +568,8 @@ def load_jaad(
         holds something other than integer frame numbers (naming a row), or
         the pose table repeats a detection: a repeated ``(video, frame,
         person)`` or identical keypoints in one frame (two copies of a run
-        merged), which could otherwise be joined to two pedestrians.
+        merged), which could otherwise be joined to two pedestrians, or an
+        infinite keypoint value (naming its rows).
 
     Notes
     -----
@@ -607,9 +605,9 @@ def load_jaad(
     kp_columns = keypoint_columns(layout, confidence=True)
     # the stable keypoints (with a neck) decide the join and the filters
     if "neck" in get_layout(layout).keypoints:
-        stable_view = converted
+        stable_view, stable_layout = converted, layout
     else:
-        stable_view = _convert(poses, source, "coco18")
+        stable_view, stable_layout = _convert(poses, source, "coco18"), "coco18"
 
     processed = set(map(tuple, poses.attrs.get("frames", [])))
     processed |= set(zip(poses.video, poses.frame, strict=True))
@@ -625,7 +623,7 @@ def load_jaad(
     boxes_videos = boxes.video.unique()
     boxes = boxes[has_output].reset_index(drop=True)
 
-    match = _match(boxes, stable_view, min_keypoints_in_box, box_margin)
+    match = _match(boxes, stable_view, stable_layout, min_keypoints_in_box, box_margin)
     report.remove("no pose in the box", (match < 0).sum())
     boxes, match = boxes[match >= 0].reset_index(drop=True), match[match >= 0]
     in_videos = int(poses.video.isin(set(boxes_videos)).sum())
@@ -636,7 +634,8 @@ def load_jaad(
             "removed; they are not in the table"
         )
     keypoints = converted[kp_columns].iloc[match].reset_index(drop=True)
-    conf = stable_view[[f"{kp}_c" for kp in STABLE_KEYPOINTS]].iloc[match].to_numpy(dtype=float)
+    conf_columns = [keypoint_column(kp, "c") for kp in STABLE_KEYPOINTS]
+    conf = stable_view[conf_columns].iloc[match].to_numpy(dtype=float)
     conf = np.nan_to_num(conf)
 
     keep = np.ones(len(boxes), dtype=bool)

@@ -10,7 +10,6 @@ handful of numpy calls.
 """
 
 import math
-import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -18,11 +17,9 @@ from sklearn.impute import SimpleImputer
 from sklearn.pipeline import Pipeline
 from sklearn.utils.validation import check_is_fitted
 
-from .._stacklevel import user_stacklevel
-from ..estimators._mlp import PoseMLPClassifier
-from ..pose._input import check_keypoint_count, pose_frame, uses_keypoint_names
+from ..pose._input import check_keypoint_count, keypoint_column_indices, pose_frame
 from ..pose._layouts import STABLE_KEYPOINTS, get_layout
-from ..pose._normalization import InvalidPoseWarning, PoseNormalizer, describe_invalid_poses
+from ..pose._normalization import PoseNormalizer, report_invalid_poses
 from ..pose._rules import (
     BODY_SEGMENTS,
     BOX_COLUMNS,
@@ -148,6 +145,10 @@ def paper_pipeline_parts(pipeline):
             "Expected a fitted paper pipeline (select -> normalize -> [impute ->] "
             f"mlp, see make_paper_pipeline); got {pipeline!r}."
         )
+    # imported here, not with the module: the MLP's module loads torch and skorch,
+    # which `from skcross import compile_pipeline` should not
+    from ..estimators._mlp import PoseMLPClassifier
+
     steps = [step for _, step in pipeline.steps]
     selector, normalizer, mlp = steps[0], steps[1], steps[-1]
     imputer = steps[2] if len(steps) == 4 else None
@@ -194,16 +195,9 @@ def paper_pipeline_parts(pipeline):
     layout = get_layout(selector.layout)
     gathered = gathered_keypoints(layout)
     names = getattr(selector, "feature_names_in_", None)
-    if uses_keypoint_names(names, layout):
-        position = {name: i for i, name in enumerate(names)}
-        xy_columns = [[position[f"{kp}_{a}"] for a in "xy"] for kp in gathered]
-        conf = [position.get(f"{kp}_c", -1) for kp in gathered]
-        confidence_columns = None if max(conf) < 0 else conf
-    else:
-        channels = selector.n_features_in_ // layout.n_keypoints
-        index = [layout.index(kp) * channels for kp in gathered]
-        xy_columns = [[i, i + 1] for i in index]
-        confidence_columns = [i + 2 for i in index] if channels == 3 else None
+    xy_columns, confidence_columns = keypoint_column_indices(
+        layout, gathered, selector.n_features_in_, names
+    )
 
     weights, biases = _linear_layers(mlp.net_.module_)
     if not all(np.isfinite(a).all() for a in weights + biases):
@@ -212,19 +206,18 @@ def paper_pipeline_parts(pipeline):
         raise ValueError(
             "The MLP has non-finite weights (did training diverge?); it cannot be compiled."
         )
-    n_inputs = 2 * len(STABLE_KEYPOINTS) + (len(STABLE_KEYPOINTS) if missing_indicator else 0)
+    n_stable = len(STABLE_KEYPOINTS)
+    n_inputs = 2 * n_stable + (n_stable if missing_indicator else 0)
     if weights[0].shape[1] != n_inputs:
         raise ValueError(
             f"The MLP's first layer reads {weights[0].shape[1]} inputs; the compiled form "
-            f"feeds it {n_inputs} (18 normalized coordinates"
-            f"{' and 9 missing indicators' if missing_indicator else ''})."
+            f"feeds it {n_inputs} ({2 * n_stable} normalized coordinates"
+            f"{f' and {n_stable} missing indicators' if missing_indicator else ''})."
         )
     return PipelineParts(
         layout=layout,
-        xy_columns=np.asarray(xy_columns, dtype=np.int64),
-        confidence_columns=(
-            None if confidence_columns is None else np.asarray(confidence_columns, dtype=np.int64)
-        ),
+        xy_columns=xy_columns,
+        confidence_columns=confidence_columns,
         min_confidence=selector.min_confidence,
         sources=source_positions(layout),
         on_invalid=normalizer.on_invalid,
@@ -606,7 +599,7 @@ class CompiledPipeline:
             self._stable(X), scale=self._scale, center=self._center, box_height=self._box_height(X)
         )
         if reason.any():
-            self._handle_invalid(reason)
+            report_invalid_poses(reason, self._on_invalid)
         features = features.reshape(n, -1)
         if self._fill_values is not None:
             features = impute(features, self._fill_values)
@@ -684,7 +677,7 @@ class CompiledPipeline:
         else:
             reason = 0
         if reason:
-            self._handle_invalid(np.array([reason]))
+            report_invalid_poses([reason], self._on_invalid)
             return [nan] * (2 * len(xs)) if self._fill_list is None else list(self._fill_list)
         features = []
         for x, y in zip(xs, ys, strict=True):
@@ -694,19 +687,6 @@ class CompiledPipeline:
         if fill is None:
             return features
         return [v if v == v else fill[i] for i, v in enumerate(features)]
-
-    def _handle_invalid(self, reason):
-        what = describe_invalid_poses(reason)
-        if self._on_invalid == "raise":
-            raise ValueError(
-                f"{what} Drop them, or build the pipeline with "
-                "normalize__on_invalid='nan' to impute them instead."
-            )
-        warnings.warn(
-            f"{what} They reach the model as NaN rows, as from the pipeline's normalizer.",
-            InvalidPoseWarning,
-            stacklevel=user_stacklevel(),
-        )
 
     def __repr__(self):
         widths = [w.shape[1] for w in self._weights_t]

@@ -46,8 +46,16 @@ missing keypoints come out as NaN coordinates.
 
 import numpy as np
 
-from ._layouts import available_layouts, canonical_column, get_layout, keypoint_columns
+from ._layouts import (
+    available_layouts,
+    canonical_column,
+    get_layout,
+    keypoint_column,
+    keypoint_columns,
+    split_keypoint_column,
+)
 from ._rules import missing_mask
+from ._validation import format_rows
 
 __all__ = [
     "METADATA_COLUMNS",
@@ -63,8 +71,6 @@ METADATA_COLUMNS = (
     "video", "frame", "person", "track", "ped_id", "image", "image_id",
     "label", "score", "xtl", "ytl", "xbr", "ybr", "usable",
 )  # fmt: skip
-
-_AXES = ("x", "y", "c")
 
 
 def flatten_pose_array(X, layout=None):
@@ -105,17 +111,14 @@ def uses_keypoint_names(feature_names, layout):
     """Whether ``feature_names`` name keypoints of ``layout`` (``<kp>_x`` ...)."""
     if feature_names is None:
         return False
-    wanted = {f"{kp}_{axis}" for kp in get_layout(layout).keypoints for axis in "xy"}
+    wanted = set(keypoint_columns(layout))
     return any(canonical_column(name) in wanted for name in feature_names)
 
 
 def _keypoint_like(name, layout):
     """Whether a canonical column name is ``<keypoint of some layout>_x|y|c``."""
-    if not isinstance(name, str):
-        return False
-    keypoint, sep, axis = name.rpartition("_")
-    known = keypoint in _ALL_KEYPOINTS or keypoint in layout.keypoints
-    return bool(sep) and axis in _AXES and known
+    keypoint, channel = split_keypoint_column(name)
+    return channel is not None and (keypoint in _ALL_KEYPOINTS or keypoint in layout.keypoints)
 
 
 _ALL_KEYPOINTS = frozenset(
@@ -132,8 +135,8 @@ def looks_like_layout(columns):
     """
     named = set()
     for column in columns:
-        keypoint, sep, axis = str(canonical_column(column)).rpartition("_")
-        if sep and axis in _AXES:
+        keypoint, channel = split_keypoint_column(str(canonical_column(column)))
+        if channel is not None:
             named.add(keypoint)
     best, best_score = None, 0.0
     for name in available_layouts():
@@ -258,21 +261,95 @@ def _array_as_fitted_frame(X, layout, feature_names):
     return pd.DataFrame(arr, columns=in_layout_order, copy=False)
 
 
-def keypoint_xy(X, layout, keypoints=None, *, feature_names=None, min_confidence=None):
-    """Coordinates of ``keypoints`` from validated 2-D pose data.
+def keypoint_column_indices(layout, keypoints, n_columns, feature_names=None):
+    """Which input column holds each coordinate and confidence of ``keypoints``.
+
+    The one reading of where a keypoint is, for :func:`keypoint_xy` and
+    :func:`skcross.compile_pipeline`: by name when ``feature_names`` name
+    keypoints of ``layout`` (``<kp>_x``, ``<kp>_y``, optionally ``<kp>_c``),
+    otherwise by position in the layout's order, ``x, y`` or ``x, y, c`` per
+    keypoint.
 
     Parameters
     ----------
-    X : ndarray of shape (n_samples, n_columns)
-        Validated float data (after :func:`flatten_pose_array` and
-        scikit-learn validation).
+    layout : str or KeypointLayout
+        Layout of the input.
+    keypoints : sequence of str
+        Keypoints to locate, in this order.
+    n_columns : int or None
+        Width of the input (by position it must be one of the layout's
+        :meth:`~KeypointLayout.widths`); None for a pose table, which is read
+        by name only.
+    feature_names : sequence of str, optional
+        The input's column names.
+
+    Returns
+    -------
+    xy_columns : ndarray of int64 of shape (n_keypoints, 2)
+        Column of each keypoint's x and y.
+    confidence_columns : ndarray of int64 of shape (n_keypoints,) or None
+        Column of each keypoint's confidence, -1 for a keypoint without one
+        (by name; it counts as present); None when no keypoint has one.
+
+    Examples
+    --------
+    >>> from skcross.pose._input import keypoint_column_indices
+    >>> xy, conf = keypoint_column_indices("coco18", ["neck", "r_hip"], 54)
+    >>> xy.tolist(), conf.tolist()
+    ([[3, 4], [24, 25]], [5, 26])
+    >>> xy, conf = keypoint_column_indices("coco18", ["neck"], 3, ["neck_c", "neck_y", "neck_x"])
+    >>> xy.tolist(), conf.tolist()
+    ([[2, 1]], [0])
+    """
+    layout = get_layout(layout)
+    if n_columns is None or uses_keypoint_names(feature_names, layout):
+        position = {name: i for i, name in enumerate(feature_names)}
+        needed = keypoint_columns(layout, keypoints=keypoints)
+        absent = [name for name in needed if name not in position]
+        if absent:
+            raise ValueError(
+                f"The pose table lacks the {layout.name!r} keypoint columns {absent[:6]}"
+                f"{' ...' if len(absent) > 6 else ''}."
+            )
+        xy = np.array([position[name] for name in needed], dtype=np.int64).reshape(-1, 2)
+        conf = np.array(
+            [position.get(keypoint_column(kp, "c"), -1) for kp in keypoints], dtype=np.int64
+        )
+        return xy, (conf if (conf >= 0).any() else None)
+    n_kp = layout.n_keypoints
+    if n_columns not in layout.widths():
+        raise ValueError(
+            f"Pose data for layout {layout.name!r} ({n_kp} keypoints) must have "
+            f"{2 * n_kp} columns (x, y per keypoint) or {3 * n_kp} columns "
+            f"(x, y, confidence per keypoint); got {n_columns} columns "
+            f"(n_features = {n_columns})."
+        )
+    channels = n_columns // n_kp
+    first = np.array([layout.index(kp) * channels for kp in keypoints], dtype=np.int64)
+    return np.stack([first, first + 1], axis=1), (first + 2 if channels == 3 else None)
+
+
+def keypoint_xy(X, layout, keypoints=None, *, feature_names=None, min_confidence=None):
+    """Coordinates of ``keypoints``: a pose table or validated 2-D pose data
+    as ``(n, k, 2)``, NaN where a keypoint is missing.
+
+    Parameters
+    ----------
+    X : DataFrame or ndarray of shape (n_samples, n_columns)
+        A pose table, read by column name (``<kp>_x``, ``<kp>_y`` and, where
+        present, ``<kp>_c``; other columns are not read) and checked: an
+        infinite value in a column read is an error naming its rows, as the
+        estimators' validation has it (a missing keypoint is NaN, or has
+        confidence 0). Or validated float data (after
+        :func:`flatten_pose_array` and scikit-learn validation).
     layout : str or KeypointLayout
         Layout of the positional columns.
     keypoints : sequence of str, optional
         Keypoints to return, in this order; default all of the layout.
     feature_names : array of str, optional
-        Column names; when they name keypoints (``<kp>_x``, ``<kp>_y``,
-        ``<kp>_c``) columns are taken by name, otherwise by position.
+        Column names of an array; when they name keypoints (``<kp>_x``,
+        ``<kp>_y``, ``<kp>_c``) columns are taken by name, otherwise by
+        position (:func:`keypoint_column_indices`).
     min_confidence : float, optional
         Confidences below this turn the keypoint into NaN.
 
@@ -280,54 +357,50 @@ def keypoint_xy(X, layout, keypoints=None, *, feature_names=None, min_confidence
     -------
     xy : ndarray of shape (n_samples, n_keypoints, 2)
         float64 coordinates, NaN where a keypoint is missing.
+
+    Examples
+    --------
+    >>> import pandas as pd
+    >>> from skcross.pose._input import keypoint_xy
+    >>> table = pd.DataFrame({"video": ["a", "a"], "neck_x": [1.0, 2.0],
+    ...                       "neck_y": [3.0, 4.0], "neck_c": [0.9, 0.0]})
+    >>> keypoint_xy(table, "coco18", ["neck"]).tolist()
+    [[[1.0, 3.0]], [[nan, nan]]]
     """
     layout = get_layout(layout)
     keypoints = layout.keypoints if keypoints is None else tuple(keypoints)
-    if uses_keypoint_names(feature_names, layout):
-        xy, conf = _by_name(X, layout, keypoints, list(feature_names))
+    if hasattr(X, "columns"):
+        xy_columns, conf_columns = keypoint_column_indices(layout, keypoints, None, X.columns)
+        X, xy_columns, conf_columns = _table_values(X, xy_columns, conf_columns)
     else:
-        xy, conf = _by_position(X, layout, keypoints)
-    xy = np.array(xy, dtype=np.float64, copy=True)
-    if conf is not None:
+        names = None if feature_names is None else list(feature_names)
+        xy_columns, conf_columns = keypoint_column_indices(layout, keypoints, X.shape[1], names)
+    xy = np.array(X[:, xy_columns], dtype=np.float64)
+    if conf_columns is not None:
+        conf = np.where(conf_columns < 0, np.inf, X[:, conf_columns])
         xy[missing_mask(conf, min_confidence)] = np.nan
     return xy
 
 
-def _by_position(X, layout, keypoints):
-    n_kp = layout.n_keypoints
-    width = X.shape[1]
-    if width not in layout.widths():
+def _table_values(table, xy_columns, conf_columns):
+    """The columns of ``table`` that the indices point to, as float64 (pd.NA as
+    NaN), and the indices into them; an infinite value is an error."""
+    used = xy_columns.ravel()
+    if conf_columns is not None:
+        used = np.concatenate([used, conf_columns[conf_columns >= 0]])
+    used = np.unique(used)
+    values = table.iloc[:, used].to_numpy(dtype=np.float64, na_value=np.nan)
+    infinite = np.isinf(values)
+    if infinite.any():
+        columns = [table.columns[i] for i in used[infinite.any(axis=0)]]
+        rows = table.index[infinite.any(axis=1)]
         raise ValueError(
-            f"Pose data for layout {layout.name!r} ({n_kp} keypoints) must have "
-            f"{2 * n_kp} columns (x, y per keypoint) or {3 * n_kp} columns "
-            f"(x, y, confidence per keypoint); got {width} columns "
-            f"(n_features = {width})."
+            f"The pose table holds infinite values in the columns {columns[:6]}"
+            f"{' ...' if len(columns) > 6 else ''} at row(s) {format_rows(rows)}; "
+            "a missing keypoint is NaN (or has confidence 0)."
         )
-    channels = width // n_kp
-    cube = X.reshape(X.shape[0], n_kp, channels)
-    idx = [layout.index(kp) for kp in keypoints]
-    conf = cube[:, idx, 2] if channels == 3 else None
-    return cube[:, idx, :2], conf
-
-
-def _by_name(X, layout, keypoints, names):
-    position = {name: i for i, name in enumerate(names)}
-    needed = [f"{kp}_{axis}" for kp in keypoints for axis in "xy"]
-    absent = [name for name in needed if name not in position]
-    if absent:
-        raise ValueError(
-            f"Pose DataFrame for layout {layout.name!r} lacks the columns "
-            f"{absent}; it needs '<keypoint>_x' and '<keypoint>_y' for "
-            f"{list(keypoints)}."
-        )
-    cols = [position[name] for name in needed]
-    xy = X[:, cols].reshape(X.shape[0], len(keypoints), 2)
-    conf_names = [f"{kp}_c" for kp in keypoints]
-    present = [name in position for name in conf_names]
-    if not any(present):
-        return xy, None
-    conf = np.full((X.shape[0], len(keypoints)), np.inf)
-    for j, (name, here) in enumerate(zip(conf_names, present, strict=True)):
-        if here:
-            conf[:, j] = X[:, position[name]]
-    return xy, conf
+    into = np.full(table.shape[1], -1, dtype=np.int64)
+    into[used] = np.arange(len(used))
+    if conf_columns is not None:
+        conf_columns = np.where(conf_columns < 0, -1, into[conf_columns])
+    return values, into[xy_columns], conf_columns
