@@ -134,3 +134,16 @@ def test_robustness_evaluation_quick_run_reports_every_goal(tmp_path):
         }  # fmt: skip
     assert len(result["targets"]) == 5
     assert all(isinstance(t["met"], bool) for t in result["targets"])
+
+
+def test_training_size_evaluation_quick_run_reports_every_size_and_seed(tmp_path):
+    _, result = _quick_run("eval_training_size.py", tmp_path)
+    assert [row["data"].split("(")[0] for row in result["rows"]] == [
+        "load_synthetic",
+        "make_crossing_poses",
+    ]
+    assert result["jaad"]["root"].endswith("tests/data/jaad_sample")  # never the shared data
+    for row in result["rows"]:
+        assert row["n_pedestrians"] <= row["n_poses"]
+        assert 0.0 <= row["jaad_c_recall"] <= 1.0
+        assert row["ratio"] == row["accuracy_missing_2_to_4"] / row["accuracy_complete"]
