@@ -30,10 +30,14 @@ def test_tutorial_blocks_run(jaad_sample_dir, tmp_path, monkeypatch):
     tracks = namespace["tracks"]
     assert {"track", "state", "state_smoothed"} <= set(tracks.columns)
     # the tutorial says `skcross predict` does all of the above: same states
-    assert main(["predict", str(jaad_sample_dir / "openpose"), "--out", "cli.csv"]) == 0
+    args = ["predict", str(jaad_sample_dir / "openpose"), "--out", "cli.csv", "--smooth"]
+    assert main(args) == 0
     cli = pd.read_csv(tmp_path / "cli.csv")
     key = ["video", "frame", "person"]  # one detection (track numbers are per video there)
     joined = tracks.merge(cli, on=key, suffixes=("", "_cli"), validate="one_to_one")
     assert len(joined) == len(tracks) == len(cli)
     assert (joined["usable"] == joined["state"].notna()).all()
-    assert (joined["state"].fillna("-") == joined["state_cli"].fillna("-")).all()
+    for column in ("state", "state_smoothed"):
+        assert (joined[column].fillna("-") == joined[f"{column}_cli"].fillna("-")).all()
+    # rows before a track's first usable pose: no state from no evidence, in both
+    assert joined["state_smoothed"].isna().any()

@@ -54,8 +54,11 @@ def test_nan_frames_propagate_the_prior():
     s = 0.05
     proba = np.array([[np.nan] * 3] * 2 + [NC] * 10 + [[np.nan] * 3] * 40 + [C])
     filtered = CrossingStateFilter(switch_probability=s).filter(proba)
-    assert np.isfinite(filtered).all()
-    np.testing.assert_allclose(filtered[:2], 1 / 3)  # nothing known yet: uniform
+    # nothing known yet: no belief, so no state (not the uniform prior's argmax, 'C')
+    assert np.isnan(filtered[:2]).all() and np.isfinite(filtered[2:]).all()
+    # the first usable pose starts from the uniform prior, as if it were the first frame
+    np.testing.assert_allclose(filtered[2:], CrossingStateFilter(switch_probability=s).filter(
+        proba[2:]))
     previous = filtered[11]
     np.testing.assert_allclose(filtered[12], (1 - s) * previous + s / 2 * (1 - previous))
     # a long gap drifts toward uniform, and the next frame is believed
@@ -87,6 +90,14 @@ def test_tracks_are_filtered_independently():
     np.testing.assert_array_equal(together[1::2], CrossingStateFilter().filter(b))
     # one track: b's rows would pull a's belief
     assert not np.allclose(CrossingStateFilter().filter(proba)[0::2], together[0::2])
+
+
+def test_no_belief_before_a_tracks_first_usable_pose_online():
+    smoother = CrossingStateFilter()
+    assert np.isnan(smoother.update("a", [np.nan] * 3)).all()
+    assert np.isnan(smoother.states_["a"]).all()
+    np.testing.assert_allclose(smoother.update("a", LONG), LONG)  # the uniform prior times LONG
+    assert np.isfinite(smoother.update("a", [np.nan] * 3)).all()  # then the belief carries
 
 
 def test_reset_forgets_every_track():

@@ -118,10 +118,8 @@ class VideoPredictor:
         self._add_states(out, proba, usable, "")
         out["usable"] = usable
         if self.smooth:
+            # NaN before a track's first usable pose: no evidence, no state
             smoothed = self._filter.filter(proba, tracks=tracks) if n else proba
-            # before a track's first usable pose the filter has only its uniform prior
-            seen = pd.Series(usable).groupby(tracks).cumsum().to_numpy() > 0
-            smoothed[~seen] = np.nan
             self._add_states(out, smoothed, np.isfinite(smoothed).all(axis=1), "_smoothed")
         return pd.DataFrame(out, columns=self.output_columns(table))
 

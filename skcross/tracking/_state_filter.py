@@ -28,11 +28,15 @@ class CrossingStateFilter(BaseEstimator):
     ``predicted = (1 - s) * prev + s / (K - 1) * (1 - prev)``,
     ``filtered = predicted * p_t / sum(predicted * p_t)``,
 
-    starting from ``p_0`` on a track's first frame (a uniform prior). A
-    frame whose probabilities are all NaN (no usable pose) gets the
-    predicted probabilities alone: the belief drifts toward uniform and
-    nothing is emitted as NaN. The filter is the same for every class, so a
-    permutation of the columns permutes the output the same way.
+    starting from ``p_0`` on a track's first usable frame (a uniform prior).
+    A frame whose probabilities are all NaN (no usable pose) gets the
+    predicted probabilities alone: the belief carries over and drifts toward
+    uniform. Before a track's first usable pose there is no evidence and no
+    belief: those rows are NaN, as pandas' ``ewm`` gives NaN before its first
+    observation, so no state can be read from nothing (an ``argmax`` of the
+    uniform prior would say ``classes[0]``; test ``np.isnan(row).any()``
+    first). The filter is the same for every class, so a permutation of the
+    columns permutes the output the same way.
 
     Parameters
     ----------
@@ -51,7 +55,7 @@ class CrossingStateFilter(BaseEstimator):
     states_ : dict
         The filtered probabilities of each track's last frame, by track id,
         for :meth:`update` (set by the first :meth:`update`; emptied by
-        :meth:`reset`).
+        :meth:`reset`); NaN for a track without a usable pose yet.
 
     Examples
     --------
@@ -75,6 +79,12 @@ class CrossingStateFilter(BaseEstimator):
     >>> rows = [online.update("ped-1", row) for row in proba]
     >>> np.allclose(rows, filtered)
     True
+
+    A track's frames before its first usable pose (rows of NaN) have no
+    belief, so no state:
+
+    >>> CrossingStateFilter().update("ped-2", [np.nan] * 3)
+    array([nan, nan, nan])
     """
 
     _parameter_constraints = {
@@ -118,13 +128,17 @@ class CrossingStateFilter(BaseEstimator):
         return proba, unusable
 
     def _step(self, previous, proba, unusable):
-        """Filtered rows from the previous ones (NaN rows: a track's first frame)."""
+        """Filtered rows from the previous ones (NaN rows: no usable pose yet)."""
         s, k = self.switch_probability, proba.shape[1]
         first = np.isnan(previous[:, 0])
         predicted = (1 - s) * previous + s / (k - 1) * (1 - previous)
         predicted[first] = 1.0 / k
         posterior = predicted * np.where(unusable[:, None], 1.0, proba)
-        return posterior / posterior.sum(axis=1, keepdims=True)
+        posterior /= posterior.sum(axis=1, keepdims=True)
+        # no evidence yet: no belief (the uniform prior carries over unchanged,
+        # since the transition keeps it uniform)
+        posterior[first & unusable] = np.nan
+        return posterior
 
     def filter(self, proba, tracks=None):
         """Filter a whole table of per-frame probabilities, each track on its own.
@@ -144,7 +158,8 @@ class CrossingStateFilter(BaseEstimator):
         Returns
         -------
         ndarray of shape (n_frames, n_classes)
-            Filtered probabilities, rows in the input order.
+            Filtered probabilities, rows in the input order; NaN on a
+            track's rows before its first usable pose (no evidence).
 
         Raises
         ------
@@ -197,7 +212,8 @@ class CrossingStateFilter(BaseEstimator):
         Returns
         -------
         ndarray of shape (n_classes,)
-            The track's filtered probabilities at this frame.
+            The track's filtered probabilities at this frame; NaN while the
+            track has had no usable pose (no evidence, so no state).
         """
         n_classes = self._n_classes()
         row = np.asarray(proba_row, dtype=float)
