@@ -178,3 +178,32 @@ def test_end_to_end_on_synthetic_sequences_fewer_switches_no_fewer_responses():
     assert smooth["n_within"] >= raw["n_within"]
     raw_switches = _switches_on_constant_stretches(frames, raw_labels)
     assert _switches_on_constant_stretches(frames, filtered_labels) * 3 <= raw_switches
+
+
+def test_frames_order_each_track_whatever_the_row_order():
+    rng = np.random.default_rng(3)
+    proba = np.vstack([_noisy(NC, 12, rng), _noisy(C, 12, rng)])
+    tracks = np.repeat(["a", "b"], 12)
+    frames = np.tile(np.arange(12), 2)
+    in_order = CrossingStateFilter().filter(proba, tracks=tracks)
+    shuffled = rng.permutation(len(proba))
+    filtered = CrossingStateFilter().filter(
+        proba[shuffled], tracks=tracks[shuffled], frames=frames[shuffled]
+    )
+    np.testing.assert_allclose(filtered, in_order[shuffled])  # back in the input's row order
+    # without frames the rows are taken as given: another (backward in time) answer
+    assert not np.allclose(
+        CrossingStateFilter().filter(proba[shuffled], tracks=tracks[shuffled]), in_order[shuffled]
+    )
+
+
+def test_a_frame_twice_in_one_track_is_refused_naming_the_rows():
+    proba = np.array([NC] * 5)
+    frames = [0, 1, 1, 2, 0]
+    tracks = ["a", "a", "a", "a", "b"]
+    with pytest.raises(ValueError, match=r"track 'a' has frame 1 in more than one row.* 1, 2\.$"):
+        CrossingStateFilter().filter(proba, tracks=tracks, frames=frames)
+    # the same frame in two tracks is two pedestrians, not a repeat
+    CrossingStateFilter().filter(proba, tracks=tracks, frames=[0, 1, 2, 3, 0])
+    with pytest.raises(ValueError, match="frames must have one value per row"):
+        CrossingStateFilter().filter(proba, frames=[0, 1])

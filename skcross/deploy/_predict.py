@@ -118,10 +118,21 @@ class VideoPredictor:
         self._add_states(out, proba, usable, "")
         out["usable"] = usable
         if self.smooth:
-            # NaN before a track's first usable pose: no evidence, no state
-            smoothed = self._filter.filter(proba, tracks=tracks) if n else proba
+            # along each track in frame order, whatever the row order; NaN before a
+            # track's first usable pose: no evidence, no state
+            smoothed = self._smoothed(proba, tracks, out, source) if n else proba
             self._add_states(out, smoothed, np.isfinite(smoothed).all(axis=1), "_smoothed")
         return pd.DataFrame(out, columns=self.output_columns(table))
+
+    def _smoothed(self, proba, tracks, out, source):
+        try:
+            return self._filter.filter(proba, tracks=tracks, frames=out["frame"])
+        except ValueError as error:
+            raise ValueError(
+                f"{source}: video {out['video'][0]!r}: {error} (rows count from 0 within the "
+                "video). A track is one pedestrian: fix its ids, or let the detections be "
+                "linked into tracks."
+            ) from None
 
     def _add_states(self, out, proba, known, suffix):
         state = np.full(len(proba), None, dtype=object)

@@ -8,11 +8,18 @@ from sklearn.base import BaseEstimator
 from sklearn.utils._param_validation import Interval
 
 from .._classes import CLASSES
+from ..pose._validation import format_rows
 
 __all__ = ["CrossingStateFilter"]
 
 # rows of probabilities must sum to 1 within this (float32 softmax outputs do)
 _SUM_TOLERANCE = 1e-3
+
+
+def _plain(value):
+    """A numpy scalar as the Python value it holds (``3``, not ``np.float64(3.0)``)."""
+    value = value.item() if isinstance(value, np.generic) else value
+    return int(value) if isinstance(value, float) and value.is_integer() else value
 
 
 class CrossingStateFilter(BaseEstimator):
@@ -140,11 +147,12 @@ class CrossingStateFilter(BaseEstimator):
         posterior[first & unusable] = np.nan
         return posterior
 
-    def filter(self, proba, tracks=None):
+    def filter(self, proba, tracks=None, frames=None):
         """Filter a whole table of per-frame probabilities, each track on its own.
 
         Equivalent to a fresh filter's :meth:`update` called on every row in
-        order; does not touch :attr:`states_`.
+        order (in frame order within each track when ``frames`` is given);
+        does not touch :attr:`states_`.
 
         Parameters
         ----------
@@ -152,8 +160,12 @@ class CrossingStateFilter(BaseEstimator):
             Per-frame probabilities, columns in the order of ``classes``; a
             row of NaN is a frame without a usable pose.
         tracks : array-like of shape (n_frames,), optional
-            Track of each row; default one track. Each track's rows are taken
-            in the order given (sort by frame first); tracks may interleave.
+            Track of each row; default one track. Tracks may interleave.
+        frames : array-like of shape (n_frames,), optional
+            Frame number of each row: each track's rows are filtered in frame
+            order whatever the row order (the output stays in the input's
+            row order), and a frame that repeats within a track is an error.
+            Default: each track's rows are taken in the order given.
 
         Returns
         -------
@@ -165,8 +177,22 @@ class CrossingStateFilter(BaseEstimator):
         ------
         ValueError
             If a row is not probabilities (naming the first such row), the
-            width is not the number of classes, or ``tracks`` has another
-            length.
+            width is not the number of classes, ``tracks`` or ``frames`` has
+            another length, or a track has a frame in more than one row
+            (naming the rows).
+
+        Examples
+        --------
+        Rows in any order, filtered along each track in frame order:
+
+        >>> import numpy as np
+        >>> from skcross.tracking import CrossingStateFilter
+        >>> proba = np.array([[0.8, 0.1, 0.1], [0.1, 0.8, 0.1], [0.1, 0.8, 0.1]])
+        >>> frames = [2, 1, 0]
+        >>> reversed_rows = CrossingStateFilter().filter(proba, frames=frames)
+        >>> in_order = CrossingStateFilter().filter(proba[::-1])[::-1]
+        >>> np.allclose(reversed_rows, in_order)
+        True
         """
         n_classes = self._n_classes()
         proba, unusable = self._check_proba(proba, n_classes, "proba")
@@ -185,7 +211,10 @@ class CrossingStateFilter(BaseEstimator):
                     f"tracks has missing values at rows {np.flatnonzero(track < 0)[:5].tolist()}."
                 )
         # position of each row within its track: step t updates every track's row t at once
-        order = np.argsort(track, kind="stable")
+        if frames is None:
+            order = np.argsort(track, kind="stable")
+        else:
+            order = self._frame_order(track, tracks, frames, n)
         starts = np.r_[0, np.flatnonzero(np.diff(track[order])) + 1]
         rank = np.empty(n, dtype=np.int64)
         rank[order] = np.arange(n) - np.repeat(starts, np.diff(np.r_[starts, n]))
@@ -198,6 +227,35 @@ class CrossingStateFilter(BaseEstimator):
             state[track[rows]] = self._step(state[track[rows]], proba[rows], unusable[rows])
             filtered[rows] = state[track[rows]]
         return filtered
+
+    @staticmethod
+    def _frame_order(track, tracks, frames, n):
+        """Rows sorted by track, then frame; a frame twice in one track is an error."""
+        try:
+            frames = np.asarray(frames, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise ValueError("frames must hold frame numbers.") from None
+        if frames.shape != (n,):
+            raise ValueError(
+                f"frames must have one value per row of proba ({n},); got {frames.shape}."
+            )
+        if np.isnan(frames).any():
+            raise ValueError(
+                f"frames has missing values at rows {format_rows(np.flatnonzero(np.isnan(frames)))}."
+            )
+        order = np.lexsort((frames, track))
+        repeated = (np.diff(track[order]) == 0) & (np.diff(frames[order]) == 0)
+        if repeated.any():
+            twice = np.zeros(n, dtype=bool)
+            twice[order[1:][repeated]] = twice[order[:-1][repeated]] = True
+            first = order[np.flatnonzero(repeated)[0]]
+            who = "the track" if tracks is None else f"track {_plain(tracks[first])!r}"
+            raise ValueError(
+                f"{who} has frame {_plain(frames[first])} in more than one row; a track has one "
+                f"row per frame. Rows with a repeated track and frame: "
+                f"{format_rows(np.flatnonzero(twice))}."
+            )
+        return order
 
     def update(self, track_id, proba_row):
         """Filter one new frame of one track (online use).
