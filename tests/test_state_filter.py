@@ -57,8 +57,9 @@ def test_nan_frames_propagate_the_prior():
     # nothing known yet: no belief, so no state (not the uniform prior's argmax, 'C')
     assert np.isnan(filtered[:2]).all() and np.isfinite(filtered[2:]).all()
     # the first usable pose starts from the uniform prior, as if it were the first frame
-    np.testing.assert_allclose(filtered[2:], CrossingStateFilter(switch_probability=s).filter(
-        proba[2:]))
+    np.testing.assert_allclose(
+        filtered[2:], CrossingStateFilter(switch_probability=s).filter(proba[2:])
+    )
     previous = filtered[11]
     np.testing.assert_allclose(filtered[12], (1 - s) * previous + s / 2 * (1 - previous))
     # a long gap drifts toward uniform, and the next frame is believed

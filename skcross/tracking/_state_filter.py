@@ -240,9 +240,8 @@ class CrossingStateFilter(BaseEstimator):
                 f"frames must have one value per row of proba ({n},); got {frames.shape}."
             )
         if np.isnan(frames).any():
-            raise ValueError(
-                f"frames has missing values at rows {format_rows(np.flatnonzero(np.isnan(frames)))}."
-            )
+            rows = format_rows(np.flatnonzero(np.isnan(frames)))
+            raise ValueError(f"frames has missing values at rows {rows}.")
         order = np.lexsort((frames, track))
         repeated = (np.diff(track[order]) == 0) & (np.diff(frames[order]) == 0)
         if repeated.any():
