@@ -490,7 +490,6 @@ def test_non_number_in_a_keypoint_column(tmp_path, save, capsys):
     [
         ("xtl", "1.5", "column 'xtl' holds values that are not numbers"),
         ("ybr", "80", "column 'ybr' holds values that are not numbers"),
-        ("track", "1", "has track values that are not integers"),
         ("person", "0", "has person values that are not integers"),
     ],
 )

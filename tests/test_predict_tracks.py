@@ -62,3 +62,63 @@ def test_a_frame_twice_in_one_track_is_refused_naming_the_rows(tmp_path, capsys)
     assert "rows with a repeated track and frame: 4, 5." in err.lower()
     # per-frame states need no order: the same table is labelled without --smooth
     assert len(_predict(table, tmp_path)) == len(table)
+
+
+PIE_IDS = np.repeat(["5_1_1731", "0_54_239b"], 12)
+
+
+@pytest.mark.parametrize("out_name", ["s.csv", "s.parquet"])
+def test_text_track_ids_are_kept_as_they_are(tmp_path, out_name):
+    # PIE / JAAD pedestrian ids: before, refused ('not integers') or, earlier, coerced
+    table = _poses().assign(track=PIE_IDS)
+    src = tmp_path / "pie.csv"
+    table.to_csv(src, index=False)
+    out = tmp_path / out_name
+    assert main(["predict", str(src), "--out", str(out), "--smooth", "--quiet"]) == 0
+    result = pd.read_csv(out) if out_name.endswith(".csv") else pd.read_parquet(out)
+    assert result["track"].tolist() == PIE_IDS.tolist()
+    # filtered as two tracks: the same numbers as with integer ids for them
+    numbered = _predict(_poses(), tmp_path, "--smooth", name="numbered.csv")
+    np.testing.assert_allclose(result[SMOOTHED], numbered[SMOOTHED])
+
+
+@pytest.mark.parametrize(
+    "bad, shown",
+    [([np.nan, np.nan], "[nan, nan]"), (["", " "], "[nan, ' ']"), ([1.7, 1.2], "[1.7, 1.2]")],
+)
+def test_missing_or_fractional_track_ids_are_refused(tmp_path, capsys, bad, shown):
+    # before: NaN became -9223372036854775808, 1.7 and 1.2 one track 1
+    tracks = np.repeat([1.0, 2.0], 12).astype(object)
+    tracks[[3, 9]] = bad
+    err = _error(_poses().assign(track=tracks), tmp_path, capsys)
+    assert "bad.csv: column 'track' has track ids that are missing or numbers that are " in err
+    assert "row(s) 3, 9 (rows count from 0, header excluded)" in err and shown in err
+
+
+def test_whole_float_and_mixed_track_ids(tmp_path):
+    # whole floats (a Parquet float column) are integers; a mix of numbers and text is text
+    floats = _predict(_poses().assign(track=np.repeat([7.0, 3.0], 12)), tmp_path, name="f.csv")
+    assert floats["track"].tolist() == np.repeat([7, 3], 12).tolist()
+    mixed = np.repeat(["3", "0_54_239b"], 12)
+    src = tmp_path / "mixed.parquet"
+    _poses().assign(track=mixed).to_parquet(src)
+    out = tmp_path / "mixed_states.parquet"
+    assert main(["predict", str(src), "--out", str(out), "--quiet"]) == 0
+    assert pd.read_parquet(out)["track"].tolist() == mixed.tolist()
+
+
+def test_one_parquet_file_of_integer_then_text_track_ids(tmp_path, capsys):
+    first = _poses().assign(video="a")
+    second = _poses().assign(video="b", track=PIE_IDS)
+    src = tmp_path / "two.csv"
+    pd.concat([second, first]).to_csv(src, index=False)
+    out = tmp_path / "two.parquet"
+    # text first: the integer ids of the later video are written as their digits
+    assert main(["predict", str(src), "--out", str(out), "--quiet"]) == 0
+    result = pd.read_parquet(out)
+    assert result["track"].tolist() == [*PIE_IDS, *map(str, first["track"])]
+    pd.concat([first, second]).to_csv(src, index=False)
+    out.unlink()
+    assert main(["predict", str(src), "--out", str(out)]) == 2
+    assert "video 'b' has text track ids, the videos before it integers" in capsys.readouterr().err
+    assert not out.exists()

@@ -11,9 +11,10 @@ Formats (:data:`POSE_FORMATS`):
 - ``"table"``: a tidy CSV or Parquet file (or a folder of Parquet files) with
   ``<kp>_x, <kp>_y[, <kp>_c]`` columns of one layout, a ``frame`` column
   and optionally ``video``, ``person``, ``track`` and box columns
-  (``xtl, ytl, xbr, ybr``); ``frame``, ``person`` and ``track`` hold
-  integers, the keypoint and box columns numbers or nothing (anything else is
-  an error naming the file, the column and the rows).
+  (``xtl, ytl, xbr, ybr``); ``frame`` and ``person`` hold integers, ``track``
+  identifiers (integers or text such as PIE's ``"5_1_1731"``, none missing),
+  the keypoint and box columns numbers or nothing (anything else is an error
+  naming the file, the column and the rows).
 
 Detection looks at names and the first bytes of a file only.
 """
@@ -37,9 +38,10 @@ __all__ = ["POSE_FORMATS", "detect_pose_format", "read_poses"]
 POSE_FORMATS = ("openpose", "alphapose", "mmpose", "ultralytics", "table")
 
 #: Columns of a tidy table that hold integers when present (frame numbers,
-#: tracker ids, the person's number within its frame); its keypoint and box
-#: columns hold numbers or nothing.
-_INTEGER_COLUMNS = ("frame", "track", "person")
+#: the person's number within its frame); its track ids are identifiers
+#: (:func:`_check_track_ids`), its keypoint and box columns numbers or nothing.
+_INTEGER_COLUMNS = ("frame", "person")
+_TRACK_COLUMN = "track"
 
 _PEEK_BYTES = 1 << 16
 _TABLE_SUFFIXES = (".csv", ".parquet", ".pq")
@@ -370,6 +372,8 @@ def _table_videos(path, layout, chunk_rows):
         for column in _INTEGER_COLUMNS:
             if column in chunk.columns:
                 _check_integers(chunk, column, file)
+        if _TRACK_COLUMN in chunk.columns:
+            _check_track_ids(chunk, _TRACK_COLUMN, file)
         videos = chunk["video"].to_numpy()
         # positions where the video changes, within the chunk
         starts = np.flatnonzero(np.r_[True, videos[1:] != videos[:-1]])
@@ -405,6 +409,35 @@ def _check_integers(chunk, column, file):
         )
 
 
+def _check_track_ids(chunk, column, file):
+    """Every track id of a chunk of ``file`` is an integer or a text (an identifier,
+    such as PIE's ``"5_1_1731"``); a missing id, or a number with a fraction (two
+    tracks 1.7 and 1.2 would not be told apart by a tracker's integer ids) is
+    refused naming the rows."""
+    values = chunk[column]
+    missing = values.isna().to_numpy() | values.astype(str).str.strip().eq("").to_numpy()
+    numbers = pd.to_numeric(values, errors="coerce").to_numpy(dtype=np.float64)
+    fractional = ~np.isnan(numbers) & ~(np.isfinite(numbers) & (numbers % 1 == 0))
+    bad = missing | fractional
+    if bad.any():
+        raise ValueError(
+            f"{file}: column {column!r} has track ids that are missing or numbers that are "
+            f"not integers at row(s) {format_rows(chunk.index[bad])} (rows count from 0, "
+            f"header excluded), e.g. {values[bad].head(3).tolist()}; a track id is an "
+            "integer or a text such as '5_1_1731'."
+        )
+
+
+def _track_ids(values):
+    """A video's checked track ids as they are: integers when every id is one (a
+    column of whole floats, or numbers read as text, become integers), else text
+    (where a CSV read in chunks gave some ids as numbers, their digits)."""
+    numbers = pd.to_numeric(values, errors="coerce")
+    if numbers.notna().all():
+        return numbers.astype(np.int64)
+    return values.map(lambda v: v if isinstance(v, str) else str(int(v))).astype(str)
+
+
 def _table_video(chunks, video, path, layout):
     table = pd.concat(chunks, ignore_index=True) if len(chunks) > 1 else chunks[0].copy()
     table.index = pd.RangeIndex(len(table))
@@ -415,6 +448,8 @@ def _table_video(chunks, video, path, layout):
     for column in BOX_COLUMNS:
         if column in table.columns:
             table[column] = pd.to_numeric(table[column])
+    if _TRACK_COLUMN in table.columns:
+        table[_TRACK_COLUMN] = _track_ids(table[_TRACK_COLUMN])
     if "person" not in table.columns:
         table["person"] = table.groupby("frame").cumcount()
     table.attrs = {

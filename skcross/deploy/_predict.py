@@ -143,8 +143,8 @@ class VideoPredictor:
             out[f"{name}{suffix}"] = proba[:, column]
 
     def _tracks(self, table, layout, source):
-        if "track" in table.columns:
-            return pd.to_numeric(table["track"]).to_numpy(dtype=np.int64)
+        if "track" in table.columns:  # identifiers (integers or text), as the input has them
+            return table["track"].to_numpy()
         if table.attrs.get("person_is_track"):
             return table["person"].to_numpy(dtype=np.int64)
         if len(table) == 0:

@@ -325,17 +325,25 @@ def _sink(out, kind, dir_format):
 
 def _arrow_schema(table):
     import pyarrow as pa
+    from pandas.api.types import is_integer_dtype
 
     types = {"video": pa.string(), "state": pa.string(), "state_smoothed": pa.string(),
-             "frame": pa.int64(), "track": pa.int64(), "person": pa.int64(),
-             "usable": pa.bool_()}  # fmt: skip
+             "frame": pa.int64(), "person": pa.int64(), "usable": pa.bool_()}  # fmt: skip
+    # track ids are identifiers: integers, or text (PIE's '5_1_1731')
+    types["track"] = pa.int64() if is_integer_dtype(table["track"]) else pa.string()
     return pa.schema([(c, types.get(c, pa.float64())) for c in table.columns])
 
 
-def _to_arrow(table):
+def _to_arrow(table, schema=None):
+    """``table`` as an arrow table of ``schema`` (default its own): a video whose track
+    ids are integers goes into a file whose ids are text as their digits."""
     import pyarrow as pa
+    from pandas.api.types import is_integer_dtype
 
-    return pa.Table.from_pandas(table, schema=_arrow_schema(table), preserve_index=False)
+    schema = _arrow_schema(table) if schema is None else schema
+    if schema.field("track").type == pa.string() and is_integer_dtype(table["track"]):
+        table = table.assign(track=table["track"].astype(str))
+    return pa.Table.from_pandas(table, schema=schema, preserve_index=False)
 
 
 class _Counts:
@@ -349,21 +357,32 @@ class _Counts:
 
 class _ParquetSink(_Counts):
     def __init__(self, path):
-        self.path, self.writer, self.columns = path, None, None
+        self.path, self.writer, self.columns, self.schema = path, None, None, None
 
     def write(self, video, table):
+        import pyarrow as pa
         import pyarrow.parquet as pq
 
         self.count(table)
         if self.writer is None:
             self.columns = list(table.columns)
-            self.writer = pq.ParquetWriter(self.path, _arrow_schema(table))
+            self.schema = _arrow_schema(table)
+            self.writer = pq.ParquetWriter(self.path, self.schema)
         elif list(table.columns) != self.columns:
             raise CommandError(
                 f"video {video!r} gives the columns {list(table.columns)}, the videos "
                 f"before it {self.columns}: write one file per video (--out DIR)."
             )
-        self.writer.write_table(_to_arrow(table))
+        elif (
+            self.schema.field("track").type != pa.string()
+            and _arrow_schema(table).field("track").type == pa.string()
+        ):
+            raise CommandError(
+                f"video {video!r} has text track ids, the videos before it integers: "
+                "one Parquet file holds one kind; write one file per video (--out DIR) "
+                "or a CSV file."
+            )
+        self.writer.write_table(_to_arrow(table, self.schema))
 
     def close(self):
         if self.writer is not None:
