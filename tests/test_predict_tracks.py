@@ -91,7 +91,7 @@ def test_missing_or_fractional_track_ids_are_refused(tmp_path, capsys, bad, show
     tracks = np.repeat([1.0, 2.0], 12).astype(object)
     tracks[[3, 9]] = bad
     err = _error(_poses().assign(track=tracks), tmp_path, capsys)
-    assert "bad.csv: column 'track' has track ids that are missing or numbers that are " in err
+    assert "bad.csv: column 'track' has ids that are missing or numbers that are " in err
     assert "row(s) 3, 9 (rows count from 0, header excluded)" in err and shown in err
 
 
@@ -121,4 +121,56 @@ def test_one_parquet_file_of_integer_then_text_track_ids(tmp_path, capsys):
     out.unlink()
     assert main(["predict", str(src), "--out", str(out)]) == 2
     assert "video 'b' has text track ids, the videos before it integers" in capsys.readouterr().err
+    assert not out.exists()
+
+
+@pytest.fixture(scope="module")
+def jaad_table(jaad_sample_dir, tmp_path_factory):
+    """The JAAD sample as ``skcross data jaad`` writes it: 7 pedestrians, ``ped_id``."""
+    out = tmp_path_factory.mktemp("jaad") / "jaad.csv"
+    args = ["data", "jaad", "--root", str(jaad_sample_dir), "--openpose",
+            str(jaad_sample_dir / "openpose"), "--out", str(out)]  # fmt: skip
+    assert main(args) == 0
+    return out
+
+
+def test_jaad_pedestrian_ids_are_the_tracks(jaad_table, tmp_path, capsys):
+    capsys.readouterr()
+    out = tmp_path / "jp.csv"
+    assert main(["predict", str(jaad_table), "--out", str(out), "--smooth"]) == 0
+    err = capsys.readouterr().err
+    assert "has no 'track' column; the pedestrian ids of its 'ped_id' column are the tracks" in err
+    result, poses = pd.read_csv(out), pd.read_csv(jaad_table)
+    # before: ped_id was dropped and the detections re-linked, 2 of the 7 split in 5 each
+    assert result[["video", "track"]].drop_duplicates().shape[0] == 7
+    assert result["ped_id"].tolist() == poses["ped_id"].tolist() == result["track"].tolist()
+    assert result["state_smoothed"].notna().all()
+
+
+def test_track_column_none_links_and_a_named_column_is_used(jaad_table, tmp_path, capsys):
+    linked = tmp_path / "linked.csv"
+    args = ["predict", str(jaad_table), "--out", str(linked), "--quiet", "--track-column", "none"]
+    assert main(args) == 0
+    assert "ped_id" not in capsys.readouterr().err
+    result = pd.read_csv(linked)
+    assert result["ped_id"].tolist() == pd.read_csv(jaad_table)["ped_id"].tolist()  # carried
+    assert pd.api.types.is_integer_dtype(result["track"])  # link_tracks' numbers
+    # another column named: its values are the tracks
+    table = _poses().rename(columns={"track": "pid"})
+    named = _predict(table, tmp_path, "--track-column", "pid", "--smooth", name="pid.csv")
+    assert named["track"].tolist() == table["pid"].tolist()
+    ordered = _predict(_poses(), tmp_path, "--smooth", name="ordered.csv")
+    np.testing.assert_allclose(named[SMOOTHED], ordered[SMOOTHED])
+
+
+def test_track_column_errors(jaad_table, jaad_sample_dir, tmp_path, capsys):
+    out = tmp_path / "s.csv"
+    assert main(["predict", str(jaad_table), "--out", str(out), "--track-column", "pid"]) == 2
+    err = capsys.readouterr().err
+    assert "jaad.csv: no column 'pid' for --track-column; its columns are video, ped_id" in err
+    openpose = str(jaad_sample_dir / "openpose")
+    assert main(["predict", openpose, "--out", str(out), "--track-column", "ped_id"]) == 2
+    assert "--track-column ped_id names a column of a tidy table; openpose input has none" in (
+        capsys.readouterr().err
+    )
     assert not out.exists()

@@ -12,7 +12,9 @@ Formats (:data:`POSE_FORMATS`):
   ``<kp>_x, <kp>_y[, <kp>_c]`` columns of one layout, a ``frame`` column
   and optionally ``video``, ``person``, ``track`` and box columns
   (``xtl, ytl, xbr, ybr``); ``frame`` and ``person`` hold integers, ``track``
-  identifiers (integers or text such as PIE's ``"5_1_1731"``, none missing),
+  and ``ped_id`` (the pedestrian ids of ``skcross data jaad`` / ``data synth
+  --sequences`` tables) identifiers (integers or text such as PIE's
+  ``"5_1_1731"``, none missing),
   the keypoint and box columns numbers or nothing (anything else is an error
   naming the file, the column and the rows).
 
@@ -41,7 +43,10 @@ POSE_FORMATS = ("openpose", "alphapose", "mmpose", "ultralytics", "table")
 #: the person's number within its frame); its track ids are identifiers
 #: (:func:`_check_track_ids`), its keypoint and box columns numbers or nothing.
 _INTEGER_COLUMNS = ("frame", "person")
-_TRACK_COLUMN = "track"
+
+#: Columns of a tidy table that hold identifiers when present: tracker ids and
+#: the pedestrian ids of ``skcross data jaad`` and ``data synth --sequences``.
+ID_COLUMNS = ("track", "ped_id")
 
 _PEEK_BYTES = 1 << 16
 _TABLE_SUFFIXES = (".csv", ".parquet", ".pq")
@@ -253,7 +258,14 @@ class PoseVideo:
 
 
 def iter_pose_videos(
-    path, *, format=None, layout=None, image_size=None, save_conf=None, chunk_rows=50_000
+    path,
+    *,
+    format=None,
+    layout=None,
+    image_size=None,
+    save_conf=None,
+    chunk_rows=50_000,
+    id_columns=ID_COLUMNS,
 ):
     """The poses at ``path``, one :class:`PoseVideo` per video, in input order.
 
@@ -261,7 +273,8 @@ def iter_pose_videos(
     each video's files, to be read by whoever processes it; one-file formats
     are read once and split by video; tidy tables are read ``chunk_rows``
     rows at a time and must be grouped by video (rows of one video
-    together), so memory stays bounded by the largest video.
+    together), so memory stays bounded by the largest video. A tidy table's
+    ``id_columns`` that it has hold identifiers (:func:`_check_track_ids`).
     """
     path = Path(path)
     format = detect_pose_format(path) if format is None else format
@@ -280,7 +293,7 @@ def iter_pose_videos(
         table = read_alphapose(path) if format == "alphapose" else read_mmpose(path)
         yield from _split_videos(table, str(path), format)
     else:
-        yield from _table_videos(path, layout, chunk_rows)
+        yield from _table_videos(path, layout, chunk_rows, tuple(id_columns))
 
 
 def _openpose_video(file):
@@ -347,7 +360,7 @@ def _table_chunks(path, chunk_rows):
             )
 
 
-def _table_videos(path, layout, chunk_rows):
+def _table_videos(path, layout, chunk_rows, id_columns):
     found = None
     done = set()
     pending = []  # chunks of the current video
@@ -372,8 +385,9 @@ def _table_videos(path, layout, chunk_rows):
         for column in _INTEGER_COLUMNS:
             if column in chunk.columns:
                 _check_integers(chunk, column, file)
-        if _TRACK_COLUMN in chunk.columns:
-            _check_track_ids(chunk, _TRACK_COLUMN, file)
+        for column in id_columns:
+            if column in chunk.columns:
+                _check_track_ids(chunk, column, file)
         videos = chunk["video"].to_numpy()
         # positions where the video changes, within the chunk
         starts = np.flatnonzero(np.r_[True, videos[1:] != videos[:-1]])
@@ -381,7 +395,7 @@ def _table_videos(path, layout, chunk_rows):
             video = videos[start]
             if video != current:
                 if current is not None:
-                    yield _table_video(pending, current, path, found)
+                    yield _table_video(pending, current, path, found, id_columns)
                     done.add(current)
                 if video in done:
                     raise ValueError(
@@ -392,7 +406,7 @@ def _table_videos(path, layout, chunk_rows):
             pending.append(chunk.iloc[start:stop])
     if current is None:
         raise ValueError(f"{path} holds no poses (only a header).")
-    yield _table_video(pending, current, path, found)
+    yield _table_video(pending, current, path, found, id_columns)
 
 
 def _check_integers(chunk, column, file):
@@ -409,11 +423,27 @@ def _check_integers(chunk, column, file):
         )
 
 
+def table_columns(path):
+    """The column names of a tidy table (of its first file, for a folder of Parquet
+    files), read from its header only."""
+    path = Path(path)
+    if path.is_dir():
+        files = sorted(p for p in path.rglob("*") if p.suffix.lower() in (".parquet", ".pq"))
+        if not files:
+            return []
+        path = files[0]
+    if path.suffix.lower() == ".csv":
+        return _csv_header(path)
+    import pyarrow.parquet as pq
+
+    return list(pq.read_schema(path).names)
+
+
 def _check_track_ids(chunk, column, file):
-    """Every track id of a chunk of ``file`` is an integer or a text (an identifier,
-    such as PIE's ``"5_1_1731"``); a missing id, or a number with a fraction (two
-    tracks 1.7 and 1.2 would not be told apart by a tracker's integer ids) is
-    refused naming the rows."""
+    """Every id of ``column`` in a chunk of ``file`` is an integer or a text (an
+    identifier, such as PIE's ``"5_1_1731"``); a missing id, or a number with a
+    fraction (two tracks 1.7 and 1.2 would not be told apart by a tracker's
+    integer ids) is refused naming the rows."""
     values = chunk[column]
     missing = values.isna().to_numpy() | values.astype(str).str.strip().eq("").to_numpy()
     numbers = pd.to_numeric(values, errors="coerce").to_numpy(dtype=np.float64)
@@ -421,9 +451,9 @@ def _check_track_ids(chunk, column, file):
     bad = missing | fractional
     if bad.any():
         raise ValueError(
-            f"{file}: column {column!r} has track ids that are missing or numbers that are "
+            f"{file}: column {column!r} has ids that are missing or numbers that are "
             f"not integers at row(s) {format_rows(chunk.index[bad])} (rows count from 0, "
-            f"header excluded), e.g. {values[bad].head(3).tolist()}; a track id is an "
+            f"header excluded), e.g. {values[bad].head(3).tolist()}; an id is an "
             "integer or a text such as '5_1_1731'."
         )
 
@@ -438,7 +468,7 @@ def _track_ids(values):
     return values.map(lambda v: v if isinstance(v, str) else str(int(v))).astype(str)
 
 
-def _table_video(chunks, video, path, layout):
+def _table_video(chunks, video, path, layout, id_columns):
     table = pd.concat(chunks, ignore_index=True) if len(chunks) > 1 else chunks[0].copy()
     table.index = pd.RangeIndex(len(table))
     # checked above; numbers read as text (a Parquet string column) become numbers
@@ -448,8 +478,9 @@ def _table_video(chunks, video, path, layout):
     for column in BOX_COLUMNS:
         if column in table.columns:
             table[column] = pd.to_numeric(table[column])
-    if _TRACK_COLUMN in table.columns:
-        table[_TRACK_COLUMN] = _track_ids(table[_TRACK_COLUMN])
+    for column in id_columns:
+        if column in table.columns:
+            table[column] = _track_ids(table[column])
     if "person" not in table.columns:
         table["person"] = table.groupby("frame").cumcount()
     table.attrs = {

@@ -1,7 +1,7 @@
 """Per-detection crossing states of one video's pose table (the core of ``skcross predict``).
 
 For each video: convert the poses to the model's layout when they are in
-another one, give every detection a track (the input's ``track`` column, the
+another one, give every detection a track (the input's track column, the
 estimator's own tracker ids, or :func:`skcross.tracking.link_tracks`), find
 the usable poses (:func:`skcross.usable_mask`, by the model's normalizer),
 predict their class probabilities (through :func:`compile_pipeline` when the
@@ -38,9 +38,13 @@ class VideoPredictor:
         Add the per-track filtered states and probabilities.
     name : str
         How errors name the model (its file).
+    track_column : str or None
+        The table's column of track ids (identifiers, as they are), used when
+        the table has it; else the estimator's own tracker ids, else
+        :func:`~skcross.tracking.link_tracks`. None: always link.
     """
 
-    def __init__(self, model, *, smooth=False, name="the model"):
+    def __init__(self, model, *, smooth=False, name="the model", track_column="track"):
         select = getattr(model, "named_steps", {}).get("select")
         if select is None or not hasattr(select, "layout"):
             raise ValueError(
@@ -52,6 +56,7 @@ class VideoPredictor:
         self.layout = get_layout(select.layout).name
         self.classes = np.asarray(model.classes_)
         self.smooth = smooth
+        self.track_column = track_column
         try:
             from ._compiled import compile_pipeline
 
@@ -72,7 +77,9 @@ class VideoPredictor:
 
     def output_columns(self, table):
         """The columns :meth:`predict` gives for ``table``."""
-        columns = ["video", "frame", "track"] + (["person"] if "person" in table.columns else [])
+        columns = ["video", "frame", "track"]
+        # the pedestrian ids of a JAAD / synthetic sequence table, to join its labels back
+        columns += [c for c in ("ped_id", "person") if c in table.columns]
         columns += [c for c in _BOX if c in table.columns]
         columns += ["state", *self.probability_columns, "usable"]
         if self.smooth:
@@ -112,7 +119,7 @@ class VideoPredictor:
         out = {c: table[c].to_numpy() for c in ("video", "frame") if c in table.columns}
         out["video"] = out["video"].astype(str)
         out["track"] = tracks
-        for c in ("person", *_BOX):
+        for c in ("ped_id", "person", *_BOX):
             if c in table.columns:
                 out[c] = table[c].to_numpy()
         self._add_states(out, proba, usable, "")
@@ -130,8 +137,8 @@ class VideoPredictor:
         except ValueError as error:
             raise ValueError(
                 f"{source}: video {out['video'][0]!r}: {error} (rows count from 0 within the "
-                "video). A track is one pedestrian: fix its ids, or let the detections be "
-                "linked into tracks."
+                "video). A track is one pedestrian: fix its ids, or link the detections into "
+                "tracks instead (skcross predict --track-column none)."
             ) from None
 
     def _add_states(self, out, proba, known, suffix):
@@ -143,9 +150,10 @@ class VideoPredictor:
             out[f"{name}{suffix}"] = proba[:, column]
 
     def _tracks(self, table, layout, source):
-        if "track" in table.columns:  # identifiers (integers or text), as the input has them
-            return table["track"].to_numpy()
-        if table.attrs.get("person_is_track"):
+        column = self.track_column
+        if column is not None and column in table.columns:
+            return table[column].to_numpy()  # identifiers (integers or text), as they are
+        if column is not None and table.attrs.get("person_is_track"):
             return table["person"].to_numpy(dtype=np.int64)
         if len(table) == 0:
             return np.zeros(0, dtype=np.int64)

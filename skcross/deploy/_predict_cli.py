@@ -32,6 +32,8 @@ from .._io import (
 __all__ = ["register", "run_predict"]
 
 _FILE_SUFFIXES = {".csv": "csv", ".parquet": "parquet", ".pq": "parquet"}
+# output columns of identifiers: integers or text, as the input has them
+_ID_OUTPUT_COLUMNS = ("track", "ped_id")
 _PROGRESS_SECONDS = 0.5
 
 
@@ -89,6 +91,14 @@ def register(subparsers):
         "(CrossingStateFilter) over the per-frame probabilities",
     )
     parser.add_argument(
+        "--track-column",
+        metavar="NAME",
+        help="tidy-table column of track ids (integers or text, written back as they are); "
+        "default 'track', else 'ped_id' (the pedestrian ids of skcross data jaad / data "
+        "synth --sequences), else the estimator's tracker ids, else the detections are "
+        "linked (link_tracks). 'none': always link them",
+    )
+    parser.add_argument(
         "--out-format",
         choices=("parquet", "csv"),
         help="file format of the per-video files when --out is a folder (default parquet); "
@@ -134,6 +144,7 @@ def run_predict(args):
         image_size=plan["image_size"],
         save_conf=args.save_conf,
         chunk_rows=args.chunk_rows,
+        id_columns=plan["id_columns"],
     )
     progress = _Progress(enabled=not args.quiet and sys.stderr.isatty())
     predictor = plan["predictor"]
@@ -203,12 +214,52 @@ def _check(args):
             raise CommandError(
                 "--scheduler needs dask.distributed (pip install 'skcross[dask]')."
             ) from None
+    from ..datasets._formats import ID_COLUMNS
     from ..models._cli_model_files import load_model_file
     from ._predict import VideoPredictor
 
+    track_column = _track_column(args, fmt, source)
     model, name = load_model_file(args.model, command="predict", any_version=args.any_version)
-    predictor = VideoPredictor(model, smooth=args.smooth, name=name)
-    return {"format": fmt, "image_size": image_size, "out_kind": out_kind, "predictor": predictor}
+    predictor = VideoPredictor(model, smooth=args.smooth, name=name, track_column=track_column)
+    id_columns = tuple(dict.fromkeys([*ID_COLUMNS, *([track_column] if track_column else [])]))
+    return {"format": fmt, "image_size": image_size, "out_kind": out_kind,
+            "predictor": predictor, "id_columns": id_columns}  # fmt: skip
+
+
+def _track_column(args, fmt, source):
+    """The input's column of track ids (None: link the detections), from
+    ``--track-column`` or, by default, ``track``, else ``ped_id`` (said in a line)."""
+    from ..datasets._formats import table_columns
+
+    if args.track_column is not None and args.track_column.lower() == "none":
+        return None
+    if fmt != "table":
+        if args.track_column is not None:
+            raise CommandError(
+                f"--track-column {args.track_column} names a column of a tidy table; {fmt} "
+                "input has none (its tracks are the estimator's tracker ids, or linked): "
+                "drop it, or give --track-column none to link the detections."
+            )
+        return "track"
+    columns = table_columns(source)
+    if args.track_column is not None:
+        if args.track_column not in columns:
+            shown = ", ".join(columns[:12]) + (" ..." if len(columns) > 12 else "")
+            raise CommandError(
+                f"{source}: no column {args.track_column!r} for --track-column; its columns "
+                f"are {shown}."
+            )
+        return args.track_column
+    if "track" not in columns and "ped_id" in columns:
+        if not args.quiet:
+            print(
+                f"skcross predict: {source} has no 'track' column; the pedestrian ids of its "
+                "'ped_id' column are the tracks (--track-column none links the detections "
+                "instead).",
+                file=sys.stderr,
+            )
+        return "ped_id"
+    return "track"
 
 
 def _check_not_overlapping(source, out, out_is_folder):
@@ -329,21 +380,37 @@ def _arrow_schema(table):
 
     types = {"video": pa.string(), "state": pa.string(), "state_smoothed": pa.string(),
              "frame": pa.int64(), "person": pa.int64(), "usable": pa.bool_()}  # fmt: skip
-    # track ids are identifiers: integers, or text (PIE's '5_1_1731')
-    types["track"] = pa.int64() if is_integer_dtype(table["track"]) else pa.string()
+    # ids are identifiers: integers, or text (PIE's '5_1_1731')
+    for column in _ID_OUTPUT_COLUMNS:
+        if column in table.columns:
+            types[column] = pa.int64() if is_integer_dtype(table[column]) else pa.string()
     return pa.schema([(c, types.get(c, pa.float64())) for c in table.columns])
 
 
 def _to_arrow(table, schema=None):
-    """``table`` as an arrow table of ``schema`` (default its own): a video whose track
+    """``table`` as an arrow table of ``schema`` (default its own): a video whose
     ids are integers goes into a file whose ids are text as their digits."""
     import pyarrow as pa
     from pandas.api.types import is_integer_dtype
 
     schema = _arrow_schema(table) if schema is None else schema
-    if schema.field("track").type == pa.string() and is_integer_dtype(table["track"]):
-        table = table.assign(track=table["track"].astype(str))
+    for column in _ID_OUTPUT_COLUMNS:
+        if column in table.columns and schema.field(column).type == pa.string():
+            if is_integer_dtype(table[column]):
+                table = table.assign(**{column: table[column].astype(str)})
     return pa.Table.from_pandas(table, schema=schema, preserve_index=False)
+
+
+def _text_ids_after_integers(schema, table):
+    """The id column of ``table`` that is text where ``schema`` holds integers, if any."""
+    import pyarrow as pa
+
+    new = _arrow_schema(table)
+    for column in _ID_OUTPUT_COLUMNS:
+        if column in table.columns and new.field(column).type != schema.field(column).type:
+            if schema.field(column).type == pa.int64():
+                return column
+    return None
 
 
 class _Counts:
@@ -360,7 +427,6 @@ class _ParquetSink(_Counts):
         self.path, self.writer, self.columns, self.schema = path, None, None, None
 
     def write(self, video, table):
-        import pyarrow as pa
         import pyarrow.parquet as pq
 
         self.count(table)
@@ -373,12 +439,9 @@ class _ParquetSink(_Counts):
                 f"video {video!r} gives the columns {list(table.columns)}, the videos "
                 f"before it {self.columns}: write one file per video (--out DIR)."
             )
-        elif (
-            self.schema.field("track").type != pa.string()
-            and _arrow_schema(table).field("track").type == pa.string()
-        ):
+        elif column := _text_ids_after_integers(self.schema, table):
             raise CommandError(
-                f"video {video!r} has text track ids, the videos before it integers: "
+                f"video {video!r} has text {column} ids, the videos before it integers: "
                 "one Parquet file holds one kind; write one file per video (--out DIR) "
                 "or a CSV file."
             )
