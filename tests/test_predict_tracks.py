@@ -1,13 +1,18 @@
 """``skcross predict``'s tracks: which column holds them, what an id may be, and the
 filter running along each track in frame order."""
 
+from pathlib import Path
+
 import numpy as np
 import pandas as pd
 import pytest
 
 from skcross import keypoint_columns
 from skcross._cli import main
-from skcross.datasets import make_crossing_poses
+from skcross.datasets import make_crossing_poses, read_poses
+from skcross.tracking import link_tracks
+
+DATA = Path(__file__).parent / "data"
 
 SMOOTHED = ["p_C_smoothed", "p_NC_smoothed", "p_LONG_smoothed"]
 
@@ -174,3 +179,15 @@ def test_track_column_errors(jaad_table, jaad_sample_dir, tmp_path, capsys):
         capsys.readouterr().err
     )
     assert not out.exists()
+
+
+def test_track_column_none_ignores_the_estimators_tracker_ids(tmp_path):
+    src = DATA / "ultralytics_csv"  # tracker ids 1, 2, 1, 2
+    out = tmp_path / "ids.csv"
+    assert main(["predict", str(src), "--out", str(out), "--quiet"]) == 0
+    assert pd.read_csv(out)["track"].tolist() == [1, 2, 1, 2]
+    linked = tmp_path / "linked.csv"
+    assert (
+        main(["predict", str(src), "--out", str(linked), "--quiet", "--track-column", "none"]) == 0
+    )
+    assert pd.read_csv(linked)["track"].tolist() == link_tracks(read_poses(src))["track"].tolist()
