@@ -8,11 +8,18 @@ from sklearn.base import BaseEstimator
 from sklearn.utils._param_validation import Interval
 
 from .._classes import CLASSES
+from ..pose._validation import format_rows
 
 __all__ = ["CrossingStateFilter"]
 
 # rows of probabilities must sum to 1 within this (float32 softmax outputs do)
 _SUM_TOLERANCE = 1e-3
+
+
+def _plain(value):
+    """A numpy scalar as the Python value it holds (``3``, not ``np.float64(3.0)``)."""
+    value = value.item() if isinstance(value, np.generic) else value
+    return int(value) if isinstance(value, float) and value.is_integer() else value
 
 
 class CrossingStateFilter(BaseEstimator):
@@ -28,11 +35,15 @@ class CrossingStateFilter(BaseEstimator):
     ``predicted = (1 - s) * prev + s / (K - 1) * (1 - prev)``,
     ``filtered = predicted * p_t / sum(predicted * p_t)``,
 
-    starting from ``p_0`` on a track's first frame (a uniform prior). A
-    frame whose probabilities are all NaN (no usable pose) gets the
-    predicted probabilities alone: the belief drifts toward uniform and
-    nothing is emitted as NaN. The filter is the same for every class, so a
-    permutation of the columns permutes the output the same way.
+    starting from ``p_0`` on a track's first usable frame (a uniform prior).
+    A frame whose probabilities are all NaN (no usable pose) gets the
+    predicted probabilities alone: the belief carries over and drifts toward
+    uniform. Before a track's first usable pose there is no evidence and no
+    belief: those rows are NaN, as pandas' ``ewm`` gives NaN before its first
+    observation, so no state can be read from nothing (an ``argmax`` of the
+    uniform prior would say ``classes[0]``; test ``np.isnan(row).any()``
+    first). The filter is the same for every class, so a permutation of the
+    columns permutes the output the same way.
 
     Parameters
     ----------
@@ -51,7 +62,7 @@ class CrossingStateFilter(BaseEstimator):
     states_ : dict
         The filtered probabilities of each track's last frame, by track id,
         for :meth:`update` (set by the first :meth:`update`; emptied by
-        :meth:`reset`).
+        :meth:`reset`); NaN for a track without a usable pose yet.
 
     Examples
     --------
@@ -75,6 +86,12 @@ class CrossingStateFilter(BaseEstimator):
     >>> rows = [online.update("ped-1", row) for row in proba]
     >>> np.allclose(rows, filtered)
     True
+
+    A track's frames before its first usable pose (rows of NaN) have no
+    belief, so no state:
+
+    >>> CrossingStateFilter().update("ped-2", [np.nan] * 3)
+    array([nan, nan, nan])
     """
 
     _parameter_constraints = {
@@ -118,19 +135,24 @@ class CrossingStateFilter(BaseEstimator):
         return proba, unusable
 
     def _step(self, previous, proba, unusable):
-        """Filtered rows from the previous ones (NaN rows: a track's first frame)."""
+        """Filtered rows from the previous ones (NaN rows: no usable pose yet)."""
         s, k = self.switch_probability, proba.shape[1]
         first = np.isnan(previous[:, 0])
         predicted = (1 - s) * previous + s / (k - 1) * (1 - previous)
         predicted[first] = 1.0 / k
         posterior = predicted * np.where(unusable[:, None], 1.0, proba)
-        return posterior / posterior.sum(axis=1, keepdims=True)
+        posterior /= posterior.sum(axis=1, keepdims=True)
+        # no evidence yet: no belief (the uniform prior carries over unchanged,
+        # since the transition keeps it uniform)
+        posterior[first & unusable] = np.nan
+        return posterior
 
-    def filter(self, proba, tracks=None):
+    def filter(self, proba, tracks=None, frames=None):
         """Filter a whole table of per-frame probabilities, each track on its own.
 
         Equivalent to a fresh filter's :meth:`update` called on every row in
-        order; does not touch :attr:`states_`.
+        order (in frame order within each track when ``frames`` is given);
+        does not touch :attr:`states_`.
 
         Parameters
         ----------
@@ -138,20 +160,39 @@ class CrossingStateFilter(BaseEstimator):
             Per-frame probabilities, columns in the order of ``classes``; a
             row of NaN is a frame without a usable pose.
         tracks : array-like of shape (n_frames,), optional
-            Track of each row; default one track. Each track's rows are taken
-            in the order given (sort by frame first); tracks may interleave.
+            Track of each row; default one track. Tracks may interleave.
+        frames : array-like of shape (n_frames,), optional
+            Frame number of each row: each track's rows are filtered in frame
+            order whatever the row order (the output stays in the input's
+            row order), and a frame that repeats within a track is an error.
+            Default: each track's rows are taken in the order given.
 
         Returns
         -------
         ndarray of shape (n_frames, n_classes)
-            Filtered probabilities, rows in the input order.
+            Filtered probabilities, rows in the input order; NaN on a
+            track's rows before its first usable pose (no evidence).
 
         Raises
         ------
         ValueError
             If a row is not probabilities (naming the first such row), the
-            width is not the number of classes, or ``tracks`` has another
-            length.
+            width is not the number of classes, ``tracks`` or ``frames`` has
+            another length, or a track has a frame in more than one row
+            (naming the rows).
+
+        Examples
+        --------
+        Rows in any order, filtered along each track in frame order:
+
+        >>> import numpy as np
+        >>> from skcross.tracking import CrossingStateFilter
+        >>> proba = np.array([[0.8, 0.1, 0.1], [0.1, 0.8, 0.1], [0.1, 0.8, 0.1]])
+        >>> frames = [2, 1, 0]
+        >>> reversed_rows = CrossingStateFilter().filter(proba, frames=frames)
+        >>> in_order = CrossingStateFilter().filter(proba[::-1])[::-1]
+        >>> np.allclose(reversed_rows, in_order)
+        True
         """
         n_classes = self._n_classes()
         proba, unusable = self._check_proba(proba, n_classes, "proba")
@@ -170,7 +211,10 @@ class CrossingStateFilter(BaseEstimator):
                     f"tracks has missing values at rows {np.flatnonzero(track < 0)[:5].tolist()}."
                 )
         # position of each row within its track: step t updates every track's row t at once
-        order = np.argsort(track, kind="stable")
+        if frames is None:
+            order = np.argsort(track, kind="stable")
+        else:
+            order = self._frame_order(track, tracks, frames, n)
         starts = np.r_[0, np.flatnonzero(np.diff(track[order])) + 1]
         rank = np.empty(n, dtype=np.int64)
         rank[order] = np.arange(n) - np.repeat(starts, np.diff(np.r_[starts, n]))
@@ -183,6 +227,34 @@ class CrossingStateFilter(BaseEstimator):
             state[track[rows]] = self._step(state[track[rows]], proba[rows], unusable[rows])
             filtered[rows] = state[track[rows]]
         return filtered
+
+    @staticmethod
+    def _frame_order(track, tracks, frames, n):
+        """Rows sorted by track, then frame; a frame twice in one track is an error."""
+        try:
+            frames = np.asarray(frames, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise ValueError("frames must hold frame numbers.") from None
+        if frames.shape != (n,):
+            raise ValueError(
+                f"frames must have one value per row of proba ({n},); got {frames.shape}."
+            )
+        if np.isnan(frames).any():
+            rows = format_rows(np.flatnonzero(np.isnan(frames)))
+            raise ValueError(f"frames has missing values at rows {rows}.")
+        order = np.lexsort((frames, track))
+        repeated = (np.diff(track[order]) == 0) & (np.diff(frames[order]) == 0)
+        if repeated.any():
+            twice = np.zeros(n, dtype=bool)
+            twice[order[1:][repeated]] = twice[order[:-1][repeated]] = True
+            first = order[np.flatnonzero(repeated)[0]]
+            who = "the track" if tracks is None else f"track {_plain(tracks[first])!r}"
+            raise ValueError(
+                f"{who} has frame {_plain(frames[first])} in more than one row; a track has one "
+                f"row per frame. Rows with a repeated track and frame: "
+                f"{format_rows(np.flatnonzero(twice))}."
+            )
+        return order
 
     def update(self, track_id, proba_row):
         """Filter one new frame of one track (online use).
@@ -197,7 +269,8 @@ class CrossingStateFilter(BaseEstimator):
         Returns
         -------
         ndarray of shape (n_classes,)
-            The track's filtered probabilities at this frame.
+            The track's filtered probabilities at this frame; NaN while the
+            track has had no usable pose (no evidence, so no state).
         """
         n_classes = self._n_classes()
         row = np.asarray(proba_row, dtype=float)

@@ -1,0 +1,193 @@
+"""``skcross predict``'s tracks: which column holds them, what an id may be, and the
+filter running along each track in frame order."""
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from skcross import keypoint_columns
+from skcross._cli import main
+from skcross.datasets import make_crossing_poses, read_poses
+from skcross.tracking import link_tracks
+
+DATA = Path(__file__).parent / "data"
+
+SMOOTHED = ["p_C_smoothed", "p_NC_smoothed", "p_LONG_smoothed"]
+
+
+def _poses(n=24):
+    """A tidy COCO-18 table of ``n`` poses: two tracks of frames 0..n/2-1, in frame order."""
+    X, _, _ = make_crossing_poses(n, as_frame=False, random_state=4)
+    table = pd.DataFrame(X, columns=keypoint_columns("coco18", confidence=True))
+    table.insert(0, "frame", np.tile(np.arange(n // 2), 2))
+    table.insert(0, "track", np.repeat([7, 3], n // 2))
+    return table
+
+
+def _predict(table, tmp_path, *options, name="poses.csv"):
+    src = tmp_path / name
+    table.to_csv(src, index=False)
+    out = tmp_path / f"states_{name}"
+    assert main(["predict", str(src), "--out", str(out), "--quiet", *options]) == 0
+    return pd.read_csv(out)
+
+
+def _error(table, tmp_path, capsys, *options):
+    src = tmp_path / "bad.csv"
+    table.to_csv(src, index=False)
+    out = tmp_path / "bad_states.csv"
+    assert main(["predict", str(src), "--out", str(out), *options]) == 2
+    assert not out.exists()
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("skcross predict: error: "), err
+    return err[0]
+
+
+def test_smoothing_runs_along_each_track_in_frame_order(tmp_path):
+    table = _poses()
+    in_order = _predict(table, tmp_path, "--smooth", name="ordered.csv")
+    backwards = table.iloc[::-1].reset_index(drop=True)  # frames 11, 10, ... 0 per track
+    result = _predict(backwards, tmp_path, "--smooth", name="backwards.csv")
+    # rows stay in the input's order, and each row gets what it gets in frame order
+    assert result["frame"].tolist() == backwards["frame"].tolist()
+    key = ["track", "frame"]
+    joined = result.merge(in_order, on=key, suffixes=("", "_ordered"), validate="one_to_one")
+    for column in SMOOTHED:
+        np.testing.assert_allclose(joined[column], joined[f"{column}_ordered"])
+    assert (joined["state_smoothed"] == joined["state_smoothed_ordered"]).all()
+
+
+def test_a_frame_twice_in_one_track_is_refused_naming_the_rows(tmp_path, capsys):
+    table = _poses()
+    table.loc[5, "frame"] = 4  # track 7 has frame 4 at rows 4 and 5
+    err = _error(table, tmp_path, capsys, "--smooth")
+    assert "track 7 has frame 4 in more than one row" in err
+    assert "rows with a repeated track and frame: 4, 5." in err.lower()
+    # per-frame states need no order: the same table is labelled without --smooth
+    assert len(_predict(table, tmp_path)) == len(table)
+
+
+PIE_IDS = np.repeat(["5_1_1731", "0_54_239b"], 12)
+
+
+@pytest.mark.parametrize("out_name", ["s.csv", "s.parquet"])
+def test_text_track_ids_are_kept_as_they_are(tmp_path, out_name):
+    # PIE / JAAD pedestrian ids: before, refused ('not integers') or, earlier, coerced
+    table = _poses().assign(track=PIE_IDS)
+    src = tmp_path / "pie.csv"
+    table.to_csv(src, index=False)
+    out = tmp_path / out_name
+    assert main(["predict", str(src), "--out", str(out), "--smooth", "--quiet"]) == 0
+    result = pd.read_csv(out) if out_name.endswith(".csv") else pd.read_parquet(out)
+    assert result["track"].tolist() == PIE_IDS.tolist()
+    # filtered as two tracks: the same numbers as with integer ids for them
+    numbered = _predict(_poses(), tmp_path, "--smooth", name="numbered.csv")
+    np.testing.assert_allclose(result[SMOOTHED], numbered[SMOOTHED])
+
+
+@pytest.mark.parametrize(
+    "bad, shown",
+    [([np.nan, np.nan], "[nan, nan]"), (["", " "], "[nan, ' ']"), ([1.7, 1.2], "[1.7, 1.2]")],
+)
+def test_missing_or_fractional_track_ids_are_refused(tmp_path, capsys, bad, shown):
+    # before: NaN became -9223372036854775808, 1.7 and 1.2 one track 1
+    tracks = np.repeat([1.0, 2.0], 12).astype(object)
+    tracks[[3, 9]] = bad
+    err = _error(_poses().assign(track=tracks), tmp_path, capsys)
+    assert "bad.csv: column 'track' has ids that are missing or numbers that are " in err
+    assert "row(s) 3, 9 (rows count from 0, header excluded)" in err and shown in err
+
+
+def test_whole_float_and_mixed_track_ids(tmp_path):
+    # whole floats (a Parquet float column) are integers; a mix of numbers and text is text
+    floats = _predict(_poses().assign(track=np.repeat([7.0, 3.0], 12)), tmp_path, name="f.csv")
+    assert floats["track"].tolist() == np.repeat([7, 3], 12).tolist()
+    mixed = np.repeat(["3", "0_54_239b"], 12)
+    src = tmp_path / "mixed.parquet"
+    _poses().assign(track=mixed).to_parquet(src)
+    out = tmp_path / "mixed_states.parquet"
+    assert main(["predict", str(src), "--out", str(out), "--quiet"]) == 0
+    assert pd.read_parquet(out)["track"].tolist() == mixed.tolist()
+
+
+def test_one_parquet_file_of_integer_then_text_track_ids(tmp_path, capsys):
+    first = _poses().assign(video="a")
+    second = _poses().assign(video="b", track=PIE_IDS)
+    src = tmp_path / "two.csv"
+    pd.concat([second, first]).to_csv(src, index=False)
+    out = tmp_path / "two.parquet"
+    # text first: the integer ids of the later video are written as their digits
+    assert main(["predict", str(src), "--out", str(out), "--quiet"]) == 0
+    result = pd.read_parquet(out)
+    assert result["track"].tolist() == [*PIE_IDS, *map(str, first["track"])]
+    pd.concat([first, second]).to_csv(src, index=False)
+    out.unlink()
+    assert main(["predict", str(src), "--out", str(out)]) == 2
+    assert "video 'b' has text track ids, the videos before it integers" in capsys.readouterr().err
+    assert not out.exists()
+
+
+@pytest.fixture(scope="module")
+def jaad_table(jaad_sample_dir, tmp_path_factory):
+    """The JAAD sample as ``skcross data jaad`` writes it: 7 pedestrians, ``ped_id``."""
+    out = tmp_path_factory.mktemp("jaad") / "jaad.csv"
+    args = ["data", "jaad", "--root", str(jaad_sample_dir), "--openpose",
+            str(jaad_sample_dir / "openpose"), "--out", str(out)]  # fmt: skip
+    assert main(args) == 0
+    return out
+
+
+def test_jaad_pedestrian_ids_are_the_tracks(jaad_table, tmp_path, capsys):
+    capsys.readouterr()
+    out = tmp_path / "jp.csv"
+    assert main(["predict", str(jaad_table), "--out", str(out), "--smooth"]) == 0
+    err = capsys.readouterr().err
+    assert "has no 'track' column; the pedestrian ids of its 'ped_id' column are the tracks" in err
+    result, poses = pd.read_csv(out), pd.read_csv(jaad_table)
+    # before: ped_id was dropped and the detections re-linked, 2 of the 7 split in 5 each
+    assert result[["video", "track"]].drop_duplicates().shape[0] == 7
+    assert result["ped_id"].tolist() == poses["ped_id"].tolist() == result["track"].tolist()
+    assert result["state_smoothed"].notna().all()
+
+
+def test_track_column_none_links_and_a_named_column_is_used(jaad_table, tmp_path, capsys):
+    linked = tmp_path / "linked.csv"
+    args = ["predict", str(jaad_table), "--out", str(linked), "--quiet", "--track-column", "none"]
+    assert main(args) == 0
+    assert "ped_id" not in capsys.readouterr().err
+    result = pd.read_csv(linked)
+    assert result["ped_id"].tolist() == pd.read_csv(jaad_table)["ped_id"].tolist()  # carried
+    assert pd.api.types.is_integer_dtype(result["track"])  # link_tracks' numbers
+    # another column named: its values are the tracks
+    table = _poses().rename(columns={"track": "pid"})
+    named = _predict(table, tmp_path, "--track-column", "pid", "--smooth", name="pid.csv")
+    assert named["track"].tolist() == table["pid"].tolist()
+    ordered = _predict(_poses(), tmp_path, "--smooth", name="ordered.csv")
+    np.testing.assert_allclose(named[SMOOTHED], ordered[SMOOTHED])
+
+
+def test_track_column_errors(jaad_table, jaad_sample_dir, tmp_path, capsys):
+    out = tmp_path / "s.csv"
+    assert main(["predict", str(jaad_table), "--out", str(out), "--track-column", "pid"]) == 2
+    err = capsys.readouterr().err
+    assert "jaad.csv: no column 'pid' for --track-column; its columns are video, ped_id" in err
+    openpose = str(jaad_sample_dir / "openpose")
+    assert main(["predict", openpose, "--out", str(out), "--track-column", "ped_id"]) == 2
+    assert "--track-column ped_id names a column of a tidy table; openpose input has none" in (
+        capsys.readouterr().err
+    )
+    assert not out.exists()
+
+
+def test_track_column_none_ignores_the_estimators_tracker_ids(tmp_path):
+    src = DATA / "ultralytics_csv"  # tracker ids 1, 2, 1, 2
+    out = tmp_path / "ids.csv"
+    assert main(["predict", str(src), "--out", str(out), "--quiet"]) == 0
+    assert pd.read_csv(out)["track"].tolist() == [1, 2, 1, 2]
+    linked = tmp_path / "linked.csv"
+    assert (
+        main(["predict", str(src), "--out", str(linked), "--quiet", "--track-column", "none"]) == 0
+    )
+    assert pd.read_csv(linked)["track"].tolist() == link_tracks(read_poses(src))["track"].tolist()
