@@ -1,6 +1,7 @@
 """Pose-estimator readers and layout conversion, on hand-made and real files."""
 
 import json
+import pickle
 from pathlib import Path
 
 import numpy as np
@@ -8,7 +9,8 @@ import pandas as pd
 import pytest
 
 from skcross import convert_layout, get_layout, keypoint_columns
-from skcross.datasets import read_alphapose, read_openpose
+from skcross.datasets import read_alphapose, read_openpose, read_poses
+from skcross.datasets._formats import iter_pose_videos
 
 DATA = Path(__file__).parent / "data"
 
@@ -21,12 +23,35 @@ def test_openpose_body25_directory():
     )
     assert df[["video", "frame", "person"]].values.tolist() == [["clip", 3, 0], ["clip", 3, 1]]
     # the empty frame was read, it just has nobody in it
-    assert df.attrs["frames"] == [("clip", 3), ("clip", 4)]
+    assert list(df.attrs["frames"]) == [("clip", 3), ("clip", 4)]
     assert df.loc[0, "mid_hip_x"] == 401.0 and df.loc[0, "r_heel_c"] == 0.57
     # 0, 0, 0 is how OpenPose marks a missing keypoint: NaN coordinates
     second = df.loc[1]
     assert np.isnan(second.l_elbow_x) and np.isnan(second.l_wrist_y) and second.l_ear_c == 0
     assert second.l_shoulder_c == 0.42
+
+
+def test_frames_in_attrs_cost_pandas_no_copy(tmp_path):
+    # pandas deep-copies attrs on every operation: the frames must not be copied
+    pose = [10.0, 20.0, 0.9] * 25
+    for video in ("a", "b"):
+        for frame in range(3):
+            people = [{"pose_keypoints_2d": pose}] if frame else []
+            path = tmp_path / f"{video}_{frame:012d}_keypoints.json"
+            path.write_text(json.dumps({"people": people}))
+    df = read_openpose(tmp_path)
+    frames = df.attrs["frames"]
+    assert (df["neck_x"] + 1).attrs["frames"] is frames
+    assert df[df.frame > 1].attrs["frames"] is frames
+    assert df.assign(x=1).attrs["frames"] is frames
+    # still a tuple of pairs: pickled, written to Parquet metadata (JSON), split per video
+    assert pickle.loads(pickle.dumps(frames)) == frames
+    assert json.loads(json.dumps(df.attrs))["frames"][0] == ["a", 0]
+    videos = list(iter_pose_videos(tmp_path))
+    assert [list(v.load().attrs["frames"]) for v in videos] == [
+        [(v, f) for f in range(3)] for v in ("a", "b")
+    ]
+    assert read_poses(tmp_path).attrs["frames"] == frames
 
 
 def test_openpose_coco18_single_file_and_list():

@@ -32,7 +32,7 @@ def test_mmpose_video_predictions():
     assert df.loc[0, "xbr"] == first["bbox"][0][2] and df.loc[0, "score"] == first["bbox_score"]
     # a keypoint with score 0 is missing
     assert np.isnan(df.loc[2, "l_wrist_x"]) and df.loc[2, "l_wrist_c"] == 0
-    assert df.attrs["frames"] == [("mmpose_coco17", 1), ("mmpose_coco17", 2)]
+    assert list(df.attrs["frames"]) == [("mmpose_coco17", 1), ("mmpose_coco17", 2)]
 
 
 def test_mmpose_single_image_list_and_track_ids(tmp_path):

@@ -62,15 +62,13 @@ def _synth(args):
 def _alphapose_table(files):
     import pandas as pd
 
+    from ._frames import merged_frames
     from ._readers import read_alphapose
 
     # one results file per video, named after it (video_0054.json)
     tables = [read_alphapose(p) for p in files]
     poses = pd.concat(tables, ignore_index=True)
-    poses.attrs = {
-        "layout": tables[0].attrs["layout"],
-        "frames": sorted({f for t in tables for f in t.attrs["frames"]}),
-    }
+    poses.attrs = {"layout": tables[0].attrs["layout"], "frames": merged_frames(tables)}
     return poses
 
 

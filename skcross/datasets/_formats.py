@@ -26,6 +26,7 @@ import pandas as pd
 
 from ..pose._layouts import available_layouts, get_layout, keypoint_columns
 from ..pose._validation import check_numbers, format_rows
+from ._frames import ProcessedFrames, merged_frames
 from ._mmpose import BOX_COLUMNS, read_mmpose
 from ._readers import _OPENPOSE_NAME, _openpose_files, read_alphapose, read_openpose
 from ._ultralytics import _files as _ultralytics_files
@@ -221,8 +222,9 @@ def read_poses(path, *, format=None, layout=None, image_size=None, save_conf=Non
         raise ValueError(f"{path}: no poses to read.")
     table = pd.concat(videos, ignore_index=True) if len(videos) > 1 else videos[0]
     table.attrs = dict(videos[0].attrs)
-    if "frames" in table.attrs:
-        table.attrs["frames"] = sorted({f for v in videos for f in v.attrs.get("frames", [])})
+    frames = merged_frames(videos)
+    if frames is not None:
+        table.attrs["frames"] = frames
     return table
 
 
@@ -298,11 +300,11 @@ def _file_videos(path, format, files, video_of, options):
 
 def _split_videos(table, source, format):
     attrs = dict(table.attrs)
-    frames = attrs.get("frames", [])
+    frames = attrs.get("frames", ProcessedFrames())
     videos = list(dict.fromkeys(table["video"].tolist() + [v for v, _ in frames]))
     for video in videos:
         part = table[table["video"] == video].reset_index(drop=True)
-        part.attrs = {**attrs, "frames": [f for f in frames if f[0] == video]}
+        part.attrs = {**attrs, "frames": frames.of_video(str(video))}
         yield PoseVideo(str(video), source, format, table=part)
 
 

@@ -6,8 +6,10 @@ Both readers return a DataFrame with one row per detected person and frame:
 order (:func:`skcross.keypoint_columns` with ``confidence=True``). A keypoint
 the estimator did not find (confidence 0) has NaN coordinates. The layout's
 name is in ``df.attrs["layout"]`` and the frames that were read, with or
-without people, in ``df.attrs["frames"]`` (a list of ``(video, frame)``), so
-a consumer can tell a frame without people from a frame never processed.
+without people, in ``df.attrs["frames"]`` (a sorted tuple of ``(video, frame)``
+pairs whose deep copy is itself, so that pandas' copy of ``attrs`` on every
+operation costs nothing), so a consumer can tell a frame without people from
+a frame never processed.
 OpenPose person entries with an empty ``pose_keypoints_2d`` (a run without the
 body model) are skipped with a warning and counted in ``df.attrs["empty_poses"]``.
 Convert to another layout with :func:`skcross.convert_layout`.
@@ -28,6 +30,7 @@ import pandas as pd
 
 from ..pose._layouts import get_layout, keypoint_columns
 from ..pose._rules import missing_mask
+from ._frames import ProcessedFrames
 
 __all__ = ["read_alphapose", "read_openpose"]
 
@@ -111,7 +114,7 @@ def _table(meta_rows, pose_rows, layout, frames, meta_columns, *, confidence=Tru
     df = pd.concat([meta, pd.DataFrame(values, columns=names)], axis=1)
     df = df.sort_values(["video", "frame", "person"], kind="stable", ignore_index=True)
     df.attrs["layout"] = layout.name
-    df.attrs["frames"] = sorted(set(frames))
+    df.attrs["frames"] = ProcessedFrames(frames)
     return df
 
 
