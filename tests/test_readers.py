@@ -118,6 +118,39 @@ def test_openpose_bad_input(tmp_path):
         read_openpose(mixed[0], layout="coco18")
 
 
+def test_openpose_folder_skips_hidden_files_and_says_so(tmp_path):
+    pose = [1.0, 2.0, 0.5] * 25
+    (tmp_path / "clip_000000000001_keypoints.json").write_text(
+        json.dumps({"people": [{"pose_keypoints_2d": pose}]})
+    )
+    # a macOS AppleDouble companion (binary, not JSON) and a notebook checkpoint copy
+    (tmp_path / "._clip_000000000001_keypoints.json").write_bytes(b"\x00\x05\x16\x07\xff")
+    (tmp_path / ".ipynb_checkpoints").mkdir()
+    (tmp_path / ".ipynb_checkpoints" / "clip_000000000001_keypoints.json").write_text("{}")
+    with pytest.warns(UserWarning, match=r"Skipped 2 hidden files .*\._clip_000000000001"):
+        df = read_openpose(tmp_path)
+    assert len(df) == 1 and list(df.attrs["frames"]) == [("clip", 1)]
+    with pytest.warns(UserWarning, match="Skipped 2 hidden files"):
+        assert len(read_poses(tmp_path)) == 1
+    (tmp_path / "clip_000000000001_keypoints.json").unlink()
+    with pytest.warns(UserWarning), pytest.raises(FileNotFoundError, match="only 2 hidden"):
+        read_openpose(tmp_path)
+
+
+def test_openpose_file_without_people_list(tmp_path):
+    path = tmp_path / "clip_000000000001_keypoints.json"
+    path.write_text(json.dumps({"version": 1.3, "persons": []}))
+    with pytest.raises(ValueError, match=r"000001_keypoints.json: .*'people' list; got an obj"):
+        read_openpose(path)
+    big = {"version": 1.3, "people": None, "other": list(range(1000))}
+    path.write_text(json.dumps(big))
+    with pytest.raises(ValueError, match=r"000001_keypoints.json: 'people' .*; got null\.$"):
+        read_openpose(path)
+    path.write_text("[1, 2]")
+    with pytest.raises(ValueError, match=r"000001_keypoints.json: .*; got a JSON list\.$"):
+        read_openpose(path)
+
+
 def test_alphapose_coco17():
     df = read_alphapose(DATA / "alphapose_coco17.json", video="video_0001")
     assert df.attrs["layout"] == "coco17"

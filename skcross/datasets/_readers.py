@@ -28,6 +28,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from .._stacklevel import user_stacklevel
 from ..pose._layouts import get_layout, keypoint_columns
 from ..pose._rules import missing_mask
 from ._frames import ProcessedFrames
@@ -124,9 +125,25 @@ def _openpose_files(dir_or_files):
         if not path.exists():
             raise FileNotFoundError(f"OpenPose output not found: {path}")
         if path.is_dir():
-            files = sorted(path.rglob("*_keypoints.json"))
+            files, hidden = [], []
+            for file in sorted(path.rglob("*_keypoints.json")):
+                # macOS '._*' AppleDouble files, copies under '.ipynb_checkpoints'...
+                is_hidden = any(part.startswith(".") for part in file.relative_to(path).parts)
+                (hidden if is_hidden else files).append(file)
+            if hidden:
+                warnings.warn(
+                    f"Skipped {len(hidden)} hidden file{'s' if len(hidden) > 1 else ''} "
+                    f"(names starting with '.', e.g. macOS '._' files) under {path}: "
+                    f"{', '.join(str(f.relative_to(path)) for f in hidden[:3])}"
+                    f"{' ...' if len(hidden) > 3 else ''}.",
+                    UserWarning,
+                    stacklevel=user_stacklevel(),
+                )
             if not files:
-                raise FileNotFoundError(f"No *_keypoints.json files under {path}")
+                raise FileNotFoundError(
+                    f"No *_keypoints.json files under {path}"
+                    + (f" (only {len(hidden)} hidden ones, skipped)" if hidden else "")
+                )
             return files
         return [path]
     files = [Path(f) for f in dir_or_files]
@@ -149,8 +166,10 @@ def read_openpose(dir_or_files, *, layout=None):
     Parameters
     ----------
     dir_or_files : str, Path or iterable of paths
-        A directory (searched recursively for ``*_keypoints.json``), one
-        file, or several files.
+        A directory (searched recursively for ``*_keypoints.json``; hidden
+        files and folders, whose names start with ``.``, such as macOS
+        ``._*`` files, are skipped with a warning), one file, or several
+        files.
     layout : {"body25", "coco18"}, optional
         Force the layout; by default it follows the keypoint count.
 
@@ -166,7 +185,8 @@ def read_openpose(dir_or_files, *, layout=None):
     FileNotFoundError
         If the directory or a file does not exist.
     ValueError
-        If a file is not valid UTF-8 JSON, its name has no frame number, an
+        If a file is not valid UTF-8 JSON or not an object with a ``people``
+        list, its name has no frame number, an
         entry is not a list of numbers, its keypoint count fits no layout, or
         two files hold the same video and frame (the message names the file,
         the person and, for duplicates, both files).
@@ -204,11 +224,19 @@ def read_openpose(dir_or_files, *, layout=None):
         source[video, frame] = path
         frames.append((video, frame))
         data = _load_json(path)
-        people = data.get("people", []) if isinstance(data, dict) else None
+        # OpenPose writes "people" in every file, [] for a frame without anybody
+        if not isinstance(data, dict) or "people" not in data:
+            got = (
+                f"an object with keys {list(data)[:5]}"
+                if isinstance(data, dict)
+                else (f"a JSON {type(data).__name__}")
+            )
+            raise ValueError(f"{path}: expected a JSON object with a 'people' list; got {got}.")
+        people = data["people"]
         if not isinstance(people, list):
             raise ValueError(
-                f"{path}: expected a JSON object with a 'people' list; got "
-                f"{'people' if isinstance(data, dict) else 'the file'} = {people or data!r:.60}."
+                f"{path}: 'people' must be a list of person entries; got "
+                f"{'null' if people is None else type(people).__name__}."
             )
         for person, entry in enumerate(people):
             where = f"{path}, person {person}"
