@@ -45,6 +45,52 @@ def test_mmpose_single_image_list_and_track_ids(tmp_path):
     assert df[["xtl", "ybr"]].isna().all(axis=None)  # no bbox given
 
 
+def _inferencer_folder(folder, frames=(3, 1, 2)):
+    """What MMPoseInferencer(...)(image_folder, pred_out_dir=folder) writes: one
+    <image stem>.json per image, each the list of its instances."""
+    folder.mkdir()
+    for frame in frames:
+        inst = {"keypoints": [[frame, 2.0]] * 17, "keypoint_scores": [0.5] * 17,
+                "bbox": [[0.0, 0.0, 9.0, 9.0]], "bbox_score": 0.9}  # fmt: skip
+        people = [inst] * (frame != 2)  # frame 2: nobody
+        (folder / f"{frame:06d}.json").write_text(json.dumps(people))
+    return folder
+
+
+def test_mmpose_folder_of_per_image_predictions(tmp_path):
+    folder = _inferencer_folder(tmp_path / "walk")
+    (folder / "._000001.json").write_bytes(b"\x00\x05\x16\x07")  # macOS AppleDouble
+    with pytest.warns(UserWarning, match=r"Skipped 1 hidden file .*\._000001.json"):
+        df = read_mmpose(folder)
+    assert df[["video", "frame", "l_hip_x"]].values.tolist() == [["walk", 1, 1.0], ["walk", 3, 3.0]]
+    assert list(df.attrs["frames"]) == [("walk", 1), ("walk", 2), ("walk", 3)]
+    assert detect_pose_format(folder) == "mmpose"
+    with pytest.warns(UserWarning, match="hidden"):
+        assert read_poses(folder).equals(df)
+    (folder / "._000001.json").unlink()
+    (folder / "notes.json").write_text("[]")
+    with pytest.raises(ValueError, match=r"notes.json: .*need a frame number in the file name"):
+        read_mmpose(folder)
+    with pytest.raises(FileNotFoundError, match=r"no MMPose predictions \(\*.json\)"):
+        read_mmpose((tmp_path / "empty").mkdir() or tmp_path / "empty")
+
+
+def test_mmpose_folder_of_video_files_and_duplicates(tmp_path):
+    folder = tmp_path / "preds"
+    folder.mkdir()
+    inst = {"keypoints": [[1.0, 2.0]] * 17, "keypoint_scores": [0.5] * 17}
+    # the inferencer's file for a video: a list of frame_id entries
+    for video in ("a", "b"):
+        entries = [{"frame_id": i, "instances": [inst]} for i in range(2)]
+        (folder / f"{video}.json").write_text(json.dumps(entries))
+    df = read_mmpose(folder)
+    assert df[["video", "frame"]].values.tolist() == [["a", 0], ["a", 1], ["b", 0], ["b", 1]]
+    (folder / "copy").mkdir()
+    (folder / "copy" / "a.json").write_text((folder / "a.json").read_text())
+    with pytest.raises(ValueError, match=r"a.json and .*a.json both hold a frame 0"):
+        read_mmpose(folder)
+
+
 @pytest.mark.parametrize(
     "content, message",
     [

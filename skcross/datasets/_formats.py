@@ -5,7 +5,8 @@ Formats (:data:`POSE_FORMATS`):
 - ``"openpose"``: a folder (or file) of OpenPose ``*_keypoints.json``
   (:func:`read_openpose`);
 - ``"alphapose"``: an AlphaPose results JSON (:func:`read_alphapose`);
-- ``"mmpose"``: an MMPose predictions JSON (:func:`read_mmpose`);
+- ``"mmpose"``: an MMPose predictions JSON, or a folder of them (one per
+  image, as ``MMPoseInferencer``'s ``pred_out_dir`` holds; :func:`read_mmpose`);
 - ``"ultralytics"``: YOLO-pose ``save_txt`` text files or ``to_csv`` CSV
   files, a folder or one file (:func:`read_ultralytics`);
 - ``"table"``: a tidy CSV or Parquet file (or a folder of Parquet files) with
@@ -108,6 +109,10 @@ def _folder_format(path):
     if any(p.name.endswith("_keypoints.json") for p in files):
         return "openpose"
     suffixes = {p.suffix.lower() for p in files}
+    jsons = sorted(p for p in files if p.suffix.lower() == ".json")
+    # MMPoseInferencer's pred_out_dir: one JSON per image (or per video)
+    if jsons and _json_format(jsons[0], missing=None) == "mmpose":
+        return "mmpose"
     if ".txt" in suffixes:
         return "ultralytics"
     if suffixes & {".parquet", ".pq"}:
@@ -121,12 +126,14 @@ def _folder_format(path):
             "has no 'box' and 'keypoints' columns); pass one tidy CSV file instead."
         )
     raise FileNotFoundError(
-        f"{path}: no pose files (OpenPose *_keypoints.json, ultralytics .txt/.csv, "
-        f"Parquet) in the folder; found {', '.join(sorted(suffixes))}."
+        f"{path}: no pose files (OpenPose *_keypoints.json, MMPose .json, ultralytics "
+        f".txt/.csv, Parquet) in the folder; found {', '.join(sorted(suffixes))}."
     )
 
 
-def _json_format(path):
+def _json_format(path, missing="raise"):
+    """The format of a JSON file from its first bytes; ``missing`` when none fits (or an
+    error, by default)."""
     with open(path, "rb") as f:
         head = f.read(_PEEK_BYTES).decode("utf-8", errors="replace")
     if '"pose_keypoints_2d"' in head or '"people"' in head:
@@ -135,6 +142,8 @@ def _json_format(path):
         return "mmpose"
     if '"image_id"' in head:
         return "alphapose"
+    if missing != "raise":
+        return missing
     raise ValueError(
         f"{path}: unknown JSON pose format; expected OpenPose ('people'), AlphaPose "
         "(a list with 'image_id') or MMPose ('instance_info' / 'keypoint_scores')."

@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from ..pose._layouts import get_layout
-from ._readers import _load_json, _table
+from ._readers import _load_json, _table, _visible_files
 
 __all__ = ["read_mmpose"]
 
@@ -31,15 +31,25 @@ BOX_COLUMNS = ["xtl", "ytl", "xbr", "ybr"]
 
 
 def read_mmpose(path, *, video=None):
-    """Read an MMPose predictions JSON (``--save-predictions`` output).
+    """Read MMPose predictions: one JSON file, or a folder of them.
+
+    A folder is what ``MMPoseInferencer(...)(images, pred_out_dir=...)``
+    writes for a folder of images: one ``<image>.json`` per image (a list of
+    instances), whose frame number is the last number of the file name;
+    such files are one video named after their folder. A video's file (a
+    list of ``frame_id`` entries, or ``instance_info``) is its own video,
+    named after the file. Hidden files (names starting with ``.``) are
+    skipped with a warning.
 
     Parameters
     ----------
     path : str or Path
-        The predictions file.
+        The predictions file, or a folder searched recursively for
+        ``*.json``.
     video : str, optional
         Video name for every row; default the file's stem (a trailing
-        ``results_`` prefix, as MMPose names image predictions, is dropped).
+        ``results_`` prefix, as MMPose names image predictions, is dropped),
+        or for per-image files in a folder, the folder's name.
 
     Returns
     -------
@@ -58,11 +68,12 @@ def read_mmpose(path, *, video=None):
     Raises
     ------
     FileNotFoundError
-        If the file does not exist.
+        If the file or folder does not exist, or the folder holds no JSON.
     ValueError
-        If the file is not JSON of the form above, or an entry's keypoints
-        are not 17 pairs with 17 scores (the message names the file, the
-        frame and the instance).
+        If a file is not JSON of the form above, an entry's keypoints are
+        not 17 pairs with 17 scores (the message names the file, the frame
+        and the instance), an image file in a folder has no frame number, or
+        two files hold the same video and frame.
 
     Examples
     --------
@@ -78,41 +89,44 @@ def read_mmpose(path, *, video=None):
     [{'video': 'clip', 'frame': 3, 'person': 0, 'score': 0.97, 'ybr': 20.0, 'l_hip_c': 0.9}]
     """
     path = Path(path)
-    if not path.is_file():
-        raise FileNotFoundError(f"MMPose predictions not found: {path}")
-    data = _load_json(path)
-    frames_in = data.get("instance_info") if isinstance(data, dict) else data
-    if not isinstance(frames_in, list):
-        raise ValueError(
-            f"{path}: expected MMPose predictions: an object with an 'instance_info' "
-            "list, or a list of instances."
-        )
-    name = video or re.sub(r"^results_", "", path.stem)
-    if frames_in and all(isinstance(f, dict) and "instances" in f for f in frames_in):
+    if path.is_dir():
+        files = _json_files(path)
+        per_frame = []
+        source = {}  # (video, frame) -> the file it came from
+        for file in files:
+            for frame, instances, where, name in _file_frames(file, video, in_folder=True):
+                if (name, frame) in source and source[name, frame] != file:
+                    raise ValueError(
+                        f"{file} and {source[name, frame]} both hold {name} frame {frame}; "
+                        "read one copy of each (pass a folder without the other)."
+                    )
+                source[name, frame] = file
+                per_frame.append((frame, instances, f"{file}: {where}", name))
+    elif path.is_file():
         per_frame = [
-            (f.get("frame_id"), f["instances"], f"frame entry {i}") for i, f in enumerate(frames_in)
+            (frame, instances, f"{path}: {where}", name)
+            for frame, instances, where, name in _file_frames(path, video, in_folder=False)
         ]
-    else:  # one image: the list of its instances
-        numbers = re.findall(r"\d+", path.stem)
-        per_frame = [(int(numbers[-1]) if numbers else 0, frames_in, "the image")]
+    else:
+        raise FileNotFoundError(f"MMPose predictions not found: {path}")
     layout = get_layout("coco17")
     k = layout.n_keypoints
     meta, rows, frames, tracked = [], [], [], None
-    for frame, instances, where in per_frame:
+    for frame, instances, where, name in per_frame:
         if not isinstance(frame, (int, np.integer)) or isinstance(frame, bool):
-            raise ValueError(f"{path}: {where} has no integer 'frame_id' (got {frame!r}).")
+            raise ValueError(f"{where} has no integer 'frame_id' (got {frame!r}).")
         frames.append((name, int(frame)))
         if not isinstance(instances, list):
-            raise ValueError(f"{path}: {where} (frame {frame}): 'instances' is not a list.")
+            raise ValueError(f"{where} (frame {frame}): 'instances' is not a list.")
         for rank, inst in enumerate(instances):
             entry = f"{where} (frame {frame}), instance {rank}"
             if not isinstance(inst, dict) or "keypoints" not in inst:
-                raise ValueError(f"{path}: {entry} has no 'keypoints'.")
+                raise ValueError(f"{entry} has no 'keypoints'.")
             xy = np.asarray(inst["keypoints"], dtype=np.float64)
             scores = np.asarray(inst.get("keypoint_scores", np.ones(len(xy))), dtype=np.float64)
             if xy.shape != (k, 2) or scores.shape != (k,):
                 raise ValueError(
-                    f"{path}: {entry}: expected {k} keypoints as [x, y] pairs with {k} "
+                    f"{entry}: expected {k} keypoints as [x, y] pairs with {k} "
                     f"keypoint_scores (COCO-17); got keypoints of shape {xy.shape} and "
                     f"{scores.size} scores."
                 )
@@ -120,9 +134,9 @@ def read_mmpose(path, *, video=None):
             if tracked is None:
                 tracked = has_track
             elif tracked != has_track:
-                raise ValueError(f"{path}: {entry}: some instances have a 'track_id', some not.")
+                raise ValueError(f"{entry}: some instances have a 'track_id', some not.")
             person = int(inst["track_id"]) if has_track else rank
-            box = _box(inst.get("bbox"), path, entry)
+            box = _box(inst.get("bbox"), entry)
             cube = np.column_stack([xy, scores])
             cube[scores <= 0, :2] = np.nan
             meta.append((name, int(frame), person, float(inst.get("bbox_score", np.nan)), *box))
@@ -132,11 +146,48 @@ def read_mmpose(path, *, video=None):
     return table
 
 
-def _box(bbox, path, entry):
+def _json_files(folder):
+    files, _ = _visible_files(folder, "*.json")
+    if not files:
+        raise FileNotFoundError(
+            f"{folder}: no MMPose predictions (*.json) in the folder; expected one JSON per "
+            "image (MMPoseInferencer's pred_out_dir) or per video."
+        )
+    return files
+
+
+def _file_frames(path, video, *, in_folder):
+    """``(frame, instances, where, video)`` for each frame entry of one predictions file."""
+    data = _load_json(path)
+    frames_in = data.get("instance_info") if isinstance(data, dict) else data
+    if not isinstance(frames_in, list):
+        raise ValueError(
+            f"{path}: expected MMPose predictions: an object with an 'instance_info' "
+            "list, or a list of instances."
+        )
+    stem = re.sub(r"^results_", "", path.stem)
+    if frames_in and all(isinstance(f, dict) and "instances" in f for f in frames_in):
+        name = video or stem
+        return [
+            (f.get("frame_id"), f["instances"], f"frame entry {i}", name)
+            for i, f in enumerate(frames_in)
+        ]
+    # one image: the list of its instances; in a folder, one frame of the folder's video
+    numbers = re.findall(r"\d+", path.stem)
+    if in_folder and not numbers:
+        raise ValueError(
+            f"{path}: an image's predictions in a folder need a frame number in the file "
+            "name (as MMPoseInferencer names them after the images, e.g. 000123.json)."
+        )
+    name = video or (path.parent.name if in_folder else stem)
+    return [(int(numbers[-1]) if numbers else 0, frames_in, "the image", name)]
+
+
+def _box(bbox, entry):
     """``(x1, y1, x2, y2)`` from MMPose's ``[[x1, y1, x2, y2]]`` or flat list; NaN if absent."""
     if bbox is None:
         return (np.nan,) * 4
     box = np.asarray(bbox, dtype=np.float64).ravel()
     if box.size != 4:
-        raise ValueError(f"{path}: {entry}: 'bbox' must hold x1, y1, x2, y2; got {bbox!r}.")
+        raise ValueError(f"{entry}: 'bbox' must hold x1, y1, x2, y2; got {bbox!r}.")
     return tuple(box.tolist())

@@ -119,30 +119,37 @@ def _table(meta_rows, pose_rows, layout, frames, meta_columns, *, confidence=Tru
     return df
 
 
+def _visible_files(folder, pattern):
+    """The files matching ``pattern`` under ``folder`` and how many hidden ones were
+    skipped (with a warning naming them): macOS '._*' AppleDouble files, copies under
+    '.ipynb_checkpoints'... are not pose output."""
+    files, hidden = [], []
+    for file in sorted(folder.rglob(pattern)):
+        is_hidden = any(part.startswith(".") for part in file.relative_to(folder).parts)
+        (hidden if is_hidden else files).append(file)
+    if hidden:
+        warnings.warn(
+            f"Skipped {len(hidden)} hidden file{'s' if len(hidden) > 1 else ''} "
+            f"(names starting with '.', e.g. macOS '._' files) under {folder}: "
+            f"{', '.join(str(f.relative_to(folder)) for f in hidden[:3])}"
+            f"{' ...' if len(hidden) > 3 else ''}.",
+            UserWarning,
+            stacklevel=user_stacklevel(),
+        )
+    return files, len(hidden)
+
+
 def _openpose_files(dir_or_files):
     if isinstance(dir_or_files, (str, Path)):
         path = Path(dir_or_files)
         if not path.exists():
             raise FileNotFoundError(f"OpenPose output not found: {path}")
         if path.is_dir():
-            files, hidden = [], []
-            for file in sorted(path.rglob("*_keypoints.json")):
-                # macOS '._*' AppleDouble files, copies under '.ipynb_checkpoints'...
-                is_hidden = any(part.startswith(".") for part in file.relative_to(path).parts)
-                (hidden if is_hidden else files).append(file)
-            if hidden:
-                warnings.warn(
-                    f"Skipped {len(hidden)} hidden file{'s' if len(hidden) > 1 else ''} "
-                    f"(names starting with '.', e.g. macOS '._' files) under {path}: "
-                    f"{', '.join(str(f.relative_to(path)) for f in hidden[:3])}"
-                    f"{' ...' if len(hidden) > 3 else ''}.",
-                    UserWarning,
-                    stacklevel=user_stacklevel(),
-                )
+            files, hidden = _visible_files(path, "*_keypoints.json")
             if not files:
                 raise FileNotFoundError(
                     f"No *_keypoints.json files under {path}"
-                    + (f" (only {len(hidden)} hidden ones, skipped)" if hidden else "")
+                    + (f" (only {hidden} hidden ones, skipped)" if hidden else "")
                 )
             return files
         return [path]
