@@ -197,6 +197,23 @@ def test_bad_data_is_a_one_line_error_and_writes_nothing(
     assert not out.exists()
 
 
+def test_too_few_poses_per_class_for_the_split_is_one_line_saying_what_to_do(
+    poses_csv, tmp_path, capsys
+):
+    table = pd.read_csv(poses_csv)
+    # 6 pedestrians, one pose each, 2 per class
+    six = pd.concat([t.drop_duplicates("ped_id").head(2) for _, t in table.groupby("label")])
+    data = tmp_path / "six.csv"
+    six.reset_index(drop=True).to_csv(data, index=False)
+    out = tmp_path / "m.skcross"
+    argv = ["--data", str(data), "--model", "logreg", "--out", str(out)]
+    line = _fails(argv, capsys, "too little data for the held-out split")
+    assert "5 folds, which needs at least 5 poses in some class" in line
+    assert "C 2 (2 pedestrians)" in line and "raise test_size (0.5 makes 2 folds)" in line
+    assert "n_splits" not in line and not out.exists()
+    assert main(["train", *argv, "--test-size", "0.5"]) == 0 and out.exists()
+
+
 def test_train_takes_the_pose_data_arguments_of_compare(tmp_path, capsys):
     # one function adds them to both commands: train takes --mapping too
     out = tmp_path / "m.skcross"

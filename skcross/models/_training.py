@@ -85,6 +85,25 @@ def _class_counts(y):
     return {str(label): int(count) for label, count in zip(labels, counts, strict=True)}
 
 
+def _check_class_sizes(y, groups, n_splits, test_size):
+    """StratifiedGroupKFold needs some class with at least ``n_splits`` poses; say what
+    is short in skcross's terms rather than sklearn's."""
+    classes, counts = np.unique(y, return_counts=True)
+    if counts.max() >= n_splits:
+        return
+    pedestrians = [len(np.unique(groups[y == c])) for c in classes]
+    sizes = ", ".join(
+        f"{c} {n} ({g} pedestrian{'s' if g != 1 else ''})"
+        for c, n, g in zip(classes, counts, pedestrians, strict=True)
+    )
+    raise ValueError(
+        f"too little data for the held-out split: test_size {test_size:g} (--test-size) "
+        f"makes {n_splits} folds, which needs at least {n_splits} poses in some class; "
+        f"the data has {sizes}. Add poses and pedestrians per class, or raise test_size "
+        f"(0.5 makes 2 folds)."
+    )
+
+
 def train_model(
     model,
     X,
@@ -146,7 +165,8 @@ def train_model(
     ValueError
         For labels other than ``labels`` or fewer than 2 classes (naming the
         classes found), a bad ``test_size``, or fewer pedestrians than the
-        split needs.
+        split needs, or too few poses per class for its folds (the message
+        gives each class's poses and pedestrians).
 
     Examples
     --------
@@ -177,6 +197,7 @@ def train_model(
             f"a held-out split of {test_size:g} needs at least {n_splits} pedestrians; "
             f"the data has {n_groups}."
         )
+    _check_class_sizes(y, groups, n_splits, test_size)
     splitter = StratifiedGroupKFold(n_splits=n_splits, shuffle=True, random_state=random_state)
     train, test = next(splitter.split(np.zeros(len(y)), y, groups))
     held_out = clone(model).fit(_rows(X, train), y[train])
