@@ -120,3 +120,40 @@ def test_cli_save_model_writes_a_model_file_that_tte_and_load_model_read(
 def test_cli_any_version_needs_a_model_file(tmp_path, capsys):
     assert main(["tte", "--any-version", "--out", str(tmp_path / "out")]) == 2
     assert "skcross tte: error: --any-version is for --model FILE" in capsys.readouterr().err
+
+
+@pytest.fixture(scope="module")
+def body25_model(tmp_path_factory):
+    from skcross import make_logreg_baseline
+    from skcross.datasets import load_synthetic
+
+    X, y, _ = load_synthetic(estimator="clean", layout="body25")
+    path = tmp_path_factory.mktemp("models") / "b25.skcross"
+    save_model(make_logreg_baseline("body25").fit(X, y), path)
+    return path
+
+
+def test_cli_brings_the_poses_to_the_models_layout_as_predict_does(body25_model, tmp_path, capsys):
+    argv = ["tte", "--quick", "--n-pedestrians", "5", "--model", str(body25_model)]
+    # the synthetic sequences are made in the model's layout
+    assert main([*argv, "--out", str(tmp_path / "a")]) == 0
+    assert "5 pedestrians" in capsys.readouterr().err
+    # --data in a layout with more keypoints than the model's is converted to it
+    from skcross.datasets import make_crossing_sequences
+
+    halpe = tmp_path / "halpe26.csv"
+    make_crossing_sequences(5, layout="halpe26", random_state=1).to_csv(halpe, index=False)
+    assert main([*argv, "--data", str(halpe), "--out", str(tmp_path / "b")]) == 0
+    assert "converted the halpe26 poses to the model's body25 layout" in capsys.readouterr().err
+    # COCO-18 has no feet: one line saying what to do
+    assert main([*argv, "--layout", "coco18", "--out", str(tmp_path / "c")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()[-1]
+    assert err.startswith("skcross tte: error: the synthetic coco18 sequences: its coco18 poses")
+    assert "'body25' layout the model was trained on" in err and "Drop --layout coco18" in err
+
+
+def test_cli_layout_is_one_of_the_known_layouts(tmp_path, capsys):
+    with pytest.raises(SystemExit) as info:
+        main(["tte", "--layout", "body_25", "--out", str(tmp_path / "out")])
+    assert info.value.code == 2
+    assert "invalid choice: 'body_25' (choose from" in capsys.readouterr().err

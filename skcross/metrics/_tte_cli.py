@@ -28,6 +28,8 @@ _DEFAULT_PEDESTRIANS = 100
 
 def register(subparsers):
     """Add the ``tte`` subcommand."""
+    from ..pose._layouts import available_layouts
+
     parser = subparsers.add_parser(
         "tte",
         description=(
@@ -99,7 +101,14 @@ def register(subparsers):
     parser.add_argument("--by", default="ped_id", help="pedestrian column(s), comma-separated")
     parser.add_argument("--frame", default="frame", help="frame-number column")
     parser.add_argument("--label", default="label", help="ground-truth column")
-    parser.add_argument("--layout", default="coco18", help="keypoint layout of the poses")
+    parser.add_argument(
+        "--layout",
+        choices=available_layouts(),
+        help="keypoint layout of the poses: of --data (default: the layout its columns "
+        "name) or of the synthetic sequences and the model trained (default: --model's "
+        "layout, else coco18); poses in another layout than the model's are converted to "
+        "it, as skcross predict does",
+    )
     parser.add_argument(
         "--before", type=nonnegative_int, default=5, help="old-state frames in a window"
     )
@@ -130,7 +139,8 @@ def _log(message):
     print(message, file=sys.stderr, flush=True)
 
 
-def _sequences(args):
+def _sequences(args, layout):
+    """The frames to test; ``layout`` is the synthetic sequences' (--data has its own)."""
     if args.data is not None:
         frames = read_table(args.data, "--data file")
         _log(f"read {len(frames):,} frames from {args.data}")
@@ -146,7 +156,7 @@ def _sequences(args):
         n,
         frames_before=before,
         frames_after=after,
-        layout=args.layout,
+        layout=layout,
         random_state=args.seed + 1,
     )
     _log(f"synthetic sequences: {n} pedestrians, {len(frames):,} frames")
@@ -167,14 +177,15 @@ def _load(args):
     return load_model_file(args.model, command="tte", any_version=args.any_version)[0]
 
 
-def _model(args):
+def _model(args, layout):
     """The paper pipeline this run trains (written to --save-model when given)."""
     from .._pipelines import make_paper_pipeline
     from ..datasets import load_synthetic
 
-    X, y, _ = load_synthetic(estimator="clean")  # the paper trained on complete poses
+    # the paper trained on complete poses
+    X, y, _ = load_synthetic(estimator="clean", layout=layout)
     params = dict(_QUICK_MLP) if args.quick else {}
-    model = make_paper_pipeline(args.layout, random_state=args.seed, **params)
+    model = make_paper_pipeline(layout, random_state=args.seed, **params)
     _log(f"training the paper pipeline on {len(y):,} synthetic poses {params or ''}...")
     start = time.perf_counter()
     model.fit(X, y)
@@ -182,7 +193,7 @@ def _model(args):
     if args.save_model is not None:
         from ..models import save_model
 
-        recipe = {"command": "skcross tte", "layout": args.layout, "params": params,
+        recipe = {"command": "skcross tte", "layout": layout, "params": params,
                   "random_state": args.seed}  # fmt: skip
         data = {"description": "load_synthetic(estimator='clean')", "n_poses": int(len(y))}
         save_model(model, args.save_model, metadata={"recipe": recipe, "data": data})
@@ -211,12 +222,6 @@ def _check_arguments(args):
     for option, path in (("--data", args.data), ("--model", args.model)):
         if path is not None and not path.is_file():
             raise FileNotFoundError(f"{option} file not found: {path}")
-    from ..pose._layouts import available_layouts
-
-    if args.layout not in available_layouts():
-        raise CommandError(
-            f"unknown --layout {args.layout!r}; choose from {list(available_layouts())}."
-        )
 
 
 def _check_data(args, frames, by):
@@ -270,18 +275,70 @@ def run(args):
         torch.set_num_threads(previous)
 
 
+def _model_layout(estimator):
+    """The layout a skcross pipeline was fitted on (its selector's), else None."""
+    from ..pose._layouts import get_layout
+
+    select = getattr(estimator, "named_steps", {}).get("select")
+    layout = getattr(select, "layout", None)
+    return None if layout is None else get_layout(layout).name
+
+
+def _frames_layout(args, frames, model_layout):
+    """The layout of the frames: --layout, else the synthetic sequences' or --data's."""
+    if args.layout is not None:
+        return args.layout
+    if args.data is None:
+        return model_layout or "coco18"
+    from ..pose._layouts import detect_layout
+
+    try:
+        return detect_layout(frames, parameter="--layout").name
+    except ValueError:  # no keypoint columns of a layout: the model says what it needs
+        return "coco18"
+
+
+def _in_model_layout(args, frames, layout, model_layout):
+    """``frames`` converted to the model's layout, as skcross predict converts its input."""
+    if model_layout is None or layout == model_layout:
+        return frames
+    from ..pose._convert import convert_layout
+
+    source = args.data if args.data is not None else f"the synthetic {layout} sequences"
+    try:
+        converted = convert_layout(frames, layout, model_layout)
+    except ValueError as error:
+        raise CommandError(
+            f"{source}: its {layout} poses cannot be brought to the {model_layout!r} layout "
+            f"the model was trained on: {error} "
+            + (
+                f"Drop --layout {layout} (the synthetic sequences are then made in "
+                f"{model_layout}) or use a model trained on {layout} poses."
+                if args.data is None
+                else f"Use a model trained on {layout} poses."
+            )
+        ) from None
+    _log(f"converted the {layout} poses to the model's {model_layout} layout")
+    return converted
+
+
 def _run(args):
     from ._tte import tte_report
 
     by = [c.strip() for c in args.by.split(",")]
     # a --model file is read first: a refused one stops the run before any work
     estimator = _load(args) if args.model is not None else None
-    frames = _sequences(args)
+    model_layout = _model_layout(estimator)
+    frames = _sequences(args, args.layout or model_layout or "coco18")
     if args.data is not None:
         _check_data(args, frames, by)
     _check_transition(args, frames, by)
+    layout = _frames_layout(args, frames, model_layout)
     if estimator is None and args.predictions is None:
-        estimator = _model(args)
+        estimator = _model(args, layout)
+        model_layout = layout
+    if args.predictions is None:
+        frames = _in_model_layout(args, frames, layout, model_layout)
     report = tte_report(
         estimator,
         frames,
@@ -294,7 +351,7 @@ def _run(args):
         min_correct=args.min_correct,
         horizon=args.horizon,
         fps=args.fps,
-        layout=args.layout,
+        layout=model_layout or layout,
     )
     text = report.to_text()
     print(text)
