@@ -525,3 +525,11 @@ def test_frame_errors_name_the_rows(tmp_path, save, capsys):
     pd.read_csv(src).to_parquet(parquet)
     _fails([parquet, "--out", tmp_path / "s.csv", "--chunk-rows", "3"], capsys, parquet,
            "row(s) 4 ")  # fmt: skip
+
+
+def test_options_of_another_format_are_refused_not_ignored(tmp_path, save, capsys):
+    src = DATA / "openpose_body25"
+    expected = ["--image-size is for ultralytics .txt results", "is openpose input", "drop it"]
+    _fails([src, "--out", tmp_path / "s.csv", "--image-size", "1920x1080"], capsys, *expected)
+    _fails([src, "--out", tmp_path / "s.csv", "--save-conf"], capsys, "--save-conf is for")
+    assert not (tmp_path / "s.csv").exists()

@@ -165,6 +165,13 @@ def _check(args):
         raise FileNotFoundError(f"{source}: no such file or folder.")
     fmt = args.format or detect_pose_format(source)
     image_size = _image_size(args.image_size) if args.image_size else None
+    # options of one format are refused for another, not silently ignored
+    for option, value in (("--image-size", args.image_size), ("--save-conf", args.save_conf)):
+        if value is not None and fmt != "ultralytics":
+            raise CommandError(
+                f"{option} is for ultralytics .txt results; {source} is {fmt} input, which "
+                f"{option} does not change: drop it."
+            )
     if fmt == "ultralytics" and image_size is None and _has_txt(source):
         raise CommandError(
             f"{source}: ultralytics .txt results are normalized to the image size; "
