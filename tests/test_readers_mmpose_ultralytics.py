@@ -1,6 +1,7 @@
 """read_mmpose, read_ultralytics, detect_pose_format and read_poses."""
 
 import json
+import shutil
 from pathlib import Path
 
 import numpy as np
@@ -124,6 +125,16 @@ def test_ultralytics_txt_denormalizes_and_marks_missing():
     assert df.loc[0, "nose_c"] == values[7]
     assert (df["score"] == values[-1]).all()  # save_conf detected from the width
     assert np.isnan(df.loc[2, "l_ear_x"]) and df.loc[2, "l_ear_c"] == 0
+
+
+def test_ultralytics_folder_skips_hidden_files_and_says_so(tmp_path):
+    folder = tmp_path / "labels"
+    shutil.copytree(DATA / "ultralytics_txt", folder)
+    first = sorted(folder.glob("*.txt"))[0]
+    (folder / f"._{first.name}").write_bytes(b"\x00\x05\x16\x07\xff")  # macOS AppleDouble
+    with pytest.warns(UserWarning, match=rf"Skipped 1 hidden file .*\._{first.name}"):
+        df = read_ultralytics(folder, image_size=SIZE)
+    assert df.equals(read_ultralytics(DATA / "ultralytics_txt", image_size=SIZE))
 
 
 def test_ultralytics_txt_needs_image_size_and_names_bad_lines(tmp_path):

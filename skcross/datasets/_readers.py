@@ -119,12 +119,14 @@ def _table(meta_rows, pose_rows, layout, frames, meta_columns, *, confidence=Tru
     return df
 
 
-def _visible_files(folder, pattern):
-    """The files matching ``pattern`` under ``folder`` and how many hidden ones were
-    skipped (with a warning naming them): macOS '._*' AppleDouble files, copies under
-    '.ipynb_checkpoints'... are not pose output."""
+def _visible_files(folder, pattern, suffixes=None):
+    """The files matching ``pattern`` (and ``suffixes``, lower case) under ``folder`` and
+    how many hidden ones were skipped (with a warning naming them): macOS '._*'
+    AppleDouble files, copies under '.ipynb_checkpoints'... are not pose output."""
     files, hidden = [], []
     for file in sorted(folder.rglob(pattern)):
+        if suffixes is not None and file.suffix.lower() not in suffixes:
+            continue
         is_hidden = any(part.startswith(".") for part in file.relative_to(folder).parts)
         (hidden if is_hidden else files).append(file)
     if hidden:

@@ -24,7 +24,7 @@ import pandas as pd
 
 from ..pose._layouts import get_layout
 from ._mmpose import BOX_COLUMNS
-from ._readers import _table
+from ._readers import _table, _visible_files
 
 __all__ = ["read_ultralytics"]
 
@@ -133,9 +133,12 @@ def _files(path):
         raise FileNotFoundError(f"ultralytics results not found: {path}")
     if path.is_file():
         return [path]
-    files = sorted(p for p in path.rglob("*") if p.suffix.lower() in (".txt", ".csv"))
+    files, hidden = _visible_files(path, "*", suffixes=(".txt", ".csv"))
     if not files:
-        raise FileNotFoundError(f"No .txt or .csv ultralytics results under {path}")
+        raise FileNotFoundError(
+            f"No .txt or .csv ultralytics results under {path}"
+            + (f" (only {hidden} hidden ones, skipped)" if hidden else "")
+        )
     return files
 
 
