@@ -132,7 +132,7 @@ def _openpose_file(tmp_path, content, name="clip_000000000003_keypoints.json"):
         (b'{"people": [], "x": "\xff"}', None, "not UTF-8 text"),
         ({"people": [{"pose_keypoints_2d": [1.0, "a", 0.5] * 18}]}, None, "person 0: keypoints "
          "must be numbers; got 'a'"),
-        ({"people": 5}, None, "expected a JSON object with a 'people' list"),
+        ({"people": 5}, None, "'people' must be a list of person entries; got int"),
         ({"people": [7]}, None, "person 0: has no 'pose_keypoints_2d'"),
         ({"people": []}, "clip_99999999999999999999_keypoints.json", "frame number "
          "99999999999999999999 is too large"),

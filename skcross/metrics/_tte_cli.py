@@ -104,10 +104,10 @@ def register(subparsers):
     parser.add_argument(
         "--layout",
         choices=available_layouts(),
-        help="keypoint layout of the poses: of --data (default: the layout its columns "
-        "name) or of the synthetic sequences and the model trained (default: --model's "
-        "layout, else coco18); poses in another layout than the model's are converted to "
-        "it, as skcross predict does",
+        help="keypoint layout of the poses (default: the one --data's columns name; for "
+        "the synthetic sequences and the model trained, --model's layout, else coco18); "
+        "poses in another layout than the model's are converted to it, as skcross "
+        "predict does",
     )
     parser.add_argument(
         "--before", type=nonnegative_int, default=5, help="old-state frames in a window"
