@@ -1,6 +1,7 @@
 """Pose-estimator readers and layout conversion, on hand-made and real files."""
 
 import json
+import pickle
 from pathlib import Path
 
 import numpy as np
@@ -8,7 +9,8 @@ import pandas as pd
 import pytest
 
 from skcross import convert_layout, get_layout, keypoint_columns
-from skcross.datasets import read_alphapose, read_openpose
+from skcross.datasets import read_alphapose, read_openpose, read_poses
+from skcross.datasets._formats import iter_pose_videos
 
 DATA = Path(__file__).parent / "data"
 
@@ -21,12 +23,35 @@ def test_openpose_body25_directory():
     )
     assert df[["video", "frame", "person"]].values.tolist() == [["clip", 3, 0], ["clip", 3, 1]]
     # the empty frame was read, it just has nobody in it
-    assert df.attrs["frames"] == [("clip", 3), ("clip", 4)]
+    assert list(df.attrs["frames"]) == [("clip", 3), ("clip", 4)]
     assert df.loc[0, "mid_hip_x"] == 401.0 and df.loc[0, "r_heel_c"] == 0.57
     # 0, 0, 0 is how OpenPose marks a missing keypoint: NaN coordinates
     second = df.loc[1]
     assert np.isnan(second.l_elbow_x) and np.isnan(second.l_wrist_y) and second.l_ear_c == 0
     assert second.l_shoulder_c == 0.42
+
+
+def test_frames_in_attrs_cost_pandas_no_copy(tmp_path):
+    # pandas deep-copies attrs on every operation: the frames must not be copied
+    pose = [10.0, 20.0, 0.9] * 25
+    for video in ("a", "b"):
+        for frame in range(3):
+            people = [{"pose_keypoints_2d": pose}] if frame else []
+            path = tmp_path / f"{video}_{frame:012d}_keypoints.json"
+            path.write_text(json.dumps({"people": people}))
+    df = read_openpose(tmp_path)
+    frames = df.attrs["frames"]
+    assert (df["neck_x"] + 1).attrs["frames"] is frames
+    assert df[df.frame > 1].attrs["frames"] is frames
+    assert df.assign(x=1).attrs["frames"] is frames
+    # still a tuple of pairs: pickled, written to Parquet metadata (JSON), split per video
+    assert pickle.loads(pickle.dumps(frames)) == frames
+    assert json.loads(json.dumps(df.attrs))["frames"][0] == ["a", 0]
+    videos = list(iter_pose_videos(tmp_path))
+    assert [list(v.load().attrs["frames"]) for v in videos] == [
+        [(v, f) for f in range(3)] for v in ("a", "b")
+    ]
+    assert read_poses(tmp_path).attrs["frames"] == frames
 
 
 def test_openpose_coco18_single_file_and_list():
@@ -91,6 +116,39 @@ def test_openpose_bad_input(tmp_path):
         read_openpose(mixed)
     with pytest.raises(ValueError, match="'coco18' has 18"):
         read_openpose(mixed[0], layout="coco18")
+
+
+def test_openpose_folder_skips_hidden_files_and_says_so(tmp_path):
+    pose = [1.0, 2.0, 0.5] * 25
+    (tmp_path / "clip_000000000001_keypoints.json").write_text(
+        json.dumps({"people": [{"pose_keypoints_2d": pose}]})
+    )
+    # a macOS AppleDouble companion (binary, not JSON) and a notebook checkpoint copy
+    (tmp_path / "._clip_000000000001_keypoints.json").write_bytes(b"\x00\x05\x16\x07\xff")
+    (tmp_path / ".ipynb_checkpoints").mkdir()
+    (tmp_path / ".ipynb_checkpoints" / "clip_000000000001_keypoints.json").write_text("{}")
+    with pytest.warns(UserWarning, match=r"Skipped 2 hidden files .*\._clip_000000000001"):
+        df = read_openpose(tmp_path)
+    assert len(df) == 1 and list(df.attrs["frames"]) == [("clip", 1)]
+    with pytest.warns(UserWarning, match="Skipped 2 hidden files"):
+        assert len(read_poses(tmp_path)) == 1
+    (tmp_path / "clip_000000000001_keypoints.json").unlink()
+    with pytest.warns(UserWarning), pytest.raises(FileNotFoundError, match="only 2 hidden"):
+        read_openpose(tmp_path)
+
+
+def test_openpose_file_without_people_list(tmp_path):
+    path = tmp_path / "clip_000000000001_keypoints.json"
+    path.write_text(json.dumps({"version": 1.3, "persons": []}))
+    with pytest.raises(ValueError, match=r"000001_keypoints.json: .*'people' list; got an obj"):
+        read_openpose(path)
+    big = {"version": 1.3, "people": None, "other": list(range(1000))}
+    path.write_text(json.dumps(big))
+    with pytest.raises(ValueError, match=r"000001_keypoints.json: 'people' .*; got null\.$"):
+        read_openpose(path)
+    path.write_text("[1, 2]")
+    with pytest.raises(ValueError, match=r"000001_keypoints.json: .*; got a JSON list\.$"):
+        read_openpose(path)
 
 
 def test_alphapose_coco17():

@@ -6,8 +6,10 @@ Both readers return a DataFrame with one row per detected person and frame:
 order (:func:`skcross.keypoint_columns` with ``confidence=True``). A keypoint
 the estimator did not find (confidence 0) has NaN coordinates. The layout's
 name is in ``df.attrs["layout"]`` and the frames that were read, with or
-without people, in ``df.attrs["frames"]`` (a list of ``(video, frame)``), so
-a consumer can tell a frame without people from a frame never processed.
+without people, in ``df.attrs["frames"]`` (a sorted tuple of ``(video, frame)``
+pairs whose deep copy is itself, so that pandas' copy of ``attrs`` on every
+operation costs nothing), so a consumer can tell a frame without people from
+a frame never processed.
 OpenPose person entries with an empty ``pose_keypoints_2d`` (a run without the
 body model) are skipped with a warning and counted in ``df.attrs["empty_poses"]``.
 Convert to another layout with :func:`skcross.convert_layout`.
@@ -26,8 +28,10 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from .._stacklevel import user_stacklevel
 from ..pose._layouts import get_layout, keypoint_columns
 from ..pose._rules import missing_mask
+from ._frames import ProcessedFrames
 
 __all__ = ["read_alphapose", "read_openpose"]
 
@@ -111,8 +115,30 @@ def _table(meta_rows, pose_rows, layout, frames, meta_columns, *, confidence=Tru
     df = pd.concat([meta, pd.DataFrame(values, columns=names)], axis=1)
     df = df.sort_values(["video", "frame", "person"], kind="stable", ignore_index=True)
     df.attrs["layout"] = layout.name
-    df.attrs["frames"] = sorted(set(frames))
+    df.attrs["frames"] = ProcessedFrames(frames)
     return df
+
+
+def _visible_files(folder, pattern, suffixes=None):
+    """The files matching ``pattern`` (and ``suffixes``, lower case) under ``folder`` and
+    how many hidden ones were skipped (with a warning naming them): macOS '._*'
+    AppleDouble files, copies under '.ipynb_checkpoints'... are not pose output."""
+    files, hidden = [], []
+    for file in sorted(folder.rglob(pattern)):
+        if suffixes is not None and file.suffix.lower() not in suffixes:
+            continue
+        is_hidden = any(part.startswith(".") for part in file.relative_to(folder).parts)
+        (hidden if is_hidden else files).append(file)
+    if hidden:
+        warnings.warn(
+            f"Skipped {len(hidden)} hidden file{'s' if len(hidden) > 1 else ''} "
+            f"(names starting with '.', e.g. macOS '._' files) under {folder}: "
+            f"{', '.join(str(f.relative_to(folder)) for f in hidden[:3])}"
+            f"{' ...' if len(hidden) > 3 else ''}.",
+            UserWarning,
+            stacklevel=user_stacklevel(),
+        )
+    return files, len(hidden)
 
 
 def _openpose_files(dir_or_files):
@@ -121,9 +147,12 @@ def _openpose_files(dir_or_files):
         if not path.exists():
             raise FileNotFoundError(f"OpenPose output not found: {path}")
         if path.is_dir():
-            files = sorted(path.rglob("*_keypoints.json"))
+            files, hidden = _visible_files(path, "*_keypoints.json")
             if not files:
-                raise FileNotFoundError(f"No *_keypoints.json files under {path}")
+                raise FileNotFoundError(
+                    f"No *_keypoints.json files under {path}"
+                    + (f" (only {hidden} hidden ones, skipped)" if hidden else "")
+                )
             return files
         return [path]
     files = [Path(f) for f in dir_or_files]
@@ -146,8 +175,10 @@ def read_openpose(dir_or_files, *, layout=None):
     Parameters
     ----------
     dir_or_files : str, Path or iterable of paths
-        A directory (searched recursively for ``*_keypoints.json``), one
-        file, or several files.
+        A directory (searched recursively for ``*_keypoints.json``; hidden
+        files and folders, whose names start with ``.``, such as macOS
+        ``._*`` files, are skipped with a warning), one file, or several
+        files.
     layout : {"body25", "coco18"}, optional
         Force the layout; by default it follows the keypoint count.
 
@@ -163,7 +194,8 @@ def read_openpose(dir_or_files, *, layout=None):
     FileNotFoundError
         If the directory or a file does not exist.
     ValueError
-        If a file is not valid UTF-8 JSON, its name has no frame number, an
+        If a file is not valid UTF-8 JSON or not an object with a ``people``
+        list, its name has no frame number, an
         entry is not a list of numbers, its keypoint count fits no layout, or
         two files hold the same video and frame (the message names the file,
         the person and, for duplicates, both files).
@@ -201,11 +233,19 @@ def read_openpose(dir_or_files, *, layout=None):
         source[video, frame] = path
         frames.append((video, frame))
         data = _load_json(path)
-        people = data.get("people", []) if isinstance(data, dict) else None
+        # OpenPose writes "people" in every file, [] for a frame without anybody
+        if not isinstance(data, dict) or "people" not in data:
+            got = (
+                f"an object with keys {list(data)[:5]}"
+                if isinstance(data, dict)
+                else (f"a JSON {type(data).__name__}")
+            )
+            raise ValueError(f"{path}: expected a JSON object with a 'people' list; got {got}.")
+        people = data["people"]
         if not isinstance(people, list):
             raise ValueError(
-                f"{path}: expected a JSON object with a 'people' list; got "
-                f"{'people' if isinstance(data, dict) else 'the file'} = {people or data!r:.60}."
+                f"{path}: 'people' must be a list of person entries; got "
+                f"{'null' if people is None else type(people).__name__}."
             )
         for person, entry in enumerate(people):
             where = f"{path}, person {person}"
