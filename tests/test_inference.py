@@ -360,3 +360,20 @@ def test_importing_the_compiler_loads_no_torch():
         [sys.executable, "-c", code], capture_output=True, text=True, env=env, check=True
     ).stdout
     assert out.strip().splitlines()[-1] == "[]"
+
+
+def test_poses_without_confidences_into_a_model_fitted_with_them():
+    # x, y only for a model fitted on x, y, c: an error that says what to add,
+    # the same from the pipeline and the compiled predictor, array or table
+    X, y = make_raw_poses(100, seed=12)
+    table = _table(X)
+    xy = X.reshape(len(X), 18, 3)[:, :, :2]
+    for fitted_on in (X, table):
+        pipe = fit_pipeline(fitted_on, y)
+        for backend in (pipe, compile_pipeline(pipe)):
+            for poses in (xy.reshape(len(X), -1), xy):
+                with pytest.raises(ValueError, match=r"36 values each.*add a confidence"):
+                    backend.predict(poses)
+            xy_table = table.drop(columns=[c for c in table if c.endswith("_c")])
+            with pytest.raises(ValueError, match=r"confidences; add a confidence per keypoint"):
+                backend.predict(xy_table)

@@ -10,10 +10,19 @@ import warnings
 
 import numpy as np
 import onnxruntime as ort
+import pandas as pd
 import pytest
 from sklearn.base import clone
 
-from skcross import available_layouts, compile_pipeline, export_onnx, usable_mask
+from skcross import (
+    available_layouts,
+    compile_pipeline,
+    export_onnx,
+    get_layout,
+    keypoint_columns,
+    usable_mask,
+)
+from skcross.pose._input import with_unit_confidences
 
 from helpers import (
     BOX,
@@ -181,3 +190,33 @@ def test_usable_mask_is_the_same_everywhere(fitted):
     assert dict(zip(names, mask.tolist(), strict=True)) == dict(zip(names, want, strict=True))
     if (scale, center) == ("yrange", "neck"):
         np.testing.assert_array_equal(usable_mask(layout, X), mask)
+
+
+def test_unit_confidences_read_every_case_as_its_confidences_do(fitted):
+    """A model fitted with confidences, given the x, y of each case with confidence
+    1 where present and 0 where NaN (what ``skcross predict`` fills in for a table
+    without ``<kp>_c`` columns): every backend answers as for the case's own
+    confidences, when no ``min_confidence`` reads their values."""
+    (layout, confidence, min_confidence, scale, _, _), pipe, fast, session = fitted
+    if not confidence or min_confidence is not None or scale == "box":
+        pytest.skip("needs a model fitted on confidences, without a threshold or a box")
+    cases = [case for case in _cases(True, rejected=False) if not case.needs_confidence]
+    own = np.vstack([case_pose(case, layout) for case in cases])
+    xy = pd.DataFrame(
+        np.vstack([case_pose(case, layout, confidence=False) for case in cases]),
+        columns=keypoint_columns(layout),
+    )
+    columns = keypoint_columns(layout, confidence=True)
+    filled, added = with_unit_confidences(xy, [c for c in columns if c.endswith("_c")])
+    assert len(added) == get_layout(layout).n_keypoints
+    rows = filled[columns].to_numpy()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        expected = pipe.predict_proba(own)
+        got = {
+            "pipeline": pipe.predict_proba(rows),
+            "compiled": fast.predict_proba(filled),
+            "onnx": session.run(None, {"poses": rows})[1],
+        }
+    for name, proba in got.items():
+        np.testing.assert_allclose(proba, expected, atol=1e-6, err_msg=name)

@@ -525,3 +525,28 @@ def test_frame_errors_name_the_rows(tmp_path, save, capsys):
     pd.read_csv(src).to_parquet(parquet)
     _fails([parquet, "--out", tmp_path / "s.csv", "--chunk-rows", "3"], capsys, parquet,
            "row(s) 4 ")  # fmt: skip
+
+
+def test_a_table_without_confidences_gets_them_with_a_note(tmp_path, save, coco18_model, capsys):
+    # the model was fitted on x, y, c: a table of x, y only gets confidence 1 for a
+    # keypoint that is there and 0 for a missing one, which the model reads as missing
+    src = _table(tmp_path / "full.csv")
+    full = pd.read_csv(src)
+    full.loc[3, ["r_knee_x", "r_knee_y"]] = np.nan
+    xy = full.drop(columns=[c for c in full if c.endswith("_c")])
+    xy.to_csv(src := tmp_path / "xy.csv", index=False)
+    model = save(coco18_model)
+    out = tmp_path / "s.csv"
+    code, _, err = _run([src, "--out", out, "--model", model], capsys)
+    assert code == 0, err
+    notes = [line for line in err.splitlines() if line.startswith("skcross predict: note: ")]
+    assert len(notes) == 1 and "no confidence columns for 18 keypoint(s)" in notes[0], err
+    conf = np.where(full[keypoint_columns("coco18")].isna().to_numpy()[:, ::2], 0.0, 1.0)
+    X = full[keypoint_columns("coco18", confidence=True)].to_numpy()
+    X[:, 2::3] = conf
+    order = [list(coco18_model.classes_).index(c) for c in ["C", "NC", "LONG"]]
+    expected = coco18_model.predict_proba(X)[:, order]
+    np.testing.assert_allclose(pd.read_csv(out)[PROBA].to_numpy(), expected, atol=1e-5)
+    # --quiet: no note
+    code, _, err = _run([src, "--out", out, "--model", model, "--quiet"], capsys)
+    assert code == 0 and "note" not in err, err

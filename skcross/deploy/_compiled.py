@@ -17,7 +17,12 @@ from sklearn.impute import SimpleImputer
 from sklearn.pipeline import Pipeline
 from sklearn.utils.validation import check_is_fitted
 
-from ..pose._input import check_keypoint_count, keypoint_column_indices, pose_frame
+from ..pose._input import (
+    check_confidence_width,
+    check_keypoint_count,
+    keypoint_column_indices,
+    pose_frame,
+)
 from ..pose._layouts import STABLE_KEYPOINTS, get_layout
 from ..pose._normalization import PoseNormalizer, report_invalid_poses
 from ..pose._rules import (
@@ -577,6 +582,8 @@ class CompiledPipeline:
             if self.feature_names_in_ is None:
                 check_keypoint_count(X.shape, self._layout)
             X = X.reshape(-1 if X.ndim == 3 else 1, X.shape[-2] * X.shape[-1])
+        if X.ndim == 2:
+            check_confidence_width(X.shape[1], width, self._layout)
         if X.ndim != 2 or X.shape[1] != width:
             raise ValueError(
                 f"Expected poses with {width} values each (as in fit), as (n, "

@@ -18,9 +18,16 @@ import pandas as pd
 from .._classes import CLASSES
 from .._pipelines import usable_mask
 from ..pose._convert import convert_layout
-from ..pose._layouts import get_layout, keypoint_columns
+from ..pose._input import with_unit_confidences
+from ..pose._layouts import get_layout, keypoint_column, keypoint_columns, split_keypoint_column
 
-__all__ = ["VideoPredictor"]
+__all__ = ["InputNote", "VideoPredictor"]
+
+
+class InputNote(UserWarning):
+    """How the input was read, worth a line (``skcross predict: note: ...``) but not
+    a problem: e.g. confidences filled in for a table without them."""
+
 
 # output columns that describe the detection, in this order when present
 _BOX = ["xtl", "ytl", "xbr", "ybr"]
@@ -167,6 +174,7 @@ class VideoPredictor:
     def _model_input(self, poses, source):
         names = getattr(self.model, "feature_names_in_", None)
         if names is not None:
+            poses = self._with_confidences(poses, names, source)
             absent = [c for c in names if c not in poses.columns]
             if absent:
                 raise ValueError(
@@ -177,6 +185,7 @@ class VideoPredictor:
         k = get_layout(self.layout).n_keypoints
         with_confidence = self.model.n_features_in_ == 3 * k
         columns = keypoint_columns(self.layout, confidence=with_confidence)
+        poses = self._with_confidences(poses, columns, source)
         absent = [c for c in columns if c not in poses.columns]
         if absent:
             raise ValueError(
@@ -185,3 +194,29 @@ class VideoPredictor:
                 f"{', with confidences' if with_confidence else ''})."
             )
         return poses[columns].to_numpy(dtype=np.float64, na_value=np.nan)
+
+    def _with_confidences(self, poses, columns, source):
+        """Poses without the confidences the model reads get 1 for a keypoint that is
+        there and 0 for a missing one (NaN), with a note: the model's missing-keypoint
+        rule then reads them as it would the estimator's."""
+        wanted = [c for c in columns if split_keypoint_column(c)[1] == "c"]
+        have_xy = set(poses.columns)
+        fillable = [
+            c for c in wanted
+            if c not in have_xy
+            and {keypoint_column(split_keypoint_column(c)[0], a) for a in "xy"} <= have_xy
+        ]  # fmt: skip
+        if not fillable:
+            return poses
+        poses, added = with_unit_confidences(poses, fillable)
+        shown = f"{added[:3]}{' ...' if len(added) > 3 else ''}"
+        warnings.warn(
+            InputNote(
+                f"{source}: no confidence columns for {len(added)} keypoint(s) ({shown}): "
+                "each gets confidence 1 where its x and y are numbers and 0 where they are "
+                f"missing (NaN), so {self.name} reads missing keypoints as it does with "
+                "confidences."
+            ),
+            stacklevel=2,
+        )
+        return poses

@@ -142,10 +142,10 @@ def run_predict(args):
         for video, result, messages in _results(videos, predictor, args.n_jobs, args.scheduler):
             sink.write(video, result)
             progress.update(len(result))
-            for message in dict.fromkeys(messages):
-                if message not in shown:
+            for kind, message in dict.fromkeys(messages):
+                if message not in shown and not (kind == "note" and args.quiet):
                     shown.add(message)
-                    progress.note(f"skcross predict: warning: {message}")
+                    progress.note(f"skcross predict: {kind}: {message}")
     progress.close()
     if not args.quiet:
         how = "compiled predictor" if predictor.compiled else "pipeline"
@@ -245,11 +245,15 @@ def _has_txt(path):
 
 
 def _predict_video(unit, predictor):
-    """One video's result and the warnings it raised (printed once by the caller)."""
+    """One video's result and the ``(kind, message)`` of each warning it raised, kind
+    ``"note"`` or ``"warning"`` (printed once by the caller)."""
+    from ._predict import InputNote
+
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         result = predictor.predict(unit.load(), unit.source)
-    return unit.video, result, [str(w.message) for w in caught]
+    kinds = ["note" if issubclass(w.category, InputNote) else "warning" for w in caught]
+    return unit.video, result, list(zip(kinds, (str(w.message) for w in caught), strict=True))
 
 
 def _results(videos, predictor, n_jobs, scheduler):

@@ -147,11 +147,72 @@ def looks_like_layout(columns):
     return best
 
 
+#: What to do with poses that lack the confidences a model was fitted with.
+CONFIDENCE_ADVICE = (
+    "add a confidence per keypoint (a '<keypoint>_c' column, or x, y, c per keypoint in "
+    "an array): 1.0 for a detected keypoint, 0 for a missing one (skcross predict does "
+    "this for a table without confidences)"
+)
+
+
+def with_unit_confidences(frame, confidence_columns):
+    """``frame`` with each of the ``<kp>_c`` columns it lacks added: 1.0 where the
+    keypoint's ``x`` and ``y`` are both numbers, 0.0 where either is NaN.
+
+    For poses without confidences given to a model fitted with them: the
+    missing-keypoint rule (NaN coordinate, or confidence 0) then reads them
+    as it reads poses without confidences. Returns the frame (a new one when
+    columns are added) and the names added.
+
+    Examples
+    --------
+    >>> import pandas as pd
+    >>> from skcross.pose._input import with_unit_confidences
+    >>> frame = pd.DataFrame({"neck_x": [1.0, None], "neck_y": [2.0, 3.0]})
+    >>> filled, added = with_unit_confidences(frame, ["neck_c"])
+    >>> filled["neck_c"].tolist(), added
+    ([1.0, 0.0], ['neck_c'])
+    """
+    added = [name for name in confidence_columns if name not in frame.columns]
+    if not added:
+        return frame, added
+    values = {}
+    for name in added:
+        keypoint, _ = split_keypoint_column(name)
+        xy = frame[keypoint_columns_of(keypoint)].to_numpy(dtype=np.float64, na_value=np.nan)
+        values[name] = np.where(np.isnan(xy).any(axis=1), 0.0, 1.0)
+    import pandas as pd
+
+    added_frame = pd.DataFrame(values, index=frame.index)
+    return pd.concat([frame, added_frame], axis=1), added
+
+
+def keypoint_columns_of(keypoint):
+    """``[<kp>_x, <kp>_y]``."""
+    return [keypoint_column(keypoint, "x"), keypoint_column(keypoint, "y")]
+
+
+def check_confidence_width(width, fitted_width, layout):
+    """An array of ``x, y`` per keypoint given to a model fitted on ``x, y, c`` per
+    keypoint (by position): a ValueError that says what to add."""
+    k = layout.n_keypoints
+    if width == 2 * k and fitted_width == 3 * k:
+        raise ValueError(
+            f"The poses have {width} values each (x, y per keypoint of layout "
+            f"{layout.name!r}); the model was fitted on {fitted_width} (x, y, confidence): "
+            f"{CONFIDENCE_ADVICE}."
+        )
+
+
 def missing_columns_error(layout, absent, columns, *, fitted=False):
     """The ValueError for a pose DataFrame that lacks keypoint columns."""
     listed = f"{absent[:10]}{' ...' if len(absent) > 10 else ''}"
     if fitted:
         message = f"The DataFrame lacks the fitted columns {listed}"
+        if all(split_keypoint_column(name)[1] == "c" for name in absent):
+            return ValueError(
+                f"{message}: the model was fitted on poses with confidences; {CONFIDENCE_ADVICE}."
+            )
     else:
         message = f"Pose DataFrame for layout {layout.name!r} lacks the columns {listed}"
     guess = looks_like_layout(columns)
@@ -199,6 +260,10 @@ def pose_frame(X, layout, *, needed=None, feature_names=None, n_features=None, k
         Without ``feature_names`` and ``n_features`` (fitting), a DataFrame of
         the layout's keypoint columns (canonical names, in ``X``'s order).
     """
+    if not hasattr(X, "iloc") and (feature_names is not None or n_features is not None):
+        fitted_width = len(feature_names) if feature_names is not None else n_features
+        if np.ndim(X) == 2:
+            check_confidence_width(np.shape(X)[1], fitted_width, get_layout(layout))
     if feature_names is not None and not hasattr(X, "iloc"):
         X = _array_as_fitted_frame(X, layout, feature_names)
     if not hasattr(X, "iloc") or not hasattr(X, "columns"):
