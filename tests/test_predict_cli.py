@@ -550,3 +550,28 @@ def test_a_table_without_confidences_gets_them_with_a_note(tmp_path, save, coco1
     # --quiet: no note
     code, _, err = _run([src, "--out", out, "--model", model, "--quiet"], capsys)
     assert code == 0 and "note" not in err, err
+
+
+def test_mmpose_and_ultralytics_column_names_are_read_as_the_api_reads_them(
+    tmp_path, save, coco18_model, capsys
+):
+    X, _, _ = make_crossing_poses(20, layout="coco17", as_frame=False, random_state=3)
+    table = pd.DataFrame(X, columns=keypoint_columns("coco17", confidence=True))
+    table.insert(0, "frame", np.arange(20))
+    table.insert(0, "video", "v")
+    spelled = {"l": "left", "r": "right", "c": "score"}
+    renamed = table.rename(
+        columns=lambda c: "_".join(spelled.get(part, part) for part in c.split("_"))
+    )
+    assert "left_shoulder_score" in renamed
+    model = save(coco18_model)
+    expected, _ = _predict_csv(table, model, tmp_path, capsys)
+    renamed.to_csv(src := tmp_path / "mm.csv", index=False)
+    for layout in ([], ["--layout", "coco17"]):
+        out = tmp_path / "mm_states.csv"
+        code, _, err = _run([src, "--out", out, "--model", model, *layout], capsys)
+        assert code == 0, err
+        pd.testing.assert_frame_equal(pd.read_csv(out), expected)
+    # an alias and its canonical name both: one value twice, refused naming both
+    renamed.assign(l_shoulder_x=1.0).to_csv(src, index=False)
+    _fails([src, "--out", tmp_path / "x.csv"], capsys, "'left_shoulder_x' and 'l_shoulder_x'")

@@ -9,7 +9,9 @@ Formats (:data:`POSE_FORMATS`):
 - ``"ultralytics"``: YOLO-pose ``save_txt`` text files or ``to_csv`` CSV
   files, a folder or one file (:func:`read_ultralytics`);
 - ``"table"``: a tidy CSV or Parquet file (or a folder of Parquet files) with
-  ``<kp>_x, <kp>_y[, <kp>_c]`` columns of one layout, a ``frame`` column
+  ``<kp>_x, <kp>_y[, <kp>_c]`` columns of one layout (MMPose / ultralytics
+  spellings such as ``left_shoulder_x``, ``left_shoulder_score`` too, read
+  as the API reads them), a ``frame`` column
   and optionally ``video``, ``person``, ``track`` and box columns
   (``xtl, ytl, xbr, ybr``); ``frame``, ``person`` and ``track`` hold
   integers, the keypoint and box columns numbers or nothing (anything else is
@@ -24,6 +26,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from ..pose._input import canonical_keypoint_names
 from ..pose._layouts import available_layouts, get_layout, keypoint_columns
 from ..pose._validation import check_numbers, format_rows
 from ._mmpose import BOX_COLUMNS, read_mmpose
@@ -350,7 +353,11 @@ def _table_videos(path, layout, chunk_rows):
     done = set()
     pending = []  # chunks of the current video
     current = None
+    names = {}  # per file: its columns with keypoint aliases resolved, as the API reads them
     for file, chunk in _table_chunks(path, chunk_rows):
+        if file not in names:
+            names[file] = canonical_keypoint_names(list(chunk.columns), str(file))
+        chunk.columns = names[file]
         if found is None:
             found = table_layout(chunk.columns, file, layout)
             if "frame" not in chunk.columns:

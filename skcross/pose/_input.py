@@ -126,6 +126,37 @@ _ALL_KEYPOINTS = frozenset(
 ) | {"neck"}
 
 
+def canonical_keypoint_names(columns, source="Pose table"):
+    """``columns`` with each keypoint column in skcross's spelling, the rest as they are.
+
+    The alias rule of the DataFrame rule (:func:`canonical_column`:
+    ``left_shoulder_score`` is ``l_shoulder_c``) for tables read from files:
+    only names that then name a keypoint of some layout change, so other
+    columns (``box_score``) keep theirs. Two columns that come to the same
+    name are an error naming them.
+
+    Examples
+    --------
+    >>> from skcross.pose._input import canonical_keypoint_names
+    >>> canonical_keypoint_names(["frame", "left_shoulder_x", "nose_score", "box_score"])
+    ['frame', 'l_shoulder_x', 'nose_c', 'box_score']
+    """
+    names = []
+    for column in columns:
+        name = canonical_column(column)
+        keypoint, channel = split_keypoint_column(name)
+        names.append(name if channel is not None and keypoint in _ALL_KEYPOINTS else column)
+    if len(set(names)) < len(names):
+        doubled = {n: [c for c, m in zip(columns, names, strict=True) if m == n] for n in names}
+        clashes = [originals for originals in doubled.values() if len(originals) > 1]
+        raise ValueError(
+            f"{source} has columns that name the same keypoint value: "
+            + "; ".join(" and ".join(map(repr, c)) for c in clashes[:3])
+            + " (aliases such as 'left_shoulder_x' and 'l_shoulder_x' are the same column)."
+        )
+    return names
+
+
 def looks_like_layout(columns):
     """The registered layout whose keypoints ``columns`` name most closely.
 
