@@ -16,7 +16,9 @@ the run is refused before any work (:func:`check_output_folder`).
 
 A single table (``skcross data synth --out poses.csv``) gets a sidecar
 ``poses.csv.manifest.json`` with its size, SHA-256 and row count
-(:func:`write_data_table`). :func:`read_table` checks a table against that
+(:func:`write_data_table`). :func:`read_table` (``skcross train --data``,
+``compare --data``) and ``skcross predict``'s table reading
+(:func:`check_table_complete`) check a table against that
 sidecar (or against the manifest of the run folder holding it), so a copy cut
 short, even at a row boundary, is refused; a CSV without a manifest (a
 user's own) is only checked to end with a complete row (a final newline).
@@ -40,6 +42,7 @@ __all__ = [
     "atomic_output",
     "check_output_file",
     "check_output_folder",
+    "check_table_complete",
     "output_folder",
     "read_table",
     "write_data_table",
@@ -371,8 +374,9 @@ def _recorded(path):
     return None, None
 
 
-def read_table(path, what="data file"):
-    """Read a CSV or Parquet table, refusing a file that was cut short.
+def check_table_complete(path):
+    """Refuse a CSV or Parquet table that was cut short (or changed after skcross
+    wrote it): the one rule of :func:`read_table` and ``skcross predict``.
 
     A table with a manifest (written by skcross: a sidecar
     ``<name>.manifest.json`` or the ``_manifest.json`` of its run folder) must
@@ -383,16 +387,10 @@ def read_table(path, what="data file"):
 
     Raises
     ------
-    FileNotFoundError
-        If ``path`` does not exist.
     CommandError
         If the file does not match its manifest, or a CSV ends mid-row.
     """
-    import pandas as pd
-
     path = Path(path)
-    if not path.is_file():
-        raise FileNotFoundError(f"{what} not found: {path}")
     record, manifest_path = _recorded(path)
     if record is not None:
         found = _file_record(path)
@@ -413,6 +411,25 @@ def read_table(path, what="data file"):
                 f"{path} ends in the middle of a row (no newline at its end): it looks "
                 "cut short. If it is complete, end it with a newline."
             )
+
+
+def read_table(path, what="data file"):
+    """Read a CSV or Parquet table, refusing a file that was cut short
+    (:func:`check_table_complete`).
+
+    Raises
+    ------
+    FileNotFoundError
+        If ``path`` does not exist.
+    CommandError
+        If the file does not match its manifest, or a CSV ends mid-row.
+    """
+    import pandas as pd
+
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"{what} not found: {path}")
+    check_table_complete(path)
     try:
         if _is_parquet(path):
             return pd.read_parquet(path)

@@ -575,3 +575,19 @@ def test_mmpose_and_ultralytics_column_names_are_read_as_the_api_reads_them(
     # an alias and its canonical name both: one value twice, refused naming both
     renamed.assign(l_shoulder_x=1.0).to_csv(src, index=False)
     _fails([src, "--out", tmp_path / "x.csv"], capsys, "'left_shoulder_x' and 'l_shoulder_x'")
+
+
+def test_a_csv_cut_mid_row_is_refused_as_train_refuses_it(tmp_path, save, capsys):
+    src = _table(tmp_path / "table.csv")
+    src.write_bytes(src.read_bytes()[:-7])  # the last row loses its end
+    out = tmp_path / "s.csv"
+    _fails([src, "--out", out], capsys, src, "ends in the middle of a row")
+    assert not out.exists() and _leftovers(tmp_path) == []
+    # a table skcross wrote is checked against its manifest: cut at a row boundary too
+    from skcross._io import write_data_table
+
+    written = tmp_path / "written.csv"
+    write_data_table(pd.read_csv(_table(tmp_path / "t2.csv")), written)
+    lines = written.read_bytes().splitlines(keepends=True)
+    written.write_bytes(b"".join(lines[:-1]))
+    _fails([written, "--out", out], capsys, written, "cut short or changed")

@@ -26,6 +26,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from .._io import check_table_complete
 from ..pose._input import canonical_keypoint_names
 from ..pose._layouts import available_layouts, get_layout, keypoint_columns
 from ..pose._validation import check_numbers, format_rows
@@ -322,6 +323,8 @@ def _table_chunks(path, chunk_rows):
     else:
         files = [path]
     for file in files:
+        if file.suffix.lower() in _TABLE_SUFFIXES:  # as skcross train --data: none cut short
+            check_table_complete(file)
         if file.suffix.lower() == ".csv":
             try:
                 reader = pd.read_csv(file, chunksize=chunk_rows)
