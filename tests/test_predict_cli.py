@@ -591,3 +591,24 @@ def test_a_csv_cut_mid_row_is_refused_as_train_refuses_it(tmp_path, save, capsys
     lines = written.read_bytes().splitlines(keepends=True)
     written.write_bytes(b"".join(lines[:-1]))
     _fails([written, "--out", out], capsys, written, "cut short or changed")
+
+
+def test_folder_output_names_are_never_hidden_and_collisions_name_both(
+    tmp_path, save, coco18_model, capsys
+):
+    # pandas and pyarrow skip files starting with "." or "_" when reading a folder
+    src = tmp_path / "videos.csv"
+    videos = ["../escape", ".hidden", "_meta", "a b", "plain", ".."]
+    rows = [pd.read_csv(_table(tmp_path / "one.csv", n=2)).assign(video=v) for v in videos]
+    pd.concat(rows).to_csv(src, index=False)
+    out = tmp_path / "states"
+    model = save(coco18_model)
+    code, _, err = _run([src, "--out", out, "--model", model], capsys)
+    assert code == 0, err
+    names = sorted(p.name for p in out.iterdir() if p.suffix == ".parquet")
+    assert all(not n.startswith((".", "_")) for n in names), names
+    assert len(pd.read_parquet(out)) == 2 * len(videos)
+    # ".hidden" and "hidden" would share a file: refused naming both videos
+    pd.concat([rows[1], rows[4].assign(video="hidden")]).to_csv(src, index=False)
+    _fails([src, "--out", tmp_path / "other", "--model", model], capsys,
+           "'.hidden' and 'hidden'", "'hidden'.parquet")  # fmt: skip

@@ -395,18 +395,33 @@ class _CsvSink(_Counts):
             Path(self.path).write_text("")
 
 
+def output_name(video):
+    """The file name (without suffix) of a video's output in a folder --out.
+
+    Characters other than letters, digits, ``.`` and ``-`` become ``_``; a
+    leading ``.`` or ``_`` is dropped, since Parquet readers (pandas, pyarrow
+    datasets) skip such files as hidden or metadata when reading the folder.
+    """
+    name = re.sub(r"[^\w.-]", "_", str(video)).lstrip("._")
+    return name or "video"
+
+
 class _FolderSink(_Counts):
     def __init__(self, folder, file_format):
-        self.folder, self.format, self.names = Path(folder), file_format, set()
+        self.folder, self.format, self.names = Path(folder), file_format, {}
 
     def write(self, video, table):
         import pyarrow.parquet as pq
 
         self.count(table)
-        name = re.sub(r"[^\w.-]", "_", str(video)) or "video"
-        if name in self.names:
-            raise CommandError(f"two videos give the output file name {name!r}.")
-        self.names.add(name)
+        name = output_name(video)
+        key = name.casefold()  # one file on a case-insensitive file system
+        if key in self.names:
+            raise CommandError(
+                f"videos {self.names[key]!r} and {str(video)!r} both give the output file "
+                f"name {name!r}.{self.format}; rename one, or write one file (--out FILE)."
+            )
+        self.names[key] = str(video)
         path = self.folder / f"{name}.{self.format}"
         if self.format == "parquet":
             pq.write_table(_to_arrow(table), path)
