@@ -73,6 +73,8 @@ def _create_hidden(path, suffix, create):
             create(candidate)
         except FileExistsError:  # pragma: no cover - 32 random bits
             continue
+        except OSError as error:  # named by the user's path, not the temporary one
+            raise type(error)(error.errno, error.strerror, str(path)) from None
         return candidate
 
 
@@ -94,6 +96,46 @@ def _temporary(path, suffix=None):
 def _hidden_folder(path, suffix):
     """A new empty folder beside ``path``, hidden, mode 0777 less the umask."""
     return _create_hidden(path, suffix, lambda folder: folder.mkdir(mode=0o777))
+
+
+def _user_named(error, temporaries):
+    """``error`` (an OSError) with each temporary name in it replaced by the name
+    the user gave; None when it names none of them. ``temporaries`` maps a
+    temporary path to its final path; a path inside a temporary folder maps to
+    the same path inside the final folder."""
+
+    def final(name):
+        if name is None:
+            return None
+        name = os.fspath(name)
+        for tmp, target in temporaries.items():
+            if name == str(tmp) or name.startswith(str(tmp) + os.sep):
+                return str(target) + name[len(str(tmp)) :]
+        return None
+
+    if error.errno is not None and error.strerror:
+        for name in (error.filename, error.filename2):
+            target = final(name)
+            if target is not None:
+                return type(error)(error.errno, error.strerror, target)
+    text = str(error)
+    if not any(str(tmp) in text for tmp in temporaries):
+        return None
+    for tmp, target in temporaries.items():
+        text = text.replace(str(tmp), str(target))
+    return OSError(text)
+
+
+@contextlib.contextmanager
+def _errors_name_the_output(temporaries):
+    """OSErrors raised inside name the user's output, never a temporary name."""
+    try:
+        yield
+    except OSError as error:
+        renamed = _user_named(error, temporaries)
+        if renamed is None:
+            raise
+        raise renamed from None
 
 
 @contextlib.contextmanager
@@ -121,8 +163,10 @@ def atomic_output(path, *, suffix=None):
     path.absolute().parent.mkdir(parents=True, exist_ok=True)  # as every skcross output
     tmp = _temporary(path, suffix)
     try:
-        yield tmp
-        os.replace(tmp, path)
+        # the temporary name is the program's business: an error names the user's path
+        with _errors_name_the_output({tmp: path}):
+            yield tmp
+            os.replace(tmp, path)
     except BaseException:
         with contextlib.suppress(FileNotFoundError):
             tmp.unlink()
@@ -296,10 +340,11 @@ def output_folder(path, *, command=None):
     path.absolute().parent.mkdir(parents=True, exist_ok=True)
     staging = _hidden_folder(path, ".part")
     try:
-        yield staging
-        records = [_file_record(p) for p in sorted(staging.iterdir()) if p.is_file()]
-        _write_json(_manifest(records, command), staging / MANIFEST)
-        _replace_folder(staging, path)
+        with _errors_name_the_output({staging: path}):
+            yield staging
+            records = [_file_record(p) for p in sorted(staging.iterdir()) if p.is_file()]
+            _write_json(_manifest(records, command), staging / MANIFEST)
+            _replace_folder(staging, path)
     except BaseException:
         shutil.rmtree(staging, ignore_errors=True)
         raise
@@ -344,19 +389,25 @@ def write_data_table(table, path, *, command=None, **kwargs):
     sidecar = _sidecar(path)
     table_tmp, sidecar_tmp = _temporary(path), _temporary(sidecar)
     try:
-        _write_content(table, table_tmp, path, **kwargs)
-        record = {**_file_record(table_tmp), "name": path.name, "rows": len(table)}
-        text = json.dumps(_manifest([record], command), indent=2) + "\n"
-        sidecar_tmp.write_text(text, encoding="utf-8")
-        with _no_interrupt():
-            for tmp, final in ((table_tmp, path), (sidecar_tmp, sidecar)):
-                os.replace(tmp, final)
+        with _errors_name_the_output({table_tmp: path, sidecar_tmp: sidecar}):
+            _write_data_files(table, path, sidecar, table_tmp, sidecar_tmp, command, kwargs)
     except BaseException:
         for tmp in (table_tmp, sidecar_tmp):
             with contextlib.suppress(FileNotFoundError):
                 tmp.unlink()
         raise
     return path
+
+
+def _write_data_files(table, path, sidecar, table_tmp, sidecar_tmp, command, kwargs):
+    """The table and its sidecar into their temporary files, then both renamed."""
+    _write_content(table, table_tmp, path, **kwargs)
+    record = {**_file_record(table_tmp), "name": path.name, "rows": len(table)}
+    text = json.dumps(_manifest([record], command), indent=2) + "\n"
+    sidecar_tmp.write_text(text, encoding="utf-8")
+    with _no_interrupt():
+        for tmp, final in ((table_tmp, path), (sidecar_tmp, sidecar)):
+            os.replace(tmp, final)
 
 
 def _recorded(path):

@@ -40,3 +40,32 @@ def test_a_failed_write_leaves_neither_the_file_nor_a_temporary(tmp_path):
         tmp.write_text("half")
         raise RuntimeError("interrupted")
     assert list(tmp_path.iterdir()) == []
+
+
+def test_errors_name_the_output_path_not_the_temporary_one(tmp_path, monkeypatch):
+    import errno
+
+    import skcross._io as io
+
+    out = tmp_path / "states.csv"
+    # failing while writing the temporary file
+    with pytest.raises(OSError) as caught:
+        with atomic_output(out) as tmp:
+            raise OSError(errno.ENOSPC, "No space left on device", str(tmp))
+    assert caught.value.filename == str(out) and ".part" not in str(caught.value)
+    with pytest.raises(OSError) as caught:
+        with output_folder(tmp_path / "run") as folder:
+            raise OSError(errno.ENOSPC, "No space left on device", str(folder / "a.parquet"))
+    assert caught.value.filename == str(tmp_path / "run" / "a.parquet")
+    # failing to create it (a folder where nothing can be created, like /proc)
+
+    def refuse(path):
+        raise FileNotFoundError(errno.ENOENT, "No such file or directory", str(path))
+
+    monkeypatch.setattr(io, "_new_file", refuse)
+    for write in (lambda: atomic_output(out).__enter__(),
+                  lambda: write_data_table(pd.DataFrame({"a": [1]}), out)):  # fmt: skip
+        with pytest.raises(FileNotFoundError) as caught:
+            write()
+        assert caught.value.filename == str(out) and ".part" not in str(caught.value)
+    assert sorted(p.name for p in tmp_path.iterdir()) == []
