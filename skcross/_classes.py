@@ -17,7 +17,7 @@ __all__ = ["CLASSES", "check_labels", "check_no_missing"]
 CLASSES = ("C", "NC", "LONG")
 
 
-def check_labels(y, labels):
+def check_labels(y, labels, *, y_name="y", option="labels"):
     """``labels`` as a tuple, if ``y`` holds every one of them and nothing else.
 
     The one label rule of :func:`compare_models` and
@@ -25,31 +25,48 @@ def check_labels(y, labels):
     --labels``): at least 2 distinct classes, each present in ``y``, and no
     other label in ``y``; no missing label. Raises ValueError naming the classes
     found.
+
+    Parameters
+    ----------
+    y : array-like
+        The labels.
+    labels : sequence
+        The classes.
+    y_name : str, default="y"
+        How the messages name ``y`` (the command line: the label column).
+    option : str, default="labels"
+        How the messages name ``labels``: a parameter (``labels=...``), or a
+        command-line option (``"--labels"``: ``--labels C,NC``).
     """
-    check_no_missing("y", y)
+    check_no_missing(y_name, y)
     labels = tuple(labels)
     present = pd.Series(y).value_counts()
     found = ", ".join(f"{label}: {count}" for label, count in present.items()) or "no poses"
+    if option.startswith("--"):
+        given = f"{option} {','.join(map(str, labels))}"
+        retry = f"pass {option}"
+    else:
+        given = f"{option}={labels}"
+        retry = f"pass {option}= (skcross train --labels, skcross compare --labels)"
     if len(set(labels)) < len(labels):
         twice = sorted({str(label) for label in labels if labels.count(label) > 1})
-        raise ValueError(f"labels={labels} names {twice} twice.")
+        raise ValueError(f"{given} names {twice} twice.")
     if len(set(labels)) < 2:
         raise ValueError(
-            f"labels={labels}: a classifier needs at least 2 distinct classes (y holds {found})."
+            f"{given}: a classifier needs at least 2 distinct classes ({y_name} holds {found})."
         )
     missing = [label for label in labels if label not in present.index]
     if missing:
         raise ValueError(
-            f"y has no poses of class {missing}; every class of labels={labels} "
-            f"must be present (found {found}). Use data with all classes, or pass labels= "
-            "(skcross train --labels, skcross compare --labels) with the classes you have."
+            f"{y_name} has no poses of class {missing}; every class of {given} "
+            f"must be present (found {found}). Use data with all classes, or {retry} "
+            "with the classes you have."
         )
     unknown = [label for label in present.index if label not in labels]
     if unknown:
         raise ValueError(
-            f"y holds labels {unknown} outside labels={labels}; map them to the "
-            "crossing states first, or pass labels= (skcross train --labels, skcross "
-            "compare --labels) with every class."
+            f"{y_name} holds labels {unknown} outside {given}; map them to the "
+            f"crossing states first, or {retry} with every class."
         )
     return labels
 

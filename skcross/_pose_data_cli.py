@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ._classes import check_labels
 from ._io import CommandError, read_table
 from ._pipelines import unusable_reasons
 from .datasets._jaad import MAPPINGS
@@ -118,8 +119,28 @@ def load_pose_data(args, models, command="compare"):
     Shared with ``skcross train``; ``command`` prefixes what it prints;
     ``models(layout)`` gives the (unfitted) models the poses are for, whose
     rules say which poses are usable. Resolves ``args.layout`` (read from a
-    ``--data`` table's columns when not given).
+    ``--data`` table's columns when not given). The labels are checked against
+    ``--labels`` here, so that an error names the label column and the option,
+    not the API's ``y`` and ``labels=``.
     """
+    X, y, groups, description = _load_pose_data(args, models, command)
+    if getattr(args, "labels", None) is not None:
+        check_labels(y, parse_labels(args.labels, y), y_name=_labels_name(args),
+                     option="--labels")  # fmt: skip
+    return X, y, groups, description
+
+
+def _labels_name(args):
+    """How errors name the labels of the poses ``args`` ask for."""
+    if args.data:
+        return f"the --data column {args.label_column!r}"
+    if args.jaad:
+        return f"the JAAD label column (--mapping {args.mapping})"
+    return "the synthetic data's label column"
+
+
+def _load_pose_data(args, models, command):
+    """:func:`load_pose_data` before its label check."""
     if args.openpose and not args.jaad:
         raise CommandError("--openpose needs --jaad ROOT (the JAAD annotations).")
     if not (args.jaad or args.data) and args.layout not in (None, "coco18"):

@@ -164,7 +164,8 @@ def test_fewer_than_2_labels_are_refused_naming_the_classes_found(poses_csv, cap
     argv = ["compare", "--data", str(poses_csv), "--labels", "C", "--models", "logreg"]
     assert main([*argv, "--quick"]) == 2
     err = capsys.readouterr().err.strip().splitlines()[-1]
-    assert err.startswith("skcross compare: error: labels=('C',): a classifier needs at least 2")
+    assert err.startswith("skcross compare: error: --labels C: a classifier needs at least 2")
+    assert "(the --data column 'label' holds C: " in err
 
 
 def test_the_synthetic_data_loses_its_unusable_poses_as_a_table_does(capsys):

@@ -32,7 +32,7 @@ def test_compare_on_the_sample_names_the_missing_classes(jaad_sample_dir, real_p
     err = capsys.readouterr().err
     assert code == 2
     assert "JAAD filters:" in err and f"= {len(real_poses)} kept" in err
-    assert f"y has no poses of class {missing}" in err
+    assert f"the JAAD label column (--mapping paper) has no poses of class {missing}" in err
 
 
 def _real_with_synthetic_others(real_poses):

@@ -97,16 +97,20 @@ def test_help_lists_every_model_name_plainly(capsys):
         (
             lambda label: label.mask(label.index % 7 == 0, "WALK"),
             [],
-            "y holds labels ['WALK'] outside labels=('C', 'NC', 'LONG')",
+            "the --data column 'label' holds labels ['WALK'] outside --labels C,NC,LONG",
         ),
-        (lambda label: label.str.lower(), [], "y has no poses of class ['C', 'NC', 'LONG']"),
+        (
+            lambda label: label.str.lower(),
+            [],
+            "the --data column 'label' has no poses of class ['C', 'NC', 'LONG']",
+        ),
         (
             lambda label: label,
             ["--labels", "C,NC"],
-            "holds labels ['LONG'] outside labels=('C', 'NC')",
+            "holds labels ['LONG'] outside --labels C,NC; map them",
         ),
-        (lambda label: label, ["--labels", "C"], "labels=('C',): a classifier needs at least 2"),
-        (lambda label: label, ["--labels", "C,NC,C"], "labels=('C', 'NC', 'C') names ['C'] twice"),
+        (lambda label: label, ["--labels", "C"], "--labels C: a classifier needs at least 2"),
+        (lambda label: label, ["--labels", "C,NC,C"], "--labels C,NC,C names ['C'] twice"),
     ],
 )
 def test_labels_other_than_the_classes_are_refused_as_compare_refuses_them(
@@ -140,7 +144,7 @@ def test_one_class_jaad_is_refused_naming_the_class_found(jaad_sample_dir, tmp_p
     line = _fails([*jaad, "--model", "logreg", "--out", str(out)], capsys, "found C: ")
     assert "no poses of class ['NC', 'LONG']" in line
     line = _fails([*jaad, "--labels", "C", "--model", "logreg", "--out", str(out)], capsys, "")
-    assert "at least 2 distinct classes (y holds C: " in line
+    assert "at least 2 distinct classes (the JAAD label column (--mapping paper) holds C: " in line
     assert not out.exists()
 
 
