@@ -612,3 +612,17 @@ def test_folder_output_names_are_never_hidden_and_collisions_name_both(
     pd.concat([rows[1], rows[4].assign(video="hidden")]).to_csv(src, index=False)
     _fails([src, "--out", tmp_path / "other", "--model", model], capsys,
            "'.hidden' and 'hidden'", "'hidden'.parquet")  # fmt: skip
+
+
+def test_duplicated_detections_are_refused_naming_the_rows(tmp_path, save, capsys):
+    src = _table(tmp_path / "t.csv")
+    table = pd.read_csv(src)
+    pd.concat([table, table.iloc[[5]]]).to_csv(src, index=False)  # row 20 repeats row 5
+    _fails([src, "--out", tmp_path / "s.csv"], capsys, src, "the same values", "row(s) 5, 20")
+    table.assign(person=0, frame=table["frame"].where(table.index != 7, 3)).to_csv(
+        src, index=False
+    )
+    _fails([src, "--out", tmp_path / "s.csv"], capsys, "the same frame and person", "3, 7")
+    # two people in one frame, numbered apart, are two detections
+    table.assign(person=table.index % 2, frame=table.index // 2).to_csv(src, index=False)
+    assert main(["predict", str(src), "--out", str(tmp_path / "s.csv"), "--quiet"]) == 0

@@ -415,7 +415,25 @@ def _check_integers(chunk, column, file):
         )
 
 
+def _check_one_row_per_detection(chunks, video, path):
+    """A detection (video, frame, person) is one row: two rows of one person in one
+    frame, or two identical rows (without a person column), are refused naming
+    them, rows counted in the file."""
+    table = pd.concat(chunks) if len(chunks) > 1 else chunks[0]
+    by = ["frame", "person"] if "person" in table.columns else list(table.columns)
+    twice = table.duplicated(by, keep=False).to_numpy()
+    if twice.any():
+        what = "the same frame and person" if "person" in table.columns else "the same values"
+        raise ValueError(
+            f"{path}: video {video!r} has rows with {what} at row(s) "
+            f"{format_rows(table.index[twice])} (rows count from 0, header excluded): one "
+            "detection is one row; drop the duplicates, or number the people of a frame "
+            "apart (column 'person')."
+        )
+
+
 def _table_video(chunks, video, path, layout):
+    _check_one_row_per_detection(chunks, video, path)
     table = pd.concat(chunks, ignore_index=True) if len(chunks) > 1 else chunks[0].copy()
     table.index = pd.RangeIndex(len(table))
     # checked above; numbers read as text (a Parquet string column) become numbers
