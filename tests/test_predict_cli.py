@@ -619,10 +619,25 @@ def test_duplicated_detections_are_refused_naming_the_rows(tmp_path, save, capsy
     table = pd.read_csv(src)
     pd.concat([table, table.iloc[[5]]]).to_csv(src, index=False)  # row 20 repeats row 5
     _fails([src, "--out", tmp_path / "s.csv"], capsys, src, "the same values", "row(s) 5, 20")
-    table.assign(person=0, frame=table["frame"].where(table.index != 7, 3)).to_csv(
-        src, index=False
-    )
+    table.assign(person=0, frame=table["frame"].where(table.index != 7, 3)).to_csv(src, index=False)
     _fails([src, "--out", tmp_path / "s.csv"], capsys, "the same frame and person", "3, 7")
     # two people in one frame, numbered apart, are two detections
     table.assign(person=table.index % 2, frame=table.index // 2).to_csv(src, index=False)
     assert main(["predict", str(src), "--out", str(tmp_path / "s.csv"), "--quiet"]) == 0
+
+
+def test_other_columns_are_carried_to_the_output_unchanged(tmp_path, save, coco18_model, capsys):
+    ids = [f"5_1_{i}" for i in range(20)]
+    src = _table(tmp_path / "t.csv", ped_id=ids, note="x", weight=np.arange(20) * 0.5)
+    model = save(coco18_model)
+    for out in (tmp_path / "s.csv", tmp_path / "s.parquet", tmp_path / "dir"):
+        code, _, err = _run([src, "--out", out, "--model", model], capsys)
+        assert code == 0, err
+        result = pd.read_csv(out) if out.suffix == ".csv" else pd.read_parquet(out)
+        assert {"ped_id", "note", "weight"} <= set(result.columns)
+        assert result["ped_id"].tolist() == ids and (result["note"] == "x").all()
+        np.testing.assert_array_equal(result["weight"], np.arange(20) * 0.5)
+        assert not any(c.endswith(("_x", "_y", "_c")) for c in result.columns)
+    # a column the output gives itself is refused, not overwritten
+    src = _table(tmp_path / "t.csv", state="C")
+    _fails([src, "--out", tmp_path / "x.csv", "--model", model], capsys, "['state']")

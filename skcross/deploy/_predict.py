@@ -18,7 +18,7 @@ import pandas as pd
 from .._classes import CLASSES
 from .._pipelines import usable_mask
 from ..pose._convert import convert_layout
-from ..pose._input import with_unit_confidences
+from ..pose._input import is_keypoint_column, with_unit_confidences
 from ..pose._layouts import get_layout, keypoint_column, keypoint_columns, split_keypoint_column
 
 __all__ = ["InputNote", "VideoPredictor"]
@@ -81,10 +81,21 @@ class VideoPredictor:
         """The columns :meth:`predict` gives for ``table``."""
         columns = ["video", "frame", "track"] + (["person"] if "person" in table.columns else [])
         columns += [c for c in _BOX if c in table.columns]
-        columns += ["state", *self.probability_columns, "usable"]
+        columns += self.carried_columns(table)
+        return columns + self._state_columns()
+
+    def _state_columns(self):
+        columns = ["state", *self.probability_columns, "usable"]
         if self.smooth:
             columns += ["state_smoothed", *(f"{c}_smoothed" for c in self.probability_columns)]
         return columns
+
+    def carried_columns(self, table):
+        """The columns of ``table`` carried to the output unchanged: all but its
+        keypoint columns and the ones the output gives itself (a detection score,
+        a pedestrian id, a user's own column ...)."""
+        known = {"video", "frame", "track", "person", *_BOX, *self._state_columns()}
+        return [c for c in table.columns if c not in known and not is_keypoint_column(c)]
 
     def predict(self, table, source):
         """One row per detection of ``table``: track, box, state, probabilities, usable.
@@ -103,6 +114,12 @@ class VideoPredictor:
             Columns of :meth:`output_columns`, rows in the table's order.
         """
         layout = table.attrs.get("layout") or self.layout
+        taken = [c for c in table.columns if c in set(self._state_columns())]
+        if taken:
+            raise ValueError(
+                f"{source}: has the columns {taken}, which the output gives itself "
+                "(other columns are carried to it unchanged); rename or drop them."
+            )
         tracks = self._tracks(table, layout, source)
         n = len(table)
         proba = np.full((n, len(self.classes)), np.nan)
@@ -119,7 +136,7 @@ class VideoPredictor:
         out = {c: table[c].to_numpy() for c in ("video", "frame") if c in table.columns}
         out["video"] = out["video"].astype(str)
         out["track"] = tracks
-        for c in ("person", *_BOX):
+        for c in ("person", *_BOX, *self.carried_columns(table)):
             if c in table.columns:
                 out[c] = table[c].to_numpy()
         self._add_states(out, proba, usable, "")

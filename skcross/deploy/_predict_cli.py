@@ -333,7 +333,17 @@ def _arrow_schema(table):
     types = {"video": pa.string(), "state": pa.string(), "state_smoothed": pa.string(),
              "frame": pa.int64(), "track": pa.int64(), "person": pa.int64(),
              "usable": pa.bool_()}  # fmt: skip
-    return pa.schema([(c, types.get(c, pa.float64())) for c in table.columns])
+    # the probabilities are numbers; a column carried from the input keeps its type
+    carried = pa.Schema.from_pandas(table, preserve_index=False)
+    return pa.schema(
+        [(c, types.get(c, _carried_type(carried.field(c).type))) for c in table.columns]
+    )
+
+
+def _carried_type(arrow_type):
+    import pyarrow as pa
+
+    return pa.string() if pa.types.is_null(arrow_type) else arrow_type  # all missing
 
 
 def _to_arrow(table):
@@ -367,7 +377,13 @@ class _ParquetSink(_Counts):
                 f"video {video!r} gives the columns {list(table.columns)}, the videos "
                 f"before it {self.columns}: write one file per video (--out DIR)."
             )
-        self.writer.write_table(_to_arrow(table))
+        try:
+            self.writer.write_table(_to_arrow(table))
+        except (ValueError, TypeError) as error:  # pyarrow's ArrowInvalid is a ValueError
+            raise CommandError(
+                f"video {video!r}: its columns do not have the types of the videos before "
+                f"it ({error}); write one file per video (--out DIR) or a CSV file."
+            ) from None
 
     def close(self):
         if self.writer is not None:

@@ -157,6 +157,12 @@ def canonical_keypoint_names(columns, source="Pose table"):
     return names
 
 
+def is_keypoint_column(name):
+    """Whether ``name`` is ``<keypoint of some layout>_x|y|c`` (aliases resolved)."""
+    keypoint, channel = split_keypoint_column(canonical_column(name))
+    return channel is not None and keypoint in _ALL_KEYPOINTS
+
+
 def looks_like_layout(columns):
     """The registered layout whose keypoints ``columns`` name most closely.
 
