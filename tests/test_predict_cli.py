@@ -614,18 +614,6 @@ def test_folder_output_names_are_never_hidden_and_collisions_name_both(
            "'.hidden' and 'hidden'", "'hidden'.parquet")  # fmt: skip
 
 
-def test_duplicated_detections_are_refused_naming_the_rows(tmp_path, save, capsys):
-    src = _table(tmp_path / "t.csv")
-    table = pd.read_csv(src)
-    pd.concat([table, table.iloc[[5]]]).to_csv(src, index=False)  # row 20 repeats row 5
-    _fails([src, "--out", tmp_path / "s.csv"], capsys, src, "the same values", "row(s) 5, 20")
-    table.assign(person=0, frame=table["frame"].where(table.index != 7, 3)).to_csv(src, index=False)
-    _fails([src, "--out", tmp_path / "s.csv"], capsys, "the same frame and person", "3, 7")
-    # two people in one frame, numbered apart, are two detections
-    table.assign(person=table.index % 2, frame=table.index // 2).to_csv(src, index=False)
-    assert main(["predict", str(src), "--out", str(tmp_path / "s.csv"), "--quiet"]) == 0
-
-
 def test_other_columns_are_carried_to_the_output_unchanged(tmp_path, save, coco18_model, capsys):
     ids = [f"5_1_{i}" for i in range(20)]
     src = _table(tmp_path / "t.csv", ped_id=ids, note="x", weight=np.arange(20) * 0.5)
@@ -641,3 +629,29 @@ def test_other_columns_are_carried_to_the_output_unchanged(tmp_path, save, coco1
     # a column the output gives itself is refused, not overwritten
     src = _table(tmp_path / "t.csv", state="C")
     _fails([src, "--out", tmp_path / "x.csv", "--model", model], capsys, "['state']")
+
+
+def test_duplicated_detections_are_refused_naming_the_rows(tmp_path, save, capsys):
+    src = _table(tmp_path / "t.csv")
+    table = pd.read_csv(src)
+    pd.concat([table, table.iloc[[5]]]).to_csv(src, index=False)  # row 20 repeats row 5
+    _fails([src, "--out", tmp_path / "s.csv"], capsys, src, "the same values", "row(s) 5, 20")
+    table.assign(person=0, frame=table["frame"].where(table.index != 7, 3)).to_csv(src, index=False)
+    _fails([src, "--out", tmp_path / "s.csv"], capsys, "the same frame and person", "3, 7")
+    # two people in one frame, numbered apart, are two detections
+    table.assign(person=table.index % 2, frame=table.index // 2).to_csv(src, index=False)
+    assert main(["predict", str(src), "--out", str(tmp_path / "s.csv"), "--quiet"]) == 0
+
+
+def test_confidences_are_on_the_estimators_scale(tmp_path, save, coco18_model, capsys):
+    # MMPose's heatmap scores go above 1: read as they are, as the API reads them
+    src = _table(tmp_path / "t.csv")
+    table = pd.read_csv(src)
+    conf = [c for c in table if c.endswith("_c")]
+    table[conf] = table[conf] * 1.2
+    table.to_csv(src, index=False)
+    model = save(coco18_model)
+    result, _ = _predict_csv(table, model, tmp_path, capsys)
+    X = table[keypoint_columns("coco18", confidence=True)].to_numpy()
+    order = [list(coco18_model.classes_).index(c) for c in ["C", "NC", "LONG"]]
+    np.testing.assert_allclose(result[PROBA], coco18_model.predict_proba(X)[:, order], atol=1e-5)
