@@ -27,7 +27,7 @@ import numpy as np
 import pandas as pd
 
 from .._io import check_table_complete
-from ..pose._input import canonical_keypoint_names
+from ..pose._input import canonical_keypoint_names, is_keypoint_column
 from ..pose._layouts import available_layouts, get_layout, keypoint_columns
 from ..pose._validation import check_numbers, format_rows
 from ._mmpose import BOX_COLUMNS, read_mmpose
@@ -422,6 +422,9 @@ def _check_one_row_per_detection(chunks, video, path):
     table = pd.concat(chunks) if len(chunks) > 1 else chunks[0]
     by = ["frame", "person"] if "person" in table.columns else list(table.columns)
     twice = table.duplicated(by, keep=False).to_numpy()
+    if "person" not in table.columns:  # rows without any keypoint may well be alike
+        keypoints = [c for c in table.columns if is_keypoint_column(c)]
+        twice = twice & table[keypoints].notna().any(axis=1).to_numpy()
     if twice.any():
         what = "the same frame and person" if "person" in table.columns else "the same values"
         raise ValueError(
