@@ -639,7 +639,8 @@ def test_duplicated_detections_are_refused_naming_the_rows(tmp_path, save, capsy
     table.assign(person=0, frame=table["frame"].where(table.index != 7, 3)).to_csv(src, index=False)
     _fails([src, "--out", tmp_path / "s.csv"], capsys, "the same frame and person", "3, 7")
     # rows without any keypoint are alike without being one detection twice
-    empty = table.iloc[[5, 5]].assign(**{c: np.nan for c in keypoint_columns("coco18", True)})
+    no_keypoints = {c: np.nan for c in keypoint_columns("coco18", confidence=True)}
+    empty = table.iloc[[5, 5]].assign(**no_keypoints)
     pd.concat([table, empty]).to_csv(src, index=False)
     assert main(["predict", str(src), "--out", str(tmp_path / "s.csv"), "--quiet"]) == 0
     # two people in one frame, numbered apart, are two detections
