@@ -660,3 +660,16 @@ def test_confidences_are_on_the_estimators_scale(tmp_path, save, coco18_model, c
     X = table[keypoint_columns("coco18", confidence=True)].to_numpy()
     order = [list(coco18_model.classes_).index(c) for c in ["C", "NC", "LONG"]]
     np.testing.assert_allclose(result[PROBA], coco18_model.predict_proba(X)[:, order], atol=1e-5)
+
+
+def test_synthetic_tables_single_poses_refused_saying_why_sequences_run(tmp_path, capsys):
+    poses, tracks = tmp_path / "poses.csv", tmp_path / "tracks.csv"
+    assert main(["data", "synth", "--out", str(poses), "--n", "30"]) == 0
+    assert main(["data", "synth", "--out", str(tracks), "--sequences", "2"]) == 0
+    capsys.readouterr()
+    _fails([poses, "--out", tmp_path / "s.csv"], capsys, "'frame'", "--sequences", "--data")
+    # --no-confidence output too: the confidences are filled in
+    assert main(["data", "synth", "--out", str(tracks), "--sequences", "2", "--no-confidence"]) == 0
+    code, _, err = _run([tracks, "--out", tmp_path / "s.csv"], capsys)
+    assert code == 0, err
+    assert "note: " in err and len(pd.read_csv(tmp_path / "s.csv")) == len(pd.read_csv(tracks))

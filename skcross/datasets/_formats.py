@@ -366,7 +366,11 @@ def _table_videos(path, layout, chunk_rows):
             if "frame" not in chunk.columns:
                 raise ValueError(
                     f"{file}: a tidy pose table needs a 'frame' column (integer frame "
-                    f"numbers); its columns are {list(chunk.columns)[:10]} ..."
+                    f"numbers); its columns are {list(chunk.columns)[:10]} ... Poses "
+                    "without frames (skcross data synth --out without --sequences) are "
+                    "for skcross train / compare --data, or skcross.load_model()."
+                    "predict(table) in Python; skcross data synth --sequences N writes "
+                    "frames."
                 )
             values = keypoint_columns(found, confidence=True) + BOX_COLUMNS
         if chunk.empty:
