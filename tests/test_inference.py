@@ -130,6 +130,8 @@ def test_bad_input_errors():
     X, y = make_raw_poses(120)
     fast = compile_pipeline(fit_pipeline(X, y))
     with pytest.raises(ValueError, match="54 values each"):
+        fast.predict(X[:, :40])
+    with pytest.raises(ValueError, match="36 values each.*add a confidence"):
         fast.predict(X[:, :36])
     with pytest.raises(ValueError, match="at least one pose"):
         fast.predict(X[:0])

@@ -147,7 +147,7 @@ def test_compare_labels_option(poses_csv, tmp_path, capsys):
     two = tmp_path / "two_classes.csv"
     frame[frame["label"] != "LONG"].to_csv(two, index=False)
     assert main(["compare", "--data", str(two), "--models", "logreg", "--quick"]) == 2
-    assert "skcross compare --labels" in _error_line(capsys, "compare")
+    assert "pass --labels with the classes you have" in _error_line(capsys, "compare")
     args = ["--models", "svm", "--quick", "--folds", "2"]  # one-point grid: no inner search
     assert main(["compare", "--data", str(two), "--labels", "C,NC", *args]) == 0
     assert "Table I - svm" in capsys.readouterr().out
