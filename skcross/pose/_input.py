@@ -299,8 +299,10 @@ def pose_frame(X, layout, *, needed=None, feature_names=None, n_features=None, k
     """
     if not hasattr(X, "iloc") and (feature_names is not None or n_features is not None):
         fitted_width = len(feature_names) if feature_names is not None else n_features
-        if np.ndim(X) == 2:
-            check_confidence_width(np.shape(X)[1], fitted_width, get_layout(layout))
+        # an array-like is converted first: np.ndim would call its __array_function__
+        arr = X if hasattr(X, "ndim") else np.asarray(X)
+        if arr.ndim == 2:
+            check_confidence_width(arr.shape[1], fitted_width, get_layout(layout))
     if feature_names is not None and not hasattr(X, "iloc"):
         X = _array_as_fitted_frame(X, layout, feature_names)
     if not hasattr(X, "iloc") or not hasattr(X, "columns"):
