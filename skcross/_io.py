@@ -16,7 +16,9 @@ the run is refused before any work (:func:`check_output_folder`).
 
 A single table (``skcross data synth --out poses.csv``) gets a sidecar
 ``poses.csv.manifest.json`` with its size, SHA-256 and row count
-(:func:`write_data_table`). :func:`read_table` checks a table against that
+(:func:`write_data_table`). :func:`read_table` (``skcross train --data``,
+``compare --data``) and ``skcross predict``'s table reading
+(:func:`check_table_complete`) check a table against that
 sidecar (or against the manifest of the run folder holding it), so a copy cut
 short, even at a row boundary, is refused; a CSV without a manifest (a
 user's own) is only checked to end with a complete row (a final newline).
@@ -40,6 +42,7 @@ __all__ = [
     "atomic_output",
     "check_output_file",
     "check_output_folder",
+    "check_table_complete",
     "output_folder",
     "read_table",
     "write_data_table",
@@ -70,6 +73,8 @@ def _create_hidden(path, suffix, create):
             create(candidate)
         except FileExistsError:  # pragma: no cover - 32 random bits
             continue
+        except OSError as error:  # named by the user's path, not the temporary one
+            raise type(error)(error.errno, error.strerror, str(path)) from None
         return candidate
 
 
@@ -91,6 +96,46 @@ def _temporary(path, suffix=None):
 def _hidden_folder(path, suffix):
     """A new empty folder beside ``path``, hidden, mode 0777 less the umask."""
     return _create_hidden(path, suffix, lambda folder: folder.mkdir(mode=0o777))
+
+
+def _user_named(error, temporaries):
+    """``error`` (an OSError) with each temporary name in it replaced by the name
+    the user gave; None when it names none of them. ``temporaries`` maps a
+    temporary path to its final path; a path inside a temporary folder maps to
+    the same path inside the final folder."""
+
+    def final(name):
+        if name is None:
+            return None
+        name = os.fspath(name)
+        for tmp, target in temporaries.items():
+            if name == str(tmp) or name.startswith(str(tmp) + os.sep):
+                return str(target) + name[len(str(tmp)) :]
+        return None
+
+    if error.errno is not None and error.strerror:
+        for name in (error.filename, error.filename2):
+            target = final(name)
+            if target is not None:
+                return type(error)(error.errno, error.strerror, target)
+    text = str(error)
+    if not any(str(tmp) in text for tmp in temporaries):
+        return None
+    for tmp, target in temporaries.items():
+        text = text.replace(str(tmp), str(target))
+    return OSError(text)
+
+
+@contextlib.contextmanager
+def _errors_name_the_output(temporaries):
+    """OSErrors raised inside name the user's output, never a temporary name."""
+    try:
+        yield
+    except OSError as error:
+        renamed = _user_named(error, temporaries)
+        if renamed is None:
+            raise
+        raise renamed from None
 
 
 @contextlib.contextmanager
@@ -118,8 +163,10 @@ def atomic_output(path, *, suffix=None):
     path.absolute().parent.mkdir(parents=True, exist_ok=True)  # as every skcross output
     tmp = _temporary(path, suffix)
     try:
-        yield tmp
-        os.replace(tmp, path)
+        # the temporary name is the program's business: an error names the user's path
+        with _errors_name_the_output({tmp: path}):
+            yield tmp
+            os.replace(tmp, path)
     except BaseException:
         with contextlib.suppress(FileNotFoundError):
             tmp.unlink()
@@ -293,10 +340,11 @@ def output_folder(path, *, command=None):
     path.absolute().parent.mkdir(parents=True, exist_ok=True)
     staging = _hidden_folder(path, ".part")
     try:
-        yield staging
-        records = [_file_record(p) for p in sorted(staging.iterdir()) if p.is_file()]
-        _write_json(_manifest(records, command), staging / MANIFEST)
-        _replace_folder(staging, path)
+        with _errors_name_the_output({staging: path}):
+            yield staging
+            records = [_file_record(p) for p in sorted(staging.iterdir()) if p.is_file()]
+            _write_json(_manifest(records, command), staging / MANIFEST)
+            _replace_folder(staging, path)
     except BaseException:
         shutil.rmtree(staging, ignore_errors=True)
         raise
@@ -341,19 +389,25 @@ def write_data_table(table, path, *, command=None, **kwargs):
     sidecar = _sidecar(path)
     table_tmp, sidecar_tmp = _temporary(path), _temporary(sidecar)
     try:
-        _write_content(table, table_tmp, path, **kwargs)
-        record = {**_file_record(table_tmp), "name": path.name, "rows": len(table)}
-        text = json.dumps(_manifest([record], command), indent=2) + "\n"
-        sidecar_tmp.write_text(text, encoding="utf-8")
-        with _no_interrupt():
-            for tmp, final in ((table_tmp, path), (sidecar_tmp, sidecar)):
-                os.replace(tmp, final)
+        with _errors_name_the_output({table_tmp: path, sidecar_tmp: sidecar}):
+            _write_data_files(table, path, sidecar, table_tmp, sidecar_tmp, command, kwargs)
     except BaseException:
         for tmp in (table_tmp, sidecar_tmp):
             with contextlib.suppress(FileNotFoundError):
                 tmp.unlink()
         raise
     return path
+
+
+def _write_data_files(table, path, sidecar, table_tmp, sidecar_tmp, command, kwargs):
+    """The table and its sidecar into their temporary files, then both renamed."""
+    _write_content(table, table_tmp, path, **kwargs)
+    record = {**_file_record(table_tmp), "name": path.name, "rows": len(table)}
+    text = json.dumps(_manifest([record], command), indent=2) + "\n"
+    sidecar_tmp.write_text(text, encoding="utf-8")
+    with _no_interrupt():
+        for tmp, final in ((table_tmp, path), (sidecar_tmp, sidecar)):
+            os.replace(tmp, final)
 
 
 def _recorded(path):
@@ -371,8 +425,9 @@ def _recorded(path):
     return None, None
 
 
-def read_table(path, what="data file"):
-    """Read a CSV or Parquet table, refusing a file that was cut short.
+def check_table_complete(path):
+    """Refuse a CSV or Parquet table that was cut short (or changed after skcross
+    wrote it): the one rule of :func:`read_table` and ``skcross predict``.
 
     A table with a manifest (written by skcross: a sidecar
     ``<name>.manifest.json`` or the ``_manifest.json`` of its run folder) must
@@ -383,16 +438,10 @@ def read_table(path, what="data file"):
 
     Raises
     ------
-    FileNotFoundError
-        If ``path`` does not exist.
     CommandError
         If the file does not match its manifest, or a CSV ends mid-row.
     """
-    import pandas as pd
-
     path = Path(path)
-    if not path.is_file():
-        raise FileNotFoundError(f"{what} not found: {path}")
     record, manifest_path = _recorded(path)
     if record is not None:
         found = _file_record(path)
@@ -413,6 +462,25 @@ def read_table(path, what="data file"):
                 f"{path} ends in the middle of a row (no newline at its end): it looks "
                 "cut short. If it is complete, end it with a newline."
             )
+
+
+def read_table(path, what="data file"):
+    """Read a CSV or Parquet table, refusing a file that was cut short
+    (:func:`check_table_complete`).
+
+    Raises
+    ------
+    FileNotFoundError
+        If ``path`` does not exist.
+    CommandError
+        If the file does not match its manifest, or a CSV ends mid-row.
+    """
+    import pandas as pd
+
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"{what} not found: {path}")
+    check_table_complete(path)
     try:
         if _is_parquet(path):
             return pd.read_parquet(path)

@@ -532,3 +532,151 @@ def test_options_of_another_format_are_refused_not_ignored(tmp_path, save, capsy
     _fails([src, "--out", tmp_path / "s.csv", "--image-size", "1920x1080"], capsys, *expected)
     _fails([src, "--out", tmp_path / "s.csv", "--save-conf"], capsys, "--save-conf is for")
     assert not (tmp_path / "s.csv").exists()
+
+
+def test_a_table_without_confidences_gets_them_with_a_note(tmp_path, save, coco18_model, capsys):
+    # the model was fitted on x, y, c: a table of x, y only gets confidence 1 for a
+    # keypoint that is there and 0 for a missing one, which the model reads as missing
+    src = _table(tmp_path / "full.csv")
+    full = pd.read_csv(src)
+    full.loc[3, ["r_knee_x", "r_knee_y"]] = np.nan
+    xy = full.drop(columns=[c for c in full if c.endswith("_c")])
+    xy.to_csv(src := tmp_path / "xy.csv", index=False)
+    model = save(coco18_model)
+    out = tmp_path / "s.csv"
+    code, _, err = _run([src, "--out", out, "--model", model], capsys)
+    assert code == 0, err
+    notes = [line for line in err.splitlines() if line.startswith("skcross predict: note: ")]
+    assert len(notes) == 1 and "no confidence columns for 18 keypoint(s)" in notes[0], err
+    conf = np.where(full[keypoint_columns("coco18")].isna().to_numpy()[:, ::2], 0.0, 1.0)
+    X = full[keypoint_columns("coco18", confidence=True)].to_numpy()
+    X[:, 2::3] = conf
+    order = [list(coco18_model.classes_).index(c) for c in ["C", "NC", "LONG"]]
+    expected = coco18_model.predict_proba(X)[:, order]
+    np.testing.assert_allclose(pd.read_csv(out)[PROBA].to_numpy(), expected, atol=1e-5)
+    # --quiet: no note
+    code, _, err = _run([src, "--out", out, "--model", model, "--quiet"], capsys)
+    assert code == 0 and "note" not in err, err
+
+
+def test_mmpose_and_ultralytics_column_names_are_read_as_the_api_reads_them(
+    tmp_path, save, coco18_model, capsys
+):
+    X, _, _ = make_crossing_poses(20, layout="coco17", as_frame=False, random_state=3)
+    table = pd.DataFrame(X, columns=keypoint_columns("coco17", confidence=True))
+    table.insert(0, "frame", np.arange(20))
+    table.insert(0, "video", "v")
+    spelled = {"l": "left", "r": "right", "c": "score"}
+    renamed = table.rename(
+        columns=lambda c: "_".join(spelled.get(part, part) for part in c.split("_"))
+    )
+    assert "left_shoulder_score" in renamed
+    model = save(coco18_model)
+    expected, _ = _predict_csv(table, model, tmp_path, capsys)
+    renamed.to_csv(src := tmp_path / "mm.csv", index=False)
+    for layout in ([], ["--layout", "coco17"]):
+        out = tmp_path / "mm_states.csv"
+        code, _, err = _run([src, "--out", out, "--model", model, *layout], capsys)
+        assert code == 0, err
+        pd.testing.assert_frame_equal(pd.read_csv(out), expected)
+    # an alias and its canonical name both: one value twice, refused naming both
+    renamed.assign(l_shoulder_x=1.0).to_csv(src, index=False)
+    _fails([src, "--out", tmp_path / "x.csv"], capsys, "'left_shoulder_x' and 'l_shoulder_x'")
+
+
+def test_a_csv_cut_mid_row_is_refused_as_train_refuses_it(tmp_path, save, capsys):
+    src = _table(tmp_path / "table.csv")
+    src.write_bytes(src.read_bytes()[:-7])  # the last row loses its end
+    out = tmp_path / "s.csv"
+    _fails([src, "--out", out], capsys, src, "ends in the middle of a row")
+    assert not out.exists() and _leftovers(tmp_path) == []
+    # a table skcross wrote is checked against its manifest: cut at a row boundary too
+    from skcross._io import write_data_table
+
+    written = tmp_path / "written.csv"
+    write_data_table(pd.read_csv(_table(tmp_path / "t2.csv")), written)
+    lines = written.read_bytes().splitlines(keepends=True)
+    written.write_bytes(b"".join(lines[:-1]))
+    _fails([written, "--out", out], capsys, written, "cut short or changed")
+
+
+def test_folder_output_names_are_never_hidden_and_collisions_name_both(
+    tmp_path, save, coco18_model, capsys
+):
+    # pandas and pyarrow skip files starting with "." or "_" when reading a folder
+    src = tmp_path / "videos.csv"
+    videos = ["../escape", ".hidden", "_meta", "a b", "plain", ".."]
+    rows = [pd.read_csv(_table(tmp_path / "one.csv", n=2)).assign(video=v) for v in videos]
+    pd.concat(rows).to_csv(src, index=False)
+    out = tmp_path / "states"
+    model = save(coco18_model)
+    code, _, err = _run([src, "--out", out, "--model", model], capsys)
+    assert code == 0, err
+    names = sorted(p.name for p in out.iterdir() if p.suffix == ".parquet")
+    assert all(not n.startswith((".", "_")) for n in names), names
+    assert len(pd.read_parquet(out)) == 2 * len(videos)
+    # ".hidden" and "hidden" would share a file: refused naming both videos
+    pd.concat([rows[1], rows[4].assign(video="hidden")]).to_csv(src, index=False)
+    _fails([src, "--out", tmp_path / "other", "--model", model], capsys,
+           "'.hidden' and 'hidden'", "'hidden'.parquet")  # fmt: skip
+
+
+def test_other_columns_are_carried_to_the_output_unchanged(tmp_path, save, coco18_model, capsys):
+    ids = [f"5_1_{i}" for i in range(20)]
+    src = _table(tmp_path / "t.csv", ped_id=ids, note="x", weight=np.arange(20) * 0.5)
+    model = save(coco18_model)
+    for out in (tmp_path / "s.csv", tmp_path / "s.parquet", tmp_path / "dir"):
+        code, _, err = _run([src, "--out", out, "--model", model], capsys)
+        assert code == 0, err
+        result = pd.read_csv(out) if out.suffix == ".csv" else pd.read_parquet(out)
+        assert {"ped_id", "note", "weight"} <= set(result.columns)
+        assert result["ped_id"].tolist() == ids and (result["note"] == "x").all()
+        np.testing.assert_array_equal(result["weight"], np.arange(20) * 0.5)
+        assert not any(c.endswith(("_x", "_y", "_c")) for c in result.columns)
+    # a column the output gives itself is refused, not overwritten
+    src = _table(tmp_path / "t.csv", state="C")
+    _fails([src, "--out", tmp_path / "x.csv", "--model", model], capsys, "['state']")
+
+
+def test_duplicated_detections_are_refused_naming_the_rows(tmp_path, save, capsys):
+    src = _table(tmp_path / "t.csv")
+    table = pd.read_csv(src)
+    pd.concat([table, table.iloc[[5]]]).to_csv(src, index=False)  # row 20 repeats row 5
+    _fails([src, "--out", tmp_path / "s.csv"], capsys, src, "the same values", "row(s) 5, 20")
+    table.assign(person=0, frame=table["frame"].where(table.index != 7, 3)).to_csv(src, index=False)
+    _fails([src, "--out", tmp_path / "s.csv"], capsys, "the same frame and person", "3, 7")
+    # rows without any keypoint are alike without being one detection twice
+    no_keypoints = {c: np.nan for c in keypoint_columns("coco18", confidence=True)}
+    empty = table.iloc[[5, 5]].assign(**no_keypoints)
+    pd.concat([table, empty]).to_csv(src, index=False)
+    assert main(["predict", str(src), "--out", str(tmp_path / "s.csv"), "--quiet"]) == 0
+    # two people in one frame, numbered apart, are two detections
+    table.assign(person=table.index % 2, frame=table.index // 2).to_csv(src, index=False)
+    assert main(["predict", str(src), "--out", str(tmp_path / "s.csv"), "--quiet"]) == 0
+
+
+def test_confidences_are_on_the_estimators_scale(tmp_path, save, coco18_model, capsys):
+    # MMPose's heatmap scores go above 1: read as they are, as the API reads them
+    src = _table(tmp_path / "t.csv")
+    table = pd.read_csv(src)
+    conf = [c for c in table if c.endswith("_c")]
+    table[conf] = table[conf] * 1.2
+    table.to_csv(src, index=False)
+    model = save(coco18_model)
+    result, _ = _predict_csv(table, model, tmp_path, capsys)
+    X = table[keypoint_columns("coco18", confidence=True)].to_numpy()
+    order = [list(coco18_model.classes_).index(c) for c in ["C", "NC", "LONG"]]
+    np.testing.assert_allclose(result[PROBA], coco18_model.predict_proba(X)[:, order], atol=1e-5)
+
+
+def test_synthetic_tables_single_poses_refused_saying_why_sequences_run(tmp_path, capsys):
+    poses, tracks = tmp_path / "poses.csv", tmp_path / "tracks.csv"
+    assert main(["data", "synth", "--out", str(poses), "--n", "30"]) == 0
+    assert main(["data", "synth", "--out", str(tracks), "--sequences", "2"]) == 0
+    capsys.readouterr()
+    _fails([poses, "--out", tmp_path / "s.csv"], capsys, "'frame'", "--sequences", "--data")
+    # --no-confidence output too: the confidences are filled in
+    assert main(["data", "synth", "--out", str(tracks), "--sequences", "2", "--no-confidence"]) == 0
+    code, _, err = _run([tracks, "--out", tmp_path / "s.csv"], capsys)
+    assert code == 0, err
+    assert "note: " in err and len(pd.read_csv(tmp_path / "s.csv")) == len(pd.read_csv(tracks))

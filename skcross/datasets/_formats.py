@@ -10,7 +10,9 @@ Formats (:data:`POSE_FORMATS`):
 - ``"ultralytics"``: YOLO-pose ``save_txt`` text files or ``to_csv`` CSV
   files, a folder or one file (:func:`read_ultralytics`);
 - ``"table"``: a tidy CSV or Parquet file (or a folder of Parquet files) with
-  ``<kp>_x, <kp>_y[, <kp>_c]`` columns of one layout, a ``frame`` column
+  ``<kp>_x, <kp>_y[, <kp>_c]`` columns of one layout (MMPose / ultralytics
+  spellings such as ``left_shoulder_x``, ``left_shoulder_score`` too, read
+  as the API reads them), a ``frame`` column
   and optionally ``video``, ``person``, ``track`` and box columns
   (``xtl, ytl, xbr, ybr``); ``frame`` and ``person`` hold integers, ``track``
   and ``ped_id`` (the pedestrian ids of ``skcross data jaad`` / ``data synth
@@ -28,6 +30,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from .._io import check_table_complete
+from ..pose._input import canonical_keypoint_names, is_keypoint_column
 from ..pose._layouts import available_layouts, get_layout, keypoint_columns
 from ..pose._validation import check_numbers, format_rows
 from ._frames import ProcessedFrames, merged_frames
@@ -345,6 +349,8 @@ def _table_chunks(path, chunk_rows):
     else:
         files = [path]
     for file in files:
+        if file.suffix.lower() in _TABLE_SUFFIXES:  # as skcross train --data: none cut short
+            check_table_complete(file)
         if file.suffix.lower() == ".csv":
             try:
                 reader = pd.read_csv(file, chunksize=chunk_rows)
@@ -376,13 +382,21 @@ def _table_videos(path, layout, chunk_rows, id_columns):
     done = set()
     pending = []  # chunks of the current video
     current = None
+    names = {}  # per file: its columns with keypoint aliases resolved, as the API reads them
     for file, chunk in _table_chunks(path, chunk_rows):
+        if file not in names:
+            names[file] = canonical_keypoint_names(list(chunk.columns), str(file))
+        chunk.columns = names[file]
         if found is None:
             found = table_layout(chunk.columns, file, layout)
             if "frame" not in chunk.columns:
                 raise ValueError(
                     f"{file}: a tidy pose table needs a 'frame' column (integer frame "
-                    f"numbers); its columns are {list(chunk.columns)[:10]} ..."
+                    f"numbers); its columns are {list(chunk.columns)[:10]} ... Poses "
+                    "without frames (skcross data synth --out without --sequences) are "
+                    "for skcross train / compare --data, or skcross.load_model()."
+                    "predict(table) in Python; skcross data synth --sequences N writes "
+                    "frames."
                 )
             values = keypoint_columns(found, confidence=True) + BOX_COLUMNS
         if chunk.empty:
@@ -479,7 +493,28 @@ def _track_ids(values):
     return values.map(lambda v: v if isinstance(v, str) else str(int(v))).astype(str)
 
 
+def _check_one_row_per_detection(chunks, video, path):
+    """A detection (video, frame, person) is one row: two rows of one person in one
+    frame, or two identical rows (without a person column), are refused naming
+    them, rows counted in the file."""
+    table = pd.concat(chunks) if len(chunks) > 1 else chunks[0]
+    by = ["frame", "person"] if "person" in table.columns else list(table.columns)
+    twice = table.duplicated(by, keep=False).to_numpy()
+    if "person" not in table.columns:  # rows without any keypoint may well be alike
+        keypoints = [c for c in table.columns if is_keypoint_column(c)]
+        twice = twice & table[keypoints].notna().any(axis=1).to_numpy()
+    if twice.any():
+        what = "the same frame and person" if "person" in table.columns else "the same values"
+        raise ValueError(
+            f"{path}: video {video!r} has rows with {what} at row(s) "
+            f"{format_rows(table.index[twice])} (rows count from 0, header excluded): one "
+            "detection is one row; drop the duplicates, or number the people of a frame "
+            "apart (column 'person')."
+        )
+
+
 def _table_video(chunks, video, path, layout, id_columns):
+    _check_one_row_per_detection(chunks, video, path)
     table = pd.concat(chunks, ignore_index=True) if len(chunks) > 1 else chunks[0].copy()
     table.index = pd.RangeIndex(len(table))
     # checked above; numbers read as text (a Parquet string column) become numbers

@@ -18,9 +18,16 @@ import pandas as pd
 from .._classes import CLASSES
 from .._pipelines import usable_mask
 from ..pose._convert import convert_layout
-from ..pose._layouts import get_layout, keypoint_columns
+from ..pose._input import is_keypoint_column, with_unit_confidences
+from ..pose._layouts import get_layout, keypoint_column, keypoint_columns, split_keypoint_column
 
-__all__ = ["VideoPredictor"]
+__all__ = ["InputNote", "VideoPredictor"]
+
+
+class InputNote(UserWarning):
+    """How the input was read, worth a line (``skcross predict: note: ...``) but not
+    a problem: e.g. confidences filled in for a table without them."""
+
 
 # output columns that describe the detection, in this order when present
 _BOX = ["xtl", "ytl", "xbr", "ybr"]
@@ -81,10 +88,21 @@ class VideoPredictor:
         # the pedestrian ids of a JAAD / synthetic sequence table, to join its labels back
         columns += [c for c in ("ped_id", "person") if c in table.columns]
         columns += [c for c in _BOX if c in table.columns]
-        columns += ["state", *self.probability_columns, "usable"]
+        columns += self.carried_columns(table)
+        return columns + self._state_columns()
+
+    def _state_columns(self):
+        columns = ["state", *self.probability_columns, "usable"]
         if self.smooth:
             columns += ["state_smoothed", *(f"{c}_smoothed" for c in self.probability_columns)]
         return columns
+
+    def carried_columns(self, table):
+        """The columns of ``table`` carried to the output unchanged: all but its
+        keypoint columns and the ones the output gives itself (a detection score,
+        a pedestrian id, a user's own column ...)."""
+        known = {"video", "frame", "track", "ped_id", "person", *_BOX, *self._state_columns()}
+        return [c for c in table.columns if c not in known and not is_keypoint_column(c)]
 
     def predict(self, table, source):
         """One row per detection of ``table``: track, box, state, probabilities, usable.
@@ -103,6 +121,12 @@ class VideoPredictor:
             Columns of :meth:`output_columns`, rows in the table's order.
         """
         layout = table.attrs.get("layout") or self.layout
+        taken = [c for c in table.columns if c in set(self._state_columns())]
+        if taken:
+            raise ValueError(
+                f"{source}: has the columns {taken}, which the output gives itself "
+                "(other columns are carried to it unchanged); rename or drop them."
+            )
         tracks = self._tracks(table, layout, source)
         n = len(table)
         proba = np.full((n, len(self.classes)), np.nan)
@@ -119,7 +143,7 @@ class VideoPredictor:
         out = {c: table[c].to_numpy() for c in ("video", "frame") if c in table.columns}
         out["video"] = out["video"].astype(str)
         out["track"] = tracks
-        for c in ("ped_id", "person", *_BOX):
+        for c in ("ped_id", "person", *_BOX, *self.carried_columns(table)):
             if c in table.columns:
                 out[c] = table[c].to_numpy()
         self._add_states(out, proba, usable, "")
@@ -184,6 +208,7 @@ class VideoPredictor:
     def _model_input(self, poses, source):
         names = getattr(self.model, "feature_names_in_", None)
         if names is not None:
+            poses = self._with_confidences(poses, names, source)
             absent = [c for c in names if c not in poses.columns]
             if absent:
                 raise ValueError(
@@ -194,6 +219,7 @@ class VideoPredictor:
         k = get_layout(self.layout).n_keypoints
         with_confidence = self.model.n_features_in_ == 3 * k
         columns = keypoint_columns(self.layout, confidence=with_confidence)
+        poses = self._with_confidences(poses, columns, source)
         absent = [c for c in columns if c not in poses.columns]
         if absent:
             raise ValueError(
@@ -202,3 +228,29 @@ class VideoPredictor:
                 f"{', with confidences' if with_confidence else ''})."
             )
         return poses[columns].to_numpy(dtype=np.float64, na_value=np.nan)
+
+    def _with_confidences(self, poses, columns, source):
+        """Poses without the confidences the model reads get 1 for a keypoint that is
+        there and 0 for a missing one (NaN), with a note: the model's missing-keypoint
+        rule then reads them as it would the estimator's."""
+        wanted = [c for c in columns if split_keypoint_column(c)[1] == "c"]
+        have_xy = set(poses.columns)
+        fillable = [
+            c for c in wanted
+            if c not in have_xy
+            and {keypoint_column(split_keypoint_column(c)[0], a) for a in "xy"} <= have_xy
+        ]  # fmt: skip
+        if not fillable:
+            return poses
+        poses, added = with_unit_confidences(poses, fillable)
+        shown = f"{added[:3]}{' ...' if len(added) > 3 else ''}"
+        warnings.warn(
+            InputNote(
+                f"{source}: no confidence columns for {len(added)} keypoint(s) ({shown}): "
+                "each gets confidence 1 where its x and y are numbers and 0 where they are "
+                f"missing (NaN), so {self.name} reads missing keypoints as it does with "
+                "confidences."
+            ),
+            stacklevel=2,
+        )
+        return poses

@@ -153,10 +153,10 @@ def run_predict(args):
         for video, result, messages in _results(videos, predictor, args.n_jobs, args.scheduler):
             sink.write(video, result)
             progress.update(len(result))
-            for message in dict.fromkeys(messages):
-                if message not in shown:
+            for kind, message in dict.fromkeys(messages):
+                if message not in shown and not (kind == "note" and args.quiet):
                     shown.add(message)
-                    progress.note(f"skcross predict: warning: {message}")
+                    progress.note(f"skcross predict: {kind}: {message}")
     progress.close()
     if not args.quiet:
         how = "compiled predictor" if predictor.compiled else "pipeline"
@@ -303,11 +303,15 @@ def _has_txt(path):
 
 
 def _predict_video(unit, predictor):
-    """One video's result and the warnings it raised (printed once by the caller)."""
+    """One video's result and the ``(kind, message)`` of each warning it raised, kind
+    ``"note"`` or ``"warning"`` (printed once by the caller)."""
+    from ._predict import InputNote
+
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         result = predictor.predict(unit.load(), unit.source)
-    return unit.video, result, [str(w.message) for w in caught]
+    kinds = ["note" if issubclass(w.category, InputNote) else "warning" for w in caught]
+    return unit.video, result, list(zip(kinds, (str(w.message) for w in caught), strict=True))
 
 
 def _results(videos, predictor, n_jobs, scheduler):
@@ -391,7 +395,17 @@ def _arrow_schema(table):
     for column in _ID_OUTPUT_COLUMNS:
         if column in table.columns:
             types[column] = pa.int64() if is_integer_dtype(table[column]) else pa.string()
-    return pa.schema([(c, types.get(c, pa.float64())) for c in table.columns])
+    # the probabilities are numbers; a column carried from the input keeps its type
+    carried = pa.Schema.from_pandas(table, preserve_index=False)
+    return pa.schema(
+        [(c, types.get(c, _carried_type(carried.field(c).type))) for c in table.columns]
+    )
+
+
+def _carried_type(arrow_type):
+    import pyarrow as pa
+
+    return pa.string() if pa.types.is_null(arrow_type) else arrow_type  # all missing
 
 
 def _to_arrow(table, schema=None):
@@ -452,7 +466,13 @@ class _ParquetSink(_Counts):
                 "one Parquet file holds one kind; write one file per video (--out DIR) "
                 "or a CSV file."
             )
-        self.writer.write_table(_to_arrow(table, self.schema))
+        try:
+            self.writer.write_table(_to_arrow(table, self.schema))
+        except (ValueError, TypeError) as error:  # pyarrow's ArrowInvalid is a ValueError
+            raise CommandError(
+                f"video {video!r}: its columns do not have the types of the videos before "
+                f"it ({error}); write one file per video (--out DIR) or a CSV file."
+            ) from None
 
     def close(self):
         if self.writer is not None:
@@ -480,18 +500,33 @@ class _CsvSink(_Counts):
             Path(self.path).write_text("")
 
 
+def output_name(video):
+    """The file name (without suffix) of a video's output in a folder --out.
+
+    Characters other than letters, digits, ``.`` and ``-`` become ``_``; a
+    leading ``.`` or ``_`` is dropped, since Parquet readers (pandas, pyarrow
+    datasets) skip such files as hidden or metadata when reading the folder.
+    """
+    name = re.sub(r"[^\w.-]", "_", str(video)).lstrip("._")
+    return name or "video"
+
+
 class _FolderSink(_Counts):
     def __init__(self, folder, file_format):
-        self.folder, self.format, self.names = Path(folder), file_format, set()
+        self.folder, self.format, self.names = Path(folder), file_format, {}
 
     def write(self, video, table):
         import pyarrow.parquet as pq
 
         self.count(table)
-        name = re.sub(r"[^\w.-]", "_", str(video)) or "video"
-        if name in self.names:
-            raise CommandError(f"two videos give the output file name {name!r}.")
-        self.names.add(name)
+        name = output_name(video)
+        key = name.casefold()  # one file on a case-insensitive file system
+        if key in self.names:
+            raise CommandError(
+                f"videos {self.names[key]!r} and {str(video)!r} both give the output file "
+                f"name {name!r}.{self.format}; rename one, or write one file (--out FILE)."
+            )
+        self.names[key] = str(video)
         path = self.folder / f"{name}.{self.format}"
         if self.format == "parquet":
             pq.write_table(_to_arrow(table), path)
