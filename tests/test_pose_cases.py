@@ -192,14 +192,21 @@ def test_usable_mask_is_the_same_everywhere(fitted):
         np.testing.assert_array_equal(usable_mask(layout, X), mask)
 
 
+#: the setups whose model reads confidences only as present / missing
+UNIT_CONFIDENCE_CONFIGS = [
+    config for config in CONFIGS if config[1] and config[2] is None and config[3] != "box"
+]
+
+
+@pytest.mark.parametrize(
+    "fitted", UNIT_CONFIDENCE_CONFIGS, indirect=True, ids=lambda c: "-".join(map(str, c))
+)
 def test_unit_confidences_read_every_case_as_its_confidences_do(fitted):
     """A model fitted with confidences, given the x, y of each case with confidence
     1 where present and 0 where NaN (what ``skcross predict`` fills in for a table
     without ``<kp>_c`` columns): every backend answers as for the case's own
     confidences, when no ``min_confidence`` reads their values."""
-    (layout, confidence, min_confidence, scale, _, _), pipe, fast, session = fitted
-    if not confidence or min_confidence is not None or scale == "box":
-        pytest.skip("needs a model fitted on confidences, without a threshold or a box")
+    (layout, *_), pipe, fast, session = fitted
     cases = [case for case in _cases(True, rejected=False) if not case.needs_confidence]
     own = np.vstack([case_pose(case, layout) for case in cases])
     xy = pd.DataFrame(
