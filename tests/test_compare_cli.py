@@ -1,16 +1,11 @@
 """``skcross compare``: the main job on a pose CSV, its outputs and its errors."""
 
-import os
-import subprocess
-import sys
-from pathlib import Path
-
 import pandas as pd
 import pytest
 
 from skcross._cli import main
 
-from helpers import write_poses_csv
+from helpers import heavy_modules_after, write_poses_csv
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
@@ -124,17 +119,11 @@ def test_unusable_drop_refuses_a_table_with_no_usable_pose(poses_csv, tmp_path, 
 def test_help_imports_no_torch(command):
     # --help should answer at once: the builders import the MLP (torch) only to build one
     code = (
-        "import sys\n"
         "from skcross._cli import main\n"
         f"try:\n    main([{command!r}, '--help'])\n"
-        "except SystemExit:\n    pass\n"
-        "print(sorted(m for m in ('torch', 'skorch') if m in sys.modules))\n"
+        "except SystemExit:\n    pass"
     )
-    env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[1])}
-    out = subprocess.run(
-        [sys.executable, "-c", code], capture_output=True, text=True, env=env, check=True
-    ).stdout
-    assert out.strip().splitlines()[-1] == "[]"
+    assert heavy_modules_after(code) == "[]"
 
 
 @pytest.mark.parametrize("names, compared", [("paper,svm", ["mlp", "svm"]), ("mlp", ["mlp"])])

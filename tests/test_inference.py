@@ -1,11 +1,7 @@
 """compile_pipeline: the numpy predictor reproduces the fitted pipeline."""
 
-import os
 import pickle
-import subprocess
-import sys
 import warnings
-from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -20,7 +16,7 @@ from skcross import (
     make_paper_pipeline,
 )
 
-from helpers import PIPELINE_CONFIGS, fit_pipeline, make_raw_poses
+from helpers import PIPELINE_CONFIGS, fit_pipeline, heavy_modules_after, make_raw_poses
 
 # the random poses below include some without a neck: imputed, with a warning
 pytestmark = pytest.mark.filterwarnings("ignore::skcross.InvalidPoseWarning")
@@ -352,16 +348,8 @@ def test_pipelines_without_an_impute_step():
 
 def test_importing_the_compiler_loads_no_torch():
     # the compiled predictor is for lean deployments; only compiling reads the torch module
-    code = (
-        "import sys\n"
-        "from skcross import compile_pipeline, export_onnx, usable_mask\n"
-        "print(sorted(m for m in ('torch', 'skorch') if m in sys.modules))\n"
-    )
-    env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[1])}
-    out = subprocess.run(
-        [sys.executable, "-c", code], capture_output=True, text=True, env=env, check=True
-    ).stdout
-    assert out.strip().splitlines()[-1] == "[]"
+    code = "from skcross import compile_pipeline, export_onnx, usable_mask"
+    assert heavy_modules_after(code) == "[]"
 
 
 def test_poses_without_confidences_into_a_model_fitted_with_them():

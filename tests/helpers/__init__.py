@@ -5,6 +5,7 @@ test module.
 """
 
 from .harness_poses import crossing_poses, write_poses_csv
+from .imports import heavy_modules_after
 from .jaad_files import POSE, jaad_box, tte_frames, write_jaad, write_openpose_frame
 from .pose_cases import (
     BOX,
@@ -32,6 +33,7 @@ __all__ = [
     "expected_normalizable",
     "fit_indicator_pipeline",
     "fit_pipeline",
+    "heavy_modules_after",
     "jaad_box",
     "make_raw_poses",
     "make_toy_poses",
