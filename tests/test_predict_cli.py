@@ -680,3 +680,26 @@ def test_synthetic_tables_single_poses_refused_saying_why_sequences_run(tmp_path
     code, _, err = _run([tracks, "--out", tmp_path / "s.csv"], capsys)
     assert code == 0, err
     assert "note: " in err and len(pd.read_csv(tmp_path / "s.csv")) == len(pd.read_csv(tracks))
+
+
+def test_one_parquet_file_when_the_first_video_shows_nobody(tmp_path):
+    # an empty first video has no types for its box and score columns yet: the
+    # next video's numbers must still go into the one file
+    src = tmp_path / "ut"
+    shutil.copytree(DATA / "ultralytics_txt", src)
+    for frame in (1, 2):
+        (src / f"aaa_{frame:06d}.txt").write_text("")
+    out = tmp_path / "states.parquet"
+    args = ["predict", str(src), "--out", str(out), "--image-size", "640x480", "--quiet"]
+    assert main(args) == 0
+    result = pd.read_parquet(out)
+    alone = tmp_path / "clip.csv"  # the clip without the empty video
+    assert main(["predict", str(DATA / "ultralytics_txt"), "--out", str(alone), *args[4:]]) == 0
+    assert len(result) == len(pd.read_csv(alone)) > 0
+    assert set(result["video"]) == {"clip"} and result["xtl"].dtype == np.float64
+    only_empty = tmp_path / "empty"
+    only_empty.mkdir()
+    (only_empty / "aaa_000001.txt").write_text("")
+    args = ["predict", str(only_empty), "--out", str(tmp_path / "e.parquet"), "--quiet"]
+    assert main([*args, "--image-size", "640x480"]) == 0
+    assert len(pd.read_parquet(tmp_path / "e.parquet")) == 0

@@ -89,7 +89,7 @@ def test_text_track_ids_are_kept_as_they_are(tmp_path, out_name):
 
 @pytest.mark.parametrize(
     "bad, shown",
-    [([np.nan, np.nan], "[nan, nan]"), (["", " "], "[nan, ' ']"), ([1.7, 1.2], "[1.7, 1.2]")],
+    [([np.nan, np.nan], "[nan, nan]"), (["", " "], "[nan, ' ']"), ([1.7, 1.2], "['1.7', '1.2']")],
 )
 def test_missing_or_fractional_track_ids_are_refused(tmp_path, capsys, bad, shown):
     # before: NaN became -9223372036854775808, 1.7 and 1.2 one track 1
@@ -154,9 +154,9 @@ def test_jaad_pedestrian_ids_are_the_tracks(jaad_table, tmp_path, capsys):
 
 def test_track_column_none_links_and_a_named_column_is_used(jaad_table, tmp_path, capsys):
     linked = tmp_path / "linked.csv"
-    args = ["predict", str(jaad_table), "--out", str(linked), "--quiet", "--track-column", "none"]
+    args = ["predict", str(jaad_table), "--out", str(linked), "--track-column", "none"]
     assert main(args) == 0
-    assert "ped_id" not in capsys.readouterr().err
+    assert "the tracks" not in capsys.readouterr().err  # no line about taking ped_id
     result = pd.read_csv(linked)
     assert result["ped_id"].tolist() == pd.read_csv(jaad_table)["ped_id"].tolist()  # carried
     assert pd.api.types.is_integer_dtype(result["track"])  # link_tracks' numbers
@@ -164,6 +164,11 @@ def test_track_column_none_links_and_a_named_column_is_used(jaad_table, tmp_path
     table = _poses().rename(columns={"track": "pid"})
     named = _predict(table, tmp_path, "--track-column", "pid", "--smooth", name="pid.csv")
     assert named["track"].tolist() == table["pid"].tolist()
+    assert "pid" not in named.columns  # its ids are the track column, not written twice
+    # an input 'track' column beside the named one would be lost: refused
+    both = table.assign(track=0)
+    err = _error(both, tmp_path, capsys, "--track-column", "pid")
+    assert "has a 'track' column, and --track-column names 'pid'" in err
     ordered = _predict(_poses(), tmp_path, "--smooth", name="ordered.csv")
     np.testing.assert_allclose(named[SMOOTHED], ordered[SMOOTHED])
 
@@ -191,3 +196,16 @@ def test_track_column_none_ignores_the_estimators_tracker_ids(tmp_path):
         main(["predict", str(src), "--out", str(linked), "--quiet", "--track-column", "none"]) == 0
     )
     assert pd.read_csv(linked)["track"].tolist() == link_tracks(read_poses(src))["track"].tolist()
+
+
+@pytest.mark.parametrize("suffix", [".csv", ".parquet"])
+def test_text_ids_that_read_as_one_number_stay_two_tracks(tmp_path, suffix):
+    # "002" and "2" are two pedestrians: neither CSV reading nor the id rule may make
+    # them the number 2
+    table = _poses().assign(ped_id=np.repeat(["002", "2"], 12)).drop(columns="track")
+    src = tmp_path / f"ids{suffix}"
+    table.to_csv(src, index=False) if suffix == ".csv" else table.to_parquet(src)
+    out = tmp_path / "states.csv"
+    assert main(["predict", str(src), "--out", str(out), "--smooth", "--quiet"]) == 0
+    result = pd.read_csv(out, dtype={"track": str, "ped_id": str})
+    assert result["track"].tolist() == result["ped_id"].tolist() == table["ped_id"].tolist()

@@ -29,6 +29,7 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+from pandas.api.types import is_numeric_dtype
 
 from .._io import check_table_complete
 from ..pose._input import canonical_keypoint_names, is_keypoint_column
@@ -336,7 +337,7 @@ def _split_videos(table, source, format):
         yield PoseVideo(str(video), source, format, table=part)
 
 
-def _table_chunks(path, chunk_rows):
+def _table_chunks(path, chunk_rows, id_columns=()):
     """``(file, DataFrame)`` chunks of a tidy CSV / Parquet file or Parquet folder,
     indexed by their rows in the file (from 0, header excluded)."""
     if path.is_dir():
@@ -353,7 +354,9 @@ def _table_chunks(path, chunk_rows):
             check_table_complete(file)
         if file.suffix.lower() == ".csv":
             try:
-                reader = pd.read_csv(file, chunksize=chunk_rows)
+                # ids as written: "002" and "2" are two pedestrians, not the number 2
+                dtype = {column: str for column in id_columns}
+                reader = pd.read_csv(file, chunksize=chunk_rows, dtype=dtype)
                 for chunk in reader:
                     yield file, chunk
             except pd.errors.EmptyDataError:
@@ -383,7 +386,7 @@ def _table_videos(path, layout, chunk_rows, id_columns):
     pending = []  # chunks of the current video
     current = None
     names = {}  # per file: its columns with keypoint aliases resolved, as the API reads them
-    for file, chunk in _table_chunks(path, chunk_rows):
+    for file, chunk in _table_chunks(path, chunk_rows, id_columns):
         if file not in names:
             names[file] = canonical_keypoint_names(list(chunk.columns), str(file))
         chunk.columns = names[file]
@@ -484,13 +487,16 @@ def _check_track_ids(chunk, column, file):
 
 
 def _track_ids(values):
-    """A video's checked track ids as they are: integers when every id is one (a
-    column of whole floats, or numbers read as text, become integers), else text
-    (where a CSV read in chunks gave some ids as numbers, their digits)."""
-    numbers = pd.to_numeric(values, errors="coerce")
-    if numbers.notna().all():
-        return numbers.astype(np.int64)
-    return values.map(lambda v: v if isinstance(v, str) else str(int(v))).astype(str)
+    """A video's checked track ids as they are: a column of numbers (whole, checked)
+    as integers; a text column as integers only when every id is written as one
+    (``"7"``, not ``"007"``), else as the texts themselves ("002" and "2" stay
+    two ids)."""
+    if is_numeric_dtype(values):
+        return values.astype(np.int64)
+    text = values.map(lambda v: v if isinstance(v, str) else str(int(v))).astype(str)
+    if text.str.fullmatch(r"-?(0|[1-9][0-9]*)").all():
+        return text.astype(np.int64)
+    return text
 
 
 def _check_one_row_per_detection(chunks, video, path):

@@ -102,6 +102,7 @@ class VideoPredictor:
         keypoint columns and the ones the output gives itself (a detection score,
         a pedestrian id, a user's own column ...)."""
         known = {"video", "frame", "track", "ped_id", "person", *_BOX, *self._state_columns()}
+        known.add(self.track_column)  # its ids are the output's track column
         return [c for c in table.columns if c not in known and not is_keypoint_column(c)]
 
     def predict(self, table, source):
@@ -126,6 +127,12 @@ class VideoPredictor:
             raise ValueError(
                 f"{source}: has the columns {taken}, which the output gives itself "
                 "(other columns are carried to it unchanged); rename or drop them."
+            )
+        if self.track_column not in (None, "track") and "track" in table.columns:
+            raise ValueError(
+                f"{source}: has a 'track' column, and --track-column names "
+                f"{self.track_column!r}, whose ids the output's 'track' column holds; "
+                "drop or rename the input's 'track' column (nothing of it would be kept)."
             )
         tracks = self._tracks(table, layout, source)
         n = len(table)

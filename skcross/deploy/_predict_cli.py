@@ -389,8 +389,11 @@ def _arrow_schema(table):
     import pyarrow as pa
     from pandas.api.types import is_integer_dtype
 
+    from ..datasets._mmpose import BOX_COLUMNS
+
     types = {"video": pa.string(), "state": pa.string(), "state_smoothed": pa.string(),
-             "frame": pa.int64(), "person": pa.int64(), "usable": pa.bool_()}  # fmt: skip
+             "frame": pa.int64(), "person": pa.int64(), "usable": pa.bool_(),
+             "score": pa.float64(), **dict.fromkeys(BOX_COLUMNS, pa.float64())}  # fmt: skip
     # ids are identifiers: integers, or text (PIE's '5_1_1731')
     for column in _ID_OUTPUT_COLUMNS:
         if column in table.columns:
@@ -446,20 +449,22 @@ class _Counts:
 class _ParquetSink(_Counts):
     def __init__(self, path):
         self.path, self.writer, self.columns, self.schema = path, None, None, None
+        self.empty = None  # the first video, while every video so far was empty
 
     def write(self, video, table):
-        import pyarrow.parquet as pq
-
         self.count(table)
-        if self.writer is None:
+        if self.columns is None:
             self.columns = list(table.columns)
-            self.schema = _arrow_schema(table)
-            self.writer = pq.ParquetWriter(self.path, self.schema)
         elif list(table.columns) != self.columns:
             raise CommandError(
                 f"video {video!r} gives the columns {list(table.columns)}, the videos "
                 f"before it {self.columns}: write one file per video (--out DIR)."
             )
+        if self.writer is None:
+            if not len(table):  # no rows, so no types yet: the first rows give them
+                self.empty = self.empty or table
+                return
+            self._open(table)
         elif column := _text_ids_after_integers(self.schema, table):
             raise CommandError(
                 f"video {video!r} has text {column} ids, the videos before it integers: "
@@ -474,7 +479,16 @@ class _ParquetSink(_Counts):
                 f"it ({error}); write one file per video (--out DIR) or a CSV file."
             ) from None
 
+    def _open(self, table):
+        import pyarrow.parquet as pq
+
+        self.schema = _arrow_schema(table)
+        self.writer = pq.ParquetWriter(self.path, self.schema)
+
     def close(self):
+        if self.writer is None and self.empty is not None:  # every video was empty
+            self._open(self.empty)
+            self.writer.write_table(_to_arrow(self.empty, self.schema))
         if self.writer is not None:
             self.writer.close()
 
