@@ -209,3 +209,25 @@ def test_text_ids_that_read_as_one_number_stay_two_tracks(tmp_path, suffix):
     assert main(["predict", str(src), "--out", str(out), "--smooth", "--quiet"]) == 0
     result = pd.read_csv(out, dtype={"track": str, "ped_id": str})
     assert result["track"].tolist() == result["ped_id"].tolist() == table["ped_id"].tolist()
+
+
+def test_a_ped_id_beside_the_track_column_is_carried_with_its_gaps(tmp_path):
+    # a tracker's table whose ped_id is filled only where a pedestrian was matched:
+    # the tracks are the 'track' column, the ped_id only carried, gaps and all
+    ped = np.repeat(["a", "b"], 12).astype(object)
+    ped[[0, 13]] = None
+    table = _poses().assign(ped_id=ped)
+    result = _predict(table, tmp_path, "--smooth", name="partial.csv")
+    assert result["track"].tolist() == table["track"].tolist()
+    assert result["ped_id"].isna().tolist() == pd.isna(ped).tolist()
+    assert result["ped_id"].dropna().tolist() == [v for v in ped if v is not None]
+
+
+def test_a_numeric_ped_id_with_gaps_goes_into_parquet(tmp_path):
+    table = _poses().assign(ped_id=np.where(np.arange(24) % 5 == 0, np.nan, 7.0))
+    src = tmp_path / "gaps.csv"
+    table.to_csv(src, index=False)
+    out = tmp_path / "gaps.parquet"
+    assert main(["predict", str(src), "--out", str(out), "--quiet"]) == 0
+    result = pd.read_parquet(out)
+    assert result["ped_id"].isna().tolist() == table["ped_id"].isna().tolist()

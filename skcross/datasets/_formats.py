@@ -282,6 +282,7 @@ def iter_pose_videos(
     save_conf=None,
     chunk_rows=50_000,
     id_columns=ID_COLUMNS,
+    track_column="track",
 ):
     """The poses at ``path``, one :class:`PoseVideo` per video, in input order.
 
@@ -290,7 +291,9 @@ def iter_pose_videos(
     are read once and split by video; tidy tables are read ``chunk_rows``
     rows at a time and must be grouped by video (rows of one video
     together), so memory stays bounded by the largest video. A tidy table's
-    ``id_columns`` that it has hold identifiers (:func:`_check_track_ids`).
+    ``id_columns`` that it has hold identifiers, read as written; its
+    ``track_column`` (one of them, or None) must have one on every row
+    (:func:`_check_track_ids`), the others are carried as they are.
     """
     path = Path(path)
     format = detect_pose_format(path) if format is None else format
@@ -309,7 +312,7 @@ def iter_pose_videos(
         table = read_alphapose(path) if format == "alphapose" else read_mmpose(path)
         yield from _split_videos(table, str(path), format)
     else:
-        yield from _table_videos(path, layout, chunk_rows, tuple(id_columns))
+        yield from _table_videos(path, layout, chunk_rows, tuple(id_columns), track_column)
 
 
 def _openpose_video(file):
@@ -380,7 +383,7 @@ def _table_chunks(path, chunk_rows, id_columns=()):
             )
 
 
-def _table_videos(path, layout, chunk_rows, id_columns):
+def _table_videos(path, layout, chunk_rows, id_columns, track_column="track"):
     found = None
     done = set()
     pending = []  # chunks of the current video
@@ -413,9 +416,8 @@ def _table_videos(path, layout, chunk_rows, id_columns):
         for column in _INTEGER_COLUMNS:
             if column in chunk.columns:
                 _check_integers(chunk, column, file)
-        for column in id_columns:
-            if column in chunk.columns:
-                _check_track_ids(chunk, column, file)
+        if track_column in chunk.columns:  # the others (a ped_id beside it) are only carried
+            _check_track_ids(chunk, track_column, file)
         videos = chunk["video"].to_numpy()
         # positions where the video changes, within the chunk
         starts = np.flatnonzero(np.r_[True, videos[1:] != videos[:-1]])
@@ -486,6 +488,15 @@ def _check_track_ids(chunk, column, file):
         )
 
 
+def _whole_ids(values):
+    """Whether a column holds an id on every row, none a number with a fraction
+    (always so for the checked track column; a carried one may have gaps)."""
+    if values.isna().any():
+        return False
+    numbers = pd.to_numeric(values, errors="coerce").to_numpy(dtype=np.float64)
+    return bool((np.isnan(numbers) | (numbers % 1 == 0)).all())
+
+
 def _track_ids(values):
     """A video's checked track ids as they are: a column of numbers (whole, checked)
     as integers; a text column as integers only when every id is written as one
@@ -531,7 +542,7 @@ def _table_video(chunks, video, path, layout, id_columns):
         if column in table.columns:
             table[column] = pd.to_numeric(table[column])
     for column in id_columns:
-        if column in table.columns:
+        if column in table.columns and _whole_ids(table[column]):
             table[column] = _track_ids(table[column])
     if "person" not in table.columns:
         table["person"] = table.groupby("frame").cumcount()

@@ -145,6 +145,7 @@ def run_predict(args):
         save_conf=args.save_conf,
         chunk_rows=args.chunk_rows,
         id_columns=plan["id_columns"],
+        track_column=plan["predictor"].track_column,
     )
     progress = _Progress(enabled=not args.quiet and sys.stderr.isatty())
     predictor = plan["predictor"]
@@ -387,7 +388,7 @@ def _sink(out, kind, dir_format):
 
 def _arrow_schema(table):
     import pyarrow as pa
-    from pandas.api.types import is_integer_dtype
+    from pandas.api.types import is_float_dtype, is_integer_dtype
 
     from ..datasets._mmpose import BOX_COLUMNS
 
@@ -397,7 +398,10 @@ def _arrow_schema(table):
     # ids are identifiers: integers, or text (PIE's '5_1_1731')
     for column in _ID_OUTPUT_COLUMNS:
         if column in table.columns:
-            types[column] = pa.int64() if is_integer_dtype(table[column]) else pa.string()
+            if is_integer_dtype(table[column]):
+                types[column] = pa.int64()
+            elif not is_float_dtype(table[column]):  # a carried ped_id with gaps: floats
+                types[column] = pa.string()
     # the probabilities are numbers; a column carried from the input keeps its type
     carried = pa.Schema.from_pandas(table, preserve_index=False)
     return pa.schema(
