@@ -149,7 +149,10 @@ def test_cli_brings_the_poses_to_the_models_layout_as_predict_does(body25_model,
     assert main([*argv, "--layout", "coco18", "--out", str(tmp_path / "c")]) == 2
     err = capsys.readouterr().err.strip().splitlines()[-1]
     assert err.startswith("skcross tte: error: the synthetic coco18 sequences: its coco18 poses")
-    assert "'body25' layout the model was trained on" in err and "Drop --layout coco18" in err
+    # predict's wording, naming the model file, and what to do about the synthetic sequences
+    assert f"'body25' layout {body25_model} was trained on" in err
+    assert "(a model trained on coco18 poses takes them as they are)" in err
+    assert "or drop --layout coco18" in err
 
 
 def test_cli_layout_is_one_of_the_known_layouts(tmp_path, capsys):

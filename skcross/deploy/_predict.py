@@ -17,7 +17,7 @@ import pandas as pd
 
 from .._classes import CLASSES
 from .._pipelines import usable_mask
-from ..pose._convert import convert_layout
+from ..pose._convert import in_model_layout
 from ..pose._input import is_keypoint_column, with_unit_confidences
 from ..pose._layouts import get_layout, keypoint_column, keypoint_columns, split_keypoint_column
 
@@ -139,7 +139,7 @@ class VideoPredictor:
         proba = np.full((n, len(self.classes)), np.nan)
         usable = np.zeros(n, dtype=bool)
         if n:  # a video whose frames show nobody still gives its (empty) table
-            poses = self._in_model_layout(table, layout, source)
+            poses = in_model_layout(table, layout, self.layout, source=source, model=self.name)
             X = self._model_input(poses, source)
             # by the model's normalizer (the paper's, for a model without one)
             usable = usable_mask(self.predictor, X)
@@ -199,18 +199,6 @@ class VideoPredictor:
             )
             return np.full(len(table), -1, dtype=np.int64)
         return link_tracks(table, layout=layout)["track"].to_numpy(dtype=np.int64)
-
-    def _in_model_layout(self, table, layout, source):
-        if layout == self.layout:
-            return table
-        try:
-            return convert_layout(table, layout, self.layout)
-        except ValueError as error:
-            raise ValueError(
-                f"{source}: its {layout} poses cannot be brought to the {self.layout!r} "
-                f"layout {self.name} was trained on: {error} (a model trained on {layout} "
-                "poses takes them as they are)"
-            ) from None
 
     def _model_input(self, poses, source):
         names = getattr(self.model, "feature_names_in_", None)

@@ -302,21 +302,20 @@ def _in_model_layout(args, frames, layout, model_layout):
     """``frames`` converted to the model's layout, as skcross predict converts its input."""
     if model_layout is None or layout == model_layout:
         return frames
-    from ..pose._convert import convert_layout
+    from ..pose._convert import in_model_layout
 
     source = args.data if args.data is not None else f"the synthetic {layout} sequences"
     try:
-        converted = convert_layout(frames, layout, model_layout)
+        converted = in_model_layout(
+            frames, layout, model_layout, source=source, model=str(args.model)
+        )
     except ValueError as error:
+        if args.data is not None:
+            raise
+        # the synthetic sequences can be made in the model's layout instead
         raise CommandError(
-            f"{source}: its {layout} poses cannot be brought to the {model_layout!r} layout "
-            f"the model was trained on: {error} "
-            + (
-                f"Drop --layout {layout} (the synthetic sequences are then made in "
-                f"{model_layout}) or use a model trained on {layout} poses."
-                if args.data is None
-                else f"Use a model trained on {layout} poses."
-            )
+            f"{error}; or drop --layout {layout} (the synthetic sequences are then made in "
+            f"{model_layout})."
         ) from None
     _log(f"converted the {layout} poses to the model's {model_layout} layout")
     return converted

@@ -170,6 +170,36 @@ def convert_layout(X, source, target):
     return out.reshape(out.shape[0], -1)
 
 
+def in_model_layout(X, layout, model_layout, *, source, model="the model"):
+    """``X`` (poses of layout ``layout``) in ``model_layout``, the layout the model
+    was trained on: as it is when the two are the same, else by :func:`convert_layout`.
+
+    A conversion that cannot be made raises a ``ValueError`` that names ``source``
+    (the input, e.g. a file name) and ``model`` (e.g. the model file's name).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from skcross.pose._convert import in_model_layout
+    >>> in_model_layout(np.zeros((1, 36)), "coco18", "coco18", source="poses.csv").shape
+    (1, 36)
+    >>> in_model_layout(np.zeros((1, 36)), "coco18", "body25", source="poses.csv")
+    Traceback (most recent call last):
+    ...
+    ValueError: poses.csv: its coco18 poses cannot be brought to the 'body25' layout the model ...
+    """
+    if layout == model_layout:
+        return X
+    try:
+        return convert_layout(X, layout, model_layout)
+    except ValueError as error:
+        raise ValueError(
+            f"{source}: its {layout} poses cannot be brought to the {model_layout!r} "
+            f"layout {model} was trained on: {error} (a model trained on {layout} "
+            "poses takes them as they are)"
+        ) from None
+
+
 def canonical_names(X):
     """The DataFrame's column names with aliases resolved."""
     return [canonical_column(c) for c in X.columns]
