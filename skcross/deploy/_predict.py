@@ -237,7 +237,7 @@ class VideoPredictor:
         ]  # fmt: skip
         if not fillable:
             return poses
-        poses, added = with_unit_confidences(poses, fillable)
+        poses, added = with_unit_confidences(poses, fillable, layout=self.layout)
         shown = f"{added[:3]}{' ...' if len(added) > 3 else ''}"
         warnings.warn(
             InputNote(

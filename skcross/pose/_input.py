@@ -192,9 +192,10 @@ CONFIDENCE_ADVICE = (
 )
 
 
-def with_unit_confidences(frame, confidence_columns):
+def with_unit_confidences(frame, confidence_columns, *, layout):
     """``frame`` with each of the ``<kp>_c`` columns it lacks added: 1.0 where the
     keypoint's ``x`` and ``y`` are both numbers, 0.0 where either is NaN.
+    ``layout`` is the layout of the poses (it names the ``x``, ``y`` columns).
 
     For poses without confidences given to a model fitted with them: the
     missing-keypoint rule (NaN coordinate, or confidence 0) then reads them
@@ -206,7 +207,7 @@ def with_unit_confidences(frame, confidence_columns):
     >>> import pandas as pd
     >>> from skcross.pose._input import with_unit_confidences
     >>> frame = pd.DataFrame({"neck_x": [1.0, None], "neck_y": [2.0, 3.0]})
-    >>> filled, added = with_unit_confidences(frame, ["neck_c"])
+    >>> filled, added = with_unit_confidences(frame, ["neck_c"], layout="coco18")
     >>> filled["neck_c"].tolist(), added
     ([1.0, 0.0], ['neck_c'])
     """
@@ -216,17 +217,14 @@ def with_unit_confidences(frame, confidence_columns):
     values = {}
     for name in added:
         keypoint, _ = split_keypoint_column(name)
-        xy = frame[keypoint_columns_of(keypoint)].to_numpy(dtype=np.float64, na_value=np.nan)
+        xy = frame[keypoint_columns(layout, keypoints=[keypoint])].to_numpy(
+            dtype=np.float64, na_value=np.nan
+        )
         values[name] = np.where(np.isnan(xy).any(axis=1), 0.0, 1.0)
     import pandas as pd
 
     added_frame = pd.DataFrame(values, index=frame.index)
     return pd.concat([frame, added_frame], axis=1), added
-
-
-def keypoint_columns_of(keypoint):
-    """``[<kp>_x, <kp>_y]``."""
-    return [keypoint_column(keypoint, "x"), keypoint_column(keypoint, "y")]
 
 
 def check_confidence_width(width, fitted_width, layout):
