@@ -19,7 +19,7 @@ from .._classes import CLASSES
 from .._pipelines import usable_mask
 from ..pose._convert import in_model_layout
 from ..pose._input import is_keypoint_column, with_unit_confidences
-from ..pose._layouts import get_layout, keypoint_column, keypoint_columns, split_keypoint_column
+from ..pose._layouts import get_layout, keypoint_columns, split_keypoint_column
 
 __all__ = ["InputNote", "VideoPredictor"]
 
@@ -229,15 +229,9 @@ class VideoPredictor:
         there and 0 for a missing one (NaN), with a note: the model's missing-keypoint
         rule then reads them as it would the estimator's."""
         wanted = [c for c in columns if split_keypoint_column(c)[1] == "c"]
-        have_xy = set(poses.columns)
-        fillable = [
-            c for c in wanted
-            if c not in have_xy
-            and {keypoint_column(split_keypoint_column(c)[0], a) for a in "xy"} <= have_xy
-        ]  # fmt: skip
-        if not fillable:
+        poses, added = with_unit_confidences(poses, wanted, layout=self.layout)
+        if not added:
             return poses
-        poses, added = with_unit_confidences(poses, fillable, layout=self.layout)
         shown = f"{added[:3]}{' ...' if len(added) > 3 else ''}"
         warnings.warn(
             InputNote(

@@ -199,19 +199,26 @@ def with_unit_confidences(frame, confidence_columns, *, layout):
 
     For poses without confidences given to a model fitted with them: the
     missing-keypoint rule (NaN coordinate, or confidence 0) then reads them
-    as it reads poses without confidences. Returns the frame (a new one when
-    columns are added) and the names added.
+    as it reads poses without confidences. A confidence whose keypoint lacks its
+    ``x`` or ``y`` column is not added (nothing to read it from). Returns the
+    frame (a new one when columns are added) and the names added.
 
     Examples
     --------
     >>> import pandas as pd
     >>> from skcross.pose._input import with_unit_confidences
     >>> frame = pd.DataFrame({"neck_x": [1.0, None], "neck_y": [2.0, 3.0]})
-    >>> filled, added = with_unit_confidences(frame, ["neck_c"], layout="coco18")
+    >>> filled, added = with_unit_confidences(frame, ["neck_c", "nose_c"], layout="coco18")
     >>> filled["neck_c"].tolist(), added
     ([1.0, 0.0], ['neck_c'])
     """
-    added = [name for name in confidence_columns if name not in frame.columns]
+    columns = set(frame.columns)
+    added = [
+        name
+        for name in confidence_columns
+        if name not in columns
+        and set(keypoint_columns(layout, keypoints=[split_keypoint_column(name)[0]])) <= columns
+    ]
     if not added:
         return frame, added
     values = {}
