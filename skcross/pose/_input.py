@@ -192,41 +192,46 @@ CONFIDENCE_ADVICE = (
 )
 
 
-def with_unit_confidences(frame, confidence_columns):
+def with_unit_confidences(frame, confidence_columns, *, layout):
     """``frame`` with each of the ``<kp>_c`` columns it lacks added: 1.0 where the
     keypoint's ``x`` and ``y`` are both numbers, 0.0 where either is NaN.
+    ``layout`` is the layout of the poses (it names the ``x``, ``y`` columns).
 
     For poses without confidences given to a model fitted with them: the
     missing-keypoint rule (NaN coordinate, or confidence 0) then reads them
-    as it reads poses without confidences. Returns the frame (a new one when
-    columns are added) and the names added.
+    as it reads poses without confidences. A confidence whose keypoint lacks its
+    ``x`` or ``y`` column is not added (nothing to read it from). Returns the
+    frame (a new one when columns are added) and the names added.
 
     Examples
     --------
     >>> import pandas as pd
     >>> from skcross.pose._input import with_unit_confidences
     >>> frame = pd.DataFrame({"neck_x": [1.0, None], "neck_y": [2.0, 3.0]})
-    >>> filled, added = with_unit_confidences(frame, ["neck_c"])
+    >>> filled, added = with_unit_confidences(frame, ["neck_c", "nose_c"], layout="coco18")
     >>> filled["neck_c"].tolist(), added
     ([1.0, 0.0], ['neck_c'])
     """
-    added = [name for name in confidence_columns if name not in frame.columns]
+    columns = set(frame.columns)
+    added = [
+        name
+        for name in confidence_columns
+        if name not in columns
+        and set(keypoint_columns(layout, keypoints=[split_keypoint_column(name)[0]])) <= columns
+    ]
     if not added:
         return frame, added
     values = {}
     for name in added:
         keypoint, _ = split_keypoint_column(name)
-        xy = frame[keypoint_columns_of(keypoint)].to_numpy(dtype=np.float64, na_value=np.nan)
+        xy = frame[keypoint_columns(layout, keypoints=[keypoint])].to_numpy(
+            dtype=np.float64, na_value=np.nan
+        )
         values[name] = np.where(np.isnan(xy).any(axis=1), 0.0, 1.0)
     import pandas as pd
 
     added_frame = pd.DataFrame(values, index=frame.index)
     return pd.concat([frame, added_frame], axis=1), added
-
-
-def keypoint_columns_of(keypoint):
-    """``[<kp>_x, <kp>_y]``."""
-    return [keypoint_column(keypoint, "x"), keypoint_column(keypoint, "y")]
 
 
 def check_confidence_width(width, fitted_width, layout):
