@@ -17,7 +17,8 @@ Formats (:data:`POSE_FORMATS`):
   (``xtl, ytl, xbr, ybr``); ``frame`` and ``person`` hold integers, ``track``
   and ``ped_id`` (the pedestrian ids of ``skcross data jaad`` / ``data synth
   --sequences`` tables) identifiers (integers or text such as PIE's
-  ``"5_1_1731"``, none missing),
+  ``"5_1_1731"``, read as written; none missing in the one that gives the
+  tracks),
   the keypoint and box columns numbers or nothing (anything else is an error
   naming the file, the column and the rows).
 
@@ -340,11 +341,16 @@ def _split_videos(table, source, format):
         yield PoseVideo(str(video), source, format, table=part)
 
 
+def _parquet_files(folder):
+    """The Parquet files of a folder table, in the order they are read."""
+    return sorted(p for p in folder.rglob("*") if p.suffix.lower() in (".parquet", ".pq"))
+
+
 def _table_chunks(path, chunk_rows, id_columns=()):
     """``(file, DataFrame)`` chunks of a tidy CSV / Parquet file or Parquet folder,
     indexed by their rows in the file (from 0, header excluded)."""
     if path.is_dir():
-        files = sorted(p for p in path.rglob("*") if p.suffix.lower() in (".parquet", ".pq"))
+        files = _parquet_files(path)
         if not files:
             raise FileNotFoundError(
                 f"{path}: the folder holds no table files (.parquet, .pq) for format "
@@ -458,7 +464,7 @@ def table_columns(path):
     files), read from its header only."""
     path = Path(path)
     if path.is_dir():
-        files = sorted(p for p in path.rglob("*") if p.suffix.lower() in (".parquet", ".pq"))
+        files = _parquet_files(path)
         if not files:
             return []
         path = files[0]
@@ -510,11 +516,10 @@ def _track_ids(values):
     return text
 
 
-def _check_one_row_per_detection(chunks, video, path):
+def _check_one_row_per_detection(table, video, path):
     """A detection (video, frame, person) is one row: two rows of one person in one
     frame, or two identical rows (without a person column), are refused naming
-    them, rows counted in the file."""
-    table = pd.concat(chunks) if len(chunks) > 1 else chunks[0]
+    them, rows counted in the file (``table``'s index)."""
     by = ["frame", "person"] if "person" in table.columns else list(table.columns)
     twice = table.duplicated(by, keep=False).to_numpy()
     if "person" not in table.columns:  # rows without any keypoint may well be alike
@@ -531,8 +536,8 @@ def _check_one_row_per_detection(chunks, video, path):
 
 
 def _table_video(chunks, video, path, layout, id_columns):
-    _check_one_row_per_detection(chunks, video, path)
-    table = pd.concat(chunks, ignore_index=True) if len(chunks) > 1 else chunks[0].copy()
+    table = pd.concat(chunks) if len(chunks) > 1 else chunks[0].copy()
+    _check_one_row_per_detection(table, video, path)  # by the rows of the file
     table.index = pd.RangeIndex(len(table))
     # checked above; numbers read as text (a Parquet string column) become numbers
     for column in _INTEGER_COLUMNS:
