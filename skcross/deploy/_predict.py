@@ -122,7 +122,8 @@ class VideoPredictor:
             Columns of :meth:`output_columns`, rows in the table's order.
         """
         layout = table.attrs.get("layout") or self.layout
-        taken = [c for c in table.columns if c in set(self._state_columns())]
+        own = set(self._state_columns())
+        taken = [c for c in table.columns if c in own]
         if taken:
             raise ValueError(
                 f"{source}: has the columns {taken}, which the output gives itself "

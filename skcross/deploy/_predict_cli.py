@@ -432,11 +432,11 @@ def _to_arrow(table, schema=None):
 def _text_ids_after_integers(schema, table):
     """The id column of ``table`` that is text where ``schema`` holds integers, if any."""
     import pyarrow as pa
+    from pandas.api.types import is_integer_dtype
 
-    new = _arrow_schema(table)
     for column in _ID_OUTPUT_COLUMNS:
-        if column in table.columns and new.field(column).type != schema.field(column).type:
-            if schema.field(column).type == pa.int64():
+        if column in table.columns and schema.field(column).type == pa.int64():
+            if not is_integer_dtype(table[column]):
                 return column
     return None
 
