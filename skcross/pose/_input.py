@@ -141,11 +141,7 @@ def canonical_keypoint_names(columns, source="Pose table"):
     >>> canonical_keypoint_names(["frame", "left_shoulder_x", "nose_score", "box_score"])
     ['frame', 'l_shoulder_x', 'nose_c', 'box_score']
     """
-    names = []
-    for column in columns:
-        name = canonical_column(column)
-        keypoint, channel = split_keypoint_column(name)
-        names.append(name if channel is not None and keypoint in _ALL_KEYPOINTS else column)
+    names = [_canonical_keypoint_column(column) or column for column in columns]
     if len(set(names)) < len(names):
         doubled = {n: [c for c, m in zip(columns, names, strict=True) if m == n] for n in names}
         clashes = [originals for originals in doubled.values() if len(originals) > 1]
@@ -159,8 +155,15 @@ def canonical_keypoint_names(columns, source="Pose table"):
 
 def is_keypoint_column(name):
     """Whether ``name`` is ``<keypoint of some layout>_x|y|c`` (aliases resolved)."""
-    keypoint, channel = split_keypoint_column(canonical_column(name))
-    return channel is not None and keypoint in _ALL_KEYPOINTS
+    return _canonical_keypoint_column(name) is not None
+
+
+def _canonical_keypoint_column(name):
+    """``name`` as ``<keypoint>_x|y|c`` (aliases resolved) when it is a keypoint
+    column of some layout, else None."""
+    canonical = canonical_column(name)
+    keypoint, channel = split_keypoint_column(canonical)
+    return canonical if channel is not None and keypoint in _ALL_KEYPOINTS else None
 
 
 def looks_like_layout(columns):
@@ -213,21 +216,16 @@ def with_unit_confidences(frame, confidence_columns, *, layout):
     ([1.0, 0.0], ['neck_c'])
     """
     columns = set(frame.columns)
-    added = [
-        name
-        for name in confidence_columns
-        if name not in columns
-        and set(keypoint_columns(layout, keypoints=[split_keypoint_column(name)[0]])) <= columns
-    ]
+    values = {}
+    for name in confidence_columns:
+        xy_columns = keypoint_columns(layout, keypoints=[split_keypoint_column(name)[0]])
+        if name in columns or not set(xy_columns) <= columns:
+            continue
+        xy = frame[xy_columns].to_numpy(dtype=np.float64, na_value=np.nan)
+        values[name] = np.where(np.isnan(xy).any(axis=1), 0.0, 1.0)
+    added = list(values)
     if not added:
         return frame, added
-    values = {}
-    for name in added:
-        keypoint, _ = split_keypoint_column(name)
-        xy = frame[keypoint_columns(layout, keypoints=[keypoint])].to_numpy(
-            dtype=np.float64, na_value=np.nan
-        )
-        values[name] = np.where(np.isnan(xy).any(axis=1), 0.0, 1.0)
     import pandas as pd
 
     added_frame = pd.DataFrame(values, index=frame.index)
