@@ -605,8 +605,7 @@ class CompiledPipeline:
         features, reason = normalize_xy(
             self._stable(X), scale=self._scale, center=self._center, box_height=self._box_height(X)
         )
-        if reason.any():
-            report_invalid_poses(reason, self._on_invalid)
+        report_invalid_poses(reason, self._on_invalid)
         features = features.reshape(n, -1)
         if self._fill_values is not None:
             features = impute(features, self._fill_values)

@@ -10,7 +10,7 @@ import numpy as np
 import pandas as pd
 
 from .._classes import CLASSES, check_labels
-from .._pipelines import available_models, canonical_model_name, model_aliases
+from .._pipelines import available_models, canonical_model_name, make_model, model_aliases
 
 __all__ = ["TRAINABLE_MODELS", "make_trainable_model", "train_model"]
 
@@ -60,8 +60,6 @@ def make_trainable_model(name, layout="coco18", *, params=None, random_state=0):
     10.0
     """
     from sklearn.calibration import CalibratedClassifierCV
-
-    from .._pipelines import make_model
 
     canonical = canonical_model_name(name)
     params = dict(params or {})

@@ -147,7 +147,8 @@ def convert_layout(X, source, target):
             names += [keypoint_column(kp, channel) for channel in channels]
             values.append(out[:, j, : len(channels)])
         # e.g. a COCO-18 table read as COCO-17: its own neck beside the derived one
-        clash = [c for c in rest.columns if canonical_column(c) in set(names)]
+        made = set(names)
+        clash = [c for c in rest.columns if canonical_column(c) in made]
         if clash:
             guess = looks_like_layout(X.columns)
             raise ValueError(

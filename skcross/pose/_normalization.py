@@ -299,8 +299,7 @@ class PoseNormalizer(_VersionedPickleMixin, OneToOneFeatureMixin, TransformerMix
         X_norm, reason = self._normalize(
             validate_fitted_input(self, X, dtype=np.float64, allow_nan=True)
         )
-        if reason.any():
-            report_invalid_poses(reason, self.on_invalid)
+        report_invalid_poses(reason, self.on_invalid)
         return X_norm
 
     def unusable_reasons(self, X):
