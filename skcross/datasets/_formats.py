@@ -335,9 +335,10 @@ def _split_videos(table, source, format):
     attrs = dict(table.attrs)
     frames = attrs.get("frames", ProcessedFrames())
     videos = list(dict.fromkeys(table["video"].tolist() + [v for v, _ in frames]))
+    frames_of = frames.by_video()
     for video in videos:
         part = table[table["video"] == video].reset_index(drop=True)
-        part.attrs = {**attrs, "frames": frames.of_video(str(video))}
+        part.attrs = {**attrs, "frames": frames_of.get(str(video), ProcessedFrames())}
         yield PoseVideo(str(video), source, format, table=part)
 
 

@@ -45,9 +45,12 @@ class ProcessedFrames(tuple):
     def __reduce__(self):
         return ProcessedFrames, (tuple(self),)
 
-    def of_video(self, video):
-        """The pairs of one video."""
-        return ProcessedFrames(p for p in self if p[0] == video)
+    def by_video(self):
+        """The pairs of each video, ``{video: ProcessedFrames}``, in one pass."""
+        groups = {}
+        for pair in self:
+            groups.setdefault(pair[0], []).append(pair)
+        return {video: ProcessedFrames(pairs) for video, pairs in groups.items()}
 
 
 def merged_frames(tables):
