@@ -446,11 +446,16 @@ def _table_videos(path, layout, chunk_rows, id_columns, track_column="track"):
     yield _table_video(pending, current, path, found, id_columns)
 
 
+def _whole(numbers):
+    """Which of ``numbers`` (NaN where not a number) are finite whole numbers."""
+    numbers = np.asarray(numbers, dtype=np.float64)
+    return np.isfinite(numbers) & (numbers % 1 == 0)
+
+
 def _check_integers(chunk, column, file):
     """Every value of ``column`` in a chunk of ``file`` is an integer; else its rows are
     named."""
-    numbers = pd.to_numeric(chunk[column], errors="coerce")
-    bad = ~np.isfinite(numbers.to_numpy(dtype=np.float64)) | (numbers % 1 != 0).to_numpy()
+    bad = ~_whole(pd.to_numeric(chunk[column], errors="coerce"))
     if bad.any():
         videos = ", ".join(map(repr, dict.fromkeys(chunk["video"].to_numpy()[bad])))
         raise ValueError(
@@ -484,7 +489,7 @@ def _check_track_ids(chunk, column, file):
     values = chunk[column]
     missing = values.isna().to_numpy() | values.astype(str).str.strip().eq("").to_numpy()
     numbers = pd.to_numeric(values, errors="coerce").to_numpy(dtype=np.float64)
-    fractional = ~np.isnan(numbers) & ~(np.isfinite(numbers) & (numbers % 1 == 0))
+    fractional = ~np.isnan(numbers) & ~_whole(numbers)
     bad = missing | fractional
     if bad.any():
         raise ValueError(
@@ -501,7 +506,7 @@ def _whole_ids(values):
     if values.isna().any():
         return False
     numbers = pd.to_numeric(values, errors="coerce").to_numpy(dtype=np.float64)
-    return bool((np.isnan(numbers) | (numbers % 1 == 0)).all())
+    return bool((np.isnan(numbers) | _whole(numbers)).all())
 
 
 def _track_ids(values):
