@@ -277,11 +277,10 @@ def run(args):
 
 def _model_layout(estimator):
     """The layout a skcross pipeline was fitted on (its selector's), else None."""
-    from ..pose._layouts import get_layout
+    from ..models._files import _layout_of  # the rule model files record the layout by
 
-    select = getattr(estimator, "named_steps", {}).get("select")
-    layout = getattr(select, "layout", None)
-    return None if layout is None else get_layout(layout).name
+    layout = _layout_of(estimator)
+    return None if layout is None else layout.name
 
 
 def _frames_layout(args, frames, model_layout):
