@@ -27,6 +27,7 @@ import numpy as np  # noqa: E402
 __all__ = [
     "base_parser",
     "environment",
+    "jaad_sample_root",
     "peak_rss_mb",
     "pin_threads",
     "print_table",
@@ -50,6 +51,14 @@ def base_parser(description):
     parser.add_argument("--repeats", type=int, default=None, help="interleaved repeats")
     parser.add_argument("--json", type=Path, default=None, help="where to write the results")
     return parser
+
+
+def jaad_sample_root(*, quick):
+    """The JAAD + OpenPose sample to evaluate on: the shared one beside the checkout
+    when it is there, else the trimmed copy in tests/data (always for ``--quick``,
+    which the tests run without the shared data)."""
+    shared = REPO_ROOT.parent / "shared" / "data" / "jaad-openpose-sample"
+    return shared if shared.is_dir() and not quick else REPO_ROOT / "tests" / "data" / "jaad_sample"
 
 
 def pin_threads(n_threads):

@@ -44,6 +44,7 @@ from _bench import (
     REPO_ROOT,
     base_parser,
     environment,
+    jaad_sample_root,
     pin_threads,
     print_targets,
     target,
@@ -51,8 +52,6 @@ from _bench import (
 )
 
 DEFAULT_JSON = REPO_ROOT / "benchmarks" / "results" / "robust.json"
-SHARED_JAAD = Path("/work/shared/data/jaad-openpose-sample")
-VENDORED_JAAD = REPO_ROOT / "tests" / "data" / "jaad_sample"
 
 
 def main(argv=None):
@@ -210,7 +209,7 @@ def _jaad(args, fitted):
     if args.jaad:
         root = args.jaad
     else:  # --quick (the test) never needs the shared data
-        root = SHARED_JAAD if SHARED_JAAD.is_dir() and not args.quick else VENDORED_JAAD
+        root = jaad_sample_root(quick=args.quick)
     poses = read_openpose(root / "openpose")
     settings = {
         "min_keypoint_confidence=None": {},
@@ -331,16 +330,18 @@ def _tracks(fitted, *, n):
 
 def _filtered_labels(classes, proba, frame):
     """Labels of ``CrossingStateFilter`` (its defaults) on the per-detection ``proba``
-    along each JAAD pedestrian's track, in ``frame``'s row order."""
+    along each JAAD pedestrian's track in frame order, in ``frame``'s row order; None
+    before a track's first usable pose (the filter has no state there)."""
     from skcross.tracking import CrossingStateFilter
 
-    order = np.lexsort((frame["frame"], frame["ped_id"], frame["video"]))
     tracks = (frame["video"].astype(str) + "/" + frame["ped_id"].astype(str)).to_numpy()
-    smoothed = np.empty_like(proba)
-    smoothed[order] = CrossingStateFilter(classes=tuple(classes)).filter(
-        proba[order], tracks=tracks[order]
+    smoothed = CrossingStateFilter(classes=tuple(classes)).filter(
+        proba, tracks=tracks, frames=frame["frame"].to_numpy()
     )
-    return classes[smoothed.argmax(axis=1)]
+    labels = np.full(len(proba), None, dtype=object)
+    known = np.isfinite(smoothed).all(axis=1)
+    labels[known] = classes[smoothed[known].argmax(axis=1)]
+    return labels
 
 
 def _topdown_thresholds(fitted, *, n):

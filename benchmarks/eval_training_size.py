@@ -22,14 +22,11 @@ seconds: it proves the script works, its figures mean nothing.
 import sys
 import time
 import warnings
-from pathlib import Path
 
 import numpy as np
-from _bench import REPO_ROOT, base_parser, environment, pin_threads, write_json
+from _bench import REPO_ROOT, base_parser, environment, jaad_sample_root, pin_threads, write_json
 
 DEFAULT_JSON = REPO_ROOT / "benchmarks" / "results" / "training_size.json"
-SHARED_JAAD = Path("/work/shared/data/jaad-openpose-sample")
-VENDORED_JAAD = REPO_ROOT / "tests" / "data" / "jaad_sample"
 TEST_SET = {"n_samples": 12000, "estimator": "mixed", "random_state": 999}
 
 
@@ -59,7 +56,7 @@ def main(argv=None):
     X_test, y_test, _ = make_crossing_poses(**test)
     n_missing = missing_stable_keypoints(X_test).sum(axis=1).to_numpy()
     complete, partial = n_missing == 0, (n_missing >= 2) & (n_missing <= 4)
-    root = SHARED_JAAD if SHARED_JAAD.is_dir() and not args.quick else VENDORED_JAAD
+    root = jaad_sample_root(quick=args.quick)
     jaad = load_jaad(root, read_openpose(root / "openpose"), min_keypoint_confidence=None)
     sizes = args.sizes or ([900] if args.quick else [25000, 50000])
     training = {"load_synthetic()": lambda: load_synthetic()}
