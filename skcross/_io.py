@@ -70,11 +70,10 @@ def _create_hidden(path, suffix, create):
     while True:
         candidate = path.parent / f".{path.name}.{secrets.token_hex(4)}{suffix}"
         try:
-            create(candidate)
+            with _errors_name_the_output({candidate: path}):  # the user's name, not ours
+                create(candidate)
         except FileExistsError:  # pragma: no cover - 32 random bits
             continue
-        except OSError as error:  # named by the user's path, not the temporary one
-            raise type(error)(error.errno, error.strerror, str(path)) from None
         return candidate
 
 
