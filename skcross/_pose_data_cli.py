@@ -114,7 +114,8 @@ def add_pose_data_arguments(parser, *, split):
 
 
 def load_pose_data(args, models, command="compare"):
-    """``(X, y, groups, description)`` from ``--data`` / ``--jaad --openpose`` / the default.
+    """``(X, y, groups, description, labels)`` from ``--data`` / ``--jaad --openpose`` /
+    the default; ``labels`` are the parsed ``--labels`` (None without the option).
 
     Shared with ``skcross train``; ``command`` prefixes what it prints;
     ``models(layout)`` gives the (unfitted) models the poses are for, whose
@@ -124,10 +125,19 @@ def load_pose_data(args, models, command="compare"):
     not the API's ``y`` and ``labels=``.
     """
     X, y, groups, description = _load_pose_data(args, models, command)
+    labels = None
     if getattr(args, "labels", None) is not None:
-        check_labels(y, parse_labels(args.labels, y), y_name=_labels_name(args),
-                     option="--labels")  # fmt: skip
-    return X, y, groups, description
+        labels = parse_labels(args.labels, y)
+        check_labels(y, labels, y_name=_labels_name(args), option="--labels")
+    return X, y, groups, description, labels
+
+
+def check_source_args(args):
+    """``--jaad`` and ``--openpose`` come together (checked before any data is read)."""
+    if args.openpose and not args.jaad:
+        raise CommandError("--openpose needs --jaad ROOT (the JAAD annotations).")
+    if args.jaad and not args.openpose:
+        raise CommandError("--jaad needs --openpose DIR (the OpenPose JSON output).")
 
 
 def _labels_name(args):
@@ -141,15 +151,12 @@ def _labels_name(args):
 
 def _load_pose_data(args, models, command):
     """:func:`load_pose_data` before its label check."""
-    if args.openpose and not args.jaad:
-        raise CommandError("--openpose needs --jaad ROOT (the JAAD annotations).")
+    check_source_args(args)
     if not (args.jaad or args.data) and args.layout not in (None, "coco18"):
         raise CommandError("--layout is for --data or --jaad; the synthetic poses are COCO-18.")
     if not args.data:  # the synthetic poses are COCO-18, JAAD's are converted to it
         args.layout = args.layout or "coco18"
     if args.jaad:
-        if not args.openpose:
-            raise CommandError("--jaad needs --openpose DIR (the OpenPose JSON output).")
         from .datasets import load_jaad, read_openpose
 
         frame, report = load_jaad(

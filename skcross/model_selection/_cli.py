@@ -22,7 +22,6 @@ from .._pose_data_cli import (
     add_labels_argument,
     add_pose_data_arguments,
     load_pose_data,
-    parse_labels,
 )
 from ..metrics import format_per_class_report
 from ._compare import compare_models
@@ -103,10 +102,9 @@ def run_compare(args):
     models = _model_names(args.models)
     if args.out is not None:
         check_output_folder(args.out)
-    X, y, groups, description = load_pose_data(
+    X, y, groups, description, labels = load_pose_data(
         args, lambda layout: [make_model(name, layout) for name in models]
     )
-    labels = parse_labels(args.labels, y)
     folds = args.folds if args.folds is not None else (_QUICK_FOLDS if args.quick else 5)
     grids = None
     if args.quick:

@@ -20,8 +20,8 @@ from .._pipelines import canonical_model_name
 from .._pose_data_cli import (
     add_labels_argument,
     add_pose_data_arguments,
+    check_source_args,
     load_pose_data,
-    parse_labels,
 )
 
 __all__ = ["register", "run_train"]
@@ -97,10 +97,7 @@ def _check_args(args):
         raise ValueError(f"--model: {error}") from None
     if not 0 < args.test_size <= 0.5:
         raise ValueError(f"--test-size must be in (0, 0.5]; got {args.test_size:g}.")
-    if args.openpose and not args.jaad:
-        raise ValueError("--openpose needs --jaad ROOT (the JAAD annotations).")
-    if args.jaad and not args.openpose:
-        raise ValueError("--jaad needs --openpose DIR (the OpenPose JSON output).")
+    check_source_args(args)
     if args.jaad and args.layout not in (None, "coco18"):
         raise ValueError("--layout is for --data; --jaad gives COCO-18 poses (leave --layout out).")
     if args.data is not None and not args.data.is_file():
@@ -129,9 +126,8 @@ def run_train(args):
     # an unknown name or parameter fails here, before the data is read
     build(args.layout or "coco18")
     started = time.perf_counter()
-    X, y, groups, description = load_pose_data(args, build, command="train")
+    X, y, groups, description, labels = load_pose_data(args, build, command="train")
     model = built["model"]
-    labels = parse_labels(args.labels, y)
     print(f"skcross train: {args.model} on {description}", file=sys.stderr)
     recipe = {
         "model": args.model,
