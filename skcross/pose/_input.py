@@ -306,8 +306,8 @@ def pose_frame(X, layout, *, needed=None, feature_names=None, n_features=None, k
         arr = X if hasattr(X, "ndim") else np.asarray(X)
         if arr.ndim == 2:
             check_confidence_width(arr.shape[1], fitted_width, get_layout(layout))
-    if feature_names is not None and not hasattr(X, "iloc"):
-        X = _array_as_fitted_frame(X, layout, feature_names)
+        if feature_names is not None:
+            X = _array_as_fitted_frame(X, arr, layout, feature_names)
     if not hasattr(X, "iloc") or not hasattr(X, "columns"):
         return X
     layout = get_layout(layout)
@@ -353,10 +353,9 @@ def pose_frame(X, layout, *, needed=None, feature_names=None, n_features=None, k
     return frame.loc[:, [name for name in canonical if name in own] + list(keep)]
 
 
-def _array_as_fitted_frame(X, layout, feature_names):
-    """A 2-D array as a DataFrame of ``feature_names`` when those are the layout's
-    columns in layout order, an array's order; anything else unchanged."""
-    arr = X if hasattr(X, "ndim") else np.asarray(X)
+def _array_as_fitted_frame(X, arr, layout, feature_names):
+    """``arr`` (``X`` as an array) as a DataFrame of ``feature_names`` when those are
+    the layout's columns in layout order, an array's order; else ``X`` unchanged."""
     if arr.ndim != 2 or arr.shape[1] != len(feature_names):
         return X
     layout = get_layout(layout)
