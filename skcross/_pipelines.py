@@ -453,6 +453,17 @@ def usable_mask(model, X):
     return unusable_reasons(model, X) == 0
 
 
+def pose_steps_of(model):
+    """A pipeline's first steps: its :class:`StablePoseSelector` and the
+    :class:`PoseNormalizer` right after it (None when another step follows the
+    selector); ``(None, None)`` for a model that does not start with a selector."""
+    steps = [step for _, step in getattr(model, "steps", [])]
+    if not steps or not isinstance(steps[0], StablePoseSelector):
+        return None, None
+    normalizer = steps[1] if len(steps) > 1 and isinstance(steps[1], PoseNormalizer) else None
+    return steps[0], normalizer
+
+
 def unusable_reasons(model, X):
     """Why each pose is unusable by ``model``'s rule (0: usable): :func:`usable_mask`'s
     codes (:data:`skcross.pose._rules.UNUSABLE_REASONS`), by the pipeline's
@@ -464,15 +475,14 @@ def unusable_reasons(model, X):
     if isinstance(model, (str, KeypointLayout)):
         selector, normalizer = StablePoseSelector(layout=model).fit(X), PoseNormalizer()
     else:
-        steps = [step for _, step in getattr(model, "steps", [])]
-        if not steps or not isinstance(steps[0], StablePoseSelector):
+        selector, normalizer = pose_steps_of(model)
+        if selector is None:
             raise TypeError(
                 "usable_mask needs a pipeline starting with StablePoseSelector (and "
                 f"PoseNormalizer), a CompiledPipeline or a layout; got {model!r}."
             )
-        selector = steps[0]
-        has_normalizer = len(steps) > 1 and isinstance(steps[1], PoseNormalizer)
-        normalizer = steps[1] if has_normalizer else PoseNormalizer()
+        if normalizer is None:
+            normalizer = PoseNormalizer()
         if not hasattr(selector, "n_features_in_"):  # unfitted
             selector = clone(selector).fit(X)
     return normalizer.unusable_reasons(selector.transform(X))

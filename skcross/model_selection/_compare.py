@@ -22,15 +22,19 @@ from sklearn.utils._indexing import _safe_indexing
 from sklearn.utils.parallel import Parallel, delayed
 
 from .._classes import CLASSES, check_labels, check_no_missing
-from .._pipelines import available_models, default_param_grid, make_model, unusable_reasons
+from .._pipelines import (
+    available_models,
+    default_param_grid,
+    make_model,
+    pose_steps_of,
+    unusable_reasons,
+)
 from .._stacklevel import user_stacklevel
 from ..pose._normalization import (
     InvalidPoseWarning,
-    PoseNormalizer,
     describe_invalid_poses,
     invalid_poses_reported_by_caller,
 )
-from ..pose._selection import StablePoseSelector
 from ._result import ComparisonResult
 
 __all__ = ["compare_models"]
@@ -383,13 +387,10 @@ def _report_unusable_poses(estimators, grids, X):
     labels = X.index if hasattr(X, "index") else None
     reported = set()
     for name, estimator in estimators.items():
-        steps = getattr(estimator, "steps", [])
-        if not (
-            len(steps) >= 2
-            and isinstance(steps[0][1], StablePoseSelector)
-            and isinstance(steps[1][1], PoseNormalizer)
-            and steps[1][1].on_invalid == "nan"
-        ) or _grid_sets_steps(grids[name], [step_name for step_name, _ in steps[:2]]):
+        _, normalizer = pose_steps_of(estimator)
+        if normalizer is None or normalizer.on_invalid != "nan":
+            continue
+        if _grid_sets_steps(grids[name], [step_name for step_name, _ in estimator.steps[:2]]):
             continue
         reason = unusable_reasons(estimator, X)
         if reason.any():
