@@ -25,9 +25,11 @@ sys.path.insert(0, str(REPO_ROOT))
 import numpy as np  # noqa: E402
 
 __all__ = [
+    "accuracy_by_completeness",
     "base_parser",
     "environment",
     "jaad_sample_root",
+    "labels_of",
     "peak_rss_mb",
     "pin_threads",
     "print_table",
@@ -51,6 +53,28 @@ def base_parser(description):
     parser.add_argument("--repeats", type=int, default=None, help="interleaved repeats")
     parser.add_argument("--json", type=Path, default=None, help="where to write the results")
     return parser
+
+
+def accuracy_by_completeness(correct, n_missing):
+    """Accuracy overall, on complete poses and on poses missing 2-4 stable
+    keypoints (issue 10's measure), from per-pose ``correct`` and the number of
+    stable keypoints each pose misses."""
+    correct, n_missing = np.asarray(correct), np.asarray(n_missing)
+    partial = (n_missing >= 2) & (n_missing <= 4)
+    return {
+        "accuracy": float(correct.mean()),
+        "accuracy_complete": float(correct[n_missing == 0].mean()),
+        "accuracy_missing_2_to_4": float(correct[partial].mean()),
+    }
+
+
+def labels_of(classes, scores):
+    """The class of each row of ``scores`` (probabilities), None for a row that has
+    none (NaN: e.g. ``CrossingStateFilter`` before a track's first usable pose)."""
+    labels = np.full(len(scores), None, dtype=object)
+    known = np.isfinite(scores).all(axis=1)
+    labels[known] = np.asarray(classes)[np.asarray(scores)[known].argmax(axis=1)]
+    return labels
 
 
 def jaad_sample_root(*, quick):

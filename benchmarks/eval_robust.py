@@ -42,9 +42,11 @@ from pathlib import Path
 import numpy as np
 from _bench import (
     REPO_ROOT,
+    accuracy_by_completeness,
     base_parser,
     environment,
     jaad_sample_root,
+    labels_of,
     pin_threads,
     print_targets,
     target,
@@ -115,9 +117,7 @@ def main(argv=None):
         missing = n_missing[rows["sample"].to_numpy()]
         report = robustness_report(rows["y_true"], rows["y_pred"], X[rows["sample"].to_numpy()])
         synthetic["models"][name] = {
-            "accuracy": float(correct.mean()),
-            "accuracy_complete": float(correct[missing == 0].mean()),
-            "accuracy_missing_2_to_4": float(correct[(missing >= 2) & (missing <= 4)].mean()),
+            **accuracy_by_completeness(correct, missing),
             "n_missing_2_to_4": int(((missing >= 2) & (missing <= 4)).sum()),
             "robustness": report.to_dict(orient="records"),
         }
@@ -310,12 +310,8 @@ def _tracks(fitted, *, n):
             proba, tracks=frames["ped_id"].to_numpy()
         )
         for name, scores in (("raw", proba), ("filtered", smoothed)):
-            correct = classes[scores.argmax(axis=1)] == truth
-            out[f"seed {seed} {name}"] = {
-                "accuracy": float(correct.mean()),
-                "accuracy_complete": float(correct[missing == 0].mean()),
-                "accuracy_missing_2_to_4": float(correct[partial].mean()),
-            }
+            correct = labels_of(classes, scores) == truth  # no label: not right
+            out[f"seed {seed} {name}"] = accuracy_by_completeness(correct, missing)
     for name in ("raw", "filtered"):
         runs = [out[f"seed {seed} {name}"] for seed in fitted]
         out[name] = {key: float(np.mean([run[key] for run in runs])) for key in runs[0]}
@@ -338,10 +334,7 @@ def _filtered_labels(classes, proba, frame):
     smoothed = CrossingStateFilter(classes=tuple(classes)).filter(
         proba, tracks=tracks, frames=frame["frame"].to_numpy()
     )
-    labels = np.full(len(proba), None, dtype=object)
-    known = np.isfinite(smoothed).all(axis=1)
-    labels[known] = classes[smoothed[known].argmax(axis=1)]
-    return labels
+    return labels_of(classes, smoothed)
 
 
 def _topdown_thresholds(fitted, *, n):
@@ -363,9 +356,10 @@ def _topdown_thresholds(fitted, *, n):
 
 def _back_views(frame, rows):
     """How many of ``rows`` show both ears and neither eye (a back view)."""
+    from skcross.pose._rules import missing_mask
+
     present = {
-        name: (frame[f"{name}_c"].fillna(0) > 0).to_numpy()
-        for name in ("r_ear", "l_ear", "r_eye", "l_eye")
+        name: ~missing_mask(frame[f"{name}_c"]) for name in ("r_ear", "l_ear", "r_eye", "l_eye")
     }
     back = present["r_ear"] & present["l_ear"] & ~present["r_eye"] & ~present["l_eye"]
     return {"n": int(rows.sum()), "n_back_view": int((back & rows).sum())}

@@ -24,7 +24,15 @@ import time
 import warnings
 
 import numpy as np
-from _bench import REPO_ROOT, base_parser, environment, jaad_sample_root, pin_threads, write_json
+from _bench import (
+    REPO_ROOT,
+    accuracy_by_completeness,
+    base_parser,
+    environment,
+    jaad_sample_root,
+    pin_threads,
+    write_json,
+)
 
 DEFAULT_JSON = REPO_ROOT / "benchmarks" / "results" / "training_size.json"
 TEST_SET = {"n_samples": 12000, "estimator": "mixed", "random_state": 999}
@@ -75,10 +83,10 @@ def main(argv=None):
                 "n_poses": len(y),
                 "n_pedestrians": len(np.unique(groups)),
                 "seed": seed,
-                "accuracy_complete": float(correct[complete].mean()),
-                "accuracy_missing_2_to_4": float(correct[partial].mean()),
+                **accuracy_by_completeness(correct, n_missing),
                 "jaad_c_recall": float((pipe.predict(jaad) == "C").mean()),
             }
+            del row["accuracy"]  # the two the question is about
             row["ratio"] = row["accuracy_missing_2_to_4"] / row["accuracy_complete"]
             rows.append(row)
             print(
