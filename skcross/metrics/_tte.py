@@ -44,6 +44,16 @@ def _sort_frames(frames, *, label, by, frame):
     Returns the sorted copy (index reset) and, for each sorted row, its
     position in ``frames``.
     """
+    by = _check_frames(frames, label=label, by=by, frame=frame)
+    positions = np.arange(len(frames))
+    keyed = frames[[*by, frame]].assign(_position=positions)
+    order = keyed.sort_values([*by, frame], kind="stable")["_position"].to_numpy()
+    return frames.iloc[order].reset_index(drop=True), order
+
+
+def _check_frames(frames, *, label, by, frame):
+    """The checks of :func:`_sort_frames`, without the sort; returns ``by`` as a
+    list of columns."""
     by = _as_columns(by)
     if not by:
         raise ValueError("by must name at least one column identifying a pedestrian.")
@@ -73,10 +83,7 @@ def _sort_frames(frames, *, label, by, frame):
             f"{int(duplicated.sum())} row(s) repeat a (pedestrian, frame) pair, e.g. "
             f"{who}, {frame}={row[frame]!r}; each pedestrian needs one row per frame."
         )
-    positions = np.arange(len(frames))
-    keyed = frames[[*by, frame]].assign(_position=positions)
-    order = keyed.sort_values([*by, frame], kind="stable")["_position"].to_numpy()
-    return frames.iloc[order].reset_index(drop=True), order
+    return by
 
 
 def _transitions(sorted_frames, *, label, by, frame, before, after):

@@ -226,13 +226,13 @@ def _check_arguments(args):
 
 def _check_data(args, frames, by):
     """The --data table, checked by the library's rule but named by its file, before training."""
-    from ._tte import _sort_frames
+    from ._tte import _check_frames
 
     # a header with every needed column: there is just nothing to test
     if frames.empty and {*by, args.frame, args.label} <= set(frames.columns):
         raise CommandError(f"{args.data} holds no frames (only a header).")
     try:
-        _sort_frames(frames, label=args.label, by=by, frame=args.frame)
+        _check_frames(frames, label=args.label, by=by, frame=args.frame)  # sorted later
     except ValueError as error:
         raise CommandError(f"{args.data}: {error}") from None
 
