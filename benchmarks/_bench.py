@@ -28,6 +28,7 @@ __all__ = [
     "accuracy_by_completeness",
     "base_parser",
     "environment",
+    "jaad_alphapose_path",
     "jaad_sample_root",
     "labels_of",
     "peak_rss_mb",
@@ -83,6 +84,14 @@ def jaad_sample_root(*, quick):
     which the tests run without the shared data)."""
     shared = REPO_ROOT.parent / "shared" / "data" / "jaad-openpose-sample"
     return shared if shared.is_dir() and not quick else REPO_ROOT / "tests" / "data" / "jaad_sample"
+
+
+def jaad_alphapose_path(*, quick):
+    """The real, labelled JAAD + AlphaPose poses: the shared set beside the checkout when it is
+    there, else the trimmed copy in tests/data (always for ``--quick``)."""
+    shared = REPO_ROOT.parent / "shared" / "data" / "jaad-alphapose" / "poses.parquet"
+    trimmed = REPO_ROOT / "tests" / "data" / "jaad_alphapose" / "poses.parquet"
+    return shared if shared.is_file() and not quick else trimmed
 
 
 def pin_threads(n_threads):

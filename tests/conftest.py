@@ -17,6 +17,7 @@ import torch  # noqa: E402
 torch.set_num_threads(1)
 
 JAAD_SAMPLE = Path(__file__).resolve().parent / "data" / "jaad_sample"
+JAAD_ALPHAPOSE = Path(__file__).resolve().parent / "data" / "jaad_alphapose" / "poses.parquet"
 
 
 @pytest.fixture(scope="session")
@@ -26,3 +27,13 @@ def jaad_sample_dir():
     A trimmed copy (see its README): every test runs on a fresh clone.
     """
     return JAAD_SAMPLE
+
+
+@pytest.fixture(scope="session")
+def jaad_alphapose_path():
+    """The real, labelled JAAD + AlphaPose poses vendored in ``tests/data/jaad_alphapose``.
+
+    A trimmed copy of ``../shared/data/jaad-alphapose`` (1,141 poses of 7 videos, see its
+    README): every test runs on a fresh clone.
+    """
+    return JAAD_ALPHAPOSE
