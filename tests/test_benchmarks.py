@@ -147,3 +147,22 @@ def test_training_size_evaluation_quick_run_reports_every_size_and_seed(tmp_path
         assert row["n_pedestrians"] <= row["n_poses"]
         assert 0.0 <= row["jaad_c_recall"] <= 1.0
         assert row["ratio"] == row["accuracy_missing_2_to_4"] / row["accuracy_complete"]
+
+
+def test_calibration_evaluation_quick_run_compares_real_and_synthetic(tmp_path):
+    _, result = _quick_run("eval_calibration.py", tmp_path)
+    assert result["config"]["real"].endswith("tests/data/jaad_alphapose/poses.parquet")
+    assert result["config"]["real_split"] == "train"  # never the val videos
+    sets = ["before", "after"] if result["config"]["before_rev"] else ["after"]
+    assert list(result["features"]) == sets and list(result["model_on_real_train"]) == sets
+    for name in sets:
+        for label in ("C", "NC", "LONG"):
+            rows = result["features"][name][label]
+            for feature in ("shoulder_width", "hip_width", "ankle_spread", "knee_spread"):
+                assert rows[feature]["wasserstein"] >= 0 and rows[feature]["n_real"] > 0
+            assert 0.0 <= rows["present:knee"]["real_share"] <= 1.0
+        scores = result["model_on_real_train"][name]
+        assert 0.0 <= scores["balanced_accuracy"] <= 1.0 and set(scores["recall"]) == {
+            "C", "NC", "LONG"
+        }  # fmt: skip
+    assert len(result["targets"]) == 1 and isinstance(result["targets"][0]["met"], bool)

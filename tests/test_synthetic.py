@@ -121,7 +121,9 @@ def test_crossing_poses_are_seen_from_the_side():
 
 
 def test_the_states_are_learnable_from_the_stable_keypoints():
-    X, y, groups = make_crossing_poses(1500, random_state=0)
+    # 3,000 poses (about 150 pedestrians, 50 of them held out): with 1,500 the
+    # score of one split of ~25 test pedestrians moves by 0.05 with the data
+    X, y, groups = make_crossing_poses(3000, random_state=0)
     train = groups % 3 != 0  # unseen pedestrians for testing
     clf = make_pipeline(
         StablePoseSelector(),

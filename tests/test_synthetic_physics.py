@@ -144,3 +144,46 @@ def test_poses_are_in_the_image_and_sized_like_jaad_pedestrians():
     walking = b.metadata[b.metadata.behaviour == "walking"]
     assert walking.speed_mps.between(0.7, 1.8).all()
     assert walking.gait_phase.between(0, 1).all() and b.metadata.gait_phase.isna().sum() > 0
+
+
+def test_keypoint_widths_are_those_of_real_poses(bodies):
+    # real estimators mark the shoulders 1.5-1.6 times as wide as the hips (PIE's
+    # OpenPose 1.5, JAAD's AlphaPose 1.6), the hips about 0.12 of stature apart
+    adult = ~bodies["child"]
+    ratio = bodies["shoulder_width"] / bodies["hip_width"]
+    assert 1.45 < np.median(ratio[adult]) < 1.65
+    hips = bodies["hip_width"] / bodies["stature"]
+    assert 0.11 < np.median(hips[adult]) < 0.13
+
+
+def _frontal_spreads(posture_of, bodies):
+    """Ankle and knee spreads (left-right, body frame) of postures, over the hip width."""
+    pts = forward_kinematics(bodies, posture_of(bodies))
+    hips = np.abs(pts["l_hip"][:, 1] - pts["r_hip"][:, 1])
+    return (
+        np.abs(pts["l_ankle"][:, 1] - pts["r_ankle"][:, 1]) / hips,
+        np.abs(pts["l_knee"][:, 1] - pts["r_knee"][:, 1]) / hips,
+    )
+
+
+def test_standing_feet_are_closer_together_than_the_hips(bodies):
+    # real standing pedestrians' (JAAD AlphaPose) knees and ankles are 0.86 and 0.80
+    # of their hip width apart; the uncalibrated stance put them at 1.12 and 1.25
+    from skcross.datasets._motion import NC_BEHAVIOURS, sample_stance
+
+    behaviour = np.full(bodies["stature"].size, "still")
+    assert "still" in NC_BEHAVIOURS
+    stance, _ = sample_stance(np.random.RandomState(0), behaviour, bodies)
+    ankles, knees = _frontal_spreads(lambda b: stance, bodies)
+    assert np.all(ankles < 1.0) and np.all(knees < 1.0)
+    assert 0.6 < np.median(ankles) < np.median(knees) < 0.95
+
+
+def test_walkers_feet_land_near_the_line_of_progression(bodies):
+    n = bodies["stature"].size
+    phases = np.random.RandomState(0).uniform(size=n)
+    ankles, knees = _frontal_spreads(lambda b: gait_posture(phases, np.full(n, 1.35), b), bodies)
+    # step width: the ankles about 8-12 cm apart, narrower than the hips (0.2 m)
+    assert np.all(ankles < 1.0) and np.all(knees < 1.0)
+    width = ankles * bodies["hip_width"]
+    assert 0.06 < np.median(width[~bodies["child"]]) < 0.13

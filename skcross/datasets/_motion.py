@@ -7,13 +7,17 @@ Biomechanics and Motor Control of Human Gait* (1991), tabulated at 1.35 m/s
 every 5-10 % of the cycle and interpolated periodically:
 
 - thigh from +22 degrees at heel strike to -11 at 55 %, scaled with the
-  step length (speed), so the swing leg passes the stance leg near 20 %
-  and 70 % (legs together, the paper's B1/B2/B9 failure cases);
+  step length (speed) and by :data:`THIGH_EXCURSION`, so the swing leg
+  passes the stance leg near 20 % and 70 % (legs together, the paper's
+  B1/B2/B9 failure cases);
 - knee: a loading bump of 16 degrees at 20 %, up to 59 degrees in swing at
   70 %; ankle: plantar flexion of 16 degrees at toe-off; both scaled by
-  ``(v / 1.35) ** 0.4``;
+  ``KNEE_FLEXION * (v / 1.35) ** 0.4``;
+- the legs slope inward by :data:`WALK_ABDUCTION_DEG` (3 degrees), so the
+  feet land close to the line of progression;
 - arms swing in counter-phase to the legs, ``(4 + 12 v / 1.35)`` degrees,
-  elbows flexing as the arm comes forward; the pelvis yaws by 4 degrees and
+  elbows bent 22 degrees (:data:`RELAXED_ELBOW_DEG`) and flexing more as the
+  arm comes forward; the pelvis yaws by 4 degrees and
   the shoulders counter-rotate; the trunk leans forward ``2 + 4 (v / 1.35 -
   1)`` degrees and the pelvis shifts over the stance foot.
 
@@ -25,11 +29,12 @@ Standing (NC) comes in four behaviours, with the probabilities of
 :data:`NC_BEHAVIOURS`:
 
 ``"still"``
-    both feet planted, stance width from 0 to 5 degrees of abduction per
-    leg, each thigh ``N(0, 2.5)`` degrees forward (one foot a little ahead),
-    weight on one leg with the other knee relaxed up to 10 degrees
-    (contrapposto) half of the time, pelvis
-    shifted toward the loaded leg, small sway of trunk and pelvis;
+    both feet planted, closer together than the hips (0 to 4 degrees of
+    adduction per leg, :data:`STILL_ABDUCTION_DEG`), each thigh ``N(0,
+    2.5)`` degrees forward (one foot a little ahead), weight on one leg
+    with the other knee relaxed up to 10 degrees (contrapposto) half of the
+    time, pelvis shifted toward the loaded leg, small sway of trunk and
+    pelvis;
 ``"pacing"``
     pacing in place or shifting the feet: a gait cycle at 15-45 % of the
     walking thigh amplitude, knees lifting at 40-75 % (the paper's B6);
@@ -52,8 +57,14 @@ import numpy as np
 from ._skeleton import blend_postures, zero_posture
 
 __all__ = [
+    "KNEE_FLEXION",
     "NC_BEHAVIOURS",
     "PACING_RATE_HZ",
+    "RELAXED_ELBOW_DEG",
+    "STILL_ABDUCTION_DEG",
+    "STILL_ELBOW_DEG",
+    "THIGH_EXCURSION",
+    "WALK_ABDUCTION_DEG",
     "pedestrian_posture",
     "apply_arm_style",
     "cadence",
@@ -69,6 +80,33 @@ PACING_RATE_HZ = 0.6
 
 #: Standing behaviours and their default probabilities.
 NC_BEHAVIOURS = {"still": 0.8, "pacing": 0.08, "ready": 0.07, "shifting": 0.05}
+#: "still": each leg's abduction (outward positive), uniform, degrees. Negative:
+#: the feet stand closer together than the hip keypoints, as people stand (a
+#: relaxed stance puts the ankles some 10-20 cm apart, the hip keypoints are
+#: about 20 cm apart). On the real JAAD AlphaPose poses of the train split,
+#: standing pedestrians' knees and ankles are 0.86 and 0.80 times as far apart
+#: as their hips (medians); 0-5 degrees outward, as before, gave 1.12 and 1.25.
+STILL_ABDUCTION_DEG = (-4.0, 0.0)
+#: Walking: each leg's abduction, degrees. The feet land close to the line of
+#: progression (step width about 8-10 cm between the ankles, narrower than
+#: the hips): the legs slope inward. +2 before put walkers' ankles wider
+#: apart than their hips, which real walkers' are not (JAAD AlphaPose, LONG:
+#: knees 0.92, ankles 0.91 of the hip width).
+WALK_ABDUCTION_DEG = -3.0
+#: Walking: thigh excursion at 1.35 m/s relative to Winter's curve (``_THIGH``,
+#: read off the hip angle less the pelvic tilt) and the knee and ankle
+#: flexion's: set so that real crossing (C) walkers' knee and ankle spreads and
+#: image knee angles (JAAD AlphaPose train split: medians 0.36 and 0.60
+#: shoulder-to-hip heights, 22 degrees) are reproduced (1.1 and 1.0 before:
+#: knees 0.30, ankles 0.63, 24 degrees).
+THIGH_EXCURSION = 1.17
+KNEE_FLEXION = 0.9
+#: Elbow flexion of a walker's hanging arm (more as it swings forward) and of
+#: a standing one's (uniform), degrees. Relaxed arms are bent: on the real
+#: AlphaPose poses of JAAD's train split the image elbow angle has a median of
+#: 29 (C) and 35 (NC) degrees; 12 and 5-20 before gave 20 and 17.
+RELAXED_ELBOW_DEG = 22.0
+STILL_ELBOW_DEG = (10.0, 45.0)
 #: "still": standard deviation of each thigh's angle (one foot ahead), degrees
 STILL_FOOT_SD_DEG = 2.5
 #: "still": the relaxed knee of a contrapposto stance flexes up to this, degrees
@@ -133,8 +171,10 @@ def gait_posture(phase, speed, body, *, amplitude=1.0, knee_amplitude=None):
     ka = a if knee_amplitude is None else np.broadcast_to(knee_amplitude, (n,))
     s = np.asarray(speed, dtype=float) / _REF_SPEED
     # thigh excursion follows the step length, knee and ankle less so
-    stride = 1.1 * (step_length(speed, body["stature"]) / step_length(_REF_SPEED, body["stature"]))
-    joint = np.maximum(s, 0.05) ** 0.4
+    stride = THIGH_EXCURSION * (
+        step_length(speed, body["stature"]) / step_length(_REF_SPEED, body["stature"])
+    )
+    joint = KNEE_FLEXION * np.maximum(s, 0.05) ** 0.4
     mean = _deg(_THIGH_MEAN)
     p = zero_posture(n)
     for side, ph in (("r", phase), ("l", phase + 0.5)):
@@ -142,11 +182,11 @@ def gait_posture(phase, speed, body, *, amplitude=1.0, knee_amplitude=None):
         p[f"thigh_{side}"] = a * (mean + stride * thigh)
         p[f"knee_{side}"] = _deg(3.0) + ka * joint * (_curve(_KNEE, ph) - _deg(3.0))
         p[f"ankle_{side}"] = ka * joint * _curve(_ANKLE, ph)
-        p[f"hip_abd_{side}"] = np.full(n, _deg(2.0))
+        p[f"hip_abd_{side}"] = np.full(n, _deg(WALK_ABDUCTION_DEG))
         # the arm swings against the leg of its side
         arm = -a * _deg(4.0 + 12.0 * s) * thigh / _deg(17.0)
         p[f"shoulder_{side}"] = arm + _deg(2.0)
-        p[f"elbow_{side}"] = _deg(12.0) + 0.7 * np.maximum(arm, 0.0)
+        p[f"elbow_{side}"] = _deg(RELAXED_ELBOW_DEG) + 0.7 * np.maximum(arm, 0.0)
         p[f"arm_abd_{side}"] = np.full(n, _deg(6.0))
     p["pelvis_yaw"] = a * _deg(4.0) * np.cos(2 * np.pi * phase)
     p["trunk_yaw"] = -1.6 * p["pelvis_yaw"]  # shoulders counter-rotate
@@ -218,11 +258,11 @@ def sample_stance(rng, behaviour, body):
 
     # still: the baseline every behaviour starts from
     for s in "rl":
-        p[f"hip_abd_{s}"] = _deg(u(0, 5, size=n))
+        p[f"hip_abd_{s}"] = _deg(u(*STILL_ABDUCTION_DEG, size=n))
         p[f"thigh_{s}"] = _deg(rng.normal(0, STILL_FOOT_SD_DEG, size=n))
         p[f"knee_{s}"] = _deg(u(0, 6, size=n))
         p[f"shoulder_{s}"] = _deg(rng.normal(0, 5, size=n))
-        p[f"elbow_{s}"] = _deg(u(5, 20, size=n))
+        p[f"elbow_{s}"] = _deg(u(*STILL_ELBOW_DEG, size=n))
         p[f"arm_abd_{s}"] = _deg(u(3, 10, size=n))
     relaxed = u(size=n) < 0.5
     relax = _deg(u(0, STILL_RELAXED_KNEE_DEG, size=n)) * relaxed

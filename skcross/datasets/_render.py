@@ -15,8 +15,8 @@ Scene ranges (all uniform unless stated):
   stands at an angle to the road at an intersection (JAAD's LONG poses are
   mostly filmed there); NC stands facing any direction, mostly the way
   JAAD's standing pedestrians do, waiting at the kerb (``NC_FACING``):
-  half face the road they are about to cross (``+-90 + U(-30, 30)``), 20 %
-  face the oncoming vehicle (``180 + U(-30, 30)``) and 30 % face
+  70 % face the road they are about to cross (``+-90 + U(-30, 30)``), 10 %
+  face the oncoming vehicle (``180 + U(-30, 30)``) and 20 % face
   ``U(0, 360)``. Each frame adds a heading wobble ``N(0, 3)``.
 - walking speed ``U(0.7, 1.8)`` m/s (slow walkers to brisk walkers).
 - distance: chosen so the person is ``h`` pixels tall, ``h`` log-uniform in
@@ -55,7 +55,12 @@ __all__ = [
 
 C_HEADING_JITTER_DEG = 25.0
 LONG_HEADING_JITTER_DEG = 30.0
-NC_FACING = {"road": 0.5, "traffic": 0.2, "any": 0.3}
+#: Which way standing (NC) pedestrians face. 70 % the road they wait to cross
+#: (side-on to the vehicle's camera): on the real JAAD AlphaPose poses of the
+#: train split, standing pedestrians' shoulders are a median 0.44 of their
+#: shoulder-to-hip height wide, between crossing (0.30) and walking-along
+#: (0.59) ones; 50 / 20 / 30 %, as before, gave 0.50 with the calibrated widths.
+NC_FACING = {"road": 0.7, "traffic": 0.1, "any": 0.2}
 NC_FACING_JITTER_DEG = 30.0
 HEADING_WOBBLE_SD_DEG = 3.0
 WALK_SPEED_MPS = (0.7, 1.8)

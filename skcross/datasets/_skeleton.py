@@ -95,15 +95,37 @@ TRUNK = 0.324
 #: fraction of stature: 0.830 - SHOULDER_HEIGHT (Drillis & Contini's
 #: shoulder height, 0.818 H), written out for the same reason.
 SHOULDER_DROP = 0.012
-UPPER_ARM = 0.186
+# Shoulder keypoint to elbow keypoint: 0.160 H, shorter than Drillis &
+# Contini's 0.186 H between the joints' landmarks. On the real AlphaPose poses
+# of JAAD's train split the elbows lie a median 0.48-0.49 of the
+# shoulder-to-hip height below the neck in every class, and not one pose in
+# twenty reaches 0.57, where 0.186 H put the median (benchmarks/eval_calibration.py).
+UPPER_ARM = 0.160
 FOREARM = 0.146
 FOOT = 0.152
 # Keypoint widths (what a pose estimator marks, narrower than bone breadths):
-# shoulder keypoints 0.225 H (men) / 0.210 H (women), hip keypoints 0.150 H
-# (men) / 0.165 H (women); each varies per person by N(1, 0.07).
-SHOULDER_WIDTH = {"male": 0.225, "female": 0.210}
-HIP_WIDTH = {"male": 0.150, "female": 0.165}
+# shoulder keypoints 0.192 H (men) / 0.180 H (women), hip keypoints 0.115 H
+# (men) / 0.126 H (women); each varies per person by N(1, 0.07). Calibrated on
+# real poses (benchmarks/eval_calibration.py): on the AlphaPose poses of JAAD's
+# train split (../shared/data/jaad-alphapose) the shoulder and hip widths of
+# the three classes, in units of the shoulder-to-hip height, have medians of
+# 0.30 / 0.44 / 0.59 and 0.19 / 0.26 / 0.36 (C / NC / LONG), which these
+# widths give with the generator's views; the shoulders are 1.5-1.6 times as
+# wide as the hips on real poses of both estimators (PIE set 05's OpenPose
+# 1.5, JAAD's AlphaPose 1.6; these give 1.54). The widths before, 0.225 /
+# 0.210 and 0.150 / 0.165, made the synthetic hips a third too wide.
+SHOULDER_WIDTH = {"male": 0.192, "female": 0.180}
+HIP_WIDTH = {"male": 0.115, "female": 0.126}
 WIDTH_SD = 0.07
+# The head's centre above the neck (C7) and ahead of it, fractions of stature:
+# the head is carried ahead of the shoulders (the ear above or ahead of the
+# shoulder joint, the nose 10-12 cm ahead of the ear), so the nose is 0.08 H
+# ahead of the neck and the eyes at 0.937 H (Drillis & Contini's eye height,
+# 0.936 H). On the real AlphaPose poses of JAAD's train split, crossing
+# pedestrians' noses are a median 0.28 shoulder-to-hip heights ahead of the
+# neck; the head centred over the neck (0, 0.085 before) gave 0.18.
+HEAD_FORWARD = 0.02
+HEAD_UP = 0.095
 # Leg length relative to stature varies N(1, 0.03) per person.
 LEG_SD = 0.03
 # Children (childness 1 = stature 1.00 m, 0 = 1.45 m) have relatively shorter
@@ -252,7 +274,7 @@ def forward_kinematics(body, posture):
 
     head = body["head"]
     head_yaw = girdle + p["head_yaw"]
-    centre = neck + _vec(0.012 * head * np.sin(lean), zeros, 0.085 * head)
+    centre = neck + _vec((0.012 * np.sin(lean) + HEAD_FORWARD) * head, zeros, HEAD_UP * head)
 
     def on_head(fwd, left, up):
         return centre + _yaw(_vec(fwd * head, left * head, up * head), head_yaw)

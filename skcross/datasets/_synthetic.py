@@ -288,22 +288,26 @@ def make_crossing_poses(
     - **Body**: stature ``N(1.76, 0.07)`` m for men, ``N(1.63, 0.065)`` for
       women, ``U(1.00, 1.45)`` for the 10 % children (shorter legs, larger
       head); segment lengths as fractions of stature (Winter); shoulder and
-      hip keypoint widths 0.21-0.225 and 0.15-0.165 of stature, each
-      ``x N(1, 0.07)`` per person.
+      hip keypoint widths 0.18-0.192 and 0.115-0.126 of stature, each
+      ``x N(1, 0.07)`` per person (calibrated on real poses:
+      ``benchmarks/eval_calibration.py``).
     - **Walking** (C, LONG): speed ``U(0.7, 1.8)`` m/s; step ``0.415 H (v /
       1.35)^0.55``, cadence ``v / step``; thigh, knee and ankle follow
-      Winter's normal-gait curves over the phase, scaled with speed; arms
+      Winter's normal-gait curves over the phase, scaled with speed; the
+      legs slope inward 3 degrees (the feet land near the line of
+      progression); arms
       swing in counter-phase, ``4 + 12 v / 1.35`` degrees; 40 % of
       pedestrians hold one or both forearms up (phone, bag).
-    - **Standing** (NC): ``"still"`` (weight shift, sway, a relaxed knee up
-      to 10 degrees), ``"pacing"`` in place (15-45 % of the walking thigh
-      swing), ``"ready"`` to walk (one foot 10-22 degrees forward, trunk
-      leaning 3-10 degrees), ``"shifting"`` (a foot lifted or set aside).
+    - **Standing** (NC): ``"still"`` (feet closer together than the hips,
+      weight shift, sway, a relaxed knee up to 10 degrees), ``"pacing"`` in
+      place (15-45 % of the walking thigh swing), ``"ready"`` to walk (one
+      foot 10-22 degrees forward, trunk leaning 3-10 degrees),
+      ``"shifting"`` (a foot lifted or set aside).
     - **Heading** (0 walks away along the camera axis, 90 to its right): C
       ``+-90 + U(-25, 25)``; LONG ``0`` or ``180 + U(-30, 30)`` (oblique
       walking: curved sidewalks, diagonal paths, a turning vehicle); NC
-      faces the road (``+-90 + U(-30, 30)``, 50 %), the vehicle (``180 +
-      U(-30, 30)``, 20 %) or anywhere (30 %); ``N(0, 3)`` wobble per frame.
+      faces the road (``+-90 + U(-30, 30)``, 70 %), the vehicle (``180 +
+      U(-30, 30)``, 10 %) or anywhere (20 %); ``N(0, 3)`` wobble per frame.
     - **Camera**: 1920 x 1080 pinhole, focal length ``U(900, 1500)`` px,
       height ``U(1.2, 1.6)`` m, pitch ``U(-2, 4)`` degrees, roll ``N(0, 1)``.
       The pedestrian is 150-500 px tall (log-uniform), anywhere the whole
