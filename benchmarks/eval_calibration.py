@@ -14,6 +14,12 @@ and the poses are normalized the paper's way
 the y-range). Widths and heights are then expressed in units of the
 pose's shoulder-to-hip height, as issue 18 measured them.
 
+A third set, ``after_alphapose``, is this checkout's ``load_synthetic(
+estimator="alphapose")``: the same poses seen by the AlphaPose error model
+(every keypoint reported, low scores where it guesses), whose presence and
+low-score shares are those to compare with the real ones (the default
+``"mixed"`` set is OpenPose's and a thresholded top-down model's misses).
+
 Per class and feature: the median of the real and of each synthetic set
 and ``scipy.stats.wasserstein_distance`` between them; per keypoint kind:
 how often it is present (``c >= 0.3``) and low-scored (``c < 0.5``). The
@@ -21,8 +27,9 @@ issue's goal is judged on the four widths: every synthetic median within
 0.05 of the real one after calibration.
 
 As evidence, the robust pipeline (``make_robust_pipeline``) is trained on
-each synthetic set alone and scored on the real train split (it never
-trains on it): balanced accuracy and per-class recall.
+each synthetic set alone (``max_epochs=40``, seeds ``--seeds``, their mean)
+and scored on the real train split (it never trains on it): balanced
+accuracy and per-class recall.
 
 Also the ``"openpose"`` error model's presence of the stable keypoints
 against OpenPose's on PIE set 05 (``tests/data/pie_openpose_set05``).
@@ -79,16 +86,16 @@ b.frame.to_parquet(sys.argv[2])
 """
 
 
-def synthetic_frame(n_quick):
+def synthetic_frame(n_quick, estimator="mixed"):
     """This checkout's synthetic poses (Halpe-26, with ``label``)."""
     from skcross.datasets import load_synthetic, make_crossing_poses
 
     if n_quick:
         bunch = make_crossing_poses(
-            n_quick, layout="halpe26", estimator="mixed", as_frame=True, random_state=0
+            n_quick, layout="halpe26", estimator=estimator, as_frame=True, random_state=0
         )
     else:
-        bunch = load_synthetic(layout="halpe26", as_frame=True)
+        bunch = load_synthetic(layout="halpe26", estimator=estimator, as_frame=True)
     return bunch.frame
 
 
@@ -283,6 +290,7 @@ def main(argv=None):
         help=f"git revision of the uncalibrated generator (default {BEFORE_REV})",
     )
     parser.add_argument("--no-model", action="store_true", help="skip the model scores")
+    parser.add_argument("--seeds", type=int, default=None, help="seeds (default 2; --quick 1)")
     args = parser.parse_args(argv)
     threads = pin_threads(args.threads)
     print(f"eval_calibration: threads pinned ({threads})")
@@ -296,7 +304,10 @@ def main(argv=None):
     ].reset_index(drop=True)  # the val videos are never read
     real_labels = real_frame["label_paper"].to_numpy()
     n_quick = 1500 if args.quick else 0
-    frames = {"after": synthetic_frame(n_quick)}
+    frames = {
+        "after": synthetic_frame(n_quick),
+        "after_alphapose": synthetic_frame(n_quick, estimator="alphapose"),
+    }
     before, why_not = synthetic_frame_at(args.before_rev, n_quick)
     if before is not None:
         frames = {"before": before, **frames}
@@ -311,13 +322,24 @@ def main(argv=None):
     print_comparison(table, names)
 
     scores = {}
+    seeds = range(args.seeds or (1 if args.quick else 2))
     if not args.no_model:
         for name, frame in frames.items():
-            scores[name] = model_scores(frame, real_frame, real_labels, quick=args.quick, seed=0)
+            runs = [
+                model_scores(frame, real_frame, real_labels, quick=args.quick, seed=seed)
+                for seed in seeds
+            ]
+            scores[name] = {
+                "balanced_accuracy": float(np.mean([r["balanced_accuracy"] for r in runs])),
+                "recall": {
+                    label: float(np.mean([r["recall"][label] for r in runs])) for label in CLASSES
+                },
+                "seeds": runs,
+            }
             s = scores[name]
             recall = ", ".join(f"{k} {v:.3f}" for k, v in s["recall"].items())
             print(
-                f"\nrobust pipeline trained on '{name}': balanced accuracy "
+                f"\nrobust pipeline trained on '{name}' ({len(runs)} seeds): balanced accuracy "
                 f"{s['balanced_accuracy']:.3f} on the real train split (recall {recall})"
             )
 
@@ -352,9 +374,13 @@ def main(argv=None):
                 "real_split": "train",
                 "label_column": "label_paper",
                 "n_real": len(real_frame),
-                "synthetic": "make_crossing_poses(1500, estimator='mixed')"
-                if args.quick
-                else "load_synthetic()",
+                "synthetic": {
+                    "before": "load_synthetic() at before_rev",
+                    "after": "load_synthetic()",
+                    "after_alphapose": "load_synthetic(estimator='alphapose')",
+                }
+                if not args.quick
+                else "make_crossing_poses(1500, estimator=...)",
                 "before_rev": args.before_rev if before is not None else None,
                 "before_unavailable": why_not,
                 "min_confidence": MIN_CONFIDENCE,

@@ -153,7 +153,8 @@ def test_calibration_evaluation_quick_run_compares_real_and_synthetic(tmp_path):
     _, result = _quick_run("eval_calibration.py", tmp_path)
     assert result["config"]["real"].endswith("tests/data/jaad_alphapose/poses.parquet")
     assert result["config"]["real_split"] == "train"  # never the val videos
-    sets = ["before", "after"] if result["config"]["before_rev"] else ["after"]
+    sets = ["after", "after_alphapose"]
+    sets = ["before", *sets] if result["config"]["before_rev"] else sets
     assert list(result["features"]) == sets and list(result["model_on_real_train"]) == sets
     for name in sets:
         for label in ("C", "NC", "LONG"):

@@ -319,7 +319,7 @@ def test_sequences_take_an_estimator():
 
 def test_bad_estimators_are_refused_with_the_choices():
     with pytest.raises(ValueError, match="openpose"):
-        make_crossing_poses(10, estimator="alphapose")
+        make_crossing_poses(10, estimator="vitpose")
     with pytest.raises(ValueError, match="occlusion_reach"):
         EstimatorErrorModel("x", occlusion_reach=(0.5, 0.6, 0.0))
     with pytest.raises(ValueError, match="parsing"):
@@ -338,3 +338,22 @@ def test_long_walkers_are_seen_obliquely_near_the_vehicle():
     # and still in the image
     xs = b.data.filter(like="_x").to_numpy()
     assert np.nanmin(xs) >= 0 and np.nanmax(xs) < 1920
+
+
+def test_alphapose_reports_every_keypoint_low_scored_where_it_guesses(jaad_alphapose_path):
+    # AlphaPose (Halpe-26) never leaves a keypoint out: it guesses, with a low score
+    b = make_crossing_poses(4000, layout="halpe26", estimator="alphapose", as_frame=True,
+                            random_state=0)  # fmt: skip
+    conf = b.data.filter(like="_c")
+    inside = b.data.filter(like="_x").notna().to_numpy()
+    assert inside.mean() > 0.99  # only keypoints outside the image are missing
+    assert (conf.to_numpy()[inside] > 0).all()
+    # how often each kind scores below 0.5, against the real (trimmed) record
+    real = pd.read_parquet(jaad_alphapose_path).filter(like="_c")
+    for kind, tolerance in (("hip", 0.04), ("knee", 0.05), ("wrist", 0.08), ("neck", 0.03)):
+        columns = [c for c in real.columns if c[:-2].endswith(kind)]
+        low_real = (real[columns] < 0.5).to_numpy().mean()
+        low_synthetic = (conf[columns] < 0.5).to_numpy().mean()
+        assert low_synthetic == pytest.approx(low_real, abs=tolerance), kind
+    # the hips are reliable, unlike a thresholded COCO-17 model's
+    assert (conf[["r_hip_c", "l_hip_c"]] < 0.5).to_numpy().mean() < 0.1

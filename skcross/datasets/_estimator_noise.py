@@ -4,7 +4,9 @@ An :class:`EstimatorErrorModel` turns the true projected keypoints of a body
 into what an estimator reports: ``x, y, c`` per keypoint, NaN ``x, y`` and
 ``c = 0`` where it reports nothing. The presets of :data:`ESTIMATOR_PRESETS`
 are grounded on public figures (sources below); ``"openpose"`` is calibrated
-against the OpenPose poses of PIE set 05 (``tests/data/pie_openpose_set05``).
+against the OpenPose poses of PIE set 05 (``tests/data/pie_openpose_set05``),
+``"alphapose"`` against the AlphaPose poses of JAAD's train split (how often
+each keypoint kind is scored below 0.5; ``benchmarks/eval_calibration.py``).
 
 Difficulty and confidence
 -------------------------
@@ -326,12 +328,31 @@ def _topdown_difficulty():
     return base
 
 
+#: ``"alphapose"``'s base difficulty per keypoint kind: set, by bisection, so
+#: that the share of keypoints scored below 0.5 matches that of the real
+#: AlphaPose Halpe-26 poses of JAAD's train split (``../shared/data/
+#: jaad-alphapose``, ``benchmarks/eval_calibration.py``), per kind, left and
+#: right pooled: neck 0.023, hip 0.036 (both hips and Halpe's mid-hip), head
+#: 0.035, shoulder 0.053, knee 0.059, ear 0.076, ankle 0.085, elbow 0.098, eye
+#: 0.101, nose 0.104, heel / toes 0.11-0.12, wrist 0.155. AlphaPose reports
+#: every keypoint, guessing with a low score where it sees nothing.
+_ALPHAPOSE_DIFFICULTY = {
+    "nose": -0.26, "eye": -0.66, "ear": -0.34, "shoulder": 0.23, "elbow": -0.06,
+    "wrist": 0.25, "hip": 0.06, "knee": -0.2, "ankle": -0.24, "neck": 0.25,
+    "mid_hip": 0.06, "head": 0.34, "heel": -0.23, "big_toe": -0.22, "small_toe": -0.22,
+}  # fmt: skip
+
 #: The named error models. ``"clean"``: the generator's near-complete poses
 #: (about 93 % with all nine stable keypoints; a well-lit, unoccluded
 #: scene). ``"openpose"``: OpenPose COCO-18 / BODY_25, calibrated on PIE set
 #: 05 (72 % complete, lower body lost from the feet up, 18 % of skeletons
 #: not found). ``"topdown"``: a top-down COCO-17 model thresholded at 0.3
-#: (hips least reliable; most poses miss a stable keypoint). The data
+#: (hips least reliable; most poses miss a stable keypoint). ``"alphapose"``:
+#: AlphaPose (Halpe-26, top-down), which reports every keypoint with a score,
+#: low where it guesses (an occluded or far-side keypoint), calibrated on the
+#: real AlphaPose poses of JAAD (how often each kind scores below 0.5); its
+#: neck and mid-hip are its own, its skeleton miss rate the person
+#: detector's, assumed 8 % as for ``"topdown"``. The data
 #: generators also take ``"mixed"``: each pedestrian seen by ``"openpose"``
 #: or ``"topdown"`` with equal probability.
 ESTIMATOR_PRESETS = {
@@ -364,6 +385,18 @@ ESTIMATOR_PRESETS = {
         occlusion_reach=(0.3, 0.5, 0.2),
         one_leg_share=0.35,
         occlusion_difficulty=1.2,
+        skeleton_miss_rate=0.08,
+    ),
+    "alphapose": EstimatorErrorModel(
+        "alphapose",
+        parsing="independent",
+        base_difficulty=dict(_ALPHAPOSE_DIFFICULTY),
+        min_confidence=0.0,
+        jitter=0.16,
+        occlusion_rate=0.2,
+        occlusion_reach=(0.3, 0.5, 0.2),
+        one_leg_share=0.35,
+        occlusion_difficulty=1.0,
         skeleton_miss_rate=0.08,
     ),
 }

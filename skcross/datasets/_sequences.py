@@ -144,8 +144,8 @@ def make_crossing_sequences(
         Keypoint layout of the output.
     with_confidence : bool, default=True
         Include the ``<kp>_c`` columns.
-    estimator : {"clean", "openpose", "topdown", "mixed"} or EstimatorErrorModel, \
-            default="clean"
+    estimator : {"clean", "openpose", "topdown", "alphapose", "mixed"} or \
+            EstimatorErrorModel, default="clean"
         The pose estimator's error model, as in :func:`make_crossing_poses`
         (``"mixed"``: each track seen by ``"openpose"`` or ``"topdown"``).
     noise : float, default=1.0

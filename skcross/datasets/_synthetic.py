@@ -204,15 +204,18 @@ def make_crossing_poses(
         default the paper's mix, 4,805 : 3,855 : 4,096.
     poses_per_pedestrian : float, default=20
         Mean number of frames per pedestrian (``1 + Poisson(mean - 1)``).
-    estimator : {"clean", "openpose", "topdown", "mixed"} or EstimatorErrorModel, \
-            default="clean"
+    estimator : {"clean", "openpose", "topdown", "alphapose", "mixed"} or \
+            EstimatorErrorModel, default="clean"
         The pose estimator's error model (see
         :data:`~skcross.datasets.ESTIMATOR_PRESETS`): ``"clean"`` gives
         near-complete poses (about 93 % with all nine stable keypoints),
         ``"openpose"`` OpenPose's misses as measured on PIE (72 % complete,
         the lower body lost from the feet up, 18 % of skeletons not found),
         ``"topdown"`` a top-down COCO-17 model thresholded at 0.3 (hips the
-        least reliable, most poses partial), ``"mixed"`` each pedestrian seen
+        least reliable, most poses partial), ``"alphapose"`` AlphaPose's
+        every keypoint reported, low scores where it guesses (calibrated on
+        real AlphaPose poses of JAAD: 2-16 % of each kind scored below 0.5),
+        ``"mixed"`` each pedestrian seen
         by ``"openpose"`` or ``"topdown"`` with equal probability.
     undetected : {"drop", "keep"}, default="drop"
         What becomes of the frames in which the estimator finds no skeleton
@@ -533,8 +536,8 @@ def load_synthetic(
         Keypoint layout of the poses.
     with_confidence : bool, default=True
         Include the ``<kp>_c`` confidence columns.
-    estimator : {"mixed", "openpose", "topdown", "clean"} or EstimatorErrorModel, \
-            default="mixed"
+    estimator : {"mixed", "openpose", "topdown", "alphapose", "clean"} or \
+            EstimatorErrorModel, default="mixed"
         The pose estimator's error model, as in :func:`make_crossing_poses`.
     undetected : {"drop", "keep"}, default="drop"
         Frames without a detected skeleton, as in :func:`make_crossing_poses`
