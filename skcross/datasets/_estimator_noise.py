@@ -169,7 +169,7 @@ Sources
   Estimation", ICCV 2017: the error taxonomy (jitter, inversion, swap, miss).
 """
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -328,6 +328,20 @@ def _topdown_difficulty():
     return base
 
 
+_TOPDOWN = EstimatorErrorModel(
+    "topdown",
+    parsing="independent",
+    coco17_midpoints=True,
+    base_difficulty=_topdown_difficulty(),
+    min_confidence=0.3,
+    jitter=0.16,
+    occlusion_rate=0.2,
+    occlusion_reach=(0.3, 0.5, 0.2),
+    one_leg_share=0.35,
+    occlusion_difficulty=1.2,
+    skeleton_miss_rate=0.08,
+)
+
 #: ``"alphapose"``'s base difficulty per keypoint kind: set, by bisection, so
 #: that the share of keypoints scored below 0.5 matches that of the real
 #: AlphaPose Halpe-26 poses of JAAD's train split (``../shared/data/
@@ -374,30 +388,16 @@ ESTIMATOR_PRESETS = {
         occlusion_difficulty=3.0,
         skeleton_miss_rate=0.18,
     ),
-    "topdown": EstimatorErrorModel(
-        "topdown",
-        parsing="independent",
-        coco17_midpoints=True,
-        base_difficulty=_topdown_difficulty(),
-        min_confidence=0.3,
-        jitter=0.16,
-        occlusion_rate=0.2,
-        occlusion_reach=(0.3, 0.5, 0.2),
-        one_leg_share=0.35,
-        occlusion_difficulty=1.2,
-        skeleton_miss_rate=0.08,
-    ),
-    "alphapose": EstimatorErrorModel(
-        "alphapose",
-        parsing="independent",
+    "topdown": _TOPDOWN,
+    # a top-down model too (the same occluders, jitter and person detector),
+    # unthresholded, with its own neck and mid-hip and guesses under occluders
+    "alphapose": replace(
+        _TOPDOWN,
+        name="alphapose",
+        coco17_midpoints=False,
         base_difficulty=dict(_ALPHAPOSE_DIFFICULTY),
         min_confidence=0.0,
-        jitter=0.16,
-        occlusion_rate=0.2,
-        occlusion_reach=(0.3, 0.5, 0.2),
-        one_leg_share=0.35,
         occlusion_difficulty=1.0,
-        skeleton_miss_rate=0.08,
     ),
 }
 #: The preset names the data generators accept.
