@@ -172,6 +172,8 @@ def pose_features(frame):
             "ankle_spread": spread("ankle"),
             "knee_spread": spread("knee"),
             "leg_length": (mid("ankle")[:, 1] - hips[:, 1]) / torso,
+            # one foot lower in the image: perspective of a step along the line of sight
+            "ankle_height_gap": np.abs(kp("r_ankle")[:, 1] - kp("l_ankle")[:, 1]) / torso,
             "knee_bend_deg": np.nanmax(knees, axis=1),
             "elbow_bend_deg": np.nanmean(elbows, axis=1),
             "elbow_height": (mid("elbow")[:, 1] - neck[:, 1]) / torso,

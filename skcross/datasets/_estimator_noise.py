@@ -94,20 +94,21 @@ camera more often), the far wrist's extra difficulty (``FAR_SIDE_WEIGHT``,
 1.3 before, which lost the far wrist of 64 % of the poses) to PIE's share
 of poses with one wrist; the other view-dependent patterns follow without
 being fitted (second table). Measured on 8,000 synthetic poses (seed 0) against the 1,750
-real ones:
+real ones (re-measured after the body and stance were calibrated on real JAAD poses,
+``benchmarks/eval_calibration.py``: the presences moved by 0.01 at most):
 
 =========================  ===========  ===========  ===========
 statistic                  PIE (real)   openpose     topdown
 =========================  ===========  ===========  ===========
 neck present               0.998        1.000        0.953
 shoulders present          0.97 / 0.97  0.98 / 0.98  0.97 / 0.98
-hips present               0.96 / 0.96  0.96 / 0.96  0.72 / 0.71
-knees present              0.85 / 0.86  0.86 / 0.86  0.82 / 0.81
+hips present               0.96 / 0.96  0.96 / 0.96  0.71 / 0.71
+knees present              0.85 / 0.86  0.86 / 0.86  0.81 / 0.81
 ankles present             0.78 / 0.80  0.81 / 0.80  0.74 / 0.74
-all nine present           0.718        0.724        0.457
-P(knee miss | ankle miss)  0.69 / 0.71  0.73 / 0.72  0.60 / 0.62
-P(hip miss | knee miss)    0.26         0.29         0.62
-both ankles missing        0.161        0.142        0.148
+all nine present           0.718        0.724        0.452
+P(knee miss | ankle miss)  0.69 / 0.71  0.73 / 0.73  0.60 / 0.61
+P(hip miss | knee miss)    0.26         0.29         0.63
+both ankles missing        0.161        0.142        0.149
 P(l ankle | r ankle miss)  0.72         0.74         0.57
 skeletons not found        0.18 (JAAD)  0.186        0.084
 hips below the neck        0.413        0.414        0.414
@@ -125,15 +126,15 @@ elbows:
 =========================  ===========  ===========
 statistic                  PIE (real)   openpose
 =========================  ===========  ===========
-nose present               0.71         0.71
-eyes present (mean)        0.52         0.52
-ears present (mean)        0.58         0.58
-elbows present (mean)      0.62         0.62
-wrists present (mean)      0.49         0.49
-both eyes / one eye        0.32 / 0.41  0.36 / 0.32
-both ears / one ear        0.25 / 0.67  0.25 / 0.65
-both elbows / one elbow    0.36 / 0.51  0.33 / 0.57
-both wrists / one wrist    0.23 / 0.53  0.22 / 0.54
+nose present               0.71         0.70
+eyes present (mean)        0.52         0.51
+ears present (mean)        0.58         0.57
+elbows present (mean)      0.62         0.61
+wrists present (mean)      0.49         0.48
+both eyes / one eye        0.32 / 0.41  0.34 / 0.33
+both ears / one ear        0.25 / 0.67  0.24 / 0.66
+both elbows / one elbow    0.36 / 0.51  0.32 / 0.59
+both wrists / one wrist    0.23 / 0.53  0.21 / 0.55
 both ears, no nose         0.15         0.08
 =========================  ===========  ===========
 
