@@ -135,6 +135,13 @@ EXPECTED_FAILED_CHECKS = {
         "the check fits on an odd column count; poses are x, y pairs and an odd width "
         "is rejected with a ValueError",
     ),
+    "PoseMLPClassifier": {
+        "check_sample_weight_equivalence_on_dense_data": (
+            "minibatch SGD from a seeded shuffle: a pose of weight 2 and the same pose twice "
+            "fall into different batches, so the two fits take different steps (the weights "
+            "are tested to weigh the loss in test_mlp.py)"
+        ),
+    },
     "FangFeatures": dict.fromkeys(
         _ODD_WIDTH_CHECKS + _TWO_COLUMN_CHECKS,
         "the check fits on 1, 2, 3 or 5 arbitrary columns; Fang features need x, y pairs "

@@ -1,6 +1,7 @@
 """PoseMLPClassifier: the paper's shallow MLP, trained with skorch."""
 
 import threading
+from collections.abc import Mapping
 from numbers import Integral, Real
 
 import numpy as np
@@ -8,7 +9,8 @@ import torch
 from sklearn.base import BaseEstimator, ClassifierMixin, _fit_context
 from sklearn.model_selection import train_test_split
 from sklearn.utils import check_random_state
-from sklearn.utils._param_validation import Interval
+from sklearn.utils._param_validation import Interval, StrOptions
+from sklearn.utils.class_weight import compute_sample_weight
 from sklearn.utils.multiclass import check_classification_targets
 from sklearn.utils.validation import check_is_fitted, column_or_1d, validate_data
 from skorch import NeuralNetClassifier
@@ -141,14 +143,43 @@ def make_pose_net(module_params, n_classes, device, **net_params):
     skorch.NeuralNetClassifier
         Not initialized.
     """
-    return NeuralNetClassifier(
+    return _PoseNet(
         PoseMLP,
         **{f"module__{name}": value for name, value in module_params.items()},
         criterion=nn.CrossEntropyLoss,
+        criterion__reduction="none",
         classes=list(range(n_classes)),
         device=device,
         **net_params,
     )
+
+
+#: the key of the training poses in a weighted fit's ``X`` dict (PoseMLP's argument)
+_POSES = "X"
+#: the key of the per-pose weights in a weighted fit's ``X`` dict
+_WEIGHTS = "sample_weight"
+
+
+class _PoseNet(NeuralNetClassifier):
+    """skorch's classifier with per-pose weights in the loss, as skorch documents
+    sample weights: the criterion does not reduce (``criterion__reduction="none"``),
+    the weights ride along with the poses in an ``X`` dict
+    (``{"X": poses, "sample_weight": weights}``) and :meth:`get_loss` takes the
+    weighted mean. Unweighted input (a plain array) gets the plain mean, the
+    loss of ``nn.CrossEntropyLoss()``; :meth:`infer` hands the module the poses
+    alone."""
+
+    def infer(self, x, **fit_params):
+        if isinstance(x, Mapping):
+            x = x[_POSES]
+        return super().infer(x, **fit_params)
+
+    def get_loss(self, y_pred, y_true, X=None, training=False):
+        losses = super().get_loss(y_pred, y_true, X=X, training=training)
+        if isinstance(X, Mapping) and _WEIGHTS in X:
+            weights = torch.as_tensor(X[_WEIGHTS], dtype=losses.dtype, device=losses.device)
+            return (weights * losses).mean()
+        return losses.mean()
 
 
 # Stable keypoints (in ``STABLE_KEYPOINTS`` order) an occluder hides from the
@@ -209,6 +240,74 @@ class _KeypointDropout:
         return xy.reshape(X.shape)
 
 
+def _mirror_columns():
+    """The column order of a left-right mirrored pose of the 9 stable keypoints:
+    each right keypoint's ``x, y`` pair swapped with its left twin."""
+    names = [
+        {"r": "l", "l": "r"}[name[0]] + name[1:] if name[:2] in ("r_", "l_") else name
+        for name in STABLE_KEYPOINTS
+    ]
+    order = [STABLE_KEYPOINTS.index(name) for name in names]
+    return [2 * k + axis for k in order for axis in (0, 1)]
+
+
+class _PoseJitter:
+    """Vary training poses the ways real ones vary while their class stays.
+
+    Drawn anew for each pose of each batch, before keypoint dropout:
+
+    - mirror: with probability ``mirror``, flip the pose left-right (x to -x
+      about the centre, each right keypoint swapped with its left twin; the
+      9 stable keypoints in ``STABLE_KEYPOINTS`` order). A mirrored crossing
+      pedestrian crosses the other way: the class is the same;
+    - scale: multiply the whole pose by ``exp(N(0, scale_jitter))``, a scale
+      estimated too large or too small from a partial pose;
+    - noise: add ``N(0, keypoint_noise)`` to each coordinate, a pose
+      estimator's error (in units of the normalized pose, about its height).
+
+    Parameters
+    ----------
+    mirror, scale_jitter, keypoint_noise : float
+        As above; 0 switches each off.
+    generator : torch.Generator
+        The source of every draw.
+    """
+
+    def __init__(self, mirror, scale_jitter, keypoint_noise, generator):
+        self.mirror = mirror
+        self.scale_jitter = scale_jitter
+        self.keypoint_noise = keypoint_noise
+        self.generator = generator
+        self._mirrored = torch.tensor(_mirror_columns())
+        self._sign = torch.tensor([-1.0, 1.0] * len(STABLE_KEYPOINTS))
+
+    def __call__(self, X):
+        n = len(X)
+        if self.mirror:
+            flip = torch.rand(n, generator=self.generator) < self.mirror
+            if flip.any():
+                X = X.clone()
+                X[flip] = X[flip][:, self._mirrored] * self._sign.to(X.dtype)
+        if self.scale_jitter:
+            factor = torch.exp(torch.randn(n, 1, generator=self.generator) * self.scale_jitter)
+            X = X * factor.to(X.dtype)
+        if self.keypoint_noise:
+            X = X + torch.randn(X.shape, generator=self.generator).to(X.dtype) * self.keypoint_noise
+        return X
+
+
+class _Augment:
+    """Apply training augmentations in turn (each a callable on a batch)."""
+
+    def __init__(self, steps):
+        self.steps = steps
+
+    def __call__(self, X):
+        for step in self.steps:
+            X = step(X)
+        return X
+
+
 class _StopOnNonFiniteLoss(Callback):
     """Stop ``fit`` with a clear error once an epoch's loss is not finite:
     training has diverged and every later epoch would only carry NaN weights."""
@@ -239,7 +338,8 @@ class _TensorBatches:
     Parameters
     ----------
     dataset : skorch.dataset.Dataset
-        Holds the arrays ``X`` and ``y`` (``y`` may be None).
+        Holds the arrays ``X`` and ``y`` (``y`` may be None); ``X`` may be a
+        dict of arrays (the poses and their weights), sliced alike.
     batch_size : int, default=1
         Rows per batch; the last batch may be shorter.
     shuffle : bool, default=False
@@ -254,25 +354,61 @@ class _TensorBatches:
             raise TypeError(
                 f"_TensorBatches slices a skorch Dataset of arrays; got {type(dataset).__name__}."
             )
-        self.X = torch.as_tensor(dataset.X)
+        if isinstance(dataset.X, Mapping):  # the poses and their weights (_PoseNet)
+            self.X = {key: torch.as_tensor(value) for key, value in dataset.X.items()}
+        else:
+            self.X = torch.as_tensor(dataset.X)
         self.y = None if dataset.y is None else torch.as_tensor(dataset.y)
         self.batch_size = batch_size
         self.shuffle = shuffle
         self.augment = augment
 
+    def _n_rows(self):
+        return len(self.X[_POSES] if isinstance(self.X, dict) else self.X)
+
     def __len__(self):
-        return -(-len(self.X) // self.batch_size)
+        return -(-self._n_rows() // self.batch_size)
+
+    def _batch(self, rows):
+        if isinstance(self.X, dict):
+            batch = {key: value[rows] for key, value in self.X.items()}
+            if self.augment is not None:
+                batch[_POSES] = self.augment(batch[_POSES])
+            return batch
+        return self.X[rows] if self.augment is None else self.augment(self.X[rows])
 
     def __iter__(self):
-        n = len(self.X)
+        n = self._n_rows()
         order = torch.randperm(n) if self.shuffle else None
         for start in range(0, n, self.batch_size):
             if order is None:
                 rows = slice(start, start + self.batch_size)
             else:
                 rows = order[start : start + self.batch_size]
-            X = self.X[rows] if self.augment is None else self.augment(self.X[rows])
-            yield X, (None if self.y is None else self.y[rows])
+            yield self._batch(rows), (None if self.y is None else self.y[rows])
+
+
+def _checked_sample_weight(sample_weight, n_samples):
+    """``sample_weight`` as a float array of ``n_samples`` finite, non-negative
+    weights, not all zero; else a ValueError saying which rule it breaks and where."""
+    weights = np.asarray(sample_weight, dtype=np.float64)
+    if weights.ndim != 1 or len(weights) != n_samples:
+        raise ValueError(
+            f"sample_weight must have one weight per pose, shape ({n_samples},); got shape "
+            f"{weights.shape}."
+        )
+    for bad, what in ((~np.isfinite(weights), "NaN or infinite"), (weights < 0, "negative")):
+        if bad.any():
+            rows = np.flatnonzero(bad)
+            raise ValueError(
+                f"sample_weight has {len(rows)} {what} weight(s), at row(s) "
+                f"{format_rows(rows)}; weights must be finite and >= 0."
+            )
+    if not weights.any():
+        raise ValueError(
+            "sample_weight is zero for every pose (all weights are zero): nothing to learn from."
+        )
+    return weights
 
 
 class PoseMLPClassifier(_VersionedPickleMixin, ClassifierMixin, BaseEstimator):
@@ -320,6 +456,26 @@ class PoseMLPClassifier(_VersionedPickleMixin, ClassifierMixin, BaseEstimator):
         correlated lower-body loss of real detections. Needs
         ``missing_indicator=True`` and the 18 columns of the 9 stable
         keypoints (``StablePoseSelector``'s order).
+    mirror : float, default=0.0
+        Training only: the probability that a training pose is flipped
+        left-right (x to -x about the centre, right and left keypoints
+        swapped), drawn anew for every batch; a mirrored pose keeps its class
+        (a pedestrian crossing the other way). 0.5 shows each pose both ways
+        equally often. Needs the 18 columns of the 9 stable keypoints.
+    scale_jitter : float, default=0.0
+        Training only: each training pose is multiplied by
+        ``exp(N(0, scale_jitter))``, drawn anew for every batch, as a
+        normalizer's scale misjudged from a partial or noisy pose would.
+    keypoint_noise : float, default=0.0
+        Training only: ``N(0, keypoint_noise)`` is added to each coordinate of
+        each training pose (in normalized units, about a fraction of the body
+        height), a pose estimator's error.
+    class_weight : dict, "balanced" or None, default=None
+        Weights of the classes in the loss: ``{label: weight}``, or
+        ``"balanced"`` (``n_samples / (n_classes * np.bincount(y))``, as in
+        scikit-learn), multiplied into ``sample_weight``. Real pose data are
+        imbalanced (most JAAD poses cross): without it the net learns to
+        answer the majority class.
     lr : float, default=0.2
         Initial SGD learning rate.
     momentum : float, default=0.5
@@ -416,6 +572,10 @@ class PoseMLPClassifier(_VersionedPickleMixin, ClassifierMixin, BaseEstimator):
         "standardize": ["boolean"],
         "keypoint_dropout": [Interval(Real, 0, 1, closed="left")],
         "occlusion_dropout": [Interval(Real, 0, 1, closed="left")],
+        "mirror": [Interval(Real, 0, 1, closed="both")],
+        "scale_jitter": [Interval(Real, 0, None, closed="left")],
+        "keypoint_noise": [Interval(Real, 0, None, closed="left")],
+        "class_weight": [dict, StrOptions({"balanced"}), None],
         "lr": [Interval(Real, 0, None, closed="neither")],
         "momentum": [Interval(Real, 0, None, closed="left")],
         "batch_size": [Interval(Integral, 1, None, closed="left")],
@@ -437,6 +597,10 @@ class PoseMLPClassifier(_VersionedPickleMixin, ClassifierMixin, BaseEstimator):
         standardize=False,
         keypoint_dropout=0.0,
         occlusion_dropout=0.0,
+        mirror=0.0,
+        scale_jitter=0.0,
+        keypoint_noise=0.0,
+        class_weight=None,
         lr=0.2,
         momentum=0.5,
         batch_size=128,
@@ -453,6 +617,10 @@ class PoseMLPClassifier(_VersionedPickleMixin, ClassifierMixin, BaseEstimator):
         self.missing_indicator = missing_indicator
         self.keypoint_dropout = keypoint_dropout
         self.occlusion_dropout = occlusion_dropout
+        self.mirror = mirror
+        self.scale_jitter = scale_jitter
+        self.keypoint_noise = keypoint_noise
+        self.class_weight = class_weight
         self.standardize = standardize
         self.lr = lr
         self.momentum = momentum
@@ -466,7 +634,7 @@ class PoseMLPClassifier(_VersionedPickleMixin, ClassifierMixin, BaseEstimator):
         self.verbose = verbose
 
     @_fit_context(prefer_skip_nested_validation=True)
-    def fit(self, X, y):
+    def fit(self, X, y, sample_weight=None):
         """Train the network on poses ``X`` with labels ``y``.
 
         Parameters
@@ -476,11 +644,24 @@ class PoseMLPClassifier(_VersionedPickleMixin, ClassifierMixin, BaseEstimator):
             value only with ``missing_indicator=True``.
         y : array-like of shape (n_samples,)
             Class labels, e.g. ``"C"``, ``"NC"``, ``"LONG"``.
+        sample_weight : array-like of shape (n_samples,), optional
+            Weight of each pose in the loss (times ``class_weight``); finite,
+            non-negative and not all zero. In a Pipeline, pass it as
+            ``mlp__sample_weight``. The weights are scaled to a mean of 1 over
+            the training poses, so they change the balance of the loss, not
+            the step size of ``lr``; the held-out validation poses keep
+            theirs, so the scheduler follows the weighted loss.
 
         Returns
         -------
         self : object
             Fitted classifier.
+
+        Raises
+        ------
+        ValueError
+            For weights that are negative, NaN or infinite, all zero, of the
+            wrong length, or a ``class_weight`` naming a label ``y`` lacks.
         """
         X, y = validate_data(
             self,
@@ -494,15 +675,13 @@ class PoseMLPClassifier(_VersionedPickleMixin, ClassifierMixin, BaseEstimator):
         y = column_or_1d(y, warn=True)
         check_classification_targets(y)
         self.classes_, y_encoded = np.unique(y, return_inverse=True)
+        weights = self._weights(y, sample_weight)
         hidden = self._hidden_sizes()
         rng = check_random_state(self.random_state)
         seed, split_seed = (int(s) for s in rng.randint(0, 2**31 - 1, size=2))
-        augment = None
-        if self.keypoint_dropout or self.occlusion_dropout:
-            generator = torch.Generator().manual_seed(int(rng.randint(0, 2**31 - 1)))
-            augment = _KeypointDropout(self.keypoint_dropout, self.occlusion_dropout, generator)
+        augment = self._augmentation(rng)
 
-        X_train, y_train, valid = self._split(X, y_encoded.astype(np.int64), split_seed)
+        X_train, y_train, valid = self._split(X, y_encoded.astype(np.int64), split_seed, weights)
         monitor = "valid_loss" if valid is not None else "train_loss"
         callbacks = [
             (
@@ -553,6 +732,46 @@ class PoseMLPClassifier(_VersionedPickleMixin, ClassifierMixin, BaseEstimator):
         self.net_ = net
         return self
 
+    def _augmentation(self, rng):
+        """The training batches' augmentation (None without any): mirror, scale
+        and noise first, keypoint dropout last, each from its own seeded generator."""
+        steps = []
+        if self.mirror or self.scale_jitter or self.keypoint_noise:
+            generator = torch.Generator().manual_seed(int(rng.randint(0, 2**31 - 1)))
+            steps.append(
+                _PoseJitter(self.mirror, self.scale_jitter, self.keypoint_noise, generator)
+            )
+        if self.keypoint_dropout or self.occlusion_dropout:
+            generator = torch.Generator().manual_seed(int(rng.randint(0, 2**31 - 1)))
+            steps.append(_KeypointDropout(self.keypoint_dropout, self.occlusion_dropout, generator))
+        if not steps:
+            return None
+        return steps[0] if len(steps) == 1 else _Augment(steps)
+
+    def _weights(self, y, sample_weight):
+        """Each pose's weight in the loss (``sample_weight`` times ``class_weight``),
+        scaled to a mean of 1; None when neither is given."""
+        if sample_weight is None and self.class_weight is None:
+            return None
+        weights = np.ones(len(y))
+        if sample_weight is not None:
+            weights = _checked_sample_weight(sample_weight, len(y))
+        if self.class_weight is not None:
+            if isinstance(self.class_weight, dict):
+                unknown = sorted(map(str, set(self.class_weight) - set(self.classes_)))
+                if unknown:
+                    raise ValueError(
+                        f"class_weight names label(s) {unknown} that y does not hold; "
+                        f"its classes are {self.classes_.tolist()}."
+                    )
+            weights = weights * compute_sample_weight(self.class_weight, y)
+        total = weights.sum()
+        if not total > 0:
+            raise ValueError(
+                "sample_weight times class_weight is zero for every pose: nothing to learn from."
+            )
+        return (weights * (len(weights) / total)).astype(np.float32)
+
     def _standardization(self, X):
         """PoseMLP's ``input_mean`` / ``input_scale``: per-column mean and
         standard deviation of the training poses, missing values left out (a
@@ -590,6 +809,12 @@ class PoseMLPClassifier(_VersionedPickleMixin, ClassifierMixin, BaseEstimator):
                 f"the {2 * len(STABLE_KEYPOINTS)} columns of StablePoseSelector's output; "
                 f"got {n_features} features."
             )
+        if self.mirror and n_features != 2 * len(STABLE_KEYPOINTS):
+            raise ValueError(
+                "mirror swaps the right and left stable keypoints, so it needs the "
+                f"{2 * len(STABLE_KEYPOINTS)} columns of StablePoseSelector's output; "
+                f"got {n_features} features."
+            )
 
     def _hidden_sizes(self):
         sizes = self.hidden_layer_sizes
@@ -601,10 +826,13 @@ class PoseMLPClassifier(_VersionedPickleMixin, ClassifierMixin, BaseEstimator):
             )
         return tuple(int(s) for s in sizes)
 
-    def _split(self, X, y, seed):
-        """Hold out ``validation_fraction`` of the data for the scheduler."""
+    def _split(self, X, y, seed, weights=None):
+        """Hold out ``validation_fraction`` of the data for the scheduler; with
+        ``weights``, the poses go with their weights (skorch's ``X`` dict)."""
         fraction = self.validation_fraction or 0.0
         n_valid = int(np.ceil(fraction * len(y)))
+        if weights is not None:
+            X = {_POSES: X, _WEIGHTS: weights}
         if n_valid == 0 or len(y) - n_valid < 1:
             return X, y, None
         counts = np.bincount(y)
@@ -613,10 +841,14 @@ class PoseMLPClassifier(_VersionedPickleMixin, ClassifierMixin, BaseEstimator):
             counts[counts > 0].min() >= 2 and n_valid >= n_classes and len(y) - n_valid >= n_classes
         )
         stratify = y if can_stratify else None
-        X_train, X_valid, y_train, y_valid = train_test_split(
-            X, y, test_size=n_valid, random_state=seed, stratify=stratify
+        train, valid = train_test_split(
+            np.arange(len(y)), test_size=n_valid, random_state=seed, stratify=stratify
         )
-        return X_train, y_train, Dataset(X_valid, y_valid)
+        if weights is None:
+            return X[train], y[train], Dataset(X[valid], y[valid])
+        X_train = {key: value[train] for key, value in X.items()}
+        X_valid = {key: value[valid] for key, value in X.items()}
+        return X_train, y[train], Dataset(X_valid, y[valid])
 
     def predict_proba(self, X):
         """Class probabilities for each pose.
