@@ -12,7 +12,7 @@ from skorch.helper import predefined_split
 from skorch.history import History
 
 from skcross import PoseMLP, PoseMLPClassifier
-from skcross.estimators._mlp import _TensorBatches
+from skcross.estimators._mlp import _PoseNet, _TensorBatches
 
 
 class _Counter(Callback):
@@ -89,12 +89,30 @@ def test_tensor_batches_train_bit_for_bit_like_skorchs_dataloader():
     _assert_same_training(sliced, stock)
 
 
+def test_the_weighing_net_trains_unweighted_poses_like_stock_skorch():
+    X, y, valid = _data()
+    stock = _net(valid, **_tensor_batches(shuffle=True)).fit(X, y)
+    torch.manual_seed(0)
+    params = _net(valid, **_tensor_batches(shuffle=True)).get_params()
+    weighing = _PoseNet(**{k: v for k, v in params.items() if "__" not in k or k.startswith(
+        ("module__", "optimizer__", "iterator_"))}, criterion__reduction="none")  # fmt: skip
+    torch.manual_seed(0)
+    weighing.fit(X, y)
+    # the same steps, up to the order a mean of float32 losses is summed in
+    for key in ("train_loss", "valid_loss"):
+        np.testing.assert_allclose(weighing.history[:, key], stock.history[:, key], rtol=1e-5)
+    for pa, pb in zip(weighing.module_.parameters(), stock.module_.parameters(), strict=True):
+        torch.testing.assert_close(pa, pb, rtol=1e-4, atol=1e-5)
+
+
 def test_classifier_net_is_stock_skorch_with_the_tensor_batches():
     rng = np.random.RandomState(0)
     X = rng.normal(size=(80, 4))
     y = np.array(["C", "NC"] * 40)
     net = PoseMLPClassifier((8,), max_epochs=2, random_state=0).fit(X, y).net_
-    assert type(net) is NeuralNetClassifier
+    # skorch's classifier, with only the loss's reduction its own (per-pose weights)
+    assert type(net) is _PoseNet and isinstance(net, NeuralNetClassifier)
+    assert net.get_params()["criterion__reduction"] == "none"
     assert net.iterator_train is _TensorBatches and net.iterator_valid is _TensorBatches
     assert net.get_params()["iterator_train__shuffle"] is True
 
