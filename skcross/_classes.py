@@ -11,7 +11,7 @@ import pandas as pd
 
 from .pose._validation import format_rows
 
-__all__ = ["CLASSES", "check_labels", "check_no_missing"]
+__all__ = ["CLASSES", "check_class_groups", "check_labels", "check_no_missing"]
 
 #: The three crossing states, in the order of the paper's Table I.
 CLASSES = ("C", "NC", "LONG")
@@ -55,18 +55,18 @@ def check_labels(y, labels, *, y_name="y", option="labels"):
         raise ValueError(
             f"{given}: a classifier needs at least 2 distinct classes ({y_name} holds {found})."
         )
+    unknown = [label for label in present.index if label not in labels]
+    if unknown:
+        raise ValueError(
+            f"{y_name} holds labels {unknown} outside {given}; map them to the "
+            f"crossing states first, or {retry} with every class."
+        )
     missing = [label for label in labels if label not in present.index]
     if missing:
         raise ValueError(
             f"{y_name} has no poses of class {missing}; every class of {given} "
             f"must be present (found {found}). Use data with all classes, or {retry} "
             "with the classes you have."
-        )
-    unknown = [label for label in present.index if label not in labels]
-    if unknown:
-        raise ValueError(
-            f"{y_name} holds labels {unknown} outside {given}; map them to the "
-            f"crossing states first, or {retry} with every class."
         )
     return labels
 
@@ -80,3 +80,52 @@ def check_no_missing(name, values):
             f"{format_rows(rows)}; "
             "drop those poses or fill them in first."
         )
+
+
+def check_class_groups(y, groups, *, group_name="pedestrian", option=None):
+    """Refuse a grouped split of ``y`` in which a class has fewer than two pedestrians.
+
+    A grouped split keeps each pedestrian on one side, so a class whose poses
+    all come from one pedestrian is never both learned and scored: its recall
+    on held-out pedestrians means nothing. The one rule of
+    :func:`skcross.models.train_model` and
+    :func:`~skcross.model_selection.compare_models` (with ``groups``).
+
+    Parameters
+    ----------
+    y : array-like
+        The labels.
+    groups : array-like
+        The pedestrian of each label.
+    group_name : str, default="pedestrian"
+        How the message names a group.
+    option : str, optional
+        The option or parameter that sets the classes, named in the advice.
+
+    Examples
+    --------
+    >>> from skcross._classes import check_class_groups
+    >>> check_class_groups(["C", "C", "NC", "NC"], [1, 2, 3, 3])
+    Traceback (most recent call last):
+    ...
+    ValueError: A grouped split needs every class's poses from at least 2 pedestrians, ...
+    """
+    y = np.asarray(y, dtype=object)
+    groups = np.asarray(groups, dtype=object)
+    frame = pd.DataFrame({"y": y, "g": groups})
+    counts = frame.groupby("y", sort=False)["g"].nunique()
+    short = counts[counts < 2]
+    if short.empty:
+        return
+    found = ", ".join(
+        f"{label} has {n} {group_name}{'s' if n != 1 else ''} "
+        f"({', '.join(map(repr, frame.loc[frame.y == label, 'g'].unique()[:3].tolist()))}, "
+        f"{int((y == label).sum())} poses)"
+        for label, n in short.items()
+    )
+    retry = f", or leave the class out ({option})" if option else ""
+    raise ValueError(
+        f"A grouped split needs every class's poses from at least 2 {group_name}s, one on "
+        f"each side, or the class is never both learned and scored; {found}. Add "
+        f"{group_name}s of that class{retry}."
+    )

@@ -16,11 +16,8 @@ from ._classes import check_labels
 from ._io import CommandError, read_table
 from ._pipelines import unusable_reasons
 from .datasets._jaad import MAPPINGS
-from .pose._input import looks_like_layout
-from .pose._layouts import available_layouts, get_layout, keypoint_columns
+from .pose._layouts import available_layouts
 from .pose._normalization import describe_invalid_poses
-from .pose._rules import gathered_keypoints
-from .pose._validation import check_numbers
 
 __all__ = ["add_labels_argument", "add_pose_data_arguments", "load_pose_data", "parse_labels"]
 
@@ -66,10 +63,11 @@ def add_pose_data_arguments(parser, *, split):
     source = parser.add_mutually_exclusive_group()
     source.add_argument(
         "--data",
-        metavar="CSV",
+        metavar="TABLE",
         type=Path,
-        help="poses as CSV: <kp>_x, <kp>_y (optionally <kp>_c) columns, a label "
-        "column and a pedestrian column (see --label-column, --group-column)",
+        help="labelled poses as CSV or Parquet: <kp>_x, <kp>_y (optionally <kp>_c) columns, "
+        "a label column and a pedestrian column (see --label-column, --group-column); rows "
+        "with an empty label are dropped and counted (skcross.datasets.load_pose_table)",
     )
     source.add_argument(
         "--jaad",
@@ -105,11 +103,34 @@ def add_pose_data_arguments(parser, *, split):
         "than 4 stable keypoints, flat, no scale; compare: any of its models): 'drop' them, "
         "printing how many, why and at which rows (default), or 'refuse' the data",
     )
-    parser.add_argument("--label-column", default="label", help="label column of --data")
+    parser.add_argument(
+        "--label-column",
+        default="label",
+        help="label column of --data (default label; label_paper or label_cross for the "
+        "JAAD AlphaPose set)",
+    )
     parser.add_argument(
         "--group-column",
         default="ped_id",
-        help=f"pedestrian column of --data; {split}",
+        help=f"pedestrian column of --data (default ped_id); {split}",
+    )
+    parser.add_argument(
+        "--where",
+        action="append",
+        default=[],
+        metavar="COLUMN=VALUE",
+        help="keep only the rows of --data (or of the --jaad table) whose COLUMN holds VALUE, "
+        "or one of VALUE,VALUE (compared as text), e.g. --where split=train to train on "
+        "the train split only; repeatable (every condition must hold); the rows left out "
+        "are counted",
+    )
+    parser.add_argument(
+        "--paper-filters",
+        action="store_true",
+        help="apply the paper's JAAD filters to --data (box wider than 60 px, mean "
+        "confidence of the 9 stable keypoints at least 0.6 and each at least 0.5: "
+        "skcross.datasets.filter_poses), printing what each removes; --jaad applies them "
+        "always",
     )
 
 
@@ -154,6 +175,11 @@ def _load_pose_data(args, models, command):
     check_source_args(args)
     if not (args.jaad or args.data) and args.layout not in (None, "coco18"):
         raise CommandError("--layout is for --data or --jaad; the synthetic poses are COCO-18.")
+    if not (args.jaad or args.data) and getattr(args, "where", None):
+        raise CommandError("--where selects rows of --data or --jaad; the synthetic poses "
+                           "have no columns to select by.")  # fmt: skip
+    if not args.data and getattr(args, "paper_filters", False):
+        raise CommandError("--paper-filters is for --data (--jaad applies them always).")
     if not args.data:  # the synthetic poses are COCO-18, JAAD's are converted to it
         args.layout = args.layout or "coco18"
     if args.jaad:
@@ -175,20 +201,22 @@ def _load_pose_data(args, models, command):
         pedestrian = frame["video"].astype(str) + "/" + frame["ped_id"].astype(str)
         frame = frame.assign(pedestrian=pedestrian)
         source = str(args.jaad)
-        X, y, groups = _from_frame(frame, args.layout, "label", "pedestrian", source, command)
+        X, y, groups = _from_frame(frame, args, "label", "pedestrian", source, command)
         X, y, groups = _usable_only(X, y, groups, args, source, command, models)
-        return X, y, groups, f"JAAD {args.jaad} with OpenPose {args.openpose}, {len(y)} poses"
+        return X, y, groups, f"JAAD {args.jaad} with poses {args.openpose}, {len(y)} poses"
     if args.data:
         frame = read_table(args.data, "--data file")
         if frame.empty:
             raise CommandError(f"{args.data} holds no poses (only a header).")
-        if args.layout is None:  # resolved here for what follows (models, reports)
-            args.layout = looks_like_layout(frame.columns) or "coco18"
+        given = args.layout
+        if args.paper_filters:
+            frame = _paper_filters(frame, args, str(args.data), command)
+        X, y, groups = _from_frame(
+            frame, args, args.label_column, args.group_column, str(args.data), command
+        )
+        if given is None:
             print(f"skcross {command}: {args.data}: layout {args.layout} (from its columns; "
                   "--layout sets it)", file=sys.stderr)  # fmt: skip
-        X, y, groups = _from_frame(
-            frame, args.layout, args.label_column, args.group_column, str(args.data), command
-        )
         X, y, groups = _usable_only(X, y, groups, args, str(args.data), command, models)
         return X, y, groups, f"{args.data}, {len(y)} poses"
     from .datasets import load_synthetic, make_crossing_poses
@@ -239,32 +267,46 @@ def _usable_only(X, y, groups, args, source, command, models):
     return X, y[keep], None if groups is None else groups[keep]
 
 
-def _from_frame(frame, layout, label_column, group_column, source, command):
-    """Pose columns, labels and pedestrians of a tidy pose table."""
-    if label_column not in frame:
-        raise ValueError(
-            f"{source} has no label column {label_column!r}; its columns are "
-            f"{list(frame.columns)[:12]}... (set --label-column)."
+def _paper_filters(frame, args, source, command):
+    """``--paper-filters``: :func:`skcross.datasets.filter_poses` on ``frame``, with its
+    report printed."""
+    from .datasets import filter_poses
+
+    kept, report = filter_poses(frame, layout=args.layout, return_report=True)
+    report.what = "rows"
+    print(f"skcross {command}: {source}: the paper's filters:\n{report}", file=sys.stderr)
+    if kept.empty:
+        raise CommandError(
+            f"{source}: no pose is left after the paper's filters; nothing to {command}."
         )
-    spec = get_layout(layout)
-    columns = [name for name in keypoint_columns(spec, confidence=True) if name in frame]
-    used = gathered_keypoints(spec)
-    absent = [name for name in keypoint_columns(spec, keypoints=used) if name not in frame]
-    if absent:
-        raise ValueError(
-            f"{source} lacks the {layout} keypoint columns {absent}; it needs "
-            "<keypoint>_x, <keypoint>_y (and optionally <keypoint>_c) columns for "
-            f"{list(used)} (set --layout for another keypoint layout)."
-        )
-    check_numbers(frame, columns, source)
-    if group_column in frame:
-        groups = frame[group_column].to_numpy()
-    else:
-        groups = None
+    return kept
+
+
+def _from_frame(frame, args, label_column, group_column, source, command):
+    """Pose columns, labels and pedestrians of a tidy pose table
+    (:func:`skcross.datasets.load_pose_table`, with ``--where``); resolves
+    ``args.layout`` from its columns when not given, and prints what was left out."""
+    from .datasets._pose_table import load_pose_table, parse_where
+
+    if group_column not in frame:
         print(
             f"skcross {command}: warning: {source} has no pedestrian column "
             f"{group_column!r}; folds are stratified by class only, so one "
             "pedestrian's poses may sit on both sides (set --group-column).",
             file=sys.stderr,
         )
-    return frame[columns], frame[label_column].to_numpy(dtype=object), groups
+        group_column = None
+    X, y, groups = load_pose_table(
+        frame,
+        label_column=label_column,
+        group_column=group_column,
+        layout=args.layout,
+        where=parse_where(getattr(args, "where", None)),
+        source=source,
+    )
+    args.layout = X.attrs["layout"]
+    report = X.attrs["filter_report"]
+    if any(count for _, count in report.steps):
+        report.what = "rows"
+        print(f"skcross {command}: {source}:\n{report}", file=sys.stderr)
+    return X, y, groups

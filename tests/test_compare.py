@@ -25,7 +25,8 @@ from skcross.model_selection import ComparisonResult, PaperSplit, compare_models
 from helpers import crossing_poses
 
 TINY_MLP = {"mlp__hidden_layer_sizes": [(16, 16)], "mlp__max_epochs": [30]}
-SCORES = ["accuracy", "balanced_accuracy", "recall_C", "recall_NC", "recall_LONG"]
+# the headline first: balanced accuracy and the recalls, then plain accuracy
+SCORES = ["balanced_accuracy", "recall_C", "recall_NC", "recall_LONG", "accuracy"]
 
 
 @pytest.fixture(scope="module")
@@ -254,11 +255,19 @@ def test_a_missing_or_unknown_class_is_an_error(poses):
         compare_models(["logreg"], X, y_other, groups=groups)
 
 
-def test_a_training_part_without_a_class_is_an_error():
+def test_a_class_of_one_pedestrian_is_refused_saying_how_many_it_has():
     X, y, groups = crossing_poses(n_pedestrians=9, poses_per_pedestrian=3)
     keep = (y != "LONG") | (groups == "ped_2")  # one LONG pedestrian only
-    with pytest.raises(ValueError, match=r"training part has no poses of class \['LONG'\]"):
+    with pytest.raises(ValueError, match=r"LONG has 1 pedestrian \('ped_2', 3 poses\)"):
         compare_models(["logreg"], X[keep], y[keep], groups=groups[keep], cv=3)
+
+
+def test_a_training_part_without_a_class_is_an_error():
+    X, y, groups = crossing_poses(n_pedestrians=9, poses_per_pedestrian=3)
+    test = np.isin(groups, np.unique(groups[y == "LONG"]))  # every LONG pedestrian tested
+    cv = [(np.flatnonzero(~test), np.flatnonzero(test))]
+    with pytest.raises(ValueError, match=r"training part has no poses of class \['LONG'\]"):
+        compare_models(["logreg"], X, y, groups=groups, cv=cv)
 
 
 def test_too_few_pedestrians_for_the_inner_folds_is_an_error():

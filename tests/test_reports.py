@@ -43,7 +43,12 @@ def test_per_class_report_reproduces_the_papers_table():
         ["NC", "862", "797", "92.46%"],
         ["LONG", "724", "561", "77.49%"],
         ["ALL", "2212", "1797", "81.24%"],
+        # the headline: the mean of the class recalls, which C-heavy data cannot inflate
+        ["balanced", "accuracy", "(mean", "class", "recall):", "80.02%"],
     ]
+    assert report.attrs["balanced_accuracy"] == pytest.approx(
+        (439 / 626 + 797 / 862 + 561 / 724) / 3
+    )
 
 
 def test_per_class_report_edge_cases():

@@ -1,5 +1,7 @@
 """``skcross train``: arguments checked before any work, a held-out score, a model file."""
 
+import json
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -47,7 +49,10 @@ def test_trains_on_a_csv_prints_the_held_out_score_and_writes_the_model(
     assert meta["layout"] == "coco18" and meta["classes"] == ["C", "LONG", "NC"]
     table = pd.read_csv(poses_csv)
     assert model.predict(table[meta["feature_names_in"]]).shape == (240,)
-    assert [p.name for p in out.parent.iterdir()] == ["paper.skcross"]
+    # the held-out scores beside the model, as the model file records them
+    assert sorted(p.name for p in out.parent.iterdir()) == ["paper.metrics.json", "paper.skcross"]
+    metrics = json.loads((out.parent / "paper.metrics.json").read_text())
+    assert metrics["scores"] == meta["scores"] and metrics["model_file"] == "paper.skcross"
 
 
 @pytest.mark.parametrize("name, step", [("svm", "svm"), ("logreg", "logreg")])
@@ -102,7 +107,7 @@ def test_help_lists_every_model_name_plainly(capsys):
         (
             lambda label: label.str.lower(),
             [],
-            "the --data column 'label' has no poses of class ['C', 'NC', 'LONG']",
+            "the --data column 'label' holds labels ['c', 'long', 'nc'] outside --labels",
         ),
         (
             lambda label: label,

@@ -54,7 +54,6 @@ import numpy as np
 import pandas as pd
 from sklearn.utils._param_validation import Interval, StrOptions, validate_params
 
-from .._classes import CLASSES
 from ..pose._convert import convert_layout
 from ..pose._input import keypoint_xy
 from ..pose._layouts import (
@@ -62,107 +61,22 @@ from ..pose._layouts import (
     available_layouts,
     detect_layout,
     get_layout,
-    keypoint_column,
     keypoint_columns,
 )
-from ._readers import read_openpose
+from ._filters import (
+    FilterReport,
+    label_counts,
+    remove_low_confidence,
+    remove_narrow_boxes,
+    stable_confidences,
+)
+from ._formats import read_poses
 
-__all__ = ["MAPPINGS", "FilterReport", "load_jaad", "load_jaad_boxes"]
+__all__ = ["MAPPINGS", "load_jaad", "load_jaad_boxes"]
 
 MAPPINGS = ("paper", "cross")
 BOX_COLUMNS = ["xtl", "ytl", "xbr", "ybr"]
 _BEHAVIOUR = ["action", "cross", "look", "reaction", "occlusion"]
-
-
-class FilterReport:
-    """How many items a chain of filters started with, removed and kept.
-
-    Parameters
-    ----------
-    what : str
-        What is counted, e.g. ``"annotated pedestrian boxes"``.
-    total : int
-        How many there were before the first filter.
-
-    Attributes
-    ----------
-    steps : list of (str, int)
-        Each filter's description and how many it removed, in order.
-    labels : dict
-        Label counts of what was kept (set by the loader).
-    notes : list of str
-        What else the loader left out that is not counted in ``total``,
-        printed after the counts (e.g. pose detections in no box).
-
-    Examples
-    --------
-    >>> from skcross.datasets import FilterReport
-    >>> report = FilterReport("boxes", 10)
-    >>> report.remove("box width <= 60 px", 3)
-    >>> report.kept
-    7
-    >>> print(report)
-    10 boxes
-      - 3 removed: box width <= 60 px
-      = 7 kept
-    """
-
-    def __init__(self, what, total):
-        self.what = what
-        self.total = int(total)
-        self.steps = []
-        self.labels = {}
-        self.notes = []
-
-    def remove(self, reason, count):
-        """Record that the filter ``reason`` removed ``count`` items.
-
-        Parameters
-        ----------
-        reason : str
-            What the filter removes, e.g. ``"box width <= 60 px"``.
-        count : int
-            How many items it removed.
-        """
-        self.steps.append((reason, int(count)))
-
-    @property
-    def kept(self):
-        """Items left after every filter."""
-        return self.total - sum(n for _, n in self.steps)
-
-    @property
-    def removed(self):
-        """``{reason: count}`` for every filter, in order."""
-        return dict(self.steps)
-
-    def to_frame(self):
-        """Return the report as a DataFrame.
-
-        Returns
-        -------
-        DataFrame
-            One row per filter: ``step``, ``removed``, ``remaining``.
-        """
-        remaining = self.total - np.cumsum([n for _, n in self.steps], dtype=int)
-        return pd.DataFrame(
-            {
-                "step": [reason for reason, _ in self.steps],
-                "removed": [n for _, n in self.steps],
-                "remaining": remaining,
-            }
-        )
-
-    def __str__(self):
-        lines = [f"{self.total} {self.what}"]
-        lines += [f"  - {n} removed: {reason}" for reason, n in self.steps]
-        kept = f"  = {self.kept} kept"
-        if self.labels:
-            kept += " (" + ", ".join(f"{k} {v}" for k, v in self.labels.items()) + ")"
-        return "\n".join(lines + [kept] + [f"  ({note})" for note in self.notes])
-
-    def __repr__(self):
-        return f"<FilterReport: {self.kept} of {self.total} {self.what} kept>"
 
 
 def _video_name(video):
@@ -350,14 +264,9 @@ def load_jaad_boxes(jaad_root, *, mapping="paper", videos=None, return_report=Fa
     for why, count in reason[left_out].value_counts(sort=False).sort_index().items():
         report.remove(f"no label under mapping {mapping!r} ({why})", count)
     boxes = boxes[~left_out].reset_index(drop=True)
-    report.labels = _label_counts(boxes.label)
+    report.labels = label_counts(boxes.label)
     boxes.attrs["filter_report"] = report
     return (boxes, report) if return_report else boxes
-
-
-def _label_counts(labels):
-    counts = labels.value_counts()
-    return {k: int(counts.get(k, 0)) for k in CLASSES}
 
 
 def _convert(poses, source, layout):
@@ -508,15 +417,22 @@ def load_jaad(
        ``min_mean_confidence`` (0.6), then those with any stable keypoint
        below ``min_keypoint_confidence`` (0.5), as in the paper.
 
+    The box-width and confidence filters are :func:`filter_poses`'s, which
+    applies them to any pose table, counted the same way.
+
     Parameters
     ----------
     jaad_root : str or Path
         The JAAD folder with ``annotations/`` and ``annotations_attributes/``.
     poses : str, Path or DataFrame
-        A folder of OpenPose JSON (read with :func:`read_openpose`), or a
-        pose table from :func:`read_openpose` / :func:`read_alphapose`
-        (``video``, ``frame`` and keypoint columns; video names like
-        ``"video_0054"``, frame numbers as in JAAD, from 0).
+        The pose estimator's output for the JAAD frames, in any format of
+        :func:`read_poses` (read with it): a folder of OpenPose JSON, an
+        AlphaPose results JSON (image ids such as
+        ``"video_0054/00193.jpg"``), an MMPose predictions JSON or folder,
+        ultralytics results, or a tidy pose table; or a table a reader
+        returned (``video``, ``frame`` and keypoint columns). Video names
+        like ``"video_0054"``, frame numbers as in JAAD, from 0. The same
+        poses give the same table whichever format holds them.
     mapping : {"paper", "cross"}, default="paper"
         Label mapping (module docs).
     min_box_width : float or None, default=60
@@ -581,9 +497,7 @@ def load_jaad(
     boxes, report = load_jaad_boxes(jaad_root, mapping=mapping, videos=videos, return_report=True)
     report.what = "annotated pedestrian boxes"
     if min_box_width is not None:
-        narrow = (boxes.xbr - boxes.xtl) <= min_box_width
-        report.remove(f"box width <= {min_box_width:g} px", narrow.sum())
-        boxes = boxes[~narrow].reset_index(drop=True)
+        boxes = boxes[remove_narrow_boxes(boxes, min_box_width, report)].reset_index(drop=True)
     if drop_occluded is not None:
         hidden = ["full"] if drop_occluded == "full" else ["part", "full"]
         occluded = boxes.occlusion.isin(hidden)
@@ -594,7 +508,7 @@ def load_jaad(
         path = Path(poses)
         if not path.exists():
             raise FileNotFoundError(f"Pose output not found: {path}")
-        poses = read_openpose(path)
+        poses = read_poses(path)
     missing = [c for c in ("video", "frame") if c not in poses.columns]
     if missing:
         raise ValueError(f"The pose table lacks the columns {missing}.")
@@ -634,27 +548,13 @@ def load_jaad(
             "removed; they are not in the table"
         )
     keypoints = converted[kp_columns].iloc[match].reset_index(drop=True)
-    conf_columns = [keypoint_column(kp, "c") for kp in STABLE_KEYPOINTS]
-    conf = stable_view[conf_columns].iloc[match].to_numpy(dtype=float)
-    conf = np.nan_to_num(conf)
-
-    keep = np.ones(len(boxes), dtype=bool)
-    if min_mean_confidence is not None:
-        low_mean = conf.mean(axis=1) < min_mean_confidence
-        report.remove(
-            f"mean confidence of the 9 stable keypoints < {min_mean_confidence:g}",
-            low_mean.sum(),
-        )
-        keep &= ~low_mean
-    if min_keypoint_confidence is not None:
-        low_kp = keep & (conf < min_keypoint_confidence).any(axis=1)
-        report.remove(f"a stable keypoint's confidence < {min_keypoint_confidence:g}", low_kp.sum())
-        keep &= ~low_kp
+    conf = stable_confidences(stable_view.iloc[match])
+    keep = remove_low_confidence(conf, min_mean_confidence, min_keypoint_confidence, report)
 
     data = pd.concat(
         [boxes[["video", "ped_id", "frame", "label", *BOX_COLUMNS]], keypoints], axis=1
     )[keep].reset_index(drop=True)
-    report.labels = _label_counts(data.label)
+    report.labels = label_counts(data.label)
     data.attrs = {
         "filter_report": report,
         "layout": get_layout(layout).name,

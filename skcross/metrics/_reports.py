@@ -21,7 +21,11 @@ def per_class_report(y_true, y_pred, *, labels=CLASSES):
 
     Accuracy is ``correct / total`` (the paper's ``AC = C / T``): per class
     it is the recall of that class, and on the ``ALL`` row the overall
-    accuracy.
+    accuracy. On imbalanced data (73 % of the real JAAD poses are C) the
+    overall accuracy hides a weak class: the headline is the balanced
+    accuracy, the mean of the class rows' recalls, which
+    :func:`format_per_class_report` prints under the table and
+    ``report.attrs["balanced_accuracy"]`` holds.
 
     Parameters
     ----------
@@ -58,6 +62,7 @@ def per_class_report(y_true, y_pred, *, labels=CLASSES):
        NC      1        1   100.00%
      LONG      2        1    50.00%
       ALL      5        3    60.00%
+    balanced accuracy (mean class recall): 66.67%
     """
     y_true = np.asarray(y_true, dtype=object)
     y_pred = np.asarray(y_pred, dtype=object)
@@ -83,7 +88,14 @@ def per_class_report(y_true, y_pred, *, labels=CLASSES):
     totals = report["Total"].to_numpy(dtype=float)
     with np.errstate(invalid="ignore", divide="ignore"):  # empty class -> NaN
         report["Accuracy"] = np.where(totals > 0, report["Correct"] / totals, np.nan)
+    report.attrs["balanced_accuracy"] = _balanced_accuracy(report)
     return report
+
+
+def _balanced_accuracy(report):
+    """The mean of the class rows' recalls (a class without poses has none)."""
+    recalls = report.loc[report["Class"] != "ALL", "Accuracy"]
+    return float(recalls.mean()) if recalls.notna().any() else np.nan
 
 
 def format_per_class_report(report):
@@ -97,7 +109,8 @@ def format_per_class_report(report):
     Returns
     -------
     str
-        The table, one line per row of ``report``.
+        The table, one line per row of ``report``, then the balanced
+        accuracy (the mean of the class rows' recalls; the headline score).
 
     Examples
     --------
@@ -106,9 +119,11 @@ def format_per_class_report(report):
     >>> print(format_per_class_report(report).splitlines()[2])
        NC      2        1    50.00%
     """
-    return report.to_string(
+    table = report.to_string(
         index=False, formatters={"Accuracy": lambda value: f"{100 * value:.2f}%"}
     )
+    balanced = _balanced_accuracy(report)
+    return f"{table}\nbalanced accuracy (mean class recall): {100 * balanced:.2f}%"
 
 
 def _axes(ax, figsize):
@@ -169,7 +184,8 @@ def plot_fold_scores(scores, metric="accuracy", *, ax=None):
         Tidy scores with columns ``model``, ``fold``, ``metric``, ``value``
         (:attr:`skcross.model_selection.ComparisonResult.scores`).
     metric : str, default="accuracy"
-        Which metric to plot.
+        Which metric to plot (:meth:`ComparisonResult.plot` defaults to the
+        headline, ``"balanced_accuracy"``).
     ax : matplotlib Axes, optional
         Where to draw; by default a new figure (see :func:`plot_confusion_matrix`).
 

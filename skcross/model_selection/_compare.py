@@ -21,7 +21,7 @@ from sklearn.utils import check_random_state, indexable
 from sklearn.utils._indexing import _safe_indexing
 from sklearn.utils.parallel import Parallel, delayed
 
-from .._classes import CLASSES, check_labels, check_no_missing
+from .._classes import CLASSES, check_class_groups, check_labels, check_no_missing
 from .._pipelines import (
     available_models,
     default_param_grid,
@@ -52,7 +52,7 @@ def compare_models(
     inner_cv=3,
     param_grids=None,
     scoring=None,
-    search_scoring="accuracy",
+    search_scoring="balanced_accuracy",
     labels=CLASSES,
     layout="coco18",
     reference=None,
@@ -104,11 +104,12 @@ def compare_models(
         A one-point grid such as ``{"mlp__max_epochs": [10]}`` just sets the
         parameter.
     scoring : str, callable, list or dict, optional
-        Test-fold metrics as scikit-learn scorers. None gives
-        ``accuracy``, ``balanced_accuracy`` and ``recall_<label>`` for each
-        label. ``fit_time`` and ``predict_time`` (seconds; ``fit_time``
-        includes the inner search) are always recorded.
-    search_scoring : str or callable, default="accuracy"
+        Test-fold metrics as scikit-learn scorers. None gives the headline
+        ``balanced_accuracy`` (the mean of the classes' recalls, which the
+        majority class cannot inflate), ``recall_<label>`` for each label,
+        then ``accuracy``. ``fit_time`` and ``predict_time`` (seconds;
+        ``fit_time`` includes the inner search) are always recorded.
+    search_scoring : str or callable, default="balanced_accuracy"
         What the inner grid search maximizes.
     labels : sequence of str, default=("C", "NC", "LONG")
         The classes, at least 2.
@@ -145,7 +146,9 @@ def compare_models(
     ValueError
         For an unknown model name, a grid key the model lacks, fewer than 2
         ``labels``, a class of them missing from ``y`` (or a label outside them), fewer
-        pedestrians than folds, or an outer training part missing a class.
+        pedestrians than folds, a class with fewer than 2 pedestrians (with
+        ``groups``; the message says how many it has), or an outer training
+        part missing a class.
 
     Warns
     -----
@@ -180,6 +183,8 @@ def compare_models(
     if groups is not None:
         check_no_missing("groups", np.asarray(groups, dtype=object))
     labels = check_labels(y, labels)
+    if groups is not None:
+        check_class_groups(y, groups, option="labels= / --labels")
     y = _as_class_array(y)
     if reference is None:
         reference = "mlp" if "mlp" in estimators else next(iter(estimators))
@@ -497,14 +502,14 @@ def _default_metrics(y_true, y_pred, labels):
         # a prediction outside the classes present in this test part is
         # simply wrong; a class absent from it gets NaN recall (warned above)
         warnings.simplefilter("ignore", UserWarning)
-        metrics = {
-            "accuracy": accuracy_score(y_true, y_pred),
-            "balanced_accuracy": balanced_accuracy_score(y_true, y_pred),
-        }
+        # the headline first: balanced accuracy and the recalls, which the
+        # majority class cannot inflate (73 % of the real JAAD poses are C)
+        metrics = {"balanced_accuracy": balanced_accuracy_score(y_true, y_pred)}
         recalls = recall_score(
             y_true, y_pred, labels=list(labels), average=None, zero_division=np.nan
         )
     metrics.update({f"recall_{label}": value for label, value in zip(labels, recalls, strict=True)})
+    metrics["accuracy"] = accuracy_score(y_true, y_pred)
     return metrics
 
 

@@ -267,12 +267,12 @@ class ComparisonResult:
         report = self.robustness_report(model, X, layout=layout, min_confidence=min_confidence)
         return plot_robustness(report, ax=ax, title=f"{model}: accuracy by missing keypoints")
 
-    def plot(self, metric="accuracy", *, ax=None):
+    def plot(self, metric="balanced_accuracy", *, ax=None):
         """Plot each model's ``metric`` on each outer fold (see :func:`plot_fold_scores`).
 
         Parameters
         ----------
-        metric : str, default="accuracy"
+        metric : str, default="balanced_accuracy"
             One of :attr:`metrics`.
         ax : matplotlib Axes, default=None
             Where to draw; a new figure when None.

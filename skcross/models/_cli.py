@@ -5,17 +5,29 @@
     skcross train --out model.skcross                       # synthetic default data
     skcross train --data poses.csv --model svm --out svm.skcross
     skcross train --jaad JAAD --openpose openpose_json --out jaad.skcross
+    skcross train --data poses.parquet --label-column label_paper --where split=train \
+        --model robust --out robust.skcross
 
 Every argument and the output path are checked before any data is read or
 any model trained; problems are one line (``skcross train: error: ...``).
+
+It prints the held-out score: balanced accuracy (the headline), the recall
+of each class, the confusion matrix, then accuracy and macro F1; and writes
+them, with the data summary and the recipe, to ``<out stem>.metrics.json``
+beside the model file (``robust.metrics.json``), atomically. On a terminal
+(stderr a TTY) it shows the progress of the fits: a line per fit and, for
+the MLP models, skorch's progress bar and epoch table, on stderr; piped or
+redirected it is quiet (``--progress`` / ``--no-progress`` choose).
 """
 
+import contextlib
 import json
 import sys
 import time
+from argparse import BooleanOptionalAction
 from pathlib import Path
 
-from .._io import check_output_file
+from .._io import _write_json, check_output_file
 from .._pipelines import canonical_model_name
 from .._pose_data_cli import (
     add_labels_argument,
@@ -70,6 +82,13 @@ def register(subparsers):
     parser.add_argument(
         "--seed", type=int, default=0, help="seed of the split and the model (default 0)"
     )
+    parser.add_argument(
+        "--progress",
+        action=BooleanOptionalAction,
+        default=None,
+        help="show the fits' progress on stderr (a line per fit; the MLP's epoch log); "
+        "default: when stderr is a terminal",
+    )
     # the data loading shared with ``skcross compare`` reads its --quick
     parser.set_defaults(func=run_train, quick=False)
     return parser
@@ -106,6 +125,38 @@ def _check_args(args):
         if folder is not None and not folder.is_dir():
             raise FileNotFoundError(f"{flag} {folder}: no such folder.")
     check_output_file(args.out, "--out")
+    check_output_file(metrics_path(args.out), "--out's metrics file")
+
+
+def metrics_path(out):
+    """The metrics JSON written beside the model file ``out``: ``<stem>.metrics.json``."""
+    out = Path(out)
+    return out.with_name(f"{out.stem}.metrics.json")
+
+
+def format_scores(scores):
+    """The held-out scores of :func:`train_model` as ``skcross train`` prints them."""
+    recall = scores["recall"]
+    matrix = scores["confusion_matrix"]
+    labels = matrix["labels"]
+    width = max(6, *(len(label) + 1 for label in labels))
+    shown = "  ".join(
+        f"{label} {'-' if value is None else f'{value:.3f}'}" for label, value in recall.items()
+    )
+    lines = [
+        f"held-out score ({scores['n_test']} poses of {scores['n_test_pedestrians']} "
+        f"pedestrians; {scores['split']}):",
+        f"  balanced accuracy {scores['balanced_accuracy']:.3f}",
+        f"  recall  {shown}",
+        "  confusion matrix (rows: true class, columns: predicted):",
+        "  " + " " * width + "".join(f"{label:>{width}}" for label in labels),
+    ]
+    lines += [
+        "  " + f"{label:<{width}}" + "".join(f"{n:>{width}}" for n in row)
+        for label, row in zip(labels, matrix["counts"], strict=True)
+    ]
+    lines.append(f"  accuracy {scores['accuracy']:.3f}  macro F1 {scores['f1_macro']:.3f}")
+    return "\n".join(lines)
 
 
 def run_train(args):
@@ -137,25 +188,32 @@ def run_train(args):
         "random_state": args.seed,
         "command": "skcross train",
     }
-    model, metadata = train_model(
-        model,
-        X,
-        y,
-        groups,
-        labels=labels,
-        test_size=args.test_size,
-        random_state=args.seed,
-        description=description,
-        recipe=recipe,
-    )
-    scores = metadata["scores"]
-    print(
-        f"held-out score ({scores['n_test']} poses of {scores['n_test_pedestrians']} "
-        f"pedestrians; {scores['split']}):\n"
-        f"  accuracy {scores['accuracy']:.3f}  balanced accuracy "
-        f"{scores['balanced_accuracy']:.3f}  macro F1 {scores['f1_macro']:.3f}"
-    )
+    progress = sys.stderr.isatty() if args.progress is None else args.progress
+    # skorch prints its epoch table on stdout: on stderr here, beside the progress bar,
+    # so that stdout holds the results only
+    log = contextlib.redirect_stdout(sys.stderr) if progress else contextlib.nullcontext()
+    with log:
+        model, metadata = train_model(
+            model,
+            X,
+            y,
+            groups,
+            labels=labels,
+            test_size=args.test_size,
+            random_state=args.seed,
+            description=description,
+            recipe=recipe,
+            verbose=int(progress),
+        )
+    print(format_scores(metadata["scores"]))
     save_model(model, args.out, metadata=metadata)
     print(f"model fitted on all {len(y)} poses written to {args.out}")
+    metrics = {
+        "model_file": args.out.name,
+        "command": getattr(args, "command_line", None),
+        **metadata,
+    }
+    _write_json(metrics, metrics_path(args.out))
+    print(f"held-out scores written to {metrics_path(args.out)}")
     print(f"skcross train: done in {time.perf_counter() - started:.1f} s", file=sys.stderr)
     return 0

@@ -9,10 +9,10 @@ from numbers import Real
 import numpy as np
 import pandas as pd
 
-from .._classes import CLASSES, check_labels
+from .._classes import CLASSES, check_class_groups, check_labels
 from .._pipelines import available_models, canonical_model_name, make_model, model_aliases
 
-__all__ = ["TRAINABLE_MODELS", "make_trainable_model", "train_model"]
+__all__ = ["TRAINABLE_MODELS", "held_out_scores", "make_trainable_model", "train_model"]
 
 #: ``skcross train --model`` names -> :func:`skcross.make_model` names: every
 #: name of :func:`skcross.available_models`, and its aliases (``"paper"``).
@@ -78,6 +78,12 @@ def make_trainable_model(name, layout="coco18", *, params=None, random_state=0):
     return model.set_params(**seeds)
 
 
+def _classes_of(y):
+    """The classes of ``y``: the crossing states in C, NC, LONG order, then any other."""
+    found = pd.unique(y).tolist()
+    return [c for c in CLASSES if c in found] + [v for v in found if v not in CLASSES]
+
+
 def _class_counts(y):
     labels, counts = np.unique(np.asarray(y, dtype=object).astype(str), return_counts=True)
     return {str(label): int(count) for label, count in zip(labels, counts, strict=True)}
@@ -113,6 +119,7 @@ def train_model(
     random_state=0,
     description=None,
     recipe=None,
+    verbose=0,
 ):
     """Score ``model`` on held-out pedestrians, then fit it on all the data.
 
@@ -147,6 +154,11 @@ def train_model(
         Where the data came from, recorded in the metadata.
     recipe : dict, optional
         How the model was made (model name, parameters, ...), recorded as is.
+    verbose : int, default=0
+        1 prints a line on stderr before each of the two fits and turns on
+        the epoch log of every :class:`~skcross.PoseMLPClassifier` step
+        (its ``verbose``, skorch's progress bar and epoch table) during the
+        fits; the returned model keeps the ``verbose`` it was given.
 
     Returns
     -------
@@ -154,17 +166,23 @@ def train_model(
         ``model`` fitted on all of ``X``.
     metadata : dict
         ``data`` (description, poses, pedestrians, class counts), ``scores``
-        (``accuracy``, ``balanced_accuracy``, ``f1_macro`` on the held-out
-        poses, ``n_test``, ``n_test_pedestrians``, ``split``) and ``recipe``;
-        pass it to :func:`save_model`.
+        and ``recipe``; pass it to :func:`save_model`. ``scores``, on the
+        held-out poses: ``balanced_accuracy`` (the headline: the mean of the
+        classes' recalls, which the majority class cannot inflate),
+        ``recall`` (``{class: recall}``), ``confusion_matrix``
+        (``{"labels": [...], "counts": rows of true classes, columns of
+        predicted ones}``), ``accuracy``, ``f1_macro``, ``n_test``,
+        ``n_test_pedestrians`` and ``split``.
 
     Raises
     ------
     ValueError
         For labels other than ``labels`` or fewer than 2 classes (naming the
         classes found), a bad ``test_size``, or fewer pedestrians than the
-        split needs, or too few poses per class for its folds (the message
-        gives each class's poses and pedestrians).
+        split needs, a class with fewer than 2 pedestrians (then it is never
+        both learned and scored; the message says how many it has), or too
+        few poses per class for its folds (the message gives each class's
+        poses and pedestrians).
 
     Examples
     --------
@@ -176,14 +194,13 @@ def train_model(
     (300, True)
     """
     from sklearn.base import clone
-    from sklearn.metrics import accuracy_score, balanced_accuracy_score, f1_score
     from sklearn.model_selection import StratifiedGroupKFold
 
     if not isinstance(test_size, Real) or not 0 < test_size <= 0.5:
         raise ValueError(f"test_size must be in (0, 0.5]; got {test_size!r}.")
     y = np.asarray(y, dtype=object)
     # a one-class model scores 1.000 and answers that class for every pose
-    check_labels(y, pd.unique(y) if labels is None else labels)
+    classes = list(check_labels(y, _classes_of(y) if labels is None else labels))
     grouped = groups is not None
     groups = np.asarray(groups) if grouped else np.arange(len(y))
     if len(groups) != len(y):
@@ -195,11 +212,16 @@ def train_model(
             f"a held-out split of {test_size:g} needs at least {n_splits} pedestrians; "
             f"the data has {n_groups}."
         )
+    if grouped:
+        check_class_groups(y, groups, option="labels= / --labels")
     _check_class_sizes(y, groups, n_splits, test_size)
     splitter = StratifiedGroupKFold(n_splits=n_splits, shuffle=True, random_state=random_state)
     train, test = next(splitter.split(np.zeros(len(y)), y, groups))
-    held_out = clone(model).fit(_rows(X, train), y[train])
-    predicted = held_out.predict(_rows(X, test))
+    held_out = clone(model)
+    with _epoch_log(held_out, verbose):
+        _say(verbose, f"fit 1 of 2: held-out score, on {len(train)} poses")
+        held_out.fit(_rows(X, train), y[train])
+    predicted = np.asarray(held_out.predict(_rows(X, test)), dtype=object)
     scores = {
         "split": (
             f"first fold of StratifiedGroupKFold(n_splits={n_splits}, shuffle=True, "
@@ -208,9 +230,7 @@ def train_model(
         ),
         "n_test": int(len(test)),
         "n_test_pedestrians": int(len(np.unique(groups[test]))),
-        "accuracy": float(accuracy_score(y[test], predicted)),
-        "balanced_accuracy": float(balanced_accuracy_score(y[test], predicted)),
-        "f1_macro": float(f1_score(y[test], predicted, average="macro")),
+        **held_out_scores(y[test], predicted, classes),
     }
     data = {
         "description": description,
@@ -218,8 +238,80 @@ def train_model(
         "n_pedestrians": int(n_groups) if grouped else None,
         "class_counts": _class_counts(y),
     }
-    model.fit(X, y)
+    with _epoch_log(model, verbose):
+        _say(verbose, f"fit 2 of 2: the model to ship, on all {len(y)} poses")
+        model.fit(X, y)
     return model, {"data": data, "scores": scores, "recipe": recipe}
+
+
+def held_out_scores(y_true, y_pred, labels):
+    """The held-out scores :func:`train_model` records: balanced accuracy, recall per
+    class, the confusion matrix, accuracy and macro F1, as plain JSON values."""
+    import warnings
+
+    from sklearn.metrics import (
+        accuracy_score,
+        balanced_accuracy_score,
+        confusion_matrix,
+        f1_score,
+        recall_score,
+    )
+
+    labels = list(labels)
+    with warnings.catch_warnings():
+        # a class missing from the held-out poses gets NaN recall, said in the output
+        warnings.simplefilter("ignore", UserWarning)
+        recall = recall_score(y_true, y_pred, labels=labels, average=None, zero_division=np.nan)
+        balanced = balanced_accuracy_score(y_true, y_pred)
+        f1 = f1_score(y_true, y_pred, labels=labels, average="macro", zero_division=0)
+    counts = confusion_matrix(y_true, y_pred, labels=labels)
+    return {
+        "balanced_accuracy": float(balanced),
+        "recall": {
+            str(label): None if np.isnan(r) else float(r)
+            for label, r in zip(labels, recall, strict=True)
+        },
+        "confusion_matrix": {
+            "labels": [str(label) for label in labels],
+            "counts": counts.astype(int).tolist(),
+        },
+        "accuracy": float(accuracy_score(y_true, y_pred)),
+        "f1_macro": float(f1),
+    }
+
+
+def _say(verbose, text):
+    if verbose:
+        import sys
+
+        print(f"skcross train: {text}", file=sys.stderr, flush=True)
+
+
+class _epoch_log:
+    """Turn on the epoch log of every :class:`PoseMLPClassifier` step of ``model``
+    for a fit (``verbose``), and give each its own ``verbose`` back after it."""
+
+    def __init__(self, model, verbose):
+        self.model, self.saved = model, {}
+        if verbose:
+            from ..estimators._mlp import PoseMLPClassifier
+
+            params = model.get_params(deep=True)
+            self.saved = {
+                f"{key}__verbose": params[f"{key}__verbose"]
+                for key, value in params.items()
+                if isinstance(value, PoseMLPClassifier)
+            }
+            if isinstance(model, PoseMLPClassifier):
+                self.saved["verbose"] = model.verbose
+
+    def __enter__(self):
+        if self.saved:
+            self.model.set_params(**dict.fromkeys(self.saved, 1))
+
+    def __exit__(self, *exc):
+        if self.saved:
+            self.model.set_params(**self.saved)
 
 
 def _rows(X, index):
