@@ -77,9 +77,13 @@ def add_pose_data_arguments(parser, *, split):
     )
     parser.add_argument(
         "--openpose",
-        metavar="DIR",
+        "--poses",
+        dest="openpose",
+        metavar="PATH",
         type=Path,
-        help="OpenPose JSON output for the JAAD videos (with --jaad)",
+        help="the pose estimator's output for the JAAD videos (with --jaad): a folder of "
+        "OpenPose JSON, an AlphaPose results JSON, MMPose predictions, ... (any format "
+        "skcross predict reads; --poses is another name)",
     )
     parser.add_argument(
         "--mapping",
@@ -158,7 +162,10 @@ def check_source_args(args):
     if args.openpose and not args.jaad:
         raise CommandError("--openpose needs --jaad ROOT (the JAAD annotations).")
     if args.jaad and not args.openpose:
-        raise CommandError("--jaad needs --openpose DIR (the OpenPose JSON output).")
+        raise CommandError(
+            "--jaad needs --openpose DIR (the OpenPose JSON output; or --poses PATH: any "
+            "pose estimator's output)."
+        )
 
 
 def _labels_name(args):
@@ -183,11 +190,11 @@ def _load_pose_data(args, models, command):
     if not args.data:  # the synthetic poses are COCO-18, JAAD's are converted to it
         args.layout = args.layout or "coco18"
     if args.jaad:
-        from .datasets import load_jaad, read_openpose
+        from .datasets import load_jaad
 
         frame, report = load_jaad(
             args.jaad,
-            read_openpose(args.openpose),
+            args.openpose,  # any format read_poses reads
             mapping=args.mapping,
             layout=args.layout,
             return_report=True,

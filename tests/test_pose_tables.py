@@ -131,10 +131,13 @@ def test_filter_poses_on_the_real_alphapose_table(jaad_alphapose_path):
     assert kept.index.tolist() == table.index[wide & confident].tolist()
     assert report.removed["box width <= 60 px"] == (~wide).sum()
     assert report.kept == len(kept) and isinstance(report, FilterReport)
-    # a COCO-17 copy of the same poses: its neck is made of the shoulders
-    coco = convert_layout(table, "halpe26", "coco17").drop(columns=["neck_x", "neck_y", "neck_c"],
-                                                           errors="ignore")  # fmt: skip
-    assert len(filter_poses(coco, layout="coco17")) <= len(table)
+    # a COCO-17 copy of the same poses: its neck's confidence is the lower shoulder's
+    coco = convert_layout(table, "halpe26", "coco17")
+    assert "neck_c" not in coco
+    conf = conf.assign(neck_c=table[["l_shoulder_c", "r_shoulder_c"]].min(axis=1))
+    confident = (conf.mean(axis=1) >= 0.6) & (conf >= 0.5).all(axis=1)
+    kept = filter_poses(coco, layout="coco17")
+    assert kept.index.tolist() == table.index[wide & confident].tolist() != []
 
 
 def test_filter_poses_names_the_columns_it_needs(jaad_alphapose_path):
@@ -325,3 +328,13 @@ def poses_csv_path(tmp_path_factory):
     path = tmp_path_factory.mktemp("data") / "poses.csv"
     make_crossing_poses(240, random_state=0, as_frame=True).frame.to_csv(path, index=False)
     return path
+
+
+def test_train_jaad_reads_alphapose_output_too(jaad_sample_dir, tmp_path, capsys):
+    poses = convert_layout(read_openpose(jaad_sample_dir / "openpose"), "body25", "coco17")
+    results = _as_alphapose(poses, tmp_path / "alphapose-results.json")
+    argv = ["--jaad", str(jaad_sample_dir), "--poses", str(results), "--model", "logreg",
+            "--out", str(tmp_path / "m.skcross")]  # fmt: skip
+    # every pedestrian of the sample crosses: read, filtered, then refused as one class
+    line = _fails(argv, capsys, "has no poses of class ['NC', 'LONG']")
+    assert "found C: 328" in line

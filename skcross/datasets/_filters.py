@@ -175,15 +175,8 @@ def _stable_view(poses, layout):
     spec = get_layout(layout)
     if "neck" in spec.keypoints:
         return poses
-    columns = keypoint_columns(spec, confidence=True)
-    absent = [c for c in columns if c not in poses]
-    if absent:
-        raise ValueError(
-            f"The pose table lacks the {spec.name} columns {absent[:6]}"
-            f"{' ...' if len(absent) > 6 else ''}; the confidence filters need every "
-            "keypoint's <keypoint>_c (or pass min_mean_confidence=None, "
-            "min_keypoint_confidence=None)."
-        )
+    # the confidences it has; filter_poses names the stable ones it lacks
+    columns = [c for c in keypoint_columns(spec, confidence=True) if c in poses]
     if not len(poses):
         return pd.DataFrame(columns=keypoint_columns("coco18", confidence=True), dtype=float)
     return convert_layout(poses[columns], spec, "coco18")

@@ -121,9 +121,10 @@ def _check_args(args):
         raise ValueError("--layout is for --data; --jaad gives COCO-18 poses (leave --layout out).")
     if args.data is not None and not args.data.is_file():
         raise FileNotFoundError(f"--data {args.data}: no such file.")
-    for flag, folder in (("--jaad", args.jaad), ("--openpose", args.openpose)):
-        if folder is not None and not folder.is_dir():
-            raise FileNotFoundError(f"{flag} {folder}: no such folder.")
+    if args.jaad is not None and not args.jaad.is_dir():
+        raise FileNotFoundError(f"--jaad {args.jaad}: no such folder.")
+    if args.openpose is not None and not args.openpose.exists():  # a folder or a file
+        raise FileNotFoundError(f"--openpose {args.openpose}: no such folder or file.")
     check_output_file(args.out, "--out")
     check_output_file(metrics_path(args.out), "--out's metrics file")
 
