@@ -12,7 +12,7 @@ import pandas as pd
 from .._classes import CLASSES, check_class_groups, check_labels
 from .._pipelines import available_models, canonical_model_name, make_model, model_aliases
 
-__all__ = ["TRAINABLE_MODELS", "held_out_scores", "make_trainable_model", "train_model"]
+__all__ = ["TRAINABLE_MODELS", "make_trainable_model", "train_model"]
 
 #: ``skcross train --model`` names -> :func:`skcross.make_model` names: every
 #: name of :func:`skcross.available_models`, and its aliases (``"paper"``).
@@ -230,7 +230,7 @@ def train_model(
         ),
         "n_test": int(len(test)),
         "n_test_pedestrians": int(len(np.unique(groups[test]))),
-        **held_out_scores(y[test], predicted, classes),
+        **_held_out_scores(y[test], predicted, classes),
     }
     data = {
         "description": description,
@@ -244,7 +244,7 @@ def train_model(
     return model, {"data": data, "scores": scores, "recipe": recipe}
 
 
-def held_out_scores(y_true, y_pred, labels):
+def _held_out_scores(y_true, y_pred, labels):
     """The held-out scores :func:`train_model` records: balanced accuracy, recall per
     class, the confusion matrix, accuracy and macro F1, as plain JSON values."""
     import warnings
@@ -263,7 +263,7 @@ def held_out_scores(y_true, y_pred, labels):
         warnings.simplefilter("ignore", UserWarning)
         recall = recall_score(y_true, y_pred, labels=labels, average=None, zero_division=np.nan)
         balanced = balanced_accuracy_score(y_true, y_pred)
-        f1 = f1_score(y_true, y_pred, labels=labels, average="macro", zero_division=0)
+        f1 = f1_score(y_true, y_pred, average="macro")
     counts = confusion_matrix(y_true, y_pred, labels=labels)
     return {
         "balanced_accuracy": float(balanced),
