@@ -1,8 +1,10 @@
 """The data arguments ``skcross compare`` and ``skcross train`` share, and the loading.
 
-``--data`` / ``--jaad --openpose`` / the synthetic default, ``--layout``,
-``--unusable``, ``--label-column``, ``--group-column`` and ``--labels``: read
-into poses, labels and pedestrians the same way for both commands. A module
+``--data`` / ``--jaad --openpose`` (``--poses``) / the synthetic default,
+``--layout``, ``--unusable``, ``--label-column``, ``--group-column``,
+``--where``, ``--paper-filters`` and ``--labels``: read into poses, labels and
+pedestrians the same way for both commands (a ``--data`` table through
+:func:`skcross.datasets.load_pose_table`, as the API reads it). A module
 of its own, below both commands, so neither imports the other.
 """
 

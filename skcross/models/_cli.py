@@ -48,7 +48,9 @@ def register(subparsers):
             "Score a model on held-out pedestrians (a grouped split), then fit it on all "
             "the data and write it, with its metadata (layout, classes, data summary, "
             "scores, version), to a model file that skcross.load_model reads. Without "
-            "a data argument it trains on the embedded synthetic data set."
+            "a data argument it trains on the embedded synthetic data set. It prints the "
+            "held-out balanced accuracy (the headline), each class's recall, the confusion "
+            "matrix, accuracy and macro F1, and writes them to <stem>.metrics.json."
         ),
     )
     add_pose_data_arguments(parser, split="the held-out split never splits one")
@@ -71,7 +73,11 @@ def register(subparsers):
         "parses (--param max_epochs=20 --param hidden_layer_sizes=[256,256]); repeatable",
     )
     parser.add_argument(
-        "--out", metavar="FILE", type=Path, required=True, help="model file to write"
+        "--out",
+        metavar="FILE",
+        type=Path,
+        required=True,
+        help="model file to write; the held-out scores also go to <stem>.metrics.json beside it",
     )
     parser.add_argument(
         "--test-size",
