@@ -147,8 +147,8 @@ def compare_models(
         For an unknown model name, a grid key the model lacks, fewer than 2
         ``labels``, a class of them missing from ``y`` (or a label outside them), fewer
         pedestrians than folds, a class with fewer than 2 pedestrians (with
-        ``groups``; the message says how many it has), or an outer training
-        part missing a class.
+        ``groups`` and the default grouped folds; the message says how many it
+        has), or an outer training part missing a class.
 
     Warns
     -----
@@ -183,7 +183,7 @@ def compare_models(
     if groups is not None:
         check_no_missing("groups", np.asarray(groups, dtype=object))
     labels = check_labels(y, labels)
-    if groups is not None:
+    if groups is not None and (cv is None or isinstance(cv, Integral)):  # grouped folds
         check_class_groups(y, groups, option="labels= / --labels")
     y = _as_class_array(y)
     if reference is None:
