@@ -9,7 +9,16 @@ __getattr__, __dir__, _ = _lazy.attach(
         "_agreement": ["track_agreement"],
         "_link": ["link_tracks"],
         "_state_filter": ["CrossingStateFilter"],
+        "_track_model": ["TrackStateClassifier"],
+        "_track_files": ["load_track_model", "save_track_model"],
     },
 )
 
-__all__ = ["CrossingStateFilter", "link_tracks", "track_agreement"]
+__all__ = [
+    "CrossingStateFilter",
+    "TrackStateClassifier",
+    "link_tracks",
+    "load_track_model",
+    "save_track_model",
+    "track_agreement",
+]

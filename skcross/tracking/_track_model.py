@@ -1,0 +1,550 @@
+"""A causal track model: crossing states per frame from a track's recent
+per-pose probabilities and box kinematics, learned from real tracks.
+
+The features are exponentially weighted moving averages (EWMAs) over a
+track's past frames, each a first-order linear recurrence, so that a whole
+table is computed at once (a parallel scan, :func:`_scan`) and one frame at a
+time (:meth:`TrackStateClassifier.update`) with the same numbers.
+"""
+
+from numbers import Integral, Real
+
+import numpy as np
+import pandas as pd
+from sklearn.base import BaseEstimator, ClassifierMixin
+from sklearn.utils._param_validation import Interval, StrOptions
+from sklearn.utils.validation import check_is_fitted, validate_data
+
+from .._classes import CLASSES
+from ..pose._validation import format_rows
+from ._state_filter import CrossingStateFilter
+
+__all__ = ["TrackStateClassifier"]
+
+# the box columns of skcross's tables (reader output, predict output)
+BOX_COLUMNS = ("xtl", "ytl", "xbr", "ybr")
+# contributions below this fraction of a recurrence's value are past its memory
+# (the parallel scan stops there; 1e-18 is below float64 resolution)
+_NEGLIGIBLE = 1e-18
+# a track-age feature saturates here (frames): older tracks look alike
+_AGE_CAP = 300
+
+
+def _decay(half_life):
+    """Per-frame factor of a half-life in frames."""
+    return 0.5 ** (1.0 / half_life)
+
+
+def _scan(c, b, starts, memory):
+    """``y[t] = c[t] * y[t - 1] + b[t]``, row by row (``y[-1] = 0``), restarting
+    at each row of ``starts``; ``c`` of shape (n,) or (n, k), ``b`` (n, k).
+
+    Hillis-Steele doubling: pass ``j`` folds in the rows ``2**j`` back. Passes
+    stop once the longest reach covers ``memory`` rows (a product of that many
+    factors is negligible), so a track of any length costs about
+    ``log2(memory)`` vector passes.
+    """
+    c = np.array(c, dtype=np.float64)
+    if c.ndim == 1:
+        c = np.repeat(c[:, None], b.shape[1], axis=1)
+    y = np.array(b, dtype=np.float64)
+    c[starts] = 0.0
+    n, shift = len(y), 1
+    while shift < min(n, memory):
+        y[shift:] += c[shift:] * y[:-shift]
+        c[shift:] *= c[:-shift]
+        shift *= 2
+    return y
+
+
+class TrackStateClassifier(ClassifierMixin, BaseEstimator):
+    """Causal crossing-state classifier of pedestrian tracks.
+
+    At each frame it reads only the current and past frames of one track:
+    the per-pose class probabilities of any per-pose model (the ``p_*``
+    columns of ``skcross predict``), averaged over several horizons, and
+    the box kinematics: lateral speed and the rate of change of the box
+    height, both relative to the box height and per frame (a gap of missing
+    frames divides the displacement, so a gap is not read as motion), and
+    the number of frames since the last usable pose. A multinomial logistic
+    regression maps these features to C / NC / LONG probabilities. The
+    features are exponentially weighted moving averages (EWMAs) in frame
+    time, so :meth:`update` (one frame at a time, bounded memory) gives the
+    numbers of :meth:`predict_proba`.
+
+    No evidence is said honestly. A frame without a usable pose (NaN
+    probabilities) adds nothing, and every frame without one pulls the
+    averages toward the prior (half-life ``evidence_half_life``); the output
+    is mixed with the prior by the same half-life of the evidence's age (the
+    frames since the last usable pose, :meth:`evidence_age`), and after
+    ``max_evidence_age`` frames without a usable pose there is no state
+    (NaN), as there is none before a track's first usable pose. The prior is
+    uniform (the model is fitted with balanced class weights) or, with
+    ``class_weight=None``, the training frequencies.
+
+    Parameters
+    ----------
+    track : str, default="track"
+        Column of track ids (one pedestrian each).
+    frame : str, default="frame"
+        Column of integer frame numbers.
+    classes : sequence of str, default=("C", "NC", "LONG")
+        The per-pose model's classes: the input columns are ``p_<class>``.
+    box : sequence of 4 str or None, default=("xtl", "ytl", "xbr", "ybr")
+        Box columns (left, top, right, bottom, pixels); None: no kinematics.
+        A row with a NaN box has no kinematic observation.
+    half_lives : tuple of float, default=(1, 4, 16)
+        Horizons (frames) of the EWMAs of probabilities and kinematics.
+    evidence_half_life : float, default=15
+        Frames without a usable pose that halve the evidence.
+    max_evidence_age : int, default=60
+        Frames since the last usable pose after which there is no state.
+    max_box_gap : int, default=10
+        Boxes further apart than this many frames give no speed.
+    C : float, default=1.0
+        Inverse regularisation of the logistic regression.
+    class_weight : "balanced" or None, default="balanced"
+        Class weights of the fit (the real classes are unbalanced).
+
+    Attributes
+    ----------
+    classes_ : ndarray of str
+        Output classes (sorted).
+    coef_ : ndarray of shape (n_classes, n_features)
+        Weights on the standardised features.
+    intercept_ : ndarray of shape (n_classes,)
+    prior_ : ndarray of shape (n_classes,)
+        The belief without evidence.
+    feature_names_ : list of str
+        Names of the track features.
+    n_unlabelled_ : int
+        Training rows without a label (used as context only).
+    n_no_state_ : int
+        Labelled training rows without a state (no evidence), not fitted on.
+    states_ : dict
+        Per-track state of :meth:`update` (bounded: a fixed number of values).
+
+    Examples
+    --------
+    A track standing (NC probabilities, still box), then walking across
+    (C probabilities, box moving sideways):
+
+    >>> import numpy as np, pandas as pd
+    >>> from skcross.tracking import TrackStateClassifier
+    >>> n = 40
+    >>> def track(i, label, p, speed):
+    ...     x = 100 + speed * np.arange(n)
+    ...     return pd.DataFrame({"track": i, "frame": np.arange(n), "p_C": p[0],
+    ...         "p_NC": p[1], "p_LONG": p[2], "xtl": x, "ytl": 100.0, "xbr": x + 40,
+    ...         "ybr": 200.0, "label": label})
+    >>> table = pd.concat([track(0, "NC", (0.3, 0.6, 0.1), 0.0),
+    ...                    track(1, "C", (0.6, 0.3, 0.1), 2.0),
+    ...                    track(2, "LONG", (0.2, 0.2, 0.6), 0.2)], ignore_index=True)
+    >>> model = TrackStateClassifier().fit(table, table["label"])
+    >>> model.predict(table.iloc[[39, 79, 119]]).tolist()
+    ['NC', 'C', 'LONG']
+
+    One frame at a time gives the same numbers:
+
+    >>> rows = table[table.track == 1].to_dict("records")
+    >>> online = [model.update(r["track"], [r["p_C"], r["p_NC"], r["p_LONG"]],
+    ...           frame=r["frame"], box=[r["xtl"], r["ytl"], r["xbr"], r["ybr"]])
+    ...           for r in rows]
+    >>> np.allclose(online, model.predict_proba(table[table.track == 1]))
+    True
+    """
+
+    _parameter_constraints = {
+        "track": [str],
+        "frame": [str],
+        "classes": ["array-like"],
+        "box": ["array-like", None],
+        "half_lives": ["array-like"],
+        "evidence_half_life": [Interval(Real, 0, None, closed="neither")],
+        "max_evidence_age": [Interval(Integral, 0, None, closed="left")],
+        "max_box_gap": [Interval(Integral, 1, None, closed="left")],
+        "C": [Interval(Real, 0, None, closed="neither")],
+        "class_weight": [StrOptions({"balanced"}), None],
+    }
+
+    def __init__(
+        self,
+        *,
+        track="track",
+        frame="frame",
+        classes=CLASSES,
+        box=BOX_COLUMNS,
+        half_lives=(1, 4, 16),
+        evidence_half_life=15,
+        max_evidence_age=60,
+        max_box_gap=10,
+        C=1.0,
+        class_weight="balanced",
+    ):
+        self.track = track
+        self.frame = frame
+        self.classes = classes
+        self.box = box
+        self.half_lives = half_lives
+        self.evidence_half_life = evidence_half_life
+        self.max_evidence_age = max_evidence_age
+        self.max_box_gap = max_box_gap
+        self.C = C
+        self.class_weight = class_weight
+
+    # ---- the input table -------------------------------------------------------
+
+    def _input_classes(self):
+        classes = [str(c) for c in self.classes]
+        if len(classes) < 2 or len(set(classes)) != len(classes):
+            raise ValueError(f"classes must name at least 2 distinct classes; got {classes}.")
+        return classes
+
+    def _numeric_columns(self):
+        columns = [self.frame, *(f"p_{c}" for c in self._input_classes())]
+        if self.box is not None:
+            box = [str(c) for c in self.box]
+            if len(box) != 4:
+                raise ValueError(f"box must name 4 columns (left, top, right, bottom); got {box}.")
+            columns += box
+        return columns
+
+    def _read(self, X, reset):
+        """Tracks, and the numeric columns as floats, of table ``X``."""
+        if not isinstance(X, pd.DataFrame):
+            raise TypeError(
+                f"X must be a DataFrame of track rows (columns {self.track!r}, "
+                f"{self._numeric_columns()}); got {type(X).__name__}."
+            )
+        columns = [self.track, *self._numeric_columns()]
+        missing = [c for c in columns if c not in X.columns]
+        if missing:
+            raise ValueError(
+                f"X has no column {', '.join(map(repr, missing))}; a track table needs "
+                f"{columns}."
+            )
+        values = validate_data(
+            self,
+            X[columns[1:]],
+            reset=reset,
+            dtype=np.float64,
+            ensure_all_finite="allow-nan",
+            ensure_min_samples=0,
+        )
+        tracks = X[self.track].to_numpy()
+        if pd.isna(tracks).any():
+            raise ValueError(
+                f"Column {self.track!r} has missing values at rows "
+                f"{format_rows(np.flatnonzero(pd.isna(tracks)))}."
+            )
+        frames = values[:, 0]
+        if np.isnan(frames).any() or np.any(np.mod(frames, 1) != 0):
+            bad = np.flatnonzero(np.isnan(frames) | (np.mod(frames, 1) != 0))
+            raise ValueError(
+                f"Column {self.frame!r} must hold integer frame numbers; not at rows "
+                f"{format_rows(bad)}."
+            )
+        k = len(self._input_classes())
+        proba, _ = CrossingStateFilter(classes=self._input_classes())._check_proba(
+            values[:, 1 : 1 + k], k, "X's p_* columns"
+        )
+        box = values[:, 1 + k :] if self.box is not None else None
+        return tracks, frames, proba, box
+
+    # ---- features ---------------------------------------------------------------
+
+    def _feature_names(self):
+        names = []
+        for h in self.half_lives:
+            names += [f"log_p_{c}_hl{h:g}" for c in self._input_classes()]
+        names += [f"evidence_hl{h:g}" for h in self.half_lives]
+        if self.box is not None:
+            for h in self.half_lives:
+                names += [f"abs_mean_vx_hl{h:g}", f"mean_abs_vx_hl{h:g}", f"mean_vs_hl{h:g}"]
+        return [*names, "log1p_evidence_age", "log1p_track_age"]
+
+    def _recurrences(self):
+        """Per-frame decays of the EWMAs: (d per half-life, r per frame without evidence)."""
+        half_lives = np.asarray(self.half_lives, dtype=np.float64)
+        if half_lives.ndim != 1 or len(half_lives) == 0 or (half_lives <= 0).any():
+            raise ValueError(f"half_lives must be positive frame counts; got {self.half_lives}.")
+        return _decay(half_lives), _decay(self.evidence_half_life)
+
+    def _memory(self):
+        d, r = self._recurrences()
+        return int(np.ceil(np.log(_NEGLIGIBLE) / np.log(max(d.max(), r)))) + 1
+
+    def _features(self, tracks, frames, proba, box):
+        """Feature rows in input order, and each row's evidence age (NaN: none yet)."""
+        n, k = proba.shape
+        code = pd.factorize(tracks)[0]
+        order = CrossingStateFilter._frame_order(code, tracks, frames, n)
+        code, f, p = code[order], frames[order], proba[order]
+        d, r = self._recurrences()
+        starts = np.r_[True, code[1:] != code[:-1]] if n else np.zeros(0, dtype=bool)
+        start_row = np.maximum.accumulate(np.where(starts, np.arange(n), 0))
+        gap = np.r_[0.0, np.diff(f)] if n else np.zeros(0)
+        usable = ~np.isnan(p).all(axis=1)
+        prior_in = np.full(k, 1.0 / k)
+
+        # frames without evidence pull toward the prior: c = r**(gap - 1) * (d or r)
+        idle = r ** np.maximum(gap - 1, 0)
+        c = idle[:, None] * np.where(usable[:, None], d[None, :], r)
+        dev = np.where(usable[:, None], p - prior_in, 0.0)
+        m = len(d)
+        # (n, m, k + 1): the probabilities' deviations and the evidence weight, per horizon
+        b = np.empty((n, m, k + 1))
+        b[:, :, :k] = (1 - d)[None, :, None] * dev[:, None, :]
+        b[:, :, k] = (1 - d)[None, :] * usable[:, None]
+        y = _scan(
+            np.repeat(c, k + 1, axis=1), b.reshape(n, -1), starts, self._memory()
+        ).reshape(n, m, k + 1)
+        mean_p = np.clip(prior_in + y[:, :, :k], 1e-6, 1.0)
+        parts = [np.log(mean_p).reshape(n, -1), y[:, :, k]]
+
+        if box is not None:
+            b_ = box[order]
+            finite = np.isfinite(b_).all(axis=1) & (b_[:, 3] > b_[:, 1])
+            height = np.where(finite, b_[:, 3] - b_[:, 1], np.nan)
+            cx = (b_[:, 0] + b_[:, 2]) / 2
+            last = np.maximum.accumulate(np.where(finite, np.arange(n), -1)) if n else finite
+            prev = np.r_[-1, last[:-1]] if n else last
+            prev = np.where(prev >= start_row, prev, -1)
+            box_gap = np.where(prev >= 0, f - f[np.maximum(prev, 0)], np.inf)
+            seen = finite & (prev >= 0) & (box_gap <= self.max_box_gap)
+            j = np.maximum(prev, 0)
+            with np.errstate(invalid="ignore", divide="ignore"):
+                mean_h = (height + height[j]) / 2
+                vx = np.where(seen, (cx - cx[j]) / box_gap / mean_h, 0.0)
+                vs = np.where(seen, np.log(height / height[j]) / box_gap, 0.0)
+            kin = np.stack([vx, np.abs(vx), vs], axis=1)
+            ck = idle[:, None] * np.where(seen[:, None], d[None, :], r)
+            bk = (1 - d)[None, :, None] * np.where(seen[:, None], kin, 0.0)[:, None, :]
+            yk = _scan(np.repeat(ck, 3, axis=1), bk.reshape(n, -1), starts, self._memory())
+            yk = yk.reshape(n, m, 3)
+            yk[:, :, 0] = np.abs(yk[:, :, 0])
+            parts.append(yk.reshape(n, -1))
+
+        last_usable = np.maximum.accumulate(np.where(usable, np.arange(n), -1)) if n else usable
+        has = last_usable >= start_row
+        age = np.where(has, f - f[np.maximum(last_usable, 0)], np.nan)
+        track_age = f - f[start_row]
+        parts.append(np.log1p(np.nan_to_num(age, nan=0.0))[:, None])
+        parts.append(np.log1p(np.minimum(track_age, _AGE_CAP))[:, None])
+        features = np.empty((n, sum(p_.shape[1] for p_ in parts)))
+        features[order] = np.concatenate(parts, axis=1)
+        ages = np.empty(n)
+        ages[order] = age
+        return features, ages
+
+    # ---- fit / predict ------------------------------------------------------------
+
+    def fit(self, X, y):
+        """Fit on a table of track rows and their labels.
+
+        Parameters
+        ----------
+        X : DataFrame
+            Rows of tracks, in any order: ``track``, ``frame``, ``p_<class>``
+            and the ``box`` columns.
+        y : array-like of shape (n_rows,)
+            Labels; a missing label (None / NaN) makes a context-only row.
+
+        Returns
+        -------
+        self : TrackStateClassifier
+        """
+        from sklearn.linear_model import LogisticRegression
+
+        self._validate_params()
+        tracks, frames, proba, box = self._read(X, reset=True)
+        y = np.asarray(y, dtype=object)
+        if y.shape != (len(tracks),):
+            raise ValueError(f"y must have one label per row of X ({len(tracks)},); got {y.shape}.")
+        features, ages = self._features(tracks, frames, proba, box)
+        labelled = ~pd.isna(y)
+        state = labelled & (ages <= self.max_evidence_age)
+        if not state.any():
+            raise ValueError("No labelled row of X has a usable pose in its evidence horizon.")
+        self.n_unlabelled_ = int((~labelled).sum())
+        self.n_no_state_ = int((labelled & ~state).sum())
+        Z = features[state]
+        self.mean_ = Z.mean(axis=0)
+        self.scale_ = Z.std(axis=0)
+        self.scale_[self.scale_ == 0] = 1.0
+        labels = y[state].astype(str)
+        model = LogisticRegression(C=self.C, class_weight=self.class_weight, max_iter=2000)
+        model.fit((Z - self.mean_) / self.scale_, labels)
+        self.classes_ = model.classes_
+        self.coef_ = model.coef_
+        self.intercept_ = model.intercept_
+        if self.class_weight == "balanced":
+            self.prior_ = np.full(len(self.classes_), 1.0 / len(self.classes_))
+        else:
+            self.prior_ = np.array([(labels == c).mean() for c in self.classes_])
+        self.feature_names_ = self._feature_names()
+        return self
+
+    def _output(self, features, ages):
+        """Probabilities from feature rows and evidence ages (NaN: no state)."""
+        z = (features - self.mean_) / self.scale_ @ self.coef_.T + self.intercept_
+        z -= z.max(axis=1, keepdims=True)
+        p = np.exp(z)
+        p /= p.sum(axis=1, keepdims=True)
+        weight = 0.5 ** (np.nan_to_num(ages, nan=0.0) / self.evidence_half_life)
+        p = weight[:, None] * p + (1 - weight[:, None]) * self.prior_
+        p[~(ages <= self.max_evidence_age)] = np.nan
+        return p
+
+    def predict_proba(self, X):
+        """Class probabilities of every row (NaN: no state).
+
+        Parameters
+        ----------
+        X : DataFrame
+            Rows of tracks, in any order (see :meth:`fit`).
+
+        Returns
+        -------
+        ndarray of shape (n_rows, n_classes)
+            Columns in the order of :attr:`classes_`, rows in the order of
+            ``X``; NaN before a track's first usable pose and more than
+            ``max_evidence_age`` frames after its last one.
+        """
+        check_is_fitted(self)
+        return self._output(*self._features(*self._read(X, reset=False)))
+
+    def predict(self, X):
+        """Class of every row; None where there is no state.
+
+        Parameters
+        ----------
+        X : DataFrame
+            Rows of tracks, in any order (see :meth:`fit`).
+
+        Returns
+        -------
+        ndarray of object, shape (n_rows,)
+        """
+        proba = self.predict_proba(X)
+        out = np.full(len(proba), None, dtype=object)
+        known = np.isfinite(proba).all(axis=1)
+        out[known] = self.classes_[proba[known].argmax(axis=1)]
+        return out
+
+    def evidence_age(self, X):
+        """Frames since each row's track last had a usable pose (NaN: none yet).
+
+        Parameters
+        ----------
+        X : DataFrame
+            Rows of tracks, in any order (see :meth:`fit`).
+
+        Returns
+        -------
+        ndarray of float, shape (n_rows,)
+        """
+        check_is_fitted(self)
+        return self._features(*self._read(X, reset=False))[1]
+
+    # ---- online -------------------------------------------------------------------
+
+    def update(self, track_id, proba_row, *, frame=None, box=None):
+        """Classify one new frame of one track (online use, bounded memory).
+
+        Parameters
+        ----------
+        track_id : hashable
+            The track; a new id starts a new track.
+        proba_row : array-like of shape (n_input_classes,)
+            The per-pose probabilities (all NaN: no usable pose).
+        frame : int, optional
+            The frame number; default the track's previous frame + 1. Frames
+            must increase within a track.
+        box : array-like of 4 floats, optional
+            The box (NaN or None: no box).
+
+        Returns
+        -------
+        ndarray of shape (n_classes,)
+            Probabilities in the order of :attr:`classes_` (NaN: no state);
+            :attr:`states_` ``[track_id]["age"]`` is the evidence age.
+        """
+        check_is_fitted(self)
+        if not hasattr(self, "states_"):
+            self.states_ = {}
+            self._online = self._online_constants()
+        d, r, k, m, prior_in = self._online
+        row = np.asarray(proba_row, dtype=np.float64)
+        if row.shape != (k,):
+            raise ValueError(f"proba_row must be one row of {k}; got shape {row.shape}.")
+        usable = not np.isnan(row).all()
+        if usable:
+            CrossingStateFilter(classes=self._input_classes())._check_proba(
+                row, k, f"proba_row of track {track_id!r}"
+            )
+        s = self.states_.get(track_id)
+        if s is None:
+            f = 0 if frame is None else frame
+            s = {"first": f, "frame": f - 1, "y": np.zeros(m * (k + 1)), "yk": np.zeros(m * 3),
+                 "usable": None, "box": None}  # fmt: skip
+            gap = 0
+        else:
+            f = s["frame"] + 1 if frame is None else frame
+            gap = f - s["frame"]
+            if gap <= 0:
+                raise ValueError(
+                    f"track {track_id!r}: frame {f} does not follow its last frame "
+                    f"{s['frame']}; a track's frames must increase."
+                )
+        idle = r ** max(gap - 1, 0)
+        c = idle * np.where(usable, d, r)
+        y = s["y"].reshape(m, k + 1)
+        y *= c[:, None]
+        if usable:
+            y[:, :k] += (1 - d)[:, None] * (row - prior_in)
+            y[:, k] += 1 - d
+        parts = [np.log(np.clip(prior_in + y[:, :k], 1e-6, 1.0)).ravel(), y[:, k]]
+        if self.box is not None:
+            yk = s["yk"].reshape(m, 3)
+            seen, kin = False, None
+            bx = None if box is None else np.asarray(box, dtype=np.float64)
+            if bx is not None and np.isfinite(bx).all() and bx[3] > bx[1]:
+                h, cx = bx[3] - bx[1], (bx[0] + bx[2]) / 2
+                last = s["box"]
+                if last is not None and f - last[2] <= self.max_box_gap:
+                    g = f - last[2]
+                    vx = (cx - last[0]) / g / ((h + last[1]) / 2)
+                    kin = np.array([vx, abs(vx), np.log(h / last[1]) / g])
+                    seen = True
+                s["box"] = (cx, h, f)
+            yk *= (idle * np.where(seen, d, r))[:, None]
+            if seen:
+                yk += (1 - d)[:, None] * kin
+            feats = yk.copy()
+            feats[:, 0] = np.abs(feats[:, 0])
+            parts.append(feats.ravel())
+        if usable:
+            s["usable"] = f
+        age = np.nan if s["usable"] is None else f - s["usable"]
+        parts.append([np.log1p(0.0 if np.isnan(age) else age), np.log1p(min(f - s["first"], _AGE_CAP))])
+        s["frame"] = f
+        s["age"] = age
+        self.states_[track_id] = s
+        return self._output(np.concatenate(parts)[None], np.array([age]))[0]
+
+    def _online_constants(self):
+        d, r = self._recurrences()
+        k = len(self._input_classes())
+        return d, r, k, len(d), np.full(k, 1.0 / k)
+
+    def reset(self):
+        """Forget every track's online state (:attr:`states_`).
+
+        Returns
+        -------
+        self : TrackStateClassifier
+        """
+        self.states_ = {}
+        self._online = self._online_constants()
+        return self
