@@ -97,5 +97,7 @@ def load_track_model(path=None, *, return_metadata=False):
         setattr(model, name, np.asarray(state[name], dtype=object if name == "classes_" else float))
     for name in _VALUES:
         value = state[name]
-        setattr(model, name, np.asarray(value, dtype=object) if name == "feature_names_in_" else value)
+        setattr(
+            model, name, np.asarray(value, dtype=object) if name == "feature_names_in_" else value
+        )
     return (model, content["metadata"]) if return_metadata else model

@@ -7,6 +7,8 @@ table is computed at once (a parallel scan, :func:`_scan`) and one frame at a
 time (:meth:`TrackStateClassifier.update`) with the same numbers.
 """
 
+import math
+import operator
 from numbers import Integral, Real
 
 import numpy as np
@@ -17,7 +19,7 @@ from sklearn.utils.validation import check_is_fitted, validate_data
 
 from .._classes import CLASSES
 from ..pose._validation import format_rows
-from ._state_filter import CrossingStateFilter
+from ._state_filter import _SUM_TOLERANCE, CrossingStateFilter
 
 __all__ = ["TrackStateClassifier"]
 
@@ -26,6 +28,8 @@ BOX_COLUMNS = ("xtl", "ytl", "xbr", "ybr")
 # contributions below this fraction of a recurrence's value are past its memory
 # (the parallel scan stops there; 1e-18 is below float64 resolution)
 _NEGLIGIBLE = 1e-18
+# rows a scan takes at once (the arrays stay in cache)
+_CHUNK = 1 << 14
 # a track-age feature saturates here (frames): older tracks look alike
 _AGE_CAP = 300
 
@@ -37,24 +41,41 @@ def _decay(half_life):
 
 def _scan(c, b, starts, memory):
     """``y[t] = c[t] * y[t - 1] + b[t]``, row by row (``y[-1] = 0``), restarting
-    at each row of ``starts``; ``c`` of shape (n,) or (n, k), ``b`` (n, k).
+    at each row of ``starts``; ``c`` of shape (n, m), ``b`` of shape (n, m, w)
+    (``c`` shared by the last axis).
 
     Hillis-Steele doubling: pass ``j`` folds in the rows ``2**j`` back. Passes
     stop once the longest reach covers ``memory`` rows (a product of that many
     factors is negligible), so a track of any length costs about
     ``log2(memory)`` vector passes.
     """
+    n = len(b)
+    if n > _CHUNK + memory:  # in cache-sized pieces, each after ``memory`` rows of lead-in
+        y = np.empty(np.shape(b))
+        for lo in range(0, n, _CHUNK):
+            at = max(lo - memory, 0)
+            piece = _scan(
+                c[at : lo + _CHUNK], b[at : lo + _CHUNK], starts[at : lo + _CHUNK], memory
+            )
+            y[lo : lo + _CHUNK] = piece[lo - at :]
+        return y
     c = np.array(c, dtype=np.float64)
-    if c.ndim == 1:
-        c = np.repeat(c[:, None], b.shape[1], axis=1)
     y = np.array(b, dtype=np.float64)
     c[starts] = 0.0
-    n, shift = len(y), 1
+    shift = 1
     while shift < min(n, memory):
-        y[shift:] += c[shift:] * y[:-shift]
-        c[shift:] *= c[:-shift]
+        y[shift:] += c[shift:, :, None] * y[:-shift]
+        c[shift:] *= c[:-shift].copy()
         shift *= 2
     return y
+
+
+def _frame_number(frame, track_id):
+    """One frame number of :meth:`TrackStateClassifier.update`, as an int."""
+    value = float(frame)
+    if not value.is_integer():
+        raise ValueError(f"track {track_id!r}: frame {frame!r} is not an integer frame number.")
+    return int(value)
 
 
 class TrackStateClassifier(ClassifierMixin, BaseEstimator):
@@ -220,8 +241,7 @@ class TrackStateClassifier(ClassifierMixin, BaseEstimator):
         missing = [c for c in columns if c not in X.columns]
         if missing:
             raise ValueError(
-                f"X has no column {', '.join(map(repr, missing))}; a track table needs "
-                f"{columns}."
+                f"X has no column {', '.join(map(repr, missing))}; a track table needs {columns}."
             )
         values = validate_data(
             self,
@@ -279,7 +299,12 @@ class TrackStateClassifier(ClassifierMixin, BaseEstimator):
         n, k = proba.shape
         code = pd.factorize(tracks)[0]
         order = CrossingStateFilter._frame_order(code, tracks, frames, n)
-        code, f, p = code[order], frames[order], proba[order]
+        # rows already in track and frame order (the usual case) are not copied
+        in_order = bool(np.array_equal(order, np.arange(n)))
+        if not in_order:
+            code, frames, proba = code[order], frames[order], proba[order]
+            box = None if box is None else box[order]
+        f, p = frames, proba
         d, r = self._recurrences()
         starts = np.r_[True, code[1:] != code[:-1]] if n else np.zeros(0, dtype=bool)
         start_row = np.maximum.accumulate(np.where(starts, np.arange(n), 0))
@@ -296,14 +321,13 @@ class TrackStateClassifier(ClassifierMixin, BaseEstimator):
         b = np.empty((n, m, k + 1))
         b[:, :, :k] = (1 - d)[None, :, None] * dev[:, None, :]
         b[:, :, k] = (1 - d)[None, :] * usable[:, None]
-        y = _scan(
-            np.repeat(c, k + 1, axis=1), b.reshape(n, -1), starts, self._memory()
-        ).reshape(n, m, k + 1)
-        mean_p = np.clip(prior_in + y[:, :, :k], 1e-6, 1.0)
+        y = _scan(c, b, starts, self._memory())
+        # a convex mix of probabilities and the prior: in (0, 1]; the floor guards log
+        mean_p = np.maximum(prior_in + y[:, :, :k], 1e-6)
         parts = [np.log(mean_p).reshape(n, -1), y[:, :, k]]
 
         if box is not None:
-            b_ = box[order]
+            b_ = box
             finite = np.isfinite(b_).all(axis=1) & (b_[:, 3] > b_[:, 1])
             height = np.where(finite, b_[:, 3] - b_[:, 1], np.nan)
             cx = (b_[:, 0] + b_[:, 2]) / 2
@@ -320,8 +344,7 @@ class TrackStateClassifier(ClassifierMixin, BaseEstimator):
             kin = np.stack([vx, np.abs(vx), vs], axis=1)
             ck = idle[:, None] * np.where(seen[:, None], d[None, :], r)
             bk = (1 - d)[None, :, None] * np.where(seen[:, None], kin, 0.0)[:, None, :]
-            yk = _scan(np.repeat(ck, 3, axis=1), bk.reshape(n, -1), starts, self._memory())
-            yk = yk.reshape(n, m, 3)
+            yk = _scan(ck, bk, starts, self._memory())
             yk[:, :, 0] = np.abs(yk[:, :, 0])
             parts.append(yk.reshape(n, -1))
 
@@ -331,11 +354,12 @@ class TrackStateClassifier(ClassifierMixin, BaseEstimator):
         track_age = f - f[start_row]
         parts.append(np.log1p(np.nan_to_num(age, nan=0.0))[:, None])
         parts.append(np.log1p(np.minimum(track_age, _AGE_CAP))[:, None])
-        features = np.empty((n, sum(p_.shape[1] for p_ in parts)))
-        features[order] = np.concatenate(parts, axis=1)
-        ages = np.empty(n)
-        ages[order] = age
-        return features, ages
+        features = np.concatenate(parts, axis=1)
+        if in_order:
+            return features, age
+        unsorted, ages = np.empty_like(features), np.empty(n)
+        unsorted[order], ages[order] = features, age
+        return unsorted, ages
 
     # ---- fit / predict ------------------------------------------------------------
 
@@ -452,91 +476,132 @@ class TrackStateClassifier(ClassifierMixin, BaseEstimator):
     def update(self, track_id, proba_row, *, frame=None, box=None):
         """Classify one new frame of one track (online use, bounded memory).
 
+        The same numbers as :meth:`predict_proba` on the track's rows so far.
+        A track's state is a fixed number of values, whatever its length.
+
         Parameters
         ----------
         track_id : hashable
             The track; a new id starts a new track.
         proba_row : array-like of shape (n_input_classes,)
-            The per-pose probabilities (all NaN: no usable pose).
+            The per-pose probabilities, in the order of ``classes`` (all NaN:
+            no usable pose).
         frame : int, optional
             The frame number; default the track's previous frame + 1. Frames
             must increase within a track.
         box : array-like of 4 floats, optional
-            The box (NaN or None: no box).
+            The box (None or NaN: no box).
 
         Returns
         -------
         ndarray of shape (n_classes,)
             Probabilities in the order of :attr:`classes_` (NaN: no state);
-            :attr:`states_` ``[track_id]["age"]`` is the evidence age.
+            ``states_[track_id]["age"]`` is the evidence age (frames since
+            the track's last usable pose; NaN: none yet).
         """
-        check_is_fitted(self)
         if not hasattr(self, "states_"):
-            self.states_ = {}
-            self._online = self._online_constants()
-        d, r, k, m, prior_in = self._online
-        row = np.asarray(proba_row, dtype=np.float64)
-        if row.shape != (k,):
-            raise ValueError(f"proba_row must be one row of {k}; got shape {row.shape}.")
-        usable = not np.isnan(row).all()
-        if usable:
-            CrossingStateFilter(classes=self._input_classes())._check_proba(
-                row, k, f"proba_row of track {track_id!r}"
+            self.reset()
+        o = self._online
+        k, m, u = o["k"], o["m"], o["u"]
+        # plain Python floats: a few dozen of them cost less than numpy calls
+        try:
+            row = [float(v) for v in proba_row]
+        except (TypeError, ValueError):
+            row = None
+        if row is None or len(row) != k:
+            raise ValueError(f"proba_row must be one row of {k}; got shape {np.shape(proba_row)}.")
+        missing = [v != v for v in row]
+        usable = not all(missing)
+        if usable and (
+            any(missing) or min(row) < 0 or max(row) > 1 or abs(sum(row) - 1) > _SUM_TOLERANCE
+        ):
+            raise ValueError(
+                f"proba_row of track {track_id!r} is not probabilities (finite, in [0, 1], "
+                f"summing to 1, or all NaN for an unusable frame): {row}."
             )
         s = self.states_.get(track_id)
         if s is None:
-            f = 0 if frame is None else frame
-            s = {"first": f, "frame": f - 1, "y": np.zeros(m * (k + 1)), "yk": np.zeros(m * 3),
-                 "usable": None, "box": None}  # fmt: skip
-            gap = 0
+            f = 0 if frame is None else _frame_number(frame, track_id)
+            s = {"first": f, "frame": f, "y": [0.0] * (m * (k + 1)), "yk": [0.0] * (3 * m),
+                 "usable": None, "box": None, "age": math.nan}  # fmt: skip
+            self.states_[track_id] = s
+            idle = 1.0
         else:
-            f = s["frame"] + 1 if frame is None else frame
-            gap = f - s["frame"]
-            if gap <= 0:
+            f = s["frame"] + 1 if frame is None else _frame_number(frame, track_id)
+            if f <= s["frame"]:
                 raise ValueError(
                     f"track {track_id!r}: frame {f} does not follow its last frame "
                     f"{s['frame']}; a track's frames must increase."
                 )
-        idle = r ** max(gap - 1, 0)
-        c = idle * np.where(usable, d, r)
-        y = s["y"].reshape(m, k + 1)
-        y *= c[:, None]
+            idle = o["r"] ** (f - s["frame"] - 1)
+            s["frame"] = f
+        y, d, gain, r = s["y"], o["d"], o["gain"], o["r"]
+        phi = []
+        for j in range(m):
+            at = j * (k + 1)
+            c = (d[j] if usable else r) * idle
+            for i in range(k):
+                y[at + i] = c * y[at + i] + (gain[j] * (row[i] - u) if usable else 0.0)
+                phi.append(math.log(max(u + y[at + i], 1e-6)))
+            y[at + k] = c * y[at + k] + (gain[j] if usable else 0.0)
+        phi += [y[j * (k + 1) + k] for j in range(m)]
         if usable:
-            y[:, :k] += (1 - d)[:, None] * (row - prior_in)
-            y[:, k] += 1 - d
-        parts = [np.log(np.clip(prior_in + y[:, :k], 1e-6, 1.0)).ravel(), y[:, k]]
+            s["usable"] = f
         if self.box is not None:
-            yk = s["yk"].reshape(m, 3)
-            seen, kin = False, None
-            bx = None if box is None else np.asarray(box, dtype=np.float64)
-            if bx is not None and np.isfinite(bx).all() and bx[3] > bx[1]:
-                h, cx = bx[3] - bx[1], (bx[0] + bx[2]) / 2
-                last = s["box"]
+            phi += self._update_box(s, f, box, idle)
+        age = math.nan if s["usable"] is None else f - s["usable"]
+        s["age"] = age
+        if not age <= self.max_evidence_age:
+            return np.full(len(self.classes_), np.nan)
+        phi += [math.log1p(age), math.log1p(min(f - s["first"], _AGE_CAP))]
+        z = [bias + sum(map(operator.mul, w, phi)) for w, bias in zip(o["W"], o["b"], strict=True)]
+        top = max(z)
+        e = [math.exp(v - top) for v in z]
+        weight = 0.5 ** (age / self.evidence_half_life)
+        total = sum(e)
+        return np.array(
+            [weight * v / total + (1 - weight) * q for v, q in zip(e, o["prior"], strict=True)]
+        )
+
+    def _update_box(self, s, f, box, idle):
+        """One frame's kinematic EWMAs (:meth:`update`); returns their features."""
+        o, seen = self._online, False
+        if box is not None:
+            x0, y0, x1, y1 = (float(v) for v in box)
+            h = y1 - y0
+            if h > 0 and math.isfinite(x0 + x1 + h):
+                cx, last = (x0 + x1) / 2, s["box"]
                 if last is not None and f - last[2] <= self.max_box_gap:
                     g = f - last[2]
                     vx = (cx - last[0]) / g / ((h + last[1]) / 2)
-                    kin = np.array([vx, abs(vx), np.log(h / last[1]) / g])
+                    kin = (vx, abs(vx), math.log(h / last[1]) / g)
                     seen = True
                 s["box"] = (cx, h, f)
-            yk *= (idle * np.where(seen, d, r))[:, None]
-            if seen:
-                yk += (1 - d)[:, None] * kin
-            feats = yk.copy()
-            feats[:, 0] = np.abs(feats[:, 0])
-            parts.append(feats.ravel())
-        if usable:
-            s["usable"] = f
-        age = np.nan if s["usable"] is None else f - s["usable"]
-        parts.append([np.log1p(0.0 if np.isnan(age) else age), np.log1p(min(f - s["first"], _AGE_CAP))])
-        s["frame"] = f
-        s["age"] = age
-        self.states_[track_id] = s
-        return self._output(np.concatenate(parts)[None], np.array([age]))[0]
+        yk, phi = s["yk"], []
+        for j in range(o["m"]):
+            c = (o["d"][j] if seen else o["r"]) * idle
+            for i in range(3):
+                yk[3 * j + i] = c * yk[3 * j + i] + (o["gain"][j] * kin[i] if seen else 0.0)
+            phi += [abs(yk[3 * j]), yk[3 * j + 1], yk[3 * j + 2]]
+        return phi
 
     def _online_constants(self):
+        """What :meth:`update` needs, computed once: decays, the folded scaler."""
+        check_is_fitted(self)
         d, r = self._recurrences()
         k = len(self._input_classes())
-        return d, r, k, len(d), np.full(k, 1.0 / k)
+        W = self.coef_ / self.scale_
+        return {
+            "d": d.tolist(),
+            "gain": (1 - d).tolist(),
+            "r": float(r),
+            "k": k,
+            "m": len(d),
+            "u": 1.0 / k,
+            "W": W.tolist(),
+            "b": (self.intercept_ - W @ self.mean_).tolist(),
+            "prior": np.asarray(self.prior_, dtype=float).tolist(),
+        }
 
     def reset(self):
         """Forget every track's online state (:attr:`states_`).
@@ -545,6 +610,6 @@ class TrackStateClassifier(ClassifierMixin, BaseEstimator):
         -------
         self : TrackStateClassifier
         """
-        self.states_ = {}
         self._online = self._online_constants()
+        self.states_ = {}
         return self

@@ -29,7 +29,9 @@ import pandas as pd
 
 __all__ = ["GRID", "grouped_cv_scores", "jaad_track_table", "main", "select_params"]
 
-DEFAULT_DATA = Path(__file__).resolve().parents[2].parent / "shared/data/jaad-alphapose/poses.parquet"
+DEFAULT_DATA = (
+    Path(__file__).resolve().parents[2].parent / "shared/data/jaad-alphapose/poses.parquet"
+)
 #: The track model's parameters tried by grouped CV inside the train split.
 GRID = {
     "box": [("xtl", "ytl", "xbr", "ybr"), None],
@@ -216,7 +218,9 @@ def main(argv=None):
     print(f"per-pose probabilities: {table.attrs['per_pose']}", file=sys.stderr)
     best, results = select_params(train, folds=args.folds)
     for r in results:
-        print(f"  CV balanced accuracy {r['balanced_accuracy']:.3f}: {r['params']}", file=sys.stderr)
+        print(
+            f"  CV balanced accuracy {r['balanced_accuracy']:.3f}: {r['params']}", file=sys.stderr
+        )
     model = TrackStateClassifier(**best).fit(train, train["label"])
     cv = max(results, key=lambda r: r["balanced_accuracy"])
     metadata = {

@@ -1,0 +1,254 @@
+"""TrackStateClassifier: a causal track model, batch and online alike, on bad input too."""
+
+import time
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from skcross.tracking import TrackStateClassifier, load_track_model, save_track_model
+
+STATES = {"C": ((0.6, 0.3, 0.1), 3.0), "NC": ((0.3, 0.6, 0.1), 0.0), "LONG": ((0.2, 0.2, 0.6), 0.3)}
+
+
+def make_tracks(n_tracks=9, n_frames=60, seed=0):
+    """Noisy tracks: each one state, probabilities leaning to it, a box moving by it."""
+    rng = np.random.default_rng(seed)
+    parts = []
+    for i in range(n_tracks):
+        label = list(STATES)[i % 3]
+        p, speed = STATES[label]
+        proba = rng.dirichlet(40 * np.asarray(p), size=n_frames)
+        x = 100 + speed * np.arange(n_frames) + rng.normal(0, 1, n_frames)
+        parts.append(
+            pd.DataFrame(
+                {
+                    "track": f"t{i}",
+                    "frame": np.arange(n_frames) + 10 * i,
+                    "p_C": proba[:, 0],
+                    "p_NC": proba[:, 1],
+                    "p_LONG": proba[:, 2],
+                    "xtl": x,
+                    "ytl": 100.0,
+                    "xbr": x + 40,
+                    "ybr": 200.0,
+                    "label": label,
+                }
+            )
+        )
+    return pd.concat(parts, ignore_index=True)
+
+
+@pytest.fixture(scope="module")
+def table():
+    return make_tracks()
+
+
+@pytest.fixture(scope="module")
+def model(table):
+    return TrackStateClassifier().fit(table, table["label"])
+
+
+def online(model, rows):
+    """update() on every row, in frame order per track; results in the rows' order."""
+    model.reset()
+    out = np.empty((len(rows), len(model.classes_)))
+    ages = np.empty(len(rows))
+    box = rows[["xtl", "ytl", "xbr", "ybr"]].to_numpy()
+    proba = rows[["p_C", "p_NC", "p_LONG"]].to_numpy()
+    for i in np.lexsort((rows["frame"].to_numpy(), pd.factorize(rows["track"])[0])):
+        out[i] = model.update(
+            rows["track"].iat[i], proba[i], frame=rows["frame"].iat[i], box=box[i]
+        )
+        ages[i] = model.states_[rows["track"].iat[i]]["age"]
+    return out, ages
+
+
+def assert_same(a, b):
+    np.testing.assert_array_equal(np.isnan(a), np.isnan(b))
+    np.testing.assert_allclose(np.nan_to_num(a), np.nan_to_num(b), rtol=1e-9, atol=1e-12)
+
+
+def test_learns_states_from_probabilities_and_motion(table, model):
+    held = make_tracks(seed=1)
+    assert (model.predict(held) == held["label"].to_numpy()).mean() > 0.9
+    assert model.classes_.tolist() == ["C", "LONG", "NC"]
+    assert len(model.feature_names_) == model.coef_.shape[1]
+
+
+def test_motion_alone_separates_crossing_from_standing():
+    t = make_tracks()
+    t[["p_C", "p_NC", "p_LONG"]] = 1 / 3  # the per-pose model says nothing
+    m = TrackStateClassifier().fit(t, t["label"])
+    late = t.groupby("track").tail(10)
+    pred = m.predict(late)
+    assert (pred[late["label"].to_numpy() == "C"] == "C").mean() > 0.9
+    assert (pred[late["label"].to_numpy() == "NC"] != "C").mean() >= 0.85
+    # without kinematics it cannot
+    blind = TrackStateClassifier(box=None).fit(t, t["label"])
+    assert (blind.predict(late) == late["label"].to_numpy()).mean() < 0.6
+
+
+def messy(table):
+    """Unsorted rows, frame gaps, unusable poses, NaN boxes, a single-frame track."""
+    t = table.copy()
+    t = t.drop(index=t.index[(t["frame"] % 17 == 3)])  # gaps
+    nan_p = t.index[(t["frame"] % 11 == 5)]
+    t.loc[nan_p, ["p_C", "p_NC", "p_LONG"]] = np.nan
+    t.loc[t.index[(t["frame"] % 7 == 2)], ["xtl", "xbr"]] = np.nan
+    one = t.iloc[[0]].assign(track="single", frame=5)
+    return pd.concat([t, one]).sample(frac=1.0, random_state=0).reset_index(drop=True)
+
+
+def test_batch_equals_online_on_messy_tracks(model, table):
+    t = messy(table)
+    batch = model.predict_proba(t)
+    assert_same(batch, online(model, t)[0])
+    assert_same(model.evidence_age(t), online(model, t)[1])
+    assert np.isfinite(batch[t["track"].to_numpy() == "single"]).all()
+
+
+def test_row_order_does_not_matter(model, table):
+    t = messy(table)
+    order = np.lexsort((t["frame"], t["track"]))
+    sorted_rows = t.iloc[order].reset_index(drop=True)
+    assert_same(model.predict_proba(t)[order], model.predict_proba(sorted_rows))
+
+
+def test_duplicate_frames_are_refused_naming_the_track(model, table):
+    t = pd.concat([table.iloc[:5], table.iloc[[2]]], ignore_index=True)
+    with pytest.raises(ValueError, match=r"track 't0' has frame 2 in more than one row"):
+        model.predict_proba(t)
+    model.reset()
+    model.update("a", [0.5, 0.3, 0.2], frame=3)
+    with pytest.raises(ValueError, match="frame 3 does not follow its last frame 3"):
+        model.update("a", [0.5, 0.3, 0.2], frame=3)
+
+
+def test_bad_values_are_refused(model, table):
+    with pytest.raises(ValueError, match="integer frame numbers; not at rows"):
+        model.predict_proba(table.assign(frame=table["frame"] + 0.5))
+    with pytest.raises(ValueError, match="not probabilities"):
+        model.predict_proba(table.assign(p_C=2.0))
+    with pytest.raises(ValueError, match="no column 'xtl'"):
+        model.predict_proba(table.drop(columns="xtl"))
+    with pytest.raises(ValueError, match="not probabilities"):
+        model.update("b", [0.5, np.nan, 0.5])
+    with pytest.raises(ValueError, match="one row of 3"):
+        model.update("b", [[0.5, 0.3, 0.2]])
+
+
+def test_a_gap_is_not_read_as_motion():
+    # a box moving 2 px per frame, height 100, with a 9-frame gap: speed stays 0.02 per frame
+    frames = np.r_[0:20, 29:40]
+    x = 2.0 * frames
+    t = pd.DataFrame(
+        {
+            "track": 0,
+            "frame": frames,
+            "p_C": 0.4,
+            "p_NC": 0.3,
+            "p_LONG": 0.3,
+            "xtl": x,
+            "ytl": 0.0,
+            "xbr": x + 50,
+            "ybr": 100.0,
+            "label": "C",
+        }
+    )
+    m = TrackStateClassifier(half_lives=(1,), box=("xtl", "ytl", "xbr", "ybr"))
+    m.fit(
+        pd.concat([t, t.assign(track=1, xtl=0.0, xbr=50.0, label="NC")]), ["C"] * 31 + ["NC"] * 31
+    )
+    features, _ = m._features(*m._read(t, reset=False))
+    speed = features[:, m.feature_names_.index("mean_abs_vx_hl1")]
+    assert speed.max() <= 0.02 + 1e-12
+    # the row after the gap: the average decayed over 9 empty frames, then one 0.02 observation
+    idle = 0.5 ** (9 / m.evidence_half_life)
+    assert speed[20] == pytest.approx(idle * 0.5 * speed[19] + 0.5 * 0.02)
+    # a gap beyond max_box_gap gives no speed at all: the average only decays
+    far = TrackStateClassifier(half_lives=(1,), max_box_gap=5).fit(
+        pd.concat([t, t.assign(track=1, xtl=0.0, xbr=50.0, label="NC")]), ["C"] * 31 + ["NC"] * 31
+    )
+    after_gap = far._features(*far._read(t, reset=False))[0][
+        20, m.feature_names_.index("mean_abs_vx_hl1")
+    ]
+    assert after_gap == pytest.approx(0.5 ** (10 / far.evidence_half_life) * speed[19])
+
+
+def test_no_evidence_returns_to_the_prior_then_no_state(model):
+    frames = np.arange(100)
+    p = np.full((100, 3), np.nan)
+    p[10:20] = [0.9, 0.05, 0.05]  # usable poses on frames 10-19 only
+    t = pd.DataFrame(
+        {
+            "track": "x",
+            "frame": frames,
+            "p_C": p[:, 0],
+            "p_NC": p[:, 1],
+            "p_LONG": p[:, 2],
+            "xtl": 0.0,
+            "ytl": 0.0,
+            "xbr": 50.0,
+            "ybr": 100.0,
+        }
+    )
+    proba = model.predict_proba(t)
+    age = model.evidence_age(t)
+    assert np.isnan(proba[:10]).all() and np.isnan(age[:10]).all()  # nothing seen yet
+    np.testing.assert_array_equal(age[10:20], 0)
+    np.testing.assert_array_equal(age[20:], np.arange(1, 81))
+    c = list(model.classes_).index("C")
+    gap_to_prior = np.abs(proba[19 : 20 + model.max_evidence_age] - model.prior_).max(axis=1)
+    # mixed with the prior by the evidence's age: 1/16 of the way left after 4 half-lives
+    assert proba[19, c] > 0.8 and gap_to_prior[-1] <= gap_to_prior[0] * 0.5**4 + 1e-12
+    assert np.isfinite(proba[19 + model.max_evidence_age]).all()
+    assert np.isnan(proba[20 + model.max_evidence_age :]).all()  # past the horizon: no state
+    assert_same(proba, online(model, t)[0])
+
+
+def test_a_million_frame_track_costs_bounded_time_and_memory(table):
+    model = TrackStateClassifier(half_lives=(3,)).fit(table, table["label"])  # one horizon: quick
+    n = 1_000_000
+    p = np.tile([[0.5, 0.3, 0.2], [0.2, 0.5, 0.3], [0.3, 0.3, 0.4]], (n // 3 + 1, 1))[:n]
+    x = 3 * np.sin(np.arange(n) / 50.0)
+    t = pd.DataFrame(
+        {
+            "track": 7,
+            "frame": np.arange(n),
+            "p_C": p[:, 0],
+            "p_NC": p[:, 1],
+            "p_LONG": p[:, 2],
+            "xtl": x,
+            "ytl": 0.0,
+            "xbr": x + 50,
+            "ybr": 100.0,
+        }
+    )
+    started = time.perf_counter()
+    full = model.predict_proba(t)
+    assert time.perf_counter() - started < 60  # a generous bound: about a second alone
+    # the memory of the features is finite: the last frames depend on the last ones only
+    tail = t.iloc[-3000:]
+    assert_same(full[-5:], model.predict_proba(tail)[-5:])
+    assert_same(full[-5:], online(model, tail)[0][-5:])
+
+
+def test_save_and_load_give_the_same_model(model, table, tmp_path):
+    path = save_track_model(model, tmp_path / "m.json", metadata={"note": "test"})
+    loaded, meta = load_track_model(path, return_metadata=True)
+    assert meta == {"note": "test"}
+    assert_same(loaded.predict_proba(table), model.predict_proba(table))
+    assert loaded.get_params() == model.get_params()
+    with pytest.raises(ValueError, match="not a track model file"):
+        (tmp_path / "x.json").write_text("{}")
+        load_track_model(tmp_path / "x.json")
+
+
+def test_builtin_track_model_loads_and_agrees_online(table):
+    # on real tracks it runs in benchmarks/eval_track_model.py --quick (tests/test_benchmarks.py)
+    model, meta = load_track_model(return_metadata=True)
+    assert "train" in meta["data"] and meta["per_pose"] in ("builtin", "oof")
+    t = messy(table)
+    assert set(model.predict(t)) <= {"C", "NC", "LONG", None}
+    assert_same(model.predict_proba(t), online(model, t)[0])
