@@ -270,6 +270,7 @@ def test_dask_scheduler(tmp_path, save, coco18_model, capsys):
 def test_smooth(tmp_path, save, coco18_model, capsys):
     out = tmp_path / "states.parquet"
     args = [DATA / "ultralytics_csv", "--out", out, "--model", save(coco18_model), "--smooth"]
+    args += ["--smoother", "hmm"]
     code, _, err = _run(args, capsys)
     assert code == 0, err
     result = pd.read_parquet(out)

@@ -43,6 +43,10 @@ class VideoPredictor:
         (:class:`StablePoseSelector`), e.g. from :func:`skcross.load_model`.
     smooth : bool
         Add the per-track filtered states and probabilities.
+    smoother : {"track", "hmm"}
+        How: the built-in track model (:class:`~skcross.tracking.TrackStateClassifier`,
+        probabilities and box kinematics; the box columns, else the keypoints' box)
+        or :class:`~skcross.tracking.CrossingStateFilter`.
     name : str
         How errors name the model (its file).
     track_column : str or None
@@ -51,7 +55,9 @@ class VideoPredictor:
         :func:`~skcross.tracking.link_tracks`. None: always link.
     """
 
-    def __init__(self, model, *, smooth=False, name="the model", track_column="track"):
+    def __init__(
+        self, model, *, smooth=False, smoother="track", name="the model", track_column="track"
+    ):
         select = getattr(model, "named_steps", {}).get("select")
         if select is None or not hasattr(select, "layout"):
             raise ValueError(
@@ -77,10 +83,15 @@ class VideoPredictor:
         order += [c for c in self.classes if c not in order]
         self._columns = [int(np.flatnonzero(self.classes == c)[0]) for c in order]
         self.probability_columns = [f"p_{c}" for c in order]
-        if smooth:
+        self.smoother = smoother
+        if smooth and smoother == "hmm":
             from ..tracking import CrossingStateFilter
 
             self._filter = CrossingStateFilter(classes=list(self.classes))
+        elif smooth:
+            from ..tracking import load_track_model
+
+            self._filter = load_track_model()
 
     def output_columns(self, table):
         """The columns :meth:`predict` gives for ``table``."""
@@ -159,13 +170,22 @@ class VideoPredictor:
         if self.smooth:
             # along each track in frame order, whatever the row order; NaN before a
             # track's first usable pose: no evidence, no state
-            smoothed = self._smoothed(proba, tracks, out, source) if n else proba
+            smoothed = self._smoothed(proba, tracks, out, table, layout, source) if n else proba
             self._add_states(out, smoothed, np.isfinite(smoothed).all(axis=1), "_smoothed")
         return pd.DataFrame(out, columns=self.output_columns(table))
 
-    def _smoothed(self, proba, tracks, out, source):
+    def _smoothed(self, proba, tracks, out, table, layout, source):
         try:
-            return self._filter.filter(proba, tracks=tracks, frames=out["frame"])
+            if self.smoother == "hmm":
+                return self._filter.filter(proba, tracks=tracks, frames=out["frame"])
+            from ..tracking._track_model import track_table
+
+            rows = track_table(
+                self._filter, tracks, out["frame"], proba, self.classes, table, layout
+            )
+            smoothed = self._filter.predict_proba(rows)
+            columns = [list(self._filter.classes_).index(c) for c in self.classes]
+            return smoothed[:, columns]
         except ValueError as error:
             raise ValueError(
                 f"{source}: video {out['video'][0]!r}: {error} (rows count from 0 within the "

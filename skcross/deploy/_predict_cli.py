@@ -87,8 +87,16 @@ def register(subparsers):
     parser.add_argument(
         "--smooth",
         action="store_true",
-        help="add state_smoothed and p_*_smoothed: a causal per-track filter "
-        "(CrossingStateFilter) over the per-frame probabilities",
+        help="add state_smoothed and p_*_smoothed: a causal per-track model over the "
+        "per-frame probabilities (see --smoother)",
+    )
+    parser.add_argument(
+        "--smoother",
+        choices=("track", "hmm"),
+        default="track",
+        help="with --smooth: 'track', the built-in track model (TrackStateClassifier: "
+        "probabilities and box kinematics, learned from real JAAD tracks; default), or "
+        "'hmm' (CrossingStateFilter)",
     )
     parser.add_argument(
         "--track-column",
@@ -228,7 +236,9 @@ def _check(args):
 
     track_column = _track_column(args, fmt, source)
     model, name = load_model_file(args.model, command="predict", any_version=args.any_version)
-    predictor = VideoPredictor(model, smooth=args.smooth, name=name, track_column=track_column)
+    predictor = VideoPredictor(
+        model, smooth=args.smooth, smoother=args.smoother, name=name, track_column=track_column
+    )
     id_columns = tuple(dict.fromkeys([*ID_COLUMNS, *([track_column] if track_column else [])]))
     return {"format": fmt, "image_size": image_size, "out_kind": out_kind,
             "predictor": predictor, "id_columns": id_columns}  # fmt: skip

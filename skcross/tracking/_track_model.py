@@ -70,6 +70,60 @@ def _scan(c, b, starts, memory):
     return y
 
 
+def keypoint_boxes(poses, layout):
+    """Each pose's keypoint box ``(xtl, ytl, xbr, ybr)``; NaN without keypoints.
+
+    The box of a table without box columns (e.g. OpenPose output), for the
+    kinematics of :class:`TrackStateClassifier`.
+
+    Examples
+    --------
+    >>> import numpy as np, pandas as pd
+    >>> from skcross.tracking._track_model import keypoint_boxes
+    >>> pose = pd.DataFrame({"nose_x": [10.0], "nose_y": [5.0], "neck_x": [12.0],
+    ...                      "neck_y": [20.0]})
+    >>> keypoint_boxes(pose, "coco18").tolist()
+    [[10.0, 5.0, 12.0, 20.0]]
+    """
+    from ..pose._input import keypoint_xy
+
+    xy = keypoint_xy(poses, layout)
+    found = ~np.isnan(xy).any(axis=2)
+    boxes = np.full((len(xy), 4), np.nan)
+    some = found.any(axis=1)
+    if some.any():
+        low = np.where(found[some, :, None], xy[some], np.inf).min(axis=1)
+        high = np.where(found[some, :, None], xy[some], -np.inf).max(axis=1)
+        boxes[some] = np.concatenate([low, high], axis=1)
+    return boxes
+
+
+def track_table(model, tracks, frames, proba, classes, table, layout):
+    """The input table of a fitted :class:`TrackStateClassifier` from per-pose output.
+
+    ``proba`` has a column per ``classes``; the box is ``table``'s box
+    columns when it has them, else its keypoints' box (:func:`keypoint_boxes`).
+    """
+    wanted = [str(c) for c in model.classes]
+    have = [str(c) for c in classes]
+    if set(wanted) - set(have):
+        raise ValueError(
+            f"the track model reads the probabilities of {wanted}; the per-pose model gives "
+            f"{have} (use the HMM smoother instead)."
+        )
+    rows = {model.track: np.asarray(tracks), model.frame: np.asarray(frames)}
+    for c in wanted:
+        rows[f"p_{c}"] = proba[:, have.index(c)]
+    if model.box is not None:
+        box = [str(c) for c in model.box]
+        if all(c in table.columns for c in box):
+            values = table[box].to_numpy(dtype=np.float64, na_value=np.nan)
+        else:
+            values = keypoint_boxes(table, layout)
+        rows.update(zip(box, values.T, strict=True))
+    return pd.DataFrame(rows)
+
+
 def _frame_number(frame, track_id):
     """One frame number of :meth:`TrackStateClassifier.update`, as an int."""
     value = float(frame)

@@ -1,0 +1,59 @@
+"""``skcross predict --smooth``'s default smoother: the built-in track model."""
+
+import numpy as np
+import pandas as pd
+
+from skcross import keypoint_columns
+from skcross._cli import main
+from skcross.datasets import make_crossing_poses
+from skcross.tracking import load_track_model
+from skcross.tracking._track_model import keypoint_boxes
+
+PROBA = ["p_C", "p_NC", "p_LONG"]
+
+
+def _poses(n=40, boxes=False):
+    X, _, _ = make_crossing_poses(n, as_frame=False, random_state=4)
+    table = pd.DataFrame(X, columns=keypoint_columns("coco18", confidence=True))
+    table.insert(0, "frame", np.tile(np.arange(n // 2), 2))
+    table.insert(0, "track", np.repeat([7, 3], n // 2))
+    if boxes:
+        table[["xtl", "ytl", "xbr", "ybr"]] = keypoint_boxes(table, "coco18") + [-5, -5, 5, 5]
+    return table
+
+
+def _predict(table, tmp_path, *options):
+    src = tmp_path / "poses.csv"
+    table.to_csv(src, index=False)
+    out = tmp_path / f"states{len(options)}.csv"
+    assert main(["predict", str(src), "--out", str(out), "--quiet", *options]) == 0
+    return pd.read_csv(out)
+
+
+def _expected(result, boxes):
+    model = load_track_model()
+    rows = result[["track", "frame", *PROBA]].assign(
+        **dict(zip(["xtl", "ytl", "xbr", "ybr"], boxes.T, strict=True))
+    )
+    proba = model.predict_proba(rows)
+    return proba[:, [list(model.classes_).index(c) for c in ["C", "NC", "LONG"]]]
+
+
+def test_smooth_uses_the_track_model_with_the_table_boxes(tmp_path):
+    table = _poses(boxes=True)
+    result = _predict(table, tmp_path, "--smooth")
+    smoothed = result[[f"{p}_smoothed" for p in PROBA]].to_numpy()
+    expected = _expected(result, table[["xtl", "ytl", "xbr", "ybr"]].to_numpy())
+    np.testing.assert_allclose(smoothed, expected, rtol=1e-6)
+    hmm = _predict(table, tmp_path, "--smooth", "--smoother", "hmm")
+    assert not np.allclose(hmm[[f"{p}_smoothed" for p in PROBA]], smoothed)
+
+
+def test_without_box_columns_the_keypoints_box_is_the_box(tmp_path):
+    table = _poses()
+    result = _predict(table, tmp_path, "--smooth", "--smoother", "track")
+    smoothed = result[[f"{p}_smoothed" for p in PROBA]].to_numpy()
+    np.testing.assert_allclose(
+        smoothed, _expected(result, keypoint_boxes(table, "coco18")), rtol=1e-6
+    )
+    assert result["state_smoothed"].notna().all()
