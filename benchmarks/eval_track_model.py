@@ -157,7 +157,8 @@ def main(argv=None):
           f"{table.attrs['per_pose']}")  # fmt: skip
 
     # the choices, by grouped CV by video inside the train split
-    best, results = select_params(train, grid=grid, folds=folds)
+    switch_grid = [None, 0.02] if args.quick else None
+    best, results = select_params(train, grid=grid, switch_grid=switch_grid, folds=folds)
     hmm_cv = {s: frame_scores(train["label"].to_numpy(), hmm_labels(train, s)) for s in HMM_GRID}
     best_s = max(hmm_cv, key=lambda s: hmm_cv[s]["balanced_accuracy"])
     print(f"track model by CV: {best}; hmm switch_probability by CV: {best_s}")

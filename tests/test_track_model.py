@@ -208,7 +208,9 @@ def test_no_evidence_returns_to_the_prior_then_no_state(model):
 
 
 def test_a_million_frame_track_costs_bounded_time_and_memory(table):
-    model = TrackStateClassifier(half_lives=(3,)).fit(table, table["label"])  # one horizon: quick
+    # one horizon and a quick filter: the test's time
+    model = TrackStateClassifier(half_lives=(3,), switch_probability=0.1)
+    model.fit(table, table["label"])
     n = 1_000_000
     p = np.tile([[0.5, 0.3, 0.2], [0.2, 0.5, 0.3], [0.3, 0.3, 0.4]], (n // 3 + 1, 1))[:n]
     x = 3 * np.sin(np.arange(n) / 50.0)

@@ -70,6 +70,77 @@ def _scan(c, b, starts, memory):
     return y
 
 
+def _unsorted(values, order):
+    """Rows of ``values`` (in ``order``) back in the input's order (None: they are)."""
+    if order is None:
+        return values
+    out = np.empty_like(values)
+    out[order] = values
+    return out
+
+
+def _forward_filter(likelihood, starts, switch_probability):
+    """:class:`CrossingStateFilter`'s forward filter of sorted rows (NaN rows: no
+    evidence, the belief carries over; no belief before a track's first evidence),
+    as a parallel scan of its linear, unnormalised form ``a[t] = diag(p[t]) T a[t-1]``.
+
+    The normalised belief forgets its start geometrically (Birkhoff's contraction
+    of the positive matrix ``T``), so products are taken over a bounded reach, the
+    rows beyond which change nothing at float64 precision.
+    """
+    n, k = likelihood.shape
+    s = switch_probability
+    T = np.full((k, k), s / (k - 1))
+    np.fill_diagonal(T, 1 - s)
+    known = ~np.isnan(likelihood).all(axis=1)
+    # a row without evidence leaves the belief as it is
+    M = np.where(known[:, None, None], np.nan_to_num(likelihood)[:, :, None] * T, np.eye(k))
+    ratio = (s / (k - 1)) / (1 - s)
+    contraction = (1 - np.sqrt(ratio * ratio)) / (1 + np.sqrt(ratio * ratio))
+    reach = int(np.ceil(np.log(_NEGLIGIBLE) / np.log(contraction))) + 1
+    row_start = np.maximum.accumulate(np.where(starts, np.arange(n), 0))
+    P = _matrix_scan(M, row_start, reach)
+    belief = P.sum(axis=2)  # P @ 1: from the uniform belief (T @ 1 = 1)
+    belief /= belief.sum(axis=1, keepdims=True)
+    seen = np.maximum.accumulate(np.where(known, np.arange(n), -1)) >= row_start
+    belief[~seen] = np.nan
+    return belief
+
+
+def _matrix_scan(M, row_start, reach):
+    """Prefix products ``M[t] @ M[t-1] @ ... @ M[track start]`` (each scaled to sum
+    1), over at most ``reach`` rows, in cache-sized pieces."""
+    n = len(M)
+    if n > _CHUNK + reach:
+        P = np.empty_like(M)
+        for lo in range(0, n, _CHUNK):
+            at = max(lo - reach, 0)
+            piece = _matrix_scan(M[at : lo + _CHUNK], row_start[at : lo + _CHUNK] - at, reach)
+            P[lo : lo + _CHUNK] = piece[lo - at :]
+        return P
+    k = M.shape[1]
+    # (k, k, n): a k x k product is k**3 products of whole rows, cheaper than n tiny ones
+    P = np.ascontiguousarray((M / M.sum(axis=(1, 2), keepdims=True)).transpose(1, 2, 0))
+    covered = np.arange(n) - np.maximum(row_start, 0)  # earlier rows of the same track
+    shift = 1
+    while shift < min(n, reach):
+        # Hillis-Steele: row t takes in the rows shift back when they are of its track
+        new, old = P[:, :, shift:], P[:, :, :-shift]
+        product = np.zeros_like(new)
+        for i, j, m in _product_indices(k):
+            product[i, j] += new[i, m] * old[m, j]
+        product /= product.sum(axis=(0, 1))
+        same = covered[shift:] >= shift
+        P[:, :, shift:] = np.where(same, product, new)
+        shift *= 2
+    return P.transpose(2, 0, 1)
+
+
+def _product_indices(k):
+    """The ``(i, j, m)`` terms of a k x k matrix product."""
+    return [(i, j, m) for i in range(k) for j in range(k) for m in range(k)]
+
+
 def keypoint_boxes(poses, layout):
     """Each pose's keypoint box ``(xtl, ytl, xbr, ybr)``; NaN without keypoints.
 
@@ -79,9 +150,10 @@ def keypoint_boxes(poses, layout):
     Examples
     --------
     >>> import numpy as np, pandas as pd
+    >>> from skcross import keypoint_columns
     >>> from skcross.tracking._track_model import keypoint_boxes
-    >>> pose = pd.DataFrame({"nose_x": [10.0], "nose_y": [5.0], "neck_x": [12.0],
-    ...                      "neck_y": [20.0]})
+    >>> pose = pd.DataFrame(np.nan, index=[0], columns=keypoint_columns("coco18"))
+    >>> pose[["nose_x", "nose_y", "neck_x", "neck_y"]] = [10.0, 5.0, 12.0, 20.0]
     >>> keypoint_boxes(pose, "coco18").tolist()
     [[10.0, 5.0, 12.0, 20.0]]
     """
@@ -176,6 +248,12 @@ class TrackStateClassifier(ClassifierMixin, BaseEstimator):
         Frames since the last usable pose after which there is no state.
     max_box_gap : int, default=10
         Boxes further apart than this many frames give no speed.
+    switch_probability : float or None, default=0.02
+        The logistic regression's probabilities go through
+        :class:`CrossingStateFilter`'s forward filter with this switch
+        probability (fewer label switches on constant stretches), before the
+        mix with the prior; a frame without state leaves its belief as it is.
+        None: no filter.
     C : float, default=1.0
         Inverse regularisation of the logistic regression.
     class_weight : "balanced" or None, default="balanced"
@@ -238,6 +316,7 @@ class TrackStateClassifier(ClassifierMixin, BaseEstimator):
         "evidence_half_life": [Interval(Real, 0, None, closed="neither")],
         "max_evidence_age": [Interval(Integral, 0, None, closed="left")],
         "max_box_gap": [Interval(Integral, 1, None, closed="left")],
+        "switch_probability": [Interval(Real, 0, 1, closed="neither"), None],
         "C": [Interval(Real, 0, None, closed="neither")],
         "class_weight": [StrOptions({"balanced"}), None],
     }
@@ -253,6 +332,7 @@ class TrackStateClassifier(ClassifierMixin, BaseEstimator):
         evidence_half_life=15,
         max_evidence_age=60,
         max_box_gap=10,
+        switch_probability=0.02,
         C=1.0,
         class_weight="balanced",
     ):
@@ -264,6 +344,7 @@ class TrackStateClassifier(ClassifierMixin, BaseEstimator):
         self.evidence_half_life = evidence_half_life
         self.max_evidence_age = max_evidence_age
         self.max_box_gap = max_box_gap
+        self.switch_probability = switch_probability
         self.C = C
         self.class_weight = class_weight
 
@@ -350,6 +431,12 @@ class TrackStateClassifier(ClassifierMixin, BaseEstimator):
 
     def _features(self, tracks, frames, proba, box):
         """Feature rows in input order, and each row's evidence age (NaN: none yet)."""
+        features, age, order, _ = self._sorted_features(tracks, frames, proba, box)
+        return _unsorted(features, order), _unsorted(age, order)
+
+    def _sorted_features(self, tracks, frames, proba, box):
+        """Features and evidence ages in track then frame order; that order (None:
+        the input's) and the first row of each track."""
         n, k = proba.shape
         code = pd.factorize(tracks)[0]
         order = CrossingStateFilter._frame_order(code, tracks, frames, n)
@@ -409,11 +496,7 @@ class TrackStateClassifier(ClassifierMixin, BaseEstimator):
         parts.append(np.log1p(np.nan_to_num(age, nan=0.0))[:, None])
         parts.append(np.log1p(np.minimum(track_age, _AGE_CAP))[:, None])
         features = np.concatenate(parts, axis=1)
-        if in_order:
-            return features, age
-        unsorted, ages = np.empty_like(features), np.empty(n)
-        unsorted[order], ages[order] = features, age
-        return unsorted, ages
+        return features, age, None if in_order else order, starts
 
     # ---- fit / predict ------------------------------------------------------------
 
@@ -463,15 +546,20 @@ class TrackStateClassifier(ClassifierMixin, BaseEstimator):
         self.feature_names_ = self._feature_names()
         return self
 
-    def _output(self, features, ages):
-        """Probabilities from feature rows and evidence ages (NaN: no state)."""
+    def _output(self, features, ages, starts):
+        """Probabilities from sorted feature rows and evidence ages (NaN: no state)."""
         z = (features - self.mean_) / self.scale_ @ self.coef_.T + self.intercept_
         z -= z.max(axis=1, keepdims=True)
         p = np.exp(z)
         p /= p.sum(axis=1, keepdims=True)
+        state = ages <= self.max_evidence_age
+        if self.switch_probability is not None:
+            p = _forward_filter(
+                np.where(state[:, None], p, np.nan), starts, self.switch_probability
+            )
         weight = 0.5 ** (np.nan_to_num(ages, nan=0.0) / self.evidence_half_life)
         p = weight[:, None] * p + (1 - weight[:, None]) * self.prior_
-        p[~(ages <= self.max_evidence_age)] = np.nan
+        p[~state] = np.nan
         return p
 
     def predict_proba(self, X):
@@ -490,7 +578,8 @@ class TrackStateClassifier(ClassifierMixin, BaseEstimator):
             ``max_evidence_age`` frames after its last one.
         """
         check_is_fitted(self)
-        return self._output(*self._features(*self._read(X, reset=False)))
+        features, ages, order, starts = self._sorted_features(*self._read(X, reset=False))
+        return _unsorted(self._output(features, ages, starts), order)
 
     def predict(self, X):
         """Class of every row; None where there is no state.
@@ -611,11 +700,18 @@ class TrackStateClassifier(ClassifierMixin, BaseEstimator):
         z = [bias + sum(map(operator.mul, w, phi)) for w, bias in zip(o["W"], o["b"], strict=True)]
         top = max(z)
         e = [math.exp(v - top) for v in z]
-        weight = 0.5 ** (age / self.evidence_half_life)
         total = sum(e)
-        return np.array(
-            [weight * v / total + (1 - weight) * q for v, q in zip(e, o["prior"], strict=True)]
-        )
+        p = [v / total for v in e]
+        if self.switch_probability is not None:  # CrossingStateFilter's step
+            stay, move = 1 - self.switch_probability, self.switch_probability / (len(p) - 1)
+            prev = s.get("belief")
+            prior = [1 / len(p)] * len(p) if prev is None else prev
+            p = [(stay * q + move * (1 - q)) * v for q, v in zip(prior, p, strict=True)]
+            total = sum(p)
+            p = [v / total for v in p]
+            s["belief"] = p
+        weight = 0.5 ** (age / self.evidence_half_life)
+        return np.array([weight * v + (1 - weight) * q for v, q in zip(p, o["prior"], strict=True)])
 
     def _update_box(self, s, f, box, idle):
         """One frame's kinematic EWMAs (:meth:`update`); returns their features."""

@@ -27,17 +27,28 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-__all__ = ["GRID", "grouped_cv_scores", "jaad_track_table", "main", "select_params"]
+__all__ = [
+    "GRID",
+    "SWITCH_GRID",
+    "frame_scores",
+    "grouped_cv_scores",
+    "jaad_track_table",
+    "main",
+    "select_params",
+]
 
 DEFAULT_DATA = (
     Path(__file__).resolve().parents[2].parent / "shared/data/jaad-alphapose/poses.parquet"
 )
-#: The track model's parameters tried by grouped CV inside the train split.
+#: The track model's parameters tried by grouped CV inside the train split: the
+#: features and regularisation first (with no filter), then the switch probability
+#: of the filter on its output (:data:`SWITCH_GRID`) with the best of them.
 GRID = {
     "box": [("xtl", "ytl", "xbr", "ybr"), None],
     "half_lives": [(1, 4, 16), (2, 8, 32), (1, 4, 16, 64)],
     "C": [0.1, 1.0],
 }
+SWITCH_GRID = [None, 0.005, 0.02, 0.1]
 _KEEP = ["video", "ped_id", "frame", "split", "xtl", "ytl", "xbr", "ybr"]
 
 
@@ -172,8 +183,11 @@ def frame_scores(labels, predicted, classes=("C", "NC", "LONG")):
     }
 
 
-def select_params(table, *, grid=None, folds=5):
-    """The grid point with the best grouped-CV balanced accuracy; every point's scores.
+def select_params(table, *, grid=None, switch_grid=None, folds=5):
+    """The parameters with the best grouped-CV balanced accuracy; every point's scores.
+
+    Two stages: :data:`GRID` (the filter off), then :data:`SWITCH_GRID` with
+    the best of the first stage.
 
     Parameters
     ----------
@@ -181,6 +195,8 @@ def select_params(table, *, grid=None, folds=5):
         Train rows of :func:`jaad_track_table`.
     grid : dict, optional
         Parameter lists (default :data:`GRID`).
+    switch_grid : list, optional
+        ``switch_probability`` values (default :data:`SWITCH_GRID`).
     folds : int, default=5
 
     Returns
@@ -190,10 +206,16 @@ def select_params(table, *, grid=None, folds=5):
         ``params`` and the scores of each point.
     """
     grid = GRID if grid is None else grid
+    switch_grid = SWITCH_GRID if switch_grid is None else switch_grid
     results = []
     for values in product(*grid.values()):
-        params = dict(zip(grid, values, strict=True))
+        params = {**dict(zip(grid, values, strict=True)), "switch_probability": None}
         results.append({"params": params, **grouped_cv_scores(table, params, folds=folds)})
+    best = max(results, key=lambda r: r["balanced_accuracy"])["params"]
+    for s in switch_grid:
+        if s is not None:
+            params = {**best, "switch_probability": s}
+            results.append({"params": params, **grouped_cv_scores(table, params, folds=folds)})
     best = max(results, key=lambda r: r["balanced_accuracy"])["params"]
     return best, results
 
