@@ -55,7 +55,9 @@ def agreement(linked, joined):
     """Agreement and per-pedestrian detail of one join."""
     from skcross.tracking import track_agreement
 
-    tracks = linked["track"].loc[joined.attrs["pose_index"]].to_numpy()
+    # a track is (video, track): link_tracks numbers them within each video
+    index = joined.attrs["pose_index"]
+    tracks = list(zip(linked["video"].loc[index], linked["track"].loc[index], strict=True))
     pedestrians = list(zip(joined["video"], joined["ped_id"], strict=True))
     detail = (
         joined[["video", "ped_id"]]
@@ -104,7 +106,8 @@ def synthetic_rows(settings):
         row = {"params": params}
         for seed, scene in scenes.items():
             linked = link_tracks(scene, **params)
-            row[f"agreement_seed{seed}"] = track_agreement(linked["truth"], linked["track"])
+            tracks = list(zip(linked["video"], linked["track"], strict=True))
+            row[f"agreement_seed{seed}"] = track_agreement(linked["truth"], tracks)
         rows.append(row)
     scene = scenes[SYNTHETIC_SEEDS[0]]
     big = pd.concat(

@@ -6,6 +6,7 @@ import pytest
 
 from skcross import keypoint_columns
 from skcross.tracking import link_tracks, track_agreement
+from skcross.tracking._link import NO_TRACK
 
 # a standing pedestrian in coco18 order, 1 unit tall (feet at y = 0.5), image y down
 _SHAPE = np.array(
@@ -128,13 +129,21 @@ def test_an_existing_track_column_is_replaced():
     assert link_tracks(table).track.tolist() == [0] * 5
 
 
-def test_tracks_never_span_videos():
+def test_tracks_never_span_videos_and_are_numbered_within_each():
     one = _table([(f, "A", 300 + 8 * f, 500, 250) for f in range(10)], video="v1")
-    two = _table([(f, "B", 300 + 8 * f, 500, 250) for f in range(10)], video="v2")
-    both = pd.concat([two, one], ignore_index=True)  # v2 first: numbered first
+    two = _table(
+        [(f, n, x + 8 * f, 500, 250) for f in range(10) for n, x in (("B", 300), ("C", 1200))],
+        video="v2",
+    )
+    both = pd.concat([two, one], ignore_index=True)
     both.attrs["layout"] = "coco18"
     linked = link_tracks(both)
-    assert linked.groupby("video").track.unique().map(list).to_dict() == {"v1": [1], "v2": [0]}
+    # as skcross predict numbers them (video by video): (video, track) is the key
+    tracks = linked.groupby("video").track.unique().map(sorted).to_dict()
+    assert tracks == {"v1": [0], "v2": [0, 1]}
+    assert linked.groupby(["video", "track"]).truth.nunique().eq(1).all()
+    alone = link_tracks(one.assign(video="v1"), layout="coco18")
+    assert alone.track.tolist() == linked.track[linked.video == "v1"].tolist()
 
 
 def test_missing_keypoints_and_unusable_detections():
@@ -146,8 +155,9 @@ def test_missing_keypoints_and_unusable_detections():
     table = pd.concat([table, blank], ignore_index=True)
     linked = link_tracks(table, layout="coco18")
     assert linked.track[linked.truth == "A"].nunique() == 1
-    # a detection without any keypoint cannot be linked: a track of its own
-    assert linked.track.iloc[-1] not in set(linked.track[linked.truth == "A"])
+    # a detection without any keypoint cannot be linked: it belongs to no track
+    assert linked.track.iloc[-1] == NO_TRACK == -1
+    assert linked.track.nunique() == 2  # A's track and "none", no track of its own
     assert len(linked) == len(table)
 
 
@@ -155,7 +165,7 @@ def test_empty_tables_and_tables_without_usable_keypoints():
     table = _table([(f, "A", 300, 500, 250) for f in range(3)])
     assert link_tracks(table.iloc[:0]).track.tolist() == []
     table[[c for c in table.columns if c.endswith("_c")]] = 0.0
-    assert link_tracks(table).track.tolist() == [0, 1, 2]
+    assert link_tracks(table).track.tolist() == [NO_TRACK] * 3
 
 
 def test_a_detection_with_keypoints_on_one_line_is_measured_by_its_width():
@@ -233,5 +243,7 @@ def test_tracks_agree_with_jaad_ids_on_the_vendored_sample(jaad_sample_dir):
     poses = read_openpose(jaad_sample_dir / "openpose")
     linked = link_tracks(poses)
     data = load_jaad(jaad_sample_dir, poses)
-    tracks = linked.track.loc[data.attrs["pose_index"]]
-    assert track_agreement(list(zip(data.video, data.ped_id, strict=True)), tracks) >= 0.95
+    # a track is (video, track): numbered within each video
+    tracks = linked.loc[data.attrs["pose_index"], ["video", "track"]]
+    pairs = list(zip(tracks.video, tracks.track, strict=True))
+    assert track_agreement(list(zip(data.video, data.ped_id, strict=True)), pairs) >= 0.95

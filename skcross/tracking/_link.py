@@ -1,8 +1,8 @@
 """Link per-frame pose detections without pedestrian ids into tracks.
 
 Each video's frames are taken in order, and each frame's detections are
-assigned to the live tracks one to one (an optimal assignment, scipy's
-``linear_sum_assignment``), by a scale-free pose distance: the mean
+assigned to the live tracks one to one (an optimal assignment, ``lap``'s
+Jonker-Volgenant solver), by a scale-free pose distance: the mean
 distance, over the keypoints found both in the detection and in the track's
 last detection, between the detection's keypoints and the track's predicted
 ones, divided by the detection's pose size (the longer side of its
@@ -34,13 +34,14 @@ from numbers import Integral, Real
 
 import numpy as np
 import pandas as pd
-from scipy.optimize import linear_sum_assignment
-from sklearn.utils._param_validation import Interval, StrOptions, validate_params
 
 from ..pose._input import keypoint_xy
 from ..pose._layouts import available_layouts, detect_layout
 
-__all__ = ["link_tracks"]
+__all__ = ["NO_TRACK", "link_table", "link_tracks"]
+
+#: The track of a detection without any usable keypoint: it belongs to no track.
+NO_TRACK = -1
 
 # below this pose size (pixels) distances are measured against 1 pixel
 _MIN_POSE_SIZE = 1.0
@@ -87,6 +88,18 @@ def _pose_sizes(points, found):
     high = np.where(mask, points, -np.inf).max(axis=1)
     low = np.where(mask, points, np.inf).min(axis=1)
     return np.maximum((high - low).max(axis=1), _MIN_POSE_SIZE)
+
+
+def _assignment(cost):
+    """Rows and columns of a minimum-cost one-to-one assignment of a dense cost
+    matrix (as many pairs as its smaller side), by ``lap``'s Jonker-Volgenant
+    solver (scipy's ``linear_sum_assignment`` solves the same problem, but
+    ``scipy.optimize`` takes most of a second to import)."""
+    import lap
+
+    _, row_to_col, _ = lap.lapjv(np.ascontiguousarray(cost, dtype=np.float64), extend_cost=True)
+    rows = np.flatnonzero(row_to_col >= 0)
+    return rows, row_to_col[rows].astype(np.int64)
 
 
 def _segments(starts, lengths):
@@ -182,7 +195,7 @@ def _link(points, found, frames, videos, max_distance, max_gap, constant_velocit
                 gate = allowed[p : p + n * m].reshape(n, m)
                 # pairs beyond the gate cost more than any set of allowed pairs
                 block = np.where(gate, cost[p : p + n * m].reshape(n, m), _GATED)
-                rows, cols = linear_sum_assignment(block)
+                rows, cols = _assignment(block)
                 keep = gate[rows, cols]
                 rows_found.append(first[v] + rows[keep])
                 cols_found.append(t_first[v] + cols[keep])
@@ -219,16 +232,25 @@ def _link(points, found, frames, videos, max_distance, max_gap, constant_velocit
     return ids
 
 
-@validate_params(
-    {
+def _check_link_params(params):
+    """scikit-learn's parameter validation of :func:`link_tracks`' arguments
+    (imported only here: ``skcross predict`` links without scikit-learn)."""
+    from sklearn.utils._param_validation import (
+        Interval,
+        StrOptions,
+        validate_parameter_constraints,
+    )
+
+    constraints = {
         "poses": [pd.DataFrame],
         "layout": [StrOptions(set(available_layouts())), None],
         "max_distance": [Interval(Real, 0, None, closed="neither")],
         "max_gap": [Interval(Integral, 1, None, closed="left")],
         "constant_velocity": ["boolean"],
-    },
-    prefer_skip_nested_validation=True,
-)
+    }
+    validate_parameter_constraints(constraints, params, caller_name="link_tracks")
+
+
 def link_tracks(poses, *, layout=None, max_distance=0.3, max_gap=15, constant_velocity=True):
     """Link pose detections into tracks, one pedestrian per track.
 
@@ -267,10 +289,10 @@ def link_tracks(poses, *, layout=None, max_distance=0.3, max_gap=15, constant_ve
     -------
     DataFrame
         ``poses`` with an integer ``track`` column (replaced if present):
-        numbered from 0 in order of first appearance (videos in the order
-        they first appear, then frame, then row), unique across the table,
-        so no track spans two videos. A detection without any usable
-        keypoint gets a track of its own.
+        numbered from 0 within each video, in order of first appearance
+        (frame, then row), as ``skcross predict`` numbers them, so a track is
+        identified by ``(video, track)``. A detection without any usable
+        keypoint belongs to no track: :data:`NO_TRACK` (-1).
 
     Raises
     ------
@@ -295,6 +317,31 @@ def link_tracks(poses, *, layout=None, max_distance=0.3, max_gap=15, constant_ve
     >>> link_tracks(poses, layout="coco18")["track"].tolist()
     [0, 1, 0, 1, 0, 1]
     """
+    _check_link_params(
+        {
+            "poses": poses,
+            "layout": layout,
+            "max_distance": max_distance,
+            "max_gap": max_gap,
+            "constant_velocity": constant_velocity,
+        }
+    )
+    tracks = link_table(
+        poses,
+        layout=layout,
+        max_distance=max_distance,
+        max_gap=max_gap,
+        constant_velocity=constant_velocity,
+    )
+    linked = poses.copy()
+    linked["track"] = tracks
+    return linked
+
+
+def link_table(poses, *, layout=None, max_distance=0.3, max_gap=15, constant_velocity=True):
+    """:func:`link_tracks`' track of each row, as an int64 array, with its
+    arguments taken as valid (``skcross predict`` checks its own): the same
+    numbers, without scikit-learn's parameter validation or the table's copy."""
     missing = [c for c in ("video", "frame") if c not in poses.columns]
     if missing:
         raise ValueError(f"The pose table lacks the columns {missing}.")
@@ -309,16 +356,24 @@ def link_tracks(poses, *, layout=None, max_distance=0.3, max_gap=15, constant_ve
         raise ValueError(f"Column 'video' has missing values in rows {rows}.")
     videos = pd.factorize(columns["video"], sort=False)[0]  # by first appearance
     ids = _link(points, found, frames, videos, max_distance, max_gap, constant_velocity)
-    # unusable detections (id 0) become singletons; then number the tracks by
-    # first appearance (video, frame, row)
-    singles = ids == 0
-    ids[singles] = -1 - np.arange(singles.sum())
-    order = np.lexsort((np.arange(len(ids)), frames, videos))
+    return _numbered_by_video(ids, frames, videos)
+
+
+def _numbered_by_video(ids, frames, videos):
+    """Track ids numbered from 0 within each video by first appearance (frame,
+    then row); :data:`NO_TRACK` for the detections that no track holds (id 0)."""
+    tracks = np.full(len(ids), NO_TRACK, dtype=np.int64)
+    held = np.flatnonzero(ids > 0)
+    if not len(held):
+        return tracks
+    order = held[np.lexsort((held, frames[held], videos[held]))]
     _, first, inverse = np.unique(ids[order], return_index=True, return_inverse=True)
-    rank = np.empty(len(first), dtype=np.int64)
-    rank[np.argsort(first, kind="stable")] = np.arange(len(first))
-    tracks = np.empty(len(ids), dtype=np.int64)
-    tracks[order] = rank[inverse]
-    linked = poses.copy()
-    linked["track"] = tracks
-    return linked
+    # the tracks in order of first appearance (by video, then frame, then row)
+    by_first = np.argsort(first, kind="stable")
+    track_video = videos[order[first[by_first]]]
+    video_start = np.r_[0, np.flatnonzero(np.diff(track_video)) + 1]
+    starts = np.repeat(video_start, np.diff(np.r_[video_start, len(first)]))
+    local = np.empty(len(first), dtype=np.int64)
+    local[by_first] = np.arange(len(first)) - starts
+    tracks[order] = local[inverse]
+    return tracks
