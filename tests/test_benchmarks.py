@@ -50,6 +50,16 @@ EXPECTED = {
             "numpy forward on features [floor]",
         ],
     },
+    "bench_startup.py": {
+        "rows": [
+            "skcross predict (the file's predictor: numpy only)",
+            "skcross predict (a file without it: skops + torch)",
+            "skcross predict --layout coco18 (refused)",
+            "load_model(kind='predictor')",
+            "load_model() (the pipeline: skops + torch)",
+            "python -c 'import numpy, pandas' [floor]",
+        ],
+    },
     "bench_features.py": {
         "rows": [
             "skcross FangFeatures.transform",

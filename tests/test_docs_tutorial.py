@@ -36,7 +36,9 @@ def test_tutorial_blocks_run(jaad_sample_dir, tmp_path, monkeypatch):
     key = ["video", "frame", "person"]  # one detection (track numbers are per video there)
     joined = tracks.merge(cli, on=key, suffixes=("", "_cli"), validate="one_to_one")
     assert len(joined) == len(tracks) == len(cli)
-    assert (joined["usable"] == joined["state"].notna()).all()
+    # an unusable pose is labelled in both, with usable False
+    assert joined["state"].notna().all() and (joined["usable"] == joined["usable_cli"]).all()
+    assert not joined["usable"].all()
     for column in ("state", "state_smoothed"):
         assert (joined[column].fillna("-") == joined[f"{column}_cli"].fillna("-")).all()
     # rows before a track's first usable pose: no state from no evidence, in both

@@ -15,6 +15,7 @@ from skcross import (
     keypoint_columns,
     make_paper_pipeline,
 )
+from skcross.pose._invalid import NAN_ROWS_NOTE
 
 from helpers import PIPELINE_CONFIGS, fit_pipeline, heavy_modules_after, make_raw_poses
 
@@ -103,7 +104,7 @@ def test_invalid_poses_follow_on_invalid():
         pipe.predict(bad)
     message = str(compiled_warning[0].message)
     assert message == str(pipeline_warning[0].message)
-    assert message.endswith("at row(s) 0, 1. They are returned as NaN rows.")
+    assert message.endswith(f"at row(s) 0, 1. {NAN_ROWS_NOTE}")
 
     pipe.set_params(normalize__on_invalid="raise")
     strict = compile_pipeline(pipe)

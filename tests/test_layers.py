@@ -5,6 +5,12 @@ inside a function (a function-level import only delays a cycle to the call
 that runs it). A package is a subpackage of skcross (``skcross.models``) or a
 top-level module (``skcross._io``); the ``skcross`` package itself, which
 re-exports everything, is left out.
+
+The command-line modules (``*_cli.py``) are the top layer, above every
+package: a command uses what it needs (``skcross predict`` reads model files
+and runs the compiled predictor, which model files hold), and no other module
+imports a command (but ``python -m skcross``'s ``__main__``). Their imports
+are not edges of the package graph.
 """
 
 import ast
@@ -74,10 +80,20 @@ def package_of(module):
     return parts[1] if len(parts) > 1 else None
 
 
+def is_command(module):
+    """A command-line module, the top layer: ``skcross._cli``,
+    ``skcross.deploy._predict_cli`` ..., and ``python -m skcross``'s ``__main__``."""
+    name = module.rsplit(".", 1)[-1]
+    return name.endswith("_cli") or name == "__main__"
+
+
 def package_cycles(edges):
-    """Each cycle of the package graph, as the import lines that make it."""
+    """Each cycle of the package graph, as the import lines that make it (the
+    command-line modules' imports are the top layer's, not the graph's)."""
     graph = {}
     for importer, imported, where in edges:
+        if is_command(importer):
+            continue
         a, b = package_of(importer), package_of(imported)
         if a and b and a != b:
             graph.setdefault(a, {}).setdefault(b, where)
@@ -102,6 +118,15 @@ def package_cycles(edges):
 def test_no_import_cycle_between_packages():
     cycles = package_cycles(import_edges(ROOT))
     assert not cycles, "\n".join(" ; ".join(cycle) for cycle in cycles)
+
+
+def test_no_module_but_a_command_imports_a_command():
+    upward = [
+        f"{where}: {importer} -> {imported}"
+        for importer, imported, where in import_edges(ROOT)
+        if is_command(imported) and not is_command(importer)
+    ]
+    assert not upward, "\n".join(upward)
 
 
 def test_pose_imports_nothing_above_it():

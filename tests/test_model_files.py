@@ -74,7 +74,12 @@ def test_the_file_holds_no_pickle_and_the_mlp_as_float32_arrays(poses, tmp_path)
     model = make_trainable_model("paper", params=TINY_MLP).fit(X, y)
     path = save_model(model, tmp_path / "paper.skcross")
     with zipfile.ZipFile(path) as archive:
-        assert sorted(archive.namelist()) == ["estimator.skops", "metadata.json"]
+        names = sorted(archive.namelist())
+        # and the compiled predictor's members (tests/test_model_predictor.py)
+        assert [n for n in names if not n.startswith("predictor")] == [
+            "estimator.skops",
+            "metadata.json",
+        ]
         inner = zipfile.ZipFile(archive.open("estimator.skops"))
         assert not any(name.endswith((".pkl", ".pickle")) for name in inner.namelist())
     # the loaded MLP's torch module is rebuilt from float32 weights, and refits

@@ -14,7 +14,13 @@ import pandas as pd
 import pytest
 
 import skcross
-from skcross import convert_layout, keypoint_columns, make_logreg_baseline, make_paper_pipeline
+from skcross import (
+    InvalidPoseWarning,
+    convert_layout,
+    keypoint_columns,
+    make_logreg_baseline,
+    make_paper_pipeline,
+)
 from skcross._cli import main
 from skcross.datasets import make_crossing_poses, read_openpose, read_poses
 
@@ -173,14 +179,21 @@ def test_frames_without_people_give_an_empty_table(tmp_path, save, coco18_model,
     assert "1 video(s), 0 detections" in printed
 
 
-def test_unusable_poses_get_no_state(tmp_path, save, coco18_model, capsys):
+def test_unusable_poses_get_the_apis_label_with_usable_false(tmp_path, save, coco18_model, capsys):
     poses = read_openpose(DATA / "openpose_body25")
     neckless = poses.copy()
     neckless.loc[0, ["neck_x", "neck_y", "r_shoulder_x", "r_shoulder_y"]] = np.nan
     result, printed = _predict_csv(neckless, save(coco18_model), tmp_path, capsys)
     assert result["usable"].tolist() == [False, True]
-    assert result.loc[0, PROBA].isna().all() and pd.isna(result.loc[0, "state"])
+    # what the API answers for it, said to be unusable, never a NaN that reads as a state
+    X = convert_layout(neckless[keypoint_columns("body25", confidence=True)], "body25", "coco18")
+    with pytest.warns(InvalidPoseWarning, match="usable_mask is False for them"):
+        api = coco18_model.predict_proba(X)
+    order = [list(coco18_model.classes_).index(c) for c in ["C", "NC", "LONG"]]
+    np.testing.assert_allclose(result[PROBA].to_numpy(), api[:, order], atol=1e-6)
+    assert result["state"].tolist() == coco18_model.predict(X).tolist()
     assert "2 detections (1 usable)" in printed
+    assert "InvalidPoseWarning" not in printed  # counted by the summary, not warned per video
 
 
 def test_an_infinite_keypoint_value_is_refused_naming_its_row(tmp_path, save, coco18_model, capsys):
@@ -206,7 +219,7 @@ def test_usable_follows_the_models_normalizer(tmp_path, save, capsys):
     poses.loc[1, [f"{kp}_{axis}" for kp in legs for axis in "xy"]] = np.nan
     result, _ = _predict_csv(poses, save(pipe), tmp_path, capsys)
     assert result["usable"].tolist() == [True, False]
-    assert result.loc[0, "state"] in ("C", "NC", "LONG") and pd.isna(result.loc[1, "state"])
+    assert set(result["state"]) <= {"C", "NC", "LONG"}  # labelled, the second one unusable
 
 
 def test_pipeline_used_when_the_model_does_not_compile(tmp_path, save, capsys):

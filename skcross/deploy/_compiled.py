@@ -13,9 +13,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from sklearn.impute import SimpleImputer
-from sklearn.pipeline import Pipeline
-from sklearn.utils.validation import check_is_fitted
 
 from ..pose._input import (
     check_confidence_width,
@@ -23,8 +20,8 @@ from ..pose._input import (
     keypoint_column_indices,
     pose_frame,
 )
+from ..pose._invalid import report_invalid_poses
 from ..pose._layouts import STABLE_KEYPOINTS, get_layout
-from ..pose._normalization import PoseNormalizer, report_invalid_poses
 from ..pose._rules import (
     BODY_SEGMENTS,
     BOX_COLUMNS,
@@ -41,10 +38,16 @@ from ..pose._rules import (
     source_positions,
     stable_xy,
 )
-from ..pose._selection import StablePoseSelector
 from ..pose._validation import format_rows
 
-__all__ = ["CompiledPipeline", "PipelineParts", "compile_pipeline", "paper_pipeline_parts"]
+__all__ = [
+    "CompiledPipeline",
+    "PipelineParts",
+    "compile_pipeline",
+    "paper_pipeline_parts",
+    "parts_from_record",
+    "parts_record",
+]
 
 _INF = float("inf")
 # layers larger than this are swept in alternating halves for one pose
@@ -145,15 +148,21 @@ def paper_pipeline_parts(pipeline):
         (imputer with an indicator or non-NaN missing marker, a neck other
         than the first keypoint, a network with dropout or other modules).
     """
+    # imported here, not with the module: a CompiledPipeline read from a model
+    # file (load_model(kind="predictor")) runs without scikit-learn or torch
+    from sklearn.impute import SimpleImputer
+    from sklearn.pipeline import Pipeline
+    from sklearn.utils.validation import check_is_fitted
+
+    from ..estimators._mlp import PoseMLPClassifier
+    from ..pose._normalization import PoseNormalizer
+    from ..pose._selection import StablePoseSelector
+
     if not isinstance(pipeline, Pipeline) or len(pipeline.steps) not in (3, 4):
         raise TypeError(
             "Expected a fitted paper pipeline (select -> normalize -> [impute ->] "
             f"mlp, see make_paper_pipeline); got {pipeline!r}."
         )
-    # imported here, not with the module: the MLP's module loads torch and skorch,
-    # which `from skcross import compile_pipeline` should not
-    from ..estimators._mlp import PoseMLPClassifier
-
     steps = [step for _, step in pipeline.steps]
     selector, normalizer, mlp = steps[0], steps[1], steps[-1]
     imputer = steps[2] if len(steps) == 4 else None
@@ -241,6 +250,156 @@ def paper_pipeline_parts(pipeline):
         n_features_in=selector.n_features_in_,
         feature_names_in=None if names is None else np.asarray(names, dtype=object),
     )
+
+
+#: The ``format`` of a :class:`PipelineParts` record, and its version.
+PARTS_FORMAT = "skcross-compiled-pipeline"
+PARTS_VERSION = 1
+# the PipelineParts fields stored as arrays (None: absent), the rest are JSON
+_ARRAY_FIELDS = ("xy_columns", "confidence_columns", "fill_values", "input_mean", "input_scale")
+
+
+def parts_record(parts):
+    """A :class:`PipelineParts` as plain data: a JSON-serializable description
+    and a ``{name: ndarray}`` of its arrays (numeric, never object), which
+    :func:`parts_from_record` turns back into the parts.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from skcross import make_paper_pipeline
+    >>> from skcross.deploy._compiled import (
+    ...     CompiledPipeline, paper_pipeline_parts, parts_from_record, parts_record)
+    >>> rng = np.random.RandomState(0)
+    >>> X, y = rng.uniform(0, 100, (30, 36)), np.array(["C", "NC", "LONG"] * 10)
+    >>> pipe = make_paper_pipeline(hidden_layer_sizes=(4,), max_epochs=1,
+    ...                            random_state=0).fit(X, y)
+    >>> description, arrays = parts_record(paper_pipeline_parts(pipe))
+    >>> sorted(arrays)[:3], description["layout"]
+    (['bias_0', 'bias_1', 'fill_values'], 'coco18')
+    >>> fast = CompiledPipeline(parts_from_record(description, arrays))
+    >>> bool(np.allclose(fast.predict_proba(X), pipe.predict_proba(X), atol=1e-5))
+    True
+    """
+    classes = np.asarray(parts.classes)
+    if classes.dtype.kind not in "OUiub":
+        raise ValueError(f"Class labels of dtype {classes.dtype} cannot be stored.")
+    names = parts.feature_names_in
+    description = {
+        "format": PARTS_FORMAT,
+        "format_version": PARTS_VERSION,
+        "layout": parts.layout.name,
+        "layout_keypoints": list(parts.layout.keypoints),
+        "min_confidence": None if parts.min_confidence is None else float(parts.min_confidence),
+        "sources": [[int(i) for i in p] for p in parts.sources],
+        "on_invalid": parts.on_invalid,
+        "scale": parts.scale,
+        "center": parts.center,
+        "box_columns": None if parts.box_columns is None else [int(c) for c in parts.box_columns],
+        "missing_indicator": bool(parts.missing_indicator),
+        "n_layers": len(parts.weights),
+        "classes": classes.tolist(),
+        "classes_dtype": None if classes.dtype.kind == "O" else classes.dtype.str,
+        "n_features_in": int(parts.n_features_in),
+        "feature_names_in": None if names is None else [str(n) for n in names],
+    }
+    arrays = {
+        name: np.asarray(getattr(parts, name))
+        for name in _ARRAY_FIELDS
+        if getattr(parts, name) is not None
+    }
+    for i, (w, b) in enumerate(zip(parts.weights, parts.biases, strict=True)):
+        arrays[f"weight_{i}"], arrays[f"bias_{i}"] = w, b
+    return description, arrays
+
+
+def parts_from_record(description, arrays):
+    """The :class:`PipelineParts` of a :func:`parts_record` record, checked.
+
+    Raises
+    ------
+    ValueError
+        If the record is of another format or a newer version, names a layout
+        this skcross does not have (or with other keypoints), or its arrays do
+        not fit together.
+    """
+    if description.get("format") != PARTS_FORMAT:
+        raise ValueError(f"not a {PARTS_FORMAT} record.")
+    version = description.get("format_version")
+    if not isinstance(version, int) or version > PARTS_VERSION:
+        raise ValueError(
+            f"compiled-pipeline format version {version!r}; this skcross reads up to "
+            f"{PARTS_VERSION}: upgrade skcross."
+        )
+    try:
+        layout = get_layout(description["layout"])
+        if list(layout.keypoints) != description["layout_keypoints"]:
+            raise ValueError(f"layout {layout.name!r} has other keypoints here")
+        n_layers = int(description["n_layers"])
+        weights = tuple(np.asarray(arrays[f"weight_{i}"], np.float32) for i in range(n_layers))
+        biases = tuple(np.asarray(arrays[f"bias_{i}"], np.float32) for i in range(n_layers))
+        dtype = description["classes_dtype"]
+        classes = np.asarray(description["classes"], dtype=object if dtype is None else dtype)
+        names = description["feature_names_in"]
+        parts = PipelineParts(
+            layout=layout,
+            xy_columns=np.asarray(arrays["xy_columns"], dtype=np.int64),
+            confidence_columns=_int_array(arrays.get("confidence_columns")),
+            min_confidence=description["min_confidence"],
+            sources=tuple(tuple(int(i) for i in p) for p in description["sources"]),
+            on_invalid=description["on_invalid"],
+            scale=description["scale"],
+            center=description["center"],
+            box_columns=None
+            if description["box_columns"] is None
+            else tuple(description["box_columns"]),
+            fill_values=_float_array(arrays.get("fill_values"), np.float64),
+            missing_indicator=bool(description["missing_indicator"]),
+            input_mean=_float_array(arrays.get("input_mean"), np.float32),
+            input_scale=_float_array(arrays.get("input_scale"), np.float32),
+            weights=weights,
+            biases=biases,
+            classes=classes,
+            n_features_in=int(description["n_features_in"]),
+            feature_names_in=None if names is None else np.asarray(names, dtype=object),
+        )
+    except (KeyError, TypeError) as error:
+        raise ValueError(f"an incomplete compiled-pipeline record ({error!r}).") from None
+    _check_parts(parts)
+    return parts
+
+
+def _int_array(values):
+    return None if values is None else np.asarray(values, dtype=np.int64)
+
+
+def _float_array(values, dtype):
+    return None if values is None else np.asarray(values, dtype=dtype)
+
+
+def _check_parts(parts):
+    """Shapes that fit together: every column read exists, the layers chain."""
+    width = parts.n_features_in
+    columns = [parts.xy_columns.ravel()]
+    if parts.confidence_columns is not None:
+        columns.append(parts.confidence_columns[parts.confidence_columns >= 0])
+    if parts.box_columns is not None:
+        columns.append(np.asarray(parts.box_columns))
+    read = np.concatenate(columns)
+    if read.size and (read.min() < 0 or read.max() >= width):
+        raise ValueError(f"it reads input columns outside its {width} features.")
+    n_stable = len(STABLE_KEYPOINTS)
+    fan_in = 2 * n_stable + (n_stable if parts.missing_indicator else 0)
+    for w, b in zip(parts.weights, parts.biases, strict=True):
+        if w.ndim != 2 or w.shape[1] != fan_in or b.shape != (w.shape[0],):
+            raise ValueError("its network's layers do not fit together.")
+        fan_in = w.shape[0]
+    if fan_in != len(parts.classes):
+        raise ValueError(f"its network gives {fan_in} outputs for {len(parts.classes)} classes.")
+    for name in ("fill_values", "input_mean", "input_scale"):
+        values = getattr(parts, name)
+        if values is not None and values.shape != (2 * n_stable,):
+            raise ValueError(f"its {name} are not {2 * n_stable} values.")
 
 
 def _is_nan(value):
@@ -353,6 +512,8 @@ class CompiledPipeline:
         Input columns the pipeline was fitted on.
     feature_names_in_ : ndarray of str or None
         Input column names when fitted on a DataFrame.
+    layout_ : str
+        The keypoint layout of the poses it reads.
 
     Examples
     --------
@@ -373,6 +534,7 @@ class CompiledPipeline:
         self.n_features_in_ = int(parts.n_features_in)
         self.feature_names_in_ = parts.feature_names_in
         self._layout = parts.layout
+        self.layout_ = parts.layout.name
         xy_columns = parts.xy_columns
         conf = parts.confidence_columns
         # one gather per call: x, y of each keypoint, then its confidence
@@ -424,7 +586,11 @@ class CompiledPipeline:
         Returns
         -------
         y_pred : ndarray of shape (n_poses,)
-            Labels from ``classes_``.
+            Labels from ``classes_``. A pose that is not usable gets the
+            pipeline's label for it too (the robust pipeline's for "no
+            keypoint", the paper pipeline's for the imputed pose) and an
+            :class:`~skcross.InvalidPoseWarning` that says so; :meth:`usable_mask`
+            is False for it.
         """
         logits = self._logits(X)
         best = logits.argmax(axis=1)
@@ -484,7 +650,8 @@ class CompiledPipeline:
         Returns
         -------
         proba : ndarray of shape (n_poses, n_classes)
-            Float64 probabilities; rows sum to 1.
+            Float64 probabilities; rows sum to 1 (an unusable pose's are the
+            pipeline's for it, see :meth:`predict`).
         """
         logits = self._logits(X).astype(np.float64)
         logits -= logits.max(axis=1, keepdims=True)
@@ -598,7 +765,9 @@ class CompiledPipeline:
             row = X[0].tolist()
             if _INF in row or -_INF in row:
                 raise ValueError(_INF_MESSAGE)
-            return np.array([self._features_one(row)], dtype=dtype)
+            features, reason = self._features_one(row)
+            report_invalid_poses([reason], self._on_invalid)
+            return np.array([features], dtype=dtype)
         if np.isinf(X).any():
             raise ValueError(_INF_MESSAGE)
         n = X.shape[0]
@@ -624,10 +793,10 @@ class CompiledPipeline:
         return stable_xy(xy, self._sources)
 
     def _features_one(self, row):
-        """One pose with Python floats: the rules of :mod:`skcross.pose._rules`
-        as the same IEEE operations as the array path, without the dozen numpy
-        calls that would cost more than the arithmetic (and evict the weights
-        from cache)."""
+        """One pose with Python floats, and its unusable reason (0: usable): the
+        rules of :mod:`skcross.pose._rules` as the same IEEE operations as the
+        array path, without the dozen numpy calls that would cost more than the
+        arithmetic (and evict the weights from cache)."""
         nan = float("nan")
         xs = [row[i] for i in self._x_list]
         ys = [row[i] for i in self._y_list]
@@ -683,16 +852,16 @@ class CompiledPipeline:
         else:
             reason = 0
         if reason:
-            report_invalid_poses([reason], self._on_invalid)
-            return [nan] * (2 * len(xs)) if self._fill_list is None else list(self._fill_list)
+            empty = [nan] * (2 * len(xs)) if self._fill_list is None else list(self._fill_list)
+            return empty, reason
         features = []
         for x, y in zip(xs, ys, strict=True):
             features.append((x - neck_x) / size)
             features.append((y - neck_y) / size)
         fill = self._fill_list
         if fill is None:
-            return features
-        return [v if v == v else fill[i] for i, v in enumerate(features)]
+            return features, 0
+        return [v if v == v else fill[i] for i, v in enumerate(features)], 0
 
     def __repr__(self):
         widths = [w.shape[1] for w in self._weights_t]

@@ -4,10 +4,11 @@ For each video: convert the poses to the model's layout when they are in
 another one, give every detection a track (the input's track column, the
 estimator's own tracker ids, or :func:`skcross.tracking.link_tracks`), find
 the usable poses (:func:`skcross.usable_mask`, by the model's normalizer),
-predict their class probabilities (through :func:`compile_pipeline` when the
-model compiles, else the pipeline itself), and optionally filter them over time per track
-(:class:`skcross.tracking.CrossingStateFilter`). Unusable poses get no
-state and NaN probabilities; nothing is dropped.
+predict the class probabilities (through :func:`compile_pipeline` when the
+model compiles, else the pipeline itself), and optionally filter them over
+time per track (:class:`skcross.tracking.CrossingStateFilter`). An unusable
+pose gets what the API gives it -- the model's label and probabilities --
+with ``usable`` False, and is no evidence for the filter; nothing is dropped.
 """
 
 import warnings
@@ -16,10 +17,10 @@ import numpy as np
 import pandas as pd
 
 from .._classes import CLASSES
-from .._pipelines import usable_mask
 from ..pose._convert import in_model_layout
 from ..pose._input import is_keypoint_column, with_unit_confidences
 from ..pose._layouts import get_layout, keypoint_columns, split_keypoint_column
+from ._compiled import CompiledPipeline
 
 __all__ = ["InputNote", "VideoPredictor"]
 
@@ -38,9 +39,11 @@ class VideoPredictor:
 
     Parameters
     ----------
-    model : Pipeline
+    model : Pipeline or CompiledPipeline
         A fitted skcross pipeline whose first step is ``select``
-        (:class:`StablePoseSelector`), e.g. from :func:`skcross.load_model`.
+        (:class:`StablePoseSelector`), e.g. from :func:`skcross.load_model`, or
+        a :class:`CompiledPipeline` (``load_model(kind="predictor")``, which
+        needs neither scikit-learn nor torch).
     smooth : bool
         Add the per-track filtered states and probabilities.
     name : str
@@ -52,26 +55,30 @@ class VideoPredictor:
     """
 
     def __init__(self, model, *, smooth=False, name="the model", track_column="track"):
-        select = getattr(model, "named_steps", {}).get("select")
-        if select is None or not hasattr(select, "layout"):
-            raise ValueError(
-                f"{name}: not a skcross pose pipeline (its first step must be 'select', "
-                f"a StablePoseSelector); got {type(model).__name__}."
-            )
+        if isinstance(model, CompiledPipeline):
+            self.predictor, self.compiled, layout = model, True, model.layout_
+        else:
+            select = getattr(model, "named_steps", {}).get("select")
+            if select is None or not hasattr(select, "layout"):
+                raise ValueError(
+                    f"{name}: not a skcross pose pipeline (its first step must be 'select', "
+                    f"a StablePoseSelector); got {type(model).__name__}."
+                )
+            layout = select.layout
+            try:
+                from ._compiled import compile_pipeline
+
+                self.predictor = compile_pipeline(model)
+                self.compiled = True
+            except (TypeError, ValueError):  # a baseline, or steps compile cannot reproduce
+                self.predictor = model
+                self.compiled = False
         self.model = model
         self.name = name
-        self.layout = get_layout(select.layout).name
+        self.layout = get_layout(layout).name
         self.classes = np.asarray(model.classes_)
         self.smooth = smooth
         self.track_column = track_column
-        try:
-            from ._compiled import compile_pipeline
-
-            self.predictor = compile_pipeline(model)
-            self.compiled = True
-        except (TypeError, ValueError):  # a baseline, or steps compile cannot reproduce
-            self.predictor = model
-            self.compiled = False
         # the paper's order of the classes in the output's probability columns
         order = [c for c in CLASSES if c in set(self.classes)]
         order += [c for c in self.classes if c not in order]
@@ -142,11 +149,8 @@ class VideoPredictor:
         if n:  # a video whose frames show nobody still gives its (empty) table
             poses = in_model_layout(table, layout, self.layout, source=source, model=self.name)
             X = self._model_input(poses, source)
-            # by the model's normalizer (the paper's, for a model without one)
-            usable = usable_mask(self.predictor, X)
-            if usable.any():
-                rows = X[usable] if isinstance(X, np.ndarray) else X.loc[usable]
-                proba[usable] = self.predictor.predict_proba(rows)
+            usable = self._usable(X)
+            proba = self._proba(X, usable)
         # one dict of arrays, one DataFrame: column-by-column assignment costs more
         out = {c: table[c].to_numpy() for c in ("video", "frame") if c in table.columns}
         out["video"] = out["video"].astype(str)
@@ -154,14 +158,45 @@ class VideoPredictor:
         for c in ("ped_id", "person", *_BOX, *self.carried_columns(table)):
             if c in table.columns:
                 out[c] = table[c].to_numpy()
-        self._add_states(out, proba, usable, "")
+        self._add_states(out, proba, np.isfinite(proba).all(axis=1), "")
         out["usable"] = usable
         if self.smooth:
-            # along each track in frame order, whatever the row order; NaN before a
-            # track's first usable pose: no evidence, no state
-            smoothed = self._smoothed(proba, tracks, out, source) if n else proba
+            # along each track in frame order, whatever the row order; an unusable
+            # pose is no evidence; NaN before a track's first usable pose: no state
+            evidence = np.where(usable[:, None], proba, np.nan)
+            smoothed = self._smoothed(evidence, tracks, out, source) if n else proba
             self._add_states(out, smoothed, np.isfinite(smoothed).all(axis=1), "_smoothed")
         return pd.DataFrame(out, columns=self.output_columns(table))
+
+    def _proba(self, X, usable):
+        """Every pose's probabilities, as ``predict_proba`` gives them; the unusable
+        poses are counted by the ``usable`` column and the run's summary, not by a
+        warning per video. A model that refuses them (``on_invalid="raise"``)
+        gives them NaN: no answer."""
+        from ..pose._invalid import InvalidPoseWarning
+
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", InvalidPoseWarning)
+            try:
+                return self.predictor.predict_proba(X)
+            except ValueError:
+                if usable.all():
+                    raise
+            # normalize__on_invalid="raise": the usable poses alone
+            proba = np.full((len(usable), len(self.classes)), np.nan)
+            if usable.any():
+                rows = X[usable] if isinstance(X, np.ndarray) else X.loc[usable]
+                proba[usable] = self.predictor.predict_proba(rows)
+            return proba
+
+    def _usable(self, X):
+        """The usable poses: by the model's normalizer (the paper's, for a model
+        without one), :func:`skcross.usable_mask`."""
+        if self.compiled:  # without importing scikit-learn
+            return self.predictor.usable_mask(X)
+        from .._pipelines import usable_mask
+
+        return usable_mask(self.predictor, X)
 
     def _smoothed(self, proba, tracks, out, source):
         try:
@@ -189,17 +224,11 @@ class VideoPredictor:
             return table["person"].to_numpy(dtype=np.int64)
         if len(table) == 0:
             return np.zeros(0, dtype=np.int64)
-        try:
-            from ..tracking import link_tracks
-        except ImportError:
-            warnings.warn(
-                "skcross.tracking is not available; detections without tracker ids get "
-                "track -1 (no pedestrian ids).",
-                UserWarning,
-                stacklevel=3,
-            )
-            return np.full(len(table), -1, dtype=np.int64)
-        return link_tracks(table, layout=layout)["track"].to_numpy(dtype=np.int64)
+        from ..tracking._link import link_table
+
+        # link_tracks' numbers (from 0 within the video; -1 for a detection
+        # without keypoints), without its scikit-learn parameter validation
+        return link_table(table, layout=layout)
 
     def _model_input(self, poses, source):
         names = getattr(self.model, "feature_names_in_", None)

@@ -14,6 +14,8 @@ error or Ctrl-C leaves nothing behind.
 """
 
 import contextlib
+import dataclasses
+import itertools
 import re
 import sys
 import time
@@ -145,10 +147,15 @@ def run_predict(args):
         save_conf=args.save_conf,
         chunk_rows=args.chunk_rows,
         id_columns=plan["id_columns"],
-        track_column=plan["predictor"].track_column,
+        track_column=plan["track_column"],
     )
+    # the first video is read before the model loads: a wrong --layout or a
+    # file of another format is said at once, not after the model's seconds
+    first = next(videos, None)
+    if first is not None:
+        videos = itertools.chain([dataclasses.replace(first, table=first.load())], videos)
+    predictor = _predictor(args, plan["track_column"])
     progress = _Progress(enabled=not args.quiet and sys.stderr.isatty())
-    predictor = plan["predictor"]
     with _sink(args.out, plan["out_kind"], args.out_format or "parquet") as sink:
         shown = set()
         for video, result, messages in _results(videos, predictor, args.n_jobs, args.scheduler):
@@ -169,7 +176,8 @@ def run_predict(args):
 
 
 def _check(args):
-    """Every argument and path, checked before any work; the loaded model."""
+    """Every argument and path, checked before any work (the model is loaded after
+    the first video is read, :func:`_predictor`)."""
     from ..datasets._formats import detect_pose_format
 
     source = args.input
@@ -223,15 +231,26 @@ def _check(args):
                 "--scheduler needs dask.distributed (pip install 'skcross[dask]')."
             ) from None
     from ..datasets._formats import ID_COLUMNS
+    from ..models._cli_model_files import check_model_path
+
+    check_model_path(args.model)
+    track_column = _track_column(args, fmt, source)
+    id_columns = tuple(dict.fromkeys([*ID_COLUMNS, *([track_column] if track_column else [])]))
+    return {"format": fmt, "image_size": image_size, "out_kind": out_kind,
+            "track_column": track_column, "id_columns": id_columns}  # fmt: skip
+
+
+def _predictor(args, track_column):
+    """The model of ``--model`` (the built-in one by default) ready to label videos:
+    its compiled predictor when the file has one (numpy alone: no skops, torch or
+    scikit-learn to import), else its pipeline."""
     from ..models._cli_model_files import load_model_file
     from ._predict import VideoPredictor
 
-    track_column = _track_column(args, fmt, source)
-    model, name = load_model_file(args.model, command="predict", any_version=args.any_version)
-    predictor = VideoPredictor(model, smooth=args.smooth, name=name, track_column=track_column)
-    id_columns = tuple(dict.fromkeys([*ID_COLUMNS, *([track_column] if track_column else [])]))
-    return {"format": fmt, "image_size": image_size, "out_kind": out_kind,
-            "predictor": predictor, "id_columns": id_columns}  # fmt: skip
+    model, name = load_model_file(
+        args.model, command="predict", any_version=args.any_version, predictor=True
+    )
+    return VideoPredictor(model, smooth=args.smooth, name=name, track_column=track_column)
 
 
 def _track_column(args, fmt, source):

@@ -7,23 +7,31 @@ import warnings
 
 from .._io import CommandError
 
-__all__ = ["load_model_file"]
+__all__ = ["check_model_path", "load_model_file"]
 
 
-def load_model_file(path, *, command, any_version=False):
-    """The fitted model of a model file (the built-in one for None) for the CLI
-    ``command``, and how errors name it; file problems name the file, other load
-    warnings are printed as ``skcross <command>: warning: ...``."""
-    from .._persistence import InconsistentSkcrossVersionWarning
-    from ._files import load_model
-
+def check_model_path(path):
+    """A ``--model`` path that is not a file, refused (None: the built-in model)."""
     if path is not None and not path.is_file():
         raise FileNotFoundError(f"{path}: no such model file.")
+
+
+def load_model_file(path, *, command, any_version=False, predictor=False):
+    """The fitted model of a model file (the built-in one for None) for the CLI
+    ``command``, and how errors name it; file problems name the file, other load
+    warnings are printed as ``skcross <command>: warning: ...``. With
+    ``predictor=True``, the file's compiled predictor when it has one (read with
+    numpy alone: no skops, torch or scikit-learn), else its pipeline."""
+    from .._persistence import InconsistentSkcrossVersionWarning
+    from ._files import has_predictor, load_model
+
+    check_model_path(path)
     name = "the built-in model" if path is None else str(path)
     try:
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
-            model = load_model(path)
+            light = predictor and has_predictor(path)
+            model = load_model(path, kind="predictor" if light else "pipeline")
     except (ValueError, KeyError, OSError) as error:
         message = str(error)
         raise CommandError(message if str(path) in message else f"{path}: {message}") from None

@@ -1,6 +1,7 @@
 """Model files: a fitted estimator and its metadata, in a format that runs no code on load.
 
-A skcross model file is a ZIP archive with two members:
+A skcross model file is a ZIP archive with two members, and for a model that
+compiles (:func:`skcross.compile_pipeline`) its predictor:
 
 - ``metadata.json``: what the model is and how it was made (the format and
   its version, the skcross and library versions that wrote it, the keypoint
@@ -14,6 +15,11 @@ A skcross model file is a ZIP archive with two members:
   (unlike pickle or joblib). skops cannot hold torch tensors, so each
   :class:`PoseMLPClassifier`'s skorch net is stored as its float32 weights
   (numpy arrays) and module arguments, and rebuilt on load.
+- ``predictor.json`` and ``predictor/*.npy``: the compiled predictor's
+  settings (JSON) and arrays (``.npy``: the stable keypoints' columns, the
+  imputer's fill values, the network's weights), which
+  ``load_model(kind="predictor")`` reads with numpy alone -- no skops, torch or
+  scikit-learn to import, so it starts in a fraction of a second.
 
 :func:`load_model` trusts the types skcross's own pipelines are made of and
 scikit-learn's (which skops trusts by default); a file holding any other type
@@ -22,6 +28,7 @@ is refused unless that type is passed in ``trusted=``.
 
 import bz2
 import copy
+import io
 import json
 import lzma
 import warnings
@@ -53,6 +60,9 @@ BUILTIN_MODEL = Path(__file__).parent / "builtin" / "default.skcross"
 
 _METADATA = "metadata.json"
 _ESTIMATOR = "estimator.skops"
+_PREDICTOR = "predictor.json"
+_PREDICTOR_ARRAYS = "predictor/"  # one <name>.npy per array
+_KINDS = ("pipeline", "predictor")
 # fixed member dates, so the archive depends only on its content
 _ZIP_DATE = (1980, 1, 1, 0, 0, 0)
 
@@ -294,18 +304,63 @@ def save_model(model, path, *, metadata=None):
         stored = sio.dumps(copy.deepcopy(model, memo))
     except Exception as error:
         raise ValueError(f"skops cannot store this model: {error}") from error
+    members = [
+        (_METADATA, json.dumps(record, indent=2, sort_keys=True) + "\n"),
+        (_ESTIMATOR, stored),
+        *_predictor_members(model),
+    ]
     path = Path(path)
     path.absolute().parent.mkdir(parents=True, exist_ok=True)
     with atomic_output(path) as tmp:
         with zipfile.ZipFile(tmp, "w", compression=zipfile.ZIP_DEFLATED) as archive:
-            for name, data in (
-                (_METADATA, json.dumps(record, indent=2, sort_keys=True) + "\n"),
-                (_ESTIMATOR, stored),
-            ):
+            for name, data in members:
                 info = zipfile.ZipInfo(name, date_time=_ZIP_DATE)
                 info.compress_type = zipfile.ZIP_DEFLATED
                 archive.writestr(info, data)
     return path
+
+
+def _predictor_members(model):
+    """``(name, bytes)`` of the compiled predictor's members, none for a model that
+    does not compile (a baseline, a search, a pipeline of other steps)."""
+    from ..deploy._compiled import paper_pipeline_parts, parts_record
+
+    try:
+        description, arrays = parts_record(paper_pipeline_parts(model))
+    except (TypeError, ValueError):
+        return []
+    members = [(_PREDICTOR, json.dumps(description, indent=2, sort_keys=True) + "\n")]
+    for name, values in sorted(arrays.items()):
+        buffer = io.BytesIO()
+        np.save(buffer, values, allow_pickle=False)
+        members.append((f"{_PREDICTOR_ARRAYS}{name}.npy", buffer.getvalue()))
+    return members
+
+
+def _read_predictor(archive, path):
+    """The :class:`CompiledPipeline` of a model file's predictor members (numpy only)."""
+    from ..deploy._compiled import CompiledPipeline, parts_from_record
+
+    try:
+        description = json.loads(archive.read(_PREDICTOR))
+        arrays = {}
+        for name in archive.namelist():
+            if name.startswith(_PREDICTOR_ARRAYS) and name.endswith(".npy"):
+                key = name[len(_PREDICTOR_ARRAYS) : -len(".npy")]
+                arrays[key] = np.load(io.BytesIO(archive.read(name)), allow_pickle=False)
+        if not isinstance(description, dict):
+            raise ValueError("its description is not a JSON object")
+        return CompiledPipeline(parts_from_record(description, arrays))
+    except (ValueError, KeyError, OSError) as error:
+        raise ValueError(f"{path}: its predictor cannot be read ({error})") from None
+
+
+def has_predictor(path=None):
+    """Whether a model file (default the built-in one) holds the compiled predictor
+    that ``load_model(kind="predictor")`` reads without skops or torch."""
+    path = BUILTIN_MODEL if path is None else Path(path)
+    with _open(path) as archive:
+        return _PREDICTOR in archive.namelist()
 
 
 def _json_object(metadata):
@@ -436,24 +491,41 @@ def read_model_metadata(path=None):
         return _read_metadata(archive, path)
 
 
-def load_model(path=None, *, trusted=None, return_metadata=False):
+def load_model(path=None, *, kind="pipeline", trusted=None, return_metadata=False):
     """Load a model file written by :func:`save_model` or ``skcross train``.
 
     Without ``path``, the built-in model: the recipe of
-    :data:`skcross.models.BUILTIN_RECIPE` (the paper pipeline on COCO-18
-    poses) trained on :func:`skcross.datasets.load_synthetic`, shipped in the
-    package so that it needs neither a download nor minutes of training on
-    first use. Its metadata records its scores on held-out pedestrians.
+    :data:`skcross.models.BUILTIN_RECIPE`, shipped in the package so that it
+    needs neither a download nor minutes of training on first use. Its
+    metadata records its training data and its scores on held-out
+    pedestrians.
+
+    Two kinds of model come out of a file:
+
+    - ``kind="pipeline"`` (default): the fitted scikit-learn estimator as it
+      was saved, rebuilt by :mod:`skops.io` -- everything an estimator has
+      (``get_params``, ``set_params``, ``fit``, ``named_steps``). It imports
+      scikit-learn, skops and, for an MLP, torch: a few seconds.
+    - ``kind="predictor"``: its :class:`~skcross.CompiledPipeline`
+      (``predict``, ``predict_proba``, ``usable_mask``, ``transform``), read
+      from the file's ``predictor`` members with numpy alone -- no skops,
+      torch or scikit-learn is imported, so it loads in a fraction of a
+      second. Files that have no such members (written before skcross had
+      them) are loaded through skops and compiled; a model that does not
+      compile (a baseline, a search) is refused with ``kind="predictor"``.
 
     Loading runs no code from the file: the estimator is rebuilt by
     :mod:`skops.io` from the types skcross trusts (scikit-learn's and
     skcross's own); a file holding any other type is refused unless that type
-    is listed in ``trusted``.
+    is listed in ``trusted``. The predictor is plain JSON and ``.npy`` arrays
+    (read with ``allow_pickle=False``).
 
     Parameters
     ----------
     path : str or path-like, optional
         A model file; by default the built-in model.
+    kind : {"pipeline", "predictor"}, default="pipeline"
+        What to load (see above).
     trusted : list of str, optional
         Further type names to trust (as
         :func:`skops.io.get_untrusted_types` lists them), for models with
@@ -463,7 +535,7 @@ def load_model(path=None, *, trusted=None, return_metadata=False):
 
     Returns
     -------
-    model : fitted estimator
+    model : fitted estimator or CompiledPipeline
         Ready to ``predict`` / ``predict_proba`` poses of the layout recorded
         in its metadata.
     metadata : dict
@@ -475,7 +547,8 @@ def load_model(path=None, *, trusted=None, return_metadata=False):
         If ``path`` does not exist.
     ValueError
         If the file is not a skcross model file, was written by a newer
-        format, or holds types that are not trusted.
+        format, or holds types that are not trusted; with
+        ``kind="predictor"``, if its model does not compile.
 
     Warns
     -----
@@ -497,13 +570,25 @@ def load_model(path=None, *, trusted=None, return_metadata=False):
     ['nose_x', 'nose_y', 'nose_c']
     >>> bool((model.predict(poses.data) == poses.target).mean() > 0.5)
     True
-    """
-    import skops.io as sio
 
+    The light form, for predicting only:
+
+    >>> fast = load_model(kind="predictor")
+    >>> type(fast).__name__
+    'CompiledPipeline'
+    >>> bool((fast.predict(poses.data) == model.predict(poses.data)).all())
+    True
+    """
+    if kind not in _KINDS:
+        raise ValueError(f"kind must be one of {list(_KINDS)}; got {kind!r}.")
     path = BUILTIN_MODEL if path is None else Path(path)
     with _open(path) as archive:
         metadata = _read_metadata(archive, path)
-        stored = archive.read(_ESTIMATOR)
+        light = kind == "predictor" and _PREDICTOR in archive.namelist()
+        if light:
+            model = _read_predictor(archive, path)
+        else:
+            stored = archive.read(_ESTIMATOR)
     written_by = metadata.get("skcross_version")
     if written_by != __version__:
         warnings.warn(
@@ -514,6 +599,35 @@ def load_model(path=None, *, trusted=None, return_metadata=False):
             ),
             stacklevel=2,
         )
+    if light:
+        found = model.layout_
+    else:
+        model = _load_estimator(stored, path, trusted)
+        found = _layout_of(model)
+        found = None if found is None else found.name
+        if kind == "predictor":
+            from ..deploy._compiled import compile_pipeline
+
+            try:
+                model = compile_pipeline(model)
+            except (TypeError, ValueError) as error:
+                raise ValueError(
+                    f"{path}: its model does not compile to a predictor ({error}); load "
+                    "it with kind='pipeline'."
+                ) from None
+    recorded = metadata.get("layout")
+    if found is not None and recorded not in (None, found):
+        raise ValueError(
+            f"{path}: its metadata says layout {recorded!r} but its model reads "
+            f"{found!r} poses; the file was edited or is damaged."
+        )
+    return (model, metadata) if return_metadata else model
+
+
+def _load_estimator(stored, path, trusted):
+    """The estimator of a model file's skops member, with its MLP nets rebuilt."""
+    import skops.io as sio
+
     allowed = _trusted_types() | set(trusted or ())
     try:
         untrusted = sio.get_untrusted_types(data=stored)
@@ -526,16 +640,10 @@ def load_model(path=None, *, trusted=None, return_metadata=False):
             "the code they come from, pass them as load_model(..., trusted=[...])."
         )
     with warnings.catch_warnings():
-        # the file's own version check above covers the estimators inside it
+        # the file's own version check covers the estimators inside it
         warnings.simplefilter("ignore", InconsistentSkcrossVersionWarning)
         model = sio.loads(stored, trusted=sorted(set(untrusted)))
     for mlp in _mlps(model):
         if isinstance(getattr(mlp, "net_", None), _MLPWeights):
             _restore_net(mlp, path)
-    recorded, found = metadata.get("layout"), _layout_of(model)
-    if found is not None and recorded not in (None, found.name):
-        raise ValueError(
-            f"{path}: its metadata says layout {recorded!r} but its model reads "
-            f"{found.name!r} poses; the file was edited or is damaged."
-        )
-    return (model, metadata) if return_metadata else model
+    return model

@@ -8,7 +8,6 @@ other input goes through ``validate_data`` unchanged.
 """
 
 import numpy as np
-from sklearn.utils.validation import validate_data
 
 __all__ = ["check_numbers", "format_rows", "validate_fitted_input"]
 
@@ -88,6 +87,9 @@ def validate_fitted_input(estimator, X, *, dtype, allow_nan):
         if clean:
             return X_checked
     # anything else, including bad values, gets scikit-learn's checks and errors
+    # (imported here: readers and the compiled predictor use this module without it)
+    from sklearn.utils.validation import validate_data
+
     return validate_data(
         estimator,
         X,
