@@ -92,7 +92,10 @@ def _inputs(fitted):
     cases = _cases(confidence, rejected=False)
     rows = np.vstack([case_pose(case, layout, confidence=confidence) for case in cases])
     names = [case.name for case in cases]
-    want = [expected_normalizable(case, layout, scale, center) for case in cases]
+    want = [
+        expected_normalizable(case, layout, scale, center, confidence=confidence)
+        for case in cases
+    ]
     if scale != "box":
         return rows, rows, names, want
     boxes = [BOX] * len(rows) + [(top, bottom) for _, top, bottom, _ in BOX_CASES]
@@ -207,7 +210,12 @@ def test_unit_confidences_read_every_case_as_its_confidences_do(fitted):
     without ``<kp>_c`` columns): every backend answers as for the case's own
     confidences, when no ``min_confidence`` reads their values."""
     (layout, *_), pipe, fast, session = fitted
-    cases = [case for case in _cases(True, rejected=False) if not case.needs_confidence]
+    # a keypoint at (0, 0) with confidence 0.9 is present; without it, missing
+    cases = [
+        case
+        for case in _cases(True, rejected=False)
+        if not case.needs_confidence and not case.at_origin
+    ]
     own = np.vstack([case_pose(case, layout) for case in cases])
     xy = pd.DataFrame(
         np.vstack([case_pose(case, layout, confidence=False) for case in cases]),

@@ -35,7 +35,7 @@ from ..pose._rules import (
     TORSO_OFFSET,
     gathered_keypoints,
     impute,
-    missing_mask,
+    missing_keypoints,
     normalize_xy,
     presence_threshold,
     source_positions,
@@ -616,11 +616,12 @@ class CompiledPipeline:
         n, n_xy = X.shape[0], self._n_xy
         gathered = X[:, self._columns]
         xy = gathered[:, :n_xy].reshape(n, -1, 2)
+        conf = None
         if self._has_confidence:
             conf = gathered[:, n_xy:]
             if self._no_conf_column is not None:
                 conf[:, self._no_conf_column] = _INF
-            xy[missing_mask(conf, self._min_confidence)] = np.nan
+        xy[missing_keypoints(xy, conf, self._min_confidence)] = np.nan
         return stable_xy(xy, self._sources)
 
     def _features_one(self, row):
@@ -634,10 +635,16 @@ class CompiledPipeline:
         if self._conf_list is not None:
             strict, threshold = self._strict, self._threshold
             for j, column in enumerate(self._conf_list):
-                if column < 0:  # no confidence column: present
+                if column < 0:  # no confidence column: missing only at (0, 0)
+                    if xs[j] == 0 and ys[j] == 0:
+                        xs[j] = ys[j] = nan
                     continue
                 c = row[column]  # NaN compares False: missing
                 if not (c > 0 if strict else c >= threshold):
+                    xs[j] = ys[j] = nan
+        else:  # no confidences: (0, 0) is "not found" (rules.missing_keypoints)
+            for j, x in enumerate(xs):
+                if x == 0 and ys[j] == 0:
                     xs[j] = ys[j] = nan
         if not self._sources_are_gathered:  # midpoints: NaN if either source is
             xs = [xs[p[0]] if len(p) == 1 else 0.5 * (xs[p[0]] + xs[p[1]]) for p in self._sources]

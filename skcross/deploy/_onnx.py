@@ -159,6 +159,7 @@ def _select(graph, rows, parts):
         if (conf_columns < 0).any():  # by-name input without some "<kp>_c" columns
             present = graph.node("Or", [present, graph.const(np.repeat(conf_columns < 0, 2))])
         xy = graph.node("Where", [present, xy, graph.const(np.float64(np.nan))])
+    xy = _origin_missing(graph, xy, len(parts.xy_columns), conf_columns)
     if all(len(p) == 1 for p in parts.sources) and [p[0] for p in parts.sources] == list(
         range(len(parts.xy_columns))
     ):
@@ -173,6 +174,32 @@ def _select(graph, rows, parts):
                 graph.node("Mul", [graph.node("Add", pair), graph.const(np.float64(0.5))])
             )
     return graph.node("Concat", columns, axis=1)
+
+
+def _origin_missing(graph, xy, n_keypoints, conf_columns):
+    """``xy`` ``(N, 2k)`` with each keypoint that has no confidence and lies at
+    exactly (0, 0) NaN (:func:`~skcross.pose._rules.missing_keypoints`)."""
+    only = None if conf_columns is None else np.asarray(conf_columns) < 0
+    if only is not None and not only.any():
+        return xy
+    zero = graph.const(np.float64(0.0))
+    x_zero, y_zero = (
+        graph.node(
+            "Equal",
+            [
+                graph.node("Gather", [xy, graph.const(np.arange(i, 2 * n_keypoints, 2))], axis=1),
+                zero,
+            ],
+        )
+        for i in (0, 1)
+    )
+    origin = graph.node("And", [x_zero, y_zero])  # (N, k)
+    if only is not None:  # a keypoint with a confidence: the confidence decides
+        origin = graph.node("And", [origin, graph.const(only)])
+    pairs = graph.node(
+        "Gather", [origin, graph.const(np.repeat(np.arange(n_keypoints), 2))], axis=1
+    )
+    return graph.node("Where", [pairs, graph.const(np.float64(np.nan)), xy])
 
 
 def _range(graph, values):

@@ -11,7 +11,7 @@ from ._layouts import (
     keypoint_column,
     keypoint_columns,
 )
-from ._rules import HIPS, missing_mask
+from ._rules import HIPS, missing_keypoints
 
 __all__ = ["convert_layout"]
 
@@ -129,7 +129,8 @@ def convert_layout(X, source, target):
         sources = [present[name] for name in derived[kp]]
         a, b = (cube[:, i] for i in sources)
         conf = np.minimum(a[:, 2], b[:, 2])  # inf where neither has one
-        missing = missing_mask(conf)
+        # missing when either source is (a keypoint at (0, 0) without confidence too)
+        missing = missing_keypoints(a[:, :2], a[:, 2]) | missing_keypoints(b[:, :2], b[:, 2])
         xy = (a[:, :2] + b[:, :2]) / 2
         xy[missing | np.isnan(xy).any(axis=1)] = np.nan
         out[:, j, :2] = xy

@@ -40,8 +40,10 @@ like an array.
 
 A keypoint is missing when a coordinate is NaN, or when its confidence is 0
 or below (how OpenPose marks an undetected keypoint), NaN, or below
-``min_confidence`` (the rule is :func:`skcross.pose._rules.missing_mask`);
-missing keypoints come out as NaN coordinates.
+``min_confidence``, or when it has no confidence and lies at exactly
+``(0, 0)`` (how OpenPose and MMPose write "not found"); the rule is
+:func:`skcross.pose._rules.missing_keypoints`. Missing keypoints come out as
+NaN coordinates.
 """
 
 import numpy as np
@@ -54,7 +56,7 @@ from ._layouts import (
     keypoint_columns,
     split_keypoint_column,
 )
-from ._rules import missing_mask
+from ._rules import missing_keypoints
 from ._validation import format_rows
 
 __all__ = [
@@ -197,7 +199,8 @@ CONFIDENCE_ADVICE = (
 
 def with_unit_confidences(frame, confidence_columns, *, layout):
     """``frame`` with each of the ``<kp>_c`` columns it lacks added: 1.0 where the
-    keypoint's ``x`` and ``y`` are both numbers, 0.0 where either is NaN.
+    keypoint is there, 0.0 where it is missing (an ``x`` or ``y`` NaN, or both 0:
+    :func:`~skcross.pose._rules.missing_keypoints` without confidences).
     ``layout`` is the layout of the poses (it names the ``x``, ``y`` columns).
 
     For poses without confidences given to a model fitted with them: the
@@ -210,10 +213,10 @@ def with_unit_confidences(frame, confidence_columns, *, layout):
     --------
     >>> import pandas as pd
     >>> from skcross.pose._input import with_unit_confidences
-    >>> frame = pd.DataFrame({"neck_x": [1.0, None], "neck_y": [2.0, 3.0]})
+    >>> frame = pd.DataFrame({"neck_x": [1.0, None, 0.0], "neck_y": [2.0, 3.0, 0.0]})
     >>> filled, added = with_unit_confidences(frame, ["neck_c", "nose_c"], layout="coco18")
     >>> filled["neck_c"].tolist(), added
-    ([1.0, 0.0], ['neck_c'])
+    ([1.0, 0.0, 0.0], ['neck_c'])
     """
     columns = set(frame.columns)
     values = {}
@@ -222,7 +225,7 @@ def with_unit_confidences(frame, confidence_columns, *, layout):
         if name in columns or not set(xy_columns) <= columns:
             continue
         xy = frame[xy_columns].to_numpy(dtype=np.float64, na_value=np.nan)
-        values[name] = np.where(np.isnan(xy).any(axis=1), 0.0, 1.0)
+        values[name] = np.where(np.isnan(xy).any(axis=1) | missing_keypoints(xy), 0.0, 1.0)
     added = list(values)
     if not added:
         return frame, added
@@ -482,9 +485,10 @@ def keypoint_xy(X, layout, keypoints=None, *, feature_names=None, min_confidence
         names = None if feature_names is None else list(feature_names)
         xy_columns, conf_columns = keypoint_column_indices(layout, keypoints, X.shape[1], names)
     xy = np.array(X[:, xy_columns], dtype=np.float64)
+    conf = None
     if conf_columns is not None:
         conf = np.where(conf_columns < 0, np.inf, X[:, conf_columns])
-        xy[missing_mask(conf, min_confidence)] = np.nan
+    xy[missing_keypoints(xy, conf, min_confidence)] = np.nan
     return xy
 
 

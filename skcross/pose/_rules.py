@@ -10,7 +10,10 @@ here:
   :func:`gathered_keypoints` and :func:`source_positions` lay them out;
 - **when a keypoint is missing**: its coordinate is NaN, or its confidence is
   0 or below (how OpenPose marks an undetected keypoint), NaN, or below
-  ``min_confidence`` (:func:`presence_threshold`, :func:`missing_mask`);
+  ``min_confidence`` (:func:`presence_threshold`, :func:`missing_mask`), or,
+  when it has no confidence, it lies at exactly ``(0, 0)``: OpenPose, MMPose
+  and PIE's crops write ``(0, 0)`` for "not found", and without a confidence
+  nothing says otherwise (:func:`missing_keypoints`);
 - **the midpoint** of two source keypoints (:func:`stable_xy`): NaN when
   either is missing;
 - **normalization** (:func:`normalize_xy`): centre at the neck (or, with
@@ -57,6 +60,7 @@ __all__ = [
     "body_scale",
     "gathered_keypoints",
     "impute",
+    "missing_keypoints",
     "missing_mask",
     "normalize_xy",
     "pose_height",
@@ -101,6 +105,47 @@ def missing_mask(confidence, min_confidence=None):
     with np.errstate(invalid="ignore"):
         present = confidence > 0 if strict else confidence >= threshold
     return ~present
+
+
+def missing_keypoints(xy, confidence=None, min_confidence=None):
+    """Where a keypoint is missing: the missing-keypoint rule, written once.
+
+    A keypoint is missing when its confidence says so (:func:`missing_mask`),
+    or when it has no confidence and lies at exactly ``(0, 0)``, how OpenPose
+    and MMPose write a keypoint they did not find. A keypoint with a
+    confidence above the threshold at ``(0, 0)`` is present: its confidence
+    says otherwise. (A NaN coordinate is missing anyway: it stays NaN.)
+
+    Parameters
+    ----------
+    xy : ndarray of shape (..., k, 2)
+        Coordinates.
+    confidence : ndarray of shape (..., k) or None, default=None
+        Confidences; None when the poses have none, ``+inf`` for a keypoint
+        without one (a pose table lacking its ``<kp>_c`` column).
+    min_confidence : float or None, default=None
+        Confidences below this are missing too.
+
+    Returns
+    -------
+    missing : ndarray of bool of shape (..., k)
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from skcross.pose._rules import missing_keypoints
+    >>> xy = np.array([[[0.0, 0.0], [3.0, 4.0], [0.0, 0.0]]])
+    >>> missing_keypoints(xy).tolist()
+    [[True, False, True]]
+    >>> missing_keypoints(xy, np.array([[0.9, 0.0, np.inf]])).tolist()
+    [[False, True, True]]
+    """
+    xy = np.asarray(xy, dtype=np.float64)
+    at_origin = (xy[..., 0] == 0) & (xy[..., 1] == 0)
+    if confidence is None:
+        return at_origin
+    confidence = np.asarray(confidence, dtype=np.float64)
+    return missing_mask(confidence, min_confidence) | (at_origin & (confidence == np.inf))
 
 
 def gathered_keypoints(layout):

@@ -121,6 +121,11 @@ class PoseCase:
     hip_center: tuple = None
     #: has a body segment for scale="body" (shoulder-hip, hip-knee, knee-ankle)
     body_segment: bool = True
+    #: a keypoint at exactly (0, 0): missing without confidences, present with
+    #: its confidence 0.9 (pose._rules.missing_keypoints)
+    at_origin: bool = False
+    #: normalizable when the input has no confidences (default: as ``normalizable``)
+    without_confidence: tuple = None
 
 
 NOT = (False, False)
@@ -207,6 +212,15 @@ CASES = [
         (True, False),
         hip_center=YES,
     ),
+    PoseCase("r_knee at (0, 0)", (coords(0.0, "r_knee"),), at_origin=True),
+    PoseCase(
+        "neck at (0, 0)",
+        (coords(0.0, "neck"),),
+        at_origin=True,
+        hip_center=YES,
+        without_confidence=NOT,
+    ),
+    PoseCase("r_knee at x = 0 only", (coords(0.0, "r_knee", axis=0),)),
     PoseCase("infinite coordinate", (coords(np.inf, "r_knee"),), rejected=True),
     PoseCase(
         "infinite coordinate outside the stable ones", (coords(-np.inf, "nose"),), rejected=True
@@ -227,11 +241,14 @@ def case_pose(case, layout, *, confidence=True):
     return cube.ravel()
 
 
-def expected_normalizable(case, layout, scale="yrange", center="neck"):
+def expected_normalizable(case, layout, scale="yrange", center="neck", *, confidence=True):
     """Whether ``case`` can be normalized in ``layout`` with the normalizer's
-    ``scale`` and ``center``."""
+    ``scale`` and ``center``, given poses with or without ``confidence``."""
     derived = get_layout(layout).neck_from is not None
-    ok = case.normalizable if center == "neck" else case.hip_center or case.normalizable
+    normalizable = case.normalizable
+    if not confidence and case.without_confidence is not None:
+        normalizable = case.without_confidence
+    ok = normalizable if center == "neck" else case.hip_center or normalizable
     return ok[derived] and (scale != "body" or case.body_segment)
 
 
