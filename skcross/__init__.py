@@ -30,6 +30,7 @@ _SUBMODULE_ATTRS = {
     "estimators._mlp": ["PoseMLP", "PoseMLPClassifier"],
     "models._files": ["load_model", "read_model_metadata", "save_model"],
     "pose._convert": ["convert_layout"],
+    "pose._coordinates": ["to_pixels"],
     "pose._layouts": [
         "STABLE_KEYPOINTS",
         "KeypointLayout",
@@ -76,5 +77,6 @@ __all__ = [
     "normalize_poses",
     "read_model_metadata",
     "save_model",
+    "to_pixels",
     "usable_mask",
 ]

@@ -17,6 +17,7 @@ from sklearn.impute import SimpleImputer
 from sklearn.pipeline import Pipeline
 from sklearn.utils.validation import check_is_fitted
 
+from ..pose._coordinates import NORMALIZED_RANGE, check_coordinates, coordinates_error
 from ..pose._input import (
     check_confidence_width,
     check_keypoint_count,
@@ -42,6 +43,8 @@ from ..pose._rules import (
     stable_xy,
 )
 from ..pose._selection import StablePoseSelector
+
+_LOW, _HIGH = NORMALIZED_RANGE
 from ..pose._validation import format_rows
 
 __all__ = ["CompiledPipeline", "PipelineParts", "compile_pipeline", "paper_pipeline_parts"]
@@ -100,6 +103,8 @@ class PipelineParts:
         Input width the pipeline was fitted on.
     feature_names_in : ndarray of str or None
         Input column names when fitted on a DataFrame.
+    coordinates : {"pixels", "normalized"}
+        The selector's unit (:func:`~skcross.pose._coordinates.check_coordinates`).
     """
 
     layout: object
@@ -120,6 +125,7 @@ class PipelineParts:
     classes: np.ndarray
     n_features_in: int
     feature_names_in: np.ndarray = None
+    coordinates: str = "pixels"
 
 
 def paper_pipeline_parts(pipeline):
@@ -240,6 +246,7 @@ def paper_pipeline_parts(pipeline):
         classes=mlp.classes_.copy(),
         n_features_in=selector.n_features_in_,
         feature_names_in=None if names is None else np.asarray(names, dtype=object),
+        coordinates=getattr(selector, "coordinates", "pixels"),
     )
 
 
@@ -384,6 +391,7 @@ class CompiledPipeline:
         # keypoints without a confidence column (by-name input) count as present
         self._no_conf_column = None if conf is None or (conf >= 0).all() else conf < 0
         self._min_confidence = parts.min_confidence
+        self._pixels = parts.coordinates == "pixels"
         self._sources = parts.sources
         self._on_invalid = parts.on_invalid
         self._scale = parts.scale
@@ -622,6 +630,7 @@ class CompiledPipeline:
             if self._no_conf_column is not None:
                 conf[:, self._no_conf_column] = _INF
         xy[missing_keypoints(xy, conf, self._min_confidence)] = np.nan
+        check_coordinates(xy, "pixels" if self._pixels else "normalized")
         return stable_xy(xy, self._sources)
 
     def _features_one(self, row):
@@ -646,6 +655,10 @@ class CompiledPipeline:
             for j, x in enumerate(xs):
                 if x == 0 and ys[j] == 0:
                     xs[j] = ys[j] = nan
+        if self._pixels:  # coordinates.check_coordinates, on the gathered keypoints
+            present = [v for v in xs + ys if v == v]
+            if present and min(present) >= _LOW and max(present) <= _HIGH:
+                raise ValueError(coordinates_error())
         if not self._sources_are_gathered:  # midpoints: NaN if either source is
             xs = [xs[p[0]] if len(p) == 1 else 0.5 * (xs[p[0]] + xs[p[1]]) for p in self._sources]
             ys = [ys[p[0]] if len(p) == 1 else 0.5 * (ys[p[0]] + ys[p[1]]) for p in self._sources]

@@ -49,9 +49,23 @@ class VideoPredictor:
         The table's column of track ids (identifiers, as they are), used when
         the table has it; else the estimator's own tracker ids, else
         :func:`~skcross.tracking.link_tracks`. None: always link.
+    filter_params : dict, optional
+        Parameters of the ``smooth`` filter (``switch_probability``).
+    link_params : dict, optional
+        Parameters of :func:`~skcross.tracking.link_tracks` (``max_distance``,
+        ``max_gap``).
     """
 
-    def __init__(self, model, *, smooth=False, name="the model", track_column="track"):
+    def __init__(
+        self,
+        model,
+        *,
+        smooth=False,
+        name="the model",
+        track_column="track",
+        filter_params=None,
+        link_params=None,
+    ):
         select = getattr(model, "named_steps", {}).get("select")
         if select is None or not hasattr(select, "layout"):
             raise ValueError(
@@ -64,6 +78,7 @@ class VideoPredictor:
         self.classes = np.asarray(model.classes_)
         self.smooth = smooth
         self.track_column = track_column
+        self.link_params = dict(link_params or {})
         try:
             from ._compiled import compile_pipeline
 
@@ -80,7 +95,7 @@ class VideoPredictor:
         if smooth:
             from ..tracking import CrossingStateFilter
 
-            self._filter = CrossingStateFilter(classes=list(self.classes))
+            self._filter = CrossingStateFilter(classes=list(self.classes), **(filter_params or {}))
 
     def output_columns(self, table):
         """The columns :meth:`predict` gives for ``table``."""
@@ -199,7 +214,8 @@ class VideoPredictor:
                 stacklevel=3,
             )
             return np.full(len(table), -1, dtype=np.int64)
-        return link_tracks(table, layout=layout)["track"].to_numpy(dtype=np.int64)
+        linked = link_tracks(table, layout=layout, **self.link_params)
+        return linked["track"].to_numpy(dtype=np.int64)
 
     def _model_input(self, poses, source):
         names = getattr(self.model, "feature_names_in_", None)

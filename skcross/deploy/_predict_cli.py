@@ -28,6 +28,14 @@ from .._io import (
     check_output_folder,
     output_folder,
 )
+from ._predict_report import (
+    RunSummary,
+    add_options,
+    check_options,
+    declare_coordinates,
+    in_pixels,
+    write_plots,
+)
 
 __all__ = ["register", "run_predict"]
 
@@ -76,7 +84,8 @@ def register(subparsers):
     parser.add_argument(
         "--image-size",
         metavar="WxH",
-        help="frame size in pixels, for ultralytics .txt results (normalized coordinates)",
+        help="frame size in pixels, for ultralytics .txt results (normalized coordinates) "
+        "and --coordinates image-normalized",
     )
     parser.add_argument(
         "--save-conf",
@@ -121,6 +130,7 @@ def register(subparsers):
         action="store_true",
         help="use a model file written by another skcross version (default: refuse it)",
     )
+    add_options(parser)
     parser.add_argument("--quiet", action="store_true", help="no progress or summary")
     parser.set_defaults(func=run_predict)
     return parser
@@ -137,29 +147,40 @@ def run_predict(args):
     plan = _check(args)
     from ..datasets._formats import iter_pose_videos
 
-    videos = iter_pose_videos(
-        args.input,
-        format=plan["format"],
-        layout=args.layout,
-        image_size=plan["image_size"],
-        save_conf=args.save_conf,
-        chunk_rows=args.chunk_rows,
-        id_columns=plan["id_columns"],
-        track_column=plan["predictor"].track_column,
-    )
+    def videos():
+        return in_pixels(
+            iter_pose_videos(
+                args.input,
+                format=plan["format"],
+                layout=args.layout,
+                image_size=plan["image_size"],
+                save_conf=args.save_conf,
+                chunk_rows=args.chunk_rows,
+                id_columns=plan["id_columns"],
+                track_column=plan["predictor"].track_column,
+            ),
+            plan["options"].coordinates,
+            plan["image_size"],
+        )
+
     progress = _Progress(enabled=not args.quiet and sys.stderr.isatty())
     predictor = plan["predictor"]
+    summary = RunSummary(keep=args.plot is not None)
     with _sink(args.out, plan["out_kind"], args.out_format or "parquet") as sink:
         shown = set()
-        for video, result, messages in _results(videos, predictor, args.n_jobs, args.scheduler):
+        for video, result, messages in _results(videos(), predictor, args.n_jobs, args.scheduler):
             sink.write(video, result)
+            summary.add(video, result)
             progress.update(len(result))
             for kind, message in dict.fromkeys(messages):
                 if message not in shown and not (kind == "note" and args.quiet):
                     shown.add(message)
                     progress.note(f"skcross predict: {kind}: {message}")
     progress.close()
+    if args.plot is not None:
+        write_plots(summary, videos(), predictor.layout, args.plot, args.frames)
     if not args.quiet:
+        print(summary.line())
         how = "compiled predictor" if predictor.compiled else "pipeline"
         print(
             f"skcross predict: {sink.videos} video(s), {sink.rows:,} detections "
@@ -177,8 +198,9 @@ def _check(args):
         raise FileNotFoundError(f"{source}: no such file or folder.")
     fmt = args.format or detect_pose_format(source)
     image_size = _image_size(args.image_size) if args.image_size else None
+    options = check_options(args, fmt)
     # options of one format are refused for another, not silently ignored
-    for option, value in (("--image-size", args.image_size), ("--save-conf", args.save_conf)):
+    for option, value in (("--save-conf", args.save_conf),):
         if value is not None and fmt != "ultralytics":
             raise CommandError(
                 f"{option} is for ultralytics .txt results; {source} is {fmt} input, which "
@@ -228,10 +250,18 @@ def _check(args):
 
     track_column = _track_column(args, fmt, source)
     model, name = load_model_file(args.model, command="predict", any_version=args.any_version)
-    predictor = VideoPredictor(model, smooth=args.smooth, name=name, track_column=track_column)
+    model = declare_coordinates(model, options.coordinates)
+    predictor = VideoPredictor(
+        model,
+        smooth=args.smooth,
+        name=name,
+        track_column=track_column,
+        filter_params=options.filter_params,
+        link_params=options.link_params,
+    )
     id_columns = tuple(dict.fromkeys([*ID_COLUMNS, *([track_column] if track_column else [])]))
     return {"format": fmt, "image_size": image_size, "out_kind": out_kind,
-            "predictor": predictor, "id_columns": id_columns}  # fmt: skip
+            "predictor": predictor, "id_columns": id_columns, "options": options}  # fmt: skip
 
 
 def _track_column(args, fmt, source):

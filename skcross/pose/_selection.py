@@ -8,6 +8,7 @@ from sklearn.utils._param_validation import Interval, StrOptions
 from sklearn.utils.validation import check_is_fitted, validate_data
 
 from .._persistence import _VersionedPickleMixin
+from ._coordinates import COORDINATES, check_coordinates
 from ._input import flatten_pose_array, keypoint_xy, pose_frame
 from ._layouts import (
     STABLE_KEYPOINTS,
@@ -52,6 +53,13 @@ class StablePoseSelector(_VersionedPickleMixin, TransformerMixin, BaseEstimator)
         ``ytl`` and ``ybr`` columns (as ``load_jaad`` and most detectors
         give), and a 19th output column ``box_height = ybr - ytl`` follows the
         18 keypoint columns.
+    coordinates : {"pixels", "normalized"}, default="pixels"
+        The unit of the coordinates. ``"pixels"`` refuses poses whose
+        present coordinates all lie in [0, 1] (they look normalized to the
+        image or the box, which stretches x against y: bring them to pixels
+        with :func:`skcross.to_pixels`); ``"normalized"`` takes 0..1
+        coordinates that share one unit in x and y (a square crop) as they
+        are. The rule is :func:`skcross.pose._coordinates.check_coordinates`.
 
     Attributes
     ----------
@@ -94,12 +102,14 @@ class StablePoseSelector(_VersionedPickleMixin, TransformerMixin, BaseEstimator)
         "layout": [StrOptions(set(available_layouts())), KeypointLayout],
         "min_confidence": [Interval(Real, 0, None, closed="left"), None],
         "box": ["boolean"],
+        "coordinates": [StrOptions(set(COORDINATES))],
     }
 
-    def __init__(self, layout="coco18", min_confidence=None, box=False):
+    def __init__(self, layout="coco18", min_confidence=None, box=False, coordinates="pixels"):
         self.layout = layout
         self.min_confidence = min_confidence
         self.box = box
+        self.coordinates = coordinates
 
     @_fit_context(prefer_skip_nested_validation=True)
     def fit(self, X, y=None):
@@ -164,6 +174,7 @@ class StablePoseSelector(_VersionedPickleMixin, TransformerMixin, BaseEstimator)
             feature_names=getattr(self, "feature_names_in_", None),
             min_confidence=self.min_confidence,
         )
+        check_coordinates(xy, self.coordinates)
         xy = stable_xy(xy, source_positions(layout)).reshape(X.shape[0], -1)
         if self.box:
             position = {name: i for i, name in enumerate(self.feature_names_in_)}

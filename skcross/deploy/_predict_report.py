@@ -1,0 +1,270 @@
+"""The user-facing side of ``skcross predict``: the input's coordinates, the
+filter's and the linker's settings, the summary line and ``--plot``.
+
+``skcross predict`` defines these options and calls the functions here; the
+per-video work stays in :mod:`skcross.deploy._predict`.
+"""
+
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from .._argtypes import positive_int
+from .._io import CommandError
+
+__all__ = [
+    "RunSummary",
+    "add_options",
+    "check_options",
+    "declare_coordinates",
+    "in_pixels",
+    "write_plots",
+]
+
+
+def _probability(text):
+    try:
+        value = float(text)
+    except ValueError:
+        value = float("nan")
+    if not 0 < value < 1:
+        import argparse
+
+        raise argparse.ArgumentTypeError(
+            f"must be a number between 0 and 1 (exclusive); got {text!r}"
+        )
+    return value
+
+
+def _positive_float(text):
+    try:
+        value = float(text)
+    except ValueError:
+        value = float("nan")
+    if not 0 < value < float("inf"):
+        import argparse
+
+        raise argparse.ArgumentTypeError(f"must be a positive number; got {text!r}")
+    return value
+
+
+def add_options(parser):
+    """Add ``--coordinates``, the filter's and linker's settings and ``--plot``."""
+    from ..pose._coordinates import INPUT_COORDINATES
+
+    parser.add_argument(
+        "--coordinates",
+        choices=INPUT_COORDINATES,
+        default="pixels",
+        help="unit of the input's keypoint coordinates (default pixels: input whose "
+        "coordinates all lie in [0, 1] is refused). image-normalized: x / width, y / "
+        "height of the frame (give --image-size); crop-normalized: relative to each "
+        "detection box (the table's xtl, ytl, xbr, ybr columns); normalized: 0..1 in one "
+        "unit for x and y (square crops), read as they are",
+    )
+    parser.add_argument(
+        "--switch-probability",
+        type=_probability,
+        metavar="P",
+        help="--smooth: the filter's chance that a pedestrian changes state from one frame "
+        "to the next (default: CrossingStateFilter's, 0.001); higher follows changes sooner",
+    )
+    parser.add_argument(
+        "--max-distance",
+        type=_positive_float,
+        metavar="D",
+        help="linking detections into tracks: the farthest a pedestrian moves between frames, "
+        "in body heights (default: link_tracks', 0.3)",
+    )
+    parser.add_argument(
+        "--max-gap",
+        type=positive_int,
+        metavar="FRAMES",
+        help="linking detections into tracks: frames a track may go unseen and still be "
+        "continued (default: link_tracks', 15)",
+    )
+    parser.add_argument(
+        "--plot",
+        metavar="DIR",
+        type=Path,
+        help="also write figures to this folder: one per track (its states over the frames, "
+        "its skeletons coloured by state) and summary.png (needs matplotlib)",
+    )
+    parser.add_argument(
+        "--frames",
+        metavar="DIR",
+        type=Path,
+        help="--plot: folder of the frame images (DIR/<video>/<frame>.png or .jpg, any zero "
+        "padding); the skeletons are drawn over them (default: a blank canvas)",
+    )
+
+
+@dataclass
+class Options:
+    """What :func:`check_options` found: the coordinates to undo, the settings."""
+
+    coordinates: str = "pixels"
+    filter_params: dict = None
+    link_params: dict = None
+    plot: Path = None
+    frames: Path = None
+
+
+def check_options(args, fmt):
+    """Check this module's options against each other and the input format, before
+    any work; the :class:`Options` of the run."""
+    coordinates = getattr(args, "coordinates", "pixels")
+    if coordinates == "image-normalized" and not args.image_size:
+        raise CommandError(
+            "--coordinates image-normalized needs the frame size: pass --image-size WxH "
+            "(e.g. 1920x1080)."
+        )
+    if fmt == "ultralytics" and coordinates != "pixels":
+        raise CommandError(
+            f"--coordinates {coordinates}: ultralytics results are read in pixels already "
+            "(the .txt files' normalized xyn are multiplied by --image-size); drop it."
+        )
+    if args.image_size and fmt != "ultralytics" and coordinates != "image-normalized":
+        raise CommandError(
+            f"--image-size is for ultralytics .txt results and --coordinates image-normalized; "
+            f"{args.input} is {fmt} input in {coordinates}, which --image-size does not change: "
+            "drop it."
+        )
+    filter_params = {}
+    if args.switch_probability is not None:
+        if not args.smooth:
+            raise CommandError("--switch-probability sets the --smooth filter: add --smooth.")
+        filter_params["switch_probability"] = args.switch_probability
+    link_params = {}
+    if args.max_distance is not None:
+        link_params["max_distance"] = args.max_distance
+    if args.max_gap is not None:
+        link_params["max_gap"] = args.max_gap
+    if args.frames is not None:
+        if args.plot is None:
+            raise CommandError("--frames is the background of --plot's figures: add --plot DIR.")
+        if not args.frames.is_dir():
+            raise CommandError(f"--frames {args.frames}: no such folder.")
+    if args.plot is not None:
+        from .._io import check_output_folder
+
+        check_output_folder(args.plot)
+        try:
+            import matplotlib  # noqa: F401
+        except ImportError:
+            raise CommandError("--plot needs matplotlib (pip install matplotlib).") from None
+    return Options(coordinates, filter_params, link_params, args.plot, args.frames)
+
+
+def in_pixels(videos, coordinates, image_size):
+    """The :class:`~skcross.datasets._formats.PoseVideo` units of ``videos``, each
+    loading its table in pixels (:func:`skcross.to_pixels`); unchanged for pixels."""
+    if coordinates == "pixels":
+        return videos
+    return (_PixelVideo(unit, coordinates, image_size) for unit in videos)
+
+
+class _PixelVideo:
+    """A video unit whose table comes in pixels (picklable, for --n-jobs)."""
+
+    def __init__(self, unit, coordinates, image_size):
+        self.unit, self.coordinates, self.image_size = unit, coordinates, image_size
+        self.video, self.source = unit.video, unit.source
+
+    def load(self):
+        from ..pose._coordinates import to_pixels
+
+        table = self.unit.load()
+        try:
+            converted = to_pixels(table, self.coordinates, image_size=self.image_size)
+        except ValueError as error:
+            raise CommandError(
+                f"{self.source}: --coordinates {self.coordinates}: {error}"
+            ) from None
+        converted.attrs = dict(table.attrs)
+        return converted
+
+
+def declare_coordinates(model, coordinates):
+    """``model`` reading 0..1 isotropic coordinates as they are, for ``--coordinates
+    normalized`` (the others are brought to pixels before the model)."""
+    if coordinates != "normalized":
+        return model
+    if not hasattr(model, "set_params") or "select" not in getattr(model, "named_steps", {}):
+        raise CommandError(
+            "--coordinates normalized needs a model pipeline whose selector can be told "
+            "(select__coordinates); bring the poses to pixels instead."
+        )
+    return model.set_params(select__coordinates="normalized")
+
+
+class RunSummary:
+    """What a predict run gave, for its summary line: states, tracks, usable share,
+    time per pose."""
+
+    def __init__(self, keep=False):
+        self.started = time.perf_counter()
+        self.rows = self.usable = 0
+        self.states = {}
+        self.tracks = set()
+        self.smoothed = False
+        self.results = [] if keep else None
+
+    def add(self, video, result):
+        self.rows += len(result)
+        self.usable += int(result["usable"].sum())
+        self.smoothed = "state_smoothed" in result.columns
+        column = "state_smoothed" if self.smoothed else "state"
+        for state, count in result[column].value_counts(dropna=False).items():
+            key = "no state" if state is None or state != state else str(state)
+            self.states[key] = self.states.get(key, 0) + int(count)
+        self.tracks.update((str(video), track) for track in result["track"].tolist())
+        if self.results is not None:
+            self.results.append((video, result))
+
+    def line(self, classes=("C", "NC", "LONG")):
+        """``skcross predict: 694 poses: C 501, NC 120, LONG 40, no state 33 ...``"""
+        elapsed = time.perf_counter() - self.started
+        order = [c for c in classes if c in self.states]
+        order += sorted(k for k in self.states if k not in order and k != "no state")
+        order += ["no state"] if "no state" in self.states else []
+        counts = ", ".join(f"{state} {self.states[state]:,}" for state in order)
+        share = self.usable / self.rows if self.rows else 0.0
+        per_pose = 1000 * elapsed / self.rows if self.rows else 0.0
+        return (
+            f"skcross predict: {self.rows:,} poses in {len(self.tracks):,} track(s): "
+            f"{counts or 'none'}{' (smoothed)' if self.smoothed else ''}; "
+            f"{share:.1%} usable; {per_pose:.2f} ms per pose"
+        )
+
+
+def write_plots(summary, videos, layout, folder, frames=None, command="predict"):
+    """``--plot``: a figure per track and ``summary.png`` into ``folder``.
+
+    ``videos`` are the run's video units again (their poses, for the
+    skeletons); ``summary`` kept each video's result.
+    """
+    from .._io import output_folder, write_figure
+    from ..metrics._state_plots import plot_predicted_track, plot_states_summary
+    from ._predict_cli import output_name
+
+    results = dict((str(video), result) for video, result in summary.results)
+    with output_folder(folder, command=command) as tmp:
+        tmp = Path(tmp)
+        for unit in videos:
+            result = results.get(str(unit.video))
+            if result is None or not len(result):
+                continue
+            table = unit.load()
+            for track in dict.fromkeys(result["track"].tolist()):
+                rows = (result["track"] == track).to_numpy()
+                figure = plot_predicted_track(
+                    result[rows],
+                    table[rows].reset_index(drop=True),
+                    layout=table.attrs.get("layout", layout),
+                    frames=frames,
+                )
+                name = f"{output_name(unit.video)}_track-{output_name(track)}.png"
+                write_figure(figure, tmp / name, dpi=100)
+        figure = plot_states_summary([r for _, r in summary.results])
+        write_figure(figure, tmp / "summary.png", dpi=100)
