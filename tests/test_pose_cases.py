@@ -93,8 +93,7 @@ def _inputs(fitted):
     rows = np.vstack([case_pose(case, layout, confidence=confidence) for case in cases])
     names = [case.name for case in cases]
     want = [
-        expected_normalizable(case, layout, scale, center, confidence=confidence)
-        for case in cases
+        expected_normalizable(case, layout, scale, center, confidence=confidence) for case in cases
     ]
     if scale != "box":
         return rows, rows, names, want

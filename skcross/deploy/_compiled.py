@@ -43,11 +43,11 @@ from ..pose._rules import (
     stable_xy,
 )
 from ..pose._selection import StablePoseSelector
-
-_LOW, _HIGH = NORMALIZED_RANGE
 from ..pose._validation import format_rows
 
 __all__ = ["CompiledPipeline", "PipelineParts", "compile_pipeline", "paper_pipeline_parts"]
+
+_LOW, _HIGH = NORMALIZED_RANGE  # coordinates.check_coordinates, for the one-pose path
 
 _INF = float("inf")
 # layers larger than this are swept in alternating halves for one pose
