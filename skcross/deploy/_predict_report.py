@@ -203,7 +203,7 @@ class RunSummary:
     time per pose."""
 
     def __init__(self, keep=False):
-        self.started = time.perf_counter()
+        self.started = self.ended = time.perf_counter()
         self.rows = self.usable = 0
         self.states = {}
         self.tracks = set()
@@ -221,10 +221,11 @@ class RunSummary:
         self.tracks.update((str(video), track) for track in result["track"].tolist())
         if self.results is not None:
             self.results.append((video, result))
+        self.ended = time.perf_counter()  # the time per pose: reading, predicting, writing
 
     def line(self, classes=("C", "NC", "LONG")):
         """``skcross predict: 694 poses: C 501, NC 120, LONG 40, no state 33 ...``"""
-        elapsed = time.perf_counter() - self.started
+        elapsed = self.ended - self.started
         order = [c for c in classes if c in self.states]
         order += sorted(k for k in self.states if k not in order and k != "no state")
         order += ["no state"] if "no state" in self.states else []
@@ -245,10 +246,10 @@ def write_plots(summary, videos, layout, folder, frames=None, command="predict")
     skeletons); ``summary`` kept each video's result.
     """
     from .._io import output_folder, write_figure
-    from ..metrics._state_plots import plot_predicted_track, plot_states_summary
+    from ..metrics._state_plots import plot_state_summary, plot_track
     from ._predict_cli import output_name
 
-    results = dict((str(video), result) for video, result in summary.results)
+    results = {str(video): result for video, result in summary.results}
     with output_folder(folder, command=command) as tmp:
         tmp = Path(tmp)
         for unit in videos:
@@ -256,15 +257,21 @@ def write_plots(summary, videos, layout, folder, frames=None, command="predict")
             if result is None or not len(result):
                 continue
             table = unit.load()
+            labels = next((c for c in _LABEL_COLUMNS if c in result.columns), None)
             for track in dict.fromkeys(result["track"].tolist()):
                 rows = (result["track"] == track).to_numpy()
-                figure = plot_predicted_track(
+                figure = plot_track(
                     result[rows],
                     table[rows].reset_index(drop=True),
                     layout=table.attrs.get("layout", layout),
                     frames=frames,
+                    labels=labels,
                 )
                 name = f"{output_name(unit.video)}_track-{output_name(track)}.png"
-                write_figure(figure, tmp / name, dpi=100)
-        figure = plot_states_summary([r for _, r in summary.results])
-        write_figure(figure, tmp / "summary.png", dpi=100)
+                write_figure(figure, tmp / name, dpi=90)
+        ax = plot_state_summary([r for _, r in summary.results])
+        write_figure(ax.figure, tmp / "summary.png", dpi=90)
+
+
+#: Columns of the input carried to the output that hold true states, drawn by --plot.
+_LABEL_COLUMNS = ("label", "label_paper", "label_cross")

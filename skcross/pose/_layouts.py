@@ -50,6 +50,11 @@ class KeypointLayout:
     neck_from : tuple of str or None
         For layouts without a neck keypoint, the two keypoints whose midpoint
         stands in for the neck (the shoulders).
+    edges : tuple of (str, str)
+        The skeleton: pairs of keypoints joined by a limb, as the estimator
+        draws them (OpenPose's, COCO's, AlphaPose's own lists); what
+        :func:`skcross.metrics.plot_skeleton` draws. Empty for a custom
+        layout that gives none.
 
     Examples
     --------
@@ -57,12 +62,40 @@ class KeypointLayout:
     >>> layout = get_layout("coco18")
     >>> layout.n_keypoints, layout.index("neck"), layout.widths()
     (18, 1, (36, 54))
+    >>> layout.edges[:2]
+    (('neck', 'r_shoulder'), ('r_shoulder', 'r_elbow'))
     """
 
     name: str
     keypoints: tuple
     description: str = ""
     neck_from: tuple = None
+    edges: tuple = ()
+
+    def __post_init__(self):
+        unknown = sorted({kp for edge in self.edges for kp in edge} - set(self.keypoints))
+        bad = [edge for edge in self.edges if len(edge) != 2]
+        if unknown or bad:
+            raise ValueError(
+                f"Layout {self.name!r}: edges must be pairs of its keypoints; "
+                + (f"{unknown} are not keypoints of it." if unknown else f"got {bad[:3]}.")
+            )
+
+    def edge_indices(self):
+        """Return the skeleton's edges as pairs of keypoint positions.
+
+        Returns
+        -------
+        tuple of (int, int)
+            :attr:`edges`, each keypoint by its :meth:`index`.
+
+        Examples
+        --------
+        >>> from skcross import get_layout
+        >>> get_layout("coco17").edge_indices()[:2]
+        ((0, 1), (0, 2))
+        """
+        return tuple((self.index(a), self.index(b)) for a, b in self.edges)
 
     @property
     def n_keypoints(self):
@@ -169,15 +202,69 @@ _COCO18 = (
     "l_ear",
 )
 
+
+def _chain(*names):
+    """The edges of a path through ``names``."""
+    return tuple(zip(names[:-1], names[1:], strict=True))
+
+
+_FACE = (("nose", "r_eye"), ("r_eye", "r_ear"), ("nose", "l_eye"), ("l_eye", "l_ear"))
+# OpenPose's COCO-18 skeleton (its POSE_COCO_PAIRS_RENDER)
+_COCO18_EDGES = (
+    _chain("neck", "r_shoulder", "r_elbow", "r_wrist")
+    + _chain("neck", "l_shoulder", "l_elbow", "l_wrist")
+    + _chain("neck", "r_hip", "r_knee", "r_ankle")
+    + _chain("neck", "l_hip", "l_knee", "l_ankle")
+    + (("neck", "nose"),)
+    + _FACE
+)
+# the COCO keypoint annotations' skeleton (person_keypoints' "skeleton")
+_COCO17_EDGES = (
+    (("nose", "l_eye"), ("nose", "r_eye"), ("l_eye", "l_ear"), ("r_eye", "r_ear"))
+    + (("l_eye", "r_eye"), ("l_ear", "l_shoulder"), ("r_ear", "r_shoulder"))
+    + (("l_shoulder", "r_shoulder"),)
+    + _chain("l_wrist", "l_elbow", "l_shoulder", "l_hip", "l_knee", "l_ankle")
+    + _chain("r_wrist", "r_elbow", "r_shoulder", "r_hip", "r_knee", "r_ankle")
+    + (("l_hip", "r_hip"),)
+)
+# OpenPose's BODY_25 skeleton (POSE_BODY_25_PAIRS_RENDER)
+_BODY25_EDGES = (
+    (("neck", "nose"),)
+    + _chain("neck", "r_shoulder", "r_elbow", "r_wrist")
+    + _chain("neck", "l_shoulder", "l_elbow", "l_wrist")
+    + (("neck", "mid_hip"),)
+    + _chain("mid_hip", "r_hip", "r_knee", "r_ankle", "r_big_toe", "r_small_toe")
+    + (("r_ankle", "r_heel"),)
+    + _chain("mid_hip", "l_hip", "l_knee", "l_ankle", "l_big_toe", "l_small_toe")
+    + (("l_ankle", "l_heel"),)
+    + _FACE
+)
+# AlphaPose's Halpe-26 skeleton (its halpe_26 pairs)
+_HALPE26_EDGES = (
+    (("nose", "l_eye"), ("nose", "r_eye"), ("l_eye", "l_ear"), ("r_eye", "r_ear"))
+    + (("head", "neck"), ("neck", "hip"))
+    + _chain("l_wrist", "l_elbow", "l_shoulder", "neck", "r_shoulder", "r_elbow", "r_wrist")
+    + _chain("hip", "l_hip", "l_knee", "l_ankle", "l_heel", "l_big_toe")
+    + (("l_heel", "l_small_toe"),)
+    + _chain("hip", "r_hip", "r_knee", "r_ankle", "r_heel", "r_big_toe")
+    + (("r_heel", "r_small_toe"),)
+)
+
 _LAYOUTS = {
     layout.name: layout
     for layout in (
-        KeypointLayout("coco18", _COCO18, "OpenPose COCO model (18 keypoints, with neck)"),
+        KeypointLayout(
+            "coco18",
+            _COCO18,
+            "OpenPose COCO model (18 keypoints, with neck)",
+            edges=_COCO18_EDGES,
+        ),
         KeypointLayout(
             "coco17",
             _COCO17,
             "MS-COCO order: AlphaPose, MMPose, YOLO-pose (no neck)",
             neck_from=("r_shoulder", "l_shoulder"),
+            edges=_COCO17_EDGES,
         ),
         KeypointLayout(
             "body25",
@@ -187,6 +274,7 @@ _LAYOUTS = {
             + _COCO18[8:]
             + ("l_big_toe", "l_small_toe", "l_heel", "r_big_toe", "r_small_toe", "r_heel"),
             "OpenPose BODY_25 model",
+            edges=_BODY25_EDGES,
         ),
         KeypointLayout(
             "halpe26",
@@ -203,6 +291,7 @@ _LAYOUTS = {
                 "r_heel",
             ),
             "AlphaPose Halpe full-body 26 keypoints",
+            edges=_HALPE26_EDGES,
         ),
     )
 }
