@@ -56,6 +56,17 @@ _INTEGER_COLUMNS = ("frame", "person")
 #: the pedestrian ids of ``skcross data jaad`` and ``data synth --sequences``.
 ID_COLUMNS = ("track", "ped_id")
 
+#: Suffixes of videos and images: what a pose estimator reads, not skcross.
+MEDIA_SUFFIXES = (
+    ".mp4", ".avi", ".mov", ".mkv", ".webm", ".mpg", ".mpeg", ".m4v", ".wmv", ".seq",
+    ".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff",
+)  # fmt: skip
+#: What :func:`detect_pose_format` reads, for the messages.
+READABLE = (
+    "an OpenPose *_keypoints.json folder, an AlphaPose or MMPose .json, ultralytics YOLO-pose "
+    ".txt / .csv results, or a tidy .csv / .parquet table of <keypoint>_x, _y[, _c] columns"
+)
+
 _PEEK_BYTES = 1 << 16
 _TABLE_SUFFIXES = (".csv", ".parquet", ".pq")
 
@@ -97,6 +108,8 @@ def detect_pose_format(path):
     if path.is_dir():
         return _folder_format(path)
     suffix = path.suffix.lower()
+    if suffix in MEDIA_SUFFIXES:
+        raise ValueError(_media_message(path, "is a video or image file"))
     if suffix == ".json":
         return _json_format(path)
     if suffix == ".txt":
@@ -109,9 +122,8 @@ def detect_pose_format(path):
             return "ultralytics"
         return "table"
     raise ValueError(
-        f"{path}: unknown pose format (suffix {path.suffix!r}); expected an OpenPose JSON "
-        "folder, an AlphaPose or MMPose .json, ultralytics .txt / .csv results, or a "
-        "tidy .csv / .parquet table of keypoints (or pass the format)."
+        f"{path}: unknown pose format (suffix {path.suffix!r}); expected {READABLE} (or "
+        "pass the format)."
     )
 
 
@@ -138,9 +150,20 @@ def _folder_format(path):
             f"{path}: a folder of CSV files that are not ultralytics results ({first.name} "
             "has no 'box' and 'keypoints' columns); pass one tidy CSV file instead."
         )
+    if suffixes & set(MEDIA_SUFFIXES):
+        found = ", ".join(sorted(suffixes & set(MEDIA_SUFFIXES)))
+        raise ValueError(_media_message(path, f"holds video or image files ({found})"))
     raise FileNotFoundError(
         f"{path}: no pose files (OpenPose *_keypoints.json, MMPose .json, ultralytics "
         f".txt/.csv, Parquet) in the folder; found {', '.join(sorted(suffixes))}."
+    )
+
+
+def _media_message(path, what):
+    return (
+        f"{path} {what}; skcross reads poses, not pixels. Run a "
+        "pose estimator first (OpenPose, AlphaPose, MMPose, ultralytics YOLO-pose) and give "
+        f"its output: {READABLE}."
     )
 
 

@@ -9,6 +9,8 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+
 from .._argtypes import positive_int
 from .._io import CommandError
 
@@ -200,7 +202,8 @@ def declare_coordinates(model, coordinates):
 
 class RunSummary:
     """What a predict run gave, for its summary line: states, tracks, usable share,
-    time per pose."""
+    label switches along the tracks, accuracy against a carried label column, time
+    per pose."""
 
     def __init__(self, keep=False):
         self.started = self.ended = time.perf_counter()
@@ -208,6 +211,9 @@ class RunSummary:
         self.states = {}
         self.tracks = set()
         self.smoothed = False
+        self.switches = {"state": 0, "state_smoothed": 0}
+        self.labelled = {"state": [0, 0], "state_smoothed": [0, 0]}  # [right, answered]
+        self.label = None
         self.results = [] if keep else None
 
     def add(self, video, result):
@@ -216,15 +222,23 @@ class RunSummary:
         self.smoothed = "state_smoothed" in result.columns
         column = "state_smoothed" if self.smoothed else "state"
         for state, count in result[column].value_counts(dropna=False).items():
-            key = "no state" if state is None or state != state else str(state)
+            key = "no state" if not isinstance(state, str) else state
             self.states[key] = self.states.get(key, 0) + int(count)
         self.tracks.update((str(video), track) for track in result["track"].tolist())
+        label = next((c for c in LABEL_COLUMNS if c in result.columns), None)
+        self.label = self.label or label
+        for kind in ("state", "state_smoothed")[: 1 + self.smoothed]:
+            self.switches[kind] += label_switches(result, kind)
+            if label is not None:
+                right, answered = _agreement(result[kind], result[label])
+                self.labelled[kind][0] += right
+                self.labelled[kind][1] += answered
         if self.results is not None:
             self.results.append((video, result))
         self.ended = time.perf_counter()  # the time per pose: reading, predicting, writing
 
     def line(self, classes=("C", "NC", "LONG")):
-        """``skcross predict: 694 poses: C 501, NC 120, LONG 40, no state 33 ...``"""
+        """``skcross predict: 694 poses in 24 track(s): C 448, ...; 98.8% usable; ...``"""
         elapsed = self.ended - self.started
         order = [c for c in classes if c in self.states]
         order += sorted(k for k in self.states if k not in order and k != "no state")
@@ -232,11 +246,58 @@ class RunSummary:
         counts = ", ".join(f"{state} {self.states[state]:,}" for state in order)
         share = self.usable / self.rows if self.rows else 0.0
         per_pose = 1000 * elapsed / self.rows if self.rows else 0.0
-        return (
+        parts = [
             f"skcross predict: {self.rows:,} poses in {len(self.tracks):,} track(s): "
-            f"{counts or 'none'}{' (smoothed)' if self.smoothed else ''}; "
-            f"{share:.1%} usable; {per_pose:.2f} ms per pose"
-        )
+            f"{counts or 'none'}{' (smoothed)' if self.smoothed else ''}",
+            f"{share:.1%} usable",
+        ]
+        switches = f"label switches {self.switches['state']:,}"
+        if self.smoothed:
+            switches += f" -> {self.switches['state_smoothed']:,} smoothed"
+        parts.append(switches)
+        if self.label is not None and self.labelled["state"][1]:
+            accuracy = f"accuracy {_ratio(self.labelled['state'])}"
+            if self.smoothed:
+                accuracy += f" -> {_ratio(self.labelled['state_smoothed'])} smoothed"
+            parts.append(f"{accuracy} (on {self.label!r})")
+        parts.append(f"{per_pose:.2f} ms per pose")
+        return "; ".join(parts)
+
+
+def _ratio(pair):
+    right, answered = pair
+    return f"{right / answered:.3f}" if answered else "n/a"
+
+
+def _agreement(states, labels):
+    """``(right, answered)``: poses with a state and a label, and how many agree."""
+    states, labels = states.to_numpy(dtype=object), labels.to_numpy(dtype=object)
+    answered = np.array([isinstance(s, str) for s in states]) & ~_missing(labels)
+    right = int((states[answered].astype(str) == labels[answered].astype(str)).sum())
+    return right, int(answered.sum())
+
+
+def _missing(values):
+    import pandas as pd
+
+    return pd.isna(values)
+
+
+def label_switches(result, column="state"):
+    """How often the state changes along the tracks: per ``(video, track)``, in frame
+    order, between consecutive poses that have a state (a pose without one is skipped)."""
+    have = result[column].map(lambda s: isinstance(s, str)).to_numpy(dtype=bool)
+    part = result.loc[have, ["video", "track", "frame", column]]
+    part = part.sort_values(["video", "track", "frame"], kind="stable")
+    same_track = part["video"].eq(part["video"].shift()) & part["track"].eq(part["track"].shift())
+    changed = part[column].ne(part[column].shift())
+    return int((same_track & changed).sum())
+
+
+#: Columns of the input carried to the output that hold true states (the
+#: ``skcross data jaad`` / ``data synth`` tables' ``label``): the summary line's
+#: accuracy, and --plot's label strip.
+LABEL_COLUMNS = ("label", "label_paper", "label_cross")
 
 
 def write_plots(summary, videos, layout, folder, frames=None, command="predict"):
@@ -257,7 +318,7 @@ def write_plots(summary, videos, layout, folder, frames=None, command="predict")
             if result is None or not len(result):
                 continue
             table = unit.load()
-            labels = next((c for c in _LABEL_COLUMNS if c in result.columns), None)
+            labels = next((c for c in LABEL_COLUMNS if c in result.columns), None)
             for track in dict.fromkeys(result["track"].tolist()):
                 rows = (result["track"] == track).to_numpy()
                 figure = plot_track(
@@ -271,7 +332,3 @@ def write_plots(summary, videos, layout, folder, frames=None, command="predict")
                 write_figure(figure, tmp / name, dpi=90)
         ax = plot_state_summary([r for _, r in summary.results])
         write_figure(ax.figure, tmp / "summary.png", dpi=90)
-
-
-#: Columns of the input carried to the output that hold true states, drawn by --plot.
-_LABEL_COLUMNS = ("label", "label_paper", "label_cross")

@@ -158,18 +158,9 @@ def plot_skeleton(poses, layout, *, states=None, image=None, ax=None, linewidth=
 
 
 def _strip(ax, frames, states, row, colors):
-    """One row of cells, a cell per frame coloured by its state."""
-    for frame, state in zip(frames, states, strict=True):
-        known = isinstance(state, str)
-        ax.bar(
-            frame,
-            0.8,
-            width=1.0,
-            bottom=row - 0.4,
-            align="center",
-            linewidth=0,
-            color=colors.get(state, NO_STATE_COLOR) if known else "white",
-        )
+    """One row of cells, a cell per frame coloured by its state (white: no state)."""
+    fill = [colors.get(s, NO_STATE_COLOR) if isinstance(s, str) else "white" for s in states]
+    ax.bar(frames, 0.8, width=1.0, bottom=row - 0.4, align="center", linewidth=0, color=fill)
 
 
 def plot_track_states(result, *, labels=None, ax=None):

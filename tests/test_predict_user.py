@@ -1,0 +1,273 @@
+"""``skcross predict`` as a user meets it: the summary line, the filter's and the
+linker's settings, declared coordinates, --plot, and bad input refused with a
+message that says what to do."""
+
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+import skcross
+from skcross import keypoint_columns, make_logreg_baseline
+from skcross._cli import main
+from skcross.datasets import make_crossing_poses, read_openpose
+from skcross.tracking import link_tracks
+
+ROOT = Path(__file__).resolve().parents[1]
+SUMMARY = re.compile(
+    r"skcross predict: (?P<poses>[\d,]+) poses in (?P<tracks>[\d,]+) track\(s\): (?P<counts>.*?)"
+    r"(?P<smoothed> \(smoothed\))?; (?P<usable>[\d.]+)% usable; .*?(?P<ms>[\d.]+) ms per pose"
+)
+
+
+@pytest.fixture(scope="module")
+def model_file(tmp_path_factory):
+    # fast, and it gives all three states on the JAAD sample (a tiny MLP says C to all)
+    X, y, _ = make_crossing_poses(1500, as_frame=False, random_state=0)
+    pipe = make_logreg_baseline().fit(X, y)
+    path = tmp_path_factory.mktemp("model") / "model.skops"
+    skcross.save_model(pipe, path)
+    return path
+
+
+@pytest.fixture(scope="module")
+def sample(jaad_sample_dir):
+    return jaad_sample_dir / "openpose"
+
+
+def _run(args, capsys):
+    try:
+        code = main(["predict", *map(str, args)])
+    except SystemExit as usage_error:
+        code = usage_error.code
+    captured = capsys.readouterr()
+    return code, captured.out, captured.err
+
+
+def _ok(args, capsys):
+    code, out, err = _run(args, capsys)
+    assert code == 0, err
+    return out
+
+
+def test_summary_line_counts_what_was_written(sample, model_file, tmp_path, capsys):
+    out_file = tmp_path / "states.csv"
+    printed = _ok([sample, "--out", out_file, "--model", model_file, "--smooth"], capsys)
+    result = pd.read_csv(out_file)
+    match = SUMMARY.search(printed)
+    assert match, printed
+    assert int(match["poses"].replace(",", "")) == len(result)
+    assert int(match["tracks"]) == len(result.groupby(["video", "track"]))
+    counts = dict(re.findall(r"(C|NC|LONG|no state) ([\d,]+)", match["counts"]))
+    expected = result["state_smoothed"].fillna("no state").value_counts()
+    assert {k: int(v.replace(",", "")) for k, v in counts.items()} == expected.to_dict()
+    assert match["smoothed"]
+    assert float(match["usable"]) == pytest.approx(100 * result["usable"].mean(), abs=0.05)
+    assert float(match["ms"]) > 0
+    quiet = _ok([sample, "--out", tmp_path / "q.csv", "--model", model_file, "--quiet"], capsys)
+    assert quiet == ""
+
+
+def test_switch_probability_reaches_the_filter(sample, model_file, tmp_path, capsys):
+    def switches(*extra):
+        out = tmp_path / f"s{len(extra)}.csv"
+        _ok([sample, "--out", out, "--model", model_file, "--smooth", *extra], capsys)
+        table = pd.read_csv(out).dropna(subset=["state_smoothed"])
+        changed = table.groupby(["video", "track"])["state_smoothed"].apply(
+            lambda s: int((s != s.shift()).sum() - 1)
+        )
+        return changed.sum()
+
+    assert switches("--switch-probability", "0.3") > switches()
+    code, _, err = _run(
+        [sample, "--out", tmp_path / "x.csv", "--switch-probability", "0.1"], capsys
+    )
+    assert code != 0 and "add --smooth" in err
+    code, _, err = _run([sample, "--out", tmp_path / "x.csv", "--smooth",
+                         "--switch-probability", "1.5"], capsys)  # fmt: skip
+    assert code == 2 and "between 0 and 1" in err
+
+
+def test_linker_settings_reach_link_tracks(sample, model_file, tmp_path, capsys):
+    out = tmp_path / "linked.csv"
+    _ok([sample, "--out", out, "--model", model_file, "--max-distance", "0.05", "--max-gap", "1"],
+        capsys)  # fmt: skip
+    got = pd.read_csv(out)
+    poses = read_openpose(sample)
+    expected = pd.concat(
+        [link_tracks(part, max_distance=0.05, max_gap=1) for _, part in poses.groupby("video")]
+    )
+    assert got["track"].tolist() == expected["track"].tolist()
+    default = tmp_path / "default.csv"
+    _ok([sample, "--out", default, "--model", model_file], capsys)
+    n_tracks = lambda t: len(t.groupby(["video", "track"]))  # noqa: E731
+    assert n_tracks(got) > n_tracks(pd.read_csv(default))
+    code, _, err = _run([sample, "--out", out, "--max-gap", "0"], capsys)
+    assert code == 2
+
+
+def _table(sample):
+    poses = read_openpose(sample)
+    return poses[[c for c in poses.columns if not c.endswith("_c")]]
+
+
+def test_normalized_tables_are_refused_or_declared(sample, model_file, tmp_path, capsys):
+    pixels = _table(sample)
+    xs = [c for c in pixels.columns if c.endswith("_x")]
+    ys = [c for c in pixels.columns if c.endswith("_y")]
+    unit = pixels.copy()
+    unit[xs] = pixels[xs] / 1920
+    unit[ys] = pixels[ys] / 1080
+    pixels.to_csv(tmp_path / "pixels.csv", index=False)
+    unit.to_csv(tmp_path / "unit.csv", index=False)
+    base = ["--model", model_file, "--track-column", "none"]
+    _ok([tmp_path / "pixels.csv", "--out", tmp_path / "p.csv", *base], capsys)
+    code, _, err = _run([tmp_path / "unit.csv", "--out", tmp_path / "u.csv", *base], capsys)
+    assert code != 0 and "lie in [0, 1]" in err and "--coordinates" in err
+    assert not (tmp_path / "u.csv").exists()
+    _ok([tmp_path / "unit.csv", "--out", tmp_path / "u.csv", *base,
+         "--coordinates", "image-normalized", "--image-size", "1920x1080"], capsys)  # fmt: skip
+    expected, got = pd.read_csv(tmp_path / "p.csv"), pd.read_csv(tmp_path / "u.csv")
+    assert (got["state"].fillna("") == expected["state"].fillna("")).all()
+    assert got["track"].tolist() == expected["track"].tolist()
+    # an isotropic normalization is read as it is, once declared
+    square = pixels.copy()
+    square[xs + ys] = pixels[xs + ys] / 2000
+    square.to_csv(tmp_path / "square.csv", index=False)
+    _ok([tmp_path / "square.csv", "--out", tmp_path / "sq.csv", *base,
+         "--coordinates", "normalized"], capsys)  # fmt: skip
+    assert (
+        pd.read_csv(tmp_path / "sq.csv")["state"].fillna("") == expected["state"].fillna("")
+    ).all()
+    # the declarations' own needs, before the model loads
+    for extra, message in (
+        (["--coordinates", "image-normalized"], "needs the frame size"),
+        (["--coordinates", "crop-normalized"], "box columns"),
+        (["--image-size", "1920x1080"], "--image-size is for"),
+    ):
+        code, _, err = _run([tmp_path / "unit.csv", "--out", tmp_path / "e.csv", *base, *extra],
+                            capsys)  # fmt: skip
+        assert code != 0 and message in err, (extra, err)
+
+
+def test_plot_writes_a_figure_per_track_and_a_summary(sample, model_file, tmp_path, capsys):
+    poses = read_openpose(sample / "video_0066").iloc[:12]
+    table = poses.assign(track=np.arange(len(poses)) % 3, label="C")  # 3 tracks, labelled
+    table.to_csv(tmp_path / "poses.csv", index=False)
+    figures = tmp_path / "figures" / "new"  # a missing folder is created
+    out = tmp_path / "states.csv"
+    _ok([tmp_path / "poses.csv", "--out", out, "--model", model_file, "--smooth",
+         "--plot", figures], capsys)  # fmt: skip
+    written = sorted(p.name for p in figures.iterdir())
+    assert written == [
+        "_manifest.json",
+        "summary.png",
+        *(f"video_0066_track-{track}.png" for track in range(3)),
+    ]
+    code, _, err = _run([sample, "--out", out, "--frames", tmp_path], capsys)
+    assert code != 0 and "add --plot" in err
+
+
+def test_plot_draws_over_the_frames(sample, model_file, tmp_path, capsys):
+    from matplotlib.image import imread, imsave
+
+    poses = read_openpose(sample / "video_0066").iloc[:6]
+    poses.to_csv(tmp_path / "poses.csv", index=False)
+    frames = tmp_path / "frames" / "video_0066"
+    frames.mkdir(parents=True)
+    for frame in poses["frame"]:  # a dark frame, any zero padding
+        imsave(frames / f"{frame:05d}.png", np.zeros((1080, 1920, 3), dtype=np.uint8))
+    blank, over = tmp_path / "blank", tmp_path / "over"
+    run = [tmp_path / "poses.csv", "--model", model_file, "--track-column", "none"]
+    _ok([*run, "--out", tmp_path / "a.csv", "--plot", blank], capsys)
+    _ok([*run, "--out", tmp_path / "b.csv", "--plot", over, "--frames", tmp_path / "frames"],
+        capsys)  # fmt: skip
+    on_blank = imread(blank / "video_0066_track-0.png")[..., :3]
+    on_frames = imread(over / "video_0066_track-0.png")[..., :3]
+    assert on_blank.shape == on_frames.shape
+    # the skeleton panels (the lower half) are dark where the frames are drawn
+    half = on_blank.shape[0] // 2
+    assert on_frames[half:].mean() < on_blank[half:].mean() - 0.2
+
+
+def test_predict_without_plot_does_not_import_matplotlib(sample, model_file, tmp_path):
+    script = (
+        "import sys; from skcross._cli import main; "
+        f"main(['predict', {str(sample)!r}, '--out', {str(tmp_path / 'o.csv')!r}, "
+        f"'--model', {str(model_file)!r}, '--quiet']); "
+        "print('matplotlib' in sys.modules)"
+    )
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                          cwd=ROOT, check=True)  # fmt: skip
+    assert done.stdout.strip().splitlines()[-1] == "False"
+
+
+def test_video_files_get_run_a_pose_estimator_first(tmp_path, capsys):
+    video = tmp_path / "clip.mp4"
+    video.write_bytes(b"\x00\x00\x00\x18ftypmp42")
+    folder = tmp_path / "videos"
+    folder.mkdir()
+    (folder / "a.avi").write_bytes(b"RIFF")
+    for source in (video, folder):
+        code, _, err = _run([source, "--out", tmp_path / "o.csv"], capsys)
+        assert code != 0
+        assert "Run a pose estimator first" in err and "OpenPose *_keypoints.json" in err
+
+
+def test_table_without_keypoint_columns_is_an_error(tmp_path, capsys):
+    table = pd.DataFrame({"video": ["v"], "frame": [0], "a": [1.0], "b": [2.0]})
+    table.to_csv(tmp_path / "t.csv", index=False)
+    code, _, err = _run([tmp_path / "t.csv", "--out", tmp_path / "o.csv"], capsys)
+    assert code != 0 and "no keypoint columns" in err and "'a', 'b'" in err
+
+
+def test_out_in_a_missing_folder_is_created(sample, model_file, tmp_path, capsys):
+    # the rule of skcross._io: missing parent folders of an output are created
+    for out in (tmp_path / "a" / "b" / "states.csv", tmp_path / "c" / "d" / "states"):
+        _ok([sample, "--out", out, "--model", model_file, "--quiet"], capsys)
+        assert out.exists()
+    data = tmp_path / "e" / "f" / "poses.csv"
+    assert main(["data", "synth", "--n", "30", "--out", str(data)]) == 0
+    assert data.exists()
+
+
+def test_readme_states_what_predict_prints(jaad_sample_dir, tmp_path, capsys, monkeypatch):
+    """The README's predict --smooth figures are what its documented commands print
+    with the built-in model today: run here and compared with the text, never pinned
+    to an older model's output (rebuild the model, then refresh the README)."""
+    text = (ROOT / "README.md").read_text(encoding="utf-8")
+    block = re.search(
+        r"<!-- predict-smooth-figures -->(.*?)<!-- /predict-smooth-figures -->", text, re.S
+    )
+    assert block, "README lacks the marked predict --smooth figures"
+    commands = re.findall(r"^skcross (.*)$", block[1], re.M)
+    assert [c.split()[:2] for c in commands] == [["data", "jaad"], ["predict", "jaad.csv"]]
+    monkeypatch.chdir(tmp_path)
+    root = jaad_sample_dir.resolve()
+    printed = ""
+    for command in commands:
+        args = command.replace("tests/data/jaad_sample", str(root)).split()
+        assert main(args) == 0
+        printed = capsys.readouterr().out
+    match = SUMMARY.search(printed)
+    assert match, printed
+    switches = re.search(r"label switches [\d,]+ -> [\d,]+ smoothed", printed)[0]
+    accuracy = re.search(r"accuracy [\d.]+ -> [\d.]+\s+smoothed", printed)[0]
+    prose = " ".join(block[1].split())
+    assert switches in prose, (switches, prose)
+    assert accuracy in prose, (accuracy, prose)
+
+
+def test_keypoint_columns_of_every_layout_have_edges():
+    for name in skcross.available_layouts():
+        layout = skcross.get_layout(name)
+        assert layout.edges, name
+        assert {kp for edge in layout.edges for kp in edge} == set(layout.keypoints)
+        assert all(a != b for a, b in layout.edge_indices())
+    with pytest.raises(ValueError, match="edges must be pairs of its keypoints"):
+        skcross.KeypointLayout("mine", ("a", "b"), edges=(("a", "c"),))
+    assert keypoint_columns("coco18")[:2] == ["nose_x", "nose_y"]
