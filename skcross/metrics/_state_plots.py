@@ -60,7 +60,7 @@ def _cube(poses, layout):
         arr = np.asarray(poses, dtype=np.float64)
         if arr.ndim == 2 and arr.shape[1] in (2, 3) and arr.shape[0] == layout.n_keypoints:
             arr = arr[None]  # one pose (k, 2|3)
-        elif arr.ndim == 2:
+        elif arr.ndim == 2 and arr.shape[1] in layout.widths():
             arr = arr.reshape(len(arr), layout.n_keypoints, -1)
         if arr.ndim != 3 or arr.shape[1] != layout.n_keypoints or arr.shape[2] not in (2, 3):
             raise ValueError(
@@ -74,8 +74,9 @@ def _cube(poses, layout):
 
 
 def plot_skeleton(poses, layout, *, states=None, image=None, ax=None, linewidth=2.0):
-    """Draw poses as skeletons (the layout's :attr:`~skcross.KeypointLayout.edges`),
-    coloured by state.
+    """Draw poses as skeletons coloured by state.
+
+    The limbs are the layout's :attr:`~skcross.KeypointLayout.edges`.
 
     Parameters
     ----------
@@ -197,8 +198,8 @@ def plot_track_states(result, *, labels=None, ax=None):
     ...                       "p_C": [0.2, 0.3, None, 0.8], "p_NC": [0.7, 0.6, None, 0.1],
     ...                       "p_LONG": [0.1, 0.1, None, 0.1]})
     >>> ax = plot_track_states(track, labels=["NC", "NC", "C", "C"])
-    >>> [t.get_text() for t in ax.get_yticklabels()][:3]
-    ['state', 'label', 'p(state)']
+    >>> [t.get_text() for t in ax.get_yticklabels()]
+    ['state', 'label', 'p = 0', 'p = 1']
     """
     missing = [c for c in ("frame", "state") if c not in result.columns]
     if missing:
@@ -214,6 +215,7 @@ def plot_track_states(result, *, labels=None, ax=None):
     states = [
         str(p[2:]) for p in result.columns if p.startswith("p_") and not p.endswith("_smoothed")
     ]
+    states = [c for c in CLASSES if c in states] + [c for c in states if c not in CLASSES]
     ax = _new_axes(ax, (8, 3.5))
     colors = _colors([*states, *result["state"].tolist(), *(labels or [])])
     rows = []
@@ -239,8 +241,8 @@ def plot_track_states(result, *, labels=None, ax=None):
             ax.plot(frames, base + height * ps, "-", color=color, linewidth=2.2)
     ax.axhline(base, color="0.8", linewidth=0.6)
     ax.axhline(base + height, color="0.8", linewidth=0.6, linestyle=":")
-    ax.set_yticks([*range(len(rows)), base + height / 2])
-    ax.set_yticklabels([name for name, _ in rows] + ["p(state)"])
+    ax.set_yticks([*range(len(rows)), base, base + height])
+    ax.set_yticklabels([name for name, _ in rows] + ["p = 0", "p = 1"])
     ax.set_ylim(-0.6, base + height + 0.2)
     if len(frames):
         ax.set_xlim(frames.min() - 0.5, frames.max() + 0.5)
@@ -258,11 +260,38 @@ def plot_track_states(result, *, labels=None, ax=None):
 
 
 def frame_image_path(folder, video, frame):
-    """The image of ``frame`` of ``video`` in a folder of frames, or None.
+    """Return the image file of one frame of a video in a folder of frames.
 
     Looked for as ``folder/<video>/<n>.<png|jpg|jpeg>`` and then
     ``folder/<n>.<...>``, where the file's last number is the frame number
-    (any zero padding and prefix: ``00012.png``, ``frame_12.jpg``).
+    (any zero padding and prefix: ``00012.png``, ``frame_12.jpg``). Each
+    folder is listed once.
+
+    Parameters
+    ----------
+    folder : str or Path
+        The folder of frames.
+    video : str
+        The video's name (a subfolder of ``folder``, when it has one).
+    frame : int
+        The frame number.
+
+    Returns
+    -------
+    Path or None
+        The image, or None when there is none.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> from skcross.metrics import frame_image_path
+    >>> folder = pathlib.Path(tempfile.mkdtemp())
+    >>> (folder / "video_0001").mkdir()
+    >>> _ = (folder / "video_0001" / "00012.png").write_bytes(b"")
+    >>> frame_image_path(folder, "video_0001", 12).name
+    '00012.png'
+    >>> frame_image_path(folder, "video_0001", 13) is None
+    True
     """
     folder = Path(folder)
     for place in (folder / str(video), folder):
@@ -318,6 +347,7 @@ def plot_track(result, poses, *, layout, frames=None, labels=None, n_poses=6):
     Returns
     -------
     figure : matplotlib Figure
+        The states panel above, the skeletons below.
 
     Examples
     --------
@@ -396,6 +426,7 @@ def plot_state_summary(results, *, ax=None, max_tracks=40):
     Returns
     -------
     ax : matplotlib Axes
+        The axes drawn on.
 
     Examples
     --------
