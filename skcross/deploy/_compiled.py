@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..pose._coordinates import NORMALIZED_RANGE, check_coordinates, coordinates_error
 from ..pose._input import (
     check_confidence_width,
     check_keypoint_count,
@@ -32,7 +33,7 @@ from ..pose._rules import (
     TORSO_OFFSET,
     gathered_keypoints,
     impute,
-    missing_mask,
+    missing_keypoints,
     normalize_xy,
     presence_threshold,
     source_positions,
@@ -48,6 +49,8 @@ __all__ = [
     "parts_from_record",
     "parts_record",
 ]
+
+_LOW, _HIGH = NORMALIZED_RANGE  # coordinates.check_coordinates, for the one-pose path
 
 _INF = float("inf")
 # layers larger than this are swept in alternating halves for one pose
@@ -103,6 +106,8 @@ class PipelineParts:
         Input width the pipeline was fitted on.
     feature_names_in : ndarray of str or None
         Input column names when fitted on a DataFrame.
+    coordinates : {"pixels", "normalized"}
+        The selector's unit (:func:`~skcross.pose._coordinates.check_coordinates`).
     """
 
     layout: object
@@ -123,6 +128,7 @@ class PipelineParts:
     classes: np.ndarray
     n_features_in: int
     feature_names_in: np.ndarray = None
+    coordinates: str = "pixels"
 
 
 def paper_pipeline_parts(pipeline):
@@ -249,6 +255,7 @@ def paper_pipeline_parts(pipeline):
         classes=mlp.classes_.copy(),
         n_features_in=selector.n_features_in_,
         feature_names_in=None if names is None else np.asarray(names, dtype=object),
+        coordinates=getattr(selector, "coordinates", "pixels"),
     )
 
 
@@ -546,6 +553,7 @@ class CompiledPipeline:
         # keypoints without a confidence column (by-name input) count as present
         self._no_conf_column = None if conf is None or (conf >= 0).all() else conf < 0
         self._min_confidence = parts.min_confidence
+        self._pixels = parts.coordinates == "pixels"
         self._sources = parts.sources
         self._on_invalid = parts.on_invalid
         self._scale = parts.scale
@@ -785,11 +793,13 @@ class CompiledPipeline:
         n, n_xy = X.shape[0], self._n_xy
         gathered = X[:, self._columns]
         xy = gathered[:, :n_xy].reshape(n, -1, 2)
+        conf = None
         if self._has_confidence:
             conf = gathered[:, n_xy:]
             if self._no_conf_column is not None:
                 conf[:, self._no_conf_column] = _INF
-            xy[missing_mask(conf, self._min_confidence)] = np.nan
+        xy[missing_keypoints(xy, conf, self._min_confidence)] = np.nan
+        check_coordinates(xy, "pixels" if self._pixels else "normalized")
         return stable_xy(xy, self._sources)
 
     def _features_one(self, row):
@@ -803,11 +813,21 @@ class CompiledPipeline:
         if self._conf_list is not None:
             strict, threshold = self._strict, self._threshold
             for j, column in enumerate(self._conf_list):
-                if column < 0:  # no confidence column: present
+                if column < 0:  # no confidence column: missing only at (0, 0)
+                    if xs[j] == 0 and ys[j] == 0:
+                        xs[j] = ys[j] = nan
                     continue
                 c = row[column]  # NaN compares False: missing
                 if not (c > 0 if strict else c >= threshold):
                     xs[j] = ys[j] = nan
+        else:  # no confidences: (0, 0) is "not found" (rules.missing_keypoints)
+            for j, x in enumerate(xs):
+                if x == 0 and ys[j] == 0:
+                    xs[j] = ys[j] = nan
+        if self._pixels:  # coordinates.check_coordinates, on the gathered keypoints
+            present = [v for v in xs + ys if v == v]
+            if present and min(present) >= _LOW and max(present) <= _HIGH:
+                raise ValueError(coordinates_error())
         if not self._sources_are_gathered:  # midpoints: NaN if either source is
             xs = [xs[p[0]] if len(p) == 1 else 0.5 * (xs[p[0]] + xs[p[1]]) for p in self._sources]
             ys = [ys[p[0]] if len(p) == 1 else 0.5 * (ys[p[0]] + ys[p[1]]) for p in self._sources]

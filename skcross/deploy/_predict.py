@@ -56,10 +56,23 @@ class VideoPredictor:
         The table's column of track ids (identifiers, as they are), used when
         the table has it; else the estimator's own tracker ids, else
         :func:`~skcross.tracking.link_tracks`. None: always link.
+    filter_params : dict, optional
+        Parameters of the ``smooth`` filter (``switch_probability``).
+    link_params : dict, optional
+        Parameters of :func:`~skcross.tracking.link_tracks` (``max_distance``,
+        ``max_gap``).
     """
 
     def __init__(
-        self, model, *, smooth=False, smoother="track", name="the model", track_column="track"
+        self,
+        model,
+        *,
+        smooth=False,
+        smoother="track",
+        name="the model",
+        track_column="track",
+        filter_params=None,
+        link_params=None,
     ):
         if isinstance(model, CompiledPipeline):
             self.predictor, self.compiled, layout = model, True, model.layout_
@@ -85,6 +98,7 @@ class VideoPredictor:
         self.classes = np.asarray(model.classes_)
         self.smooth = smooth
         self.track_column = track_column
+        self.link_params = dict(link_params or {})
         # the paper's order of the classes in the output's probability columns
         order = [c for c in CLASSES if c in set(self.classes)]
         order += [c for c in self.classes if c not in order]
@@ -94,11 +108,13 @@ class VideoPredictor:
         if smooth and smoother == "hmm":
             from ..tracking import CrossingStateFilter
 
-            self._filter = CrossingStateFilter(classes=list(self.classes))
+            self._filter = CrossingStateFilter(classes=list(self.classes), **(filter_params or {}))
         elif smooth:
             from ..tracking import load_track_model
 
             self._filter = load_track_model()
+            if filter_params:
+                self._filter.set_params(**filter_params)
 
     def output_columns(self, table):
         """The columns :meth:`predict` gives for ``table``."""
@@ -250,7 +266,7 @@ class VideoPredictor:
 
         # link_tracks' numbers (from 0 within the video; -1 for a detection
         # without keypoints), without its scikit-learn parameter validation
-        return link_table(table, layout=layout)
+        return link_table(table, layout=layout, **self.link_params)
 
     def _model_input(self, poses, source):
         names = getattr(self.model, "feature_names_in_", None)

@@ -30,6 +30,14 @@ from .._io import (
     check_output_folder,
     output_folder,
 )
+from ._predict_report import (
+    RunSummary,
+    add_options,
+    check_options,
+    declare_coordinates,
+    in_pixels,
+    write_plots,
+)
 
 __all__ = ["register", "run_predict"]
 
@@ -78,7 +86,8 @@ def register(subparsers):
     parser.add_argument(
         "--image-size",
         metavar="WxH",
-        help="frame size in pixels, for ultralytics .txt results (normalized coordinates)",
+        help="frame size in pixels, for ultralytics .txt results (normalized coordinates) "
+        "and --coordinates image-normalized",
     )
     parser.add_argument(
         "--save-conf",
@@ -131,6 +140,7 @@ def register(subparsers):
         action="store_true",
         help="use a model file written by another skcross version (default: refuse it)",
     )
+    add_options(parser)
     parser.add_argument("--quiet", action="store_true", help="no progress or summary")
     parser.set_defaults(func=run_predict)
     return parser
@@ -147,34 +157,44 @@ def run_predict(args):
     plan = _check(args)
     from ..datasets._formats import iter_pose_videos
 
-    videos = iter_pose_videos(
-        args.input,
-        format=plan["format"],
-        layout=args.layout,
-        image_size=plan["image_size"],
-        save_conf=args.save_conf,
-        chunk_rows=args.chunk_rows,
-        id_columns=plan["id_columns"],
-        track_column=plan["track_column"],
-    )
-    # the first video is read before the model loads: a wrong --layout or a
-    # file of another format is said at once, not after the model's seconds
-    first = next(videos, None)
-    if first is not None:
-        videos = itertools.chain([dataclasses.replace(first, table=first.load())], videos)
-    predictor = _predictor(args, plan["track_column"])
+    def videos(first_loaded=False):
+        units = iter_pose_videos(
+            args.input,
+            format=plan["format"],
+            layout=args.layout,
+            image_size=plan["image_size"],
+            save_conf=args.save_conf,
+            chunk_rows=args.chunk_rows,
+            id_columns=plan["id_columns"],
+            track_column=plan["track_column"],
+        )
+        if first_loaded:
+            # the first video is read before the model loads: a wrong --layout or a
+            # file of another format is said at once, not after the model's seconds
+            first = next(units, None)
+            if first is not None:
+                units = itertools.chain([dataclasses.replace(first, table=first.load())], units)
+        return in_pixels(units, plan["options"].coordinates, plan["image_size"])
+
+    stream = videos(first_loaded=True)
+    predictor = _predictor(args, plan["track_column"], plan["options"])
     progress = _Progress(enabled=not args.quiet and sys.stderr.isatty())
+    summary = RunSummary(keep=args.plot is not None)
     with _sink(args.out, plan["out_kind"], args.out_format or "parquet") as sink:
         shown = set()
-        for video, result, messages in _results(videos, predictor, args.n_jobs, args.scheduler):
+        for video, result, messages in _results(stream, predictor, args.n_jobs, args.scheduler):
             sink.write(video, result)
+            summary.add(video, result)
             progress.update(len(result))
             for kind, message in dict.fromkeys(messages):
                 if message not in shown and not (kind == "note" and args.quiet):
                     shown.add(message)
                     progress.note(f"skcross predict: {kind}: {message}")
     progress.close()
+    if args.plot is not None:
+        write_plots(summary, videos(), predictor.layout, args.plot, args.frames)
     if not args.quiet:
+        print(summary.line())
         how = "compiled predictor" if predictor.compiled else "pipeline"
         print(
             f"skcross predict: {sink.videos} video(s), {sink.rows:,} detections "
@@ -193,8 +213,9 @@ def _check(args):
         raise FileNotFoundError(f"{source}: no such file or folder.")
     fmt = args.format or detect_pose_format(source)
     image_size = _image_size(args.image_size) if args.image_size else None
+    options = check_options(args, fmt)
     # options of one format are refused for another, not silently ignored
-    for option, value in (("--image-size", args.image_size), ("--save-conf", args.save_conf)):
+    for option, value in (("--save-conf", args.save_conf),):
         if value is not None and fmt != "ultralytics":
             raise CommandError(
                 f"{option} is for ultralytics .txt results; {source} is {fmt} input, which "
@@ -245,21 +266,34 @@ def _check(args):
     track_column = _track_column(args, fmt, source)
     id_columns = tuple(dict.fromkeys([*ID_COLUMNS, *([track_column] if track_column else [])]))
     return {"format": fmt, "image_size": image_size, "out_kind": out_kind,
-            "track_column": track_column, "id_columns": id_columns}  # fmt: skip
+            "track_column": track_column, "id_columns": id_columns,
+            "options": options}  # fmt: skip
 
 
-def _predictor(args, track_column):
+def _predictor(args, track_column, options):
     """The model of ``--model`` (the built-in one by default) ready to label videos:
     its compiled predictor when the file has one (numpy alone: no skops, torch or
     scikit-learn to import), else its pipeline."""
     from ..models._cli_model_files import load_model_file
     from ._predict import VideoPredictor
 
+    # 0..1 coordinates read as they are are declared on the pipeline's selector
+    # (select__coordinates), so they take the full pipeline rather than its compiled form
     model, name = load_model_file(
-        args.model, command="predict", any_version=args.any_version, predictor=True
+        args.model,
+        command="predict",
+        any_version=args.any_version,
+        predictor=options.coordinates != "normalized",
     )
+    model = declare_coordinates(model, options.coordinates)
     return VideoPredictor(
-        model, smooth=args.smooth, smoother=args.smoother, name=name, track_column=track_column
+        model,
+        smooth=args.smooth,
+        smoother=args.smoother,
+        name=name,
+        track_column=track_column,
+        filter_params=options.filter_params,
+        link_params=options.link_params,
     )
 
 
