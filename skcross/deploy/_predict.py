@@ -191,9 +191,7 @@ class VideoPredictor:
             # along each track in frame order, whatever the row order; an unusable
             # pose is no evidence; NaN before a track's first usable pose: no state
             evidence = np.where(usable[:, None], proba, np.nan)
-            smoothed = (
-                self._smoothed(evidence, tracks, out, table, layout, source) if n else proba
-            )
+            smoothed = self._smoothed(evidence, tracks, out, table, layout, source) if n else proba
             self._add_states(out, smoothed, np.isfinite(smoothed).all(axis=1), "_smoothed")
         return pd.DataFrame(out, columns=self.output_columns(table))
 
