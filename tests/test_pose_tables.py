@@ -7,7 +7,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from skcross import convert_layout, keypoint_columns
+from skcross import convert_layout, keypoint_columns, load_model
 from skcross._cli import main
 from skcross.datasets import (
     FilterReport,
@@ -307,27 +307,16 @@ def test_paper_filters_print_what_each_removes(jaad_alphapose_path, tmp_path, ca
     assert meta["data"]["n_poses"] == expected.kept
 
 
-def test_progress_shows_on_request_and_is_quiet_when_piped(poses_csv_path, tmp_path, capsys):
+def test_progress_shows_on_request_and_is_quiet_when_piped(jaad_alphapose_path, tmp_path, capsys):
     tiny = ["--param", "hidden_layer_sizes=[8]", "--param", "max_epochs=2"]
-    argv = ["--data", str(poses_csv_path), "--out", str(tmp_path / "m.skcross"), *tiny]
+    argv = ["--data", str(jaad_alphapose_path), *REAL, "--out", str(tmp_path / "m.skcross"), *tiny]
     code, printed, err = _train([*argv, "--progress"], capsys)
     assert code == 0, err
     assert "fit 1 of 2: held-out score" in err and "fit 2 of 2" in err
     assert "train_loss" in err and "train_loss" not in printed  # skorch's table, on stderr
     code, printed, err = _train(argv, capsys)  # capsys is no terminal: quiet
     assert code == 0 and "fit 1 of 2" not in err and "train_loss" not in err + printed
-    from skcross import load_model
-
     assert load_model(tmp_path / "m.skcross").named_steps["mlp"].verbose == 0  # given back
-
-
-@pytest.fixture(scope="module")
-def poses_csv_path(tmp_path_factory):
-    from skcross.datasets import make_crossing_poses
-
-    path = tmp_path_factory.mktemp("data") / "poses.csv"
-    make_crossing_poses(240, random_state=0, as_frame=True).frame.to_csv(path, index=False)
-    return path
 
 
 def test_train_jaad_reads_alphapose_output_too(jaad_sample_dir, tmp_path, capsys):
