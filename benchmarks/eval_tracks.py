@@ -9,10 +9,16 @@ matched detections as possible are in their pedestrian's track (an optimal
 assignment); the agreement is that number over all matched detections.
 Goal: >= 0.95.
 
-Two joins: ``load_jaad``'s defaults (boxes wider than 60 px, not fully
-occluded, confident poses: the data the classifiers see) and a loose one
-(every box width and confidence; only fully occluded boxes dropped), where
-the join itself is less sure of its pose. The defaults of ``link_tracks`` are
+Three joins: ``load_jaad``'s defaults (boxes wider than 60 px, not fully
+occluded, confident poses: the data the classifiers see), a loose one
+(every box width and confidence; only fully occluded boxes dropped) and
+"all" (every box with a detection in it: the sample's 9 pedestrians), where
+the join itself is less sure of its pose. For each, how well the tracks
+keep pedestrians apart: the distinct tracks of the pedestrians' main parts
+(fewer than the pedestrians: some were folded together) and the tracks
+holding more than one pedestrian. With the shared PIE set 05 beside the
+checkout, the tracks of its poses without their ``ped_id``: a row without a
+pose belongs to no track. The defaults of ``link_tracks`` are
 measured, and a small grid of ``max_distance`` x ``max_gap`` (with and
 without the constant-velocity prediction) for context.
 
@@ -48,7 +54,16 @@ THROUGHPUT_COPIES = 16
 JOINS = {
     "default": {},
     "loose": {"min_box_width": None, "min_mean_confidence": None, "min_keypoint_confidence": None},
+    # every annotated box with a detection in it, occluded or not: all 9 pedestrians
+    "all": {
+        "min_box_width": None,
+        "min_mean_confidence": None,
+        "min_keypoint_confidence": None,
+        "drop_occluded": None,
+        "min_keypoints_in_box": 1,
+    },
 }
+PIE = REPO_ROOT.parent / "shared" / "data" / "pie-openpose-set05" / "poses.csv"
 
 
 def agreement(linked, joined):
@@ -67,6 +82,42 @@ def agreement(linked, joined):
         .reset_index()
     )
     return track_agreement(pedestrians, tracks), detail
+
+
+def kept_apart(linked, joined):
+    """How the tracks keep pedestrians apart: the pedestrians, the distinct tracks
+    of their main parts (fewer: pedestrians folded together), and the tracks that
+    hold detections of more than one pedestrian."""
+    index = joined.attrs["pose_index"]
+    table = joined[["video", "ped_id"]].assign(track=linked["track"].loc[index].to_numpy())
+    main = table.groupby(["video", "ped_id"]).track.agg(lambda t: t.value_counts().index[0])
+    per_track = table.groupby(["video", "track"]).ped_id.nunique()
+    return {
+        "pedestrians": len(main),
+        "main_tracks": int(main.reset_index().groupby("video").track.nunique().sum()),
+        "tracks_with_several_pedestrians": int((per_track > 1).sum()),
+    }
+
+
+def pie_figures(path):
+    """link_tracks on PIE's poses (their ped_id left out): tracks, rows without a
+    pose (which belong to no track), pedestrians, agreement on the posed rows."""
+    import pandas as pd
+
+    from skcross.tracking import link_tracks, track_agreement
+
+    poses = pd.read_csv(path)
+    linked = link_tracks(poses.drop(columns="ped_id"), layout="coco18")
+    held = linked["track"].to_numpy() >= 0
+    tracks = list(zip(linked["video"][held], linked["track"][held], strict=True))
+    truth = list(zip(poses["video"][held], poses["ped_id"][held], strict=True))
+    return {
+        "rows": len(poses),
+        "rows_without_a_pose_no_track": int((~held).sum()),
+        "tracks": len(set(tracks)),
+        "pedestrians": int(poses.groupby(["video", "ped_id"]).ngroups),
+        "agreement_posed_rows": track_agreement(truth, tracks),
+    }
 
 
 def _main_share(tracks):
@@ -161,12 +212,15 @@ def main(argv=None):
         start = time.perf_counter()
         linked = link_tracks(poses, **params)
         seconds = time.perf_counter() - start
-        row = {"params": params, "n_tracks": int(linked["track"].nunique())}
+        # a track is (video, track); -1 is no track
+        held = linked[linked["track"] >= 0]
+        row = {"params": params, "n_tracks": int(held.groupby(["video", "track"]).ngroups)}
         row["detections_per_s"] = round(len(poses) / seconds)
         for name, joined in joins.items():
             row[f"agreement_{name}"], detail = agreement(linked, joined)
             if params is defaults:
                 row[f"pedestrians_{name}"] = detail.to_dict("records")
+                row[f"kept_apart_{name}"] = kept_apart(linked, joined)
         rows.append(row)
 
     print(f"\n{len(poses)} OpenPose detections in {poses['video'].nunique()} videos; JAAD-matched:")
@@ -176,7 +230,7 @@ def main(argv=None):
     synthetic, throughput, synthetic_info = synthetic_rows(settings)
     print(
         f"\n{'velocity':>8s} {'max_distance':>12s} {'max_gap':>8s} {'tracks':>7s} {'default':>8s} "
-        f"{'loose':>8s} {'synth 1':>8s} {'synth 2':>8s}"
+        f"{'loose':>8s} {'all':>8s} {'synth 1':>8s} {'synth 2':>8s}"
     )
     for row, synth in zip(rows, synthetic, strict=True):
         p = row["params"]
@@ -185,6 +239,7 @@ def main(argv=None):
         print(
             f"{p['constant_velocity']!s:>8s} {p['max_distance']:12g} {p['max_gap']:8d} "
             f"{row['n_tracks']:7d} {row['agreement_default']:8.3f} {row['agreement_loose']:8.3f} "
+            f"{row['agreement_all']:8.3f} "
             f"{row['agreement_seed1']:8.3f} {row['agreement_seed2']:8.3f}{tag}"
         )
     print(
@@ -199,6 +254,22 @@ def main(argv=None):
         print(
             f"  {ped['video']} {ped['ped_id']:10s} {ped['detections']:4d} detections in "
             f"{ped['tracks']} track(s), {ped['main_track_share']:.3f} in the main one"
+        )
+    print("\npedestrians kept apart, defaults (--track-column none):")
+    for name in joins:
+        kept = rows[0][f"kept_apart_{name}"]
+        print(
+            f"  {name:8s} join: {kept['pedestrians']} pedestrians -> {kept['main_tracks']} "
+            f"distinct main tracks; {kept['tracks_with_several_pedestrians']} track(s) hold "
+            "more than one pedestrian"
+        )
+    pie = pie_figures(PIE) if PIE.is_file() and not args.quick else None
+    if pie is not None:
+        print(
+            f"\nPIE set 05 (its ped_id left out): {pie['rows']} rows, "
+            f"{pie['rows_without_a_pose_no_track']} without a pose (no track), {pie['tracks']} "
+            f"tracks for {pie['pedestrians']} pedestrians, agreement on the posed rows "
+            f"{pie['agreement_posed_rows']:.3f} (its poses are 0..1 crop coordinates)"
         )
     targets = [
         {
@@ -232,6 +303,7 @@ def main(argv=None):
             "synthetic_scenes": synthetic_info,
         },
         "rows": rows,
+        "pie": pie,
         "throughput": throughput,
         "targets": targets,
         "peak_rss_mb": peak_rss_mb(),

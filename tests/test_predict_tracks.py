@@ -231,3 +231,19 @@ def test_a_numeric_ped_id_with_gaps_goes_into_parquet(tmp_path):
     assert main(["predict", str(src), "--out", str(out), "--quiet"]) == 0
     result = pd.read_parquet(out)
     assert result["ped_id"].isna().tolist() == table["ped_id"].isna().tolist()
+
+
+def test_the_cli_and_the_api_number_linked_tracks_alike(tmp_path):
+    # three videos: link_tracks numbers within each video, as skcross predict does,
+    # so the two outputs join on (video, frame, track)
+    src = DATA / "jaad_sample" / "openpose"
+    out = tmp_path / "states.csv"
+    assert main(["predict", str(src), "--out", str(out), "--quiet"]) == 0
+    cli = pd.read_csv(out)
+    api = link_tracks(read_poses(src))
+    assert cli["video"].nunique() == 3
+    assert cli[["video", "frame", "person"]].values.tolist() == (
+        api[["video", "frame", "person"]].values.tolist()
+    )
+    assert cli["track"].tolist() == api["track"].tolist()
+    assert api.groupby("video")["track"].min().eq(0).all()

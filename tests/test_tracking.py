@@ -247,3 +247,41 @@ def test_tracks_agree_with_jaad_ids_on_the_vendored_sample(jaad_sample_dir):
     tracks = linked.loc[data.attrs["pose_index"], ["video", "track"]]
     pairs = list(zip(tracks.video, tracks.track, strict=True))
     assert track_agreement(list(zip(data.video, data.ped_id, strict=True)), pairs) >= 0.95
+
+
+def test_pedestrians_are_kept_apart_on_the_vendored_sample(jaad_sample_dir):
+    # every annotated box with a detection in it: 9 pedestrians, 5 of them in one
+    # crowd of video 0067, where a track lost behind others took over the next
+    # pedestrian to appear there (their main parts made 6 tracks before)
+    from skcross.datasets import load_jaad, read_openpose
+
+    poses = read_openpose(jaad_sample_dir / "openpose")
+    linked = link_tracks(poses)
+    every_box = {
+        "min_box_width": None,
+        "min_mean_confidence": None,
+        "min_keypoint_confidence": None,
+        "drop_occluded": None,
+        "min_keypoints_in_box": 1,
+    }
+    data = load_jaad(jaad_sample_dir, poses, **every_box)
+    tracks = linked["track"].loc[data.attrs["pose_index"]].to_numpy()
+    main = (
+        pd.Series(tracks)
+        .groupby([data["video"].to_numpy(), data["ped_id"].to_numpy()])
+        .agg(lambda t: t.value_counts().index[0])
+    )
+    assert len(main) == 9
+    assert main.reset_index().groupby("level_0")[0].nunique().sum() >= 8
+
+
+def test_a_lost_track_is_continued_only_close_to_where_it_was():
+    # A walks right and is lost for 3 frames; B appears 0.25 pose sizes from where
+    # A would be: within the gate of a track seen in the frame before, not of a lost one
+    a = [(f, "A", 300 + 8 * f, 500, 250) for f in range(10)]
+    b = [(f, "B", 300 + 8 * f + 60, 500, 250) for f in range(13, 20)]
+    linked = link_tracks(_table(a + b))
+    assert linked.groupby("truth").track.first().to_dict() == {"A": 0, "B": 1}
+    # the same B right after A (no frame missed) is within the gate: one track
+    b_next = [(f, "B", 300 + 8 * f + 60, 500, 250) for f in range(10, 17)]
+    assert link_tracks(_table(a + b_next)).track.nunique() == 1

@@ -15,8 +15,16 @@ One velocity for the whole pose, not one per keypoint: the limbs swing back
 and forth within the gait while the pose as a whole moves on, and per
 keypoint velocities lost more tracks than no prediction on synthetic scenes.
 With ``constant_velocity=False`` a track is compared where it was last seen.
-Pairs farther apart than ``max_distance`` are never linked (the gate); among
-the rest, the assignment links as many pairs as it can, then the closest. A
+Pairs farther apart than ``max_distance`` are never linked (the gate), and a
+track that missed frames takes a detection only within 0.7 of it: after a
+gap, a detection near where a pedestrian was lost is as often another one
+stepping out from behind (in JAAD's crowds a track lost behind others took
+over the next pedestrian to appear there: 9 pedestrians of the sample, all
+boxes joined, came out in 6 tracks' main parts, now 8; on the synthetic
+scenes of ``benchmarks/eval_tracks.py`` the agreement stays 0.980 / 0.982
+(0.983 before), with 16 tracks instead of 17 holding more than one
+pedestrian). Among the rest, the assignment links
+as many pairs as it can, then the closest. A
 detection linked to no track starts a new one; a track without a detection
 survives a number of missed frames (``max_gap``) and then ends.
 
@@ -47,6 +55,8 @@ NO_TRACK = -1
 _MIN_POSE_SIZE = 1.0
 # cost of a pair beyond the gate: more than any number of pairs within it
 _GATED = 1e9
+# the gate of a track that missed frames, as a share of max_distance (module docs)
+_GAP_GATE = 0.7
 
 
 def _keypoints(poses, layout):
@@ -173,7 +183,9 @@ def _link(points, found, frames, videos, max_distance, max_gap, constant_velocit
                 predicted[pair_track],
                 tracked[pair_track],
             )
-            allowed = cost <= max_distance
+            # a track that missed frames is continued within a tighter gate
+            gate = np.where(steps > 1, _GAP_GATE * max_distance, max_distance)
+            allowed = cost <= gate[pair_track]
             p_first = np.cumsum(n_detections * n_live) - n_detections * n_live
             # where each detection and each track has at most one allowed
             # pair, those pairs are the assignment; elsewhere solve it
@@ -275,7 +287,8 @@ def link_tracks(poses, *, layout=None, max_distance=0.3, max_gap=15, constant_ve
     max_distance : float, default=0.3
         Largest mean keypoint distance, in pose sizes (a standing
         pedestrian's height; module docs), between a detection
-        and a track's predicted pose for the two to be linked.
+        and a track's predicted pose for the two to be linked; 0.7 of it
+        for a track that missed the frames before.
     max_gap : int, default=15
         Most frames a track may go without a detection and still be
         continued. A track detected in ``n`` frames so far survives
