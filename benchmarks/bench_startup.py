@@ -26,7 +26,6 @@ Contenders:
 import os
 import sys
 import tempfile
-import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -49,20 +48,12 @@ PREDICT_GOAL_S = 1.5
 LOAD_GOAL_S = 0.7
 
 
-def without_predictor(model_file, out):
-    """A copy of ``model_file`` without its predictor members (a file of before)."""
-    with zipfile.ZipFile(model_file) as source, zipfile.ZipFile(out, "w") as copy:
-        for info in source.infolist():
-            if not info.filename.startswith("predictor"):
-                copy.writestr(info, source.read(info.filename))
-    return out
-
-
 def contenders(scratch):
     """``{name: argv}`` of every contender, each a fresh Python."""
     from skcross.models import BUILTIN_MODEL
+    from skcross.models._files import _without_predictor
 
-    old = without_predictor(BUILTIN_MODEL, scratch / "no_predictor.skcross")
+    old = _without_predictor(BUILTIN_MODEL, scratch / "no_predictor.skcross")
     python = sys.executable
     predict = [python, "-m", "skcross", "predict", str(SAMPLE), "--quiet"]
     return {

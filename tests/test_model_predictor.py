@@ -12,7 +12,7 @@ from skcross import CompiledPipeline, load_model, make_logreg_baseline, save_mod
 from skcross._cli import main
 from skcross.datasets import make_crossing_poses
 from skcross.models import BUILTIN_MODEL, make_trainable_model
-from skcross.models._files import has_predictor
+from skcross.models._files import _without_predictor, has_predictor
 
 from helpers import heavy_modules_after
 
@@ -23,15 +23,6 @@ HEAVY = ("torch", "skorch", "skops", "sklearn", "scipy")
 @pytest.fixture(scope="module")
 def frame():
     return make_crossing_poses(240, random_state=0, as_frame=True)
-
-
-def _strip_predictor(path, out):
-    """A copy of a model file without its predictor members: a file of before."""
-    with zipfile.ZipFile(path) as source, zipfile.ZipFile(out, "w") as copy:
-        for info in source.infolist():
-            if not info.filename.startswith("predictor"):
-                copy.writestr(info, source.read(info.filename))
-    return out
 
 
 @pytest.mark.parametrize("name", ["paper", "robust"])
@@ -65,7 +56,7 @@ def test_the_predictor_members_are_json_and_npy_without_pickles(frame, tmp_path)
 
 def test_an_old_file_without_the_predictor_still_loads_both_ways(frame, tmp_path):
     model = make_trainable_model("paper", params=TINY_MLP).fit(frame.data, frame.target)
-    old = _strip_predictor(save_model(model, tmp_path / "new.skcross"), tmp_path / "old.skcross")
+    old = _without_predictor(save_model(model, tmp_path / "new.skcross"), tmp_path / "old.skcross")
     assert not has_predictor(old)
     X = frame.data.iloc[:20]
     np.testing.assert_array_equal(load_model(old).predict_proba(X), model.predict_proba(X))

@@ -491,7 +491,9 @@ def compile_pipeline(pipeline):
 class CompiledPipeline:
     """A fitted paper pipeline reduced to arrays and a numpy forward pass.
 
-    Built by :func:`compile_pipeline`; calling it is :meth:`predict`.
+    Built by :func:`compile_pipeline`, or read from a model file by
+    ``load_model(path, kind="predictor")`` (numpy alone: neither scikit-learn
+    nor torch is imported); calling it is :meth:`predict`.
 
     Besides the pipeline's inputs (2-D ``(n, K*2|K*3)``, 3-D
     ``(n, K, 2|3)``, DataFrames) it takes one pose as a 1-D row

@@ -355,6 +355,16 @@ def _read_predictor(archive, path):
         raise ValueError(f"{path}: its predictor cannot be read ({error})") from None
 
 
+def _without_predictor(path, out):
+    """A copy of a model file without its predictor members, as files written
+    before skcross stored the predictor are (for tests and benchmarks)."""
+    with zipfile.ZipFile(path) as source, zipfile.ZipFile(out, "w") as copy:
+        for info in source.infolist():
+            if info.filename != _PREDICTOR and not info.filename.startswith(_PREDICTOR_ARRAYS):
+                copy.writestr(info, source.read(info.filename))
+    return Path(out)
+
+
 def has_predictor(path=None):
     """Whether a model file (default the built-in one) holds the compiled predictor
     that ``load_model(kind="predictor")`` reads without skops or torch."""
