@@ -55,7 +55,9 @@ def test_smoothing_runs_along_each_track_in_frame_order(tmp_path):
     key = ["track", "frame"]
     joined = result.merge(in_order, on=key, suffixes=("", "_ordered"), validate="one_to_one")
     for column in SMOOTHED:
-        np.testing.assert_allclose(joined[column], joined[f"{column}_ordered"])
+        # a float32 forward of one pose in another place of the batch may differ in
+        # its last bits (BLAS blocking): equal to float32 rounding, not bit for bit
+        np.testing.assert_allclose(joined[column], joined[f"{column}_ordered"], rtol=1e-5)
     assert (joined["state_smoothed"] == joined["state_smoothed_ordered"]).all()
 
 
