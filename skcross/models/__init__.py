@@ -2,8 +2,9 @@
 
 - :func:`save_model` / :func:`load_model` / :func:`read_model_metadata`: a
   model file is a ZIP of ``metadata.json`` and the estimator stored with
-  :mod:`skops.io`, so loading one runs no code from it (see
-  :mod:`skcross.models._files`);
+  :mod:`skops.io`, so loading one runs no code from it, and of the compiled
+  predictor's JSON and ``.npy`` arrays, which ``load_model(kind="predictor")``
+  reads with numpy alone (see :mod:`skcross.models._files`);
 - ``load_model()`` without a path: the built-in model, shipped in the
   package, trained by :data:`BUILTIN_RECIPE` (:func:`build_builtin_model`;
   rebuild it with ``python -m skcross.models.build_builtin``);
