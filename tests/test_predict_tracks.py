@@ -55,7 +55,9 @@ def test_smoothing_runs_along_each_track_in_frame_order(tmp_path):
     key = ["track", "frame"]
     joined = result.merge(in_order, on=key, suffixes=("", "_ordered"), validate="one_to_one")
     for column in SMOOTHED:
-        np.testing.assert_allclose(joined[column], joined[f"{column}_ordered"])
+        # a float32 forward of one pose in another place of the batch may differ in
+        # its last bits (BLAS blocking): equal to float32 rounding, not bit for bit
+        np.testing.assert_allclose(joined[column], joined[f"{column}_ordered"], rtol=1e-5)
     assert (joined["state_smoothed"] == joined["state_smoothed_ordered"]).all()
 
 
@@ -231,3 +233,19 @@ def test_a_numeric_ped_id_with_gaps_goes_into_parquet(tmp_path):
     assert main(["predict", str(src), "--out", str(out), "--quiet"]) == 0
     result = pd.read_parquet(out)
     assert result["ped_id"].isna().tolist() == table["ped_id"].isna().tolist()
+
+
+def test_the_cli_and_the_api_number_linked_tracks_alike(tmp_path):
+    # three videos: link_tracks numbers within each video, as skcross predict does,
+    # so the two outputs join on (video, frame, track)
+    src = DATA / "jaad_sample" / "openpose"
+    out = tmp_path / "states.csv"
+    assert main(["predict", str(src), "--out", str(out), "--quiet"]) == 0
+    cli = pd.read_csv(out)
+    api = link_tracks(read_poses(src))
+    assert cli["video"].nunique() == 3
+    assert cli[["video", "frame", "person"]].values.tolist() == (
+        api[["video", "frame", "person"]].values.tolist()
+    )
+    assert cli["track"].tolist() == api["track"].tolist()
+    assert api.groupby("video")["track"].min().eq(0).all()
