@@ -14,6 +14,11 @@ that stay the same:
 - ``refused``: whether the default (``coordinates="pixels"``) refuses them;
 - ``after``: declared, brought back with :func:`skcross.to_pixels`.
 
+And ``zeros``: the detections of the OpenPose sample without confidences, each
+keypoint OpenPose did not find written as (0, 0) (as OpenPose and MMPose
+write it): the share of the states with confidences that stay the same
+(0.932 before (0, 0) meant "not found", at commit cfb784b; 1.0 since).
+
 Run: ``python benchmarks/eval_coordinates.py [--quick] [--json out.json]``.
 """
 
@@ -25,10 +30,32 @@ def _states(model, table):
     return np.asarray(model.predict(table), dtype=object)
 
 
+def _zeros_unchanged(root, model):
+    """Share of the sample's states unchanged when its missing keypoints are (0, 0)
+    and it has no confidences (``skcross predict`` fills them in as 1 / 0)."""
+    from skcross import convert_layout, keypoint_columns, usable_mask
+    from skcross.datasets import read_openpose
+    from skcross.pose._input import with_unit_confidences
+
+    poses = read_openpose(root / "openpose")
+    layout, target = poses.attrs["layout"], model.named_steps["select"].layout
+    columns = keypoint_columns(target, confidence=True)
+    full = convert_layout(poses[keypoint_columns(layout, confidence=True)], layout, target)
+    zeros = convert_layout(poses[keypoint_columns(layout)].fillna(0.0), layout, target)
+    filled, _ = with_unit_confidences(
+        zeros, [c for c in columns if c.endswith("_c")], layout=target
+    )
+    states = [
+        np.where(usable_mask(model, X[columns]), model.predict(X[columns]), None)
+        for X in (full, filled)
+    ]
+    return float(np.mean(states[0] == states[1]))
+
+
 def main(argv=None):
     parser = _bench.base_parser(__doc__.splitlines()[0])
     args = parser.parse_args(argv)
-    _bench.pin_threads(args.threads)
+    print(_bench.pin_threads(args.threads))
     import warnings
 
     from skcross import keypoint_columns, load_model, to_pixels, usable_mask
@@ -73,6 +100,10 @@ def main(argv=None):
                 "LONG_share_before": float(np.mean(before == "LONG")),
             }
     result = {
+        "quick": args.quick,
+        "environment": _bench.environment(f"torch.set_num_threads({args.threads})"),
+        "root": str(root),
+        "zeros_unchanged": _zeros_unchanged(root, model),
         "poses": int(usable.sum()),
         "C_share_pixels": float(np.mean(base == "C")),
         "LONG_share_pixels": float(np.mean(base == "LONG")),
@@ -85,8 +116,9 @@ def main(argv=None):
             f"{name:<14}{row['unchanged_before']:>18.1%}{str(row['refused']):>9}"
             f"{row['unchanged_after']:>17.1%}"
         )
-    if args.json:
-        _bench.write_json(args.json, result)
+    zeros = result["zeros_unchanged"]
+    print(f"keypoints not found written as (0, 0), no confidences: {zeros:.1%} unchanged")
+    _bench.write_json(args.json or _bench.REPO_ROOT / "benchmarks/results/coordinates.json", result)
     return result
 
 

@@ -147,3 +147,13 @@ def test_training_size_evaluation_quick_run_reports_every_size_and_seed(tmp_path
         assert row["n_pedestrians"] <= row["n_poses"]
         assert 0.0 <= row["jaad_c_recall"] <= 1.0
         assert row["ratio"] == row["accuracy_missing_2_to_4"] / row["accuracy_complete"]
+
+
+def test_coordinates_evaluation_quick_run(tmp_path):
+    completed, result = _quick_run("eval_coordinates.py", tmp_path)
+    assert result["root"].endswith("tests/data/jaad_sample")
+    for name in ("crop", "image"):  # refused as pixels; declared, the same states
+        assert result[name]["refused"] is True
+        assert result[name]["unchanged_after"] == 1.0
+        assert result[name]["unchanged_before"] < 0.9
+    assert result["zeros_unchanged"] == 1.0
