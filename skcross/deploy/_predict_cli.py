@@ -200,12 +200,11 @@ def _check(args):
     image_size = _image_size(args.image_size) if args.image_size else None
     options = check_options(args, fmt)
     # options of one format are refused for another, not silently ignored
-    for option, value in (("--save-conf", args.save_conf),):
-        if value is not None and fmt != "ultralytics":
-            raise CommandError(
-                f"{option} is for ultralytics .txt results; {source} is {fmt} input, which "
-                f"{option} does not change: drop it."
-            )
+    if args.save_conf is not None and fmt != "ultralytics":
+        raise CommandError(
+            f"--save-conf is for ultralytics .txt results; {source} is {fmt} input, which "
+            "--save-conf does not change: drop it."
+        )
     if fmt == "ultralytics" and image_size is None and _has_txt(source):
         raise CommandError(
             f"{source}: ultralytics .txt results are normalized to the image size; "

@@ -69,21 +69,21 @@ def add_options(parser):
         type=_probability,
         metavar="P",
         help="--smooth: the filter's chance that a pedestrian changes state from one frame "
-        "to the next (default: CrossingStateFilter's, 0.001); higher follows changes sooner",
+        "to the next (default: CrossingStateFilter's); higher follows changes sooner",
     )
     parser.add_argument(
         "--max-distance",
         type=_positive_float,
         metavar="D",
-        help="linking detections into tracks: the farthest a pedestrian moves between frames, "
-        "in body heights (default: link_tracks', 0.3)",
+        help="linking detections without track ids into tracks: the farthest a pedestrian "
+        "moves between frames, in body heights (default: link_tracks')",
     )
     parser.add_argument(
         "--max-gap",
         type=positive_int,
         metavar="FRAMES",
-        help="linking detections into tracks: frames a track may go unseen and still be "
-        "continued (default: link_tracks', 15)",
+        help="linking detections without track ids into tracks: frames a track may go "
+        "unseen and still be continued (default: link_tracks')",
     )
     parser.add_argument(
         "--plot",
