@@ -223,6 +223,13 @@ def test_table_without_keypoint_columns_is_an_error(tmp_path, capsys):
     table.to_csv(tmp_path / "t.csv", index=False)
     code, _, err = _run([tmp_path / "t.csv", "--out", tmp_path / "o.csv"], capsys)
     assert code != 0 and "no keypoint columns" in err and "'a', 'b'" in err
+    # in Python: a model fitted on a pose table refuses one without keypoint columns
+    bunch = make_crossing_poses(90, as_frame=True, random_state=0)
+    X, y = bunch.data, bunch.target
+    pipe = make_logreg_baseline().fit(X, y)
+    unnamed = pd.DataFrame(X.to_numpy(), columns=[f"v{i}" for i in range(X.shape[1])])
+    with pytest.raises(ValueError, match=r"no keypoint columns of layout 'coco18'.*'v0'"):
+        pipe.predict(unnamed)
 
 
 def test_out_in_a_missing_folder_is_created(sample, model_file, tmp_path, capsys):

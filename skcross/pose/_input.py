@@ -36,7 +36,8 @@ layout is read by column name:
   look like and points to :func:`skcross.convert_layout`.
 
 A DataFrame whose columns name no keypoint of the layout is read by position,
-like an array.
+like an array, by an estimator fitted on arrays; one fitted on a pose table
+refuses it, naming its columns (no layout is guessed).
 
 A keypoint is missing when a coordinate is NaN, or when its confidence is 0
 or below (how OpenPose marks an undetected keypoint), NaN, or below
@@ -316,6 +317,13 @@ def pose_frame(X, layout, *, needed=None, feature_names=None, n_features=None, k
     layout = get_layout(layout)
     canonical = [canonical_column(c) for c in X.columns]
     if not uses_keypoint_names(canonical, layout):
+        if uses_keypoint_names(feature_names, layout):  # fitted on a pose table
+            shown = [str(c) for c in X.columns[:10]]
+            raise ValueError(
+                f"The pose table has no keypoint columns of layout {layout.name!r} "
+                f"('<keypoint>_x', '_y', '_c'; the model was fitted on {list(feature_names[:3])} "
+                f"...); its columns are {shown}{' ...' if X.shape[1] > 10 else ''}."
+            )
         return X
     unknown = [
         original
