@@ -278,3 +278,28 @@ def test_keypoint_columns_of_every_layout_have_edges():
     with pytest.raises(ValueError, match="edges must be pairs of its keypoints"):
         skcross.KeypointLayout("mine", ("a", "b"), edges=(("a", "c"),))
     assert keypoint_columns("coco18")[:2] == ["nose_x", "nose_y"]
+
+
+def test_crop_normalized_table_with_boxes(jaad_sample_dir, model_file, tmp_path, capsys):
+    from skcross.datasets import load_jaad
+
+    table = load_jaad(jaad_sample_dir, jaad_sample_dir / "openpose")
+    table = table[[c for c in table.columns if c != "label"]]
+    xs = [c for c in table.columns if c.endswith("_x")]
+    ys = [c for c in table.columns if c.endswith("_y")]
+    crop = table.copy()
+    width = (table["xbr"] - table["xtl"]).to_numpy()[:, None]
+    height = (table["ybr"] - table["ytl"]).to_numpy()[:, None]
+    crop[xs] = (table[xs].to_numpy() - table[["xtl"]].to_numpy()) / width
+    crop[ys] = (table[ys].to_numpy() - table[["ytl"]].to_numpy()) / height
+    table.to_csv(tmp_path / "pixels.csv", index=False)
+    crop.to_csv(tmp_path / "crop.csv", index=False)
+    base = ["--model", model_file, "--quiet"]
+    _ok([tmp_path / "pixels.csv", "--out", tmp_path / "p.csv", *base], capsys)
+    code, _, err = _run([tmp_path / "crop.csv", "--out", tmp_path / "c.csv", *base], capsys)
+    assert code != 0 and "lie in [0, 1]" in err
+    _ok([tmp_path / "crop.csv", "--out", tmp_path / "c.csv", *base,
+         "--coordinates", "crop-normalized"], capsys)  # fmt: skip
+    expected, got = pd.read_csv(tmp_path / "p.csv"), pd.read_csv(tmp_path / "c.csv")
+    assert (got["state"].fillna("") == expected["state"].fillna("")).all()
+    np.testing.assert_allclose(got["p_C"], expected["p_C"], atol=1e-6)

@@ -132,6 +132,8 @@ def check_options(args, fmt):
             f"{args.input} is {fmt} input in {coordinates}, which --image-size does not change: "
             "drop it."
         )
+    if coordinates == "crop-normalized":
+        _check_boxes(args.input, fmt)
     filter_params = {}
     if args.switch_probability is not None:
         if not args.smooth:
@@ -156,6 +158,28 @@ def check_options(args, fmt):
         except ImportError:
             raise CommandError("--plot needs matplotlib (pip install matplotlib).") from None
     return Options(coordinates, filter_params, link_params, args.plot, args.frames)
+
+
+def _check_boxes(source, fmt):
+    """``--coordinates crop-normalized`` needs each detection's box: a tidy table must
+    have the box columns; OpenPose output has no boxes."""
+    from ..datasets._formats import table_columns
+    from ..pose._coordinates import BOX
+
+    if fmt == "openpose":
+        raise CommandError(
+            f"--coordinates crop-normalized: {source} is OpenPose output, which has no "
+            "detection boxes to undo the crop with; give a table with xtl, ytl, xbr, ybr "
+            "columns, or --coordinates normalized if the crops are square."
+        )
+    if fmt == "table":
+        absent = [c for c in BOX if c not in table_columns(source)]
+        if absent:
+            raise CommandError(
+                f"--coordinates crop-normalized: {source} lacks the box columns {absent} "
+                "that its coordinates are relative to; add them (in pixels), or give "
+                "--coordinates normalized if the crops are square."
+            )
 
 
 def in_pixels(videos, coordinates, image_size):

@@ -36,6 +36,7 @@ from ._rules import missing_keypoints
 __all__ = [
     "COORDINATES",
     "INPUT_COORDINATES",
+    "BOX",
     "NORMALIZED_RANGE",
     "check_coordinates",
     "to_pixels",
@@ -51,7 +52,7 @@ NORMALIZED_RANGE = (-0.5, 1.5)
 INPUT_COORDINATES = ("pixels", "normalized", "image-normalized", "crop-normalized")
 
 #: The detection box columns that ``"crop-normalized"`` coordinates are relative to.
-_BOX = ("xtl", "ytl", "xbr", "ybr")
+BOX = ("xtl", "ytl", "xbr", "ybr")
 
 COORDINATES_ADVICE = (
     "declare them: skcross.to_pixels(X, 'image-normalized', image_size=(width, height)) for "
@@ -222,14 +223,14 @@ def _table_to_pixels(table, coordinates, image_size):
         )
     out = table.copy()
     if coordinates == "crop-normalized":
-        absent = [c for c in _BOX if c not in table.columns]
+        absent = [c for c in BOX if c not in table.columns]
         if absent:
             raise ValueError(
                 f"crop-normalized coordinates are relative to each pose's detection box; the "
                 f"table lacks the box columns {absent}. Add them (xtl, ytl, xbr, ybr in "
                 "pixels), or declare 'normalized' if the crops are square."
             )
-        xtl, ytl, xbr, ybr = (table[c].to_numpy(dtype=np.float64, na_value=np.nan) for c in _BOX)
+        xtl, ytl, xbr, ybr = (table[c].to_numpy(dtype=np.float64, na_value=np.nan) for c in BOX)
         scale = np.column_stack([xbr - xtl, ybr - ytl])
         offset = np.column_stack([xtl, ytl])
     else:
