@@ -177,3 +177,13 @@ def test_calibration_evaluation_quick_run_compares_real_and_synthetic(tmp_path):
             "C", "NC", "LONG"
         }  # fmt: skip
     assert len(result["targets"]) == 1 and isinstance(result["targets"][0]["met"], bool)
+
+
+def test_coordinates_evaluation_quick_run(tmp_path):
+    completed, result = _quick_run("eval_coordinates.py", tmp_path)
+    assert result["root"].endswith("tests/data/jaad_sample")
+    for name in ("crop", "image"):  # refused as pixels; declared, the same states
+        assert result[name]["refused"] is True
+        assert result[name]["unchanged_after"] == 1.0
+        assert result[name]["unchanged_before"] < 0.9
+    assert result["zeros_unchanged"] == 1.0

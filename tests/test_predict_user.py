@@ -223,6 +223,13 @@ def test_table_without_keypoint_columns_is_an_error(tmp_path, capsys):
     table.to_csv(tmp_path / "t.csv", index=False)
     code, _, err = _run([tmp_path / "t.csv", "--out", tmp_path / "o.csv"], capsys)
     assert code != 0 and "no keypoint columns" in err and "'a', 'b'" in err
+    # in Python: a model fitted on a pose table refuses one without keypoint columns
+    bunch = make_crossing_poses(90, as_frame=True, random_state=0)
+    X, y = bunch.data, bunch.target
+    pipe = make_logreg_baseline().fit(X, y)
+    unnamed = pd.DataFrame(X.to_numpy(), columns=[f"v{i}" for i in range(X.shape[1])])
+    with pytest.raises(ValueError, match=r"no keypoint columns of layout 'coco18'.*'v0'"):
+        pipe.predict(unnamed)
 
 
 def test_out_in_a_missing_folder_is_created(sample, model_file, tmp_path, capsys):
@@ -271,3 +278,28 @@ def test_keypoint_columns_of_every_layout_have_edges():
     with pytest.raises(ValueError, match="edges must be pairs of its keypoints"):
         skcross.KeypointLayout("mine", ("a", "b"), edges=(("a", "c"),))
     assert keypoint_columns("coco18")[:2] == ["nose_x", "nose_y"]
+
+
+def test_crop_normalized_table_with_boxes(jaad_sample_dir, model_file, tmp_path, capsys):
+    from skcross.datasets import load_jaad
+
+    table = load_jaad(jaad_sample_dir, jaad_sample_dir / "openpose")
+    table = table[[c for c in table.columns if c != "label"]]
+    xs = [c for c in table.columns if c.endswith("_x")]
+    ys = [c for c in table.columns if c.endswith("_y")]
+    crop = table.copy()
+    width = (table["xbr"] - table["xtl"]).to_numpy()[:, None]
+    height = (table["ybr"] - table["ytl"]).to_numpy()[:, None]
+    crop[xs] = (table[xs].to_numpy() - table[["xtl"]].to_numpy()) / width
+    crop[ys] = (table[ys].to_numpy() - table[["ytl"]].to_numpy()) / height
+    table.to_csv(tmp_path / "pixels.csv", index=False)
+    crop.to_csv(tmp_path / "crop.csv", index=False)
+    base = ["--model", model_file, "--quiet"]
+    _ok([tmp_path / "pixels.csv", "--out", tmp_path / "p.csv", *base], capsys)
+    code, _, err = _run([tmp_path / "crop.csv", "--out", tmp_path / "c.csv", *base], capsys)
+    assert code != 0 and "lie in [0, 1]" in err
+    _ok([tmp_path / "crop.csv", "--out", tmp_path / "c.csv", *base,
+         "--coordinates", "crop-normalized"], capsys)  # fmt: skip
+    expected, got = pd.read_csv(tmp_path / "p.csv"), pd.read_csv(tmp_path / "c.csv")
+    assert (got["state"].fillna("") == expected["state"].fillna("")).all()
+    np.testing.assert_allclose(got["p_C"], expected["p_C"], atol=1e-6)
