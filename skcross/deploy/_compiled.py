@@ -298,6 +298,7 @@ def parts_record(parts):
         "layout": parts.layout.name,
         "layout_keypoints": list(parts.layout.keypoints),
         "min_confidence": None if parts.min_confidence is None else float(parts.min_confidence),
+        "coordinates": parts.coordinates,
         "sources": [[int(i) for i in p] for p in parts.sources],
         "on_invalid": parts.on_invalid,
         "scale": parts.scale,
@@ -353,6 +354,8 @@ def parts_from_record(description, arrays):
             xy_columns=np.asarray(arrays["xy_columns"], dtype=np.int64),
             confidence_columns=_int_array(arrays.get("confidence_columns")),
             min_confidence=description["min_confidence"],
+            # records written before the selector had a unit read pixels
+            coordinates=description.get("coordinates", "pixels"),
             sources=tuple(tuple(int(i) for i in p) for p in description["sources"]),
             on_invalid=description["on_invalid"],
             scale=description["scale"],
