@@ -31,7 +31,16 @@ import time
 
 import numpy as np
 import pandas as pd
-from _bench import REPO_ROOT, base_parser, environment, jaad_alphapose_path, pin_threads, write_json
+from _bench import (
+    REPO_ROOT,
+    base_parser,
+    environment,
+    jaad_alphapose_path,
+    pin_threads,
+    print_targets,
+    target,
+    write_json,
+)
 from eval_filter import label_switches
 
 HMM_GRID = (0.001, 0.01, 0.05, 0.2)
@@ -146,6 +155,7 @@ def main(argv=None):
     parser = base_parser(__doc__.splitlines()[0])
     args = parser.parse_args(argv)
     threads = pin_threads(args.threads)
+    print(threads)
     started = time.perf_counter()
     path = jaad_alphapose_path(quick=args.quick)
     folds = 2 if args.quick else 5
@@ -198,6 +208,24 @@ def main(argv=None):
     print(f"\nonline update: {1e6 * times['track']:.1f} us/frame (CrossingStateFilter.update "
           f"{1e6 * times['hmm']:.1f} us), max |online - batch| = {diff:.2e} over {n_online} "
           f"frames; goal <= {GOALS['online_us']:g} us")  # fmt: skip
+    track, val_recall = figures["track"], figures["track"]["val"]["recall"]
+    tte = track["tte_train_oof"]
+    targets = [
+        target("track model: median RF over CE within 15 frames (train videos, out of fold)",
+               tte["rf_median"], "frames", tte["rf_median"] <= GOALS["rf_median"]),
+        target("track model: label switches on constant stretches (train, out of fold)",
+               tte["switches_per_100"], "per 100 frames",
+               tte["switches_per_100"] < GOALS["switches_per_100"]),
+        target("track model: val per-frame balanced accuracy",
+               track["val"]["balanced_accuracy"], "",
+               track["val"]["balanced_accuracy"] >= GOALS["balanced_accuracy"]),
+        target("track model: val lowest class recall", min(val_recall.values()), "",
+               min(val_recall.values()) >= GOALS["recall"]),
+        target("online update per frame per track (one core, this run's load)",
+               1e6 * times["track"], "us", 1e6 * times["track"] <= GOALS["online_us"]),
+        target("online = batch: max |difference|", diff, "", diff < 1e-9),
+    ]  # fmt: skip
+    print_targets(targets)
     payload = {
         "quick": args.quick,
         "data": str(
@@ -226,6 +254,7 @@ def main(argv=None):
             "n_frames": n_online,
         },  # fmt: skip
         "goals": GOALS,
+        "targets": targets,
         "environment": environment(threads),
         "seconds": time.perf_counter() - started,
     }

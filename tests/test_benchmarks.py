@@ -147,3 +147,15 @@ def test_training_size_evaluation_quick_run_reports_every_size_and_seed(tmp_path
         assert row["n_pedestrians"] <= row["n_poses"]
         assert 0.0 <= row["jaad_c_recall"] <= 1.0
         assert row["ratio"] == row["accuracy_missing_2_to_4"] / row["accuracy_complete"]
+
+
+def test_track_model_evaluation_quick_run_reports_the_three_contenders(tmp_path):
+    completed, result = _quick_run("eval_track_model.py", tmp_path)
+    assert set(result["contenders"]) == {"per_pose", "hmm", "track"}
+    for figures in result["contenders"].values():
+        assert {"val", "train_oof", "tte_val", "tte_train_oof"} <= set(figures)
+        assert set(figures["val"]["recall"]) == {"C", "NC", "LONG"}
+        assert figures["tte_train_oof"]["n_transitions"] > 0
+    assert result["online"]["max_abs_diff"] < 1e-9 and result["online"]["us_per_frame"] > 0
+    assert all(isinstance(t["met"], bool) for t in result["targets"])
+    assert "track" in completed.stdout and "Targets" in completed.stdout
