@@ -254,3 +254,23 @@ def test_builtin_track_model_loads_and_agrees_online(table):
     t = messy(table)
     assert set(model.predict(t)) <= {"C", "NC", "LONG", None}
     assert_same(model.predict_proba(t), online(model, t)[0])
+
+
+def test_out_of_fold_probabilities_for_a_model_fitted_on_real_data(jaad_alphapose_path):
+    from skcross.datasets import load_synthetic
+    from skcross.models._training import make_trainable_model
+    from skcross.tracking.build_track_model import jaad_track_table
+
+    data = load_synthetic(as_frame=True, random_state=0)
+    model = make_trainable_model("logreg", "coco18", params={}, random_state=0)
+    model.fit(data.data, data.target)
+    poses = pd.read_parquet(jaad_alphapose_path)
+    as_is = jaad_track_table(poses, model=model, per_pose="builtin")
+    oof = jaad_track_table(poses, model=model, per_pose="oof", folds=2)
+    assert oof.attrs["per_pose"] == "oof"
+    train = (oof["split"] == "train").to_numpy()
+    p = ["p_C", "p_NC", "p_LONG"]
+    # train videos: from a re-fit that did not see them; val: the model's own
+    assert np.abs(oof.loc[train, p].to_numpy() - as_is.loc[train, p].to_numpy()).max() > 0.1
+    np.testing.assert_array_equal(oof.loc[~train, p], as_is.loc[~train, p])
+    np.testing.assert_array_equal(oof["usable"], np.isfinite(oof[p]).all(axis=1))

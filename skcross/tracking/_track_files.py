@@ -39,6 +39,16 @@ def save_track_model(model, path, *, metadata=None):
     -------
     pathlib.Path
         The file written.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> from skcross.tracking import load_track_model, save_track_model
+    >>> with tempfile.TemporaryDirectory() as folder:
+    ...     path = save_track_model(load_track_model(), Path(folder) / "track.json")
+    ...     load_track_model(path).classes_.tolist()
+    ['C', 'LONG', 'NC']
     """
     params = model.get_params()
     params = {k: list(v) if isinstance(v, tuple) else v for k, v in params.items()}

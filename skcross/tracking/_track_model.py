@@ -514,6 +514,7 @@ class TrackStateClassifier(ClassifierMixin, BaseEstimator):
         Returns
         -------
         self : TrackStateClassifier
+            The fitted model.
         """
         from sklearn.linear_model import LogisticRegression
 
@@ -592,6 +593,7 @@ class TrackStateClassifier(ClassifierMixin, BaseEstimator):
         Returns
         -------
         ndarray of object, shape (n_rows,)
+            Classes of :attr:`classes_`, None for a row without state.
         """
         proba = self.predict_proba(X)
         out = np.full(len(proba), None, dtype=object)
@@ -600,7 +602,7 @@ class TrackStateClassifier(ClassifierMixin, BaseEstimator):
         return out
 
     def evidence_age(self, X):
-        """Frames since each row's track last had a usable pose (NaN: none yet).
+        """Count the frames since each row's track last had a usable pose (NaN: none yet).
 
         Parameters
         ----------
@@ -610,6 +612,19 @@ class TrackStateClassifier(ClassifierMixin, BaseEstimator):
         Returns
         -------
         ndarray of float, shape (n_rows,)
+            0 on a row with a usable pose; NaN before a track's first one.
+
+        Examples
+        --------
+        >>> import numpy as np, pandas as pd
+        >>> from skcross.tracking import load_track_model
+        >>> none = [np.nan, np.nan]
+        >>> rows = pd.DataFrame({"track": 1, "frame": [0, 1, 2, 5],
+        ...     "p_C": [np.nan, 0.6, *none], "p_NC": [np.nan, 0.3, *none],
+        ...     "p_LONG": [np.nan, 0.1, *none], "xtl": 0.0, "ytl": 0.0, "xbr": 40.0,
+        ...     "ybr": 100.0})
+        >>> load_track_model().evidence_age(rows).tolist()
+        [nan, 0.0, 1.0, 4.0]
         """
         check_is_fitted(self)
         return self._features(*self._read(X, reset=False))[1]
@@ -759,6 +774,7 @@ class TrackStateClassifier(ClassifierMixin, BaseEstimator):
         Returns
         -------
         self : TrackStateClassifier
+            The model, with no track state.
         """
         self._online = self._online_constants()
         self.states_ = {}

@@ -90,7 +90,6 @@ def jaad_track_table(poses, *, model=None, per_pose="auto", folds=5, label="labe
     from sklearn.model_selection import GroupKFold
 
     from .._pipelines import usable_mask
-    from ..deploy._predict import VideoPredictor
     from ..models._files import load_model, read_model_metadata
     from ..pose._convert import in_model_layout
 
@@ -100,36 +99,32 @@ def jaad_track_table(poses, *, model=None, per_pose="auto", folds=5, label="labe
     else:
         mode = "builtin" if per_pose == "auto" else per_pose
     poses = poses.reset_index(drop=True)
-    predictor = VideoPredictor(model, track_column="ped_id")
-    proba = np.full((len(poses), len(predictor.probability_columns)), np.nan)
-    inputs = []
-    for _, rows in poses.groupby("video", sort=False):
-        video = rows.copy()
-        video.attrs["layout"] = "halpe26"
-        out = predictor.predict(video, "poses")
-        proba[rows.index] = out[predictor.probability_columns].to_numpy()
-        if mode == "oof":  # the model's input rows, to re-fit it per fold
-            converted = in_model_layout(video, "halpe26", predictor.layout, source="poses")
-            inputs.append(predictor._model_input(converted, "poses").set_axis(rows.index))
-    table = poses[_KEEP].copy()
-    table.insert(0, "track", poses["video"].astype(str) + "/" + poses["ped_id"].astype(str))
+    layout = model.named_steps["select"].layout
+    # the model's input: the poses in its layout, its columns by name
+    X = in_model_layout(poses, "halpe26", layout, source="poses").loc[:, model.feature_names_in_]
     labels = poses[label].replace("", np.nan)
-    if mode == "oof":
-        X = pd.concat(inputs).loc[poses.index]
-        train = np.flatnonzero((poses["split"] == "train").to_numpy())
+    classes = ["C", "NC", "LONG"]
+    proba = np.full((len(poses), len(classes)), np.nan)
+
+    def fill(fitted, rows):
+        usable = rows[usable_mask(fitted, X.iloc[rows])]
+        p = fitted.predict_proba(X.iloc[usable])
+        proba[usable] = p[:, [list(fitted.classes_).index(c) for c in classes]]
+
+    train = np.flatnonzero((poses["split"] == "train").to_numpy())
+    if mode == "oof":  # each train video from the fold that did not see it
         for fit_rows, held in GroupKFold(folds).split(train, groups=poses["video"].iloc[train]):
             fit_rows = train[fit_rows]
             fit_rows = fit_rows[labels.iloc[fit_rows].notna().to_numpy()]
             fold = clone(model).fit(X.iloc[fit_rows], labels.iloc[fit_rows].to_numpy(dtype=object))
-            held = train[held]
-            usable = usable_mask(fold, X.iloc[held])
-            p = np.full((len(held), len(fold.classes_)), np.nan)
-            p[usable] = fold.predict_proba(X.iloc[held][usable])
-            # the output's column order (predictor.probability_columns)
-            p = p[:, [list(fold.classes_).index(c[2:]) for c in predictor.probability_columns]]
-            proba[held] = p
-    for i, name in enumerate(predictor.probability_columns):
-        table[name] = proba[:, i]
+            fill(fold, train[held])
+        fill(model, np.flatnonzero((poses["split"] != "train").to_numpy()))
+    else:
+        fill(model, np.arange(len(poses)))
+    table = poses[_KEEP].copy()
+    table.insert(0, "track", poses["video"].astype(str) + "/" + poses["ped_id"].astype(str))
+    for i, c in enumerate(classes):
+        table[f"p_{c}"] = proba[:, i]
     table["usable"] = np.isfinite(proba).all(axis=1)
     table["label"] = labels.to_numpy(dtype=object)
     table.attrs["per_pose"] = mode
