@@ -11,6 +11,16 @@ from skcross.tracking import TrackStateClassifier, load_track_model, save_track_
 STATES = {"C": ((0.6, 0.3, 0.1), 3.0), "NC": ((0.3, 0.6, 0.1), 0.0), "LONG": ((0.2, 0.2, 0.6), 0.3)}
 
 
+def rows(track, frames, proba, x, *, width=40.0, top=100.0, height=100.0, **extra):
+    """A track table: probabilities ``proba`` (n, 3), a box at ``x`` of fixed size."""
+    proba = np.broadcast_to(np.asarray(proba, dtype=float), (len(frames), 3))
+    return pd.DataFrame(
+        {"track": track, "frame": frames, "p_C": proba[:, 0], "p_NC": proba[:, 1],
+         "p_LONG": proba[:, 2], "xtl": x, "ytl": top, "xbr": np.add(x, width),
+         "ybr": top + height, **extra}
+    )  # fmt: skip
+
+
 def make_tracks(n_tracks=9, n_frames=60, seed=0):
     """Noisy tracks: each one state, probabilities leaning to it, a box moving by it."""
     rng = np.random.default_rng(seed)
@@ -20,22 +30,7 @@ def make_tracks(n_tracks=9, n_frames=60, seed=0):
         p, speed = STATES[label]
         proba = rng.dirichlet(40 * np.asarray(p), size=n_frames)
         x = 100 + speed * np.arange(n_frames) + rng.normal(0, 1, n_frames)
-        parts.append(
-            pd.DataFrame(
-                {
-                    "track": f"t{i}",
-                    "frame": np.arange(n_frames) + 10 * i,
-                    "p_C": proba[:, 0],
-                    "p_NC": proba[:, 1],
-                    "p_LONG": proba[:, 2],
-                    "xtl": x,
-                    "ytl": 100.0,
-                    "xbr": x + 40,
-                    "ybr": 200.0,
-                    "label": label,
-                }
-            )
-        )
+        parts.append(rows(f"t{i}", np.arange(n_frames) + 10 * i, proba, x, label=label))
     return pd.concat(parts, ignore_index=True)
 
 
@@ -142,20 +137,7 @@ def test_a_gap_is_not_read_as_motion():
     # a box moving 2 px per frame, height 100, with a 9-frame gap: speed stays 0.02 per frame
     frames = np.r_[0:20, 29:40]
     x = 2.0 * frames
-    t = pd.DataFrame(
-        {
-            "track": 0,
-            "frame": frames,
-            "p_C": 0.4,
-            "p_NC": 0.3,
-            "p_LONG": 0.3,
-            "xtl": x,
-            "ytl": 0.0,
-            "xbr": x + 50,
-            "ybr": 100.0,
-            "label": "C",
-        }
-    )
+    t = rows(0, frames, (0.4, 0.3, 0.3), x, width=50.0, top=0.0, label="C")
     m = TrackStateClassifier(half_lives=(1,), box=("xtl", "ytl", "xbr", "ybr"))
     m.fit(
         pd.concat([t, t.assign(track=1, xtl=0.0, xbr=50.0, label="NC")]), ["C"] * 31 + ["NC"] * 31
@@ -180,19 +162,7 @@ def test_no_evidence_returns_to_the_prior_then_no_state(model):
     frames = np.arange(100)
     p = np.full((100, 3), np.nan)
     p[10:20] = [0.9, 0.05, 0.05]  # usable poses on frames 10-19 only
-    t = pd.DataFrame(
-        {
-            "track": "x",
-            "frame": frames,
-            "p_C": p[:, 0],
-            "p_NC": p[:, 1],
-            "p_LONG": p[:, 2],
-            "xtl": 0.0,
-            "ytl": 0.0,
-            "xbr": 50.0,
-            "ybr": 100.0,
-        }
-    )
+    t = rows("x", frames, p, 0.0, width=50.0, top=0.0)
     proba = model.predict_proba(t)
     age = model.evidence_age(t)
     assert np.isnan(proba[:10]).all() and np.isnan(age[:10]).all()  # nothing seen yet
@@ -214,19 +184,7 @@ def test_a_million_frame_track_costs_bounded_time_and_memory(table):
     n = 1_000_000
     p = np.tile([[0.5, 0.3, 0.2], [0.2, 0.5, 0.3], [0.3, 0.3, 0.4]], (n // 3 + 1, 1))[:n]
     x = 3 * np.sin(np.arange(n) / 50.0)
-    t = pd.DataFrame(
-        {
-            "track": 7,
-            "frame": np.arange(n),
-            "p_C": p[:, 0],
-            "p_NC": p[:, 1],
-            "p_LONG": p[:, 2],
-            "xtl": x,
-            "ytl": 0.0,
-            "xbr": x + 50,
-            "ybr": 100.0,
-        }
-    )
+    t = rows(7, np.arange(n), p, x, width=50.0, top=0.0)
     started = time.perf_counter()
     full = model.predict_proba(t)
     assert time.perf_counter() - started < 60  # a generous bound: about a second alone
