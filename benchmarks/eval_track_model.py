@@ -23,6 +23,7 @@ interleaved). Goals: median RF <= 8 frames, < 1 switch per 100 frames, val
 balanced accuracy >= 0.90 with every recall >= 0.80, online <= 50 us/frame.
 
     python benchmarks/eval_track_model.py           # ~3 min
+    python benchmarks/eval_track_model.py --designs # + boosted trees, an MLP (~+3 min)
     python benchmarks/eval_track_model.py --quick   # tests/data: seconds
 """
 
@@ -143,6 +144,48 @@ def online_check(model, table, n_tracks):
     return float(diff), {k: float(np.median(v)) for k, v in times.items()}, len(rows)
 
 
+def other_designs(train, params, folds):
+    """Grouped-CV balanced accuracy of other learners on the track model's features."""
+    from sklearn.ensemble import HistGradientBoostingClassifier
+    from sklearn.model_selection import GroupKFold
+    from sklearn.neural_network import MLPClassifier
+    from sklearn.pipeline import make_pipeline
+    from sklearn.preprocessing import StandardScaler
+    from sklearn.utils.class_weight import compute_sample_weight
+
+    from skcross.tracking import TrackStateClassifier
+    from skcross.tracking.build_track_model import frame_scores
+
+    model = TrackStateClassifier(**params)
+    features, _ = model._features(*model._read(train, reset=True))
+    labels = train["label"].to_numpy(dtype=object)
+    known = ~pd.isna(labels)
+    F, y, groups = features[known], labels[known].astype(str), train["video"].to_numpy()[known]
+    learners = {
+        "hist_gradient_boosting": lambda: HistGradientBoostingClassifier(
+            class_weight="balanced", max_iter=200, learning_rate=0.05, max_leaf_nodes=15
+        ),
+        "mlp_16": lambda: make_pipeline(
+            StandardScaler(), MLPClassifier((16,), alpha=1e-2, max_iter=300, random_state=0)
+        ),
+    }
+    scores = {}
+    for name, make in learners.items():
+        predicted = np.empty(len(y), dtype=object)
+        for a, b in GroupKFold(folds).split(F, groups=groups):
+            learner = make()
+            weights = compute_sample_weight("balanced", y[a])
+            if name == "mlp_16":
+                learner.fit(F[a], y[a], mlpclassifier__sample_weight=weights)
+            else:
+                learner.fit(F[a], y[a])
+            predicted[b] = learner.predict(F[b])
+        scores[name] = frame_scores(y.astype(object), predicted)
+        print(f"  {name} on the same features: grouped-CV balanced accuracy "
+              f"{scores[name]['balanced_accuracy']:.3f}")  # fmt: skip
+    return scores
+
+
 def main(argv=None):
     from skcross.tracking import TrackStateClassifier
     from skcross.tracking.build_track_model import (
@@ -153,6 +196,11 @@ def main(argv=None):
     )
 
     parser = base_parser(__doc__.splitlines()[0])
+    parser.add_argument(
+        "--designs",
+        action="store_true",
+        help="also score boosted trees and a small MLP on the same features (grouped CV)",
+    )
     args = parser.parse_args(argv)
     threads = pin_threads(args.threads)
     print(threads)
@@ -173,6 +221,7 @@ def main(argv=None):
     best_s = max(hmm_cv, key=lambda s: hmm_cv[s]["balanced_accuracy"])
     print(f"track model by CV: {best}; hmm switch_probability by CV: {best_s}")
     model = TrackStateClassifier(**best).fit(train, train["label"])
+    designs = other_designs(train, best, folds) if args.designs else None
 
     contenders = {
         "per_pose": lambda t: _labels(t[[f"p_{c}" for c in CLASSES]].to_numpy(), CLASSES),
@@ -245,6 +294,7 @@ def main(argv=None):
             for r in results
         ],  # fmt: skip
         "hmm_switch_probability": best_s,
+        "other_designs": designs,
         "hmm_cv": {str(s): v for s, v in hmm_cv.items()},
         "contenders": figures,
         "online": {
