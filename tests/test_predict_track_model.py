@@ -57,3 +57,18 @@ def test_without_box_columns_the_keypoints_box_is_the_box(tmp_path):
         smoothed, _expected(result, keypoint_boxes(table, "coco18")), rtol=1e-6
     )
     assert result["state_smoothed"].notna().all()
+
+
+def test_a_model_without_the_three_classes_is_told_to_use_the_hmm(tmp_path, capsys):
+    import skcross
+    from skcross import make_logreg_baseline
+
+    X, y, _ = make_crossing_poses(60, as_frame=False, random_state=0)
+    two = np.isin(y, ["C", "NC"])
+    path = skcross.save_model(make_logreg_baseline("coco18").fit(X[two], y[two]), tmp_path / "m")
+    src = tmp_path / "poses.csv"
+    _poses().to_csv(src, index=False)
+    args = ["predict", str(src), "--out", str(tmp_path / "o.csv"), "--model", str(path)]
+    assert main([*args, "--smooth"]) == 2
+    assert "use --smoother hmm" in capsys.readouterr().err
+    assert main([*args, "--smooth", "--smoother", "hmm"]) == 0

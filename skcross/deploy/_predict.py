@@ -92,6 +92,12 @@ class VideoPredictor:
             from ..tracking import load_track_model
 
             self._filter = load_track_model()
+            wanted = [str(c) for c in self._filter.classes]
+            if set(wanted) - {str(c) for c in self.classes}:
+                raise ValueError(
+                    f"{name}: the track model (--smoother track) reads the probabilities of "
+                    f"{wanted}; the model gives {list(self.classes)}: use --smoother hmm."
+                )
 
     def output_columns(self, table):
         """The columns :meth:`predict` gives for ``table``."""
