@@ -31,6 +31,7 @@ def test_tutorial_blocks_run(jaad_sample_dir, tmp_path, monkeypatch):
     assert {"track", "state", "state_smoothed"} <= set(tracks.columns)
     # the tutorial says `skcross predict` does all of the above: same states
     args = ["predict", str(jaad_sample_dir / "openpose"), "--out", "cli.csv", "--smooth"]
+    args += ["--smoother", "hmm"]
     assert main(args) == 0
     cli = pd.read_csv(tmp_path / "cli.csv")
     key = ["video", "frame", "person"]  # one detection (track numbers are per video there)
