@@ -114,7 +114,8 @@ def oof_track_labels(train, params, folds):
 
 
 def online_check(model, table, n_tracks):
-    """Max |online - batch| over the first tracks, and both models' update times (s)."""
+    """Max |online - batch| over the first tracks, and both models' update times (s):
+    wall clock and CPU time of this process (the cost on one core, whatever the load)."""
     from skcross.tracking import CrossingStateFilter
 
     tracks = table["track"].drop_duplicates().to_numpy()[:n_tracks]
@@ -125,13 +126,14 @@ def online_check(model, table, n_tracks):
     ids, frames = rows["track"].to_numpy(), rows["frame"].to_numpy()
     hmm = CrossingStateFilter()
     times = {"track": [], "hmm": []}
+    cpu = {"track": [], "hmm": []}
     online = None
     for repeat in range(3):
         for name in ("track", "hmm") if repeat % 2 == 0 else ("hmm", "track"):
             model.reset()
             hmm.reset()
             out = np.empty_like(batch)
-            started = time.perf_counter()
+            started, cpu_started = time.perf_counter(), time.process_time()
             if name == "track":
                 for i in range(len(rows)):
                     out[i] = model.update(ids[i], p[i], frame=frames[i], box=box[i])
@@ -140,8 +142,11 @@ def online_check(model, table, n_tracks):
                 for i in range(len(rows)):
                     hmm.update(ids[i], p[i])
             times[name].append((time.perf_counter() - started) / len(rows))
+            cpu[name].append((time.process_time() - cpu_started) / len(rows))
     diff = np.abs(np.nan_to_num(online, nan=-1) - np.nan_to_num(batch, nan=-1)).max()
-    return float(diff), {k: float(np.median(v)) for k, v in times.items()}, len(rows)
+    medians = {k: float(np.median(v)) for k, v in times.items()}
+    medians.update({f"{k}_cpu": float(np.median(v)) for k, v in cpu.items()})
+    return float(diff), medians, len(rows)
 
 
 def other_designs(train, params, folds):
@@ -254,9 +259,10 @@ def main(argv=None):
             f"{tt['rf_median']:12g} {tt['n_within']:5d}/{tt['n_sequences']:<6d} "
             f"{tt['switches_per_100']:7.2f}"
         )
-    print(f"\nonline update: {1e6 * times['track']:.1f} us/frame (CrossingStateFilter.update "
-          f"{1e6 * times['hmm']:.1f} us), max |online - batch| = {diff:.2e} over {n_online} "
-          f"frames; goal <= {GOALS['online_us']:g} us")  # fmt: skip
+    print(f"\nonline update: {1e6 * times['track_cpu']:.1f} us CPU per frame "
+          f"({1e6 * times['track']:.1f} us wall clock at this load; CrossingStateFilter.update "
+          f"{1e6 * times['hmm_cpu']:.1f} us CPU), max |online - batch| = {diff:.2e} over "
+          f"{n_online} frames; goal <= {GOALS['online_us']:g} us")  # fmt: skip
     track, val_recall = figures["track"], figures["track"]["val"]["recall"]
     tte = track["tte_train_oof"]
     targets = [
@@ -270,8 +276,8 @@ def main(argv=None):
                track["val"]["balanced_accuracy"] >= GOALS["balanced_accuracy"]),
         target("track model: val lowest class recall", min(val_recall.values()), "",
                min(val_recall.values()) >= GOALS["recall"]),
-        target("online update per frame per track (one core, this run's load)",
-               1e6 * times["track"], "us", 1e6 * times["track"] <= GOALS["online_us"]),
+        target("online update per frame per track (CPU time on one core)",
+               1e6 * times["track_cpu"], "us", 1e6 * times["track_cpu"] <= GOALS["online_us"]),
         target("online = batch: max |difference|", diff, "", diff < 1e-9),
     ]  # fmt: skip
     print_targets(targets)
@@ -299,8 +305,10 @@ def main(argv=None):
         "contenders": figures,
         "online": {
             "max_abs_diff": diff,
-            "us_per_frame": 1e6 * times["track"],
-            "hmm_us_per_frame": 1e6 * times["hmm"],
+            "us_per_frame": 1e6 * times["track_cpu"],
+            "wall_us_per_frame": 1e6 * times["track"],
+            "hmm_us_per_frame": 1e6 * times["hmm_cpu"],
+            "hmm_wall_us_per_frame": 1e6 * times["hmm"],
             "n_frames": n_online,
         },  # fmt: skip
         "goals": GOALS,

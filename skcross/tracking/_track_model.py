@@ -663,7 +663,8 @@ class TrackStateClassifier(ClassifierMixin, BaseEstimator):
         k, m, u = o["k"], o["m"], o["u"]
         # plain Python floats: a few dozen of them cost less than numpy calls
         try:
-            row = [float(v) for v in proba_row]
+            values = proba_row.tolist() if isinstance(proba_row, np.ndarray) else proba_row
+            row = [float(v) for v in values]
         except (TypeError, ValueError):
             row = None
         if row is None or len(row) != k:
@@ -732,7 +733,7 @@ class TrackStateClassifier(ClassifierMixin, BaseEstimator):
         """One frame's kinematic EWMAs (:meth:`update`); returns their features."""
         o, seen = self._online, False
         if box is not None:
-            x0, y0, x1, y1 = (float(v) for v in box)
+            x0, y0, x1, y1 = map(float, box.tolist() if isinstance(box, np.ndarray) else box)
             h = y1 - y0
             if h > 0 and math.isfinite(x0 + x1 + h):
                 cx, last = (x0 + x1) / 2, s["box"]
