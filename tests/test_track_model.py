@@ -232,3 +232,19 @@ def test_out_of_fold_probabilities_for_a_model_fitted_on_real_data(jaad_alphapos
     assert np.abs(oof.loc[train, p].to_numpy() - as_is.loc[train, p].to_numpy()).max() > 0.1
     np.testing.assert_array_equal(oof.loc[~train, p], as_is.loc[~train, p])
     np.testing.assert_array_equal(oof["usable"], np.isfinite(oof[p]).all(axis=1))
+
+
+def test_the_rebuild_command_writes_a_model_chosen_by_grouped_cv(
+    jaad_alphapose_path, tmp_path, monkeypatch
+):
+    from skcross.tracking import build_track_model
+
+    monkeypatch.setattr(build_track_model, "GRID", {"half_lives": [(1, 4), (2, 8)]})
+    monkeypatch.setattr(build_track_model, "SWITCH_GRID", [None, 0.1])
+    out = tmp_path / "track.json"
+    args = ["--data", str(jaad_alphapose_path), "--out", str(out), "--folds", "2"]
+    assert build_track_model.main(args) == 0
+    model, meta = load_track_model(out, return_metadata=True)
+    assert meta["per_pose"] == "builtin"  # the built-in per-pose model is synthetic-only
+    assert meta["cv_folds"] == "GroupKFold(2) by video" and 0 < meta["cv"]["balanced_accuracy"]
+    assert model.half_lives in ((1, 4), (2, 8)) and model.switch_probability in (None, 0.1)
