@@ -229,6 +229,10 @@ class TrackStateClassifier(ClassifierMixin, BaseEstimator):
     uniform (the model is fitted with balanced class weights) or, with
     ``class_weight=None``, the training frequencies.
 
+    The defaults are those grouped cross-validation by video chose on the
+    real JAAD train tracks (``python -m skcross.tracking.build_track_model``,
+    which also writes the built-in model, :func:`load_track_model`).
+
     Parameters
     ----------
     track : str, default="track"
@@ -240,7 +244,7 @@ class TrackStateClassifier(ClassifierMixin, BaseEstimator):
     box : sequence of 4 str or None, default=("xtl", "ytl", "xbr", "ybr")
         Box columns (left, top, right, bottom, pixels); None: no kinematics.
         A row with a NaN box has no kinematic observation.
-    half_lives : tuple of float, default=(1, 4, 16)
+    half_lives : tuple of float, default=(1, 4, 16, 64)
         Horizons (frames) of the EWMAs of probabilities and kinematics.
     evidence_half_life : float, default=15
         Frames without a usable pose that halve the evidence.
@@ -254,7 +258,7 @@ class TrackStateClassifier(ClassifierMixin, BaseEstimator):
         probability (fewer label switches on constant stretches), before the
         mix with the prior; a frame without state leaves its belief as it is.
         None: no filter.
-    C : float, default=1.0
+    C : float, default=0.1
         Inverse regularisation of the logistic regression.
     class_weight : "balanced" or None, default="balanced"
         Class weights of the fit (the real classes are unbalanced).
@@ -328,12 +332,12 @@ class TrackStateClassifier(ClassifierMixin, BaseEstimator):
         frame="frame",
         classes=CLASSES,
         box=BOX_COLUMNS,
-        half_lives=(1, 4, 16),
+        half_lives=(1, 4, 16, 64),
         evidence_half_life=15,
         max_evidence_age=60,
         max_box_gap=10,
         switch_probability=0.02,
-        C=1.0,
+        C=0.1,
         class_weight="balanced",
     ):
         self.track = track
