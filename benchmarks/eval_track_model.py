@@ -23,6 +23,7 @@ interleaved). Goals: median RF <= 8 frames, < 1 switch per 100 frames, val
 balanced accuracy >= 0.90 with every recall >= 0.80, online <= 50 us/frame.
 
     python benchmarks/eval_track_model.py           # ~3 min
+    python benchmarks/eval_track_model.py --designs # + boosted trees, an MLP (~+3 min)
     python benchmarks/eval_track_model.py --quick   # tests/data: seconds
 """
 
@@ -31,7 +32,16 @@ import time
 
 import numpy as np
 import pandas as pd
-from _bench import REPO_ROOT, base_parser, environment, jaad_alphapose_path, pin_threads, write_json
+from _bench import (
+    REPO_ROOT,
+    base_parser,
+    environment,
+    jaad_alphapose_path,
+    pin_threads,
+    print_targets,
+    target,
+    write_json,
+)
 from eval_filter import label_switches
 
 HMM_GRID = (0.001, 0.01, 0.05, 0.2)
@@ -104,7 +114,8 @@ def oof_track_labels(train, params, folds):
 
 
 def online_check(model, table, n_tracks):
-    """Max |online - batch| over the first tracks, and both models' update times (s)."""
+    """Max |online - batch| over the first tracks, and both models' update times (s):
+    wall clock and CPU time of this process (the cost on one core, whatever the load)."""
     from skcross.tracking import CrossingStateFilter
 
     tracks = table["track"].drop_duplicates().to_numpy()[:n_tracks]
@@ -115,13 +126,14 @@ def online_check(model, table, n_tracks):
     ids, frames = rows["track"].to_numpy(), rows["frame"].to_numpy()
     hmm = CrossingStateFilter()
     times = {"track": [], "hmm": []}
+    cpu = {"track": [], "hmm": []}
     online = None
     for repeat in range(3):
         for name in ("track", "hmm") if repeat % 2 == 0 else ("hmm", "track"):
             model.reset()
             hmm.reset()
             out = np.empty_like(batch)
-            started = time.perf_counter()
+            started, cpu_started = time.perf_counter(), time.process_time()
             if name == "track":
                 for i in range(len(rows)):
                     out[i] = model.update(ids[i], p[i], frame=frames[i], box=box[i])
@@ -130,8 +142,53 @@ def online_check(model, table, n_tracks):
                 for i in range(len(rows)):
                     hmm.update(ids[i], p[i])
             times[name].append((time.perf_counter() - started) / len(rows))
+            cpu[name].append((time.process_time() - cpu_started) / len(rows))
     diff = np.abs(np.nan_to_num(online, nan=-1) - np.nan_to_num(batch, nan=-1)).max()
-    return float(diff), {k: float(np.median(v)) for k, v in times.items()}, len(rows)
+    medians = {k: float(np.median(v)) for k, v in times.items()}
+    medians.update({f"{k}_cpu": float(np.median(v)) for k, v in cpu.items()})
+    return float(diff), medians, len(rows)
+
+
+def other_designs(train, params, folds):
+    """Grouped-CV balanced accuracy of other learners on the track model's features."""
+    from sklearn.ensemble import HistGradientBoostingClassifier
+    from sklearn.model_selection import GroupKFold
+    from sklearn.neural_network import MLPClassifier
+    from sklearn.pipeline import make_pipeline
+    from sklearn.preprocessing import StandardScaler
+    from sklearn.utils.class_weight import compute_sample_weight
+
+    from skcross.tracking import TrackStateClassifier
+    from skcross.tracking.build_track_model import frame_scores
+
+    model = TrackStateClassifier(**params)
+    features, _ = model._features(*model._read(train, reset=True))
+    labels = train["label"].to_numpy(dtype=object)
+    known = ~pd.isna(labels)
+    F, y, groups = features[known], labels[known].astype(str), train["video"].to_numpy()[known]
+    learners = {
+        "hist_gradient_boosting": lambda: HistGradientBoostingClassifier(
+            class_weight="balanced", max_iter=200, learning_rate=0.05, max_leaf_nodes=15
+        ),
+        "mlp_16": lambda: make_pipeline(
+            StandardScaler(), MLPClassifier((16,), alpha=1e-2, max_iter=300, random_state=0)
+        ),
+    }
+    scores = {}
+    for name, make in learners.items():
+        predicted = np.empty(len(y), dtype=object)
+        for a, b in GroupKFold(folds).split(F, groups=groups):
+            learner = make()
+            weights = compute_sample_weight("balanced", y[a])
+            if name == "mlp_16":
+                learner.fit(F[a], y[a], mlpclassifier__sample_weight=weights)
+            else:
+                learner.fit(F[a], y[a])
+            predicted[b] = learner.predict(F[b])
+        scores[name] = frame_scores(y.astype(object), predicted)
+        print(f"  {name} on the same features: grouped-CV balanced accuracy "
+              f"{scores[name]['balanced_accuracy']:.3f}")  # fmt: skip
+    return scores
 
 
 def main(argv=None):
@@ -144,8 +201,14 @@ def main(argv=None):
     )
 
     parser = base_parser(__doc__.splitlines()[0])
+    parser.add_argument(
+        "--designs",
+        action="store_true",
+        help="also score boosted trees and a small MLP on the same features (grouped CV)",
+    )
     args = parser.parse_args(argv)
     threads = pin_threads(args.threads)
+    print(threads)
     started = time.perf_counter()
     path = jaad_alphapose_path(quick=args.quick)
     folds = 2 if args.quick else 5
@@ -163,6 +226,7 @@ def main(argv=None):
     best_s = max(hmm_cv, key=lambda s: hmm_cv[s]["balanced_accuracy"])
     print(f"track model by CV: {best}; hmm switch_probability by CV: {best_s}")
     model = TrackStateClassifier(**best).fit(train, train["label"])
+    designs = other_designs(train, best, folds) if args.designs else None
 
     contenders = {
         "per_pose": lambda t: _labels(t[[f"p_{c}" for c in CLASSES]].to_numpy(), CLASSES),
@@ -195,9 +259,28 @@ def main(argv=None):
             f"{tt['rf_median']:12g} {tt['n_within']:5d}/{tt['n_sequences']:<6d} "
             f"{tt['switches_per_100']:7.2f}"
         )
-    print(f"\nonline update: {1e6 * times['track']:.1f} us/frame (CrossingStateFilter.update "
-          f"{1e6 * times['hmm']:.1f} us), max |online - batch| = {diff:.2e} over {n_online} "
-          f"frames; goal <= {GOALS['online_us']:g} us")  # fmt: skip
+    print(f"\nonline update: {1e6 * times['track_cpu']:.1f} us CPU per frame "
+          f"({1e6 * times['track']:.1f} us wall clock at this load; CrossingStateFilter.update "
+          f"{1e6 * times['hmm_cpu']:.1f} us CPU), max |online - batch| = {diff:.2e} over "
+          f"{n_online} frames; goal <= {GOALS['online_us']:g} us")  # fmt: skip
+    track, val_recall = figures["track"], figures["track"]["val"]["recall"]
+    tte = track["tte_train_oof"]
+    targets = [
+        target("track model: median RF over CE within 15 frames (train videos, out of fold)",
+               tte["rf_median"], "frames", tte["rf_median"] <= GOALS["rf_median"]),
+        target("track model: label switches on constant stretches (train, out of fold)",
+               tte["switches_per_100"], "per 100 frames",
+               tte["switches_per_100"] < GOALS["switches_per_100"]),
+        target("track model: val per-frame balanced accuracy",
+               track["val"]["balanced_accuracy"], "",
+               track["val"]["balanced_accuracy"] >= GOALS["balanced_accuracy"]),
+        target("track model: val lowest class recall", min(val_recall.values()), "",
+               min(val_recall.values()) >= GOALS["recall"]),
+        target("online update per frame per track (CPU time on one core)",
+               1e6 * times["track_cpu"], "us", 1e6 * times["track_cpu"] <= GOALS["online_us"]),
+        target("online = batch: max |difference|", diff, "", diff < 1e-9),
+    ]  # fmt: skip
+    print_targets(targets)
     payload = {
         "quick": args.quick,
         "data": str(
@@ -217,15 +300,19 @@ def main(argv=None):
             for r in results
         ],  # fmt: skip
         "hmm_switch_probability": best_s,
+        "other_designs": designs,
         "hmm_cv": {str(s): v for s, v in hmm_cv.items()},
         "contenders": figures,
         "online": {
             "max_abs_diff": diff,
-            "us_per_frame": 1e6 * times["track"],
-            "hmm_us_per_frame": 1e6 * times["hmm"],
+            "us_per_frame": 1e6 * times["track_cpu"],
+            "wall_us_per_frame": 1e6 * times["track"],
+            "hmm_us_per_frame": 1e6 * times["hmm_cpu"],
+            "hmm_wall_us_per_frame": 1e6 * times["hmm"],
             "n_frames": n_online,
         },  # fmt: skip
         "goals": GOALS,
+        "targets": targets,
         "environment": environment(threads),
         "seconds": time.perf_counter() - started,
     }

@@ -187,3 +187,15 @@ def test_coordinates_evaluation_quick_run(tmp_path):
         assert result[name]["unchanged_after"] == 1.0
         assert result[name]["unchanged_before"] < 0.9
     assert result["zeros_unchanged"] == 1.0
+
+
+def test_track_model_evaluation_quick_run_reports_the_three_contenders(tmp_path):
+    completed, result = _quick_run("eval_track_model.py", tmp_path)
+    assert set(result["contenders"]) == {"per_pose", "hmm", "track"}
+    for figures in result["contenders"].values():
+        assert {"val", "train_oof", "tte_val", "tte_train_oof"} <= set(figures)
+        assert set(figures["val"]["recall"]) == {"C", "NC", "LONG"}
+        assert figures["tte_train_oof"]["n_transitions"] > 0
+    assert result["online"]["max_abs_diff"] < 1e-9 and result["online"]["us_per_frame"] > 0
+    assert all(isinstance(t["met"], bool) for t in result["targets"])
+    assert "track" in completed.stdout and "Targets" in completed.stdout

@@ -113,6 +113,12 @@ class VideoPredictor:
             from ..tracking import load_track_model
 
             self._filter = load_track_model()
+            wanted = [str(c) for c in self._filter.classes]
+            if set(wanted) - {str(c) for c in self.classes}:
+                raise ValueError(
+                    f"{name}: the track model (--smoother track) reads the probabilities of "
+                    f"{wanted}; the model gives {list(self.classes)}: use --smoother hmm."
+                )
             if filter_params:
                 self._filter.set_params(**filter_params)
 

@@ -229,6 +229,10 @@ class TrackStateClassifier(ClassifierMixin, BaseEstimator):
     uniform (the model is fitted with balanced class weights) or, with
     ``class_weight=None``, the training frequencies.
 
+    The defaults are those grouped cross-validation by video chose on the
+    real JAAD train tracks (``python -m skcross.tracking.build_track_model``,
+    which also writes the built-in model, :func:`load_track_model`).
+
     Parameters
     ----------
     track : str, default="track"
@@ -240,7 +244,7 @@ class TrackStateClassifier(ClassifierMixin, BaseEstimator):
     box : sequence of 4 str or None, default=("xtl", "ytl", "xbr", "ybr")
         Box columns (left, top, right, bottom, pixels); None: no kinematics.
         A row with a NaN box has no kinematic observation.
-    half_lives : tuple of float, default=(1, 4, 16)
+    half_lives : tuple of float, default=(1, 4, 16, 64)
         Horizons (frames) of the EWMAs of probabilities and kinematics.
     evidence_half_life : float, default=15
         Frames without a usable pose that halve the evidence.
@@ -254,7 +258,7 @@ class TrackStateClassifier(ClassifierMixin, BaseEstimator):
         probability (fewer label switches on constant stretches), before the
         mix with the prior; a frame without state leaves its belief as it is.
         None: no filter.
-    C : float, default=1.0
+    C : float, default=0.1
         Inverse regularisation of the logistic regression.
     class_weight : "balanced" or None, default="balanced"
         Class weights of the fit (the real classes are unbalanced).
@@ -328,12 +332,12 @@ class TrackStateClassifier(ClassifierMixin, BaseEstimator):
         frame="frame",
         classes=CLASSES,
         box=BOX_COLUMNS,
-        half_lives=(1, 4, 16),
+        half_lives=(1, 4, 16, 64),
         evidence_half_life=15,
         max_evidence_age=60,
         max_box_gap=10,
         switch_probability=0.02,
-        C=1.0,
+        C=0.1,
         class_weight="balanced",
     ):
         self.track = track
@@ -514,6 +518,7 @@ class TrackStateClassifier(ClassifierMixin, BaseEstimator):
         Returns
         -------
         self : TrackStateClassifier
+            The fitted model.
         """
         from sklearn.linear_model import LogisticRegression
 
@@ -592,6 +597,7 @@ class TrackStateClassifier(ClassifierMixin, BaseEstimator):
         Returns
         -------
         ndarray of object, shape (n_rows,)
+            Classes of :attr:`classes_`, None for a row without state.
         """
         proba = self.predict_proba(X)
         out = np.full(len(proba), None, dtype=object)
@@ -600,7 +606,7 @@ class TrackStateClassifier(ClassifierMixin, BaseEstimator):
         return out
 
     def evidence_age(self, X):
-        """Frames since each row's track last had a usable pose (NaN: none yet).
+        """Count the frames since each row's track last had a usable pose (NaN: none yet).
 
         Parameters
         ----------
@@ -610,6 +616,19 @@ class TrackStateClassifier(ClassifierMixin, BaseEstimator):
         Returns
         -------
         ndarray of float, shape (n_rows,)
+            0 on a row with a usable pose; NaN before a track's first one.
+
+        Examples
+        --------
+        >>> import numpy as np, pandas as pd
+        >>> from skcross.tracking import load_track_model
+        >>> none = [np.nan, np.nan]
+        >>> rows = pd.DataFrame({"track": 1, "frame": [0, 1, 2, 5],
+        ...     "p_C": [np.nan, 0.6, *none], "p_NC": [np.nan, 0.3, *none],
+        ...     "p_LONG": [np.nan, 0.1, *none], "xtl": 0.0, "ytl": 0.0, "xbr": 40.0,
+        ...     "ybr": 100.0})
+        >>> load_track_model().evidence_age(rows).tolist()
+        [nan, 0.0, 1.0, 4.0]
         """
         check_is_fitted(self)
         return self._features(*self._read(X, reset=False))[1]
@@ -648,7 +667,8 @@ class TrackStateClassifier(ClassifierMixin, BaseEstimator):
         k, m, u = o["k"], o["m"], o["u"]
         # plain Python floats: a few dozen of them cost less than numpy calls
         try:
-            row = [float(v) for v in proba_row]
+            values = proba_row.tolist() if isinstance(proba_row, np.ndarray) else proba_row
+            row = [float(v) for v in values]
         except (TypeError, ValueError):
             row = None
         if row is None or len(row) != k:
@@ -717,7 +737,7 @@ class TrackStateClassifier(ClassifierMixin, BaseEstimator):
         """One frame's kinematic EWMAs (:meth:`update`); returns their features."""
         o, seen = self._online, False
         if box is not None:
-            x0, y0, x1, y1 = (float(v) for v in box)
+            x0, y0, x1, y1 = map(float, box.tolist() if isinstance(box, np.ndarray) else box)
             h = y1 - y0
             if h > 0 and math.isfinite(x0 + x1 + h):
                 cx, last = (x0 + x1) / 2, s["box"]
@@ -759,6 +779,7 @@ class TrackStateClassifier(ClassifierMixin, BaseEstimator):
         Returns
         -------
         self : TrackStateClassifier
+            The model, with no track state.
         """
         self._online = self._online_constants()
         self.states_ = {}
