@@ -6,7 +6,8 @@ that runs it). A package is a subpackage of skcross (``skcross.models``) or a
 top-level module (``skcross._io``); the ``skcross`` package itself, which
 re-exports everything, is left out.
 
-The command-line modules (``*_cli.py``) are the top layer, above every
+The command-line modules (``*_cli.py``, and the ``python -m`` build scripts
+``build_*.py`` of the shipped models) are the top layer, above every
 package: a command uses what it needs (``skcross predict`` reads model files
 and runs the compiled predictor, which model files hold), and no other module
 imports a command (but ``python -m skcross``'s ``__main__``). Their imports
@@ -82,9 +83,11 @@ def package_of(module):
 
 def is_command(module):
     """A command-line module, the top layer: ``skcross._cli``,
-    ``skcross.deploy._predict_cli`` ..., and ``python -m skcross``'s ``__main__``."""
+    ``skcross.deploy._predict_cli`` ..., ``python -m skcross``'s ``__main__``, and the
+    shipped models' build scripts (``skcross.models.build_builtin``,
+    ``skcross.tracking.build_track_model``: a track model is built from a per-pose model)."""
     name = module.rsplit(".", 1)[-1]
-    return name.endswith("_cli") or name == "__main__"
+    return name.endswith("_cli") or name == "__main__" or name.startswith("build_")
 
 
 def package_cycles(edges):
