@@ -36,6 +36,7 @@ from ._predict_report import (
     check_options,
     declare_coordinates,
     in_pixels,
+    output_name,
     write_plots,
 )
 
@@ -578,17 +579,6 @@ class _CsvSink(_Counts):
     def close(self):
         if self.columns is None:  # no video at all: an empty file, not a missing one
             Path(self.path).write_text("")
-
-
-def output_name(video):
-    """The file name (without suffix) of a video's output in a folder --out.
-
-    Characters other than letters, digits, ``.`` and ``-`` become ``_``; a
-    leading ``.`` or ``_`` is dropped, since Parquet readers (pandas, pyarrow
-    datasets) skip such files as hidden or metadata when reading the folder.
-    """
-    name = re.sub(r"[^\w.-]", "_", str(video)).lstrip("._")
-    return name or "video"
 
 
 class _FolderSink(_Counts):

@@ -5,6 +5,7 @@ filter's and the linker's settings, the summary line and ``--plot``.
 per-video work stays in :mod:`skcross.deploy._predict`.
 """
 
+import re
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -324,6 +325,17 @@ def label_switches(result, column="state"):
 LABEL_COLUMNS = ("label", "label_paper", "label_cross")
 
 
+def output_name(video):
+    """The file name (without suffix) of a video's output in a folder --out.
+
+    Characters other than letters, digits, ``.`` and ``-`` become ``_``; a
+    leading ``.`` or ``_`` is dropped, since Parquet readers (pandas, pyarrow
+    datasets) skip such files as hidden or metadata when reading the folder.
+    """
+    name = re.sub(r"[^\w.-]", "_", str(video)).lstrip("._")
+    return name or "video"
+
+
 def write_plots(summary, videos, layout, folder, frames=None, command="predict"):
     """``--plot``: a figure per track and ``summary.png`` into ``folder``.
 
@@ -332,7 +344,6 @@ def write_plots(summary, videos, layout, folder, frames=None, command="predict")
     """
     from .._io import output_folder, write_figure
     from ..metrics._state_plots import plot_state_summary, plot_track
-    from ._predict_cli import output_name
 
     results = {str(video): result for video, result in summary.results}
     with output_folder(folder, command=command) as tmp:
