@@ -147,3 +147,24 @@ def test_training_size_evaluation_quick_run_reports_every_size_and_seed(tmp_path
         assert row["n_pedestrians"] <= row["n_poses"]
         assert 0.0 <= row["jaad_c_recall"] <= 1.0
         assert row["ratio"] == row["accuracy_missing_2_to_4"] / row["accuracy_complete"]
+
+
+def test_real_data_evaluation_quick_run_reports_cv_val_and_the_estimator_shift(tmp_path):
+    _, result = _quick_run("eval_real.py", tmp_path)
+    assert result["config"]["data"].endswith("tests/data/jaad_alphapose/poses.parquet")
+    assert result["config"]["openpose_sample"].endswith("tests/data/jaad_sample")
+    assert "chosen" in result["cv"] and result["config"]["picked"] in result["cv"]
+    for entry in result["cv"].values():
+        assert len(entry["folds"]) == result["config"]["folds"]
+        mean = entry["mean"]
+        assert 0.0 <= mean["smoothed_ba"] <= 1.0 and 0.0 <= mean["openpose_c_recall"] <= 1.0
+    names = list(result["val"])
+    assert names[:2] == [f"recipe {result['config']['picked']!r}", "built-in model (shipped)"]
+    assert len(names) == 5  # and the paper MLP, robust and SVM of the README's table
+    for entry in result["val"].values():
+        for part in ("per_pose", "smoothed"):
+            assert set(entry["val"][part]["recall"]) == {"C", "NC", "LONG"}
+        paired = entry["openpose"]["paired_0054"]
+        assert paired["n_pairs"] > 0 and 0.0 <= paired["agreement"] <= 1.0
+    assert len(result["targets"]) == 5
+    assert all(isinstance(t["met"], bool) for t in result["targets"])

@@ -5,6 +5,7 @@ import warnings
 import zipfile
 
 import numpy as np
+import pandas as pd
 import pytest
 import torch
 from sklearn.base import BaseEstimator, TransformerMixin
@@ -331,24 +332,31 @@ def test_builtin_model_loads_with_its_metadata_and_predicts_above_chance():
     )
     assert meta["recipe"] == BUILTIN_RECIPE
     assert meta["layout"] == BUILTIN_RECIPE["layout"] and meta["classes"] == ["C", "LONG", "NC"]
-    assert meta["data"]["n_poses"] == 12756
-    assert "by pedestrian" in meta["scores"]["split"]
-    # held out on the realistic (partial-pose) synthetic set: 0.725 measured
-    # for the robust built-in, chance 1/3
-    assert meta["scores"]["balanced_accuracy"] > 0.65
-    assert meta["feature_names_in"] == skcross.keypoint_columns("coco18", confidence=True)
-    poses = make_crossing_poses(600, random_state=123, as_frame=True)
+    # every other frame of the real train split's 323 pedestrians, and the synthetic set
+    sources = meta["data"]["sources"]
+    assert sources["real"]["n_poses"] == 21168 and sources["real"]["n_pedestrians"] == 323
+    assert sources["synthetic"]["n_poses"] == 6535
+    assert "MIT licence" in sources["real"]["description"]
+    # once on the 6,702 poses of the 27 val videos: measured 0.779 per pose, 0.820
+    # smoothed (chance 1/3), every class's recall 0.67 or more
+    scores = meta["scores"]
+    assert (scores["split"], scores["n_test"], scores["n_test_videos"]) == ("val", 6702, 27)
+    assert scores["per_pose"]["balanced_accuracy"] > 0.77
+    assert scores["smoothed"]["balanced_accuracy"] > 0.81
+    assert min(scores["per_pose"]["recall"].values()) > 0.67
+    assert meta["feature_names_in"] == skcross.keypoint_columns("coco17", confidence=True)
+    poses = make_crossing_poses(600, random_state=123, as_frame=True, layout="coco17")
     y = poses.target.to_numpy()
     chance = max(np.mean(y == label) for label in ("C", "NC", "LONG"))
-    assert np.mean(model.predict(poses.data) == y) > chance + 0.2
+    assert np.mean(model.predict(poses.data) == y) > chance + 0.1
     # package data small enough to ship
     assert BUILTIN_MODEL.stat().st_size < 3_000_000
 
 
 def test_the_builtin_model_takes_arrays_in_layout_order_without_a_warning():
     model = load_model()  # fitted on a table
-    poses = make_crossing_poses(60, random_state=1, as_frame=True).data
-    array = poses[skcross.keypoint_columns("coco18", confidence=True)].to_numpy()
+    poses = make_crossing_poses(60, random_state=1, as_frame=True, layout="coco17").data
+    array = poses[skcross.keypoint_columns("coco17", confidence=True)].to_numpy()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", skcross.InvalidPoseWarning)
         expected = model.predict_proba(poses)
@@ -356,22 +364,74 @@ def test_the_builtin_model_takes_arrays_in_layout_order_without_a_warning():
         np.testing.assert_array_equal(model.predict_proba(array), expected)
 
 
-TINY_RECIPE = dict(BUILTIN_RECIPE, params={"hidden_layer_sizes": [8], "max_epochs": 2})
+TINY_RECIPE = dict(
+    BUILTIN_RECIPE,
+    params={**BUILTIN_RECIPE["params"], "hidden_layer_sizes": [8], "max_epochs": 2},
+)
 
 
-def test_the_builtin_recipe_reproduces(frame):
-    X = frame.data
-    first, meta = build_builtin_model(TINY_RECIPE)
-    second, again = build_builtin_model(TINY_RECIPE)
+def test_the_builtin_recipe_reproduces(jaad_alphapose_path):
+    first, meta = build_builtin_model(TINY_RECIPE, data=jaad_alphapose_path)
+    second, again = build_builtin_model(TINY_RECIPE, data=jaad_alphapose_path.parent)
+    table = pd.read_parquet(jaad_alphapose_path)
+    X = _builtin.keypoints_in_layout(table, BUILTIN_RECIPE["layout"])
     np.testing.assert_array_equal(first.predict_proba(X), second.predict_proba(X))
     assert meta == again and meta["recipe"] == TINY_RECIPE
+    # trained on the train split's real poses (every other frame) and the synthetic set
+    real = meta["data"]["sources"]["real"]
+    train = table[(table["split"] == "train") & table["label_paper"].notna()]
+    assert real["n_pedestrians"] == train["ped_id"].nunique()
+    assert 0 < real["n_poses"] <= len(train)
+    assert "MIT licence" in real["description"] and "JAAD" in real["description"]
+    assert "load_synthetic" in meta["data"]["sources"]["synthetic"]["description"]
+    # scored once on the val videos, per pose and smoothed, with every class's recall
+    scores = meta["scores"]
+    val = table[table["split"] == "val"]
+    assert scores["split"] == "val" and scores["n_test"] == val["label_paper"].notna().sum()
+    for part in ("per_pose", "smoothed"):
+        assert set(scores[part]["recall"]) == {"C", "NC", "LONG"}
+        assert 0.0 <= scores[part]["balanced_accuracy"] <= 1.0
 
 
-def test_the_build_script_writes_a_loadable_builtin(monkeypatch, tmp_path, capsys):
+def test_the_builtin_recipe_can_train_on_real_poses_alone(jaad_alphapose_path):
+    recipe = dict(TINY_RECIPE, synthetic_share=0.0)
+    _, meta = build_builtin_model(recipe, data=jaad_alphapose_path)
+    assert set(meta["data"]["sources"]) == {"real"}
+    assert "load_synthetic" not in meta["data"]["description"]
+
+
+def test_the_builtin_recipe_says_where_the_real_poses_are_missing(tmp_path):
+    with pytest.raises(FileNotFoundError, match="build_builtin --data PATH"):
+        build_builtin_model(TINY_RECIPE, data=tmp_path)
+
+
+def test_the_real_and_synthetic_poses_weigh_by_their_share_and_class():
+    y = np.array(["C"] * 6 + ["NC"] * 2 + ["C", "NC", "LONG", "LONG"])
+    source = np.array(["real"] * 8 + ["synthetic"] * 4)
+    weights = _builtin.source_weights(y, source, 0.25)
+    assert weights.mean() == pytest.approx(1.0)
+    real, synthetic = weights[source == "real"].sum(), weights[source == "synthetic"].sum()
+    assert synthetic / (real + synthetic) == pytest.approx(0.25)
+    # within a source, every class weighs alike
+    assert weights[:6].sum() == pytest.approx(weights[6:8].sum())
+    assert weights[8] == pytest.approx(weights[9]) == pytest.approx(weights[10:].sum())
+
+
+def test_every_nth_frame_keeps_each_pedestrians_first_frame_and_every_step_after():
+    table = pd.DataFrame({"ped_id": ["a"] * 5 + ["b"] * 3, "frame": [4, 0, 1, 2, 3, 9, 7, 8]})
+    kept = _builtin.every_nth_frame(table, 2)
+    assert kept.values.tolist() == [["a", 0], ["a", 2], ["a", 4], ["b", 7], ["b", 9]]
+    assert _builtin.every_nth_frame(table, 1) is table
+
+
+def test_the_build_script_writes_a_loadable_builtin(
+    monkeypatch, tmp_path, capsys, jaad_alphapose_path
+):
     monkeypatch.setattr(_builtin, "BUILTIN_RECIPE", TINY_RECIPE)
     out = tmp_path / "default.skcross"
-    assert build_builtin_main(["--out", str(out)]) == 0
-    assert "held-out" in capsys.readouterr().out
+    assert build_builtin_main(["--out", str(out), "--data", str(jaad_alphapose_path)]) == 0
+    printed = capsys.readouterr().out
+    assert "held-out (val" in printed and "smoothed: balanced accuracy" in printed
     model, meta = load_model(out, return_metadata=True)
     assert meta["recipe"] == TINY_RECIPE
     assert model.named_steps["mlp"].hidden_layer_sizes == [8]

@@ -448,10 +448,13 @@ def test_table_format_on_a_folder_without_tables(tmp_path, save, capsys):
     assert not out.exists() and _leftovers(tmp_path) == []
 
 
-def test_wrong_layout_for_a_table(tmp_path, save, capsys):
+def test_wrong_layout_for_a_table(tmp_path, save, coco18_model, capsys):
+    # a COCO-18 model: the table's COCO-18 columns read as COCO-17 clash with the neck
+    # the conversion makes (the built-in model is COCO-17: it takes them as they are)
     src = _table(tmp_path / "table.csv")
-    err = _fails([src, "--out", tmp_path / "s.csv", "--layout", "coco17"], capsys,
-                 src, "'coco18'")  # fmt: skip
+    model = save(coco18_model)
+    err = _fails([src, "--out", tmp_path / "s.csv", "--layout", "coco17", "--model", model],
+                 capsys, src, "'coco18'")  # fmt: skip
     assert "twice" not in err
     assert "its columns look like layout 'coco18': were they given the right layout?" in err
 
