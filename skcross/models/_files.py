@@ -440,10 +440,12 @@ def load_model(path=None, *, trusted=None, return_metadata=False):
     """Load a model file written by :func:`save_model` or ``skcross train``.
 
     Without ``path``, the built-in model: the recipe of
-    :data:`skcross.models.BUILTIN_RECIPE` (the paper pipeline on COCO-18
-    poses) trained on :func:`skcross.datasets.load_synthetic`, shipped in the
-    package so that it needs neither a download nor minutes of training on
-    first use. Its metadata records its scores on held-out pedestrians.
+    :data:`skcross.models.BUILTIN_RECIPE` (the robust pipeline on COCO-17
+    poses) trained on real JAAD x AlphaPose poses and
+    :func:`skcross.datasets.load_synthetic`, shipped in the package so that it
+    needs neither a download nor minutes of training on first use. Its
+    metadata records its data and their licences, and its scores on the
+    held-out val videos.
 
     Loading runs no code from the file: the estimator is rebuilt by
     :mod:`skops.io` from the types skcross trusts (scikit-learn's and
