@@ -55,7 +55,8 @@ def test_smoothing_runs_along_each_track_in_frame_order(tmp_path):
     key = ["track", "frame"]
     joined = result.merge(in_order, on=key, suffixes=("", "_ordered"), validate="one_to_one")
     for column in SMOOTHED:
-        np.testing.assert_allclose(joined[column], joined[f"{column}_ordered"])
+        # the float32 forward of a batch in another row order differs in the last bits
+        np.testing.assert_allclose(joined[column], joined[f"{column}_ordered"], atol=1e-6)
     assert (joined["state_smoothed"] == joined["state_smoothed_ordered"]).all()
 
 
