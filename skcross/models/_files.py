@@ -429,7 +429,7 @@ def read_model_metadata(path=None):
     >>> from skcross import read_model_metadata
     >>> meta = read_model_metadata()  # the built-in model's
     >>> meta["layout"], meta["classes"]
-    ('coco18', ['C', 'LONG', 'NC'])
+    ('coco17', ['C', 'LONG', 'NC'])
     """
     path = BUILTIN_MODEL if path is None else Path(path)
     with _open(path) as archive:
@@ -492,8 +492,8 @@ def load_model(path=None, *, trusted=None, return_metadata=False):
     >>> model, meta = load_model(return_metadata=True)
     >>> list(model.named_steps)  # the robust pipeline (make_robust_pipeline)
     ['select', 'normalize', 'mlp']
-    >>> sorted(meta["scores"])
-    ['accuracy', 'balanced_accuracy', 'f1_macro', 'n_test', 'n_test_pedestrians', 'split']
+    >>> meta["scores"]["split"], sorted(meta["scores"]["smoothed"]["recall"])  # val videos
+    ('val', ['C', 'LONG', 'NC'])
     >>> poses = make_crossing_poses(300, random_state=1, as_frame=True)
     >>> meta["feature_names_in"][:3]
     ['nose_x', 'nose_y', 'nose_c']
