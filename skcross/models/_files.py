@@ -494,7 +494,7 @@ def read_model_metadata(path=None):
     >>> from skcross import read_model_metadata
     >>> meta = read_model_metadata()  # the built-in model's
     >>> meta["layout"], meta["classes"]
-    ('coco18', ['C', 'LONG', 'NC'])
+    ('coco17', ['C', 'LONG', 'NC'])
     """
     path = BUILTIN_MODEL if path is None else Path(path)
     with _open(path) as archive:
@@ -505,24 +505,12 @@ def load_model(path=None, *, kind="pipeline", trusted=None, return_metadata=Fals
     """Load a model file written by :func:`save_model` or ``skcross train``.
 
     Without ``path``, the built-in model: the recipe of
-    :data:`skcross.models.BUILTIN_RECIPE`, shipped in the package so that it
+    :data:`skcross.models.BUILTIN_RECIPE` (the robust pipeline on COCO-17
+    poses) trained on real JAAD x AlphaPose poses and
+    :func:`skcross.datasets.load_synthetic`, shipped in the package so that it
     needs neither a download nor minutes of training on first use. Its
-    metadata records its training data and its scores on held-out
-    pedestrians.
-
-    Two kinds of model come out of a file:
-
-    - ``kind="pipeline"`` (default): the fitted scikit-learn estimator as it
-      was saved, rebuilt by :mod:`skops.io` -- everything an estimator has
-      (``get_params``, ``set_params``, ``fit``, ``named_steps``). It imports
-      scikit-learn, skops and, for an MLP, torch: a few seconds.
-    - ``kind="predictor"``: its :class:`~skcross.CompiledPipeline`
-      (``predict``, ``predict_proba``, ``usable_mask``, ``transform``), read
-      from the file's ``predictor`` members with numpy alone -- no skops,
-      torch or scikit-learn is imported, so it loads in a fraction of a
-      second. Files that have no such members (written before skcross had
-      them) are loaded through skops and compiled; a model that does not
-      compile (a baseline, a search) is refused with ``kind="predictor"``.
+    metadata records its data and their licences, and its scores on the
+    held-out val videos.
 
     Loading runs no code from the file: the estimator is rebuilt by
     :mod:`skops.io` from the types skcross trusts (scikit-learn's and
@@ -573,8 +561,8 @@ def load_model(path=None, *, kind="pipeline", trusted=None, return_metadata=Fals
     >>> model, meta = load_model(return_metadata=True)
     >>> list(model.named_steps)  # the robust pipeline (make_robust_pipeline)
     ['select', 'normalize', 'mlp']
-    >>> sorted(meta["scores"])
-    ['accuracy', 'balanced_accuracy', 'f1_macro', 'n_test', 'n_test_pedestrians', 'split']
+    >>> meta["scores"]["split"], sorted(meta["scores"]["smoothed"]["recall"])  # val videos
+    ('val', ['C', 'LONG', 'NC'])
     >>> poses = make_crossing_poses(300, random_state=1, as_frame=True)
     >>> meta["feature_names_in"][:3]
     ['nose_x', 'nose_y', 'nose_c']
