@@ -229,9 +229,11 @@ class TrackStateClassifier(ClassifierMixin, BaseEstimator):
     uniform (the model is fitted with balanced class weights) or, with
     ``class_weight=None``, the training frequencies.
 
-    The defaults are those grouped cross-validation by video chose on the
-    real JAAD train tracks (``python -m skcross.tracking.build_track_model``,
-    which also writes the built-in model, :func:`load_track_model`).
+    The built-in model (:func:`load_track_model`) has its parameters chosen
+    by grouped cross-validation by video on the real JAAD train tracks
+    (``python -m skcross.tracking.build_track_model``); the points of that
+    grid with box kinematics score within 0.01 of each other, and the
+    defaults here are one of them.
 
     Parameters
     ----------

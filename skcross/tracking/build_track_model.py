@@ -206,13 +206,19 @@ def select_params(table, *, grid=None, switch_grid=None, folds=5):
     for values in product(*grid.values()):
         params = {**dict(zip(grid, values, strict=True)), "switch_probability": None}
         results.append({"params": params, **grouped_cv_scores(table, params, folds=folds)})
-    best = max(results, key=lambda r: r["balanced_accuracy"])["params"]
+    best = max(results, key=_score)["params"]
     for s in switch_grid:
         if s is not None:
             params = {**best, "switch_probability": s}
             results.append({"params": params, **grouped_cv_scores(table, params, folds=folds)})
-    best = max(results, key=lambda r: r["balanced_accuracy"])["params"]
+    best = max(results, key=_score)["params"]
     return best, results
+
+
+def _score(result):
+    """The balanced accuracy a choice is made by, to 3 decimals: differences below
+    that are rounding (BLAS, load), and ties go to the point listed first."""
+    return round(result["balanced_accuracy"], 3)
 
 
 def main(argv=None):
@@ -239,7 +245,7 @@ def main(argv=None):
             f"  CV balanced accuracy {r['balanced_accuracy']:.3f}: {r['params']}", file=sys.stderr
         )
     model = TrackStateClassifier(**best).fit(train, train["label"])
-    cv = max(results, key=lambda r: r["balanced_accuracy"])
+    cv = next(r for r in results if r["params"] == best)
     metadata = {
         "data": f"{args.data.name}: split == 'train', label_paper",
         "n_train_rows": len(train),
