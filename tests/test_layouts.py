@@ -135,12 +135,12 @@ def test_convert_layout_keeps_the_confidences_it_has():
 def test_3d_input_needs_the_layouts_keypoint_count(shape):
     from skcross import StablePoseSelector, convert_layout
 
-    X = np.ones(shape)
+    X = np.full(shape, 100.0)  # pixels (all-0..1 coordinates are refused as normalized)
     with pytest.raises(ValueError, match=r"'coco18' must have 18 keypoints.*got shape"):
         StablePoseSelector().fit(X)
     with pytest.raises(ValueError, match=r"'coco18' must have 18 keypoints"):
         convert_layout(X, "coco18", "coco17")
-    selector = StablePoseSelector().fit(np.ones((2, 54)))
+    selector = StablePoseSelector().fit(np.full((2, 54), 100.0))
     with pytest.raises(ValueError, match=r"'coco18' must have 18 keypoints"):
         selector.transform(X)
 

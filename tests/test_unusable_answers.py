@@ -72,7 +72,8 @@ def test_the_filter_takes_no_evidence_from_an_unusable_pose(table, tmp_path):
     src = tmp_path / "poses.csv"
     table.assign(video="v", frame=range(len(table)), track=0).to_csv(src, index=False)
     out = tmp_path / "states.csv"
-    assert main(["predict", str(src), "--out", str(out), "--quiet", "--smooth"]) == 0
+    args = ["predict", str(src), "--out", str(out), "--quiet", "--smooth", "--smoother", "hmm"]
+    assert main(args) == 0
     smoothed = pd.read_csv(out)[[f"{c}_smoothed" for c in PROBA]].to_numpy()
     from skcross.tracking import CrossingStateFilter
 
