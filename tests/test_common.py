@@ -119,6 +119,49 @@ _FIT_CHECKS = [
     "check_readonly_memmap_input",
 ]
 
+# the checks that fit TrackStateClassifier on arbitrary arrays: it reads a pose table
+# (track, frame, the per-pose p_C / p_NC / p_LONG and box columns), which no such array is
+_TRACK_TABLE_CHECKS = [
+    "check_array_api_input",
+    "check_class_weight_classifiers",
+    "check_classifier_data_not_an_array",
+    "check_classifiers_classes",
+    "check_classifiers_one_label",
+    "check_classifiers_regression_target",
+    "check_classifiers_train",
+    "check_complex_data",
+    "check_dict_unchanged",
+    "check_dont_overwrite_parameters",
+    "check_dtype_object",
+    "check_estimator_sparse_array",
+    "check_estimator_sparse_matrix",
+    "check_estimator_sparse_tag",
+    "check_estimators_dtypes",
+    "check_estimators_empty_data_messages",
+    "check_estimators_fit_returns_self",
+    "check_estimators_nan_inf",
+    "check_estimators_overwrite_params",
+    "check_estimators_pickle",
+    "check_f_contiguous_array_estimator",
+    "check_fit1d",
+    "check_fit2d_1feature",
+    "check_fit2d_1sample",
+    "check_fit2d_predict1d",
+    "check_fit_check_is_fitted",
+    "check_fit_idempotent",
+    "check_fit_score_takes_y",
+    "check_methods_sample_order_invariance",
+    "check_methods_subset_invariance",
+    "check_n_features_in",
+    "check_n_features_in_after_fitting",
+    "check_pipeline_consistency",
+    "check_positive_only_tag_during_fit",
+    "check_readonly_memmap_input",
+    "check_requires_y_none",
+    "check_supervised_y_2d",
+    "check_supervised_y_no_nan",
+]
+
 EXPECTED_FAILED_CHECKS = {
     "CrossingStateFilter": dict.fromkeys(
         _FIT_CHECKS,
@@ -142,6 +185,13 @@ EXPECTED_FAILED_CHECKS = {
             "are tested to weigh the loss in test_mlp.py)"
         ),
     },
+    "TrackStateClassifier": dict.fromkeys(
+        _TRACK_TABLE_CHECKS,
+        "the check fits on an arbitrary numeric array; the track model reads a pose table "
+        "with track, frame, per-pose probability and box columns, and refuses anything "
+        "else (its fit, pickling, refit and batch = online contract on such tables is "
+        "tested in test_track_model.py)",
+    ),
     "FangFeatures": dict.fromkeys(
         _ODD_WIDTH_CHECKS + _TWO_COLUMN_CHECKS,
         "the check fits on 1, 2, 3 or 5 arbitrary columns; Fang features need x, y pairs "

@@ -248,3 +248,14 @@ def test_the_rebuild_command_writes_a_model_chosen_by_grouped_cv(
     assert meta["per_pose"] == "builtin"  # the built-in per-pose model is synthetic-only
     assert meta["cv_folds"] == "GroupKFold(2) by video" and 0 < meta["cv"]["balanced_accuracy"]
     assert model.half_lives in ((1, 4), (2, 8)) and model.switch_probability in (None, 0.1)
+
+
+def test_pickle_clone_and_refit_keep_the_model(model, table):
+    import pickle
+
+    from sklearn.base import clone
+
+    expected = model.predict_proba(table)
+    np.testing.assert_array_equal(pickle.loads(pickle.dumps(model)).predict_proba(table), expected)
+    refit = clone(model).fit(table, table["label"])  # a seeded refit: the same model
+    np.testing.assert_allclose(refit.predict_proba(table), expected, atol=1e-12)
