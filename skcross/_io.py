@@ -40,6 +40,7 @@ __all__ = [
     "MANIFEST",
     "CommandError",
     "atomic_output",
+    "check_not_an_input",
     "check_output_file",
     "check_output_folder",
     "check_table_complete",
@@ -225,6 +226,67 @@ def check_output_file(path, what="output file"):
         raise CommandError(f"{what} {path} exists and cannot be overwritten.")
     _writable_ancestor(path)
     return path
+
+
+def _same_file(a, b):
+    """Whether two paths name one existing file (a hard link, a symlink or the same name)."""
+    try:
+        return os.path.samefile(a, b)
+    except OSError:  # one of them does not exist
+        return False
+
+
+def check_not_an_input(output, inputs, *, option="--out", folder=False):
+    """Refuse, before any work, an output that would overwrite or hold an input.
+
+    The one rule of every command (``train``, ``compare``, ``tte``, ``data``,
+    ``predict``): an output may not be one of the command's input files (by
+    its name after symlinks are resolved, or a hard link to it), may not lie
+    inside an input folder the command reads (a later run would read it as
+    input, and ``--out DIR/x.json`` would replace one of its files), and an
+    output folder, which is replaced whole, may not hold an input.
+
+    Parameters
+    ----------
+    output : path-like
+        The output file or folder.
+    inputs : iterable of (str, path-like or None)
+        Each input's option (``"--data"``, ``"the input"``) and path; None
+        entries (options not given) are skipped.
+    option : str, default="--out"
+        How errors name the output.
+    folder : bool, default=False
+        Whether ``output`` is a folder the run replaces whole.
+
+    Raises
+    ------
+    CommandError
+        Naming the output, the input and what to do instead.
+    """
+    output = Path(output)
+    out = output.resolve()
+    for name, source in inputs:
+        if source is None:
+            continue
+        source = Path(source)
+        path = source.resolve()
+        if out == path or _same_file(output, source):
+            raise CommandError(
+                f"{option} {output} is the {name} {source}: writing it would destroy the "
+                "input; give another output name."
+            )
+        if source.is_dir() and out.is_relative_to(path):
+            raise CommandError(
+                f"{option} {output} is inside the {name} folder {source}, which this "
+                "command reads (it could overwrite an input file, and a later run would "
+                "read it as input); write it elsewhere."
+            )
+        if folder and path.is_relative_to(out):
+            raise CommandError(
+                f"{option} {output} is replaced whole by each run, and it holds the {name} "
+                f"{source}; give another output folder."
+            )
+    return output
 
 
 def check_output_folder(path):

@@ -22,7 +22,13 @@ from .pose._normalization import describe_invalid_poses
 from .pose._rules import gathered_keypoints
 from .pose._validation import check_numbers
 
-__all__ = ["add_labels_argument", "add_pose_data_arguments", "load_pose_data", "parse_labels"]
+__all__ = [
+    "add_labels_argument",
+    "add_pose_data_arguments",
+    "load_pose_data",
+    "parse_labels",
+    "pose_data_inputs",
+]
 
 # synthetic poses of --quick (skcross compare)
 _QUICK_SAMPLES = 6000
@@ -130,6 +136,15 @@ def load_pose_data(args, models, command="compare"):
         labels = parse_labels(args.labels, y)
         check_labels(y, labels, y_name=_labels_name(args), option="--labels")
     return X, y, groups, description, labels
+
+
+def pose_data_inputs(args):
+    """The files and folders :func:`load_pose_data` reads, as ``(option, path)`` pairs
+    for :func:`skcross._io.check_not_an_input` (None for an option not given)."""
+    from .datasets._cli import jaad_inputs
+
+    return [("--data file", args.data), *jaad_inputs(args.jaad, "--jaad"),
+            ("--openpose", args.openpose)]  # fmt: skip
 
 
 def check_source_args(args):

@@ -57,6 +57,8 @@ def test_jaad_alphapose_and_errors(tmp_path, capsys, jaad_sample_dir):
     assert "= 0 kept" in captured.out
     assert "skcross data jaad: error: no pose is left after the filters" in captured.err
     assert not out.exists()
-    bad = ["data", "jaad", "--root", str(tmp_path), "--openpose", str(tmp_path), "--out", str(out)]
+    (tmp_path / "op").mkdir()  # not the folder --out is in: that is refused first
+    bad = ["data", "jaad", "--root", str(tmp_path), "--openpose", str(tmp_path / "op"),
+           "--out", str(out)]  # fmt: skip
     assert main(bad) == 2
     assert str(tmp_path / "annotations") in capsys.readouterr().err

@@ -100,7 +100,7 @@ def test_tte_checks_save_model_and_out_before_training(tmp_path, monkeypatch, ca
     out = tmp_path / "out"
     assert main(["tte", "--out", str(out), "--save-model", str(tmp_path)]) == 2
     assert f"--save-model file {tmp_path} is a folder" in _error_line(capsys, "tte")
-    assert main(["tte", "--out", str(out), "--save-model", str(out / "m.joblib")]) == 2
+    assert main(["tte", "--out", str(out), "--save-model", str(out / "m.skcross")]) == 2
     assert "is inside --out" in _error_line(capsys, "tte")
     (tmp_path / "mine.txt").write_text("x")
     assert main(["tte", "--out", str(tmp_path)]) == 2

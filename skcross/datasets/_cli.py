@@ -16,14 +16,16 @@ from pathlib import Path
 
 from .._argtypes import fraction, nonnegative_float, nonnegative_int, positive_float, positive_int
 from .._classes import CLASSES
-from .._io import CommandError, check_output_file, write_data_table
+from .._io import CommandError, check_not_an_input, check_output_file, write_data_table
 from .._memory import check_memory
 from ..pose._layouts import available_layouts
 from ._jaad import MAPPINGS
 
-__all__ = ["register"]
+__all__ = ["jaad_inputs", "register"]
 
 _DEFAULT_SYNTHETIC = 12_756
+# what load_jaad reads under its root
+_JAAD_FOLDERS = ("annotations", "annotations_attributes")
 _FEWER = "ask for fewer, or write several tables with different --seed"
 
 
@@ -72,8 +74,19 @@ def _alphapose_table(files):
     return poses
 
 
+def jaad_inputs(root, option):
+    """The folders of a JAAD root that are read (for
+    :func:`skcross._io.check_not_an_input`): its annotations, not the root itself,
+    so that ``--out JAAD/poses.csv`` is fine."""
+    if root is None:
+        return []
+    return [(f"{option} {name}", Path(root) / name) for name in _JAAD_FOLDERS]
+
+
 def _jaad(args):
     check_output_file(args.out)
+    inputs = [*jaad_inputs(args.root, "--root"), ("--openpose", args.openpose)]
+    check_not_an_input(args.out, inputs + [("--alphapose file", p) for p in args.alphapose or ()])
     for path in args.alphapose or ():
         if not path.is_file():
             raise FileNotFoundError(f"AlphaPose results not found: {path}")

@@ -24,6 +24,7 @@ from .._argtypes import n_jobs, positive_int
 from .._io import (
     CommandError,
     atomic_output,
+    check_not_an_input,
     check_output_file,
     check_output_folder,
     output_folder,
@@ -195,7 +196,10 @@ def _check(args):
             f"{args.out}: unknown output suffix {args.out.suffix!r}; use .csv or .parquet, "
             "or a folder name (no suffix) for one file per video."
         )
-    _check_not_overlapping(source, args.out, out_kind is None)
+    # the one rule of every command: no output is, holds or lies in an input
+    check_not_an_input(
+        args.out, [("input", source), ("--model", args.model)], folder=out_kind is None
+    )
     if out_kind is not None and args.out_format not in (None, out_kind):
         raise CommandError(
             f"--out-format {args.out_format} contradicts --out {args.out} (a {out_kind} file); "
@@ -268,24 +272,6 @@ def _track_column(args, fmt, source):
             )
         return "ped_id"
     return "track"
-
-
-def _check_not_overlapping(source, out, out_is_folder):
-    """The output must not be the input, and a folder output (replaced whole) must not
-    hold it or lie in it (a later run would read its files as input)."""
-    source_path, out_path = source.resolve(), out.resolve()
-    if out_path == source_path:
-        raise CommandError(f"--out {out} is the input {source}; give another output name.")
-    if out_is_folder and source_path.is_relative_to(out_path):
-        raise CommandError(
-            f"--out {out} is replaced whole by each run, and it holds the input {source}; "
-            "give another output folder."
-        )
-    if source.is_dir() and out_path.is_relative_to(source_path):
-        raise CommandError(
-            f"--out {out} is inside the input folder {source}, where a later run would "
-            "read it as input; write it elsewhere."
-        )
 
 
 def _image_size(text):

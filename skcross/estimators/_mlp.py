@@ -119,6 +119,29 @@ class PoseMLP(nn.Module):
         return self.layers(X)
 
 
+class _TrainingInterrupted(BaseException):
+    """Carries a KeyboardInterrupt out of skorch's ``partial_fit``, which catches
+    KeyboardInterrupt around its fit loop and returns as if training had finished.
+    A BaseException, like KeyboardInterrupt, so no ``except Exception`` holds it."""
+
+
+class _InterruptibleNet(NeuralNetClassifier):
+    """A skorch ``NeuralNetClassifier`` whose fit loop lets Ctrl-C through.
+
+    skorch (``NeuralNet.partial_fit``) stops training on KeyboardInterrupt
+    and returns normally, leaving a half-trained net that looks fitted. Its
+    public ``fit_loop`` is overridden to raise :class:`_TrainingInterrupted`
+    instead, which :meth:`PoseMLPClassifier.fit` turns back into a
+    KeyboardInterrupt.
+    """
+
+    def fit_loop(self, X, y=None, epochs=None, **fit_params):
+        try:
+            return super().fit_loop(X, y, epochs, **fit_params)
+        except KeyboardInterrupt:
+            raise _TrainingInterrupted from None
+
+
 def make_pose_net(module_params, n_classes, device, **net_params):
     """The skorch net around a :class:`PoseMLP`: how fit builds it and a model file restores it.
 
@@ -141,7 +164,7 @@ def make_pose_net(module_params, n_classes, device, **net_params):
     skorch.NeuralNetClassifier
         Not initialized.
     """
-    return NeuralNetClassifier(
+    return _InterruptibleNet(
         PoseMLP,
         **{f"module__{name}": value for name, value in module_params.items()},
         criterion=nn.CrossEntropyLoss,
@@ -369,7 +392,8 @@ class PoseMLPClassifier(_VersionedPickleMixin, ClassifierMixin, BaseEstimator):
 
     Notes
     -----
-    ``net_`` is a stock skorch ``NeuralNetClassifier`` whose ``iterator_train``
+    ``net_`` is a skorch ``NeuralNetClassifier`` (whose ``fit_loop`` lets
+    Ctrl-C through, see below) whose ``iterator_train``
     and ``iterator_valid`` slice batches straight from tensors instead of
     collating samples one by one; that is what brings training near a
     hand-written torch loop (``benchmarks/bench_training.py``).
@@ -384,6 +408,13 @@ class PoseMLPClassifier(_VersionedPickleMixin, ClassifierMixin, BaseEstimator):
     ``torch.Generator`` seeded from ``random_state`` and go into the training
     batches through skorch's ``iterator_train``; validation batches and
     :meth:`predict` never drop anything.
+
+    Ctrl-C (KeyboardInterrupt) while :meth:`fit` trains is an interruption,
+    not an early stop: skorch's own fit would return a half-trained net as if
+    it had finished, so :meth:`fit` re-raises KeyboardInterrupt and leaves
+    the classifier unfitted (every learned attribute removed, also those of
+    an earlier fit), and a pipeline, search or ``skcross train`` / ``compare``
+    / ``tte`` around it stops too (``docs/guarantees.rst``).
 
     A training loss that becomes NaN or infinite (a diverging learning rate,
     huge inputs) stops :meth:`fit` with a ``ValueError``. :meth:`predict`
@@ -547,11 +578,23 @@ class PoseMLPClassifier(_VersionedPickleMixin, ClassifierMixin, BaseEstimator):
         if valid is None:  # no valid_acc column without validation data
             net.set_params(callbacks__valid_acc=None)
         # initialization, shuffling and dropout all draw from this seed
-        with _SEEDED_FIT, torch.random.fork_rng(devices=[]):
-            torch.manual_seed(seed)
-            net.fit(X_train, y_train)
+        try:
+            with _SEEDED_FIT, torch.random.fork_rng(devices=[]):
+                torch.manual_seed(seed)
+                net.fit(X_train, y_train)
+        except (KeyboardInterrupt, _TrainingInterrupted):
+            self._forget_fit()  # an interrupted fit leaves no half-trained model
+            raise KeyboardInterrupt(
+                f"PoseMLPClassifier.fit interrupted after {max(len(net.history) - 1, 0)} of "
+                f"{self.max_epochs} epochs; the classifier is not fitted."
+            ) from None
         self.net_ = net
         return self
+
+    def _forget_fit(self):
+        """Drop every learned attribute, so an interrupted fit is no fit at all."""
+        for name in [key for key in vars(self) if key.endswith("_") and not key.startswith("_")]:
+            delattr(self, name)
 
     def _standardization(self, X):
         """PoseMLP's ``input_mean`` / ``input_scale``: per-column mean and

@@ -8,6 +8,7 @@ from .._argtypes import DefaultsOnceFormatter, nonnegative_int, positive_float, 
 from .._io import (
     CommandError,
     atomic_output,
+    check_not_an_input,
     check_output_file,
     check_output_folder,
     output_folder,
@@ -209,6 +210,9 @@ def _check_arguments(args):
         if args.model is not None or args.predictions is not None:
             raise CommandError("--save-model saves a model this run trains: drop --model.")
         check_output_file(args.save_model, "--save-model file")
+        from ..models._cli_model_files import check_model_file_output
+
+        check_model_file_output(args.save_model, "--save-model")
     if args.any_version and args.model is None:
         raise CommandError("--any-version is for --model FILE.")
     check_output_folder(args.out)
@@ -222,6 +226,10 @@ def _check_arguments(args):
     for option, path in (("--data", args.data), ("--model", args.model)):
         if path is not None and not path.is_file():
             raise FileNotFoundError(f"{option} file not found: {path}")
+    inputs = [("--data file", args.data), ("--model file", args.model)]
+    check_not_an_input(args.out, inputs, folder=True)
+    if args.save_model is not None:
+        check_not_an_input(args.save_model, inputs, option="--save-model")
 
 
 def _check_data(args, frames, by):

@@ -7,6 +7,7 @@ from pathlib import Path
 from .._argtypes import int_at_least, n_jobs, nonnegative_int
 from .._io import (
     CommandError,
+    check_not_an_input,
     check_output_folder,
     output_folder,
     write_figure,
@@ -22,6 +23,7 @@ from .._pose_data_cli import (
     add_labels_argument,
     add_pose_data_arguments,
     load_pose_data,
+    pose_data_inputs,
 )
 from ..metrics import format_per_class_report
 from ._compare import compare_models
@@ -102,6 +104,7 @@ def run_compare(args):
     models = _model_names(args.models)
     if args.out is not None:
         check_output_folder(args.out)
+        check_not_an_input(args.out, pose_data_inputs(args), folder=True)
     X, y, groups, description, labels = load_pose_data(
         args, lambda layout: [make_model(name, layout) for name in models]
     )

@@ -15,14 +15,16 @@ import sys
 import time
 from pathlib import Path
 
-from .._io import check_output_file
+from .._io import check_not_an_input, check_output_file
 from .._pipelines import canonical_model_name
 from .._pose_data_cli import (
     add_labels_argument,
     add_pose_data_arguments,
     check_source_args,
     load_pose_data,
+    pose_data_inputs,
 )
+from ._cli_model_files import check_model_file_output
 
 __all__ = ["register", "run_train"]
 
@@ -106,6 +108,8 @@ def _check_args(args):
         if folder is not None and not folder.is_dir():
             raise FileNotFoundError(f"{flag} {folder}: no such folder.")
     check_output_file(args.out, "--out")
+    check_model_file_output(args.out, "--out")
+    check_not_an_input(args.out, pose_data_inputs(args))
 
 
 def run_train(args):

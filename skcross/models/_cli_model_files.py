@@ -7,7 +7,26 @@ import warnings
 
 from .._io import CommandError
 
-__all__ = ["load_model_file"]
+__all__ = ["check_model_file_output", "load_model_file"]
+
+#: Suffixes of the other files skcross reads and writes (tables, pose results,
+#: figures, ONNX graphs, pickles): a model file named so would be taken for one.
+_NOT_MODEL_SUFFIXES = frozenset(
+    ".csv .parquet .pq .json .txt .png .svg .pdf .onnx .pkl .pickle .joblib".split()
+)
+
+
+def check_model_file_output(path, option):
+    """Refuse, before any work, a model-file output named like another kind of file
+    (``skcross train --out model.csv`` would write a ZIP archive under a table's name)."""
+    suffix = path.suffix.lower()
+    if suffix in _NOT_MODEL_SUFFIXES:
+        raise CommandError(
+            f"{option} {path}: a model file is a ZIP archive (what skcross predict --model "
+            f"and skcross.load_model read), not a {suffix} file; name it "
+            f"{path.with_suffix('.skcross').name} (.skcross is the model-file suffix)."
+        )
+    return path
 
 
 def load_model_file(path, *, command, any_version=False):
