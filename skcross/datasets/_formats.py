@@ -35,7 +35,7 @@ from pandas.api.types import is_numeric_dtype
 from .._io import check_table_complete
 from ..pose._input import canonical_keypoint_names, is_keypoint_column
 from ..pose._layouts import available_layouts, get_layout, keypoint_columns
-from ..pose._validation import check_numbers, format_rows
+from ..pose._validation import check_numbers, format_rows, int64_values
 from ._frames import ProcessedFrames, merged_frames
 from ._mmpose import BOX_COLUMNS, read_mmpose
 from ._readers import _OPENPOSE_NAME, _openpose_files, read_alphapose, read_openpose
@@ -149,14 +149,26 @@ def _json_format(path, missing="raise"):
     error, by default)."""
     with open(path, "rb") as f:
         head = f.read(_PEEK_BYTES).decode("utf-8", errors="replace")
-    if '"pose_keypoints_2d"' in head or '"people"' in head:
-        return "openpose"
-    if '"instance_info"' in head or '"keypoint_scores"' in head:
-        return "mmpose"
-    if '"image_id"' in head:
-        return "alphapose"
+    # the outer JSON value first: OpenPose writes an object, AlphaPose a list of
+    # detections (which may carry any key, 'people' too), MMPose either
+    outer = head.lstrip("\ufeff \t\r\n")[:1]
+    if outer == "[":
+        if '"image_id"' in head:
+            return "alphapose"
+        if '"keypoint_scores"' in head or '"instances"' in head:
+            return "mmpose"
+    elif outer == "{":
+        if '"instance_info"' in head:
+            return "mmpose"
+        if '"pose_keypoints_2d"' in head or '"people"' in head:
+            return "openpose"
     if missing != "raise":
         return missing
+    if head.strip() == "[]":
+        raise ValueError(
+            f"{path}: an empty JSON list (no detections), which AlphaPose and MMPose both "
+            "write; pass the format (--format alphapose or mmpose)."
+        )
     raise ValueError(
         f"{path}: unknown JSON pose format; expected OpenPose ('people'), AlphaPose "
         "(a list with 'image_id') or MMPose ('instance_info' / 'keypoint_scores')."
@@ -335,6 +347,8 @@ def _split_videos(table, source, format):
     attrs = dict(table.attrs)
     frames = attrs.get("frames", ProcessedFrames())
     videos = list(dict.fromkeys(table["video"].tolist() + [v for v, _ in frames]))
+    if not videos:  # an empty result list: one empty video, so an output has its columns
+        videos = [Path(source).stem]
     frames_of = frames.by_video()
     for video in videos:
         part = table[table["video"] == video].reset_index(drop=True)
@@ -455,11 +469,13 @@ def _whole(numbers):
 def _check_integers(chunk, column, file):
     """Every value of ``column`` in a chunk of ``file`` is an integer; else its rows are
     named."""
-    bad = ~_whole(pd.to_numeric(chunk[column], errors="coerce"))
+    # a whole number beyond int64 (a frame of 1e20) would wrap to -2**63
+    bad = int64_values(chunk[column])[1]
     if bad.any():
         videos = ", ".join(map(repr, dict.fromkeys(chunk["video"].to_numpy()[bad])))
         raise ValueError(
-            f"{file}: video {videos} has {column} values that are not integers at row(s) "
+            f"{file}: video {videos} has {column} values that are not integers (of at most "
+            f"{np.iinfo(np.int64).max}) at row(s) "
             f"{format_rows(chunk.index[bad])} (rows count from 0, header excluded), e.g. "
             f"{chunk[column][bad].head(3).tolist()}."
         )
@@ -548,7 +564,7 @@ def _table_video(chunks, video, path, layout, id_columns):
     # checked above; numbers read as text (a Parquet string column) become numbers
     for column in _INTEGER_COLUMNS:
         if column in table.columns:
-            table[column] = pd.to_numeric(table[column]).astype(np.int64)
+            table[column] = int64_values(table[column])[0]
     for column in BOX_COLUMNS:
         if column in table.columns:
             table[column] = pd.to_numeric(table[column])

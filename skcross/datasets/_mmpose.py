@@ -22,7 +22,8 @@ from pathlib import Path
 import numpy as np
 
 from ..pose._layouts import get_layout
-from ._readers import _load_json, _table, _visible_files
+from ..pose._rules import missing_mask
+from ._readers import _frame_number, _load_json, _table, _track_id, _visible_files
 
 __all__ = ["read_mmpose"]
 
@@ -101,29 +102,31 @@ def read_mmpose(path, *, video=None):
                         "read one copy of each (pass a folder without the other)."
                     )
                 source[name, frame] = file
-                per_frame.append((frame, instances, f"{file}: {where}", name))
+                per_frame.append((frame, instances, f"{file}: {where}", name, file))
     elif path.is_file():
         per_frame = [
-            (frame, instances, f"{path}: {where}", name)
+            (frame, instances, f"{path}: {where}", name, path)
             for frame, instances, where, name in _file_frames(path, video, in_folder=False)
         ]
     else:
         raise FileNotFoundError(f"MMPose predictions not found: {path}")
     layout = get_layout("coco17")
     k = layout.n_keypoints
-    meta, rows, frames, tracked = [], [], [], None
-    for frame, instances, where, name in per_frame:
+    meta, rows, frames, tracked, sources = [], [], [], None, []
+    for frame, instances, where, name, file in per_frame:
         if not isinstance(frame, (int, np.integer)) or isinstance(frame, bool):
-            raise ValueError(f"{where} has no integer 'frame_id' (got {frame!r}).")
-        frames.append((name, int(frame)))
+            raise ValueError(f"{where} has no integer 'frame_id' (got {frame!r:.60}).")
+        frame = _frame_number(frame, where)
+        frames.append((name, frame))
         if not isinstance(instances, list):
             raise ValueError(f"{where} (frame {frame}): 'instances' is not a list.")
         for rank, inst in enumerate(instances):
             entry = f"{where} (frame {frame}), instance {rank}"
             if not isinstance(inst, dict) or "keypoints" not in inst:
                 raise ValueError(f"{entry} has no 'keypoints'.")
-            xy = np.asarray(inst["keypoints"], dtype=np.float64)
-            scores = np.asarray(inst.get("keypoint_scores", np.ones(len(xy))), dtype=np.float64)
+            xy = _numbers(inst["keypoints"], entry, "keypoints")
+            scores = _numbers(inst.get("keypoint_scores", np.ones(len(xy))), entry,
+                              "keypoint_scores")  # fmt: skip
             if xy.shape != (k, 2) or scores.shape != (k,):
                 raise ValueError(
                     f"{entry}: expected {k} keypoints as [x, y] pairs with {k} "
@@ -135,13 +138,20 @@ def read_mmpose(path, *, video=None):
                 tracked = has_track
             elif tracked != has_track:
                 raise ValueError(f"{entry}: some instances have a 'track_id', some not.")
-            person = int(inst["track_id"]) if has_track else rank
+            person = _track_id(inst["track_id"], entry, "track_id") if has_track else rank
             box = _box(inst.get("bbox"), entry)
+            score = _numbers(inst.get("bbox_score", np.nan), entry, "bbox_score")
+            if score.shape != ():
+                raise ValueError(
+                    f"{entry}: 'bbox_score' must be a number; got {score.tolist()!r:.60}."
+                )
             cube = np.column_stack([xy, scores])
-            cube[scores <= 0, :2] = np.nan
-            meta.append((name, int(frame), person, float(inst.get("bbox_score", np.nan)), *box))
+            cube[missing_mask(scores), :2] = np.nan
+            meta.append((name, frame, person, float(score), *box))
             rows.append(cube.ravel())
-    table = _table(meta, rows, layout, frames, ["video", "frame", "person", "score", *BOX_COLUMNS])
+            sources.append((file, f"frame {frame}, instance {rank}"))
+    columns = ["video", "frame", "person", "score", *BOX_COLUMNS]
+    table = _table(meta, rows, layout, frames, columns, sources=sources)
     table.attrs["person_is_track"] = bool(tracked)
     return table
 
@@ -183,11 +193,20 @@ def _file_frames(path, video, *, in_folder):
     return [(int(numbers[-1]) if numbers else 0, frames_in, "the image", name)]
 
 
+def _numbers(value, entry, key):
+    """``value`` as a float array, or an error naming the entry and the key (an
+    object or text where MMPose writes numbers)."""
+    try:
+        return np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ValueError(f"{entry}: {key!r} must hold numbers; got {value!r:.60}.") from None
+
+
 def _box(bbox, entry):
     """``(x1, y1, x2, y2)`` from MMPose's ``[[x1, y1, x2, y2]]`` or flat list; NaN if absent."""
     if bbox is None:
         return (np.nan,) * 4
-    box = np.asarray(bbox, dtype=np.float64).ravel()
+    box = _numbers(bbox, entry, "bbox").ravel()
     if box.size != 4:
         raise ValueError(f"{entry}: 'bbox' must hold x1, y1, x2, y2; got {bbox!r}.")
     return tuple(box.tolist())

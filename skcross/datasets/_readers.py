@@ -21,8 +21,10 @@ names the file and, inside it, the person or detection.
 """
 
 import json
+import math
 import re
 import warnings
+from numbers import Real
 from pathlib import Path
 
 import numpy as np
@@ -88,11 +90,39 @@ def _keypoint_rows(flat, where, count_known, forced, layout):
 
 
 def _frame_number(digits, where):
-    """A frame number from its digits; it must fit the int64 ``frame`` column."""
+    """A frame number from its digits (or an integer); it must fit the int64 ``frame``
+    column: the one rule of every reader and table (no 1e20 read as -2**63)."""
     frame = int(digits)
-    if frame > _MAX_FRAME:
+    if not -_MAX_FRAME <= frame <= _MAX_FRAME:
         raise ValueError(f"{where}: frame number {digits} is too large (at most {_MAX_FRAME}).")
     return frame
+
+
+def _track_id(value, where, key="idx"):
+    """A tracker's id as an int, None when absent: the one rule of every reader.
+
+    An integer, or a float without a fraction (JSON and text results write
+    ``3.0``); a fraction (1.7 and 1.2 would both become track 1 and merge two
+    people), a bool, NaN or text is refused naming ``where`` (the file and the
+    entry). AlphaPose versions that wrap ``idx`` in a list are unwrapped.
+    """
+    if isinstance(value, (list, tuple)):
+        value = value[0] if value else None
+    if value is None:
+        return None
+    whole = (
+        isinstance(value, Real)
+        and not isinstance(value, (bool, np.bool_))
+        and math.isfinite(value)
+        and float(value).is_integer()
+        and abs(value) <= _MAX_FRAME
+    )
+    if not whole:
+        raise ValueError(
+            f"{where}: {key!r} must be an integer track id; got {value!r:.60} (track ids "
+            "with a fraction would merge people)."
+        )
+    return int(value)
 
 
 def _load_json(path):
@@ -107,9 +137,31 @@ def _load_json(path):
         ) from None
 
 
-def _table(meta_rows, pose_rows, layout, frames, meta_columns, *, confidence=True):
+def _check_one_detection_each(meta, sources):
+    """One row per (video, frame, person): the one rule of every reader. A person
+    twice in one frame (a repeated track id, a frame entry repeated) is refused
+    naming both entries; ``sources`` gives each row's ``(file, entry)``."""
+    twice = np.flatnonzero(meta.duplicated(["video", "frame", "person"], keep=False))
+    if not twice.size:
+        return
+    video, frame, person = meta.loc[twice[0], ["video", "frame", "person"]]
+    same = meta.index[(meta["video"] == video) & (meta["frame"] == frame)
+                      & (meta["person"] == person)]  # fmt: skip
+    (file0, entry0), (file1, entry1) = sources[same[0]], sources[same[1]]
+    first = entry0 if file0 == file1 else f"{file0}, {entry0}"
+    raise ValueError(
+        f"{file1}, {entry1} repeats person {person} of {video} frame {frame} ({first}); "
+        f"one detection per person and frame ({len(twice)} such rows in all)."
+    )
+
+
+def _table(meta_rows, pose_rows, layout, frames, meta_columns, *, confidence=True, sources=None):
+    """The tidy table of a reader; ``sources`` (each row's ``(file, entry)``) name the
+    entries of a refused duplicate."""
     names = keypoint_columns(layout, confidence=confidence)
     meta = pd.DataFrame(meta_rows, columns=meta_columns)
+    if sources is not None:
+        _check_one_detection_each(meta, sources)
     meta["frame"] = meta["frame"].astype(np.int64)
     values = np.vstack(pose_rows) if pose_rows else np.empty((0, len(names)))
     df = pd.concat([meta, pd.DataFrame(values, columns=names)], axis=1)
@@ -273,19 +325,6 @@ def read_openpose(dir_or_files, *, layout=None):
     return table
 
 
-def _track_id(idx, where):
-    """AlphaPose's ``idx`` as an int (None when absent); some versions wrap it in a list."""
-    if isinstance(idx, (list, tuple)):
-        idx = idx[0] if idx else None
-    if idx is None:
-        return None
-    if isinstance(idx, float) and idx.is_integer():
-        idx = int(idx)
-    if isinstance(idx, bool) or not isinstance(idx, int):
-        raise ValueError(f"{where}: 'idx' must be an integer track id; got {idx!r:.60}.")
-    return idx
-
-
 def read_alphapose(path, *, video=None, layout=None):
     """Read an AlphaPose results JSON (``alphapose-results.json``).
 
@@ -341,8 +380,8 @@ def read_alphapose(path, *, video=None, layout=None):
     data = _load_json(path)
     if not isinstance(data, list):
         raise ValueError(f"{path}: expected a JSON list of detections.")
-    meta, rows, frames, found = [], [], [], None
-    rank, seen = {}, {}  # detections per image; (video, frame, person) -> detection
+    meta, rows, frames, found, sources = [], [], [], None, []
+    rank = {}  # detections per image
     for i, det in enumerate(data):
         where = f"{path}, detection {i}"
         if not isinstance(det, dict) or "image_id" not in det or "keypoints" not in det:
@@ -359,12 +398,7 @@ def read_alphapose(path, *, video=None, layout=None):
         if person is None:
             person = rank.get((name, frame), 0)
         rank[(name, frame)] = rank.get((name, frame), 0) + 1
-        if (name, frame, person) in seen:
-            raise ValueError(
-                f"{where} repeats person {person} of {name} frame {frame} (detection "
-                f"{seen[name, frame, person]}); one detection per person and image."
-            )
-        seen[name, frame, person] = i
+        sources.append((path, f"detection {i}"))
         score = det.get("score", np.nan)
         if isinstance(score, bool) or not isinstance(score, (int, float)):
             raise ValueError(f"{where}: 'score' must be a number; got {score!r:.60}.")
@@ -372,4 +406,5 @@ def read_alphapose(path, *, video=None, layout=None):
         rows.append(row)
     if found is None:
         found = get_layout(layout or "coco17")
-    return _table(meta, rows, found, frames, ["video", "frame", "person", "score"])
+    return _table(meta, rows, found, frames, ["video", "frame", "person", "score"],
+                  sources=sources)  # fmt: skip

@@ -24,7 +24,7 @@ import pandas as pd
 
 from ..pose._layouts import get_layout
 from ._mmpose import BOX_COLUMNS
-from ._readers import _table, _visible_files
+from ._readers import _table, _track_id, _visible_files
 
 __all__ = ["read_ultralytics"]
 
@@ -98,11 +98,11 @@ def read_ultralytics(path, *, image_size=None, video=None, save_conf=None):
             f"{path}: ultralytics text results are normalized to the image size; pass "
             "image_size=(width, height) (--image-size WxH on the command line)."
         )
-    meta, rows, frames, tracked, has_vis = [], [], [], None, None
+    meta, rows, frames, tracked, has_vis, sources = [], [], [], None, None, []
     for file in files:
         name, frame = _video_frame(file, video)
         frames.append((name, frame))
-        for person, tracked_here, score, box, cube in reader(file, image_size, save_conf):
+        for entry, person, tracked_here, score, box, cube in reader(file, image_size, save_conf):
             if tracked is None:
                 tracked = tracked_here
             if has_vis is None:
@@ -114,9 +114,11 @@ def read_ultralytics(path, *, image_size=None, video=None, save_conf=None):
                 )
             meta.append((name, frame, person, score, *box))
             rows.append(cube.ravel())
+            sources.append((file, entry))
     layout = get_layout("coco17")
     columns = ["video", "frame", "person", "score", *BOX_COLUMNS]
-    table = _table(meta, rows, layout, frames, columns, confidence=has_vis is not False)
+    table = _table(meta, rows, layout, frames, columns, confidence=has_vis is not False,
+                   sources=sources)  # fmt: skip
     table.attrs["person_is_track"] = bool(tracked)
     return table
 
@@ -212,14 +214,15 @@ def _read_txt(file, image_size, save_conf):
             f"which means save_conf={has_conf}."
         )
     scale = np.array([width, height])
-    for rank, (_, values) in enumerate(lines):
+    for rank, (number, values) in enumerate(lines):
         cx, cy, w, h = values[1:5] * [width, height, width, height]
         box = (cx - w / 2, cy - h / 2, cx + w / 2, cy + h / 2)
         cube = _keypoint_cube(values[5 : 5 + _K * channels], scale)
         tail = values[5 + _K * channels :]
         score = float(tail[0]) if has_conf else np.nan
-        person = int(tail[-1]) if has_id else rank
-        yield person, has_id, score, box, cube
+        entry = f"line {number}"
+        person = _track_id(float(tail[-1]), f"{file}, {entry}", "track id") if has_id else rank
+        yield entry, person, has_id, score, box, cube
 
 
 def _tail_is_confidence(file, tail, save_conf):
@@ -291,6 +294,15 @@ def _read_csv(file, image_size, save_conf):
             scale = np.asarray(image_size)
         cube = _keypoint_cube(np.column_stack(columns).ravel(), scale)
         xyxy = xyxy * np.tile(scale, 2)
-        person = int(record["track_id"]) if tracked else rank
-        score = float(record.get("confidence", np.nan))
-        yield person, tracked, score, tuple(xyxy.tolist()), cube
+        entry = f"row {rank}"
+        person = _track_id(record["track_id"], f"{file}, {entry}", "track_id") if tracked else rank
+        score = pd.to_numeric(record.get("confidence", np.nan), errors="coerce")
+        if (
+            record.get("confidence") is not None
+            and np.isnan(score)
+            and not pd.isna(record.get("confidence"))
+        ):
+            raise ValueError(
+                f"{file}, {entry}: 'confidence' must be a number; got {record['confidence']!r:.60}."
+            )
+        yield entry, person, tracked, float(score), tuple(xyxy.tolist()), cube

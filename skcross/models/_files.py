@@ -22,6 +22,7 @@ is refused unless that type is passed in ``trusted=``.
 
 import bz2
 import copy
+import io
 import json
 import lzma
 import warnings
@@ -53,6 +54,20 @@ BUILTIN_MODEL = Path(__file__).parent / "builtin" / "default.skcross"
 
 _METADATA = "metadata.json"
 _ESTIMATOR = "estimator.skops"
+
+#: Limits on what a model file may inflate to, checked on the sizes its ZIP
+#: directory declares before any member is inflated, and again while one is
+#: read (a directory may lie): no member above ``MEMBER_LIMIT`` bytes
+#: (``metadata.json`` above ``METADATA_LIMIT``), all members together at most
+#: ``TOTAL_LIMIT``, and no member larger than 1 MiB inflating to more than
+#: ``RATIO_LIMIT`` times its compressed size (the paper MLP's member is 2.4 MB
+#: at a ratio near 1; a ZIP bomb's is near 1000).
+MEMBER_LIMIT = 256 << 20
+METADATA_LIMIT = 16 << 20
+TOTAL_LIMIT = 512 << 20
+RATIO_LIMIT = 100
+_RATIO_FROM = 1 << 20
+_READ_BLOCK = 1 << 20
 # fixed member dates, so the archive depends only on its content
 _ZIP_DATE = (1980, 1, 1, 0, 0, 0)
 
@@ -363,6 +378,86 @@ def _holds_a_pickle(file):
     return False
 
 
+def _member_limit(name):
+    return METADATA_LIMIT if name == _METADATA else MEMBER_LIMIT
+
+
+def _check_members(archive, path):
+    """Refuse a model file whose members could exhaust memory, or are ambiguous,
+    before any is inflated: the one check of every member, whatever its name.
+
+    A name twice (``unzip -p`` shows one copy, Python's reader another), a
+    member declared above its limit, all of them above :data:`TOTAL_LIMIT`,
+    or one compressed more than :data:`RATIO_LIMIT` to one.
+    """
+    infos = archive.infolist()
+    names = [info.filename for info in infos]
+    twice = sorted({name for name in names if names.count(name) > 1})
+    if twice:
+        raise ValueError(
+            f"{path} holds {', '.join(twice)} more than once; a model file holds each member "
+            "once (which copy a reader takes differs), so it was edited or is damaged."
+        )
+    for info in infos:
+        limit = _member_limit(info.filename)
+        if info.file_size > limit:
+            raise ValueError(
+                f"{path}: its member {info.filename} would inflate to {info.file_size:,} "
+                f"bytes, above the model-file limit of {limit:,}; it is not a model "
+                "skcross wrote (docs/guarantees.rst, model files)."
+            )
+        ratio = info.file_size / max(info.compress_size, 1)
+        if info.file_size > _RATIO_FROM and ratio > RATIO_LIMIT:
+            raise ValueError(
+                f"{path}: its member {info.filename} inflates {ratio:,.0f} times (from "
+                f"{info.compress_size:,} to {info.file_size:,} bytes), above the model-file "
+                f"limit of {RATIO_LIMIT}; it is not a model skcross wrote."
+            )
+    total = sum(info.file_size for info in infos)
+    if total > TOTAL_LIMIT:
+        raise ValueError(
+            f"{path}: its members would inflate to {total:,} bytes together, above the "
+            f"model-file limit of {TOTAL_LIMIT:,}."
+        )
+
+
+def _read_member(archive, name, path):
+    """The bytes of one member, read within its limit (even if the ZIP directory
+    understates its size); a damaged member is a ValueError naming the file."""
+    limit = _member_limit(name)
+    blocks, size = [], 0
+    try:
+        with archive.open(name) as member:
+            while block := member.read(_READ_BLOCK):
+                size += len(block)
+                if size > limit:
+                    raise ValueError(
+                        f"{path}: its member {name} inflates to more than the model-file "
+                        f"limit of {limit:,} bytes."
+                    )
+                blocks.append(block)
+    except (zipfile.BadZipFile, zlib.error, EOFError, OSError, NotImplementedError) as error:
+        raise ValueError(_damaged(path, error)) from None
+    return b"".join(blocks)
+
+
+def _check_skops_members(stored, path):
+    """The limits of :func:`_check_members` on the ZIP archive skops writes (the
+    estimator's schema and arrays), before skops inflates any of it."""
+    try:
+        with zipfile.ZipFile(io.BytesIO(stored)) as inner:
+            _check_members(inner, f"{path} ({_ESTIMATOR})")
+    except zipfile.BadZipFile as error:
+        raise ValueError(_damaged(path, error)) from None
+
+
+def _damaged(path, error):
+    return (
+        f"{path} is damaged ({error}); it is not the model file skcross wrote: copy it "
+        "again or write it anew with skcross train / skcross.save_model."
+    )
+
+
 def _open(path):
     """The archive of a model file, or a clear error naming the file."""
     path = Path(path)
@@ -382,18 +477,25 @@ def _open(path):
             f"{path} is not a skcross model file (not a ZIP archive); write model files "
             "with skcross.save_model or skcross train."
         ) from None
-    names = set(archive.namelist())
-    if not {_METADATA, _ESTIMATOR} <= names:
+    except (EOFError, OSError, ValueError, NotImplementedError) as error:  # a bad directory
+        raise ValueError(_damaged(path, error)) from None
+    try:
+        _check_members(archive, path)
+        names = set(archive.namelist())
+        if not {_METADATA, _ESTIMATOR} <= names:
+            raise ValueError(
+                f"{path} is not a skcross model file: it lacks {_METADATA} / {_ESTIMATOR}."
+            )
+    except BaseException:
         archive.close()
-        raise ValueError(
-            f"{path} is not a skcross model file: it lacks {_METADATA} / {_ESTIMATOR}."
-        )
+        raise
     return archive
 
 
 def _read_metadata(archive, path):
+    text = _read_member(archive, _METADATA, path)
     try:
-        metadata = json.loads(archive.read(_METADATA))
+        metadata = json.loads(text)
     except ValueError as error:
         raise ValueError(f"{path}: {_METADATA} is not valid JSON ({error}).") from None
     if not isinstance(metadata, dict) or metadata.get("format") != FORMAT:
@@ -503,7 +605,7 @@ def load_model(path=None, *, trusted=None, return_metadata=False):
     path = BUILTIN_MODEL if path is None else Path(path)
     with _open(path) as archive:
         metadata = _read_metadata(archive, path)
-        stored = archive.read(_ESTIMATOR)
+        stored = _read_member(archive, _ESTIMATOR, path)
     written_by = metadata.get("skcross_version")
     if written_by != __version__:
         warnings.warn(
@@ -515,6 +617,7 @@ def load_model(path=None, *, trusted=None, return_metadata=False):
             stacklevel=2,
         )
     allowed = _trusted_types() | set(trusted or ())
+    _check_skops_members(stored, path)
     try:
         untrusted = sio.get_untrusted_types(data=stored)
     except Exception as error:
@@ -537,5 +640,11 @@ def load_model(path=None, *, trusted=None, return_metadata=False):
         raise ValueError(
             f"{path}: its metadata says layout {recorded!r} but its model reads "
             f"{found.name!r} poses; the file was edited or is damaged."
+        )
+    recorded, classes = metadata.get("classes"), getattr(model, "classes_", None)
+    if recorded is not None and classes is not None and recorded != [_plain(c) for c in classes]:
+        raise ValueError(
+            f"{path}: its metadata says classes {recorded!r} but its model predicts "
+            f"{[_plain(c) for c in classes]!r}; the file was edited or is damaged."
         )
     return (model, metadata) if return_metadata else model

@@ -10,7 +10,7 @@ other input goes through ``validate_data`` unchanged.
 import numpy as np
 from sklearn.utils.validation import validate_data
 
-__all__ = ["check_numbers", "format_rows", "validate_fitted_input"]
+__all__ = ["check_numbers", "format_rows", "int64_values", "validate_fitted_input"]
 
 
 def format_rows(rows, limit=20):
@@ -18,6 +18,41 @@ def format_rows(rows, limit=20):
     rows = list(rows)
     more = len(rows) - limit
     return ", ".join(map(str, rows[:limit])) + (f" and {more} more" if more > 0 else "")
+
+
+def int64_values(values):
+    """``(integers, bad)``: ``values`` as int64, and where they are not whole numbers
+    that fit int64 (text, missing, a fraction, 1e20): the one rule of frame numbers
+    in tables, readers and the track linker.
+
+    Integers are taken as they are, never through float64, so frame
+    ``2**53 + 1`` stays itself; ``bad`` entries hold 0 in ``integers``.
+
+    Examples
+    --------
+    >>> from skcross.pose._validation import int64_values
+    >>> ints, bad = int64_values([2**53 + 1, 7])
+    >>> ints.tolist(), bad.tolist()
+    ([9007199254740993, 7], [False, False])
+    >>> int64_values([1.0, 1.5, 1e20, None, "x"])[1].tolist()
+    [False, True, True, True, True]
+    """
+    import pandas as pd
+
+    numbers = pd.to_numeric(pd.Series(values), errors="coerce")
+    missing = numbers.isna().to_numpy()
+    if numbers.dtype.kind in "iu" or (numbers.dtype.kind == "O" and not missing.any()):
+        try:  # integer columns, and Python ints beyond int64 (an object column)
+            as_int = [int(v) for v in numbers] if numbers.dtype.kind == "O" else numbers
+            big = np.asarray([not -(2**63) <= int(v) < 2**63 for v in as_int], dtype=bool)
+            if not big.any():
+                return np.asarray(as_int, dtype=np.int64).reshape(-1), big
+            return np.where(big, 0, np.asarray(as_int, dtype=object)).astype(np.int64), big
+        except (TypeError, ValueError):
+            pass
+    floats = numbers.to_numpy(dtype=np.float64, na_value=np.nan)
+    bad = ~(np.isfinite(floats) & (floats % 1 == 0) & (np.abs(floats) < 2.0**63))
+    return np.where(bad, 0, floats).astype(np.int64), bad
 
 
 def check_numbers(table, columns, source):

@@ -39,6 +39,7 @@ from sklearn.utils._param_validation import Interval, StrOptions, validate_param
 
 from ..pose._input import keypoint_xy
 from ..pose._layouts import available_layouts, detect_layout
+from ..pose._validation import int64_values
 
 __all__ = ["link_tracks"]
 
@@ -58,12 +59,15 @@ def _keypoints(poses, layout):
 
 
 def _frames(poses):
-    frames = pd.to_numeric(poses["frame"], errors="coerce").to_numpy(dtype=float)
-    bad = ~np.isfinite(frames) | (frames != np.round(frames))
+    # as integers end to end: through float64, frames beyond 2**53 would merge
+    frames, bad = int64_values(poses["frame"])
     if bad.any():
         rows = np.flatnonzero(bad)[:5].tolist()
-        raise ValueError(f"Column 'frame' must hold integer frame numbers; rows {rows} do not.")
-    return frames.astype(np.int64)
+        raise ValueError(
+            f"Column 'frame' must hold integer frame numbers; rows {rows} do not (whole "
+            f"numbers of at most {2**63 - 1})."
+        )
+    return frames
 
 
 def _pose_distances(points, found, size, predicted, tracked):

@@ -49,7 +49,9 @@ class CrossingStateFilter(BaseEstimator):
     ----------
     switch_probability : float, default=0.001
         Prior probability, per frame, that a pedestrian changes state, in
-        ``(0, 1)``. Smaller values suppress more flicker and follow a real
+        ``(0, 1)``; values so small that the arithmetic underflows (below
+        ``K * (K - 1)`` times the smallest normal float, about 1.3e-307 for 3
+        classes) are refused. Smaller values suppress more flicker and follow a real
         change later. The default is picked on the synthetic sequences'
         Time-To-Event test (``benchmarks/eval_filter.py``).
     classes : sequence of str, default=("C", "NC", "LONG")
@@ -108,7 +110,18 @@ class CrossingStateFilter(BaseEstimator):
         classes = list(self.classes)
         if len(classes) < 2 or len(set(classes)) != len(classes):
             raise ValueError(f"classes must name at least 2 distinct classes; got {classes}.")
-        return len(classes)
+        k = len(classes)
+        # the smallest belief a frame gives a class it switches to, s / (K - 1) times
+        # a probability of at least 1 / K, must stay a normal float: below, a
+        # switch underflows to 0 and a change of state gives 0 / 0 rows of NaN
+        floor = np.finfo(np.float64).tiny * k * (k - 1)
+        if self.switch_probability < floor:
+            raise ValueError(
+                f"switch_probability={self.switch_probability!r} is so small that the "
+                f"filter's arithmetic underflows; use at least {floor:.3g} (for "
+                f"{k} classes), e.g. 1e-9."
+            )
+        return k
 
     def _check_proba(self, proba, n_classes, where):
         proba = np.array(proba, dtype=float, ndmin=2)
