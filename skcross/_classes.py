@@ -9,9 +9,9 @@ never labels.
 import numpy as np
 import pandas as pd
 
-from .pose._validation import format_rows
+from .pose._validation import check_class_labels, check_no_missing, format_rows
 
-__all__ = ["CLASSES", "check_labels", "check_no_missing"]
+__all__ = ["CLASSES", "check_class_labels", "check_groups", "check_labels", "check_no_missing"]
 
 #: The three crossing states, in the order of the paper's Table I.
 CLASSES = ("C", "NC", "LONG")
@@ -71,12 +71,20 @@ def check_labels(y, labels, *, y_name="y", option="labels"):
     return labels
 
 
-def check_no_missing(name, values):
-    """Missing labels or pedestrian ids would crash deep inside the splitters."""
-    rows = np.flatnonzero(pd.isna(values))
-    if rows.size:
+def check_groups(groups, name="groups"):
+    """Pedestrian ids with one on every pose: none missing (NaN, None, ``pd.NA``)
+    and none blank text (an empty CSV cell read as text, ``" "``), which would
+    make one pedestrian of all the poses without an id. The one rule of
+    :func:`compare_models`, :func:`skcross.models.train_model` and ``skcross
+    train`` / ``compare --data``; raises ValueError naming rows."""
+    values = np.asarray(groups, dtype=object).reshape(-1)
+    check_no_missing(name, values)
+    blank = np.fromiter(
+        (isinstance(v, str) and not v.strip() for v in values), dtype=bool, count=len(values)
+    )
+    if blank.any():
+        rows = np.flatnonzero(blank)
         raise ValueError(
-            f"{name} has {rows.size} missing value(s) (NaN/None) at row(s) "
-            f"{format_rows(rows)}; "
-            "drop those poses or fill them in first."
+            f"{name} has {rows.size} blank id(s) at row(s) {format_rows(rows)}; every pose "
+            "needs its pedestrian: drop those poses or fill them in first."
         )

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ._classes import check_labels
+from ._classes import check_groups, check_labels
 from ._io import CommandError, read_table
 from ._pipelines import unusable_reasons
 from .datasets._jaad import MAPPINGS
@@ -274,6 +274,9 @@ def _from_frame(frame, layout, label_column, group_column, source, command):
     check_numbers(frame, columns, source)
     if group_column in frame:
         groups = frame[group_column].to_numpy()
+        # train and compare alike (compare_models / train_model apply it too)
+        check_groups(groups, f"{source} column {group_column!r} (rows count from 0, header "
+                     "excluded)")  # fmt: skip
     else:
         groups = None
         print(

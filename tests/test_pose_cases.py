@@ -229,3 +229,42 @@ def test_unit_confidences_read_every_case_as_its_confidences_do(fitted):
         }
     for name, proba in got.items():
         np.testing.assert_allclose(proba, expected, atol=1e-6, err_msg=name)
+
+
+#: the setups whose model reads x, y alone (fitted without confidences)
+XY_ONLY_CONFIGS = [config for config in CONFIGS if not config[1] and config[3] != "box"]
+
+
+@pytest.mark.parametrize(
+    "fitted", XY_ONLY_CONFIGS, indirect=True, ids=lambda c: "-".join(map(str, c))
+)
+def test_confidence_0_is_missing_for_a_model_without_confidences(fitted):
+    """Each case as a DataFrame with its confidences, to a model fitted on x, y alone:
+    a keypoint of confidence 0 (``neck_c = 0``) is missing, as in every other path;
+    every backend answers as for the case's x, y with NaN where it is missing (what
+    the ONNX graph, which takes the fitted columns only, is given)."""
+    (layout, *_), pipe, fast, session = fitted
+    cases = _cases(True, rejected=False)
+    frame = pd.DataFrame(
+        np.vstack([case_pose(case, layout) for case in cases]),
+        columns=keypoint_columns(layout, confidence=True),
+    )
+    rows = np.vstack([case_pose(case, layout, confidence=False) for case in cases])
+    names = [case.name for case in cases]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        expected = pipe.predict_proba(rows)
+        got = {
+            "pipeline": pipe.predict_proba(frame),
+            "compiled": fast.predict_proba(frame),
+            "compiled one pose": np.vstack(
+                [fast.predict_proba(frame.iloc[i]) for i in range(len(frame))]
+            ),
+            "onnx": session.run(None, {"poses": rows})[1],
+        }
+    for name, proba in got.items():
+        bad = np.abs(proba - expected).max(axis=1) > 1e-6
+        assert not bad.any(), (name, [n for n, b in zip(names, bad, strict=True) if b])
+    want = [expected_normalizable(case, layout, *fitted[0][3:5]) for case in cases]
+    for model in (pipe, fast):
+        assert usable_mask(model, frame).tolist() == want

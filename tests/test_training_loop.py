@@ -94,7 +94,9 @@ def test_classifier_net_is_stock_skorch_with_the_tensor_batches():
     X = rng.normal(size=(80, 4))
     y = np.array(["C", "NC"] * 40)
     net = PoseMLPClassifier((8,), max_epochs=2, random_state=0).fit(X, y).net_
-    assert type(net) is NeuralNetClassifier
+    # skorch's own class, but for its fit loop, which lets Ctrl-C through (issue 22)
+    assert type(net).__bases__ == (NeuralNetClassifier,)
+    assert "fit_loop" in vars(type(net))
     assert net.iterator_train is _TensorBatches and net.iterator_valid is _TensorBatches
     assert net.get_params()["iterator_train__shuffle"] is True
 

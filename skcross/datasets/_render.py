@@ -38,6 +38,8 @@ Scene ranges (all uniform unless stated):
   (head turned up to 70 degrees) in 30 % of the frames.
 """
 
+from numbers import Real
+
 import numpy as np
 
 from ._camera import IMAGE_SIZE, place_on_ground, project, sample_cameras
@@ -92,6 +94,35 @@ def sample_heading(rng, labels):
     return np.deg2rad(deg)
 
 
+def check_nc_behaviours(nc_behaviours):
+    """The behaviours and their weights of an ``nc_behaviours`` parameter (default
+    :data:`~._motion.NC_BEHAVIOURS`): known names, finite weights of at least 0, not
+    all 0. The one rule of ``make_crossing_poses`` and ``make_crossing_sequences``."""
+    weights = NC_BEHAVIOURS if nc_behaviours is None else nc_behaviours
+    unknown = sorted(set(weights) - set(NC_BEHAVIOURS), key=str)
+    if unknown:
+        raise ValueError(
+            f"nc_behaviours has unknown behaviours {unknown}; they are {list(NC_BEHAVIOURS)}."
+        )
+    names = np.array(list(weights))
+    bad = {k: v for k, v in weights.items() if not _weight(v)}
+    if bad:
+        raise ValueError(f"nc_behaviours weights must be finite numbers of at least 0; got {bad}.")
+    prob = np.array([weights[k] for k in names], dtype=float)
+    if not prob.sum() > 0:
+        raise ValueError(f"nc_behaviours gives every behaviour weight 0: {dict(weights)}.")
+    return names, prob
+
+
+def _weight(value):
+    return (
+        isinstance(value, Real)
+        and not isinstance(value, bool)
+        and np.isfinite(value)
+        and value >= 0
+    )
+
+
 def sample_pedestrians(rng, labels, *, nc_behaviours=None, max_bearing_deg=None):
     """Who each pedestrian is, how they move and where they are.
 
@@ -115,9 +146,7 @@ def sample_pedestrians(rng, labels, *, nc_behaviours=None, max_bearing_deg=None)
         ``distance``, ``lateral``, ``phase``.
     """
     n = labels.shape[0]
-    weights = NC_BEHAVIOURS if nc_behaviours is None else nc_behaviours
-    names = np.array(list(weights))
-    prob = np.array([weights[k] for k in names], dtype=float)
+    names, prob = check_nc_behaviours(nc_behaviours)
     behaviour = names[rng.choice(names.size, size=n, p=prob / prob.sum())]
     body = sample_bodies(rng, n, child_fraction=CHILD_FRACTION)
     camera = sample_cameras(rng, n)

@@ -11,11 +11,12 @@ from .._classes import CLASSES
 from ..pose._layouts import available_layouts, get_layout, keypoint_columns
 from ..pose._rules import missing_mask
 from ._estimator_noise import ESTIMATOR_NAMES, EstimatorErrorModel, resolve_estimator
-from ._motion import NC_BEHAVIOURS, cadence, pedestrian_posture
+from ._motion import cadence, pedestrian_posture
 from ._render import (
     DISTANCE_JITTER_SD,
     HEADING_WOBBLE_SD_DEG,
     LOOKING_PROBABILITY,
+    check_nc_behaviours,
     render,
     sample_pedestrians,
     subset,
@@ -340,11 +341,7 @@ def make_crossing_poses(
     >>> sum(real.n_undetected.values()) > 300  # frames without a skeleton, not rows
     True
     """
-    unknown = sorted(set(nc_behaviours or ()) - set(NC_BEHAVIOURS))
-    if unknown:
-        raise ValueError(
-            f"nc_behaviours has unknown behaviours {unknown}; they are {list(NC_BEHAVIOURS)}."
-        )
+    check_nc_behaviours(nc_behaviours)  # before any work
     rng = check_random_state(random_state)
     layout = get_layout(layout)
     counts = _class_counts(n_samples, weights)

@@ -274,11 +274,19 @@ def _read_csv(file, image_size, save_conf):
             xyxy = np.array([box[k] for k in ("x1", "y1", "x2", "y2")], dtype=np.float64)
             xs = np.asarray(points["x"], dtype=np.float64)
             ys = np.asarray(points["y"], dtype=np.float64)
+            visible = points.get("visible")
+            if visible is not None:
+                visible = np.asarray(visible, dtype=np.float64)
         except KeyError as missing:
             raise ValueError(f"{file}, row {rank}: no {missing} in 'box' / 'keypoints'.") from None
+        except (TypeError, ValueError):
+            raise ValueError(
+                f"{file}, row {rank}: 'box' and 'keypoints' must hold numbers; got "
+                f"{record['box']!r:.60} and {record['keypoints']!r:.60}."
+            ) from None
         columns = [xs, ys]
-        if "visible" in points:
-            columns.append(np.asarray(points["visible"], dtype=np.float64))
+        if visible is not None:
+            columns.append(visible)
         if any(c.shape != (_K,) for c in columns):
             raise ValueError(
                 f"{file}, row {rank}: expected {_K} keypoints (COCO-17); got "

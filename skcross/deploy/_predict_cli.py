@@ -14,13 +14,14 @@ error or Ctrl-C leaves nothing behind.
 """
 
 import contextlib
+import itertools
 import re
 import sys
 import time
 import warnings
 from pathlib import Path
 
-from .._argtypes import n_jobs, positive_int
+from .._argtypes import capped_n_jobs, n_jobs, positive_int
 from .._io import (
     CommandError,
     atomic_output,
@@ -36,6 +37,8 @@ _FILE_SUFFIXES = {".csv": "csv", ".parquet": "parquet", ".pq": "parquet"}
 # output columns of identifiers: integers or text, as the input has them
 _ID_OUTPUT_COLUMNS = ("track", "ped_id")
 _PROGRESS_SECONDS = 0.5
+# videos looked at ahead to tell how many workers they need (a cluster's --n-jobs)
+_MOST_AHEAD = 4096
 
 
 def register(subparsers):
@@ -302,7 +305,18 @@ def _predict_video(unit, predictor):
 
 
 def _results(videos, predictor, n_jobs, scheduler):
-    """``(video, result table)`` per video, in input order; in parallel when asked."""
+    """``(video, result table)`` per video, in input order; in parallel when asked,
+    with no more workers than videos and (locally) cores."""
+    if n_jobs not in (None, 1):
+        # the videos to come, up to one more than the workers that could take them
+        from joblib import cpu_count
+
+        videos = iter(videos)
+        most = cpu_count() if scheduler is None or n_jobs == -1 else n_jobs
+        ahead = list(itertools.islice(videos, min(most, _MOST_AHEAD) + 1))
+        n_jobs = capped_n_jobs(n_jobs, len(ahead), command="predict", tasks="videos",
+                               local=scheduler is None, more=len(ahead) > most)  # fmt: skip
+        videos = itertools.chain(ahead, videos)
     if scheduler is None and n_jobs in (None, 1):
         for unit in videos:
             yield _predict_video(unit, predictor)

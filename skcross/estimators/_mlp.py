@@ -19,7 +19,7 @@ from torch import nn
 
 from .._persistence import _VersionedPickleMixin
 from ..pose._layouts import STABLE_KEYPOINTS
-from ..pose._validation import format_rows, validate_fitted_input
+from ..pose._validation import check_class_labels, format_rows, validate_fitted_input
 
 __all__ = ["PoseMLP", "PoseMLPClassifier"]
 
@@ -513,6 +513,7 @@ class PoseMLPClassifier(_VersionedPickleMixin, ClassifierMixin, BaseEstimator):
         self : object
             Fitted classifier.
         """
+        check_class_labels(y)  # sortable: no missing label, no text among numbers
         X, y = validate_data(
             self,
             X,

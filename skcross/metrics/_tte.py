@@ -406,6 +406,29 @@ class TTEReport:
         ]
         return "\n".join(lines)
 
+    def transition(self, transition):
+        """One row of :attr:`transitions`, or a ValueError naming the rows there are.
+
+        Parameters
+        ----------
+        transition : int
+            Row label in :attr:`transitions`.
+
+        Returns
+        -------
+        row : Series
+            The transition's row.
+        """
+        try:
+            return self.transitions.loc[transition]
+        except (KeyError, TypeError):
+            n = len(self.transitions)
+            there = f"rows 0 to {n - 1}" if n else "none"
+            raise ValueError(
+                f"No transition {transition!r}: the report has {n} transitions ({there} of "
+                "transitions)."
+            ) from None
+
     def window(self, transition):
         """Return the rows and predictions around one transition, with their offsets.
 
@@ -422,7 +445,7 @@ class TTEReport:
             the end of its new-state run), with columns ``offset`` and
             ``predicted`` added.
         """
-        row = self.transitions.loc[transition]
+        row = self.transition(transition)
         at = int(self._ttef_rows[self.transitions.index.get_loc(transition)])
         start = at - min(self.params["before"], int(row["n_before"]))
         stop = at + int(row["n_after"])

@@ -215,7 +215,7 @@ def plot_tte_sequence(report, transition=None, *, show_poses="auto", ax=None):
     p = report.params
     if transition is None:
         transition = _default_transition(report)
-    row = report.transitions.loc[transition]
+    row = report.transition(transition)
     if not row["evaluated"]:
         raise ValueError(
             f"Transition {transition!r} was skipped by the TTE test ({row['skip_reason']}); "

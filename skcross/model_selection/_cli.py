@@ -4,7 +4,7 @@ import sys
 import time
 from pathlib import Path
 
-from .._argtypes import int_at_least, n_jobs, nonnegative_int
+from .._argtypes import capped_n_jobs, int_at_least, n_jobs, nonnegative_int
 from .._io import (
     CommandError,
     check_not_an_input,
@@ -125,14 +125,18 @@ def run_compare(args):
         random_state=args.seed,
         verbose=1,
     )
+    fits = len(models) * folds  # the model/fold fits compare_models runs in parallel
     if args.scheduler:
         from distributed import Client
 
         with Client(args.scheduler):
             n_jobs = -1 if args.n_jobs is None else args.n_jobs
+            n_jobs = capped_n_jobs(n_jobs, fits, command="compare", tasks="model/fold fits",
+                                   local=False)  # fmt: skip
             result = compare_models(models, X, y, n_jobs=n_jobs, backend="dask", **kwargs)
     else:
-        result = compare_models(models, X, y, n_jobs=args.n_jobs, **kwargs)
+        n_jobs = capped_n_jobs(args.n_jobs, fits, command="compare", tasks="model/fold fits")
+        result = compare_models(models, X, y, n_jobs=n_jobs, **kwargs)
     for model in result.models:
         print(f"\nTable I - {model} (out-of-fold predictions over {result.n_folds} folds)")
         print(format_per_class_report(result.per_class_report(model)))

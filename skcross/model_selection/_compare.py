@@ -21,7 +21,7 @@ from sklearn.utils import check_random_state, indexable
 from sklearn.utils._indexing import _safe_indexing
 from sklearn.utils.parallel import Parallel, delayed
 
-from .._classes import CLASSES, check_labels, check_no_missing
+from .._classes import CLASSES, check_groups, check_labels
 from .._pipelines import (
     available_models,
     default_param_grid,
@@ -178,7 +178,7 @@ def compare_models(
     X, y, groups = indexable(X, y, groups)
     y = np.asarray(y, dtype=object)
     if groups is not None:
-        check_no_missing("groups", np.asarray(groups, dtype=object))
+        check_groups(groups)
     labels = check_labels(y, labels)
     y = _as_class_array(y)
     if reference is None:

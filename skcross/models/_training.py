@@ -9,7 +9,7 @@ from numbers import Real
 import numpy as np
 import pandas as pd
 
-from .._classes import CLASSES, check_labels
+from .._classes import CLASSES, check_groups, check_labels
 from .._pipelines import available_models, canonical_model_name, make_model, model_aliases
 
 __all__ = ["TRAINABLE_MODELS", "make_trainable_model", "train_model"]
@@ -185,6 +185,8 @@ def train_model(
     # a one-class model scores 1.000 and answers that class for every pose
     check_labels(y, pd.unique(y) if labels is None else labels)
     grouped = groups is not None
+    if grouped:
+        check_groups(groups)  # as compare_models: no pose without its pedestrian
     groups = np.asarray(groups) if grouped else np.arange(len(y))
     if len(groups) != len(y):
         raise ValueError(f"groups has {len(groups)} entries for {len(y)} poses.")

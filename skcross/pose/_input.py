@@ -55,7 +55,7 @@ from ._layouts import (
     split_keypoint_column,
 )
 from ._rules import missing_mask
-from ._validation import format_rows
+from ._validation import as_float_columns, format_rows
 
 __all__ = [
     "METADATA_COLUMNS",
@@ -332,6 +332,9 @@ def pose_frame(X, layout, *, needed=None, feature_names=None, n_features=None, k
             "'left_shoulder_x' and 'l_shoulder_x' are the same column)."
         )
     frame = X.set_axis(canonical, axis=1)
+    # object or nullable columns (pd.NA): floats, missing values NaN, others refused
+    keypoints = [name for name in canonical if _keypoint_like(name, layout)]
+    frame = as_float_columns(frame, keypoints, "the pose DataFrame")
     if feature_names is None and n_features is not None:
         channels = n_features // layout.n_keypoints
         feature_names = keypoint_columns(layout, confidence=channels == 3)
@@ -340,7 +343,7 @@ def pose_frame(X, layout, *, needed=None, feature_names=None, n_features=None, k
         absent = [name for name in feature_names if name not in present]
         if absent:
             raise missing_columns_error(layout, absent, canonical, fitted=True)
-        frame = frame.loc[:, list(feature_names)]
+        frame = _confidences_applied(frame, feature_names, layout).loc[:, list(feature_names)]
         return frame if n_features is None else frame.to_numpy(dtype=np.float64, na_value=np.nan)
     own = set(keypoint_columns(layout, confidence=True))
     needed = [] if needed is None else keypoint_columns(layout, keypoints=needed)
@@ -351,6 +354,32 @@ def pose_frame(X, layout, *, needed=None, feature_names=None, n_features=None, k
     if absent:
         raise ValueError(f"Pose DataFrame lacks the columns {absent}.")
     return frame.loc[:, [name for name in canonical if name in own] + list(keep)]
+
+
+def _confidences_applied(frame, feature_names, layout):
+    """``frame`` with the ``x, y`` of each keypoint whose confidence says missing
+    (0, negative or NaN: :func:`missing_mask`) set to NaN, for the keypoints whose
+    confidence the fitted ``feature_names`` do not read: a model fitted on ``x, y``
+    alone, given a pose with ``neck_c = 0``, sees no neck, as every other path."""
+    fitted = set(feature_names)
+    dropped = [
+        name[:-2]
+        for name in frame.columns
+        if name.endswith("_c") and name not in fitted and f"{name[:-2]}_x" in fitted
+    ]
+    if not dropped:
+        return frame
+    missing = missing_mask(frame[[f"{k}_c" for k in dropped]].to_numpy(dtype=np.float64))
+    if not missing.any():
+        return frame
+    changed = {}
+    for i, keypoint in enumerate(dropped):
+        if missing[:, i].any():
+            for axis in ("_x", "_y"):
+                column = frame[f"{keypoint}{axis}"].to_numpy(dtype=np.float64, copy=True)
+                column[missing[:, i]] = np.nan
+                changed[f"{keypoint}{axis}"] = column
+    return frame.assign(**changed)
 
 
 def _array_as_fitted_frame(X, arr, layout, feature_names):

@@ -17,7 +17,7 @@ from ._layouts import (
     keypoint_columns,
 )
 from ._rules import BOX_COLUMNS, gathered_keypoints, source_positions, stable_xy
-from ._validation import validate_fitted_input
+from ._validation import check_class_labels, validate_fitted_input
 
 __all__ = ["StablePoseSelector"]
 
@@ -109,14 +109,17 @@ class StablePoseSelector(_VersionedPickleMixin, TransformerMixin, BaseEstimator)
         ----------
         X : array-like or DataFrame
             Poses, see the class notes for accepted shapes.
-        y : None
-            Ignored.
+        y : array-like, optional
+            Labels, only checked (as the first step of every skcross
+            pipeline): none missing, all text or all numbers.
 
         Returns
         -------
         self : object
             Fitted selector.
         """
+        if y is not None:
+            check_class_labels(y)
         self._select(X, reset=True)
         return self
 

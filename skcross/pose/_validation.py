@@ -10,7 +10,15 @@ other input goes through ``validate_data`` unchanged.
 import numpy as np
 from sklearn.utils.validation import validate_data
 
-__all__ = ["check_numbers", "format_rows", "int64_values", "validate_fitted_input"]
+__all__ = [
+    "as_float_columns",
+    "check_class_labels",
+    "check_no_missing",
+    "check_numbers",
+    "format_rows",
+    "int64_values",
+    "validate_fitted_input",
+]
 
 
 def format_rows(rows, limit=20):
@@ -55,6 +63,46 @@ def int64_values(values):
     return np.where(bad, 0, floats).astype(np.int64), bad
 
 
+def check_class_labels(y, name="y"):
+    """Class labels a classifier can sort: none missing (None, NaN, ``pd.NA``), and
+    all text or all not text (``"C"`` and ``1`` cannot be ordered). The one rule
+    of every skcross ``fit`` (the pipelines' first step and
+    :class:`~skcross.PoseMLPClassifier`); raises ValueError naming rows.
+
+    Examples
+    --------
+    >>> from skcross.pose._validation import check_class_labels
+    >>> check_class_labels(["C", 1, "NC"])
+    Traceback (most recent call last):
+    ...
+    ValueError: y mixes text and other labels ('C' at row 0, 1 at row 1); ...
+    """
+    values = (y if isinstance(y, np.ndarray) else np.asarray(y, dtype=object)).reshape(-1)
+    check_no_missing(name, values)
+    if values.dtype.kind != "O":  # numbers, or numpy text: one kind
+        return
+    text = np.fromiter((isinstance(v, str) for v in values), dtype=bool, count=len(values))
+    if text.any() and not text.all():
+        i, j = int(np.flatnonzero(text)[0]), int(np.flatnonzero(~text)[0])
+        raise ValueError(
+            f"{name} mixes text and other labels ({values[i]!r} at row {i}, {values[j]!r} "
+            f"at row {j}); labels must all be text (such as 'C') or all numbers."
+        )
+
+
+def check_no_missing(name, values):
+    """Missing labels or pedestrian ids would crash deep inside the splitters."""
+    import pandas as pd
+
+    rows = np.flatnonzero(pd.isna(values))
+    if rows.size:
+        raise ValueError(
+            f"{name} has {rows.size} missing value(s) (NaN/None) at row(s) "
+            f"{format_rows(rows)}; "
+            "drop those poses or fill them in first."
+        )
+
+
 def check_numbers(table, columns, source):
     """Raise a ValueError naming ``source``, the column and its rows when a value
     in one of ``columns`` of a table read from a file is not a number.
@@ -86,6 +134,36 @@ def check_numbers(table, columns, source):
                 f"{format_rows(table.index[bad])} (rows count from 0, header excluded), "
                 f"e.g. {values[bad].head(3).tolist()}."
             )
+
+
+def as_float_columns(table, columns, source):
+    """``table`` with ``columns`` as float64, every missing value (None, NaN,
+    ``pd.NA`` of an object or nullable column) NaN; a value that is not a number
+    raises :func:`check_numbers`' error naming the column and the rows.
+
+    Examples
+    --------
+    >>> import pandas as pd
+    >>> from skcross.pose._validation import as_float_columns
+    >>> table = pd.DataFrame({"neck_x": [1.5, pd.NA, None]}, dtype=object)
+    >>> as_float_columns(table, ["neck_x"], "poses")["neck_x"].tolist()
+    [1.5, nan, nan]
+    """
+    import pandas as pd
+
+    dtypes = table.dtypes
+    odd = [column for column in columns if dtypes[column] != np.float64]
+    if not odd:
+        return table
+    check_numbers(table, odd, source)
+    return table.assign(
+        **{
+            column: pd.to_numeric(table[column], errors="coerce").to_numpy(
+                dtype=np.float64, na_value=np.nan
+            )
+            for column in odd
+        }
+    )
 
 
 def validate_fitted_input(estimator, X, *, dtype, allow_nan):
