@@ -631,7 +631,10 @@ def load_model(path=None, *, trusted=None, return_metadata=False):
     with warnings.catch_warnings():
         # the file's own version check above covers the estimators inside it
         warnings.simplefilter("ignore", InconsistentSkcrossVersionWarning)
-        model = sio.loads(stored, trusted=sorted(set(untrusted)))
+        try:
+            model = sio.loads(stored, trusted=sorted(set(untrusted)))
+        except Exception as error:  # a crafted file: its checksums hold, its content not
+            raise ValueError(f"{path}: its estimator cannot be read ({error}).") from None
     for mlp in _mlps(model):
         if isinstance(getattr(mlp, "net_", None), _MLPWeights):
             _restore_net(mlp, path)
