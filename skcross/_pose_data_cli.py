@@ -271,7 +271,7 @@ def _from_frame(frame, layout, label_column, group_column, source, command):
             "<keypoint>_x, <keypoint>_y (and optionally <keypoint>_c) columns for "
             f"{list(used)} (set --layout for another keypoint layout)."
         )
-    check_numbers(frame, columns, source)
+    check_numbers(frame, columns, source, finite=True)
     if group_column in frame:
         groups = frame[group_column].to_numpy()
         # train and compare alike (compare_models / train_model apply it too)

@@ -191,7 +191,7 @@ def test_an_infinite_keypoint_value_is_refused_naming_its_row(tmp_path, save, co
     args = [src, "--out", tmp_path / "states.csv", "--model", save(coco18_model)]
     code, _, err = _run(args, capsys)
     assert code == 2
-    assert "infinite values in the columns ['r_knee_y'] at row(s) 1;" in err
+    assert f"{src}: column 'r_knee_y' holds infinite values at row(s) 1 " in err
 
 
 def test_usable_follows_the_models_normalizer(tmp_path, save, capsys):

@@ -210,3 +210,25 @@ def test_an_empty_alphapose_list_gives_a_readable_empty_output(tmp_path, capsys,
     table = pd.read_parquet(out) if suffix == ".parquet" else pd.read_csv(out)
     assert len(table) == 0
     assert {"video", "frame", "track", "state", "p_C", "p_NC", "p_LONG", "usable"} <= set(table)
+
+
+# -- infinite keypoints: refused by every reader, naming the entry ---------------------------
+
+
+def test_infinite_keypoints_are_refused_naming_the_entry(tmp_path):
+    alphapose = tmp_path / "res.json"
+    alphapose.write_text('[{"image_id": "1.jpg", "keypoints": [' + ",".join(["1e999"] * 51) + "]}]")
+    with pytest.raises(ValueError, match=r"res.json, detection 0: keypoints must be finite"):
+        read_alphapose(alphapose)
+    inst = _instance()
+    inst["keypoints"][3] = [float("inf"), 1.0]
+    mmpose = _mmpose_file(tmp_path / "clip.json", [inst])
+    with pytest.raises(ValueError, match=r"instance 0: 'keypoints' and 'keypoint_scores' must be"):
+        read_mmpose(mmpose)
+    (tmp_path / "clip_000003.txt").write_text(_txt_line(4).replace("0.5 0.5 0.9", "inf 0.5 0.9", 1))
+    with pytest.raises(ValueError, match=r"clip_000003.txt, line 1: values must be finite"):
+        read_ultralytics(tmp_path / "clip_000003.txt", image_size=(100, 100), save_conf=True)
+    table = tmp_path / "poses.csv"
+    _table([1, 2]).assign(neck_x=[1.0, float("inf")]).to_csv(table, index=False)
+    with pytest.raises(ValueError, match=r"column 'neck_x' holds infinite values at row\(s\) 1 "):
+        read_poses(table)

@@ -428,7 +428,7 @@ def _table_videos(path, layout, chunk_rows, id_columns, track_column="track"):
             values = keypoint_columns(found, confidence=True) + BOX_COLUMNS
         if chunk.empty:
             continue
-        check_numbers(chunk, [c for c in values if c in chunk], file)
+        check_numbers(chunk, [c for c in values if c in chunk], file, finite=True)
         # in place: the chunk is ours, and a copy of it would double the memory
         if "video" not in chunk.columns:
             chunk["video"] = file.stem if not path.is_dir() else path.name

@@ -23,7 +23,14 @@ import numpy as np
 
 from ..pose._layouts import get_layout
 from ..pose._rules import missing_mask
-from ._readers import _frame_number, _load_json, _table, _track_id, _visible_files
+from ._readers import (
+    _check_finite,
+    _frame_number,
+    _load_json,
+    _table,
+    _track_id,
+    _visible_files,
+)
 
 __all__ = ["read_mmpose"]
 
@@ -146,6 +153,7 @@ def read_mmpose(path, *, video=None):
                     f"{entry}: 'bbox_score' must be a number; got {score.tolist()!r:.60}."
                 )
             cube = np.column_stack([xy, scores])
+            _check_finite(cube, entry, "'keypoints' and 'keypoint_scores'")
             cube[missing_mask(scores), :2] = np.nan
             meta.append((name, frame, person, float(score), *box))
             rows.append(cube.ravel())

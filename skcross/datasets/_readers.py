@@ -73,6 +73,7 @@ def _keypoint_rows(flat, where, count_known, forced, layout):
     if bad:
         raise ValueError(f"{where}: keypoints must be numbers; got {bad[0]!r:.60} in the list.")
     arr = np.asarray(flat, dtype=np.float64)
+    _check_finite(arr, where)
     if arr.size % 3:
         raise ValueError(
             f"{where}: keypoints must be a flat list of x, y, confidence triples; got "
@@ -118,11 +119,23 @@ def _track_id(value, where, key="idx"):
         and abs(value) <= _MAX_FRAME
     )
     if not whole:
-        raise ValueError(
-            f"{where}: {key!r} must be an integer track id; got {value!r:.60} (track ids "
-            "with a fraction would merge people)."
-        )
+        why = " (ids with a fraction would merge people)" if isinstance(value, Real) else ""
+        raise ValueError(f"{where}: {key!r} must be an integer track id; got {value!r:.60}{why}.")
     return int(value)
+
+
+def _check_finite(values, where, what="keypoints"):
+    """Refuse an infinite keypoint value (``1e999`` in a JSON file, ``inf`` in a
+    text line), naming the file and the entry: the one rule of every reader.
+    NaN is a missing value and passes."""
+    values = np.asarray(values, dtype=np.float64)
+    infinite = np.isinf(values)
+    if infinite.any():
+        raise ValueError(
+            f"{where}: {what} must be finite numbers; got {values[infinite][0]} at position "
+            f"{int(np.flatnonzero(infinite.ravel())[0])} (a missing keypoint has "
+            "confidence 0)."
+        )
 
 
 def _load_json(path):

@@ -24,7 +24,7 @@ import pandas as pd
 
 from ..pose._layouts import get_layout
 from ._mmpose import BOX_COLUMNS
-from ._readers import _table, _track_id, _visible_files
+from ._readers import _check_finite, _table, _track_id, _visible_files
 
 __all__ = ["read_ultralytics"]
 
@@ -190,6 +190,7 @@ def _read_txt(file, image_size, save_conf):
             raise ValueError(
                 f"{file}, line {number}: not a line of numbers: {text[:60]!r}"
             ) from None
+        _check_finite(values, f"{file}, line {number}", "values")
         lines.append((number, values))
     widths = {values.size for _, values in lines}
     if len(widths) > 1:
@@ -300,6 +301,8 @@ def _read_csv(file, image_size, save_conf):
                     "image_size=(width, height)."
                 )
             scale = np.asarray(image_size)
+        _check_finite(np.r_[xyxy, np.column_stack(columns).ravel()], f"{file}, row {rank}",
+                      "'box' and 'keypoints'")  # fmt: skip
         cube = _keypoint_cube(np.column_stack(columns).ravel(), scale)
         xyxy = xyxy * np.tile(scale, 2)
         entry = f"row {rank}"

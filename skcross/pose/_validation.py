@@ -103,13 +103,14 @@ def check_no_missing(name, values):
         )
 
 
-def check_numbers(table, columns, source):
+def check_numbers(table, columns, source, *, finite=False):
     """Raise a ValueError naming ``source``, the column and its rows when a value
     in one of ``columns`` of a table read from a file is not a number.
 
     Rows are ``table``'s index labels: the file's rows, counted from 0 with the
     header excluded, as the readers give them. Missing values (empty cells,
-    NaN) are numbers here: they mark missing keypoints.
+    NaN) are numbers here: they mark missing keypoints. With ``finite=True``
+    an infinite value is refused too (keypoints and boxes).
 
     Examples
     --------
@@ -125,15 +126,24 @@ def check_numbers(table, columns, source):
 
     for column in columns:
         values = table[column]
-        if pd.api.types.is_numeric_dtype(values):
-            continue
-        bad = (pd.to_numeric(values, errors="coerce").isna() & values.notna()).to_numpy()
-        if bad.any():
-            raise ValueError(
-                f"{source}: column {column!r} holds values that are not numbers at row(s) "
-                f"{format_rows(table.index[bad])} (rows count from 0, header excluded), "
-                f"e.g. {values[bad].head(3).tolist()}."
-            )
+        numbers = values if pd.api.types.is_numeric_dtype(values) else None
+        if numbers is None:
+            numbers = pd.to_numeric(values, errors="coerce")
+            bad = (numbers.isna() & values.notna()).to_numpy()
+            if bad.any():
+                raise ValueError(
+                    f"{source}: column {column!r} holds values that are not numbers at "
+                    f"row(s) {format_rows(table.index[bad])} (rows count from 0, header "
+                    f"excluded), e.g. {values[bad].head(3).tolist()}."
+                )
+        if finite and numbers.dtype.kind == "f":
+            infinite = np.isinf(numbers.to_numpy(dtype=np.float64, na_value=np.nan))
+            if infinite.any():
+                raise ValueError(
+                    f"{source}: column {column!r} holds infinite values at row(s) "
+                    f"{format_rows(table.index[infinite])} (rows count from 0, header "
+                    "excluded); a missing keypoint is empty (NaN) or has confidence 0."
+                )
 
 
 def as_float_columns(table, columns, source):
