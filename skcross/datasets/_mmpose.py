@@ -79,9 +79,11 @@ def read_mmpose(path, *, video=None):
         If the file or folder does not exist, or the folder holds no JSON.
     ValueError
         If a file is not JSON of the form above, an entry's keypoints are
-        not 17 pairs with 17 scores (the message names the file, the frame
-        and the instance), an image file in a folder has no frame number, or
-        two files hold the same video and frame.
+        not 17 pairs of finite numbers with 17 scores (the message names the
+        file, the frame and the instance), a ``track_id`` is not an integer
+        (1.7 and 1.2 would merge two people), one frame holds the same person
+        twice, an image file in a folder has no frame number, or two files
+        hold the same video and frame.
 
     Examples
     --------

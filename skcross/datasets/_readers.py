@@ -16,8 +16,11 @@ Convert to another layout with :func:`skcross.convert_layout`.
 
 Nothing is read twice: a (video, frame) found in two OpenPose files (two
 copies of a run under the searched folder) and a person repeated within one
-AlphaPose image are errors naming both sources, never merged. Every error
-names the file and, inside it, the person or detection.
+frame (:func:`_table`'s rule, for the AlphaPose, MMPose and ultralytics
+readers alike) are errors naming both sources, never merged. Track ids are
+integers (:func:`_track_id`), frame numbers fit int64 (:func:`_frame_number`)
+and keypoints are finite (:func:`_check_finite`), by one rule each for every
+reader. Every error names the file and, inside it, the person or detection.
 """
 
 import json

@@ -72,8 +72,9 @@ def read_ultralytics(path, *, image_size=None, video=None, save_conf=None):
         If ``path`` does not exist or a folder has no ``.txt`` / ``.csv``.
     ValueError
         If text results come without ``image_size``, a file name has no
-        frame number, or a line or row does not hold a COCO-17 pose (the
-        message names the file and the line or row).
+        frame number, a line or row does not hold a COCO-17 pose of finite
+        numbers, its track id is not an integer, or one file holds the same
+        track twice (the message names the file and the line or row).
 
     Examples
     --------

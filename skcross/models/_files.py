@@ -28,6 +28,7 @@ import lzma
 import warnings
 import zipfile
 import zlib
+from collections import Counter
 from pathlib import Path
 
 import numpy as np
@@ -391,8 +392,8 @@ def _check_members(archive, path):
     or one compressed more than :data:`RATIO_LIMIT` to one.
     """
     infos = archive.infolist()
-    names = [info.filename for info in infos]
-    twice = sorted({name for name in names if names.count(name) > 1})
+    counts = Counter(info.filename for info in infos)
+    twice = sorted(name for name, count in counts.items() if count > 1)
     if twice:
         raise ValueError(
             f"{path} holds {', '.join(twice)} more than once; a model file holds each member "

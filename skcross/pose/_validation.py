@@ -77,6 +77,8 @@ def check_class_labels(y, name="y"):
     ...
     ValueError: y mixes text and other labels ('C' at row 0, 1 at row 1); ...
     """
+    if y is None:  # no labels at all: scikit-learn's validation says so
+        return
     values = (y if isinstance(y, np.ndarray) else np.asarray(y, dtype=object)).reshape(-1)
     check_no_missing(name, values)
     if values.dtype.kind != "O":  # numbers, or numpy text: one kind
