@@ -120,23 +120,18 @@ def test_tte_interrupted_writes_no_figures_and_no_model(tmp_path, capsys, ctrl_c
     assert list(tmp_path.iterdir()) == []
 
 
-@pytest.mark.skipif(os.name != "posix", reason="sends SIGINT")
-def test_a_real_sigint_during_training(tmp_path):
-    """SIGINT to ``skcross train`` while its MLP trains: exit 130, the model file as it was."""
-    model = tmp_path / "model.skcross"
-    model.write_bytes(b"the previous model\n")
+def _sigint_during_training(tmp_path, *args):
+    """Run ``skcross *args`` in a subprocess, SIGINT it once its first MLP epoch is done;
+    ``(returncode, stdout, stderr)``."""
     marker = tmp_path / "marker"
     env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(REPO), str(HARNESS.parent)]),
                PYTHONFAULTHANDLER="1", OMP_NUM_THREADS="1")  # fmt: skip
-    data = write_poses_csv(tmp_path / "poses.csv", n_pedestrians=10, poses_per_pedestrian=4)
     process = subprocess.Popen(
-        [sys.executable, str(HARNESS), str(marker), "train", "--data", str(data),
-         "--out", str(model), "--param", "hidden_layer_sizes=[8]",
-         "--param", "max_epochs=1000000"],
+        [sys.executable, str(HARNESS), str(marker), *map(str, args)],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env,
     )  # fmt: skip
     try:
-        deadline = time.monotonic() + 180
+        deadline = time.monotonic() + 240
         while not marker.exists():  # the first epoch is done: training is under way
             if process.poll() is not None or time.monotonic() > deadline:
                 pytest.fail(f"training never started: {process.communicate()[1]}")
@@ -146,8 +141,37 @@ def test_a_real_sigint_during_training(tmp_path):
     finally:
         if process.poll() is None:
             process.kill()
-    assert process.returncode == 130, err
+    marker.unlink()
+    return process.returncode, out, err
+
+
+def _interrupted(code, out, err):
+    assert code == 130, err
     assert "interrupted; no partial output was kept" in err and "Traceback" not in err
     assert "done" not in err and "written to" not in out
+
+
+@pytest.mark.skipif(os.name != "posix", reason="sends SIGINT")
+def test_a_real_sigint_during_train_keeps_the_previous_model(tmp_path):
+    model = tmp_path / "model.skcross"
+    model.write_bytes(b"the previous model\n")
+    data = write_poses_csv(tmp_path / "poses.csv", n_pedestrians=10, poses_per_pedestrian=4)
+    _interrupted(*_sigint_during_training(
+        tmp_path, "train", "--data", data, "--out", model,
+        "--param", "hidden_layer_sizes=[8]", "--param", "max_epochs=1000000",
+    ))  # fmt: skip
     assert model.read_bytes() == b"the previous model\n"
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["marker", "model.skcross", "poses.csv"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["model.skcross", "poses.csv"]
+
+
+@pytest.mark.skipif(os.name != "posix", reason="sends SIGINT")
+@pytest.mark.parametrize(
+    "args",
+    [["compare", "--quick", "--models", "mlp", "--out", "out"],
+     ["tte", "--quick", "--n-pedestrians", "5", "--out", "out", "--save-model", "m.skcross"]],
+    ids=["compare", "tte"],
+)  # fmt: skip
+def test_a_real_sigint_during_compare_or_tte_writes_nothing(tmp_path, args):
+    args = [tmp_path / a if a in ("out", "m.skcross") else a for a in args]
+    _interrupted(*_sigint_during_training(tmp_path, *args))
+    assert list(tmp_path.iterdir()) == []  # no results, figures, model or staging folder
