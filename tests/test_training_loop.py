@@ -113,6 +113,8 @@ def test_classifier_net_is_stock_skorch_with_the_tensor_batches():
     # skorch's classifier, with only the loss's reduction its own (per-pose weights)
     assert type(net) is _PoseNet and isinstance(net, NeuralNetClassifier)
     assert net.get_params()["criterion__reduction"] == "none"
+    # ... and its fit loop, which lets Ctrl-C through (issue 22)
+    assert "fit_loop" in vars(_PoseNet)
     assert net.iterator_train is _TensorBatches and net.iterator_valid is _TensorBatches
     assert net.get_params()["iterator_train__shuffle"] is True
 

@@ -11,7 +11,7 @@ import numpy as np
 import pandas as pd
 from sklearn.utils import Bunch
 
-from .._classes import CLASSES
+from .._classes import CLASSES, check_groups
 from .._io import read_table
 from ..pose._input import looks_like_layout
 from ..pose._layouts import available_layouts, get_layout, keypoint_columns
@@ -237,10 +237,13 @@ def load_pose_table(
             f"{source}: no labelled pose is left of its {report.total} rows ({removed})."
         )
     kept = frame[keep]
-    check_numbers(kept, columns, source)
+    check_numbers(kept, columns, source, finite=True)
     X = kept[columns]
     y = kept[label_column].to_numpy(dtype=object)
     groups = None if group_column is None else kept[group_column].to_numpy()
+    if groups is not None:
+        # no pose without its pedestrian, as compare_models and train_model require
+        check_groups(groups, f"{source} column {group_column!r}")
     counts = pd.Series(y).value_counts()
     names = [c for c in CLASSES if c in counts.index]
     names += sorted((v for v in counts.index if v not in CLASSES), key=str)

@@ -22,10 +22,11 @@ import time
 import warnings
 from pathlib import Path
 
-from .._argtypes import n_jobs, positive_int
+from .._argtypes import capped_n_jobs, n_jobs, positive_int
 from .._io import (
     CommandError,
     atomic_output,
+    check_not_an_input,
     check_output_file,
     check_output_folder,
     output_folder,
@@ -46,6 +47,8 @@ _FILE_SUFFIXES = {".csv": "csv", ".parquet": "parquet", ".pq": "parquet"}
 # output columns of identifiers: integers or text, as the input has them
 _ID_OUTPUT_COLUMNS = ("track", "ped_id")
 _PROGRESS_SECONDS = 0.5
+# videos looked at ahead to tell how many workers they need (a cluster's --n-jobs)
+_MOST_AHEAD = 4096
 
 
 def register(subparsers):
@@ -232,7 +235,10 @@ def _check(args):
             f"{args.out}: unknown output suffix {args.out.suffix!r}; use .csv or .parquet, "
             "or a folder name (no suffix) for one file per video."
         )
-    _check_not_overlapping(source, args.out, out_kind is None)
+    # the one rule of every command: no output is, holds or lies in an input
+    check_not_an_input(
+        args.out, [("input", source), ("--model", args.model)], folder=out_kind is None
+    )
     if out_kind is not None and args.out_format not in (None, out_kind):
         raise CommandError(
             f"--out-format {args.out_format} contradicts --out {args.out} (a {out_kind} file); "
@@ -333,24 +339,6 @@ def _track_column(args, fmt, source):
     return "track"
 
 
-def _check_not_overlapping(source, out, out_is_folder):
-    """The output must not be the input, and a folder output (replaced whole) must not
-    hold it or lie in it (a later run would read its files as input)."""
-    source_path, out_path = source.resolve(), out.resolve()
-    if out_path == source_path:
-        raise CommandError(f"--out {out} is the input {source}; give another output name.")
-    if out_is_folder and source_path.is_relative_to(out_path):
-        raise CommandError(
-            f"--out {out} is replaced whole by each run, and it holds the input {source}; "
-            "give another output folder."
-        )
-    if source.is_dir() and out_path.is_relative_to(source_path):
-        raise CommandError(
-            f"--out {out} is inside the input folder {source}, where a later run would "
-            "read it as input; write it elsewhere."
-        )
-
-
 def _image_size(text):
     match = re.fullmatch(r"\s*(\d+)\s*[xX,]\s*(\d+)\s*", text)
     if match is None or min(int(match[1]), int(match[2])) == 0:
@@ -379,7 +367,18 @@ def _predict_video(unit, predictor):
 
 
 def _results(videos, predictor, n_jobs, scheduler):
-    """``(video, result table)`` per video, in input order; in parallel when asked."""
+    """``(video, result table)`` per video, in input order; in parallel when asked,
+    with no more workers than videos and (locally) cores."""
+    if n_jobs not in (None, 1):
+        # the videos to come, up to one more than the workers that could take them
+        from joblib import cpu_count
+
+        videos = iter(videos)
+        most = cpu_count() if scheduler is None or n_jobs == -1 else n_jobs
+        ahead = list(itertools.islice(videos, min(most, _MOST_AHEAD) + 1))
+        n_jobs = capped_n_jobs(n_jobs, len(ahead), command="predict", tasks="videos",
+                               local=scheduler is None, more=len(ahead) > most)  # fmt: skip
+        videos = itertools.chain(ahead, videos)
     if scheduler is None and n_jobs in (None, 1):
         for unit in videos:
             yield _predict_video(unit, predictor)

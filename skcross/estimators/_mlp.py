@@ -21,7 +21,7 @@ from torch import nn
 
 from .._persistence import _VersionedPickleMixin
 from ..pose._layouts import STABLE_KEYPOINTS
-from ..pose._validation import format_rows, validate_fitted_input
+from ..pose._validation import check_class_labels, format_rows, validate_fitted_input
 
 __all__ = ["PoseMLP", "PoseMLPClassifier"]
 
@@ -121,6 +121,12 @@ class PoseMLP(nn.Module):
         return self.layers(X)
 
 
+class _TrainingInterrupted(BaseException):
+    """Carries a KeyboardInterrupt out of skorch's ``partial_fit``, which catches
+    KeyboardInterrupt around its fit loop and returns as if training had finished.
+    A BaseException, like KeyboardInterrupt, so no ``except Exception`` holds it."""
+
+
 def make_pose_net(module_params, n_classes, device, **net_params):
     """The skorch net around a :class:`PoseMLP`: how fit builds it and a model file restores it.
 
@@ -167,7 +173,18 @@ class _PoseNet(NeuralNetClassifier):
     (``{"X": poses, "sample_weight": weights}``) and :meth:`get_loss` takes the
     weighted mean. Unweighted input (a plain array) gets the plain mean, the
     loss of ``nn.CrossEntropyLoss()``; :meth:`infer` hands the module the poses
-    alone."""
+    alone.
+
+    Its public ``fit_loop`` lets Ctrl-C through: skorch (``NeuralNet.partial_fit``)
+    stops training on KeyboardInterrupt and returns normally, leaving a
+    half-trained net that looks fitted; here it raises :class:`_TrainingInterrupted`
+    instead, which :meth:`PoseMLPClassifier.fit` turns back into a KeyboardInterrupt."""
+
+    def fit_loop(self, X, y=None, epochs=None, **fit_params):
+        try:
+            return super().fit_loop(X, y, epochs, **fit_params)
+        except KeyboardInterrupt:
+            raise _TrainingInterrupted from None
 
     def infer(self, x, **fit_params):
         if isinstance(x, Mapping):
@@ -525,7 +542,8 @@ class PoseMLPClassifier(_VersionedPickleMixin, ClassifierMixin, BaseEstimator):
 
     Notes
     -----
-    ``net_`` is a stock skorch ``NeuralNetClassifier`` whose ``iterator_train``
+    ``net_`` is a skorch ``NeuralNetClassifier`` (whose ``fit_loop`` lets
+    Ctrl-C through, see below) whose ``iterator_train``
     and ``iterator_valid`` slice batches straight from tensors instead of
     collating samples one by one; that is what brings training near a
     hand-written torch loop (``benchmarks/bench_training.py``).
@@ -540,6 +558,13 @@ class PoseMLPClassifier(_VersionedPickleMixin, ClassifierMixin, BaseEstimator):
     ``torch.Generator`` seeded from ``random_state`` and go into the training
     batches through skorch's ``iterator_train``; validation batches and
     :meth:`predict` never drop anything.
+
+    Ctrl-C (KeyboardInterrupt) while :meth:`fit` trains is an interruption,
+    not an early stop: skorch's own fit would return a half-trained net as if
+    it had finished, so :meth:`fit` re-raises KeyboardInterrupt and leaves
+    the classifier unfitted (every learned attribute removed, also those of
+    an earlier fit), and a pipeline, search or ``skcross train`` / ``compare``
+    / ``tte`` around it stops too (``docs/guarantees.rst``).
 
     A training loss that becomes NaN or infinite (a diverging learning rate,
     huge inputs) stops :meth:`fit` with a ``ValueError``. :meth:`predict`
@@ -663,6 +688,7 @@ class PoseMLPClassifier(_VersionedPickleMixin, ClassifierMixin, BaseEstimator):
             For weights that are negative, NaN or infinite, all zero, of the
             wrong length, or a ``class_weight`` naming a label ``y`` lacks.
         """
+        check_class_labels(y)  # sortable: no missing label, no text among numbers
         X, y = validate_data(
             self,
             X,
@@ -726,9 +752,16 @@ class PoseMLPClassifier(_VersionedPickleMixin, ClassifierMixin, BaseEstimator):
         if valid is None:  # no valid_acc column without validation data
             net.set_params(callbacks__valid_acc=None)
         # initialization, shuffling and dropout all draw from this seed
-        with _SEEDED_FIT, torch.random.fork_rng(devices=[]):
-            torch.manual_seed(seed)
-            net.fit(X_train, y_train)
+        try:
+            with _SEEDED_FIT, torch.random.fork_rng(devices=[]):
+                torch.manual_seed(seed)
+                net.fit(X_train, y_train)
+        except (KeyboardInterrupt, _TrainingInterrupted):
+            self._forget_fit()  # an interrupted fit leaves no half-trained model
+            raise KeyboardInterrupt(
+                f"PoseMLPClassifier.fit interrupted after {max(len(net.history) - 1, 0)} of "
+                f"{self.max_epochs} epochs; the classifier is not fitted."
+            ) from None
         self.net_ = net
         return self
 
@@ -771,6 +804,11 @@ class PoseMLPClassifier(_VersionedPickleMixin, ClassifierMixin, BaseEstimator):
                 "sample_weight times class_weight is zero for every pose: nothing to learn from."
             )
         return (weights * (len(weights) / total)).astype(np.float32)
+
+    def _forget_fit(self):
+        """Drop every learned attribute, so an interrupted fit is no fit at all."""
+        for name in [key for key in vars(self) if key.endswith("_") and not key.startswith("_")]:
+            delattr(self, name)
 
     def _standardization(self, X):
         """PoseMLP's ``input_mean`` / ``input_scale``: per-column mean and

@@ -27,14 +27,16 @@ import time
 from argparse import BooleanOptionalAction
 from pathlib import Path
 
-from .._io import _write_json, check_output_file
+from .._io import _write_json, check_not_an_input, check_output_file
 from .._pipelines import canonical_model_name
 from .._pose_data_cli import (
     add_labels_argument,
     add_pose_data_arguments,
     check_source_args,
     load_pose_data,
+    pose_data_inputs,
 )
+from ._cli_model_files import check_model_file_output
 
 __all__ = ["register", "run_train"]
 
@@ -133,6 +135,9 @@ def _check_args(args):
         raise FileNotFoundError(f"--openpose {args.openpose}: no such folder or file.")
     check_output_file(args.out, "--out")
     check_output_file(metrics_path(args.out), "--out's metrics file")
+    check_model_file_output(args.out, "--out")
+    for output in (args.out, metrics_path(args.out)):
+        check_not_an_input(output, pose_data_inputs(args))
 
 
 def metrics_path(out):

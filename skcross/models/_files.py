@@ -34,6 +34,7 @@ import lzma
 import warnings
 import zipfile
 import zlib
+from collections import Counter
 from pathlib import Path
 
 import numpy as np
@@ -63,6 +64,20 @@ _ESTIMATOR = "estimator.skops"
 _PREDICTOR = "predictor.json"
 _PREDICTOR_ARRAYS = "predictor/"  # one <name>.npy per array
 _KINDS = ("pipeline", "predictor")
+
+#: Limits on what a model file may inflate to, checked on the sizes its ZIP
+#: directory declares before any member is inflated, and again while one is
+#: read (a directory may lie): no member above ``MEMBER_LIMIT`` bytes
+#: (``metadata.json`` above ``METADATA_LIMIT``), all members together at most
+#: ``TOTAL_LIMIT``, and no member larger than 1 MiB inflating to more than
+#: ``RATIO_LIMIT`` times its compressed size (the paper MLP's member is 2.4 MB
+#: at a ratio near 1; a ZIP bomb's is near 1000).
+MEMBER_LIMIT = 256 << 20
+METADATA_LIMIT = 16 << 20
+TOTAL_LIMIT = 512 << 20
+RATIO_LIMIT = 100
+_RATIO_FROM = 1 << 20
+_READ_BLOCK = 1 << 20
 # fixed member dates, so the archive depends only on its content
 _ZIP_DATE = (1980, 1, 1, 0, 0, 0)
 
@@ -342,12 +357,14 @@ def _read_predictor(archive, path):
     from ..deploy._compiled import CompiledPipeline, parts_from_record
 
     try:
-        description = json.loads(archive.read(_PREDICTOR))
+        description = json.loads(_read_member(archive, _PREDICTOR, path))
         arrays = {}
         for name in archive.namelist():
             if name.startswith(_PREDICTOR_ARRAYS) and name.endswith(".npy"):
                 key = name[len(_PREDICTOR_ARRAYS) : -len(".npy")]
-                arrays[key] = np.load(io.BytesIO(archive.read(name)), allow_pickle=False)
+                arrays[key] = np.load(
+                    io.BytesIO(_read_member(archive, name, path)), allow_pickle=False
+                )
         if not isinstance(description, dict):
             raise ValueError("its description is not a JSON object")
         return CompiledPipeline(parts_from_record(description, arrays))
@@ -428,6 +445,86 @@ def _holds_a_pickle(file):
     return False
 
 
+def _member_limit(name):
+    return METADATA_LIMIT if name == _METADATA else MEMBER_LIMIT
+
+
+def _check_members(archive, path):
+    """Refuse a model file whose members could exhaust memory, or are ambiguous,
+    before any is inflated: the one check of every member, whatever its name.
+
+    A name twice (``unzip -p`` shows one copy, Python's reader another), a
+    member declared above its limit, all of them above :data:`TOTAL_LIMIT`,
+    or one compressed more than :data:`RATIO_LIMIT` to one.
+    """
+    infos = archive.infolist()
+    counts = Counter(info.filename for info in infos)
+    twice = sorted(name for name, count in counts.items() if count > 1)
+    if twice:
+        raise ValueError(
+            f"{path} holds {', '.join(twice)} more than once; a model file holds each member "
+            "once (which copy a reader takes differs), so it was edited or is damaged."
+        )
+    for info in infos:
+        limit = _member_limit(info.filename)
+        if info.file_size > limit:
+            raise ValueError(
+                f"{path}: its member {info.filename} would inflate to {info.file_size:,} "
+                f"bytes, above the model-file limit of {limit:,}; it is not a model "
+                "skcross wrote (docs/guarantees.rst, model files)."
+            )
+        ratio = info.file_size / max(info.compress_size, 1)
+        if info.file_size > _RATIO_FROM and ratio > RATIO_LIMIT:
+            raise ValueError(
+                f"{path}: its member {info.filename} inflates {ratio:,.0f} times (from "
+                f"{info.compress_size:,} to {info.file_size:,} bytes), above the model-file "
+                f"limit of {RATIO_LIMIT}; it is not a model skcross wrote."
+            )
+    total = sum(info.file_size for info in infos)
+    if total > TOTAL_LIMIT:
+        raise ValueError(
+            f"{path}: its members would inflate to {total:,} bytes together, above the "
+            f"model-file limit of {TOTAL_LIMIT:,}."
+        )
+
+
+def _read_member(archive, name, path):
+    """The bytes of one member, read within its limit (even if the ZIP directory
+    understates its size); a damaged member is a ValueError naming the file."""
+    limit = _member_limit(name)
+    blocks, size = [], 0
+    try:
+        with archive.open(name) as member:
+            while block := member.read(_READ_BLOCK):
+                size += len(block)
+                if size > limit:
+                    raise ValueError(
+                        f"{path}: its member {name} inflates to more than the model-file "
+                        f"limit of {limit:,} bytes."
+                    )
+                blocks.append(block)
+    except (zipfile.BadZipFile, zlib.error, EOFError, OSError, NotImplementedError) as error:
+        raise ValueError(_damaged(path, error)) from None
+    return b"".join(blocks)
+
+
+def _check_skops_members(stored, path):
+    """The limits of :func:`_check_members` on the ZIP archive skops writes (the
+    estimator's schema and arrays), before skops inflates any of it."""
+    try:
+        with zipfile.ZipFile(io.BytesIO(stored)) as inner:
+            _check_members(inner, f"{path} ({_ESTIMATOR})")
+    except zipfile.BadZipFile as error:
+        raise ValueError(_damaged(path, error)) from None
+
+
+def _damaged(path, error):
+    return (
+        f"{path} is damaged ({error}); it is not the model file skcross wrote: copy it "
+        "again or write it anew with skcross train / skcross.save_model."
+    )
+
+
 def _open(path):
     """The archive of a model file, or a clear error naming the file."""
     path = Path(path)
@@ -447,18 +544,25 @@ def _open(path):
             f"{path} is not a skcross model file (not a ZIP archive); write model files "
             "with skcross.save_model or skcross train."
         ) from None
-    names = set(archive.namelist())
-    if not {_METADATA, _ESTIMATOR} <= names:
+    except (EOFError, OSError, ValueError, NotImplementedError) as error:  # a bad directory
+        raise ValueError(_damaged(path, error)) from None
+    try:
+        _check_members(archive, path)
+        names = set(archive.namelist())
+        if not {_METADATA, _ESTIMATOR} <= names:
+            raise ValueError(
+                f"{path} is not a skcross model file: it lacks {_METADATA} / {_ESTIMATOR}."
+            )
+    except BaseException:
         archive.close()
-        raise ValueError(
-            f"{path} is not a skcross model file: it lacks {_METADATA} / {_ESTIMATOR}."
-        )
+        raise
     return archive
 
 
 def _read_metadata(archive, path):
+    text = _read_member(archive, _METADATA, path)
     try:
-        metadata = json.loads(archive.read(_METADATA))
+        metadata = json.loads(text)
     except ValueError as error:
         raise ValueError(f"{path}: {_METADATA} is not valid JSON ({error}).") from None
     if not isinstance(metadata, dict) or metadata.get("format") != FORMAT:
@@ -586,7 +690,7 @@ def load_model(path=None, *, kind="pipeline", trusted=None, return_metadata=Fals
         if light:
             model = _read_predictor(archive, path)
         else:
-            stored = archive.read(_ESTIMATOR)
+            stored = _read_member(archive, _ESTIMATOR, path)
     written_by = metadata.get("skcross_version")
     if written_by != __version__:
         warnings.warn(
@@ -619,6 +723,12 @@ def load_model(path=None, *, kind="pipeline", trusted=None, return_metadata=Fals
             f"{path}: its metadata says layout {recorded!r} but its model reads "
             f"{found!r} poses; the file was edited or is damaged."
         )
+    recorded, classes = metadata.get("classes"), getattr(model, "classes_", None)
+    if recorded is not None and classes is not None and recorded != [_plain(c) for c in classes]:
+        raise ValueError(
+            f"{path}: its metadata says classes {recorded!r} but its model predicts "
+            f"{[_plain(c) for c in classes]!r}; the file was edited or is damaged."
+        )
     return (model, metadata) if return_metadata else model
 
 
@@ -627,6 +737,7 @@ def _load_estimator(stored, path, trusted):
     import skops.io as sio
 
     allowed = _trusted_types() | set(trusted or ())
+    _check_skops_members(stored, path)
     try:
         untrusted = sio.get_untrusted_types(data=stored)
     except Exception as error:
@@ -640,7 +751,10 @@ def _load_estimator(stored, path, trusted):
     with warnings.catch_warnings():
         # the file's own version check covers the estimators inside it
         warnings.simplefilter("ignore", InconsistentSkcrossVersionWarning)
-        model = sio.loads(stored, trusted=sorted(set(untrusted)))
+        try:
+            model = sio.loads(stored, trusted=sorted(set(untrusted)))
+        except Exception as error:  # a crafted file: its checksums hold, its content not
+            raise ValueError(f"{path}: its estimator cannot be read ({error}).") from None
     for mlp in _mlps(model):
         if isinstance(getattr(mlp, "net_", None), _MLPWeights):
             _restore_net(mlp, path)

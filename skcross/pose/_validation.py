@@ -9,7 +9,15 @@ other input goes through ``validate_data`` unchanged.
 
 import numpy as np
 
-__all__ = ["check_numbers", "format_rows", "validate_fitted_input"]
+__all__ = [
+    "as_float_columns",
+    "check_class_labels",
+    "check_no_missing",
+    "check_numbers",
+    "format_rows",
+    "int64_values",
+    "validate_fitted_input",
+]
 
 
 def format_rows(rows, limit=20):
@@ -19,13 +27,91 @@ def format_rows(rows, limit=20):
     return ", ".join(map(str, rows[:limit])) + (f" and {more} more" if more > 0 else "")
 
 
-def check_numbers(table, columns, source):
+def int64_values(values):
+    """``(integers, bad)``: ``values`` as int64, and where they are not whole numbers
+    that fit int64 (text, missing, a fraction, 1e20): the one rule of frame numbers
+    in tables, readers and the track linker.
+
+    Integers are taken as they are, never through float64, so frame
+    ``2**53 + 1`` stays itself; ``bad`` entries hold 0 in ``integers``.
+
+    Examples
+    --------
+    >>> from skcross.pose._validation import int64_values
+    >>> ints, bad = int64_values([2**53 + 1, 7])
+    >>> ints.tolist(), bad.tolist()
+    ([9007199254740993, 7], [False, False])
+    >>> int64_values([1.0, 1.5, 1e20, None, "x"])[1].tolist()
+    [False, True, True, True, True]
+    """
+    import pandas as pd
+
+    numbers = pd.to_numeric(pd.Series(values), errors="coerce")
+    missing = numbers.isna().to_numpy()
+    if numbers.dtype.kind in "iu" or (numbers.dtype.kind == "O" and not missing.any()):
+        try:  # integer columns, and Python ints beyond int64 (an object column)
+            as_int = [int(v) for v in numbers] if numbers.dtype.kind == "O" else numbers
+            big = np.asarray([not -(2**63) <= int(v) < 2**63 for v in as_int], dtype=bool)
+            if not big.any():
+                return np.asarray(as_int, dtype=np.int64).reshape(-1), big
+            return np.where(big, 0, np.asarray(as_int, dtype=object)).astype(np.int64), big
+        except (TypeError, ValueError):
+            pass
+    floats = numbers.to_numpy(dtype=np.float64, na_value=np.nan)
+    bad = ~(np.isfinite(floats) & (floats % 1 == 0) & (np.abs(floats) < 2.0**63))
+    return np.where(bad, 0, floats).astype(np.int64), bad
+
+
+def check_class_labels(y, name="y"):
+    """Class labels a classifier can sort: none missing (None, NaN, ``pd.NA``), and
+    all text or all not text (``"C"`` and ``1`` cannot be ordered). The one rule
+    of every skcross ``fit`` (the pipelines' first step and
+    :class:`~skcross.PoseMLPClassifier`); raises ValueError naming rows.
+
+    Examples
+    --------
+    >>> from skcross.pose._validation import check_class_labels
+    >>> check_class_labels(["C", 1, "NC"])
+    Traceback (most recent call last):
+    ...
+    ValueError: y mixes text and other labels ('C' at row 0, 1 at row 1); ...
+    """
+    if y is None:  # no labels at all: scikit-learn's validation says so
+        return
+    values = (y if isinstance(y, np.ndarray) else np.asarray(y, dtype=object)).reshape(-1)
+    check_no_missing(name, values)
+    if values.dtype.kind != "O":  # numbers, or numpy text: one kind
+        return
+    text = np.fromiter((isinstance(v, str) for v in values), dtype=bool, count=len(values))
+    if text.any() and not text.all():
+        i, j = int(np.flatnonzero(text)[0]), int(np.flatnonzero(~text)[0])
+        raise ValueError(
+            f"{name} mixes text and other labels ({values[i]!r} at row {i}, {values[j]!r} "
+            f"at row {j}); labels must all be text (such as 'C') or all numbers."
+        )
+
+
+def check_no_missing(name, values):
+    """Missing labels or pedestrian ids would crash deep inside the splitters."""
+    import pandas as pd
+
+    rows = np.flatnonzero(pd.isna(values))
+    if rows.size:
+        raise ValueError(
+            f"{name} has {rows.size} missing value(s) (NaN/None) at row(s) "
+            f"{format_rows(rows)}; "
+            "drop those poses or fill them in first."
+        )
+
+
+def check_numbers(table, columns, source, *, finite=False):
     """Raise a ValueError naming ``source``, the column and its rows when a value
     in one of ``columns`` of a table read from a file is not a number.
 
     Rows are ``table``'s index labels: the file's rows, counted from 0 with the
     header excluded, as the readers give them. Missing values (empty cells,
-    NaN) are numbers here: they mark missing keypoints.
+    NaN) are numbers here: they mark missing keypoints. With ``finite=True``
+    an infinite value is refused too (keypoints and boxes).
 
     Examples
     --------
@@ -41,15 +127,54 @@ def check_numbers(table, columns, source):
 
     for column in columns:
         values = table[column]
-        if pd.api.types.is_numeric_dtype(values):
-            continue
-        bad = (pd.to_numeric(values, errors="coerce").isna() & values.notna()).to_numpy()
-        if bad.any():
-            raise ValueError(
-                f"{source}: column {column!r} holds values that are not numbers at row(s) "
-                f"{format_rows(table.index[bad])} (rows count from 0, header excluded), "
-                f"e.g. {values[bad].head(3).tolist()}."
+        numbers = values if pd.api.types.is_numeric_dtype(values) else None
+        if numbers is None:
+            numbers = pd.to_numeric(values, errors="coerce")
+            bad = (numbers.isna() & values.notna()).to_numpy()
+            if bad.any():
+                raise ValueError(
+                    f"{source}: column {column!r} holds values that are not numbers at "
+                    f"row(s) {format_rows(table.index[bad])} (rows count from 0, header "
+                    f"excluded), e.g. {values[bad].head(3).tolist()}."
+                )
+        if finite and numbers.dtype.kind == "f":
+            infinite = np.isinf(numbers.to_numpy(dtype=np.float64, na_value=np.nan))
+            if infinite.any():
+                raise ValueError(
+                    f"{source}: column {column!r} holds infinite values at row(s) "
+                    f"{format_rows(table.index[infinite])} (rows count from 0, header "
+                    "excluded); a missing keypoint is empty (NaN) or has confidence 0."
+                )
+
+
+def as_float_columns(table, columns, source):
+    """``table`` with ``columns`` as float64, every missing value (None, NaN,
+    ``pd.NA`` of an object or nullable column) NaN; a value that is not a number
+    raises :func:`check_numbers`' error naming the column and the rows.
+
+    Examples
+    --------
+    >>> import pandas as pd
+    >>> from skcross.pose._validation import as_float_columns
+    >>> table = pd.DataFrame({"neck_x": [1.5, pd.NA, None]}, dtype=object)
+    >>> as_float_columns(table, ["neck_x"], "poses")["neck_x"].tolist()
+    [1.5, nan, nan]
+    """
+    import pandas as pd
+
+    dtypes = table.dtypes
+    odd = [column for column in columns if dtypes[column] != np.float64]
+    if not odd:
+        return table
+    check_numbers(table, odd, source)
+    return table.assign(
+        **{
+            column: pd.to_numeric(table[column], errors="coerce").to_numpy(
+                dtype=np.float64, na_value=np.nan
             )
+            for column in odd
+        }
+    )
 
 
 def validate_fitted_input(estimator, X, *, dtype, allow_nan):
