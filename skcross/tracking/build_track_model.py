@@ -70,7 +70,9 @@ def jaad_track_table(poses, *, model=None, per_pose="auto", folds=5, label="labe
     per_pose : {"auto", "builtin", "oof"}, default="auto"
         ``"builtin"``: the model's probabilities as they are; ``"oof"``: the
         train videos' probabilities out-of-fold (``folds`` grouped-by-video
-        folds of a clone of ``model``), the other videos' from ``model``;
+        folds of a clone of ``model``; of the built-in model's recipe, with its
+        weights and synthetic share, when ``model`` is the built-in one trained on
+        real poses), the other videos' from ``model``;
         ``"auto"``: ``"builtin"`` for a model trained on synthetic data only
         (by its metadata), else ``"oof"``.
     folds : int, default=5
@@ -90,12 +92,18 @@ def jaad_track_table(poses, *, model=None, per_pose="auto", folds=5, label="labe
     from sklearn.model_selection import GroupKFold
 
     from .._pipelines import usable_mask
+    from ..models._builtin import fit_recipe
     from ..models._files import load_model, read_model_metadata
     from ..pose._convert import in_model_layout
 
+    recipe = None
     if model is None:
         model = load_model()
-        mode = _per_pose_mode(read_model_metadata()) if per_pose == "auto" else per_pose
+        metadata = read_model_metadata()
+        mode = _per_pose_mode(metadata) if per_pose == "auto" else per_pose
+        # the built-in model's own recipe (its real-data weights, synthetic share, mirror
+        # flips) for the folds, so that the out-of-fold probabilities are the shipped model's kind
+        recipe = metadata.get("recipe") if "real" in metadata.get("recipe", {}) else None
     else:
         mode = "builtin" if per_pose == "auto" else per_pose
     poses = poses.reset_index(drop=True)
@@ -116,7 +124,12 @@ def jaad_track_table(poses, *, model=None, per_pose="auto", folds=5, label="labe
         for fit_rows, held in GroupKFold(folds).split(train, groups=poses["video"].iloc[train]):
             fit_rows = train[fit_rows]
             fit_rows = fit_rows[labels.iloc[fit_rows].notna().to_numpy()]
-            fold = clone(model).fit(X.iloc[fit_rows], labels.iloc[fit_rows].to_numpy(dtype=object))
+            if recipe is not None:
+                fold = fit_recipe(recipe, poses.iloc[fit_rows])
+            else:
+                fold = clone(model).fit(
+                    X.iloc[fit_rows], labels.iloc[fit_rows].to_numpy(dtype=object)
+                )
             fill(fold, train[held])
         fill(model, np.flatnonzero((poses["split"] != "train").to_numpy()))
     else:
