@@ -9,6 +9,7 @@ import warnings
 import zipfile
 
 import numpy as np
+import pandas as pd
 import pytest
 
 from skcross import load_model, make_logreg_baseline, read_model_metadata, save_model
@@ -156,6 +157,9 @@ def test_predict_with_a_damaged_model_is_one_line(model_file, tmp_path, capsys):
     damaged = tmp_path / "damaged.skcross"
     damaged.write_bytes(bytes(data))
     poses = write_poses_csv(tmp_path / "poses.csv", n_pedestrians=2, poses_per_pedestrian=2)
+    # predict reads its first video before the model: a table of frames
+    table = pd.read_csv(poses)
+    table.assign(video="v", frame=range(len(table))).to_csv(poses, index=False)
     out = tmp_path / "s.csv"
     code = main(["predict", str(poses), "--model", str(damaged), "--out", str(out), "--quiet"])
     assert code == 2

@@ -272,6 +272,11 @@ def test_confidence_0_is_missing_for_a_model_without_confidences(fitted):
     for name, proba in got.items():
         bad = np.abs(proba - expected).max(axis=1) > 1e-6
         assert not bad.any(), (name, [n for n, b in zip(names, bad, strict=True) if b])
-    want = [expected_normalizable(case, layout, *fitted[0][3:5]) for case in cases]
+    # a model fitted on x, y alone reads a table's confidences for 0 only: a keypoint at
+    # (0, 0) is missing to it whatever its confidence (as its x, y alone say)
+    want = [
+        expected_normalizable(case, layout, *fitted[0][3:5], confidence="(0, 0)" not in case.name)
+        for case in cases
+    ]
     for model in (pipe, fast):
         assert usable_mask(model, frame).tolist() == want
