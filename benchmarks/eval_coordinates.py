@@ -32,8 +32,14 @@ def _states(model, table):
 
 def _zeros_unchanged(root, model):
     """Share of the sample's states unchanged when its missing keypoints are (0, 0)
-    and it has no confidences (``skcross predict`` fills them in as 1 / 0)."""
+    and it has no confidences (``skcross predict`` fills them in as 1 / 0). The
+    model's confidence threshold is set aside on both sides: without confidences
+    nothing is below it, and the question here is the (0, 0) convention alone."""
+    import copy
+
     from skcross import convert_layout, keypoint_columns, usable_mask
+
+    model = copy.deepcopy(model).set_params(select__min_confidence=None)
     from skcross.datasets import read_openpose
     from skcross.pose._input import with_unit_confidences
 
