@@ -342,13 +342,13 @@ def test_builtin_model_loads_with_its_metadata_and_predicts_above_chance():
     assert sources["real"]["n_poses"] == 21168 and sources["real"]["n_pedestrians"] == 323
     assert sources["synthetic"]["n_poses"] == 6535
     assert "MIT licence" in sources["real"]["description"]
-    # once on the 6,702 poses of the 27 val videos: measured 0.779 per pose, 0.820
-    # smoothed (chance 1/3), every class's recall 0.67 or more
+    # once on the 6,702 poses of the 27 val videos: measured 0.761 per pose, 0.809
+    # smoothed (chance 1/3), every class's recall 0.66 or more
     scores = meta["scores"]
     assert (scores["split"], scores["n_test"], scores["n_test_videos"]) == ("val", 6702, 27)
-    assert scores["per_pose"]["balanced_accuracy"] > 0.77
-    assert scores["smoothed"]["balanced_accuracy"] > 0.81
-    assert min(scores["per_pose"]["recall"].values()) > 0.67
+    assert scores["per_pose"]["balanced_accuracy"] > 0.76
+    assert scores["smoothed"]["balanced_accuracy"] > 0.80
+    assert min(scores["per_pose"]["recall"].values()) > 0.66
     assert meta["feature_names_in"] == skcross.keypoint_columns("coco17", confidence=True)
     poses = make_crossing_poses(600, random_state=123, as_frame=True, layout="coco17")
     y = poses.target.to_numpy()

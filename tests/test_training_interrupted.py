@@ -89,7 +89,8 @@ def test_train_interrupted_exits_130_and_keeps_the_previous_model(tmp_path, caps
     data = write_poses_csv(tmp_path / "poses.csv", n_pedestrians=10, poses_per_pedestrian=4)
     model = tmp_path / "model.skcross"
     assert main(["train", "--data", str(data), "--out", str(model), *TINY]) == 0
-    before = _digest(model)
+    metrics = tmp_path / "model.metrics.json"  # written beside the model
+    before = _digest(model), _digest(metrics)
     capsys.readouterr()
     with pytest.MonkeyPatch.context() as patch:
         patch.setattr(_mlp._StopOnNonFiniteLoss, "on_epoch_end", _raise_interrupt)
@@ -97,8 +98,9 @@ def test_train_interrupted_exits_130_and_keeps_the_previous_model(tmp_path, caps
     captured = capsys.readouterr()
     assert "interrupted; no partial output was kept" in captured.err
     assert "done" not in captured.err and "written to" not in captured.out
-    assert _digest(model) == before
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["model.skcross", "poses.csv"]
+    assert (_digest(model), _digest(metrics)) == before
+    names = sorted(p.name for p in tmp_path.iterdir())
+    assert names == ["model.metrics.json", "model.skcross", "poses.csv"]
 
 
 def test_compare_interrupted_reports_no_scores(tmp_path, capsys, ctrl_c_at_epoch_2):
