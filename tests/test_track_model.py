@@ -245,7 +245,8 @@ def test_the_rebuild_command_writes_a_model_chosen_by_grouped_cv(
     args = ["--data", str(jaad_alphapose_path), "--out", str(out), "--folds", "2"]
     assert build_track_model.main(args) == 0
     model, meta = load_track_model(out, return_metadata=True)
-    assert meta["per_pose"] == "builtin"  # the built-in per-pose model is synthetic-only
+    # the built-in per-pose model learned from real train poses: its recipe out of fold
+    assert meta["per_pose"] == "oof"
     assert meta["cv_folds"] == "GroupKFold(2) by video" and 0 < meta["cv"]["balanced_accuracy"]
     assert model.half_lives in ((1, 4), (2, 8)) and model.switch_probability in (None, 0.1)
 
