@@ -1,4 +1,4 @@
-"""``skcross predict --smooth``'s default smoother: the built-in track model."""
+"""``skcross predict --smooth --smoother track``: the built-in track model."""
 
 import numpy as np
 import pandas as pd
@@ -39,13 +39,13 @@ def _expected(result, boxes):
     return proba[:, [list(model.classes_).index(c) for c in ["C", "NC", "LONG"]]]
 
 
-def test_smooth_uses_the_track_model_with_the_table_boxes(tmp_path):
+def test_smoother_track_uses_the_track_model_with_the_table_boxes(tmp_path):
     table = _poses(boxes=True)
-    result = _predict(table, tmp_path, "--smooth")
+    result = _predict(table, tmp_path, "--smooth", "--smoother", "track")
     smoothed = result[[f"{p}_smoothed" for p in PROBA]].to_numpy()
     expected = _expected(result, table[["xtl", "ytl", "xbr", "ybr"]].to_numpy())
     np.testing.assert_allclose(smoothed, expected, rtol=1e-6)
-    hmm = _predict(table, tmp_path, "--smooth", "--smoother", "hmm")
+    hmm = _predict(table, tmp_path, "--smooth")  # the default: CrossingStateFilter
     assert not np.allclose(hmm[[f"{p}_smoothed" for p in PROBA]], smoothed)
 
 
@@ -69,6 +69,6 @@ def test_a_model_without_the_three_classes_is_told_to_use_the_hmm(tmp_path, caps
     src = tmp_path / "poses.csv"
     _poses().to_csv(src, index=False)
     args = ["predict", str(src), "--out", str(tmp_path / "o.csv"), "--model", str(path)]
-    assert main([*args, "--smooth"]) == 2
+    assert main([*args, "--smooth", "--smoother", "track"]) == 2
     assert "use --smoother hmm" in capsys.readouterr().err
-    assert main([*args, "--smooth", "--smoother", "hmm"]) == 0
+    assert main([*args, "--smooth"]) == 0

@@ -46,10 +46,10 @@ class VideoPredictor:
         needs neither scikit-learn nor torch).
     smooth : bool
         Add the per-track filtered states and probabilities.
-    smoother : {"track", "hmm"}
-        How: the built-in track model (:class:`~skcross.tracking.TrackStateClassifier`,
-        probabilities and box kinematics; the box columns, else the keypoints' box)
-        or :class:`~skcross.tracking.CrossingStateFilter`.
+    smoother : {"hmm", "track"}
+        How: :class:`~skcross.tracking.CrossingStateFilter`, or the built-in track
+        model (:class:`~skcross.tracking.TrackStateClassifier`, probabilities and box
+        kinematics; the box columns, else the keypoints' box).
     name : str
         How errors name the model (its file).
     track_column : str or None
@@ -68,7 +68,7 @@ class VideoPredictor:
         model,
         *,
         smooth=False,
-        smoother="track",
+        smoother="hmm",
         name="the model",
         track_column="track",
         filter_params=None,

@@ -107,11 +107,11 @@ def register(subparsers):
     )
     parser.add_argument(
         "--smoother",
-        choices=("track", "hmm"),
-        default="track",
-        help="with --smooth: 'track', the built-in track model (TrackStateClassifier: "
-        "probabilities and box kinematics, learned from real JAAD tracks; default), or "
-        "'hmm' (CrossingStateFilter)",
+        choices=("hmm", "track"),
+        default="hmm",
+        help="with --smooth: 'hmm', CrossingStateFilter (default), or 'track', the built-in "
+        "track model (TrackStateClassifier: probabilities and box kinematics, learned from "
+        "real JAAD tracks: steadier states, slower to answer a change)",
     )
     parser.add_argument(
         "--track-column",
