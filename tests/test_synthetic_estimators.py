@@ -15,7 +15,7 @@ from skcross.datasets import (
     make_crossing_poses,
     make_crossing_sequences,
 )
-from skcross.datasets._estimator_noise import OKS_SIGMAS, estimate_keypoints
+from skcross.datasets._simulator._estimator_noise import OKS_SIGMAS, estimate_keypoints
 
 REAL = Path(__file__).parent / "data" / "pie_openpose_set05" / "presence.csv"
 REAL_HEIGHTS = REAL.with_name("stable_y.csv")

@@ -4,10 +4,10 @@ import numpy as np
 import pytest
 
 from skcross.datasets import make_crossing_poses
-from skcross.datasets._camera import place_on_ground, project
-from skcross.datasets._estimator_noise import estimate_keypoints
-from skcross.datasets._motion import cadence, gait_posture, step_length
-from skcross.datasets._skeleton import forward_kinematics, sample_bodies, zero_posture
+from skcross.datasets._simulator._camera import place_on_ground, project
+from skcross.datasets._simulator._estimator_noise import estimate_keypoints
+from skcross.datasets._simulator._motion import cadence, gait_posture, step_length
+from skcross.datasets._simulator._skeleton import forward_kinematics, sample_bodies, zero_posture
 
 
 @pytest.fixture
@@ -169,7 +169,7 @@ def _frontal_spreads(posture_of, bodies):
 def test_standing_feet_are_closer_together_than_the_hips(bodies):
     # real standing pedestrians' (JAAD AlphaPose) knees and ankles are 0.86 and 0.80
     # of their hip width apart; the uncalibrated stance put them at 1.12 and 1.25
-    from skcross.datasets._motion import NC_BEHAVIOURS, sample_stance
+    from skcross.datasets._simulator._motion import NC_BEHAVIOURS, sample_stance
 
     behaviour = np.full(bodies["stature"].size, "still")
     assert "still" in NC_BEHAVIOURS

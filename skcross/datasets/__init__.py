@@ -12,15 +12,15 @@ import lazy_loader as _lazy
 __getattr__, __dir__, _ = _lazy.attach(
     __name__,
     submod_attrs={
-        "_estimator_noise": ["ESTIMATOR_PRESETS", "EstimatorErrorModel"],
+        "_simulator._estimator_noise": ["ESTIMATOR_PRESETS", "EstimatorErrorModel"],
         "_formats": ["POSE_FORMATS", "detect_pose_format", "read_poses"],
         "_filters": ["FilterReport", "filter_poses"],
         "_jaad": ["MAPPINGS", "load_jaad", "load_jaad_boxes"],
         "_pose_table": ["load_pose_table"],
         "_mmpose": ["read_mmpose"],
         "_readers": ["read_alphapose", "read_openpose"],
-        "_sequences": ["TRANSITIONS", "make_crossing_sequences"],
-        "_synthetic": ["PAPER_CLASS_COUNTS", "load_synthetic", "make_crossing_poses"],
+        "_simulator._sequences": ["TRANSITIONS", "make_crossing_sequences"],
+        "_simulator._synthetic": ["PAPER_CLASS_COUNTS", "load_synthetic", "make_crossing_poses"],
         "_ultralytics": ["read_ultralytics"],
     },
 )

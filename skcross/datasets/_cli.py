@@ -40,14 +40,14 @@ def _synth(args):
     check_output_file(args.out)
     kw = dict(layout=args.layout, with_confidence=not args.no_confidence)
     if args.sequences is not None:
-        from ._sequences import make_crossing_sequences
+        from ._simulator._sequences import make_crossing_sequences
 
         # default tracks: frames_before=15 + frames_after=30
         check_memory(args.sequences * 45, f"--sequences {args.sequences}", _FEWER)
         table = make_crossing_sequences(args.sequences, fps=args.fps, random_state=args.seed, **kw)
         what = f"{args.sequences} tracks, {len(table)} frames"
     else:
-        from ._synthetic import load_synthetic, make_crossing_poses
+        from ._simulator._synthetic import load_synthetic, make_crossing_poses
 
         if args.n is None:
             bunch = load_synthetic(as_frame=True, random_state=args.seed, **kw)

@@ -232,7 +232,7 @@ UNUSABLE_REASONS = (
 # of real OpenPose poses (PIE set 05: hips 0.413 and knees 0.713 of the
 # neck-to-ankle span below the neck), lower than Drillis & Contini's hip
 # joint (0.530 H) and knee (0.285 H). The generator's skeleton
-# (skcross.datasets._skeleton) builds its legs from these.
+# (skcross.datasets._simulator._skeleton) builds its legs from these.
 SHOULDER_HEIGHT, HIP_HEIGHT, KNEE_HEIGHT, ANKLE_HEIGHT = 0.818, 0.506, 0.270, 0.039
 #: (keypoint, keypoint, length / H) of the body segments the "body" scale
 #: reads, by position among the 9 stable keypoints: shoulder-hip, hip-knee,

@@ -36,7 +36,7 @@ into walking in the sequences.
 
 import numpy as np
 
-from ..pose._rules import ANKLE_HEIGHT, HIP_HEIGHT, KNEE_HEIGHT
+from ...pose._rules import ANKLE_HEIGHT, HIP_HEIGHT, KNEE_HEIGHT
 
 __all__ = [
     "BODY_KEYPOINTS",

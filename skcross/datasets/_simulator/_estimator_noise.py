@@ -230,7 +230,7 @@ class EstimatorErrorModel:
     The presets are in :data:`ESTIMATOR_PRESETS`; build your own to explore,
     e.g. ``dataclasses.replace(ESTIMATOR_PRESETS["openpose"],
     skeleton_miss_rate=0.0)``. The module docs of
-    ``skcross.datasets._estimator_noise`` give the model and its sources.
+    ``skcross.datasets._simulator._estimator_noise`` give the model and its sources.
 
     Parameters
     ----------

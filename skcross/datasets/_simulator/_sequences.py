@@ -7,7 +7,7 @@ import pandas as pd
 from sklearn.utils import check_random_state
 from sklearn.utils._param_validation import Interval, StrOptions, validate_params
 
-from ..pose._layouts import available_layouts, get_layout, keypoint_columns
+from ...pose._layouts import available_layouts, get_layout, keypoint_columns
 from ._estimator_noise import (
     ESTIMATOR_NAMES,
     EstimatorErrorModel,
