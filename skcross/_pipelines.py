@@ -10,6 +10,9 @@
   ``logreg``; ``paper`` is another name of ``mlp``).
 """
 
+from collections.abc import Callable
+from typing import NamedTuple
+
 from sklearn.base import clone
 from sklearn.impute import SimpleImputer
 from sklearn.linear_model import LogisticRegression
@@ -194,7 +197,7 @@ def make_robust_pipeline(layout="coco18", *, min_confidence=None, **mlp_params):
     )
 
 
-def make_svm_baseline(layout="coco18", *, min_confidence=None, **svc_params):
+def make_svm_baseline(layout="coco18", *, min_confidence=None, probability=False, **svc_params):
     """The SVM on Fang & Lopez's pose features, as a :class:`~sklearn.pipeline.Pipeline`.
 
     The paper cites this as the earlier single-frame approach (Sec. III-A):
@@ -207,7 +210,12 @@ def make_svm_baseline(layout="coco18", *, min_confidence=None, **svc_params):
     - ``impute``: :class:`~sklearn.impute.SimpleImputer` (training mean), for
       the features of missing keypoints;
     - ``scale``: :class:`~sklearn.preprocessing.StandardScaler`;
-    - ``svm``: :class:`~sklearn.svm.SVC` (RBF kernel by default).
+    - ``svm``: :class:`~sklearn.svm.SVC` (RBF kernel by default), or with
+      ``probability=True`` the SVC inside
+      :class:`~sklearn.calibration.CalibratedClassifierCV` (sigmoid,
+      ``ensemble=False``: Platt scaling, what ``SVC(probability=True)`` did
+      before scikit-learn 1.9 deprecated it), so that it gives class
+      probabilities (its parameters are then ``svm__estimator__C`` ...).
 
     Parameters
     ----------
@@ -215,6 +223,9 @@ def make_svm_baseline(layout="coco18", *, min_confidence=None, **svc_params):
         Keypoint layout of the raw poses.
     min_confidence : float or None, default=None
         Keypoints below this confidence count as missing.
+    probability : bool, default=False
+        Platt-calibrate the SVC, for ``predict_proba`` (``skcross train``
+        does, so that every trained model gives probabilities).
     **svc_params
         Passed to :class:`~sklearn.svm.SVC` (``C``, ``gamma``, ``kernel``, ...).
 
@@ -235,14 +246,21 @@ def make_svm_baseline(layout="coco18", *, min_confidence=None, **svc_params):
     ['select', 'normalize', 'fang', 'impute', 'scale', 'svm']
     >>> pipe.get_params()["svm__C"]
     10.0
+    >>> make_svm_baseline(C=10.0, probability=True).get_params()["svm__estimator__C"]
+    10.0
     """
+    svm = SVC(**svc_params)
+    if probability:
+        from sklearn.calibration import CalibratedClassifierCV
+
+        svm = CalibratedClassifierCV(svm, method="sigmoid", ensemble=False)
     return Pipeline(
         pose_steps(layout, min_confidence)
         + [
             ("fang", FangFeatures()),
             impute_step(),
             ("scale", StandardScaler()),
-            ("svm", SVC(**svc_params)),
+            ("svm", svm),
         ]
     )
 
@@ -288,25 +306,32 @@ def make_logreg_baseline(layout="coco18", *, min_confidence=None, **logreg_param
     )
 
 
-_FACTORIES = {
-    "mlp": make_paper_pipeline,
-    "robust": make_robust_pipeline,
-    "svm": make_svm_baseline,
-    "logreg": make_logreg_baseline,
-}
+class _NamedModel(NamedTuple):
+    """One row of the model table: its builder, its other names, the grid
+    :func:`compare_models` searches, and the parameters that make it give class
+    probabilities (what ``skcross train`` builds)."""
 
-# The paper fixes the MLP's recipe (Sec. IV-C), so there is nothing to search;
-# the baselines get small grids over their regularization strength.
-_GRIDS = {
-    "mlp": {},
-    "robust": {},
-    "svm": {"svm__C": [1.0, 10.0]},
-    "logreg": {"logreg__C": [0.0001, 0.001, 0.01, 0.1, 1.0]},
-}
+    factory: Callable
+    aliases: tuple = ()
+    grid: dict = {}
+    probability_params: dict = {}
 
-# other spellings of model names (the one table both ``skcross compare --models``
-# and ``skcross train --model`` read): alias -> the name in _FACTORIES
-_ALIASES = {"paper": "mlp"}
+
+# The one table of named models (``make_model``, ``skcross compare --models``,
+# ``skcross train --model``). The paper fixes the MLP's recipe (Sec. IV-C), so
+# there is nothing to search; the baselines get small grids over their
+# regularization strength.
+_MODELS = {
+    "mlp": _NamedModel(make_paper_pipeline, aliases=("paper",)),
+    "robust": _NamedModel(make_robust_pipeline),
+    "svm": _NamedModel(
+        make_svm_baseline, grid={"svm__C": [1.0, 10.0]}, probability_params={"probability": True}
+    ),
+    "logreg": _NamedModel(
+        make_logreg_baseline, grid={"logreg__C": [0.0001, 0.001, 0.01, 0.1, 1.0]}
+    ),
+}
+_ALIASES = {alias: name for name, row in _MODELS.items() for alias in row.aliases}
 
 
 def available_models():
@@ -323,7 +348,7 @@ def available_models():
     >>> available_models()
     ('mlp', 'robust', 'svm', 'logreg')
     """
-    return tuple(_FACTORIES)
+    return tuple(_MODELS)
 
 
 def model_names_text():
@@ -337,10 +362,16 @@ def model_aliases():
     return tuple(_ALIASES)
 
 
+def probability_params(name):
+    """The parameters of :func:`make_model` that make the named model give class
+    probabilities (``{"probability": True}`` for the SVM, none for the others)."""
+    return dict(_MODELS[canonical_model_name(name)].probability_params)
+
+
 def canonical_model_name(name):
     """The :func:`available_models` name of ``name`` (an alias or itself), or a clear error."""
     canonical = _ALIASES.get(name, name)
-    if canonical not in _FACTORIES:
+    if canonical not in _MODELS:
         raise ValueError(f"Unknown model {name!r}; known models are {model_names_text()}.")
     return canonical
 
@@ -372,7 +403,8 @@ def make_model(name, layout="coco18", *, min_confidence=None, **params):
     >>> make_model("logreg", C=0.1).get_params()["logreg__C"]
     0.1
     """
-    return _FACTORIES[canonical_model_name(name)](layout, min_confidence=min_confidence, **params)
+    factory = _MODELS[canonical_model_name(name)].factory
+    return factory(layout, min_confidence=min_confidence, **params)
 
 
 def default_param_grid(name):
@@ -400,7 +432,8 @@ def default_param_grid(name):
     >>> default_param_grid("svm")
     {'svm__C': [1.0, 10.0]}
     """
-    return {key: list(values) for key, values in _GRIDS[canonical_model_name(name)].items()}
+    grid = _MODELS[canonical_model_name(name)].grid
+    return {key: list(values) for key, values in grid.items()}
 
 
 def usable_mask(model, X):

@@ -178,9 +178,20 @@ def test_train_model_refuses_one_class_and_labels_outside_the_classes(poses):
         train_model(make_trainable_model("logreg"), X, y, groups, labels=("C", "NC", "C"))
 
 
+def test_the_trained_svm_is_make_svm_baseline_with_probabilities(poses):
+    X, y, _ = poses
+    trained = make_trainable_model("svm", params={"C": 10.0})
+    assert trained.get_params()["svm__estimator__C"] == 10.0
+    built = skcross.make_svm_baseline(C=10.0, probability=True, random_state=0)
+    assert repr(built.named_steps["svm"]) == repr(trained.named_steps["svm"])
+    assert not hasattr(skcross.make_svm_baseline(), "predict_proba")
+    proba = built.fit(X, y).predict_proba(X)
+    np.testing.assert_allclose(proba.sum(axis=1), 1.0)
+
+
 @pytest.mark.parametrize("alias, name", [("paper", "mlp"), ("mlp", "mlp")])
 def test_make_trainable_model_and_make_model_take_every_name(alias, name):
-    assert skcross.models.TRAINABLE_MODELS[alias] == name
+    assert name in skcross.available_models()
     built = make_trainable_model(alias, params=TINY_MLP)
     assert list(built.named_steps) == list(skcross.make_model(alias).named_steps)
     assert skcross.default_param_grid(alias) == skcross.default_param_grid(name)

@@ -24,14 +24,13 @@ __getattr__, __dir__, _ = _lazy.attach(
             "read_model_metadata",
             "save_model",
         ],
-        "_training": ["TRAINABLE_MODELS", "make_trainable_model", "train_model"],
+        "_training": ["make_trainable_model", "train_model"],
     },
 )
 
 __all__ = [
     "BUILTIN_MODEL",
     "BUILTIN_RECIPE",
-    "TRAINABLE_MODELS",
     "build_builtin_model",
     "load_model",
     "make_trainable_model",

@@ -10,15 +10,9 @@ import numpy as np
 import pandas as pd
 
 from .._classes import CLASSES, check_class_groups, check_groups, check_labels
-from .._pipelines import available_models, canonical_model_name, make_model, model_aliases
+from .._pipelines import make_model, probability_params
 
-__all__ = ["TRAINABLE_MODELS", "make_trainable_model", "train_model"]
-
-#: ``skcross train --model`` names -> :func:`skcross.make_model` names: every
-#: name of :func:`skcross.available_models`, and its aliases (``"paper"``).
-TRAINABLE_MODELS = {
-    name: canonical_model_name(name) for name in (*available_models(), *model_aliases())
-}
+__all__ = ["make_trainable_model", "train_model"]
 
 
 def make_trainable_model(name, layout="coco18", *, params=None, random_state=0):
@@ -30,11 +24,8 @@ def make_trainable_model(name, layout="coco18", *, params=None, random_state=0):
         A name of :func:`skcross.make_model`: ``"mlp"`` (or its alias
         ``"paper"``) is :func:`make_paper_pipeline`, ``"robust"``
         :func:`make_robust_pipeline`; ``"svm"`` and ``"logreg"`` are the
-        baselines. The SVM's step ``svm`` is wrapped in
-        :class:`~sklearn.calibration.CalibratedClassifierCV` (sigmoid,
-        ``ensemble=False``: Platt scaling, what ``SVC(probability=True)``
-        did before scikit-learn 1.9 deprecated it), so that every trained
-        model gives class probabilities.
+        baselines. Every trained model gives class probabilities: the SVM is
+        ``make_svm_baseline(probability=True)`` (Platt-calibrated).
     layout : str, default="coco18"
         Keypoint layout of the poses.
     params : dict, optional
@@ -59,17 +50,11 @@ def make_trainable_model(name, layout="coco18", *, params=None, random_state=0):
     >>> make_trainable_model("svm", params={"C": 10.0}).get_params()["svm__estimator__C"]
     10.0
     """
-    from sklearn.calibration import CalibratedClassifierCV
-
-    canonical = canonical_model_name(name)
     params = dict(params or {})
     try:
-        model = make_model(canonical, layout, **params)
+        model = make_model(name, layout, **{**probability_params(name), **params})
     except TypeError as error:
         raise ValueError(f"bad parameter for model {name!r}: {error}") from None
-    if canonical == "svm":
-        svm = CalibratedClassifierCV(model.named_steps["svm"], method="sigmoid", ensemble=False)
-        model.set_params(svm=svm)
     seeds = {
         key: random_state
         for key in model.get_params()
