@@ -11,7 +11,9 @@ import lazy_loader as _lazy
 
 from ._version import __version__
 
-# public name -> the private module (relative to this package) that defines it
+# public name -> the module (relative to this package) that defines it: the
+# top level's own names (_pipelines, _persistence), and re-exports of the names
+# of skcross.pose, skcross.estimators, skcross.deploy and skcross.models, their home
 _SUBMODULE_ATTRS = {
     "_persistence": ["InconsistentSkcrossVersionWarning"],
     "_pipelines": [

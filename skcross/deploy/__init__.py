@@ -1,4 +1,17 @@
 """Deployment of a fitted pipeline: the compiled numpy predictor and ONNX export.
 
-Private modules; their public names are re-exported by :mod:`skcross`.
+Its public names are also re-exported by :mod:`skcross`.
 """
+
+import lazy_loader as _lazy
+
+# names load on first use (PEP 562), so the command line stays cheap
+__getattr__, __dir__, _ = _lazy.attach(
+    __name__,
+    submod_attrs={
+        "_compiled": ["CompiledPipeline", "compile_pipeline"],
+        "_onnx": ["export_onnx"],
+    },
+)
+
+__all__ = ["CompiledPipeline", "compile_pipeline", "export_onnx"]
