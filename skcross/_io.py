@@ -1,31 +1,15 @@
-"""Output files written atomically, run folders with a manifest, checked input tables.
+"""Output files written atomically, run folders replaced whole, checked input tables.
 
-Every file the package writes goes through :func:`atomic_output`: the content
-is written to a temporary name in the same folder and renamed over the target
-only once it is complete, so an interrupted run (Ctrl-C, a crash, a full disk)
-never leaves a truncated file under the final name.
-
-A command that writes several files (``skcross compare --out``, ``skcross tte
---out``) writes them into a fresh hidden folder beside its output folder
-(:func:`output_folder`), adds ``_manifest.json`` listing every file with its
-size and SHA-256, and only then puts that folder in place of the old one. So
-an output folder holds exactly one complete run: the previous one until the
-new run has finished, never a mix. A folder that holds files no skcross run
-wrote (no manifest, or files the manifest does not list) is never replaced:
-the run is refused before any work (:func:`check_output_folder`).
-
-A single table (``skcross data synth --out poses.csv``) gets a sidecar
-``poses.csv.manifest.json`` with its size, SHA-256 and row count
-(:func:`write_data_table`). :func:`read_table` (``skcross train --data``,
-``compare --data``) and ``skcross predict``'s table reading
-(:func:`check_table_complete`) check a table against that
-sidecar (or against the manifest of the run folder holding it), so a copy cut
-short, even at a row boundary, is refused; a CSV without a manifest (a
-user's own) is only checked to end with a complete row (a final newline).
+Every file goes to a hidden temporary name beside it and is renamed when complete
+(:func:`atomic_output`); a run folder is written into a hidden staging folder that
+replaces the old one only when the run has finished, and only if every file
+there is listed in its ``_manifest.json`` (:func:`output_folder`,
+:func:`check_output_folder`); a table's size is recorded beside it
+(:func:`write_data_table`) so :func:`read_table` refuses a copy cut short. The
+promises are in docs/guarantees.rst.
 """
 
 import contextlib
-import hashlib
 import json
 import os
 import secrets
@@ -65,37 +49,24 @@ class CommandError(Exception):
     """
 
 
-def _create_hidden(path, suffix, create):
-    """``create`` a fresh hidden name beside ``path`` (``.<name>.<random><suffix>``)
-    and return it; ``create`` raises FileExistsError when the name is taken."""
-    while True:
-        candidate = path.parent / f".{path.name}.{secrets.token_hex(4)}{suffix}"
-        try:
-            with _errors_name_the_output({candidate: path}):  # the user's name, not ours
-                create(candidate)
-        except FileExistsError:  # pragma: no cover - 32 random bits
-            continue
-        return candidate
-
-
-def _new_file(path):
-    os.close(os.open(path, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o666))
+def _hidden(path, suffix):
+    """A new hidden name beside ``path`` (``.<name>.<random><suffix>``); the writer
+    creates it, so it gets the umask as any file of the user's (64 random bits:
+    no two runs pick the same name)."""
+    return path.parent / f".{path.name}.{secrets.token_hex(8)}{suffix}"
 
 
 def _temporary(path, suffix=None):
-    """A new empty file beside ``path``, hidden, with ``path``'s suffix by default.
-
-    Created with mode 0666 so that the process's umask applies, as it does to
-    any file the user writes (``tempfile.mkstemp`` would make it 0600, and
-    reading the umask to correct that means changing it for a moment, which
-    races with other threads).
-    """
-    return _create_hidden(path, f".part{path.suffix if suffix is None else suffix}", _new_file)
+    """A hidden name beside ``path`` for its content, with ``path``'s suffix by default."""
+    return _hidden(path, f".part{path.suffix if suffix is None else suffix}")
 
 
 def _hidden_folder(path, suffix):
     """A new empty folder beside ``path``, hidden, mode 0777 less the umask."""
-    return _create_hidden(path, suffix, lambda folder: folder.mkdir(mode=0o777))
+    folder = _hidden(path, suffix)
+    with _errors_name_the_output({folder: path}):  # the user's name, not ours
+        folder.mkdir(mode=0o777)
+    return folder
 
 
 def _user_named(error, temporaries):
@@ -336,17 +307,9 @@ def _manifest_names(path):
 
 
 def _file_record(path):
-    """Name, size, SHA-256 and (for a CSV) row count of a written file."""
-    digest, size, newlines = hashlib.sha256(), 0, 0
-    with open(path, "rb") as f:
-        for block in iter(lambda: f.read(1 << 20), b""):
-            digest.update(block)
-            size += len(block)
-            newlines += block.count(b"\n")
-    record = {"name": Path(path).name, "bytes": size, "sha256": digest.hexdigest()}
-    if not _is_parquet(path):
-        record["lines"] = newlines
-    return record
+    """Name and size of a written file: a copy cut short, even at a row boundary, has
+    another size."""
+    return {"name": Path(path).name, "bytes": Path(path).stat().st_size}
 
 
 def _manifest(records, command):
@@ -357,22 +320,33 @@ def _manifest(records, command):
     }
 
 
+def _dump_json(path, data):
+    path.write_text(json.dumps(data, indent=2) + "\n", encoding="utf-8")
+
+
 def _write_json(data, path):
     with atomic_output(path) as tmp:
-        tmp.write_text(json.dumps(data, indent=2) + "\n", encoding="utf-8")
+        _dump_json(tmp, data)
 
 
 @contextlib.contextmanager
 def _no_interrupt():
-    """Hold SIGINT back while a few renames run, so they happen all or none."""
+    """Hold Ctrl-C back while a few renames run, so they happen all or none.
+
+    Kept: without it, Ctrl-C between the two renames of a run folder loses the
+    previous run (tests/test_io.py). A Python handler, not a signal mask: the
+    kernel gives SIGINT to any thread that does not block it (torch's, say)."""
     if threading.current_thread() is not threading.main_thread():
         yield
         return
-    previous = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    caught = []
+    previous = signal.signal(signal.SIGINT, lambda *_: caught.append(True))
     try:
         yield
     finally:
-        signal.pthread_sigmask(signal.SIG_SETMASK, previous)
+        signal.signal(signal.SIGINT, previous)
+        if caught:  # now the renames are done
+            signal.raise_signal(signal.SIGINT)
 
 
 @contextlib.contextmanager
@@ -439,7 +413,7 @@ def _sidecar(path):
 def write_data_table(table, path, *, command=None, **kwargs):
     """Write a table atomically with a sidecar manifest ``<name>.manifest.json``.
 
-    The sidecar records the file's size, SHA-256, lines and rows, so
+    The sidecar records the file's size and rows, so
     :func:`read_table` can tell a complete copy from one cut short. Both are
     written to temporary names first and renamed together (Ctrl-C is held
     back for those two renames), so an interrupted run leaves the previous
@@ -447,28 +421,22 @@ def write_data_table(table, path, *, command=None, **kwargs):
     """
     path = Path(path)
     path.absolute().parent.mkdir(parents=True, exist_ok=True)
-    sidecar = _sidecar(path)
-    table_tmp, sidecar_tmp = _temporary(path), _temporary(sidecar)
+    temporaries = {_temporary(path): path, _temporary(_sidecar(path)): _sidecar(path)}
+    table_tmp, sidecar_tmp = temporaries
     try:
-        with _errors_name_the_output({table_tmp: path, sidecar_tmp: sidecar}):
-            _write_data_files(table, path, sidecar, table_tmp, sidecar_tmp, command, kwargs)
+        with _errors_name_the_output(temporaries):
+            _write_content(table, table_tmp, path, **kwargs)
+            record = {**_file_record(table_tmp), "name": path.name, "rows": len(table)}
+            _dump_json(sidecar_tmp, _manifest([record], command))
+            with _no_interrupt():
+                for tmp, final in temporaries.items():
+                    os.replace(tmp, final)
     except BaseException:
-        for tmp in (table_tmp, sidecar_tmp):
+        for tmp in temporaries:
             with contextlib.suppress(FileNotFoundError):
                 tmp.unlink()
         raise
     return path
-
-
-def _write_data_files(table, path, sidecar, table_tmp, sidecar_tmp, command, kwargs):
-    """The table and its sidecar into their temporary files, then both renamed."""
-    _write_content(table, table_tmp, path, **kwargs)
-    record = {**_file_record(table_tmp), "name": path.name, "rows": len(table)}
-    text = json.dumps(_manifest([record], command), indent=2) + "\n"
-    sidecar_tmp.write_text(text, encoding="utf-8")
-    with _no_interrupt():
-        for tmp, final in ((table_tmp, path), (sidecar_tmp, sidecar)):
-            os.replace(tmp, final)
 
 
 def _recorded(path):
@@ -492,7 +460,7 @@ def check_table_complete(path):
 
     A table with a manifest (written by skcross: a sidecar
     ``<name>.manifest.json`` or the ``_manifest.json`` of its run folder) must
-    match its recorded size and SHA-256. A CSV without one must end with a
+    match its recorded size. A CSV without one must end with a
     newline, i.e. not stop in the middle of a row; a CSV cut exactly at a row
     boundary cannot be told from a shorter file then. Parquet files carry
     their own footer, which pyarrow checks.
@@ -506,7 +474,7 @@ def check_table_complete(path):
     record, manifest_path = _recorded(path)
     if record is not None:
         found = _file_record(path)
-        if (found["bytes"], found["sha256"]) != (record["bytes"], record["sha256"]):
+        if found["bytes"] != record["bytes"]:
             raise CommandError(
                 f"{path} does not match {manifest_path} ({found['bytes']:,} bytes, "
                 f"{record['bytes']:,} recorded): it was cut short or changed after "

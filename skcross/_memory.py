@@ -9,23 +9,6 @@ __all__ = ["check_memory"]
 BYTES_PER_ROW = 5_000
 
 
-def _available_memory():
-    """Bytes of memory available to a new allocation (Linux), else physical memory."""
-    try:
-        with open("/proc/meminfo") as f:
-            for line in f:
-                if line.startswith("MemAvailable:"):
-                    return int(line.split()[1]) * 1024
-    except OSError:
-        pass
-    import os
-
-    try:
-        return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
-    except (ValueError, OSError, AttributeError):
-        return None
-
-
 def _size(n_bytes):
     for unit in ("B", "kB", "MB", "GB", "TB", "PB"):
         if n_bytes < 1000 or unit == "PB":
@@ -39,9 +22,11 @@ def check_memory(n_rows, what, hint="ask for fewer"):
     ``what`` names the option that asked for them (``"--n 5000"``) and
     ``hint`` says what to do instead.
     """
+    import psutil  # only the commands that generate data need it
+
     needed = n_rows * BYTES_PER_ROW
-    available = _available_memory()
-    if available is not None and needed > available:
+    available = psutil.virtual_memory().available
+    if needed > available:
         raise CommandError(
             f"{what} would need about {_size(needed)} of memory ({n_rows:,} rows at about "
             f"{_size(BYTES_PER_ROW)} each) and {_size(available)} is available; {hint}."

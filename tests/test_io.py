@@ -1,12 +1,13 @@
 """skcross._io: outputs appear whole, with the permissions any file of the user gets."""
 
 import os
+import signal
 import stat
 
 import pandas as pd
 import pytest
 
-from skcross._io import atomic_output, output_folder, write_data_table
+from skcross._io import atomic_output, output_folder, read_table, write_data_table
 
 
 @pytest.fixture
@@ -45,8 +46,6 @@ def test_a_failed_write_leaves_neither_the_file_nor_a_temporary(tmp_path):
 def test_errors_name_the_output_path_not_the_temporary_one(tmp_path, monkeypatch):
     import errno
 
-    import skcross._io as io
-
     out = tmp_path / "states.csv"
     # failing while writing the temporary file
     with pytest.raises(OSError) as caught:
@@ -57,15 +56,58 @@ def test_errors_name_the_output_path_not_the_temporary_one(tmp_path, monkeypatch
         with output_folder(tmp_path / "run") as folder:
             raise OSError(errno.ENOSPC, "No space left on device", str(folder / "a.parquet"))
     assert caught.value.filename == str(tmp_path / "run" / "a.parquet")
-    # failing to create it (a folder where nothing can be created, like /proc)
 
-    def refuse(path):
-        raise FileNotFoundError(errno.ENOENT, "No such file or directory", str(path))
+    # failing while writing a table and its sidecar
+    def full(self, path, *args, **kwargs):
+        raise OSError(errno.ENOSPC, "No space left on device", str(path))
 
-    monkeypatch.setattr(io, "_new_file", refuse)
-    for write in (lambda: atomic_output(out).__enter__(),
-                  lambda: write_data_table(pd.DataFrame({"a": [1]}), out)):  # fmt: skip
-        with pytest.raises(FileNotFoundError) as caught:
-            write()
-        assert caught.value.filename == str(out) and ".part" not in str(caught.value)
+    monkeypatch.setattr(pd.DataFrame, "to_csv", full)
+    with pytest.raises(OSError) as caught:
+        write_data_table(pd.DataFrame({"a": [1]}), out)
+    assert caught.value.filename == str(out) and ".part" not in str(caught.value)
     assert sorted(p.name for p in tmp_path.iterdir()) == []
+
+
+@pytest.fixture
+def ctrl_c_raises():
+    """A suite started in the background gets SIGINT ignored; a user's Ctrl-C raises."""
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, previous)
+
+
+def _ctrl_c_after_renaming(first, monkeypatch):
+    """A real SIGINT right after ``os.replace`` has moved the file or folder named
+    ``first(name)``: the moment between the two renames that swap an output in."""
+    rename = os.replace
+
+    def replace(src, dst):
+        rename(src, dst)
+        if first(os.path.basename(src)):
+            os.kill(os.getpid(), signal.SIGINT)
+
+    monkeypatch.setattr(os, "replace", replace)
+
+
+@pytest.mark.skipif(os.name != "posix", reason="sends SIGINT")
+def test_ctrl_c_between_the_renames_keeps_a_whole_run_folder(tmp_path, monkeypatch, ctrl_c_raises):
+    out = tmp_path / "run"
+    with output_folder(out) as folder:
+        (folder / "a.txt").write_text("old")
+    _ctrl_c_after_renaming(lambda name: name == "run", monkeypatch)  # the old run moved aside
+    with pytest.raises(KeyboardInterrupt), output_folder(out) as folder:
+        (folder / "a.txt").write_text("new")
+    assert (out / "a.txt").read_text() in ("old", "new")
+
+
+@pytest.mark.skipif(os.name != "posix", reason="sends SIGINT")
+def test_ctrl_c_between_the_renames_keeps_a_table_and_its_sidecar_together(
+    tmp_path, monkeypatch, ctrl_c_raises
+):
+    out = tmp_path / "t.csv"
+    write_data_table(pd.DataFrame({"x": [1, 2]}), out)
+    # the new table renamed in, its sidecar not yet
+    _ctrl_c_after_renaming(lambda name: name.endswith(".part.csv"), monkeypatch)
+    with pytest.raises(KeyboardInterrupt):
+        write_data_table(pd.DataFrame({"x": [1, 2, 3]}), out)
+    assert len(read_table(out)) in (2, 3)  # a table that matches its sidecar
