@@ -9,11 +9,12 @@ The public names below load on first use (PEP 562, via ``lazy_loader``), so
 
 import lazy_loader as _lazy
 
-from ._version import __version__
+from . import deploy, estimators, pose  # their own lazy name tables, re-exported here
+from ._version import __version__ as __version__
 
-# public name -> the module (relative to this package) that defines it: the
-# top level's own names (_pipelines, _persistence), and re-exports of the names
-# of skcross.pose, skcross.estimators, skcross.deploy and skcross.models, their home
+# public name -> the module (relative to this package) that defines it: the top
+# level's own names, the model-file functions of skcross.models (their home), and
+# every name of skcross.pose, skcross.estimators and skcross.deploy (theirs)
 _SUBMODULE_ATTRS = {
     "_persistence": ["InconsistentSkcrossVersionWarning"],
     "_pipelines": [
@@ -26,22 +27,11 @@ _SUBMODULE_ATTRS = {
         "make_svm_baseline",
         "usable_mask",
     ],
-    "deploy._compiled": ["CompiledPipeline", "compile_pipeline"],
-    "deploy._onnx": ["export_onnx"],
-    "estimators._fang": ["FangFeatures"],
-    "estimators._mlp": ["PoseMLP", "PoseMLPClassifier"],
     "models._files": ["load_model", "read_model_metadata", "save_model"],
-    "pose._convert": ["convert_layout"],
-    "pose._coordinates": ["to_pixels"],
-    "pose._layouts": [
-        "STABLE_KEYPOINTS",
-        "KeypointLayout",
-        "available_layouts",
-        "get_layout",
-        "keypoint_columns",
-    ],
-    "pose._normalization": ["InvalidPoseWarning", "PoseNormalizer", "normalize_poses"],
-    "pose._selection": ["StablePoseSelector"],
+    **{
+        package.__name__[len("skcross.") :]: package.__all__
+        for package in (deploy, estimators, pose)
+    },
 }
 
 __getattr__, __dir__, _ = _lazy.attach(
@@ -50,35 +40,4 @@ __getattr__, __dir__, _ = _lazy.attach(
     submod_attrs=_SUBMODULE_ATTRS,
 )
 
-__all__ = [
-    "STABLE_KEYPOINTS",
-    "CompiledPipeline",
-    "FangFeatures",
-    "InconsistentSkcrossVersionWarning",
-    "InvalidPoseWarning",
-    "KeypointLayout",
-    "PoseMLP",
-    "PoseMLPClassifier",
-    "PoseNormalizer",
-    "StablePoseSelector",
-    "__version__",
-    "available_layouts",
-    "available_models",
-    "compile_pipeline",
-    "convert_layout",
-    "default_param_grid",
-    "export_onnx",
-    "get_layout",
-    "keypoint_columns",
-    "load_model",
-    "make_logreg_baseline",
-    "make_model",
-    "make_paper_pipeline",
-    "make_robust_pipeline",
-    "make_svm_baseline",
-    "normalize_poses",
-    "read_model_metadata",
-    "save_model",
-    "to_pixels",
-    "usable_mask",
-]
+__all__ = sorted(["__version__", *(name for names in _SUBMODULE_ATTRS.values() for name in names)])

@@ -307,14 +307,10 @@ def make_logreg_baseline(layout="coco18", *, min_confidence=None, **logreg_param
 
 
 class _NamedModel(NamedTuple):
-    """One row of the model table: its builder, its other names, the grid
-    :func:`compare_models` searches, and the parameters that make it give class
-    probabilities (what ``skcross train`` builds)."""
-
     factory: Callable
     aliases: tuple = ()
-    grid: dict = {}
-    probability_params: dict = {}
+    grid: dict = {}  # what compare_models searches
+    probability_params: dict = {}  # what makes it give probabilities (skcross train)
 
 
 # The one table of named models (``make_model``, ``skcross compare --models``,
@@ -355,11 +351,6 @@ def model_names_text():
     """The model names and aliases, for help and errors: ``'mlp', ... (alias 'paper' of 'mlp')``."""
     aliases = ", ".join(f"{alias!r} of {name!r}" for alias, name in _ALIASES.items())
     return ", ".join(map(repr, available_models())) + (f" (alias {aliases})" if aliases else "")
-
-
-def model_aliases():
-    """The other names :func:`make_model` accepts (``"paper"``), without the models' own."""
-    return tuple(_ALIASES)
 
 
 def probability_params(name):
