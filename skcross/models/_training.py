@@ -52,7 +52,7 @@ def make_trainable_model(name, layout="coco18", *, params=None, random_state=0):
     """
     params = dict(params or {})
     try:
-        model = make_model(name, layout, **{**probability_params(name), **params})
+        model = make_model(name, layout, **{**params, **probability_params(name)})
     except TypeError as error:
         raise ValueError(f"bad parameter for model {name!r}: {error}") from None
     seeds = {
