@@ -165,19 +165,15 @@ def test_compiled_is_a_snapshot_and_pickles():
     assert "layers=[18, 16, 16, 3]" in repr(fast)
 
 
-def test_one_pose_through_a_swept_wide_layer():
-    # a 520 x 520 float32 layer is over 1 MiB: one pose sweeps it in halves
+def test_one_pose_through_a_wide_layer():
+    # a 520 x 520 float32 layer (over 1 MiB), one pose at a time and as a batch
     X, y = make_raw_poses(150, seed=4)
     pipe = make_paper_pipeline(hidden_layer_sizes=(520, 520), max_epochs=1, random_state=0)
     pipe.set_params(normalize__on_invalid="nan").fit(X, y)
     fast = compile_pipeline(pipe)
-    assert fast._halves[1] is not None and fast._halves[0] is None
     expected = pipe.predict_proba(X[:6])
-    # consecutive calls alternate the sweep direction: both must agree
     one_by_one = np.vstack([fast.predict_proba(X[i]) for i in range(6)])
-    again = np.vstack([fast.predict_proba(X[i]) for i in range(6)])
     np.testing.assert_allclose(one_by_one, expected, atol=1e-5)
-    np.testing.assert_allclose(again, one_by_one, atol=1e-6)
     np.testing.assert_allclose(fast.predict_proba(X[:6]), expected, atol=1e-5)
 
 

@@ -53,8 +53,6 @@ __all__ = [
 _LOW, _HIGH = NORMALIZED_RANGE  # coordinates.check_coordinates, for the one-pose path
 
 _INF = float("inf")
-# layers larger than this are swept in alternating halves for one pose
-_SWEPT_LAYER_BYTES = 2**20
 _INF_MESSAGE = "Input X contains infinity; missing keypoints are NaN."
 
 
@@ -443,17 +441,6 @@ def _buffer(module, name):
     return getattr(module, name).detach().cpu().numpy().astype(np.float32)
 
 
-def _column_halves(weights):
-    """``(start, stop, block)`` column halves of a weight matrix over 1 MiB, else None."""
-    if weights.nbytes <= _SWEPT_LAYER_BYTES:
-        return None
-    middle = weights.shape[1] // 2
-    return [
-        (0, middle, np.ascontiguousarray(weights[:, :middle])),
-        (middle, weights.shape[1], np.ascontiguousarray(weights[:, middle:])),
-    ]
-
-
 def compile_pipeline(pipeline):
     """Turn a fitted paper pipeline into a lean numpy predictor.
 
@@ -572,8 +559,6 @@ class CompiledPipeline:
         # (in, out) C-contiguous: x @ W.T on torch's layout is 2x slower for batches
         self._weights_t = [np.ascontiguousarray(w.T) for w in parts.weights]
         self._biases = list(parts.biases)
-        self._halves = [_column_halves(w) for w in self._weights_t]
-        self._sweep_forward = True
         self._n_xy = 2 * xy_columns.shape[0]
         # the same, as Python lists, for the one-pose path
         self._strict, self._threshold = presence_threshold(parts.min_confidence)
@@ -581,7 +566,6 @@ class CompiledPipeline:
         self._y_list = xy_columns[:, 1].tolist()
         self._conf_list = None if conf is None else conf.tolist()
         self._fill_list = None if self._fill_values is None else self._fill_values.tolist()
-        self._sources_are_gathered = all(len(p) == 1 for p in parts.sources)
         self._min_present = min(MIN_STABLE_KEYPOINTS, len(STABLE_KEYPOINTS))
 
     def __call__(self, X):
@@ -606,18 +590,13 @@ class CompiledPipeline:
             is False for it.
         """
         logits = self._logits(X)
-        best = logits.argmax(axis=1)
-        if len(best) == 1:
-            unknown = logits[0, best[0]] != logits[0, best[0]]
-        else:
-            unknown = np.isnan(logits[np.arange(len(best)), best]).any()
-        if unknown:  # never classes_[0] by argmax's NaN convention
+        if np.isnan(logits).any():  # never classes_[0] by argmax's NaN convention
             rows = np.flatnonzero(np.isnan(logits).any(axis=1))
             raise ValueError(
                 f"{len(rows)} pose(s) have NaN probabilities, at row(s) "
                 f"{format_rows(rows)}; no label can be given."
             )
-        return self.classes_[best]
+        return self.classes_[logits.argmax(axis=1)]
 
     def usable_mask(self, X):
         """Which poses a prediction can be trusted on.
@@ -698,24 +677,9 @@ class CompiledPipeline:
             h = np.concatenate(
                 [np.where(pairs, np.float32(0), h), missing.astype(np.float32)], axis=1
             )
-        one_pose = h.shape[0] == 1
-        if one_pose:
-            self._sweep_forward = forward = not self._sweep_forward
         last = len(self._weights_t) - 1
         for i, (w_t, b) in enumerate(zip(self._weights_t, self._biases, strict=True)):
-            halves = self._halves[i]
-            if one_pose and halves is not None:
-                # One pose reads every weight once, so a large layer costs its
-                # memory traffic. Sweeping its two column halves in alternating
-                # order lets back-to-back calls (every pedestrian of a frame)
-                # start with the half the previous call left in cache. The
-                # 768 x 768 float32 layer (2.4 MB) just exceeds a 2 MB L2.
-                out = np.empty((1, w_t.shape[1]), dtype=np.float32)
-                for start, stop, part in halves if forward else halves[::-1]:
-                    np.matmul(h, part, out=out[:, start:stop])
-                h = out
-            else:
-                h = h @ w_t
+            h = h @ w_t
             h += b
             if i < last:
                 np.maximum(h, 0, out=h)
@@ -833,9 +797,9 @@ class CompiledPipeline:
             present = [v for v in xs + ys if v == v]
             if present and min(present) >= _LOW and max(present) <= _HIGH:
                 raise ValueError(coordinates_error())
-        if not self._sources_are_gathered:  # midpoints: NaN if either source is
-            xs = [xs[p[0]] if len(p) == 1 else 0.5 * (xs[p[0]] + xs[p[1]]) for p in self._sources]
-            ys = [ys[p[0]] if len(p) == 1 else 0.5 * (ys[p[0]] + ys[p[1]]) for p in self._sources]
+        # midpoints: NaN if either source is
+        xs = [xs[p[0]] if len(p) == 1 else 0.5 * (xs[p[0]] + xs[p[1]]) for p in self._sources]
+        ys = [ys[p[0]] if len(p) == 1 else 0.5 * (ys[p[0]] + ys[p[1]]) for p in self._sources]
         present_y = [y for y in ys if y == y]
         height = max(present_y) - min(present_y) if present_y else -_INF
         present_x = [x for x in xs if x == x]
@@ -861,14 +825,7 @@ class CompiledPipeline:
         # rules.unusable_reason, checked in the same order
         if neck_x != neck_x or neck_y != neck_y:
             reason = 1
-        elif (
-            # at least this many keypoints have both coordinates: the count is
-            # needed only when the bound falls short (x and y are NaN together
-            # unless a coordinate itself was NaN)
-            len(present_x) + len(present_y) - len(xs) < self._min_present
-            and len([1 for x, y in zip(xs, ys, strict=True) if x == x and y == y])
-            < self._min_present
-        ):
+        elif sum(x == x and y == y for x, y in zip(xs, ys, strict=True)) < self._min_present:
             reason = 2
         elif not (height > 0 and height >= MIN_HEIGHT_RATIO * width):
             reason = 3

@@ -184,10 +184,6 @@ def stable_xy(gathered_xy, positions):
     xy : ndarray of shape (n, 9, 2)
         A keypoint with two sources is their midpoint, NaN if either is.
     """
-    if all(len(p) == 1 for p in positions) and [p[0] for p in positions] == list(
-        range(gathered_xy.shape[1])
-    ):
-        return gathered_xy
     columns = []
     for p in positions:
         if len(p) == 1:
