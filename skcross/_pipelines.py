@@ -472,17 +472,15 @@ def unusable_reasons(model, X):
     reads only the parameters of the pipeline's first two steps, so an
     unfitted pipeline works too (its selector is fitted on ``X``, a clone, to
     read it)."""
+    selector, normalizer = pose_steps_of(model)
     if isinstance(model, (str, KeypointLayout)):
-        selector, normalizer = StablePoseSelector(layout=model).fit(X), PoseNormalizer()
-    else:
-        selector, normalizer = pose_steps_of(model)
-        if selector is None:
-            raise TypeError(
-                "usable_mask needs a pipeline starting with StablePoseSelector (and "
-                f"PoseNormalizer), a CompiledPipeline or a layout; got {model!r}."
-            )
-        if normalizer is None:
-            normalizer = PoseNormalizer()
-        if not hasattr(selector, "n_features_in_"):  # unfitted
-            selector = clone(selector).fit(X)
-    return normalizer.unusable_reasons(selector.transform(X))
+        selector = StablePoseSelector(layout=model).fit(X)
+    elif selector is None:
+        raise TypeError(
+            "usable_mask needs a pipeline starting with StablePoseSelector (and "
+            f"PoseNormalizer), a CompiledPipeline or a layout; got {model!r}."
+        )
+    elif not hasattr(selector, "n_features_in_"):  # unfitted
+        selector = clone(selector).fit(X)
+    stable = selector.transform(X)
+    return (normalizer or PoseNormalizer()).unusable_reasons(stable)

@@ -35,6 +35,15 @@ EXPECTED = {
             "numpy forward on features [floor]",
         ],
     },
+    "bench_fast_paths.py": {
+        "single_pose": [
+            "compiled predict, this checkout",
+            "compiled predict, this checkout, no one-row path",
+            "numpy forward on a normalized row [floor]",
+            "pipe.predict, this checkout",
+            "pipe.predict, validate_data for every input",
+        ],
+    },
     "bench_training.py": {
         "rows": [
             "skcross PoseMLPClassifier.fit",

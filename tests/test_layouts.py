@@ -4,7 +4,9 @@ import pytest
 
 from skcross import STABLE_KEYPOINTS, available_layouts, get_layout, keypoint_columns
 from skcross.pose._input import flatten_pose_array, keypoint_xy
-from skcross.pose._layouts import keypoint_column, split_keypoint_column
+from skcross.pose._layouts import keypoint_column, layout_columns, split_keypoint_column
+
+COCO18 = layout_columns("coco18")
 
 
 def test_registry_names_and_orders():
@@ -57,17 +59,17 @@ def test_keypoint_xy_confidence_rules():
     cube[0, :, 2] = 0.9
     cube[0, 2, 2] = 0.0  # r_shoulder undetected
     cube[0, 8, 2] = 0.3  # r_hip weak
-    xy = keypoint_xy(X, "coco18", ["neck", "r_shoulder", "r_hip"])
+    xy = keypoint_xy(X, COCO18, ["neck", "r_shoulder", "r_hip"])
     assert xy[0, 0, 0] == 1 and np.isnan(xy[0, 1]).all() and xy[0, 2, 0] == 8
-    xy = keypoint_xy(X, "coco18", ["neck", "r_hip"], min_confidence=0.5)
+    xy = keypoint_xy(X, COCO18, ["neck", "r_hip"], min_confidence=0.5)
     assert np.isnan(xy[0, 1]).all()
 
 
 def test_keypoint_xy_by_name_ignores_order_and_reports_missing_columns():
     df = pd.DataFrame({"neck_y": [2.0], "neck_x": [1.0], "neck_c": [0.0], "r_hip_x": [3.0]})
     with pytest.raises(ValueError, match=r"lacks the 'coco18' keypoint columns \['r_hip_y'\]"):
-        keypoint_xy(df.to_numpy(), "coco18", ["neck", "r_hip"], feature_names=df.columns)
-    xy = keypoint_xy(df.to_numpy(), "coco18", ["neck"], feature_names=df.columns)
+        keypoint_xy(df.to_numpy(), COCO18, ["neck", "r_hip"], feature_names=df.columns)
+    xy = keypoint_xy(df.to_numpy(), COCO18, ["neck"], feature_names=df.columns)
     assert np.isnan(xy).all()  # confidence 0 -> missing
 
 
@@ -83,17 +85,17 @@ def test_keypoint_xy_reads_a_pose_table_by_name_and_rejects_infinity():
         },
         index=[10, 11, 12],
     )
-    xy = keypoint_xy(table, "coco18", ["r_hip", "neck"])
+    xy = keypoint_xy(table, COCO18, ["r_hip", "neck"])
     np.testing.assert_array_equal(
         xy, [[[7, 5], [1, 4]], [[8, np.nan], [np.nan, np.nan]], [[9, 6], [np.nan, np.nan]]]
     )
     with pytest.raises(ValueError, match=r"lacks the 'coco18' keypoint columns \['l_hip_x'"):
-        keypoint_xy(table, "coco18", ["neck", "l_hip"])
+        keypoint_xy(table, COCO18, ["neck", "l_hip"])
     table.loc[12, "neck_c"] = -np.inf
     with pytest.raises(
         ValueError, match=r"infinite values in the columns \['neck_c'\] at row\(s\) 12;"
     ):
-        keypoint_xy(table, "coco18", ["neck"])
+        keypoint_xy(table, COCO18, ["neck"])
 
 
 def test_keypoint_column_names_one_channel_and_splits_back():
@@ -173,3 +175,33 @@ def test_convert_layout_refuses_columns_it_would_make_twice():
     match = r"already has the columns \['neck_x'.*look like layout 'coco18'"
     with pytest.raises(ValueError, match=match):
         convert_layout(coco18, "coco17", "coco18")
+
+
+def test_a_layout_is_resolved_once_per_call(monkeypatch):
+    # the selector, usable_mask and convert_layout resolve their layout at the edge
+    # (layout_columns: names, aliases, sources), and no helper resolves it again
+    from skcross import StablePoseSelector, convert_layout, usable_mask
+    from skcross.pose import _layouts
+
+    X = pd.DataFrame(
+        np.tile(np.arange(54, dtype=float) + 1, (3, 1)),
+        columns=keypoint_columns("coco18", confidence=True),
+    )
+    aliased = X.rename(columns={"l_shoulder_x": "left_shoulder_x"})
+    calls = []
+    real = _layouts.get_layout
+    monkeypatch.setattr(_layouts, "get_layout", lambda layout: calls.append(layout) or real(layout))
+    selector = StablePoseSelector().fit(X)
+    assert len(calls) == 1
+    selector.transform(X)
+    assert len(calls) == 2
+    del calls[:]
+    usable_mask("coco18", X)
+    assert len(calls) == 2  # the selector's fit and its transform
+    del calls[:]
+    convert_layout(aliased, "coco18", "coco17")
+    assert calls == ["coco18", "coco17"]
+    resolved = _layouts.layout_columns("coco17")
+    assert resolved is _layouts.layout_columns(get_layout("coco17"))  # registered: kept
+    assert resolved.canonical["left_shoulder_x"] == "l_shoulder_x"
+    assert resolved.gathered[:2] == ("r_shoulder", "l_shoulder") and resolved.sources[0] == (0, 1)

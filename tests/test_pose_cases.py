@@ -221,9 +221,7 @@ def test_unit_confidences_read_every_case_as_its_confidences_do(fitted):
         columns=keypoint_columns(layout),
     )
     columns = keypoint_columns(layout, confidence=True)
-    filled, added = with_unit_confidences(
-        xy, [c for c in columns if c.endswith("_c")], layout=layout
-    )
+    filled, added = with_unit_confidences(xy, [c for c in columns if c.endswith("_c")])
     assert len(added) == get_layout(layout).n_keypoints
     rows = filled[columns].to_numpy()
     with warnings.catch_warnings():

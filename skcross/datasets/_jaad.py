@@ -62,6 +62,7 @@ from ..pose._layouts import (
     detect_layout,
     get_layout,
     keypoint_columns,
+    layout_columns,
 )
 from ._filters import (
     FilterReport,
@@ -325,7 +326,7 @@ def _match(boxes, poses, layout, min_keypoints_in_box, margin):
     size on each side; candidates are taken greedily by that count, ties by
     the overlap (IoU) of the box with the stable keypoints' bounding box.
     """
-    stable = keypoint_xy(poses, layout, STABLE_KEYPOINTS)
+    stable = keypoint_xy(poses, layout_columns(layout), STABLE_KEYPOINTS)
     pose_key = pd.DataFrame({"video": poses.video.to_numpy(), "frame": poses.frame.to_numpy(),
                              "pose_row": np.arange(len(poses))})  # fmt: skip
     box_key = pd.DataFrame({"video": boxes.video.to_numpy(), "frame": boxes.frame.to_numpy(),

@@ -14,8 +14,7 @@ from sklearn.utils import Bunch
 from .._classes import CLASSES, check_groups
 from .._io import read_table
 from ..pose._input import looks_like_layout
-from ..pose._layouts import available_layouts, get_layout, keypoint_columns
-from ..pose._rules import gathered_keypoints
+from ..pose._layouts import available_layouts, get_layout, keypoint_columns, layout_columns
 from ..pose._validation import check_numbers
 from ._filters import FilterReport
 
@@ -212,17 +211,16 @@ def load_pose_table(
                 f"{source} has no {what} column {column!r} (set {option}); its columns "
                 f"are {shown}{more}."
             )
-    spec = get_layout(layout)
+    resolved = layout_columns(layout)
+    spec = resolved.layout
     absent = [
-        name
-        for name in keypoint_columns(spec, keypoints=gathered_keypoints(spec))
-        if name not in frame
+        name for kp in resolved.gathered for name in resolved.channels[kp][:2] if name not in frame
     ]
     if absent:
         raise ValueError(
             f"{source} lacks the {spec.name} keypoint columns {absent}; a pose table needs "
             "<keypoint>_x, <keypoint>_y (and optionally <keypoint>_c) columns for "
-            f"{list(gathered_keypoints(spec))} (set --layout / layout= for another "
+            f"{list(resolved.gathered)} (set --layout / layout= for another "
             "keypoint layout)."
         )
     columns = [name for name in keypoint_columns(spec, confidence=True) if name in frame]

@@ -11,6 +11,7 @@ handful of numpy calls.
 
 import math
 from dataclasses import dataclass
+from operator import itemgetter
 
 import numpy as np
 
@@ -18,11 +19,11 @@ from ..pose._coordinates import NORMALIZED_RANGE, check_coordinates, coordinates
 from ..pose._input import (
     check_confidence_width,
     check_keypoint_count,
-    keypoint_column_indices,
+    locate_keypoints,
     pose_frame,
 )
 from ..pose._invalid import report_invalid_poses
-from ..pose._layouts import STABLE_KEYPOINTS, get_layout
+from ..pose._layouts import STABLE_KEYPOINTS, get_layout, layout_columns
 from ..pose._rules import (
     BODY_SEGMENTS,
     BOX_COLUMNS,
@@ -31,12 +32,10 @@ from ..pose._rules import (
     MIN_STABLE_KEYPOINTS,
     NECK_TO_ANKLE,
     TORSO_OFFSET,
-    gathered_keypoints,
     impute,
     missing_keypoints,
     normalize_xy,
     presence_threshold,
-    source_positions,
     stable_xy,
 )
 from ..pose._validation import format_rows
@@ -71,7 +70,7 @@ class PipelineParts:
         The input's keypoint layout.
     xy_columns : ndarray of int64, shape (n_gathered, 2)
         Input column of the x and y of each gathered keypoint
-        (:func:`~skcross.pose._rules.gathered_keypoints`).
+        (:attr:`~skcross.pose._layouts.LayoutColumns.gathered`).
     confidence_columns : ndarray of int64, shape (n_gathered,), or None
         Input column of each gathered keypoint's confidence, -1 where it has
         none (by-name input); None when the input has no confidences.
@@ -79,7 +78,7 @@ class PipelineParts:
         The selector's threshold.
     sources : tuple of tuple of int
         For each stable keypoint, the gathered keypoints it is (the midpoint
-        of), :func:`~skcross.pose._rules.source_positions`.
+        of), :attr:`~skcross.pose._layouts.LayoutColumns.sources`.
     on_invalid : {"raise", "nan"}
         The normalizer's choice for unusable poses.
     scale, center : str
@@ -210,11 +209,11 @@ def paper_pipeline_parts(pipeline):
                 "and keep_empty_features=False); refit it with keep_empty_features=True."
             )
 
-    layout = get_layout(selector.layout)
-    gathered = gathered_keypoints(layout)
+    columns = layout_columns(selector.layout)
+    layout = columns.layout
     names = getattr(selector, "feature_names_in_", None)
-    xy_columns, confidence_columns = keypoint_column_indices(
-        layout, gathered, selector.n_features_in_, names
+    xy_columns, confidence_columns = locate_keypoints(
+        columns, columns.gathered, selector.n_features_in_, names
     )
 
     weights, biases = _linear_layers(mlp.net_.module_)
@@ -237,7 +236,7 @@ def paper_pipeline_parts(pipeline):
         xy_columns=xy_columns,
         confidence_columns=confidence_columns,
         min_confidence=selector.min_confidence,
-        sources=source_positions(layout),
+        sources=columns.sources,
         on_invalid=normalizer.on_invalid,
         scale=normalizer.scale,
         center=normalizer.center,
@@ -533,6 +532,7 @@ class CompiledPipeline:
         self.n_features_in_ = int(parts.n_features_in)
         self.feature_names_in_ = parts.feature_names_in
         self._layout = parts.layout
+        self._resolved = layout_columns(parts.layout)
         self.layout_ = parts.layout.name
         xy_columns = parts.xy_columns
         conf = parts.confidence_columns
@@ -562,9 +562,11 @@ class CompiledPipeline:
         self._n_xy = 2 * xy_columns.shape[0]
         # the same, as Python lists, for the one-pose path
         self._strict, self._threshold = presence_threshold(parts.min_confidence)
-        self._x_list = xy_columns[:, 0].tolist()
-        self._y_list = xy_columns[:, 1].tolist()
-        self._conf_list = None if conf is None else conf.tolist()
+        # a keypoint without a confidence reads the +inf appended to the row
+        none = np.full(len(xy_columns), -1) if conf is None else conf
+        self._get_x, self._get_y, self._get_c = (
+            itemgetter(*columns.tolist()) for columns in (xy_columns[:, 0], xy_columns[:, 1], none)
+        )
         self._fill_list = None if self._fill_values is None else self._fill_values.tolist()
         self._min_present = min(MIN_STABLE_KEYPOINTS, len(STABLE_KEYPOINTS))
 
@@ -703,18 +705,10 @@ class CompiledPipeline:
             names = self.feature_names_in_
             X = pose_frame(
                 X,
-                self._layout,
+                self._resolved,
                 feature_names=names,
                 n_features=None if names is not None else self.n_features_in_,
             )
-            if names is not None and hasattr(X, "columns"):
-                absent = [name for name in names if name not in X.columns]
-                if absent:
-                    raise ValueError(
-                        f"The DataFrame lacks the fitted columns {absent[:10]}"
-                        f"{' ...' if len(absent) > 10 else ''}."
-                    )
-                X = X.loc[:, list(names)]
             if hasattr(X, "iloc"):
                 # nullable dtypes (pd.NA) become NaN, as scikit-learn's validation does
                 X = X.to_numpy(dtype=np.float64, na_value=np.nan)
@@ -742,8 +736,9 @@ class CompiledPipeline:
             row = X[0].tolist()
             if _INF in row or -_INF in row:
                 raise ValueError(_INF_MESSAGE)
-            features, reason = self._features_one(row)
-            report_invalid_poses([reason], self._on_invalid)
+            features, reason = self._features_one(row + [_INF])
+            if reason:
+                report_invalid_poses([reason], self._on_invalid)
             return np.array([features], dtype=dtype)
         if np.isinf(X).any():
             raise ValueError(_INF_MESSAGE)
@@ -777,22 +772,11 @@ class CompiledPipeline:
         array path, without the dozen numpy calls that would cost more than the
         arithmetic (and evict the weights from cache)."""
         nan = float("nan")
-        xs = [row[i] for i in self._x_list]
-        ys = [row[i] for i in self._y_list]
-        if self._conf_list is not None:
-            strict, threshold = self._strict, self._threshold
-            for j, column in enumerate(self._conf_list):
-                if column < 0:  # no confidence column: missing only at (0, 0)
-                    if xs[j] == 0 and ys[j] == 0:
-                        xs[j] = ys[j] = nan
-                    continue
-                c = row[column]  # NaN compares False: missing
-                if not (c > 0 if strict else c >= threshold):
-                    xs[j] = ys[j] = nan
-        else:  # no confidences: (0, 0) is "not found" (rules.missing_keypoints)
-            for j, x in enumerate(xs):
-                if x == 0 and ys[j] == 0:
-                    xs[j] = ys[j] = nan
+        xs, ys, cs = list(self._get_x(row)), list(self._get_y(row)), self._get_c(row)
+        strict, threshold = self._strict, self._threshold
+        for j, c in enumerate(cs):  # rules.missing_keypoints; NaN compares False: missing
+            if not (c > 0 if strict else c >= threshold) or (c == _INF and xs[j] == ys[j] == 0):
+                xs[j] = ys[j] = nan
         if self._pixels:  # coordinates.check_coordinates, on the gathered keypoints
             present = [v for v in xs + ys if v == v]
             if present and min(present) >= _LOW and max(present) <= _HIGH:
@@ -836,14 +820,15 @@ class CompiledPipeline:
         if reason:
             empty = [nan] * (2 * len(xs)) if self._fill_list is None else list(self._fill_list)
             return empty, reason
-        features = []
-        for x, y in zip(xs, ys, strict=True):
-            features.append((x - neck_x) / size)
-            features.append((y - neck_y) / size)
+        features = [
+            v
+            for x, y in zip(xs, ys, strict=True)
+            for v in ((x - neck_x) / size, (y - neck_y) / size)
+        ]
         fill = self._fill_list
         if fill is None:
             return features, 0
-        return [v if v == v else fill[i] for i, v in enumerate(features)], 0
+        return [v if v == v else f for v, f in zip(features, fill, strict=True)], 0
 
     def __repr__(self):
         widths = [w.shape[1] for w in self._weights_t]

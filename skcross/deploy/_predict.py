@@ -94,7 +94,8 @@ class VideoPredictor:
                 self.compiled = False
         self.model = model
         self.name = name
-        self.layout = get_layout(layout).name
+        self._layout = get_layout(layout)
+        self.layout = self._layout.name
         self.classes = np.asarray(model.classes_)
         self.smooth = smooth
         self.track_column = track_column
@@ -283,9 +284,8 @@ class VideoPredictor:
                     f" that {self.name} was trained on."
                 )
             return poses.loc[:, list(names)].reset_index(drop=True)
-        k = get_layout(self.layout).n_keypoints
-        with_confidence = self.model.n_features_in_ == 3 * k
-        columns = keypoint_columns(self.layout, confidence=with_confidence)
+        with_confidence = self.model.n_features_in_ == 3 * self._layout.n_keypoints
+        columns = keypoint_columns(self._layout, confidence=with_confidence)
         poses = self._with_confidences(poses, columns, source)
         absent = [c for c in columns if c not in poses.columns]
         if absent:
@@ -301,7 +301,7 @@ class VideoPredictor:
         there and 0 for a missing one (NaN), with a note: the model's missing-keypoint
         rule then reads them as it would the estimator's."""
         wanted = [c for c in columns if split_keypoint_column(c)[1] == "c"]
-        poses, added = with_unit_confidences(poses, wanted, layout=self.layout)
+        poses, added = with_unit_confidences(poses, wanted)
         if not added:
             return poses
         shown = f"{added[:3]}{' ...' if len(added) > 3 else ''}"

@@ -3,14 +3,7 @@
 import numpy as np
 
 from ._input import flatten_pose_array, looks_like_layout, missing_columns_error
-from ._layouts import (
-    KEYPOINT_CHANNELS,
-    STABLE_KEYPOINTS,
-    canonical_column,
-    get_layout,
-    keypoint_column,
-    keypoint_columns,
-)
+from ._layouts import KEYPOINT_CHANNELS, STABLE_KEYPOINTS, layout_columns
 from ._rules import HIPS, missing_keypoints
 
 __all__ = ["convert_layout"]
@@ -27,24 +20,26 @@ def _derived(source):
     return derived
 
 
-def _cube(X, source):
+def _cube(X, resolved, canonical):
     """``(n, K, 3)`` float array (confidence inf where the input has none) and,
-    per keypoint, whether the input has its confidence."""
+    per keypoint, whether the input has its confidence; ``canonical`` are a
+    DataFrame's column names, aliases resolved."""
+    source = resolved.layout
     if hasattr(X, "iloc"):
-        canonical = [canonical_column(c) for c in X.columns]
         columns = set(canonical)
-        absent = [c for c in keypoint_columns(source) if c not in columns]
+        absent = [c for c in resolved.xy if c not in columns]
         if absent:
             raise missing_columns_error(source, absent, canonical)
         frame = X.set_axis(canonical, axis=1)
-        has_conf = np.array([keypoint_column(kp, "c") in columns for kp in source.keypoints])
+        conf_names = [resolved.channels[kp][2] for kp in source.keypoints]
+        has_conf = np.array([name in columns for name in conf_names])
         cube = np.full((len(X), source.n_keypoints, 3), np.inf)
         cube[:, :, :2] = (
-            frame[keypoint_columns(source)]
+            frame[list(resolved.xy)]
             .to_numpy(dtype=np.float64, na_value=np.nan)
             .reshape(len(X), -1, 2)
         )
-        conf_names = [keypoint_column(kp, "c") for kp in np.asarray(source.keypoints)[has_conf]]
+        conf_names = [name for name, has in zip(conf_names, has_conf, strict=True) if has]
         cube[:, has_conf, 2] = frame[conf_names].to_numpy(dtype=np.float64, na_value=np.nan)
         return cube, has_conf
     values = np.asarray(flatten_pose_array(X, source), dtype=np.float64)
@@ -105,8 +100,10 @@ def convert_layout(X, source, target):
     >>> coco18[0, get_layout("coco18").index("neck")].round(2).tolist()
     [100.0, 51.0, 0.7]
     """
-    source, target = get_layout(source), get_layout(target)
-    cube, has_conf = _cube(X, source)  # has_conf: (K,) bool
+    resolved, made_columns = layout_columns(source), layout_columns(target)
+    source, target = resolved.layout, made_columns.layout
+    canonical = [resolved.canonical.get(c, c) for c in X.columns] if hasattr(X, "iloc") else None
+    cube, has_conf = _cube(X, resolved, canonical)  # has_conf: (K,) bool
     present = {name: j for j, name in enumerate(source.keypoints)}
     derived = _derived(source)
     cannot = [
@@ -139,17 +136,17 @@ def convert_layout(X, source, target):
     if hasattr(X, "iloc"):
         import pandas as pd
 
-        kp_columns = set(keypoint_columns(source, confidence=True))
-        rest = X[[c for c, name in zip(X.columns, canonical_names(X), strict=True)
+        kp_columns = set(resolved.xyc)
+        rest = X[[c for c, name in zip(X.columns, canonical, strict=True)
                   if name not in kp_columns]]  # fmt: skip
         names, values = [], []
         for j, kp in enumerate(target.keypoints):
             channels = KEYPOINT_CHANNELS if known[j] else KEYPOINT_CHANNELS[:2]
-            names += [keypoint_column(kp, channel) for channel in channels]
+            names += list(made_columns.channels[kp][: len(channels)])
             values.append(out[:, j, : len(channels)])
         # e.g. a COCO-18 table read as COCO-17: its own neck beside the derived one
         made = set(names)
-        clash = [c for c in rest.columns if canonical_column(c) in made]
+        clash = [c for c in rest.columns if made_columns.canonical.get(c, c) in made]
         if clash:
             guess = looks_like_layout(X.columns)
             raise ValueError(
@@ -200,8 +197,3 @@ def in_model_layout(X, layout, model_layout, *, source, model="the model"):
             f"layout {model} was trained on: {error} (a model trained on {layout} "
             "poses takes them as they are)"
         ) from None
-
-
-def canonical_names(X):
-    """The DataFrame's column names with aliases resolved."""
-    return [canonical_column(c) for c in X.columns]

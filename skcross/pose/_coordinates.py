@@ -181,10 +181,11 @@ def to_pixels(poses, coordinates, *, image_size=None, layout=None):
                 "A 2-D pose array needs its layout (layout=...) to tell coordinates from "
                 "confidences; or pass an (n, K, 2|3) array."
             )
-        k = get_layout(layout).n_keypoints
+        layout = get_layout(layout)
+        k = layout.n_keypoints
         if arr.shape[1] not in (2 * k, 3 * k):
             raise ValueError(
-                f"Pose data for layout {get_layout(layout).name!r} must have {2 * k} or "
+                f"Pose data for layout {layout.name!r} must have {2 * k} or "
                 f"{3 * k} columns; got {arr.shape[1]}."
             )
         return _cube_to_pixels(arr.reshape(len(arr), k, -1), coordinates, image_size).reshape(

@@ -54,7 +54,7 @@ from ._layouts import (
     canonical_column,
     get_layout,
     keypoint_column,
-    keypoint_columns,
+    known_keypoint_column,
     split_keypoint_column,
 )
 from ._rules import missing_keypoints, missing_mask
@@ -64,6 +64,7 @@ __all__ = [
     "METADATA_COLUMNS",
     "flatten_pose_array",
     "keypoint_xy",
+    "locate_keypoints",
     "pose_frame",
     "uses_keypoint_names",
 ]
@@ -81,7 +82,7 @@ def flatten_pose_array(X, layout=None):
 
     Anything that is not a 3-D array (DataFrames, lists, 2-D arrays) is
     returned unchanged, so that scikit-learn's validation sees it as is.
-    With ``layout``, ``K`` must be its keypoint count.
+    With ``layout`` (a :class:`KeypointLayout`), ``K`` must be its keypoint count.
     """
     if hasattr(X, "iloc"):
         return X
@@ -96,7 +97,7 @@ def flatten_pose_array(X, layout=None):
             f"(n_samples, n_keypoints, 3); got shape {arr.shape}."
         )
     if layout is not None:
-        check_keypoint_count(arr.shape, get_layout(layout))
+        check_keypoint_count(arr.shape, layout)
     return arr.reshape(arr.shape[0], -1)
 
 
@@ -110,23 +111,13 @@ def check_keypoint_count(shape, layout):
         )
 
 
-def uses_keypoint_names(feature_names, layout):
-    """Whether ``feature_names`` name keypoints of ``layout`` (``<kp>_x`` ...)."""
+def uses_keypoint_names(feature_names, columns):
+    """Whether ``feature_names`` name keypoints (``<kp>_x`` ...) of the layout of
+    ``columns`` (a :class:`~skcross.pose._layouts.LayoutColumns`)."""
     if feature_names is None:
         return False
-    wanted = set(keypoint_columns(layout))
-    return any(canonical_column(name) in wanted for name in feature_names)
-
-
-def _keypoint_like(name, layout):
-    """Whether a canonical column name is ``<keypoint of some layout>_x|y|c``."""
-    keypoint, channel = split_keypoint_column(name)
-    return channel is not None and (keypoint in _ALL_KEYPOINTS or keypoint in layout.keypoints)
-
-
-_ALL_KEYPOINTS = frozenset(
-    kp for name in available_layouts() for kp in get_layout(name).keypoints
-) | {"neck"}
+    wanted = set(columns.xy)
+    return any(columns.canonical.get(name, name) in wanted for name in feature_names)
 
 
 def canonical_keypoint_names(columns, source="Pose table"):
@@ -144,7 +135,7 @@ def canonical_keypoint_names(columns, source="Pose table"):
     >>> canonical_keypoint_names(["frame", "left_shoulder_x", "nose_score", "box_score"])
     ['frame', 'l_shoulder_x', 'nose_c', 'box_score']
     """
-    names = [_canonical_keypoint_column(column) or column for column in columns]
+    names = [known_keypoint_column(column) or column for column in columns]
     if len(set(names)) < len(names):
         doubled = {n: [c for c, m in zip(columns, names, strict=True) if m == n] for n in names}
         clashes = [originals for originals in doubled.values() if len(originals) > 1]
@@ -158,15 +149,7 @@ def canonical_keypoint_names(columns, source="Pose table"):
 
 def is_keypoint_column(name):
     """Whether ``name`` is ``<keypoint of some layout>_x|y|c`` (aliases resolved)."""
-    return _canonical_keypoint_column(name) is not None
-
-
-def _canonical_keypoint_column(name):
-    """``name`` as ``<keypoint>_x|y|c`` (aliases resolved) when it is a keypoint
-    column of some layout, else None."""
-    canonical = canonical_column(name)
-    keypoint, channel = split_keypoint_column(canonical)
-    return canonical if channel is not None and keypoint in _ALL_KEYPOINTS else None
+    return known_keypoint_column(name) is not None
 
 
 def looks_like_layout(columns):
@@ -198,11 +181,10 @@ CONFIDENCE_ADVICE = (
 )
 
 
-def with_unit_confidences(frame, confidence_columns, *, layout):
+def with_unit_confidences(frame, confidence_columns):
     """``frame`` with each of the ``<kp>_c`` columns it lacks added: 1.0 where the
     keypoint is there, 0.0 where it is missing (an ``x`` or ``y`` NaN, or both 0:
     :func:`~skcross.pose._rules.missing_keypoints` without confidences).
-    ``layout`` is the layout of the poses (it names the ``x``, ``y`` columns).
 
     For poses without confidences given to a model fitted with them: the
     missing-keypoint rule (NaN coordinate, or confidence 0) then reads them
@@ -215,14 +197,15 @@ def with_unit_confidences(frame, confidence_columns, *, layout):
     >>> import pandas as pd
     >>> from skcross.pose._input import with_unit_confidences
     >>> frame = pd.DataFrame({"neck_x": [1.0, None, 0.0], "neck_y": [2.0, 3.0, 0.0]})
-    >>> filled, added = with_unit_confidences(frame, ["neck_c", "nose_c"], layout="coco18")
+    >>> filled, added = with_unit_confidences(frame, ["neck_c", "nose_c"])
     >>> filled["neck_c"].tolist(), added
     ([1.0, 0.0, 0.0], ['neck_c'])
     """
     columns = set(frame.columns)
     values = {}
     for name in confidence_columns:
-        xy_columns = keypoint_columns(layout, keypoints=[split_keypoint_column(name)[0]])
+        keypoint = split_keypoint_column(name)[0]
+        xy_columns = [keypoint_column(keypoint, "x"), keypoint_column(keypoint, "y")]
         if name in columns or not set(xy_columns) <= columns:
             continue
         xy = frame[xy_columns].to_numpy(dtype=np.float64, na_value=np.nan)
@@ -276,16 +259,16 @@ def missing_columns_error(layout, absent, columns, *, fitted=False):
     return ValueError(message + ".")
 
 
-def pose_frame(X, layout, *, needed=None, feature_names=None, n_features=None, keep=()):
+def pose_frame(X, columns, *, needed=None, feature_names=None, n_features=None, keep=()):
     """Apply the DataFrame rule (see the module docs) to ``X``.
 
     Parameters
     ----------
     X : object
-        Pose input; anything but a DataFrame naming keypoints of ``layout`` is
+        Pose input; anything but a DataFrame naming keypoints of the layout is
         returned unchanged.
-    layout : str or KeypointLayout
-        Layout of the poses.
+    columns : LayoutColumns
+        The layout of the poses, resolved (:func:`~skcross.pose._layouts.layout_columns`).
     needed : sequence of str, optional
         Keypoints whose ``_x``/``_y`` columns must be there (fitting).
     feature_names : sequence of str, optional
@@ -304,20 +287,20 @@ def pose_frame(X, layout, *, needed=None, feature_names=None, n_features=None, k
         Without ``feature_names`` and ``n_features`` (fitting), a DataFrame of
         the layout's keypoint columns (canonical names, in ``X``'s order).
     """
+    layout = columns.layout
     if not hasattr(X, "iloc") and (feature_names is not None or n_features is not None):
         fitted_width = len(feature_names) if feature_names is not None else n_features
         # an array-like is converted first: np.ndim would call its __array_function__
         arr = X if hasattr(X, "ndim") else np.asarray(X)
         if arr.ndim == 2:
-            check_confidence_width(arr.shape[1], fitted_width, get_layout(layout))
+            check_confidence_width(arr.shape[1], fitted_width, layout)
         if feature_names is not None:
-            X = _array_as_fitted_frame(X, arr, layout, feature_names)
+            X = _array_as_fitted_frame(X, arr, columns, feature_names)
     if not hasattr(X, "iloc") or not hasattr(X, "columns"):
         return X
-    layout = get_layout(layout)
-    canonical = [canonical_column(c) for c in X.columns]
-    if not uses_keypoint_names(canonical, layout):
-        if uses_keypoint_names(feature_names, layout):  # fitted on a pose table
+    canonical = [columns.canonical.get(c, c) for c in X.columns]
+    if not uses_keypoint_names(canonical, columns):
+        if uses_keypoint_names(feature_names, columns):  # fitted on a pose table
             shown = [str(c) for c in X.columns[:10]]
             raise ValueError(
                 f"The pose table has no keypoint columns of layout {layout.name!r} "
@@ -325,10 +308,11 @@ def pose_frame(X, layout, *, needed=None, feature_names=None, n_features=None, k
                 f"...); its columns are {shown}{' ...' if X.shape[1] > 10 else ''}."
             )
         return X
+    keypoints = [name for name in canonical if name in columns.keypoint_like]
     unknown = [
         original
         for original, name in zip(X.columns, canonical, strict=True)
-        if name not in METADATA_COLUMNS and not _keypoint_like(name, layout)
+        if name not in METADATA_COLUMNS and name not in columns.keypoint_like
     ]
     if unknown:
         raise ValueError(
@@ -344,20 +328,18 @@ def pose_frame(X, layout, *, needed=None, feature_names=None, n_features=None, k
         )
     frame = X.set_axis(canonical, axis=1)
     # object or nullable columns (pd.NA): floats, missing values NaN, others refused
-    keypoints = [name for name in canonical if _keypoint_like(name, layout)]
     frame = as_float_columns(frame, keypoints, "the pose DataFrame")
     if feature_names is None and n_features is not None:
-        channels = n_features // layout.n_keypoints
-        feature_names = keypoint_columns(layout, confidence=channels == 3)
+        feature_names = columns.xyc if n_features == 3 * layout.n_keypoints else columns.xy
     if feature_names is not None:
         present = set(canonical)
         absent = [name for name in feature_names if name not in present]
         if absent:
             raise missing_columns_error(layout, absent, canonical, fitted=True)
-        frame = _confidences_applied(frame, feature_names, layout).loc[:, list(feature_names)]
+        frame = _confidences_applied(frame, feature_names).loc[:, list(feature_names)]
         return frame if n_features is None else frame.to_numpy(dtype=np.float64, na_value=np.nan)
-    own = set(keypoint_columns(layout, confidence=True))
-    needed = [] if needed is None else keypoint_columns(layout, keypoints=needed)
+    own = set(columns.xyc)
+    needed = [name for kp in needed or () for name in columns.channels[kp][:2]]
     absent = [name for name in needed if name not in frame.columns]
     if absent:
         raise missing_columns_error(layout, absent, canonical)
@@ -367,7 +349,7 @@ def pose_frame(X, layout, *, needed=None, feature_names=None, n_features=None, k
     return frame.loc[:, [name for name in canonical if name in own] + list(keep)]
 
 
-def _confidences_applied(frame, feature_names, layout):
+def _confidences_applied(frame, feature_names):
     """``frame`` with the ``x, y`` of each keypoint whose confidence says missing
     (0, negative or NaN: :func:`missing_mask`) set to NaN, for the keypoints whose
     confidence the fitted ``feature_names`` do not read: a model fitted on ``x, y``
@@ -393,13 +375,13 @@ def _confidences_applied(frame, feature_names, layout):
     return frame.assign(**changed)
 
 
-def _array_as_fitted_frame(X, arr, layout, feature_names):
+def _array_as_fitted_frame(X, arr, columns, feature_names):
     """``arr`` (``X`` as an array) as a DataFrame of ``feature_names`` when those are
     the layout's columns in layout order, an array's order; else ``X`` unchanged."""
     if arr.ndim != 2 or arr.shape[1] != len(feature_names):
         return X
-    layout = get_layout(layout)
-    in_layout_order = keypoint_columns(layout, confidence=arr.shape[1] == 3 * layout.n_keypoints)
+    with_confidence = arr.shape[1] == 3 * columns.layout.n_keypoints
+    in_layout_order = list(columns.xyc if with_confidence else columns.xy)
     if list(feature_names) != in_layout_order:
         return X
     import pandas as pd
@@ -407,7 +389,7 @@ def _array_as_fitted_frame(X, arr, layout, feature_names):
     return pd.DataFrame(arr, columns=in_layout_order, copy=False)
 
 
-def keypoint_column_indices(layout, keypoints, n_columns, feature_names=None):
+def locate_keypoints(columns, keypoints, n_columns, feature_names=None):
     """Which input column holds each coordinate and confidence of ``keypoints``.
 
     The one reading of where a keypoint is, for :func:`keypoint_xy` and
@@ -418,8 +400,8 @@ def keypoint_column_indices(layout, keypoints, n_columns, feature_names=None):
 
     Parameters
     ----------
-    layout : str or KeypointLayout
-        Layout of the input.
+    columns : LayoutColumns
+        Layout of the input, resolved (:func:`~skcross.pose._layouts.layout_columns`).
     keypoints : sequence of str
         Keypoints to locate, in this order.
     n_columns : int or None
@@ -439,18 +421,20 @@ def keypoint_column_indices(layout, keypoints, n_columns, feature_names=None):
 
     Examples
     --------
-    >>> from skcross.pose._input import keypoint_column_indices
-    >>> xy, conf = keypoint_column_indices("coco18", ["neck", "r_hip"], 54)
+    >>> from skcross.pose._input import locate_keypoints
+    >>> from skcross.pose._layouts import layout_columns
+    >>> coco18 = layout_columns("coco18")
+    >>> xy, conf = locate_keypoints(coco18, ["neck", "r_hip"], 54)
     >>> xy.tolist(), conf.tolist()
     ([[3, 4], [24, 25]], [5, 26])
-    >>> xy, conf = keypoint_column_indices("coco18", ["neck"], 3, ["neck_c", "neck_y", "neck_x"])
+    >>> xy, conf = locate_keypoints(coco18, ["neck"], 3, ["neck_c", "neck_y", "neck_x"])
     >>> xy.tolist(), conf.tolist()
     ([[2, 1]], [0])
     """
-    layout = get_layout(layout)
-    if n_columns is None or uses_keypoint_names(feature_names, layout):
+    layout, keypoints = columns.layout, tuple(keypoints)
+    if n_columns is None or uses_keypoint_names(feature_names, columns):
         position = {name: i for i, name in enumerate(feature_names)}
-        needed = keypoint_columns(layout, keypoints=keypoints)
+        needed = [name for kp in keypoints for name in columns.channels[kp][:2]]
         absent = [name for name in needed if name not in position]
         if absent:
             raise ValueError(
@@ -459,7 +443,7 @@ def keypoint_column_indices(layout, keypoints, n_columns, feature_names=None):
             )
         xy = np.array([position[name] for name in needed], dtype=np.int64).reshape(-1, 2)
         conf = np.array(
-            [position.get(keypoint_column(kp, "c"), -1) for kp in keypoints], dtype=np.int64
+            [position.get(columns.channels[kp][2], -1) for kp in keypoints], dtype=np.int64
         )
         return xy, (conf if (conf >= 0).any() else None)
     n_kp = layout.n_keypoints
@@ -471,11 +455,11 @@ def keypoint_column_indices(layout, keypoints, n_columns, feature_names=None):
             f"(n_features = {n_columns})."
         )
     channels = n_columns // n_kp
-    first = np.array([layout.index(kp) * channels for kp in keypoints], dtype=np.int64)
+    first = np.array([columns.index[kp] * channels for kp in keypoints], dtype=np.int64)
     return np.stack([first, first + 1], axis=1), (first + 2 if channels == 3 else None)
 
 
-def keypoint_xy(X, layout, keypoints=None, *, feature_names=None, min_confidence=None):
+def keypoint_xy(X, columns, keypoints=None, *, feature_names=None, min_confidence=None):
     """Coordinates of ``keypoints``: a pose table or validated 2-D pose data
     as ``(n, k, 2)``, NaN where a keypoint is missing.
 
@@ -488,14 +472,14 @@ def keypoint_xy(X, layout, keypoints=None, *, feature_names=None, min_confidence
         estimators' validation has it (a missing keypoint is NaN, or has
         confidence 0). Or validated float data (after
         :func:`flatten_pose_array` and scikit-learn validation).
-    layout : str or KeypointLayout
-        Layout of the positional columns.
+    columns : LayoutColumns
+        The layout of the poses, resolved (:func:`~skcross.pose._layouts.layout_columns`).
     keypoints : sequence of str, optional
         Keypoints to return, in this order; default all of the layout.
     feature_names : array of str, optional
         Column names of an array; when they name keypoints (``<kp>_x``,
         ``<kp>_y``, ``<kp>_c``) columns are taken by name, otherwise by
-        position (:func:`keypoint_column_indices`).
+        position (:func:`locate_keypoints`).
     min_confidence : float, optional
         Confidences below this turn the keypoint into NaN.
 
@@ -508,19 +492,19 @@ def keypoint_xy(X, layout, keypoints=None, *, feature_names=None, min_confidence
     --------
     >>> import pandas as pd
     >>> from skcross.pose._input import keypoint_xy
+    >>> from skcross.pose._layouts import layout_columns
     >>> table = pd.DataFrame({"video": ["a", "a"], "neck_x": [1.0, 2.0],
     ...                       "neck_y": [3.0, 4.0], "neck_c": [0.9, 0.0]})
-    >>> keypoint_xy(table, "coco18", ["neck"]).tolist()
+    >>> keypoint_xy(table, layout_columns("coco18"), ["neck"]).tolist()
     [[[1.0, 3.0]], [[nan, nan]]]
     """
-    layout = get_layout(layout)
-    keypoints = layout.keypoints if keypoints is None else tuple(keypoints)
+    keypoints = columns.layout.keypoints if keypoints is None else keypoints
     if hasattr(X, "columns"):
-        xy_columns, conf_columns = keypoint_column_indices(layout, keypoints, None, X.columns)
+        xy_columns, conf_columns = locate_keypoints(columns, keypoints, None, X.columns)
         X, xy_columns, conf_columns = _table_values(X, xy_columns, conf_columns)
     else:
         names = None if feature_names is None else list(feature_names)
-        xy_columns, conf_columns = keypoint_column_indices(layout, keypoints, X.shape[1], names)
+        xy_columns, conf_columns = locate_keypoints(columns, keypoints, X.shape[1], names)
     xy = np.array(X[:, xy_columns], dtype=np.float64)
     conf = None
     if conf_columns is not None:

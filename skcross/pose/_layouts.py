@@ -311,9 +311,9 @@ def detect_layout(poses, layout=None, *, confidence=False, parameter="layout"):
         return get_layout(poses.attrs["layout"])
     columns = set(poses.columns)
     fits = [
-        get_layout(name)
-        for name in available_layouts()
-        if set(keypoint_columns(name, confidence=confidence)) <= columns
+        found
+        for found in _LAYOUTS.values()
+        if set(keypoint_columns(found, confidence=confidence)) <= columns
     ]
     if not fits:
         suffixes = "_x/_y/_c" if confidence else "_x/_y"
@@ -492,3 +492,112 @@ def keypoint_columns(layout, *, confidence=False, keypoints=None):
         )
     channels = KEYPOINT_CHANNELS if confidence else KEYPOINT_CHANNELS[:2]
     return [keypoint_column(name, channel) for name in names for channel in channels]
+
+
+@dataclass(frozen=True, eq=False)
+class LayoutColumns:
+    """A layout resolved once into what reading its poses needs: names, aliases, sources.
+
+    Built by :func:`layout_columns` at the edge (a public function, ``fit``,
+    ``transform``); the readers of pose input (:mod:`skcross.pose._input`)
+    and the pose rules read these values and call no layout helper again.
+
+    Attributes
+    ----------
+    layout : KeypointLayout
+        The layout.
+    gathered : tuple of str
+        Keypoints the 9 :data:`STABLE_KEYPOINTS` are made from, in order
+        (COCO-17 starts with the two shoulders its neck is the midpoint of).
+    sources : tuple of tuple of int
+        For each stable keypoint, the positions in ``gathered`` of the
+        keypoints it is (the midpoint of).
+    xy, xyc : tuple of str
+        The layout's columns in layout order, without and with confidences.
+    index : dict of str -> int
+        Each keypoint's position in the layout.
+    channels : dict of str -> tuple of str
+        Each keypoint's ``(x, y, c)`` column names (a derived neck too).
+    canonical : dict of str -> str
+        Keypoint column aliases -> skcross's spelling (:func:`canonical_column`:
+        ``left_shoulder_score`` -> ``l_shoulder_c``).
+    keypoint_like : frozenset of str
+        Every ``<keypoint>_x|y|c`` of a registered layout's keypoint or this one's.
+    """
+
+    layout: KeypointLayout
+    gathered: tuple
+    sources: tuple
+    xy: tuple
+    xyc: tuple
+    index: dict
+    channels: dict
+    canonical: dict
+    keypoint_like: frozenset
+
+
+def _column_names(keypoints):
+    """Every channel column of ``keypoints`` and each alias of one: ``{name: canonical}``."""
+    names = {}
+    for keypoint in keypoints:
+        for channel in (*KEYPOINT_CHANNELS, "score"):
+            name = f"{keypoint}_{channel}"
+            names[name] = canonical_column(name)
+    return names
+
+
+_KNOWN_KEYPOINTS = (
+    *dict.fromkeys(kp for layout in _LAYOUTS.values() for kp in layout.keypoints),
+    "neck",
+)
+_KNOWN_COLUMNS = _column_names((*_KNOWN_KEYPOINTS, *KEYPOINT_ALIASES))
+_RESOLVED = {}
+
+
+def known_keypoint_column(name):
+    """``name`` in skcross's spelling (aliases resolved, :func:`canonical_column`)
+    when it is ``<keypoint>_x|y|c`` of a registered layout's keypoint (or the
+    derived neck), else None."""
+    return _KNOWN_COLUMNS.get(name) if isinstance(name, str) else None
+
+
+def layout_columns(layout):
+    """The :class:`LayoutColumns` of ``layout`` (a name or a :class:`KeypointLayout`).
+
+    Raises
+    ------
+    ValueError
+        If the layout is unknown or lacks a stable keypoint it cannot derive.
+
+    Examples
+    --------
+    >>> from skcross.pose._layouts import layout_columns
+    >>> coco17 = layout_columns("coco17")
+    >>> coco17.gathered[:3], coco17.sources[:2], coco17.channels["neck"]
+    (('r_shoulder', 'l_shoulder', 'r_hip'), ((0, 1), (0,)), ('neck_x', 'neck_y', 'neck_c'))
+    >>> coco17.canonical["left_shoulder_score"], coco17.xy[:2]
+    ('l_shoulder_c', ('nose_x', 'nose_y'))
+    """
+    layout = get_layout(layout)
+    known = _RESOLVED.get(layout.name)
+    if known is not None and known.layout is layout:
+        return known
+    stable = layout.stable_sources()
+    gathered = tuple(dict.fromkeys(name for _, names in stable for name in names))
+    own = (*layout.keypoints, *(("neck",) if layout.neck_from else ()))
+    names = {**_KNOWN_COLUMNS, **_column_names(layout.keypoints)}
+    channels = {kp: tuple(keypoint_column(kp, c) for c in KEYPOINT_CHANNELS) for kp in own}
+    resolved = LayoutColumns(
+        layout=layout,
+        gathered=gathered,
+        sources=tuple(tuple(gathered.index(name) for name in names_) for _, names_ in stable),
+        xy=tuple(name for kp in layout.keypoints for name in channels[kp][:2]),
+        xyc=tuple(name for kp in layout.keypoints for name in channels[kp]),
+        index={kp: i for i, kp in enumerate(layout.keypoints)},
+        channels=channels,
+        canonical={name: canonical for name, canonical in names.items() if name != canonical},
+        keypoint_like=frozenset(name for name in names.values() if not name.endswith("_score")),
+    )
+    if _LAYOUTS.get(layout.name) is layout:  # a registered layout is resolved once
+        _RESOLVED[layout.name] = resolved
+    return resolved

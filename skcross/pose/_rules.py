@@ -6,8 +6,8 @@ and one-pose paths) and the ONNX graph (:func:`export_onnx`) -- takes from
 here:
 
 - **which keypoints** make the 9 stable ones and where each comes from:
-  :meth:`KeypointLayout.stable_sources` (COCO-17's neck is the mid-shoulder);
-  :func:`gathered_keypoints` and :func:`source_positions` lay them out;
+  :meth:`KeypointLayout.stable_sources` (COCO-17's neck is the mid-shoulder),
+  laid out once per layout by :func:`~skcross.pose._layouts.layout_columns`;
 - **when a keypoint is missing**: its coordinate is NaN, or its confidence is
   0 or below (how OpenPose marks an undetected keypoint), NaN, or below
   ``min_confidence`` (:func:`presence_threshold`, :func:`missing_mask`), or,
@@ -40,8 +40,6 @@ batch path by the shared edge-case table of the tests (``tests/helpers/pose_case
 
 import numpy as np
 
-from ._layouts import get_layout
-
 __all__ = [
     "ANKLE_HEIGHT",
     "BODY_SEGMENTS",
@@ -58,14 +56,12 @@ __all__ = [
     "TORSO_OFFSET",
     "UNUSABLE_REASONS",
     "body_scale",
-    "gathered_keypoints",
     "impute",
     "missing_keypoints",
     "missing_mask",
     "normalize_xy",
     "pose_height",
     "presence_threshold",
-    "source_positions",
     "stable_xy",
     "unusable_reason",
 ]
@@ -148,36 +144,16 @@ def missing_keypoints(xy, confidence=None, min_confidence=None):
     return missing_mask(confidence, min_confidence) | (at_origin & (confidence == np.inf))
 
 
-def gathered_keypoints(layout):
-    """Layout keypoints that the 9 stable keypoints are made from, in order.
-
-    ``("neck", "r_shoulder", ...)`` for COCO-18; COCO-17 starts with the two
-    shoulders its neck is the midpoint of.
-    """
-    names = []
-    for _, sources in get_layout(layout).stable_sources():
-        names += [name for name in sources if name not in names]
-    return tuple(names)
-
-
-def source_positions(layout):
-    """For each stable keypoint, the positions of its sources in :func:`gathered_keypoints`."""
-    gathered = gathered_keypoints(layout)
-    return tuple(
-        tuple(gathered.index(name) for name in sources)
-        for _, sources in get_layout(layout).stable_sources()
-    )
-
-
 def stable_xy(gathered_xy, positions):
     """The 9 stable keypoints from the gathered ones.
 
     Parameters
     ----------
     gathered_xy : ndarray of shape (n, n_gathered, 2)
-        Coordinates of :func:`gathered_keypoints`, NaN where missing.
+        Coordinates of the gathered keypoints
+        (:attr:`~skcross.pose._layouts.LayoutColumns.gathered`), NaN where missing.
     positions : tuple of tuple of int
-        :func:`source_positions`.
+        :attr:`~skcross.pose._layouts.LayoutColumns.sources`.
 
     Returns
     -------

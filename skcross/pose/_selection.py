@@ -14,10 +14,10 @@ from ._layouts import (
     STABLE_KEYPOINTS,
     KeypointLayout,
     available_layouts,
-    get_layout,
     keypoint_columns,
+    layout_columns,
 )
-from ._rules import BOX_COLUMNS, gathered_keypoints, source_positions, stable_xy
+from ._rules import BOX_COLUMNS, stable_xy
 from ._validation import check_class_labels, validate_fitted_input
 
 __all__ = ["StablePoseSelector"]
@@ -151,12 +151,11 @@ class StablePoseSelector(_VersionedPickleMixin, TransformerMixin, BaseEstimator)
         return self._select(X, reset=False)
 
     def _select(self, X, *, reset):
-        layout = get_layout(self.layout)
-        gathered = gathered_keypoints(layout)  # checks the layout has them
-        X = flatten_pose_array(X, layout)
+        columns = layout_columns(self.layout)  # checks the layout has the stable keypoints
+        X = flatten_pose_array(X, columns.layout)
         if reset:
             keep = BOX_COLUMNS if self.box else ()
-            framed = pose_frame(X, layout, needed=gathered, keep=keep)
+            framed = pose_frame(X, columns, needed=columns.gathered, keep=keep)
             if self.box and framed is X:
                 raise ValueError(
                     "box=True needs a DataFrame with keypoint columns and the box's "
@@ -168,17 +167,17 @@ class StablePoseSelector(_VersionedPickleMixin, TransformerMixin, BaseEstimator)
         else:
             names = getattr(self, "feature_names_in_", None)
             width = None if names is not None else self.n_features_in_
-            X = pose_frame(X, layout, feature_names=names, n_features=width)
+            X = pose_frame(X, columns, feature_names=names, n_features=width)
             X = validate_fitted_input(self, X, dtype=np.float64, allow_nan=True)
         xy = keypoint_xy(
             X,
-            layout,
-            gathered,
+            columns,
+            columns.gathered,
             feature_names=getattr(self, "feature_names_in_", None),
             min_confidence=self.min_confidence,
         )
         check_coordinates(xy, self.coordinates)
-        xy = stable_xy(xy, source_positions(layout)).reshape(X.shape[0], -1)
+        xy = stable_xy(xy, columns.sources).reshape(X.shape[0], -1)
         if self.box:
             position = {name: i for i, name in enumerate(self.feature_names_in_)}
             top, bottom = (X[:, position[name]] for name in BOX_COLUMNS)

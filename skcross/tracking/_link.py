@@ -44,7 +44,7 @@ import numpy as np
 import pandas as pd
 
 from ..pose._input import keypoint_xy
-from ..pose._layouts import available_layouts, detect_layout
+from ..pose._layouts import available_layouts, detect_layout, layout_columns
 from ..pose._validation import int64_values
 
 __all__ = ["NO_TRACK", "link_table", "link_tracks"]
@@ -64,7 +64,7 @@ def _keypoints(poses, layout):
     """``(n, K, 2)`` coordinates (0 where missing) and ``(n, K)`` found mask: the
     pose table read by :func:`~skcross.pose._input.keypoint_xy`, which rejects
     infinite values."""
-    xy = keypoint_xy(poses, layout)
+    xy = keypoint_xy(poses, layout_columns(layout))
     found = ~np.isnan(xy).any(axis=2)
     return np.where(found[..., None], xy, 0.0), found
 

@@ -158,8 +158,9 @@ def keypoint_boxes(poses, layout):
     [[10.0, 5.0, 12.0, 20.0]]
     """
     from ..pose._input import keypoint_xy
+    from ..pose._layouts import layout_columns
 
-    xy = keypoint_xy(poses, layout)
+    xy = keypoint_xy(poses, layout_columns(layout))
     found = ~np.isnan(xy).any(axis=2)
     boxes = np.full((len(xy), 4), np.nan)
     some = found.any(axis=1)
