@@ -592,7 +592,7 @@ class CompiledPipeline:
             is False for it.
         """
         logits = self._logits(X)
-        if np.isnan(logits).any():  # never classes_[0] by argmax's NaN convention
+        if math.isnan(logits.max()):  # never classes_[0] by argmax's NaN convention
             rows = np.flatnonzero(np.isnan(logits).any(axis=1))
             raise ValueError(
                 f"{len(rows)} pose(s) have NaN probabilities, at row(s) "
@@ -736,7 +736,8 @@ class CompiledPipeline:
             row = X[0].tolist()
             if _INF in row or -_INF in row:
                 raise ValueError(_INF_MESSAGE)
-            features, reason = self._features_one(row + [_INF])
+            row.append(_INF)  # the confidence of a keypoint without one
+            features, reason = self._features_one(row)
             if reason:
                 report_invalid_poses([reason], self._on_invalid)
             return np.array([features], dtype=dtype)
