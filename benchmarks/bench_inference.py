@@ -185,9 +185,16 @@ def _targets(single_rows, batch_rows):
     compiled_s = single[COMPILED]["median_s"]
     speedup = single[PLAIN]["median_s"] / compiled_s
     batch_ratio = batch[MLP]["median_s"] / batch[TORCH]["median_s"]
+    floor_ratio = single[COMPILED]["ratio_to_floor"]
     return [
         target(
             "single pose, compiled, median <= 100 us", compiled_s * 1e6, "us", compiled_s <= 100e-6
+        ),
+        target(
+            "single pose, compiled <= 1.5x the numpy forward on a normalized row",
+            floor_ratio,
+            "x",
+            floor_ratio <= 1.5,
         ),
         target(
             "single pose, compiled >= 10x faster than plain sklearn + skorch",
