@@ -241,13 +241,13 @@ class PoseNormalizer(_VersionedPickleMixin, OneToOneFeatureMixin, TransformerMix
         >>> PoseNormalizer().unusable_reasons(poses).tolist()  # 1: no neck
         [0, 1]
         """
-        if hasattr(self, "n_features_in_"):
-            X = validate_fitted_input(self, X, dtype=np.float64, allow_nan=True)
-        else:
+        fitted = hasattr(self, "n_features_in_")
+        if not fitted:
             self._validate_params()
             X = check_array(X, dtype=np.float64, ensure_all_finite="allow-nan")
             self._check_pairs(X)
-        return self._normalize(X)[1]
+        valid = validate_fitted_input(self, X, dtype=np.float64, allow_nan=True) if fitted else X
+        return self._normalize(valid)[1]
 
     def _normalize(self, X):
         """:func:`normalize_rows` by the parameters: normalized rows and reasons."""
