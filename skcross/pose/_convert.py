@@ -9,17 +9,6 @@ from ._rules import HIPS, missing_keypoints
 __all__ = ["convert_layout"]
 
 
-def _derived(source):
-    """Keypoints a target may need that are the midpoint of two ``source`` has:
-    the neck by the source layout's own rule (``neck_from``), the mid-hip
-    (``mid_hip``, Halpe's ``hip``) from the two hips."""
-    hips = tuple(STABLE_KEYPOINTS[i] for i in HIPS)
-    derived = {"mid_hip": hips, "hip": hips}
-    if source.neck_from:
-        derived["neck"] = source.neck_from
-    return derived
-
-
 def _cube(X, resolved, canonical):
     """``(n, K, 3)`` float array (confidence inf where the input has none) and,
     per keypoint, whether the input has its confidence; ``canonical`` are a
@@ -105,7 +94,14 @@ def convert_layout(X, source, target):
     canonical = [resolved.canonical.get(c, c) for c in X.columns] if hasattr(X, "iloc") else None
     cube, has_conf = _cube(X, resolved, canonical)  # has_conf: (K,) bool
     present = {name: j for j, name in enumerate(source.keypoints)}
-    derived = _derived(source)
+    # midpoints a target may need: the neck by the source's own rule (neck_from),
+    # the mid-hip (mid_hip, Halpe's hip) from the two hips
+    hips = tuple(STABLE_KEYPOINTS[i] for i in HIPS)
+    derived = {
+        "mid_hip": hips,
+        "hip": hips,
+        **({"neck": source.neck_from} if source.neck_from else {}),
+    }
     cannot = [
         kp
         for kp in target.keypoints
