@@ -11,6 +11,7 @@ handful of numpy calls.
 
 import math
 from dataclasses import dataclass
+from operator import itemgetter
 
 import numpy as np
 
@@ -18,11 +19,11 @@ from ..pose._coordinates import NORMALIZED_RANGE, check_coordinates, coordinates
 from ..pose._input import (
     check_confidence_width,
     check_keypoint_count,
-    keypoint_column_indices,
+    locate_keypoints,
     pose_frame,
 )
 from ..pose._invalid import report_invalid_poses
-from ..pose._layouts import STABLE_KEYPOINTS, get_layout
+from ..pose._layouts import STABLE_KEYPOINTS, get_layout, layout_columns
 from ..pose._rules import (
     BODY_SEGMENTS,
     BOX_COLUMNS,
@@ -31,12 +32,10 @@ from ..pose._rules import (
     MIN_STABLE_KEYPOINTS,
     NECK_TO_ANKLE,
     TORSO_OFFSET,
-    gathered_keypoints,
     impute,
     missing_keypoints,
     normalize_xy,
     presence_threshold,
-    source_positions,
     stable_xy,
 )
 from ..pose._validation import format_rows
@@ -53,8 +52,6 @@ __all__ = [
 _LOW, _HIGH = NORMALIZED_RANGE  # coordinates.check_coordinates, for the one-pose path
 
 _INF = float("inf")
-# layers larger than this are swept in alternating halves for one pose
-_SWEPT_LAYER_BYTES = 2**20
 _INF_MESSAGE = "Input X contains infinity; missing keypoints are NaN."
 
 
@@ -73,7 +70,7 @@ class PipelineParts:
         The input's keypoint layout.
     xy_columns : ndarray of int64, shape (n_gathered, 2)
         Input column of the x and y of each gathered keypoint
-        (:func:`~skcross.pose._rules.gathered_keypoints`).
+        (:attr:`~skcross.pose._layouts.LayoutColumns.gathered`).
     confidence_columns : ndarray of int64, shape (n_gathered,), or None
         Input column of each gathered keypoint's confidence, -1 where it has
         none (by-name input); None when the input has no confidences.
@@ -81,7 +78,7 @@ class PipelineParts:
         The selector's threshold.
     sources : tuple of tuple of int
         For each stable keypoint, the gathered keypoints it is (the midpoint
-        of), :func:`~skcross.pose._rules.source_positions`.
+        of), :attr:`~skcross.pose._layouts.LayoutColumns.sources`.
     on_invalid : {"raise", "nan"}
         The normalizer's choice for unusable poses.
     scale, center : str
@@ -212,11 +209,11 @@ def paper_pipeline_parts(pipeline):
                 "and keep_empty_features=False); refit it with keep_empty_features=True."
             )
 
-    layout = get_layout(selector.layout)
-    gathered = gathered_keypoints(layout)
+    columns = layout_columns(selector.layout)
+    layout = columns.layout
     names = getattr(selector, "feature_names_in_", None)
-    xy_columns, confidence_columns = keypoint_column_indices(
-        layout, gathered, selector.n_features_in_, names
+    xy_columns, confidence_columns = locate_keypoints(
+        columns, columns.gathered, selector.n_features_in_, names
     )
 
     weights, biases = _linear_layers(mlp.net_.module_)
@@ -239,7 +236,7 @@ def paper_pipeline_parts(pipeline):
         xy_columns=xy_columns,
         confidence_columns=confidence_columns,
         min_confidence=selector.min_confidence,
-        sources=source_positions(layout),
+        sources=columns.sources,
         on_invalid=normalizer.on_invalid,
         scale=normalizer.scale,
         center=normalizer.center,
@@ -443,17 +440,6 @@ def _buffer(module, name):
     return getattr(module, name).detach().cpu().numpy().astype(np.float32)
 
 
-def _column_halves(weights):
-    """``(start, stop, block)`` column halves of a weight matrix over 1 MiB, else None."""
-    if weights.nbytes <= _SWEPT_LAYER_BYTES:
-        return None
-    middle = weights.shape[1] // 2
-    return [
-        (0, middle, np.ascontiguousarray(weights[:, :middle])),
-        (middle, weights.shape[1], np.ascontiguousarray(weights[:, middle:])),
-    ]
-
-
 def compile_pipeline(pipeline):
     """Turn a fitted paper pipeline into a lean numpy predictor.
 
@@ -546,6 +532,7 @@ class CompiledPipeline:
         self.n_features_in_ = int(parts.n_features_in)
         self.feature_names_in_ = parts.feature_names_in
         self._layout = parts.layout
+        self._resolved = layout_columns(parts.layout)
         self.layout_ = parts.layout.name
         xy_columns = parts.xy_columns
         conf = parts.confidence_columns
@@ -572,16 +559,15 @@ class CompiledPipeline:
         # (in, out) C-contiguous: x @ W.T on torch's layout is 2x slower for batches
         self._weights_t = [np.ascontiguousarray(w.T) for w in parts.weights]
         self._biases = list(parts.biases)
-        self._halves = [_column_halves(w) for w in self._weights_t]
-        self._sweep_forward = True
         self._n_xy = 2 * xy_columns.shape[0]
         # the same, as Python lists, for the one-pose path
         self._strict, self._threshold = presence_threshold(parts.min_confidence)
-        self._x_list = xy_columns[:, 0].tolist()
-        self._y_list = xy_columns[:, 1].tolist()
-        self._conf_list = None if conf is None else conf.tolist()
+        # a keypoint without a confidence reads the +inf appended to the row
+        none = np.full(len(xy_columns), -1) if conf is None else conf
+        self._get_x, self._get_y, self._get_c = (
+            itemgetter(*columns.tolist()) for columns in (xy_columns[:, 0], xy_columns[:, 1], none)
+        )
         self._fill_list = None if self._fill_values is None else self._fill_values.tolist()
-        self._sources_are_gathered = all(len(p) == 1 for p in parts.sources)
         self._min_present = min(MIN_STABLE_KEYPOINTS, len(STABLE_KEYPOINTS))
 
     def __call__(self, X):
@@ -606,18 +592,13 @@ class CompiledPipeline:
             is False for it.
         """
         logits = self._logits(X)
-        best = logits.argmax(axis=1)
-        if len(best) == 1:
-            unknown = logits[0, best[0]] != logits[0, best[0]]
-        else:
-            unknown = np.isnan(logits[np.arange(len(best)), best]).any()
-        if unknown:  # never classes_[0] by argmax's NaN convention
+        if math.isnan(logits.max()):  # never classes_[0] by argmax's NaN convention
             rows = np.flatnonzero(np.isnan(logits).any(axis=1))
             raise ValueError(
                 f"{len(rows)} pose(s) have NaN probabilities, at row(s) "
                 f"{format_rows(rows)}; no label can be given."
             )
-        return self.classes_[best]
+        return self.classes_[logits.argmax(axis=1)]
 
     def usable_mask(self, X):
         """Which poses a prediction can be trusted on.
@@ -698,24 +679,9 @@ class CompiledPipeline:
             h = np.concatenate(
                 [np.where(pairs, np.float32(0), h), missing.astype(np.float32)], axis=1
             )
-        one_pose = h.shape[0] == 1
-        if one_pose:
-            self._sweep_forward = forward = not self._sweep_forward
         last = len(self._weights_t) - 1
         for i, (w_t, b) in enumerate(zip(self._weights_t, self._biases, strict=True)):
-            halves = self._halves[i]
-            if one_pose and halves is not None:
-                # One pose reads every weight once, so a large layer costs its
-                # memory traffic. Sweeping its two column halves in alternating
-                # order lets back-to-back calls (every pedestrian of a frame)
-                # start with the half the previous call left in cache. The
-                # 768 x 768 float32 layer (2.4 MB) just exceeds a 2 MB L2.
-                out = np.empty((1, w_t.shape[1]), dtype=np.float32)
-                for start, stop, part in halves if forward else halves[::-1]:
-                    np.matmul(h, part, out=out[:, start:stop])
-                h = out
-            else:
-                h = h @ w_t
+            h = h @ w_t
             h += b
             if i < last:
                 np.maximum(h, 0, out=h)
@@ -739,18 +705,10 @@ class CompiledPipeline:
             names = self.feature_names_in_
             X = pose_frame(
                 X,
-                self._layout,
+                self._resolved,
                 feature_names=names,
                 n_features=None if names is not None else self.n_features_in_,
             )
-            if names is not None and hasattr(X, "columns"):
-                absent = [name for name in names if name not in X.columns]
-                if absent:
-                    raise ValueError(
-                        f"The DataFrame lacks the fitted columns {absent[:10]}"
-                        f"{' ...' if len(absent) > 10 else ''}."
-                    )
-                X = X.loc[:, list(names)]
             if hasattr(X, "iloc"):
                 # nullable dtypes (pd.NA) become NaN, as scikit-learn's validation does
                 X = X.to_numpy(dtype=np.float64, na_value=np.nan)
@@ -778,8 +736,10 @@ class CompiledPipeline:
             row = X[0].tolist()
             if _INF in row or -_INF in row:
                 raise ValueError(_INF_MESSAGE)
+            row.append(_INF)  # the confidence of a keypoint without one
             features, reason = self._features_one(row)
-            report_invalid_poses([reason], self._on_invalid)
+            if reason:
+                report_invalid_poses([reason], self._on_invalid)
             return np.array([features], dtype=dtype)
         if np.isinf(X).any():
             raise ValueError(_INF_MESSAGE)
@@ -813,29 +773,18 @@ class CompiledPipeline:
         array path, without the dozen numpy calls that would cost more than the
         arithmetic (and evict the weights from cache)."""
         nan = float("nan")
-        xs = [row[i] for i in self._x_list]
-        ys = [row[i] for i in self._y_list]
-        if self._conf_list is not None:
-            strict, threshold = self._strict, self._threshold
-            for j, column in enumerate(self._conf_list):
-                if column < 0:  # no confidence column: missing only at (0, 0)
-                    if xs[j] == 0 and ys[j] == 0:
-                        xs[j] = ys[j] = nan
-                    continue
-                c = row[column]  # NaN compares False: missing
-                if not (c > 0 if strict else c >= threshold):
-                    xs[j] = ys[j] = nan
-        else:  # no confidences: (0, 0) is "not found" (rules.missing_keypoints)
-            for j, x in enumerate(xs):
-                if x == 0 and ys[j] == 0:
-                    xs[j] = ys[j] = nan
+        xs, ys, cs = list(self._get_x(row)), list(self._get_y(row)), self._get_c(row)
+        strict, threshold = self._strict, self._threshold
+        for j, c in enumerate(cs):  # rules.missing_keypoints; NaN compares False: missing
+            if not (c > 0 if strict else c >= threshold) or (c == _INF and xs[j] == ys[j] == 0):
+                xs[j] = ys[j] = nan
         if self._pixels:  # coordinates.check_coordinates, on the gathered keypoints
             present = [v for v in xs + ys if v == v]
             if present and min(present) >= _LOW and max(present) <= _HIGH:
                 raise ValueError(coordinates_error())
-        if not self._sources_are_gathered:  # midpoints: NaN if either source is
-            xs = [xs[p[0]] if len(p) == 1 else 0.5 * (xs[p[0]] + xs[p[1]]) for p in self._sources]
-            ys = [ys[p[0]] if len(p) == 1 else 0.5 * (ys[p[0]] + ys[p[1]]) for p in self._sources]
+        # midpoints: NaN if either source is
+        xs = [xs[p[0]] if len(p) == 1 else 0.5 * (xs[p[0]] + xs[p[1]]) for p in self._sources]
+        ys = [ys[p[0]] if len(p) == 1 else 0.5 * (ys[p[0]] + ys[p[1]]) for p in self._sources]
         present_y = [y for y in ys if y == y]
         height = max(present_y) - min(present_y) if present_y else -_INF
         present_x = [x for x in xs if x == x]
@@ -861,14 +810,7 @@ class CompiledPipeline:
         # rules.unusable_reason, checked in the same order
         if neck_x != neck_x or neck_y != neck_y:
             reason = 1
-        elif (
-            # at least this many keypoints have both coordinates: the count is
-            # needed only when the bound falls short (x and y are NaN together
-            # unless a coordinate itself was NaN)
-            len(present_x) + len(present_y) - len(xs) < self._min_present
-            and len([1 for x, y in zip(xs, ys, strict=True) if x == x and y == y])
-            < self._min_present
-        ):
+        elif sum(x == x and y == y for x, y in zip(xs, ys, strict=True)) < self._min_present:
             reason = 2
         elif not (height > 0 and height >= MIN_HEIGHT_RATIO * width):
             reason = 3
@@ -879,14 +821,15 @@ class CompiledPipeline:
         if reason:
             empty = [nan] * (2 * len(xs)) if self._fill_list is None else list(self._fill_list)
             return empty, reason
-        features = []
-        for x, y in zip(xs, ys, strict=True):
-            features.append((x - neck_x) / size)
-            features.append((y - neck_y) / size)
+        features = [
+            v
+            for x, y in zip(xs, ys, strict=True)
+            for v in ((x - neck_x) / size, (y - neck_y) / size)
+        ]
         fill = self._fill_list
         if fill is None:
             return features, 0
-        return [v if v == v else fill[i] for i, v in enumerate(features)], 0
+        return [v if v == v else f for v, f in zip(features, fill, strict=True)], 0
 
     def __repr__(self):
         widths = [w.shape[1] for w in self._weights_t]
