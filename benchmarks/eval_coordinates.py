@@ -69,7 +69,7 @@ def main(argv=None):
 
     root = _bench.jaad_sample_root(quick=args.quick)
     table = load_jaad(root, root / "openpose")
-    model = load_model()
+    model = load_model(kind="pipeline")
     layout = model.named_steps["select"].layout
     xy = [c for c in keypoint_columns(layout) if c in table.columns]
     xs, ys = [c for c in xy if c.endswith("_x")], [c for c in xy if c.endswith("_y")]

@@ -385,7 +385,7 @@ def main(argv=None):
     confidence = confidence_evidence(recipes[best], train)
 
     print("\nOnce on the val videos:")
-    shipped, meta = load_model(return_metadata=True)
+    shipped, meta = load_model(kind="pipeline", return_metadata=True)
     picked = dict(recipes[best], frame_step=base["frame_step"], params=base["params"])
     picked["params"] = {**picked["params"], **_without(recipes[best]["params"], "max_epochs")}
     if not args.quick and meta.get("recipe") == _plain(picked):

@@ -63,7 +63,7 @@ def test_round_trip_gives_identical_probabilities(poses, tmp_path, name, params)
     X, y, groups = poses
     model = make_trainable_model(name, params=params).fit(X, y)
     path = save_model(model, tmp_path / f"{name}.skcross")
-    loaded = load_model(path)
+    loaded = load_model(path, kind="pipeline")
     assert type(loaded) is type(model)
     np.testing.assert_array_equal(loaded.predict_proba(X), model.predict_proba(X))
     np.testing.assert_array_equal(loaded.predict(X), model.predict(X))
@@ -84,7 +84,7 @@ def test_the_file_holds_no_pickle_and_the_mlp_as_float32_arrays(poses, tmp_path)
         inner = zipfile.ZipFile(archive.open("estimator.skops"))
         assert not any(name.endswith((".pkl", ".pickle")) for name in inner.namelist())
     # the loaded MLP's torch module is rebuilt from float32 weights, and refits
-    mlp = load_model(path).named_steps["mlp"]
+    mlp = load_model(path, kind="pipeline").named_steps["mlp"]
     weights = [p.detach().numpy() for p in mlp.net_.module_.parameters()]
     assert all(w.dtype == np.float32 for w in weights)
     assert sum(w.size for w in weights) == 18 * 16 + 16 + 16 * 3 + 3
@@ -437,7 +437,7 @@ def test_the_build_script_writes_a_loadable_builtin(
     assert build_builtin_main(["--out", str(out), "--data", str(jaad_alphapose_path)]) == 0
     printed = capsys.readouterr().out
     assert "held-out (val" in printed and "smoothed: balanced accuracy" in printed
-    model, meta = load_model(out, return_metadata=True)
+    model, meta = load_model(out, kind="pipeline", return_metadata=True)
     assert meta["recipe"] == TINY_RECIPE
     assert model.named_steps["mlp"].hidden_layer_sizes == [8]
 
@@ -458,7 +458,7 @@ def test_mlp_weights_that_do_not_fit_the_network_are_refused(poses, tmp_path):
         for name, data in members.items():
             archive.writestr(name, data)
     with pytest.raises(ValueError, match="its MLP weights do not fit its network"):
-        load_model(path)
+        load_model(path, kind="pipeline")
 
 
 def test_a_fitted_search_round_trips(poses, tmp_path):

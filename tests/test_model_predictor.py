@@ -70,8 +70,31 @@ def test_a_model_that_does_not_compile_has_no_predictor(frame, tmp_path):
     assert not has_predictor(path)
     with pytest.raises(ValueError, match="(?s)does not compile to a predictor.*kind='pipeline'"):
         load_model(path, kind="predictor")
-    with pytest.raises(ValueError, match=r"kind must be one of \['pipeline', 'predictor'\]"):
+    with pytest.raises(ValueError, match=r"kind must be one of \['auto', 'predictor', 'pipel"):
         load_model(path, kind="fast")
+    # by default, a model without a predictor comes back as its pipeline
+    assert type(load_model(path)) is type(logreg)
+
+
+def test_load_model_gives_the_predictor_by_default_and_the_pipeline_on_request(frame, tmp_path):
+    model = make_trainable_model("robust", params=TINY_MLP).fit(frame.data, frame.target)
+    path = save_model(model, tmp_path / "robust.skcross")
+    fast, meta = load_model(path, return_metadata=True)
+    assert isinstance(fast, CompiledPipeline) and meta["classes"] == fast.classes_.tolist()
+    assert fast.n_features_in_ == model.n_features_in_
+    pipeline = load_model(path, kind="pipeline")
+    assert type(pipeline) is type(model) and list(pipeline.named_steps) == list(model.named_steps)
+    X, y = frame.data.iloc[:80], frame.target.iloc[:80]
+    weights = np.linspace(0.5, 2.0, len(y))
+    assert fast.score(X, y) == pytest.approx(model.score(X, y))
+    assert fast.score(X, y, sample_weight=weights) == pytest.approx(
+        model.score(X, y, sample_weight=weights)
+    )
+    with pytest.raises(ValueError, match=r"y must have one label per pose \(80,\)"):
+        fast.score(X, y[:5])
+    # a snapshot cannot be stored as a model: the pipeline can
+    with pytest.raises(ValueError, match=r"save_model stores a fitted scikit-learn estimator"):
+        save_model(fast, tmp_path / "fast.skcross")
 
 
 def test_a_damaged_predictor_is_refused_naming_the_file(frame, tmp_path):
@@ -88,22 +111,22 @@ def test_a_damaged_predictor_is_refused_naming_the_file(frame, tmp_path):
             archive.writestr(name, data)
     with pytest.raises(ValueError, match=r"damaged.skcross: its predictor cannot be read"):
         load_model(damaged, kind="predictor")
-    load_model(damaged)  # the pipeline is intact
+    with pytest.raises(ValueError, match=r"damaged.skcross: its predictor cannot be read"):
+        load_model(damaged)  # the default reads the predictor too
+    load_model(damaged, kind="pipeline")  # the pipeline is intact
 
 
 def test_the_builtin_file_has_its_predictor_and_it_agrees():
     assert has_predictor(BUILTIN_MODEL)
-    model, fast = load_model(), load_model(kind="predictor")
+    model, fast = load_model(kind="pipeline"), load_model()
     poses = make_crossing_poses(300, random_state=2, as_frame=True).data
     np.testing.assert_allclose(fast.predict_proba(poses), model.predict_proba(poses), atol=1e-6)
 
 
 def test_what_each_path_imports(tmp_path):
-    light = heavy_modules_after(
-        "import skcross; skcross.load_model(kind='predictor')", modules=HEAVY
-    )
+    light = heavy_modules_after("import skcross; skcross.load_model()", modules=HEAVY)
     assert light == "[]"
-    full = heavy_modules_after("import skcross; skcross.load_model()", modules=HEAVY)
+    full = heavy_modules_after("import skcross; skcross.load_model(kind='pipeline')", modules=HEAVY)
     assert full == str(sorted(HEAVY))
     sample = "tests/data/jaad_sample/openpose"
     out = tmp_path / "states.csv"
@@ -113,6 +136,13 @@ def test_what_each_path_imports(tmp_path):
         modules=HEAVY,
     )
     assert predict == "[]"  # linking, the predictor and the CSV: numpy and pandas
+    smooth = heavy_modules_after(
+        "from skcross._cli import main\n"
+        f"assert main(['predict', {sample!r}, '--out', {str(out)!r}, '--quiet', '--smooth',"
+        " '--switch-probability', '0.01']) == 0",
+        modules=HEAVY,
+    )
+    assert smooth == "[]"  # CrossingStateFilter's forward filter, without scikit-learn
 
 
 def test_a_wrong_layout_is_refused_before_the_model_loads(tmp_path, capsys):

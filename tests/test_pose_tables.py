@@ -316,7 +316,8 @@ def test_progress_shows_on_request_and_is_quiet_when_piped(jaad_alphapose_path, 
     assert "train_loss" in err and "train_loss" not in printed  # skorch's table, on stderr
     code, printed, err = _train(argv, capsys)  # capsys is no terminal: quiet
     assert code == 0 and "fit 1 of 2" not in err and "train_loss" not in err + printed
-    assert load_model(tmp_path / "m.skcross").named_steps["mlp"].verbose == 0  # given back
+    pipeline = load_model(tmp_path / "m.skcross", kind="pipeline")
+    assert pipeline.named_steps["mlp"].verbose == 0  # given back
 
 
 def test_train_jaad_reads_alphapose_output_too(jaad_sample_dir, tmp_path, capsys):

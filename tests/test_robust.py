@@ -221,7 +221,7 @@ def test_a_robust_model_file_round_trips(tmp_path):
     X, y, _ = make_crossing_poses(150, estimator="openpose", random_state=1)
     pipe = make_robust_pipeline(hidden_layer_sizes=(8,), max_epochs=2, random_state=0).fit(X, y)
     path = save_model(pipe, tmp_path / "robust.skcross")
-    loaded = load_model(path)
+    loaded = load_model(path, kind="pipeline")
     assert loaded[-1].net_.module_.missing_indicator
     np.testing.assert_array_equal(loaded.predict_proba(X), pipe.predict_proba(X))
 
@@ -242,7 +242,7 @@ def test_a_model_pickled_before_the_new_parameters_loads_with_their_defaults():
 
 def test_the_builtin_model_compiles_and_exports_within_1e_6():
     # a real-sized standardizing net (the built-in one): tiny test nets hide rounding
-    model = load_model()
+    model = load_model(kind="pipeline")
     bunch = make_crossing_poses(300, estimator="mixed", as_frame=True, random_state=5)
     poses = bunch.data
     expected = model.predict_proba(poses)

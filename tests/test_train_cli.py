@@ -82,7 +82,7 @@ def test_the_paper_mlp_takes_both_its_names(poses_csv, tmp_path, capsys, name):
     # compare calls it "mlp", train called it "paper": both names work in both
     out = tmp_path / "m.skcross"
     assert main(["train", "--data", str(poses_csv), "--model", name, "--out", str(out), *TINY]) == 0
-    model, meta = load_model(out, return_metadata=True)
+    model, meta = load_model(out, kind="pipeline", return_metadata=True)
     assert meta["recipe"]["model"] == "mlp"
     assert list(model.named_steps) == list(skcross.make_model("mlp").named_steps)
 

@@ -111,7 +111,8 @@ def test_cli_save_model_writes_a_model_file_that_tte_and_load_model_read(
     assert [p.name for p in saved.parent.iterdir()] == ["tte.skcross"]  # no temporary left
     meta = read_model_metadata(saved)
     assert meta["recipe"]["command"] == "skcross tte" and meta["classes"] == ["C", "LONG", "NC"]
-    assert list(load_model(saved).named_steps) == ["select", "normalize", "impute", "mlp"]
+    steps = load_model(saved, kind="pipeline").named_steps
+    assert list(steps) == ["select", "normalize", "impute", "mlp"]
     assert main([*argv, "--model", str(saved), "--out", str(tmp_path / "b")]) == 0
     first, second = (pd.read_csv(tmp_path / d / "tte_transitions.csv") for d in "ab")
     pd.testing.assert_frame_equal(first, second)  # the loaded model answers as the trained one

@@ -672,6 +672,40 @@ class CompiledPipeline:
         logits /= logits.sum(axis=1, keepdims=True)
         return logits
 
+    def score(self, X, y, sample_weight=None):
+        """Mean accuracy of :meth:`predict` on ``X`` against ``y``.
+
+        As scikit-learn classifiers' ``score`` (``accuracy_score``), without
+        importing scikit-learn.
+
+        Parameters
+        ----------
+        X : array-like or DataFrame
+            Raw poses (see the class description for accepted shapes).
+        y : array-like of shape (n_poses,)
+            True labels.
+        sample_weight : array-like of shape (n_poses,), optional
+            Weight of each pose.
+
+        Returns
+        -------
+        score : float
+            The (weighted) share of poses whose label is ``y``'s.
+        """
+        y_pred = self.predict(X)
+        y = np.asarray(y)
+        if y.shape != y_pred.shape:
+            raise ValueError(
+                f"y must have one label per pose ({len(y_pred)},); got shape {y.shape}."
+            )
+        weights = None if sample_weight is None else np.asarray(sample_weight, dtype=float)
+        if weights is not None and weights.shape != y.shape:
+            raise ValueError(
+                f"sample_weight must have one weight per pose ({len(y)},); got shape "
+                f"{weights.shape}."
+            )
+        return float(np.average(y_pred == y, weights=weights))
+
     def transform(self, X):
         """Return the MLP's input: selected, normalized and imputed poses.
 

@@ -11,6 +11,7 @@ pose gets what the API gives it -- the model's label and probabilities --
 with ``usable`` False, and is no evidence for the filter; nothing is dropped.
 """
 
+import functools
 import warnings
 
 import numpy as np
@@ -106,9 +107,21 @@ class VideoPredictor:
         self.probability_columns = [f"p_{c}" for c in order]
         self.smoother = smoother
         if smooth and smoother == "hmm":
-            from ..tracking import CrossingStateFilter
+            # CrossingStateFilter's arithmetic, without importing scikit-learn
+            from ..tracking._forward_filter import (
+                DEFAULT_SWITCH_PROBABILITY,
+                filter_tracks,
+                n_filter_classes,
+            )
 
-            self._filter = CrossingStateFilter(classes=list(self.classes), **(filter_params or {}))
+            params = dict(filter_params or {})
+            switch = params.pop("switch_probability", DEFAULT_SWITCH_PROBABILITY)
+            if params:
+                raise TypeError(f"filter_params takes switch_probability; got {sorted(params)}.")
+            n_filter_classes(self.classes, switch)  # checked before any video is read
+            self._filter = functools.partial(
+                filter_tracks, classes=list(self.classes), switch_probability=switch
+            )
         elif smooth:
             from ..tracking import load_track_model
 
@@ -234,7 +247,7 @@ class VideoPredictor:
     def _smoothed(self, proba, tracks, out, table, layout, source):
         try:
             if self.smoother == "hmm":
-                return self._filter.filter(proba, tracks=tracks, frames=out["frame"])
+                return self._filter(proba, tracks=tracks, frames=out["frame"])
             from ..tracking._track_model import track_table
 
             rows = track_table(

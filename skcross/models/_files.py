@@ -63,7 +63,7 @@ _METADATA = "metadata.json"
 _ESTIMATOR = "estimator.skops"
 _PREDICTOR = "predictor.json"
 _PREDICTOR_ARRAYS = "predictor/"  # one <name>.npy per array
-_KINDS = ("pipeline", "predictor")
+_KINDS = ("auto", "predictor", "pipeline")
 
 #: Limits on what a model file may inflate to, checked on the sizes its ZIP
 #: directory declares before any member is inflated, and again while one is
@@ -299,6 +299,14 @@ def save_model(model, path, *, metadata=None):
     import skops.io as sio
     from sklearn.utils.validation import check_is_fitted
 
+    from ..deploy._compiled import CompiledPipeline
+
+    if isinstance(model, CompiledPipeline):
+        raise ValueError(
+            "save_model stores a fitted scikit-learn estimator, and a CompiledPipeline "
+            "is its numpy snapshot; save the pipeline (load_model(path, kind='pipeline') "
+            "gives a model file's), which save_model stores with its predictor."
+        )
     try:
         check_is_fitted(model)
     except Exception as error:  # NotFittedError, or not an estimator at all
@@ -605,8 +613,16 @@ def read_model_metadata(path=None):
         return _read_metadata(archive, path)
 
 
-def load_model(path=None, *, kind="pipeline", trusted=None, return_metadata=False):
+def load_model(path=None, *, kind="auto", trusted=None, return_metadata=False):
     """Load a model file written by :func:`save_model` or ``skcross train``.
+
+    By default, for predicting: the file's compiled predictor
+    (:class:`~skcross.CompiledPipeline`), read with numpy alone -- no
+    scikit-learn, skops or torch is imported, so it takes a fraction of a
+    second. ``kind="pipeline"`` rebuilds the fitted scikit-learn pipeline
+    through :mod:`skops.io` (and torch, for an MLP), for refitting,
+    ``get_params`` / ``set_params``, a grid search or its ``named_steps``: a
+    few seconds.
 
     Without ``path``, the built-in model: the recipe of
     :data:`skcross.models.BUILTIN_RECIPE` (the robust pipeline on COCO-17
@@ -626,8 +642,16 @@ def load_model(path=None, *, kind="pipeline", trusted=None, return_metadata=Fals
     ----------
     path : str or path-like, optional
         A model file; by default the built-in model.
-    kind : {"pipeline", "predictor"}, default="pipeline"
-        What to load (see above).
+    kind : {"auto", "predictor", "pipeline"}, default="auto"
+        What to load. ``"predictor"``: the :class:`~skcross.CompiledPipeline`
+        the file holds (numpy only; a file written before skcross stored it is
+        loaded through skops and compiled). ``"pipeline"``: the fitted
+        estimator, through skops. ``"auto"``: the predictor when the file
+        holds one (every pipeline that compiles: the paper and robust
+        pipelines, the built-in model), else the pipeline (the baselines, or
+        a file written before skcross stored the predictor). Either answers
+        ``predict``, ``predict_proba`` and ``score`` alike and has
+        ``classes_``, ``n_features_in_`` and ``feature_names_in_``.
     trusted : list of str, optional
         Further type names to trust (as
         :func:`skops.io.get_untrusted_types` lists them), for models with
@@ -637,9 +661,9 @@ def load_model(path=None, *, kind="pipeline", trusted=None, return_metadata=Fals
 
     Returns
     -------
-    model : fitted estimator or CompiledPipeline
+    model : CompiledPipeline or fitted estimator
         Ready to ``predict`` / ``predict_proba`` poses of the layout recorded
-        in its metadata.
+        in its metadata (see ``kind``).
     metadata : dict
         Only with ``return_metadata=True``.
 
@@ -662,23 +686,23 @@ def load_model(path=None, *, kind="pipeline", trusted=None, return_metadata=Fals
     --------
     >>> from skcross import load_model
     >>> from skcross.datasets import make_crossing_poses
-    >>> model, meta = load_model(return_metadata=True)
-    >>> list(model.named_steps)  # the robust pipeline (make_robust_pipeline)
-    ['select', 'normalize', 'mlp']
+    >>> model, meta = load_model(return_metadata=True)  # the built-in model's predictor
+    >>> type(model).__name__, model.layout_, model.classes_.tolist()
+    ('CompiledPipeline', 'coco17', ['C', 'LONG', 'NC'])
     >>> meta["scores"]["split"], sorted(meta["scores"]["smoothed"]["recall"])  # val videos
     ('val', ['C', 'LONG', 'NC'])
     >>> poses = make_crossing_poses(300, random_state=1, as_frame=True)
     >>> meta["feature_names_in"][:3]
     ['nose_x', 'nose_y', 'nose_c']
-    >>> bool((model.predict(poses.data) == poses.target).mean() > 0.5)
+    >>> bool(model.score(poses.data, poses.target) > 0.5)
     True
 
-    The light form, for predicting only:
+    The fitted scikit-learn pipeline, to refit or inspect:
 
-    >>> fast = load_model(kind="predictor")
-    >>> type(fast).__name__
-    'CompiledPipeline'
-    >>> bool((fast.predict(poses.data) == model.predict(poses.data)).all())
+    >>> pipeline = load_model(kind="pipeline")
+    >>> list(pipeline.named_steps)  # the robust pipeline (make_robust_pipeline)
+    ['select', 'normalize', 'mlp']
+    >>> bool((pipeline.predict(poses.data) == model.predict(poses.data)).all())
     True
     """
     if kind not in _KINDS:
@@ -686,7 +710,7 @@ def load_model(path=None, *, kind="pipeline", trusted=None, return_metadata=Fals
     path = BUILTIN_MODEL if path is None else Path(path)
     with _open(path) as archive:
         metadata = _read_metadata(archive, path)
-        light = kind == "predictor" and _PREDICTOR in archive.namelist()
+        light = kind != "pipeline" and _PREDICTOR in archive.namelist()
         if light:
             model = _read_predictor(archive, path)
         else:

@@ -98,7 +98,7 @@ def jaad_track_table(poses, *, model=None, per_pose="auto", folds=5, label="labe
 
     recipe = None
     if model is None:
-        model = load_model()
+        model = load_model(kind="pipeline")
         metadata = read_model_metadata()
         mode = _per_pose_mode(metadata) if per_pose == "auto" else per_pose
         # the built-in model's own recipe (its real-data weights, synthetic share, mirror
