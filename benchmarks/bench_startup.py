@@ -3,9 +3,10 @@
 Issue 20: ``skcross predict`` on the vendored OpenPose sample (3 videos, 694
 detections) should finish in <= 1.5 s wall and ``load_model`` in <= 0.7 s.
 A model file holds the compiled predictor's arrays (``predictor.json`` and
-``predictor/*.npy``), which ``load_model(kind="predictor")`` and ``skcross
-predict`` read with numpy alone; the full pipeline comes back through skops
-(and torch, for the MLP). Each contender is a fresh Python process, run in
+``predictor/*.npy``), which ``load_model()`` (by default) and ``skcross
+predict`` read with numpy alone; the full pipeline
+(``load_model(kind="pipeline")``) comes back through skops (and torch, for the
+MLP). Each contender is a fresh Python process, run in
 rounds whose order rotates, so both forms see the same machine load; wall
 and CPU seconds per run (medians), and each one's ratio to the floor: a
 Python that imports numpy and pandas and does nothing else.
@@ -13,11 +14,12 @@ Python that imports numpy and pandas and does nothing else.
 Contenders:
 
 - ``skcross predict`` of the sample with the built-in model (its predictor),
-  and with the same model in a file without the predictor members (as files
-  written before them are: loaded through skops and compiled);
+  with and without ``--smooth`` (the filter without scikit-learn), and with
+  the same model in a file without the predictor members (as files written
+  before them are: loaded through skops and compiled);
 - ``skcross predict --layout coco18`` of the BODY_25 sample: refused after
   reading the first video, before the model loads;
-- ``load_model(kind="predictor")`` and ``load_model()`` (the pipeline).
+- ``load_model()`` (the predictor) and ``load_model(kind="pipeline")``.
 
     python benchmarks/bench_startup.py               # ~1 min
     python benchmarks/bench_startup.py --repeats 9
@@ -60,17 +62,20 @@ def contenders(scratch):
         "skcross predict (the file's predictor: numpy only)": [
             *predict, "--out", str(scratch / "light.csv")
         ],
+        "skcross predict --smooth (the predictor and the filter: numpy only)": [
+            *predict, "--out", str(scratch / "smooth.csv"), "--smooth"
+        ],
         "skcross predict (a file without it: skops + torch)": [
             *predict, "--out", str(scratch / "skops.csv"), "--model", str(old)
         ],
         "skcross predict --layout coco18 (refused)": [
             *predict, "--out", str(scratch / "refused.csv"), "--layout", "coco18"
         ],
-        "load_model(kind='predictor')": [
-            python, "-c", "import skcross; skcross.load_model(kind='predictor')"
-        ],
-        "load_model() (the pipeline: skops + torch)": [
+        "load_model() (the predictor: numpy only)": [
             python, "-c", "import skcross; skcross.load_model()"
+        ],
+        "load_model(kind='pipeline') (skops + torch)": [
+            python, "-c", "import skcross; skcross.load_model(kind='pipeline')"
         ],
         FLOOR: [python, "-c", "import numpy, pandas"],
     }  # fmt: skip
@@ -119,9 +124,10 @@ def main(argv=None):
     )
     by_name = {row["name"]: row for row in rows}
     light = by_name["skcross predict (the file's predictor: numpy only)"]
+    smooth = by_name["skcross predict --smooth (the predictor and the filter: numpy only)"]
     heavy = by_name["skcross predict (a file without it: skops + torch)"]
-    load_light = by_name["load_model(kind='predictor')"]
-    load_heavy = by_name["load_model() (the pipeline: skops + torch)"]
+    load_light = by_name["load_model() (the predictor: numpy only)"]
+    load_heavy = by_name["load_model(kind='pipeline') (skops + torch)"]
     print(
         f"\nskops path / predictor: predict x{heavy['median_s'] / light['median_s']:.2f}, "
         f"load_model x{load_heavy['median_s'] / load_light['median_s']:.2f} (wall medians)"
@@ -129,7 +135,9 @@ def main(argv=None):
     targets = [
         target(f"skcross predict of the sample <= {PREDICT_GOAL_S} s wall", light["median_s"], "s",
                light["median_s"] <= PREDICT_GOAL_S),
-        target(f"load_model(kind='predictor') <= {LOAD_GOAL_S} s wall", load_light["median_s"],
+        target(f"skcross predict --smooth of the sample <= {PREDICT_GOAL_S} s wall",
+               smooth["median_s"], "s", smooth["median_s"] <= PREDICT_GOAL_S),
+        target(f"load_model() <= {LOAD_GOAL_S} s wall", load_light["median_s"],
                "s", load_light["median_s"] <= LOAD_GOAL_S),
         target("the predictor starts faster than skops (predict, wall ratio > 1)",
                heavy["median_s"] / light["median_s"], "x",

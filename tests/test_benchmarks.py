@@ -53,10 +53,11 @@ EXPECTED = {
     "bench_startup.py": {
         "rows": [
             "skcross predict (the file's predictor: numpy only)",
+            "skcross predict --smooth (the predictor and the filter: numpy only)",
             "skcross predict (a file without it: skops + torch)",
             "skcross predict --layout coco18 (refused)",
-            "load_model(kind='predictor')",
-            "load_model() (the pipeline: skops + torch)",
+            "load_model() (the predictor: numpy only)",
+            "load_model(kind='pipeline') (skops + torch)",
             "python -c 'import numpy, pandas' [floor]",
         ],
     },

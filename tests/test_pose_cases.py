@@ -247,16 +247,20 @@ XY_ONLY_CONFIGS = [config for config in CONFIGS if not config[1] and config[3] !
 )
 def test_confidence_0_is_missing_for_a_model_without_confidences(fitted):
     """Each case as a DataFrame with its confidences, to a model fitted on x, y alone:
-    a keypoint of confidence 0 (``neck_c = 0``) is missing, as in every other path;
-    every backend answers as for the case's x, y with NaN where it is missing (what
-    the ONNX graph, which takes the fitted columns only, is given)."""
+    a keypoint of confidence 0 (``neck_c = 0``) is missing, and a keypoint at (0, 0)
+    whose confidence says present is present, as in every other path ("(0, 0) is
+    missing wherever no confidence says otherwise"); every backend answers as for the
+    case's x, y with NaN where it is missing, moved 10 px right and down so that no
+    present keypoint lies at (0, 0) (the answers do not depend on where the pose is;
+    what the ONNX graph, which takes the fitted columns only, is given)."""
     (layout, *_), pipe, fast, session = fitted
     cases = _cases(True, rejected=False)
     frame = pd.DataFrame(
         np.vstack([case_pose(case, layout) for case in cases]),
         columns=keypoint_columns(layout, confidence=True),
     )
-    rows = np.vstack([case_pose(case, layout, confidence=False) for case in cases])
+    rows = np.vstack([case_pose(case, layout, confidence=False) for case in cases]) + 10.0
+    assert any(case.at_origin for case in cases)
     names = [case.name for case in cases]
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
@@ -272,11 +276,7 @@ def test_confidence_0_is_missing_for_a_model_without_confidences(fitted):
     for name, proba in got.items():
         bad = np.abs(proba - expected).max(axis=1) > 1e-6
         assert not bad.any(), (name, [n for n, b in zip(names, bad, strict=True) if b])
-    # a model fitted on x, y alone reads a table's confidences for 0 only: a keypoint at
-    # (0, 0) is missing to it whatever its confidence (as its x, y alone say)
-    want = [
-        expected_normalizable(case, layout, *fitted[0][3:5], confidence="(0, 0)" not in case.name)
-        for case in cases
-    ]
+    # a table's confidences say what is missing (the x, y alone would read (0, 0) so)
+    want = [expected_normalizable(case, layout, *fitted[0][3:5]) for case in cases]
     for model in (pipe, fast):
         assert usable_mask(model, frame).tolist() == want

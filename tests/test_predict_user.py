@@ -267,6 +267,13 @@ def test_readme_states_what_predict_prints(jaad_sample_dir, tmp_path, capsys, mo
     prose = " ".join(block[1].split())
     assert switches in prose, (switches, prose)
     assert accuracy in prose, (accuracy, prose)
+    # the same command with the track model, as the text says
+    assert main([*args, "--smoother", "track"]) == 0
+    printed = capsys.readouterr().out
+    switches = re.search(r"label switches ([\d,]+) -> ([\d,]+) smoothed", printed)
+    accuracy = re.search(r"accuracy [\d.]+ -> ([\d.]+)\s+smoothed", printed)
+    track = f"`--smoother track` gives {switches[1]} -> {switches[2]} and {accuracy[1]}"
+    assert track in prose, (track, prose)
 
 
 def test_keypoint_columns_of_every_layout_have_edges():

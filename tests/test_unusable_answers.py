@@ -38,7 +38,7 @@ def _one_warning(call):
 
 
 def test_every_backend_gives_the_same_label_and_says_it_is_not_usable(table, tmp_path):
-    pipe, fast = load_model(), load_model(kind="predictor")
+    pipe, fast = load_model(kind="pipeline"), load_model()
     assert usable_mask(pipe, table).tolist() == [True, True, False] + [True] * 7
     assert (fast.usable_mask(table) == usable_mask(pipe, table)).all()
     labels = _one_warning(lambda: pipe.predict(table))  # once per call, not per step
@@ -48,7 +48,9 @@ def test_every_backend_gives_the_same_label_and_says_it_is_not_usable(table, tmp
     np.testing.assert_allclose(_one_warning(lambda: fast.predict_proba(table)), proba, atol=1e-6)
 
     ort = pytest.importorskip("onnxruntime")
-    session = ort.InferenceSession(export_onnx(pipe).SerializeToString())
+    graph = export_onnx(pipe).SerializeToString()
+    assert export_onnx(fast).SerializeToString() == graph  # load_model()'s predictor exports
+    session = ort.InferenceSession(graph)
     X = table[list(pipe.feature_names_in_)].to_numpy(np.float32)
     label, onnx_proba, normalizable = session.run(None, {"poses": X})
     assert (

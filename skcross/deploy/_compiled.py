@@ -136,10 +136,11 @@ def paper_pipeline_parts(pipeline):
 
     Parameters
     ----------
-    pipeline : Pipeline
+    pipeline : Pipeline or CompiledPipeline
         A fitted ``select -> normalize -> impute -> mlp`` pipeline as built by
         :func:`make_paper_pipeline`, or ``select -> normalize -> mlp`` whose
-        MLP has ``missing_indicator=True``.
+        MLP has ``missing_indicator=True``; or a :class:`CompiledPipeline`
+        (``load_model()``), whose parts are read out already.
 
     Returns
     -------
@@ -154,8 +155,10 @@ def paper_pipeline_parts(pipeline):
         (imputer with an indicator or non-NaN missing marker, a neck other
         than the first keypoint, a network with dropout or other modules).
     """
+    if isinstance(pipeline, CompiledPipeline):
+        return pipeline._parts
     # imported here, not with the module: a CompiledPipeline read from a model
-    # file (load_model(kind="predictor")) runs without scikit-learn or torch
+    # file (load_model()) runs without scikit-learn or torch
     from sklearn.impute import SimpleImputer
     from sklearn.pipeline import Pipeline
     from sklearn.utils.validation import check_is_fitted
@@ -542,6 +545,7 @@ class CompiledPipeline:
     """
 
     def __init__(self, parts):
+        self._parts = parts  # for export_onnx
         self.classes_ = parts.classes
         self.n_features_in_ = int(parts.n_features_in)
         self.feature_names_in_ = parts.feature_names_in

@@ -78,8 +78,10 @@ def export_onnx(pipeline, path=None, *, input_dtype="float32"):
 
     Parameters
     ----------
-    pipeline : Pipeline
-        A fitted pipeline from :func:`make_paper_pipeline`.
+    pipeline : Pipeline or CompiledPipeline
+        A fitted pipeline from :func:`make_paper_pipeline` (or
+        :func:`make_robust_pipeline`), or its :class:`CompiledPipeline`, as
+        ``load_model()`` gives it.
     path : str or path-like, optional
         Where to write the model; it is returned either way.
     input_dtype : {"float32", "float64"}, default="float32"

@@ -3,8 +3,9 @@
 - :func:`save_model` / :func:`load_model` / :func:`read_model_metadata`: a
   model file is a ZIP of ``metadata.json`` and the estimator stored with
   :mod:`skops.io`, so loading one runs no code from it, and of the compiled
-  predictor's JSON and ``.npy`` arrays, which ``load_model(kind="predictor")``
-  reads with numpy alone (see :mod:`skcross.models._files`);
+  predictor's JSON and ``.npy`` arrays, which ``load_model()`` reads by
+  default with numpy alone (``kind="pipeline"``: the estimator, through
+  skops; see :mod:`skcross.models._files`);
 - ``load_model()`` without a path: the built-in model, shipped in the
   package, trained by :data:`BUILTIN_RECIPE` (:func:`build_builtin_model`;
   rebuild it with ``python -m skcross.models.build_builtin``);

@@ -17,11 +17,11 @@ compiles (:func:`skcross.compile_pipeline`) its predictor:
   (numpy arrays) and module arguments, and rebuilt on load.
 - ``predictor.json`` and ``predictor/*.npy``: the compiled predictor's
   settings (JSON) and arrays (``.npy``: the stable keypoints' columns, the
-  imputer's fill values, the network's weights), which
-  ``load_model(kind="predictor")`` reads with numpy alone -- no skops, torch or
-  scikit-learn to import, so it starts in a fraction of a second.
+  imputer's fill values, the network's weights), which :func:`load_model`
+  reads by default with numpy alone -- no skops, torch or scikit-learn to
+  import, so it starts in a fraction of a second.
 
-:func:`load_model` trusts the types skcross's own pipelines are made of and
+``load_model(kind="pipeline")`` trusts the types skcross's own pipelines are made of and
 scikit-learn's (which skops trusts by default); a file holding any other type
 is refused unless that type is passed in ``trusted=``.
 """

@@ -57,8 +57,11 @@ from ._layouts import (
     keypoint_columns,
     split_keypoint_column,
 )
-from ._rules import missing_keypoints, missing_mask
+from ._rules import missing_keypoints
 from ._validation import as_float_columns, format_rows
+
+# a detected keypoint at (0, 0) given to a model that reads x, y alone (_confidences_applied)
+_ABOVE_ZERO = float(np.nextafter(0.0, 1.0))
 
 __all__ = [
     "METADATA_COLUMNS",
@@ -368,10 +371,14 @@ def pose_frame(X, layout, *, needed=None, feature_names=None, n_features=None, k
 
 
 def _confidences_applied(frame, feature_names, layout):
-    """``frame`` with the ``x, y`` of each keypoint whose confidence says missing
-    (0, negative or NaN: :func:`missing_mask`) set to NaN, for the keypoints whose
-    confidence the fitted ``feature_names`` do not read: a model fitted on ``x, y``
-    alone, given a pose with ``neck_c = 0``, sees no neck, as every other path."""
+    """``frame`` with what the confidences that the fitted ``feature_names`` do not
+    read (a model fitted on ``x, y`` alone) say of their keypoints, by the
+    missing-keypoint rule (:func:`missing_keypoints`): a keypoint whose confidence
+    says missing (0, negative or NaN) gets NaN coordinates, so that, given a pose
+    with ``neck_c = 0``, such a model sees no neck, as every other path; a keypoint
+    at exactly ``(0, 0)`` whose confidence says present stays present, as
+    ``(0, 5e-324)`` (the smallest float above 0: its ``x, y`` alone would read
+    "not found", and no arithmetic on it differs from 0)."""
     fitted = set(feature_names)
     dropped = [
         name[:-2]
@@ -380,16 +387,24 @@ def _confidences_applied(frame, feature_names, layout):
     ]
     if not dropped:
         return frame
-    missing = missing_mask(frame[[f"{k}_c" for k in dropped]].to_numpy(dtype=np.float64))
-    if not missing.any():
+    confidence = frame[[f"{k}_c" for k in dropped]].to_numpy(dtype=np.float64)
+    xy = np.stack(
+        [frame[[f"{k}_x" for k in dropped]].to_numpy(dtype=np.float64, na_value=np.nan),
+         frame[[f"{k}_y" for k in dropped]].to_numpy(dtype=np.float64, na_value=np.nan)],
+        axis=-1,
+    )  # fmt: skip
+    missing = missing_keypoints(xy, confidence)
+    at_origin = (xy[..., 0] == 0) & (xy[..., 1] == 0)
+    found = at_origin & ~missing  # (0, 0), and its confidence says present
+    if not (missing.any() or found.any()):
         return frame
     changed = {}
     for i, keypoint in enumerate(dropped):
-        if missing[:, i].any():
-            for axis in ("_x", "_y"):
-                column = frame[f"{keypoint}{axis}"].to_numpy(dtype=np.float64, copy=True)
-                column[missing[:, i]] = np.nan
-                changed[f"{keypoint}{axis}"] = column
+        if missing[:, i].any() or found[:, i].any():
+            x, y = xy[:, i, 0].copy(), xy[:, i, 1].copy()
+            x[missing[:, i]] = y[missing[:, i]] = np.nan
+            y[found[:, i]] = _ABOVE_ZERO
+            changed[f"{keypoint}_x"], changed[f"{keypoint}_y"] = x, y
     return frame.assign(**changed)
 
 

@@ -1,0 +1,201 @@
+"""The README's figures are what their sources give.
+
+Figures from fast commands are computed here (the built-in model file and its
+metadata, the embedded synthetic set, a synthetic draw); figures from long
+benchmarks are compared with the result file the benchmark wrote in
+``benchmarks/results/`` (re-run the benchmark, then refresh the README). The
+``predict --smooth`` figures on the JAAD sample are run as documented in
+``tests/test_predict_user.py::test_readme_states_what_predict_prints``. The
+tutorial states no figures of its own: its code runs in
+``tests/test_docs_tutorial.py``.
+"""
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from skcross import read_model_metadata
+from skcross.models import BUILTIN_MODEL
+
+ROOT = Path(__file__).resolve().parents[1]
+RESULTS = ROOT / "benchmarks" / "results"
+
+
+@pytest.fixture(scope="module")
+def readme():
+    """The README's text with its line breaks as spaces."""
+    return " ".join((ROOT / "README.md").read_text(encoding="utf-8").split())
+
+
+def _result(name):
+    payload = json.loads((RESULTS / f"{name}.json").read_text())
+    assert not payload["quick"], f"{name}.json is a --quick run"
+    return payload
+
+
+def _row(starts):
+    """The cells of the README table row whose first cell starts with ``starts``."""
+    lines = (ROOT / "README.md").read_text(encoding="utf-8").splitlines()
+    found = [line for line in lines if line.startswith(f"| {starts}")]
+    assert len(found) == 1, (starts, found)
+    return [cell.strip() for cell in found[0].strip("|").split("|")]
+
+
+def _scores(scores):
+    """Balanced accuracy (3 decimals) and the recalls C, NC, LONG (2), per pose and smoothed."""
+    cells = []
+    for kind in ("per_pose", "smoothed"):
+        cells.append(f"{scores[kind]['balanced_accuracy']:.3f}")
+        cells += [f"{scores[kind]['recall'][c]:.2f}" for c in ("C", "NC", "LONG")]
+    return cells
+
+
+@pytest.mark.parametrize(
+    "row, source",
+    [
+        ("paper MLP", "paper MLP (real train, balanced)"),
+        ("robust pipeline", "robust (real train, balanced)"),
+        ("SVM on Fang features", "SVM on Fang features (real train, balanced)"),
+        ("the same recipe with the generator before its calibration", "recipe 'chosen'"),
+    ],
+)
+def test_the_real_pose_table_is_eval_real_s_result(readme, row, source):
+    recorded = _result("real")["val"][source]["val"]
+    assert _row(row)[1:] == _scores(recorded)
+
+
+def test_the_builtin_model_figures_are_its_file_and_metadata(readme):
+    meta = read_model_metadata()
+    scores = meta["scores"]
+    assert _row("**built-in model**")[1:] == _scores(scores)
+    per_pose, smoothed = (scores[k]["balanced_accuracy"] for k in ("per_pose", "smoothed"))
+    assert f"are not reached: {per_pose:.3f} per pose, {smoothed:.3f} smoothed" in readme
+    assert f"C recall {scores['per_pose']['recall']['C']:.2f}" in readme
+    assert (
+        f"On the {scores['n_test']:,} poses of the {scores['n_test_videos']} val videos" in readme
+    )
+    pedestrians = meta["data"]["sources"]["real"]["n_pedestrians"]
+    assert f"every other frame of the {pedestrians} pedestrians" in readme
+    assert f"default.skcross`, {BUILTIN_MODEL.stat().st_size / 1e6:.2f} MB with its" in readme
+    import zipfile
+
+    with zipfile.ZipFile(BUILTIN_MODEL) as archive:
+        shapes = [
+            np.load(archive.open(f"predictor/weight_{i}.npy")).shape
+            for i in range(sum(n.startswith("predictor/weight_") for n in archive.namelist()))
+        ]
+    widths = [shapes[0][1]] + [shape[0] for shape in shapes]  # torch's (out, in)
+    assert f"{'→'.join(map(str, widths))} net as float32 weights" in readme
+
+
+def test_the_track_model_table_and_prose_are_eval_track_model_s_result(readme):
+    result = _result("track_model")
+    contenders = result["contenders"]
+    for row, name in (
+        ("per-pose model", "per_pose"),
+        ("`CrossingStateFilter`", "hmm"),
+        ("`TrackStateClassifier`", "track"),
+    ):
+        c = contenders[name]
+        recall = " / ".join(f"{c['val']['recall'][k]:.2f}" for k in ("C", "NC", "LONG"))
+        tte = c["tte_train_oof"]
+        assert _row(row)[1:] == [
+            f"{c['val']['balanced_accuracy']:.3f}",
+            recall,
+            f"{c['train_oof']['balanced_accuracy']:.3f}",
+            f"{tte['n_within']}",
+            f"{tte['rf_median']:g}",
+            f"{tte['switches_per_100']:.1f}",
+        ], row
+    hmm, track = contenders["hmm"], contenders["track"]
+    assert f"(s = {result['hmm_switch_probability']:g} by CV)" in readme
+    assert (
+        f"tie on balanced accuracy ({track['train_oof']['balanced_accuracy']:.3f} against "
+        f"{hmm['train_oof']['balanced_accuracy']:.3f})"
+    ) in readme
+    assert (
+        f"({track['tte_train_oof']['switches_per_100']:.1f} against "
+        f"{hmm['tte_train_oof']['switches_per_100']:.1f} per 100 frames"
+    ) in readme
+    assert (
+        f"(median RF {hmm['tte_train_oof']['rf_median']:g} against "
+        f"{track['tte_train_oof']['rf_median']:g} frames, {hmm['tte_train_oof']['n_within']} "
+        f"against {track['tte_train_oof']['n_within']} confident estimations"
+    ) in readme
+    assert (
+        f"({hmm['val']['balanced_accuracy']:.3f} against {track['val']['balanced_accuracy']:.3f};"
+    ) in readme
+    online = result["online"]
+    assert f"{online['us_per_frame']:.0f} µs of CPU per frame" in readme
+    assert f"CrossingStateFilter.update {online['hmm_us_per_frame']:.0f} µs" in readme
+    assert online["max_abs_diff"] < 1e-13 and "to 1e-14" in readme
+    assert f"({result['n_train_rows']:,} poses" in readme
+    assert f"{hmm['tte_val']['n_transitions']} transitions on val" in readme
+
+
+def test_the_filter_figures_are_eval_filter_s_result(readme):
+    raw, filtered = _result("filter")["final"]
+    assert (raw["name"], filtered["switch_probability"]) == ("raw", 0.001)
+    assert f"on {raw['n_sequences']} synthetic state changes" in readme
+    assert f"within 15 frames {raw['ce_within_15']} → {filtered['ce_within_15']}" in readme
+    assert f"mean response frame {raw['rf_mean']:.2f} → {filtered['rf_mean']:.2f}" in readme
+    switches = [r["label_switches_on_constant_stretches"] for r in (raw, filtered)]
+    ratio = switches[0] / switches[1]
+    assert f"constant stretches {switches[0]:,} → {switches[1]:,} ({ratio:.1f}× fewer)" in readme
+
+
+def test_the_linker_figure_is_eval_tracks_result(readme):
+    result = _result("tracks")
+    row = next(r for r in result["rows"] if r["params"] == result["config"]["defaults"])
+    assert f"`link_tracks` gives {row['agreement_default']:.3f} of the JAAD-matched" in readme
+
+
+def test_the_synthetic_robustness_figures_are_eval_robust_s_result(readme):
+    result = _result("robust")
+    models = result["synthetic"]["models"]
+
+    def accuracies(name):
+        m = models[name]
+        return (
+            f"{m['accuracy']:.3f} ({m['accuracy_complete']:.3f}, "
+            f"{m['accuracy_missing_2_to_4']:.3f})"
+        )
+
+    robust = models["robust"]
+    assert (
+        f"pipeline scores accuracy {robust['accuracy']:.3f} (complete poses "
+        f"{robust['accuracy_complete']:.3f}, missing 2-4 stable keypoints "
+        f"{robust['accuracy_missing_2_to_4']:.3f})"
+    ) in readme
+    assert f"the SVM on Fang features {accuracies('svm')}" in readme
+    assert f"the paper MLP {accuracies('mlp')}" in readme
+    kept = result["targets"][0]
+    assert kept["target"].startswith("robust: accuracy missing 2-4")
+    assert f"keep {kept['value']:.2f} of the complete-pose accuracy" in readme
+    jaad = result["jaad"]
+    assert f"reads {jaad['c_recall']:.2f} of them as C" in readme
+    assert f"{jaad['c_recall_filtered']:.2f} through `CrossingStateFilter`" in readme
+    assert jaad["answered_with_shoulders"] == 1.0 and "answers every detection with both" in readme
+    assert f"{result['synthetic']['n_poses']:,} poses less the unusable ones" in readme
+
+
+def test_the_synthetic_set_figures_are_load_synthetic_s(readme):
+    from skcross.datasets import load_synthetic, make_crossing_poses
+    from skcross.pose._input import keypoint_xy
+    from skcross.pose._layouts import STABLE_KEYPOINTS
+
+    X, y, _ = load_synthetic()
+    counts = {c: int((y == c).sum()) for c in ("C", "NC", "LONG")}
+    assert (
+        f"# {len(y):,} synthetic COCO-18 poses ({counts['C']:,} C, {counts['NC']:,} NC, "
+        f"{counts['LONG']:,} LONG)"
+    ) in readme
+
+    def complete(X):  # all nine stable keypoints present, by the missing-keypoint rule
+        return ~np.isnan(keypoint_xy(X, "coco18", STABLE_KEYPOINTS)).any(axis=(1, 2))
+
+    assert f"{complete(X).mean():.0%}".replace("%", " %") + " have all nine stable" in readme
+    X, _, _ = make_crossing_poses(2000, estimator="openpose", random_state=0)
+    assert f"about {1 - complete(X).mean():.0%}".replace("%", " %") + " miss a stable" in readme
