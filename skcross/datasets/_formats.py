@@ -235,8 +235,18 @@ def table_layout(columns, source, layout=None):
     return max(complete, key=lambda spec: spec.n_keypoints).name
 
 
-def read_poses(path, *, format=None, layout=None, image_size=None, save_conf=None):
+def read_poses(
+    path, *, format=None, layout=None, image_size=None, save_conf=None, coordinates="pixels"
+):
     """Read pose-estimator output of any supported format into one tidy table.
+
+    The table is in pixels, which skcross's models read: a reader that knows
+    its format's unit applies it (ultralytics' ``xyn`` text results are
+    multiplied by ``image_size``); coordinates that a format does not say
+    (a tidy table, such as PIE's released OpenPose poses, 0..1 relative to
+    each pedestrian's crop) are declared with ``coordinates`` and brought to
+    pixels by :func:`skcross.to_pixels`. Undeclared 0..1 poses are refused
+    by the models, saying how to declare them.
 
     Parameters
     ----------
@@ -248,15 +258,34 @@ def read_poses(path, *, format=None, layout=None, image_size=None, save_conf=Non
     layout : str, optional
         Keypoint layout, for OpenPose and tidy tables; detected by default.
     image_size : (width, height), optional
-        Frame size, for ultralytics text results.
+        Frame size, for ultralytics text results and ``"image-normalized"``
+        coordinates.
     save_conf : bool, optional
         For ultralytics text results (see :func:`read_ultralytics`).
+    coordinates : {"pixels", "normalized", "image-normalized", "crop-normalized"}, \
+default="pixels"
+        The unit of the input's coordinates (see :func:`skcross.to_pixels`):
+        ``"image-normalized"`` (``x / width``, ``y / height``; give
+        ``image_size``) and ``"crop-normalized"`` (relative to each
+        detection's box, which the table must have as ``xtl, ytl, xbr, ybr``
+        columns: without them the crop's aspect cannot be undone, and the
+        input is refused) are brought to pixels; ``"pixels"`` and
+        ``"normalized"`` (0..1 in one unit for x and y, a square crop: give
+        the model ``select__coordinates="normalized"``) are kept as they are.
 
     Returns
     -------
     DataFrame
         The reader's table: ``video``, ``frame``, ``person`` (and the box
         when known), then keypoint columns; ``attrs["layout"]``.
+
+    Raises
+    ------
+    ValueError
+        If the input cannot be read (naming the file), or ``coordinates``
+        cannot be undone: ``"crop-normalized"`` without box columns,
+        ``"image-normalized"`` without ``image_size``, or anything but
+        pixels for ultralytics results (read in pixels already).
 
     Examples
     --------
@@ -269,10 +298,25 @@ def read_poses(path, *, format=None, layout=None, image_size=None, save_conf=Non
     >>> df.attrs["layout"], len(df)
     ('body25', 1)
     """
+    from ..pose._coordinates import INPUT_COORDINATES
+
+    if coordinates not in INPUT_COORDINATES:
+        raise ValueError(
+            f"coordinates must be one of {list(INPUT_COORDINATES)}; got {coordinates!r}."
+        )
+    if coordinates != "pixels" and (format or detect_pose_format(path)) == "ultralytics":
+        raise ValueError(
+            f"coordinates={coordinates!r}: {path} holds ultralytics results, which are read "
+            "in pixels already (text results with image_size=); leave coordinates='pixels'."
+        )
     videos = [
         unit.load()
         for unit in iter_pose_videos(
-            path, format=format, layout=layout, image_size=image_size, save_conf=save_conf
+            path,
+            format=format,
+            layout=layout,
+            image_size=image_size if coordinates != "image-normalized" else None,
+            save_conf=save_conf,
         )
     ]
     if not videos:
@@ -282,7 +326,14 @@ def read_poses(path, *, format=None, layout=None, image_size=None, save_conf=Non
     frames = merged_frames(videos)
     if frames is not None:
         table.attrs["frames"] = frames
-    return table
+    if coordinates in ("pixels", "normalized"):
+        return table
+    from ..pose._coordinates import to_pixels
+
+    try:
+        return to_pixels(table, coordinates, image_size=image_size)
+    except ValueError as error:
+        raise ValueError(f"{path}: {error}") from None
 
 
 @dataclass
