@@ -655,7 +655,8 @@ def load_model(path=None, *, kind="auto", trusted=None, return_metadata=False):
     trusted : list of str, optional
         Further type names to trust (as
         :func:`skops.io.get_untrusted_types` lists them), for models with
-        your own estimators. Only list types from code you trust.
+        your own estimators, when the estimator is loaded (the predictor
+        holds arrays only). Only list types from code you trust.
     return_metadata : bool, default=False
         Also return the file's metadata (see :func:`read_model_metadata`).
 
