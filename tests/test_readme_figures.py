@@ -7,7 +7,8 @@ benchmarks are compared with the result file the benchmark wrote in
 ``predict --smooth`` figures on the JAAD sample are run as documented in
 ``tests/test_predict_user.py::test_readme_states_what_predict_prints``. The
 tutorial states no figures of its own: its code runs in
-``tests/test_docs_tutorial.py``.
+``tests/test_docs_tutorial.py``. The guide's coordinates figures are checked
+here too.
 """
 
 import json
@@ -199,3 +200,13 @@ def test_the_synthetic_set_figures_are_load_synthetic_s(readme):
     assert f"{complete(X).mean():.0%}".replace("%", " %") + " have all nine stable" in readme
     X, _, _ = make_crossing_poses(2000, estimator="openpose", random_state=0)
     assert f"about {1 - complete(X).mean():.0%}".replace("%", " %") + " miss a stable" in readme
+
+
+def test_the_guide_s_coordinates_figures_are_eval_coordinates_result():
+    result = _result("coordinates")
+    guide = " ".join((ROOT / "docs" / "guide.rst").read_text(encoding="utf-8").split())
+    image, crop = (
+        f"{result[k]['unchanged_before']:.0%}".replace("%", " %") for k in ("image", "crop")
+    )
+    assert f"only {image} (x / 1920, y / 1080) and {crop} (box-relative)" in guide
+    assert result["image"]["unchanged_after"] == result["crop"]["unchanged_after"] == 1.0
