@@ -210,3 +210,31 @@ def test_the_guide_s_coordinates_figures_are_eval_coordinates_result():
     )
     assert f"only {image} (x / 1920, y / 1080) and {crop} (box-relative)" in guide
     assert result["image"]["unchanged_after"] == result["crop"]["unchanged_after"] == 1.0
+
+
+def test_the_real_data_prose_is_eval_real_s_result(readme):
+    result = _result("real")
+    cv = result["cv"]
+    mirror = cv["chosen"]["mean"]["smoothed_ba"] - cv["no mirror"]["mean"]["smoothed_ba"]
+    assert f"the mirror flips were worth {100 * mirror:.1f} points (smoothed)" in readme
+    thresholds = {cv[k]["mean"]["smoothed_ba"] for k in cv if k.startswith("min_confidence")}
+    thresholds = {f"{v:.2f}" for v in thresholds | {cv["chosen"]["mean"]["smoothed_ba"]}}
+    assert len(thresholds) == 1 and f"({thresholds.pop()} smoothed)" in readme
+    by_low = result["confidence"]["thresholds"]["0.3"]["by_low_keypoints"]
+    assert (
+        f"are answered at {by_low['3+']['accuracy']:.2f} accuracy against "
+        f"{by_low['0']['accuracy']:.2f} for the others"
+    ) in readme
+    openpose = result["val"]["recipe 'chosen'"]["openpose"]
+    pairs = openpose["paired_0054"]
+    assert f"agree {pairs['agreement']:.0%}".replace("%", " %") in readme
+    assert f"of the time ({pairs['n_pairs']} pairs)" in readme
+    assert f"are read as C {openpose['c_recall']:.2f} of the time" in readme
+    usable = read_model_metadata()["scores"]["usable"]
+    assert f"(per pose over the usable poses, {100 * usable:.1f} %;" in readme
+
+
+def test_the_compiled_predictor_s_single_pose_time_is_bench_inference_s(readme):
+    rows = {r["name"]: r for r in _result("inference")["single_pose"]}
+    seconds = rows["skcross compile_pipeline(pipe).predict"]["median_s"]
+    assert f"one pose in ~{round(seconds * 1e6, -1):.0f} µs" in readme
