@@ -238,3 +238,28 @@ def test_the_compiled_predictor_s_single_pose_time_is_bench_inference_s(readme):
     rows = {r["name"]: r for r in _result("inference")["single_pose"]}
     seconds = rows["skcross compile_pipeline(pipe).predict"]["median_s"]
     assert f"one pose in ~{round(seconds * 1e6, -1):.0f} µs" in readme
+
+
+def test_the_shipped_model_s_openpose_figures_are_eval_real_s_on_the_vendored_sample(
+    readme, jaad_sample_dir, jaad_alphapose_path, monkeypatch
+):
+    """eval_real's OpenPose check, run on the vendored copies (the JAAD sample's OpenPose
+    poses and the AlphaPose poses of video 0054's same pedestrian-frames)."""
+    import warnings
+
+    import pandas as pd
+
+    from skcross import load_model
+
+    monkeypatch.syspath_prepend(str(ROOT / "benchmarks"))
+    import eval_real
+
+    alphapose = pd.read_parquet(jaad_alphapose_path)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        shift = eval_real.openpose_shift(load_model(kind="pipeline"), jaad_sample_dir, alphapose)
+    pairs = shift["paired_0054"]
+    assert (
+        f"the shipped model: agreement {pairs['agreement']:.2f} on the {pairs['n_pairs']} "
+        f"pairs, C {shift['c_recall']:.3f})"
+    ) in readme
