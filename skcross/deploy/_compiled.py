@@ -133,10 +133,11 @@ def paper_pipeline_parts(pipeline):
 
     Parameters
     ----------
-    pipeline : Pipeline
+    pipeline : Pipeline or CompiledPipeline
         A fitted ``select -> normalize -> impute -> mlp`` pipeline as built by
         :func:`make_paper_pipeline`, or ``select -> normalize -> mlp`` whose
-        MLP has ``missing_indicator=True``.
+        MLP has ``missing_indicator=True``; or a :class:`CompiledPipeline`
+        (``load_model()``), whose parts are read out already.
 
     Returns
     -------
@@ -151,8 +152,10 @@ def paper_pipeline_parts(pipeline):
         (imputer with an indicator or non-NaN missing marker, a neck other
         than the first keypoint, a network with dropout or other modules).
     """
+    if isinstance(pipeline, CompiledPipeline):
+        return pipeline._parts
     # imported here, not with the module: a CompiledPipeline read from a model
-    # file (load_model(kind="predictor")) runs without scikit-learn or torch
+    # file (load_model()) runs without scikit-learn or torch
     from sklearn.impute import SimpleImputer
     from sklearn.pipeline import Pipeline
     from sklearn.utils.validation import check_is_fitted
@@ -528,6 +531,7 @@ class CompiledPipeline:
     """
 
     def __init__(self, parts):
+        self._parts = parts  # for export_onnx
         self.classes_ = parts.classes
         self.n_features_in_ = int(parts.n_features_in)
         self.feature_names_in_ = parts.feature_names_in
@@ -652,6 +656,40 @@ class CompiledPipeline:
         np.exp(logits, out=logits)
         logits /= logits.sum(axis=1, keepdims=True)
         return logits
+
+    def score(self, X, y, sample_weight=None):
+        """Mean accuracy of :meth:`predict` on ``X`` against ``y``.
+
+        As scikit-learn classifiers' ``score`` (``accuracy_score``), without
+        importing scikit-learn.
+
+        Parameters
+        ----------
+        X : array-like or DataFrame
+            Raw poses (see the class description for accepted shapes).
+        y : array-like of shape (n_poses,)
+            True labels.
+        sample_weight : array-like of shape (n_poses,), optional
+            Weight of each pose.
+
+        Returns
+        -------
+        score : float
+            The (weighted) share of poses whose label is ``y``'s.
+        """
+        y_pred = self.predict(X)
+        y = np.asarray(y)
+        if y.shape != y_pred.shape:
+            raise ValueError(
+                f"y must have one label per pose ({len(y_pred)},); got shape {y.shape}."
+            )
+        weights = None if sample_weight is None else np.asarray(sample_weight, dtype=float)
+        if weights is not None and weights.shape != y.shape:
+            raise ValueError(
+                f"sample_weight must have one weight per pose ({len(y)},); got shape "
+                f"{weights.shape}."
+            )
+        return float(np.average(y_pred == y, weights=weights))
 
     def transform(self, X):
         """Return the MLP's input: selected, normalized and imputed poses.
