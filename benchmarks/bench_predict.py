@@ -67,7 +67,7 @@ import joblib
 import skcross
 if "save_model" not in dir(skcross):
     skcross.load_model = lambda path=None: joblib.load(path)
-from skcross._cli import main
+from skcross.cli import main
 sys.exit(main(sys.argv[1:]))
 """
 

@@ -3,7 +3,7 @@
 import pandas as pd
 import pytest
 
-from skcross._cli import main
+from skcross.cli import main
 
 from helpers import heavy_modules_after, write_poses_csv
 
@@ -119,7 +119,7 @@ def test_unusable_drop_refuses_a_table_with_no_usable_pose(poses_csv, tmp_path, 
 def test_help_imports_no_torch(command):
     # --help should answer at once: the builders import the MLP (torch) only to build one
     code = (
-        "from skcross._cli import main\n"
+        "from skcross.cli import main\n"
         f"try:\n    main([{command!r}, '--help'])\n"
         "except SystemExit:\n    pass"
     )
@@ -129,7 +129,7 @@ def test_help_imports_no_torch(command):
 @pytest.mark.parametrize("names, compared", [("paper,svm", ["mlp", "svm"]), ("mlp", ["mlp"])])
 def test_models_take_train_s_names_too(poses_csv, monkeypatch, capsys, names, compared):
     # "paper" is skcross train's name of "mlp": one table of names for both commands
-    import skcross.model_selection._cli as compare_cli
+    import skcross.cli._compare as compare_cli
 
     seen = []
 

@@ -16,7 +16,7 @@ import pytest
 import threadpoolctl
 import torch
 
-from skcross._cli import main
+from skcross.cli import main
 from skcross.model_selection import compare_models
 
 from helpers import crossing_poses, write_poses_csv

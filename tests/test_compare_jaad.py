@@ -4,7 +4,7 @@ import pandas as pd
 import pytest
 
 from skcross import keypoint_columns
-from skcross._cli import main
+from skcross.cli import main
 from skcross.datasets import load_jaad, make_crossing_poses, read_openpose
 from skcross.model_selection import compare_models
 

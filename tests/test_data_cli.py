@@ -5,7 +5,7 @@ from pathlib import Path
 import pandas as pd
 
 from skcross import keypoint_columns
-from skcross._cli import main
+from skcross.cli import main
 
 DATA = Path(__file__).parent / "data"
 

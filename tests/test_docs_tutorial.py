@@ -5,7 +5,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from skcross._cli import main
+from skcross.cli import main
 
 TUTORIAL = Path(__file__).resolve().parents[1] / "docs" / "tutorial.rst"
 SAMPLE_IN_TEXT = "tests/data/jaad_sample/openpose"

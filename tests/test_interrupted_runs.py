@@ -16,8 +16,8 @@ from pathlib import Path
 
 import pytest
 
-from skcross._cli import main
 from skcross._io import read_table
+from skcross.cli import main
 
 from helpers import tte_frames, write_poses_csv
 

@@ -13,7 +13,7 @@ import pandas as pd
 import pytest
 
 from skcross import load_model, make_logreg_baseline, read_model_metadata, save_model
-from skcross._cli import main
+from skcross.cli import main
 from skcross.datasets import make_crossing_poses
 from skcross.models import _files
 

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from skcross import CompiledPipeline, load_model, make_logreg_baseline, save_model
-from skcross._cli import main
+from skcross.cli import main
 from skcross.datasets import make_crossing_poses
 from skcross.models import BUILTIN_MODEL, make_trainable_model
 from skcross.models._files import _without_predictor, has_predictor
@@ -108,7 +108,7 @@ def test_what_each_path_imports(tmp_path):
     sample = "tests/data/jaad_sample/openpose"
     out = tmp_path / "states.csv"
     predict = heavy_modules_after(
-        "from skcross._cli import main\n"
+        "from skcross.cli import main\n"
         f"assert main(['predict', {sample!r}, '--out', {str(out)!r}, '--quiet']) == 0",
         modules=HEAVY,
     )

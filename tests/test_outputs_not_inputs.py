@@ -9,8 +9,8 @@ from pathlib import Path
 
 import pytest
 
-from skcross._cli import main
 from skcross._io import CommandError, check_not_an_input
+from skcross.cli import main
 
 from helpers import jaad_box, tte_frames, write_jaad, write_poses_csv
 
@@ -24,9 +24,9 @@ def _fail(*args, **kwargs):
 @pytest.fixture
 def no_work(monkeypatch):
     """Reading data or training fails the test: every refusal comes first."""
-    import skcross._pose_data_cli as pose_data_cli
+    import skcross.cli._pose_data as pose_data_cli
+    import skcross.cli._tte as tte_cli
     import skcross.datasets._jaad as jaad
-    import skcross.metrics._tte_cli as tte_cli
 
     monkeypatch.setattr(pose_data_cli, "read_table", _fail)
     monkeypatch.setattr(tte_cli, "read_table", _fail)

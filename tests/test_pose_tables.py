@@ -8,7 +8,7 @@ import pandas as pd
 import pytest
 
 from skcross import convert_layout, keypoint_columns, load_model
-from skcross._cli import main
+from skcross.cli import main
 from skcross.datasets import (
     FilterReport,
     filter_poses,

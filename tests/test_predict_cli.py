@@ -21,7 +21,7 @@ from skcross import (
     make_logreg_baseline,
     make_paper_pipeline,
 )
-from skcross._cli import main
+from skcross.cli import main
 from skcross.datasets import make_crossing_poses, read_openpose, read_poses
 
 DATA = Path(__file__).parent / "data"
@@ -395,7 +395,7 @@ def test_whole_path_on_the_jaad_sample(tmp_path, save, coco18_model, jaad_sample
 
 
 def test_progress_on_a_terminal(tmp_path, save, coco18_model, capsys, monkeypatch):
-    from skcross.deploy import _predict_cli
+    from skcross.cli import _predict as _predict_cli
 
     monkeypatch.setattr(_predict_cli, "_PROGRESS_SECONDS", 0.0)
     monkeypatch.setattr(_predict_cli.sys.stderr, "isatty", lambda: True, raising=False)

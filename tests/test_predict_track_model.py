@@ -4,7 +4,7 @@ import numpy as np
 import pandas as pd
 
 from skcross import keypoint_columns
-from skcross._cli import main
+from skcross.cli import main
 from skcross.datasets import make_crossing_poses
 from skcross.tracking import load_track_model
 from skcross.tracking._track_model import keypoint_boxes

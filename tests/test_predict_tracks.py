@@ -8,7 +8,7 @@ import pandas as pd
 import pytest
 
 from skcross import keypoint_columns
-from skcross._cli import main
+from skcross.cli import main
 from skcross.datasets import make_crossing_poses, read_poses
 from skcross.tracking import link_tracks
 

@@ -13,7 +13,7 @@ import pytest
 
 import skcross
 from skcross import keypoint_columns, make_logreg_baseline
-from skcross._cli import main
+from skcross.cli import main
 from skcross.datasets import make_crossing_poses, read_openpose
 from skcross.tracking import link_tracks
 
@@ -196,7 +196,7 @@ def test_plot_draws_over_the_frames(sample, model_file, tmp_path, capsys):
 
 def test_predict_without_plot_does_not_import_matplotlib(sample, model_file, tmp_path):
     script = (
-        "import sys; from skcross._cli import main; "
+        "import sys; from skcross.cli import main; "
         f"main(['predict', {str(sample)!r}, '--out', {str(tmp_path / 'o.csv')!r}, "
         f"'--model', {str(model_file)!r}, '--quiet']); "
         "print('matplotlib' in sys.modules)"

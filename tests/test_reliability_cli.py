@@ -7,8 +7,8 @@ import sys
 import pandas as pd
 import pytest
 
-from skcross._cli import build_parser, main
 from skcross._io import MANIFEST, read_table
+from skcross.cli._main import build_parser, main
 
 from helpers import jaad_box, write_jaad, write_poses_csv
 
@@ -76,8 +76,8 @@ def test_a_bad_argument_in_a_subprocess_is_one_line_without_traceback(tmp_path):
 
 
 def test_compare_checks_out_before_reading_or_training(poses_csv, tmp_path, monkeypatch, capsys):
-    import skcross._pose_data_cli as pose_data_cli
-    import skcross.model_selection._cli as compare_cli
+    import skcross.cli._compare as compare_cli
+    import skcross.cli._pose_data as pose_data_cli
 
     monkeypatch.setattr(compare_cli, "compare_models", _fail)
     monkeypatch.setattr(pose_data_cli, "read_table", _fail)
@@ -93,7 +93,7 @@ def test_compare_checks_out_before_reading_or_training(poses_csv, tmp_path, monk
 
 
 def test_tte_checks_save_model_and_out_before_training(tmp_path, monkeypatch, capsys):
-    import skcross.metrics._tte_cli as tte_cli
+    import skcross.cli._tte as tte_cli
 
     monkeypatch.setattr(tte_cli, "_model", _fail)
     monkeypatch.setattr(tte_cli, "_sequences", _fail)
@@ -109,7 +109,7 @@ def test_tte_checks_save_model_and_out_before_training(tmp_path, monkeypatch, ca
 
 
 def test_tte_checks_transition_before_training(tmp_path, monkeypatch, capsys):
-    import skcross.metrics._tte_cli as tte_cli
+    import skcross.cli._tte as tte_cli
 
     monkeypatch.setattr(tte_cli, "_model", _fail)
     out = tmp_path / "out"
@@ -267,7 +267,7 @@ def test_data_jaad_with_no_kept_pose_is_an_error_and_writes_nothing(tmp_path, ca
 def test_a_non_number_among_keypoints_names_file_column_and_rows(
     poses_csv, tmp_path, monkeypatch, capsys, command
 ):
-    import skcross.model_selection._cli as compare_cli
+    import skcross.cli._compare as compare_cli
 
     monkeypatch.setattr(compare_cli, "compare_models", _fail)
     table = pd.read_csv(poses_csv)
@@ -285,7 +285,7 @@ def test_a_non_number_among_keypoints_names_file_column_and_rows(
 
 def test_tte_data_without_the_needed_columns_names_the_file(poses_csv, tmp_path, monkeypatch,
                                                             capsys):  # fmt: skip
-    import skcross.metrics._tte_cli as tte_cli
+    import skcross.cli._tte as tte_cli
 
     monkeypatch.setattr(tte_cli, "_model", _fail)  # checked before any training
     header = tmp_path / "h1.csv"

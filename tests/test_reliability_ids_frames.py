@@ -6,7 +6,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from skcross._cli import main
+from skcross.cli import main
 from skcross.datasets import (
     detect_pose_format,
     read_alphapose,

@@ -8,7 +8,7 @@ import pytest
 
 import skcross.datasets
 from skcross import load_model, read_model_metadata
-from skcross._cli import main
+from skcross.cli import main
 from skcross.datasets import make_crossing_poses
 
 TINY = ["--param", "hidden_layer_sizes=[16]", "--param", "max_epochs=2"]

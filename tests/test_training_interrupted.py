@@ -21,7 +21,7 @@ from sklearn.exceptions import NotFittedError
 from sklearn.utils.validation import check_is_fitted
 
 from skcross import PoseMLPClassifier
-from skcross._cli import main
+from skcross.cli import main
 from skcross.estimators import _mlp
 
 from helpers import write_poses_csv

@@ -7,7 +7,7 @@ import pytest
 from sklearn.linear_model import LogisticRegression
 
 from skcross import load_model, read_model_metadata, save_model
-from skcross._cli import main
+from skcross.cli import main
 
 from helpers import tte_frames
 
@@ -102,7 +102,7 @@ def test_cli_refuses_a_pickle_in_one_line_without_running_it(tmp_path, capsys):
 def test_cli_save_model_writes_a_model_file_that_tte_and_load_model_read(
     tmp_path, capsys, monkeypatch
 ):
-    import skcross.metrics._tte_cli as tte_cli
+    import skcross.cli._tte as tte_cli
 
     monkeypatch.setattr(tte_cli, "_QUICK_MLP", {"hidden_layer_sizes": (16,), "max_epochs": 2})
     saved = tmp_path / "models" / "tte.skcross"

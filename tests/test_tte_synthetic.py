@@ -5,7 +5,7 @@ import pytest
 import torch
 
 from skcross import make_paper_pipeline
-from skcross._cli import main
+from skcross.cli import main
 from skcross.datasets import load_synthetic, make_crossing_sequences
 from skcross.metrics import tte_report
 

@@ -9,7 +9,7 @@ import pandas as pd
 import pytest
 
 from skcross import InvalidPoseWarning, export_onnx, load_model, usable_mask
-from skcross._cli import main
+from skcross.cli import main
 from skcross.datasets import make_crossing_poses
 from skcross.pose._invalid import NAN_ROWS_NOTE
 

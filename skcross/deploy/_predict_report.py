@@ -12,8 +12,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .._argtypes import positive_int
 from .._io import CommandError
+from ..cli._common import positive_int
 
 __all__ = [
     "RunSummary",

@@ -31,7 +31,7 @@ def _run(argv):
             marker.write_text(str(len(net.history)))
 
     _mlp._StopOnNonFiniteLoss.on_epoch_end = signal_the_test
-    from skcross._cli import main
+    from skcross.cli import main
 
     return main(argv[1:])
 

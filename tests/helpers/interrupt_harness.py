@@ -64,7 +64,7 @@ def _run(argv):
     matplotlib.figure.Figure.savefig = _wrap(matplotlib.figure.Figure.savefig)
     Path.write_text = _path_write_text
 
-    from skcross._cli import main  # after the writers are wrapped
+    from skcross.cli import main  # after the writers are wrapped
 
     return main(argv[2:])
 

@@ -18,28 +18,28 @@ import importlib
 import shlex
 import sys
 
-from ._io import CommandError
-from ._version import __version__
+from .._io import CommandError
+from .._version import __version__
 
 __all__ = ["main"]
 
 # command -> (module providing ``register(subparsers)``, one-line summary for --help)
 _SUBCOMMANDS = {
-    "data": ("skcross.datasets._cli", "write a labelled pose table to CSV"),
+    "data": ("skcross.cli._data", "write a labelled pose table to CSV"),
     "compare": (
-        "skcross.model_selection._cli",
+        "skcross.cli._compare",
         "compare the paper MLP, the robust MLP and the SVM and logistic-regression baselines",
     ),
     "train": (
-        "skcross.models._cli",
+        "skcross.cli._train",
         "train a model, print its held-out score and write it to a model file",
     ),
     "predict": (
-        "skcross.deploy._predict_cli",
+        "skcross.cli._predict",
         "per-detection crossing states of pose-estimator output (OpenPose, YOLO, ...)",
     ),
     "tte": (
-        "skcross.metrics._tte_cli",
+        "skcross.cli._tte",
         "Time-To-Event test: how soon the classifier follows a state change",
     ),
 }

@@ -4,7 +4,6 @@ import sys
 import time
 from pathlib import Path
 
-from .._argtypes import DefaultsOnceFormatter, nonnegative_int, positive_float, positive_int
 from .._io import (
     CommandError,
     atomic_output,
@@ -17,6 +16,7 @@ from .._io import (
     write_table,
 )
 from .._memory import check_memory
+from ._common import DefaultsOnceFormatter, nonnegative_int, positive_float, positive_int
 
 __all__ = ["register", "run"]
 
@@ -172,7 +172,7 @@ def _n_pedestrians(args):
 
 def _load(args):
     """The --model file's model: the same trust rules and errors as predict's."""
-    from ..models._cli_model_files import load_model_file
+    from ._model_files import load_model_file
 
     _log(f"loading model from {args.model}")
     return load_model_file(args.model, command="tte", any_version=args.any_version)[0]
@@ -210,7 +210,7 @@ def _check_arguments(args):
         if args.model is not None or args.predictions is not None:
             raise CommandError("--save-model saves a model this run trains: drop --model.")
         check_output_file(args.save_model, "--save-model file")
-        from ..models._cli_model_files import check_model_file_output
+        from ._model_files import check_model_file_output
 
         check_model_file_output(args.save_model, "--save-model")
     if args.any_version and args.model is None:
@@ -234,7 +234,7 @@ def _check_arguments(args):
 
 def _check_data(args, frames, by):
     """The --data table, checked by the library's rule but named by its file, before training."""
-    from ._tte import _check_frames
+    from ..metrics._tte import _check_frames
 
     # a header with every needed column: there is just nothing to test
     if frames.empty and {*by, args.frame, args.label} <= set(frames.columns):
@@ -249,7 +249,7 @@ def _check_transition(args, frames, by):
     """--transition must name an evaluated transition; found before any training."""
     if args.transition is None:
         return
-    from ._tte import find_transitions
+    from ..metrics._tte import find_transitions
 
     table = find_transitions(
         frames, label=args.label, by=by, frame=args.frame, before=args.before, after=args.after
@@ -329,7 +329,7 @@ def _in_model_layout(args, frames, layout, model_layout):
 
 
 def _run(args):
-    from ._tte import tte_report
+    from ..metrics._tte import tte_report
 
     by = [c.strip() for c in args.by.split(",")]
     # a --model file is read first: a refused one stops the run before any work

@@ -42,7 +42,7 @@ def load_model_file(path, *, command, any_version=False, predictor=False):
     ``predictor=True``, the file's compiled predictor when it has one (read with
     numpy alone: no skops, torch or scikit-learn), else its pipeline."""
     from .._persistence import InconsistentSkcrossVersionWarning
-    from ._files import has_predictor, load_model
+    from ..models._files import has_predictor, load_model
 
     check_model_path(path)
     name = "the built-in model" if path is None else str(path)

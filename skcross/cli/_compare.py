@@ -4,7 +4,6 @@ import sys
 import time
 from pathlib import Path
 
-from .._argtypes import capped_n_jobs, int_at_least, n_jobs, nonnegative_int
 from .._io import (
     CommandError,
     check_not_an_input,
@@ -19,14 +18,15 @@ from .._pipelines import (
     make_model,
     model_names_text,
 )
-from .._pose_data_cli import (
+from ..metrics import format_per_class_report
+from ..model_selection._compare import compare_models
+from ._common import capped_n_jobs, int_at_least, n_jobs, nonnegative_int
+from ._pose_data import (
     add_labels_argument,
     add_pose_data_arguments,
     load_pose_data,
     pose_data_inputs,
 )
-from ..metrics import format_per_class_report
-from ._compare import compare_models
 
 __all__ = ["register", "run_compare"]
 

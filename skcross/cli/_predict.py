@@ -22,7 +22,6 @@ import time
 import warnings
 from pathlib import Path
 
-from .._argtypes import capped_n_jobs, n_jobs, positive_int
 from .._io import (
     CommandError,
     atomic_output,
@@ -31,7 +30,7 @@ from .._io import (
     check_output_folder,
     output_folder,
 )
-from ._predict_report import (
+from ..deploy._predict_report import (
     RunSummary,
     add_options,
     check_options,
@@ -40,6 +39,7 @@ from ._predict_report import (
     output_name,
     write_plots,
 )
+from ._common import capped_n_jobs, n_jobs, positive_int
 
 __all__ = ["register", "run_predict"]
 
@@ -266,7 +266,7 @@ def _check(args):
                 "--scheduler needs dask.distributed (pip install 'skcross[dask]')."
             ) from None
     from ..datasets._formats import ID_COLUMNS
-    from ..models._cli_model_files import check_model_path
+    from ._model_files import check_model_path
 
     check_model_path(args.model)
     track_column = _track_column(args, fmt, source)
@@ -280,8 +280,8 @@ def _predictor(args, track_column, options):
     """The model of ``--model`` (the built-in one by default) ready to label videos:
     its compiled predictor when the file has one (numpy alone: no skops, torch or
     scikit-learn to import), else its pipeline."""
-    from ..models._cli_model_files import load_model_file
-    from ._predict import VideoPredictor
+    from ..deploy._predict import VideoPredictor
+    from ._model_files import load_model_file
 
     # 0..1 coordinates read as they are are declared on the pipeline's selector
     # (select__coordinates), so they take the full pipeline rather than its compiled form
@@ -357,7 +357,7 @@ def _has_txt(path):
 def _predict_video(unit, predictor):
     """One video's result and the ``(kind, message)`` of each warning it raised, kind
     ``"note"`` or ``"warning"`` (printed once by the caller)."""
-    from ._predict import InputNote
+    from ..deploy._predict import InputNote
 
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")

@@ -14,12 +14,12 @@ The table is written atomically with a sidecar ``<out>.manifest.json``
 
 from pathlib import Path
 
-from .._argtypes import fraction, nonnegative_float, nonnegative_int, positive_float, positive_int
 from .._classes import CLASSES
 from .._io import CommandError, check_not_an_input, check_output_file, write_data_table
 from .._memory import check_memory
+from ..datasets._jaad import MAPPINGS
 from ..pose._layouts import available_layouts
-from ._jaad import MAPPINGS
+from ._common import fraction, nonnegative_float, nonnegative_int, positive_float, positive_int
 
 __all__ = ["jaad_inputs", "register"]
 
@@ -40,14 +40,14 @@ def _synth(args):
     check_output_file(args.out)
     kw = dict(layout=args.layout, with_confidence=not args.no_confidence)
     if args.sequences is not None:
-        from ._sequences import make_crossing_sequences
+        from ..datasets import make_crossing_sequences
 
         # default tracks: frames_before=15 + frames_after=30
         check_memory(args.sequences * 45, f"--sequences {args.sequences}", _FEWER)
         table = make_crossing_sequences(args.sequences, fps=args.fps, random_state=args.seed, **kw)
         what = f"{args.sequences} tracks, {len(table)} frames"
     else:
-        from ._synthetic import load_synthetic, make_crossing_poses
+        from ..datasets import load_synthetic, make_crossing_poses
 
         if args.n is None:
             bunch = load_synthetic(as_frame=True, random_state=args.seed, **kw)
@@ -64,8 +64,8 @@ def _synth(args):
 def _alphapose_table(files):
     import pandas as pd
 
-    from ._frames import merged_frames
-    from ._readers import read_alphapose
+    from ..datasets._frames import merged_frames
+    from ..datasets._readers import read_alphapose
 
     # one results file per video, named after it (video_0054.json)
     tables = [read_alphapose(p) for p in files]
@@ -92,7 +92,7 @@ def _jaad(args):
             raise FileNotFoundError(f"AlphaPose results not found: {path}")
     if len(set(args.alphapose or ())) < len(args.alphapose or ()):
         raise CommandError("--alphapose names a file twice; list each results file once.")
-    from ._jaad import load_jaad
+    from ..datasets._jaad import load_jaad
 
     poses = args.openpose if args.openpose is not None else _alphapose_table(args.alphapose)
     data, report = load_jaad(

@@ -29,14 +29,14 @@ from pathlib import Path
 
 from .._io import _write_json, check_not_an_input, check_output_file
 from .._pipelines import canonical_model_name
-from .._pose_data_cli import (
+from ._model_files import check_model_file_output
+from ._pose_data import (
     add_labels_argument,
     add_pose_data_arguments,
     check_source_args,
     load_pose_data,
     pose_data_inputs,
 )
-from ._cli_model_files import check_model_file_output
 
 __all__ = ["register", "run_train"]
 
@@ -173,8 +173,8 @@ def format_scores(scores):
 
 def run_train(args):
     """Run ``skcross train``; returns the exit code."""
-    from ._files import save_model
-    from ._training import make_trainable_model, train_model
+    from ..models._files import save_model
+    from ..models._training import make_trainable_model, train_model
 
     _check_args(args)
     params = _parse_params(args.param)

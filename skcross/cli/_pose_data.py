@@ -14,12 +14,12 @@ from pathlib import Path
 
 import numpy as np
 
-from ._classes import check_labels
-from ._io import CommandError, read_table
-from ._pipelines import unusable_reasons
-from .datasets._jaad import MAPPINGS
-from .pose._layouts import available_layouts
-from .pose._normalization import describe_invalid_poses
+from .._classes import check_labels
+from .._io import CommandError, read_table
+from .._pipelines import unusable_reasons
+from ..datasets._jaad import MAPPINGS
+from ..pose._layouts import available_layouts
+from ..pose._normalization import describe_invalid_poses
 
 __all__ = [
     "add_labels_argument",
@@ -168,7 +168,7 @@ def load_pose_data(args, models, command="compare"):
 def pose_data_inputs(args):
     """The files and folders :func:`load_pose_data` reads, as ``(option, path)`` pairs
     for :func:`skcross._io.check_not_an_input` (None for an option not given)."""
-    from .datasets._cli import jaad_inputs
+    from ._data import jaad_inputs
 
     return [("--data file", args.data), *jaad_inputs(args.jaad, "--jaad"),
             ("--openpose", args.openpose)]  # fmt: skip
@@ -207,7 +207,7 @@ def _load_pose_data(args, models, command):
     if not args.data:  # the synthetic poses are COCO-18, JAAD's are converted to it
         args.layout = args.layout or "coco18"
     if args.jaad:
-        from .datasets import load_jaad
+        from ..datasets import load_jaad
 
         frame, report = load_jaad(
             args.jaad,
@@ -243,7 +243,7 @@ def _load_pose_data(args, models, command):
                   "--layout sets it)", file=sys.stderr)  # fmt: skip
         X, y, groups = _usable_only(X, y, groups, args, str(args.data), command, models)
         return X, y, groups, f"{args.data}, {len(y)} poses"
-    from .datasets import load_synthetic, make_crossing_poses
+    from ..datasets import load_synthetic, make_crossing_poses
 
     if args.quick:
         X, y, groups = make_crossing_poses(
@@ -294,7 +294,7 @@ def _usable_only(X, y, groups, args, source, command, models):
 def _paper_filters(frame, args, source, command):
     """``--paper-filters``: :func:`skcross.datasets.filter_poses` on ``frame``, with its
     report printed."""
-    from .datasets import filter_poses
+    from ..datasets import filter_poses
 
     kept, report = filter_poses(frame, layout=args.layout, return_report=True)
     report.what = "rows"
@@ -310,7 +310,7 @@ def _from_frame(frame, args, label_column, group_column, source, command):
     """Pose columns, labels and pedestrians of a tidy pose table
     (:func:`skcross.datasets.load_pose_table`, with ``--where``); resolves
     ``args.layout`` from its columns when not given, and prints what was left out."""
-    from .datasets._pose_table import load_pose_table, parse_where
+    from ..datasets._pose_table import load_pose_table, parse_where
 
     if group_column not in frame:
         print(
