@@ -1,4 +1,6 @@
-"""The package layers: no import cycle between packages, and the pose layer at the bottom.
+"""The package layers of ``docs/architecture.rst``: each imports only its own
+layer and those below it, no import cycle between packages, and no library
+module imports the command line.
 
 Every ``import`` statement of every skcross module counts, at module level or
 inside a function (a function-level import only delays a cycle to the call
@@ -6,12 +8,10 @@ that runs it). A package is a subpackage of skcross (``skcross.models``) or a
 top-level module (``skcross._io``); the ``skcross`` package itself, which
 re-exports everything, is left out.
 
-The command-line modules (``*_cli.py``, and the ``python -m`` build scripts
-``build_*.py`` of the shipped models) are the top layer, above every
-package: a command uses what it needs (``skcross predict`` reads model files
-and runs the compiled predictor, which model files hold), and no other module
-imports a command (but ``python -m skcross``'s ``__main__``). Their imports
-are not edges of the package graph.
+The command line (``skcross/cli/``, ``python -m skcross``'s ``__main__``, and
+the ``python -m`` build scripts ``build_*.py`` of the shipped models) is the
+top layer: a command uses what it needs, and no library module imports a
+command.
 """
 
 import ast
@@ -22,8 +22,18 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1] / "skcross"
 
-# what skcross.pose, the input layer, must not import
-ABOVE_POSE = {"estimators", "deploy", "models", "tracking", "metrics", "model_selection"}
+# the layers of docs/architecture.rst, from the top down: a package imports its own
+# layer and the ones below it
+LAYERS = [
+    {"cli"},
+    {"models", "model_selection"},
+    {"deploy"},
+    {"datasets", "tracking", "metrics", "_pipelines"},
+    {"estimators"},
+    {"pose", "_classes"},
+    {"_io", "_memory", "_parallel", "_persistence", "_stacklevel", "_version"},
+]
+LAYER = {package: depth for depth, packages in enumerate(LAYERS) for package in packages}
 
 
 def _modules(root):
@@ -76,18 +86,18 @@ def import_edges(root):
 
 
 def package_of(module):
-    """``skcross.models._cli`` -> ``models``; ``skcross._io`` -> ``_io``; ``skcross`` -> None."""
+    """``skcross.models._files`` -> ``models``; ``skcross._io`` -> ``_io``; ``skcross`` -> None."""
     parts = module.split(".")
     return parts[1] if len(parts) > 1 else None
 
 
 def is_command(module):
-    """A command-line module, the top layer: ``skcross._cli``,
-    ``skcross.deploy._predict_cli`` ..., ``python -m skcross``'s ``__main__``, and the
-    shipped models' build scripts (``skcross.models.build_builtin``,
-    ``skcross.tracking.build_track_model``: a track model is built from a per-pose model)."""
+    """A command-line module, the top layer: ``skcross.cli`` and its modules,
+    ``python -m skcross``'s ``__main__``, and the shipped models' build scripts
+    (``skcross.models.build_builtin``, ``skcross.tracking.build_track_model``: a
+    track model is built from a per-pose model)."""
     name = module.rsplit(".", 1)[-1]
-    return name.endswith("_cli") or name == "__main__" or name.startswith("build_")
+    return package_of(module) == "cli" or name == "__main__" or name.startswith("build_")
 
 
 def package_cycles(edges):
@@ -123,21 +133,29 @@ def test_no_import_cycle_between_packages():
     assert not cycles, "\n".join(" ; ".join(cycle) for cycle in cycles)
 
 
-def test_no_module_but_a_command_imports_a_command():
+def test_every_package_has_a_layer():
+    packages = {package_of(m) for m in _modules(ROOT)} - {None, "__main__"}
+    missing = sorted(packages - set(LAYER))
+    assert not missing, f"{missing}: give each a layer here and in docs/architecture.rst"
+
+
+def test_each_layer_imports_only_its_own_and_those_below():
     upward = [
         f"{where}: {importer} -> {imported}"
         for importer, imported, where in import_edges(ROOT)
-        if is_command(imported) and not is_command(importer)
+        if not is_command(importer)
+        and package_of(importer) in LAYER
+        and package_of(imported) in LAYER
+        and LAYER[package_of(imported)] < LAYER[package_of(importer)]
     ]
     assert not upward, "\n".join(upward)
 
 
-def test_pose_imports_nothing_above_it():
+def test_no_library_module_imports_the_command_line():
     upward = [
         f"{where}: {importer} -> {imported}"
         for importer, imported, where in import_edges(ROOT)
-        if package_of(importer) == "pose"
-        and (package_of(imported) in ABOVE_POSE or imported.rsplit(".", 1)[-1].endswith("_cli"))
+        if is_command(imported) and not is_command(importer)
     ]
     assert not upward, "\n".join(upward)
 

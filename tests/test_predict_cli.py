@@ -395,10 +395,10 @@ def test_whole_path_on_the_jaad_sample(tmp_path, save, coco18_model, jaad_sample
 
 
 def test_progress_on_a_terminal(tmp_path, save, coco18_model, capsys, monkeypatch):
-    from skcross.cli import _predict as _predict_cli
+    from skcross.deploy import _predict_to_file
 
-    monkeypatch.setattr(_predict_cli, "_PROGRESS_SECONDS", 0.0)
-    monkeypatch.setattr(_predict_cli.sys.stderr, "isatty", lambda: True, raising=False)
+    monkeypatch.setattr(_predict_to_file, "_PROGRESS_SECONDS", 0.0)
+    monkeypatch.setattr(_predict_to_file.sys.stderr, "isatty", lambda: True, raising=False)
     src = _two_videos(tmp_path / "in")
     args = [src, "--out", tmp_path / "s.csv", "--model", save(coco18_model)]
     code, _, err = _run(args, capsys)
@@ -720,3 +720,29 @@ def test_one_parquet_file_when_the_first_video_shows_nobody(tmp_path):
     args = ["predict", str(only_empty), "--out", str(tmp_path / "e.parquet"), "--quiet"]
     assert main([*args, "--image-size", "640x480"]) == 0
     assert len(pd.read_parquet(tmp_path / "e.parquet")) == 0
+
+
+def test_predict_to_file_writes_what_the_command_writes(tmp_path, coco18_model, save, capsys):
+    """The command is a layer over skcross.predict_to_file: the same rows, and the
+    summary it returns is the one the command prints; the model loads only after
+    the first video is read."""
+    source = DATA / "openpose_body25"
+    code, printed, _ = _run([source, "--out", tmp_path / "cli.parquet", "--model",
+                             save(coco18_model), "--smooth"], capsys)  # fmt: skip
+    assert code == 0
+    loads = []
+
+    def model():
+        loads.append(True)
+        return coco18_model
+
+    summary = skcross.predict_to_file(source, tmp_path / "api.parquet", model, smooth=True,
+                                      verbose=0)  # fmt: skip
+    cli, api = pd.read_parquet(tmp_path / "cli.parquet"), pd.read_parquet(tmp_path / "api.parquet")
+    assert loads == [True] and summary.videos == api["video"].nunique()
+    pd.testing.assert_frame_equal(cli, api)
+    assert summary.rows == len(api) and summary.usable == int(api["usable"].sum())
+    assert summary.line().split("; ")[:-1] == printed.splitlines()[0].split("; ")[:-1]
+    with pytest.raises(FileNotFoundError):  # the input is read before the model loads
+        skcross.predict_to_file(tmp_path / "missing", tmp_path / "x.csv", model)
+    assert loads == [True]

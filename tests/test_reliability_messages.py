@@ -13,8 +13,8 @@ from skcross import (
     make_paper_pipeline,
     make_svm_baseline,
 )
+from skcross._parallel import capped_n_jobs
 from skcross.cli import main
-from skcross.cli._common import capped_n_jobs
 from skcross.datasets import make_crossing_poses, make_crossing_sequences, read_ultralytics
 from skcross.metrics import tte_report
 

@@ -1,8 +1,9 @@
-"""The ``skcross`` command line: one private module per command, over the public API.
+"""The ``skcross`` command line: one private module per command, each a thin layer
+over the public Python API (``python -m skcross`` and the ``skcross`` script
+run :func:`main`).
 
-Nothing outside this package imports it, but ``python -m skcross``.
+No library module imports this package; it has no ``__all__``: it is no
+Python API of its own.
 """
 
-from ._main import main
-
-__all__ = ["main"]
+from ._main import main  # noqa: F401

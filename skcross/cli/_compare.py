@@ -12,6 +12,7 @@ from .._io import (
     write_figure,
     write_table,
 )
+from .._parallel import capped_n_jobs
 from .._pipelines import (
     available_models,
     canonical_model_name,
@@ -20,7 +21,7 @@ from .._pipelines import (
 )
 from ..metrics import format_per_class_report
 from ..model_selection._compare import compare_models
-from ._common import capped_n_jobs, int_at_least, n_jobs, nonnegative_int
+from ._common import int_at_least, n_jobs, nonnegative_int
 from ._pose_data import (
     add_labels_argument,
     add_pose_data_arguments,

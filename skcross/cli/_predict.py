@@ -13,49 +13,25 @@ written video by video to a temporary name and renamed at the end, so an
 error or Ctrl-C leaves nothing behind.
 """
 
-import contextlib
-import dataclasses
-import itertools
+import argparse
 import re
 import sys
-import time
-import warnings
+from dataclasses import dataclass
 from pathlib import Path
 
-from .._io import (
-    CommandError,
-    atomic_output,
-    check_not_an_input,
-    check_output_file,
-    check_output_folder,
-    output_folder,
-)
-from ..deploy._predict_report import (
-    RunSummary,
-    add_options,
-    check_options,
-    declare_coordinates,
-    in_pixels,
-    output_name,
-    write_plots,
-)
-from ._common import capped_n_jobs, n_jobs, positive_int
+from .._io import CommandError, check_not_an_input, check_output_file, check_output_folder
+from ..datasets._formats import POSE_FORMATS, detect_pose_format, table_columns
+from ..deploy._predict_to_file import OUTPUT_SUFFIXES, predict_to_file
+from ..pose._coordinates import BOX, INPUT_COORDINATES
+from ..pose._layouts import available_layouts
+from ._common import n_jobs, positive_int
+from ._model_files import check_model_path, load_model_file
 
 __all__ = ["register", "run_predict"]
-
-_FILE_SUFFIXES = {".csv": "csv", ".parquet": "parquet", ".pq": "parquet"}
-# output columns of identifiers: integers or text, as the input has them
-_ID_OUTPUT_COLUMNS = ("track", "ped_id")
-_PROGRESS_SECONDS = 0.5
-# videos looked at ahead to tell how many workers they need (a cluster's --n-jobs)
-_MOST_AHEAD = 4096
 
 
 def register(subparsers):
     """Add the ``predict`` subcommand."""
-    from ..datasets._formats import POSE_FORMATS
-    from ..pose._layouts import available_layouts
-
     parser = subparsers.add_parser(
         "predict",
         description=(
@@ -95,7 +71,7 @@ def register(subparsers):
     )
     parser.add_argument(
         "--save-conf",
-        action=argparse_boolean(),
+        action=argparse.BooleanOptionalAction,
         default=None,
         help="whether ultralytics .txt lines end with the box confidence (default: detect)",
     )
@@ -150,68 +126,53 @@ def register(subparsers):
     return parser
 
 
-def argparse_boolean():
-    import argparse
-
-    return argparse.BooleanOptionalAction
-
-
 def run_predict(args):
     """Run ``skcross predict``; returns the exit code."""
     plan = _check(args)
-    from ..datasets._formats import iter_pose_videos
+    options = plan["options"]
 
-    def videos(first_loaded=False):
-        units = iter_pose_videos(
-            args.input,
-            format=plan["format"],
-            layout=args.layout,
-            image_size=plan["image_size"],
-            save_conf=args.save_conf,
-            chunk_rows=args.chunk_rows,
-            id_columns=plan["id_columns"],
-            track_column=plan["track_column"],
-        )
-        if first_loaded:
-            # the first video is read before the model loads: a wrong --layout or a
-            # file of another format is said at once, not after the model's seconds
-            first = next(units, None)
-            if first is not None:
-                units = itertools.chain([dataclasses.replace(first, table=first.load())], units)
-        return in_pixels(units, plan["options"].coordinates, plan["image_size"])
+    def model():  # loaded once the first video is read
+        # 0..1 coordinates read as they are are declared on the pipeline's selector
+        # (select__coordinates), so they take the full pipeline rather than its compiled form
+        return load_model_file(args.model, command="predict", any_version=args.any_version,
+                               predictor=options.coordinates != "normalized")[0]  # fmt: skip
 
-    stream = videos(first_loaded=True)
-    predictor = _predictor(args, plan["track_column"], plan["options"])
-    progress = _Progress(enabled=not args.quiet and sys.stderr.isatty())
-    summary = RunSummary(keep=args.plot is not None)
-    with _sink(args.out, plan["out_kind"], args.out_format or "parquet") as sink:
-        shown = set()
-        for video, result, messages in _results(stream, predictor, args.n_jobs, args.scheduler):
-            sink.write(video, result)
-            summary.add(video, result)
-            progress.update(len(result))
-            for kind, message in dict.fromkeys(messages):
-                if message not in shown and not (kind == "note" and args.quiet):
-                    shown.add(message)
-                    progress.note(f"skcross predict: {kind}: {message}")
-    progress.close()
-    if args.plot is not None:
-        write_plots(summary, videos(), predictor.layout, args.plot, args.frames)
+    summary = predict_to_file(
+        args.input,
+        args.out,
+        model,
+        format=plan["format"],
+        layout=args.layout,
+        image_size=plan["image_size"],
+        save_conf=args.save_conf,
+        coordinates=options.coordinates,
+        track_column=plan["track_column"],
+        chunk_rows=args.chunk_rows,
+        out_format=args.out_format,
+        smooth=args.smooth,
+        smoother=args.smoother,
+        filter_params=options.filter_params,
+        link_params=options.link_params,
+        name="the built-in model" if args.model is None else str(args.model),
+        plot=args.plot,
+        frames=args.frames,
+        n_jobs=args.n_jobs,
+        scheduler=args.scheduler,
+        verbose=0 if args.quiet else 1,
+    )
     if not args.quiet:
         print(summary.line())
-        how = "compiled predictor" if predictor.compiled else "pipeline"
+        how = "compiled predictor" if summary.compiled else "pipeline"
         print(
-            f"skcross predict: {sink.videos} video(s), {sink.rows:,} detections "
-            f"({sink.usable:,} usable) -> {args.out} ({plan['format']} input, {how})"
+            f"skcross predict: {summary.videos} video(s), {summary.rows:,} detections "
+            f"({summary.usable:,} usable) -> {args.out} ({plan['format']} input, {how})"
         )
     return 0
 
 
 def _check(args):
     """Every argument and path, checked before any work (the model is loaded after
-    the first video is read, :func:`_predictor`)."""
-    from ..datasets._formats import detect_pose_format
-
+    the first video is read, by :func:`skcross.deploy.predict_to_file`)."""
     source = args.input
     if not source.exists():
         raise FileNotFoundError(f"{source}: no such file or folder.")
@@ -229,7 +190,7 @@ def _check(args):
             f"{source}: ultralytics .txt results are normalized to the image size; "
             "pass --image-size WxH (e.g. 1920x1080)."
         )
-    out_kind = _FILE_SUFFIXES.get(args.out.suffix.lower())
+    out_kind = OUTPUT_SUFFIXES.get(args.out.suffix.lower())
     if out_kind is None and args.out.suffix and not args.out.is_dir():
         raise CommandError(
             f"{args.out}: unknown output suffix {args.out.suffix!r}; use .csv or .parquet, "
@@ -252,7 +213,7 @@ def _check(args):
         check_output_file(args.out, "--out")
     needs_parquet = out_kind == "parquet" or (out_kind == "dir" and args.out_format != "csv")
     if needs_parquet or (fmt == "table" and source.suffix.lower() != ".csv"):
-        try:
+        try:  # optional dependencies are asked for here, to refuse before any work
             import pyarrow.parquet  # noqa: F401
         except ImportError:
             raise CommandError(
@@ -265,49 +226,15 @@ def _check(args):
             raise CommandError(
                 "--scheduler needs dask.distributed (pip install 'skcross[dask]')."
             ) from None
-    from ..datasets._formats import ID_COLUMNS
-    from ._model_files import check_model_path
-
     check_model_path(args.model)
     track_column = _track_column(args, fmt, source)
-    id_columns = tuple(dict.fromkeys([*ID_COLUMNS, *([track_column] if track_column else [])]))
-    return {"format": fmt, "image_size": image_size, "out_kind": out_kind,
-            "track_column": track_column, "id_columns": id_columns,
+    return {"format": fmt, "image_size": image_size, "track_column": track_column,
             "options": options}  # fmt: skip
-
-
-def _predictor(args, track_column, options):
-    """The model of ``--model`` (the built-in one by default) ready to label videos:
-    its compiled predictor when the file has one (numpy alone: no skops, torch or
-    scikit-learn to import), else its pipeline."""
-    from ..deploy._predict import VideoPredictor
-    from ._model_files import load_model_file
-
-    # 0..1 coordinates read as they are are declared on the pipeline's selector
-    # (select__coordinates), so they take the full pipeline rather than its compiled form
-    model, name = load_model_file(
-        args.model,
-        command="predict",
-        any_version=args.any_version,
-        predictor=options.coordinates != "normalized",
-    )
-    model = declare_coordinates(model, options.coordinates)
-    return VideoPredictor(
-        model,
-        smooth=args.smooth,
-        smoother=args.smoother,
-        name=name,
-        track_column=track_column,
-        filter_params=options.filter_params,
-        link_params=options.link_params,
-    )
 
 
 def _track_column(args, fmt, source):
     """The input's column of track ids (None: link the detections), from
     ``--track-column`` or, by default, ``track``, else ``ped_id`` (said in a line)."""
-    from ..datasets._formats import table_columns
-
     if args.track_column is not None and args.track_column.lower() == "none":
         return None
     if fmt != "table":
@@ -354,250 +281,148 @@ def _has_txt(path):
     return any(p.suffix.lower() == ".txt" for p in path.rglob("*.txt"))
 
 
-def _predict_video(unit, predictor):
-    """One video's result and the ``(kind, message)`` of each warning it raised, kind
-    ``"note"`` or ``"warning"`` (printed once by the caller)."""
-    from ..deploy._predict import InputNote
-
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        result = predictor.predict(unit.load(), unit.source)
-    kinds = ["note" if issubclass(w.category, InputNote) else "warning" for w in caught]
-    return unit.video, result, list(zip(kinds, (str(w.message) for w in caught), strict=True))
-
-
-def _results(videos, predictor, n_jobs, scheduler):
-    """``(video, result table)`` per video, in input order; in parallel when asked,
-    with no more workers than videos and (locally) cores."""
-    if n_jobs not in (None, 1):
-        # the videos to come, up to one more than the workers that could take them
-        from joblib import cpu_count
-
-        videos = iter(videos)
-        most = cpu_count() if scheduler is None or n_jobs == -1 else n_jobs
-        ahead = list(itertools.islice(videos, min(most, _MOST_AHEAD) + 1))
-        n_jobs = capped_n_jobs(n_jobs, len(ahead), command="predict", tasks="videos",
-                               local=scheduler is None, more=len(ahead) > most)  # fmt: skip
-        videos = itertools.chain(ahead, videos)
-    if scheduler is None and n_jobs in (None, 1):
-        for unit in videos:
-            yield _predict_video(unit, predictor)
-        return
-    from joblib import Parallel, delayed, parallel_config
-
-    with contextlib.ExitStack() as stack:
-        if scheduler:
-            from distributed import Client
-
-            stack.enter_context(Client(scheduler))
-            stack.enter_context(parallel_config(backend="dask"))
-            n_jobs = -1 if n_jobs is None else n_jobs
-        # a generator: results are written as they come, not held all at once
-        parallel = Parallel(n_jobs=n_jobs, return_as="generator", pre_dispatch="2*n_jobs")
-        yield from parallel(delayed(_predict_video)(unit, predictor) for unit in videos)
+def _probability(text):
+    try:
+        value = float(text)
+    except ValueError:
+        value = float("nan")
+    if not 0 < value < 1:
+        raise argparse.ArgumentTypeError(
+            f"must be a number between 0 and 1 (exclusive); got {text!r}"
+        )
+    return value
 
 
-class _Progress:
-    """A one-line progress report on stderr, updated at most twice a second."""
-
-    def __init__(self, enabled):
-        self.enabled = enabled
-        self.videos = self.rows = 0
-        self.started = self.shown = time.perf_counter()
-
-    def update(self, rows):
-        self.videos += 1
-        self.rows += rows
-        now = time.perf_counter()
-        if self.enabled and now - self.shown >= _PROGRESS_SECONDS:
-            self.shown = now
-            rate = self.rows / max(now - self.started, 1e-9)
-            print(
-                f"\rskcross predict: {self.videos:,} video(s), {self.rows:,} poses, "
-                f"{rate:,.0f} poses/s",
-                end="",
-                file=sys.stderr,
-                flush=True,
-            )
-
-    def note(self, message):
-        """A line of its own on stderr, not overwritten by the progress line."""
-        if self.enabled and self.shown > self.started:
-            print(file=sys.stderr)
-            self.shown = self.started  # the progress line starts anew
-        print(message, file=sys.stderr)
-
-    def close(self):
-        if self.enabled and self.shown > self.started:
-            print(file=sys.stderr)
+def _positive_float(text):
+    try:
+        value = float(text)
+    except ValueError:
+        value = float("nan")
+    if not 0 < value < float("inf"):
+        raise argparse.ArgumentTypeError(f"must be a positive number; got {text!r}")
+    return value
 
 
-@contextlib.contextmanager
-def _sink(out, kind, dir_format):
-    """An output taking one video's result at a time; renamed into place at the end."""
-    if kind == "dir":
-        with output_folder(out, command="predict") as folder:
-            sink = _FolderSink(folder, dir_format)
-            yield sink
-    else:
-        with atomic_output(out) as tmp:
-            sink = _ParquetSink(tmp) if kind == "parquet" else _CsvSink(tmp)
-            try:
-                yield sink
-            finally:
-                sink.close()
-
-
-def _arrow_schema(table):
-    import pyarrow as pa
-    from pandas.api.types import is_float_dtype, is_integer_dtype
-
-    from ..datasets._mmpose import BOX_COLUMNS
-
-    types = {"video": pa.string(), "state": pa.string(), "state_smoothed": pa.string(),
-             "frame": pa.int64(), "person": pa.int64(), "usable": pa.bool_(),
-             "score": pa.float64(), **dict.fromkeys(BOX_COLUMNS, pa.float64())}  # fmt: skip
-    # ids are identifiers: integers, or text (PIE's '5_1_1731')
-    for column in _ID_OUTPUT_COLUMNS:
-        if column in table.columns:
-            if is_integer_dtype(table[column]):
-                types[column] = pa.int64()
-            elif not is_float_dtype(table[column]):  # a carried ped_id with gaps: floats
-                types[column] = pa.string()
-    # the probabilities are numbers; a column carried from the input keeps its type
-    carried = pa.Schema.from_pandas(table, preserve_index=False)
-    return pa.schema(
-        [(c, types.get(c, _carried_type(carried.field(c).type))) for c in table.columns]
+def add_options(parser):
+    """Add ``--coordinates``, the filter's and linker's settings and ``--plot``."""
+    parser.add_argument(
+        "--coordinates",
+        choices=INPUT_COORDINATES,
+        default="pixels",
+        help="unit of the input's keypoint coordinates (default pixels: input whose "
+        "coordinates all lie in [0, 1] is refused). image-normalized: x / width, y / "
+        "height of the frame (give --image-size); crop-normalized: relative to each "
+        "detection box (the table's xtl, ytl, xbr, ybr columns); normalized: 0..1 in one "
+        "unit for x and y (square crops), read as they are",
+    )
+    parser.add_argument(
+        "--switch-probability",
+        type=_probability,
+        metavar="P",
+        help="--smooth: the filter's chance that a pedestrian changes state from one frame "
+        "to the next (default: CrossingStateFilter's); higher follows changes sooner",
+    )
+    parser.add_argument(
+        "--max-distance",
+        type=_positive_float,
+        metavar="D",
+        help="linking detections without track ids into tracks: the farthest a pedestrian "
+        "moves between frames, in body heights (default: link_tracks')",
+    )
+    parser.add_argument(
+        "--max-gap",
+        type=positive_int,
+        metavar="FRAMES",
+        help="linking detections without track ids into tracks: frames a track may go "
+        "unseen and still be continued (default: link_tracks')",
+    )
+    parser.add_argument(
+        "--plot",
+        metavar="DIR",
+        type=Path,
+        help="also write figures to this folder: one per track (its states over the frames, "
+        "its skeletons coloured by state) and summary.png (needs matplotlib)",
+    )
+    parser.add_argument(
+        "--frames",
+        metavar="DIR",
+        type=Path,
+        help="--plot: folder of the frame images (DIR/<video>/<frame>.png or .jpg, any zero "
+        "padding); the skeletons are drawn over them (default: a blank canvas)",
     )
 
 
-def _carried_type(arrow_type):
-    import pyarrow as pa
+@dataclass
+class Options:
+    """What :func:`check_options` found: the coordinates to undo, the settings."""
 
-    return pa.string() if pa.types.is_null(arrow_type) else arrow_type  # all missing
-
-
-def _to_arrow(table, schema=None):
-    """``table`` as an arrow table of ``schema`` (default its own): a video whose
-    ids are integers goes into a file whose ids are text as their digits."""
-    import pyarrow as pa
-    from pandas.api.types import is_integer_dtype
-
-    schema = _arrow_schema(table) if schema is None else schema
-    for column in _ID_OUTPUT_COLUMNS:
-        if column in table.columns and schema.field(column).type == pa.string():
-            if is_integer_dtype(table[column]):
-                table = table.assign(**{column: table[column].astype(str)})
-    return pa.Table.from_pandas(table, schema=schema, preserve_index=False)
+    coordinates: str = "pixels"
+    filter_params: dict = None
+    link_params: dict = None
+    plot: Path = None
+    frames: Path = None
 
 
-def _text_ids_after_integers(schema, table):
-    """The id column of ``table`` that is text where ``schema`` holds integers, if any."""
-    import pyarrow as pa
-    from pandas.api.types import is_integer_dtype
-
-    for column in _ID_OUTPUT_COLUMNS:
-        if column in table.columns and schema.field(column).type == pa.int64():
-            if not is_integer_dtype(table[column]):
-                return column
-    return None
-
-
-class _Counts:
-    videos = rows = usable = 0
-
-    def count(self, table):
-        self.videos += 1
-        self.rows += len(table)
-        self.usable += int(table["usable"].sum())
-
-
-class _ParquetSink(_Counts):
-    def __init__(self, path):
-        self.path, self.writer, self.columns, self.schema = path, None, None, None
-        self.empty = None  # the first video, while every video so far was empty
-
-    def write(self, video, table):
-        self.count(table)
-        if self.columns is None:
-            self.columns = list(table.columns)
-        elif list(table.columns) != self.columns:
-            raise CommandError(
-                f"video {video!r} gives the columns {list(table.columns)}, the videos "
-                f"before it {self.columns}: write one file per video (--out DIR)."
-            )
-        if self.writer is None:
-            if not len(table):  # no rows, so no types yet: the first rows give them
-                self.empty = self.empty or table
-                return
-            self._open(table)
-        elif column := _text_ids_after_integers(self.schema, table):
-            raise CommandError(
-                f"video {video!r} has text {column} ids, the videos before it integers: "
-                "one Parquet file holds one kind; write one file per video (--out DIR) "
-                "or a CSV file."
-            )
+def check_options(args, fmt):
+    """Check this module's options against each other and the input format, before
+    any work; the :class:`Options` of the run."""
+    coordinates = getattr(args, "coordinates", "pixels")
+    if coordinates == "image-normalized" and not args.image_size:
+        raise CommandError(
+            "--coordinates image-normalized needs the frame size: pass --image-size WxH "
+            "(e.g. 1920x1080)."
+        )
+    if fmt == "ultralytics" and coordinates != "pixels":
+        raise CommandError(
+            f"--coordinates {coordinates}: ultralytics results are read in pixels already "
+            "(the .txt files' normalized xyn are multiplied by --image-size); drop it."
+        )
+    if args.image_size and fmt != "ultralytics" and coordinates != "image-normalized":
+        raise CommandError(
+            f"--image-size is for ultralytics .txt results and --coordinates image-normalized; "
+            f"{args.input} is {fmt} input in {coordinates}, which --image-size does not change: "
+            "drop it."
+        )
+    if coordinates == "crop-normalized":
+        _check_boxes(args.input, fmt)
+    filter_params = {}
+    if args.switch_probability is not None:
+        if not args.smooth:
+            raise CommandError("--switch-probability sets the --smooth filter: add --smooth.")
+        filter_params["switch_probability"] = args.switch_probability
+    link_params = {}
+    if args.max_distance is not None:
+        link_params["max_distance"] = args.max_distance
+    if args.max_gap is not None:
+        link_params["max_gap"] = args.max_gap
+    if args.frames is not None:
+        if args.plot is None:
+            raise CommandError("--frames is the background of --plot's figures: add --plot DIR.")
+        if not args.frames.is_dir():
+            raise CommandError(f"--frames {args.frames}: no such folder.")
+    if args.plot is not None:
+        check_output_folder(args.plot)
         try:
-            self.writer.write_table(_to_arrow(table, self.schema))
-        except (ValueError, TypeError) as error:  # pyarrow's ArrowInvalid is a ValueError
+            import matplotlib  # noqa: F401
+        except ImportError:
+            raise CommandError("--plot needs matplotlib (pip install matplotlib).") from None
+    return Options(coordinates, filter_params, link_params, args.plot, args.frames)
+
+
+def _check_boxes(source, fmt):
+    """``--coordinates crop-normalized`` needs each detection's box: a tidy table must
+    have the box columns; OpenPose output has no boxes."""
+    if fmt == "openpose":
+        raise CommandError(
+            f"--coordinates crop-normalized: {source} is OpenPose output, which has no "
+            "detection boxes to undo the crop with; give a table with xtl, ytl, xbr, ybr "
+            "columns, or --coordinates normalized if the crops are square."
+        )
+    if fmt == "table":
+        absent = [c for c in BOX if c not in table_columns(source)]
+        if absent:
             raise CommandError(
-                f"video {video!r}: its columns do not have the types of the videos before "
-                f"it ({error}); write one file per video (--out DIR) or a CSV file."
-            ) from None
-
-    def _open(self, table):
-        import pyarrow.parquet as pq
-
-        self.schema = _arrow_schema(table)
-        self.writer = pq.ParquetWriter(self.path, self.schema)
-
-    def close(self):
-        if self.writer is None and self.empty is not None:  # every video was empty
-            self._open(self.empty)
-            self.writer.write_table(_to_arrow(self.empty, self.schema))
-        if self.writer is not None:
-            self.writer.close()
-
-
-class _CsvSink(_Counts):
-    def __init__(self, path):
-        self.path, self.columns = path, None
-
-    def write(self, video, table):
-        self.count(table)
-        first = self.columns is None
-        if first:
-            self.columns = list(table.columns)
-        elif list(table.columns) != self.columns:
-            raise CommandError(
-                f"video {video!r} gives the columns {list(table.columns)}, the videos "
-                f"before it {self.columns}: write one file per video (--out DIR)."
+                f"--coordinates crop-normalized: {source} lacks the box columns {absent} "
+                "that its coordinates are relative to; add them (in pixels), or give "
+                "--coordinates normalized if the crops are square."
             )
-        table.to_csv(self.path, mode="w" if first else "a", header=first, index=False)
-
-    def close(self):
-        if self.columns is None:  # no video at all: an empty file, not a missing one
-            Path(self.path).write_text("")
-
-
-class _FolderSink(_Counts):
-    def __init__(self, folder, file_format):
-        self.folder, self.format, self.names = Path(folder), file_format, {}
-
-    def write(self, video, table):
-        import pyarrow.parquet as pq
-
-        self.count(table)
-        name = output_name(video)
-        key = name.casefold()  # one file on a case-insensitive file system
-        if key in self.names:
-            raise CommandError(
-                f"videos {self.names[key]!r} and {str(video)!r} both give the output file "
-                f"name {name!r}.{self.format}; rename one, or write one file (--out FILE)."
-            )
-        self.names[key] = str(video)
-        path = self.folder / f"{name}.{self.format}"
-        if self.format == "parquet":
-            pq.write_table(_to_arrow(table), path)
-        else:
-            table.to_csv(path, index=False)

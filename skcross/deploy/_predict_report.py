@@ -1,186 +1,19 @@
-"""The user-facing side of ``skcross predict``: the input's coordinates, the
-filter's and the linker's settings, the summary line and ``--plot``.
+"""What a predict run reports: the input's coordinates brought to pixels, the
+summary line and the figures of ``plot``.
 
-``skcross predict`` defines these options and calls the functions here; the
+:func:`skcross.deploy.predict_to_file` calls the functions here; the
 per-video work stays in :mod:`skcross.deploy._predict`.
 """
 
 import re
 import time
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from .._io import CommandError
-from ..cli._common import positive_int
 
-__all__ = [
-    "RunSummary",
-    "add_options",
-    "check_options",
-    "declare_coordinates",
-    "in_pixels",
-    "write_plots",
-]
-
-
-def _probability(text):
-    try:
-        value = float(text)
-    except ValueError:
-        value = float("nan")
-    if not 0 < value < 1:
-        import argparse
-
-        raise argparse.ArgumentTypeError(
-            f"must be a number between 0 and 1 (exclusive); got {text!r}"
-        )
-    return value
-
-
-def _positive_float(text):
-    try:
-        value = float(text)
-    except ValueError:
-        value = float("nan")
-    if not 0 < value < float("inf"):
-        import argparse
-
-        raise argparse.ArgumentTypeError(f"must be a positive number; got {text!r}")
-    return value
-
-
-def add_options(parser):
-    """Add ``--coordinates``, the filter's and linker's settings and ``--plot``."""
-    from ..pose._coordinates import INPUT_COORDINATES
-
-    parser.add_argument(
-        "--coordinates",
-        choices=INPUT_COORDINATES,
-        default="pixels",
-        help="unit of the input's keypoint coordinates (default pixels: input whose "
-        "coordinates all lie in [0, 1] is refused). image-normalized: x / width, y / "
-        "height of the frame (give --image-size); crop-normalized: relative to each "
-        "detection box (the table's xtl, ytl, xbr, ybr columns); normalized: 0..1 in one "
-        "unit for x and y (square crops), read as they are",
-    )
-    parser.add_argument(
-        "--switch-probability",
-        type=_probability,
-        metavar="P",
-        help="--smooth: the filter's chance that a pedestrian changes state from one frame "
-        "to the next (default: CrossingStateFilter's); higher follows changes sooner",
-    )
-    parser.add_argument(
-        "--max-distance",
-        type=_positive_float,
-        metavar="D",
-        help="linking detections without track ids into tracks: the farthest a pedestrian "
-        "moves between frames, in body heights (default: link_tracks')",
-    )
-    parser.add_argument(
-        "--max-gap",
-        type=positive_int,
-        metavar="FRAMES",
-        help="linking detections without track ids into tracks: frames a track may go "
-        "unseen and still be continued (default: link_tracks')",
-    )
-    parser.add_argument(
-        "--plot",
-        metavar="DIR",
-        type=Path,
-        help="also write figures to this folder: one per track (its states over the frames, "
-        "its skeletons coloured by state) and summary.png (needs matplotlib)",
-    )
-    parser.add_argument(
-        "--frames",
-        metavar="DIR",
-        type=Path,
-        help="--plot: folder of the frame images (DIR/<video>/<frame>.png or .jpg, any zero "
-        "padding); the skeletons are drawn over them (default: a blank canvas)",
-    )
-
-
-@dataclass
-class Options:
-    """What :func:`check_options` found: the coordinates to undo, the settings."""
-
-    coordinates: str = "pixels"
-    filter_params: dict = None
-    link_params: dict = None
-    plot: Path = None
-    frames: Path = None
-
-
-def check_options(args, fmt):
-    """Check this module's options against each other and the input format, before
-    any work; the :class:`Options` of the run."""
-    coordinates = getattr(args, "coordinates", "pixels")
-    if coordinates == "image-normalized" and not args.image_size:
-        raise CommandError(
-            "--coordinates image-normalized needs the frame size: pass --image-size WxH "
-            "(e.g. 1920x1080)."
-        )
-    if fmt == "ultralytics" and coordinates != "pixels":
-        raise CommandError(
-            f"--coordinates {coordinates}: ultralytics results are read in pixels already "
-            "(the .txt files' normalized xyn are multiplied by --image-size); drop it."
-        )
-    if args.image_size and fmt != "ultralytics" and coordinates != "image-normalized":
-        raise CommandError(
-            f"--image-size is for ultralytics .txt results and --coordinates image-normalized; "
-            f"{args.input} is {fmt} input in {coordinates}, which --image-size does not change: "
-            "drop it."
-        )
-    if coordinates == "crop-normalized":
-        _check_boxes(args.input, fmt)
-    filter_params = {}
-    if args.switch_probability is not None:
-        if not args.smooth:
-            raise CommandError("--switch-probability sets the --smooth filter: add --smooth.")
-        filter_params["switch_probability"] = args.switch_probability
-    link_params = {}
-    if args.max_distance is not None:
-        link_params["max_distance"] = args.max_distance
-    if args.max_gap is not None:
-        link_params["max_gap"] = args.max_gap
-    if args.frames is not None:
-        if args.plot is None:
-            raise CommandError("--frames is the background of --plot's figures: add --plot DIR.")
-        if not args.frames.is_dir():
-            raise CommandError(f"--frames {args.frames}: no such folder.")
-    if args.plot is not None:
-        from .._io import check_output_folder
-
-        check_output_folder(args.plot)
-        try:
-            import matplotlib  # noqa: F401
-        except ImportError:
-            raise CommandError("--plot needs matplotlib (pip install matplotlib).") from None
-    return Options(coordinates, filter_params, link_params, args.plot, args.frames)
-
-
-def _check_boxes(source, fmt):
-    """``--coordinates crop-normalized`` needs each detection's box: a tidy table must
-    have the box columns; OpenPose output has no boxes."""
-    from ..datasets._formats import table_columns
-    from ..pose._coordinates import BOX
-
-    if fmt == "openpose":
-        raise CommandError(
-            f"--coordinates crop-normalized: {source} is OpenPose output, which has no "
-            "detection boxes to undo the crop with; give a table with xtl, ytl, xbr, ybr "
-            "columns, or --coordinates normalized if the crops are square."
-        )
-    if fmt == "table":
-        absent = [c for c in BOX if c not in table_columns(source)]
-        if absent:
-            raise CommandError(
-                f"--coordinates crop-normalized: {source} lacks the box columns {absent} "
-                "that its coordinates are relative to; add them (in pixels), or give "
-                "--coordinates normalized if the crops are square."
-            )
+__all__ = ["RunSummary", "declare_coordinates", "in_pixels", "output_name", "write_plots"]
 
 
 def in_pixels(videos, coordinates, image_size):
@@ -232,7 +65,8 @@ class RunSummary:
 
     def __init__(self, keep=False):
         self.started = self.ended = time.perf_counter()
-        self.rows = self.usable = 0
+        self.videos = self.rows = self.usable = 0
+        self.format = self.layout = self.compiled = None  # set by predict_to_file
         self.states = {}
         self.tracks = set()
         self.smoothed = False
@@ -242,6 +76,7 @@ class RunSummary:
         self.results = [] if keep else None
 
     def add(self, video, result):
+        self.videos += 1
         self.rows += len(result)
         self.usable += int(result["usable"].sum())
         self.smoothed = "state_smoothed" in result.columns
