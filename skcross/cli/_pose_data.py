@@ -14,10 +14,11 @@ from pathlib import Path
 
 import numpy as np
 
+from .. import datasets
 from .._classes import check_labels
 from .._io import CommandError, read_table
 from .._pipelines import unusable_reasons
-from ..datasets._jaad import MAPPINGS
+from ..datasets._pose_table import parse_where
 from ..pose._layouts import available_layouts
 from ..pose._normalization import describe_invalid_poses
 
@@ -95,7 +96,7 @@ def add_pose_data_arguments(parser, *, split):
     )
     parser.add_argument(
         "--mapping",
-        choices=MAPPINGS,
+        choices=datasets.MAPPINGS,
         default="paper",
         help="JAAD label mapping (with --jaad): 'paper' (action + motion direction) or "
         "'cross' (the cross attribute); default paper",
@@ -152,16 +153,32 @@ def load_pose_data(args, models, command="compare"):
 
     Shared with ``skcross train``; ``command`` prefixes what it prints;
     ``models(layout)`` gives the (unfitted) models the poses are for, whose
-    rules say which poses are usable. Resolves ``args.layout`` (read from a
-    ``--data`` table's columns when not given). The labels are checked against
-    ``--labels`` here, so that an error names the label column and the option,
-    not the API's ``y`` and ``labels=``.
+    rules say which poses are usable. Sets ``args.layout`` to the data's
+    (read from a ``--data`` table's columns when not given). The labels are
+    checked against ``--labels`` here, so that an error names the label
+    column and the option, not the API's ``y`` and ``labels=``. The one
+    reader of ``args``: what it calls takes plain values.
     """
-    X, y, groups, description = _load_pose_data(args, models, command)
+    check_source_args(args)
+    data, jaad = args.data, args.jaad
+    X, y, groups, source, what, args.layout = _read_poses(
+        data, jaad, args.openpose, mapping=args.mapping, layout=args.layout,
+        where=args.where, paper_filters=args.paper_filters, label_column=args.label_column,
+        group_column=args.group_column, quick=args.quick, seed=args.seed, command=command,
+    )  # fmt: skip
+    X, y, groups = _usable_only(X, y, groups, models(args.layout), args.unusable,
+                                source=source, table=bool(data), command=command)  # fmt: skip
+    description = f"{what}, {len(y)} poses"
     labels = None
     if getattr(args, "labels", None) is not None:
         labels = parse_labels(args.labels, y)
-        check_labels(y, labels, y_name=_labels_name(args), option="--labels")
+        if data:
+            name = f"the --data column {args.label_column!r}"
+        elif jaad:
+            name = f"the JAAD label column (--mapping {args.mapping})"
+        else:
+            name = "the synthetic data's label column"
+        check_labels(y, labels, y_name=name, option="--labels")
     return X, y, groups, description, labels
 
 
@@ -185,37 +202,24 @@ def check_source_args(args):
         )
 
 
-def _labels_name(args):
-    """How errors name the labels of the poses ``args`` ask for."""
-    if args.data:
-        return f"the --data column {args.label_column!r}"
-    if args.jaad:
-        return f"the JAAD label column (--mapping {args.mapping})"
-    return "the synthetic data's label column"
-
-
-def _load_pose_data(args, models, command):
-    """:func:`load_pose_data` before its label check."""
-    check_source_args(args)
-    if not (args.jaad or args.data) and args.layout not in (None, "coco18"):
+def _read_poses(data, jaad, openpose, *, mapping, layout, where, paper_filters, label_column,
+                group_column, quick, seed, command):  # fmt: skip
+    """``(X, y, groups, source, what, layout)``: the poses of a ``--data`` table, of
+    JAAD, or the synthetic ones; ``source`` names them in errors, ``what`` in the
+    description, ``layout`` is theirs."""
+    if not (jaad or data) and layout not in (None, "coco18"):
         raise CommandError("--layout is for --data or --jaad; the synthetic poses are COCO-18.")
-    if not (args.jaad or args.data) and getattr(args, "where", None):
+    if not (jaad or data) and where:
         raise CommandError("--where selects rows of --data or --jaad; the synthetic poses "
                            "have no columns to select by.")  # fmt: skip
-    if not args.data and getattr(args, "paper_filters", False):
+    if not data and paper_filters:
         raise CommandError("--paper-filters is for --data (--jaad applies them always).")
-    if not args.data:  # the synthetic poses are COCO-18, JAAD's are converted to it
-        args.layout = args.layout or "coco18"
-    if args.jaad:
-        from ..datasets import load_jaad
-
-        frame, report = load_jaad(
-            args.jaad,
-            args.openpose,  # any format read_poses reads
-            mapping=args.mapping,
-            layout=args.layout,
-            return_report=True,
-        )
+    if not data:  # the synthetic poses are COCO-18, JAAD's are converted to it
+        layout = layout or "coco18"
+    if jaad:
+        frame, report = datasets.load_jaad(
+            jaad, openpose, mapping=mapping, layout=layout, return_report=True
+        )  # openpose: any format read_poses reads
         print(f"skcross {command}: JAAD filters:\n{report}", file=sys.stderr)
         if frame.empty:
             raise CommandError(
@@ -224,60 +228,53 @@ def _load_pose_data(args, models, command):
         # JAAD pedestrian ids are per video: the pedestrian is (video, ped_id)
         pedestrian = frame["video"].astype(str) + "/" + frame["ped_id"].astype(str)
         frame = frame.assign(pedestrian=pedestrian)
-        source = str(args.jaad)
-        X, y, groups = _from_frame(frame, args, "label", "pedestrian", source, command)
-        X, y, groups = _usable_only(X, y, groups, args, source, command, models)
-        return X, y, groups, f"JAAD {args.jaad} with poses {args.openpose}, {len(y)} poses"
-    if args.data:
-        frame = read_table(args.data, "--data file")
+        X, y, groups = _from_frame(frame, "label", "pedestrian", layout, where, str(jaad),
+                                   command)  # fmt: skip
+        return X, y, groups, str(jaad), f"JAAD {jaad} with poses {openpose}", X.attrs["layout"]
+    if data:
+        frame = read_table(data, "--data file")
         if frame.empty:
-            raise CommandError(f"{args.data} holds no poses (only a header).")
-        given = args.layout
-        if args.paper_filters:
-            frame = _paper_filters(frame, args, str(args.data), command)
-        X, y, groups = _from_frame(
-            frame, args, args.label_column, args.group_column, str(args.data), command
-        )
-        if given is None:
-            print(f"skcross {command}: {args.data}: layout {args.layout} (from its columns; "
+            raise CommandError(f"{data} holds no poses (only a header).")
+        if paper_filters:
+            frame = _paper_filters(frame, layout, str(data), command)
+        X, y, groups = _from_frame(frame, label_column, group_column, layout, where, str(data),
+                                   command)  # fmt: skip
+        if layout is None:
+            print(f"skcross {command}: {data}: layout {X.attrs['layout']} (from its columns; "
                   "--layout sets it)", file=sys.stderr)  # fmt: skip
-        X, y, groups = _usable_only(X, y, groups, args, str(args.data), command, models)
-        return X, y, groups, f"{args.data}, {len(y)} poses"
-    from ..datasets import load_synthetic, make_crossing_poses
-
-    if args.quick:
-        X, y, groups = make_crossing_poses(
-            _QUICK_SAMPLES, estimator="mixed", random_state=args.seed
+        return X, y, groups, str(data), str(data), X.attrs["layout"]
+    if quick:
+        X, y, groups = datasets.make_crossing_poses(
+            _QUICK_SAMPLES, estimator="mixed", random_state=seed
         )
         source = "synthetic data (--quick, estimator='mixed')"
     else:
-        X, y, groups = load_synthetic()
+        X, y, groups = datasets.load_synthetic()
         source = "synthetic default data set"
-    X, y, groups = _usable_only(X, y, groups, args, source, command, models)
-    return X, y, groups, f"{source}, {len(y)} poses"
+    return X, y, groups, source, source, layout
 
 
-def _usable_only(X, y, groups, args, source, command, models):
-    """The poses of ``X`` that every model of ``models(layout)`` can use (with their
-    labels and pedestrians).
+def _usable_only(X, y, groups, models, unusable, *, source, table, command):
+    """The poses of ``X`` that every model of ``models`` can use (with their labels
+    and pedestrians).
 
     An unusable pose (no centre, too few keypoints, flat, no scale: each model
     by its own normalizer's rule, :func:`skcross.usable_mask`) would reach the
     network as a row of NaN and be trained and scored on; the models of one
     comparison are scored on the same poses. The data is checked once, by its
-    own rows. ``--unusable drop`` drops such poses with a line saying how
-    many, why and where; ``refuse`` stops.
+    own rows. ``unusable="drop"`` drops such poses with a line saying how
+    many, why and where; ``"refuse"`` stops (``table``: the rows are a file's).
     """
     reason = np.zeros(len(y), dtype=np.int8)
-    for model in models(args.layout):
+    for model in models:
         here = unusable_reasons(model, X)
         reason = np.where(reason == 0, here, reason)  # the first model's reason wins
     if not reason.any():
         return X, y, groups
     labels = X.index if hasattr(X, "index") else None
     found = describe_invalid_poses(reason, labels)
-    if args.unusable == "refuse":
-        where = " Rows count from 0, header excluded; drop them first" if args.data else ""
+    if unusable == "refuse":
+        where = " Rows count from 0, header excluded; drop them first" if table else ""
         raise ValueError(f"{source}: {found}{where} (or pass --unusable drop).")
     keep = reason == 0
     if not keep.any():
@@ -291,12 +288,10 @@ def _usable_only(X, y, groups, args, source, command, models):
     return X, y[keep], None if groups is None else groups[keep]
 
 
-def _paper_filters(frame, args, source, command):
+def _paper_filters(frame, layout, source, command):
     """``--paper-filters``: :func:`skcross.datasets.filter_poses` on ``frame``, with its
     report printed."""
-    from ..datasets import filter_poses
-
-    kept, report = filter_poses(frame, layout=args.layout, return_report=True)
+    kept, report = datasets.filter_poses(frame, layout=layout, return_report=True)
     report.what = "rows"
     print(f"skcross {command}: {source}: the paper's filters:\n{report}", file=sys.stderr)
     if kept.empty:
@@ -306,12 +301,10 @@ def _paper_filters(frame, args, source, command):
     return kept
 
 
-def _from_frame(frame, args, label_column, group_column, source, command):
+def _from_frame(frame, label_column, group_column, layout, where, source, command):
     """Pose columns, labels and pedestrians of a tidy pose table
-    (:func:`skcross.datasets.load_pose_table`, with ``--where``); resolves
-    ``args.layout`` from its columns when not given, and prints what was left out."""
-    from ..datasets._pose_table import load_pose_table, parse_where
-
+    (:func:`skcross.datasets.load_pose_table`, with ``--where``; its layout is
+    ``X.attrs["layout"]``), printing what was left out."""
     if group_column not in frame:
         print(
             f"skcross {command}: warning: {source} has no pedestrian column "
@@ -320,15 +313,14 @@ def _from_frame(frame, args, label_column, group_column, source, command):
             file=sys.stderr,
         )
         group_column = None
-    X, y, groups = load_pose_table(
+    X, y, groups = datasets.load_pose_table(
         frame,
         label_column=label_column,
         group_column=group_column,
-        layout=args.layout,
-        where=parse_where(getattr(args, "where", None)),
+        layout=layout,
+        where=parse_where(where),
         source=source,
     )
-    args.layout = X.attrs["layout"]
     report = X.attrs["filter_report"]
     if any(count for _, count in report.steps):
         report.what = "rows"
