@@ -22,7 +22,6 @@ _SUBMODULE_ATTRS = {
         "make_paper_pipeline",
         "make_robust_pipeline",
         "make_svm_baseline",
-        "usable_mask",
     ],
     "deploy._compiled": ["CompiledPipeline", "compile_pipeline"],
     "deploy._onnx": ["export_onnx"],
@@ -41,6 +40,7 @@ _SUBMODULE_ATTRS = {
     ],
     "pose._normalization": ["InvalidPoseWarning", "PoseNormalizer", "normalize_poses"],
     "pose._selection": ["StablePoseSelector"],
+    "pose._usable": ["usable_mask"],
 }
 
 __getattr__, __dir__, _ = _lazy.attach(

@@ -5,7 +5,6 @@ import time
 from pathlib import Path
 
 from .._io import (
-    CommandError,
     check_not_an_input,
     check_output_folder,
     output_folder,
@@ -21,7 +20,7 @@ from .._pipelines import (
 )
 from ..metrics import format_per_class_report
 from ..model_selection._compare import compare_models
-from ._common import int_at_least, n_jobs, nonnegative_int
+from ._common import CommandError, int_at_least, n_jobs, nonnegative_int
 from ._pose_data import (
     add_labels_argument,
     add_pose_data_arguments,

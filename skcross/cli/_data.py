@@ -15,11 +15,18 @@ The table is written atomically with a sidecar ``<out>.manifest.json``
 from pathlib import Path
 
 from .._classes import CLASSES
-from .._io import CommandError, check_not_an_input, check_output_file, write_data_table
+from .._io import check_not_an_input, check_output_file, write_data_table
 from .._memory import check_memory
 from ..datasets._jaad import MAPPINGS
 from ..pose._layouts import available_layouts
-from ._common import fraction, nonnegative_float, nonnegative_int, positive_float, positive_int
+from ._common import (
+    CommandError,
+    fraction,
+    nonnegative_float,
+    nonnegative_int,
+    positive_float,
+    positive_int,
+)
 
 __all__ = ["jaad_inputs", "register"]
 

@@ -16,11 +16,12 @@ import numpy as np
 
 from .. import datasets
 from .._classes import check_labels
-from .._io import CommandError, read_table
-from .._pipelines import unusable_reasons
+from .._io import read_table
 from ..datasets._pose_table import parse_where
 from ..pose._layouts import available_layouts
 from ..pose._normalization import describe_invalid_poses
+from ..pose._usable import unusable_reasons
+from ._common import CommandError
 
 __all__ = [
     "add_labels_argument",

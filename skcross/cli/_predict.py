@@ -19,13 +19,12 @@ import sys
 from dataclasses import dataclass
 from pathlib import Path
 
-from .._io import CommandError, check_not_an_input, check_output_file, check_output_folder
+from .._io import check_not_an_input, check_output_file, check_output_folder
 from ..datasets._formats import POSE_FORMATS, detect_pose_format, table_columns
 from ..deploy._predict_to_file import OUTPUT_SUFFIXES, predict_to_file
 from ..pose._coordinates import BOX, INPUT_COORDINATES
 from ..pose._layouts import available_layouts
-from ._common import n_jobs, positive_int
-from ._model_files import check_model_path, load_model_file
+from ._common import CommandError, check_model_path, load_model_file, n_jobs, positive_int
 
 __all__ = ["register", "run_predict"]
 

@@ -29,7 +29,7 @@ from pathlib import Path
 
 from .._io import _write_json, check_not_an_input, check_output_file
 from .._pipelines import canonical_model_name
-from ._model_files import check_model_file_output
+from ._common import check_model_file_output
 from ._pose_data import (
     add_labels_argument,
     add_pose_data_arguments,

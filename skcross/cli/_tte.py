@@ -5,7 +5,6 @@ import time
 from pathlib import Path
 
 from .._io import (
-    CommandError,
     atomic_output,
     check_not_an_input,
     check_output_file,
@@ -16,7 +15,15 @@ from .._io import (
     write_table,
 )
 from .._memory import check_memory
-from ._common import DefaultsOnceFormatter, nonnegative_int, positive_float, positive_int
+from ._common import (
+    CommandError,
+    DefaultsOnceFormatter,
+    check_model_file_output,
+    load_model_file,
+    nonnegative_int,
+    positive_float,
+    positive_int,
+)
 
 __all__ = ["register", "run"]
 
@@ -172,8 +179,6 @@ def _n_pedestrians(args):
 
 def _load(args):
     """The --model file's model: the same trust rules and errors as predict's."""
-    from ._model_files import load_model_file
-
     _log(f"loading model from {args.model}")
     return load_model_file(args.model, command="tte", any_version=args.any_version)[0]
 
@@ -210,8 +215,6 @@ def _check_arguments(args):
         if args.model is not None or args.predictions is not None:
             raise CommandError("--save-model saves a model this run trains: drop --model.")
         check_output_file(args.save_model, "--save-model file")
-        from ._model_files import check_model_file_output
-
         check_model_file_output(args.save_model, "--save-model")
     if args.any_version and args.model is None:
         raise CommandError("--any-version is for --model FILE.")

@@ -227,7 +227,7 @@ class VideoPredictor:
         without one), :func:`skcross.usable_mask`."""
         if self.compiled:  # without importing scikit-learn
             return self.predictor.usable_mask(X)
-        from .._pipelines import usable_mask
+        from ..pose._usable import usable_mask
 
         return usable_mask(self.predictor, X)
 

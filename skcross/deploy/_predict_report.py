@@ -10,8 +10,10 @@ import time
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 
-from .._io import CommandError
+from .._io import CommandError, output_folder, write_figure
+from ..pose._coordinates import to_pixels
 
 __all__ = ["RunSummary", "declare_coordinates", "in_pixels", "output_name", "write_plots"]
 
@@ -32,8 +34,6 @@ class _PixelVideo:
         self.video, self.source = unit.video, unit.source
 
     def load(self):
-        from ..pose._coordinates import to_pixels
-
         table = self.unit.load()
         try:
             converted = to_pixels(table, self.coordinates, image_size=self.image_size)
@@ -138,8 +138,6 @@ def _agreement(states, labels):
 
 
 def _missing(values):
-    import pandas as pd
-
     return pd.isna(values)
 
 
@@ -177,7 +175,7 @@ def write_plots(summary, videos, layout, folder, frames=None, command="predict")
     ``videos`` are the run's video units again (their poses, for the
     skeletons); ``summary`` kept each video's result.
     """
-    from .._io import output_folder, write_figure
+    # lazy: matplotlib only when figures are asked for
     from ..metrics._state_plots import plot_state_summary, plot_track
 
     results = {str(video): result for video, result in summary.results}

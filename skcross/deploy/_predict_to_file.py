@@ -15,8 +15,12 @@ import time
 import warnings
 from pathlib import Path
 
+from pandas.api.types import is_float_dtype, is_integer_dtype
+
 from .._io import CommandError, atomic_output, output_folder
 from .._parallel import capped_n_jobs
+from ..datasets._formats import ID_COLUMNS, detect_pose_format, iter_pose_videos
+from ..datasets._mmpose import BOX_COLUMNS
 from ._predict import InputNote, VideoPredictor
 from ._predict_report import RunSummary, declare_coordinates, in_pixels, output_name, write_plots
 
@@ -137,8 +141,6 @@ def predict_to_file(
     >>> list(pd.read_csv(getfixture("tmp_path") / "states.csv").columns[-5:])
     ['state', 'p_C', 'p_NC', 'p_LONG', 'usable']
     """
-    from ..datasets._formats import ID_COLUMNS, detect_pose_format, iter_pose_videos
-
     source, out = Path(source), Path(out)
     format = format or detect_pose_format(source)
     kind = OUTPUT_SUFFIXES.get(out.suffix.lower())
@@ -200,7 +202,7 @@ def _results(videos, predictor, n_jobs, scheduler):
     when asked, with no more workers than videos and (locally) cores."""
     if n_jobs not in (None, 1):
         # the videos to come, up to one more than the workers that could take them
-        from joblib import cpu_count
+        from joblib import cpu_count  # lazy, as below: joblib only for a parallel run
 
         videos = iter(videos)
         most = cpu_count() if scheduler is None or n_jobs == -1 else n_jobs
@@ -279,11 +281,7 @@ def _sink(out, kind, dir_format):
 
 
 def _arrow_schema(table):
-    # lazy, here and below: pyarrow only for a Parquet output
-    import pyarrow as pa
-    from pandas.api.types import is_float_dtype, is_integer_dtype
-
-    from ..datasets._mmpose import BOX_COLUMNS
+    import pyarrow as pa  # lazy, here and below: pyarrow only for a Parquet output
 
     types = {"video": pa.string(), "state": pa.string(), "state_smoothed": pa.string(),
              "frame": pa.int64(), "person": pa.int64(), "usable": pa.bool_(),
@@ -312,7 +310,6 @@ def _to_arrow(table, schema=None):
     """``table`` as an arrow table of ``schema`` (default its own): a video whose
     ids are integers goes into a file whose ids are text as their digits."""
     import pyarrow as pa
-    from pandas.api.types import is_integer_dtype
 
     schema = _arrow_schema(table) if schema is None else schema
     for column in _ID_OUTPUT_COLUMNS:
@@ -325,7 +322,6 @@ def _to_arrow(table, schema=None):
 def _text_ids_after_integers(schema, table):
     """The id column of ``table`` that is text where ``schema`` holds integers, if any."""
     import pyarrow as pa
-    from pandas.api.types import is_integer_dtype
 
     for column in _ID_OUTPUT_COLUMNS:
         if column in table.columns and schema.field(column).type == pa.int64():

@@ -22,19 +22,14 @@ from sklearn.utils._indexing import _safe_indexing
 from sklearn.utils.parallel import Parallel, delayed
 
 from .._classes import CLASSES, check_class_groups, check_groups, check_labels
-from .._pipelines import (
-    available_models,
-    default_param_grid,
-    make_model,
-    pose_steps_of,
-    unusable_reasons,
-)
+from .._pipelines import available_models, default_param_grid, make_model
 from .._stacklevel import user_stacklevel
 from ..pose._normalization import (
     InvalidPoseWarning,
     describe_invalid_poses,
     invalid_poses_reported_by_caller,
 )
+from ..pose._usable import pose_steps_of, unusable_reasons
 from ._result import ComparisonResult
 
 __all__ = ["compare_models"]

@@ -255,8 +255,8 @@ def pose_scores(model, table, *, label_column="label_paper", layout=None, source
 
     from sklearn.metrics import accuracy_score, balanced_accuracy_score
 
-    from .._pipelines import usable_mask
     from ..pose._normalization import InvalidPoseWarning
+    from ..pose._usable import usable_mask
     from ..tracking import CrossingStateFilter
     from ._files import _layout_of
 

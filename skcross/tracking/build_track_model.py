@@ -91,10 +91,10 @@ def jaad_track_table(poses, *, model=None, per_pose="auto", folds=5, label="labe
     from sklearn.base import clone
     from sklearn.model_selection import GroupKFold
 
-    from .._pipelines import usable_mask
     from ..models._builtin import fit_recipe
     from ..models._files import load_model, read_model_metadata
     from ..pose._convert import in_model_layout
+    from ..pose._usable import usable_mask
 
     recipe = None
     if model is None:
