@@ -13,7 +13,7 @@ from ._version import __version__
 
 # public name -> the private module (relative to this package) that defines it
 _SUBMODULE_ATTRS = {
-    "_persistence": ["InconsistentSkcrossVersionWarning"],
+    "_version": ["InconsistentSkcrossVersionWarning"],
     "_pipelines": [
         "available_models",
         "default_param_grid",

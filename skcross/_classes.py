@@ -2,14 +2,13 @@
 
 A module of its own below every layer that names them (data sets, models,
 deploy, tracking, metrics, model selection), so none imports another for
-them. Not under :mod:`skcross.pose`: the pose layer reads keypoints and
-never labels.
+them; below :mod:`skcross.pose` too, whose selector checks the labels given
+to ``fit`` by :func:`check_class_labels`. :func:`format_rows` lists the rows
+of every such message.
 """
 
 import numpy as np
 import pandas as pd
-
-from .pose._validation import check_class_labels, check_no_missing, format_rows
 
 __all__ = [
     "CLASSES",
@@ -18,10 +17,58 @@ __all__ = [
     "check_groups",
     "check_labels",
     "check_no_missing",
+    "format_rows",
 ]
 
 #: The three crossing states, in the order of the paper's Table I.
 CLASSES = ("C", "NC", "LONG")
+
+
+def format_rows(rows, limit=20):
+    """``"3, 8, 12 and 5 more"``: the first ``limit`` row labels, for error messages."""
+    rows = list(rows)
+    more = len(rows) - limit
+    return ", ".join(map(str, rows[:limit])) + (f" and {more} more" if more > 0 else "")
+
+
+def check_class_labels(y, name="y"):
+    """Class labels a classifier can sort: none missing (None, NaN, ``pd.NA``), and
+    all text or all not text (``"C"`` and ``1`` cannot be ordered). The one rule
+    of every skcross ``fit`` (the pipelines' first step and
+    :class:`~skcross.PoseMLPClassifier`); raises ValueError naming rows.
+
+    Examples
+    --------
+    >>> from skcross._classes import check_class_labels
+    >>> check_class_labels(["C", 1, "NC"])
+    Traceback (most recent call last):
+    ...
+    ValueError: y mixes text and other labels ('C' at row 0, 1 at row 1); ...
+    """
+    if y is None:  # no labels at all: scikit-learn's validation says so
+        return
+    values = (y if isinstance(y, np.ndarray) else np.asarray(y, dtype=object)).reshape(-1)
+    check_no_missing(name, values)
+    if values.dtype.kind != "O":  # numbers, or numpy text: one kind
+        return
+    text = np.fromiter((isinstance(v, str) for v in values), dtype=bool, count=len(values))
+    if text.any() and not text.all():
+        i, j = int(np.flatnonzero(text)[0]), int(np.flatnonzero(~text)[0])
+        raise ValueError(
+            f"{name} mixes text and other labels ({values[i]!r} at row {i}, {values[j]!r} "
+            f"at row {j}); labels must all be text (such as 'C') or all numbers."
+        )
+
+
+def check_no_missing(name, values):
+    """Missing labels or pedestrian ids would crash deep inside the splitters."""
+    rows = np.flatnonzero(pd.isna(values))
+    if rows.size:
+        raise ValueError(
+            f"{name} has {rows.size} missing value(s) (NaN/None) at row(s) "
+            f"{format_rows(rows)}; "
+            "drop those poses or fill them in first."
+        )
 
 
 def check_labels(y, labels, *, y_name="y", option="labels"):

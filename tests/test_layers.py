@@ -30,8 +30,8 @@ LAYERS = [
     {"deploy"},
     {"datasets", "tracking", "metrics", "_pipelines"},
     {"estimators"},
-    {"pose", "_classes"},
-    {"_io", "_memory", "_parallel", "_persistence", "_stacklevel", "_version"},
+    {"pose"},
+    {"_classes", "_io", "_memory", "_parallel", "_stacklevel", "_version"},
 ]
 LAYER = {package: depth for depth, packages in enumerate(LAYERS) for package in packages}
 

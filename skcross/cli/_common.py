@@ -14,7 +14,7 @@ import sys
 import warnings
 
 from .._io import CommandError
-from .._persistence import InconsistentSkcrossVersionWarning
+from .._version import InconsistentSkcrossVersionWarning
 from ..models._files import has_predictor, load_model
 
 __all__ = [

@@ -6,7 +6,7 @@ import numpy as np
 from sklearn.base import BaseEstimator, TransformerMixin, _fit_context
 from sklearn.utils.validation import _check_feature_names_in, check_is_fitted, validate_data
 
-from .._persistence import _VersionedPickleMixin
+from .._version import _VersionedPickleMixin
 from ..pose._layouts import (
     STABLE_KEYPOINTS,
     available_layouts,

@@ -19,7 +19,7 @@ from skorch.dataset import Dataset
 from skorch.helper import predefined_split
 from torch import nn
 
-from .._persistence import _VersionedPickleMixin
+from .._version import _VersionedPickleMixin
 from ..pose._layouts import STABLE_KEYPOINTS
 from ..pose._validation import check_class_labels, format_rows, validate_fitted_input
 

@@ -40,8 +40,7 @@ from pathlib import Path
 import numpy as np
 
 from .._io import atomic_output
-from .._persistence import InconsistentSkcrossVersionWarning
-from .._version import __version__
+from .._version import InconsistentSkcrossVersionWarning, __version__
 
 __all__ = [
     "BUILTIN_MODEL",

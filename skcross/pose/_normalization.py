@@ -7,7 +7,7 @@ from sklearn.base import BaseEstimator, OneToOneFeatureMixin, TransformerMixin, 
 from sklearn.utils._param_validation import Interval, StrOptions
 from sklearn.utils.validation import check_array, check_is_fitted, validate_data
 
-from .._persistence import _VersionedPickleMixin
+from .._version import _VersionedPickleMixin
 from ._invalid import (
     InvalidPoseWarning,
     describe_invalid_poses,

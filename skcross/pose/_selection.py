@@ -7,7 +7,7 @@ from sklearn.base import BaseEstimator, TransformerMixin, _fit_context
 from sklearn.utils._param_validation import Interval, StrOptions
 from sklearn.utils.validation import check_is_fitted, validate_data
 
-from .._persistence import _VersionedPickleMixin
+from .._version import _VersionedPickleMixin
 from ._coordinates import COORDINATES, check_coordinates
 from ._input import flatten_pose_array, keypoint_xy, pose_frame
 from ._layouts import (

@@ -9,6 +9,9 @@ other input goes through ``validate_data`` unchanged.
 
 import numpy as np
 
+# the rules of class labels and the row lists of messages are _classes' (re-exported)
+from .._classes import check_class_labels, check_no_missing, format_rows
+
 __all__ = [
     "as_float_columns",
     "check_class_labels",
@@ -18,13 +21,6 @@ __all__ = [
     "int64_values",
     "validate_fitted_input",
 ]
-
-
-def format_rows(rows, limit=20):
-    """``"3, 8, 12 and 5 more"``: the first ``limit`` row labels, for error messages."""
-    rows = list(rows)
-    more = len(rows) - limit
-    return ", ".join(map(str, rows[:limit])) + (f" and {more} more" if more > 0 else "")
 
 
 def int64_values(values):
@@ -60,48 +56,6 @@ def int64_values(values):
     floats = numbers.to_numpy(dtype=np.float64, na_value=np.nan)
     bad = ~(np.isfinite(floats) & (floats % 1 == 0) & (np.abs(floats) < 2.0**63))
     return np.where(bad, 0, floats).astype(np.int64), bad
-
-
-def check_class_labels(y, name="y"):
-    """Class labels a classifier can sort: none missing (None, NaN, ``pd.NA``), and
-    all text or all not text (``"C"`` and ``1`` cannot be ordered). The one rule
-    of every skcross ``fit`` (the pipelines' first step and
-    :class:`~skcross.PoseMLPClassifier`); raises ValueError naming rows.
-
-    Examples
-    --------
-    >>> from skcross.pose._validation import check_class_labels
-    >>> check_class_labels(["C", 1, "NC"])
-    Traceback (most recent call last):
-    ...
-    ValueError: y mixes text and other labels ('C' at row 0, 1 at row 1); ...
-    """
-    if y is None:  # no labels at all: scikit-learn's validation says so
-        return
-    values = (y if isinstance(y, np.ndarray) else np.asarray(y, dtype=object)).reshape(-1)
-    check_no_missing(name, values)
-    if values.dtype.kind != "O":  # numbers, or numpy text: one kind
-        return
-    text = np.fromiter((isinstance(v, str) for v in values), dtype=bool, count=len(values))
-    if text.any() and not text.all():
-        i, j = int(np.flatnonzero(text)[0]), int(np.flatnonzero(~text)[0])
-        raise ValueError(
-            f"{name} mixes text and other labels ({values[i]!r} at row {i}, {values[j]!r} "
-            f"at row {j}); labels must all be text (such as 'C') or all numbers."
-        )
-
-
-def check_no_missing(name, values):
-    """Missing labels or pedestrian ids would crash deep inside the splitters."""
-    import pandas as pd
-
-    rows = np.flatnonzero(pd.isna(values))
-    if rows.size:
-        raise ValueError(
-            f"{name} has {rows.size} missing value(s) (NaN/None) at row(s) "
-            f"{format_rows(rows)}; "
-            "drop those poses or fill them in first."
-        )
 
 
 def check_numbers(table, columns, source, *, finite=False):
