@@ -21,7 +21,7 @@ from pathlib import Path
 
 from .._io import check_not_an_input, check_output_file, check_output_folder
 from ..datasets._formats import POSE_FORMATS, detect_pose_format, table_columns
-from ..deploy._predict_to_file import OUTPUT_SUFFIXES, predict_to_file
+from ..deploy._predict_to_file import output_kind, predict_to_file
 from ..pose._coordinates import BOX, INPUT_COORDINATES
 from ..pose._layouts import available_layouts
 from ._common import CommandError, check_model_path, load_model_file, n_jobs, positive_int
@@ -137,28 +137,16 @@ def run_predict(args):
                                predictor=options.coordinates != "normalized")[0]  # fmt: skip
 
     summary = predict_to_file(
-        args.input,
-        args.out,
-        model,
-        format=plan["format"],
-        layout=args.layout,
-        image_size=plan["image_size"],
-        save_conf=args.save_conf,
-        coordinates=options.coordinates,
-        track_column=plan["track_column"],
-        chunk_rows=args.chunk_rows,
-        out_format=args.out_format,
-        smooth=args.smooth,
-        smoother=args.smoother,
-        filter_params=options.filter_params,
+        args.input, args.out, model, format=plan["format"], layout=args.layout,
+        image_size=plan["image_size"], save_conf=args.save_conf,
+        coordinates=options.coordinates, track_column=plan["track_column"],
+        chunk_rows=args.chunk_rows, out_format=args.out_format, smooth=args.smooth,
+        smoother=args.smoother, filter_params=options.filter_params,
         link_params=options.link_params,
         name="the built-in model" if args.model is None else str(args.model),
-        plot=args.plot,
-        frames=args.frames,
-        n_jobs=args.n_jobs,
-        scheduler=args.scheduler,
+        plot=args.plot, frames=args.frames, n_jobs=args.n_jobs, scheduler=args.scheduler,
         verbose=0 if args.quiet else 1,
-    )
+    )  # fmt: skip
     if not args.quiet:
         print(summary.line())
         how = "compiled predictor" if summary.compiled else "pipeline"
@@ -189,12 +177,7 @@ def _check(args):
             f"{source}: ultralytics .txt results are normalized to the image size; "
             "pass --image-size WxH (e.g. 1920x1080)."
         )
-    out_kind = OUTPUT_SUFFIXES.get(args.out.suffix.lower())
-    if out_kind is None and args.out.suffix and not args.out.is_dir():
-        raise CommandError(
-            f"{args.out}: unknown output suffix {args.out.suffix!r}; use .csv or .parquet, "
-            "or a folder name (no suffix) for one file per video."
-        )
+    out_kind = output_kind(args.out)
     # the one rule of every command: no output is, holds or lies in an input
     check_not_an_input(
         args.out, [("input", source), ("--model", args.model)], folder=out_kind is None
@@ -280,26 +263,23 @@ def _has_txt(path):
     return any(p.suffix.lower() == ".txt" for p in path.rglob("*.txt"))
 
 
-def _probability(text):
-    try:
-        value = float(text)
-    except ValueError:
-        value = float("nan")
-    if not 0 < value < 1:
-        raise argparse.ArgumentTypeError(
-            f"must be a number between 0 and 1 (exclusive); got {text!r}"
-        )
-    return value
+def _between(low, high, what):
+    """An argparse type: a number strictly between ``low`` and ``high``."""
+
+    def parse(text):
+        try:
+            value = float(text)
+        except ValueError:
+            value = float("nan")
+        if not low < value < high:
+            raise argparse.ArgumentTypeError(f"must be {what}; got {text!r}")
+        return value
+
+    return parse
 
 
-def _positive_float(text):
-    try:
-        value = float(text)
-    except ValueError:
-        value = float("nan")
-    if not 0 < value < float("inf"):
-        raise argparse.ArgumentTypeError(f"must be a positive number; got {text!r}")
-    return value
+_probability = _between(0, 1, "a number between 0 and 1 (exclusive)")
+_positive_float = _between(0, float("inf"), "a positive number")
 
 
 def add_options(parser):

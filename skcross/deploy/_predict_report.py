@@ -132,13 +132,9 @@ def _ratio(pair):
 def _agreement(states, labels):
     """``(right, answered)``: poses with a state and a label, and how many agree."""
     states, labels = states.to_numpy(dtype=object), labels.to_numpy(dtype=object)
-    answered = np.array([isinstance(s, str) for s in states]) & ~_missing(labels)
+    answered = np.array([isinstance(s, str) for s in states]) & ~pd.isna(labels)
     right = int((states[answered].astype(str) == labels[answered].astype(str)).sum())
     return right, int(answered.sum())
-
-
-def _missing(values):
-    return pd.isna(values)
 
 
 def label_switches(result, column="state"):

@@ -24,10 +24,9 @@ from ..datasets._mmpose import BOX_COLUMNS
 from ._predict import InputNote, VideoPredictor
 from ._predict_report import RunSummary, declare_coordinates, in_pixels, output_name, write_plots
 
-__all__ = ["OUTPUT_SUFFIXES", "predict_to_file"]
+__all__ = ["output_kind", "predict_to_file"]
 
-#: What a file ``out`` holds, by its suffix; a path without one is a folder.
-OUTPUT_SUFFIXES = {".csv": "csv", ".parquet": "parquet", ".pq": "parquet"}
+_SUFFIXES = {".csv": "csv", ".parquet": "parquet", ".pq": "parquet"}
 # output columns of identifiers: integers or text, as the input has them
 _ID_OUTPUT_COLUMNS = ("track", "ped_id")
 _PROGRESS_SECONDS = 0.5
@@ -143,10 +142,7 @@ def predict_to_file(
     """
     source, out = Path(source), Path(out)
     format = format or detect_pose_format(source)
-    kind = OUTPUT_SUFFIXES.get(out.suffix.lower())
-    if kind is None and out.suffix and not out.is_dir():
-        raise ValueError(f"{out}: unknown output suffix {out.suffix!r}; use .csv or .parquet, "
-                         "or a folder name (no suffix) for one file per video.")  # fmt: skip
+    kind = output_kind(out)
     id_columns = tuple(dict.fromkeys([*ID_COLUMNS, *([track_column] if track_column else [])]))
 
     def videos(first_loaded=False):
@@ -185,6 +181,16 @@ def predict_to_file(
     summary.format = format
     summary.compiled, summary.layout = predictor.compiled, predictor.layout
     return summary
+
+
+def output_kind(out):
+    """What ``out`` is written as, by its suffix: ``"csv"``, ``"parquet"``, or None
+    for a folder (no suffix); any other suffix is refused."""
+    kind = _SUFFIXES.get(out.suffix.lower())
+    if kind is None and out.suffix and not out.is_dir():
+        raise ValueError(f"{out}: unknown output suffix {out.suffix!r}; use .csv or .parquet, "
+                         "or a folder name (no suffix) for one file per video.")  # fmt: skip
+    return kind
 
 
 def _predict_video(unit, predictor):
@@ -295,15 +301,11 @@ def _arrow_schema(table):
                 types[column] = pa.string()
     # the probabilities are numbers; a column carried from the input keeps its type
     carried = pa.Schema.from_pandas(table, preserve_index=False)
-    return pa.schema(
-        [(c, types.get(c, _carried_type(carried.field(c).type))) for c in table.columns]
-    )
-
-
-def _carried_type(arrow_type):
-    import pyarrow as pa
-
-    return pa.string() if pa.types.is_null(arrow_type) else arrow_type  # all missing
+    for column in table.columns:  # a carried column with every value missing: text
+        types.setdefault(column, carried.field(column).type)
+        if pa.types.is_null(types[column]):
+            types[column] = pa.string()
+    return pa.schema([(column, types[column]) for column in table.columns])
 
 
 def _to_arrow(table, schema=None):
@@ -330,12 +332,12 @@ def _text_ids_after_integers(schema, table):
     return None
 
 
-class _ParquetSink:
-    def __init__(self, path):
-        self.path, self.writer, self.columns, self.schema = path, None, None, None
-        self.empty = None  # the first video, while every video so far was empty
+class _FileSink:
+    """One file for every video: each gives the columns of the first."""
 
-    def write(self, video, table):
+    columns = None
+
+    def _same_columns(self, video, table):
         if self.columns is None:
             self.columns = list(table.columns)
         elif list(table.columns) != self.columns:
@@ -343,6 +345,15 @@ class _ParquetSink:
                 f"video {video!r} gives the columns {list(table.columns)}, the videos "
                 f"before it {self.columns}: write one file per video (--out DIR)."
             )
+
+
+class _ParquetSink(_FileSink):
+    def __init__(self, path):
+        self.path, self.writer, self.schema = path, None, None
+        self.empty = None  # the first video, while every video so far was empty
+
+    def write(self, video, table):
+        self._same_columns(video, table)
         if self.writer is None:
             if not len(table):  # no rows, so no types yet: the first rows give them
                 self.empty = self.empty or table
@@ -376,19 +387,13 @@ class _ParquetSink:
             self.writer.close()
 
 
-class _CsvSink:
+class _CsvSink(_FileSink):
     def __init__(self, path):
-        self.path, self.columns = path, None
+        self.path = path
 
     def write(self, video, table):
         first = self.columns is None
-        if first:
-            self.columns = list(table.columns)
-        elif list(table.columns) != self.columns:
-            raise CommandError(
-                f"video {video!r} gives the columns {list(table.columns)}, the videos "
-                f"before it {self.columns}: write one file per video (--out DIR)."
-            )
+        self._same_columns(video, table)
         table.to_csv(self.path, mode="w" if first else "a", header=first, index=False)
 
     def close(self):

@@ -1,10 +1,5 @@
-"""Which poses a model can use: :func:`usable_mask`, by the rule of the pipeline's
-own pose steps (its selector and normalizer).
-
-In the pose layer, beside the normalizer whose rule it reads, so that what
-labels poses (``deploy``, ``tracking``, ``models``) asks here, not the
-pipeline factories.
-"""
+"""Which poses a model can use (:func:`usable_mask`): the rule of its own pose steps,
+read here so that what labels poses never asks the pipeline factories."""
 
 from sklearn.base import clone
 
