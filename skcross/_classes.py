@@ -8,7 +8,6 @@ of every such message.
 """
 
 import numpy as np
-import pandas as pd
 
 __all__ = [
     "CLASSES",
@@ -62,6 +61,8 @@ def check_class_labels(y, name="y"):
 
 def check_no_missing(name, values):
     """Missing labels or pedestrian ids would crash deep inside the splitters."""
+    import pandas as pd  # lazy: the pose layer, and a model file's predictor, load without it
+
     rows = np.flatnonzero(pd.isna(values))
     if rows.size:
         raise ValueError(
@@ -94,6 +95,8 @@ def check_labels(y, labels, *, y_name="y", option="labels"):
     """
     check_no_missing(y_name, y)
     labels = tuple(labels)
+    import pandas as pd  # lazy: the pose layer, and a model file's predictor, load without it
+
     present = pd.Series(y).value_counts()
     found = ", ".join(f"{label}: {count}" for label, count in present.items()) or "no poses"
     if option.startswith("--"):
@@ -174,6 +177,8 @@ def check_class_groups(y, groups, *, group_name="pedestrian", option=None):
     """
     y = np.asarray(y, dtype=object)
     groups = np.asarray(groups, dtype=object)
+    import pandas as pd  # lazy: the pose layer, and a model file's predictor, load without it
+
     frame = pd.DataFrame({"y": y, "g": groups})
     counts = frame.groupby("y", sort=False)["g"].nunique()
     short = counts[counts < 2]

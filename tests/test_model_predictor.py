@@ -100,9 +100,9 @@ def test_the_builtin_file_has_its_predictor_and_it_agrees():
 
 def test_what_each_path_imports(tmp_path):
     light = heavy_modules_after(
-        "import skcross; skcross.load_model(kind='predictor')", modules=HEAVY
+        "import skcross; skcross.load_model(kind='predictor')", modules=(*HEAVY, "pandas")
     )
-    assert light == "[]"
+    assert light == "[]"  # numpy alone
     full = heavy_modules_after("import skcross; skcross.load_model()", modules=HEAVY)
     assert full == str(sorted(HEAVY))
     sample = "tests/data/jaad_sample/openpose"
