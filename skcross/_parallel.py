@@ -1,5 +1,4 @@
-"""How many workers a parallel run starts: the one rule of ``skcross compare`` and
-``predict``."""
+"""How many workers a parallel run starts."""
 
 import sys
 
@@ -7,26 +6,12 @@ __all__ = ["capped_n_jobs"]
 
 
 def capped_n_jobs(n_jobs, n_tasks, *, command, tasks, local=True, more=False):
-    """The workers to start for ``n_jobs``: at most the tasks there are and (for
-    local workers) the cores; a line on stderr says so when that is fewer than
-    asked (``--n-jobs 48`` for 3 videos on 2 cores starts 2). ``-1`` asks for
-    every core; None is 1. The one rule of ``skcross compare`` and ``predict``.
-
-    Parameters
-    ----------
-    n_jobs : int or None
-        joblib's ``n_jobs``: a positive integer or -1.
-    n_tasks : int
-        How many independent pieces of work there are.
-    command : str
-        ``skcross <command>`` prefixes the line.
-    tasks : str
-        What the pieces are, plural (``"videos"``).
-    local : bool, default=True
-        Whether the workers are processes of this machine (not a Dask cluster's).
-    more : bool, default=False
-        There are more than ``n_tasks`` tasks (only so many were looked at).
-    """
+    """The workers to start for joblib's ``n_jobs`` (None: 1, -1: every core) and
+    ``n_tasks`` pieces of work (``tasks``, plural: ``"videos"``; ``more``: only so
+    many were looked at): at most the tasks and, for ``local`` workers (not a Dask
+    cluster's), the cores; a line ``skcross <command>: ...`` on stderr says so when
+    that is fewer than asked (``--n-jobs 48`` for 3 videos on 2 cores starts 2).
+    The one rule of ``skcross compare`` and ``predict``."""
     from joblib import cpu_count  # lazy: joblib only for a parallel run
 
     if n_jobs is None:

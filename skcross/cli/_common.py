@@ -1,11 +1,8 @@
 """What every command shares: argument types, model-file options and :class:`CommandError`.
 
-Each number is checked when it is parsed: a bad value is an argparse usage
-error (one line, exit 2) before any work, never a silent fallback to a
-default (``--folds 0`` is refused, not read as 5). Model files read for a
-command (``predict``, ``tte``) give errors of one line naming the file, and
-warnings ``skcross <command>: warning: ...``. A :class:`CommandError` (raised
-by the library's output checks too) is printed as one line, exit 2.
+A bad number is an argparse usage error (one line, exit 2) before any work, never a
+silent default (``--folds 0`` is refused, not read as 5); a model file's problems are
+one line naming it, its warnings ``skcross <command>: warning: ...``.
 """
 
 import argparse

@@ -1,11 +1,6 @@
-"""Predict every detection of pose-estimator output into one table file or a folder.
-
-:func:`predict_to_file` is what ``skcross predict`` runs: it reads the input
-video by video (:func:`skcross.datasets._formats.iter_pose_videos`), labels
-each with :class:`~skcross.deploy._predict.VideoPredictor`, and writes the
-rows as they come to a temporary name renamed into place at the end, so an
-error or Ctrl-C leaves nothing behind.
-"""
+"""Predict every detection of pose-estimator output into one table file or a folder
+(:func:`predict_to_file`, what ``skcross predict`` runs), written to a temporary name
+and renamed into place at the end, so an error or Ctrl-C leaves nothing behind."""
 
 import contextlib
 import dataclasses
@@ -72,9 +67,7 @@ def predict_to_file(
         A pose file or folder: OpenPose JSON, AlphaPose or MMPose JSON,
         ultralytics YOLO-pose ``.txt`` files, or a tidy CSV/Parquet table.
     out : str or path-like
-        A ``.csv`` or ``.parquet`` file, or a folder (no such suffix), which
-        gets one file per video. Written to a temporary name and renamed
-        into place once complete.
+        A ``.csv`` or ``.parquet`` file, or a folder (no suffix): one file per video.
     model : Pipeline, CompiledPipeline or callable
         A fitted skcross pipeline or its :class:`~skcross.CompiledPipeline`
         (``skcross.load_model(kind="predictor")``: the built-in model, with
@@ -85,15 +78,13 @@ def predict_to_file(
     layout : str, optional
         Keypoint layout of OpenPose or tidy-table input (default: detected).
     image_size : (int, int), optional
-        Frame width and height in pixels, for ultralytics ``.txt`` results
-        and ``coordinates="image-normalized"``.
+        Frame width and height, for ultralytics ``.txt`` and image-normalized input.
     save_conf : bool, optional
         Whether ultralytics lines end with the box confidence (default: detected).
     coordinates : str, default="pixels"
         Unit of the input's keypoints (:func:`skcross.to_pixels`).
     track_column : str or None, default="track"
-        A tidy table's column of track ids; None links the detections
-        (:func:`skcross.tracking.link_tracks`).
+        A tidy table's column of track ids; None: :func:`~skcross.tracking.link_tracks`.
     chunk_rows : int, default=50_000
         Rows read at a time from a tidy table.
     out_format : {"parquet", "csv"}, optional
