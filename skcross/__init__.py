@@ -16,7 +16,7 @@ from ._version import __version__ as __version__
 # level's own names, the model-file functions of skcross.models (their home), and
 # every name of skcross.pose, skcross.estimators and skcross.deploy (theirs)
 _SUBMODULE_ATTRS = {
-    "_persistence": ["InconsistentSkcrossVersionWarning"],
+    "_version": ["InconsistentSkcrossVersionWarning"],
     "_pipelines": [
         "available_models",
         "default_param_grid",
@@ -25,7 +25,6 @@ _SUBMODULE_ATTRS = {
         "make_paper_pipeline",
         "make_robust_pipeline",
         "make_svm_baseline",
-        "usable_mask",
     ],
     "models._files": ["load_model", "read_model_metadata", "save_model"],
     **{

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from skcross import CompiledPipeline, load_model, make_logreg_baseline, save_model
-from skcross._cli import main
+from skcross.cli import main
 from skcross.datasets import make_crossing_poses
 from skcross.models import BUILTIN_MODEL, make_trainable_model
 from skcross.models._files import _without_predictor, has_predictor
@@ -124,20 +124,20 @@ def test_the_builtin_file_has_its_predictor_and_it_agrees():
 
 
 def test_what_each_path_imports(tmp_path):
-    light = heavy_modules_after("import skcross; skcross.load_model()", modules=HEAVY)
-    assert light == "[]"
+    light = heavy_modules_after("import skcross; skcross.load_model()", modules=(*HEAVY, "pandas"))
+    assert light == "[]"  # numpy alone
     full = heavy_modules_after("import skcross; skcross.load_model(kind='pipeline')", modules=HEAVY)
     assert full == str(sorted(HEAVY))
     sample = "tests/data/jaad_sample/openpose"
     out = tmp_path / "states.csv"
     predict = heavy_modules_after(
-        "from skcross._cli import main\n"
+        "from skcross.cli import main\n"
         f"assert main(['predict', {sample!r}, '--out', {str(out)!r}, '--quiet']) == 0",
         modules=HEAVY,
     )
     assert predict == "[]"  # linking, the predictor and the CSV: numpy and pandas
     smooth = heavy_modules_after(
-        "from skcross._cli import main\n"
+        "from skcross.cli import main\n"
         f"assert main(['predict', {sample!r}, '--out', {str(out)!r}, '--quiet', '--smooth',"
         " '--switch-probability', '0.01']) == 0",
         modules=HEAVY,

@@ -9,7 +9,7 @@ import pandas as pd
 import pytest
 
 from skcross import keypoint_columns, load_model, make_robust_pipeline
-from skcross._cli import main
+from skcross.cli import main
 from skcross.datasets import make_crossing_poses, read_poses
 from skcross.pose._input import with_unit_confidences
 
@@ -17,7 +17,7 @@ from skcross.pose._input import with_unit_confidences
 def _with_confidences(table):
     """Confidence 1 where a keypoint has numbers, as ``skcross predict`` fills them in."""
     columns = [c for c in keypoint_columns("coco18", confidence=True) if c.endswith("_c")]
-    return with_unit_confidences(table, columns, layout="coco18")[0]
+    return with_unit_confidences(table, columns)[0]
 
 
 PIE = Path(__file__).parent / "data" / "pie_openpose_set05" / "poses.csv"

@@ -185,7 +185,7 @@ def test_the_synthetic_robustness_figures_are_eval_robust_s_result(readme):
 def test_the_synthetic_set_figures_are_load_synthetic_s(readme):
     from skcross.datasets import load_synthetic, make_crossing_poses
     from skcross.pose._input import keypoint_xy
-    from skcross.pose._layouts import STABLE_KEYPOINTS
+    from skcross.pose._layouts import STABLE_KEYPOINTS, layout_columns
 
     X, y, _ = load_synthetic()
     counts = {c: int((y == c).sum()) for c in ("C", "NC", "LONG")}
@@ -195,7 +195,7 @@ def test_the_synthetic_set_figures_are_load_synthetic_s(readme):
     ) in readme
 
     def complete(X):  # all nine stable keypoints present, by the missing-keypoint rule
-        return ~np.isnan(keypoint_xy(X, "coco18", STABLE_KEYPOINTS)).any(axis=(1, 2))
+        return ~np.isnan(keypoint_xy(X, layout_columns("coco18"), STABLE_KEYPOINTS)).any(axis=(1, 2))
 
     assert f"{complete(X).mean():.0%}".replace("%", " %") + " have all nine stable" in readme
     X, _, _ = make_crossing_poses(2000, estimator="openpose", random_state=0)

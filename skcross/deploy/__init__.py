@@ -1,4 +1,5 @@
-"""Deployment of a fitted pipeline: the compiled numpy predictor and ONNX export.
+"""Deployment of a fitted pipeline: the compiled numpy predictor, ONNX export, and
+predicting pose files to a states file.
 
 Its public names are also re-exported by :mod:`skcross`.
 """
@@ -11,7 +12,8 @@ __getattr__, __dir__, _ = _lazy.attach(
     submod_attrs={
         "_compiled": ["CompiledPipeline", "compile_pipeline"],
         "_onnx": ["export_onnx"],
+        "_predict_to_file": ["predict_to_file"],
     },
 )
 
-__all__ = ["CompiledPipeline", "compile_pipeline", "export_onnx"]
+__all__ = ["CompiledPipeline", "compile_pipeline", "export_onnx", "predict_to_file"]

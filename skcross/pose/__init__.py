@@ -21,6 +21,7 @@ __getattr__, __dir__, _ = _lazy.attach(
         ],
         "_normalization": ["InvalidPoseWarning", "PoseNormalizer", "normalize_poses"],
         "_selection": ["StablePoseSelector"],
+        "_usable": ["usable_mask"],
     },
 )
 
@@ -36,4 +37,5 @@ __all__ = [
     "keypoint_columns",
     "normalize_poses",
     "to_pixels",
+    "usable_mask",
 ]
