@@ -201,6 +201,20 @@ def test_track_model_evaluation_quick_run_reports_the_three_contenders(tmp_path)
     assert "track" in completed.stdout and "Targets" in completed.stdout
 
 
+def test_real_inputs_evaluation_quick_run_cross_validates_each_variant_inside_train(tmp_path):
+    completed, result = _quick_run("eval_real_inputs.py", tmp_path)
+    assert result["config"]["data"].endswith("tests/data/jaad_alphapose/poses.parquet")
+    variants = result["variants"]
+    assert list(variants) == ["recipe (stable keypoints, synthetic 1/4)", "stable conf inputs"]
+    for name, entry in variants.items():
+        assert name in completed.stdout
+        assert len(entry["folds"]) == result["config"]["folds"]
+        mean = entry["mean"]
+        assert set(mean["per_pose_recall"]) == {"C", "NC", "LONG"}
+        for key in ("per_pose_ba", "smoothed_ba", "openpose_c_recall", "agreement_0054"):
+            assert 0.0 <= mean[key] <= 1.0
+
+
 def test_real_data_evaluation_quick_run_reports_cv_val_and_the_estimator_shift(tmp_path):
     _, result = _quick_run("eval_real.py", tmp_path)
     assert result["config"]["data"].endswith("tests/data/jaad_alphapose/poses.parquet")
