@@ -69,7 +69,7 @@ VARIANTS = {
     "step 2 (every 2nd frame)": {"step": 2},
     "epochs 80": {"epochs": 80},
     "depth 3 (256x3)": {"params": {"hidden_layer_sizes": [256, 256, 256]}},
-    "width 128x128": {"params": {"hidden_layer_sizes": [128, 128]}},
+    "depth 3, epochs 80": {"epochs": 80, "params": {"hidden_layer_sizes": [256, 256, 256]}},
     "dropout 0.4": {"params": {"dropout": 0.4}},
     "scale 0.1 + noise 0.02": {"params": {"scale_jitter": 0.1, "keypoint_noise": 0.02}},
     "kp dropout 0.15, occlusion 0.3": {
