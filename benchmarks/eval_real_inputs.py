@@ -44,9 +44,9 @@ from _bench import (
     pin_threads,
     write_json,
 )
+from eval_real import LABELS, SELECTION  # the classes and the selection score's four figures
 
 DEFAULT_JSON = REPO_ROOT / "benchmarks" / "results" / "real_inputs.json"
-LABELS = ("C", "NC", "LONG")
 MIN_CONFIDENCE = 0.3  # the built-in recipe's
 FACE = ("nose", "r_eye", "l_eye", "r_ear", "l_ear")
 FEET = ("r_heel", "l_heel", "r_big_toe", "l_big_toe")
@@ -56,7 +56,9 @@ STABLE_C = ("l_shoulder", "r_shoulder", "r_hip", "l_hip", "r_knee", "l_knee", "r
 
 #: The candidates, by name: inputs (``blocks``), the synthetic share, the
 #: frame step and epochs of the CV fits, PoseMLPClassifier parameters, and the
-#: seeds whose probabilities are averaged (an ensemble).
+#: seeds whose probabilities are averaged (an ensemble), and ``balance``: the
+#: power of the recipe's per-class weights (1: every class of a source weighs
+#: alike; 0: every pose alike; the sources keep their shares).
 VARIANTS = {
     "recipe (stable keypoints, synthetic 1/4)": {},
     "stable conf inputs": {"blocks": ["stable", "stable_c"]},
@@ -77,6 +79,8 @@ VARIANTS = {
     },
     "no kp dropout": {"params": {"keypoint_dropout": 0.0, "occlusion_dropout": 0.0}},
     "ensemble of 3 seeds": {"seeds": [0, 1, 2]},
+    "class balance sqrt": {"balance": 0.5},
+    "no class balance": {"balance": 0.0},
 }
 
 
@@ -220,12 +224,28 @@ def _ba_recall(y, predicted):
     return float(balanced_accuracy_score(y, predicted)), [float(r) for r in recall]
 
 
+def balanced_weights(y, source, share, power):
+    """The recipe's weights (:func:`skcross.models._builtin.source_weights`) with
+    their per-class factors raised to ``power``, each source keeping its share."""
+    from skcross.models._builtin import source_weights
+
+    weights = source_weights(y, source, share)
+    if power == 1.0:
+        return weights
+    for name in np.unique(source):
+        rows = source == name
+        total = weights[rows].sum()
+        weights[rows] = weights[rows] ** power
+        weights[rows] *= total / weights[rows].sum()
+    return weights
+
+
 def cross_validate(spec, data, *, folds, frame_step, epochs, quick):
     """One variant's grouped CV inside train: per-fold and mean scores."""
     from sklearn.model_selection import StratifiedGroupKFold
 
     from skcross._pipelines import ROBUST_MLP_DEFAULTS
-    from skcross.models._builtin import _every_nth, source_weights
+    from skcross.models._builtin import _every_nth
     from skcross.tracking import CrossingStateFilter
 
     real, meta, syn, openpose, pairs = data
@@ -253,7 +273,7 @@ def cross_validate(spec, data, *, folds, frame_step, epochs, quick):
             X_fit = np.vstack([X_fit, X_syn[keep_syn]])
             y_fit = np.concatenate([y_fit, syn["y"][keep_syn]])
             source = np.concatenate([source, np.full(int(keep_syn.sum()), "synthetic")])
-        weights = source_weights(y_fit, source, share)
+        weights = balanced_weights(y_fit, source, share, spec.get("balance", 1.0))
         probas = [[], [], []]
         for seed in seeds:
             model = wide_classifier(columns, **params, random_state=seed)
@@ -282,13 +302,12 @@ def cross_validate(spec, data, *, folds, frame_step, epochs, quick):
         same = predicted_op[pairs[:, 0]] == classes[proba_pairs.argmax(axis=1)]
         scores["agreement_0054"] = float(np.mean(same[both])) if both.any() else float("nan")
         per_fold.append(scores)
-    keys = ("per_pose_ba", "smoothed_ba", "openpose_c_recall", "agreement_0054")
-    mean = {k: float(np.nanmean([f[k] for f in per_fold])) for k in keys}
+    mean = {k: float(np.nanmean([f[k] for f in per_fold])) for k in SELECTION}
     for k in ("per_pose_recall", "smoothed_recall"):
         mean[k] = dict(
             zip(LABELS, np.nanmean([f[k] for f in per_fold], axis=0).tolist(), strict=True)
         )
-    mean["selection_score"] = float(np.mean([mean[k] for k in keys]))
+    mean["selection_score"] = float(np.mean([mean[k] for k in SELECTION]))
     return {"spec": spec, "folds": per_fold, "mean": mean}
 
 
