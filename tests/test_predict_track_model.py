@@ -72,3 +72,20 @@ def test_a_model_without_the_three_classes_is_told_to_use_the_hmm(tmp_path, caps
     assert main([*args, "--smooth", "--smoother", "track"]) == 2
     assert "use --smoother hmm" in capsys.readouterr().err
     assert main([*args, "--smooth"]) == 0
+
+
+def test_smoothed_output_says_the_evidence_age_and_the_track_models_decision(tmp_path):
+    table = _poses(boxes=True)
+    table.loc[[3, 4, 5, 25], [c for c in table.columns if c.endswith("_c")]] = 0.0  # no pose
+    result = _predict(table, tmp_path, "--smooth", "--smoother", "track")
+    model = load_track_model()
+    rows = result[["track", "frame", *PROBA]].assign(
+        **{c: table[c].to_numpy() for c in ["xtl", "ytl", "xbr", "ybr"]}
+    )
+    rows.loc[~result["usable"].to_numpy(), PROBA] = np.nan  # no evidence
+    np.testing.assert_array_equal(result["evidence_age"], model.evidence_age(rows))
+    assert result["evidence_age"].max() >= 1
+    expected = pd.Series(model.predict(rows)).fillna("none")
+    assert (result["state_smoothed"].fillna("none") == expected).all()
+    hmm = _predict(table, tmp_path, "--smooth")  # the HMM's rows have the same ages
+    np.testing.assert_array_equal(hmm["evidence_age"], result["evidence_age"])

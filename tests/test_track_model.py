@@ -241,6 +241,7 @@ def test_the_rebuild_command_writes_a_model_chosen_by_grouped_cv(
 
     monkeypatch.setattr(build_track_model, "GRID", {"half_lives": [(1, 4), (2, 8)]})
     monkeypatch.setattr(build_track_model, "SWITCH_GRID", [None, 0.1])
+    monkeypatch.setattr(build_track_model, "MARGIN_GRID", [0.0, 0.2])
     out = tmp_path / "track.json"
     args = ["--data", str(jaad_alphapose_path), "--out", str(out), "--folds", "2"]
     assert build_track_model.main(args) == 0
@@ -260,3 +261,61 @@ def test_pickle_clone_and_refit_keep_the_model(model, table):
     np.testing.assert_array_equal(pickle.loads(pickle.dumps(model)).predict_proba(table), expected)
     refit = clone(model).fit(table, table["label"])  # a seeded refit: the same model
     np.testing.assert_allclose(refit.predict_proba(table), expected, atol=1e-12)
+
+
+def test_the_box_aspect_ratio_is_a_feature_online_too(table):
+    t = table.copy()
+    wide = t["label"].to_numpy() == "C"  # crossers' boxes twice as wide
+    t.loc[wide, "xbr"] = t.loc[wide, "xtl"] + 80.0
+    t[["p_C", "p_NC", "p_LONG"]] = 1 / 3
+    t.loc[:, ["xtl", "xbr"]] = t[["xtl", "xbr"]].to_numpy() - t[["xtl"]].to_numpy() + 100.0
+    m = TrackStateClassifier().fit(t, t["label"])  # no motion, no probabilities: shape only
+    assert "mean_log_aspect_hl16" in m.feature_names_
+    assert (m.predict(t)[wide] == "C").mean() > 0.9
+    assert_same(m.predict_proba(messy(t)), online(m, messy(t))[0])
+    blind = TrackStateClassifier(aspect=False).fit(t, t["label"])
+    assert (blind.predict(t)[wide] == "C").mean() < 0.9
+
+
+def test_a_decision_margin_keeps_the_class_and_update_says_it(table):
+    t = messy(table)
+    rng = np.random.default_rng(3)
+    t[["p_C", "p_NC", "p_LONG"]] = rng.dirichlet([2, 2, 2], len(t))  # flicker
+    plain = TrackStateClassifier(switch_probability=None).fit(t, t["label"])
+    kept = TrackStateClassifier(switch_probability=None, decision_margin=0.2)
+    kept.fit(t, t["label"])
+    np.testing.assert_array_equal(plain.predict_proba(t), kept.predict_proba(t))
+
+    def switches(labels):
+        s = pd.DataFrame({"track": t["track"], "frame": t["frame"], "y": labels})
+        s = s.sort_values(["track", "frame"])
+        same = s["track"].to_numpy()[1:] == s["track"].to_numpy()[:-1]
+        return int((same & (s["y"].to_numpy()[1:] != s["y"].to_numpy()[:-1])).sum())
+
+    assert switches(kept.predict(t)) < switches(plain.predict(t))
+    kept.reset()
+    order = np.lexsort((t["frame"].to_numpy(), pd.factorize(t["track"])[0]))
+    online_states = np.empty(len(t), dtype=object)
+    for i in order:
+        r = t.iloc[i]
+        kept.update(
+            r["track"],
+            r[["p_C", "p_NC", "p_LONG"]].to_numpy(dtype=float),
+            frame=r["frame"],
+            box=r[["xtl", "ytl", "xbr", "ybr"]].to_numpy(dtype=float),
+        )
+        online_states[i] = kept.states_[r["track"]]["state"]
+    np.testing.assert_array_equal(online_states, kept.predict(t))
+
+
+def test_a_file_from_before_the_aspect_ratio_loads_without_it(model, table, tmp_path):
+    import json
+
+    old = TrackStateClassifier(aspect=False).fit(table, table["label"])
+    path = save_track_model(old, tmp_path / "old.json")
+    content = json.loads(path.read_text())
+    del content["params"]["aspect"], content["params"]["decision_margin"]
+    path.write_text(json.dumps(content))
+    loaded = load_track_model(path)
+    assert loaded.aspect is False and loaded.decision_margin == 0.0
+    assert_same(loaded.predict_proba(table), old.predict_proba(table))

@@ -135,6 +135,7 @@ class VideoPredictor:
         columns = ["state", *self.probability_columns, "usable"]
         if self.smooth:
             columns += ["state_smoothed", *(f"{c}_smoothed" for c in self.probability_columns)]
+            columns.append("evidence_age")  # frames since the track's last usable pose
         return columns
 
     def carried_columns(self, table):
@@ -197,8 +198,16 @@ class VideoPredictor:
             # along each track in frame order, whatever the row order; an unusable
             # pose is no evidence; NaN before a track's first usable pose: no state
             evidence = np.where(usable[:, None], proba, np.nan)
-            smoothed = self._smoothed(evidence, tracks, out, table, layout, source) if n else proba
+            smoothed, states = proba, None
+            if n:
+                smoothed, states = self._smoothed(evidence, tracks, out, table, layout, source)
             self._add_states(out, smoothed, np.isfinite(smoothed).all(axis=1), "_smoothed")
+            if states is not None:  # the track model's decision (its hysteresis)
+                out["state_smoothed"] = states
+            from ..tracking._evidence import evidence_age
+
+            evident = np.isfinite(evidence).all(axis=1)
+            out["evidence_age"] = evidence_age(tracks, out["frame"], evident)
         return pd.DataFrame(out, columns=self.output_columns(table))
 
     def _proba(self, X, usable):
@@ -234,15 +243,15 @@ class VideoPredictor:
     def _smoothed(self, proba, tracks, out, table, layout, source):
         try:
             if self.smoother == "hmm":
-                return self._filter.filter(proba, tracks=tracks, frames=out["frame"])
-            from ..tracking._track_model import track_table
+                return self._filter.filter(proba, tracks=tracks, frames=out["frame"]), None
+            from ..tracking._track_model import track_states, track_table
 
             rows = track_table(
                 self._filter, tracks, out["frame"], proba, self.classes, table, layout
             )
-            smoothed = self._filter.predict_proba(rows)
+            smoothed, states, _ = track_states(self._filter, rows)
             columns = [list(self._filter.classes_).index(c) for c in self.classes]
-            return smoothed[:, columns]
+            return smoothed[:, columns], states
         except ValueError as error:
             raise ValueError(
                 f"{source}: video {out['video'][0]!r}: {error} (rows count from 0 within the "

@@ -98,6 +98,8 @@ def load_track_model(path=None, *, return_metadata=False):
     if not isinstance(content, dict) or content.get("format") != _FORMAT:
         raise ValueError(f"{path}: not a track model file (format {_FORMAT!r}).")
     params = dict(content["params"])
+    # files written before the aspect-ratio feature have none
+    params.setdefault("aspect", False)
     for key in ("classes", "box", "half_lives"):
         if params.get(key) is not None:
             params[key] = tuple(params[key])

@@ -19,6 +19,7 @@ from sklearn.utils.validation import check_is_fitted, validate_data
 
 from .._classes import CLASSES
 from ..pose._validation import format_rows
+from ._evidence import sorted_evidence_age
 from ._state_filter import _SUM_TOLERANCE, CrossingStateFilter
 
 __all__ = ["TrackStateClassifier"]
@@ -32,6 +33,12 @@ _NEGLIGIBLE = 1e-18
 _CHUNK = 1 << 14
 # a track-age feature saturates here (frames): older tracks look alike
 _AGE_CAP = 300
+# the log aspect ratio (width / height) before a track's first box: a walking
+# pedestrian's typical box, 0.4 times as wide as high
+_LOG_ASPECT = math.log(0.4)
+# an aspect-ratio mean whose boxes weigh less than this is past its memory: the
+# default above (the batch scan and update agree on it to float precision)
+_SEEN_WEIGHT = 1e-6
 
 
 def _decay(half_life):
@@ -77,6 +84,25 @@ def _unsorted(values, order):
     out = np.empty_like(values)
     out[order] = values
     return out
+
+
+def _decide(proba, starts, margin):
+    """Class indices of sorted rows (-1: no state) with hysteresis: a track keeps
+    its class until another's probability exceeds it by ``margin``, as
+    :meth:`TrackStateClassifier.update` decides; ``margin == 0``: the argmax."""
+    known = np.isfinite(proba).all(axis=1)
+    top = np.where(known, np.argmax(np.nan_to_num(proba, nan=-1.0), axis=1), -1)
+    if margin == 0 or not len(proba):
+        return top
+    # sequential by nature; plain Python over lists costs ~0.3 us a row
+    out, cur = [], -1
+    for row, best, start in zip(proba.tolist(), top.tolist(), starts.tolist(), strict=True):
+        if start:
+            cur = -1
+        if best >= 0 and (cur < 0 or row[best] > row[cur] + margin):
+            cur = best
+        out.append(cur if best >= 0 else -1)
+    return np.array(out, dtype=np.intp)
 
 
 def _forward_filter(likelihood, starts, switch_probability):
@@ -196,6 +222,13 @@ def track_table(model, tracks, frames, proba, classes, table, layout):
     return pd.DataFrame(rows)
 
 
+def track_states(model, rows):
+    """Probabilities, classes (None: no state) and evidence ages of the rows of a
+    track table (:func:`track_table`) by a fitted :class:`TrackStateClassifier`,
+    from one pass over its features."""
+    return model._states(rows)
+
+
 def _frame_number(frame, track_id):
     """One frame number of :meth:`TrackStateClassifier.update`, as an int."""
     value = float(frame)
@@ -212,8 +245,12 @@ class TrackStateClassifier(ClassifierMixin, BaseEstimator):
     columns of ``skcross predict``), averaged over several horizons, and
     the box kinematics: lateral speed and the rate of change of the box
     height, both relative to the box height and per frame (a gap of missing
-    frames divides the displacement, so a gap is not read as motion), and
-    the number of frames since the last usable pose. A multinomial logistic
+    frames divides the displacement, so a gap is not read as motion), the
+    box's aspect ratio (width / height, averaged over the same horizons: a
+    walker's legs spread the box), and the number of frames since the last
+    usable pose. The box's position in the image is not a feature: by
+    grouped CV on the JAAD train tracks it lowered balanced accuracy (the
+    sides of one camera's road say little about another's). A multinomial logistic
     regression maps these features to C / NC / LONG probabilities. The
     features are exponentially weighted moving averages (EWMAs) in frame
     time, so :meth:`update` (one frame at a time, bounded memory) gives the
@@ -232,7 +269,7 @@ class TrackStateClassifier(ClassifierMixin, BaseEstimator):
     The built-in model (:func:`load_track_model`) has its parameters chosen
     by grouped cross-validation by video on the real JAAD train tracks
     (``python -m skcross.tracking.build_track_model``); the points of that
-    grid with box kinematics score within 0.01 of each other, and the
+    grid with box features score within 0.01 of each other, and the
     defaults here are one of them.
 
     Parameters
@@ -260,6 +297,13 @@ class TrackStateClassifier(ClassifierMixin, BaseEstimator):
         probability (fewer label switches on constant stretches), before the
         mix with the prior; a frame without state leaves its belief as it is.
         None: no filter.
+    aspect : bool, default=True
+        Use the box's aspect ratio (needs ``box``).
+    decision_margin : float, default=0.0
+        Hysteresis of :meth:`predict`: a track keeps its class until another
+        class's probability exceeds the kept one's by this much (fewer label
+        switches; 0: the most probable class). :meth:`predict_proba` is not
+        changed by it.
     C : float, default=0.1
         Inverse regularisation of the logistic regression.
     class_weight : "balanced" or None, default="balanced"
@@ -323,6 +367,8 @@ class TrackStateClassifier(ClassifierMixin, BaseEstimator):
         "max_evidence_age": [Interval(Integral, 0, None, closed="left")],
         "max_box_gap": [Interval(Integral, 1, None, closed="left")],
         "switch_probability": [Interval(Real, 0, 1, closed="neither"), None],
+        "aspect": ["boolean"],
+        "decision_margin": [Interval(Real, 0, 1, closed="left")],
         "C": [Interval(Real, 0, None, closed="neither")],
         "class_weight": [StrOptions({"balanced"}), None],
     }
@@ -339,6 +385,8 @@ class TrackStateClassifier(ClassifierMixin, BaseEstimator):
         max_evidence_age=60,
         max_box_gap=10,
         switch_probability=0.02,
+        aspect=True,
+        decision_margin=0.0,
         C=0.1,
         class_weight="balanced",
     ):
@@ -351,6 +399,8 @@ class TrackStateClassifier(ClassifierMixin, BaseEstimator):
         self.max_evidence_age = max_evidence_age
         self.max_box_gap = max_box_gap
         self.switch_probability = switch_probability
+        self.aspect = aspect
+        self.decision_margin = decision_margin
         self.C = C
         self.class_weight = class_weight
 
@@ -422,6 +472,8 @@ class TrackStateClassifier(ClassifierMixin, BaseEstimator):
         if self.box is not None:
             for h in self.half_lives:
                 names += [f"abs_mean_vx_hl{h:g}", f"mean_abs_vx_hl{h:g}", f"mean_vs_hl{h:g}"]
+            if self.aspect:
+                names += [f"mean_log_aspect_hl{h:g}" for h in self.half_lives]
         return [*names, "log1p_evidence_age", "log1p_track_age"]
 
     def _recurrences(self):
@@ -494,10 +546,22 @@ class TrackStateClassifier(ClassifierMixin, BaseEstimator):
             yk = _scan(ck, bk, starts, self._memory())
             yk[:, :, 0] = np.abs(yk[:, :, 0])
             parts.append(yk.reshape(n, -1))
+            if self.aspect:  # a weighted mean of the log aspect ratio over the boxes seen
+                wide = finite & (b_[:, 2] > b_[:, 0])
+                with np.errstate(invalid="ignore", divide="ignore"):
+                    log_aspect = np.where(wide, np.log((b_[:, 2] - b_[:, 0]) / height), 0.0)
+                ca = idle[:, None] * np.where(wide[:, None], d[None, :], r)
+                ba = np.empty((n, m, 2))
+                ba[:, :, 0] = (1 - d)[None, :] * log_aspect[:, None]
+                ba[:, :, 1] = (1 - d)[None, :] * wide[:, None]
+                ya = _scan(ca, ba, starts, self._memory())
+                with np.errstate(invalid="ignore", divide="ignore"):
+                    mean_aspect = np.where(
+                        ya[:, :, 1] > _SEEN_WEIGHT, ya[:, :, 0] / ya[:, :, 1], _LOG_ASPECT
+                    )
+                parts.append(mean_aspect)
 
-        last_usable = np.maximum.accumulate(np.where(usable, np.arange(n), -1)) if n else usable
-        has = last_usable >= start_row
-        age = np.where(has, f - f[np.maximum(last_usable, 0)], np.nan)
+        age = sorted_evidence_age(f, usable, start_row)
         track_age = f - f[start_row]
         parts.append(np.log1p(np.nan_to_num(age, nan=0.0))[:, None])
         parts.append(np.log1p(np.minimum(track_age, _AGE_CAP))[:, None])
@@ -539,7 +603,8 @@ class TrackStateClassifier(ClassifierMixin, BaseEstimator):
         Z = features[state]
         self.mean_ = Z.mean(axis=0)
         self.scale_ = Z.std(axis=0)
-        self.scale_[self.scale_ == 0] = 1.0
+        # a constant feature (its spread rounding noise) is not scaled up
+        self.scale_[self.scale_ <= 1e-12 * np.maximum(np.abs(self.mean_), 1.0)] = 1.0
         labels = y[state].astype(str)
         model = LogisticRegression(C=self.C, class_weight=self.class_weight, max_iter=2000)
         model.fit((Z - self.mean_) / self.scale_, labels)
@@ -584,9 +649,18 @@ class TrackStateClassifier(ClassifierMixin, BaseEstimator):
             ``X``; NaN before a track's first usable pose and more than
             ``max_evidence_age`` frames after its last one.
         """
+        return self._states(X)[0]
+
+    def _states(self, X):
+        """Probabilities, classes (None: no state) and evidence ages of the rows of
+        ``X``, in its order, from one pass over the features."""
         check_is_fitted(self)
         features, ages, order, starts = self._sorted_features(*self._read(X, reset=False))
-        return _unsorted(self._output(features, ages, starts), order)
+        proba = self._output(features, ages, starts)
+        index = _decide(proba, starts, self.decision_margin)
+        labels = np.full(len(proba), None, dtype=object)
+        labels[index >= 0] = self.classes_[index[index >= 0]]
+        return _unsorted(proba, order), _unsorted(labels, order), _unsorted(ages, order)
 
     def predict(self, X):
         """Class of every row; None where there is no state.
@@ -599,13 +673,11 @@ class TrackStateClassifier(ClassifierMixin, BaseEstimator):
         Returns
         -------
         ndarray of object, shape (n_rows,)
-            Classes of :attr:`classes_`, None for a row without state.
+            Classes of :attr:`classes_`, None for a row without state: the
+            most probable class, or with ``decision_margin`` the track's
+            previous class until another one is more probable by that margin.
         """
-        proba = self.predict_proba(X)
-        out = np.full(len(proba), None, dtype=object)
-        known = np.isfinite(proba).all(axis=1)
-        out[known] = self.classes_[proba[known].argmax(axis=1)]
-        return out
+        return self._states(X)[1]
 
     def evidence_age(self, X):
         """Count the frames since each row's track last had a usable pose (NaN: none yet).
@@ -661,7 +733,9 @@ class TrackStateClassifier(ClassifierMixin, BaseEstimator):
         ndarray of shape (n_classes,)
             Probabilities in the order of :attr:`classes_` (NaN: no state);
             ``states_[track_id]["age"]`` is the evidence age (frames since
-            the track's last usable pose; NaN: none yet).
+            the track's last usable pose; NaN: none yet) and
+            ``states_[track_id]["state"]`` the class :meth:`predict` gives
+            (None: no state).
         """
         if not hasattr(self, "states_"):
             self.reset()
@@ -688,7 +762,8 @@ class TrackStateClassifier(ClassifierMixin, BaseEstimator):
         if s is None:
             f = 0 if frame is None else _frame_number(frame, track_id)
             s = {"first": f, "frame": f, "y": [0.0] * (m * (k + 1)), "yk": [0.0] * (3 * m),
-                 "usable": None, "box": None, "age": math.nan}  # fmt: skip
+                 "ya": [0.0] * (2 * m), "usable": None, "box": None, "age": math.nan,
+                 "state": None}  # fmt: skip
             self.states_[track_id] = s
             idle = 1.0
         else:
@@ -717,6 +792,7 @@ class TrackStateClassifier(ClassifierMixin, BaseEstimator):
         age = math.nan if s["usable"] is None else f - s["usable"]
         s["age"] = age
         if not age <= self.max_evidence_age:
+            s["state"] = None
             return np.full(len(self.classes_), np.nan)
         phi += [math.log1p(age), math.log1p(min(f - s["first"], _AGE_CAP))]
         z = [bias + sum(map(operator.mul, w, phi)) for w, bias in zip(o["W"], o["b"], strict=True)]
@@ -733,15 +809,25 @@ class TrackStateClassifier(ClassifierMixin, BaseEstimator):
             p = [v / total for v in p]
             s["belief"] = p
         weight = 0.5 ** (age / self.evidence_half_life)
-        return np.array([weight * v + (1 - weight) * q for v, q in zip(p, o["prior"], strict=True)])
+        p = [weight * v + (1 - weight) * q for v, q in zip(p, o["prior"], strict=True)]
+        # predict's decision (_decide): the kept class until another beats it by the margin
+        best = max(range(len(p)), key=p.__getitem__)
+        kept = s.get("kept", -1)
+        if kept < 0 or not self.decision_margin or p[best] > p[kept] + self.decision_margin:
+            kept = best
+        s["kept"], s["state"] = kept, self.classes_[kept]
+        return np.array(p)
 
     def _update_box(self, s, f, box, idle):
         """One frame's kinematic EWMAs (:meth:`update`); returns their features."""
-        o, seen = self._online, False
+        o, seen, wide = self._online, False, False
         if box is not None:
             x0, y0, x1, y1 = map(float, box.tolist() if isinstance(box, np.ndarray) else box)
             h = y1 - y0
             if h > 0 and math.isfinite(x0 + x1 + h):
+                wide = x1 > x0
+                if wide:
+                    log_aspect = math.log((x1 - x0) / h)
                 cx, last = (x0 + x1) / 2, s["box"]
                 if last is not None and f - last[2] <= self.max_box_gap:
                     g = f - last[2]
@@ -755,6 +841,14 @@ class TrackStateClassifier(ClassifierMixin, BaseEstimator):
             for i in range(3):
                 yk[3 * j + i] = c * yk[3 * j + i] + (o["gain"][j] * kin[i] if seen else 0.0)
             phi += [abs(yk[3 * j]), yk[3 * j + 1], yk[3 * j + 2]]
+        if self.aspect:
+            ya = s["ya"]
+            for j in range(o["m"]):
+                c = (o["d"][j] if wide else o["r"]) * idle
+                ya[2 * j] = c * ya[2 * j] + (o["gain"][j] * log_aspect if wide else 0.0)
+                ya[2 * j + 1] = c * ya[2 * j + 1] + (o["gain"][j] if wide else 0.0)
+                weight = ya[2 * j + 1]
+                phi.append(ya[2 * j] / weight if weight > _SEEN_WEIGHT else _LOG_ASPECT)
         return phi
 
     def _online_constants(self):

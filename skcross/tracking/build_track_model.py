@@ -29,6 +29,7 @@ import pandas as pd
 
 __all__ = [
     "GRID",
+    "MARGIN_GRID",
     "SWITCH_GRID",
     "frame_scores",
     "grouped_cv_scores",
@@ -42,13 +43,18 @@ DEFAULT_DATA = (
 )
 #: The track model's parameters tried by grouped CV inside the train split: the
 #: features and regularisation first (with no filter), then the switch probability
-#: of the filter on its output (:data:`SWITCH_GRID`) with the best of them.
+#: of the filter on its output (:data:`SWITCH_GRID`) and the decision margin
+#: (:data:`MARGIN_GRID`) with the best of them. (The box's position in the image,
+#: splines, boosted trees and an MLP lost to these by grouped CV; see
+#: ``benchmarks/eval_track_model.py --designs``.)
 GRID = {
     "box": [("xtl", "ytl", "xbr", "ybr"), None],
-    "half_lives": [(1, 4, 16), (2, 8, 32), (1, 4, 16, 64)],
-    "C": [0.1, 1.0],
+    "aspect": [True, False],
+    "half_lives": [(1, 4, 16), (1, 4, 16, 64)],
+    "C": [0.01, 0.1],
 }
-SWITCH_GRID = [None, 0.005, 0.02, 0.1]
+SWITCH_GRID = [None, 0.005, 0.02]
+MARGIN_GRID = [0.0, 0.1, 0.2, 0.3]
 _KEEP = ["video", "ped_id", "frame", "split", "xtl", "ytl", "xbr", "ybr"]
 
 
@@ -191,11 +197,11 @@ def frame_scores(labels, predicted, classes=("C", "NC", "LONG")):
     }
 
 
-def select_params(table, *, grid=None, switch_grid=None, folds=5):
+def select_params(table, *, grid=None, switch_grid=None, margin_grid=None, folds=5):
     """The parameters with the best grouped-CV balanced accuracy; every point's scores.
 
-    Two stages: :data:`GRID` (the filter off), then :data:`SWITCH_GRID` with
-    the best of the first stage.
+    Two stages: :data:`GRID` (the filter off), then :data:`SWITCH_GRID` by
+    :data:`MARGIN_GRID` with the best of the first stage.
 
     Parameters
     ----------
@@ -205,6 +211,8 @@ def select_params(table, *, grid=None, switch_grid=None, folds=5):
         Parameter lists (default :data:`GRID`).
     switch_grid : list, optional
         ``switch_probability`` values (default :data:`SWITCH_GRID`).
+    margin_grid : list, optional
+        ``decision_margin`` values (default :data:`MARGIN_GRID`).
     folds : int, default=5
 
     Returns
@@ -215,14 +223,18 @@ def select_params(table, *, grid=None, switch_grid=None, folds=5):
     """
     grid = GRID if grid is None else grid
     switch_grid = SWITCH_GRID if switch_grid is None else switch_grid
+    margin_grid = MARGIN_GRID if margin_grid is None else margin_grid
     results = []
     for values in product(*grid.values()):
         params = {**dict(zip(grid, values, strict=True)), "switch_probability": None}
+        if params.get("box", ()) is None and params.get("aspect") is True:
+            continue  # the aspect ratio is the box's: the same point as aspect=False
+        params.setdefault("decision_margin", 0.0)
         results.append({"params": params, **grouped_cv_scores(table, params, folds=folds)})
     best = max(results, key=_score)["params"]
-    for s in switch_grid:
-        if s is not None:
-            params = {**best, "switch_probability": s}
+    for s, margin in product(switch_grid, margin_grid):
+        params = {**best, "switch_probability": s, "decision_margin": margin}
+        if params != best:
             results.append({"params": params, **grouped_cv_scores(table, params, folds=folds)})
     best = max(results, key=_score)["params"]
     return best, results
