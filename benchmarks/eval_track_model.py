@@ -22,7 +22,7 @@ and its time per frame against ``CrossingStateFilter.update``'s (medians,
 interleaved). Goals: median RF <= 8 frames, < 1 switch per 100 frames, val
 balanced accuracy >= 0.90 with every recall >= 0.80, online <= 50 us/frame.
 
-    python benchmarks/eval_track_model.py           # ~3 min
+    python benchmarks/eval_track_model.py           # ~15 min (25 on a loaded machine)
     python benchmarks/eval_track_model.py --designs # + boosted trees, an MLP (~+3 min)
     python benchmarks/eval_track_model.py --quick   # tests/data: seconds
 """
@@ -221,7 +221,10 @@ def main(argv=None):
 
     # the choices, by grouped CV by video inside the train split
     switch_grid = [None, 0.02] if args.quick else None
-    best, results = select_params(train, grid=grid, switch_grid=switch_grid, folds=folds)
+    margin_grid = [0.0, 0.2] if args.quick else None
+    best, results = select_params(
+        train, grid=grid, switch_grid=switch_grid, margin_grid=margin_grid, folds=folds
+    )
     hmm_cv = {s: frame_scores(train["label"].to_numpy(), hmm_labels(train, s)) for s in HMM_GRID}
     best_s = max(hmm_cv, key=lambda s: hmm_cv[s]["balanced_accuracy"])
     print(f"track model by CV: {best}; hmm switch_probability by CV: {best_s}")
