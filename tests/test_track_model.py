@@ -319,3 +319,15 @@ def test_a_file_from_before_the_aspect_ratio_loads_without_it(model, table, tmp_
     loaded = load_track_model(path)
     assert loaded.aspect is False and loaded.decision_margin == 0.0
     assert_same(loaded.predict_proba(table), old.predict_proba(table))
+
+
+def test_a_tie_in_cv_goes_to_the_steadier_decision():
+    from skcross.tracking.build_track_model import _score
+
+    results = [
+        {"balanced_accuracy": 0.7181, "params": {"decision_margin": 0.0}},
+        {"balanced_accuracy": 0.7183, "params": {"decision_margin": 0.1}},
+        {"balanced_accuracy": 0.7139, "params": {"decision_margin": 0.2}},
+    ]
+    assert max(results, key=_score)["params"]["decision_margin"] == 0.1
+    assert max(results[:1] + results[2:], key=_score)["params"]["decision_margin"] == 0.0

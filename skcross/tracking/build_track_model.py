@@ -242,8 +242,10 @@ def select_params(table, *, grid=None, switch_grid=None, margin_grid=None, folds
 
 def _score(result):
     """The balanced accuracy a choice is made by, to 3 decimals: differences below
-    that are rounding (BLAS, load), and ties go to the point listed first."""
-    return round(result["balanced_accuracy"], 3)
+    that are rounding (BLAS, load); a tie goes to the larger decision margin (the
+    steadier states), then to the point listed first."""
+    margin = result["params"].get("decision_margin") or 0.0
+    return round(result["balanced_accuracy"], 3), margin
 
 
 def main(argv=None):
