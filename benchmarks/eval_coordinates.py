@@ -48,9 +48,7 @@ def _zeros_unchanged(root, model):
     columns = keypoint_columns(target, confidence=True)
     full = convert_layout(poses[keypoint_columns(layout, confidence=True)], layout, target)
     zeros = convert_layout(poses[keypoint_columns(layout)].fillna(0.0), layout, target)
-    filled, _ = with_unit_confidences(
-        zeros, [c for c in columns if c.endswith("_c")], layout=target
-    )
+    filled, _ = with_unit_confidences(zeros, [c for c in columns if c.endswith("_c")])
     states = [
         np.where(usable_mask(model, X[columns]), model.predict(X[columns]), None)
         for X in (full, filled)

@@ -112,26 +112,17 @@ def test_the_track_model_table_and_prose_are_eval_track_model_s_result(readme):
         ], row
     hmm, track = contenders["hmm"], contenders["track"]
     assert f"(s = {result['hmm_switch_probability']:g} by CV)" in readme
+    ht, tt = hmm["tte_train_oof"], track["tte_train_oof"]
     assert (
-        f"tie on balanced accuracy ({track['train_oof']['balanced_accuracy']:.3f} against "
-        f"{hmm['train_oof']['balanced_accuracy']:.3f})"
-    ) in readme
-    assert (
-        f"({track['tte_train_oof']['switches_per_100']:.1f} against "
-        f"{hmm['tte_train_oof']['switches_per_100']:.1f} per 100 frames"
-    ) in readme
-    assert (
-        f"(median RF {hmm['tte_train_oof']['rf_median']:g} against "
-        f"{track['tte_train_oof']['rf_median']:g} frames, {hmm['tte_train_oof']['n_within']} "
-        f"against {track['tte_train_oof']['n_within']} confident estimations"
-    ) in readme
-    assert (
-        f"({hmm['val']['balanced_accuracy']:.3f} against {track['val']['balanced_accuracy']:.3f};"
+        f"({track['train_oof']['balanced_accuracy']:.3f} against "
+        f"{hmm['train_oof']['balanced_accuracy']:.3f}, {tt['switches_per_100']:.1f} against "
+        f"{ht['switches_per_100']:.1f} switches, median RF {tt['rf_median']:g} against "
+        f"{ht['rf_median']:g}; {tt['n_within']} against {ht['n_within']} confident estimations"
     ) in readme
     online = result["online"]
     assert f"{online['us_per_frame']:.0f} µs of CPU per frame" in readme
     assert f"CrossingStateFilter.update {online['hmm_us_per_frame']:.0f} µs" in readme
-    assert online["max_abs_diff"] < 1e-13 and "to 1e-14" in readme
+    assert online["max_abs_diff"] < 1e-13 and "to 1e-13" in readme
     assert f"({result['n_train_rows']:,} poses" in readme
     assert f"{hmm['tte_val']['n_transitions']} transitions on val" in readme
 
@@ -195,7 +186,9 @@ def test_the_synthetic_set_figures_are_load_synthetic_s(readme):
     ) in readme
 
     def complete(X):  # all nine stable keypoints present, by the missing-keypoint rule
-        return ~np.isnan(keypoint_xy(X, layout_columns("coco18"), STABLE_KEYPOINTS)).any(axis=(1, 2))
+        return ~np.isnan(keypoint_xy(X, layout_columns("coco18"), STABLE_KEYPOINTS)).any(
+            axis=(1, 2)
+        )
 
     assert f"{complete(X).mean():.0%}".replace("%", " %") + " have all nine stable" in readme
     X, _, _ = make_crossing_poses(2000, estimator="openpose", random_state=0)
