@@ -298,24 +298,23 @@ class VideoPredictor:
     def _model_input(self, poses, source):
         names = getattr(self.model, "feature_names_in_", None)
         if names is not None:
-            poses = self._with_confidences(poses, names, source)
-            absent = [c for c in names if c not in poses.columns]
-            if absent:
-                raise ValueError(
-                    f"{source}: lacks the columns {absent[:6]}{' ...' if len(absent) > 6 else ''}"
-                    f" that {self.name} was trained on."
-                )
-            return poses.loc[:, list(names)].reset_index(drop=True)
-        with_confidence = self.model.n_features_in_ == 3 * self._layout.n_keypoints
-        columns = keypoint_columns(self._layout, confidence=with_confidence)
+            columns, needs = list(names), "was trained on"
+        else:
+            with_confidence = self.model.n_features_in_ == 3 * self._layout.n_keypoints
+            columns = keypoint_columns(self._layout, confidence=with_confidence)
+            needs = (
+                f"needs ({self.model.n_features_in_} values per pose"
+                f"{', with confidences' if with_confidence else ''})"
+            )
         poses = self._with_confidences(poses, columns, source)
         absent = [c for c in columns if c not in poses.columns]
         if absent:
             raise ValueError(
                 f"{source}: lacks the columns {absent[:6]}{' ...' if len(absent) > 6 else ''} "
-                f"that {self.name} needs ({self.model.n_features_in_} values per pose"
-                f"{', with confidences' if with_confidence else ''})."
+                f"that {self.name} {needs}."
             )
+        if names is not None:
+            return poses.loc[:, columns].reset_index(drop=True)
         return poses[columns].to_numpy(dtype=np.float64, na_value=np.nan)
 
     def _with_confidences(self, poses, columns, source):
