@@ -2,10 +2,10 @@
 
 import numpy as np
 import pandas as pd
-from matplotlib.figure import Figure
 from sklearn.metrics import ConfusionMatrixDisplay
 
 from .._classes import CLASSES
+from ._tte_plots import _new_axes
 
 __all__ = [
     "CLASSES",
@@ -126,10 +126,6 @@ def format_per_class_report(report):
     return f"{table}\nbalanced accuracy (mean class recall): {100 * balanced:.2f}%"
 
 
-def _axes(ax, figsize):
-    return Figure(figsize=figsize, layout="constrained").subplots() if ax is None else ax
-
-
 def plot_confusion_matrix(y_true, y_pred, *, labels=CLASSES, normalize=None, ax=None, title=None):
     """Confusion matrix of crossing states, via scikit-learn's ``ConfusionMatrixDisplay``.
 
@@ -159,7 +155,7 @@ def plot_confusion_matrix(y_true, y_pred, *, labels=CLASSES, normalize=None, ax=
     >>> display.confusion_matrix.tolist()
     [[1, 0, 0], [1, 0, 0], [0, 0, 1]]
     """
-    ax = _axes(ax, (4.2, 3.8))
+    ax = _new_axes(ax, (4.2, 3.8))
     display = ConfusionMatrixDisplay.from_predictions(
         y_true,
         y_pred,
@@ -210,7 +206,7 @@ def plot_fold_scores(scores, metric="accuracy", *, ax=None):
         )
     table = chosen.pivot(index="fold", columns="model", values="value")
     table = table[list(dict.fromkeys(chosen["model"]))]  # models in given order
-    ax = _axes(ax, (1.6 + 1.3 * table.shape[1], 3.6))
+    ax = _new_axes(ax, (1.6 + 1.3 * table.shape[1], 3.6))
     positions = np.arange(table.shape[1])
     for _, row in table.iterrows():  # one line per fold: paired differences
         ax.plot(positions, row.to_numpy(), color="0.75", marker="o", zorder=1)

@@ -6,7 +6,7 @@ from sklearn.utils import column_or_1d
 
 from ..pose._layouts import STABLE_KEYPOINTS
 from ..pose._selection import StablePoseSelector
-from ._reports import _axes
+from ._tte_plots import _new_axes
 
 __all__ = ["JOINT_GROUPS", "missing_stable_keypoints", "plot_robustness", "robustness_report"]
 
@@ -197,7 +197,7 @@ def plot_robustness(report, *, ax=None, title=None):
             f"report needs the columns {sorted(expected)} of robustness_report; "
             f"got {list(report.columns)}."
         )
-    ax = _axes(ax, (8.0, 3.6))
+    ax = _new_axes(ax, (8.0, 3.6))
     positions, labels, colors, accuracy, start = [], [], [], [], 0
     for i, (_, part) in enumerate(report.groupby("breakdown", sort=False)):
         positions += list(range(start, start + len(part)))
