@@ -144,12 +144,7 @@ def plot_skeleton(poses, layout, *, states=None, image=None, ax=None, linewidth=
         ax.plot(pose[present, 0], pose[present, 1], "o", color=color, markersize=3)
     if image is None:
         present = xy[~np.isnan(xy).any(axis=2)]
-        if len(present):
-            low, high = present.min(axis=0), present.max(axis=0)
-            margin = 0.15 * max(float((high - low).max()), 1.0)
-            ax.set_xlim(low[0] - margin, high[0] + margin)
-            ax.set_ylim(high[1] + margin, low[1] - margin)  # y down
-        elif not ax.yaxis_inverted():
+        if not _limit_to(ax, present, 0.15, 1.0) and not ax.yaxis_inverted():
             ax.invert_yaxis()
         ax.set_facecolor("white")
     ax.set_aspect("equal", adjustable="box")
@@ -397,16 +392,22 @@ def plot_track(result, poses, *, layout, frames=None, labels=None, n_poses=6):
     return figure
 
 
+def _limit_to(ax, points, share, least):
+    """Set the limits around ``points`` (m, 2), y down, with a margin of ``share``
+    times their extent (at least ``least``); False when there are no points."""
+    if not len(points):
+        return False
+    low, high = points.min(axis=0), points.max(axis=0)
+    margin = share * max(float((high - low).max()), least)
+    ax.set_xlim(low[0] - margin, high[0] + margin)
+    ax.set_ylim(high[1] + margin, low[1] - margin)
+    return True
+
+
 def _zoom(ax, pose, layout):
     """Zoom a frame image in on the pose (with a margin), keeping the image's aspect."""
     xy = _cube(pose, layout)[0]
-    xy = xy[~np.isnan(xy).any(axis=1)]
-    if not len(xy):
-        return
-    low, high = xy.min(axis=0), xy.max(axis=0)
-    margin = 0.4 * max(float((high - low).max()), 20.0)
-    ax.set_xlim(low[0] - margin, high[0] + margin)
-    ax.set_ylim(high[1] + margin, low[1] - margin)
+    _limit_to(ax, xy[~np.isnan(xy).any(axis=1)], 0.4, 20.0)
 
 
 def plot_state_summary(results, *, ax=None, max_tracks=40):
