@@ -30,6 +30,12 @@ def format_rows(rows, limit=20):
     return ", ".join(map(str, rows[:limit])) + (f" and {more} more" if more > 0 else "")
 
 
+def format_names(names, limit=6):
+    """``"['a_x', 'b_x'] ..."``: the first ``limit`` names as a list, for error messages."""
+    names = list(names)
+    return f"{names[:limit]}{' ...' if len(names) > limit else ''}"
+
+
 def check_class_labels(y, name="y"):
     """Class labels a classifier can sort: none missing (None, NaN, ``pd.NA``), and
     all text or all not text (``"C"`` and ``1`` cannot be ordered). The one rule

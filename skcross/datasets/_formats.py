@@ -32,6 +32,7 @@ import numpy as np
 import pandas as pd
 from pandas.api.types import is_numeric_dtype
 
+from .._classes import format_names
 from .._io import check_table_complete
 from ..pose._input import canonical_keypoint_names, is_keypoint_column
 from ..pose._layouts import available_layouts, get_layout, keypoint_columns
@@ -213,8 +214,7 @@ def table_layout(columns, source, layout=None):
         absent = [c for c in keypoint_columns(spec) if c not in columns]
         if absent:
             raise ValueError(
-                f"{source}: lacks the {spec.name} keypoint columns {absent[:6]}"
-                f"{' ...' if len(absent) > 6 else ''}."
+                f"{source}: lacks the {spec.name} keypoint columns {format_names(absent)}."
             )
         # a table of a larger layout read as a smaller one keeps the larger one's extra
         # keypoints as other columns; convert_layout refuses to derive one of them again
@@ -225,12 +225,11 @@ def table_layout(columns, source, layout=None):
         if all(c in columns for c in keypoint_columns(name))
     ]
     if not complete:
-        shown = sorted(columns)[:10]
         raise ValueError(
             f"{source}: no keypoint columns of a known layout: expected <keypoint>_x, "
             f"<keypoint>_y (optionally <keypoint>_c) for every keypoint of one of "
-            f"{', '.join(available_layouts())}; its columns are {shown}"
-            f"{' ...' if len(columns) > 10 else ''}."
+            f"{', '.join(available_layouts())}; its columns are "
+            f"{format_names(sorted(columns), 10)}."
         )
     return max(complete, key=lambda spec: spec.n_keypoints).name
 

@@ -11,7 +11,7 @@ import numpy as np
 import pandas as pd
 from sklearn.utils import Bunch
 
-from .._classes import CLASSES, check_groups
+from .._classes import CLASSES, check_groups, format_names
 from .._io import read_table
 from ..pose._input import looks_like_layout
 from ..pose._layouts import available_layouts, get_layout, keypoint_columns, layout_columns
@@ -59,12 +59,11 @@ def _table_layout(frame, layout, source):
         return get_layout(layout).name
     found = looks_like_layout(frame.columns)
     if found is None:
-        shown = [str(c) for c in frame.columns[:10]]
         raise ValueError(
             f"{source} is not a pose table: it has no keypoint columns (<keypoint>_x, "
             f"<keypoint>_y, optionally <keypoint>_c, for a layout among "
-            f"{', '.join(available_layouts())}); its columns are {shown}"
-            f"{' ...' if len(frame.columns) > 10 else ''}."
+            f"{', '.join(available_layouts())}); its columns are "
+            f"{format_names(map(str, frame.columns), 10)}."
         )
     return found
 
@@ -76,8 +75,7 @@ def _keep_where(frame, where, report, source):
         if column not in frame:
             raise ValueError(
                 f"{source} has no column {column!r} to select rows by (--where / where=); "
-                f"its columns are {[str(c) for c in frame.columns[:12]]}"
-                f"{' ...' if len(frame.columns) > 12 else ''}."
+                f"its columns are {format_names(map(str, frame.columns), 12)}."
             )
         values = (values,) if isinstance(values, str) or np.isscalar(values) else tuple(values)
         text = frame[column].astype(str).where(frame[column].notna())
@@ -200,16 +198,14 @@ def load_pose_table(
     if frame.empty:
         raise ValueError(f"{source} holds no poses (only a header).")
     layout = _table_layout(frame, layout, source)
-    shown = [str(c) for c in frame.columns[:12]]
-    more = " ..." if len(frame.columns) > 12 else ""
+    shown = format_names(map(str, frame.columns), 12)
     for what, column, option in (
         ("label", label_column, "--label-column / label_column="),
         ("pedestrian", group_column, "--group-column / group_column="),
     ):
         if column is not None and column not in frame:
             raise ValueError(
-                f"{source} has no {what} column {column!r} (set {option}); its columns "
-                f"are {shown}{more}."
+                f"{source} has no {what} column {column!r} (set {option}); its columns are {shown}."
             )
     resolved = layout_columns(layout)
     spec = resolved.layout

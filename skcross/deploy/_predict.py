@@ -17,7 +17,7 @@ import warnings
 import numpy as np
 import pandas as pd
 
-from .._classes import CLASSES
+from .._classes import CLASSES, format_names
 from ..pose._convert import in_model_layout
 from ..pose._input import is_keypoint_column, with_unit_confidences
 from ..pose._layouts import get_layout, keypoint_columns, split_keypoint_column
@@ -310,8 +310,7 @@ class VideoPredictor:
         absent = [c for c in columns if c not in poses.columns]
         if absent:
             raise ValueError(
-                f"{source}: lacks the columns {absent[:6]}{' ...' if len(absent) > 6 else ''} "
-                f"that {self.name} {needs}."
+                f"{source}: lacks the columns {format_names(absent)} that {self.name} {needs}."
             )
         if names is not None:
             return poses.loc[:, columns].reset_index(drop=True)
@@ -325,7 +324,7 @@ class VideoPredictor:
         poses, added = with_unit_confidences(poses, wanted)
         if not added:
             return poses
-        shown = f"{added[:3]}{' ...' if len(added) > 3 else ''}"
+        shown = format_names(added, 3)
         warnings.warn(
             InputNote(
                 f"{source}: no confidence columns for {len(added)} keypoint(s) ({shown}): "

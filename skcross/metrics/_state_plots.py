@@ -14,7 +14,7 @@ import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.patches import Patch
 
-from .._classes import CLASSES
+from .._classes import CLASSES, format_names
 from ..pose._layouts import get_layout, keypoint_columns
 from ..pose._rules import missing_keypoints
 from ._tte_plots import _new_axes, state_colors
@@ -47,8 +47,7 @@ def _cube(poses, layout):
         absent = [c for c in xy_names if c not in poses.columns]
         if absent:
             raise ValueError(
-                f"The pose table lacks the {layout.name!r} keypoint columns {absent[:6]}"
-                f"{' ...' if len(absent) > 6 else ''}."
+                f"The pose table lacks the {layout.name!r} keypoint columns {format_names(absent)}."
             )
         xy = np.array(poses[xy_names].to_numpy(dtype=np.float64, na_value=np.nan))
         xy = xy.reshape(len(poses), -1, 2)

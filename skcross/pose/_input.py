@@ -49,6 +49,7 @@ NaN coordinates.
 
 import numpy as np
 
+from .._classes import format_names
 from ._layouts import (
     available_layouts,
     canonical_column,
@@ -236,7 +237,7 @@ def check_confidence_width(width, fitted_width, layout):
 
 def missing_columns_error(layout, absent, columns, *, fitted=False):
     """The ValueError for a pose DataFrame that lacks keypoint columns."""
-    listed = f"{absent[:10]}{' ...' if len(absent) > 10 else ''}"
+    listed = format_names(absent, 10)
     if fitted:
         message = f"The DataFrame lacks the fitted columns {listed}"
         if all(split_keypoint_column(name)[1] == "c" for name in absent):
@@ -453,8 +454,7 @@ def locate_keypoints(columns, keypoints, n_columns, feature_names=None):
         absent = [name for name in needed if name not in position]
         if absent:
             raise ValueError(
-                f"The pose table lacks the {layout.name!r} keypoint columns {absent[:6]}"
-                f"{' ...' if len(absent) > 6 else ''}."
+                f"The pose table lacks the {layout.name!r} keypoint columns {format_names(absent)}."
             )
         xy = np.array([position[name] for name in needed], dtype=np.int64).reshape(-1, 2)
         conf = np.array(
@@ -541,8 +541,8 @@ def _table_values(table, xy_columns, conf_columns):
         columns = [table.columns[i] for i in used[infinite.any(axis=0)]]
         rows = table.index[infinite.any(axis=1)]
         raise ValueError(
-            f"The pose table holds infinite values in the columns {columns[:6]}"
-            f"{' ...' if len(columns) > 6 else ''} at row(s) {format_rows(rows)}; "
+            f"The pose table holds infinite values in the columns {format_names(columns)} "
+            f"at row(s) {format_rows(rows)}; "
             "a missing keypoint is NaN (or has confidence 0)."
         )
     into = np.full(table.shape[1], -1, dtype=np.int64)
