@@ -34,8 +34,6 @@ from ._result import ComparisonResult
 
 __all__ = ["compare_models"]
 
-TIME_METRICS = ("fit_time", "predict_time")
-
 
 def compare_models(
     models,
