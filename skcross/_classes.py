@@ -7,6 +7,8 @@ to ``fit`` by :func:`check_class_labels`. :func:`format_rows` lists the rows
 of every such message.
 """
 
+import math
+
 import numpy as np
 
 __all__ = [
@@ -16,7 +18,9 @@ __all__ = [
     "check_groups",
     "check_labels",
     "check_no_missing",
+    "format_names",
     "format_rows",
+    "labels_of",
 ]
 
 #: The three crossing states, in the order of the paper's Table I.
@@ -28,6 +32,18 @@ def format_rows(rows, limit=20):
     rows = list(rows)
     more = len(rows) - limit
     return ", ".join(map(str, rows[:limit])) + (f" and {more} more" if more > 0 else "")
+
+
+def labels_of(scores, classes, cause=""):
+    """``classes`` at each row's highest score; a row with a NaN score is an error
+    naming it (argmax would call it ``classes[0]``), ``cause`` ending the message."""
+    if math.isnan(scores.max()):
+        rows = np.flatnonzero(np.isnan(scores).any(axis=1))
+        raise ValueError(
+            f"{len(rows)} pose(s) have NaN probabilities, at row(s) "
+            f"{format_rows(rows)}; no label can be given{cause}."
+        )
+    return classes[scores.argmax(axis=1)]
 
 
 def format_names(names, limit=6):

@@ -15,6 +15,7 @@ from operator import itemgetter
 
 import numpy as np
 
+from .._classes import labels_of
 from ..pose._coordinates import NORMALIZED_RANGE, check_coordinates, coordinates_error
 from ..pose._input import (
     check_confidence_width,
@@ -38,7 +39,6 @@ from ..pose._rules import (
     presence_threshold,
     stable_xy,
 )
-from ..pose._validation import format_rows
 
 __all__ = [
     "CompiledPipeline",
@@ -595,14 +595,7 @@ class CompiledPipeline:
             :class:`~skcross.InvalidPoseWarning` that says so; :meth:`usable_mask`
             is False for it.
         """
-        logits = self._logits(X)
-        if math.isnan(logits.max()):  # never classes_[0] by argmax's NaN convention
-            rows = np.flatnonzero(np.isnan(logits).any(axis=1))
-            raise ValueError(
-                f"{len(rows)} pose(s) have NaN probabilities, at row(s) "
-                f"{format_rows(rows)}; no label can be given."
-            )
-        return self.classes_[logits.argmax(axis=1)]
+        return labels_of(self._logits(X), self.classes_)
 
     def usable_mask(self, X):
         """Which poses a prediction can be trusted on.

@@ -19,6 +19,7 @@ from skorch.dataset import Dataset
 from skorch.helper import predefined_split
 from torch import nn
 
+from .._classes import labels_of
 from .._version import _VersionedPickleMixin
 from ..pose._layouts import STABLE_KEYPOINTS
 from ..pose._validation import check_class_labels, format_rows, validate_fitted_input
@@ -943,16 +944,8 @@ class PoseMLPClassifier(_VersionedPickleMixin, ClassifierMixin, BaseEstimator):
             When some probabilities are NaN (non-finite weights): no label is
             invented for them.
         """
-        proba = self.predict_proba(X)
-        unknown = np.isnan(proba).any(axis=1)
-        if unknown.any():  # argmax would call them classes_[0]
-            rows = np.flatnonzero(unknown)
-            raise ValueError(
-                f"{len(rows)} pose(s) have NaN probabilities, at row(s) "
-                f"{format_rows(rows)}; no label can be given (the model's "
-                "weights are not finite)."
-            )
-        return self.classes_[np.argmax(proba, axis=1)]
+        cause = " (the model's weights are not finite)"
+        return labels_of(self.predict_proba(X), self.classes_, cause)
 
     def __sklearn_tags__(self):
         tags = super().__sklearn_tags__()
