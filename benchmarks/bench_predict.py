@@ -59,14 +59,9 @@ VIDEO_POSES = 10_000
 DISTINCT_POSES = 10_000
 HOLD_FRAMES = 10
 
-# the command line as a user runs it; until skcross has model files
-# (skcross.load_model), the model file is a joblib file
+# the command line as a user runs it
 _CHILD = """
 import sys
-import joblib
-import skcross
-if "save_model" not in dir(skcross):
-    skcross.load_model = lambda path=None: joblib.load(path)
 from skcross.cli import main
 sys.exit(main(sys.argv[1:]))
 """
@@ -199,8 +194,6 @@ def main(argv=None):
         extra=[("poses_per_s", "poses/s", ",.0f"), ("cpu_poses_per_s", "/CPU-s", ",.0f")],
     )
 
-    import joblib
-
     with tempfile.TemporaryDirectory() as scratch:
         scratch = Path(scratch)
         src, out, model = (
@@ -215,10 +208,7 @@ def main(argv=None):
         written = time.perf_counter() - started
         import skcross
 
-        if "save_model" in dir(skcross):
-            skcross.save_model(pipe, model)
-        else:
-            joblib.dump(pipe, model)
+        skcross.save_model(pipe, model)
         script = scratch / "skcross_cli.py"
         script.write_text(_CHILD)
         command = [sys.executable, str(script), "predict", str(src), "--out", str(out),
