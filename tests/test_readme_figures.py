@@ -256,3 +256,19 @@ def test_the_shipped_model_s_openpose_figures_are_eval_real_s_on_the_vendored_sa
         f"the shipped model: agreement {pairs['agreement']:.2f} on the {pairs['n_pairs']} "
         f"pairs, C {shift['c_recall']:.3f})"
     ) in readme
+
+
+def test_the_start_up_figures_are_bench_startup_s_result(readme):
+    rows = {row["name"]: row["median_s"] for row in _result("startup")["rows"]}
+
+    def median(starts):
+        (name,) = [name for name in rows if name.startswith(starts)]
+        return rows[name]
+
+    assert (
+        f"`skcross predict` of the vendored sample {median('skcross predict (the file'):.2f} s "
+        f"(`--smooth` {median('skcross predict --smooth'):.2f} s) and `load_model()` "
+        f"{median('load_model() '):.2f} s, against "
+        f"{median('skcross predict (a file without'):.1f} s and "
+        f"{median('load_model(kind='):.1f} s through skops"
+    ) in readme
