@@ -19,10 +19,10 @@ from skorch.dataset import Dataset
 from skorch.helper import predefined_split
 from torch import nn
 
-from .._classes import labels_of
+from .._classes import check_class_labels, format_rows, labels_of
 from .._version import _VersionedPickleMixin
 from ..pose._layouts import STABLE_KEYPOINTS
-from ..pose._validation import check_class_labels, format_rows, validate_fitted_input
+from ..pose._validation import validate_fitted_input
 
 __all__ = ["PoseMLP", "PoseMLPClassifier"]
 

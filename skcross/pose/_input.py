@@ -49,7 +49,7 @@ NaN coordinates.
 
 import numpy as np
 
-from .._classes import format_names
+from .._classes import format_names, format_rows
 from ._layouts import (
     available_layouts,
     canonical_column,
@@ -59,7 +59,7 @@ from ._layouts import (
     split_keypoint_column,
 )
 from ._rules import missing_keypoints
-from ._validation import as_float_columns, format_rows
+from ._validation import as_float_columns
 
 # a detected keypoint at (0, 0) given to a model that reads x, y alone (_confidences_applied)
 _ABOVE_ZERO = float(np.nextafter(0.0, 1.0))

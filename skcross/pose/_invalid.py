@@ -13,9 +13,9 @@ from contextvars import ContextVar
 
 import numpy as np
 
+from .._classes import format_rows
 from .._stacklevel import user_stacklevel
 from ._rules import UNUSABLE_REASONS
-from ._validation import format_rows
 
 __all__ = [
     "NAN_ROWS_NOTE",

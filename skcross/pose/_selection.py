@@ -7,6 +7,7 @@ from sklearn.base import BaseEstimator, TransformerMixin, _fit_context
 from sklearn.utils._param_validation import Interval, StrOptions
 from sklearn.utils.validation import check_is_fitted, validate_data
 
+from .._classes import check_class_labels
 from .._version import _VersionedPickleMixin
 from ._coordinates import COORDINATES, check_coordinates
 from ._input import flatten_pose_array, keypoint_xy, pose_frame
@@ -18,7 +19,7 @@ from ._layouts import (
     layout_columns,
 )
 from ._rules import BOX_COLUMNS, stable_xy
-from ._validation import check_class_labels, validate_fitted_input
+from ._validation import validate_fitted_input
 
 __all__ = ["StablePoseSelector"]
 

@@ -9,15 +9,11 @@ other input goes through ``validate_data`` unchanged.
 
 import numpy as np
 
-# the rules of class labels and the row lists of messages are _classes' (re-exported)
-from .._classes import check_class_labels, check_no_missing, format_rows
+from .._classes import format_rows
 
 __all__ = [
     "as_float_columns",
-    "check_class_labels",
-    "check_no_missing",
     "check_numbers",
-    "format_rows",
     "int64_values",
     "validate_fitted_input",
 ]

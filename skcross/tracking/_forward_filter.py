@@ -11,7 +11,7 @@ from numbers import Real
 import numpy as np
 import pandas as pd
 
-from ..pose._validation import format_rows
+from .._classes import format_rows
 
 __all__ = [
     "DEFAULT_SWITCH_PROBABILITY",

@@ -17,8 +17,7 @@ from sklearn.base import BaseEstimator, ClassifierMixin
 from sklearn.utils._param_validation import Interval, StrOptions
 from sklearn.utils.validation import check_is_fitted, validate_data
 
-from .._classes import CLASSES
-from ..pose._validation import format_rows
+from .._classes import CLASSES, format_rows
 from ._evidence import sorted_evidence_age
 from ._state_filter import _SUM_TOLERANCE, CrossingStateFilter
 
