@@ -155,9 +155,9 @@ def openpose_shift(model, root, alphapose):
     agreement of predicted states on the pedestrian-frames both estimators saw."""
     from skcross.datasets import load_jaad, read_openpose
     from skcross.models._builtin import keypoints_in_layout
-    from skcross.models._files import _layout_of
+    from skcross.models._files import layout_of
 
-    layout = _layout_of(model).name
+    layout = layout_of(model).name
     if (root, layout) not in _JAAD:
         _JAAD[root, layout] = load_jaad(
             root,

@@ -32,6 +32,7 @@ __all__ = [
     "read_table",
     "write_data_table",
     "write_figure",
+    "write_json",
     "write_table",
 ]
 
@@ -324,7 +325,8 @@ def _dump_json(path, data):
     path.write_text(json.dumps(data, indent=2) + "\n", encoding="utf-8")
 
 
-def _write_json(data, path):
+def write_json(data, path):
+    """Write ``data`` to ``path`` as indented JSON, through a temporary name and a rename."""
     with atomic_output(path) as tmp:
         _dump_json(tmp, data)
 
@@ -378,7 +380,7 @@ def output_folder(path, *, command=None):
         with _errors_name_the_output({staging: path}):
             yield staging
             records = [_file_record(p) for p in sorted(staging.iterdir()) if p.is_file()]
-            _write_json(_manifest(records, command), staging / MANIFEST)
+            write_json(_manifest(records, command), staging / MANIFEST)
             _replace_folder(staging, path)
     except BaseException:
         shutil.rmtree(staging, ignore_errors=True)

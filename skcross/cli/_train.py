@@ -27,7 +27,7 @@ import time
 from argparse import BooleanOptionalAction
 from pathlib import Path
 
-from .._io import _write_json, check_not_an_input, check_output_file
+from .._io import check_not_an_input, check_output_file, write_json
 from .._pipelines import canonical_model_name
 from ._common import check_model_file_output
 from ._pose_data import (
@@ -225,7 +225,7 @@ def run_train(args):
         "command": getattr(args, "command_line", None),
         **metadata,
     }
-    _write_json(metrics, metrics_path(args.out))
+    write_json(metrics, metrics_path(args.out))
     print(f"held-out scores written to {metrics_path(args.out)}")
     print(f"skcross train: done in {time.perf_counter() - started:.1f} s", file=sys.stderr)
     return 0

@@ -15,6 +15,9 @@ from .._io import (
     write_table,
 )
 from .._memory import check_memory
+from ..models._files import layout_of, save_model
+from ..pose._convert import in_model_layout
+from ..pose._layouts import available_layouts, detect_layout
 from ._common import (
     CommandError,
     DefaultsOnceFormatter,
@@ -36,8 +39,6 @@ _DEFAULT_PEDESTRIANS = 100
 
 def register(subparsers):
     """Add the ``tte`` subcommand."""
-    from ..pose._layouts import available_layouts
-
     parser = subparsers.add_parser(
         "tte",
         description=(
@@ -153,7 +154,7 @@ def _sequences(args, layout):
         frames = read_table(args.data, "--data file")
         _log(f"read {len(frames):,} frames from {args.data}")
         return frames
-    from ..datasets import make_crossing_sequences
+    from ..datasets import make_crossing_sequences  # lazy: pandas and scikit-learn (~1.5 s)
 
     n = _n_pedestrians(args)
     # tracks long enough to see a response start as late as the horizon
@@ -185,6 +186,7 @@ def _load(args):
 
 def _model(args, layout):
     """The paper pipeline this run trains (written to --save-model when given)."""
+    # lazy: pandas and scikit-learn (~1.5 s), for the runs that train only
     from .._pipelines import make_paper_pipeline
     from ..datasets import load_synthetic
 
@@ -197,8 +199,6 @@ def _model(args, layout):
     model.fit(X, y)
     _log(f"trained in {time.perf_counter() - start:.1f} s")
     if args.save_model is not None:
-        from ..models import save_model
-
         recipe = {"command": "skcross tte", "layout": layout, "params": params,
                   "random_state": args.seed}  # fmt: skip
         data = {"description": "load_synthetic(estimator='clean')", "n_poses": int(len(y))}
@@ -237,13 +237,13 @@ def _check_arguments(args):
 
 def _check_data(args, frames, by):
     """The --data table, checked by the library's rule but named by its file, before training."""
-    from ..metrics._tte import _check_frames
+    from ..metrics._tte import check_frames  # lazy: pandas and scikit-learn (~1.5 s)
 
     # a header with every needed column: there is just nothing to test
     if frames.empty and {*by, args.frame, args.label} <= set(frames.columns):
         raise CommandError(f"{args.data} holds no frames (only a header).")
     try:
-        _check_frames(frames, label=args.label, by=by, frame=args.frame)  # sorted later
+        check_frames(frames, label=args.label, by=by, frame=args.frame)  # sorted later
     except ValueError as error:
         raise CommandError(f"{args.data}: {error}") from None
 
@@ -252,7 +252,7 @@ def _check_transition(args, frames, by):
     """--transition must name an evaluated transition; found before any training."""
     if args.transition is None:
         return
-    from ..metrics._tte import find_transitions
+    from ..metrics._tte import find_transitions  # lazy: pandas and scikit-learn (~1.5 s)
 
     table = find_transitions(
         frames, label=args.label, by=by, frame=args.frame, before=args.before, after=args.after
@@ -276,7 +276,7 @@ def run(args):
     _check_arguments(args)
     if not args.threads:
         return _run(args)
-    import torch
+    import torch  # lazy: ~1.5 s, not needed by --help or a refused argument
 
     previous = torch.get_num_threads()
     torch.set_num_threads(args.threads)
@@ -288,9 +288,7 @@ def run(args):
 
 def _model_layout(estimator):
     """The layout a skcross pipeline was fitted on (its selector's), else None."""
-    from ..models._files import _layout_of  # the rule model files record the layout by
-
-    layout = _layout_of(estimator)
+    layout = layout_of(estimator)  # the rule model files record the layout by
     return None if layout is None else layout.name
 
 
@@ -300,8 +298,6 @@ def _frames_layout(args, frames, model_layout):
         return args.layout
     if args.data is None:
         return model_layout or "coco18"
-    from ..pose._layouts import detect_layout
-
     try:
         return detect_layout(frames, parameter="--layout").name
     except ValueError:  # no keypoint columns of a layout: the model says what it needs
@@ -312,8 +308,6 @@ def _in_model_layout(args, frames, layout, model_layout):
     """``frames`` converted to the model's layout, as skcross predict converts its input."""
     if model_layout is None or layout == model_layout:
         return frames
-    from ..pose._convert import in_model_layout
-
     source = args.data if args.data is not None else f"the synthetic {layout} sequences"
     try:
         converted = in_model_layout(
@@ -332,7 +326,7 @@ def _in_model_layout(args, frames, layout, model_layout):
 
 
 def _run(args):
-    from ..metrics._tte import tte_report
+    from ..metrics._tte import tte_report  # lazy: pandas and scikit-learn (~1.5 s)
 
     by = [c.strip() for c in args.by.split(",")]
     # a --model file is read first: a refused one stops the run before any work

@@ -44,16 +44,16 @@ def _sort_frames(frames, *, label, by, frame):
     Returns the sorted copy (index reset) and, for each sorted row, its
     position in ``frames``.
     """
-    by = _check_frames(frames, label=label, by=by, frame=frame)
+    by = check_frames(frames, label=label, by=by, frame=frame)
     positions = np.arange(len(frames))
     keyed = frames[[*by, frame]].assign(_position=positions)
     order = keyed.sort_values([*by, frame], kind="stable")["_position"].to_numpy()
     return frames.iloc[order].reset_index(drop=True), order
 
 
-def _check_frames(frames, *, label, by, frame):
+def check_frames(frames, *, label, by, frame):
     """The checks of :func:`_sort_frames`, without the sort; returns ``by`` as a
-    list of columns."""
+    list of columns. Internal (not exported): also ``skcross tte``'s check of --data."""
     by = _as_columns(by)
     if not by:
         raise ValueError("by must name at least one column identifying a pedestrian.")

@@ -258,9 +258,9 @@ def pose_scores(model, table, *, label_column="label_paper", layout=None, source
     from ..pose._normalization import InvalidPoseWarning
     from ..pose._usable import usable_mask
     from ..tracking import CrossingStateFilter
-    from ._files import _layout_of
+    from ._files import layout_of
 
-    layout = layout or _layout_of(model).name
+    layout = layout or layout_of(model).name
     X = keypoints_in_layout(table, layout, source).reset_index(drop=True)
     y = table[label_column].to_numpy(dtype=object)
     classes = np.asarray(model.classes_)

@@ -46,6 +46,7 @@ __all__ = [
     "BUILTIN_MODEL",
     "FORMAT",
     "FORMAT_VERSION",
+    "layout_of",
     "load_model",
     "read_model_metadata",
     "save_model",
@@ -191,7 +192,7 @@ def _restore_net(mlp, path):
     mlp.net_ = net
 
 
-def _layout_of(model):
+def layout_of(model):
     """The keypoint layout of the model's :class:`StablePoseSelector`, or None."""
     from ..pose._layouts import get_layout
     from ..pose._selection import StablePoseSelector
@@ -219,7 +220,7 @@ def _describe(model):
     import skops
     import torch
 
-    layout = _layout_of(model)
+    layout = layout_of(model)
     names = getattr(model, "feature_names_in_", None)
     classes = getattr(model, "classes_", None)
     described = {
@@ -729,7 +730,7 @@ def load_model(path=None, *, kind="auto", trusted=None, return_metadata=False):
         found = model.layout_
     else:
         model = _load_estimator(stored, path, trusted)
-        found = _layout_of(model)
+        found = layout_of(model)
         found = None if found is None else found.name
         if kind == "predictor":
             from ..deploy._compiled import compile_pipeline
