@@ -22,7 +22,6 @@ from ._version import __version__
 
 __all__ = [
     "MANIFEST",
-    "CommandError",
     "atomic_output",
     "check_not_an_input",
     "check_output_file",
@@ -39,15 +38,6 @@ __all__ = [
 # leading "_": Parquet readers (pyarrow datasets) skip it, so a run folder of
 # per-video Parquet files still reads as one dataset
 MANIFEST = "_manifest.json"
-
-
-class CommandError(Exception):
-    """A problem the command line reports in one line and exits 2 for.
-
-    Raise it (or ``ValueError`` / ``FileNotFoundError``) from a subcommand;
-    ``skcross`` prints ``skcross <command>: error: <message>`` without a
-    traceback unless ``--debug`` is given.
-    """
 
 
 def _hidden(path, suffix):
@@ -180,22 +170,22 @@ def _writable_ancestor(path):
     while not parent.exists():
         parent = parent.parent
     if not parent.is_dir():
-        raise CommandError(f"cannot write {path}: {parent} is not a folder.")
+        raise ValueError(f"cannot write {path}: {parent} is not a folder.")
     if not os.access(parent, os.W_OK | os.X_OK):
-        raise CommandError(f"cannot write {path}: no permission to write in {parent}.")
+        raise ValueError(f"cannot write {path}: no permission to write in {parent}.")
 
 
 def check_output_file(path, what="output file"):
     """Check, before any work, that ``path`` can be written as a file.
 
-    Raises :class:`CommandError` if it is a folder or its folder cannot be
+    Raises ``ValueError`` if it is a folder or its folder cannot be
     written (missing parent folders are created when the file is written).
     """
     path = Path(path)
     if path.is_dir():
-        raise CommandError(f"{what} {path} is a folder; give a file name.")
+        raise ValueError(f"{what} {path} is a folder; give a file name.")
     if path.exists() and not os.access(path, os.W_OK):
-        raise CommandError(f"{what} {path} exists and cannot be overwritten.")
+        raise ValueError(f"{what} {path} exists and cannot be overwritten.")
     _writable_ancestor(path)
     return path
 
@@ -232,7 +222,7 @@ def check_not_an_input(output, inputs, *, option="--out", folder=False):
 
     Raises
     ------
-    CommandError
+    ValueError
         Naming the output, the input and what to do instead.
     """
     output = Path(output)
@@ -243,18 +233,18 @@ def check_not_an_input(output, inputs, *, option="--out", folder=False):
         source = Path(source)
         path = source.resolve()
         if out == path or _same_file(output, source):
-            raise CommandError(
+            raise ValueError(
                 f"{option} {output} is the {name} {source}: writing it would destroy the "
                 "input; give another output name."
             )
         if source.is_dir() and out.is_relative_to(path):
-            raise CommandError(
+            raise ValueError(
                 f"{option} {output} is inside the {name} folder {source}, which this "
                 "command reads (it could overwrite an input file, and a later run would "
                 "read it as input); write it elsewhere."
             )
         if folder and path.is_relative_to(out):
-            raise CommandError(
+            raise ValueError(
                 f"{option} {output} is replaced whole by each run, and it holds the {name} "
                 f"{source}; give another output folder."
             )
@@ -266,13 +256,13 @@ def check_output_folder(path):
 
     It may be missing, empty, or hold exactly one earlier skcross run (its
     ``_manifest.json`` and the files it lists), which the new run replaces.
-    Anything else is refused with :class:`CommandError`, so no file of the
+    Anything else is refused with ``ValueError``, so no file of the
     user's is ever deleted and no stale file of an earlier run survives
     beside a new one.
     """
     path = Path(path)
     if path.exists() and not path.is_dir():
-        raise CommandError(f"output folder {path} is a file; give a folder name.")
+        raise ValueError(f"output folder {path} is a file; give a folder name.")
     _writable_ancestor(path / MANIFEST)
     if not path.is_dir():
         return path
@@ -281,13 +271,13 @@ def check_output_folder(path):
         return path
     listed = _manifest_names(path / MANIFEST)
     if listed is None:
-        raise CommandError(
+        raise ValueError(
             f"output folder {path} holds files no skcross run wrote ({_some(present)}) "
             "and no _manifest.json; give a new or empty folder."
         )
     foreign = [name for name in present if name not in listed and name != MANIFEST]
     if foreign:
-        raise CommandError(
+        raise ValueError(
             f"output folder {path} holds files its _manifest.json does not list "
             f"({_some(foreign)}); move them away or give a new folder."
         )
@@ -452,7 +442,7 @@ def _recorded(path):
                 if entry["name"] == Path(path).name:
                     return entry, manifest_path
         except (ValueError, KeyError, TypeError):
-            raise CommandError(f"{manifest_path} is not a valid skcross manifest.") from None
+            raise ValueError(f"{manifest_path} is not a valid skcross manifest.") from None
     return None, None
 
 
@@ -469,7 +459,7 @@ def check_table_complete(path):
 
     Raises
     ------
-    CommandError
+    ValueError
         If the file does not match its manifest, or a CSV ends mid-row.
     """
     path = Path(path)
@@ -477,7 +467,7 @@ def check_table_complete(path):
     if record is not None:
         found = _file_record(path)
         if found["bytes"] != record["bytes"]:
-            raise CommandError(
+            raise ValueError(
                 f"{path} does not match {manifest_path} ({found['bytes']:,} bytes, "
                 f"{record['bytes']:,} recorded): it was cut short or changed after "
                 "skcross wrote it; write it again."
@@ -489,7 +479,7 @@ def check_table_complete(path):
             f.seek(max(size - 1, 0))
             last = f.read(1)
         if size and last not in (b"\n", b"\r"):
-            raise CommandError(
+            raise ValueError(
                 f"{path} ends in the middle of a row (no newline at its end): it looks "
                 "cut short. If it is complete, end it with a newline."
             )
@@ -503,7 +493,7 @@ def read_table(path, what="data file"):
     ------
     FileNotFoundError
         If ``path`` does not exist.
-    CommandError
+    ValueError
         If the file does not match its manifest, or a CSV ends mid-row.
     """
     import pandas as pd
@@ -517,4 +507,4 @@ def read_table(path, what="data file"):
             return pd.read_parquet(path)
         return pd.read_csv(path)
     except (UnicodeDecodeError, pd.errors.ParserError, pd.errors.EmptyDataError) as exc:
-        raise CommandError(f"{path}: not a readable {what} ({exc}).") from None
+        raise ValueError(f"{path}: not a readable {what} ({exc}).") from None

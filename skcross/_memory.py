@@ -1,7 +1,5 @@
 """Refuse, before generating anything, synthetic data that cannot fit in memory."""
 
-from ._io import CommandError
-
 __all__ = ["check_memory"]
 
 # peak memory per generated row, measured (make_crossing_poses: about 4.2 kB per
@@ -17,7 +15,7 @@ def _size(n_bytes):
 
 
 def check_memory(n_rows, what, hint="ask for fewer"):
-    """Raise a CommandError when ``n_rows`` generated rows cannot fit in memory.
+    """Raise a ValueError when ``n_rows`` generated rows cannot fit in memory.
 
     ``what`` names the option that asked for them (``"--n 5000"``) and
     ``hint`` says what to do instead.
@@ -27,7 +25,7 @@ def check_memory(n_rows, what, hint="ask for fewer"):
     needed = n_rows * BYTES_PER_ROW
     available = psutil.virtual_memory().available
     if needed > available:
-        raise CommandError(
+        raise ValueError(
             f"{what} would need about {_size(needed)} of memory ({n_rows:,} rows at about "
             f"{_size(BYTES_PER_ROW)} each) and {_size(available)} is available; {hint}."
         )

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from skcross._io import CommandError, check_not_an_input
+from skcross._io import check_not_an_input
 from skcross.cli import main
 
 from helpers import jaad_box, tte_frames, write_jaad, write_poses_csv
@@ -135,9 +135,9 @@ def test_the_rule_itself(tmp_path):
     folder.mkdir()
     (folder / "a.json").write_text("{}")
     check_not_an_input(tmp_path / "out.csv", [("--data", folder / "a.json"), ("--x", None)])
-    with pytest.raises(CommandError, match="inside the --data folder"):
+    with pytest.raises(ValueError, match="inside the --data folder"):
         check_not_an_input(folder / "sub" / "new.csv", [("--data", folder)])
-    with pytest.raises(CommandError, match="holds the --data"):
+    with pytest.raises(ValueError, match="holds the --data"):
         check_not_an_input(tmp_path, [("--data", folder / "a.json")], folder=True)
     # a file output beside an input (not in it) is fine, a folder output too
     check_not_an_input(tmp_path / "b.json", [("--data", folder / "a.json")])

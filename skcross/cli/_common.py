@@ -10,7 +10,6 @@ import math
 import sys
 import warnings
 
-from .._io import CommandError
 from .._version import InconsistentSkcrossVersionWarning
 from ..models._files import has_predictor, load_model
 
@@ -28,6 +27,16 @@ __all__ = [
     "positive_float",
     "positive_int",
 ]
+
+
+class CommandError(ValueError):
+    """A problem the command line reports in one line and exits 2 for.
+
+    Raise it (or ``ValueError`` / ``FileNotFoundError``) from a subcommand;
+    ``skcross`` prints ``skcross <command>: error: <message>`` without a
+    traceback unless ``--debug`` is given. A ``ValueError``, so that
+    ``skcross.cli._main`` catches it without importing this module.
+    """
 
 
 def int_at_least(minimum):

@@ -97,7 +97,7 @@ def run_compare(args):
     """Run ``skcross compare``; returns the exit code.
 
     Every argument and the output folder are checked before any data is read
-    or model trained; errors raise :class:`skcross._io.CommandError` (or
+    or model trained; errors raise :class:`skcross.cli._common.CommandError` (or
     ``ValueError``), which ``skcross`` prints in one line with exit code 2.
     """
     started = time.perf_counter()

@@ -6,7 +6,7 @@ Only the module of the command being run is imported: ``skcross --version``
 and ``skcross --help`` list the commands from ``_SUBCOMMANDS`` alone and so
 import neither torch nor skorch (nor pandas and scikit-learn).
 
-Errors: a subcommand raises :class:`skcross._io.CommandError` (or
+Errors: a subcommand raises :class:`skcross.cli._common.CommandError` (or
 ``ValueError`` / ``FileNotFoundError`` / ``OSError``) and ``main`` prints one
 line, ``skcross <command>: error: <message>``, and returns 2; ``--debug``
 shows the traceback instead. Usage errors (an unknown option, a bad number)
@@ -18,7 +18,6 @@ import importlib
 import shlex
 import sys
 
-from .._io import CommandError
 from .._version import __version__
 
 __all__ = ["main"]
@@ -44,8 +43,9 @@ _SUBCOMMANDS = {
     ),
 }
 
-# the errors a user can cause and fix; anything else is a bug and shows its traceback
-USER_ERRORS = (CommandError, ValueError, FileNotFoundError, OSError)
+# the errors a user can cause and fix (CommandError is a ValueError); anything else is
+# a bug and shows its traceback
+USER_ERRORS = (ValueError, FileNotFoundError, OSError)
 
 
 class _Parser(argparse.ArgumentParser):

@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .._io import CommandError, output_folder, write_figure
+from .._io import output_folder, write_figure
 from ..pose._coordinates import to_pixels
 
 __all__ = ["RunSummary", "declare_coordinates", "in_pixels", "output_name", "write_plots"]
@@ -38,9 +38,7 @@ class _PixelVideo:
         try:
             converted = to_pixels(table, self.coordinates, image_size=self.image_size)
         except ValueError as error:
-            raise CommandError(
-                f"{self.source}: --coordinates {self.coordinates}: {error}"
-            ) from None
+            raise ValueError(f"{self.source}: --coordinates {self.coordinates}: {error}") from None
         converted.attrs = dict(table.attrs)
         return converted
 
@@ -51,7 +49,7 @@ def declare_coordinates(model, coordinates):
     if coordinates != "normalized":
         return model
     if not hasattr(model, "set_params") or "select" not in getattr(model, "named_steps", {}):
-        raise CommandError(
+        raise ValueError(
             "--coordinates normalized needs a model pipeline whose selector can be told "
             "(select__coordinates); bring the poses to pixels instead."
         )

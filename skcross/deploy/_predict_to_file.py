@@ -12,7 +12,7 @@ from pathlib import Path
 
 from pandas.api.types import is_float_dtype, is_integer_dtype
 
-from .._io import CommandError, atomic_output, output_folder
+from .._io import atomic_output, output_folder
 from .._parallel import capped_n_jobs
 from ..datasets._formats import ID_COLUMNS, detect_pose_format, iter_pose_videos
 from ..datasets._mmpose import BOX_COLUMNS
@@ -332,7 +332,7 @@ class _FileSink:
         if self.columns is None:
             self.columns = list(table.columns)
         elif list(table.columns) != self.columns:
-            raise CommandError(
+            raise ValueError(
                 f"video {video!r} gives the columns {list(table.columns)}, the videos "
                 f"before it {self.columns}: write one file per video (--out DIR)."
             )
@@ -351,7 +351,7 @@ class _ParquetSink(_FileSink):
                 return
             self._open(table)
         elif column := _text_ids_after_integers(self.schema, table):
-            raise CommandError(
+            raise ValueError(
                 f"video {video!r} has text {column} ids, the videos before it integers: "
                 "one Parquet file holds one kind; write one file per video (--out DIR) "
                 "or a CSV file."
@@ -359,7 +359,7 @@ class _ParquetSink(_FileSink):
         try:
             self.writer.write_table(_to_arrow(table, self.schema))
         except (ValueError, TypeError) as error:  # pyarrow's ArrowInvalid is a ValueError
-            raise CommandError(
+            raise ValueError(
                 f"video {video!r}: its columns do not have the types of the videos before "
                 f"it ({error}); write one file per video (--out DIR) or a CSV file."
             ) from None
@@ -400,7 +400,7 @@ class _FolderSink:
         name = output_name(video)
         key = name.casefold()  # one file on a case-insensitive file system
         if key in self.names:
-            raise CommandError(
+            raise ValueError(
                 f"videos {self.names[key]!r} and {str(video)!r} both give the output file "
                 f"name {name!r}.{self.format}; rename one, or write one file (--out FILE)."
             )
