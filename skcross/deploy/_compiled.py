@@ -52,6 +52,8 @@ __all__ = [
 _LOW, _HIGH = NORMALIZED_RANGE  # coordinates.check_coordinates, for the one-pose path
 
 _INF = float("inf")
+_NAN = float("nan")
+_NAN_PAIR = (_NAN, _NAN)
 _INF_MESSAGE = "Input X contains infinity; missing keypoints are NaN."
 
 
@@ -564,14 +566,27 @@ class CompiledPipeline:
         self._weights_t = [np.ascontiguousarray(w.T) for w in parts.weights]
         self._biases = list(parts.biases)
         self._n_xy = 2 * xy_columns.shape[0]
-        # the same, as Python lists, for the one-pose path
-        self._strict, self._threshold = presence_threshold(parts.min_confidence)
+        # the last layer has no ReLU
+        self._hidden = list(zip(self._weights_t[:-1], self._biases[:-1], strict=True))
+        self._last = self._weights_t[-1], self._biases[-1]
+        # the same, as Python values, for the one-pose path
+        strict, threshold = presence_threshold(parts.min_confidence)
+        # c > 0 is c >= the smallest positive float: one comparison either way
+        self._lowest_present = math.ulp(0.0) if strict else threshold
         # a keypoint without a confidence reads the +inf appended to the row
         none = np.full(len(xy_columns), -1) if conf is None else conf
         self._get_x, self._get_y, self._get_c = (
             itemgetter(*columns.tolist()) for columns in (xy_columns[:, 0], xy_columns[:, 1], none)
         )
-        self._fill_list = None if self._fill_values is None else self._fill_values.tolist()
+        # the stable keypoints: gathered ones, or the midpoints of two, appended
+        # after the gathered in this order; picked by position
+        self._midpoint_sources = [p for p in parts.sources if len(p) == 2]
+        position = {p: len(xy_columns) + i for i, p in enumerate(self._midpoint_sources)}
+        self._pick_stable = itemgetter(*(position.get(p, p[0]) for p in parts.sources))
+        n_features = 2 * len(parts.sources)
+        self._fill_list = (
+            [_NAN] * n_features if self._fill_values is None else self._fill_values.tolist()
+        )
         self._min_present = min(MIN_STABLE_KEYPOINTS, len(STABLE_KEYPOINTS))
 
     def __call__(self, X):
@@ -710,12 +725,13 @@ class CompiledPipeline:
             h = np.concatenate(
                 [np.where(pairs, np.float32(0), h), missing.astype(np.float32)], axis=1
             )
-        last = len(self._weights_t) - 1
-        for i, (w_t, b) in enumerate(zip(self._weights_t, self._biases, strict=True)):
+        for w_t, b in self._hidden:
             h = h @ w_t
             h += b
-            if i < last:
-                np.maximum(h, 0, out=h)
+            np.maximum(h, 0, out=h)
+        w_t, b = self._last
+        h = h @ w_t
+        h += b
         return h
 
     def _rows(self, X):
@@ -803,64 +819,61 @@ class CompiledPipeline:
         rules of :mod:`skcross.pose._rules` as the same IEEE operations as the
         array path, without the dozen numpy calls that would cost more than the
         arithmetic (and evict the weights from cache)."""
-        nan = float("nan")
-        xs, ys, cs = list(self._get_x(row)), list(self._get_y(row)), self._get_c(row)
-        strict, threshold = self._strict, self._threshold
-        for j, c in enumerate(cs):  # rules.missing_keypoints; NaN compares False: missing
-            if not (c > 0 if strict else c >= threshold) or (c == _INF and xs[j] == ys[j] == 0):
-                xs[j] = ys[j] = nan
-        if self._pixels:  # coordinates.check_coordinates, on the gathered keypoints
-            present = [v for v in xs + ys if v == v]
-            if present and min(present) >= _LOW and max(present) <= _HIGH:
+        low = self._lowest_present
+        # rules.missing_keypoints: NaN compares False (missing); no confidence
+        # (+inf) at exactly (0, 0) is missing; NaN is truthy
+        gathered = [
+            (x, y) if c >= low and (c != _INF or x or y) else _NAN_PAIR
+            for x, y, c in zip(self._get_x(row), self._get_y(row), self._get_c(row), strict=True)
+        ]
+        # coordinates.check_coordinates, on the gathered keypoints: some
+        # coordinate present, none outside the 0..1 range (NaN is neither)
+        if self._pixels and not any(
+            x < _LOW or x > _HIGH or y < _LOW or y > _HIGH for x, y in gathered
+        ):
+            if any(x == x or y == y for x, y in gathered):
                 raise ValueError(coordinates_error())
-        # midpoints: NaN if either source is
-        xs = [xs[p[0]] if len(p) == 1 else 0.5 * (xs[p[0]] + xs[p[1]]) for p in self._sources]
-        ys = [ys[p[0]] if len(p) == 1 else 0.5 * (ys[p[0]] + ys[p[1]]) for p in self._sources]
-        present_y = [y for y in ys if y == y]
+        # rules.stable_xy: a midpoint is NaN if either source is
+        midpoints = [
+            (0.5 * (gathered[a][0] + gathered[b][0]), 0.5 * (gathered[a][1] + gathered[b][1]))
+            for a, b in self._midpoint_sources
+        ]
+        pts = self._pick_stable(gathered + midpoints)
+        present_y = [y for _, y in pts if y == y]
         height = max(present_y) - min(present_y) if present_y else -_INF
-        present_x = [x for x in xs if x == x]
+        present_x = [x for x, _ in pts if x == x]
         width = max(present_x) - min(present_x) if present_x else -_INF
         if self._body_scale:  # rules.body_scale, in the same order
             total = ratios = 0.0
             for a, b, ratio in BODY_SEGMENTS:
-                dx, dy = xs[a] - xs[b], ys[a] - ys[b]
+                dx, dy = pts[a][0] - pts[b][0], pts[a][1] - pts[b][1]
                 length = math.sqrt(dx * dx + dy * dy)
                 if length == length:
                     total += length
                     ratios += ratio
-            size = total / ratios * NECK_TO_ANKLE if ratios > 0 else nan
+            size = total / ratios * NECK_TO_ANKLE if ratios > 0 else _NAN
         elif self._box_columns is not None:
             size = row[self._box_columns[1]] - row[self._box_columns[0]]
         else:
             size = height
-        neck_x, neck_y = xs[0], ys[0]
+        neck_x, neck_y = pts[0]
         if self._hip_center and (neck_x != neck_x or neck_y != neck_y):
-            a, b = HIPS
-            neck_x = 0.5 * (xs[a] + xs[b])
-            neck_y = 0.5 * (ys[a] + ys[b]) - TORSO_OFFSET * size
+            (ax, ay), (bx, by) = pts[HIPS[0]], pts[HIPS[1]]
+            neck_x = 0.5 * (ax + bx)
+            neck_y = 0.5 * (ay + by) - TORSO_OFFSET * size
         # rules.unusable_reason, checked in the same order
         if neck_x != neck_x or neck_y != neck_y:
-            reason = 1
-        elif sum(x == x and y == y for x, y in zip(xs, ys, strict=True)) < self._min_present:
-            reason = 2
-        elif not (height > 0 and height >= MIN_HEIGHT_RATIO * width):
-            reason = 3
-        elif not 0 < size < _INF:
-            reason = 4
-        else:
-            reason = 0
-        if reason:
-            empty = [nan] * (2 * len(xs)) if self._fill_list is None else list(self._fill_list)
-            return empty, reason
-        features = [
-            v
-            for x, y in zip(xs, ys, strict=True)
-            for v in ((x - neck_x) / size, (y - neck_y) / size)
-        ]
-        fill = self._fill_list
-        if fill is None:
-            return features, 0
-        return [v if v == v else f for v, f in zip(features, fill, strict=True)], 0
+            return self._fill_list, 1
+        if len([x for x, y in pts if x == x and y == y]) < self._min_present:
+            return self._fill_list, 2
+        if not (height > 0 and height >= MIN_HEIGHT_RATIO * width):
+            return self._fill_list, 3
+        if not 0 < size < _INF:
+            return self._fill_list, 4
+        features = [v for x, y in pts for v in ((x - neck_x) / size, (y - neck_y) / size)]
+        if math.isnan(sum(features)):  # rules.impute: NaN takes its column's fill value
+            features = [v if v == v else f for v, f in zip(features, self._fill_list, strict=True)]
+        return features, 0
 
     def __repr__(self):
         widths = [w.shape[1] for w in self._weights_t]
