@@ -781,7 +781,8 @@ class CompiledPipeline:
         """Selected, normalized, imputed poses as ``dtype``; rejects infinity."""
         if X.shape[0] == 1:
             row = X[0].tolist()
-            if _INF in row or -_INF in row:
+            total = sum(row)  # finite: no infinity in the row (one C loop, not two)
+            if total - total != 0 and (_INF in row or -_INF in row):
                 raise ValueError(_INF_MESSAGE)
             row.append(_INF)  # the confidence of a keypoint without one
             features, reason = self._features_one(row)
