@@ -140,6 +140,24 @@ def test_bad_input_errors():
         fast.predict(bad[1])  # the one-pose path checks too
 
 
+def test_one_pose_infinity_check_reads_every_value():
+    """The one-pose path scans a row for infinity only when its sum is not
+    finite: NaN beside an infinity, +inf beside -inf and a finite row whose sum
+    overflows are all read as the batch path reads them."""
+    X, y = make_raw_poses(120)
+    fast = compile_pipeline(fit_pipeline(X, y))
+    for values in ([np.nan, np.inf], [np.inf, -np.inf], [-np.inf]):
+        bad = X[:1].copy()
+        bad[0, [0, 40, 41][: len(values)]] = values
+        for rows in (bad, np.vstack([bad, X[:1]])):
+            with pytest.raises(ValueError, match="infinity"):
+                fast.predict(rows)
+    huge = X[:4].copy()
+    huge[:, [0, 1]] = 1.7e308  # the nose: not read; the sum of its x and y overflows
+    assert_one_pose_path_is_exact(fast, huge)
+    np.testing.assert_array_equal(fast.transform(huge), fast.transform(X[:4]))
+
+
 def test_rejects_other_pipelines():
     X, y = make_raw_poses(60)
     with pytest.raises(TypeError, match="paper pipeline"):
