@@ -331,3 +331,26 @@ def test_a_tie_in_cv_goes_to_the_steadier_decision():
     ]
     assert max(results, key=_score)["params"]["decision_margin"] == 0.1
     assert max(results[:1] + results[2:], key=_score)["params"]["decision_margin"] == 0.0
+
+
+def test_the_scan_filter_is_crossing_state_filter_s_where_every_row_has_evidence():
+    """The track model's parallel-scan filter and CrossingStateFilter's step by step
+    forward filter are one model: equal on tracks whose frames after the first
+    evidence all have it (on a row without evidence the scan keeps the belief
+    as it is, where the filter applies its transition)."""
+    from skcross.tracking._forward_filter import filter_tracks
+    from skcross.tracking._track_model import _forward_filter
+
+    rng = np.random.default_rng(3)
+    proba = rng.dirichlet([1.0, 1.0, 1.0], size=300)
+    proba[[0, 1, 120, 121, 122]] = np.nan  # before each track's first evidence
+    tracks = np.repeat([0, 1, 2], [120, 90, 90])
+    starts = np.r_[True, np.diff(tracks) != 0]
+    frames = np.concatenate([np.arange(120), np.arange(90), np.arange(90)])
+    for s in (0.001, 0.02, 0.3):
+        scan = _forward_filter(proba.copy(), starts, s)
+        step = filter_tracks(
+            proba, tracks, frames, classes=["C", "NC", "LONG"], switch_probability=s
+        )
+        np.testing.assert_array_equal(np.isnan(scan), np.isnan(step))
+        np.testing.assert_allclose(scan, step, rtol=0, atol=1e-12)

@@ -12,10 +12,8 @@ from ._forward_filter import (
     check_probabilities,
     filter_tracks,
     forward_step,
-    frame_order,
     n_filter_classes,
 )
-from ._forward_filter import SUM_TOLERANCE as _SUM_TOLERANCE  # noqa: F401 (the track model's)
 
 __all__ = ["CrossingStateFilter"]
 
@@ -107,13 +105,6 @@ class CrossingStateFilter(BaseEstimator):
         self._validate_params()
         return n_filter_classes(self.classes, self.switch_probability)
 
-    def _check_proba(self, proba, n_classes, where):
-        return check_probabilities(proba, list(self.classes), where)
-
-    def _step(self, previous, proba, unusable):
-        """Filtered rows from the previous ones (NaN rows: no usable pose yet)."""
-        return forward_step(previous, proba, unusable, self.switch_probability)
-
     def filter(self, proba, tracks=None, frames=None):
         """Filter a whole table of per-frame probabilities, each track on its own.
 
@@ -170,8 +161,6 @@ class CrossingStateFilter(BaseEstimator):
             switch_probability=self.switch_probability,
         )
 
-    _frame_order = staticmethod(frame_order)
-
     def update(self, track_id, proba_row):
         """Filter one new frame of one track (online use).
 
@@ -192,11 +181,13 @@ class CrossingStateFilter(BaseEstimator):
         row = np.asarray(proba_row, dtype=float)
         if row.ndim != 1:
             raise ValueError(f"proba_row must be one row of {n_classes}; got shape {row.shape}.")
-        proba, unusable = self._check_proba(row, n_classes, f"proba_row of track {track_id!r}")
+        proba, unusable = check_probabilities(
+            row, list(self.classes), f"proba_row of track {track_id!r}"
+        )
         if not hasattr(self, "states_"):
             self.states_ = {}
         previous = self.states_.get(track_id, np.full(n_classes, np.nan))
-        filtered = self._step(previous[None], proba, unusable)[0]
+        filtered = forward_step(previous[None], proba, unusable, self.switch_probability)[0]
         self.states_[track_id] = filtered
         return filtered.copy()
 

@@ -19,7 +19,7 @@ from sklearn.utils.validation import check_is_fitted, validate_data
 
 from .._classes import CLASSES, format_rows
 from ._evidence import sorted_evidence_age
-from ._state_filter import _SUM_TOLERANCE, CrossingStateFilter
+from ._forward_filter import SUM_TOLERANCE, check_probabilities, frame_order
 
 __all__ = ["TrackStateClassifier"]
 
@@ -106,7 +106,8 @@ def _decide(proba, starts, margin):
 
 def _forward_filter(likelihood, starts, switch_probability):
     """:class:`CrossingStateFilter`'s forward filter of sorted rows (NaN rows: no
-    evidence, the belief carries over; no belief before a track's first evidence),
+    evidence, the belief carries over as it is, where the filter applies its
+    transition; no belief before a track's first evidence),
     as a parallel scan of its linear, unnormalised form ``a[t] = diag(p[t]) T a[t-1]``.
 
     The normalised belief forgets its start geometrically (Birkhoff's contraction
@@ -455,10 +456,9 @@ class TrackStateClassifier(ClassifierMixin, BaseEstimator):
                 f"Column {self.frame!r} must hold integer frame numbers; not at rows "
                 f"{format_rows(bad)}."
             )
-        k = len(self._input_classes())
-        proba, _ = CrossingStateFilter(classes=self._input_classes())._check_proba(
-            values[:, 1 : 1 + k], k, "X's p_* columns"
-        )
+        classes = self._input_classes()
+        k = len(classes)
+        proba, _ = check_probabilities(values[:, 1 : 1 + k], classes, "X's p_* columns")
         box = values[:, 1 + k :] if self.box is not None else None
         return tracks, frames, proba, box
 
@@ -497,7 +497,7 @@ class TrackStateClassifier(ClassifierMixin, BaseEstimator):
         the input's) and the first row of each track."""
         n, k = proba.shape
         code = pd.factorize(tracks)[0]
-        order = CrossingStateFilter._frame_order(code, tracks, frames, n)
+        order = frame_order(code, tracks, frames, n)
         # rows already in track and frame order (the usual case) are not copied
         in_order = bool(np.array_equal(order, np.arange(n)))
         if not in_order:
@@ -752,7 +752,7 @@ class TrackStateClassifier(ClassifierMixin, BaseEstimator):
         missing = [v != v for v in row]
         usable = not all(missing)
         if usable and (
-            any(missing) or min(row) < 0 or max(row) > 1 or abs(sum(row) - 1) > _SUM_TOLERANCE
+            any(missing) or min(row) < 0 or max(row) > 1 or abs(sum(row) - 1) > SUM_TOLERANCE
         ):
             raise ValueError(
                 f"proba_row of track {track_id!r} is not probabilities (finite, in [0, 1], "
