@@ -31,7 +31,7 @@ LAYERS = [
     {"datasets", "tracking", "metrics", "_pipelines"},
     {"estimators"},
     {"pose"},
-    {"_classes", "_io", "_memory", "_parallel", "_stacklevel", "_version"},
+    {"_classes", "_docstrings", "_io", "_memory", "_parallel", "_stacklevel", "_version"},
 ]
 LAYER = {package: depth for depth, packages in enumerate(LAYERS) for package in packages}
 

@@ -5,6 +5,7 @@ import pandas as pd
 from sklearn.metrics import ConfusionMatrixDisplay
 
 from .._classes import CLASSES
+from .._docstrings import fill_doc
 from ._tte_plots import _new_axes
 
 __all__ = [
@@ -171,6 +172,7 @@ def plot_confusion_matrix(y_true, y_pred, *, labels=CLASSES, normalize=None, ax=
     return display
 
 
+@fill_doc
 def plot_fold_scores(scores, metric="accuracy", *, ax=None):
     """Each model's score on each outer fold, with the folds paired by lines.
 
@@ -182,13 +184,9 @@ def plot_fold_scores(scores, metric="accuracy", *, ax=None):
     metric : str, default="accuracy"
         Which metric to plot (:meth:`ComparisonResult.plot` defaults to the
         headline, ``"balanced_accuracy"``).
-    ax : matplotlib Axes, optional
-        Where to draw; by default a new figure (see :func:`plot_confusion_matrix`).
+    %(ax)s
 
-    Returns
-    -------
-    ax : matplotlib Axes
-        The axes drawn on.
+    %(returns_ax)s
 
     Examples
     --------

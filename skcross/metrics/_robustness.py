@@ -4,6 +4,7 @@ import numpy as np
 import pandas as pd
 from sklearn.utils import column_or_1d
 
+from .._docstrings import fill_doc
 from ..pose._layouts import STABLE_KEYPOINTS
 from ..pose._selection import StablePoseSelector
 from ._tte_plots import _new_axes
@@ -25,6 +26,7 @@ JOINT_GROUPS = {
 }
 
 
+@fill_doc
 def missing_stable_keypoints(X, *, layout="coco18", min_confidence=None):
     """Which of the 9 stable keypoints each raw pose is missing.
 
@@ -36,10 +38,7 @@ def missing_stable_keypoints(X, *, layout="coco18", min_confidence=None):
     ----------
     X : array-like or DataFrame
         Raw poses of ``layout``, as a pipeline's ``predict`` takes them.
-    layout : str, default="coco18"
-        Keypoint layout of ``X``.
-    min_confidence : float or None, default=None
-        Keypoints below this confidence count as missing.
+    %(layout_min_confidence)s
 
     Returns
     -------
@@ -163,6 +162,7 @@ def _joint_groups(missing):
     }
 
 
+@fill_doc
 def plot_robustness(report, *, ax=None, title=None):
     """Plot a :func:`robustness_report` as bars: accuracy per bin, with its pose count.
 
@@ -170,16 +170,11 @@ def plot_robustness(report, *, ax=None, title=None):
     ----------
     report : DataFrame
         As returned by :func:`robustness_report`.
-    ax : matplotlib Axes, optional
-        Where to draw; by default a new figure (not registered with pyplot:
-        save it with ``ax.figure.savefig(path)``).
+    %(ax)s
     title : str, optional
         Axes title.
 
-    Returns
-    -------
-    ax : matplotlib Axes
-        The axes drawn on.
+    %(returns_ax)s
 
     Examples
     --------

@@ -15,6 +15,7 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Patch
 
 from .._classes import CLASSES, format_names
+from .._docstrings import fill_doc
 from ..pose._layouts import get_layout, keypoint_columns
 from ..pose._rules import missing_keypoints
 from ._tte_plots import _new_axes, state_colors
@@ -72,6 +73,7 @@ def _cube(poses, layout):
     return xy
 
 
+@fill_doc
 def plot_skeleton(poses, layout, *, states=None, image=None, ax=None, linewidth=2.0):
     """Draw poses as skeletons coloured by state.
 
@@ -93,8 +95,7 @@ def plot_skeleton(poses, layout, *, states=None, image=None, ax=None, linewidth=
         The frame to draw over: an image array, or a file (PNG, JPEG) read
         with :func:`matplotlib.image.imread`. Default: a blank canvas around
         the poses.
-    ax : matplotlib Axes, optional
-        Where to draw; a new figure when None.
+    %(ax)s
     linewidth : float, default=2.0
         Width of the limbs.
 
@@ -158,6 +159,7 @@ def _strip(ax, frames, states, row, colors):
     ax.bar(frames, 0.8, width=1.0, bottom=row - 0.4, align="center", linewidth=0, color=fill)
 
 
+@fill_doc
 def plot_track_states(result, *, labels=None, ax=None):
     """Plot one track's states over its frames: per pose, smoothed, and the labels.
 
@@ -176,13 +178,9 @@ def plot_track_states(result, *, labels=None, ax=None):
         ``state_smoothed``, ``p_*_smoothed``.
     labels : str or array-like, optional
         The true states: a column of ``result``, or one per row.
-    ax : matplotlib Axes, optional
-        Where to draw; a new figure when None.
+    %(ax)s
 
-    Returns
-    -------
-    ax : matplotlib Axes
-        The axes drawn on.
+    %(returns_ax)s
 
     Examples
     --------
@@ -409,6 +407,7 @@ def _zoom(ax, pose, layout):
     _limit_to(ax, xy[~np.isnan(xy).any(axis=1)], 0.4, 20.0)
 
 
+@fill_doc
 def plot_state_summary(results, *, ax=None, max_tracks=40):
     """A run's summary: each track's share of states, one bar per track.
 
@@ -417,16 +416,12 @@ def plot_state_summary(results, *, ax=None, max_tracks=40):
     results : DataFrame or list of DataFrame
         ``skcross predict`` output (``video``, ``track``, ``state`` and
         optionally ``state_smoothed``, which is shown when present).
-    ax : matplotlib Axes, optional
-        Where to draw; a new figure when None.
+    %(ax)s
     max_tracks : int, default=40
         Draw the longest tracks, at most this many (the title says how many
         of all).
 
-    Returns
-    -------
-    ax : matplotlib Axes
-        The axes drawn on.
+    %(returns_ax)s
 
     Examples
     --------

@@ -6,6 +6,7 @@ import pandas as pd
 from matplotlib.figure import Figure
 from matplotlib.patches import Patch, Rectangle
 
+from .._docstrings import fill_doc
 from ..pose._layouts import STABLE_KEYPOINTS, keypoint_columns
 from ..pose._normalization import normalize_poses
 from ..pose._selection import StablePoseSelector
@@ -65,6 +66,7 @@ def _new_axes(ax, figsize):
     return ax
 
 
+@fill_doc
 def plot_rf_histogram(report, *, ax=None):
     """Histogram of response frames, like the paper's Fig. 7.
 
@@ -76,14 +78,9 @@ def plot_rf_histogram(report, *, ax=None):
     ----------
     report : TTEReport
         Result of :func:`tte_report`.
-    ax : matplotlib Axes, default=None
-        Where to draw; a new figure when None (save it with
-        ``ax.figure.savefig(path)``).
+    %(ax)s
 
-    Returns
-    -------
-    ax : matplotlib Axes
-        The axes drawn on.
+    %(returns_ax)s
 
     Examples
     --------
@@ -169,6 +166,7 @@ def _draw_poses(ax, poses, bottom, height):
         inset.set_axis_off()
 
 
+@fill_doc
 def plot_tte_sequence(report, transition=None, *, show_poses="auto", ax=None):
     """Plot ground truth vs prediction per frame around a transition, like Fig. 6.
 
@@ -190,13 +188,9 @@ def plot_tte_sequence(report, transition=None, *, show_poses="auto", ax=None):
     show_poses : bool or "auto", default="auto"
         Draw stick figures; "auto" draws them when the frames have the
         ``report.params["layout"]`` keypoint columns.
-    ax : matplotlib Axes, default=None
-        Where to draw; a new figure when None.
+    %(ax)s
 
-    Returns
-    -------
-    ax : matplotlib Axes
-        The axes drawn on.
+    %(returns_ax)s
 
     Examples
     --------

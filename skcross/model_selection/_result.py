@@ -3,6 +3,7 @@
 import numpy as np
 import pandas as pd
 
+from .._docstrings import fill_doc
 from ..metrics import (
     per_class_report,
     plot_confusion_matrix,
@@ -172,13 +173,13 @@ class ComparisonResult:
             }
         )
 
+    @fill_doc
     def per_class_report(self, model):
         """Return the paper's Table I for ``model``, on its pooled out-of-fold predictions.
 
         Parameters
         ----------
-        model : str
-            One of :attr:`models`.
+        %(model)s
 
         Returns
         -------
@@ -188,17 +189,16 @@ class ComparisonResult:
         rows = self.predictions[self.predictions["model"] == self._check_model(model)]
         return per_class_report(rows["y_true"], rows["y_pred"], labels=self.labels)
 
+    @fill_doc
     def plot_confusion_matrix(self, model, *, normalize=None, ax=None):
         """Plot the confusion matrix of ``model``'s pooled out-of-fold predictions.
 
         Parameters
         ----------
-        model : str
-            One of :attr:`models`.
+        %(model)s
         normalize : {"true", "pred", "all"} or None, default=None
             As in :func:`skcross.metrics.plot_confusion_matrix`.
-        ax : matplotlib Axes, default=None
-            Where to draw; a new figure when None.
+        %(ax)s
 
         Returns
         -------
@@ -215,6 +215,7 @@ class ComparisonResult:
             title=f"{model} (out-of-fold, {self.n_folds} folds)",
         )
 
+    @fill_doc
     def robustness_report(self, model, X, *, layout="coco18", min_confidence=None):
         """Return ``model``'s accuracy by missing keypoints, on its out-of-fold predictions.
 
@@ -222,14 +223,10 @@ class ComparisonResult:
 
         Parameters
         ----------
-        model : str
-            One of :attr:`models`.
+        %(model)s
         X : array-like or DataFrame
             The raw poses given to :func:`compare_models` (rows in the same order).
-        layout : str, default="coco18"
-            Keypoint layout of ``X``.
-        min_confidence : float or None, default=None
-            Keypoints below this confidence count as missing.
+        %(layout_min_confidence)s
 
         Returns
         -------
@@ -243,30 +240,24 @@ class ComparisonResult:
             rows["y_true"], rows["y_pred"], poses, layout=layout, min_confidence=min_confidence
         )
 
+    @fill_doc
     def plot_robustness(self, model, X, *, layout="coco18", min_confidence=None, ax=None):
         """Plot :meth:`robustness_report` (see :func:`skcross.metrics.plot_robustness`).
 
         Parameters
         ----------
-        model : str
-            One of :attr:`models`.
+        %(model)s
         X : array-like or DataFrame
             The raw poses given to :func:`compare_models`.
-        layout : str, default="coco18"
-            Keypoint layout of ``X``.
-        min_confidence : float or None, default=None
-            Keypoints below this confidence count as missing.
-        ax : matplotlib Axes, default=None
-            Where to draw; a new figure when None.
+        %(layout_min_confidence)s
+        %(ax)s
 
-        Returns
-        -------
-        ax : matplotlib Axes
-            The axes drawn on.
+        %(returns_ax)s
         """
         report = self.robustness_report(model, X, layout=layout, min_confidence=min_confidence)
         return plot_robustness(report, ax=ax, title=f"{model}: accuracy by missing keypoints")
 
+    @fill_doc
     def plot(self, metric="balanced_accuracy", *, ax=None):
         """Plot each model's ``metric`` on each outer fold (see :func:`plot_fold_scores`).
 
@@ -274,13 +265,9 @@ class ComparisonResult:
         ----------
         metric : str, default="balanced_accuracy"
             One of :attr:`metrics`.
-        ax : matplotlib Axes, default=None
-            Where to draw; a new figure when None.
+        %(ax)s
 
-        Returns
-        -------
-        ax : matplotlib Axes
-            The axes drawn on.
+        %(returns_ax)s
         """
         return plot_fold_scores(self.scores, metric, ax=ax)
 

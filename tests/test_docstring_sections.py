@@ -1,0 +1,50 @@
+"""The shared docstring sections of skcross/_docstrings.py: filled in at the
+placeholder's indentation, an unknown name refused, none left unfilled."""
+
+import importlib
+import inspect
+
+import pytest
+
+from skcross._docstrings import SECTIONS, fill_doc
+
+from helpers.namespaces import public_namespaces
+
+
+def test_a_section_is_filled_in_at_the_placeholder_indentation():
+    def f():
+        """Plot.
+
+        Parameters
+        ----------
+        %(ax)s
+        width : float
+            In 73 % of the cases, %(x)d stays as written.
+
+        %(returns_ax)s
+        """
+
+    doc = fill_doc(f).__doc__
+    assert "        ax : matplotlib Axes, optional\n            Where to draw;" in doc
+    assert "        Returns\n        -------\n        ax : matplotlib Axes\n" in doc
+    assert "In 73 % of the cases, %(x)d stays as written." in doc
+    assert "%(ax)s" not in doc and "%(returns_ax)s" not in doc
+
+
+def test_an_unknown_section_is_refused_naming_the_function():
+    def g():
+        """%(no_such_section)s"""
+
+    with pytest.raises(KeyError, match="g: no shared docstring section 'no_such_section'"):
+        fill_doc(g)
+
+
+def test_no_public_docstring_keeps_a_placeholder():
+    for namespace in public_namespaces():
+        module = importlib.import_module(namespace)
+        for name in module.__all__:
+            obj = getattr(module, name)
+            members = [obj, *vars(obj).values()] if inspect.isclass(obj) else [obj]
+            for member in members:
+                doc = getattr(member, "__doc__", None) or ""
+                assert not any(f"%({key})s" in doc for key in SECTIONS), (namespace, name)
