@@ -24,6 +24,7 @@ __all__ = [
     "n_jobs",
     "nonnegative_float",
     "nonnegative_int",
+    "number_type",
     "positive_float",
     "positive_int",
 ]
@@ -39,14 +40,18 @@ class CommandError(ValueError):
     """
 
 
+def _integer(text):
+    try:
+        return int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer; got {text!r}") from None
+
+
 def int_at_least(minimum):
     """An argparse type: an integer of at least ``minimum``."""
 
     def parse(text):
-        try:
-            value = int(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"expected an integer; got {text!r}") from None
+        value = _integer(text)
         if value < minimum:
             raise argparse.ArgumentTypeError(f"must be at least {minimum}; got {value}")
         return value
@@ -59,46 +64,32 @@ positive_int = int_at_least(1)
 nonnegative_int = int_at_least(0)
 
 
-def _number(text):
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number; got {text!r}") from None
-    if not math.isfinite(value):
-        raise argparse.ArgumentTypeError(f"must be a finite number; got {text}")
-    return value
+def number_type(accepts, rule):
+    """An argparse type: a finite number that ``accepts`` (a test), else ``must be <rule>``."""
+
+    def parse(text):
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected a number; got {text!r}") from None
+        if not math.isfinite(value):
+            raise argparse.ArgumentTypeError(f"must be a finite number; got {text}")
+        if not accepts(value):
+            raise argparse.ArgumentTypeError(f"must be {rule}; got {text}")
+        return value
+
+    parse.__doc__ = f"An argparse type: a finite number {rule}."
+    return parse
 
 
-def positive_float(text):
-    """An argparse type: a finite number greater than 0."""
-    value = _number(text)
-    if value <= 0:
-        raise argparse.ArgumentTypeError(f"must be above 0; got {text}")
-    return value
-
-
-def nonnegative_float(text):
-    """An argparse type: a finite number of at least 0."""
-    value = _number(text)
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"must be at least 0; got {text}")
-    return value
-
-
-def fraction(text):
-    """An argparse type: a number from 0 to 1."""
-    value = _number(text)
-    if not 0 <= value <= 1:
-        raise argparse.ArgumentTypeError(f"must be between 0 and 1; got {text}")
-    return value
+positive_float = number_type(lambda v: v > 0, "above 0")
+nonnegative_float = number_type(lambda v: v >= 0, "at least 0")
+fraction = number_type(lambda v: 0 <= v <= 1, "between 0 and 1")
 
 
 def n_jobs(text):
     """An argparse type: joblib's ``n_jobs``, a positive integer or -1 (all cores)."""
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an integer; got {text!r}") from None
+    value = _integer(text)
     if value == 0 or value < -1:
         raise argparse.ArgumentTypeError(f"must be a positive integer or -1; got {value}")
     return value

@@ -24,7 +24,15 @@ from ..datasets._formats import POSE_FORMATS, detect_pose_format, table_columns
 from ..deploy._predict_to_file import output_kind, predict_to_file
 from ..pose._coordinates import BOX, INPUT_COORDINATES
 from ..pose._layouts import available_layouts
-from ._common import CommandError, check_model_path, load_model_file, n_jobs, positive_int
+from ._common import (
+    CommandError,
+    check_model_path,
+    load_model_file,
+    n_jobs,
+    number_type,
+    positive_float,
+    positive_int,
+)
 
 __all__ = ["register", "run_predict"]
 
@@ -263,23 +271,7 @@ def _has_txt(path):
     return any(p.suffix.lower() == ".txt" for p in path.rglob("*.txt"))
 
 
-def _between(low, high, what):
-    """An argparse type: a number strictly between ``low`` and ``high``."""
-
-    def parse(text):
-        try:
-            value = float(text)
-        except ValueError:
-            value = float("nan")
-        if not low < value < high:
-            raise argparse.ArgumentTypeError(f"must be {what}; got {text!r}")
-        return value
-
-    return parse
-
-
-_probability = _between(0, 1, "a number between 0 and 1 (exclusive)")
-_positive_float = _between(0, float("inf"), "a positive number")
+_probability = number_type(lambda v: 0 < v < 1, "between 0 and 1 (exclusive)")
 
 
 def add_options(parser):
@@ -303,7 +295,7 @@ def add_options(parser):
     )
     parser.add_argument(
         "--max-distance",
-        type=_positive_float,
+        type=positive_float,
         metavar="D",
         help="linking detections without track ids into tracks: the farthest a pedestrian "
         "moves between frames, in body heights (default: link_tracks')",

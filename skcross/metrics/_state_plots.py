@@ -14,10 +14,10 @@ import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.patches import Patch
 
-from .._classes import CLASSES, format_names
+from .._classes import CLASSES
 from .._docstrings import fill_doc
-from ..pose._layouts import get_layout, keypoint_columns
-from ..pose._rules import missing_keypoints
+from ..pose._input import flatten_pose_array, keypoint_xy
+from ..pose._layouts import get_layout, layout_columns
 from ._tte_plots import _new_axes, state_colors
 
 __all__ = [
@@ -40,37 +40,19 @@ def _colors(states):
 
 def _cube(poses, layout):
     """``poses`` as ``(n, k, 2)`` coordinates, NaN where missing (the rule of
-    :func:`~skcross.pose._rules.missing_keypoints`)."""
+    :func:`~skcross.pose._input.keypoint_xy`)."""
     layout = get_layout(layout)
-    if hasattr(poses, "columns"):
-        with_c = keypoint_columns(layout, confidence=True)
-        xy_names = keypoint_columns(layout)
-        absent = [c for c in xy_names if c not in poses.columns]
-        if absent:
-            raise ValueError(
-                f"The pose table lacks the {layout.name!r} keypoint columns {format_names(absent)}."
-            )
-        xy = np.array(poses[xy_names].to_numpy(dtype=np.float64, na_value=np.nan))
-        xy = xy.reshape(len(poses), -1, 2)
-        conf_names = [c for c in with_c if c.endswith("_c")]
-        confidence = None
-        if all(c in poses.columns for c in conf_names):
-            confidence = poses[conf_names].to_numpy(dtype=np.float64, na_value=np.nan)
-    else:
-        arr = np.asarray(poses, dtype=np.float64)
-        if arr.ndim == 2 and arr.shape[1] in (2, 3) and arr.shape[0] == layout.n_keypoints:
-            arr = arr[None]  # one pose (k, 2|3)
-        elif arr.ndim == 2 and arr.shape[1] in layout.widths():
-            arr = arr.reshape(len(arr), layout.n_keypoints, -1)
-        if arr.ndim != 3 or arr.shape[1] != layout.n_keypoints or arr.shape[2] not in (2, 3):
+    if not hasattr(poses, "columns"):
+        poses = np.atleast_2d(np.asarray(poses, dtype=np.float64))
+        if poses.ndim == 2 and poses.shape[0] == layout.n_keypoints and poses.shape[1] in (2, 3):
+            poses = poses[None]  # one pose (k, 2|3)
+        poses = flatten_pose_array(poses, layout)
+        if poses.ndim != 2:
             raise ValueError(
                 f"Expected poses of layout {layout.name!r} as (k, 2|3), (n, k, 2|3) or "
-                f"(n, k*2|k*3) with k = {layout.n_keypoints}; got shape {np.shape(poses)}."
+                f"(n, k*2|k*3); got shape {poses.shape}."
             )
-        xy = arr[:, :, :2].copy()
-        confidence = arr[:, :, 2] if arr.shape[2] == 3 else None
-    xy[missing_keypoints(xy, confidence)] = np.nan
-    return xy
+    return keypoint_xy(poses, layout_columns(layout))
 
 
 @fill_doc
