@@ -304,11 +304,7 @@ def _file_record(path):
 
 
 def _manifest(records, command):
-    return {
-        "written_by": f"skcross {__version__}",
-        "command": command,
-        "files": records,
-    }
+    return {"written_by": f"skcross {__version__}", "command": command, "files": records}
 
 
 def _dump_json(path, data):

@@ -4,20 +4,9 @@ import sys
 import time
 from pathlib import Path
 
-from .._io import (
-    check_not_an_input,
-    check_output_folder,
-    output_folder,
-    write_figure,
-    write_table,
-)
+from .._io import check_not_an_input, check_output_folder, output_folder, write_figure, write_table
 from .._parallel import capped_n_jobs
-from .._pipelines import (
-    available_models,
-    canonical_model_name,
-    make_model,
-    model_names_text,
-)
+from .._pipelines import available_models, canonical_model_name, make_model, model_names_text
 from ..metrics import format_per_class_report
 from ..model_selection._compare import compare_models
 from ._common import CommandError, int_at_least, n_jobs, nonnegative_int
@@ -34,10 +23,7 @@ __all__ = ["register", "run_compare"]
 # smaller baseline grids, for CI and a first look; the MLP is the paper's own (768x768,
 # 50 epochs, no search)
 _QUICK_FOLDS = 3
-_QUICK_GRIDS = {
-    "svm": {"svm__C": [10.0]},
-    "logreg": {"logreg__C": [1e-3, 1e-2]},
-}
+_QUICK_GRIDS = {"svm": {"svm__C": [10.0]}, "logreg": {"logreg__C": [1e-3, 1e-2]}}
 _FIGURE_METRICS = ("accuracy", "balanced_accuracy")
 
 

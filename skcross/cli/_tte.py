@@ -162,11 +162,7 @@ def _sequences(args, layout):
     check_memory(n * (before + after), f"--n-pedestrians {n}")
     # a different seed from the training set's, so no test pedestrian is a training one
     frames = make_crossing_sequences(
-        n,
-        frames_before=before,
-        frames_after=after,
-        layout=layout,
-        random_state=args.seed + 1,
+        n, frames_before=before, frames_after=after, layout=layout, random_state=args.seed + 1
     )
     _log(f"synthetic sequences: {n} pedestrians, {len(frames):,} frames")
     return frames

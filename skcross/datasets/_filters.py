@@ -159,8 +159,7 @@ def remove_low_confidence(conf, min_mean_confidence, min_keypoint_confidence, re
     if min_mean_confidence is not None:
         low_mean = conf.mean(axis=1) < min_mean_confidence
         report.remove(
-            f"mean confidence of the 9 stable keypoints < {min_mean_confidence:g}",
-            low_mean.sum(),
+            f"mean confidence of the 9 stable keypoints < {min_mean_confidence:g}", low_mean.sum()
         )
         keep &= ~low_mean
     if min_keypoint_confidence is not None:

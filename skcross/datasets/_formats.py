@@ -646,8 +646,5 @@ def _table_video(chunks, video, path, layout, id_columns):
             table[column] = _track_ids(table[column])
     if "person" not in table.columns:
         table["person"] = table.groupby("frame").cumcount()
-    table.attrs = {
-        "layout": layout,
-        "person_is_track": "track" in table.columns,
-    }
+    table.attrs = {"layout": layout, "person_is_track": "track" in table.columns}
     return PoseVideo(str(video), str(path), "table", table=table)

@@ -23,14 +23,7 @@ import numpy as np
 
 from ..pose._layouts import get_layout
 from ..pose._rules import missing_mask
-from ._readers import (
-    _check_finite,
-    _frame_number,
-    _load_json,
-    _table,
-    _track_id,
-    _visible_files,
-)
+from ._readers import _check_finite, _frame_number, _load_json, _table, _track_id, _visible_files
 
 __all__ = ["read_mmpose"]
 

@@ -119,8 +119,4 @@ def report_invalid_poses(reason, on_invalid, row_labels=None):
         raise ValueError(f"{what} Drop them, or pass on_invalid='nan' to emit NaN rows instead.")
     if _REPORTED_BY_CALLER.get():  # the caller has said it once, for all of its data
         return
-    warnings.warn(
-        f"{what} {NAN_ROWS_NOTE}",
-        InvalidPoseWarning,
-        stacklevel=user_stacklevel(),
-    )
+    warnings.warn(f"{what} {NAN_ROWS_NOTE}", InvalidPoseWarning, stacklevel=user_stacklevel())

@@ -47,13 +47,7 @@ from ._estimator_noise import estimate_keypoints
 from ._motion import NC_BEHAVIOURS, sample_arm_style, sample_stance
 from ._skeleton import forward_kinematics, sample_bodies
 
-__all__ = [
-    "render",
-    "sample_heading",
-    "sample_pedestrians",
-    "subset",
-    "walking_velocity",
-]
+__all__ = ["render", "sample_heading", "sample_pedestrians", "subset", "walking_velocity"]
 
 C_HEADING_JITTER_DEG = 25.0
 LONG_HEADING_JITTER_DEG = 30.0
@@ -163,10 +157,7 @@ def sample_pedestrians(rng, labels, *, nc_behaviours=None, max_bearing_deg=None)
     either = np.where(rng.uniform(size=n) < 0.5, -1.0, 1.0)
     lateral = np.select(
         [labels == "C", labels == "LONG"],
-        [
-            rng.uniform(*LATERAL_M["C"], size=n),
-            either * rng.uniform(*LATERAL_M["LONG"], size=n),
-        ],
+        [rng.uniform(*LATERAL_M["C"], size=n), either * rng.uniform(*LATERAL_M["LONG"], size=n)],
         either * rng.uniform(*LATERAL_M["NC"], size=n),
     )
     # the whole body stays in the image: |X| / Z <= (half width - margin) / f

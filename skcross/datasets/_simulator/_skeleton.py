@@ -154,9 +154,7 @@ def sample_bodies(rng, n, *, child_fraction=0.1):
     child = rng.uniform(size=n) < child_fraction
     male = rng.uniform(size=n) < 0.5
     stature = np.where(
-        male,
-        rng.normal(*ADULT_MALE_STATURE, size=n),
-        rng.normal(*ADULT_FEMALE_STATURE, size=n),
+        male, rng.normal(*ADULT_MALE_STATURE, size=n), rng.normal(*ADULT_FEMALE_STATURE, size=n)
     )
     stature = np.where(child, rng.uniform(*CHILD_STATURE, size=n), stature)
     lo, hi = CHILD_STATURE
