@@ -1,48 +1,7 @@
 """JAAD 2.0 annotations joined with pose-estimator output, labelled C / NC / LONG.
 
-JAAD 2.0 layout (``jaad_root``)
--------------------------------
-``annotations/video_XXXX.xml``
-    CVAT XML. ``<track label="pedestrian">`` holds the pedestrians with
-    behaviour annotations (ids ending in ``b``, e.g. ``0_54_239b``); ``ped``
-    and ``people`` tracks are bystanders without behaviour and are ignored.
-    Each ``<box>`` has ``frame``, ``xtl``, ``ytl``, ``xbr``, ``ybr`` (pixels),
-    ``outside`` and ``occluded`` and ``<attribute name=...>`` children:
-    ``id``, ``old_id``, ``action`` (``standing`` | ``walking``), ``cross``
-    (``not-crossing`` | ``crossing``; JAAD's tools also know
-    ``irrelevant``), ``look`` (``not-looking`` | ``looking``), ``nod``,
-    ``hand_gesture``, ``reaction`` (``__undefined__`` | ``clear_path`` |
-    ``speed_up`` | ``slow_down``) and ``occlusion`` (``none`` | ``part`` |
-    ``full``).
-``annotations_attributes/video_XXXX_attributes.xml``
-    ``<ped_attributes><pedestrian id=... motion_direction=...>`` per
-    behaviour-annotated pedestrian, ``motion_direction`` being ``LAT``
-    (lateral to the vehicle), ``LONG`` (along it) or ``n/a``.
-
-Label mappings
---------------
-``"paper"`` (Sec. IV-B of the paper): the paper lists the JAAD 1.0 behaviour
-tags walking, crossing, moving fast/slow, slow down, speed up and clear path
-as C when the pedestrian's motion direction is LAT; in JAAD 2.0 all of them
-are boxes with ``action="walking"`` (speed and clearing the path moved to
-``reaction``, crossing to ``cross``). So, per box:
-
-- ``action="standing"`` -> NC (whatever the motion direction; the paper's
-  "stopped and standing");
-- ``action="walking"`` and ``motion_direction="LAT"`` -> C;
-- ``action="walking"`` and ``motion_direction="LONG"`` -> LONG;
-- anything else (walking with ``motion_direction="n/a"`` or a pedestrian
-  missing from the attributes file, other ``action`` values) is left out
-  and counted.
-
-``"cross"`` (the per-frame ``cross`` attribute):
-
-- ``cross="crossing"`` -> C;
-- otherwise ``action="walking"`` and ``motion_direction="LONG"`` -> LONG;
-- otherwise ``action="standing"`` -> NC;
-- the rest (walking, not crossing, LAT or n/a) is left out and counted.
-
-In both, boxes marked ``outside="1"`` (out of the image) are dropped first.
+JAAD's annotation files, their attributes and the label mappings ``"paper"`` and
+``"cross"`` are described in docs/data.rst (the documentation's *Data* page).
 """
 
 import warnings
@@ -192,15 +151,15 @@ def load_jaad_boxes(jaad_root, *, mapping="paper", videos=None, return_report=Fa
     """Labelled pedestrian boxes of JAAD 2.0, without poses.
 
     Parses ``annotations/video_XXXX.xml`` and
-    ``annotations_attributes/video_XXXX_attributes.xml`` (see the module docs
-    for the attribute values) and applies a label mapping.
+    ``annotations_attributes/video_XXXX_attributes.xml`` (see the documentation's
+    *Data* page, ``docs/data.rst``, for the attribute values) and applies a label mapping.
 
     Parameters
     ----------
     jaad_root : str or Path
         The JAAD folder holding ``annotations/`` and ``annotations_attributes/``.
     mapping : {"paper", "cross"}, default="paper"
-        How JAAD's attributes become C / NC / LONG (module docs).
+        How JAAD's attributes become C / NC / LONG (``docs/data.rst``).
     videos : list of str or int, optional
         Videos to read (``"video_0054"`` or ``54``); default every
         annotation file.
@@ -403,7 +362,7 @@ def load_jaad(
     The steps, each counted in the report:
 
     1. :func:`load_jaad_boxes`: parse the annotations, drop boxes outside
-       the image, apply the label ``mapping`` (module docs);
+       the image, apply the label ``mapping`` (``docs/data.rst``);
     2. drop boxes whose width is not greater than ``min_box_width`` pixels
        (the paper keeps boxes wider than 60 px), then boxes JAAD marks as
        hidden (``drop_occluded``: ``occlusion="full"`` by default; a fully
@@ -435,7 +394,7 @@ def load_jaad(
         like ``"video_0054"``, frame numbers as in JAAD, from 0. The same
         poses give the same table whichever format holds them.
     mapping : {"paper", "cross"}, default="paper"
-        Label mapping (module docs).
+        Label mapping (``docs/data.rst``).
     min_box_width : float or None, default=60
         Keep boxes wider than this (pixels); None keeps all.
     drop_occluded : {"full", "part"} or None, default="full"

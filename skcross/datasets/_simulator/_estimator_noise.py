@@ -2,172 +2,10 @@
 
 An :class:`EstimatorErrorModel` turns the true projected keypoints of a body
 into what an estimator reports: ``x, y, c`` per keypoint, NaN ``x, y`` and
-``c = 0`` where it reports nothing. The presets of :data:`ESTIMATOR_PRESETS`
-are grounded on public figures (sources below); ``"openpose"`` is calibrated
-against the OpenPose poses of PIE set 05 (``tests/data/pie_openpose_set05``),
-``"alphapose"`` against the AlphaPose poses of JAAD's train split (how often
-each keypoint kind is scored below 0.5; ``benchmarks/eval_calibration.py``).
-
-Difficulty and confidence
--------------------------
-Each keypoint gets a *difficulty* ``D``, the sum of
-
-- a per-keypoint base (``EstimatorErrorModel.base_difficulty``: the torso is
-  easy, wrists and feet are hard; for ``"topdown"`` it follows the COCO OKS
-  sigma, so the hips, whose sigma is the largest, are the least reliable);
-- self-occlusion: keypoints on the side turned away from the camera get
-  ``FAR_SIDE_WEIGHT[kp] * max(0, -v)``, ``v`` in ``[-1, 1]`` being how much
-  that side faces the camera (the far arm of a crossing pedestrian is behind
-  the torso); the face gets up to 1.5 more when the pedestrian faces away;
-- scene occlusion from the bottom up (parked cars, kerb-side clutter, the
-  bonnet, the image's bottom border): with probability ``occlusion_rate`` an
-  occluder hides the body up to the ankles, the knees or the hips
-  (``occlusion_reach``), both legs or, for ``one_leg_share`` of them, one leg;
-  every hidden keypoint gets ``occlusion_difficulty`` more;
-- per-pose image quality ``N(0, 0.3)`` (blur, light) plus
-  ``0.4 log(200 / h)`` for a person ``h`` pixels tall (small people are
-  harder), and per-keypoint noise ``N(0, 0.2)``.
-
-From ``D`` follow, consistently:
-
-- the confidence ``c = 0.97 / (1 + exp(2.8 (D - 0.95)))`` (about 0.9 for an
-  easy, visible keypoint, 0.45 at ``D = 1``);
-- a keypoint with ``c < min_confidence`` is missing: confidence 0,
-  coordinates NaN (OpenPose writes ``0, 0, 0``; a top-down model's output is
-  thresholded by its user, commonly at 0.3);
-- the position error, Gaussian per axis with standard deviation
-  ``noise * jitter * sigma_k * s * exp(0.9 max(D, 0))``: ``sigma_k`` is the
-  COCO OKS sigma of the keypoint (:data:`OKS_SIGMAS`), the standard deviation
-  of human annotators' error relative to the object scale ``s``, the square
-  root of the person's segmented area (``s = 0.45 h``, a standing
-  pedestrian's silhouette covering about 0.2 h^2); ``jitter = 1`` is as
-  precise as a COCO annotator on an easy keypoint (``D <= 0``), and the
-  harder a keypoint (occluded, far side, blurred, small), the lower its
-  confidence and the larger its error. ``jitter`` is 0.25 for ``"clean"``
-  (1.8 px on the neck of a 200 px person, as before). For ``"openpose"`` it
-  is 0.1, calibrated on PIE set 05: there the two shoulders' heights differ
-  by a 10-90 % range of 0.046 of the neck-to-ankle span, which 0.1 gives
-  (0.6, assumed before, gave 0.24: five times the real spread). For
-  ``"topdown"`` it is 0.16, which gives the shoulders the same spread
-  (its shoulders' base difficulty is lower): assumed as precise as
-  OpenPose, no public per-joint pixel errors of top-down models on
-  pedestrians;
-- OpenPose's neck (``neck_at_shoulders``) is the midpoint of its reported
-  shoulders plus half its own error, since OpenPose learnt the neck from
-  COCO, where it is the shoulders' midpoint: in PIE the shoulders' mean
-  height is the neck's to a 10-90 % range of 0.007 of the span;
-- with probability ``gross_error_rate`` a keypoint is a gross error,
-  displaced by ``noise`` times 10-25 % of ``h``, confidence 0.3-0.6;
-- left/right swaps (Ronchi and Perona's "inversion" errors): the legs (hips
-  excepted) swap with probability ``0.02 + 0.05 |v|`` (side views, where the
-  legs overlap) and the whole body with probability 0.01, both times
-  ``min(noise, 1)``; swapped keypoints lose 10-40 % of their confidence.
-
-How misses go together
-----------------------
-``parsing="tree"`` is OpenPose's bottom-up grouping: part affinity fields
-attach each limb to the person from the neck outward, so a keypoint whose
-parent is missing cannot be attached and is missing too (wrist <- elbow <-
-shoulder <- neck, ankle <- knee <- hip <- neck, feet <- ankle, eye <- nose <-
-neck). In the PIE record not one of 271 poses missing a right knee has its
-right ankle, nor one of 936 missing a right elbow its wrist.
-``parsing="independent"`` is a top-down model: one heatmap per keypoint in
-the person's box, each thresholded on its own. With ``coco17_midpoints``
-(the ``"topdown"`` preset) a layout's neck (and BODY_25's ``mid_hip``), which
-COCO-17 does not predict, is the midpoint of the shoulders (hips), present
-when both are, with the smaller confidence, as converters write it.
-
-Whole-skeleton misses: with probability ``skeleton_miss_rate`` the estimator
-finds no skeleton for the pedestrian at all (every keypoint missing).
-
-Calibration
------------
-The ``"openpose"`` preset's base difficulties of the neck, shoulders, hips,
-knees and ankles and its occluder (rate 0.24; reaching the ankles, knees or
-hips with probabilities 0.28 / 0.52 / 0.20; one leg only for 42 %) were set
-by hand to match the PIE record, its joint statistics as well as its
-marginals; its ``jitter`` and the body proportions were then set to match the
-shapes of the real poses. The base difficulties of the nose, eyes, ears,
-elbows and wrists were then set, by bisection, to PIE's presence of each
-kind (left and right averaged: the record's pedestrians turn one side to the
-camera more often), the far wrist's extra difficulty (``FAR_SIDE_WEIGHT``,
-1.3 before, which lost the far wrist of 64 % of the poses) to PIE's share
-of poses with one wrist; the other view-dependent patterns follow without
-being fitted (second table). Measured on 8,000 synthetic poses (seed 0) against the 1,750
-real ones (re-measured after the body and stance were calibrated on real JAAD poses,
-``benchmarks/eval_calibration.py``: the presences moved by 0.01 at most):
-
-=========================  ===========  ===========  ===========
-statistic                  PIE (real)   openpose     topdown
-=========================  ===========  ===========  ===========
-neck present               0.998        1.000        0.953
-shoulders present          0.97 / 0.97  0.98 / 0.98  0.97 / 0.98
-hips present               0.96 / 0.96  0.96 / 0.96  0.71 / 0.71
-knees present              0.85 / 0.86  0.86 / 0.86  0.81 / 0.81
-ankles present             0.78 / 0.80  0.81 / 0.80  0.74 / 0.74
-all nine present           0.718        0.724        0.452
-P(knee miss | ankle miss)  0.69 / 0.71  0.73 / 0.73  0.60 / 0.61
-P(hip miss | knee miss)    0.26         0.29         0.63
-both ankles missing        0.161        0.142        0.149
-P(l ankle | r ankle miss)  0.72         0.74         0.57
-skeletons not found        0.18 (JAAD)  0.186        0.084
-hips below the neck        0.413        0.414        0.414
-knees below the neck       0.713        0.713        0.713
-shoulder height diff.      0.046        0.044        0.042
-neck vs shoulders          0.007        0.006        0.000
-=========================  ===========  ===========  ===========
-
-The other keypoints, the ``"openpose"`` preset on 40,000 poses (seed 0;
-the face is found by where the pedestrian faces, a trait of the pedestrian,
-so it needs more poses to settle). Before this calibration the preset used
-the clean difficulties and found, e.g., 0.96 of the noses and 0.97 of the
-elbows:
-
-=========================  ===========  ===========
-statistic                  PIE (real)   openpose
-=========================  ===========  ===========
-nose present               0.71         0.70
-eyes present (mean)        0.52         0.51
-ears present (mean)        0.58         0.57
-elbows present (mean)      0.62         0.61
-wrists present (mean)      0.49         0.48
-both eyes / one eye        0.32 / 0.41  0.34 / 0.33
-both ears / one ear        0.25 / 0.67  0.24 / 0.66
-both elbows / one elbow    0.36 / 0.51  0.32 / 0.59
-both wrists / one wrist    0.23 / 0.53  0.21 / 0.55
-both ears, no nose         0.15         0.08
-=========================  ===========  ===========
-
-The last four rows of the first table are shapes of the complete poses, in units of the
-neck-to-ankle span: the median height of the hips' and knees' midpoints
-below the neck (where estimators mark them; ``_skeleton`` places its
-keypoints accordingly), and the 10-90 % range of the right shoulder's
-height minus the left's (the keypoint jitter, plus a little body tilt) and
-of the shoulders' mean height minus the neck's.
-
-(``"topdown"`` with ``require_neck=False``: its neck is the shoulders'
-midpoint. ``"topdown"`` has no real record here; it follows the OKS sigmas
-and the published observations below.)
-
-Sources
--------
-- COCO keypoint OKS sigmas (cocodataset.org, keypoint evaluation; the
-  ``sigmas`` of pycocotools' ``COCOeval``): nose .026, eyes .025, ears .035,
-  shoulders .079, elbows .072, wrists .062, hips .107, knees .087, ankles
-  .089.
-- OpenPose on PIE set 05 (PedestrianActionBenchmark release, Kotseruba,
-  MIT licence; 1,750 detected poses): presence of neck 0.998, shoulders 0.97,
-  hips 0.96, knees 0.85 / 0.86, ankles 0.78 / 0.80; 72 % have all nine stable
-  keypoints; lower-body misses run from the feet up (P(knee missing | ankle
-  missing) = 0.70, both ankles missing 16 %).
-- OpenPose BODY_25 on a JAAD test subset: about 18 % of the pedestrians'
-  skeletons are not detected at all (the ``"openpose"`` skeleton miss rate).
-- Top-down COCO-17 models with thresholded confidences (MMPose, YOLO-pose):
-  hips are the least reliable joint and most pedestrian poses miss at least
-  one stable keypoint (skcross issue 10). Their skeleton miss rate is the
-  person detector's, assumed 8 % here (no public pedestrian figure).
-- Ronchi and Perona, "Benchmarking and Error Diagnosis in Multi-Instance Pose
-  Estimation", ICCV 2017: the error taxonomy (jitter, inversion, swap, miss).
+``c = 0`` where it reports nothing. The model (difficulty, confidence, position
+error, how misses go together), the calibration of :data:`ESTIMATOR_PRESETS` on
+PIE's OpenPose and JAAD's AlphaPose poses (``benchmarks/eval_calibration.py``) and
+its sources are in docs/data.rst (the documentation's *Data* page).
 """
 
 from dataclasses import dataclass, field, replace
@@ -229,8 +67,8 @@ class EstimatorErrorModel:
 
     The presets are in :data:`ESTIMATOR_PRESETS`; build your own to explore,
     e.g. ``dataclasses.replace(ESTIMATOR_PRESETS["openpose"],
-    skeleton_miss_rate=0.0)``. The module docs of
-    ``skcross.datasets._simulator._estimator_noise`` give the model and its sources.
+    skeleton_miss_rate=0.0)``. The documentation's *Data* page
+    (``docs/data.rst``) gives the model, its calibration and its sources.
 
     Parameters
     ----------

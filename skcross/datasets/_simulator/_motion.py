@@ -1,55 +1,8 @@
 """Walking and standing postures for the synthetic pedestrians.
 
-Walking follows a gait cycle: the phase ``0 <= phase < 1`` starts at right
-heel strike and the left leg runs half a cycle behind. The sagittal thigh,
-knee and ankle angles are the normal-gait curves of Winter, *The
-Biomechanics and Motor Control of Human Gait* (1991), tabulated at 1.35 m/s
-every 5-10 % of the cycle and interpolated periodically:
-
-- thigh from +22 degrees at heel strike to -11 at 55 %, scaled with the
-  step length (speed) and by :data:`THIGH_EXCURSION`, so the swing leg
-  passes the stance leg near 20 % and 70 % (legs together, the paper's
-  B1/B2/B9 failure cases);
-- knee: a loading bump of 16 degrees at 20 %, up to 59 degrees in swing at
-  70 %; ankle: plantar flexion of 16 degrees at toe-off; both scaled by
-  ``KNEE_FLEXION * (v / 1.35) ** 0.4``;
-- the legs slope inward by :data:`WALK_ABDUCTION_DEG` (3 degrees), so the
-  feet land close to the line of progression;
-- arms swing in counter-phase to the legs, ``(4 + 12 v / 1.35)`` degrees,
-  elbows bent 22 degrees (:data:`RELAXED_ELBOW_DEG`) and flexing more as the
-  arm comes forward; the pelvis yaws by 4 degrees and
-  the shoulders counter-rotate; the trunk leans forward ``2 + 4 (v / 1.35 -
-  1)`` degrees and the pelvis shifts over the stance foot.
-
-Step length grows with speed and size, ``step = 0.415 H (v / 1.35)^0.55``
-metres, and cadence is ``v / step`` steps per second (about 1.9 steps/s at
-1.35 m/s for a 1.70 m adult).
-
-Standing (NC) comes in four behaviours, with the probabilities of
-:data:`NC_BEHAVIOURS`:
-
-``"still"``
-    both feet planted, closer together than the hips (0 to 4 degrees of
-    adduction per leg, :data:`STILL_ABDUCTION_DEG`), each thigh ``N(0,
-    2.5)`` degrees forward (one foot a little ahead), weight on one leg
-    with the other knee relaxed up to 10 degrees (contrapposto) half of the
-    time, pelvis shifted toward the loaded leg, small sway of trunk and
-    pelvis;
-``"pacing"``
-    pacing in place or shifting the feet: a gait cycle at 15-45 % of the
-    walking thigh amplitude, knees lifting at 40-75 % (the paper's B6);
-``"ready"``
-    a ready-to-walk stance: one foot 10-22 degrees forward, the other 3-12
-    degrees back with its heel lifting, trunk leaning 3-10 degrees forward
-    (the paper's B5);
-``"shifting"``
-    unbalanced: weight on one leg, the other foot lifted or set aside
-    (knee 10-35 degrees, abduction up to 12 degrees).
-
-Arms: hanging (60 %), one arm bent holding a phone or bag (elbow 60-110
-degrees; 30 %), or both hands in front (10 %), walking or standing. The
-head turns toward the camera (JAAD's "looking") with a probability given
-by the caller.
+The gait cycle (Winter's normal-gait curves), step length and cadence, the four
+standing behaviours and the arms are described, with their ranges, in docs/data.rst
+(the documentation's *Data* page).
 """
 
 import numpy as np

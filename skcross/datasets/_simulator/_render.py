@@ -4,38 +4,8 @@ Shared by :func:`make_crossing_poses` and :func:`make_crossing_sequences`:
 per-pedestrian sampling of who they are and where they stand, and the chain
 posture -> 3-D keypoints -> ground frame -> pixels -> estimator output.
 
-Scene ranges (all uniform unless stated):
-
-- state and heading (degrees, see :mod:`._camera` for the convention):
-  C walks laterally, ``+-90 + U(-25, 25)`` (left or right with equal
-  probability); LONG walks along the road, ``0`` (away) or ``180``
-  (toward) ``+ U(-30, 30)``: obliquely rather than exactly along the
-  camera axis, as pedestrians do on curved or angled sidewalks, on
-  diagonal paths across a square and whenever the vehicle is turning or
-  stands at an angle to the road at an intersection (JAAD's LONG poses are
-  mostly filmed there); NC stands facing any direction, mostly the way
-  JAAD's standing pedestrians do, waiting at the kerb (``NC_FACING``):
-  70 % face the road they are about to cross (``+-90 + U(-30, 30)``), 10 %
-  face the oncoming vehicle (``180 + U(-30, 30)``) and 20 % face
-  ``U(0, 360)``. Each frame adds a heading wobble ``N(0, 3)``.
-- walking speed ``U(0.7, 1.8)`` m/s (slow walkers to brisk walkers).
-- distance: chosen so the person is ``h`` pixels tall, ``h`` log-uniform in
-  ``[150, 500]`` (the paper keeps boxes wider than 60 px), but far enough
-  that the feet are at most ``FEET_BELOW_CENTRE_PX`` (480) below the image
-  centre; each frame moves the pedestrian along the line of sight by a
-  factor ``exp(N(0, 0.08))``. Keypoints that fall outside the image are
-  reported missing.
-- lateral offset from the camera axis, metres: C ``U(-6, 6)`` (in the
-  road), LONG ``+-U(1.5, 6)`` (on the sidewalks next to the vehicle), NC
-  ``+-U(1.5, 7)``; then limited so the whole body is in the image: the
-  bearing ``atan(|X| / Z)`` at most ``atan((960 - 0.3 h) / f)`` (the image
-  edge less half a body width and a margin), 33-47 degrees depending on the
-  focal length ``f``. A pedestrian on the sidewalk close to the vehicle is
-  thus seen at a large bearing, so a LONG walker shows the camera much of
-  their side, not only their front or back: on real poses a model trained
-  on LONG walkers seen square-on along the axis reads such walkers as C.
-- 10 % children; a standing or walking pedestrian looks toward the camera
-  (head turned up to 70 degrees) in 30 % of the frames.
+The scene's ranges (state and heading, speed, distance, lateral offset, children,
+looking) are in docs/data.rst (the documentation's *Data* page).
 """
 
 from numbers import Real
