@@ -189,7 +189,7 @@ def compare_models(
     cv_seed, inner_seed = (int(s) for s in rng.randint(np.iinfo(np.int32).max, size=2))
     splits = _outer_splits(cv, X, y, groups, cv_seed)
     _check_training_parts(splits, y, labels)
-    inner = _inner_splitter(inner_cv, groups, inner_seed)
+    inner = _splitter(inner_cv, groups, inner_seed)
     if any(len(ParameterGrid(grid)) > 1 for grid in grids.values()):
         _check_inner_groups(inner, splits, groups)
     reported = _report_unusable_poses(estimators, grids, X)
@@ -299,11 +299,7 @@ def _as_class_array(y):
 
 def _outer_splits(cv, X, y, groups, seed):
     if cv is None or isinstance(cv, int):
-        n_splits = 5 if cv is None else cv
-        if groups is not None:
-            cv = StratifiedGroupKFold(n_splits, shuffle=True, random_state=seed)
-        else:
-            cv = StratifiedKFold(n_splits, shuffle=True, random_state=seed)
+        cv = _splitter(5 if cv is None else cv, groups, seed)
     if groups is not None and hasattr(cv, "get_n_splits"):
         n_splits = cv.get_n_splits(X, y, groups)
         n_groups = len(np.unique(groups))
@@ -349,12 +345,14 @@ def _check_training_parts(splits, y, labels):
             )
 
 
-def _inner_splitter(inner_cv, groups, seed):
-    if not isinstance(inner_cv, int):
-        return inner_cv
+def _splitter(cv, groups, seed):
+    """``cv`` folds, shuffled with ``seed``: grouped by pedestrian when there are groups;
+    a splitter given is kept."""
+    if not isinstance(cv, int):
+        return cv
     if groups is not None:
-        return StratifiedGroupKFold(inner_cv, shuffle=True, random_state=seed)
-    return StratifiedKFold(inner_cv, shuffle=True, random_state=seed)
+        return StratifiedGroupKFold(cv, shuffle=True, random_state=seed)
+    return StratifiedKFold(cv, shuffle=True, random_state=seed)
 
 
 def _check_inner_groups(inner, splits, groups):
@@ -466,11 +464,8 @@ def _fit_and_score(
             search.fit(
                 X_train, y_train, groups=None if groups is None else _safe_indexing(groups, train)
             )
-            fitted, best_params, inner_score = (
-                search.best_estimator_,
-                search.best_params_,
-                search.best_score_,
-            )
+            fitted, best_params = search.best_estimator_, search.best_params_
+            inner_score = search.best_score_
         fit_time = time.perf_counter() - start
         start = time.perf_counter()
         y_pred = _as_class_array(np.asarray(fitted.predict(X_test), dtype=object))
@@ -535,17 +530,8 @@ def _collect(outcomes, y, labels, reference, models):
     for name, fold, test, outcome in outcomes:
         scores += [(name, fold, metric, value) for metric, value in outcome["metrics"].items()]
         params.append((name, fold, outcome["best_params"], outcome["inner_score"]))
-        predictions.append(
-            pd.DataFrame(
-                {
-                    "model": name,
-                    "fold": fold,
-                    "sample": test,
-                    "y_true": y[test],
-                    "y_pred": outcome["y_pred"],
-                }
-            )
-        )
+        columns = {"sample": test, "y_true": y[test], "y_pred": outcome["y_pred"]}
+        predictions.append(pd.DataFrame({"model": name, "fold": fold, **columns}))
     return ComparisonResult(
         scores=pd.DataFrame(scores, columns=["model", "fold", "metric", "value"]),
         best_params=pd.DataFrame(params, columns=["model", "fold", "params", "inner_score"]),
