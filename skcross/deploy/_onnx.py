@@ -185,16 +185,7 @@ def _origin_missing(graph, xy, n_keypoints, conf_columns):
     if only is not None and not only.any():
         return xy
     zero = graph.const(np.float64(0.0))
-    x_zero, y_zero = (
-        graph.node(
-            "Equal",
-            [
-                graph.node("Gather", [xy, graph.const(np.arange(i, 2 * n_keypoints, 2))], axis=1),
-                zero,
-            ],
-        )
-        for i in (0, 1)
-    )
+    x_zero, y_zero = (graph.node("Equal", [graph.axis(xy, i, n_keypoints), zero]) for i in (0, 1))
     origin = graph.node("And", [x_zero, y_zero])  # (N, k)
     if only is not None:  # a keypoint with a confidence: the confidence decides
         origin = graph.node("And", [origin, graph.const(only)])
@@ -209,13 +200,8 @@ def _range(graph, values):
     nan = graph.node("IsNaN", [values])
     high = graph.node("Where", [nan, graph.const(np.float64(-np.inf)), values])
     low = graph.node("Where", [nan, graph.const(np.float64(np.inf)), values])
-    return graph.node(
-        "Sub",
-        [
-            graph.node("ReduceMax", [high], axes=[1], keepdims=1),
-            graph.node("ReduceMin", [low], axes=[1], keepdims=1),
-        ],
-    )
+    top = graph.node("ReduceMax", [high], axes=[1], keepdims=1)
+    return graph.node("Sub", [top, graph.node("ReduceMin", [low], axes=[1], keepdims=1)])
 
 
 def _body_scale(graph, xy):
@@ -245,10 +231,7 @@ def _normalize(graph, xy, parts, rows):
     scale; rows of unusable poses all NaN; and the ``(N, 1)`` usable mask
     (:func:`~skcross.pose._rules.unusable_reason`)."""
     n_keypoints = _N_STABLE
-    xs, ys = (
-        graph.node("Gather", [xy, graph.const(np.arange(axis, 2 * n_keypoints, 2))], axis=1)
-        for axis in (0, 1)
-    )
+    xs, ys = (graph.axis(xy, axis, n_keypoints) for axis in (0, 1))
     height, width = _range(graph, ys), _range(graph, xs)
     # keypoints with both coordinates present, (N, 1)
     missing = graph.node("Or", [graph.node("IsNaN", [xs]), graph.node("IsNaN", [ys])])
@@ -264,27 +247,19 @@ def _normalize(graph, xy, parts, rows):
     else:
         size = height
     neck = graph.slice(xy, 0, 2)
-    neck_nan = graph.node(
-        "IsNaN", [graph.node("Add", [graph.slice(neck, 0, 1), graph.slice(neck, 1, 2)])]
-    )  # x + y is NaN when either is (inputs are finite or NaN)
+    # x + y is NaN when either is (inputs are finite or NaN)
+    neck_nan = graph.node("IsNaN", [graph.node("ReduceSum", [neck, graph.const(np.array([1]))])])
     if parts.center == "neck_or_hips":
         a, b = HIPS
-        mid_hip = graph.node(
-            "Mul",
-            [
-                graph.node(
-                    "Add", [graph.slice(xy, 2 * a, 2 * a + 2), graph.slice(xy, 2 * b, 2 * b + 2)]
-                ),
-                graph.const(np.float64(0.5)),
-            ],
-        )
+        hips = graph.node("Add", [graph.slice(xy, 2 * i, 2 * i + 2) for i in (a, b)])
+        mid_hip = graph.node("Mul", [hips, graph.const(np.float64(0.5))])
         # mid-hip moved up by TORSO_OFFSET times the scale
         offset = graph.node("Mul", [graph.const(np.float64(TORSO_OFFSET)), size])
         estimate_y = graph.node("Sub", [graph.slice(mid_hip, 1, 2), offset])
         estimate = graph.node("Concat", [graph.slice(mid_hip, 0, 1), estimate_y], axis=1)
         neck = graph.node("Where", [neck_nan, estimate, neck])
         neck_nan = graph.node(
-            "IsNaN", [graph.node("Add", [graph.slice(neck, 0, 1), graph.slice(neck, 1, 2)])]
+            "IsNaN", [graph.node("ReduceSum", [neck, graph.const(np.array([1]))])]
         )
     min_height = graph.node("Mul", [graph.const(np.float64(MIN_HEIGHT_RATIO)), width])
     checks = [
@@ -335,9 +310,7 @@ def _missing_indicator(graph, features, parts):
     if not parts.missing_indicator:
         return features
     nan = graph.node("IsNaN", [features])
-    x_nan = graph.node("Gather", [nan, graph.const(np.arange(0, 2 * _N_STABLE, 2))], axis=1)
-    y_nan = graph.node("Gather", [nan, graph.const(np.arange(1, 2 * _N_STABLE, 2))], axis=1)
-    missing = graph.node("Or", [x_nan, y_nan])
+    missing = graph.node("Or", [graph.axis(nan, 0, _N_STABLE), graph.axis(nan, 1, _N_STABLE)])
     pairs = graph.node("Gather", [missing, graph.const(np.repeat(np.arange(_N_STABLE), 2))], axis=1)
     zeroed = graph.node("Where", [pairs, graph.const(np.float64(0.0)), features])
     indicator = graph.node("Cast", [missing], to=_DOUBLE)
@@ -432,6 +405,10 @@ class _GraphBuilder:
         output = output or self._name(op.lower())
         self.nodes.append(self._helper.make_node(op, inputs, [output], **attributes))
         return output
+
+    def axis(self, xy, axis, n_keypoints):
+        """The x (``axis`` 0) or y (1) columns of an ``(N, 2 * n_keypoints)`` tensor."""
+        return self.node("Gather", [xy, self.const(np.arange(axis, 2 * n_keypoints, 2))], axis=1)
 
     def slice(self, x, start, stop):
         """Columns ``start:stop`` of a 2-D tensor."""
