@@ -14,7 +14,6 @@ The table is written atomically with a sidecar ``<out>.manifest.json``
 
 from pathlib import Path
 
-from .._classes import CLASSES
 from .._io import check_not_an_input, check_output_file, write_data_table
 from .._memory import check_memory
 from ..datasets._jaad import MAPPINGS
@@ -34,13 +33,6 @@ _DEFAULT_SYNTHETIC = 12_756
 # what load_jaad reads under its root
 _JAAD_FOLDERS = ("annotations", "annotations_attributes")
 _FEWER = "ask for fewer, or write several tables with different --seed"
-
-
-def _counts(labels):
-    import pandas as pd
-
-    counts = pd.Series(labels).value_counts()
-    return ", ".join(f"{k} {int(counts.get(k, 0))}" for k in CLASSES)
 
 
 def _synth(args):
@@ -63,8 +55,11 @@ def _synth(args):
             bunch = make_crossing_poses(args.n, as_frame=True, random_state=args.seed, **kw)
         table = bunch.frame
         what = f"{len(table)} poses of {table.ped_id.nunique()} pedestrians"
+    from ..datasets._filters import label_counts
+
     write_data_table(table, args.out, command=args.command_line)
-    print(f"wrote {what} ({_counts(table.label)}) to {args.out}")
+    counts = ", ".join(f"{k} {n}" for k, n in label_counts(table.label).items())
+    print(f"wrote {what} ({counts}) to {args.out}")
     return 0
 
 

@@ -1,28 +1,8 @@
 """Which pose-estimator format a path holds, and reading it whole or one video at a time.
 
-Formats (:data:`POSE_FORMATS`):
-
-- ``"openpose"``: a folder (or file) of OpenPose ``*_keypoints.json``
-  (:func:`read_openpose`);
-- ``"alphapose"``: an AlphaPose results JSON (:func:`read_alphapose`);
-- ``"mmpose"``: an MMPose predictions JSON, or a folder of them (one per
-  image, as ``MMPoseInferencer``'s ``pred_out_dir`` holds; :func:`read_mmpose`);
-- ``"ultralytics"``: YOLO-pose ``save_txt`` text files or ``to_csv`` CSV
-  files, a folder or one file (:func:`read_ultralytics`);
-- ``"table"``: a tidy CSV or Parquet file (or a folder of Parquet files) with
-  ``<kp>_x, <kp>_y[, <kp>_c]`` columns of one layout (MMPose / ultralytics
-  spellings such as ``left_shoulder_x``, ``left_shoulder_score`` too, read
-  as the API reads them), a ``frame`` column
-  and optionally ``video``, ``person``, ``track`` and box columns
-  (``xtl, ytl, xbr, ybr``); ``frame`` and ``person`` hold integers, ``track``
-  and ``ped_id`` (the pedestrian ids of ``skcross data jaad`` / ``data synth
-  --sequences`` tables) identifiers (integers or text such as PIE's
-  ``"5_1_1731"``, read as written; none missing in the one that gives the
-  tracks),
-  the keypoint and box columns numbers or nothing (anything else is an error
-  naming the file, the column and the rows).
-
-Detection looks at names and the first bytes of a file only.
+The formats (:data:`POSE_FORMATS`: ``"openpose"``, ``"alphapose"``, ``"mmpose"``,
+``"ultralytics"``, ``"table"``) and what each holds are the table of docs/cli.rst
+(``skcross predict``). Detection looks at names and the first bytes of a file only.
 """
 
 from dataclasses import dataclass, field

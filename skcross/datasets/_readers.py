@@ -1,26 +1,10 @@
 """Read pose-estimator output into tidy pose tables.
 
-Both readers return a DataFrame with one row per detected person and frame:
-``video``, ``frame``, ``person`` (and ``score`` for AlphaPose), then
-``<kp>_x, <kp>_y, <kp>_c`` for every keypoint of the file's layout, in layout
-order (:func:`skcross.keypoint_columns` with ``confidence=True``). A keypoint
-the estimator did not find (confidence 0) has NaN coordinates. The layout's
-name is in ``df.attrs["layout"]`` and the frames that were read, with or
-without people, in ``df.attrs["frames"]`` (a sorted tuple of ``(video, frame)``
-pairs whose deep copy is itself, so that pandas' copy of ``attrs`` on every
-operation costs nothing), so a consumer can tell a frame without people from
-a frame never processed.
-OpenPose person entries with an empty ``pose_keypoints_2d`` (a run without the
-body model) are skipped with a warning and counted in ``df.attrs["empty_poses"]``.
-Convert to another layout with :func:`skcross.convert_layout`.
-
-Nothing is read twice: a (video, frame) found in two OpenPose files (two
-copies of a run under the searched folder) and a person repeated within one
-frame (:func:`_table`'s rule, for the AlphaPose, MMPose and ultralytics
-readers alike) are errors naming both sources, never merged. Track ids are
-integers (:func:`_track_id`), frame numbers fit int64 (:func:`_frame_number`)
-and keypoints are finite (:func:`_check_finite`), by one rule each for every
-reader. Every error names the file and, inside it, the person or detection.
+The tables every reader returns (columns, ``attrs["layout"]``, ``attrs["frames"]``,
+``attrs["empty_poses"]``) and the rules they share (nothing read twice, integer track
+ids, frame numbers that fit int64, finite keypoints) are in docs/data.rst (the
+documentation's *Data* page); :func:`_table`, :func:`_track_id`, :func:`_frame_number`
+and :func:`_check_finite` hold the rules.
 """
 
 import json
@@ -254,8 +238,8 @@ def read_openpose(dir_or_files, *, layout=None):
     -------
     DataFrame
         ``video``, ``frame``, ``person`` (index in the file's ``people``),
-        then the layout's ``<kp>_x, <kp>_y, <kp>_c`` columns; see the module
-        docs for ``attrs``.
+        then the layout's ``<kp>_x, <kp>_y, <kp>_c`` columns; ``attrs`` as the
+        documentation's *Data* page (``docs/data.rst``) says.
 
     Raises
     ------
@@ -365,8 +349,8 @@ def read_alphapose(path, *, video=None, layout=None):
     DataFrame
         ``video``, ``frame``, ``person`` (the detection's ``idx`` when
         present, else its rank within the image), ``score``, then the
-        layout's ``<kp>_x, <kp>_y, <kp>_c`` columns; see the module docs
-        for ``attrs``.
+        layout's ``<kp>_x, <kp>_y, <kp>_c`` columns; ``attrs`` as
+        ``docs/data.rst`` says.
 
     Raises
     ------
