@@ -18,7 +18,7 @@ from .._classes import CLASSES
 from .._docstrings import fill_doc
 from ..pose._input import flatten_pose_array, keypoint_xy
 from ..pose._layouts import get_layout, layout_columns
-from ._tte_plots import _new_axes, state_colors
+from ._tte_plots import _legend_outside, _new_axes, state_colors
 
 __all__ = [
     "frame_image_path",
@@ -223,13 +223,7 @@ def plot_track_states(result, *, labels=None, ax=None):
     ax.set_xlabel("frame")
     handles = [Patch(color=colors[s], label=s) for s in states if s in colors]
     handles.append(Patch(facecolor="white", edgecolor="0.5", label="no state"))
-    ax.legend(
-        handles=handles,
-        loc="upper left",
-        bbox_to_anchor=(1.0, 1.0),
-        frameon=False,
-        fontsize="small",
-    )
+    _legend_outside(ax, handles)
     return ax
 
 
@@ -446,5 +440,5 @@ def plot_state_summary(results, *, ax=None, max_tracks=40):
     n_all = keys.nunique()
     shown = f"{len(shares)} of {n_all} tracks" if n_all > len(shares) else f"{n_all} tracks"
     ax.set_title(f"{len(table):,} poses, {shown}")
-    ax.legend(loc="upper left", bbox_to_anchor=(1.0, 1.0), frameon=False, fontsize="small")
+    _legend_outside(ax)
     return ax

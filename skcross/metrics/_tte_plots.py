@@ -66,6 +66,14 @@ def _new_axes(ax, figsize):
     return ax
 
 
+def _legend_outside(ax, handles=None, fontsize="small"):
+    """The legend right of the axes, without a frame."""
+    kwargs = {} if handles is None else {"handles": handles}
+    ax.legend(
+        loc="upper left", bbox_to_anchor=(1.0, 1.0), frameon=False, fontsize=fontsize, **kwargs
+    )
+
+
 @fill_doc
 def plot_rf_histogram(report, *, ax=None):
     """Histogram of response frames, like the paper's Fig. 7.
@@ -270,11 +278,5 @@ def plot_tte_sequence(report, transition=None, *, show_poses="auto", ax=None):
         fontsize=9,
     )
     ax.set_xlabel("frame offset from the TTEF", fontsize=8)
-    ax.legend(
-        handles=[Patch(color=c, label=str(s)) for s, c in colors.items()],
-        fontsize=7,
-        loc="upper left",
-        bbox_to_anchor=(1.0, 1.0),
-        frameon=False,
-    )
+    _legend_outside(ax, [Patch(color=c, label=str(s)) for s, c in colors.items()], fontsize=7)
     return ax
