@@ -193,25 +193,32 @@ def _visible_files(folder, pattern, suffixes=None):
     return files, len(hidden)
 
 
-def _openpose_files(dir_or_files):
-    if isinstance(dir_or_files, (str, Path)):
-        path = Path(dir_or_files)
-        if not path.exists():
-            raise FileNotFoundError(f"OpenPose output not found: {path}")
-        if path.is_dir():
-            files, hidden = _visible_files(path, "*_keypoints.json")
-            if not files:
-                raise FileNotFoundError(
-                    f"No *_keypoints.json files under {path}"
-                    + (f" (only {hidden} hidden ones, skipped)" if hidden else "")
-                )
-            return files
+def _input_files(dir_or_files, pattern, missing, empty, suffixes=None):
+    """The files a reader reads: one file, the files given, or the visible files of a
+    folder matching ``pattern`` (and ``suffixes``); ``missing`` begins the error for a
+    path that is not there, ``empty`` the one for a folder without such files."""
+    if not isinstance(dir_or_files, (str, Path)):  # several files
+        files = [Path(f) for f in dir_or_files]
+        for f in files:
+            if not f.is_file():
+                raise FileNotFoundError(f"{missing}: {f}")
+        return files
+    path = Path(dir_or_files)
+    if not path.exists():
+        raise FileNotFoundError(f"{missing}: {path}")
+    if path.is_file():
         return [path]
-    files = [Path(f) for f in dir_or_files]
-    for f in files:
-        if not f.is_file():
-            raise FileNotFoundError(f"OpenPose file not found: {f}")
+    files, hidden = _visible_files(path, pattern, suffixes)
+    if not files:
+        skipped = f" (only {hidden} hidden ones, skipped)" if hidden else ""
+        raise FileNotFoundError(f"{empty} under {path}{skipped}")
     return files
+
+
+def _openpose_files(dir_or_files):
+    return _input_files(
+        dir_or_files, "*_keypoints.json", "OpenPose output not found", "No *_keypoints.json files"
+    )
 
 
 def read_openpose(dir_or_files, *, layout=None):

@@ -17,14 +17,13 @@ Two ways ultralytics saves pose results, both COCO-17:
 
 import ast
 import re
-from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
 from ..pose._layouts import get_layout
 from ._mmpose import BOX_COLUMNS
-from ._readers import _check_finite, _table, _track_id, _visible_files
+from ._readers import _check_finite, _input_files, _table, _track_id
 
 __all__ = ["read_ultralytics"]
 
@@ -125,24 +124,8 @@ def read_ultralytics(path, *, image_size=None, video=None, save_conf=None):
 
 
 def _files(path):
-    if not isinstance(path, (str, Path)):  # several files
-        files = [Path(f) for f in path]
-        for f in files:
-            if not f.is_file():
-                raise FileNotFoundError(f"ultralytics results not found: {f}")
-        return files
-    path = Path(path)
-    if not path.exists():
-        raise FileNotFoundError(f"ultralytics results not found: {path}")
-    if path.is_file():
-        return [path]
-    files, hidden = _visible_files(path, "*", suffixes=(".txt", ".csv"))
-    if not files:
-        raise FileNotFoundError(
-            f"No .txt or .csv ultralytics results under {path}"
-            + (f" (only {hidden} hidden ones, skipped)" if hidden else "")
-        )
-    return files
+    missing, empty = "ultralytics results not found", "No .txt or .csv ultralytics results"
+    return _input_files(path, "*", missing, empty, suffixes=(".txt", ".csv"))
 
 
 def _check_size(image_size):
