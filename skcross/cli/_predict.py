@@ -361,11 +361,8 @@ def check_options(args, fmt):
         if not args.smooth:
             raise CommandError("--switch-probability sets the --smooth filter: add --smooth.")
         filter_params["switch_probability"] = args.switch_probability
-    link_params = {}
-    if args.max_distance is not None:
-        link_params["max_distance"] = args.max_distance
-    if args.max_gap is not None:
-        link_params["max_gap"] = args.max_gap
+    link = {"max_distance": args.max_distance, "max_gap": args.max_gap}
+    link_params = {key: value for key, value in link.items() if value is not None}
     if args.frames is not None:
         if args.plot is None:
             raise CommandError("--frames is the background of --plot's figures: add --plot DIR.")
