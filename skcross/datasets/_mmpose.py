@@ -1,19 +1,7 @@
 """Read MMPose's JSON predictions into a tidy pose table.
 
-MMPose's demos (``topdown_demo_with_mmdet.py --save-predictions``,
-``inferencer_demo.py --pred-out-dir``) write, per input, JSON of the form::
-
-    {"meta_info": {...},                       # dataset_meta (optional)
-     "instance_info": [                        # one entry per video frame
-        {"frame_id": 1,
-         "instances": [{"keypoints": [[x, y], ...],     # K pairs, pixels
-                        "keypoint_scores": [s, ...],    # K scores
-                        "bbox": [[x1, y1, x2, y2]],     # or a flat list
-                        "bbox_score": 0.98}, ...]},
-        ...]}
-
-For a single image ``instance_info`` (or the whole file) is the list of
-instances itself. 17 keypoints are COCO-17 (MMPose's ``coco`` models).
+The JSON MMPose's demos and ``MMPoseInferencer`` write is shown in docs/data.rst (the
+documentation's *Data* page); 17 keypoints are COCO-17 (MMPose's ``coco`` models).
 """
 
 import re
@@ -71,9 +59,9 @@ def read_mmpose(path, *, video=None):
     FileNotFoundError
         If the file or folder does not exist, or the folder holds no JSON.
     ValueError
-        If a file is not JSON of the form above, an entry's keypoints are
-        not 17 pairs of finite numbers with 17 scores (the message names the
-        file, the frame and the instance), a ``track_id`` is not an integer
+        If a file is not JSON of MMPose's form (``docs/data.rst``), an entry's
+        keypoints are not 17 pairs of finite numbers with 17 scores (the message
+        names the file, the frame and the instance), a ``track_id`` is not an integer
         (1.7 and 1.2 would merge two people), one frame holds the same person
         twice, an image file in a folder has no frame number, or two files
         hold the same video and frame.

@@ -1,18 +1,8 @@
 """Read ultralytics YOLO-pose results (``save_txt`` text or ``to_csv``) into a pose table.
 
-Two ways ultralytics saves pose results, both COCO-17:
-
-- **Text** (``model.predict(..., save_txt=True)``, ``Results.save_txt``): one
-  ``.txt`` per image, named after it (``<video>_<frame>.txt`` for a video),
-  one line per person: ``cls cx cy w h x1 y1 v1 ... x17 y17 v17``, all
-  coordinates divided by the image width / height, then the box confidence
-  with ``save_conf=True`` and the track id when tracking. A model without
-  keypoint visibility writes ``x, y`` pairs only.
-- **CSV** (``Results.to_csv()``, one table per image): columns ``name``,
-  ``class``, ``confidence``, ``box`` (``{'x1': ..., 'y1': ..., 'x2': ...,
-  'y2': ...}``), ``track_id`` when tracking, and ``keypoints`` (``{'x':
-  [...], 'y': [...], 'visible': [...]}``), in pixels (unless written with
-  ``normalize=True``). Older versions (pandas) add an unnamed index column.
+The two ways ultralytics saves pose results (text lines normalized to the image size, or
+CSV tables in pixels), both COCO-17, are described in docs/data.rst (the documentation's
+*Data* page).
 """
 
 import ast
