@@ -282,12 +282,6 @@ def run(args):
         torch.set_num_threads(previous)
 
 
-def _model_layout(estimator):
-    """The layout a skcross pipeline was fitted on (its selector's), else None."""
-    layout = layout_of(estimator)  # the rule model files record the layout by
-    return None if layout is None else layout.name
-
-
 def _frames_layout(args, frames, model_layout):
     """The layout of the frames: --layout, else the synthetic sequences' or --data's."""
     if args.layout is not None:
@@ -327,7 +321,8 @@ def _run(args):
     by = [c.strip() for c in args.by.split(",")]
     # a --model file is read first: a refused one stops the run before any work
     estimator = _load(args) if args.model is not None else None
-    model_layout = _model_layout(estimator)
+    # the layout the pipeline was fitted on (its selector's, as model files record it)
+    model_layout = getattr(layout_of(estimator), "name", None)
     frames = _sequences(args, args.layout or model_layout or "coco18")
     if args.data is not None:
         _check_data(args, frames, by)
