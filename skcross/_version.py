@@ -56,6 +56,14 @@ class InconsistentSkcrossVersionWarning(UserWarning):
         )
 
 
+def warn_if_other_version(name, saved, stacklevel=3):
+    """Warn (:class:`InconsistentSkcrossVersionWarning`) that ``name``, saved by skcross
+    ``saved``, is loaded under another version; nothing when it is this one."""
+    if saved != __version__:
+        warning = InconsistentSkcrossVersionWarning(name, __version__, saved)
+        warnings.warn(warning, stacklevel=stacklevel)
+
+
 class _VersionedPickleMixin:
     """Write the skcross version into the pickled state; warn on a mismatch.
 
@@ -68,16 +76,7 @@ class _VersionedPickleMixin:
 
     def __setstate__(self, state):
         state = dict(state)
-        saved = state.pop(_VERSION_KEY, _UNRECORDED)
-        if saved != __version__:
-            warnings.warn(
-                InconsistentSkcrossVersionWarning(
-                    estimator_name=type(self).__name__,
-                    current_version=__version__,
-                    original_version=saved,
-                ),
-                stacklevel=2,
-            )
+        warn_if_other_version(type(self).__name__, state.pop(_VERSION_KEY, _UNRECORDED))
         # a model saved before a parameter existed lacks it: that version's
         # behaviour is the parameter's default
         for name, param in inspect.signature(type(self).__init__).parameters.items():

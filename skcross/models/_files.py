@@ -40,7 +40,7 @@ from pathlib import Path
 import numpy as np
 
 from .._io import atomic_output
-from .._version import InconsistentSkcrossVersionWarning, __version__
+from .._version import InconsistentSkcrossVersionWarning, __version__, warn_if_other_version
 
 __all__ = [
     "BUILTIN_MODEL",
@@ -716,22 +716,12 @@ def load_model(path=None, *, kind="auto", trusted=None, return_metadata=False):
             model = _read_predictor(archive, path)
         else:
             stored = _read_member(archive, _ESTIMATOR, path)
-    written_by = metadata.get("skcross_version")
-    if written_by != __version__:
-        warnings.warn(
-            InconsistentSkcrossVersionWarning(
-                estimator_name=f"model file {path}",
-                current_version=__version__,
-                original_version=written_by,
-            ),
-            stacklevel=2,
-        )
+    warn_if_other_version(f"model file {path}", metadata.get("skcross_version"))
     if light:
         found = model.layout_
     else:
         model = _load_estimator(stored, path, trusted)
-        found = layout_of(model)
-        found = None if found is None else found.name
+        found = getattr(layout_of(model), "name", None)
         if kind == "predictor":
             from ..deploy._compiled import compile_pipeline
 
