@@ -183,10 +183,13 @@ def write_plots(summary, videos, layout, folder, frames=None, command="predict")
             labels = next((c for c in LABEL_COLUMNS if c in result.columns), None)
             for track in dict.fromkeys(result["track"].tolist()):
                 rows = (result["track"] == track).to_numpy()
-                poses = table[rows].reset_index(drop=True)
-                layout_here = table.attrs.get("layout", layout)
-                figure = plot_track(result[rows], poses, layout=layout_here, frames=frames,
-                                    labels=labels)  # fmt: skip
+                figure = plot_track(
+                    result[rows],
+                    table[rows].reset_index(drop=True),
+                    layout=table.attrs.get("layout", layout),
+                    frames=frames,
+                    labels=labels,
+                )
                 name = f"{output_name(unit.video)}_track-{output_name(track)}.png"
                 write_figure(figure, tmp / name, dpi=90)
         ax = plot_state_summary([r for _, r in summary.results])

@@ -284,9 +284,13 @@ def standing_posture(stance, pacing, body, phase, sway):
     p["trunk_side"] = p["trunk_side"] + _deg(1.5) * sway
     pacing_rows = pacing["amplitude"] > 0
     if pacing_rows.any():
-        gait = gait_posture(phase, np.full(phase.shape[0], _REF_SPEED), body,
-                            amplitude=pacing["amplitude"],
-                            knee_amplitude=pacing["knee_amplitude"])  # fmt: skip
+        gait = gait_posture(
+            phase,
+            np.full(phase.shape[0], _REF_SPEED),
+            body,
+            amplitude=pacing["amplitude"],
+            knee_amplitude=pacing["knee_amplitude"],
+        )
         for key in _PACING_KEYS:
             p[key] = np.where(pacing_rows, gait[key], p[key])
         p["shift_l"] = np.where(pacing_rows, p["shift_l"] + gait["shift_l"], p["shift_l"])
@@ -317,7 +321,11 @@ def pedestrian_posture(peds, *, gait_phase, walking, time, sway_period):
         A posture, the pedestrian's arm style applied.
     """
     walk = gait_posture(gait_phase, peds["speed"], peds["body"])
-    sway = np.sin(2 * np.pi * (time / sway_period + peds["phase"]))
-    stand = standing_posture(peds["stance"], peds["pacing"], peds["body"],
-                             phase=peds["phase"] + PACING_RATE_HZ * time, sway=sway)  # fmt: skip
+    stand = standing_posture(
+        peds["stance"],
+        peds["pacing"],
+        peds["body"],
+        phase=peds["phase"] + PACING_RATE_HZ * time,
+        sway=np.sin(2 * np.pi * (time / sway_period + peds["phase"])),
+    )
     return apply_arm_style(blend_postures(stand, walk, walking), peds["arms"])

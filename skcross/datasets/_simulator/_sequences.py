@@ -279,8 +279,13 @@ def make_crossing_sequences(
     }
     time = np.tile(t, n_pedestrians)
     p = subset(peds, ped)
-    posture = pedestrian_posture(p, gait_phase=flat["phase"], walking=flat["amplitude"],
-                                 time=time, sway_period=sway_period[ped])  # fmt: skip
+    posture = pedestrian_posture(
+        p,
+        gait_phase=flat["phase"],
+        walking=flat["amplitude"],
+        time=time,
+        sway_period=sway_period[ped],
+    )
     poses, _ = render(
         rng, body=p["body"], camera=p["camera"], posture=posture,
         position=position.reshape(-1, 2), facing=flat["facing"],
