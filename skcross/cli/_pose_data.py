@@ -315,9 +315,13 @@ def _from_frame(frame, label_column, group_column, layout, where, source, comman
         )
         group_column = None
     X, y, groups = datasets.load_pose_table(
-        frame, label_column=label_column, group_column=group_column, layout=layout,
-        where=parse_where(where), source=source,
-    )  # fmt: skip
+        frame,
+        label_column=label_column,
+        group_column=group_column,
+        layout=layout,
+        where=parse_where(where),
+        source=source,
+    )
     report = X.attrs["filter_report"]
     if any(count for _, count in report.steps):
         report.what = "rows"

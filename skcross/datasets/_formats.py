@@ -288,12 +288,16 @@ default="pixels"
             f"coordinates={coordinates!r}: {path} holds ultralytics results, which are read "
             "in pixels already (text results with image_size=); leave coordinates='pixels'."
         )
-    # image-normalized coordinates are brought to pixels below, not by the reader
-    size = image_size if coordinates != "image-normalized" else None
-    units = iter_pose_videos(
-        path, format=format, layout=layout, image_size=size, save_conf=save_conf
-    )
-    videos = [unit.load() for unit in units]
+    videos = [
+        unit.load()
+        for unit in iter_pose_videos(
+            path,
+            format=format,
+            layout=layout,
+            image_size=image_size if coordinates != "image-normalized" else None,
+            save_conf=save_conf,
+        )
+    ]
     if not videos:
         raise ValueError(f"{path}: no poses to read.")
     table = pd.concat(videos, ignore_index=True) if len(videos) > 1 else videos[0]

@@ -158,9 +158,15 @@ def plot_confusion_matrix(y_true, y_pred, *, labels=CLASSES, normalize=None, ax=
     """
     ax = _new_axes(ax, (4.2, 3.8))
     display = ConfusionMatrixDisplay.from_predictions(
-        y_true, y_pred, labels=list(labels), normalize=normalize, ax=ax, colorbar=False,
-        cmap="Blues", values_format=None if normalize is None else ".2f",
-    )  # fmt: skip
+        y_true,
+        y_pred,
+        labels=list(labels),
+        normalize=normalize,
+        ax=ax,
+        colorbar=False,
+        cmap="Blues",
+        values_format=None if normalize is None else ".2f",
+    )
     if title:
         ax.set_title(title)
     return display
@@ -203,9 +209,15 @@ def plot_fold_scores(scores, metric="accuracy", *, ax=None):
     for _, row in table.iterrows():  # one line per fold: paired differences
         ax.plot(positions, row.to_numpy(), color="0.75", marker="o", zorder=1)
     ax.errorbar(
-        positions, table.mean().to_numpy(), yerr=table.std(ddof=1).fillna(0).to_numpy(),
-        fmt="D", color="C3", capsize=6, zorder=2, label="mean ± std over folds",
-    )  # fmt: skip
+        positions,
+        table.mean().to_numpy(),
+        yerr=table.std(ddof=1).fillna(0).to_numpy(),
+        fmt="D",
+        color="C3",
+        capsize=6,
+        zorder=2,
+        label="mean ± std over folds",
+    )
     ax.set_xticks(positions, table.columns)
     ax.set_xlim(-0.5, table.shape[1] - 0.5)
     ax.set_ylabel(metric)

@@ -253,8 +253,14 @@ def plot_tte_sequence(report, transition=None, *, show_poses="auto", ax=None):
         start = int(np.flatnonzero(offsets == rf)[0])
         end = start + p["min_correct"] - 1
         ax.plot([start - 0.4, end + 0.4], [-0.12, -0.12], color="k", linewidth=2)
-        ax.text((start + end) / 2, -0.2, f"CE: RF = {rf} (CRT {rf / p['fps']:.2f} s)",
-                ha="center", va="top", fontsize=8)  # fmt: skip
+        ax.text(
+            (start + end) / 2,
+            -0.2,
+            f"CE: RF = {rf} (CRT {rf / p['fps']:.2f} s)",
+            ha="center",
+            va="top",
+            fontsize=8,
+        )
         response = f"RF = {rf}"
     else:
         response = "no response"

@@ -525,5 +525,7 @@ def _collect(outcomes, y, labels, reference, models):
         scores=pd.DataFrame(scores, columns=["model", "fold", "metric", "value"]),
         best_params=pd.DataFrame(params, columns=["model", "fold", "params", "inner_score"]),
         predictions=pd.concat(predictions, ignore_index=True),
-        labels=labels, reference=reference, models=tuple(models),
-    )  # fmt: skip
+        labels=labels,
+        reference=reference,
+        models=tuple(models),
+    )

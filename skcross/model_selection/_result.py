@@ -207,9 +207,13 @@ class ComparisonResult:
         """
         rows = self.predictions[self.predictions["model"] == self._check_model(model)]
         return plot_confusion_matrix(
-            rows["y_true"], rows["y_pred"], labels=self.labels, normalize=normalize, ax=ax,
+            rows["y_true"],
+            rows["y_pred"],
+            labels=self.labels,
+            normalize=normalize,
+            ax=ax,
             title=f"{model} (out-of-fold, {self.n_folds} folds)",
-        )  # fmt: skip
+        )
 
     @fill_doc
     def robustness_report(self, model, X, *, layout="coco18", min_confidence=None):
