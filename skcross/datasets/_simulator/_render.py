@@ -222,10 +222,16 @@ def render(
     shared = {k: v for k, v in errors.items() if k not in per_row}
     for index, model in enumerate(models):
         rows = np.flatnonzero(family == index)
-        # the estimator sees nothing outside the image
         poses[rows] = estimate_keypoints(
-            rng, subset(pixels, rows), keypoints, height_px=height_px[rows],
-            side_view=side_view[rows], facing=front_view[rows], model=model,
-            image_size=IMAGE_SIZE, **subset(per_row, rows), **shared,
-        )  # fmt: skip
+            rng,
+            subset(pixels, rows),
+            keypoints,
+            height_px=height_px[rows],
+            side_view=side_view[rows],
+            facing=front_view[rows],
+            model=model,
+            image_size=IMAGE_SIZE,  # the estimator sees nothing outside the image
+            **subset(per_row, rows),
+            **shared,
+        )
     return poses, height_px

@@ -287,13 +287,20 @@ def make_crossing_sequences(
         sway_period=sway_period[ped],
     )
     poses, _ = render(
-        rng, body=p["body"], camera=p["camera"], posture=posture,
-        position=position.reshape(-1, 2), facing=flat["facing"],
-        looking=rng.uniform(size=ped.size) < LOOKING_PROBABILITY, keypoints=layout.keypoints,
-        models=models, family=family[ped], noise=noise,
+        rng,
+        body=p["body"],
+        camera=p["camera"],
+        posture=posture,
+        position=position.reshape(-1, 2),
+        facing=flat["facing"],
+        looking=rng.uniform(size=ped.size) < LOOKING_PROBABILITY,
+        keypoints=layout.keypoints,
+        models=models,
+        family=family[ped],
+        noise=noise,
         quality=quality[ped] + rng.normal(0, FRAME_QUALITY_SD, size=ped.size),
         occlusion=occlusion[ped],
-    )  # fmt: skip
+    )
     frame_index = np.tile(np.arange(n_frames), n_pedestrians)
     labels = np.where(frame_index < frames_before, before[ped], after[ped])
     values = poses if with_confidence else poses[:, :, :2]

@@ -125,10 +125,18 @@ def synthesize_frames(rng, peds, ped_index, *, labels, time, keypoints, models, 
     along = np.exp(rng.normal(0, DISTANCE_JITTER_SD, size=n))
     position = np.stack([p["lateral"], p["distance"]], axis=1) * along[:, None]
     poses, height_px = render(
-        rng, body=p["body"], camera=p["camera"], posture=posture, position=position,
-        facing=facing, looking=rng.uniform(size=n) < LOOKING_PROBABILITY, keypoints=keypoints,
-        models=models, family=family, **errors,
-    )  # fmt: skip
+        rng,
+        body=p["body"],
+        camera=p["camera"],
+        posture=posture,
+        position=position,
+        facing=facing,
+        looking=rng.uniform(size=n) < LOOKING_PROBABILITY,
+        keypoints=keypoints,
+        models=models,
+        family=family,
+        **errors,
+    )
     return poses, height_px, np.where(walking, phase % 1.0, np.nan)
 
 
@@ -553,7 +561,12 @@ def load_synthetic(
     {'C': 4805, 'NC': 3855, 'LONG': 4096}
     """
     return make_crossing_poses(
-        dict(PAPER_CLASS_COUNTS), layout=layout, with_confidence=with_confidence,
-        estimator=estimator, undetected=undetected, require_neck=require_neck,
-        random_state=random_state, as_frame=as_frame,
-    )  # fmt: skip
+        dict(PAPER_CLASS_COUNTS),
+        layout=layout,
+        with_confidence=with_confidence,
+        estimator=estimator,
+        undetected=undetected,
+        require_neck=require_neck,
+        random_state=random_state,
+        as_frame=as_frame,
+    )
