@@ -102,8 +102,15 @@ def run_compare(args):
         f"skcross compare: {description}; {folds} outer folds; models {', '.join(models)}",
         file=sys.stderr,
     )
-    kwargs = dict(groups=groups, cv=folds, param_grids=grids, labels=labels, layout=args.layout,
-                  random_state=args.seed, verbose=1)  # fmt: skip
+    kwargs = dict(
+        groups=groups,
+        cv=folds,
+        param_grids=grids,
+        labels=labels,
+        layout=args.layout,
+        random_state=args.seed,
+        verbose=1,
+    )
     fits = len(models) * folds  # the model/fold fits compare_models runs in parallel
     if args.scheduler:
         from distributed import Client

@@ -98,12 +98,17 @@ def _jaad(args):
 
     poses = args.openpose if args.openpose is not None else _alphapose_table(args.alphapose)
     data, report = load_jaad(
-        args.root, poses, mapping=args.mapping, min_box_width=args.min_box_width,
+        args.root,
+        poses,
+        mapping=args.mapping,
+        min_box_width=args.min_box_width,
         drop_occluded=None if args.drop_occluded == "none" else args.drop_occluded,
         min_mean_confidence=args.min_mean_confidence,
-        min_keypoint_confidence=args.min_keypoint_confidence, layout=args.layout,
-        videos=args.videos, return_report=True,
-    )  # fmt: skip
+        min_keypoint_confidence=args.min_keypoint_confidence,
+        layout=args.layout,
+        videos=args.videos,
+        return_report=True,
+    )
     print(report)
     if data.empty:
         raise CommandError(

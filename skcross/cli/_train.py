@@ -192,24 +192,39 @@ def run_train(args):
     X, y, groups, description, labels = load_pose_data(args, build, command="train")
     model = built["model"]
     print(f"skcross train: {args.model} on {description}", file=sys.stderr)
-    recipe = {"model": args.model, "layout": args.layout, "params": params,
-              "test_size": args.test_size, "random_state": args.seed,
-              "command": "skcross train"}  # fmt: skip
+    recipe = {
+        "model": args.model,
+        "layout": args.layout,
+        "params": params,
+        "test_size": args.test_size,
+        "random_state": args.seed,
+        "command": "skcross train",
+    }
     progress = sys.stderr.isatty() if args.progress is None else args.progress
     # skorch prints its epoch table on stdout: on stderr here, beside the progress bar,
     # so that stdout holds the results only
     log = contextlib.redirect_stdout(sys.stderr) if progress else contextlib.nullcontext()
     with log:
         model, metadata = train_model(
-            model, X, y, groups, labels=labels, test_size=args.test_size,
-            random_state=args.seed, description=description, recipe=recipe,
+            model,
+            X,
+            y,
+            groups,
+            labels=labels,
+            test_size=args.test_size,
+            random_state=args.seed,
+            description=description,
+            recipe=recipe,
             verbose=int(progress),
-        )  # fmt: skip
+        )
     print(format_scores(metadata["scores"]))
     save_model(model, args.out, metadata=metadata)
     print(f"model fitted on all {len(y)} poses written to {args.out}")
-    metrics = {"model_file": args.out.name, "command": getattr(args, "command_line", None),
-               **metadata}  # fmt: skip
+    metrics = {
+        "model_file": args.out.name,
+        "command": getattr(args, "command_line", None),
+        **metadata,
+    }
     write_json(metrics, metrics_path(args.out))
     print(f"held-out scores written to {metrics_path(args.out)}")
     print(f"skcross train: done in {time.perf_counter() - started:.1f} s", file=sys.stderr)

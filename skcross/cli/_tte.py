@@ -334,10 +334,19 @@ def _run(args):
     if args.predictions is None:
         frames = _in_model_layout(args, frames, layout, model_layout)
     report = tte_report(
-        estimator, frames, predictions=args.predictions, label=args.label, by=by,
-        frame=args.frame, before=args.before, after=args.after, min_correct=args.min_correct,
-        horizon=args.horizon, fps=args.fps, layout=model_layout or layout,
-    )  # fmt: skip
+        estimator,
+        frames,
+        predictions=args.predictions,
+        label=args.label,
+        by=by,
+        frame=args.frame,
+        before=args.before,
+        after=args.after,
+        min_correct=args.min_correct,
+        horizon=args.horizon,
+        fps=args.fps,
+        layout=model_layout or layout,
+    )
     text = report.to_text()
     print(text)
     print()

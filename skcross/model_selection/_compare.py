@@ -203,12 +203,23 @@ def compare_models(
     progress = _Progress(len(tasks), len(splits)) if verbose else None
     outcomes = []
     with context:
-        calls = (
-            delayed(_fit_and_score)(estimator, grids[name], X, y, groups, train, test, inner,
-                                    scoring, search_scoring, labels, name in reported)
+        results = Parallel(n_jobs=n_jobs, return_as="generator")(
+            delayed(_fit_and_score)(
+                estimator,
+                grids[name],
+                X,
+                y,
+                groups,
+                train,
+                test,
+                inner,
+                scoring,
+                search_scoring,
+                labels,
+                name in reported,
+            )
             for name, fold, estimator, train, test in tasks
-        )  # fmt: skip
-        results = Parallel(n_jobs=n_jobs, return_as="generator")(calls)
+        )
         for (name, fold, _, _, test), outcome in zip(tasks, results, strict=True):
             outcomes.append((name, fold, test, outcome))
             if progress:
