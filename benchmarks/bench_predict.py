@@ -11,6 +11,9 @@ Two questions of issue 11:
     the table has a ``track`` column, so no tracking is timed);
   - *compile_pipeline(pipe).predict_proba*: the compiled predictor alone on
     the same poses;
+  - *usable_mask + predict_proba* against *usable_and_proba*: the compiled
+    predictor's two calls, each normalizing the poses, and its one pass that
+    gives both (what ``VideoPredictor.predict`` reads);
   - *numpy forward on features [floor]*: the network alone on already
     normalized features.
 
@@ -53,8 +56,10 @@ from _bench import (
 
 PREDICT = "skcross predict per video (usable mask + compiled predictor)"
 COMPILED = "compile_pipeline(pipe).predict_proba (raw poses)"
+TWO_PASSES = "usable_mask + predict_proba (two normalizations, as before)"
+ONE_PASS = "usable_and_proba (one normalization)"
 FLOOR = "numpy forward on features [floor]"
-CONTENDERS = [PREDICT, COMPILED, FLOOR]
+CONTENDERS = [PREDICT, COMPILED, TWO_PASSES, ONE_PASS, FLOOR]
 VIDEO_POSES = 10_000
 DISTINCT_POSES = 10_000
 HOLD_FRAMES = 10
@@ -162,6 +167,16 @@ def main(argv=None):
     def compiled():
         return [fast.predict_proba(X[i : i + video_poses]) for i in range(0, n, video_poses)]
 
+    def two_passes():
+        chunks = range(0, n, video_poses)
+        return [
+            (fast.usable_mask(X[i : i + video_poses]), fast.predict_proba(X[i : i + video_poses]))
+            for i in chunks
+        ]
+
+    def one_pass():
+        return [fast.usable_and_proba(X[i : i + video_poses]) for i in range(0, n, video_poses)]
+
     # CPU time of each call too: on a shared machine it is the per-core figure
     cpu = {name: [] for name in CONTENDERS}
 
@@ -173,7 +188,13 @@ def main(argv=None):
 
         return call
 
-    timed = {PREDICT: predict_videos, COMPILED: compiled, FLOOR: forward}
+    timed = {
+        PREDICT: predict_videos,
+        COMPILED: compiled,
+        TWO_PASSES: two_passes,
+        ONE_PASS: one_pass,
+        FLOOR: forward,
+    }
     contenders = {name: with_cpu(name, fn) for name, fn in timed.items()}
     widths = [w.shape[1] for w in weights]
     print(f"bench_predict: {n:,} poses ({n_videos} videos of {video_poses:,}) from {source}")
@@ -193,6 +214,9 @@ def main(argv=None):
         rows,
         extra=[("poses_per_s", "poses/s", ",.0f"), ("cpu_poses_per_s", "/CPU-s", ",.0f")],
     )
+
+    one_pass_gain = float(np.median(per_pose[TWO_PASSES]) / np.median(per_pose[ONE_PASS]))
+    print(f"usable_and_proba: {one_pass_gain:.2f}x the speed of its two calls (medians)")
 
     with tempfile.TemporaryDirectory() as scratch:
         scratch = Path(scratch)
@@ -275,6 +299,7 @@ def main(argv=None):
             "floor": FLOOR,
         },
         "rows": rows,
+        "one_pass_gain": one_pass_gain,
         "streaming": stream,
         "targets": targets,
         "peak_rss_mb": rss,

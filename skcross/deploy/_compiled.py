@@ -630,14 +630,48 @@ class CompiledPipeline:
         usable : ndarray of bool of shape (n_poses,)
             True where the pose is usable.
         """
-        X = self._rows(X)
-        if np.isinf(X).any():
-            raise ValueError(_INF_MESSAGE)
-        xy = self._stable(X)
-        _, reason = normalize_xy(
-            xy, scale=self._scale, center=self._center, box_height=self._box_height(X)
-        )
-        return reason == 0
+        return self._batch_features(self._rows(X), np.float64)[1] == 0
+
+    def usable_and_proba(self, X):
+        """The usable mask and the class probabilities, from one normalization.
+
+        What :meth:`usable_mask` and :meth:`predict_proba` give, with each pose
+        selected and normalized once (``skcross predict`` reads both for every
+        video), and without an :class:`~skcross.InvalidPoseWarning`: the mask
+        counts the unusable poses.
+
+        Parameters
+        ----------
+        X : array-like or DataFrame
+            Raw poses (see the class description for accepted shapes).
+
+        Returns
+        -------
+        usable : ndarray of bool of shape (n_poses,)
+            True where the pose is usable.
+        proba : ndarray of shape (n_poses, n_classes)
+            :meth:`predict_proba`'s rows; an unusable pose's are NaN when the
+            pipeline's normalizer refuses it (``on_invalid="raise"``).
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from skcross import compile_pipeline, make_paper_pipeline
+        >>> rng = np.random.RandomState(0)
+        >>> X, y = rng.uniform(0, 100, (30, 36)), np.array(["C", "NC", "LONG"] * 10)
+        >>> fast = compile_pipeline(make_paper_pipeline(
+        ...     hidden_layer_sizes=(4,), max_epochs=1, random_state=0).fit(X, y))
+        >>> X[1, 1::2] = 7.0  # flat: every keypoint at one height
+        >>> usable, proba = fast.usable_and_proba(X[:3])
+        >>> usable.tolist(), proba.shape
+        ([True, False, True], (3, 3))
+        """
+        features, reason = self._batch_features(self._rows(X), np.float32)
+        proba = _softmax(self._forward(features))
+        usable = reason == 0
+        if self._on_invalid == "raise":
+            proba[~usable] = np.nan
+        return usable, proba
 
     def _box_height(self, X):
         if self._box_columns is None:
@@ -659,11 +693,7 @@ class CompiledPipeline:
             Float64 probabilities; rows sum to 1 (an unusable pose's are the
             pipeline's for it, see :meth:`predict`).
         """
-        logits = self._logits(X).astype(np.float64)
-        logits -= logits.max(axis=1, keepdims=True)
-        np.exp(logits, out=logits)
-        logits /= logits.sum(axis=1, keepdims=True)
-        return logits
+        return _softmax(self._logits(X))
 
     def score(self, X, y, sample_weight=None):
         """Mean accuracy of :meth:`predict` on ``X`` against ``y``.
@@ -716,7 +746,10 @@ class CompiledPipeline:
         return self._features(self._rows(X), np.float64)
 
     def _logits(self, X):
-        h = self._features(self._rows(X), np.float32)
+        return self._forward(self._features(self._rows(X), np.float32))
+
+    def _forward(self, h):
+        """The network's logits of the features ``h`` (float32)."""
         if self._input_mean is not None:  # the module's own float32 arithmetic
             h = (h - self._input_mean) / self._input_scale
         if self._missing_indicator:  # 1 per keypoint whose x or y is NaN; its x, y -> 0
@@ -789,17 +822,22 @@ class CompiledPipeline:
             if reason:
                 report_invalid_poses([reason], self._on_invalid)
             return np.array([features], dtype=dtype)
+        features, reason = self._batch_features(X, dtype)
+        report_invalid_poses(reason, self._on_invalid)
+        return features
+
+    def _batch_features(self, X, dtype):
+        """:meth:`_features` of many poses, and each one's unusable reason (0:
+        usable), unreported."""
         if np.isinf(X).any():
             raise ValueError(_INF_MESSAGE)
-        n = X.shape[0]
         features, reason = normalize_xy(
             self._stable(X), scale=self._scale, center=self._center, box_height=self._box_height(X)
         )
-        report_invalid_poses(reason, self._on_invalid)
-        features = features.reshape(n, -1)
+        features = features.reshape(X.shape[0], -1)
         if self._fill_values is not None:
             features = impute(features, self._fill_values)
-        return features.astype(dtype, copy=False)
+        return features.astype(dtype, copy=False), reason
 
     def _stable(self, X):
         """The 9 stable keypoints ``(n, 9, 2)``, NaN where missing."""
@@ -883,3 +921,12 @@ class CompiledPipeline:
             f"layers={[self._weights_t[0].shape[0]] + widths}, "
             f"classes={self.classes_.tolist()})"
         )
+
+
+def _softmax(logits):
+    """Float64 probabilities of each row of ``logits``."""
+    proba = logits.astype(np.float64)
+    proba -= proba.max(axis=1, keepdims=True)
+    np.exp(proba, out=proba)
+    proba /= proba.sum(axis=1, keepdims=True)
+    return proba

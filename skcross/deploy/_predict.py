@@ -197,8 +197,7 @@ class VideoPredictor:
         if n:  # a video whose frames show nobody still gives its (empty) table
             poses = in_model_layout(table, layout, self.layout, source=source, model=self.name)
             X = self._model_input(poses, source)
-            usable = self._usable(X)
-            proba = self._proba(X, usable)
+            usable, proba = self._usable_and_proba(X)
         # one dict of arrays, one DataFrame: column-by-column assignment costs more
         out = {c: table[c].to_numpy() for c in ("video", "frame") if c in table.columns}
         out["video"] = out["video"].astype(str)
@@ -224,17 +223,22 @@ class VideoPredictor:
             out["evidence_age"] = evidence_age(tracks, out["frame"], evident)
         return pd.DataFrame(out, columns=self.output_columns(table))
 
-    def _proba(self, X, usable):
-        """Every pose's probabilities, as ``predict_proba`` gives them; the unusable
-        poses are counted by the ``usable`` column and the run's summary, not by a
-        warning per video. A model that refuses them (``on_invalid="raise"``)
-        gives them NaN: no answer."""
+    def _usable_and_proba(self, X):
+        """The usable poses, by the model's normalizer (:func:`skcross.usable_mask`),
+        and every pose's probabilities, as ``predict_proba`` gives them; the
+        unusable poses are counted by the ``usable`` column and the run's summary,
+        not by a warning per video. A model that refuses them
+        (``on_invalid="raise"``) gives them NaN: no answer."""
+        if self.compiled:  # one normalization, without importing scikit-learn
+            return self.predictor.usable_and_proba(X)
         from ..pose._invalid import InvalidPoseWarning
+        from ..pose._usable import usable_mask
 
+        usable = usable_mask(self.predictor, X)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", InvalidPoseWarning)
             try:
-                return self.predictor.predict_proba(X)
+                return usable, self.predictor.predict_proba(X)
             except ValueError:
                 if usable.all():
                     raise
@@ -243,16 +247,7 @@ class VideoPredictor:
             if usable.any():
                 rows = X[usable] if isinstance(X, np.ndarray) else X.loc[usable]
                 proba[usable] = self.predictor.predict_proba(rows)
-            return proba
-
-    def _usable(self, X):
-        """The usable poses: by the model's normalizer (the paper's, for a model
-        without one), :func:`skcross.usable_mask`."""
-        if self.compiled:  # without importing scikit-learn
-            return self.predictor.usable_mask(X)
-        from ..pose._usable import usable_mask
-
-        return usable_mask(self.predictor, X)
+            return usable, proba
 
     def _smoothed(self, proba, tracks, out, table, layout, source):
         try:
