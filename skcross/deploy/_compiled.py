@@ -635,20 +635,19 @@ class CompiledPipeline:
     def usable_and_proba(self, X):
         """The usable mask and the class probabilities, from one normalization.
 
-        What :meth:`usable_mask` and :meth:`predict_proba` give, with each pose
-        selected and normalized once (``skcross predict`` reads both for every
-        video), and without an :class:`~skcross.InvalidPoseWarning`: the mask
-        counts the unusable poses.
+        What :meth:`usable_mask` and :meth:`predict_proba` give (``skcross
+        predict`` reads both), each pose normalized once, without an
+        :class:`~skcross.InvalidPoseWarning`: the mask counts the unusable poses.
 
         Parameters
         ----------
         X : array-like or DataFrame
-            Raw poses (see the class description for accepted shapes).
+            Raw poses, as :meth:`predict_proba` takes them.
 
         Returns
         -------
         usable : ndarray of bool of shape (n_poses,)
-            True where the pose is usable.
+            :meth:`usable_mask`'s answer.
         proba : ndarray of shape (n_poses, n_classes)
             :meth:`predict_proba`'s rows; an unusable pose's are NaN when the
             pipeline's normalizer refuses it (``on_invalid="raise"``).
@@ -656,15 +655,10 @@ class CompiledPipeline:
         Examples
         --------
         >>> import numpy as np
-        >>> from skcross import compile_pipeline, make_paper_pipeline
-        >>> rng = np.random.RandomState(0)
-        >>> X, y = rng.uniform(0, 100, (30, 36)), np.array(["C", "NC", "LONG"] * 10)
-        >>> fast = compile_pipeline(make_paper_pipeline(
-        ...     hidden_layer_sizes=(4,), max_epochs=1, random_state=0).fit(X, y))
-        >>> X[1, 1::2] = 7.0  # flat: every keypoint at one height
-        >>> usable, proba = fast.usable_and_proba(X[:3])
-        >>> usable.tolist(), proba.shape
-        ([True, False, True], (3, 3))
+        >>> from skcross import load_model
+        >>> usable, proba = load_model().usable_and_proba(np.full((2, 51), np.nan))
+        >>> usable.tolist(), proba.shape  # nobody there
+        ([False, False], (2, 3))
         """
         features, reason = self._batch_features(self._rows(X), np.float32)
         proba = _softmax(self._forward(features))

@@ -19,8 +19,9 @@ import pandas as pd
 
 from .._classes import CLASSES, format_names
 from ..pose._convert import in_model_layout
-from ..pose._input import is_keypoint_column, with_unit_confidences
-from ..pose._layouts import get_layout, keypoint_columns, split_keypoint_column
+from ..pose._input import is_keypoint_column, model_input
+from ..pose._layouts import layout_columns
+from ..tracking._link import link_table
 from ._compiled import CompiledPipeline
 
 __all__ = ["InputNote", "VideoPredictor"]
@@ -95,8 +96,8 @@ class VideoPredictor:
                 self.compiled = False
         self.model = model
         self.name = name
-        self._layout = get_layout(layout)
-        self.layout = self._layout.name
+        self._resolved = layout_columns(layout)
+        self.layout = self._resolved.layout.name
         self.classes = np.asarray(model.classes_)
         self.smooth = smooth
         self.track_column = track_column
@@ -106,6 +107,12 @@ class VideoPredictor:
         order += [c for c in self.classes if c not in order]
         self._columns = [int(np.flatnonzero(self.classes == c)[0]) for c in order]
         self.probability_columns = [f"p_{c}" for c in order]
+        self._state_columns = ["state", *self.probability_columns, "usable"]
+        if smooth:
+            self._state_columns += [
+                "state_smoothed", *(f"{c}_smoothed" for c in self.probability_columns),
+                "evidence_age",  # frames since the track's last usable pose
+            ]  # fmt: skip
         self.smoother = smoother
         if smooth and smoother == "hmm":
             # CrossingStateFilter's arithmetic, without importing scikit-learn
@@ -143,20 +150,13 @@ class VideoPredictor:
         columns += [c for c in ("ped_id", "person") if c in table.columns]
         columns += [c for c in _BOX if c in table.columns]
         columns += self.carried_columns(table)
-        return columns + self._state_columns()
-
-    def _state_columns(self):
-        columns = ["state", *self.probability_columns, "usable"]
-        if self.smooth:
-            columns += ["state_smoothed", *(f"{c}_smoothed" for c in self.probability_columns)]
-            columns.append("evidence_age")  # frames since the track's last usable pose
-        return columns
+        return columns + self._state_columns
 
     def carried_columns(self, table):
         """The columns of ``table`` carried to the output unchanged: all but its
         keypoint columns and the ones the output gives itself (a detection score,
         a pedestrian id, a user's own column ...)."""
-        known = {"video", "frame", "track", "ped_id", "person", *_BOX, *self._state_columns()}
+        known = {"video", "frame", "track", "ped_id", "person", *_BOX, *self._state_columns}
         known.add(self.track_column)  # its ids are the output's track column
         return [c for c in table.columns if c not in known and not is_keypoint_column(c)]
 
@@ -177,8 +177,76 @@ class VideoPredictor:
             Columns of :meth:`output_columns`, rows in the table's order.
         """
         layout = table.attrs.get("layout") or self.layout
-        own = set(self._state_columns())
-        taken = [c for c in table.columns if c in own]
+        self._check_columns(table, source)
+        columns = self.output_columns(table)
+        n, track = len(table), self.track_column
+        if track is not None and track in table.columns:
+            tracks = table[track].to_numpy()  # identifiers (integers or text), as they are
+        elif track is not None and table.attrs.get("person_is_track"):
+            tracks = table["person"].to_numpy(dtype=np.int64)
+        elif n:
+            # link_tracks' numbers (from 0 within the video; -1 for a detection
+            # without keypoints), without its scikit-learn parameter validation
+            tracks = link_table(table, layout=layout, **self.link_params)
+        else:
+            tracks = np.zeros(0, dtype=np.int64)
+        proba = np.full((n, len(self.classes)), np.nan)
+        usable = np.zeros(n, dtype=bool)
+        if n:  # a video whose frames show nobody still gives its (empty) table
+            poses = in_model_layout(table, layout, self.layout, source=source, model=self.name)
+            names = getattr(self.model, "feature_names_in_", None)
+            width = self.model.n_features_in_
+            X, added = model_input(
+                poses, self._resolved, names, width, source=source, model=self.name,
+                as_array=self.compiled,
+            )  # fmt: skip
+            if added:
+                warnings.warn(
+                    InputNote(
+                        f"{source}: no confidence columns for {len(added)} keypoint(s) "
+                        f"({format_names(added, 3)}): each gets confidence 1 where its x and y "
+                        "are numbers and 0 where they are missing (NaN), so "
+                        f"{self.name} reads missing keypoints as it does with confidences."
+                    ),
+                    stacklevel=2,
+                )
+            if self.compiled:  # one normalization, without importing scikit-learn
+                usable, proba = self.predictor.usable_and_proba(X)
+            else:
+                from ..pose._usable import usable_and_proba
+
+                usable, proba = usable_and_proba(self.predictor, X)
+        # one dict of arrays, one DataFrame: column-by-column assignment costs more
+        out = {c: table[c].to_numpy() for c in columns if c in table.columns and c != "track"}
+        out["video"] = out["video"].astype(str)
+        out["track"], out["usable"] = tracks, usable
+        probabilities = {"": proba}
+        if self.smooth:
+            # along each track in frame order, whatever the row order; an unusable
+            # pose is no evidence; NaN before a track's first usable pose: no state
+            evidence = np.where(usable[:, None], proba, np.nan)
+            from ..tracking._evidence import evidence_age
+
+            out["evidence_age"] = evidence_age(tracks, out["frame"], np.isfinite(evidence).all(1))
+            smoothed, states = proba, None
+            if n:
+                smoothed, states = self._smoothed(evidence, tracks, out, table, layout, source)
+            probabilities["_smoothed"] = smoothed
+        for suffix, values in probabilities.items():
+            known = np.isfinite(values).all(axis=1)
+            state = np.full(len(values), None, dtype=object)
+            if known.any():
+                state[known] = self.classes[np.argmax(values[known], axis=1)]
+            out[f"state{suffix}"] = state
+            for name, column in zip(self.probability_columns, self._columns, strict=True):
+                out[f"{name}{suffix}"] = values[:, column]
+        if self.smooth and states is not None:  # the track model's decision (its hysteresis)
+            out["state_smoothed"] = states
+        return pd.DataFrame(out, columns=columns)
+
+    def _check_columns(self, table, source):
+        """Refuse a table whose columns the output would overwrite."""
+        taken = [c for c in table.columns if c in self._state_columns]
         if taken:
             raise ValueError(
                 f"{source}: has the columns {taken}, which the output gives itself "
@@ -190,64 +258,6 @@ class VideoPredictor:
                 f"{self.track_column!r}, whose ids the output's 'track' column holds; "
                 "drop or rename the input's 'track' column (nothing of it would be kept)."
             )
-        tracks = self._tracks(table, layout, source)
-        n = len(table)
-        proba = np.full((n, len(self.classes)), np.nan)
-        usable = np.zeros(n, dtype=bool)
-        if n:  # a video whose frames show nobody still gives its (empty) table
-            poses = in_model_layout(table, layout, self.layout, source=source, model=self.name)
-            X = self._model_input(poses, source)
-            usable, proba = self._usable_and_proba(X)
-        # one dict of arrays, one DataFrame: column-by-column assignment costs more
-        out = {c: table[c].to_numpy() for c in ("video", "frame") if c in table.columns}
-        out["video"] = out["video"].astype(str)
-        out["track"] = tracks
-        for c in ("ped_id", "person", *_BOX, *self.carried_columns(table)):
-            if c in table.columns:
-                out[c] = table[c].to_numpy()
-        self._add_states(out, proba, np.isfinite(proba).all(axis=1), "")
-        out["usable"] = usable
-        if self.smooth:
-            # along each track in frame order, whatever the row order; an unusable
-            # pose is no evidence; NaN before a track's first usable pose: no state
-            evidence = np.where(usable[:, None], proba, np.nan)
-            smoothed, states = proba, None
-            if n:
-                smoothed, states = self._smoothed(evidence, tracks, out, table, layout, source)
-            self._add_states(out, smoothed, np.isfinite(smoothed).all(axis=1), "_smoothed")
-            if states is not None:  # the track model's decision (its hysteresis)
-                out["state_smoothed"] = states
-            from ..tracking._evidence import evidence_age
-
-            evident = np.isfinite(evidence).all(axis=1)
-            out["evidence_age"] = evidence_age(tracks, out["frame"], evident)
-        return pd.DataFrame(out, columns=self.output_columns(table))
-
-    def _usable_and_proba(self, X):
-        """The usable poses, by the model's normalizer (:func:`skcross.usable_mask`),
-        and every pose's probabilities, as ``predict_proba`` gives them; the
-        unusable poses are counted by the ``usable`` column and the run's summary,
-        not by a warning per video. A model that refuses them
-        (``on_invalid="raise"``) gives them NaN: no answer."""
-        if self.compiled:  # one normalization, without importing scikit-learn
-            return self.predictor.usable_and_proba(X)
-        from ..pose._invalid import InvalidPoseWarning
-        from ..pose._usable import usable_mask
-
-        usable = usable_mask(self.predictor, X)
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", InvalidPoseWarning)
-            try:
-                return usable, self.predictor.predict_proba(X)
-            except ValueError:
-                if usable.all():
-                    raise
-            # normalize__on_invalid="raise": the usable poses alone
-            proba = np.full((len(usable), len(self.classes)), np.nan)
-            if usable.any():
-                rows = X[usable] if isinstance(X, np.ndarray) else X.loc[usable]
-                proba[usable] = self.predictor.predict_proba(rows)
-            return usable, proba
 
     def _smoothed(self, proba, tracks, out, table, layout, source):
         try:
@@ -267,66 +277,3 @@ class VideoPredictor:
                 "video). A track is one pedestrian: fix its ids, or link the detections into "
                 "tracks instead (skcross predict --track-column none)."
             ) from None
-
-    def _add_states(self, out, proba, known, suffix):
-        state = np.full(len(proba), None, dtype=object)
-        if known.any():
-            state[known] = self.classes[np.argmax(proba[known], axis=1)]
-        out[f"state{suffix}"] = state
-        for name, column in zip(self.probability_columns, self._columns, strict=True):
-            out[f"{name}{suffix}"] = proba[:, column]
-
-    def _tracks(self, table, layout, source):
-        column = self.track_column
-        if column is not None and column in table.columns:
-            return table[column].to_numpy()  # identifiers (integers or text), as they are
-        if column is not None and table.attrs.get("person_is_track"):
-            return table["person"].to_numpy(dtype=np.int64)
-        if len(table) == 0:
-            return np.zeros(0, dtype=np.int64)
-        from ..tracking._link import link_table
-
-        # link_tracks' numbers (from 0 within the video; -1 for a detection
-        # without keypoints), without its scikit-learn parameter validation
-        return link_table(table, layout=layout, **self.link_params)
-
-    def _model_input(self, poses, source):
-        names = getattr(self.model, "feature_names_in_", None)
-        if names is not None:
-            columns, needs = list(names), "was trained on"
-        else:
-            with_confidence = self.model.n_features_in_ == 3 * self._layout.n_keypoints
-            columns = keypoint_columns(self._layout, confidence=with_confidence)
-            needs = (
-                f"needs ({self.model.n_features_in_} values per pose"
-                f"{', with confidences' if with_confidence else ''})"
-            )
-        poses = self._with_confidences(poses, columns, source)
-        absent = [c for c in columns if c not in poses.columns]
-        if absent:
-            raise ValueError(
-                f"{source}: lacks the columns {format_names(absent)} that {self.name} {needs}."
-            )
-        if names is not None:
-            return poses.loc[:, columns].reset_index(drop=True)
-        return poses[columns].to_numpy(dtype=np.float64, na_value=np.nan)
-
-    def _with_confidences(self, poses, columns, source):
-        """Poses without the confidences the model reads get 1 for a keypoint that is
-        there and 0 for a missing one (NaN), with a note: the model's missing-keypoint
-        rule then reads them as it would the estimator's."""
-        wanted = [c for c in columns if split_keypoint_column(c)[1] == "c"]
-        poses, added = with_unit_confidences(poses, wanted)
-        if not added:
-            return poses
-        shown = format_names(added, 3)
-        warnings.warn(
-            InputNote(
-                f"{source}: no confidence columns for {len(added)} keypoint(s) ({shown}): "
-                "each gets confidence 1 where its x and y are numbers and 0 where they are "
-                f"missing (NaN), so {self.name} reads missing keypoints as it does with "
-                "confidences."
-            ),
-            stacklevel=2,
-        )
-        return poses

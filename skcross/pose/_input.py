@@ -69,6 +69,7 @@ __all__ = [
     "flatten_pose_array",
     "keypoint_xy",
     "locate_keypoints",
+    "model_input",
     "pose_frame",
     "uses_keypoint_names",
 ]
@@ -221,6 +222,36 @@ def with_unit_confidences(frame, confidence_columns):
 
     added_frame = pd.DataFrame(values, index=frame.index)
     return pd.concat([frame, added_frame], axis=1), added
+
+
+def model_input(
+    poses, columns, feature_names, n_features, *, source, model="the model", as_array=False
+):
+    """``(X, added)``: the columns a fitted model reads, from a pose table in its layout.
+
+    The fitted ``feature_names`` (a DataFrame, index from 0; with ``as_array``
+    a float64 array in their order, as a :class:`CompiledPipeline` reads it),
+    else the layout's ``columns`` (a :class:`~skcross.pose._layouts.LayoutColumns`;
+    with confidences for ``n_features = 3 K``) as a float64 array. ``added``:
+    the confidences the table lacked, filled by :func:`with_unit_confidences`.
+    A missing column is a ValueError naming ``source`` and ``model``.
+    """
+    if feature_names is not None:
+        names, needs = list(feature_names), "was trained on"
+    else:
+        with_confidence = n_features == 3 * columns.layout.n_keypoints
+        names = list(columns.xyc if with_confidence else columns.xy)
+        shown = ", with confidences" if with_confidence else ""
+        needs = f"needs ({n_features} values per pose{shown})"
+    wanted = [c for c in names if split_keypoint_column(c)[1] == "c"]
+    poses, added = with_unit_confidences(poses, wanted)
+    absent = [c for c in names if c not in poses.columns]
+    if absent:
+        listed = format_names(absent)
+        raise ValueError(f"{source}: lacks the columns {listed} that {model} {needs}.")
+    if feature_names is not None and not as_array:
+        return poses.loc[:, names].reset_index(drop=True), added
+    return poses[names].to_numpy(dtype=np.float64, na_value=np.nan), added
 
 
 def check_confidence_width(width, fitted_width, layout):

@@ -1,13 +1,17 @@
 """Which poses a model can use (:func:`usable_mask`): the rule of its own pose steps,
 read here so that what labels poses never asks the pipeline factories."""
 
+import warnings
+
+import numpy as np
 from sklearn.base import clone
 
+from ._invalid import InvalidPoseWarning
 from ._layouts import KeypointLayout
 from ._normalization import PoseNormalizer
 from ._selection import StablePoseSelector
 
-__all__ = ["pose_steps_of", "unusable_reasons", "usable_mask"]
+__all__ = ["pose_steps_of", "unusable_reasons", "usable_and_proba", "usable_mask"]
 
 
 def usable_mask(model, X):
@@ -58,6 +62,29 @@ def usable_mask(model, X):
     if hasattr(model, "usable_mask"):  # CompiledPipeline
         return model.usable_mask(X)
     return unusable_reasons(model, X) == 0
+
+
+def usable_and_proba(model, X):
+    """:func:`usable_mask` and ``model.predict_proba`` of ``X`` (a :class:`CompiledPipeline`'s
+    from one normalization), without an :class:`~skcross.InvalidPoseWarning`: the mask
+    counts the unusable poses; a model that refuses them (``on_invalid="raise"``) gives
+    them NaN probabilities."""
+    if hasattr(model, "usable_and_proba"):  # CompiledPipeline
+        return model.usable_and_proba(X)
+    usable = usable_mask(model, X)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", InvalidPoseWarning)
+        try:
+            return usable, model.predict_proba(X)
+        except ValueError:
+            if usable.all():
+                raise
+        # normalize__on_invalid="raise": the usable poses alone
+        proba = np.full((len(usable), len(model.classes_)), np.nan)
+        if usable.any():
+            rows = X[usable] if isinstance(X, np.ndarray) else X.loc[usable]
+            proba[usable] = model.predict_proba(rows)
+        return usable, proba
 
 
 def pose_steps_of(model):

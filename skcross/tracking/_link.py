@@ -60,27 +60,6 @@ _GATED = 1e9
 _GAP_GATE = 0.7
 
 
-def _keypoints(poses, layout):
-    """``(n, K, 2)`` coordinates (0 where missing) and ``(n, K)`` found mask: the
-    pose table read by :func:`~skcross.pose._input.keypoint_xy`, which rejects
-    infinite values."""
-    xy = keypoint_xy(poses, layout_columns(layout))
-    found = ~np.isnan(xy).any(axis=2)
-    return np.where(found[..., None], xy, 0.0), found
-
-
-def _frames(poses):
-    # as integers end to end: through float64, frames beyond 2**53 would merge
-    frames, bad = int64_values(poses["frame"])
-    if bad.any():
-        rows = np.flatnonzero(bad)[:5].tolist()
-        raise ValueError(
-            f"Column 'frame' must hold integer frame numbers; rows {rows} do not (whole "
-            f"numbers of at most {2**63 - 1})."
-        )
-    return frames
-
-
 def _pose_distances(points, found, size, predicted, tracked):
     """Mean distance of the shared keypoints in pose sizes, pair by pair.
 
@@ -366,8 +345,18 @@ def link_table(poses, *, layout=None, max_distance=0.3, max_gap=15, constant_vel
     # pandas deep-copies attrs (e.g. a reader's list of frames) on every column access
     columns = poses.copy(deep=False)
     columns.attrs = {}
-    points, found = _keypoints(columns, found_layout)
-    frames = _frames(columns)
+    # the keypoints by keypoint_xy, which rejects infinite values; 0 where missing
+    xy = keypoint_xy(columns, layout_columns(found_layout))
+    found = ~np.isnan(xy).any(axis=2)
+    points = np.where(found[..., None], xy, 0.0)
+    # as integers end to end: through float64, frames beyond 2**53 would merge
+    frames, bad = int64_values(columns["frame"])
+    if bad.any():
+        rows = np.flatnonzero(bad)[:5].tolist()
+        raise ValueError(
+            f"Column 'frame' must hold integer frame numbers; rows {rows} do not (whole "
+            f"numbers of at most {2**63 - 1})."
+        )
     if columns["video"].isna().any():
         rows = np.flatnonzero(columns["video"].isna())[:5].tolist()
         raise ValueError(f"Column 'video' has missing values in rows {rows}.")
