@@ -66,7 +66,7 @@ def test_other_inputs_take_the_validate_data_path():
 
 
 def test_check_numbers_names_source_column_and_rows():
-    from skcross.pose._validation import check_numbers
+    from skcross.pose._input import check_numbers
 
     table = pd.DataFrame(
         {"nose_x": [1.0, 2.0, 3.0], "neck_x": ["1.5", "abc", None], "neck_y": ["x", "2", "y"]},

@@ -13,9 +13,8 @@ from sklearn.utils import Bunch
 
 from .._classes import CLASSES, check_groups, format_names
 from .._io import read_table
-from ..pose._input import looks_like_layout
+from ..pose._input import check_numbers, looks_like_layout
 from ..pose._layouts import available_layouts, get_layout, keypoint_columns, layout_columns
-from ..pose._validation import check_numbers
 from ._filters import FilterReport
 
 __all__ = ["load_pose_table", "parse_where"]

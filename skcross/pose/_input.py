@@ -39,6 +39,10 @@ A DataFrame whose columns name no keypoint of the layout is read by position,
 like an array, by an estimator fitted on arrays; one fitted on a pose table
 refuses it, naming its columns (no layout is guessed).
 
+A pose table's keypoint values are numbers: read as float64 (None, NaN and
+``pd.NA`` are missing), any other value is an error naming its column and
+rows (:func:`check_numbers`, the readers' rule too).
+
 A keypoint is missing when a coordinate is NaN, or when its confidence is 0
 or below (how OpenPose marks an undetected keypoint), NaN, or below
 ``min_confidence``, or when it has no confidence and lies at exactly
@@ -59,13 +63,14 @@ from ._layouts import (
     split_keypoint_column,
 )
 from ._rules import missing_keypoints
-from ._validation import as_float_columns
 
 # a detected keypoint at (0, 0) given to a model that reads x, y alone (_confidences_applied)
 _ABOVE_ZERO = float(np.nextafter(0.0, 1.0))
 
 __all__ = [
     "METADATA_COLUMNS",
+    "as_float_columns",
+    "check_numbers",
     "flatten_pose_array",
     "keypoint_xy",
     "locate_keypoints",
@@ -292,6 +297,79 @@ def missing_columns_error(layout, absent, columns, *, fitted=False):
                 f"convert the poses with {convert}"
             )
     return ValueError(message + ".")
+
+
+def check_numbers(table, columns, source, *, finite=False):
+    """Raise a ValueError naming ``source``, the column and its rows when a value
+    in one of ``columns`` of a table read from a file is not a number.
+
+    Rows are ``table``'s index labels: the file's rows, counted from 0 with the
+    header excluded, as the readers give them. Missing values (empty cells,
+    NaN) are numbers here: they mark missing keypoints. With ``finite=True``
+    an infinite value is refused too (keypoints and boxes).
+
+    Examples
+    --------
+    >>> import pandas as pd
+    >>> from skcross.pose._input import check_numbers
+    >>> table = pd.DataFrame({"neck_x": ["1.5", "abc", None]})
+    >>> check_numbers(table, ["neck_x"], "poses.csv")
+    Traceback (most recent call last):
+    ...
+    ValueError: poses.csv: column 'neck_x' holds values that are not numbers at row(s) 1 ...
+    """
+    import pandas as pd
+
+    for column in columns:
+        values = table[column]
+        numbers = values if pd.api.types.is_numeric_dtype(values) else None
+        if numbers is None:
+            numbers = pd.to_numeric(values, errors="coerce")
+            bad = (numbers.isna() & values.notna()).to_numpy()
+            if bad.any():
+                raise ValueError(
+                    f"{source}: column {column!r} holds values that are not numbers at "
+                    f"row(s) {format_rows(table.index[bad])} (rows count from 0, header "
+                    f"excluded), e.g. {values[bad].head(3).tolist()}."
+                )
+        if finite and numbers.dtype.kind == "f":
+            infinite = np.isinf(numbers.to_numpy(dtype=np.float64, na_value=np.nan))
+            if infinite.any():
+                raise ValueError(
+                    f"{source}: column {column!r} holds infinite values at row(s) "
+                    f"{format_rows(table.index[infinite])} (rows count from 0, header "
+                    "excluded); a missing keypoint is empty (NaN) or has confidence 0."
+                )
+
+
+def as_float_columns(table, columns, source):
+    """``table`` with ``columns`` as float64, every missing value (None, NaN,
+    ``pd.NA`` of an object or nullable column) NaN; a value that is not a number
+    raises :func:`check_numbers`' error naming the column and the rows.
+
+    Examples
+    --------
+    >>> import pandas as pd
+    >>> from skcross.pose._input import as_float_columns
+    >>> table = pd.DataFrame({"neck_x": [1.5, pd.NA, None]}, dtype=object)
+    >>> as_float_columns(table, ["neck_x"], "poses")["neck_x"].tolist()
+    [1.5, nan, nan]
+    """
+    import pandas as pd
+
+    dtypes = table.dtypes
+    odd = [column for column in columns if dtypes[column] != np.float64]
+    if not odd:
+        return table
+    check_numbers(table, odd, source)
+    return table.assign(
+        **{
+            column: pd.to_numeric(table[column], errors="coerce").to_numpy(
+                dtype=np.float64, na_value=np.nan
+            )
+            for column in odd
+        }
+    )
 
 
 def pose_frame(X, columns, *, needed=None, feature_names=None, n_features=None, keep=()):

@@ -9,14 +9,7 @@ other input goes through ``validate_data`` unchanged.
 
 import numpy as np
 
-from .._classes import format_rows
-
-__all__ = [
-    "as_float_columns",
-    "check_numbers",
-    "int64_values",
-    "validate_fitted_input",
-]
+__all__ = ["int64_values", "validate_fitted_input"]
 
 
 def int64_values(values):
@@ -52,79 +45,6 @@ def int64_values(values):
     floats = numbers.to_numpy(dtype=np.float64, na_value=np.nan)
     bad = ~(np.isfinite(floats) & (floats % 1 == 0) & (np.abs(floats) < 2.0**63))
     return np.where(bad, 0, floats).astype(np.int64), bad
-
-
-def check_numbers(table, columns, source, *, finite=False):
-    """Raise a ValueError naming ``source``, the column and its rows when a value
-    in one of ``columns`` of a table read from a file is not a number.
-
-    Rows are ``table``'s index labels: the file's rows, counted from 0 with the
-    header excluded, as the readers give them. Missing values (empty cells,
-    NaN) are numbers here: they mark missing keypoints. With ``finite=True``
-    an infinite value is refused too (keypoints and boxes).
-
-    Examples
-    --------
-    >>> import pandas as pd
-    >>> from skcross.pose._validation import check_numbers
-    >>> table = pd.DataFrame({"neck_x": ["1.5", "abc", None]})
-    >>> check_numbers(table, ["neck_x"], "poses.csv")
-    Traceback (most recent call last):
-    ...
-    ValueError: poses.csv: column 'neck_x' holds values that are not numbers at row(s) 1 ...
-    """
-    import pandas as pd
-
-    for column in columns:
-        values = table[column]
-        numbers = values if pd.api.types.is_numeric_dtype(values) else None
-        if numbers is None:
-            numbers = pd.to_numeric(values, errors="coerce")
-            bad = (numbers.isna() & values.notna()).to_numpy()
-            if bad.any():
-                raise ValueError(
-                    f"{source}: column {column!r} holds values that are not numbers at "
-                    f"row(s) {format_rows(table.index[bad])} (rows count from 0, header "
-                    f"excluded), e.g. {values[bad].head(3).tolist()}."
-                )
-        if finite and numbers.dtype.kind == "f":
-            infinite = np.isinf(numbers.to_numpy(dtype=np.float64, na_value=np.nan))
-            if infinite.any():
-                raise ValueError(
-                    f"{source}: column {column!r} holds infinite values at row(s) "
-                    f"{format_rows(table.index[infinite])} (rows count from 0, header "
-                    "excluded); a missing keypoint is empty (NaN) or has confidence 0."
-                )
-
-
-def as_float_columns(table, columns, source):
-    """``table`` with ``columns`` as float64, every missing value (None, NaN,
-    ``pd.NA`` of an object or nullable column) NaN; a value that is not a number
-    raises :func:`check_numbers`' error naming the column and the rows.
-
-    Examples
-    --------
-    >>> import pandas as pd
-    >>> from skcross.pose._validation import as_float_columns
-    >>> table = pd.DataFrame({"neck_x": [1.5, pd.NA, None]}, dtype=object)
-    >>> as_float_columns(table, ["neck_x"], "poses")["neck_x"].tolist()
-    [1.5, nan, nan]
-    """
-    import pandas as pd
-
-    dtypes = table.dtypes
-    odd = [column for column in columns if dtypes[column] != np.float64]
-    if not odd:
-        return table
-    check_numbers(table, odd, source)
-    return table.assign(
-        **{
-            column: pd.to_numeric(table[column], errors="coerce").to_numpy(
-                dtype=np.float64, na_value=np.nan
-            )
-            for column in odd
-        }
-    )
 
 
 def validate_fitted_input(estimator, X, *, dtype, allow_nan):
