@@ -215,8 +215,9 @@ def main(argv=None):
         extra=[("poses_per_s", "poses/s", ",.0f"), ("cpu_poses_per_s", "/CPU-s", ",.0f")],
     )
 
-    one_pass_gain = float(np.median(per_pose[TWO_PASSES]) / np.median(per_pose[ONE_PASS]))
-    print(f"usable_and_proba: {one_pass_gain:.2f}x the speed of its two calls (medians)")
+    # CPU time: on a shared machine the wall time also counts other jobs' time slices
+    one_pass_gain = float(np.median(cpu[TWO_PASSES]) / np.median(cpu[ONE_PASS]))
+    print(f"usable_and_proba: {one_pass_gain:.2f}x the speed of its two calls (CPU medians)")
 
     with tempfile.TemporaryDirectory() as scratch:
         scratch = Path(scratch)

@@ -615,10 +615,7 @@ class CompiledPipeline:
     def usable_mask(self, X):
         """Which poses a prediction can be trusted on.
 
-        A pose is usable when its centre is present, at least 4 of its 9
-        stable keypoints are present, it is not flat and its scale is a
-        positive finite number: the poses the normalizer normalizes (see
-        :func:`skcross.usable_mask`).
+        The poses the normalizer normalizes, by :func:`skcross.usable_mask`'s rule.
 
         Parameters
         ----------
@@ -821,8 +818,7 @@ class CompiledPipeline:
         return features
 
     def _batch_features(self, X, dtype):
-        """:meth:`_features` of many poses, and each one's unusable reason (0:
-        usable), unreported."""
+        """:meth:`_features` of many poses and their unusable reasons, unreported."""
         if np.isinf(X).any():
             raise ValueError(_INF_MESSAGE)
         features, reason = normalize_xy(

@@ -1,12 +1,13 @@
 """Per-detection crossing states of one video's pose table (the core of ``skcross predict``).
 
-For each video: convert the poses to the model's layout when they are in
-another one, give every detection a track (the input's track column, the
-estimator's own tracker ids, or :func:`skcross.tracking.link_tracks`), find
-the usable poses (:func:`skcross.usable_mask`, by the model's normalizer),
-predict the class probabilities (through :func:`compile_pipeline` when the
-model compiles, else the pipeline itself), and optionally filter them over
-time per track (:class:`skcross.tracking.CrossingStateFilter`). An unusable
+For each video, in one pass down: give every detection a track (the input's
+track column, the estimator's own tracker ids, or
+:func:`skcross.tracking.link_tracks`), convert the poses to the model's layout
+when they are in another one, find the usable poses and their class
+probabilities (:func:`skcross.usable_mask`, by the model's normalizer; from
+one normalization through :func:`compile_pipeline` when the model compiles,
+else the pipeline itself), and optionally filter them over time per track
+(:class:`skcross.tracking.CrossingStateFilter`). An unusable
 pose gets what the API gives it -- the model's label and probabilities --
 with ``usable`` False, and is no evidence for the filter; nothing is dropped.
 """
@@ -22,7 +23,7 @@ from ..pose._convert import in_model_layout
 from ..pose._input import is_keypoint_column, model_input
 from ..pose._layouts import layout_columns
 from ..tracking._link import link_table
-from ._compiled import CompiledPipeline
+from ._compiled import CompiledPipeline, compile_pipeline
 
 __all__ = ["InputNote", "VideoPredictor"]
 
@@ -87,8 +88,6 @@ class VideoPredictor:
                 )
             layout = select.layout
             try:
-                from ._compiled import compile_pipeline
-
                 self.predictor = compile_pipeline(model)
                 self.compiled = True
             except (TypeError, ValueError):  # a baseline, or steps compile cannot reproduce
@@ -190,16 +189,12 @@ class VideoPredictor:
             tracks = link_table(table, layout=layout, **self.link_params)
         else:
             tracks = np.zeros(0, dtype=np.int64)
-        proba = np.full((n, len(self.classes)), np.nan)
-        usable = np.zeros(n, dtype=bool)
+        usable, proba = np.zeros(n, dtype=bool), np.full((n, len(self.classes)), np.nan)
         if n:  # a video whose frames show nobody still gives its (empty) table
             poses = in_model_layout(table, layout, self.layout, source=source, model=self.name)
-            names = getattr(self.model, "feature_names_in_", None)
-            width = self.model.n_features_in_
-            X, added = model_input(
-                poses, self._resolved, names, width, source=source, model=self.name,
-                as_array=self.compiled,
-            )  # fmt: skip
+            names, width = getattr(self.model, "feature_names_in_", None), self.model.n_features_in_
+            X, added = model_input(poses, self._resolved, names, width, source=source,
+                                   model=self.name, as_array=self.compiled)  # fmt: skip
             if added:
                 warnings.warn(
                     InputNote(

@@ -65,12 +65,10 @@ def usable_mask(model, X):
 
 
 def usable_and_proba(model, X):
-    """:func:`usable_mask` and ``model.predict_proba`` of ``X`` (a :class:`CompiledPipeline`'s
-    from one normalization), without an :class:`~skcross.InvalidPoseWarning`: the mask
-    counts the unusable poses; a model that refuses them (``on_invalid="raise"``) gives
-    them NaN probabilities."""
-    if hasattr(model, "usable_and_proba"):  # CompiledPipeline
-        return model.usable_and_proba(X)
+    """:func:`usable_mask` and ``model.predict_proba`` of ``X`` for a pipeline (as
+    :meth:`CompiledPipeline.usable_and_proba`), without an
+    :class:`~skcross.InvalidPoseWarning`: the mask counts the unusable poses; a model
+    that refuses them (``on_invalid="raise"``) gives them NaN probabilities."""
     usable = usable_mask(model, X)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", InvalidPoseWarning)

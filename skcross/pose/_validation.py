@@ -48,24 +48,9 @@ def int64_values(values):
 
 
 def validate_fitted_input(estimator, X, *, dtype, allow_nan):
-    """``validate_data(estimator, X, reset=False, ...)``, fast for plain arrays.
-
-    Parameters
-    ----------
-    estimator : fitted estimator
-        Has ``n_features_in_``.
-    X : object
-        Input to validate.
-    dtype : numpy dtype
-        dtype of the returned array.
-    allow_nan : bool
-        Whether NaN is accepted (infinity never is).
-
-    Returns
-    -------
-    X : ndarray of shape (n_samples, n_features_in_)
-        Validated, of ``dtype``.
-    """
+    """``validate_data(estimator, X, reset=False, ...)`` of a fitted ``estimator``, fast
+    for plain arrays: ``X`` as an ``(n_samples, n_features_in_)`` array of ``dtype``;
+    NaN is accepted with ``allow_nan``, infinity never."""
     if (
         type(X) is np.ndarray
         and X.ndim == 2

@@ -313,25 +313,9 @@ def link_tracks(poses, *, layout=None, max_distance=0.3, max_gap=15, constant_ve
     >>> link_tracks(poses, layout="coco18")["track"].tolist()
     [0, 1, 0, 1, 0, 1]
     """
-    _check_link_params(
-        {
-            "poses": poses,
-            "layout": layout,
-            "max_distance": max_distance,
-            "max_gap": max_gap,
-            "constant_velocity": constant_velocity,
-        }
-    )
-    tracks = link_table(
-        poses,
-        layout=layout,
-        max_distance=max_distance,
-        max_gap=max_gap,
-        constant_velocity=constant_velocity,
-    )
-    linked = poses.copy()
-    linked["track"] = tracks
-    return linked
+    params = dict(max_distance=max_distance, max_gap=max_gap, constant_velocity=constant_velocity)
+    _check_link_params({"poses": poses, "layout": layout, **params})
+    return poses.assign(track=link_table(poses, layout=layout, **params))
 
 
 def link_table(poses, *, layout=None, max_distance=0.3, max_gap=15, constant_velocity=True):
