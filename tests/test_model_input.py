@@ -1,0 +1,36 @@
+"""pose._input.model_input: the columns a fitted model reads from a pose table, read once."""
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from skcross import keypoint_columns
+from skcross.pose._input import model_input
+from skcross.pose._layouts import layout_columns
+
+COCO18 = layout_columns("coco18")
+
+
+def _table(n=3, seed=0):
+    xy = keypoint_columns("coco18")
+    values = np.random.default_rng(seed).uniform(1, 100, (n, len(xy)))
+    return pd.DataFrame(values, columns=xy, index=[10, 11, 12][:n]).assign(score=0.9)
+
+
+def test_a_model_fitted_on_names_reads_them_in_order_as_a_frame_or_an_array():
+    table = _table()
+    names = ["neck_y", "neck_x", "r_hip_x", "r_hip_y"]
+    frame, added = model_input(table, COCO18, names, 4, source="t.csv")
+    assert added == [] and list(frame.columns) == names and list(frame.index) == [0, 1, 2]
+    array, _ = model_input(table, COCO18, names, 4, source="t.csv", as_array=True)
+    np.testing.assert_array_equal(array, table[names].to_numpy())
+
+
+def test_missing_confidences_are_added_and_a_missing_column_named():
+    table = _table()
+    table.loc[11, ["neck_x", "neck_y"]] = np.nan
+    X, added = model_input(table, COCO18, None, 54, source="t.csv")
+    assert X.shape == (3, 54) and len(added) == 18 and added[1] == "neck_c"
+    assert X[:, 5].tolist() == [1.0, 0.0, 1.0]  # neck_c: 0 where it is missing
+    with pytest.raises(ValueError, match=r"t\.csv: lacks the columns .*'nose_x'.* that m "):
+        model_input(table.drop(columns="nose_x"), COCO18, None, 36, source="t.csv", model="m")
