@@ -658,10 +658,13 @@ class CompiledPipeline:
         ([False, False], (2, 3))
         """
         features, reason = self._batch_features(self._rows(X), np.float32)
-        proba = _softmax(self._forward(features))
         usable = reason == 0
-        if self._on_invalid == "raise":
-            proba[~usable] = np.nan
+        if self._on_invalid != "raise":
+            return usable, _softmax(self._forward(features))
+        # the normalizer refuses the unusable poses: the network reads the usable ones alone
+        proba = np.full((len(usable), len(self.classes_)), np.nan)
+        if usable.any():
+            proba[usable] = _softmax(self._forward(features[usable]))
         return usable, proba
 
     def _box_height(self, X):
