@@ -34,3 +34,10 @@ def test_missing_confidences_are_added_and_a_missing_column_named():
     assert X[:, 5].tolist() == [1.0, 0.0, 1.0]  # neck_c: 0 where it is missing
     with pytest.raises(ValueError, match=r"t\.csv: lacks the columns .*'nose_x'.* that m "):
         model_input(table.drop(columns="nose_x"), COCO18, None, 36, source="t.csv", model="m")
+
+
+def test_a_value_that_is_not_a_number_is_named_as_reading_by_name_names_it():
+    table = _table().astype({"neck_x": object})
+    table.loc[11, "neck_x"] = "abc"
+    with pytest.raises(ValueError, match="column 'neck_x' holds values that are not numbers"):
+        model_input(table, COCO18, ["neck_x", "neck_y"], 2, source="t.csv", as_array=True)

@@ -256,6 +256,8 @@ def model_input(
         raise ValueError(f"{source}: lacks the columns {listed} that {model} {needs}.")
     if feature_names is not None and not as_array:
         return poses.loc[:, names].reset_index(drop=True), added
+    if feature_names is not None:  # the number rule, as reading them by name has it
+        poses = as_float_columns(poses, names, "the pose DataFrame")
     return poses[names].to_numpy(dtype=np.float64, na_value=np.nan), added
 
 
