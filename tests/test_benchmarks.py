@@ -225,6 +225,30 @@ def test_real_inputs_evaluation_quick_run_cross_validates_each_variant_inside_tr
             assert 0.0 <= mean[key] <= 1.0
 
 
+def test_real_heads_evaluation_quick_run_scores_offsets_mirror_and_heads_out_of_fold(tmp_path):
+    completed, result = _quick_run("eval_real_heads.py", tmp_path)
+    assert result["config"]["data"].endswith("tests/data/jaad_alphapose/poses.parquet")
+    contenders = result["contenders"]
+    for name in ("mlp seed 0", "mlp seed 0 + mirror", "hgb + mirror", "logreg", "svm"):
+        assert name in contenders and f"{name}, + offsets" in contenders
+        assert name in completed.stdout
+    assert "logreg + mirror" not in contenders  # its features are mirror-invariant
+    assert "vote mlp seed 0 + svm, + mirror" in contenders
+    for entry in contenders.values():
+        assert len(entry["folds"]) == result["config"]["folds"]
+        assert set(entry["mean"]["per_pose_recall"]) == {"C", "NC", "LONG"}
+        for key in ("per_pose_ba", "smoothed_ba", "openpose_c_recall", "agreement_0054"):
+            assert 0.0 <= entry["mean"][key] <= 1.0
+        # nested: each held-out fold has offsets of its own, fitted on the other folds
+        offsets = [fold.get("offsets") for fold in entry["folds"]]
+        if entry["offsets"]:
+            assert all(o["C"] == 0.0 and set(o) == {"C", "NC", "LONG"} for o in offsets)
+        else:
+            assert offsets == [None] * len(offsets)
+    # the mirror of a mirror-invariant head's features changes nothing; the MLP's does
+    assert contenders["mlp seed 0 + mirror"]["folds"] != contenders["mlp seed 0"]["folds"]
+
+
 def test_real_data_evaluation_quick_run_reports_cv_val_and_the_estimator_shift(tmp_path):
     _, result = _quick_run("eval_real.py", tmp_path)
     assert result["config"]["data"].endswith("tests/data/jaad_alphapose/poses.parquet")
