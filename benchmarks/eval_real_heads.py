@@ -375,6 +375,62 @@ def score(recipe, rows, y, classes, folds, data, *, offsets):
     return {"recipe": recipe, "offsets": offsets, "folds": per_fold, "mean": mean}
 
 
+#: The ideas, each as the contender it makes of the recipe MLP of one seed
+#: (``{mlp}``: ``mlp seed N``; ``{seed}``: N), for the summary.
+IDEAS = {
+    "mirror averaging": "{mlp} + mirror",
+    "offsets (nested)": "{mlp}, + offsets",
+    "offsets bound (on the held-out fold)": "{mlp}, + offsets bound",
+    "MLP on coordinates + engineered": "mlp_eng seed {seed}",
+    "vote with hgb": "vote {mlp} + hgb",
+    "vote with logreg": "vote {mlp} + logreg",
+    "vote with svm": "vote {mlp} + svm",
+    "vote with svm, + mirror": "vote {mlp} + svm, + mirror",
+}
+
+
+def summary(contenders, seeds):
+    """Each idea against the recipe MLP of the same seed, paired fold by fold:
+    the mean, least and largest difference of the per-pose and smoothed balanced
+    accuracy, how many of the seed-fold pairs gain, and the mean difference of
+    the selection score; and the recipe MLP's per-pose score of each seed (the
+    seed noise)."""
+    out = {"mlp_per_pose_ba_by_seed": {}}
+    for seed in seeds:
+        out["mlp_per_pose_ba_by_seed"][str(seed)] = contenders[f"mlp seed {seed}"]["mean"][
+            "per_pose_ba"
+        ]
+    for idea, template in IDEAS.items():
+        pairs = [(f"mlp seed {s}", template.format(mlp=f"mlp seed {s}", seed=s)) for s in seeds]
+        if not all(name in contenders for _, name in pairs):
+            continue
+        entry = {}
+        for key in ("per_pose_ba", "smoothed_ba"):
+            diffs = [
+                b[key] - a[key]
+                for base, name in pairs
+                for a, b in zip(contenders[base]["folds"], contenders[name]["folds"], strict=True)
+            ]
+            entry[key] = {
+                "mean": float(np.mean(diffs)),
+                "min": float(np.min(diffs)),
+                "max": float(np.max(diffs)),
+                "gains": int(np.sum(np.asarray(diffs) > 0)),
+                "pairs": len(diffs),
+            }
+        entry["selection_score"] = float(
+            np.mean(
+                [
+                    contenders[name]["mean"]["selection_score"]
+                    - contenders[base]["mean"]["selection_score"]
+                    for base, name in pairs
+                ]
+            )
+        )
+        out[idea] = entry
+    return out
+
+
 def main(argv=None):
     parser = base_parser(__doc__.splitlines()[0])
     parser.add_argument("--folds", type=int, default=None, help="CV folds (default 3)")
@@ -420,6 +476,15 @@ def main(argv=None):
                 f"{m['selection_score']:.3f}",
                 flush=True,
             )
+    print("\n  each idea against the recipe MLP of the same seed, fold by fold (per pose BA):")
+    for idea, entry in summary(results, seeds).items():
+        if idea != "mlp_per_pose_ba_by_seed":
+            pose = entry["per_pose_ba"]
+            print(
+                f"  {idea:40s} {pose['mean']:+.4f} ({pose['min']:+.3f} to {pose['max']:+.3f}, "
+                f"{pose['gains']} of {pose['pairs']} gain); smoothed "
+                f"{entry['smoothed_ba']['mean']:+.4f}; mean of four {entry['selection_score']:+.4f}"
+            )
     payload = {
         "quick": args.quick,
         "environment": environment(threads),
@@ -432,6 +497,7 @@ def main(argv=None):
             "heads": heads,
             "offset_grid": [float(OFFSET_GRID[0]), float(OFFSET_GRID[-1]), 0.05],
         },
+        "summary": summary(results, seeds),
         "contenders": results,
         "seconds": time.perf_counter() - started,
     }

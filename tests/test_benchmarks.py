@@ -247,6 +247,8 @@ def test_real_heads_evaluation_quick_run_scores_offsets_mirror_and_heads_out_of_
             assert offsets == [None] * len(offsets)
     # the mirror of a mirror-invariant head's features changes nothing; the MLP's does
     assert contenders["mlp seed 0 + mirror"]["folds"] != contenders["mlp seed 0"]["folds"]
+    pose = result["summary"]["vote with svm"]["per_pose_ba"]  # paired with the recipe MLP
+    assert pose["pairs"] == result["config"]["folds"] and pose["min"] <= pose["mean"] <= pose["max"]
 
 
 def test_real_data_evaluation_quick_run_reports_cv_val_and_the_estimator_shift(tmp_path):

@@ -227,6 +227,22 @@ def test_the_real_data_prose_is_eval_real_s_result(readme):
     assert f"(per pose over the usable poses, {100 * usable:.1f} %;" in readme
 
 
+def test_the_third_search_s_figures_are_eval_real_heads_summary(readme):
+    summary = _result("real_heads")["summary"]
+    seeds = summary["mlp_per_pose_ba_by_seed"].values()
+
+    def pose(idea):
+        return summary[idea]["per_pose_ba"]
+
+    offsets, bound = pose("offsets (nested)")["mean"], pose("offsets bound (on the held-out fold)")
+    assert f"fitted out of fold, lose {-offsets:.3f} per pose" in readme
+    assert f"held-out fold itself add only {bound['mean']:.3f}" in readme
+    assert f"Mirror averaging at test time adds {pose('mirror averaging')['mean']:.3f}" in readme
+    vote = pose("vote with svm")
+    assert f"adds {vote['mean']:.3f} ({vote['gains']} of {vote['pairs']} pairs)" in readme
+    assert f"less than the {max(seeds) - min(seeds):.3f} the MLP's seed alone" in readme
+
+
 def test_the_compiled_predictor_s_single_pose_time_is_bench_inference_s(readme):
     rows = {r["name"]: r for r in _result("inference")["single_pose"]}
     seconds = rows["skcross compile_pipeline(pipe).predict"]["median_s"]
