@@ -41,8 +41,16 @@ import warnings
 
 import numpy as np
 from _bench import REPO_ROOT, base_parser, environment, jaad_alphapose_path, pin_threads, write_json
-from eval_real import LABELS, SELECTION
-from eval_real_inputs import balanced_weights, column_names, inputs, load, wide_classifier
+from eval_real import LABELS
+from eval_real_inputs import (
+    balanced_weights,
+    column_names,
+    fold_scores,
+    inputs,
+    load,
+    mean_scores,
+    wide_classifier,
+)
 
 DEFAULT_JSON = REPO_ROOT / "benchmarks" / "results" / "real_heads.json"
 #: the offsets' grid (log-probability units; the first class's offset is 0)
@@ -203,13 +211,6 @@ def shifted(proba, offsets):
     return out / out.sum(axis=1, keepdims=True)
 
 
-def _ba_recall(y, predicted):
-    from sklearn.metrics import balanced_accuracy_score, recall_score
-
-    recall = recall_score(y, predicted, labels=list(LABELS), average=None, zero_division=np.nan)
-    return float(balanced_accuracy_score(y, predicted)), [float(r) for r in recall]
-
-
 def fold_models(data, *, folds, frame_step, epochs, quick, seeds, heads):
     """Every head's probabilities of each fold: the held-out poses, the OpenPose
     sample and the 0054 pairs' AlphaPose poses, each as is and mirrored."""
@@ -325,9 +326,6 @@ def _combined(probas, recipe, part):
 
 def score(recipe, rows, y, classes, folds, data, *, offsets):
     """The four figures of each fold and their means for one contender."""
-    from skcross.tracking import CrossingStateFilter
-
-    real, _, _, openpose, pairs = data
     oof = [_combined(f["probas"], recipe, "test") for f in folds]
     per_fold = []
     for k, fold in enumerate(folds):
@@ -345,32 +343,13 @@ def score(recipe, rows, y, classes, folds, data, *, offsets):
                 shifted(p, shift) for p in (proba, proba_op, proba_pairs)
             )
             scores["offsets"] = dict(zip(classes.tolist(), shift.tolist(), strict=True))
-        test, known = rows.iloc[test_rows], np.isfinite(proba).all(axis=1)
-        scores["per_pose_ba"], scores["per_pose_recall"] = _ba_recall(
-            y[test_rows][known], classes[proba[known].argmax(axis=1)]
+        scores.update(
+            fold_scores(
+                (proba, proba_op, proba_pairs), y[test_rows], rows.iloc[test_rows], classes, data
+            )
         )
-        tracks = (test["video"].astype(str) + "/" + test["ped_id"].astype(str)).to_numpy()
-        smoothed = CrossingStateFilter(classes=list(classes)).filter(
-            proba, tracks=tracks, frames=test["frame"].to_numpy()
-        )
-        state = np.isfinite(smoothed).all(axis=1)
-        scores["smoothed_ba"], scores["smoothed_recall"] = _ba_recall(
-            y[test_rows][state], classes[smoothed[state].argmax(axis=1)]
-        )
-        usable_op = np.isfinite(proba_op).all(axis=1)
-        predicted_op = np.full(len(proba_op), None, dtype=object)
-        predicted_op[usable_op] = classes[proba_op[usable_op].argmax(axis=1)]
-        scores["openpose_c_recall"] = float(np.mean(predicted_op[openpose["label"] == "C"] == "C"))
-        both = usable_op[pairs[:, 0]] & np.isfinite(proba_pairs).all(axis=1)
-        same = predicted_op[pairs[:, 0]] == classes[np.nan_to_num(proba_pairs).argmax(axis=1)]
-        scores["agreement_0054"] = float(np.mean(same[both])) if both.any() else float("nan")
         per_fold.append(scores)
-    mean = {k: float(np.nanmean([f[k] for f in per_fold])) for k in SELECTION}
-    for k in ("per_pose_recall", "smoothed_recall"):
-        mean[k] = dict(
-            zip(LABELS, np.nanmean([f[k] for f in per_fold], axis=0).tolist(), strict=True)
-        )
-    mean["selection_score"] = float(np.mean([mean[k] for k in SELECTION]))
+    mean = mean_scores(per_fold)
     mean["per_pose_ba_spread"] = float(np.ptp([f["per_pose_ba"] for f in per_fold]))
     return {"recipe": recipe, "offsets": offsets, "folds": per_fold, "mean": mean}
 

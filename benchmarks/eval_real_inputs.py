@@ -240,13 +240,54 @@ def balanced_weights(y, source, share, power):
     return weights
 
 
+def fold_scores(probas, y_test, test, classes, data):
+    """The four figures of one fold from its model's ``probas``: of the held-out
+    poses (``y_test``; ``test``: their video, ped_id and frame), of the OpenPose
+    sample and of the 0054 pairs' AlphaPose poses (NaN rows: unusable poses)."""
+    from skcross.tracking import CrossingStateFilter
+
+    proba, proba_op, proba_pairs = probas
+    _, _, _, openpose, pairs = data
+    known = np.isfinite(proba).all(axis=1)
+    scores = {}
+    scores["per_pose_ba"], scores["per_pose_recall"] = _ba_recall(
+        y_test[known], classes[proba[known].argmax(axis=1)]
+    )
+    tracks = (test["video"].astype(str) + "/" + test["ped_id"].astype(str)).to_numpy()
+    smoothed = CrossingStateFilter(classes=list(classes)).filter(
+        proba, tracks=tracks, frames=test["frame"].to_numpy()
+    )
+    state = np.isfinite(smoothed).all(axis=1)
+    scores["smoothed_ba"], scores["smoothed_recall"] = _ba_recall(
+        y_test[state], classes[smoothed[state].argmax(axis=1)]
+    )
+    usable_op = np.isfinite(proba_op).all(axis=1)
+    predicted_op = np.full(len(proba_op), None, dtype=object)
+    predicted_op[usable_op] = classes[proba_op[usable_op].argmax(axis=1)]
+    scores["openpose_c_recall"] = float(np.mean(predicted_op[openpose["label"] == "C"] == "C"))
+    both = usable_op[pairs[:, 0]] & np.isfinite(proba_pairs).all(axis=1)
+    same = predicted_op[pairs[:, 0]] == classes[np.nan_to_num(proba_pairs).argmax(axis=1)]
+    scores["agreement_0054"] = float(np.mean(same[both])) if both.any() else float("nan")
+    return scores
+
+
+def mean_scores(per_fold):
+    """The folds' mean of each figure and of the recalls, and the selection score."""
+    mean = {k: float(np.nanmean([f[k] for f in per_fold])) for k in SELECTION}
+    for k in ("per_pose_recall", "smoothed_recall"):
+        mean[k] = dict(
+            zip(LABELS, np.nanmean([f[k] for f in per_fold], axis=0).tolist(), strict=True)
+        )
+    mean["selection_score"] = float(np.mean([mean[k] for k in SELECTION]))
+    return mean
+
+
 def cross_validate(spec, data, *, folds, frame_step, epochs, quick):
     """One variant's grouped CV inside train: per-fold and mean scores."""
     from sklearn.model_selection import StratifiedGroupKFold
 
     from skcross._pipelines import ROBUST_MLP_DEFAULTS
     from skcross.models._builtin import _every_nth
-    from skcross.tracking import CrossingStateFilter
 
     real, meta, syn, openpose, pairs = data
     blocks, share = spec.get("blocks", ["stable"]), spec.get("share", 0.25)
@@ -282,32 +323,15 @@ def cross_validate(spec, data, *, folds, frame_step, epochs, quick):
                 out.append(model.predict_proba(part))
         proba, proba_op, proba_pairs = (np.mean(p, axis=0) for p in probas)
         classes = model.classes_
-        test, known = rows.iloc[test_rows], usable[test_rows]
-        proba[~known] = np.nan
-        scores = {}
-        scores["per_pose_ba"], scores["per_pose_recall"] = _ba_recall(
-            y[test_rows][known], classes[proba[known].argmax(axis=1)]
+        proba[~usable[test_rows]] = np.nan
+        proba_op[~openpose["usable"]] = np.nan
+        proba_pairs[~real["usable"][pairs[:, 1]]] = np.nan
+        per_fold.append(
+            fold_scores(
+                (proba, proba_op, proba_pairs), y[test_rows], rows.iloc[test_rows], classes, data
+            )
         )
-        tracks = (test["video"].astype(str) + "/" + test["ped_id"].astype(str)).to_numpy()
-        smoothed = CrossingStateFilter(classes=list(classes)).filter(
-            proba, tracks=tracks, frames=test["frame"].to_numpy()
-        )
-        state = np.isfinite(smoothed).all(axis=1)
-        scores["smoothed_ba"], scores["smoothed_recall"] = _ba_recall(
-            y[test_rows][state], classes[smoothed[state].argmax(axis=1)]
-        )
-        predicted_op = np.where(openpose["usable"], classes[proba_op.argmax(axis=1)], None)
-        scores["openpose_c_recall"] = float(np.mean(predicted_op[openpose["label"] == "C"] == "C"))
-        both = openpose["usable"][pairs[:, 0]] & real["usable"][pairs[:, 1]]
-        same = predicted_op[pairs[:, 0]] == classes[proba_pairs.argmax(axis=1)]
-        scores["agreement_0054"] = float(np.mean(same[both])) if both.any() else float("nan")
-        per_fold.append(scores)
-    mean = {k: float(np.nanmean([f[k] for f in per_fold])) for k in SELECTION}
-    for k in ("per_pose_recall", "smoothed_recall"):
-        mean[k] = dict(
-            zip(LABELS, np.nanmean([f[k] for f in per_fold], axis=0).tolist(), strict=True)
-        )
-    mean["selection_score"] = float(np.mean([mean[k] for k in SELECTION]))
+    mean = mean_scores(per_fold)
     return {"spec": spec, "folds": per_fold, "mean": mean}
 
 
