@@ -43,8 +43,8 @@ import numpy as np
 from _bench import REPO_ROOT, base_parser, environment, jaad_alphapose_path, pin_threads, write_json
 from eval_real import LABELS
 from eval_real_inputs import (
-    balanced_weights,
     column_names,
+    fit_set,
     fold_scores,
     inputs,
     load,
@@ -234,14 +234,12 @@ def fold_models(data, *, folds, frame_step, epochs, quick, seeds, heads):
     for k, (fit_rows, test_rows) in enumerate(
         splitter.split(np.zeros(len(y)), y, rows["video"].to_numpy())
     ):
-        fit = rows.iloc[fit_rows].sort_values(["ped_id", "frame"], kind="stable")
-        order = fit.index.to_numpy()[_every_nth(fit["ped_id"].to_numpy(), frame_step)]
-        X_fit = np.vstack([X[order], X_syn[keep_syn]])
-        y_fit = np.concatenate([y[order], syn["y"][keep_syn]])
-        source = np.concatenate(
-            [np.full(len(order), "real", dtype=object), np.full(int(keep_syn.sum()), "synthetic")]
+        X_fit, y_fit, weights = fit_set(  # the built-in recipe's synthetic share
+            (rows.iloc[fit_rows], X, y),
+            (X_syn[keep_syn], syn["y"][keep_syn]),
+            step=frame_step,
+            share=0.25,
         )
-        weights = balanced_weights(y_fit, source, 0.25, 1.0)
         parts = {"test": X[test_rows], "openpose": X_op, "pairs": X_real[pairs[:, 1]]}
         probas = {}
         classes = None

@@ -240,6 +240,25 @@ def balanced_weights(y, source, share, power):
     return weights
 
 
+def fit_set(real, synthetic, *, step, share, balance=1.0):
+    """A fold's training poses, labels and weights: every ``step``-th frame of
+    each pedestrian of ``real`` (its rows, the feature matrix and labels they
+    index), then the ``synthetic`` poses and labels if ``share`` > 0, weighed by
+    :func:`balanced_weights`."""
+    from skcross.models._builtin import _every_nth
+
+    (fit, X, y), (X_syn, y_syn) = real, synthetic
+    fit = fit.sort_values(["ped_id", "frame"], kind="stable")
+    order = fit.index.to_numpy()[_every_nth(fit["ped_id"].to_numpy(), step)]
+    X_fit, y_fit = X[order], y[order]
+    source = np.full(len(y_fit), "real", dtype=object)
+    if share > 0:
+        X_fit = np.vstack([X_fit, X_syn])
+        y_fit = np.concatenate([y_fit, y_syn])
+        source = np.concatenate([source, np.full(len(y_syn), "synthetic")])
+    return X_fit, y_fit, balanced_weights(y_fit, source, share, balance)
+
+
 def fold_scores(probas, y_test, test, classes, data):
     """The four figures of one fold from its model's ``probas``: of the held-out
     poses (``y_test``; ``test``: their video, ped_id and frame), of the OpenPose
@@ -306,15 +325,13 @@ def cross_validate(spec, data, *, folds, frame_step, epochs, quick):
     keep_syn = _every_nth(syn["groups"], step)
     per_fold = []
     for fit_rows, test_rows in splitter.split(np.zeros(len(y)), y, rows["video"].to_numpy()):
-        fit = rows.iloc[fit_rows].sort_values(["ped_id", "frame"], kind="stable")
-        order = fit.index.to_numpy()[_every_nth(fit["ped_id"].to_numpy(), step)]
-        X_fit, y_fit = X[order], y[order]
-        source = np.full(len(y_fit), "real", dtype=object)
-        if share > 0:
-            X_fit = np.vstack([X_fit, X_syn[keep_syn]])
-            y_fit = np.concatenate([y_fit, syn["y"][keep_syn]])
-            source = np.concatenate([source, np.full(int(keep_syn.sum()), "synthetic")])
-        weights = balanced_weights(y_fit, source, share, spec.get("balance", 1.0))
+        X_fit, y_fit, weights = fit_set(
+            (rows.iloc[fit_rows], X, y),
+            (X_syn[keep_syn], syn["y"][keep_syn]),
+            step=step,
+            share=share,
+            balance=spec.get("balance", 1.0),
+        )
         probas = [[], [], []]
         for seed in seeds:
             model = wide_classifier(columns, **params, random_state=seed)
