@@ -17,7 +17,7 @@ from .._io import (
 from .._memory import check_memory
 from ..models._files import layout_of, save_model
 from ..pose._convert import in_model_layout
-from ..pose._layouts import available_layouts, detect_layout
+from ..pose._layouts import available_layouts, detect_layout, layout_columns
 from ._common import (
     CommandError,
     DefaultsOnceFormatter,
@@ -300,9 +300,8 @@ def _in_model_layout(args, frames, layout, model_layout):
         return frames
     source = args.data if args.data is not None else f"the synthetic {layout} sequences"
     try:
-        converted = in_model_layout(
-            frames, layout, model_layout, source=source, model=str(args.model)
-        )
+        resolved = layout_columns(layout), layout_columns(model_layout)
+        converted = in_model_layout(frames, *resolved, source=source, model=str(args.model))
     except ValueError as error:
         if args.data is not None:
             raise

@@ -175,9 +175,11 @@ class VideoPredictor:
         DataFrame
             Columns of :meth:`output_columns`, rows in the table's order.
         """
-        layout = table.attrs.get("layout") or self.layout
         self._check_columns(table, source)
         columns = self.output_columns(table)
+        # the table's keypoint columns, resolved once: what linking and conversion read
+        named = table.attrs.get("layout")
+        layout = layout_columns(named) if named else self._resolved
         n, track = len(table), self.track_column
         if track is not None and track in table.columns:
             tracks = table[track].to_numpy()  # identifiers (integers or text), as they are
@@ -186,12 +188,12 @@ class VideoPredictor:
         elif n:
             # link_tracks' numbers (from 0 within the video; -1 for a detection
             # without keypoints), without its scikit-learn parameter validation
-            tracks = link_table(table, layout=layout, **self.link_params)
+            tracks = link_table(table, layout, **self.link_params)
         else:
             tracks = np.zeros(0, dtype=np.int64)
         usable, proba = np.zeros(n, dtype=bool), np.full((n, len(self.classes)), np.nan)
         if n:  # a video whose frames show nobody still gives its (empty) table
-            poses = in_model_layout(table, layout, self.layout, source=source, model=self.name)
+            poses = in_model_layout(table, layout, self._resolved, source=source, model=self.name)
             names, width = getattr(self.model, "feature_names_in_", None), self.model.n_features_in_
             X, added = model_input(poses, self._resolved, names, width, source=source,
                                    model=self.name, as_array=self.compiled)  # fmt: skip
@@ -261,7 +263,7 @@ class VideoPredictor:
             from ..tracking._track_model import track_states, track_table
 
             rows = track_table(
-                self._filter, tracks, out["frame"], proba, self.classes, table, layout
+                self._filter, tracks, out["frame"], proba, self.classes, table, layout.layout
             )
             smoothed, states, _ = track_states(self._filter, rows)
             columns = [list(self._filter.classes_).index(c) for c in self.classes]

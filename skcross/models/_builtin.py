@@ -115,9 +115,11 @@ def keypoints_in_layout(table, layout, source=REAL_LAYOUT):
     """The keypoint columns of ``table`` (poses of ``source``), in ``layout``."""
     from ..pose._convert import in_model_layout
     from ..pose._input import is_keypoint_column
+    from ..pose._layouts import layout_columns
 
     columns = [c for c in table.columns if is_keypoint_column(c)]
-    return in_model_layout(table[columns], source, layout, source="the real poses")
+    resolved = layout_columns(source), layout_columns(layout)
+    return in_model_layout(table[columns], *resolved, source="the real poses")
 
 
 def source_weights(y, source, synthetic_share):

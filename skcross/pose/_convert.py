@@ -89,7 +89,11 @@ def convert_layout(X, source, target):
     >>> coco18[0, get_layout("coco18").index("neck")].round(2).tolist()
     [100.0, 51.0, 0.7]
     """
-    resolved, made_columns = layout_columns(source), layout_columns(target)
+    return _converted(X, layout_columns(source), layout_columns(target))
+
+
+def _converted(X, resolved, made_columns):
+    """:func:`convert_layout` from and to the layouts resolved (:class:`LayoutColumns`)."""
     source, target = resolved.layout, made_columns.layout
     canonical = [resolved.canonical.get(c, c) for c in X.columns] if hasattr(X, "iloc") else None
     cube, has_conf = _cube(X, resolved, canonical)  # has_conf: (K,) bool
@@ -166,8 +170,9 @@ def convert_layout(X, source, target):
 
 
 def in_model_layout(X, layout, model_layout, *, source, model="the model"):
-    """``X`` (poses of layout ``layout``) in ``model_layout``, the layout the model
-    was trained on: as it is when the two are the same, else by :func:`convert_layout`.
+    """``X`` (poses of ``layout``) in ``model_layout``, the layout the model was trained
+    on (both resolved, :func:`~skcross.pose._layouts.layout_columns`): as it is when
+    the two are the same, else by :func:`convert_layout`.
 
     A conversion that cannot be made raises a ``ValueError`` that names ``source``
     (the input, e.g. a file name) and ``model`` (e.g. the model file's name).
@@ -176,20 +181,23 @@ def in_model_layout(X, layout, model_layout, *, source, model="the model"):
     --------
     >>> import numpy as np
     >>> from skcross.pose._convert import in_model_layout
-    >>> in_model_layout(np.zeros((1, 36)), "coco18", "coco18", source="poses.csv").shape
+    >>> from skcross.pose._layouts import layout_columns
+    >>> coco18, body25 = layout_columns("coco18"), layout_columns("body25")
+    >>> in_model_layout(np.zeros((1, 36)), coco18, coco18, source="poses.csv").shape
     (1, 36)
-    >>> in_model_layout(np.zeros((1, 36)), "coco18", "body25", source="poses.csv")
+    >>> in_model_layout(np.zeros((1, 36)), coco18, body25, source="poses.csv")
     Traceback (most recent call last):
     ...
     ValueError: poses.csv: its coco18 poses cannot be brought to the 'body25' layout the model ...
     """
-    if layout == model_layout:
+    if layout.layout == model_layout.layout:
         return X
     try:
-        return convert_layout(X, layout, model_layout)
+        return _converted(X, layout, model_layout)
     except ValueError as error:
+        name, model_name = layout.layout.name, model_layout.layout.name
         raise ValueError(
-            f"{source}: its {layout} poses cannot be brought to the {model_layout!r} "
-            f"layout {model} was trained on: {error} (a model trained on {layout} "
+            f"{source}: its {name} poses cannot be brought to the {model_name!r} "
+            f"layout {model} was trained on: {error} (a model trained on {name} "
             "poses takes them as they are)"
         ) from None

@@ -315,36 +315,37 @@ def link_tracks(poses, *, layout=None, max_distance=0.3, max_gap=15, constant_ve
     """
     params = dict(max_distance=max_distance, max_gap=max_gap, constant_velocity=constant_velocity)
     _check_link_params({"poses": poses, "layout": layout, **params})
-    return poses.assign(track=link_table(poses, layout=layout, **params))
+    columns = layout_columns(detect_layout(poses, layout))
+    return poses.assign(track=link_table(poses, columns, **params))
 
 
-def link_table(poses, *, layout=None, max_distance=0.3, max_gap=15, constant_velocity=True):
-    """:func:`link_tracks`' track of each row, as an int64 array, with its
-    arguments taken as valid (``skcross predict`` checks its own): the same
-    numbers, without scikit-learn's parameter validation or the table's copy."""
+def link_table(poses, columns, *, max_distance=0.3, max_gap=15, constant_velocity=True):
+    """:func:`link_tracks`' track of each row, as an int64 array, from the layout
+    resolved (``columns``, :class:`~skcross.pose._layouts.LayoutColumns`) and valid
+    arguments (``skcross predict`` checks its own): the same numbers, without
+    scikit-learn's parameter validation or the table's copy."""
     missing = [c for c in ("video", "frame") if c not in poses.columns]
     if missing:
         raise ValueError(f"The pose table lacks the columns {missing}.")
-    found_layout = detect_layout(poses, layout)
     # pandas deep-copies attrs (e.g. a reader's list of frames) on every column access
-    columns = poses.copy(deep=False)
-    columns.attrs = {}
+    table = poses.copy(deep=False)
+    table.attrs = {}
     # the keypoints by keypoint_xy, which rejects infinite values; 0 where missing
-    xy = keypoint_xy(columns, layout_columns(found_layout))
+    xy = keypoint_xy(table, columns)
     found = ~np.isnan(xy).any(axis=2)
     points = np.where(found[..., None], xy, 0.0)
     # as integers end to end: through float64, frames beyond 2**53 would merge
-    frames, bad = int64_values(columns["frame"])
+    frames, bad = int64_values(table["frame"])
     if bad.any():
         rows = np.flatnonzero(bad)[:5].tolist()
         raise ValueError(
             f"Column 'frame' must hold integer frame numbers; rows {rows} do not (whole "
             f"numbers of at most {2**63 - 1})."
         )
-    if columns["video"].isna().any():
-        rows = np.flatnonzero(columns["video"].isna())[:5].tolist()
+    if table["video"].isna().any():
+        rows = np.flatnonzero(table["video"].isna())[:5].tolist()
         raise ValueError(f"Column 'video' has missing values in rows {rows}.")
-    videos = pd.factorize(columns["video"], sort=False)[0]  # by first appearance
+    videos = pd.factorize(table["video"], sort=False)[0]  # by first appearance
     ids = _link(points, found, frames, videos, max_distance, max_gap, constant_velocity)
     return _numbered_by_video(ids, frames, videos)
 

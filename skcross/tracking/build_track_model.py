@@ -100,6 +100,7 @@ def jaad_track_table(poses, *, model=None, per_pose="auto", folds=5, label="labe
     from ..models._builtin import fit_recipe
     from ..models._files import load_model, read_model_metadata
     from ..pose._convert import in_model_layout
+    from ..pose._layouts import layout_columns
     from ..pose._usable import usable_mask
 
     recipe = None
@@ -115,7 +116,8 @@ def jaad_track_table(poses, *, model=None, per_pose="auto", folds=5, label="labe
     poses = poses.reset_index(drop=True)
     layout = model.named_steps["select"].layout
     # the model's input: the poses in its layout, its columns by name
-    X = in_model_layout(poses, "halpe26", layout, source="poses").loc[:, model.feature_names_in_]
+    resolved = layout_columns("halpe26"), layout_columns(layout)
+    X = in_model_layout(poses, *resolved, source="poses").loc[:, model.feature_names_in_]
     labels = poses[label].replace("", np.nan)
     classes = ["C", "NC", "LONG"]
     proba = np.full((len(poses), len(classes)), np.nan)
