@@ -249,3 +249,24 @@ def test_the_cli_and_the_api_number_linked_tracks_alike(tmp_path):
     )
     assert cli["track"].tolist() == api["track"].tolist()
     assert api.groupby("video")["track"].min().eq(0).all()
+
+
+def test_a_model_of_a_custom_layout_links_the_tracks_in_its_layout():
+    # the table's keypoint columns are resolved once, from the model's own layout: a
+    # layout the registry does not know is linked as its registered twin is
+    from sklearn.impute import SimpleImputer
+    from sklearn.linear_model import LogisticRegression
+    from sklearn.pipeline import Pipeline
+
+    from skcross import KeypointLayout, PoseNormalizer, StablePoseSelector, get_layout
+    from skcross.deploy._predict import VideoPredictor
+
+    mine = KeypointLayout("mine", get_layout("coco18").keypoints)
+    X, y, _ = make_crossing_poses(24, as_frame=False, random_state=4)
+    steps = [("select", StablePoseSelector(layout=mine)), ("normalize", PoseNormalizer())]
+    model = Pipeline([*steps, ("impute", SimpleImputer()), ("clf", LogisticRegression())])
+    model.fit(X, y)
+    table = _poses().drop(columns="track").assign(video="clip")
+    result = VideoPredictor(model, track_column=None).predict(table, "poses")
+    linked = link_tracks(table, layout="coco18")["track"]
+    assert result["track"].tolist() == linked.tolist() and linked.nunique() > 1
