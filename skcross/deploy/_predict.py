@@ -185,12 +185,10 @@ class VideoPredictor:
             tracks = table[track].to_numpy()  # identifiers (integers or text), as they are
         elif track is not None and table.attrs.get("person_is_track"):
             tracks = table["person"].to_numpy(dtype=np.int64)
-        elif n:
+        else:
             # link_tracks' numbers (from 0 within the video; -1 for a detection
             # without keypoints), without its scikit-learn parameter validation
             tracks = link_table(table, layout, **self.link_params)
-        else:
-            tracks = np.zeros(0, dtype=np.int64)
         usable, proba = np.zeros(n, dtype=bool), np.full((n, len(self.classes)), np.nan)
         if n:  # a video whose frames show nobody still gives its (empty) table
             poses = in_model_layout(table, layout, self._resolved, source=source, model=self.name)

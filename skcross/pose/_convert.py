@@ -23,13 +23,10 @@ def _cube(X, resolved, canonical):
         conf_names = [resolved.channels[kp][2] for kp in source.keypoints]
         has_conf = np.array([name in columns for name in conf_names])
         cube = np.full((len(X), source.n_keypoints, 3), np.inf)
-        cube[:, :, :2] = (
-            frame[list(resolved.xy)]
-            .to_numpy(dtype=np.float64, na_value=np.nan)
-            .reshape(len(X), -1, 2)
-        )
-        conf_names = [name for name, has in zip(conf_names, has_conf, strict=True) if has]
-        cube[:, has_conf, 2] = frame[conf_names].to_numpy(dtype=np.float64, na_value=np.nan)
+        xy = frame[list(resolved.xy)].to_numpy(dtype=np.float64, na_value=np.nan)
+        cube[:, :, :2] = xy.reshape(len(X), -1, 2)
+        given = [name for name in conf_names if name in columns]
+        cube[:, has_conf, 2] = frame[given].to_numpy(dtype=np.float64, na_value=np.nan)
         return cube, has_conf
     values = np.asarray(flatten_pose_array(X, source), dtype=np.float64)
     if values.ndim != 2 or values.shape[1] not in source.widths():
@@ -38,12 +35,11 @@ def _cube(X, resolved, canonical):
             f"have {source.widths()[0]} or {source.widths()[1]} columns; got shape "
             f"{values.shape}."
         )
-    conf = values.shape[1] == 3 * source.n_keypoints
     n, k = values.shape[0], source.n_keypoints
-    cube = values.reshape(n, k, 3 if conf else 2)
-    if not conf:
-        cube = np.concatenate([cube, np.full((n, k, 1), np.inf)], axis=2)
-    return cube, np.full(k, conf)
+    channels = values.shape[1] // k  # 2, or 3 with confidences
+    cube = np.full((n, k, 3), np.inf)
+    cube[:, :, :channels] = values.reshape(n, k, channels)
+    return cube, np.full(k, channels == 3)
 
 
 def convert_layout(X, source, target):
@@ -101,11 +97,9 @@ def _converted(X, resolved, made_columns):
     # midpoints a target may need: the neck by the source's own rule (neck_from),
     # the mid-hip (mid_hip, Halpe's hip) from the two hips
     hips = tuple(STABLE_KEYPOINTS[i] for i in HIPS)
-    derived = {
-        "mid_hip": hips,
-        "hip": hips,
-        **({"neck": source.neck_from} if source.neck_from else {}),
-    }
+    derived = {"mid_hip": hips, "hip": hips}
+    if source.neck_from:
+        derived["neck"] = source.neck_from
     cannot = [
         kp
         for kp in target.keypoints
@@ -164,9 +158,7 @@ def _converted(X, resolved, made_columns):
         return result
     if not has_conf.all():
         out = out[:, :, :2]
-    if np.ndim(X) == 3:
-        return out
-    return out.reshape(out.shape[0], -1)
+    return out if np.ndim(X) == 3 else out.reshape(len(out), -1)
 
 
 def in_model_layout(X, layout, model_layout, *, source, model="the model"):
@@ -195,9 +187,9 @@ def in_model_layout(X, layout, model_layout, *, source, model="the model"):
     try:
         return _converted(X, layout, model_layout)
     except ValueError as error:
-        name, model_name = layout.layout.name, model_layout.layout.name
+        name = layout.layout.name
         raise ValueError(
-            f"{source}: its {name} poses cannot be brought to the {model_name!r} "
-            f"layout {model} was trained on: {error} (a model trained on {name} "
-            "poses takes them as they are)"
+            f"{source}: its {name} poses cannot be brought to the {model_layout.layout.name!r} "
+            f"layout {model} was trained on: {error} (a model trained on {name} poses takes "
+            "them as they are)"
         ) from None

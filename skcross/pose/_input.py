@@ -169,11 +169,8 @@ def looks_like_layout(columns):
     and the keypoints named by ``<kp>_x|y|c`` columns; None when the columns
     name no keypoint.
     """
-    named = set()
-    for column in columns:
-        keypoint, channel = split_keypoint_column(str(canonical_column(column)))
-        if channel is not None:
-            named.add(keypoint)
+    pairs = (split_keypoint_column(str(canonical_column(column))) for column in columns)
+    named = {keypoint for keypoint, channel in pairs if channel is not None}
     best, best_score = None, 0.0
     for name in available_layouts():
         keypoints = set(get_layout(name).keypoints)

@@ -320,10 +320,9 @@ def link_tracks(poses, *, layout=None, max_distance=0.3, max_gap=15, constant_ve
 
 
 def link_table(poses, columns, *, max_distance=0.3, max_gap=15, constant_velocity=True):
-    """:func:`link_tracks`' track of each row, as an int64 array, from the layout
-    resolved (``columns``, :class:`~skcross.pose._layouts.LayoutColumns`) and valid
-    arguments (``skcross predict`` checks its own): the same numbers, without
-    scikit-learn's parameter validation or the table's copy."""
+    """:func:`link_tracks`' numbers as an int64 array, for valid arguments (``skcross
+    predict`` checks its own) and the layout resolved (``columns``, a ``LayoutColumns``):
+    without scikit-learn's parameter validation or the table's copy."""
     missing = [c for c in ("video", "frame") if c not in poses.columns]
     if missing:
         raise ValueError(f"The pose table lacks the columns {missing}.")
