@@ -187,9 +187,8 @@ def in_model_layout(X, layout, model_layout, *, source, model="the model"):
     try:
         return _converted(X, layout, model_layout)
     except ValueError as error:
-        name = layout.layout.name
         raise ValueError(
-            f"{source}: its {name} poses cannot be brought to the {model_layout.layout.name!r} "
-            f"layout {model} was trained on: {error} (a model trained on {name} poses takes "
-            "them as they are)"
+            f"{source}: its {layout.layout.name} poses cannot be brought to the "
+            f"{model_layout.layout.name!r} layout {model} was trained on: {error} (a model "
+            f"trained on {layout.layout.name} poses takes them as they are)"
         ) from None

@@ -169,8 +169,11 @@ def looks_like_layout(columns):
     and the keypoints named by ``<kp>_x|y|c`` columns; None when the columns
     name no keypoint.
     """
-    pairs = (split_keypoint_column(str(canonical_column(column))) for column in columns)
-    named = {keypoint for keypoint, channel in pairs if channel is not None}
+    named = set()
+    for column in columns:
+        keypoint, channel = split_keypoint_column(str(canonical_column(column)))
+        if channel is not None:
+            named.add(keypoint)
     best, best_score = None, 0.0
     for name in available_layouts():
         keypoints = set(get_layout(name).keypoints)
@@ -629,9 +632,7 @@ def keypoint_xy(X, columns, keypoints=None, *, feature_names=None, min_confidenc
         names = None if feature_names is None else list(feature_names)
         xy_columns, conf_columns = locate_keypoints(columns, keypoints, X.shape[1], names)
     xy = np.array(X[:, xy_columns], dtype=np.float64)
-    conf = None
-    if conf_columns is not None:
-        conf = np.where(conf_columns < 0, np.inf, X[:, conf_columns])
+    conf = None if conf_columns is None else np.where(conf_columns < 0, np.inf, X[:, conf_columns])
     xy[missing_keypoints(xy, conf, min_confidence)] = np.nan
     return xy
 
