@@ -179,7 +179,7 @@ class VideoPredictor:
         columns = self.output_columns(table)
         # the table's keypoint columns, resolved once: what linking and conversion read
         named = table.attrs.get("layout")
-        layout = layout_columns(named) if named else self._resolved
+        resolved = layout_columns(named) if named else self._resolved
         n, track = len(table), self.track_column
         if track is not None and track in table.columns:
             tracks = table[track].to_numpy()  # identifiers (integers or text), as they are
@@ -188,10 +188,10 @@ class VideoPredictor:
         else:
             # link_tracks' numbers (from 0 within the video; -1 for a detection
             # without keypoints), without its scikit-learn parameter validation
-            tracks = link_table(table, layout, **self.link_params)
+            tracks = link_table(table, resolved, **self.link_params)
         usable, proba = np.zeros(n, dtype=bool), np.full((n, len(self.classes)), np.nan)
         if n:  # a video whose frames show nobody still gives its (empty) table
-            poses = in_model_layout(table, layout, self._resolved, source=source, model=self.name)
+            poses = in_model_layout(table, resolved, self._resolved, source=source, model=self.name)
             names, width = getattr(self.model, "feature_names_in_", None), self.model.n_features_in_
             X, added = model_input(poses, self._resolved, names, width, source=source,
                                    model=self.name, as_array=self.compiled)  # fmt: skip
@@ -225,7 +225,7 @@ class VideoPredictor:
             out["evidence_age"] = evidence_age(tracks, out["frame"], np.isfinite(evidence).all(1))
             smoothed, states = proba, None
             if n:
-                smoothed, states = self._smoothed(evidence, tracks, out, table, layout, source)
+                smoothed, states = self._smoothed(evidence, tracks, out, table, resolved, source)
             probabilities["_smoothed"] = smoothed
         for suffix, values in probabilities.items():
             known = np.isfinite(values).all(axis=1)
@@ -254,14 +254,14 @@ class VideoPredictor:
                 "drop or rename the input's 'track' column (nothing of it would be kept)."
             )
 
-    def _smoothed(self, proba, tracks, out, table, layout, source):
+    def _smoothed(self, proba, tracks, out, table, resolved, source):
         try:
             if self.smoother == "hmm":
                 return self._filter(proba, tracks=tracks, frames=out["frame"]), None
             from ..tracking._track_model import track_states, track_table
 
             rows = track_table(
-                self._filter, tracks, out["frame"], proba, self.classes, table, layout.layout
+                self._filter, tracks, out["frame"], proba, self.classes, table, resolved.layout
             )
             smoothed, states, _ = track_states(self._filter, rows)
             columns = [list(self._filter.classes_).index(c) for c in self.classes]
