@@ -251,14 +251,21 @@ def test_the_cli_and_the_api_number_linked_tracks_alike(tmp_path):
     assert api.groupby("video")["track"].min().eq(0).all()
 
 
-def test_a_model_of_a_custom_layout_links_the_tracks_in_its_layout():
-    # the table's keypoint columns are resolved once, from the model's own layout: a
-    # layout the registry does not know is linked as its registered twin is
+def test_a_model_of_a_custom_layout_links_and_converts_the_poses(tmp_path):
+    # the table's keypoint columns are resolved once (its own layout, else the model's):
+    # a layout the registry does not know is linked as its registered twin is, and a
+    # file's coco18 poses are converted to it by keypoint name
     from sklearn.impute import SimpleImputer
     from sklearn.linear_model import LogisticRegression
     from sklearn.pipeline import Pipeline
 
-    from skcross import KeypointLayout, PoseNormalizer, StablePoseSelector, get_layout
+    from skcross import (
+        KeypointLayout,
+        PoseNormalizer,
+        StablePoseSelector,
+        get_layout,
+        predict_to_file,
+    )
     from skcross.deploy._predict import VideoPredictor
 
     mine = KeypointLayout("mine", get_layout("coco18").keypoints)
@@ -270,3 +277,8 @@ def test_a_model_of_a_custom_layout_links_the_tracks_in_its_layout():
     result = VideoPredictor(model, track_column=None).predict(table, "poses")
     linked = link_tracks(table, layout="coco18")["track"]
     assert result["track"].tolist() == linked.tolist() and linked.nunique() > 1
+    table.to_csv(tmp_path / "poses.csv", index=False)
+    predict_to_file(tmp_path / "poses.csv", tmp_path / "states.csv", model, verbose=0)
+    from_file = pd.read_csv(tmp_path / "states.csv")
+    assert from_file["track"].tolist() == linked.tolist()
+    np.testing.assert_allclose(from_file["p_C"], result["p_C"])
