@@ -23,13 +23,10 @@ def _cube(X, resolved, canonical):
         conf_names = [resolved.channels[kp][2] for kp in source.keypoints]
         has_conf = np.array([name in columns for name in conf_names])
         cube = np.full((len(X), source.n_keypoints, 3), np.inf)
-        cube[:, :, :2] = (
-            frame[list(resolved.xy)]
-            .to_numpy(dtype=np.float64, na_value=np.nan)
-            .reshape(len(X), -1, 2)
-        )
-        conf_names = [name for name, has in zip(conf_names, has_conf, strict=True) if has]
-        cube[:, has_conf, 2] = frame[conf_names].to_numpy(dtype=np.float64, na_value=np.nan)
+        xy = frame[list(resolved.xy)].to_numpy(dtype=np.float64, na_value=np.nan)
+        cube[:, :, :2] = xy.reshape(len(X), -1, 2)
+        given = [name for name in conf_names if name in columns]
+        cube[:, has_conf, 2] = frame[given].to_numpy(dtype=np.float64, na_value=np.nan)
         return cube, has_conf
     values = np.asarray(flatten_pose_array(X, source), dtype=np.float64)
     if values.ndim != 2 or values.shape[1] not in source.widths():
@@ -38,12 +35,11 @@ def _cube(X, resolved, canonical):
             f"have {source.widths()[0]} or {source.widths()[1]} columns; got shape "
             f"{values.shape}."
         )
-    conf = values.shape[1] == 3 * source.n_keypoints
     n, k = values.shape[0], source.n_keypoints
-    cube = values.reshape(n, k, 3 if conf else 2)
-    if not conf:
-        cube = np.concatenate([cube, np.full((n, k, 1), np.inf)], axis=2)
-    return cube, np.full(k, conf)
+    channels = values.shape[1] // k  # 2, or 3 with confidences
+    cube = np.full((n, k, 3), np.inf)
+    cube[:, :, :channels] = values.reshape(n, k, channels)
+    return cube, np.full(k, channels == 3)
 
 
 def convert_layout(X, source, target):
@@ -89,7 +85,11 @@ def convert_layout(X, source, target):
     >>> coco18[0, get_layout("coco18").index("neck")].round(2).tolist()
     [100.0, 51.0, 0.7]
     """
-    resolved, made_columns = layout_columns(source), layout_columns(target)
+    return _converted(X, layout_columns(source), layout_columns(target))
+
+
+def _converted(X, resolved, made_columns):
+    """:func:`convert_layout` from and to the layouts resolved (:class:`LayoutColumns`)."""
     source, target = resolved.layout, made_columns.layout
     canonical = [resolved.canonical.get(c, c) for c in X.columns] if hasattr(X, "iloc") else None
     cube, has_conf = _cube(X, resolved, canonical)  # has_conf: (K,) bool
@@ -97,11 +97,9 @@ def convert_layout(X, source, target):
     # midpoints a target may need: the neck by the source's own rule (neck_from),
     # the mid-hip (mid_hip, Halpe's hip) from the two hips
     hips = tuple(STABLE_KEYPOINTS[i] for i in HIPS)
-    derived = {
-        "mid_hip": hips,
-        "hip": hips,
-        **({"neck": source.neck_from} if source.neck_from else {}),
-    }
+    derived = {"mid_hip": hips, "hip": hips}
+    if source.neck_from:
+        derived["neck"] = source.neck_from
     cannot = [
         kp
         for kp in target.keypoints
@@ -160,14 +158,13 @@ def convert_layout(X, source, target):
         return result
     if not has_conf.all():
         out = out[:, :, :2]
-    if np.ndim(X) == 3:
-        return out
-    return out.reshape(out.shape[0], -1)
+    return out if np.ndim(X) == 3 else out.reshape(len(out), -1)
 
 
 def in_model_layout(X, layout, model_layout, *, source, model="the model"):
-    """``X`` (poses of layout ``layout``) in ``model_layout``, the layout the model
-    was trained on: as it is when the two are the same, else by :func:`convert_layout`.
+    """``X`` (poses of ``layout``) in ``model_layout``, the layout the model was trained
+    on (both resolved, :func:`~skcross.pose._layouts.layout_columns`): as it is when
+    the two are the same, else by :func:`convert_layout`.
 
     A conversion that cannot be made raises a ``ValueError`` that names ``source``
     (the input, e.g. a file name) and ``model`` (e.g. the model file's name).
@@ -176,20 +173,22 @@ def in_model_layout(X, layout, model_layout, *, source, model="the model"):
     --------
     >>> import numpy as np
     >>> from skcross.pose._convert import in_model_layout
-    >>> in_model_layout(np.zeros((1, 36)), "coco18", "coco18", source="poses.csv").shape
+    >>> from skcross.pose._layouts import layout_columns
+    >>> coco18, body25 = layout_columns("coco18"), layout_columns("body25")
+    >>> in_model_layout(np.zeros((1, 36)), coco18, coco18, source="poses.csv").shape
     (1, 36)
-    >>> in_model_layout(np.zeros((1, 36)), "coco18", "body25", source="poses.csv")
+    >>> in_model_layout(np.zeros((1, 36)), coco18, body25, source="poses.csv")
     Traceback (most recent call last):
     ...
     ValueError: poses.csv: its coco18 poses cannot be brought to the 'body25' layout the model ...
     """
-    if layout == model_layout:
+    if layout.layout == model_layout.layout:
         return X
     try:
-        return convert_layout(X, layout, model_layout)
+        return _converted(X, layout, model_layout)
     except ValueError as error:
         raise ValueError(
-            f"{source}: its {layout} poses cannot be brought to the {model_layout!r} "
-            f"layout {model} was trained on: {error} (a model trained on {layout} "
-            "poses takes them as they are)"
+            f"{source}: its {layout.layout.name} poses cannot be brought to the "
+            f"{model_layout.layout.name!r} layout {model} was trained on: {error} (a model "
+            f"trained on {layout.layout.name} poses takes them as they are)"
         ) from None

@@ -632,9 +632,7 @@ def keypoint_xy(X, columns, keypoints=None, *, feature_names=None, min_confidenc
         names = None if feature_names is None else list(feature_names)
         xy_columns, conf_columns = locate_keypoints(columns, keypoints, X.shape[1], names)
     xy = np.array(X[:, xy_columns], dtype=np.float64)
-    conf = None
-    if conf_columns is not None:
-        conf = np.where(conf_columns < 0, np.inf, X[:, conf_columns])
+    conf = None if conf_columns is None else np.where(conf_columns < 0, np.inf, X[:, conf_columns])
     xy[missing_keypoints(xy, conf, min_confidence)] = np.nan
     return xy
 
