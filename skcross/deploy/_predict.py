@@ -193,8 +193,15 @@ class VideoPredictor:
         if n:  # a video whose frames show nobody still gives its (empty) table
             poses = in_model_layout(table, resolved, self._resolved, source=source, model=self.name)
             names, width = getattr(self.model, "feature_names_in_", None), self.model.n_features_in_
-            X, added = model_input(poses, self._resolved, names, width, source=source,
-                                   model=self.name, as_array=self.compiled)  # fmt: skip
+            X, added = model_input(
+                poses,
+                self._resolved,
+                names,
+                width,
+                source=source,
+                model=self.name,
+                as_array=self.compiled,
+            )
             if added:
                 warnings.warn(
                     InputNote(
