@@ -59,13 +59,25 @@ TRACK_PARAMS = {
     "decision_margin": 0.1,
 }
 STACK_SWITCH = (0.001, 0.01)
+#: fixed decision margins of the switches / accuracy trade-off
+MARGIN_TRADE = (0.3, 0.4)
 #: GRU settings tried ("inputs": "frame" the per-frame inputs, "rich" those plus the
 #: track model's multi-horizon features and the HMM's log belief)
 GRU_CONFIGS = {
     "gru16": {"hidden": 16, "epochs": 30, "lr": 5e-3, "weight_decay": 1e-4, "inputs": "frame"},
-    "gru8_wd": {"hidden": 8, "epochs": 20, "lr": 5e-3, "weight_decay": 1e-2, "inputs": "frame"},
+    "gru8_wd": {
+        "hidden": 8,
+        "epochs": 20,
+        "lr": 5e-3,
+        "weight_decay": 1e-2,
+        "inputs": "frame",
+        "seeds": 3,
+    },  # fmt: skip
     "gru32_long": {"hidden": 32, "epochs": 60, "lr": 3e-3, "weight_decay": 1e-3, "inputs": "frame"},
     "gru8_rich": {"hidden": 8, "epochs": 20, "lr": 5e-3, "weight_decay": 1e-2, "inputs": "rich"},
+    "gru8_wd3": {"hidden": 8, "epochs": 20, "lr": 5e-3, "weight_decay": 3e-2, "inputs": "frame"},
+    "gru16_wd": {"hidden": 16, "epochs": 20, "lr": 5e-3, "weight_decay": 1e-2, "inputs": "frame"},
+    "gru4_wd": {"hidden": 4, "epochs": 20, "lr": 5e-3, "weight_decay": 1e-2, "inputs": "frame"},
 }
 GRU_BATCH = 16
 
@@ -253,8 +265,9 @@ def _stationary(transition):
     return pi / pi.sum()
 
 
-def calibrated_hmm_oof(train, fold):
-    """The calibrated HMM, every part fitted or chosen on each fold's fit videos."""
+def calibrated_hmm_oof(train, fold, margins=CHMM_GRID["margin"], grid=CHMM_GRID):
+    """The calibrated HMM, every part fitted or chosen on each fold's fit videos (the
+    decision margin among ``margins``)."""
     from sklearn.linear_model import LogisticRegression
 
     labels = train["label"].to_numpy(dtype=object)
@@ -274,12 +287,12 @@ def calibrated_hmm_oof(train, fold):
         q[~known] = np.nan
         base = counted_transitions(train, np.flatnonzero(fit))
         best, best_score, best_labels = None, -1.0, None
-        for tau, scale, gamma in product(*list(CHMM_GRID.values())[:3]):
+        for tau, scale, gamma in product(grid["tau"], grid["scale"], grid["gamma"]):
             transition = _scaled(base, scale)
             belief = hmm_filter(q**tau, transition, steps, code)
             decided = belief / _stationary(transition) ** gamma
             decided /= decided.sum(axis=1, keepdims=True)
-            for margin in CHMM_GRID["margin"]:
+            for margin in margins:
                 lab = decide(train, decided, margin)
                 s = balanced(labels[fit], lab[fit])
                 if s > best_score:
@@ -507,6 +520,7 @@ def main(argv=None):
     parser = base_parser(__doc__.splitlines()[0])
     parser.add_argument("--cache", type=Path, default=None, help="out-of-fold table (parquet)")
     parser.add_argument("--skip", nargs="*", default=(), help="contenders not to run")
+    parser.add_argument("--gru", nargs="*", default=None, help="GRU configs (default all)")
     args = parser.parse_args(argv)
     threads = pin_threads(args.threads)
     # "none" (a row without state) is a prediction, never a label
@@ -537,21 +551,40 @@ def main(argv=None):
     run("track", lambda: track_oof(train, fold, TRACK_PARAMS))
     run("track_same_path", lambda: stack_oof(train, fold, TRACK_PARAMS, None))
 
+    # --quick: one point of each list but the scale (proves the code runs)
+    grid = {k: v[:1] if args.quick and k != "scale" else v for k, v in CHMM_GRID.items()}
+
     def chmm():
-        labels, notes["calibrated_hmm"] = calibrated_hmm_oof(train, fold)
+        labels, notes["calibrated_hmm"] = calibrated_hmm_oof(train, fold, grid=grid)
         return labels
 
     run("calibrated_hmm", chmm)
+    # fewer switches for some accuracy: larger decision margins, fixed (not chosen)
+    for margin in MARGIN_TRADE[:1] if args.quick else MARGIN_TRADE:
+        run(
+            f"track_margin_{margin:g}",
+            lambda m=margin: track_oof(train, fold, {**TRACK_PARAMS, "decision_margin": m}),
+        )
+        run(
+            f"calibrated_hmm_margin_{margin:g}",
+            lambda m=(margin,): calibrated_hmm_oof(train, fold, margins=m, grid=grid)[0],
+        )
     for s in STACK_SWITCH:
-        run(f"stack_hmm_{s:g}", lambda s=s: stack_oof(train, fold, TRACK_PARAMS,
-                                                      hmm_belief_features(train, s)))  # fmt: skip
-    configs = {"gru16": {**GRU_CONFIGS["gru16"], "epochs": 2}} if args.quick else GRU_CONFIGS
+        belief = hmm_belief_features(train, s)
+        run(f"stack_hmm_{s:g}", lambda b=belief: stack_oof(train, fold, TRACK_PARAMS, b))
+    configs = {k: GRU_CONFIGS[k] for k in args.gru} if args.gru is not None else GRU_CONFIGS
+    if args.quick:
+        configs = {"gru16": {**GRU_CONFIGS["gru16"], "epochs": 2}}
     for name, config in configs.items():
         if name in args.skip or "gru" in args.skip:
             continue
-        proba, notes[f"{name}_online_max_abs_diff"] = gru_oof(train, fold, config)
-        for margin in (0.0, 0.2):
-            run(f"{name}_margin_{margin:g}", lambda m=margin, p=proba: decide(train, p, m))
+        for seed in range(config.get("seeds", 1)):
+            tag = name if seed == 0 else f"{name}_seed{seed}"
+            t = time.perf_counter()
+            proba, notes[f"{tag}_online_max_abs_diff"] = gru_oof(train, fold, config, seed)
+            notes[f"{tag}_fit_seconds"] = time.perf_counter() - t
+            for margin in (0.0, 0.2):
+                run(f"{tag}_margin_{margin:g}", lambda m=margin, p=proba: decide(train, p, m))
     predictions = {name: r.pop("predicted") for name, r in results.items()}
     paired = {}
     for name in predictions:
@@ -570,7 +603,7 @@ def main(argv=None):
         "track_params": {
             k: list(v) if isinstance(v, tuple) else v for k, v in TRACK_PARAMS.items()
         },  # fmt: skip
-        "chmm_grid": CHMM_GRID,
+        "chmm_grid": grid,
         "gru": GRU_CONFIGS,
         "paired": paired,
         "results": results,

@@ -211,6 +211,25 @@ def test_track_model_evaluation_quick_run_reports_the_three_contenders(tmp_path)
     assert "track" in completed.stdout and "Targets" in completed.stdout
 
 
+def test_track_variants_evaluation_quick_run_scores_every_variant_out_of_fold(tmp_path):
+    completed, result = _quick_run("eval_track_variants.py", tmp_path)
+    results = result["results"]
+    assert {"per_pose", "hmm", "track", "calibrated_hmm", "gru16_margin_0"} <= set(results)
+    for name, entry in results.items():
+        assert name in completed.stdout
+        assert set(entry["recall"]) == {"C", "NC", "LONG"}
+        assert len(entry["fold_balanced_accuracy"]) == 2
+        assert entry["switches_per_100"] >= 0
+    # the stacking code path without extra columns is the track model itself
+    same = results["track_same_path"]["balanced_accuracy"]
+    assert same == pytest.approx(results["track"]["balanced_accuracy"], abs=1e-9)
+    assert set(result["paired"]["calibrated_hmm"]) == {"hmm", "track"}
+    low, high = result["paired"]["calibrated_hmm"]["hmm"]["ci90"]
+    assert low <= high
+    # the GRU is causal: one cell step per frame gives the batch output
+    assert result["notes"]["gru16_online_max_abs_diff"] < 1e-5
+
+
 def test_real_inputs_evaluation_quick_run_cross_validates_each_variant_inside_train(tmp_path):
     completed, result = _quick_run("eval_real_inputs.py", tmp_path)
     assert result["config"]["data"].endswith("tests/data/jaad_alphapose/poses.parquet")

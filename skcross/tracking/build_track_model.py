@@ -46,7 +46,9 @@ DEFAULT_DATA = (
 #: of the filter on its output (:data:`SWITCH_GRID`) and the decision margin
 #: (:data:`MARGIN_GRID`) with the best of them. (The box's position in the image,
 #: splines, boosted trees and an MLP lost to these by grouped CV; see
-#: ``benchmarks/eval_track_model.py --designs``.)
+#: ``benchmarks/eval_track_model.py --designs``; a calibrated HMM, the HMM's belief
+#: as features and a small GRU did not beat them either:
+#: ``benchmarks/eval_track_variants.py``.)
 GRID = {
     "box": [("xtl", "ytl", "xbr", "ybr"), None],
     "aspect": [True, False],
