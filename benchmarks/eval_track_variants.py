@@ -31,7 +31,7 @@ their spread over the folds, label switches on constant stretches per 100
 frames and the median response frame (``tte_report``).
 
     python benchmarks/eval_track_variants.py --cache /tmp/oof.parquet   # ~15 min
-    python benchmarks/eval_track_variants.py --quick                     # tests/data: ~1 min
+    python benchmarks/eval_track_variants.py --quick                     # tests/data: ~15 s
 """
 
 import sys
@@ -90,7 +90,9 @@ def load_table(cache, quick):
         table = pd.read_parquet(cache)
     else:
         path = jaad_alphapose_path(quick=quick)
-        table = jaad_track_table(pd.read_parquet(path), folds=2 if quick else 5)
+        # --quick: the built-in model's probabilities as they are (no per-pose refits)
+        per_pose = "builtin" if quick else "auto"
+        table = jaad_track_table(pd.read_parquet(path), folds=5, per_pose=per_pose)
         table.attrs = {}
         if cache is not None:
             table.to_parquet(cache)
@@ -518,7 +520,13 @@ def decide(train, proba, margin):
 
 def main(argv=None):
     parser = base_parser(__doc__.splitlines()[0])
-    parser.add_argument("--cache", type=Path, default=None, help="out-of-fold table (parquet)")
+    parser.add_argument(
+        "--cache",
+        type=Path,
+        default=None,
+        help="the per-pose table (parquet): written by the first run, read by later ones "
+        "(--quick's holds the built-in model's probabilities, not out-of-fold ones)",
+    )
     parser.add_argument("--skip", nargs="*", default=(), help="contenders not to run")
     parser.add_argument("--gru", nargs="*", default=None, help="GRU configs (default all)")
     args = parser.parse_args(argv)
