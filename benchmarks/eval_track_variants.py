@@ -319,6 +319,19 @@ def track_oof(train, fold, params):
     return out
 
 
+def track_oof_proba(train, fold, params):
+    """The track model's out-of-fold probabilities, columns in the order of CLASSES."""
+    from skcross.tracking import TrackStateClassifier
+
+    out = np.full((len(train), len(CLASSES)), np.nan)
+    for i in np.unique(fold):
+        fit = fold != i
+        model = TrackStateClassifier(**params).fit(train[fit], train["label"][fit])
+        p = model.predict_proba(train[~fit])
+        out[~fit] = p[:, [list(model.classes_).index(c) for c in CLASSES]]
+    return out
+
+
 def _track_features(train, params):
     from skcross.tracking import TrackStateClassifier
 
@@ -582,7 +595,8 @@ def main(argv=None):
         run(f"stack_hmm_{s:g}", lambda b=belief: stack_oof(train, fold, TRACK_PARAMS, b))
     configs = {k: GRU_CONFIGS[k] for k in args.gru} if args.gru is not None else GRU_CONFIGS
     if args.quick:
-        configs = {"gru16": {**GRU_CONFIGS["gru16"], "epochs": 2}}
+        configs = {"gru16": {**GRU_CONFIGS["gru16"], "epochs": 2, "seeds": 2}}
+    seeds = {}
     for name, config in configs.items():
         if name in args.skip or "gru" in args.skip:
             continue
@@ -593,6 +607,17 @@ def main(argv=None):
             notes[f"{tag}_fit_seconds"] = time.perf_counter() - t
             for margin in (0.0, 0.2):
                 run(f"{tag}_margin_{margin:g}", lambda m=margin, p=proba: decide(train, p, m))
+            seeds.setdefault(name, []).append(proba)
+    # averages: a GRU's seeds, and those with the track model's probabilities
+    track_proba = track_oof_proba(train, fold, TRACK_PARAMS) if seeds else None
+    for name, probas in seeds.items():
+        if len(probas) < 2:
+            continue
+        mean = np.mean(probas, axis=0)
+        both = (mean + track_proba) / 2
+        for margin in (0.0, 0.2):
+            for tag, p in ((f"{name}_seed_mean", mean), (f"{name}_mean_and_track", both)):
+                run(f"{tag}_margin_{margin:g}", lambda m=margin, p=p: decide(train, p, m))
     predictions = {name: r.pop("predicted") for name, r in results.items()}
     paired = {}
     for name in predictions:
