@@ -9,7 +9,8 @@ out-of-fold per-pose probabilities (``jaad_track_table``, cached once with
 - ``per_pose``: the argmax of the per-pose probabilities;
 - ``hmm``: ``CrossingStateFilter``, its switch probability chosen on each
   fold's fit videos (:data:`HMM_GRID`);
-- ``track``: ``TrackStateClassifier`` with the shipped parameters;
+- ``track``: ``TrackStateClassifier`` with ``eval_track_model.py``'s choice
+  (:data:`TRACK_PARAMS`), and with larger decision margins (:data:`MARGIN_TRADE`);
 - ``calibrated_hmm``: a multinomial logistic on the log-probabilities
   (temperature and prior correction, class-balanced) fitted on the fit videos,
   class-specific transition probabilities counted on their real label
@@ -24,7 +25,8 @@ out-of-fold per-pose probabilities (``jaad_track_table``, cached once with
   and scale change relative to its height per frame, its aspect ratio: the
   track model's features at a vanishing half-life, so frame gaps are not
   motion), trained on whole fit tracks with a class-balanced loss; causal by
-  construction (a GRU cell per frame is the online form).
+  construction (a GRU cell per frame is the online form); the average of one
+  setting's seeds, and that average with the track model's probabilities.
 
 Figures per contender: out-of-fold per-frame balanced accuracy and recalls,
 their spread over the folds, label switches on constant stretches per 100
@@ -49,7 +51,8 @@ from eval_track_model import CLASSES, HMM_GRID, hmm_labels, tte_figures
 #: stationary class frequencies (0: none, 1: all) of the calibrated HMM
 CHMM_GRID = {"tau": (0.05, 0.1, 0.2, 0.4, 1.0), "scale": (0.3, 1.0, 3.0), "gamma": (0.0, 1.0),
              "margin": (0.0, 0.2)}  # fmt: skip
-#: the shipped track model's parameters (skcross/tracking/builtin/track_model.json)
+#: the track model's parameters eval_track_model.py's grouped CV chose
+#: (benchmarks/results/track_model.json; the shipped file has half-lives 1/4/16, margin 0.2)
 TRACK_PARAMS = {
     "box": ("xtl", "ytl", "xbr", "ybr"),
     "aspect": True,
