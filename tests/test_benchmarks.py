@@ -56,6 +56,8 @@ EXPECTED = {
         "rows": [
             "skcross predict per video (usable mask + compiled predictor)",
             "compile_pipeline(pipe).predict_proba (raw poses)",
+            "usable_mask + predict_proba (two normalizations, as before)",
+            "usable_and_proba (one normalization)",
             "numpy forward on features [floor]",
         ],
     },
