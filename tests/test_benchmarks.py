@@ -232,6 +232,24 @@ def test_track_variants_evaluation_quick_run_scores_every_variant_out_of_fold(tm
     assert result["notes"]["gru16_online_max_abs_diff"] < 1e-5
 
 
+def test_pose_motion_evaluation_quick_run_scores_each_variant_against_both_baselines(tmp_path):
+    completed, result = _quick_run("eval_pose_motion.py", tmp_path)
+    results = result["results"]
+    assert set(results) == {"hmm", "track", *result["variants"]}
+    for name, entry in results.items():
+        assert name in completed.stdout
+        assert set(entry["recall"]) == {"C", "NC", "LONG"}
+        assert len(entry["fold_balanced_accuracy"]) == 2
+        assert set(result["paired"][name]) == {"hmm", "track"} - {name}
+    # the motion features change the track model's output (they are read)
+    assert results["motion_legs"]["balanced_accuracy"] != results["track"]["balanced_accuracy"]
+    checks = result["self_checks"]
+    # causal (a prefix's features are the whole track's) and a gap is not motion ...
+    assert max(v for k, v in checks.items() if k.endswith("max_abs_diff")) < 1e-12
+    # ... while the same keypoint jump between consecutive frames is
+    assert min(v for k, v in checks.items() if k.endswith("without_gap")) > 0.01
+
+
 def test_real_inputs_evaluation_quick_run_cross_validates_each_variant_inside_train(tmp_path):
     completed, result = _quick_run("eval_real_inputs.py", tmp_path)
     assert result["config"]["data"].endswith("tests/data/jaad_alphapose/poses.parquet")

@@ -1,0 +1,303 @@
+"""The recent poses' motion as track-model evidence, by grouped CV inside train (issue 19).
+
+JAAD's ``label_paper`` is C = walking laterally, NC = standing, LONG = walking
+longitudinally, and the per-pose model's errors are mostly a walker read as
+standing (one pose in mid-stance looks like standing) or as walking along the
+road. The legs' motion over a few frames tells walking from standing, and no
+model here reads the poses over time, so this script adds causal pose-motion
+features to ``TrackStateClassifier``'s own features and scores them by
+``eval_track_variants.py``'s protocol: the same 5 folds by video of the JAAD
+train tracks (val is not read), the same out-of-fold per-pose probabilities
+(``--cache``), the same logistic, prior mix and hysteresis (``stack_oof``), and
+paired differences with a 90 % video bootstrap against the track model and the
+HMM.
+
+The features, per track, at each frame from that frame and earlier ones only:
+the knees and ankles (and, in one variant, the wrists) relative to the hip
+centre, scaled by the box height (or 3 times the neck-hip distance), their
+displacement since the track's previous pose with all of them divided by the
+frame gap (none across a gap longer than the track model's ``max_box_gap``, so a
+gap is not read as motion), and EWMAs of its magnitude (or of each axis's) over
+the track model's half-lives with its gap-aware recurrence (a frame without a
+displacement pulls toward 0 at the evidence half-life), the recurrences an
+online ``update`` would run. The ``spread`` variant is the keypoints' positional
+standard deviation over each horizon instead.
+
+    python benchmarks/eval_pose_motion.py --cache /tmp/oof.parquet   # ~2 min after the cache
+    python benchmarks/eval_pose_motion.py --quick                     # tests/data: ~15 s
+"""
+
+import sys
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+from _bench import REPO_ROOT, base_parser, environment, jaad_alphapose_path, pin_threads, write_json
+from eval_track_variants import (
+    TRACK_PARAMS,
+    fold_ids,
+    hmm_oof,
+    load_table,
+    paired_difference,
+    scores,
+    stack_oof,
+)
+
+LAYOUT = "halpe26"
+HIP = ("l_hip", "r_hip")
+LEGS = ("l_knee", "r_knee", "l_ankle", "r_ankle")
+WRISTS = ("l_wrist", "r_wrist")
+#: the variants, all fixed before the run (a first exploration of ~15 of them, on these
+#: folds, picked this list: the best of it is selection-inflated, see the README)
+VARIANTS = {
+    "motion_legs": {"keypoints": LEGS},
+    "motion_ankles": {"keypoints": ("l_ankle", "r_ankle")},
+    "motion_legs_xy": {"keypoints": LEGS, "axes": True},
+    "motion_legs_wrists_xy": {"keypoints": (*LEGS, *WRISTS), "axes": True},
+    "motion_legs_xy_torso": {"keypoints": LEGS, "axes": True, "scale": "torso"},
+    "spread_legs": {"keypoints": LEGS, "kind": "spread"},
+}
+# a horizon's spread needs this much pose weight (fractions of a pose) to be read
+_SPREAD_WEIGHT = 1e-3
+
+
+def attach_keypoints(train, quick):
+    """``train``'s rows' keypoints (layout ``halpe26``), joined from the pose table by
+    video, pedestrian and frame (one pose each: an unmatched or doubled row is an error)."""
+    from skcross.pose._layouts import layout_columns
+
+    columns = layout_columns(LAYOUT)
+    names = (*HIP, *LEGS, *WRISTS, "neck")
+    wanted = [c for kp in names for c in columns.channels[kp]]
+    key = ["video", "ped_id", "frame"]
+    poses = pd.read_parquet(jaad_alphapose_path(quick=quick))
+    present = [c for c in wanted if c in poses.columns]
+    joined = train.merge(
+        poses[key + present], on=key, how="left", validate="one_to_one", indicator=True
+    )
+    unmatched = int((joined["_merge"] != "both").sum())
+    if unmatched:
+        raise ValueError(f"{unmatched} track rows have no pose of the same video/ped_id/frame.")
+    return joined.drop(columns="_merge")
+
+
+def _keypoints(table, names):
+    from skcross.pose._input import keypoint_xy
+    from skcross.pose._layouts import layout_columns
+
+    return keypoint_xy(table, layout_columns(LAYOUT), list(names))
+
+
+def motion_features(
+    table, keypoints, *, params=TRACK_PARAMS, axes=False, scale="box", kind="speed"
+):
+    """Causal pose-motion EWMAs of the rows of ``table`` (sorted by track and frame),
+    one column per half-life (per half-life and axis with ``axes``).
+
+    ``kind="speed"``: the mean displacement per frame of ``keypoints`` relative to the
+    hip centre, in box heights (``scale="torso"``: 3 neck-hip distances), since the
+    track's previous row with all of them within the track model's ``max_box_gap``;
+    ``kind="spread"``: their positional standard deviation over each horizon.
+    """
+    from skcross.tracking import TrackStateClassifier
+    from skcross.tracking._track_model import _scan
+
+    model = TrackStateClassifier(**params)
+    d, r = model._recurrences()
+    memory = model._memory()
+    n = len(table)
+    code = pd.factorize(table["track"])[0]
+    f = table["frame"].to_numpy(dtype=np.float64)
+    starts = np.r_[True, code[1:] != code[:-1]]
+    start_row = np.maximum.accumulate(np.where(starts, np.arange(n), 0))
+    idle = r ** np.maximum(np.r_[0.0, np.diff(f)] - 1, 0)  # frames between rows: evidence decay
+    xy = _keypoints(table, (*HIP, *keypoints, "neck"))
+    hip = xy[:, :2].mean(axis=1)
+    if scale == "torso":
+        size = 3 * np.linalg.norm(xy[:, -1] - hip, axis=1)
+    else:
+        size = (table["ybr"] - table["ytl"]).to_numpy(dtype=np.float64)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        rel = (xy[:, 2:-1] - hip[:, None]) / size[:, None, None]
+    ok = np.isfinite(rel).all(axis=(1, 2)) & (size > 0)
+    if kind == "spread":
+        values = np.where(ok[:, None], rel.reshape(n, -1), 0.0)
+        q = values.shape[1]
+        b = np.concatenate([values, values**2, ok[:, None].astype(float)], axis=1)
+        c = idle[:, None] * np.where(ok[:, None], d[None, :], r)
+        y = _scan(c, (1 - d)[None, :, None] * b[:, None, :], starts, memory)
+        weight = y[:, :, -1:]
+        with np.errstate(invalid="ignore", divide="ignore"):
+            var = np.clip(y[:, :, q : 2 * q] / weight - (y[:, :, :q] / weight) ** 2, 0, None)
+        return np.where(weight[:, :, 0] > _SPREAD_WEIGHT, np.sqrt(var.sum(axis=2)), 0.0)
+    last = np.maximum.accumulate(np.where(ok, np.arange(n), -1))
+    prev = np.r_[-1, last[:-1]]
+    prev = np.where(prev >= start_row, prev, -1)
+    j = np.maximum(prev, 0)
+    gap = np.where(prev >= 0, f - f[j], np.inf)
+    seen = ok & (prev >= 0) & (gap <= model.max_box_gap)
+    with np.errstate(invalid="ignore"):
+        step = rel - rel[j]
+        speed = np.abs(step).mean(axis=1) if axes else np.linalg.norm(step, axis=2).mean(axis=1)
+        speed = speed.reshape(n, -1) / gap[:, None]
+    speed = np.where(seen[:, None], speed, 0.0)
+    c = idle[:, None] * np.where(seen[:, None], d[None, :], r)
+    y = _scan(c, (1 - d)[None, :, None] * speed[:, None, :], starts, memory)
+    return y.reshape(n, -1)
+
+
+def self_checks():
+    """Causality and gaps on a synthetic track: the features of a prefix equal the whole
+    track's on those rows, and a keypoint jump across a gap longer than ``max_box_gap``
+    changes nothing (max absolute differences, 0 expected), while the same jump
+    between consecutive frames is read (``*_jump_read_without_gap`` > 0)."""
+    from skcross.pose._layouts import layout_columns
+    from skcross.tracking import TrackStateClassifier
+
+    rng = np.random.default_rng(0)
+    gap = TrackStateClassifier(**TRACK_PARAMS).max_box_gap + 5
+    frames = np.r_[np.arange(30), np.arange(30) + 30 + gap]
+    n = len(frames)
+    table = pd.DataFrame(
+        {"track": "t", "frame": frames, "xtl": 0.0, "ytl": 0.0, "xbr": 40.0, "ybr": 100.0}
+    )
+    columns = layout_columns(LAYOUT)
+    for kp in (*HIP, *LEGS, *WRISTS):
+        x, y, conf = columns.channels[kp]
+        table[x], table[y], table[conf] = rng.normal(20, 3, n), rng.normal(60, 3, n), 0.9
+    # the neck 30 px above the hip centre: a steady torso scale
+    x, y, conf = columns.channels["neck"]
+    table[x] = (table[columns.channels["l_hip"][0]] + table[columns.channels["r_hip"][0]]) / 2
+    table[y] = (table[columns.channels["l_hip"][1]] + table[columns.channels["r_hip"][1]]) / 2 - 30
+    table[conf] = 0.9
+    jumped = table.copy()
+    for kp in (*LEGS, *WRISTS):
+        jumped.loc[30:, columns.channels[kp][0]] += 50.0  # after the gap
+    steady = table.copy()  # the same jump inside the first stretch is read as motion
+    for kp in (*LEGS, *WRISTS):
+        steady.loc[10:, columns.channels[kp][0]] += 50.0
+    out = {}
+    for name, v in VARIANTS.items():
+        opts = {k: val for k, val in v.items() if k != "keypoints"}
+        whole = motion_features(table, v["keypoints"], **opts)
+        prefix = motion_features(table.iloc[:20], v["keypoints"], **opts)
+        out[f"{name}_prefix_max_abs_diff"] = float(np.abs(whole[:20] - prefix).max())
+        if v.get("kind", "speed") == "speed":
+            moved = motion_features(jumped, v["keypoints"], **opts)
+            out[f"{name}_gap_jump_max_abs_diff"] = float(np.abs(whole - moved).max())
+            read = motion_features(steady, v["keypoints"], **opts)
+            out[f"{name}_jump_read_without_gap"] = float(np.abs(whole - read).max())
+    return out
+
+
+def separation(train, extra, names):
+    """AUC of C against NC (labelled rows with a state) of each column of ``extra``."""
+    from sklearn.metrics import roc_auc_score
+
+    labels = train["label"].to_numpy(dtype=object)
+    rows = np.isin(labels, ["C", "NC"])
+    y = labels[rows] == "C"
+    if y.all() or not y.any():
+        return {}
+    return {n: float(roc_auc_score(y, extra[rows, i])) for i, n in enumerate(names)}
+
+
+def main(argv=None):
+    parser = base_parser(__doc__.splitlines()[0])
+    parser.add_argument(
+        "--cache",
+        type=Path,
+        default=None,
+        help="eval_track_variants.py's per-pose table (parquet): written if absent",
+    )
+    args = parser.parse_args(argv)
+    threads = pin_threads(args.threads)
+    warnings.filterwarnings("ignore", message="y_pred contains classes not in y_true")
+    started = time.perf_counter()
+    train = load_table(args.cache, args.quick)
+    keyed = attach_keypoints(train, args.quick)
+    folds = 2 if args.quick else 5
+    fold = fold_ids(train, folds)
+    print(f"{len(train)} train rows, {train['track'].nunique()} tracks, {folds} folds by video")
+    predictions, results, auc = {}, {}, {}
+    half_lives = [f"{h:g}" for h in TRACK_PARAMS["half_lives"]]
+
+    def run(name, make):
+        t = time.perf_counter()
+        predictions[name] = make()
+        results[name] = {
+            **scores(train, predictions[name], fold),
+            "seconds": time.perf_counter() - t,
+        }
+        r = results[name]
+        print(
+            f"{name:24s} bal.acc {r['balanced_accuracy']:.3f} (folds sd {r['fold_std']:.3f}) "
+            f"recall {'/'.join(f'{v:.2f}' for v in r['recall'].values())} "
+            f"sw/100 {r['switches_per_100']:.2f} RF med {r['rf_median']:g}",
+            flush=True,
+        )
+
+    run("hmm", lambda: hmm_oof(train, fold))
+    run("track", lambda: stack_oof(train, fold, TRACK_PARAMS, None))
+    for name, v in VARIANTS.items():
+        opts = {k: val for k, val in v.items() if k != "keypoints"}
+        extra = motion_features(keyed, v["keypoints"], **opts)
+        per = (["x", "y"] if v.get("axes") else [""]) if v.get("kind", "speed") == "speed" else [""]
+        auc[name] = separation(train, extra, [f"hl{h}{a}" for h in half_lives for a in per])
+        run(name, lambda e=extra: stack_oof(train, fold, TRACK_PARAMS, e))
+    # the track model's own box features, for scale
+    from eval_track_variants import _track_features
+
+    model, features, _ = _track_features(train, TRACK_PARAMS)
+    own = [i for i, n in enumerate(model._feature_names()) if "aspect" in n or "log_p_C" in n]
+    auc["track_features"] = separation(
+        train, features[:, own], [model._feature_names()[i] for i in own]
+    )
+    paired = {}
+    for name in predictions:
+        paired[name] = {
+            b: paired_difference(train, fold, predictions[name], predictions[b])
+            for b in ("hmm", "track")
+            if b != name
+        }
+        text = "; ".join(
+            f"vs {b} {p['mean']:+.3f} (folds {p['fold_min']:+.3f}..{p['fold_max']:+.3f}, "
+            f"video bootstrap 90% {p['ci90'][0]:+.3f}..{p['ci90'][1]:+.3f})"
+            for b, p in paired[name].items()
+        )
+        print(f"{name:24s} {text}")
+    checks = self_checks()
+    zero = max(v for k, v in checks.items() if k.endswith("max_abs_diff"))
+    read = min(v for k, v in checks.items() if k.endswith("without_gap"))
+    print(
+        f"self-checks: causal prefix and jump across a gap change nothing (max {zero:.2g}); "
+        f"the same jump without a gap is read as motion (min {read:.2g})"
+    )
+    payload = {
+        "quick": args.quick,
+        "n_train_rows": len(train),
+        "folds": f"GroupKFold({folds}) by video, train split only",
+        "track_params": {
+            k: list(v) if isinstance(v, tuple) else v for k, v in TRACK_PARAMS.items()
+        },
+        "variants": {
+            k: {a: list(b) if isinstance(b, tuple) else b for a, b in v.items()}
+            for k, v in VARIANTS.items()
+        },
+        "paired": paired,
+        "results": results,
+        "auc_c_vs_nc": auc,
+        "self_checks": checks,
+        "environment": environment(threads),
+        "seconds": time.perf_counter() - started,
+        "repo": str(REPO_ROOT.name),
+    }
+    if args.json:
+        write_json(args.json, payload)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
