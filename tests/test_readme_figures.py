@@ -288,3 +288,36 @@ def test_the_start_up_figures_are_bench_startup_s_result(readme):
         f"{median('skcross predict (a file without'):.1f} s and "
         f"{median('load_model(kind='):.1f} s through skops"
     ) in readme
+
+
+def test_the_pose_motion_table_is_eval_pose_motion_s_result():
+    """benchmarks/README's table of eval_pose_motion.py: each row's balanced accuracy,
+    recalls and paired difference with the track model (and its bootstrap interval)."""
+    result = _result("pose_motion")
+    rows = {
+        "HMM": "hmm",
+        "track model": "track",
+        "+ knees and ankles": "motion_legs",
+        "+ ankles": "motion_ankles",
+        "+ knees and ankles, x and y apart": "motion_legs_xy",
+        "+ knees, ankles, wrists, x and y": "motion_legs_wrists_xy",
+        "+ knees and ankles, x and y, torso scale": "motion_legs_xy_torso",
+        "+ knees' and ankles' spread": "spread_legs",
+    }
+    assert set(rows.values()) == set(result["results"])
+    lines = (ROOT / "benchmarks" / "README.md").read_text(encoding="utf-8").splitlines()
+    table = {}
+    start = next(i for i, line in enumerate(lines) if line.startswith("`eval_pose_motion.py` ("))
+    for line in lines[start:]:
+        cells = [c.strip() for c in line.strip("|").split("|")] if line.startswith("| ") else []
+        if cells and cells[0] in rows:
+            table.setdefault(cells[0], cells)
+    assert set(table) == set(rows)
+    for label, name in rows.items():
+        entry, cells = result["results"][name], table[label]
+        assert cells[1] == f"{entry['balanced_accuracy']:.3f}", label
+        assert cells[2] == " / ".join(f"{entry['recall'][c]:.2f}" for c in ("C", "NC", "LONG"))
+        if name != "track":
+            paired = result["paired"][name]["track"]
+            low, high = paired["ci90"]
+            assert cells[3] == f"{paired['mean']:+.3f} ({low:+.3f}..{high:+.3f})", label
