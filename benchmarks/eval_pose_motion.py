@@ -30,19 +30,20 @@ standard deviation over each horizon instead.
 import sys
 import time
 import warnings
-from pathlib import Path
 
 import numpy as np
 import pandas as pd
-from _bench import REPO_ROOT, base_parser, environment, jaad_alphapose_path, pin_threads, write_json
+from _bench import base_parser, jaad_alphapose_path, pin_threads
 from eval_track_variants import (
     TRACK_PARAMS,
+    add_cache_option,
     fold_ids,
     hmm_oof,
     load_table,
-    paired_difference,
+    paired_report,
     scores,
     stack_oof,
+    write_results,
 )
 
 LAYOUT = "halpe26"
@@ -206,12 +207,7 @@ def separation(train, extra, names):
 
 def main(argv=None):
     parser = base_parser(__doc__.splitlines()[0])
-    parser.add_argument(
-        "--cache",
-        type=Path,
-        default=None,
-        help="eval_track_variants.py's per-pose table (parquet): written if absent",
-    )
+    add_cache_option(parser)
     args = parser.parse_args(argv)
     threads = pin_threads(args.threads)
     warnings.filterwarnings("ignore", message="y_pred contains classes not in y_true")
@@ -255,19 +251,7 @@ def main(argv=None):
     auc["track_features"] = separation(
         train, features[:, own], [model._feature_names()[i] for i in own]
     )
-    paired = {}
-    for name in predictions:
-        paired[name] = {
-            b: paired_difference(train, fold, predictions[name], predictions[b])
-            for b in ("hmm", "track")
-            if b != name
-        }
-        text = "; ".join(
-            f"vs {b} {p['mean']:+.3f} (folds {p['fold_min']:+.3f}..{p['fold_max']:+.3f}, "
-            f"video bootstrap 90% {p['ci90'][0]:+.3f}..{p['ci90'][1]:+.3f})"
-            for b, p in paired[name].items()
-        )
-        print(f"{name:24s} {text}")
+    paired = paired_report(train, fold, predictions, width=24)
     checks = self_checks()
     zero = max(v for k, v in checks.items() if k.endswith("max_abs_diff"))
     read = min(v for k, v in checks.items() if k.endswith("without_gap"))
@@ -275,27 +259,10 @@ def main(argv=None):
         f"self-checks: causal prefix and jump across a gap change nothing (max {zero:.2g}); "
         f"the same jump without a gap is read as motion (min {read:.2g})"
     )
-    payload = {
-        "quick": args.quick,
-        "n_train_rows": len(train),
-        "folds": f"GroupKFold({folds}) by video, train split only",
-        "track_params": {
-            k: list(v) if isinstance(v, tuple) else v for k, v in TRACK_PARAMS.items()
-        },
-        "variants": {
-            k: {a: list(b) if isinstance(b, tuple) else b for a, b in v.items()}
-            for k, v in VARIANTS.items()
-        },
-        "paired": paired,
-        "results": results,
-        "auc_c_vs_nc": auc,
-        "self_checks": checks,
-        "environment": environment(threads),
-        "seconds": time.perf_counter() - started,
-        "repo": str(REPO_ROOT.name),
-    }
-    if args.json:
-        write_json(args.json, payload)
+    variants = {k: {a: list(b) if isinstance(b, tuple) else b for a, b in v.items()}
+                for k, v in VARIANTS.items()}  # fmt: skip
+    write_results(args, train, folds, threads, started, variants=variants, paired=paired,
+                  results=results, auc_c_vs_nc=auc, self_checks=checks)  # fmt: skip
     return 0
 
 

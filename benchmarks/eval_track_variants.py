@@ -181,6 +181,41 @@ def paired_difference(train, fold, a, b, n_boot=2000, seed=0):
     }
 
 
+def paired_report(train, fold, predictions, width=22):
+    """Each contender's :func:`paired_difference` with the HMM and the track model
+    (those of ``predictions`` that ran), printed a line each."""
+    paired = {}
+    for name in predictions:
+        paired[name] = {b: paired_difference(train, fold, predictions[name], predictions[b])
+                        for b in ("hmm", "track") if b in predictions and b != name}  # fmt: skip
+        text = "; ".join(
+            f"vs {b} {d['mean']:+.3f} (folds {d['fold_min']:+.3f}..{d['fold_max']:+.3f}, "
+            f"video bootstrap 90% {d['ci90'][0]:+.3f}..{d['ci90'][1]:+.3f})"
+            for b, d in paired[name].items()
+        )
+        print(f"{name:{width}s} {text}")
+    return paired
+
+
+def write_results(args, train, folds, threads, started, **entries):
+    """Write a run's JSON (``--json``): the fields every run over ``train``'s folds has,
+    and ``entries``."""
+    payload = {
+        "quick": args.quick,
+        "n_train_rows": len(train),
+        "folds": f"GroupKFold({folds}) by video, train split only",
+        "track_params": {
+            k: list(v) if isinstance(v, tuple) else v for k, v in TRACK_PARAMS.items()
+        },  # fmt: skip
+        **entries,
+        "environment": environment(threads),
+        "seconds": time.perf_counter() - started,
+        "repo": str(REPO_ROOT.name),
+    }
+    if args.json:
+        write_json(args.json, payload)
+
+
 def balanced(labels, predicted):
     from skcross.tracking.build_track_model import frame_scores
 
@@ -534,8 +569,8 @@ def decide(train, proba, margin):
     return out
 
 
-def main(argv=None):
-    parser = base_parser(__doc__.splitlines()[0])
+def add_cache_option(parser):
+    """``--cache``: the per-pose table :func:`load_table` reads or writes."""
     parser.add_argument(
         "--cache",
         type=Path,
@@ -543,6 +578,11 @@ def main(argv=None):
         help="the per-pose table (parquet): written by the first run, read by later ones "
         "(--quick's holds the built-in model's probabilities, not out-of-fold ones)",
     )
+
+
+def main(argv=None):
+    parser = base_parser(__doc__.splitlines()[0])
+    add_cache_option(parser)
     parser.add_argument("--skip", nargs="*", default=(), help="contenders not to run")
     parser.add_argument("--gru", nargs="*", default=None, help="GRU configs (default all)")
     args = parser.parse_args(argv)
@@ -622,34 +662,9 @@ def main(argv=None):
             for tag, p in ((f"{name}_seed_mean", mean), (f"{name}_mean_and_track", both)):
                 run(f"{tag}_margin_{margin:g}", lambda m=margin, p=p: decide(train, p, m))
     predictions = {name: r.pop("predicted") for name, r in results.items()}
-    paired = {}
-    for name in predictions:
-        paired[name] = {b: paired_difference(train, fold, predictions[name], predictions[b])
-                        for b in ("hmm", "track") if b in predictions and b != name}  # fmt: skip
-        text = "; ".join(
-            f"vs {b} {d['mean']:+.3f} (folds {d['fold_min']:+.3f}..{d['fold_max']:+.3f}, "
-            f"video bootstrap 90% {d['ci90'][0]:+.3f}..{d['ci90'][1]:+.3f})"
-            for b, d in paired[name].items()
-        )
-        print(f"{name:22s} {text}")
-    payload = {
-        "quick": args.quick,
-        "n_train_rows": len(train),
-        "folds": f"GroupKFold({folds}) by video, train split only",
-        "track_params": {
-            k: list(v) if isinstance(v, tuple) else v for k, v in TRACK_PARAMS.items()
-        },  # fmt: skip
-        "chmm_grid": grid,
-        "gru": GRU_CONFIGS,
-        "paired": paired,
-        "results": results,
-        "notes": notes,
-        "environment": environment(threads),
-        "seconds": time.perf_counter() - started,
-        "repo": str(REPO_ROOT.name),
-    }
-    if args.json:
-        write_json(args.json, payload)
+    paired = paired_report(train, fold, predictions)
+    write_results(args, train, folds, threads, started, chmm_grid=grid, gru=GRU_CONFIGS,
+                  paired=paired, results=results, notes=notes)  # fmt: skip
     return 0
 
 
