@@ -44,5 +44,6 @@ def fill_doc(func):
             raise KeyError(f"{func.__qualname__}: no shared docstring section {name!r}.")
         return textwrap.indent(SECTIONS[name], indent)
 
-    func.__doc__ = _PLACEHOLDER.sub(section, func.__doc__)
+    if func.__doc__ is not None:  # python -OO strips docstrings
+        func.__doc__ = _PLACEHOLDER.sub(section, func.__doc__)
     return func

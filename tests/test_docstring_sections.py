@@ -48,3 +48,22 @@ def test_no_public_docstring_keeps_a_placeholder():
             for member in members:
                 doc = getattr(member, "__doc__", None) or ""
                 assert not any(f"%({key})s" in doc for key in SECTIONS), (namespace, name)
+
+
+def test_the_filled_modules_import_without_docstrings():
+    # python -OO strips docstrings: fill_doc must leave a None docstring alone
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1] / "skcross"
+    users = [  # every module that fills a docstring, found in the source
+        ".".join(path.relative_to(root.parent).with_suffix("").parts)
+        for path in sorted(root.rglob("*.py"))
+        if "@fill_doc" in path.read_text(encoding="utf-8")
+    ]
+    assert len(users) >= 2
+    code = f"import {', '.join(users)}; print('ok')"
+    done = subprocess.run([sys.executable, "-OO", "-c", code], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip() == "ok"

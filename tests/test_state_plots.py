@@ -44,6 +44,9 @@ def test_skeleton_leaves_out_missing_keypoints_and_no_state_is_grey():
         plot_skeleton(pose, "coco18", states=["C", "NC"])
     with pytest.raises(ValueError, match="layout 'coco18'"):
         plot_skeleton(np.zeros((17, 2)), "coco18")
+    for shape in ((17, 3), (2, 18, 4)):  # the message names the layout's k and the shape given
+        with pytest.raises(ValueError, match=rf"layout 'coco18'.*k = 18; got shape \({shape[0]}, "):
+            plot_skeleton(np.zeros(shape), "coco18")
 
 
 def test_skeleton_over_an_image_and_from_a_table():

@@ -108,10 +108,9 @@ class VideoPredictor:
         self.probability_columns = [f"p_{c}" for c in order]
         self._state_columns = ["state", *self.probability_columns, "usable"]
         if smooth:
-            self._state_columns += [
-                "state_smoothed", *(f"{c}_smoothed" for c in self.probability_columns),
-                "evidence_age",  # frames since the track's last usable pose
-            ]  # fmt: skip
+            smoothed = [f"{c}_smoothed" for c in self.probability_columns]
+            # evidence_age: frames since the track's last usable pose
+            self._state_columns += ["state_smoothed", *smoothed, "evidence_age"]
         self.smoother = smoother
         if smooth and smoother == "hmm":
             # CrossingStateFilter's arithmetic, without importing scikit-learn

@@ -43,15 +43,16 @@ def _cube(poses, layout):
     :func:`~skcross.pose._input.keypoint_xy`)."""
     layout = get_layout(layout)
     if not hasattr(poses, "columns"):
-        poses = np.atleast_2d(np.asarray(poses, dtype=np.float64))
-        if poses.ndim == 2 and poses.shape[0] == layout.n_keypoints and poses.shape[1] in (2, 3):
-            poses = poses[None]  # one pose (k, 2|3)
-        poses = flatten_pose_array(poses, layout)
-        if poses.ndim != 2:
+        arr, k = np.atleast_2d(np.asarray(poses, dtype=np.float64)), layout.n_keypoints
+        if arr.ndim == 2 and arr.shape[0] == k and arr.shape[1] in (2, 3):
+            arr = arr[None]  # one pose (k, 2|3)
+        cube = arr.ndim == 3 and arr.shape[1] == k and arr.shape[2] in (2, 3)
+        if not (cube or (arr.ndim == 2 and arr.shape[1] in layout.widths())):
             raise ValueError(
                 f"Expected poses of layout {layout.name!r} as (k, 2|3), (n, k, 2|3) or "
-                f"(n, k*2|k*3); got shape {poses.shape}."
+                f"(n, k*2|k*3) with k = {k}; got shape {np.shape(poses)}."
             )
+        poses = flatten_pose_array(arr, layout)
     return keypoint_xy(poses, layout_columns(layout))
 
 

@@ -257,7 +257,7 @@ def model_input(
     if feature_names is not None and not as_array:
         return poses.loc[:, names].reset_index(drop=True), added
     if feature_names is not None:  # the number rule, as reading them by name has it
-        poses = as_float_columns(poses, names, "the pose DataFrame")
+        poses = as_float_columns(poses, names, source)
     return poses[names].to_numpy(dtype=np.float64, na_value=np.nan), added
 
 
