@@ -178,8 +178,8 @@ def test_convert_layout_refuses_columns_it_would_make_twice():
 
 
 def test_a_layout_is_resolved_once_per_call(monkeypatch):
-    # the selector, usable_mask and convert_layout resolve their layout at the edge
-    # (layout_columns: names, aliases, sources), and no helper resolves it again
+    # the selector's fit, usable_mask and convert_layout resolve their layout at the edge
+    # (layout_columns: names, aliases, sources); transform and the helpers read it
     from skcross import StablePoseSelector, convert_layout, usable_mask
     from skcross.pose import _layouts
 
@@ -194,10 +194,10 @@ def test_a_layout_is_resolved_once_per_call(monkeypatch):
     selector = StablePoseSelector().fit(X)
     assert len(calls) == 1
     selector.transform(X)
-    assert len(calls) == 2
+    assert len(calls) == 1  # transform reads layout_columns_, what fit resolved
     del calls[:]
     usable_mask("coco18", X)
-    assert len(calls) == 2  # the selector's fit and its transform
+    assert len(calls) == 1  # the selector's fit
     del calls[:]
     convert_layout(aliased, "coco18", "coco17")
     assert calls == ["coco18", "coco17"]

@@ -29,6 +29,7 @@ from skcross.models import (
     train_model,
 )
 from skcross.models.build_builtin import main as build_builtin_main
+from skcross.pose._layouts import layout_columns
 
 TINY_MLP = {"hidden_layer_sizes": (16,), "max_epochs": 3}
 
@@ -367,6 +368,19 @@ def test_builtin_model_loads_with_its_metadata_and_predicts_above_chance():
     assert np.mean(model.predict(poses.data) == y) > chance + 0.1
     # package data small enough to ship
     assert BUILTIN_MODEL.stat().st_size < 3_000_000
+
+
+def test_model_files_keep_the_selectors_layout_and_loading_resolves_it(poses, tmp_path):
+    X, y, _ = poses
+    model = make_logreg_baseline().fit(X, y)
+    path = save_model(model, tmp_path / "m.skcross")
+    with zipfile.ZipFile(path) as archive:
+        stored = zipfile.ZipFile(archive.open("estimator.skops")).read("schema.json")
+    assert b"layout_columns_" not in stored  # a file as before the attribute
+    # the built-in file was written before it: its selector resolves the layout on load
+    for loaded in (load_model(path, kind="pipeline"), load_model(kind="pipeline")):
+        selector = loaded.named_steps["select"]
+        assert selector.layout_columns_ is layout_columns(selector.layout)
 
 
 def test_the_builtin_model_takes_arrays_in_layout_order_without_a_warning():

@@ -92,6 +92,18 @@ def test_state_without_a_recorded_version_warns(fitted):
         restored.__setstate__(state)
 
 
+def test_a_selector_stored_without_its_resolved_layout_resolves_it_on_load(fitted):
+    selector, X = fitted["StablePoseSelector"]
+    state = selector.__getstate__()
+    assert "layout_columns_" not in state  # stored as before the attribute existed
+    restored = StablePoseSelector.__new__(StablePoseSelector)
+    restored.__setstate__(state)
+    assert restored.layout_columns_ is selector.layout_columns_
+    np.testing.assert_array_equal(restored.transform(X), selector.transform(X))
+    unfitted = pickle.loads(pickle.dumps(StablePoseSelector()))
+    assert not hasattr(unfitted, "layout_columns_")
+
+
 def test_the_warning_pickles_for_worker_processes():
     warning = InconsistentSkcrossVersionWarning(
         estimator_name="FangFeatures", current_version="2", original_version="1"

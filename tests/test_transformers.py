@@ -14,6 +14,7 @@ from skcross import (
     keypoint_columns,
     normalize_poses,
 )
+from skcross.pose._layouts import layout_columns
 
 STABLE_NAMES = [
     "neck_x", "neck_y", "r_shoulder_x", "r_shoulder_y", "l_shoulder_x", "l_shoulder_y",
@@ -139,6 +140,19 @@ def test_normalizer_keeps_feature_names():
     df = pd.DataFrame(np.ones((1, 4)) * [0, 0, 1, 2], columns=STABLE_NAMES[:4])
     normalizer = PoseNormalizer().fit(df)
     assert list(normalizer.get_feature_names_out()) == STABLE_NAMES[:4]
+
+
+def test_the_selector_reads_the_layout_it_was_fitted_on():
+    coco18, body25 = _pose("coco18"), _pose("body25")
+    selector = StablePoseSelector().fit(coco18)
+    assert selector.layout_columns_ is layout_columns("coco18")
+    expected = selector.transform(coco18)
+    selector.set_params(layout="body25")  # not refitted: transform keeps what fit resolved
+    np.testing.assert_array_equal(selector.transform(coco18), expected)
+    assert selector.fit(body25).layout_columns_ is layout_columns("body25")  # a refit: the new one
+    np.testing.assert_array_equal(
+        selector.transform(body25), StablePoseSelector(layout="body25").fit_transform(body25)
+    )
 
 
 def test_selector_accepts_a_custom_layout():

@@ -214,8 +214,7 @@ def paper_pipeline_parts(pipeline):
                 "and keep_empty_features=False); refit it with keep_empty_features=True."
             )
 
-    columns = layout_columns(selector.layout)
-    layout = columns.layout
+    columns = selector.layout_columns_  # the layout as the selector's fit resolved it
     names = getattr(selector, "feature_names_in_", None)
     xy_columns, confidence_columns = locate_keypoints(
         columns, columns.gathered, selector.n_features_in_, names
@@ -237,7 +236,7 @@ def paper_pipeline_parts(pipeline):
             f"{f' and {n_stable} missing indicators' if missing_indicator else ''})."
         )
     return PipelineParts(
-        layout=layout,
+        layout=columns.layout,
         xy_columns=xy_columns,
         confidence_columns=confidence_columns,
         min_confidence=selector.min_confidence,
@@ -537,7 +536,6 @@ class CompiledPipeline:
         self.classes_ = parts.classes
         self.n_features_in_ = int(parts.n_features_in)
         self.feature_names_in_ = parts.feature_names_in
-        self._layout = parts.layout
         self._resolved = layout_columns(parts.layout)
         self.layout_ = parts.layout.name
         xy_columns = parts.xy_columns
@@ -792,10 +790,10 @@ class CompiledPipeline:
             X = X.reshape(1, width)
         elif X.ndim == 3 or (X.ndim == 2 and X.shape[1] in (2, 3)):
             if self.feature_names_in_ is None:
-                check_keypoint_count(X.shape, self._layout)
+                check_keypoint_count(X.shape, self._resolved.layout)
             X = X.reshape(-1 if X.ndim == 3 else 1, X.shape[-2] * X.shape[-1])
         if X.ndim == 2:
-            check_confidence_width(X.shape[1], width, self._layout)
+            check_confidence_width(X.shape[1], width, self._resolved.layout)
         if X.ndim != 2 or X.shape[1] != width:
             raise ValueError(
                 f"Expected poses with {width} values each (as in fit), as (n, "

@@ -498,9 +498,9 @@ def keypoint_columns(layout, *, confidence=False, keypoints=None):
 class LayoutColumns:
     """A layout resolved once into what reading its poses needs: names, aliases, sources.
 
-    Built by :func:`layout_columns` at the edge (a public function, ``fit``,
-    ``transform``); the readers of pose input (:mod:`skcross.pose._input`)
-    and the pose rules read these values and call no layout helper again.
+    Built by :func:`layout_columns` at the edge (a public function, ``fit``); the
+    readers of pose input (:mod:`skcross.pose._input`) and the pose rules read these
+    values and call no layout helper again. Read-only and shared: a deep copy is itself.
 
     Attributes
     ----------
@@ -534,6 +534,9 @@ class LayoutColumns:
     channels: dict
     canonical: dict
     keypoint_like: frozenset
+
+    def __deepcopy__(self, memo):
+        return self
 
 
 def _column_names(keypoints):

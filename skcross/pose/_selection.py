@@ -11,13 +11,7 @@ from .._classes import check_class_labels
 from .._version import _VersionedPickleMixin
 from ._coordinates import COORDINATES, check_coordinates
 from ._input import flatten_pose_array, keypoint_xy, pose_frame
-from ._layouts import (
-    STABLE_KEYPOINTS,
-    KeypointLayout,
-    available_layouts,
-    keypoint_columns,
-    layout_columns,
-)
+from ._layouts import STABLE_KEYPOINTS, KeypointLayout, available_layouts, layout_columns
 from ._rules import BOX_COLUMNS, stable_xy
 from ._validation import validate_fitted_input
 
@@ -69,6 +63,9 @@ class StablePoseSelector(_VersionedPickleMixin, TransformerMixin, BaseEstimator)
         ``(n, K, c)`` counts as ``K * c`` columns).
     feature_names_in_ : ndarray of str
         Input column names, when fitted on a DataFrame.
+    layout_columns_ : LayoutColumns
+        ``layout`` resolved by :meth:`fit` (:class:`~skcross.pose._layouts.LayoutColumns`),
+        what :meth:`transform` reads; a pickle or model file keeps ``layout`` alone.
 
     See Also
     --------
@@ -131,7 +128,9 @@ class StablePoseSelector(_VersionedPickleMixin, TransformerMixin, BaseEstimator)
         """
         if y is not None:
             check_class_labels(y)
-        self._select(X, reset=True)
+        columns = layout_columns(self.layout)  # checks the layout has the stable keypoints
+        self._select(X, columns, reset=True)
+        self.layout_columns_ = columns
         return self
 
     def transform(self, X):
@@ -149,10 +148,9 @@ class StablePoseSelector(_VersionedPickleMixin, TransformerMixin, BaseEstimator)
             height with ``box=True``).
         """
         check_is_fitted(self)
-        return self._select(X, reset=False)
+        return self._select(X, self.layout_columns_, reset=False)
 
-    def _select(self, X, *, reset):
-        columns = layout_columns(self.layout)  # checks the layout has the stable keypoints
+    def _select(self, X, columns, *, reset):
         X = flatten_pose_array(X, columns.layout)
         if reset:
             keep = BOX_COLUMNS if self.box else ()
@@ -170,12 +168,9 @@ class StablePoseSelector(_VersionedPickleMixin, TransformerMixin, BaseEstimator)
             width = None if names is not None else self.n_features_in_
             X = pose_frame(X, columns, feature_names=names, n_features=width)
             X = validate_fitted_input(self, X, dtype=np.float64, allow_nan=True)
+        names = getattr(self, "feature_names_in_", None)  # as fit's validate_data set them
         xy = keypoint_xy(
-            X,
-            columns,
-            columns.gathered,
-            feature_names=getattr(self, "feature_names_in_", None),
-            min_confidence=self.min_confidence,
+            X, columns, columns.gathered, feature_names=names, min_confidence=self.min_confidence
         )
         check_coordinates(xy, self.coordinates)
         xy = stable_xy(xy, columns.sources).reshape(X.shape[0], -1)
@@ -199,8 +194,16 @@ class StablePoseSelector(_VersionedPickleMixin, TransformerMixin, BaseEstimator)
             ``<keypoint>_x, <keypoint>_y`` of the 9 stable keypoints.
         """
         check_is_fitted(self, "n_features_in_")
-        names = keypoint_columns(self.layout, keypoints=STABLE_KEYPOINTS)
+        names = [name for kp in STABLE_KEYPOINTS for name in self.layout_columns_.channels[kp][:2]]
         return np.asarray(names + (["box_height"] if self.box else []), dtype=object)
+
+    def __getstate__(self):  # stored as before layout_columns_: the parameter alone
+        return {k: v for k, v in super().__getstate__().items() if k != "layout_columns_"}
+
+    def __setstate__(self, state):
+        super().__setstate__(state)
+        if hasattr(self, "n_features_in_"):  # fitted, by this version or an earlier one
+            self.layout_columns_ = layout_columns(self.layout)
 
     def __sklearn_tags__(self):
         tags = super().__sklearn_tags__()
