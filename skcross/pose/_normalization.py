@@ -3,9 +3,10 @@
 from numbers import Integral
 
 import numpy as np
+from sklearn import clone
 from sklearn.base import BaseEstimator, OneToOneFeatureMixin, TransformerMixin, _fit_context
 from sklearn.utils._param_validation import Interval, StrOptions
-from sklearn.utils.validation import check_array, check_is_fitted, validate_data
+from sklearn.utils.validation import check_is_fitted, validate_data
 
 from .._version import _VersionedPickleMixin
 from ._invalid import (
@@ -241,13 +242,9 @@ class PoseNormalizer(_VersionedPickleMixin, OneToOneFeatureMixin, TransformerMix
         >>> PoseNormalizer().unusable_reasons(poses).tolist()  # 1: no neck
         [0, 1]
         """
-        fitted = hasattr(self, "n_features_in_")
-        if not fitted:
-            self._validate_params()
-            X = check_array(X, dtype=np.float64, ensure_all_finite="allow-nan")
-            self._check_pairs(X)
-        valid = validate_fitted_input(self, X, dtype=np.float64, allow_nan=True) if fitted else X
-        return self._normalize(valid)[1]
+        if not hasattr(self, "n_features_in_"):  # checked as fit checks it, on a clone
+            return clone(self).fit(X).unusable_reasons(X)
+        return self._normalize(validate_fitted_input(self, X, dtype=np.float64, allow_nan=True))[1]
 
     def _normalize(self, X):
         """:func:`normalize_rows` by the parameters: normalized rows and reasons."""
@@ -278,8 +275,7 @@ class PoseNormalizer(_VersionedPickleMixin, OneToOneFeatureMixin, TransformerMix
         if self.scale == "box" and width != 2 * len(STABLE_KEYPOINTS):
             raise ValueError(
                 "scale='box' needs the 9 stable keypoints and the box height (19 columns, "
-                "the output of StablePoseSelector(box=True)); got "
-                f"{X.shape[1]} columns."
+                f"the output of StablePoseSelector(box=True)); got {X.shape[1]} columns."
             )
         if width % 2:
             raise ValueError(
@@ -292,12 +288,9 @@ class PoseNormalizer(_VersionedPickleMixin, OneToOneFeatureMixin, TransformerMix
                 f"{width // 2} keypoints ({width} columns)."
             )
         needs_stable = [
-            f"{name}={value!r}"
-            for name, value, default in (
-                ("scale", self.scale, "yrange"),
-                ("center", self.center, "neck"),
-            )
-            if value != default
+            f"{name}={getattr(self, name)!r}"
+            for name, default in (("scale", "yrange"), ("center", "neck"))
+            if getattr(self, name) != default
         ]
         if needs_stable and (width != 2 * len(STABLE_KEYPOINTS) or self.neck_index != 0):
             raise ValueError(
