@@ -177,7 +177,7 @@ class VideoPredictor:
         """
         self._check_columns(table, source)
         columns = self.output_columns(table)
-        # the table's keypoint columns, resolved once: what linking and conversion read
+        # the table's keypoint columns, resolved once: what linking, conversion and smoothing read
         named = table.attrs.get("layout")
         resolved = layout_columns(named) if named else self._resolved
         n, track = len(table), self.track_column
@@ -268,7 +268,7 @@ class VideoPredictor:
             from ..tracking._track_model import track_states, track_table
 
             rows = track_table(
-                self._filter, tracks, out["frame"], proba, self.classes, table, resolved.layout
+                self._filter, tracks, out["frame"], proba, self.classes, table, resolved
             )
             smoothed, states, _ = track_states(self._filter, rows)
             columns = [list(self._filter.classes_).index(c) for c in self.classes]
