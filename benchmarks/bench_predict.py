@@ -54,7 +54,7 @@ from _bench import (
     write_json,
 )
 
-PREDICT = "skcross predict per video (usable mask + compiled predictor)"
+PREDICT = "skcross predict per video (one pass: usable mask and probabilities)"
 COMPILED = "compile_pipeline(pipe).predict_proba (raw poses)"
 TWO_PASSES = "usable_mask + predict_proba (two normalizations, as before)"
 ONE_PASS = "usable_and_proba (one normalization)"

@@ -54,7 +54,7 @@ EXPECTED = {
     },
     "bench_predict.py": {
         "rows": [
-            "skcross predict per video (usable mask + compiled predictor)",
+            "skcross predict per video (one pass: usable mask and probabilities)",
             "compile_pipeline(pipe).predict_proba (raw poses)",
             "usable_mask + predict_proba (two normalizations, as before)",
             "usable_and_proba (one normalization)",
