@@ -17,7 +17,7 @@ from matplotlib.patches import Patch
 from .._classes import CLASSES
 from .._docstrings import fill_doc
 from ..pose._input import flatten_pose_array, keypoint_xy
-from ..pose._layouts import get_layout, layout_columns
+from ..pose._layouts import layout_columns
 from ._tte_plots import _legend_outside, _new_axes, state_colors
 
 __all__ = [
@@ -38,10 +38,10 @@ def _colors(states):
     return state_colors([*CLASSES, *known])
 
 
-def _cube(poses, layout):
-    """``poses`` as ``(n, k, 2)`` coordinates, NaN where missing (the rule of
-    :func:`~skcross.pose._input.keypoint_xy`)."""
-    layout = get_layout(layout)
+def _cube(poses, resolved):
+    """``poses`` (of the ``resolved`` layout) as ``(n, k, 2)`` coordinates,
+    NaN where missing (the rule of :func:`~skcross.pose._input.keypoint_xy`)."""
+    layout = resolved.layout
     if not hasattr(poses, "columns"):
         arr, k = np.atleast_2d(np.asarray(poses, dtype=np.float64)), layout.n_keypoints
         if arr.ndim == 2 and arr.shape[0] == k and arr.shape[1] in (2, 3):
@@ -53,7 +53,7 @@ def _cube(poses, layout):
                 f"(n, k*2|k*3) with k = {k}; got shape {np.shape(poses)}."
             )
         poses = flatten_pose_array(arr, layout)
-    return keypoint_xy(poses, layout_columns(layout))
+    return keypoint_xy(poses, resolved)
 
 
 @fill_doc
@@ -97,8 +97,8 @@ def plot_skeleton(poses, layout, *, states=None, image=None, ax=None, linewidth=
     >>> len(ax.lines) > 0, bool(ax.yaxis_inverted())
     (True, True)
     """
-    layout = get_layout(layout)
-    xy = _cube(poses, layout)
+    resolved = layout_columns(layout)
+    layout, xy = resolved.layout, _cube(poses, resolved)
     if states is None:
         states = [None] * len(xy)
     states = list(states)
@@ -345,18 +345,16 @@ def plot_track(result, poses, *, layout, frames=None, labels=None, n_poses=6):
     plot_track_states(result, labels=labels, ax=figure.add_subplot(grid[0, :]))
     column = "state_smoothed" if "state_smoothed" in result.columns else "state"
     video = result["video"].iloc[0] if "video" in result.columns else ""
+    resolved = layout_columns(layout)
     for j, i in enumerate(shown):
         ax = figure.add_subplot(grid[1, j])
         image = None
         if frames is not None:
             image = frame_image_path(frames, video, result["frame"].iloc[i])
-        pose = poses.iloc[[i]]
+        pose, state = poses.iloc[[i]], result[column].iloc[i]
+        plot_skeleton(pose, resolved.layout, states=[state], image=image, ax=ax)
         if image is not None:
-            plot_skeleton(pose, layout, states=[result[column].iloc[i]], image=image, ax=ax)
-            _zoom(ax, pose, layout)
-        else:
-            plot_skeleton(pose, layout, states=[result[column].iloc[i]], ax=ax)
-        state = result[column].iloc[i]
+            _zoom(ax, pose, resolved)
         ax.set_title(
             f"frame {result['frame'].iloc[i]}: {state if isinstance(state, str) else 'no state'}",
             fontsize="small",
@@ -378,9 +376,9 @@ def _limit_to(ax, points, share, least):
     return True
 
 
-def _zoom(ax, pose, layout):
+def _zoom(ax, pose, resolved):
     """Zoom a frame image in on the pose (with a margin), keeping the image's aspect."""
-    xy = _cube(pose, layout)[0]
+    xy = _cube(pose, resolved)[0]
     _limit_to(ax, xy[~np.isnan(xy).any(axis=1)], 0.4, 20.0)
 
 
