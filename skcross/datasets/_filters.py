@@ -18,7 +18,6 @@ from ..pose._layouts import (
     STABLE_KEYPOINTS,
     available_layouts,
     detect_layout,
-    get_layout,
     keypoint_column,
     keypoint_columns,
 )
@@ -169,9 +168,8 @@ def remove_low_confidence(conf, min_mean_confidence, min_keypoint_confidence, re
     return keep
 
 
-def _stable_view(poses, layout):
-    """``poses`` in a layout with a neck, for :func:`stable_confidences`."""
-    spec = get_layout(layout)
+def _stable_view(poses, spec):
+    """``poses`` (of layout ``spec``) in a layout with a neck, for :func:`stable_confidences`."""
     if "neck" in spec.keypoints:
         return poses
     # the confidences it has; filter_poses names the stable ones it lacks
@@ -289,7 +287,7 @@ def filter_poses(
         keep &= remove_narrow_boxes(poses, min_box_width, report)
     if min_mean_confidence is not None or min_keypoint_confidence is not None:
         spec = detect_layout(poses, layout, parameter="layout")
-        view = _stable_view(poses[keep], spec.name)
+        view = _stable_view(poses[keep], spec)
         absent = [keypoint_column(kp, "c") for kp in STABLE_KEYPOINTS]
         absent = [c for c in absent if c not in view]
         if absent:

@@ -475,10 +475,11 @@ def load_jaad(
     poses = poses.assign(frame=_frame_numbers(poses["frame"]))
     source = detect_layout(poses, pose_layout, confidence=True, parameter="pose_layout")
     _check_unique_detections(poses, source)
+    layout = get_layout(layout)  # resolved once: the conversion, the columns, the attrs
     converted = _convert(poses, source, layout)
     kp_columns = keypoint_columns(layout, confidence=True)
     # the stable keypoints (with a neck) decide the join and the filters
-    if "neck" in get_layout(layout).keypoints:
+    if "neck" in layout.keypoints:
         stable_view, stable_layout = converted, layout
     else:
         stable_view, stable_layout = _convert(poses, source, "coco18"), "coco18"
@@ -517,7 +518,7 @@ def load_jaad(
     report.labels = label_counts(data.label)
     data.attrs = {
         "filter_report": report,
-        "layout": get_layout(layout).name,
+        "layout": layout.name,
         "pose_index": poses.index[match][keep],
     }
     return (data, report) if return_report else data
