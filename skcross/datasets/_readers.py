@@ -24,29 +24,29 @@ from ._frames import ProcessedFrames
 
 __all__ = ["read_alphapose", "read_openpose"]
 
-_OPENPOSE_LAYOUTS = {25: "body25", 18: "coco18"}
-_ALPHAPOSE_LAYOUTS = {17: "coco17", 26: "halpe26"}
+#: Each reader's layouts by keypoint count, resolved once.
+_OPENPOSE_LAYOUTS = {found.n_keypoints: found for found in map(get_layout, ("body25", "coco18"))}
+_ALPHAPOSE_LAYOUTS = {found.n_keypoints: found for found in map(get_layout, ("coco17", "halpe26"))}
 _MAX_FRAME = np.iinfo(np.int64).max
 _OPENPOSE_NAME = re.compile(r"^(?P<video>.*?)_?(?P<frame>\d+)_keypoints\.json$")
 
 
 def _layout_for(count, known, path, forced):
-    """The layout of a file whose poses have ``count`` keypoints."""
+    """The layout (resolved) of a file whose poses have ``count`` keypoints."""
     if forced is not None:
-        layout = get_layout(forced)
-        if layout.n_keypoints != count:
+        if forced.n_keypoints != count:
             raise ValueError(
-                f"{path}: poses have {count} keypoints but layout {layout.name!r} has "
-                f"{layout.n_keypoints}."
+                f"{path}: poses have {count} keypoints but layout {forced.name!r} has "
+                f"{forced.n_keypoints}."
             )
-        return layout
+        return forced
     if count not in known:
-        choices = ", ".join(f"{n} ({name})" for n, name in sorted(known.items()))
+        choices = ", ".join(f"{n} ({found.name})" for n, found in sorted(known.items()))
         raise ValueError(
             f"{path}: poses have {count} keypoints, which fits no supported layout; "
             f"expected {choices}."
         )
-    return get_layout(known[count])
+    return known[count]
 
 
 def _keypoint_rows(flat, where, count_known, forced, layout):
@@ -273,6 +273,7 @@ def read_openpose(dir_or_files, *, layout=None):
     >>> df.attrs["layout"]
     'coco18'
     """
+    layout = None if layout is None else get_layout(layout)
     meta, rows, frames, found, empty = [], [], [], None, []
     source = {}  # (video, frame) -> the file it came from
     for path in _openpose_files(dir_or_files):
@@ -318,7 +319,7 @@ def read_openpose(dir_or_files, *, layout=None):
             meta.append((video, frame, person))
             rows.append(row)
     if found is None:
-        found = get_layout(layout or "body25")
+        found = layout or get_layout("body25")
     table = _table(meta, rows, found, frames, ["video", "frame", "person"])
     table.attrs["empty_poses"] = len(empty)
     if empty:
@@ -387,6 +388,7 @@ def read_alphapose(path, *, video=None, layout=None):
     data = _load_json(path)
     if not isinstance(data, list):
         raise ValueError(f"{path}: expected a JSON list of detections.")
+    layout = None if layout is None else get_layout(layout)
     meta, rows, frames, found, sources = [], [], [], None, []
     rank = {}  # detections per image
     for i, det in enumerate(data):
@@ -412,6 +414,6 @@ def read_alphapose(path, *, video=None, layout=None):
         meta.append((name, frame, person, float(score)))
         rows.append(row)
     if found is None:
-        found = get_layout(layout or "coco17")
+        found = layout or get_layout("coco17")
     return _table(meta, rows, found, frames, ["video", "frame", "person", "score"],
                   sources=sources)  # fmt: skip
