@@ -101,6 +101,19 @@ def test_a_parquet_file_that_is_not_a_pose_table_names_what_is_missing(tmp_path)
         load_pose_table(path.with_name("partial.parquet"), label_column="label_paper")
 
 
+def test_a_table_of_a_custom_layout_loads_with_that_layout():
+    # the layout is resolved once; before, its name was looked up in the registry again
+    from skcross import KeypointLayout, get_layout
+
+    mine = KeypointLayout("mine", get_layout("coco18").keypoints)
+    columns = keypoint_columns(mine, confidence=True)
+    table = pd.DataFrame(np.full((2, len(columns)), 0.9), columns=columns)
+    table = table.assign(label=["C", "NC"], ped_id=[0, 1])
+    X, y, groups = load_pose_table(table, layout=mine)
+    assert X.attrs["layout"] == "mine" and y.tolist() == ["C", "NC"]
+    assert list(X.columns) == columns
+
+
 # -- filter_poses --------------------------------------------------------------------------
 
 

@@ -200,9 +200,9 @@ def table_layout(columns, source, layout=None):
         # keypoints as other columns; convert_layout refuses to derive one of them again
         return spec.name
     complete = [
-        get_layout(name)
-        for name in available_layouts()
-        if all(c in columns for c in keypoint_columns(name))
+        spec
+        for spec in map(get_layout, available_layouts())
+        if all(c in columns for c in keypoint_columns(spec))
     ]
     if not complete:
         raise ValueError(

@@ -14,7 +14,7 @@ from sklearn.utils import Bunch
 from .._classes import CLASSES, check_groups, format_names
 from .._io import read_table
 from ..pose._input import check_numbers, looks_like_layout
-from ..pose._layouts import available_layouts, get_layout, keypoint_columns, layout_columns
+from ..pose._layouts import available_layouts, keypoint_columns, layout_columns
 from ._filters import FilterReport
 
 __all__ = ["load_pose_table", "parse_where"]
@@ -53,10 +53,9 @@ def _source_name(data):
 
 
 def _table_layout(frame, layout, source):
-    """The layout of ``frame``'s keypoint columns: ``layout``, or the one its columns name."""
-    if layout is not None:
-        return get_layout(layout).name
-    found = looks_like_layout(frame.columns)
+    """The layout of ``frame``'s keypoint columns, resolved (its ``LayoutColumns``):
+    ``layout``, or the one its columns name."""
+    found = looks_like_layout(frame.columns) if layout is None else layout
     if found is None:
         raise ValueError(
             f"{source} is not a pose table: it has no keypoint columns (<keypoint>_x, "
@@ -64,7 +63,7 @@ def _table_layout(frame, layout, source):
             f"{', '.join(available_layouts())}); its columns are "
             f"{format_names(map(str, frame.columns), 10)}."
         )
-    return found
+    return layout_columns(found)
 
 
 def _keep_where(frame, where, report, source):
@@ -131,7 +130,7 @@ def load_pose_table(
     group_column : str or None, default="ped_id"
         Column of the pedestrian of each pose, for grouped splits; None for
         no pedestrians.
-    layout : str, optional
+    layout : str or KeypointLayout, optional
         Keypoint layout of the table; default the layout its columns name
         (e.g. ``"halpe26"`` for the JAAD AlphaPose set).
     where : dict, optional
@@ -196,7 +195,7 @@ def load_pose_table(
         raise TypeError(f"data must be a path or a DataFrame; got {type(data).__name__}.")
     if frame.empty:
         raise ValueError(f"{source} holds no poses (only a header).")
-    layout = _table_layout(frame, layout, source)
+    resolved = _table_layout(frame, layout, source)
     shown = format_names(map(str, frame.columns), 12)
     for what, column, option in (
         ("label", label_column, "--label-column / label_column="),
@@ -206,7 +205,6 @@ def load_pose_table(
             raise ValueError(
                 f"{source} has no {what} column {column!r} (set {option}); its columns are {shown}."
             )
-    resolved = layout_columns(layout)
     spec = resolved.layout
     absent = [
         name for kp in resolved.gathered for name in resolved.channels[kp][:2] if name not in frame
