@@ -262,7 +262,7 @@ def pose_scores(model, table, *, label_column="label_paper", layout=None, source
     from ..tracking import CrossingStateFilter
     from ._files import layout_of
 
-    layout = layout or layout_of(model).name
+    layout = layout or layout_of(model)  # resolved: keypoints_in_layout takes it as is
     X = keypoints_in_layout(table, layout, source).reset_index(drop=True)
     y = table[label_column].to_numpy(dtype=object)
     classes = np.asarray(model.classes_)

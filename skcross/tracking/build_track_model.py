@@ -116,9 +116,8 @@ def jaad_track_table(poses, *, model=None, per_pose="auto", folds=5, label="labe
     else:
         mode = "builtin" if per_pose == "auto" else per_pose
     poses = poses.reset_index(drop=True)
-    layout = model.named_steps["select"].layout
-    # the model's input: the poses in its layout, its columns by name
-    resolved = layout_columns("halpe26"), layout_columns(layout)
+    # the model's input: the poses in its layout (its fitted selector's, resolved), by name
+    resolved = layout_columns("halpe26"), model.named_steps["select"].layout_columns_
     X = in_model_layout(poses, *resolved, source="poses").loc[:, model.feature_names_in_]
     labels = poses[label].replace("", np.nan)
     classes = ["C", "NC", "LONG"]
