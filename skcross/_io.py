@@ -1,12 +1,7 @@
 """Output files written atomically, run folders replaced whole, checked input tables.
 
-Every file goes to a hidden temporary name beside it and is renamed when complete
-(:func:`atomic_output`); a run folder is written into a hidden staging folder that
-replaces the old one only when the run has finished, and only if every file
-there is listed in its ``_manifest.json`` (:func:`output_folder`,
-:func:`check_output_folder`); a table's size is recorded beside it
-(:func:`write_data_table`) so :func:`read_table` refuses a copy cut short. The
-promises are in docs/guarantees.rst.
+What each function promises is in docs/guarantees.rst ("Outputs are never
+inputs", "Interruption", "Reruns"); the docstrings here say how.
 """
 
 import contextlib
@@ -41,15 +36,12 @@ MANIFEST = "_manifest.json"
 
 
 def _hidden(path, suffix):
-    """A new hidden name beside ``path`` (``.<name>.<random><suffix>``); the writer
-    creates it, so it gets the umask as any file of the user's (64 random bits:
-    no two runs pick the same name)."""
+    """A new hidden name beside ``path`` (``.<name>.<random><suffix>``), its missing
+    parent folders created (as for every skcross output); the writer creates it,
+    so it gets the umask as any file of the user's (64 random bits: no two runs
+    pick the same name)."""
+    path.absolute().parent.mkdir(parents=True, exist_ok=True)
     return path.parent / f".{path.name}.{secrets.token_hex(8)}{suffix}"
-
-
-def _temporary(path, suffix=None):
-    """A hidden name beside ``path`` for its content, with ``path``'s suffix by default."""
-    return _hidden(path, f".part{path.suffix if suffix is None else suffix}")
 
 
 def _hidden_folder(path, suffix):
@@ -66,26 +58,17 @@ def _user_named(error, temporaries):
     temporary path to its final path; a path inside a temporary folder maps to
     the same path inside the final folder."""
 
-    def final(name):
-        if name is None:
-            return None
-        name = os.fspath(name)
+    def final(text):
         for tmp, target in temporaries.items():
-            if name == str(tmp) or name.startswith(str(tmp) + os.sep):
-                return str(target) + name[len(str(tmp)) :]
-        return None
+            text = text.replace(str(tmp), str(target))
+        return text
 
-    if error.errno is not None and error.strerror:
-        for name in (error.filename, error.filename2):
-            target = final(name)
-            if target is not None:
-                return type(error)(error.errno, error.strerror, target)
-    text = str(error)
-    if not any(str(tmp) in text for tmp in temporaries):
-        return None
-    for tmp, target in temporaries.items():
-        text = text.replace(str(tmp), str(target))
-    return OSError(text)
+    if error.errno is not None and error.strerror and error.filename is not None:
+        name = final(os.fspath(error.filename))
+        if name != os.fspath(error.filename):  # keeps the errno and the type
+            return type(error)(error.errno, error.strerror, name)
+    text = final(str(error))
+    return None if text == str(error) else OSError(text)
 
 
 @contextlib.contextmanager
@@ -122,16 +105,14 @@ def atomic_output(path, *, suffix=None):
         Where to write the content.
     """
     path = Path(path)
-    path.absolute().parent.mkdir(parents=True, exist_ok=True)  # as every skcross output
-    tmp = _temporary(path, suffix)
+    tmp = _hidden(path, f".part{path.suffix if suffix is None else suffix}")
     try:
         # the temporary name is the program's business: an error names the user's path
         with _errors_name_the_output({tmp: path}):
             yield tmp
             os.replace(tmp, path)
     except BaseException:
-        with contextlib.suppress(FileNotFoundError):
-            tmp.unlink()
+        tmp.unlink(missing_ok=True)
         raise
 
 
@@ -201,12 +182,8 @@ def _same_file(a, b):
 def check_not_an_input(output, inputs, *, option="--out", folder=False):
     """Refuse, before any work, an output that would overwrite or hold an input.
 
-    The one rule of every command (``train``, ``compare``, ``tte``, ``data``,
-    ``predict``): an output may not be one of the command's input files (by
-    its name after symlinks are resolved, or a hard link to it), may not lie
-    inside an input folder the command reads (a later run would read it as
-    input, and ``--out DIR/x.json`` would replace one of its files), and an
-    output folder, which is replaced whole, may not hold an input.
+    The one rule of every command: "No command destroys its input" in
+    docs/guarantees.rst says what is refused.
 
     Parameters
     ----------
@@ -254,11 +231,9 @@ def check_not_an_input(output, inputs, *, option="--out", folder=False):
 def check_output_folder(path):
     """Check, before any work, that a run may be written to the folder ``path``.
 
-    It may be missing, empty, or hold exactly one earlier skcross run (its
-    ``_manifest.json`` and the files it lists), which the new run replaces.
-    Anything else is refused with ``ValueError``, so no file of the
-    user's is ever deleted and no stale file of an earlier run survives
-    beside a new one.
+    It may be missing, empty, or hold exactly one earlier skcross run ("An
+    output folder holds exactly one run" in docs/guarantees.rst); anything else
+    is refused with ``ValueError``.
     """
     path = Path(path)
     if path.exists() and not path.is_dir():
@@ -269,7 +244,7 @@ def check_output_folder(path):
     present = sorted(p.name for p in path.iterdir())
     if not present:
         return path
-    listed = _manifest_names(path / MANIFEST)
+    listed = _manifest_entries(path / MANIFEST)
     if listed is None:
         raise ValueError(
             f"output folder {path} holds files no skcross run wrote ({_some(present)}) "
@@ -288,11 +263,11 @@ def _some(names, n=3):
     return ", ".join(names[:n]) + (f" and {len(names) - n} more" if len(names) > n else "")
 
 
-def _manifest_names(path):
-    """File names a run manifest lists, or None when there is no valid manifest."""
+def _manifest_entries(path):
+    """The files a manifest lists, ``{name: entry}``; None when there is no valid manifest."""
     try:
         manifest = json.loads(Path(path).read_text(encoding="utf-8"))
-        return {entry["name"] for entry in manifest["files"]}
+        return {entry["name"]: entry for entry in manifest["files"]}
     except (OSError, ValueError, KeyError, TypeError):
         return None
 
@@ -360,7 +335,6 @@ def output_folder(path, *, command=None):
         The staging folder to write the run's files into.
     """
     path = check_output_folder(path)
-    path.absolute().parent.mkdir(parents=True, exist_ok=True)
     staging = _hidden_folder(path, ".part")
     try:
         with _errors_name_the_output({staging: path}):
@@ -399,17 +373,10 @@ def _sidecar(path):
 
 
 def write_data_table(table, path, *, command=None, **kwargs):
-    """Write a table atomically with a sidecar manifest ``<name>.manifest.json``.
-
-    The sidecar records the file's size and rows, so
-    :func:`read_table` can tell a complete copy from one cut short. Both are
-    written to temporary names first and renamed together (Ctrl-C is held
-    back for those two renames), so an interrupted run leaves the previous
-    table and its manifest, and a finished one the new pair.
-    """
+    """Write a table atomically with a sidecar manifest ``<name>.manifest.json``
+    (its size and rows), both renamed together ("Reruns" in docs/guarantees.rst)."""
     path = Path(path)
-    path.absolute().parent.mkdir(parents=True, exist_ok=True)
-    temporaries = {_temporary(path): path, _temporary(_sidecar(path)): _sidecar(path)}
+    temporaries = {_hidden(p, f".part{p.suffix}"): p for p in (path, _sidecar(path))}
     table_tmp, sidecar_tmp = temporaries
     try:
         with _errors_name_the_output(temporaries):
@@ -421,37 +388,28 @@ def write_data_table(table, path, *, command=None, **kwargs):
                     os.replace(tmp, final)
     except BaseException:
         for tmp in temporaries:
-            with contextlib.suppress(FileNotFoundError):
-                tmp.unlink()
+            tmp.unlink(missing_ok=True)
         raise
     return path
 
 
 def _recorded(path):
     """The manifest record of ``path``: from its sidecar or its run folder's manifest."""
-    for manifest_path in (_sidecar(path), Path(path).parent / MANIFEST):
-        if not manifest_path.is_file():
-            continue
-        try:
-            manifest = json.loads(manifest_path.read_text(encoding="utf-8"))
-            for entry in manifest["files"]:
-                if entry["name"] == Path(path).name:
-                    return entry, manifest_path
-        except (ValueError, KeyError, TypeError):
-            raise ValueError(f"{manifest_path} is not a valid skcross manifest.") from None
+    for manifest_path in (_sidecar(path), path.parent / MANIFEST):
+        if manifest_path.is_file():
+            entries = _manifest_entries(manifest_path)
+            if entries is None:
+                raise ValueError(f"{manifest_path} is not a valid skcross manifest.")
+            if path.name in entries:
+                return entries[path.name], manifest_path
     return None, None
 
 
 def check_table_complete(path):
     """Refuse a CSV or Parquet table that was cut short (or changed after skcross
-    wrote it): the one rule of :func:`read_table` and ``skcross predict``.
-
-    A table with a manifest (written by skcross: a sidecar
-    ``<name>.manifest.json`` or the ``_manifest.json`` of its run folder) must
-    match its recorded size. A CSV without one must end with a
-    newline, i.e. not stop in the middle of a row; a CSV cut exactly at a row
-    boundary cannot be told from a shorter file then. Parquet files carry
-    their own footer, which pyarrow checks.
+    wrote it): the one rule of :func:`read_table` and ``skcross predict``, as
+    "Reruns" in docs/guarantees.rst says (Parquet files carry their own footer,
+    which pyarrow checks).
 
     Raises
     ------
@@ -461,20 +419,18 @@ def check_table_complete(path):
     path = Path(path)
     record, manifest_path = _recorded(path)
     if record is not None:
-        found = _file_record(path)
-        if found["bytes"] != record["bytes"]:
+        size = path.stat().st_size
+        if size != record["bytes"]:
             raise ValueError(
-                f"{path} does not match {manifest_path} ({found['bytes']:,} bytes, "
+                f"{path} does not match {manifest_path} ({size:,} bytes, "
                 f"{record['bytes']:,} recorded): it was cut short or changed after "
                 "skcross wrote it; write it again."
             )
-    elif not _is_parquet(path):
+    elif not _is_parquet(path) and path.stat().st_size:
         with open(path, "rb") as f:
-            f.seek(0, os.SEEK_END)
-            size = f.tell()
-            f.seek(max(size - 1, 0))
+            f.seek(-1, os.SEEK_END)
             last = f.read(1)
-        if size and last not in (b"\n", b"\r"):
+        if last not in (b"\n", b"\r"):
             raise ValueError(
                 f"{path} ends in the middle of a row (no newline at its end): it looks "
                 "cut short. If it is complete, end it with a newline."
