@@ -7,7 +7,7 @@ import stat
 import pandas as pd
 import pytest
 
-from skcross._io import atomic_output, output_folder, read_table, write_data_table
+from skcross._io import atomic_output, output_folder, read_table, write_data_table, write_table
 
 
 @pytest.fixture
@@ -66,6 +66,20 @@ def test_errors_name_the_output_path_not_the_temporary_one(tmp_path, monkeypatch
         write_data_table(pd.DataFrame({"a": [1]}), out)
     assert caught.value.filename == str(out) and ".part" not in str(caught.value)
     assert sorted(p.name for p in tmp_path.iterdir()) == []
+
+
+def test_a_parquet_error_names_the_output_in_its_message(tmp_path, monkeypatch):
+    import errno
+
+    # pyarrow puts the path in the message, not in OSError.filename
+    def fail(self, path, *args, **kwargs):
+        raise OSError(errno.ENOTDIR, f"Failed to open local file '{path}'. Detail: [errno 20]")
+
+    monkeypatch.setattr(pd.DataFrame, "to_parquet", fail)
+    out = tmp_path / "states.parquet"
+    with pytest.raises(OSError) as caught:
+        write_table(pd.DataFrame({"a": [1]}), out)
+    assert f"'{out}'" in str(caught.value) and ".part" not in str(caught.value)
 
 
 @pytest.fixture
