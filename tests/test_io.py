@@ -82,6 +82,23 @@ def test_a_parquet_error_names_the_output_in_its_message(tmp_path, monkeypatch):
     assert f"'{out}'" in str(caught.value) and ".part" not in str(caught.value)
 
 
+def test_a_staging_folder_that_cannot_be_made_is_named_as_the_output(tmp_path, monkeypatch):
+    import errno
+    from pathlib import Path
+
+    make = Path.mkdir
+
+    def full(self, *args, **kwargs):  # no inode left for the hidden staging folder
+        if self.name.startswith("."):
+            raise OSError(errno.ENOSPC, "No space left on device", str(self))
+        make(self, *args, **kwargs)
+
+    monkeypatch.setattr(Path, "mkdir", full)
+    with pytest.raises(OSError) as caught, output_folder(tmp_path / "run"):
+        pass
+    assert caught.value.filename == str(tmp_path / "run")
+
+
 @pytest.fixture
 def ctrl_c_raises():
     """A suite started in the background gets SIGINT ignored; a user's Ctrl-C raises."""
