@@ -379,9 +379,11 @@ def _track_features(train, params):
     return model, features, ages
 
 
-def stack_oof(train, fold, params, extra):
+def stack_oof(train, fold, params, extra, sample_weight=None):
     """The track model's logistic, prior mix and hysteresis over its features plus
-    ``extra`` columns (``None``: the track model itself, a check of this path)."""
+    ``extra`` columns (``None``: the track model itself, a check of this path);
+    ``sample_weight``: per-row weights of the fit, already class-balanced (then no
+    ``class_weight``)."""
     from sklearn.linear_model import LogisticRegression
     from sklearn.preprocessing import StandardScaler
 
@@ -398,8 +400,10 @@ def stack_oof(train, fold, params, extra):
     for i in np.unique(fold):
         fit = (fold != i) & state & ~pd.isna(labels)
         scaler = StandardScaler().fit(features[fit])
-        lr = LogisticRegression(C=params["C"], class_weight="balanced", max_iter=2000)
-        lr.fit(scaler.transform(features[fit]), labels[fit].astype(str))
+        balanced = "balanced" if sample_weight is None else None
+        lr = LogisticRegression(C=params["C"], class_weight=balanced, max_iter=2000)
+        weight = None if sample_weight is None else sample_weight[fit]
+        lr.fit(scaler.transform(features[fit]), labels[fit].astype(str), sample_weight=weight)
         held = fold == i
         p = lr.predict_proba(scaler.transform(features[held]))
         proba[held] = p[:, [list(lr.classes_).index(c) for c in CLASSES]]
