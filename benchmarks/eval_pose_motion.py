@@ -419,7 +419,11 @@ def main(argv=None):
     auc["track_features"] = separation(
         train, features[:, own], [model._feature_names()[i] for i in own]
     )
-    own = [i for i, n in enumerate(model._feature_names()) if "aspect" in n or "_vs_" in n or "log_p_" in n]
+    own = [
+        i
+        for i, n in enumerate(model._feature_names())
+        if "aspect" in n or "_vs_" in n or "log_p_" in n
+    ]
     auc_long["track_features"] = separation(
         train, features[:, own], [model._feature_names()[i] for i in own], other="LONG"
     )
