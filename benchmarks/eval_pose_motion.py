@@ -305,6 +305,26 @@ def confusions(train, predicted):
     return out
 
 
+def where_read(train, keyed, predicted, half_lives, horizon="16"):
+    """Median shoulder and hip widths (weighted means at half-life ``horizon``) of the
+    labelled rows by true class and the track model's state: do the C rows it reads as
+    LONG look like C (narrow) or like LONG (wide)?"""
+    widths = orientation_features(keyed, ("widths",))
+    names = column_names({"kind": "orient", "parts": ("widths",)}, half_lives)
+    labels = train["label"].to_numpy(dtype=object)
+    out = {}
+    for t, p in (("C", "C"), ("C", "LONG"), ("LONG", "LONG"), ("LONG", "C")):
+        rows = (labels == t) & (predicted == p)
+        out[f"{t}->{p}"] = {
+            "rows": int(rows.sum()),
+            **{
+                w: float(np.median(widths[rows, names.index(f"{w}_width_hl{horizon}")]))
+                for w in ("shoulder", "hip")
+            },
+        }
+    return out
+
+
 def self_checks():
     """Causality and gaps on a synthetic track: the features of a prefix equal the whole
     track's on those rows, and a keypoint jump (for ``scale_abs``: a box height jump)
@@ -427,6 +447,8 @@ def main(argv=None):
     auc_long["track_features"] = separation(
         train, features[:, own], [model._feature_names()[i] for i in own], other="LONG"
     )
+    where = where_read(train, keyed, predictions["track"], half_lives)
+    print("median widths at half-life 16 by true -> track model's state:", where)
     paired = paired_report(train, fold, predictions, width=24)
     checks = self_checks()
     zero = max(v for k, v in checks.items() if k.endswith("max_abs_diff"))
@@ -439,7 +461,7 @@ def main(argv=None):
                 for k, v in VARIANTS.items()}  # fmt: skip
     write_results(args, train, folds, threads, started, variants=variants, paired=paired,
                   results=results, auc_c_vs_nc=auc, auc_c_vs_long=auc_long,
-                  self_checks=checks)  # fmt: skip
+                  widths_by_track_state=where, self_checks=checks)  # fmt: skip
     return 0
 
 

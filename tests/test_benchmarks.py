@@ -243,6 +243,14 @@ def test_pose_motion_evaluation_quick_run_scores_each_variant_against_both_basel
         assert set(result["paired"][name]) == {"hmm", "track"} - {name}
     # the motion features change the track model's output (they are read)
     assert results["motion_legs"]["balanced_accuracy"] != results["track"]["balanced_accuracy"]
+    # so do the orientation features and the per-pedestrian weights
+    for name in ("orient_widths", "scale_abs", "track_ped_weights"):
+        assert results[name]["confusions"] != results["track"]["confusions"], name
+    # the confusions count labelled rows read wrong (and those without a state)
+    for entry in results.values():
+        assert 0 < sum(entry["confusions"].values()) < entry["n_rows"]
+        assert entry["confusions"]["no_state"] == entry["n_no_state"]
+    assert set(result["auc_c_vs_long"]) >= {"orient_widths", "scale_abs", "track_features"}
     checks = result["self_checks"]
     # causal (a prefix's features are the whole track's) and a gap is not motion ...
     assert max(v for k, v in checks.items() if k.endswith("max_abs_diff")) < 1e-12

@@ -303,6 +303,14 @@ def test_the_pose_motion_table_is_eval_pose_motion_s_result():
         "+ knees, ankles, wrists, x and y": "motion_legs_wrists_xy",
         "+ knees and ankles, x and y, torso scale": "motion_legs_xy_torso",
         "+ knees' and ankles' spread": "spread_legs",
+        "+ shoulder and hip widths": "orient_widths",
+        "+ shoulders' left-right order": "orient_order",
+        "+ widths and order": "orient_all",
+        "+ box scale change magnitude": "scale_abs",
+        "+ widths, order, scale magnitude": "orient_all_scale_abs",
+        "track model, weights 1/n per pedestrian": "track_ped_weights",
+        "track model, weights 1/sqrt(n) per pedestrian": "track_ped_sqrt_weights",
+        "+ widths and order, weights 1/sqrt(n)": "orient_all_ped_sqrt_weights",
     }
     assert set(rows.values()) == set(result["results"])
     lines = (ROOT / "benchmarks" / "README.md").read_text(encoding="utf-8").splitlines()
