@@ -23,6 +23,14 @@ displacement pulls toward 0 at the evidence half-life), the recurrences an
 online ``update`` would run. The ``spread`` variant is the keypoints' positional
 standard deviation over each horizon instead.
 
+The track model's largest error is C (walking laterally) read as LONG (walking along the
+road), so the ``orient`` variants add the walker's orientation: the shoulders' and hips'
+widths over the torso height and the shoulders' signed left-right order, as gap-aware
+weighted means (:func:`orientation_features`); ``scale_abs`` the box's scale change in
+magnitude; the ``weights`` variants fit with per-pedestrian class-balanced weights
+(:func:`pedestrian_weights`). Each result counts C read as LONG and as NC (``confusions``),
+and ``widths_by_track_state`` shows how wide the C rows read as LONG are.
+
     python benchmarks/eval_pose_motion.py --cache /tmp/oof.parquet   # ~2 min after the cache
     python benchmarks/eval_pose_motion.py --quick                     # tests/data: ~15 s
 """
