@@ -11,7 +11,13 @@ from .._classes import check_class_labels
 from .._version import _VersionedPickleMixin
 from ._coordinates import COORDINATES, check_coordinates
 from ._input import flatten_pose_array, keypoint_xy, pose_frame
-from ._layouts import STABLE_KEYPOINTS, KeypointLayout, available_layouts, layout_columns
+from ._layouts import (
+    STABLE_KEYPOINTS,
+    KeypointLayout,
+    available_layouts,
+    keypoint_columns,
+    layout_columns,
+)
 from ._rules import BOX_COLUMNS, stable_xy
 from ._validation import validate_fitted_input
 
@@ -194,7 +200,7 @@ class StablePoseSelector(_VersionedPickleMixin, TransformerMixin, BaseEstimator)
             ``<keypoint>_x, <keypoint>_y`` of the 9 stable keypoints.
         """
         check_is_fitted(self, "n_features_in_")
-        names = [name for kp in STABLE_KEYPOINTS for name in self.layout_columns_.channels[kp][:2]]
+        names = keypoint_columns(self.layout_columns_.layout, keypoints=STABLE_KEYPOINTS)
         return np.asarray(names + (["box_height"] if self.box else []), dtype=object)
 
     def __getstate__(self):  # stored as before layout_columns_: the parameter alone
