@@ -317,3 +317,25 @@ def test_real_data_evaluation_quick_run_reports_cv_val_and_the_estimator_shift(t
         assert paired["n_pairs"] > 0 and 0.0 <= paired["agreement"] <= 1.0
     assert len(result["targets"]) == 5
     assert all(isinstance(t["met"], bool) for t in result["targets"])
+
+
+def test_label_phases_quick_run_splits_each_label_by_the_frames_crossing_field(tmp_path):
+    completed, result = _quick_run("eval_label_phases.py", tmp_path)
+    assert result["label"] == "label_paper"
+    phases = {"crossing", "before", "during", "after", "never"}
+    for where in ("train_oof", "val"):
+        assert where in completed.stdout
+        figures = result[where]
+        assert list(figures) == ["per_pose", "hmm", "track"]
+        for entry in figures.values():
+            rows = entry["phases"]
+            assert {row["phase"] for row in rows} <= phases
+            for label in {row["label"] for row in rows}:
+                share = sum(row["share"] for row in rows if row["label"] == label)
+                assert abs(share - 1.0) < 1e-9
+            assert all(0.0 <= row["recall"] <= 1.0 for row in rows)
+            # making frames right never lowers balanced accuracy
+            assert min(entry["ceilings"].values()) >= entry["balanced_accuracy"] - 1e-12
+        # the same frames for every contender
+        assert len({tuple((r["label"], r["phase"], r["frames"]) for r in e["phases"])
+                    for e in figures.values()}) == 1  # fmt: skip
