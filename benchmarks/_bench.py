@@ -328,7 +328,10 @@ def _rss_mb(ru_maxrss):
 
 
 def write_json(path, payload):
-    """Write the results, creating the directory."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps(payload, indent=2, default=str) + "\n")
+    """Write the results through a temporary name and a rename (creating the
+    directory): an interrupted run leaves the last results file whole."""
+    from skcross._io import atomic_output
+
+    with atomic_output(path) as tmp:
+        tmp.write_text(json.dumps(payload, indent=2, default=str) + "\n")
     print(f"\nwrote {path}")

@@ -339,3 +339,17 @@ def test_label_phases_quick_run_splits_each_label_by_the_frames_crossing_field(t
         # the same frames for every contender
         assert len({tuple((r["label"], r["phase"], r["frames"]) for r in e["phases"])
                     for e in figures.values()}) == 1  # fmt: skip
+
+
+def test_results_file_is_replaced_whole_or_not_at_all(tmp_path, monkeypatch):
+    monkeypatch.syspath_prepend(str(BENCHMARKS))
+    from _bench import write_json
+
+    out = tmp_path / "results" / "r.json"
+    write_json(out, {"run": 1})
+    circular = {}
+    circular["self"] = circular
+    with pytest.raises(ValueError, match="Circular reference"):
+        write_json(out, {"run": 2, "bad": circular})
+    assert json.loads(out.read_text()) == {"run": 1}
+    assert [p.name for p in out.parent.iterdir()] == ["r.json"]  # no temporary left
