@@ -262,14 +262,125 @@ def test_real_inputs_evaluation_quick_run_cross_validates_each_variant_inside_tr
     completed, result = _quick_run("eval_real_inputs.py", tmp_path)
     assert result["config"]["data"].endswith("tests/data/jaad_alphapose/poses.parquet")
     variants = result["variants"]
-    assert list(variants) == ["recipe (stable keypoints, synthetic 1/4)", "stable conf inputs"]
+    recipe = "recipe (stable keypoints, synthetic 1/4)"
+    assert list(variants) == [
+        recipe,
+        "stable conf inputs",
+        "C not crossing x0",
+        "C not crossing as auxiliary class",
+    ]
+    config = result["config"]
+    assert config["replicates"] == 2
     for name, entry in variants.items():
         assert name in completed.stdout
-        assert len(entry["folds"]) == result["config"]["folds"]
+        assert len(entry["folds"]) == config["folds"] * config["replicates"]
+        assert len(entry["replicates"]) == config["replicates"]
         mean = entry["mean"]
         assert set(mean["per_pose_recall"]) == {"C", "NC", "LONG"}
+        assert set(mean["recall_by_cross"]["per_pose"]) == {
+            "C crossing",
+            "C not-crossing",
+            "LONG crossing",
+            "LONG not-crossing",
+        }
         for key in ("per_pose_ba", "smoothed_ba", "openpose_c_recall", "agreement_0054"):
             assert 0.0 <= mean[key] <= 1.0
+    paired = result["paired"]
+    assert set(paired) == {"recipe_seed_spread_per_pose_ba", *list(variants)[1:]}
+    for name in list(variants)[1:]:
+        pose = paired[name]["per_pose_ba"]
+        assert pose["pairs"] == config["folds"] * config["replicates"]
+        assert pose["ci95"][0] <= pose["pooled_diff"] <= pose["ci95"][1]
+    look = result["recipe_c_to_long_by_pedestrian"]
+    assert look["pedestrians"] and "top 10 holders" in look["groups"]
+    assert "shoulder_width" in look["pedestrians"][0]
+
+
+@pytest.fixture
+def real_inputs(monkeypatch):
+    """``benchmarks/eval_real_inputs.py`` as a module."""
+    monkeypatch.syspath_prepend(str(BENCHMARKS))
+    import eval_real_inputs
+
+    return eval_real_inputs
+
+
+def _ambiguous_fold():
+    import numpy as np
+    import pandas as pd
+
+    # pedestrian a: C crossing x4, C not crossing x2; b: NC x3; c: LONG x2, one crossing
+    labels = ["C"] * 6 + ["NC"] * 3 + ["LONG"] * 2
+    cross = ["crossing"] * 4 + ["not-crossing"] * 5 + ["crossing", "not-crossing"]
+    rows = pd.DataFrame(
+        {
+            "ped_id": ["a"] * 6 + ["b"] * 3 + ["c"] * 2,
+            "frame": [0, 1, 2, 3, 4, 5, 0, 1, 2, 0, 1],
+            "label_paper": labels,
+            "cross": cross,
+        }
+    )
+    X = np.arange(22, dtype=float).reshape(11, 2)
+    y = np.array(labels, dtype=object)
+    return (rows, X, y), (np.zeros((0, 2)), np.array([], dtype=object))
+
+
+def test_ambiguous_factors_reweigh_those_frames_and_keep_each_class_total(real_inputs):
+    import numpy as np
+
+    real, synthetic = _ambiguous_fold()
+    _, y0, w0 = real_inputs.fit_set(real, synthetic, step=1, share=0.0)
+    for factor in (0.0, 0.5):
+        _, y, w = real_inputs.fit_set(
+            real, synthetic, step=1, share=0.0, ambiguous={"c_not_crossing": factor}
+        )
+        assert y.tolist() == y0.tolist()
+        for label in ("C", "NC", "LONG"):  # the class prior stays the recipe's
+            assert np.isclose(w[y == label].sum(), w0[y0 == label].sum())
+        assert np.allclose(w[4:6], factor * w[0])  # C not crossing, against C crossing
+        assert np.allclose(w[6:], w0[6:])
+    _, _, w = real_inputs.fit_set(
+        real, synthetic, step=1, share=0.0, ambiguous={"long_crossing": 0}
+    )
+    assert w[9] == 0 and np.isclose(w[10], w0[9] + w0[10])
+    with pytest.raises(ValueError, match="every LONG frame weighs 0"):
+        real_inputs.reweighted(w0, y0, {"long_crossing": 0.0}, {"long_crossing": y0 == "LONG"})
+
+
+def test_auxiliary_class_trains_c_not_crossing_apart_and_merges_back_into_c(real_inputs):
+    import numpy as np
+
+    real, synthetic = _ambiguous_fold()
+    _, y0, w0 = real_inputs.fit_set(real, synthetic, step=1, share=0.0)
+    _, y, w = real_inputs.fit_set(real, synthetic, step=1, share=0.0, auxiliary=True)
+    (name,) = real_inputs.AUXILIARY
+    assert y.tolist() == ["C"] * 4 + [name] * 2 + y0[6:].tolist()
+    assert np.allclose(w, w0)  # weighed as the C frames they are
+    classes = np.array(sorted(["C", name, "LONG", "NC"]), dtype=object)
+    proba = np.array([[0.1, 0.2, 0.3, 0.4]])
+    out, out_classes = real_inputs.merged(proba, classes)
+    expected = dict(zip(classes, proba[0], strict=True))
+    assert out_classes.tolist() == ["C", "LONG", "NC"]
+    assert np.allclose(out[0], [expected["C"] + expected[name], expected["LONG"], expected["NC"]])
+
+
+def test_recall_by_cross_and_paired_interval(real_inputs):
+    import numpy as np
+
+    y = np.array(["C", "C", "C", "LONG", "NC"], dtype=object)
+    cross = np.array(["crossing", "not-crossing", "not-crossing", "crossing", "not-crossing"])
+    predicted = np.array(["C", "LONG", None, "LONG", "NC"], dtype=object)
+    recall = real_inputs.recall_by_cross(y, predicted, cross)
+    assert recall["C crossing"] == 1.0 and recall["C not-crossing"] == 0.0
+    assert recall["LONG crossing"] == 1.0 and np.isnan(recall["LONG not-crossing"])
+    videos = np.repeat([f"v{k}" for k in range(10)], 6)
+    y = np.tile(np.array(["C", "C", "NC", "NC", "LONG", "LONG"], dtype=object), 10)
+    base = y.copy()
+    base[::6] = "LONG"  # one C wrong in every video
+    same = real_inputs.paired_interval(y, videos, [base], [base])
+    assert same == {"pooled_diff": 0.0, "ci95": [0.0, 0.0]}
+    better = real_inputs.paired_interval(y, videos, [base], [y])
+    assert better["ci95"][0] > 0 and np.isclose(better["pooled_diff"], 0.5 / 3)
 
 
 def test_real_heads_evaluation_quick_run_scores_offsets_mirror_and_heads_out_of_fold(tmp_path):
