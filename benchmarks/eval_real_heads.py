@@ -45,6 +45,7 @@ from eval_real import LABELS
 from eval_real_inputs import (
     column_names,
     fit_set,
+    fold_differences,
     fold_scores,
     inputs,
     load,
@@ -381,20 +382,12 @@ def summary(contenders, seeds):
         pairs = [(f"mlp seed {s}", template.format(mlp=f"mlp seed {s}", seed=s)) for s in seeds]
         if not all(name in contenders for _, name in pairs):
             continue
-        entry = {}
-        for key in ("per_pose_ba", "smoothed_ba"):
-            diffs = [
-                b[key] - a[key]
-                for base, name in pairs
-                for a, b in zip(contenders[base]["folds"], contenders[name]["folds"], strict=True)
-            ]
-            entry[key] = {
-                "mean": float(np.mean(diffs)),
-                "min": float(np.min(diffs)),
-                "max": float(np.max(diffs)),
-                "gains": int(np.sum(np.asarray(diffs) > 0)),
-                "pairs": len(diffs),
-            }
+        base_folds = [fold for base, _ in pairs for fold in contenders[base]["folds"]]
+        idea_folds = [fold for _, name in pairs for fold in contenders[name]["folds"]]
+        entry = {
+            key: fold_differences(base_folds, idea_folds, key)
+            for key in ("per_pose_ba", "smoothed_ba")
+        }
         entry["selection_score"] = float(
             np.mean(
                 [

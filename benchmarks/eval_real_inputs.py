@@ -102,7 +102,9 @@ VARIANTS = {
     "C not crossing x0.25": {"ambiguous": {"c_not_crossing": 0.25}},
     "C not crossing x0.5": {"ambiguous": {"c_not_crossing": 0.5}},
     "LONG crossing x0": {"ambiguous": {"long_crossing": 0.0}},
+    "LONG crossing x0.25": {"ambiguous": {"long_crossing": 0.25}},
     "LONG crossing x0.5": {"ambiguous": {"long_crossing": 0.5}},
+    "both x0": {"ambiguous": {"c_not_crossing": 0.0, "long_crossing": 0.0}},
     "both x0.25": {"ambiguous": {"c_not_crossing": 0.25, "long_crossing": 0.25}},
     "C not crossing as auxiliary class": {"auxiliary": True},
 }
@@ -558,6 +560,19 @@ def paired_interval(y, videos, base, other, *, resamples=BOOTSTRAP, seed=0):
     return {"pooled_diff": float(point), "ci95": [float(low), float(high)]}
 
 
+def fold_differences(base_folds, other_folds, key):
+    """``key``'s differences of ``other_folds`` minus ``base_folds``, paired in
+    order: their mean, least and largest, how many gain, how many pairs."""
+    diffs = np.array([o[key] - b[key] for b, o in zip(base_folds, other_folds, strict=True)])
+    return {
+        "mean": float(diffs.mean()),
+        "min": float(diffs.min()),
+        "max": float(diffs.max()),
+        "gains": int((diffs > 0).sum()),
+        "pairs": len(diffs),
+    }
+
+
 def paired(results, y, videos):
     """Each variant against the recipe of the same run, seed by seed and fold by
     fold (the per-pose and smoothed balanced accuracy: mean, least and largest
@@ -573,15 +588,8 @@ def paired(results, y, videos):
             continue
         row = {}
         for key, oof in (("per_pose_ba", "per_pose"), ("smoothed_ba", "smoothed")):
-            diffs = np.array(
-                [o[key] - b[key] for b, o in zip(base["folds"], entry["folds"], strict=True)]
-            )
             row[key] = {
-                "mean": float(diffs.mean()),
-                "min": float(diffs.min()),
-                "max": float(diffs.max()),
-                "gains": int((diffs > 0).sum()),
-                "pairs": len(diffs),
+                **fold_differences(base["folds"], entry["folds"], key),
                 **paired_interval(y, videos, base["_oof"][oof], entry["_oof"][oof]),
             }
         pose = row["per_pose_ba"]

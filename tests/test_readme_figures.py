@@ -329,3 +329,30 @@ def test_the_pose_motion_table_is_eval_pose_motion_s_result():
             paired = result["paired"][name]["track"]
             low, high = paired["ci90"]
             assert cells[3] == f"{paired['mean']:+.3f} ({low:+.3f}..{high:+.3f})", label
+
+
+def test_the_fourth_search_s_figures_are_the_ambiguous_frames_runs(readme):
+    ambiguous_c, ambiguous_long = _result("real_ambiguous_c"), _result("real_ambiguous_long")
+    best = ambiguous_long["paired"]["both x0"]["per_pose_ba"]
+    spread = ambiguous_long["paired"]["recipe_seed_spread_per_pose_ba"]
+    assert spread == ambiguous_c["paired"]["recipe_seed_spread_per_pose_ba"]  # the same recipe
+    assert not any(
+        row["wins"]
+        for run in (ambiguous_c, ambiguous_long)
+        for name, row in run["paired"].items()
+        if not name.startswith("recipe_")
+    )
+    low, high = best["ci95"]
+    assert f"adds {best['mean']:.4f} per pose" in readme
+    assert f"seed spread ({spread:.4f})" in readme
+    assert f"interval of {low:+.3f} to {high:+.3f}".replace("-", "−", 1) in readme
+    recalls = [  # the C frames not crossing: the recipe and every way of training them
+        entry["mean"]["recall_by_cross"]["per_pose"]["C not-crossing"]
+        for entry in ambiguous_c["variants"].values()
+    ]
+    assert f"recall of {min(recalls):.2f}-{max(recalls):.2f} whatever their weight" in readme
+    groups = ambiguous_c["recipe_c_to_long_by_pedestrian"]["groups"]
+    read_long, read_c = groups["C frames read LONG"], groups["C frames read C"]
+    assert f"shoulder width {read_long['shoulder_width']:.2f} torso" in readme
+    assert f"against {read_c['shoulder_width']:.2f} for C frames read right" in readme
+    assert f"{read_long['crossing']:.0%} of them are crossing frames".replace("%", " %") in readme
