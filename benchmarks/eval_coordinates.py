@@ -37,18 +37,24 @@ def _zeros_unchanged(root, model):
     nothing is below it, and the question here is the (0, 0) convention alone."""
     import copy
 
+    import pandas as pd
+
     from skcross import convert_layout, keypoint_columns, usable_mask
 
     model = copy.deepcopy(model).set_params(select__min_confidence=None)
     from skcross.datasets import read_openpose
-    from skcross.pose._input import with_unit_confidences
+    from skcross.pose._input import model_input, read_keypoints
+    from skcross.pose._layouts import layout_columns
 
     poses = read_openpose(root / "openpose")
     layout, target = poses.attrs["layout"], model.named_steps["select"].layout
     columns = keypoint_columns(target, confidence=True)
     full = convert_layout(poses[keypoint_columns(layout, confidence=True)], layout, target)
     zeros = convert_layout(poses[keypoint_columns(layout)].fillna(0.0), layout, target)
-    filled, _ = with_unit_confidences(zeros, [c for c in columns if c.endswith("_c")])
+    # the confidences skcross predict fills in
+    keypoints = read_keypoints(zeros, layout_columns(target))
+    filled = pd.DataFrame(model_input(keypoints, zeros, None, len(columns), source="")[0],
+                          columns=columns)  # fmt: skip
     states = [
         np.where(usable_mask(model, X[columns]), model.predict(X[columns]), None)
         for X in (full, filled)

@@ -8,16 +8,23 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from skcross import keypoint_columns, load_model, make_robust_pipeline
+from skcross import load_model, make_robust_pipeline
 from skcross.cli import main
 from skcross.datasets import make_crossing_poses, read_poses
-from skcross.pose._input import with_unit_confidences
+from skcross.pose._input import read_keypoints
+from skcross.pose._layouts import layout_columns
 
 
 def _with_confidences(table):
-    """Confidence 1 where a keypoint has numbers, as ``skcross predict`` fills them in."""
-    columns = [c for c in keypoint_columns("coco18", confidence=True) if c.endswith("_c")]
-    return with_unit_confidences(table, columns)[0]
+    """Confidence 1 where a keypoint is present, 0 where not, as ``skcross predict`` fills
+    them in."""
+    present = read_keypoints(table, COCO18).present.astype(float)
+    return table.assign(
+        **{f"{kp}_c": present[:, i] for i, kp in enumerate(COCO18.layout.keypoints)}
+    )
+
+
+COCO18 = layout_columns("coco18")
 
 
 PIE = Path(__file__).parent / "data" / "pie_openpose_set05" / "poses.csv"

@@ -22,7 +22,8 @@ from skcross import (
     keypoint_columns,
     usable_mask,
 )
-from skcross.pose._input import with_unit_confidences
+from skcross.pose._input import model_input, read_keypoints
+from skcross.pose._layouts import layout_columns
 
 from helpers import (
     BOX,
@@ -221,9 +222,12 @@ def test_unit_confidences_read_every_case_as_its_confidences_do(fitted):
         columns=keypoint_columns(layout),
     )
     columns = keypoint_columns(layout, confidence=True)
-    filled, added = with_unit_confidences(xy, [c for c in columns if c.endswith("_c")])
+    # the confidences skcross predict fills in
+    rows, added = model_input(
+        read_keypoints(xy, layout_columns(layout)), xy, None, len(columns), source="cases"
+    )
     assert len(added) == get_layout(layout).n_keypoints
-    rows = filled[columns].to_numpy()
+    filled = pd.DataFrame(rows, columns=columns)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         expected = pipe.predict_proba(own)

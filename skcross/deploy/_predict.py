@@ -20,7 +20,7 @@ import pandas as pd
 
 from .._classes import CLASSES, format_names
 from ..pose._convert import in_model_layout
-from ..pose._input import is_keypoint_column, model_input
+from ..pose._input import is_keypoint_column, model_input, read_keypoints
 from ..pose._layouts import layout_columns
 from ..tracking._link import link_table
 from ._compiled import CompiledPipeline, compile_pipeline
@@ -176,9 +176,11 @@ class VideoPredictor:
         """
         self._check_columns(table, source)
         columns = self.output_columns(table)
-        # the table's keypoint columns, resolved once: what linking, conversion and smoothing read
+        # the table's keypoints, read and checked once: what linking, conversion, the
+        # model's input and smoothing read
         named = table.attrs.get("layout")
-        resolved = layout_columns(named) if named else self._resolved
+        keypoints = read_keypoints(table, layout_columns(named) if named else self._resolved,
+                                   source=source)  # fmt: skip
         n, track = len(table), self.track_column
         if track is not None and track in table.columns:
             tracks = table[track].to_numpy()  # identifiers (integers or text), as they are
@@ -187,14 +189,16 @@ class VideoPredictor:
         else:
             # link_tracks' numbers (from 0 within the video; -1 for a detection
             # without keypoints), without its scikit-learn parameter validation
-            tracks = link_table(table, resolved, **self.link_params)
+            tracks = link_table(table, keypoints, **self.link_params)
         usable, proba = np.zeros(n, dtype=bool), np.full((n, len(self.classes)), np.nan)
         if n:  # a video whose frames show nobody still gives its (empty) table
-            poses = in_model_layout(table, resolved, self._resolved, source=source, model=self.name)
+            poses = in_model_layout(
+                keypoints, keypoints.columns, self._resolved, source=source, model=self.name
+            )
             names, width = getattr(self.model, "feature_names_in_", None), self.model.n_features_in_
             X, added = model_input(
                 poses,
-                self._resolved,
+                table,
                 names,
                 width,
                 source=source,
@@ -231,7 +235,7 @@ class VideoPredictor:
             out["evidence_age"] = evidence_age(tracks, out["frame"], np.isfinite(evidence).all(1))
             smoothed, states = proba, None
             if n:
-                smoothed, states = self._smoothed(evidence, tracks, out, table, resolved, source)
+                smoothed, states = self._smoothed(evidence, tracks, out, table, keypoints, source)
             probabilities["_smoothed"] = smoothed
         for suffix, values in probabilities.items():
             known = np.isfinite(values).all(axis=1)
@@ -260,14 +264,14 @@ class VideoPredictor:
                 "drop or rename the input's 'track' column (nothing of it would be kept)."
             )
 
-    def _smoothed(self, proba, tracks, out, table, resolved, source):
+    def _smoothed(self, proba, tracks, out, table, keypoints, source):
         try:
             if self.smoother == "hmm":
                 return self._filter(proba, tracks=tracks, frames=out["frame"]), None
             from ..tracking._track_model import track_states, track_table
 
             rows = track_table(
-                self._filter, tracks, out["frame"], proba, self.classes, table, resolved
+                self._filter, tracks, out["frame"], proba, self.classes, table, keypoints
             )
             smoothed, states, _ = track_states(self._filter, rows)
             columns = [list(self._filter.classes_).index(c) for c in self.classes]

@@ -1,33 +1,35 @@
 """Convert poses between keypoint layouts."""
 
+import dataclasses
+
 import numpy as np
 
-from ._input import flatten_pose_array, looks_like_layout, missing_columns_error
-from ._layouts import KEYPOINT_CHANNELS, STABLE_KEYPOINTS, layout_columns
+from ._input import (
+    TableKeypoints,
+    flatten_pose_array,
+    looks_like_layout,
+    missing_columns_error,
+    read_keypoints,
+)
+from ._layouts import STABLE_KEYPOINTS, layout_columns
 from ._rules import HIPS, missing_keypoints
 
 __all__ = ["convert_layout"]
 
 
-def _cube(X, resolved, canonical):
-    """``(n, K, 3)`` float array (confidence inf where the input has none) and,
-    per keypoint, whether the input has its confidence; ``canonical`` are a
-    DataFrame's column names, aliases resolved."""
+def _keypoints(X, resolved):
+    """``X`` (poses of layout ``resolved``) as :class:`TableKeypoints`: a DataFrame read
+    by :func:`read_keypoints`, its column names through the alias table."""
     source = resolved.layout
+    if isinstance(X, TableKeypoints):
+        return X
     if hasattr(X, "iloc"):
-        columns = set(canonical)
-        absent = [c for c in resolved.xy if c not in columns]
+        canonical = [resolved.canonical.get(c, c) for c in X.columns]
+        absent = [c for c in resolved.xy if c not in set(canonical)]
         if absent:
             raise missing_columns_error(source, absent, canonical)
-        frame = X.set_axis(canonical, axis=1)
-        conf_names = [resolved.channels[kp][2] for kp in source.keypoints]
-        has_conf = np.array([name in columns for name in conf_names])
-        cube = np.full((len(X), source.n_keypoints, 3), np.inf)
-        xy = frame[list(resolved.xy)].to_numpy(dtype=np.float64, na_value=np.nan)
-        cube[:, :, :2] = xy.reshape(len(X), -1, 2)
-        given = [name for name in conf_names if name in columns]
-        cube[:, has_conf, 2] = frame[given].to_numpy(dtype=np.float64, na_value=np.nan)
-        return cube, has_conf
+        keypoints = read_keypoints(X.set_axis(canonical, axis=1), resolved)
+        return dataclasses.replace(keypoints, names=tuple(X.columns))
     values = np.asarray(flatten_pose_array(X, source), dtype=np.float64)
     if values.ndim != 2 or values.shape[1] not in source.widths():
         raise ValueError(
@@ -39,7 +41,7 @@ def _cube(X, resolved, canonical):
     channels = values.shape[1] // k  # 2, or 3 with confidences
     cube = np.full((n, k, 3), np.inf)
     cube[:, :, :channels] = values.reshape(n, k, channels)
-    return cube, np.full(k, channels == 3)
+    return TableKeypoints(resolved, cube, np.full(k, channels == 3))
 
 
 def convert_layout(X, source, target):
@@ -89,10 +91,11 @@ def convert_layout(X, source, target):
 
 
 def _converted(X, resolved, made_columns):
-    """:func:`convert_layout` from and to the layouts resolved (:class:`LayoutColumns`)."""
+    """:func:`convert_layout` from and to the layouts resolved (:class:`LayoutColumns`);
+    :class:`TableKeypoints` come back as such."""
+    keypoints = _keypoints(X, resolved)
     source, target = resolved.layout, made_columns.layout
-    canonical = [resolved.canonical.get(c, c) for c in X.columns] if hasattr(X, "iloc") else None
-    cube, has_conf = _cube(X, resolved, canonical)  # has_conf: (K,) bool
+    cube, has_conf = keypoints.values, keypoints.has_confidence  # has_conf: (K,) bool
     present = {name: j for j, name in enumerate(source.keypoints)}
     # midpoints a target may need: the neck by the source's own rule (neck_from),
     # the mid-hip (mid_hip, Halpe's hip) from the two hips
@@ -127,44 +130,43 @@ def _converted(X, resolved, made_columns):
         out[:, j, :2] = xy
         out[:, j, 2] = np.where(missing, 0.0, conf)
         known[j] = has_conf[sources].any()
-    if hasattr(X, "iloc"):
-        import pandas as pd
-
-        kp_columns = set(resolved.xyc)
-        rest = X[[c for c, name in zip(X.columns, canonical, strict=True)
-                  if name not in kp_columns]]  # fmt: skip
-        names, values = [], []
-        for j, kp in enumerate(target.keypoints):
-            channels = KEYPOINT_CHANNELS if known[j] else KEYPOINT_CHANNELS[:2]
-            names += list(made_columns.channels[kp][: len(channels)])
-            values.append(out[:, j, : len(channels)])
-        # e.g. a COCO-18 table read as COCO-17: its own neck beside the derived one
-        made = set(names)
-        clash = [c for c in rest.columns if made_columns.canonical.get(c, c) in made]
-        if clash:
-            guess = looks_like_layout(X.columns)
-            raise ValueError(
-                f"Cannot convert layout {source.name!r} to {target.name!r}: the DataFrame "
-                f"already has the columns {clash[:6]}, which the conversion makes"
-                + (
-                    f"; its columns look like layout {guess!r}: were they given the right layout?"
-                    if guess != source.name
-                    else "."
-                )
+    if keypoints.names is None:  # an array
+        if not has_conf.all():
+            out = out[:, :, :2]
+        return out if np.ndim(X) == 3 else out.reshape(len(out), -1)
+    width = np.where(known, 3, 2)  # x, y and a confidence where the poses have one
+    names = [c for kp, w in zip(target.keypoints, width, strict=True)
+             for c in made_columns.channels[kp][:w]]  # fmt: skip
+    made, own = set(names), set(resolved.xyc)
+    rest = [c for c in keypoints.names if resolved.canonical.get(c, c) not in own]
+    # e.g. a COCO-18 table read as COCO-17: its own neck beside the derived one
+    clash = [c for c in rest if made_columns.canonical.get(c, c) in made]
+    if clash:
+        guess = looks_like_layout(keypoints.names)
+        raise ValueError(
+            f"Cannot convert layout {source.name!r} to {target.name!r}: the DataFrame "
+            f"already has the columns {clash[:6]}, which the conversion makes"
+            + (
+                f"; its columns look like layout {guess!r}: were they given the right layout?"
+                if guess != source.name
+                else "."
             )
-        frame = pd.DataFrame(np.hstack(values), columns=names, index=X.index)
-        result = pd.concat([rest, frame], axis=1)
-        result.attrs = dict(X.attrs, layout=target.name)
-        return result
-    if not has_conf.all():
-        out = out[:, :, :2]
-    return out if np.ndim(X) == 3 else out.reshape(len(out), -1)
+        )
+    if isinstance(X, TableKeypoints):
+        return TableKeypoints(made_columns, out, known, keypoints.names)
+    import pandas as pd
+
+    values = np.hstack([out[:, j, :w] for j, w in enumerate(width)])
+    result = pd.concat([X[rest], pd.DataFrame(values, columns=names, index=X.index)], axis=1)
+    result.attrs = dict(X.attrs, layout=target.name)
+    return result
 
 
 def in_model_layout(X, layout, model_layout, *, source, model="the model"):
-    """``X`` (poses of ``layout``) in ``model_layout``, the layout the model was trained
-    on (both resolved, :func:`~skcross.pose._layouts.layout_columns`): as it is when
-    the two are the same, else by :func:`convert_layout`.
+    """``X`` (poses of ``layout``: an array, a DataFrame or :class:`TableKeypoints`) in
+    ``model_layout``, the layout the model was trained on (both resolved,
+    :func:`~skcross.pose._layouts.layout_columns`): as it is when the two are the same,
+    else by :func:`convert_layout`, as the same kind.
 
     A conversion that cannot be made raises a ``ValueError`` that names ``source``
     (the input, e.g. a file name) and ``model`` (e.g. the model file's name).

@@ -51,6 +51,9 @@ or below (how OpenPose marks an undetected keypoint), NaN, or below
 NaN coordinates.
 """
 
+import functools
+from dataclasses import dataclass
+
 import numpy as np
 
 from .._classes import format_names, format_rows
@@ -58,7 +61,6 @@ from ._layouts import (
     available_layouts,
     canonical_column,
     get_layout,
-    keypoint_column,
     known_keypoint_column,
     split_keypoint_column,
 )
@@ -69,6 +71,7 @@ _ABOVE_ZERO = float(np.nextafter(0.0, 1.0))
 
 __all__ = [
     "METADATA_COLUMNS",
+    "TableKeypoints",
     "as_float_columns",
     "check_numbers",
     "flatten_pose_array",
@@ -76,6 +79,7 @@ __all__ = [
     "locate_keypoints",
     "model_input",
     "pose_frame",
+    "read_keypoints",
     "uses_keypoint_names",
 ]
 
@@ -191,56 +195,23 @@ CONFIDENCE_ADVICE = (
 )
 
 
-def with_unit_confidences(frame, confidence_columns):
-    """``frame`` with each of the ``<kp>_c`` columns it lacks added: 1.0 where the
-    keypoint is there, 0.0 where it is missing (an ``x`` or ``y`` NaN, or both 0:
-    :func:`~skcross.pose._rules.missing_keypoints` without confidences).
-
-    For poses without confidences given to a model fitted with them: the
-    missing-keypoint rule (NaN coordinate, or confidence 0) then reads them
-    as it reads poses without confidences. A confidence whose keypoint lacks its
-    ``x`` or ``y`` column is not added (nothing to read it from). Returns the
-    frame (a new one when columns are added) and the names added.
-
-    Examples
-    --------
-    >>> import pandas as pd
-    >>> from skcross.pose._input import with_unit_confidences
-    >>> frame = pd.DataFrame({"neck_x": [1.0, None, 0.0], "neck_y": [2.0, 3.0, 0.0]})
-    >>> filled, added = with_unit_confidences(frame, ["neck_c", "nose_c"])
-    >>> filled["neck_c"].tolist(), added
-    ([1.0, 0.0, 0.0], ['neck_c'])
-    """
-    columns = set(frame.columns)
-    values = {}
-    for name in confidence_columns:
-        keypoint = split_keypoint_column(name)[0]
-        xy_columns = [keypoint_column(keypoint, "x"), keypoint_column(keypoint, "y")]
-        if name in columns or not set(xy_columns) <= columns:
-            continue
-        xy = frame[xy_columns].to_numpy(dtype=np.float64, na_value=np.nan)
-        values[name] = np.where(np.isnan(xy).any(axis=1) | missing_keypoints(xy), 0.0, 1.0)
-    added = list(values)
-    if not added:
-        return frame, added
-    import pandas as pd
-
-    added_frame = pd.DataFrame(values, index=frame.index)
-    return pd.concat([frame, added_frame], axis=1), added
-
-
 def model_input(
-    poses, columns, feature_names, n_features, *, source, model="the model", as_array=False
+    keypoints, table, feature_names, n_features, *, source, model="the model", as_array=False
 ):
-    """``(X, added)``: the columns a fitted model reads, from a pose table in its layout.
+    """``(X, added)``: the columns a fitted model reads, from poses in its layout.
 
-    The fitted ``feature_names`` (a DataFrame, index from 0; with ``as_array``
-    a float64 array in their order, as a :class:`CompiledPipeline` reads it),
-    else the layout's ``columns`` (a :class:`~skcross.pose._layouts.LayoutColumns`;
-    with confidences for ``n_features = 3 K``) as a float64 array. ``added``:
-    the confidences the table lacked, filled by :func:`with_unit_confidences`.
-    A missing column is a ValueError naming ``source`` and ``model``.
+    ``keypoints`` (:class:`TableKeypoints`, in the model's layout) give the keypoint
+    columns, ``table`` the others a model may read (the box's). The fitted
+    ``feature_names`` (a DataFrame, index from 0; with ``as_array`` a float64 array
+    in their order, as a :class:`CompiledPipeline` reads it), else the layout's
+    columns (with confidences for ``n_features = 3 K``) as a float64 array.
+    ``added``: the confidences the poses lacked, each 1 where its keypoint is
+    present and 0 where it is missing (:attr:`TableKeypoints.present`): the
+    missing-keypoint rule (NaN coordinate, or confidence 0) then reads them as it
+    reads poses without confidences. A missing column is a ValueError naming
+    ``source`` and ``model``.
     """
+    columns = keypoints.columns
     if feature_names is not None:
         names, needs = list(feature_names), "was trained on"
     else:
@@ -248,17 +219,31 @@ def model_input(
         names = list(columns.xyc if with_confidence else columns.xy)
         shown = ", with confidences" if with_confidence else ""
         needs = f"needs ({n_features} values per pose{shown})"
-    wanted = [c for c in names if split_keypoint_column(c)[1] == "c"]
-    poses, added = with_unit_confidences(poses, wanted)
-    absent = [c for c in names if c not in poses.columns]
+    values, added, others = {}, [], []
+    for name in names:
+        keypoint, channel = split_keypoint_column(name)
+        if keypoint not in columns.index:  # not a keypoint column: the box's, say
+            others.append(name)
+            values[name] = None
+            continue
+        i, at = columns.index[keypoint], "xyc".index(channel)
+        if channel == "c" and not keypoints.has_confidence[i]:
+            added.append(name)
+            values[name] = keypoints.present[:, i].astype(np.float64)
+        else:
+            values[name] = keypoints.values[:, i, at]
+    absent = [c for c in others if c not in table.columns]
     if absent:
         listed = format_names(absent)
         raise ValueError(f"{source}: lacks the columns {listed} that {model} {needs}.")
+    if others:  # the number rule, as reading them by name has it
+        given = as_float_columns(table, others, source)
+        values.update({c: given[c].to_numpy(dtype=np.float64, na_value=np.nan) for c in others})
     if feature_names is not None and not as_array:
-        return poses.loc[:, names].reset_index(drop=True), added
-    if feature_names is not None:  # the number rule, as reading them by name has it
-        poses = as_float_columns(poses, names, source)
-    return poses[names].to_numpy(dtype=np.float64, na_value=np.nan), added
+        import pandas as pd
+
+        return pd.DataFrame(values, columns=names), added
+    return np.column_stack(list(values.values())), added
 
 
 def check_confidence_width(width, fitted_width, layout):
@@ -592,12 +577,8 @@ def keypoint_xy(X, columns, keypoints=None, *, feature_names=None, min_confidenc
     Parameters
     ----------
     X : DataFrame or ndarray of shape (n_samples, n_columns)
-        A pose table, read by column name (``<kp>_x``, ``<kp>_y`` and, where
-        present, ``<kp>_c``; other columns are not read) and checked: an
-        infinite value in a column read is an error naming its rows, as the
-        estimators' validation has it (a missing keypoint is NaN, or has
-        confidence 0). Or validated float data (after
-        :func:`flatten_pose_array` and scikit-learn validation).
+        A pose table, read and checked by :func:`read_keypoints`. Or validated
+        float data (after :func:`flatten_pose_array` and scikit-learn validation).
     columns : LayoutColumns
         The layout of the poses, resolved (:func:`~skcross.pose._layouts.layout_columns`).
     keypoints : sequence of str, optional
@@ -624,38 +605,95 @@ def keypoint_xy(X, columns, keypoints=None, *, feature_names=None, min_confidenc
     >>> keypoint_xy(table, layout_columns("coco18"), ["neck"]).tolist()
     [[[1.0, 3.0]], [[nan, nan]]]
     """
-    keypoints = columns.layout.keypoints if keypoints is None else keypoints
     if hasattr(X, "columns"):
-        xy_columns, conf_columns = locate_keypoints(columns, keypoints, None, X.columns)
-        X, xy_columns, conf_columns = _table_values(X, xy_columns, conf_columns)
-    else:
-        names = None if feature_names is None else list(feature_names)
-        xy_columns, conf_columns = locate_keypoints(columns, keypoints, X.shape[1], names)
+        return read_keypoints(X, columns, keypoints).found_xy(min_confidence)
+    keypoints = columns.layout.keypoints if keypoints is None else keypoints
+    names = None if feature_names is None else list(feature_names)
+    xy_columns, conf_columns = locate_keypoints(columns, keypoints, X.shape[1], names)
     xy = np.array(X[:, xy_columns], dtype=np.float64)
     conf = None if conf_columns is None else np.where(conf_columns < 0, np.inf, X[:, conf_columns])
     xy[missing_keypoints(xy, conf, min_confidence)] = np.nan
     return xy
 
 
-def _table_values(table, xy_columns, conf_columns):
-    """The columns of ``table`` that the indices point to, as float64 (pd.NA as
-    NaN), and the indices into them; an infinite value is an error."""
-    used = xy_columns.ravel()
-    if conf_columns is not None:
-        used = np.concatenate([used, conf_columns[conf_columns >= 0]])
-    used = np.unique(used)
-    values = table.iloc[:, used].to_numpy(dtype=np.float64, na_value=np.nan)
+@dataclass(frozen=True, eq=False)
+class TableKeypoints:
+    """A pose table's keypoints, read and checked once (:func:`read_keypoints`): what
+    linking, layout conversion, the model's input and the track model's boxes read.
+
+    ``columns``: the layout, resolved; ``values``: ``(n, k, 3)`` float64 ``x, y, c``
+    as given (NaN where missing; ``c`` is ``+inf`` for a keypoint without a
+    confidence, as :func:`missing_keypoints` reads it); ``has_confidence``: ``(k,)``
+    bool; ``names``: the table's column names as it spells them (None for an array).
+    """
+
+    columns: object
+    values: np.ndarray
+    has_confidence: np.ndarray
+    names: tuple = None
+
+    @property
+    def xy(self):
+        """``(n, k, 2)`` coordinates, as given."""
+        return self.values[..., :2]
+
+    @functools.cached_property
+    def present(self):
+        """``(n, k)`` bool: both coordinates numbers and not missing by
+        :func:`~skcross.pose._rules.missing_keypoints`."""
+        return ~(self._missing(None) | np.isnan(self.xy).any(axis=2))
+
+    def found_xy(self, min_confidence=None):
+        """The coordinates, NaN where a keypoint is missing."""
+        xy = self.xy.copy()
+        xy[self._missing(min_confidence)] = np.nan
+        return xy
+
+    def _missing(self, min_confidence):
+        return missing_keypoints(self.xy, self.values[..., 2], min_confidence)
+
+
+def read_keypoints(table, columns, keypoints=None, *, source="The pose table"):
+    """The :class:`TableKeypoints` of ``keypoints`` (default: all) of a pose table of
+    layout ``columns`` (resolved, :func:`~skcross.pose._layouts.layout_columns`).
+
+    Read by column name (``<kp>_x``, ``<kp>_y`` and, where present, ``<kp>_c``;
+    other columns are not read) as float64 (None, NaN and ``pd.NA`` are missing):
+    an absent ``x`` or ``y`` column, a value that is not a number
+    (:func:`check_numbers`, naming ``source``) or an infinite value is an error
+    naming its columns and rows, as the estimators' validation has it (a missing
+    keypoint is NaN, or has confidence 0).
+
+    Examples
+    --------
+    >>> import pandas as pd
+    >>> from skcross.pose._input import read_keypoints
+    >>> from skcross.pose._layouts import layout_columns
+    >>> table = pd.DataFrame({"neck_x": [1.0, 0.0], "neck_y": [3.0, 0.0]})
+    >>> read_keypoints(table, layout_columns("coco18"), ["neck"]).present.tolist()
+    [[True], [False]]
+    """
+    keypoints = columns.layout.keypoints if keypoints is None else tuple(keypoints)
+    xy_columns, conf_columns = locate_keypoints(columns, keypoints, None, table.columns)
+    if conf_columns is None:
+        conf_columns = np.full(len(keypoints), -1, dtype=np.int64)
+    has_confidence = conf_columns >= 0
+    used = np.unique(np.concatenate([xy_columns.ravel(), conf_columns[has_confidence]]))
+    part = table.iloc[:, used]
+    part.attrs = {}  # pandas deep-copies attrs (a reader's list of frames) at every step
+    part = as_float_columns(part, list(part.columns), source)
+    values = part.to_numpy(dtype=np.float64, na_value=np.nan)
     infinite = np.isinf(values)
     if infinite.any():
-        columns = [table.columns[i] for i in used[infinite.any(axis=0)]]
-        rows = table.index[infinite.any(axis=1)]
+        named = [table.columns[i] for i in used[infinite.any(axis=0)]]
         raise ValueError(
-            f"The pose table holds infinite values in the columns {format_names(columns)} "
-            f"at row(s) {format_rows(rows)}; "
+            f"The pose table holds infinite values in the columns {format_names(named)} "
+            f"at row(s) {format_rows(table.index[infinite.any(axis=1)])}; "
             "a missing keypoint is NaN (or has confidence 0)."
         )
     into = np.full(table.shape[1], -1, dtype=np.int64)
     into[used] = np.arange(len(used))
-    if conf_columns is not None:
-        conf_columns = np.where(conf_columns < 0, -1, into[conf_columns])
-    return values, into[xy_columns], conf_columns
+    cube = np.full((len(table), len(keypoints), 3), np.inf)
+    cube[:, :, :2] = values[:, into[xy_columns]]
+    cube[:, has_confidence, 2] = values[:, into[conf_columns[has_confidence]]]
+    return TableKeypoints(columns, cube, has_confidence, tuple(table.columns))

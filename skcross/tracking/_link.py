@@ -43,7 +43,7 @@ from numbers import Integral, Real
 import numpy as np
 import pandas as pd
 
-from ..pose._input import keypoint_xy
+from ..pose._input import read_keypoints
 from ..pose._layouts import available_layouts, detect_layout, layout_columns
 from ..pose._validation import int64_values
 
@@ -315,24 +315,22 @@ def link_tracks(poses, *, layout=None, max_distance=0.3, max_gap=15, constant_ve
     """
     params = dict(max_distance=max_distance, max_gap=max_gap, constant_velocity=constant_velocity)
     _check_link_params({"poses": poses, "layout": layout, **params})
-    columns = layout_columns(detect_layout(poses, layout))
-    return poses.assign(track=link_table(poses, columns, **params))
+    keypoints = read_keypoints(poses, layout_columns(detect_layout(poses, layout)))
+    return poses.assign(track=link_table(poses, keypoints, **params))
 
 
-def link_table(poses, columns, *, max_distance=0.3, max_gap=15, constant_velocity=True):
+def link_table(poses, keypoints, *, max_distance=0.3, max_gap=15, constant_velocity=True):
     """:func:`link_tracks`' numbers as an int64 array, for valid arguments (``skcross
-    predict`` checks its own) and the layout resolved (``columns``, a ``LayoutColumns``):
-    without scikit-learn's parameter validation or the table's copy."""
+    predict`` checks its own) and the table's keypoints read (``keypoints``, a
+    ``TableKeypoints``): without scikit-learn's parameter validation or the table's copy."""
     missing = [c for c in ("video", "frame") if c not in poses.columns]
     if missing:
         raise ValueError(f"The pose table lacks the columns {missing}.")
     # pandas deep-copies attrs (e.g. a reader's list of frames) on every column access
-    table = poses.copy(deep=False)
+    table = poses[["video", "frame"]]
     table.attrs = {}
-    # the keypoints by keypoint_xy, which rejects infinite values; 0 where missing
-    xy = keypoint_xy(table, columns)
-    found = ~np.isnan(xy).any(axis=2)
-    points = np.where(found[..., None], xy, 0.0)
+    found = keypoints.present
+    points = np.where(found[..., None], keypoints.xy, 0.0)
     # as integers end to end: through float64, frames beyond 2**53 would merge
     frames, bad = int64_values(table["frame"])
     if bad.any():

@@ -167,27 +167,26 @@ def _product_indices(k):
     return [(i, j, m) for i in range(k) for j in range(k) for m in range(k)]
 
 
-def keypoint_boxes(poses, columns):
+def keypoint_boxes(keypoints):
     """Each pose's keypoint box ``(xtl, ytl, xbr, ybr)``; NaN without keypoints.
 
     The box of a table without box columns (e.g. OpenPose output), for the kinematics
-    of :class:`TrackStateClassifier`, by the table's layout resolved (``columns``).
+    of :class:`TrackStateClassifier`, from the table's keypoints read
+    (:func:`~skcross.pose._input.read_keypoints`).
 
     Examples
     --------
     >>> import numpy as np, pandas as pd
+    >>> from skcross.pose._input import read_keypoints
     >>> from skcross.pose._layouts import layout_columns
     >>> from skcross.tracking._track_model import keypoint_boxes
     >>> coco18 = layout_columns("coco18")
     >>> pose = pd.DataFrame(np.nan, index=[0], columns=coco18.xy)
     >>> pose[["nose_x", "nose_y", "neck_x", "neck_y"]] = [10.0, 5.0, 12.0, 20.0]
-    >>> keypoint_boxes(pose, coco18).tolist()
+    >>> keypoint_boxes(read_keypoints(pose, coco18)).tolist()
     [[10.0, 5.0, 12.0, 20.0]]
     """
-    from ..pose._input import keypoint_xy
-
-    xy = keypoint_xy(poses, columns)
-    found = ~np.isnan(xy).any(axis=2)
+    xy, found = keypoints.xy, keypoints.present
     boxes = np.full((len(xy), 4), np.nan)
     some = found.any(axis=1)
     if some.any():
@@ -197,11 +196,11 @@ def keypoint_boxes(poses, columns):
     return boxes
 
 
-def track_table(model, tracks, frames, proba, classes, table, columns):
+def track_table(model, tracks, frames, proba, classes, table, keypoints):
     """The input table of a fitted :class:`TrackStateClassifier` from per-pose output.
 
     ``proba`` has a column per ``classes``; the box is ``table``'s box columns when
-    it has them, else its keypoints' box by ``columns`` (:func:`keypoint_boxes`).
+    it has them, else the box of its ``keypoints`` (:func:`keypoint_boxes`).
     """
     wanted = [str(c) for c in model.classes]
     have = [str(c) for c in classes]
@@ -218,7 +217,7 @@ def track_table(model, tracks, frames, proba, classes, table, columns):
         if all(c in table.columns for c in box):
             values = table[box].to_numpy(dtype=np.float64, na_value=np.nan)
         else:
-            values = keypoint_boxes(table, columns)
+            values = keypoint_boxes(keypoints)
         rows.update(zip(box, values.T, strict=True))
     return pd.DataFrame(rows)
 
