@@ -52,3 +52,29 @@ def test_a_refused_pose_gets_no_probabilities():
     expected = piped.predict(table, "t")
     assert compiled["usable"].tolist() == expected["usable"].tolist()
     pd.testing.assert_frame_equal(compiled, expected, atol=1e-6)
+
+
+def test_a_pipelines_one_pass_reads_the_poses_once_and_answers_as_its_two_calls():
+    from unittest import mock
+
+    from skcross import StablePoseSelector, usable_mask
+    from skcross.pose._usable import usable_and_proba
+
+    X, y, _ = make_crossing_poses(40, random_state=0)
+    X[[1, 5]] = np.nan  # nobody there
+    for on_invalid in ("nan", "raise"):
+        pipe = make_paper_pipeline(hidden_layer_sizes=(4,), max_epochs=1, random_state=0)
+        pipe.set_params(normalize__on_invalid=on_invalid).fit(np.delete(X, [1, 5], 0), y[2:])
+        transform = StablePoseSelector.transform
+        with mock.patch.object(StablePoseSelector, "transform", autospec=True) as spy:
+            spy.side_effect = transform
+            usable, proba = usable_and_proba(pipe, X)
+        assert spy.call_count == 1  # the selector reads and checks the poses once
+        np.testing.assert_array_equal(usable, usable_mask(pipe, X))
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", InvalidPoseWarning)
+            if on_invalid == "nan":
+                np.testing.assert_array_equal(proba, pipe.predict_proba(X))
+            else:  # the usable poses alone, NaN for the others
+                np.testing.assert_array_equal(proba[usable], pipe.predict_proba(X[usable]))
+                assert np.isnan(proba[~usable]).all()

@@ -65,23 +65,25 @@ def usable_mask(model, X):
 
 
 def usable_and_proba(model, X):
-    """:func:`usable_mask` and ``model.predict_proba`` of ``X`` for a pipeline (as
-    :meth:`CompiledPipeline.usable_and_proba`), without an
-    :class:`~skcross.InvalidPoseWarning`: the mask counts the unusable poses; a model
-    that refuses them (``on_invalid="raise"``) gives them NaN probabilities."""
-    usable = usable_mask(model, X)
+    """:func:`usable_mask` and ``model.predict_proba`` of ``X`` for a fitted pipeline (as
+    :meth:`CompiledPipeline.usable_and_proba`), from one pass of its selector over
+    ``X``, without an :class:`~skcross.InvalidPoseWarning`: the mask counts the
+    unusable poses; a model that refuses them (``on_invalid="raise"``) gives them NaN
+    probabilities."""
+    selector, normalizer = pose_steps_of(model)
+    stable = selector.transform(X)  # the rest of the pipeline reads what it gives
+    usable = (normalizer or PoseNormalizer()).unusable_reasons(stable) == 0
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", InvalidPoseWarning)
         try:
-            return usable, model.predict_proba(X)
+            return usable, model[1:].predict_proba(stable)
         except ValueError:
             if usable.all():
                 raise
         # normalize__on_invalid="raise": the usable poses alone
         proba = np.full((len(usable), len(model.classes_)), np.nan)
         if usable.any():
-            rows = X[usable] if isinstance(X, np.ndarray) else X.loc[usable]
-            proba[usable] = model.predict_proba(rows)
+            proba[usable] = model[1:].predict_proba(stable[usable])
         return usable, proba
 
 
