@@ -148,8 +148,7 @@ def test_3d_input_needs_the_layouts_keypoint_count(shape):
 
 
 def test_aliases_and_layout_guess():
-    from skcross.pose._input import looks_like_layout
-    from skcross.pose._layouts import canonical_column
+    from skcross.pose._layouts import canonical_column, looks_like_layout
 
     assert canonical_column("left_shoulder_x") == "l_shoulder_x"
     assert canonical_column("right_ankle_score") == "r_ankle_c"

@@ -9,7 +9,6 @@ from skcross.datasets import make_crossing_poses
 from skcross.pose._input import read_keypoints
 from skcross.pose._layouts import layout_columns
 from skcross.tracking import load_track_model
-from skcross.tracking._track_model import keypoint_boxes
 
 PROBA = ["p_C", "p_NC", "p_LONG"]
 COCO18 = layout_columns("coco18")
@@ -21,7 +20,7 @@ def _poses(n=40, boxes=False):
     table.insert(0, "frame", np.tile(np.arange(n // 2), 2))
     table.insert(0, "track", np.repeat([7, 3], n // 2))
     if boxes:
-        boxes = keypoint_boxes(read_keypoints(table, COCO18))
+        boxes = read_keypoints(table, COCO18).boxes()
         table[["xtl", "ytl", "xbr", "ybr"]] = boxes + [-5, -5, 5, 5]
     return table
 
@@ -58,7 +57,7 @@ def test_without_box_columns_the_keypoints_box_is_the_box(tmp_path):
     result = _predict(table, tmp_path, "--smooth", "--smoother", "track")
     smoothed = result[[f"{p}_smoothed" for p in PROBA]].to_numpy()
     np.testing.assert_allclose(
-        smoothed, _expected(result, keypoint_boxes(read_keypoints(table, COCO18))), rtol=1e-6
+        smoothed, _expected(result, read_keypoints(table, COCO18).boxes()), rtol=1e-6
     )
     assert result["state_smoothed"].notna().all()
 

@@ -14,8 +14,8 @@ from pandas.api.types import is_numeric_dtype
 
 from .._classes import format_names, format_rows
 from .._io import check_table_complete
-from ..pose._input import canonical_keypoint_names, check_numbers, is_keypoint_column
-from ..pose._layouts import available_layouts, get_layout, keypoint_columns
+from ..pose._input import canonical_keypoint_names, check_numbers
+from ..pose._layouts import available_layouts, get_layout, is_keypoint_column, keypoint_columns
 from ..pose._validation import int64_values
 from ._frames import ProcessedFrames, merged_frames
 from ._mmpose import BOX_COLUMNS, read_mmpose

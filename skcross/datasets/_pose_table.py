@@ -13,8 +13,13 @@ from sklearn.utils import Bunch
 
 from .._classes import CLASSES, check_groups, format_names
 from .._io import read_table
-from ..pose._input import check_numbers, looks_like_layout
-from ..pose._layouts import available_layouts, keypoint_columns, layout_columns
+from ..pose._input import check_numbers
+from ..pose._layouts import (
+    available_layouts,
+    keypoint_columns,
+    layout_columns,
+    looks_like_layout,
+)
 from ._filters import FilterReport
 
 __all__ = ["load_pose_table", "parse_where"]

@@ -20,8 +20,8 @@ import pandas as pd
 
 from .._classes import CLASSES, format_names
 from ..pose._convert import in_model_layout
-from ..pose._input import is_keypoint_column, model_input, read_keypoints
-from ..pose._layouts import layout_columns
+from ..pose._input import model_input, read_keypoints
+from ..pose._layouts import is_keypoint_column, layout_columns
 from ..tracking._link import link_table
 from ._compiled import CompiledPipeline, compile_pipeline
 
@@ -177,10 +177,10 @@ class VideoPredictor:
         self._check_columns(table, source)
         columns = self.output_columns(table)
         # the table's keypoints, read and checked once: what linking, conversion, the
-        # model's input and smoothing read
+        # model's input and smoothing's boxes read
         named = table.attrs.get("layout")
-        keypoints = read_keypoints(table, layout_columns(named) if named else self._resolved,
-                                   source=source)  # fmt: skip
+        resolved = layout_columns(named) if named else self._resolved
+        keypoints = read_keypoints(table, resolved, source=source)
         n, track = len(table), self.track_column
         if track is not None and track in table.columns:
             tracks = table[track].to_numpy()  # identifiers (integers or text), as they are
@@ -192,19 +192,11 @@ class VideoPredictor:
             tracks = link_table(table, keypoints, **self.link_params)
         usable, proba = np.zeros(n, dtype=bool), np.full((n, len(self.classes)), np.nan)
         if n:  # a video whose frames show nobody still gives its (empty) table
-            poses = in_model_layout(
-                keypoints, keypoints.columns, self._resolved, source=source, model=self.name
-            )
+            poses = in_model_layout(keypoints, resolved, self._resolved, source=source,
+                                    model=self.name)  # fmt: skip
             names, width = getattr(self.model, "feature_names_in_", None), self.model.n_features_in_
-            X, added = model_input(
-                poses,
-                table,
-                names,
-                width,
-                source=source,
-                model=self.name,
-                as_array=self.compiled,
-            )
+            X, added = model_input(poses, table, names, width, source=source, model=self.name,
+                                   as_array=self.compiled)  # fmt: skip
             if added:
                 warnings.warn(
                     InputNote(

@@ -114,8 +114,7 @@ def read_real_poses(data=None, *, label_column="label_paper"):
 def keypoints_in_layout(table, layout, source=REAL_LAYOUT):
     """The keypoint columns of ``table`` (poses of ``source``), in ``layout``."""
     from ..pose._convert import in_model_layout
-    from ..pose._input import is_keypoint_column
-    from ..pose._layouts import layout_columns
+    from ..pose._layouts import is_keypoint_column, layout_columns
 
     columns = [c for c in table.columns if is_keypoint_column(c)]
     resolved = layout_columns(source), layout_columns(layout)

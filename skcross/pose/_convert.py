@@ -4,14 +4,8 @@ import dataclasses
 
 import numpy as np
 
-from ._input import (
-    TableKeypoints,
-    flatten_pose_array,
-    looks_like_layout,
-    missing_columns_error,
-    read_keypoints,
-)
-from ._layouts import STABLE_KEYPOINTS, layout_columns
+from ._input import TableKeypoints, flatten_pose_array, missing_columns_error, read_keypoints
+from ._layouts import STABLE_KEYPOINTS, layout_columns, looks_like_layout
 from ._rules import HIPS, missing_keypoints
 
 __all__ = ["convert_layout"]

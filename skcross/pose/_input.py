@@ -57,13 +57,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .._classes import format_names, format_rows
-from ._layouts import (
-    available_layouts,
-    canonical_column,
-    get_layout,
-    known_keypoint_column,
-    split_keypoint_column,
-)
+from ._layouts import known_keypoint_column, looks_like_layout, split_keypoint_column
 from ._rules import missing_keypoints
 
 # a detected keypoint at (0, 0) given to a model that reads x, y alone (_confidences_applied)
@@ -161,32 +155,6 @@ def canonical_keypoint_names(columns, source="Pose table"):
     return names
 
 
-def is_keypoint_column(name):
-    """Whether ``name`` is ``<keypoint of some layout>_x|y|c`` (aliases resolved)."""
-    return known_keypoint_column(name) is not None
-
-
-def looks_like_layout(columns):
-    """The registered layout whose keypoints ``columns`` name most closely.
-
-    The layout with the largest overlap (Jaccard index) between its keypoints
-    and the keypoints named by ``<kp>_x|y|c`` columns; None when the columns
-    name no keypoint.
-    """
-    named = set()
-    for column in columns:
-        keypoint, channel = split_keypoint_column(str(canonical_column(column)))
-        if channel is not None:
-            named.add(keypoint)
-    best, best_score = None, 0.0
-    for name in available_layouts():
-        keypoints = set(get_layout(name).keypoints)
-        score = len(keypoints & named) / len(keypoints | named)
-        if score > best_score:
-            best, best_score = name, score
-    return best
-
-
 #: What to do with poses that lack the confidences a model was fitted with.
 CONFIDENCE_ADVICE = (
     "add a confidence per keypoint (a '<keypoint>_c' column, or x, y, c per keypoint in "
@@ -198,18 +166,15 @@ CONFIDENCE_ADVICE = (
 def model_input(
     keypoints, table, feature_names, n_features, *, source, model="the model", as_array=False
 ):
-    """``(X, added)``: the columns a fitted model reads, from poses in its layout.
+    """``(X, added)``: the columns a fitted model reads, from ``keypoints``
+    (:class:`TableKeypoints` in its layout) and, for others (the box's), ``table``.
 
-    ``keypoints`` (:class:`TableKeypoints`, in the model's layout) give the keypoint
-    columns, ``table`` the others a model may read (the box's). The fitted
-    ``feature_names`` (a DataFrame, index from 0; with ``as_array`` a float64 array
-    in their order, as a :class:`CompiledPipeline` reads it), else the layout's
-    columns (with confidences for ``n_features = 3 K``) as a float64 array.
-    ``added``: the confidences the poses lacked, each 1 where its keypoint is
-    present and 0 where it is missing (:attr:`TableKeypoints.present`): the
-    missing-keypoint rule (NaN coordinate, or confidence 0) then reads them as it
-    reads poses without confidences. A missing column is a ValueError naming
-    ``source`` and ``model``.
+    The fitted ``feature_names`` (a DataFrame, index from 0; with ``as_array`` a
+    float64 array in their order, as a :class:`CompiledPipeline` reads it), else the
+    layout's columns (with confidences for ``n_features = 3 K``) as a float64 array.
+    ``added``: the confidences the poses lacked, 1 where the keypoint is present and
+    0 where not, so the missing-keypoint rule reads them as it reads the poses
+    without. A missing column is a ValueError naming ``source`` and ``model``.
     """
     columns = keypoints.columns
     if feature_names is not None:
@@ -219,26 +184,24 @@ def model_input(
         names = list(columns.xyc if with_confidence else columns.xy)
         shown = ", with confidences" if with_confidence else ""
         needs = f"needs ({n_features} values per pose{shown})"
-    values, added, others = {}, [], []
+    values, added = {}, []
     for name in names:
         keypoint, channel = split_keypoint_column(name)
-        if keypoint not in columns.index:  # not a keypoint column: the box's, say
-            others.append(name)
+        i = columns.index.get(keypoint)
+        if i is None:  # not a keypoint's column: the box's, say, read from the table
             values[name] = None
-            continue
-        i, at = columns.index[keypoint], "xyc".index(channel)
-        if channel == "c" and not keypoints.has_confidence[i]:
+        elif channel == "c" and not keypoints.has_confidence[i]:
             added.append(name)
             values[name] = keypoints.present[:, i].astype(np.float64)
         else:
-            values[name] = keypoints.values[:, i, at]
+            values[name] = keypoints.values[:, i, "xyc".index(channel)]
+    others = [name for name, value in values.items() if value is None]
     absent = [c for c in others if c not in table.columns]
     if absent:
         listed = format_names(absent)
         raise ValueError(f"{source}: lacks the columns {listed} that {model} {needs}.")
-    if others:  # the number rule, as reading them by name has it
-        given = as_float_columns(table, others, source)
-        values.update({c: given[c].to_numpy(dtype=np.float64, na_value=np.nan) for c in others})
+    given = as_float_columns(table, others, source)  # the number rule, as by name
+    values.update({c: given[c].to_numpy(dtype=np.float64, na_value=np.nan) for c in others})
     if feature_names is not None and not as_array:
         import pandas as pd
 
@@ -639,18 +602,24 @@ class TableKeypoints:
 
     @functools.cached_property
     def present(self):
-        """``(n, k)`` bool: both coordinates numbers and not missing by
-        :func:`~skcross.pose._rules.missing_keypoints`."""
-        return ~(self._missing(None) | np.isnan(self.xy).any(axis=2))
+        """``(n, k)`` bool: where both coordinates of :meth:`found_xy` are numbers."""
+        return ~np.isnan(self.found_xy()).any(axis=2)
+
+    def boxes(self):
+        """Each pose's box ``(xtl, ytl, xbr, ybr)`` around its present keypoints (the
+        track model's box of a table without one, the linker's pose size); NaN without."""
+        found = self.present[..., None]
+        low = np.where(found, self.xy, np.inf).min(axis=1)
+        high = np.where(found, self.xy, -np.inf).max(axis=1)
+        boxes = np.concatenate([low, high], axis=1)
+        boxes[~self.present.any(axis=1)] = np.nan
+        return boxes
 
     def found_xy(self, min_confidence=None):
-        """The coordinates, NaN where a keypoint is missing."""
+        """The coordinates, NaN where a keypoint is missing (:func:`missing_keypoints`)."""
         xy = self.xy.copy()
-        xy[self._missing(min_confidence)] = np.nan
+        xy[missing_keypoints(xy, self.values[..., 2], min_confidence)] = np.nan
         return xy
-
-    def _missing(self, min_confidence):
-        return missing_keypoints(self.xy, self.values[..., 2], min_confidence)
 
 
 def read_keypoints(table, columns, keypoints=None, *, source="The pose table"):
@@ -691,9 +660,7 @@ def read_keypoints(table, columns, keypoints=None, *, source="The pose table"):
             f"at row(s) {format_rows(table.index[infinite.any(axis=1)])}; "
             "a missing keypoint is NaN (or has confidence 0)."
         )
-    into = np.full(table.shape[1], -1, dtype=np.int64)
-    into[used] = np.arange(len(used))
-    cube = np.full((len(table), len(keypoints), 3), np.inf)
-    cube[:, :, :2] = values[:, into[xy_columns]]
-    cube[:, has_confidence, 2] = values[:, into[conf_columns[has_confidence]]]
+    cube = np.full((len(table), len(keypoints), 3), np.inf)  # used is sorted: searchsorted
+    cube[:, :, :2] = values[:, np.searchsorted(used, xy_columns)]
+    cube[:, has_confidence, 2] = values[:, np.searchsorted(used, conf_columns[has_confidence])]
     return TableKeypoints(columns, cube, has_confidence, tuple(table.columns))

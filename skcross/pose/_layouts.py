@@ -564,6 +564,32 @@ def known_keypoint_column(name):
     return _KNOWN_COLUMNS.get(name) if isinstance(name, str) else None
 
 
+def is_keypoint_column(name):
+    """Whether ``name`` is ``<keypoint of some layout>_x|y|c`` (aliases resolved)."""
+    return known_keypoint_column(name) is not None
+
+
+def looks_like_layout(columns):
+    """The registered layout whose keypoints ``columns`` name most closely.
+
+    The layout with the largest overlap (Jaccard index) between its keypoints
+    and the keypoints named by ``<kp>_x|y|c`` columns; None when the columns
+    name no keypoint.
+    """
+    named = set()
+    for column in columns:
+        keypoint, channel = split_keypoint_column(str(canonical_column(column)))
+        if channel is not None:
+            named.add(keypoint)
+    best, best_score = None, 0.0
+    for name in available_layouts():
+        keypoints = set(get_layout(name).keypoints)
+        score = len(keypoints & named) / len(keypoints | named)
+        if score > best_score:
+            best, best_score = name, score
+    return best
+
+
 def layout_columns(layout):
     """The :class:`LayoutColumns` of ``layout`` (a name or a :class:`KeypointLayout`).
 

@@ -75,12 +75,10 @@ def _pose_distances(points, found, size, predicted, tracked):
     return mean
 
 
-def _pose_sizes(points, found):
+def _pose_sizes(boxes):
     """Longer side of each detection's keypoint box (at least ``_MIN_POSE_SIZE``)."""
-    mask = found[..., None]
-    high = np.where(mask, points, -np.inf).max(axis=1)
-    low = np.where(mask, points, np.inf).min(axis=1)
-    return np.maximum((high - low).max(axis=1), _MIN_POSE_SIZE)
+    sides = np.maximum(boxes[:, 2] - boxes[:, 0], boxes[:, 3] - boxes[:, 1])
+    return np.maximum(sides, _MIN_POSE_SIZE)
 
 
 def _assignment(cost):
@@ -101,7 +99,7 @@ def _segments(starts, lengths):
     return offsets + np.arange(lengths.sum())
 
 
-def _link(points, found, frames, videos, max_distance, max_gap, constant_velocity):
+def _link(points, found, boxes, frames, videos, max_distance, max_gap, constant_velocity):
     """Track ids (from 1, unique over all videos; 0 for detections without keypoints).
 
     The videos are independent, so they are linked side by side: step ``k``
@@ -120,7 +118,7 @@ def _link(points, found, frames, videos, max_distance, max_gap, constant_velocit
     step = frame_count - np.maximum.accumulate(np.where(new_video, frame_count, 0))
     order = usable[np.argsort(step, kind="stable")]  # by step, then video, frame, row
     points, found, frames, videos = points[order], found[order], frames[order], videos[order]
-    size = _pose_sizes(points, found)
+    size = _pose_sizes(boxes[order])
     track = np.zeros(len(order), dtype=np.int64)  # of each ordered detection
     # the live tracks (those that may still continue), sorted by video: id,
     # video, keypoints and found mask of the last detection, velocity of the
@@ -343,7 +341,8 @@ def link_table(poses, keypoints, *, max_distance=0.3, max_gap=15, constant_veloc
         rows = np.flatnonzero(table["video"].isna())[:5].tolist()
         raise ValueError(f"Column 'video' has missing values in rows {rows}.")
     videos = pd.factorize(table["video"], sort=False)[0]  # by first appearance
-    ids = _link(points, found, frames, videos, max_distance, max_gap, constant_velocity)
+    ids = _link(points, found, keypoints.boxes(), frames, videos, max_distance, max_gap,
+                constant_velocity)  # fmt: skip
     return _numbered_by_video(ids, frames, videos)
 
 

@@ -167,40 +167,11 @@ def _product_indices(k):
     return [(i, j, m) for i in range(k) for j in range(k) for m in range(k)]
 
 
-def keypoint_boxes(keypoints):
-    """Each pose's keypoint box ``(xtl, ytl, xbr, ybr)``; NaN without keypoints.
-
-    The box of a table without box columns (e.g. OpenPose output), for the kinematics
-    of :class:`TrackStateClassifier`, from the table's keypoints read
-    (:func:`~skcross.pose._input.read_keypoints`).
-
-    Examples
-    --------
-    >>> import numpy as np, pandas as pd
-    >>> from skcross.pose._input import read_keypoints
-    >>> from skcross.pose._layouts import layout_columns
-    >>> from skcross.tracking._track_model import keypoint_boxes
-    >>> coco18 = layout_columns("coco18")
-    >>> pose = pd.DataFrame(np.nan, index=[0], columns=coco18.xy)
-    >>> pose[["nose_x", "nose_y", "neck_x", "neck_y"]] = [10.0, 5.0, 12.0, 20.0]
-    >>> keypoint_boxes(read_keypoints(pose, coco18)).tolist()
-    [[10.0, 5.0, 12.0, 20.0]]
-    """
-    xy, found = keypoints.xy, keypoints.present
-    boxes = np.full((len(xy), 4), np.nan)
-    some = found.any(axis=1)
-    if some.any():
-        low = np.where(found[some, :, None], xy[some], np.inf).min(axis=1)
-        high = np.where(found[some, :, None], xy[some], -np.inf).max(axis=1)
-        boxes[some] = np.concatenate([low, high], axis=1)
-    return boxes
-
-
 def track_table(model, tracks, frames, proba, classes, table, keypoints):
     """The input table of a fitted :class:`TrackStateClassifier` from per-pose output.
 
     ``proba`` has a column per ``classes``; the box is ``table``'s box columns when
-    it has them, else the box of its ``keypoints`` (:func:`keypoint_boxes`).
+    it has them, else the box of its ``keypoints`` (:meth:`TableKeypoints.boxes`).
     """
     wanted = [str(c) for c in model.classes]
     have = [str(c) for c in classes]
@@ -217,7 +188,7 @@ def track_table(model, tracks, frames, proba, classes, table, keypoints):
         if all(c in table.columns for c in box):
             values = table[box].to_numpy(dtype=np.float64, na_value=np.nan)
         else:
-            values = keypoint_boxes(keypoints)
+            values = keypoints.boxes()
         rows.update(zip(box, values.T, strict=True))
     return pd.DataFrame(rows)
 
