@@ -23,7 +23,7 @@ def _keypoints(X, resolved):
         if absent:
             raise missing_columns_error(source, absent, canonical)
         keypoints = read_keypoints(X.set_axis(canonical, axis=1), resolved)
-        return dataclasses.replace(keypoints, names=tuple(X.columns))
+        return dataclasses.replace(keypoints, names=X.columns)
     values = np.asarray(flatten_pose_array(X, source), dtype=np.float64)
     if values.ndim != 2 or values.shape[1] not in source.widths():
         raise ValueError(

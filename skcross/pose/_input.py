@@ -184,29 +184,29 @@ def model_input(
         names = list(columns.xyc if with_confidence else columns.xy)
         shown = ", with confidences" if with_confidence else ""
         needs = f"needs ({n_features} values per pose{shown})"
-    values, added = {}, []
-    for name in names:
+    rows, added, others = np.empty((len(names), len(keypoints.values))), [], {}
+    for row, name in zip(rows, names, strict=True):  # a row per column, as pandas holds them
         keypoint, channel = split_keypoint_column(name)
         i = columns.index.get(keypoint)
         if i is None:  # not a keypoint's column: the box's, say, read from the table
-            values[name] = None
+            others[name] = row
         elif channel == "c" and not keypoints.has_confidence[i]:
             added.append(name)
-            values[name] = keypoints.present[:, i].astype(np.float64)
+            row[:] = keypoints.present[:, i]
         else:
-            values[name] = keypoints.values[:, i, "xyc".index(channel)]
-    others = [name for name, value in values.items() if value is None]
+            row[:] = keypoints.values[:, i, "xyc".index(channel)]
     absent = [c for c in others if c not in table.columns]
     if absent:
         listed = format_names(absent)
         raise ValueError(f"{source}: lacks the columns {listed} that {model} {needs}.")
-    given = as_float_columns(table, others, source)  # the number rule, as by name
-    values.update({c: given[c].to_numpy(dtype=np.float64, na_value=np.nan) for c in others})
+    given = as_float_columns(table, list(others), source)  # the number rule, as by name
+    for name, row in others.items():
+        row[:] = given[name].to_numpy(dtype=np.float64, na_value=np.nan)
     if feature_names is not None and not as_array:
         import pandas as pd
 
-        return pd.DataFrame(values, columns=names), added
-    return np.column_stack(list(values.values())), added
+        return pd.DataFrame(rows.T, columns=names), added
+    return rows.T, added
 
 
 def check_confidence_width(width, fitted_width, layout):
@@ -587,13 +587,13 @@ class TableKeypoints:
     ``columns``: the layout, resolved; ``values``: ``(n, k, 3)`` float64 ``x, y, c``
     as given (NaN where missing; ``c`` is ``+inf`` for a keypoint without a
     confidence, as :func:`missing_keypoints` reads it); ``has_confidence``: ``(k,)``
-    bool; ``names``: the table's column names as it spells them (None for an array).
+    bool; ``names``: the table's columns (an Index, as it spells them; None for an array).
     """
 
     columns: object
     values: np.ndarray
     has_confidence: np.ndarray
-    names: tuple = None
+    names: object = None
 
     @property
     def xy(self):
@@ -644,23 +644,27 @@ def read_keypoints(table, columns, keypoints=None, *, source="The pose table"):
     """
     keypoints = columns.layout.keypoints if keypoints is None else tuple(keypoints)
     xy_columns, conf_columns = locate_keypoints(columns, keypoints, None, table.columns)
-    if conf_columns is None:
-        conf_columns = np.full(len(keypoints), -1, dtype=np.int64)
+    conf_columns = np.full(len(keypoints), -1) if conf_columns is None else conf_columns
     has_confidence = conf_columns >= 0
-    used = np.unique(np.concatenate([xy_columns.ravel(), conf_columns[has_confidence]]))
+    # every x, every y, then the confidences: (3, k, n) planes as the table's block holds them
+    used = np.concatenate([xy_columns.T.ravel(), conf_columns[has_confidence]])
     part = table.iloc[:, used]
     part.attrs = {}  # pandas deep-copies attrs (a reader's list of frames) at every step
-    part = as_float_columns(part, list(part.columns), source)
-    values = part.to_numpy(dtype=np.float64, na_value=np.nan)
-    infinite = np.isinf(values)
+    part = as_float_columns(part, part.columns, source)
+    values = part.to_numpy(dtype=np.float64).T  # float64 now, missing values NaN; a view
+    infinite = np.isinf(values).any(axis=1)
     if infinite.any():
-        named = [table.columns[i] for i in used[infinite.any(axis=0)]]
+        named = [table.columns[i] for i in np.sort(used[infinite])]
+        rows = np.isinf(values[infinite]).any(axis=0)
         raise ValueError(
             f"The pose table holds infinite values in the columns {format_names(named)} "
-            f"at row(s) {format_rows(table.index[infinite.any(axis=1)])}; "
+            f"at row(s) {format_rows(table.index[rows])}; "
             "a missing keypoint is NaN (or has confidence 0)."
         )
-    cube = np.full((len(table), len(keypoints), 3), np.inf)  # used is sorted: searchsorted
-    cube[:, :, :2] = values[:, np.searchsorted(used, xy_columns)]
-    cube[:, has_confidence, 2] = values[:, np.searchsorted(used, conf_columns[has_confidence])]
-    return TableKeypoints(columns, cube, has_confidence, tuple(table.columns))
+    k, n = len(keypoints), len(table)
+    if has_confidence.all():
+        planes = values.reshape(3, k, n)
+    else:
+        planes = np.full((3, k, n), np.inf)
+        planes[:2], planes[2, has_confidence] = values[: 2 * k].reshape(2, k, n), values[2 * k :]
+    return TableKeypoints(columns, planes.transpose(2, 1, 0), has_confidence, table.columns)
