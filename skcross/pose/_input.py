@@ -650,8 +650,12 @@ def read_keypoints(table, columns, keypoints=None, *, source="The pose table"):
     used = np.concatenate([xy_columns.T.ravel(), conf_columns[has_confidence]])
     part = table.iloc[:, used]
     part.attrs = {}  # pandas deep-copies attrs (a reader's list of frames) at every step
-    part = as_float_columns(part, part.columns, source)
-    values = part.to_numpy(dtype=np.float64).T  # float64 now, missing values NaN; a view
+    # a value that is not a number is named by column and rows; numbers (float32, pd.NA
+    # of a nullable column ...) are read as float64, missing values NaN
+    text = [c for c, d in zip(part.columns, part.dtypes, strict=True) if d.kind not in "fiub"]
+    part = as_float_columns(part, text, source)
+    exact = (part.dtypes == np.float64).all()  # then the block itself, not a copy
+    values = part.to_numpy(dtype=np.float64, **({} if exact else {"na_value": np.nan})).T
     infinite = np.isinf(values).any(axis=1)
     if infinite.any():
         named = [table.columns[i] for i in np.sort(used[infinite])]
