@@ -606,8 +606,7 @@ class TableKeypoints:
         return ~np.isnan(self.found_xy()).any(axis=2)
 
     def boxes(self):
-        """Each pose's box ``(xtl, ytl, xbr, ybr)`` around its present keypoints (the
-        track model's box of a table without one, the linker's pose size); NaN without."""
+        """Each pose's ``(xtl, ytl, xbr, ybr)`` around its present keypoints; NaN without."""
         found = self.present[..., None]
         low = np.where(found, self.xy, np.inf).min(axis=1)
         high = np.where(found, self.xy, -np.inf).max(axis=1)
@@ -624,14 +623,11 @@ class TableKeypoints:
 
 def read_keypoints(table, columns, keypoints=None, *, source="The pose table"):
     """The :class:`TableKeypoints` of ``keypoints`` (default: all) of a pose table of
-    layout ``columns`` (resolved, :func:`~skcross.pose._layouts.layout_columns`).
-
-    Read by column name (``<kp>_x``, ``<kp>_y`` and, where present, ``<kp>_c``;
-    other columns are not read) as float64 (None, NaN and ``pd.NA`` are missing):
-    an absent ``x`` or ``y`` column, a value that is not a number
-    (:func:`check_numbers`, naming ``source``) or an infinite value is an error
-    naming its columns and rows, as the estimators' validation has it (a missing
-    keypoint is NaN, or has confidence 0).
+    layout ``columns`` (resolved, :func:`~skcross.pose._layouts.layout_columns`), read by
+    column name (``<kp>_x``, ``<kp>_y``, ``<kp>_c`` where present) as float64 (None, NaN
+    and ``pd.NA`` are missing). An absent ``x`` or ``y`` column, a value that is not a
+    number (:func:`check_numbers`, naming ``source``) or an infinite value is an error
+    naming its columns and rows (a missing keypoint is NaN, or has confidence 0).
 
     Examples
     --------
