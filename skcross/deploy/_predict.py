@@ -20,8 +20,8 @@ import pandas as pd
 
 from .._classes import CLASSES, format_names
 from ..pose._convert import in_model_layout
-from ..pose._input import is_keypoint_column, model_input
-from ..pose._layouts import layout_columns
+from ..pose._input import model_input, read_keypoints
+from ..pose._layouts import is_keypoint_column, layout_columns
 from ..tracking._link import link_table
 from ._compiled import CompiledPipeline, compile_pipeline
 
@@ -176,9 +176,11 @@ class VideoPredictor:
         """
         self._check_columns(table, source)
         columns = self.output_columns(table)
-        # the table's keypoint columns, resolved once: what linking, conversion and smoothing read
+        # the table's keypoints, read and checked once: what linking, conversion, the
+        # model's input and smoothing's boxes read
         named = table.attrs.get("layout")
         resolved = layout_columns(named) if named else self._resolved
+        keypoints = read_keypoints(table, resolved, source=source)
         n, track = len(table), self.track_column
         if track is not None and track in table.columns:
             tracks = table[track].to_numpy()  # identifiers (integers or text), as they are
@@ -187,20 +189,14 @@ class VideoPredictor:
         else:
             # link_tracks' numbers (from 0 within the video; -1 for a detection
             # without keypoints), without its scikit-learn parameter validation
-            tracks = link_table(table, resolved, **self.link_params)
+            tracks = link_table(table, keypoints, **self.link_params)
         usable, proba = np.zeros(n, dtype=bool), np.full((n, len(self.classes)), np.nan)
         if n:  # a video whose frames show nobody still gives its (empty) table
-            poses = in_model_layout(table, resolved, self._resolved, source=source, model=self.name)
+            poses = in_model_layout(keypoints, resolved, self._resolved, source=source,
+                                    model=self.name)  # fmt: skip
             names, width = getattr(self.model, "feature_names_in_", None), self.model.n_features_in_
-            X, added = model_input(
-                poses,
-                self._resolved,
-                names,
-                width,
-                source=source,
-                model=self.name,
-                as_array=self.compiled,
-            )
+            X, added = model_input(poses, table, names, width, source=source, model=self.name,
+                                   as_array=self.compiled)  # fmt: skip
             if added:
                 warnings.warn(
                     InputNote(
@@ -231,7 +227,7 @@ class VideoPredictor:
             out["evidence_age"] = evidence_age(tracks, out["frame"], np.isfinite(evidence).all(1))
             smoothed, states = proba, None
             if n:
-                smoothed, states = self._smoothed(evidence, tracks, out, table, resolved, source)
+                smoothed, states = self._smoothed(evidence, tracks, out, table, keypoints, source)
             probabilities["_smoothed"] = smoothed
         for suffix, values in probabilities.items():
             known = np.isfinite(values).all(axis=1)
@@ -260,14 +256,14 @@ class VideoPredictor:
                 "drop or rename the input's 'track' column (nothing of it would be kept)."
             )
 
-    def _smoothed(self, proba, tracks, out, table, resolved, source):
+    def _smoothed(self, proba, tracks, out, table, keypoints, source):
         try:
             if self.smoother == "hmm":
                 return self._filter(proba, tracks=tracks, frames=out["frame"]), None
             from ..tracking._track_model import track_states, track_table
 
             rows = track_table(
-                self._filter, tracks, out["frame"], proba, self.classes, table, resolved
+                self._filter, tracks, out["frame"], proba, self.classes, table, keypoints
             )
             smoothed, states, _ = track_states(self._filter, rows)
             columns = [list(self._filter.classes_).index(c) for c in self.classes]

@@ -51,17 +51,13 @@ or below (how OpenPose marks an undetected keypoint), NaN, or below
 NaN coordinates.
 """
 
+import functools
+from dataclasses import dataclass
+
 import numpy as np
 
 from .._classes import format_names, format_rows
-from ._layouts import (
-    available_layouts,
-    canonical_column,
-    get_layout,
-    keypoint_column,
-    known_keypoint_column,
-    split_keypoint_column,
-)
+from ._layouts import known_keypoint_column, looks_like_layout, split_keypoint_column
 from ._rules import missing_keypoints
 
 # a detected keypoint at (0, 0) given to a model that reads x, y alone (_confidences_applied)
@@ -69,6 +65,7 @@ _ABOVE_ZERO = float(np.nextafter(0.0, 1.0))
 
 __all__ = [
     "METADATA_COLUMNS",
+    "TableKeypoints",
     "as_float_columns",
     "check_numbers",
     "flatten_pose_array",
@@ -76,6 +73,7 @@ __all__ = [
     "locate_keypoints",
     "model_input",
     "pose_frame",
+    "read_keypoints",
     "uses_keypoint_names",
 ]
 
@@ -157,32 +155,6 @@ def canonical_keypoint_names(columns, source="Pose table"):
     return names
 
 
-def is_keypoint_column(name):
-    """Whether ``name`` is ``<keypoint of some layout>_x|y|c`` (aliases resolved)."""
-    return known_keypoint_column(name) is not None
-
-
-def looks_like_layout(columns):
-    """The registered layout whose keypoints ``columns`` name most closely.
-
-    The layout with the largest overlap (Jaccard index) between its keypoints
-    and the keypoints named by ``<kp>_x|y|c`` columns; None when the columns
-    name no keypoint.
-    """
-    named = set()
-    for column in columns:
-        keypoint, channel = split_keypoint_column(str(canonical_column(column)))
-        if channel is not None:
-            named.add(keypoint)
-    best, best_score = None, 0.0
-    for name in available_layouts():
-        keypoints = set(get_layout(name).keypoints)
-        score = len(keypoints & named) / len(keypoints | named)
-        if score > best_score:
-            best, best_score = name, score
-    return best
-
-
 #: What to do with poses that lack the confidences a model was fitted with.
 CONFIDENCE_ADVICE = (
     "add a confidence per keypoint (a '<keypoint>_c' column, or x, y, c per keypoint in "
@@ -191,56 +163,20 @@ CONFIDENCE_ADVICE = (
 )
 
 
-def with_unit_confidences(frame, confidence_columns):
-    """``frame`` with each of the ``<kp>_c`` columns it lacks added: 1.0 where the
-    keypoint is there, 0.0 where it is missing (an ``x`` or ``y`` NaN, or both 0:
-    :func:`~skcross.pose._rules.missing_keypoints` without confidences).
-
-    For poses without confidences given to a model fitted with them: the
-    missing-keypoint rule (NaN coordinate, or confidence 0) then reads them
-    as it reads poses without confidences. A confidence whose keypoint lacks its
-    ``x`` or ``y`` column is not added (nothing to read it from). Returns the
-    frame (a new one when columns are added) and the names added.
-
-    Examples
-    --------
-    >>> import pandas as pd
-    >>> from skcross.pose._input import with_unit_confidences
-    >>> frame = pd.DataFrame({"neck_x": [1.0, None, 0.0], "neck_y": [2.0, 3.0, 0.0]})
-    >>> filled, added = with_unit_confidences(frame, ["neck_c", "nose_c"])
-    >>> filled["neck_c"].tolist(), added
-    ([1.0, 0.0, 0.0], ['neck_c'])
-    """
-    columns = set(frame.columns)
-    values = {}
-    for name in confidence_columns:
-        keypoint = split_keypoint_column(name)[0]
-        xy_columns = [keypoint_column(keypoint, "x"), keypoint_column(keypoint, "y")]
-        if name in columns or not set(xy_columns) <= columns:
-            continue
-        xy = frame[xy_columns].to_numpy(dtype=np.float64, na_value=np.nan)
-        values[name] = np.where(np.isnan(xy).any(axis=1) | missing_keypoints(xy), 0.0, 1.0)
-    added = list(values)
-    if not added:
-        return frame, added
-    import pandas as pd
-
-    added_frame = pd.DataFrame(values, index=frame.index)
-    return pd.concat([frame, added_frame], axis=1), added
-
-
 def model_input(
-    poses, columns, feature_names, n_features, *, source, model="the model", as_array=False
+    keypoints, table, feature_names, n_features, *, source, model="the model", as_array=False
 ):
-    """``(X, added)``: the columns a fitted model reads, from a pose table in its layout.
+    """``(X, added)``: the columns a fitted model reads, from ``keypoints``
+    (:class:`TableKeypoints` in its layout) and, for others (the box's), ``table``.
 
-    The fitted ``feature_names`` (a DataFrame, index from 0; with ``as_array``
-    a float64 array in their order, as a :class:`CompiledPipeline` reads it),
-    else the layout's ``columns`` (a :class:`~skcross.pose._layouts.LayoutColumns`;
-    with confidences for ``n_features = 3 K``) as a float64 array. ``added``:
-    the confidences the table lacked, filled by :func:`with_unit_confidences`.
-    A missing column is a ValueError naming ``source`` and ``model``.
+    The fitted ``feature_names`` (a DataFrame, index from 0; with ``as_array`` a
+    float64 array in their order, as a :class:`CompiledPipeline` reads it), else the
+    layout's columns (with confidences for ``n_features = 3 K``) as a float64 array.
+    ``added``: the confidences the poses lacked, 1 where the keypoint is present and
+    0 where not, so the missing-keypoint rule reads them as it reads the poses
+    without. A missing column is a ValueError naming ``source`` and ``model``.
     """
+    columns = keypoints.columns
     if feature_names is not None:
         names, needs = list(feature_names), "was trained on"
     else:
@@ -248,17 +184,29 @@ def model_input(
         names = list(columns.xyc if with_confidence else columns.xy)
         shown = ", with confidences" if with_confidence else ""
         needs = f"needs ({n_features} values per pose{shown})"
-    wanted = [c for c in names if split_keypoint_column(c)[1] == "c"]
-    poses, added = with_unit_confidences(poses, wanted)
-    absent = [c for c in names if c not in poses.columns]
+    rows, added, others = np.empty((len(names), len(keypoints.values))), [], {}
+    for row, name in zip(rows, names, strict=True):  # a row per column, as pandas holds them
+        keypoint, channel = split_keypoint_column(name)
+        i = columns.index.get(keypoint)
+        if i is None:  # not a keypoint's column: the box's, say, read from the table
+            others[name] = row
+        elif channel == "c" and not keypoints.has_confidence[i]:
+            added.append(name)
+            row[:] = keypoints.present[:, i]
+        else:
+            row[:] = keypoints.values[:, i, "xyc".index(channel)]
+    absent = [c for c in others if c not in table.columns]
     if absent:
         listed = format_names(absent)
         raise ValueError(f"{source}: lacks the columns {listed} that {model} {needs}.")
+    given = as_float_columns(table, list(others), source)  # the number rule, as by name
+    for name, row in others.items():
+        row[:] = given[name].to_numpy(dtype=np.float64, na_value=np.nan)
     if feature_names is not None and not as_array:
-        return poses.loc[:, names].reset_index(drop=True), added
-    if feature_names is not None:  # the number rule, as reading them by name has it
-        poses = as_float_columns(poses, names, source)
-    return poses[names].to_numpy(dtype=np.float64, na_value=np.nan), added
+        import pandas as pd
+
+        return pd.DataFrame(rows.T, columns=names), added
+    return rows.T, added
 
 
 def check_confidence_width(width, fitted_width, layout):
@@ -592,12 +540,8 @@ def keypoint_xy(X, columns, keypoints=None, *, feature_names=None, min_confidenc
     Parameters
     ----------
     X : DataFrame or ndarray of shape (n_samples, n_columns)
-        A pose table, read by column name (``<kp>_x``, ``<kp>_y`` and, where
-        present, ``<kp>_c``; other columns are not read) and checked: an
-        infinite value in a column read is an error naming its rows, as the
-        estimators' validation has it (a missing keypoint is NaN, or has
-        confidence 0). Or validated float data (after
-        :func:`flatten_pose_array` and scikit-learn validation).
+        A pose table, read and checked by :func:`read_keypoints`. Or validated
+        float data (after :func:`flatten_pose_array` and scikit-learn validation).
     columns : LayoutColumns
         The layout of the poses, resolved (:func:`~skcross.pose._layouts.layout_columns`).
     keypoints : sequence of str, optional
@@ -624,38 +568,103 @@ def keypoint_xy(X, columns, keypoints=None, *, feature_names=None, min_confidenc
     >>> keypoint_xy(table, layout_columns("coco18"), ["neck"]).tolist()
     [[[1.0, 3.0]], [[nan, nan]]]
     """
-    keypoints = columns.layout.keypoints if keypoints is None else keypoints
     if hasattr(X, "columns"):
-        xy_columns, conf_columns = locate_keypoints(columns, keypoints, None, X.columns)
-        X, xy_columns, conf_columns = _table_values(X, xy_columns, conf_columns)
-    else:
-        names = None if feature_names is None else list(feature_names)
-        xy_columns, conf_columns = locate_keypoints(columns, keypoints, X.shape[1], names)
+        return read_keypoints(X, columns, keypoints).found_xy(min_confidence)
+    keypoints = columns.layout.keypoints if keypoints is None else keypoints
+    names = None if feature_names is None else list(feature_names)
+    xy_columns, conf_columns = locate_keypoints(columns, keypoints, X.shape[1], names)
     xy = np.array(X[:, xy_columns], dtype=np.float64)
     conf = None if conf_columns is None else np.where(conf_columns < 0, np.inf, X[:, conf_columns])
     xy[missing_keypoints(xy, conf, min_confidence)] = np.nan
     return xy
 
 
-def _table_values(table, xy_columns, conf_columns):
-    """The columns of ``table`` that the indices point to, as float64 (pd.NA as
-    NaN), and the indices into them; an infinite value is an error."""
-    used = xy_columns.ravel()
-    if conf_columns is not None:
-        used = np.concatenate([used, conf_columns[conf_columns >= 0]])
-    used = np.unique(used)
-    values = table.iloc[:, used].to_numpy(dtype=np.float64, na_value=np.nan)
-    infinite = np.isinf(values)
+@dataclass(frozen=True, eq=False)
+class TableKeypoints:
+    """A pose table's keypoints, read and checked once (:func:`read_keypoints`): what
+    linking, layout conversion, the model's input and the track model's boxes read.
+
+    ``columns``: the layout, resolved; ``values``: ``(n, k, 3)`` float64 ``x, y, c``
+    as given (NaN where missing; ``c`` is ``+inf`` for a keypoint without a
+    confidence, as :func:`missing_keypoints` reads it); ``has_confidence``: ``(k,)``
+    bool; ``names``: the table's columns (an Index, as it spells them; None for an array).
+    """
+
+    columns: object
+    values: np.ndarray
+    has_confidence: np.ndarray
+    names: object = None
+
+    @property
+    def xy(self):
+        """``(n, k, 2)`` coordinates, as given."""
+        return self.values[..., :2]
+
+    @functools.cached_property
+    def present(self):
+        """``(n, k)`` bool: where both coordinates of :meth:`found_xy` are numbers."""
+        return ~np.isnan(self.found_xy()).any(axis=2)
+
+    def boxes(self):
+        """Each pose's ``(xtl, ytl, xbr, ybr)`` around its present keypoints; NaN without."""
+        found = self.present[..., None]
+        low = np.where(found, self.xy, np.inf).min(axis=1)
+        high = np.where(found, self.xy, -np.inf).max(axis=1)
+        boxes = np.concatenate([low, high], axis=1)
+        boxes[~self.present.any(axis=1)] = np.nan
+        return boxes
+
+    def found_xy(self, min_confidence=None):
+        """The coordinates, NaN where a keypoint is missing (:func:`missing_keypoints`)."""
+        xy = self.xy.copy()
+        xy[missing_keypoints(xy, self.values[..., 2], min_confidence)] = np.nan
+        return xy
+
+
+def read_keypoints(table, columns, keypoints=None, *, source="The pose table"):
+    """The :class:`TableKeypoints` of ``keypoints`` (default: all) of a pose table of
+    layout ``columns`` (resolved, :func:`~skcross.pose._layouts.layout_columns`), read by
+    column name (``<kp>_x``, ``<kp>_y``, ``<kp>_c`` where present) as float64 (None, NaN
+    and ``pd.NA`` are missing). An absent ``x`` or ``y`` column, a value that is not a
+    number (:func:`check_numbers`, naming ``source``) or an infinite value is an error
+    naming its columns and rows (a missing keypoint is NaN, or has confidence 0).
+
+    Examples
+    --------
+    >>> import pandas as pd
+    >>> from skcross.pose._input import read_keypoints
+    >>> from skcross.pose._layouts import layout_columns
+    >>> table = pd.DataFrame({"neck_x": [1.0, 0.0], "neck_y": [3.0, 0.0]})
+    >>> read_keypoints(table, layout_columns("coco18"), ["neck"]).present.tolist()
+    [[True], [False]]
+    """
+    keypoints = columns.layout.keypoints if keypoints is None else tuple(keypoints)
+    xy_columns, conf_columns = locate_keypoints(columns, keypoints, None, table.columns)
+    conf_columns = np.full(len(keypoints), -1) if conf_columns is None else conf_columns
+    has_confidence = conf_columns >= 0
+    # every x, every y, then the confidences: (3, k, n) planes as the table's block holds them
+    used = np.concatenate([xy_columns.T.ravel(), conf_columns[has_confidence]])
+    part = table.iloc[:, used]
+    part.attrs = {}  # pandas deep-copies attrs (a reader's list of frames) at every step
+    # a value that is not a number is named by column and rows; numbers (float32, pd.NA
+    # of a nullable column ...) are read as float64, missing values NaN
+    text = [c for c, d in zip(part.columns, part.dtypes, strict=True) if d.kind not in "fiub"]
+    part = as_float_columns(part, text, source)
+    exact = (part.dtypes == np.float64).all()  # then the block itself, not a copy
+    values = part.to_numpy(dtype=np.float64, **({} if exact else {"na_value": np.nan})).T
+    infinite = np.isinf(values).any(axis=1)
     if infinite.any():
-        columns = [table.columns[i] for i in used[infinite.any(axis=0)]]
-        rows = table.index[infinite.any(axis=1)]
+        named = [table.columns[i] for i in np.sort(used[infinite])]
+        rows = np.isinf(values[infinite]).any(axis=0)
         raise ValueError(
-            f"The pose table holds infinite values in the columns {format_names(columns)} "
-            f"at row(s) {format_rows(rows)}; "
+            f"The pose table holds infinite values in the columns {format_names(named)} "
+            f"at row(s) {format_rows(table.index[rows])}; "
             "a missing keypoint is NaN (or has confidence 0)."
         )
-    into = np.full(table.shape[1], -1, dtype=np.int64)
-    into[used] = np.arange(len(used))
-    if conf_columns is not None:
-        conf_columns = np.where(conf_columns < 0, -1, into[conf_columns])
-    return values, into[xy_columns], conf_columns
+    k, n = len(keypoints), len(table)
+    if has_confidence.all():
+        planes = values.reshape(3, k, n)
+    else:
+        planes = np.full((3, k, n), np.inf)
+        planes[:2], planes[2, has_confidence] = values[: 2 * k].reshape(2, k, n), values[2 * k :]
+    return TableKeypoints(columns, planes.transpose(2, 1, 0), has_confidence, table.columns)
