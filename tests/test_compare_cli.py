@@ -77,6 +77,14 @@ def test_a_csv_without_pedestrians_warns_that_folds_are_not_grouped(poses_csv, t
     assert "no pedestrian column 'ped_id'" in capsys.readouterr().err
 
 
+def test_a_named_pedestrian_column_that_is_not_there_is_an_error(poses_csv, capsys):
+    # the default (ped_id) only warns when absent; a column the user names is a typo
+    code = main(["compare", "--data", str(poses_csv), "--group-column", "nope", "--quick"])
+    assert code == 2
+    err = capsys.readouterr().err
+    assert "no column 'nope' (--group-column)" in err and "ped_id" in err
+
+
 def test_a_pose_without_neck_is_named_by_its_table_row(poses_csv, tmp_path, capsys):
     path = tmp_path / "no_neck.csv"
     frame = pd.read_csv(poses_csv)

@@ -92,6 +92,13 @@ def test_switch_probability_reaches_the_filter(sample, model_file, tmp_path, cap
     assert code == 2 and "between 0 and 1" in err
 
 
+def test_a_smoother_without_smooth_is_refused(sample, tmp_path, capsys):
+    out = tmp_path / "x.csv"
+    code, _, err = _run([sample, "--out", out, "--smoother", "track"], capsys)
+    assert code == 2 and "--smoother track chooses the --smooth model: add --smooth." in err
+    assert not out.exists()
+
+
 def test_linker_settings_reach_link_tracks(sample, model_file, tmp_path, capsys):
     out = tmp_path / "linked.csv"
     _ok([sample, "--out", out, "--model", model_file, "--max-distance", "0.05", "--max-gap", "1"],

@@ -65,6 +65,24 @@ def test_trains_the_baselines_with_probabilities(poses_csv, tmp_path, capsys, na
     np.testing.assert_allclose(model.predict_proba(X).sum(axis=1), 1.0)
 
 
+def test_imbalanced_classes_get_a_note_unless_the_model_weighs_them(poses_csv, tmp_path, capsys):
+    table = pd.read_csv(poses_csv)
+    keep = table["label"].eq("C") | (table.groupby("label").cumcount() < 30)
+    data = tmp_path / "skewed.csv"
+    table[keep].to_csv(data, index=False)
+    argv = ["train", "--data", str(data), "--model", "logreg"]
+    assert main([*argv, "--out", str(tmp_path / "a.skcross")]) == 0
+    err = capsys.readouterr().err
+    assert "note: the classes are imbalanced (C " in err
+    assert "--param class_weight=balanced" in err
+    weighed = [*argv, "--param", "class_weight=balanced", "--out", str(tmp_path / "b.skcross")]
+    assert main(weighed) == 0
+    assert "are imbalanced" not in capsys.readouterr().err
+    assert main(["train", "--data", str(poses_csv), "--model", "logreg",
+                 "--out", str(tmp_path / "c.skcross")]) == 0  # fmt: skip
+    assert "are imbalanced" not in capsys.readouterr().err  # the synthetic classes are even
+
+
 def test_synthetic_default_is_the_embedded_set(monkeypatch, tmp_path, capsys):
     small = make_crossing_poses(300, random_state=2)
     monkeypatch.setattr(skcross.datasets, "load_synthetic", lambda: small)

@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import datasets
-from .._classes import check_labels
+from .._classes import check_labels, format_names
 from .._io import read_table
 from ..datasets._pose_table import parse_where
 from ..pose._layouts import available_layouts
@@ -125,8 +125,9 @@ def add_pose_data_arguments(parser, *, split):
     )
     parser.add_argument(
         "--group-column",
-        default="ped_id",
-        help=f"pedestrian column of --data (default ped_id); {split}",
+        default=None,
+        help=f"pedestrian column of --data (default ped_id, where the table has one; a "
+        f"column named here must be there); {split}",
     )
     parser.add_argument(
         "--where",
@@ -306,14 +307,20 @@ def _from_frame(frame, label_column, group_column, layout, where, source, comman
     """Pose columns, labels and pedestrians of a tidy pose table
     (:func:`skcross.datasets.load_pose_table`, with ``--where``; its layout is
     ``X.attrs["layout"]``), printing what was left out."""
-    if group_column not in frame:
+    if group_column is not None and group_column not in frame:  # named: a typo is an error
+        raise CommandError(
+            f"{source}: no column {group_column!r} (--group-column); its columns start "
+            f"{format_names(frame.columns, 8)}."
+        )
+    if group_column is None and "ped_id" not in frame:
         print(
-            f"skcross {command}: warning: {source} has no pedestrian column "
-            f"{group_column!r}; folds are stratified by class only, so one "
-            "pedestrian's poses may sit on both sides (set --group-column).",
+            f"skcross {command}: warning: {source} has no pedestrian column 'ped_id'; folds "
+            "are stratified by class only, so one pedestrian's poses may sit on both sides "
+            "(set --group-column).",
             file=sys.stderr,
         )
-        group_column = None
+    elif group_column is None:
+        group_column = "ped_id"
     X, y, groups = datasets.load_pose_table(
         frame,
         label_column=label_column,

@@ -91,7 +91,7 @@ def register(subparsers):
     parser.add_argument(
         "--smoother",
         choices=("hmm", "track"),
-        default="hmm",
+        default=None,
         help="with --smooth: 'hmm', CrossingStateFilter (default), or 'track', the built-in "
         "track model (TrackStateClassifier: probabilities and box kinematics, learned from "
         "real JAAD tracks: steadier states, slower to answer a change)",
@@ -149,7 +149,7 @@ def run_predict(args):
         image_size=plan["image_size"], save_conf=args.save_conf,
         coordinates=options.coordinates, track_column=plan["track_column"],
         chunk_rows=args.chunk_rows, out_format=args.out_format, smooth=args.smooth,
-        smoother=args.smoother, filter_params=options.filter_params,
+        smoother=args.smoother or "hmm", filter_params=options.filter_params,
         link_params=options.link_params,
         name="the built-in model" if args.model is None else str(args.model),
         plot=args.plot, frames=args.frames, n_jobs=args.n_jobs, scheduler=args.scheduler,
@@ -357,6 +357,8 @@ def check_options(args, fmt):
     if coordinates == "crop-normalized":
         _check_boxes(args.input, fmt)
     filter_params = {}
+    if args.smoother is not None and not args.smooth:
+        raise CommandError(f"--smoother {args.smoother} chooses the --smooth model: add --smooth.")
     if args.switch_probability is not None:
         if not args.smooth:
             raise CommandError("--switch-probability sets the --smooth filter: add --smooth.")

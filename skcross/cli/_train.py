@@ -171,6 +171,24 @@ def format_scores(scores):
     return "\n".join(lines)
 
 
+def imbalance_note(model, y, ratio=2.0):
+    """A hint when ``y``'s classes are imbalanced (the largest ``ratio`` times the
+    smallest or more) and ``model`` does not weigh them: unweighted, a model learns
+    to answer the largest class (on the real JAAD poses, 73 % C)."""
+    import numpy as np
+
+    weights = [v for k, v in model.get_params().items() if k.endswith("class_weight")]
+    classes, counts = np.unique(np.asarray(y, dtype=str), return_counts=True)
+    if not weights or any(w is not None for w in weights) or counts.max() < ratio * counts.min():
+        return None
+    shares = ", ".join(f"{c} {n / counts.sum():.0%}" for c, n in zip(classes, counts, strict=True))
+    return (
+        f"the classes are imbalanced ({shares}) and the model does not weigh them, so it "
+        "leans to the largest; --param class_weight=balanced weighs every class alike "
+        "(as the built-in model's recipe does)."
+    )
+
+
 def run_train(args):
     """Run ``skcross train``; returns the exit code."""
     from ..models._files import save_model
@@ -192,6 +210,9 @@ def run_train(args):
     X, y, groups, description, labels = load_pose_data(args, build, command="train")
     model = built["model"]
     print(f"skcross train: {args.model} on {description}", file=sys.stderr)
+    note = imbalance_note(model, y)
+    if note:
+        print(f"skcross train: note: {note}", file=sys.stderr)
     recipe = {
         "model": args.model,
         "layout": args.layout,
