@@ -458,5 +458,6 @@ def read_table(path, what="data file"):
         if _is_parquet(path):
             return pd.read_parquet(path)
         return pd.read_csv(path)
-    except (UnicodeDecodeError, pd.errors.ParserError, pd.errors.EmptyDataError) as exc:
+    # ValueError: pyarrow's ArrowInvalid (e.g. no Parquet footer) names no file
+    except (UnicodeDecodeError, ValueError) as exc:
         raise ValueError(f"{path}: not a readable {what} ({exc}).") from None

@@ -99,6 +99,13 @@ def test_a_smoother_without_smooth_is_refused(sample, tmp_path, capsys):
     assert not out.exists()
 
 
+def test_a_file_that_is_not_parquet_is_named(tmp_path, capsys):
+    bad = tmp_path / "poses.parquet"
+    bad.write_bytes(b"video,frame\n0001,1\n")  # a CSV under a Parquet name
+    code, _, err = _run([bad, "--out", tmp_path / "x.csv"], capsys)
+    assert code == 2 and f"{bad}: not a readable Parquet file (" in err
+
+
 def test_linker_settings_reach_link_tracks(sample, model_file, tmp_path, capsys):
     out = tmp_path / "linked.csv"
     _ok([sample, "--out", out, "--model", model_file, "--max-distance", "0.05", "--max-gap", "1"],

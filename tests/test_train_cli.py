@@ -83,6 +83,13 @@ def test_imbalanced_classes_get_a_note_unless_the_model_weighs_them(poses_csv, t
     assert "are imbalanced" not in capsys.readouterr().err  # the synthetic classes are even
 
 
+def test_a_data_file_that_is_not_parquet_is_named(tmp_path, capsys):
+    bad = tmp_path / "poses.parquet"
+    bad.write_bytes(b"not parquet")
+    _fails(["--data", str(bad), "--out", str(tmp_path / "m.skcross")], capsys,
+           f"{bad}: not a readable --data file (")  # fmt: skip
+
+
 def test_synthetic_default_is_the_embedded_set(monkeypatch, tmp_path, capsys):
     small = make_crossing_poses(300, random_state=2)
     monkeypatch.setattr(skcross.datasets, "load_synthetic", lambda: small)

@@ -439,9 +439,7 @@ def _table_chunks(path, chunk_rows, id_columns=()):
             except pd.errors.EmptyDataError:
                 raise ValueError(f"{file}: the CSV file is empty.") from None
         elif file.suffix.lower() in (".parquet", ".pq"):
-            import pyarrow.parquet as pq
-
-            parquet = pq.ParquetFile(file)
+            parquet = _parquet_file(file)
             start = 0
             # one reader per row group: a single reader over the whole file keeps
             # memory of every group it has read (peak RSS grew with the file)
@@ -545,9 +543,17 @@ def table_columns(path):
         path = files[0]
     if path.suffix.lower() == ".csv":
         return _csv_header(path)
+    return list(_parquet_file(path).schema_arrow.names)
+
+
+def _parquet_file(path):
+    """A ``pyarrow.parquet.ParquetFile``; a file that is not Parquet is refused by name."""
     import pyarrow.parquet as pq
 
-    return list(pq.read_schema(path).names)
+    try:
+        return pq.ParquetFile(path)
+    except ValueError as error:  # pyarrow's ArrowInvalid (e.g. no footer) names no file
+        raise ValueError(f"{path}: not a readable Parquet file ({error}).") from None
 
 
 def _check_track_ids(chunk, column, file):
