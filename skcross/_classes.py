@@ -20,6 +20,7 @@ __all__ = [
     "check_no_missing",
     "format_names",
     "format_rows",
+    "labelled",
     "labels_of",
 ]
 
@@ -32,6 +33,13 @@ def format_rows(rows, limit=20):
     rows = list(rows)
     more = len(rows) - limit
     return ", ".join(map(str, rows[:limit])) + (f" and {more} more" if more > 0 else "")
+
+
+def labelled(labels):
+    """Which rows of ``labels`` (a Series) have a label: not missing, not empty
+    text (JAAD's mappings leave the rows they do not label empty)."""
+    text = labels.astype(str).str.strip()
+    return (labels.notna() & (text != "")).to_numpy()
 
 
 def labels_of(scores, classes, cause=""):

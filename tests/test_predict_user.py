@@ -324,3 +324,23 @@ def test_crop_normalized_table_with_boxes(jaad_sample_dir, model_file, tmp_path,
     expected, got = pd.read_csv(tmp_path / "p.csv"), pd.read_csv(tmp_path / "c.csv")
     assert (got["state"].fillna("") == expected["state"].fillna("")).all()
     np.testing.assert_allclose(got["p_C"], expected["p_C"], atol=1e-6)
+
+
+def test_the_summary_accuracy_skips_rows_without_a_label():
+    from skcross.deploy._predict_report import RunSummary
+
+    # JAAD's mappings leave the rows they do not label empty: no label, not a wrong answer
+    states, labels = ["C", "C", "NC", "C"], ["C", "", "NC", None]
+    result = pd.DataFrame(
+        {
+            "video": "v",
+            "frame": range(4),
+            "track": 0,
+            "usable": True,
+            "state": states,
+            "label": labels,
+        }
+    )
+    summary = RunSummary()
+    summary.add("v", result)
+    assert "accuracy 1.000 (on 'label')" in summary.line()

@@ -11,7 +11,7 @@ import numpy as np
 import pandas as pd
 from sklearn.utils import Bunch
 
-from .._classes import CLASSES, check_groups, format_names
+from .._classes import CLASSES, check_groups, format_names, labelled
 from .._io import read_table
 from ..pose._input import check_numbers, looks_like_layout
 from ..pose._layouts import available_layouts, keypoint_columns, layout_columns
@@ -87,12 +87,6 @@ def _keep_where(frame, where, report, source):
         report.remove(f"{column} not in {','.join(map(str, values))}", (keep & ~chosen).sum())
         keep &= chosen
     return keep
-
-
-def _labelled(labels):
-    """Rows with a label: not missing, not empty text."""
-    text = labels.astype(str).str.strip()
-    return (labels.notna() & (text != "")).to_numpy()
 
 
 def load_pose_table(
@@ -219,9 +213,9 @@ def load_pose_table(
     columns = [name for name in keypoint_columns(spec, confidence=True) if name in frame]
     report = FilterReport("poses", len(frame))
     keep = _keep_where(frame, dict(where or {}), report, source)
-    labelled = _labelled(frame[label_column])
-    report.remove(f"no label in {label_column!r}", (keep & ~labelled).sum())
-    keep &= labelled
+    is_labelled = labelled(frame[label_column])
+    report.remove(f"no label in {label_column!r}", (keep & ~is_labelled).sum())
+    keep &= is_labelled
     if not keep.any():
         removed = "; ".join(f"{n} removed: {reason}" for reason, n in report.steps)
         raise ValueError(

@@ -10,8 +10,8 @@ import time
 from pathlib import Path
 
 import numpy as np
-import pandas as pd
 
+from .._classes import labelled
 from .._io import output_folder, write_figure
 from ..pose._coordinates import to_pixels
 
@@ -129,8 +129,8 @@ def _ratio(pair):
 
 def _agreement(states, labels):
     """``(right, answered)``: poses with a state and a label, and how many agree."""
+    answered = np.array([isinstance(s, str) for s in states]) & labelled(labels)
     states, labels = states.to_numpy(dtype=object), labels.to_numpy(dtype=object)
-    answered = np.array([isinstance(s, str) for s in states]) & ~pd.isna(labels)
     right = int((states[answered].astype(str) == labels[answered].astype(str)).sum())
     return right, int(answered.sum())
 

@@ -32,6 +32,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .._classes import labelled
+
 __all__ = ["BUILTIN_RECIPE", "build_builtin_model"]
 
 #: Where ``build_builtin`` looks for the real set by default: the shared data
@@ -106,9 +108,8 @@ def read_real_poses(data=None, *, label_column="label_paper"):
             f"the real poses have no label column {label_column!r}; they have "
             f"{list(table.columns)[:12]} ..."
         )
-    labels = table[label_column]
-    labelled = labels.notna() & (labels.astype(str) != "")
-    return table[labelled].reset_index(drop=True), int((~labelled).sum())
+    is_labelled = labelled(table[label_column])
+    return table[is_labelled].reset_index(drop=True), int((~is_labelled).sum())
 
 
 def keypoints_in_layout(table, layout, source=REAL_LAYOUT):
