@@ -110,3 +110,15 @@ def test_frame_image_path_patterns(tmp_path):
     assert frame_image_path(tmp_path, "video_0001", 8).name == "frame_8.jpg"
     assert frame_image_path(tmp_path, "other", 42).name == "42.png"
     assert frame_image_path(tmp_path, "video_0001", 9) is None
+
+
+def test_a_pose_that_is_not_usable_is_drawn_without_a_state():
+    track = _track(smoothed=False).assign(usable=True)
+    track.loc[5, "usable"] = False  # the model's answer is there, not to be trusted
+    ax = plot_track_states(track)
+    white = [p for p in ax.patches if p.get_facecolor()[:3] == (1.0, 1.0, 1.0)]
+    assert len(white) == 2  # row 3 has no state, row 5 is not usable
+    gaps = [np.isnan(line.get_ydata()).sum() for line in ax.lines if len(line.get_xdata()) == 20]
+    assert gaps == [2, 2, 2]
+    summary = plot_state_summary(track)
+    assert [t.get_text() for t in summary.get_legend().get_texts()][-1] == "no state"

@@ -4,7 +4,7 @@ summary. What ``skcross predict --plot`` draws.
 
 Every figure is a :class:`matplotlib.figure.Figure` (no pyplot, no global
 state), in the colours of :func:`~skcross.metrics.state_colors`; a pose with
-no state (not usable) is drawn grey.
+no state, or not usable, is drawn white or grey.
 """
 
 import re
@@ -136,6 +136,15 @@ def plot_skeleton(poses, layout, *, states=None, image=None, ax=None, linewidth=
     return ax
 
 
+def _per_pose_states(result):
+    """The per-pose states of ``result``, None where the pose is not usable (its
+    answer is the model's, not to be trusted) when the rows say so."""
+    states = result["state"].tolist()
+    if "usable" not in result.columns:
+        return states
+    return [s if ok else None for s, ok in zip(states, result["usable"].tolist(), strict=True)]
+
+
 def _strip(ax, frames, states, row, colors):
     """One row of cells, a cell per frame coloured by its state (white: no state)."""
     fill = [colors.get(s, NO_STATE_COLOR) if isinstance(s, str) else "white" for s in states]
@@ -150,14 +159,16 @@ def plot_track_states(result, *, labels=None, ax=None):
     columns) and smoothed (thick lines; ``p_<state>_smoothed``, from
     ``skcross predict --smooth``); below, a strip per kind of answer with a
     cell per frame in the state's colour: the labels (when given), the
-    per-pose states and the smoothed ones. A pose with no state (not usable)
-    leaves a white cell and a gap in the lines.
+    per-pose states and the smoothed ones. A pose with no state, or not
+    usable (``usable`` False: the model's answer is not to be trusted), leaves
+    a white cell in the per-pose strip and a gap in its lines; the smoothed
+    strip shows the track's belief, carried over such frames.
 
     Parameters
     ----------
     result : DataFrame
         The rows of one track from :func:`skcross.deploy` output (``skcross
-        predict``): ``frame``, ``state``, ``p_*`` and optionally
+        predict``): ``frame``, ``state``, ``p_*`` and optionally ``usable``,
         ``state_smoothed``, ``p_*_smoothed``.
     labels : str or array-like, optional
         The true states: a column of ``result``, or one per row.
@@ -193,10 +204,11 @@ def plot_track_states(result, *, labels=None, ax=None):
     states = [c for c in CLASSES if c in states] + [c for c in states if c not in CLASSES]
     ax = _new_axes(ax, (8, 3.5))
     colors = _colors([*states, *result["state"].tolist(), *(labels or [])])
+    trusted = result["usable"].to_numpy(dtype=bool) if "usable" in result.columns else None
     rows = []
     if labels is not None:
         rows.append(("label", labels))
-    rows.append(("state", result["state"].tolist()))
+    rows.append(("state", _per_pose_states(result)))
     if "state_smoothed" in result.columns:
         rows.append(("smoothed", result["state_smoothed"].tolist()))
     rows = rows[::-1]  # the first on top
@@ -207,6 +219,8 @@ def plot_track_states(result, *, labels=None, ax=None):
     for state in states:
         color = colors.get(state, NO_STATE_COLOR)
         p = result[f"p_{state}"].to_numpy(dtype=float, na_value=np.nan)
+        if trusted is not None:
+            p = np.where(trusted, p, np.nan)
         ax.plot(
             frames, base + height * p, "o-", color=color, linewidth=0.8, markersize=2, alpha=0.7
         )
@@ -390,7 +404,8 @@ def plot_state_summary(results, *, ax=None, max_tracks=40):
     ----------
     results : DataFrame or list of DataFrame
         ``skcross predict`` output (``video``, ``track``, ``state`` and
-        optionally ``state_smoothed``, which is shown when present).
+        optionally ``usable`` (a pose not usable counts as no state) and
+        ``state_smoothed``, which is shown when present).
     %(ax)s
     max_tracks : int, default=40
         Draw the longest tracks, at most this many (the title says how many
@@ -410,9 +425,10 @@ def plot_state_summary(results, *, ax=None, max_tracks=40):
     import pandas as pd
 
     table = pd.concat(results, ignore_index=True) if isinstance(results, list) else results
-    column = "state_smoothed" if "state_smoothed" in table.columns else "state"
+    smoothed = "state_smoothed" in table.columns
+    states = table["state_smoothed"].tolist() if smoothed else _per_pose_states(table)
     keys = table["video"].astype(str) + " / " + table["track"].astype(str)
-    state = table[column].where(table[column].map(lambda s: isinstance(s, str)), "no state")
+    state = pd.Series([s if isinstance(s, str) else "no state" for s in states], index=table.index)
     counts = pd.crosstab(keys, state)
     order = counts.sum(axis=1).sort_values(ascending=False, kind="stable").index[:max_tracks]
     counts = counts.loc[order]
@@ -435,7 +451,7 @@ def plot_state_summary(results, *, ax=None, max_tracks=40):
     )
     ax.invert_yaxis()
     ax.set_xlim(0, 1)
-    ax.set_xlabel(f"share of the track's poses ({'smoothed ' if column != 'state' else ''}state)")
+    ax.set_xlabel(f"share of the track's poses ({'smoothed ' if smoothed else ''}state)")
     n_all = keys.nunique()
     shown = f"{len(shares)} of {n_all} tracks" if n_all > len(shares) else f"{n_all} tracks"
     ax.set_title(f"{len(table):,} poses, {shown}")
