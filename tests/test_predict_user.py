@@ -344,3 +344,13 @@ def test_the_summary_accuracy_skips_rows_without_a_label():
     summary = RunSummary()
     summary.add("v", result)
     assert "accuracy 1.000 (on 'label')" in summary.line()
+
+
+def test_normalized_coordinates_with_the_compiled_predictor_say_which_model_to_load():
+    from skcross import load_model
+    from skcross.deploy._predict_report import declare_coordinates
+
+    with pytest.raises(ValueError, match=r"load_model\(kind='pipeline'\).*CompiledPipeline"):
+        declare_coordinates(load_model(), "normalized")
+    pipeline = declare_coordinates(load_model(kind="pipeline"), "normalized")
+    assert pipeline.get_params()["select__coordinates"] == "normalized"

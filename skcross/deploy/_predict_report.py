@@ -50,8 +50,11 @@ def declare_coordinates(model, coordinates):
         return model
     if not hasattr(model, "set_params") or "select" not in getattr(model, "named_steps", {}):
         raise ValueError(
-            "--coordinates normalized needs a model pipeline whose selector can be told "
-            "(select__coordinates); bring the poses to pixels instead."
+            "coordinates='normalized' needs the model's scikit-learn pipeline, whose "
+            "selector reads 0..1 coordinates as they are (select__coordinates): "
+            "load_model(kind='pipeline'), as skcross predict --coordinates normalized "
+            f"does; {type(model).__name__} reads pixels (skcross.to_pixels brings the "
+            "poses to them)."
         )
     return model.set_params(select__coordinates="normalized")
 
