@@ -354,3 +354,20 @@ def test_normalized_coordinates_with_the_compiled_predictor_say_which_model_to_l
         declare_coordinates(load_model(), "normalized")
     pipeline = declare_coordinates(load_model(kind="pipeline"), "normalized")
     assert pipeline.get_params()["select__coordinates"] == "normalized"
+
+
+def test_ctrl_c_while_plotting_keeps_the_previous_output(sample, model_file, tmp_path, monkeypatch):
+    from skcross import load_model, predict_to_file
+    from skcross.deploy import _predict_to_file
+
+    out = tmp_path / "states.csv"
+    out.write_text("the previous run's output\n")
+
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(_predict_to_file, "write_plots", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        predict_to_file(sample, out, load_model(model_file), plot=tmp_path / "plots", verbose=0)
+    assert out.read_text() == "the previous run's output\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["states.csv"]  # nothing half-written

@@ -166,9 +166,9 @@ def predict_to_file(
                 if message not in shown and not (level == "note" and verbose < 1):
                     shown.add(message)
                     progress.note(f"skcross predict: {level}: {message}")
-    progress.close()
-    if plot is not None:
-        write_plots(summary, videos(), predictor.layout, plot, frames)
+        progress.close()
+        if plot is not None:  # before the output is renamed: an interrupt keeps the old one
+            write_plots(summary, videos(), predictor.layout, plot, frames)
     summary.format = format
     summary.compiled, summary.layout = predictor.compiled, predictor.layout
     return summary
