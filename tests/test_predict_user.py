@@ -92,6 +92,20 @@ def test_switch_probability_reaches_the_filter(sample, model_file, tmp_path, cap
     assert code == 2 and "between 0 and 1" in err
 
 
+def test_a_smoother_without_smooth_is_refused(sample, tmp_path, capsys):
+    out = tmp_path / "x.csv"
+    code, _, err = _run([sample, "--out", out, "--smoother", "track"], capsys)
+    assert code == 2 and "--smoother track chooses the --smooth model: add --smooth." in err
+    assert not out.exists()
+
+
+def test_a_file_that_is_not_parquet_is_named(tmp_path, capsys):
+    bad = tmp_path / "poses.parquet"
+    bad.write_bytes(b"video,frame\n0001,1\n")  # a CSV under a Parquet name
+    code, _, err = _run([bad, "--out", tmp_path / "x.csv"], capsys)
+    assert code == 2 and f"{bad}: not a readable Parquet file (" in err
+
+
 def test_linker_settings_reach_link_tracks(sample, model_file, tmp_path, capsys):
     out = tmp_path / "linked.csv"
     _ok([sample, "--out", out, "--model", model_file, "--max-distance", "0.05", "--max-gap", "1"],
@@ -310,3 +324,50 @@ def test_crop_normalized_table_with_boxes(jaad_sample_dir, model_file, tmp_path,
     expected, got = pd.read_csv(tmp_path / "p.csv"), pd.read_csv(tmp_path / "c.csv")
     assert (got["state"].fillna("") == expected["state"].fillna("")).all()
     np.testing.assert_allclose(got["p_C"], expected["p_C"], atol=1e-6)
+
+
+def test_the_summary_accuracy_skips_rows_without_a_label():
+    from skcross.deploy._predict_report import RunSummary
+
+    # JAAD's mappings leave the rows they do not label empty: no label, not a wrong answer
+    states, labels = ["C", "C", "NC", "C"], ["C", "", "NC", None]
+    result = pd.DataFrame(
+        {
+            "video": "v",
+            "frame": range(4),
+            "track": 0,
+            "usable": True,
+            "state": states,
+            "label": labels,
+        }
+    )
+    summary = RunSummary()
+    summary.add("v", result)
+    assert "accuracy 1.000 (on 'label')" in summary.line()
+
+
+def test_normalized_coordinates_with_the_compiled_predictor_say_which_model_to_load():
+    from skcross import load_model
+    from skcross.deploy._predict_report import declare_coordinates
+
+    with pytest.raises(ValueError, match=r"load_model\(kind='pipeline'\).*CompiledPipeline"):
+        declare_coordinates(load_model(), "normalized")
+    pipeline = declare_coordinates(load_model(kind="pipeline"), "normalized")
+    assert pipeline.get_params()["select__coordinates"] == "normalized"
+
+
+def test_ctrl_c_while_plotting_keeps_the_previous_output(sample, model_file, tmp_path, monkeypatch):
+    from skcross import load_model, predict_to_file
+    from skcross.deploy import _predict_to_file
+
+    out = tmp_path / "states.csv"
+    out.write_text("the previous run's output\n")
+
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(_predict_to_file, "write_plots", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        predict_to_file(sample, out, load_model(model_file), plot=tmp_path / "plots", verbose=0)
+    assert out.read_text() == "the previous run's output\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["states.csv"]  # nothing half-written

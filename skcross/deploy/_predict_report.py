@@ -10,8 +10,8 @@ import time
 from pathlib import Path
 
 import numpy as np
-import pandas as pd
 
+from .._classes import labelled
 from .._io import output_folder, write_figure
 from ..pose._coordinates import to_pixels
 
@@ -50,8 +50,11 @@ def declare_coordinates(model, coordinates):
         return model
     if not hasattr(model, "set_params") or "select" not in getattr(model, "named_steps", {}):
         raise ValueError(
-            "--coordinates normalized needs a model pipeline whose selector can be told "
-            "(select__coordinates); bring the poses to pixels instead."
+            "coordinates='normalized' needs the model's scikit-learn pipeline, whose "
+            "selector reads 0..1 coordinates as they are (select__coordinates): "
+            "load_model(kind='pipeline'), as skcross predict --coordinates normalized "
+            f"does; {type(model).__name__} reads pixels (skcross.to_pixels brings the "
+            "poses to them)."
         )
     return model.set_params(select__coordinates="normalized")
 
@@ -129,8 +132,8 @@ def _ratio(pair):
 
 def _agreement(states, labels):
     """``(right, answered)``: poses with a state and a label, and how many agree."""
+    answered = np.array([isinstance(s, str) for s in states]) & labelled(labels)
     states, labels = states.to_numpy(dtype=object), labels.to_numpy(dtype=object)
-    answered = np.array([isinstance(s, str) for s in states]) & ~pd.isna(labels)
     right = int((states[answered].astype(str) == labels[answered].astype(str)).sum())
     return right, int(answered.sum())
 
