@@ -331,10 +331,15 @@ def test_csv_missing_keypoint_columns(tmp_path, save, capsys):
 def test_model_of_another_layout(tmp_path, save, capsys):
     body25 = save(_fit("body25"), "body25.skops")
     out = tmp_path / "states.parquet"
-    # COCO-18 poses have no feet: they cannot become BODY_25 poses
-    _fails([DATA / "openpose_coco18", "--out", out, "--model", body25], capsys,
-           DATA / "openpose_coco18", "'coco18'", "'body25'")  # fmt: skip
-    assert not out.exists() and _leftovers(tmp_path) == []
+    # COCO-18 poses have no feet, which a BODY_25 model does not read: missing there
+    assert main(["predict", str(DATA / "openpose_coco18"), "--out", str(out), "--model",
+                 str(body25), "--quiet"]) == 0  # fmt: skip
+    coco18 = save(_fit("coco18"), "coco18.skops")
+    same = tmp_path / "same.parquet"
+    assert main(["predict", str(DATA / "openpose_coco18"), "--out", str(same), "--model",
+                 str(coco18), "--quiet"]) == 0  # fmt: skip
+    # the same stable keypoints reach both models: the same poses are usable
+    assert pd.read_parquet(out)["usable"].tolist() == pd.read_parquet(same)["usable"].tolist()
 
 
 def test_model_file_errors(tmp_path, save, capsys):

@@ -371,3 +371,29 @@ def test_ctrl_c_while_plotting_keeps_the_previous_output(sample, model_file, tmp
         predict_to_file(sample, out, load_model(model_file), plot=tmp_path / "plots", verbose=0)
     assert out.read_text() == "the previous run's output\n"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["states.csv"]  # nothing half-written
+
+
+def test_a_model_of_a_richer_layout_reads_poses_that_lack_only_what_it_does_not_read(
+    sample, jaad_alphapose_path, tmp_path, capsys
+):
+    # trained on Halpe-26 (the JAAD AlphaPose set): BODY_25 has no Halpe 'head' or small
+    # toes, which the model does not read, and every stable keypoint
+    from skcross.datasets import load_pose_table
+    from skcross.models import make_trainable_model
+
+    X, y, _ = load_pose_table(jaad_alphapose_path, label_column="label_paper")
+    model = make_trainable_model("logreg", X.attrs["layout"]).fit(X, y)
+    path = tmp_path / "halpe.skcross"
+    skcross.save_model(model, path)
+    out = tmp_path / "op.csv"
+    code, _, err = _run([sample, "--out", out, "--model", path, "--quiet"], capsys)
+    assert code == 0, err
+    table = pd.read_csv(out)
+    assert table["usable"].mean() > 0.5 and set(table["state"]) <= {"C", "NC", "LONG"}
+    # a keypoint the model does read cannot be made up: still refused, naming it
+    from skcross.pose._convert import in_model_layout
+    from skcross.pose._layouts import layout_columns
+
+    coco17, halpe26 = layout_columns("coco17"), layout_columns("halpe26")
+    with pytest.raises(ValueError, match="cannot be brought to the 'halpe26' layout"):
+        in_model_layout(np.zeros((1, 34)), coco17, halpe26, source="x", needed={"l_big_toe"})

@@ -84,9 +84,10 @@ def convert_layout(X, source, target):
     return _converted(X, layout_columns(source), layout_columns(target))
 
 
-def _converted(X, resolved, made_columns):
+def _converted(X, resolved, made_columns, needed=None):
     """:func:`convert_layout` from and to the layouts resolved (:class:`LayoutColumns`);
-    :class:`TableKeypoints` come back as such."""
+    :class:`TableKeypoints` come back as such. With ``needed`` (target keypoint names),
+    a target keypoint outside it that cannot be made is missing instead of an error."""
     keypoints = _keypoints(X, resolved)
     source, target = resolved.layout, made_columns.layout
     cube, has_conf = keypoints.values, keypoints.has_confidence  # has_conf: (K,) bool
@@ -102,6 +103,8 @@ def _converted(X, resolved, made_columns):
         for kp in target.keypoints
         if kp not in present and not set(derived.get(kp, ("?",))) <= set(present)
     ]
+    unread = set() if needed is None else set(cannot) - set(needed)
+    cannot = [kp for kp in cannot if kp not in unread]
     if cannot:
         raise ValueError(
             f"Cannot convert layout {source.name!r} to {target.name!r}: "
@@ -110,6 +113,10 @@ def _converted(X, resolved, made_columns):
     out = np.empty((cube.shape[0], target.n_keypoints, 3))
     known = np.empty(target.n_keypoints, dtype=bool)  # has a confidence
     for j, kp in enumerate(target.keypoints):
+        if kp in unread:  # the model does not read it: missing (NaN, confidence 0)
+            out[:, j] = (np.nan, np.nan, 0.0)
+            known[j] = has_conf.any()
+            continue
         if kp in present:
             out[:, j] = cube[:, present[kp]]
             known[j] = has_conf[present[kp]]
@@ -156,11 +163,13 @@ def _converted(X, resolved, made_columns):
     return result
 
 
-def in_model_layout(X, layout, model_layout, *, source, model="the model"):
+def in_model_layout(X, layout, model_layout, *, source, model="the model", needed=None):
     """``X`` (poses of ``layout``: an array, a DataFrame or :class:`TableKeypoints`) in
     ``model_layout``, the layout the model was trained on (both resolved,
     :func:`~skcross.pose._layouts.layout_columns`): as it is when the two are the same,
-    else by :func:`convert_layout`, as the same kind.
+    else by :func:`convert_layout`, as the same kind. ``needed``: the keypoints the
+    model reads; the others that ``layout`` cannot give are missing, not an error
+    (a BODY_25 pose has no Halpe-26 ``head``, which no skcross model reads).
 
     A conversion that cannot be made raises a ``ValueError`` that names ``source``
     (the input, e.g. a file name) and ``model`` (e.g. the model file's name).
@@ -181,7 +190,7 @@ def in_model_layout(X, layout, model_layout, *, source, model="the model"):
     if layout.layout == model_layout.layout:
         return X
     try:
-        return _converted(X, layout, model_layout)
+        return _converted(X, layout, model_layout, needed)
     except ValueError as error:
         raise ValueError(
             f"{source}: its {layout.layout.name} poses cannot be brought to the "
