@@ -377,7 +377,7 @@ def test_a_model_of_a_richer_layout_reads_poses_that_lack_only_what_it_does_not_
     sample, jaad_alphapose_path, tmp_path, capsys
 ):
     # trained on Halpe-26 (the JAAD AlphaPose set): BODY_25 has no Halpe 'head' or small
-    # toes, which the model does not read, and every stable keypoint
+    # toes, which the model does not read, and every stable keypoint (as every layout has)
     from skcross.datasets import load_pose_table
     from skcross.models import make_trainable_model
 
@@ -390,10 +390,3 @@ def test_a_model_of_a_richer_layout_reads_poses_that_lack_only_what_it_does_not_
     assert code == 0, err
     table = pd.read_csv(out)
     assert table["usable"].mean() > 0.5 and set(table["state"]) <= {"C", "NC", "LONG"}
-    # a keypoint the model does read cannot be made up: still refused, naming it
-    from skcross.pose._convert import in_model_layout
-    from skcross.pose._layouts import layout_columns
-
-    coco17, halpe26 = layout_columns("coco17"), layout_columns("halpe26")
-    with pytest.raises(ValueError, match="cannot be brought to the 'halpe26' layout"):
-        in_model_layout(np.zeros((1, 34)), coco17, halpe26, source="x", needed={"l_big_toe"})

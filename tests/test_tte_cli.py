@@ -146,14 +146,9 @@ def test_cli_brings_the_poses_to_the_models_layout_as_predict_does(body25_model,
     make_crossing_sequences(5, layout="halpe26", random_state=1).to_csv(halpe, index=False)
     assert main([*argv, "--data", str(halpe), "--out", str(tmp_path / "b")]) == 0
     assert "converted the halpe26 poses to the model's body25 layout" in capsys.readouterr().err
-    # COCO-18 has no feet: one line saying what to do
-    assert main([*argv, "--layout", "coco18", "--out", str(tmp_path / "c")]) == 2
-    err = capsys.readouterr().err.strip().splitlines()[-1]
-    assert err.startswith("skcross tte: error: the synthetic coco18 sequences: its coco18 poses")
-    # predict's wording, naming the model file, and what to do about the synthetic sequences
-    assert f"'body25' layout {body25_model} was trained on" in err
-    assert "(a model trained on coco18 poses takes them as they are)" in err
-    assert "or drop --layout coco18" in err
+    # COCO-18 has no feet, which the model does not read: converted too, as predict does
+    assert main([*argv, "--layout", "coco18", "--out", str(tmp_path / "c")]) == 0
+    assert "converted the coco18 poses to the model's body25 layout" in capsys.readouterr().err
 
 
 def test_cli_layout_is_one_of_the_known_layouts(tmp_path, capsys):

@@ -97,8 +97,6 @@ class VideoPredictor:
         self.name = name
         self._resolved = layout_columns(layout)
         self.layout = self._resolved.layout.name
-        # what the selector reads: another layout's poses need to give only these
-        self._reads = {kp for _, names in self._resolved.layout.stable_sources() for kp in names}
         self.classes = np.asarray(model.classes_)
         self.smooth = smooth
         self.track_column = track_column
@@ -195,7 +193,7 @@ class VideoPredictor:
         usable, proba = np.zeros(n, dtype=bool), np.full((n, len(self.classes)), np.nan)
         if n:  # a video whose frames show nobody still gives its (empty) table
             poses = in_model_layout(keypoints, resolved, self._resolved, source=source,
-                                    model=self.name, needed=self._reads)  # fmt: skip
+                                    model=self.name)  # fmt: skip
             names, width = getattr(self.model, "feature_names_in_", None), self.model.n_features_in_
             X, added = model_input(poses, table, names, width, source=source, model=self.name,
                                    as_array=self.compiled)  # fmt: skip

@@ -163,13 +163,13 @@ def _converted(X, resolved, made_columns, needed=None):
     return result
 
 
-def in_model_layout(X, layout, model_layout, *, source, model="the model", needed=None):
+def in_model_layout(X, layout, model_layout, *, source, model="the model"):
     """``X`` (poses of ``layout``: an array, a DataFrame or :class:`TableKeypoints`) in
     ``model_layout``, the layout the model was trained on (both resolved,
     :func:`~skcross.pose._layouts.layout_columns`): as it is when the two are the same,
-    else by :func:`convert_layout`, as the same kind. ``needed``: the keypoints the
-    model reads; the others that ``layout`` cannot give are missing, not an error
-    (a BODY_25 pose has no Halpe-26 ``head``, which no skcross model reads).
+    else by :func:`convert_layout`, as the same kind. ``layout`` need only give what a
+    skcross model reads, the stable keypoints (:meth:`KeypointLayout.stable_sources`);
+    the others it cannot give are missing (a BODY_25 pose has no Halpe-26 ``head``).
 
     A conversion that cannot be made raises a ``ValueError`` that names ``source``
     (the input, e.g. a file name) and ``model`` (e.g. the model file's name).
@@ -190,7 +190,8 @@ def in_model_layout(X, layout, model_layout, *, source, model="the model", neede
     if layout.layout == model_layout.layout:
         return X
     try:
-        return _converted(X, layout, model_layout, needed)
+        reads = {kp for _, names in model_layout.layout.stable_sources() for kp in names}
+        return _converted(X, layout, model_layout, needed=reads)
     except ValueError as error:
         raise ValueError(
             f"{source}: its {layout.layout.name} poses cannot be brought to the "
