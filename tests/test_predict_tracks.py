@@ -179,13 +179,29 @@ def test_track_column_errors(jaad_table, jaad_sample_dir, tmp_path, capsys):
     out = tmp_path / "s.csv"
     assert main(["predict", str(jaad_table), "--out", str(out), "--track-column", "pid"]) == 2
     err = capsys.readouterr().err
-    assert "jaad.csv: no column 'pid' for --track-column; its columns are video, ped_id" in err
+    assert "jaad.csv: no column 'pid' for the track ids (--track-column); its columns are" in err
     openpose = str(jaad_sample_dir / "openpose")
     assert main(["predict", openpose, "--out", str(out), "--track-column", "ped_id"]) == 2
-    assert "--track-column ped_id names a column of a tidy table; openpose input has none" in (
-        capsys.readouterr().err
-    )
+    err = capsys.readouterr().err
+    assert "'ped_id' (--track-column) names a column of a tidy table; openpose input has" in err
     assert not out.exists()
+    # the Python API takes the same rule: a typo is refused, not silently linked
+    from skcross import load_model, predict_to_file
+
+    with pytest.raises(ValueError, match="no column 'pid' for the track ids"):
+        predict_to_file(jaad_table, out, load_model(), track_column="pid", verbose=0)
+    assert not out.exists()
+
+
+def test_the_api_takes_ped_id_as_the_tracks_as_the_command_line_does(jaad_table, tmp_path, capsys):
+    from skcross import load_model, predict_to_file
+
+    api, cli = tmp_path / "api.csv", tmp_path / "cli.csv"
+    predict_to_file(jaad_table, api, load_model(), verbose=1)
+    assert "the pedestrian ids of its 'ped_id' column are the tracks" in capsys.readouterr().err
+    assert main(["predict", str(jaad_table), "--out", str(cli), "--quiet"]) == 0
+    pd.testing.assert_frame_equal(pd.read_csv(api), pd.read_csv(cli))
+    assert pd.read_csv(api)["track"].tolist() == pd.read_csv(jaad_table)["ped_id"].tolist()
 
 
 def test_track_column_none_ignores_the_estimators_tracker_ids(tmp_path):

@@ -15,7 +15,6 @@ error or Ctrl-C leaves nothing behind.
 
 import argparse
 import re
-import sys
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -217,43 +216,17 @@ def _check(args):
                 "--scheduler needs dask.distributed (pip install 'skcross[dask]')."
             ) from None
     check_model_path(args.model)
-    track_column = _track_column(args, fmt, source)
+    track_column = _track_column(args)
     return {"format": fmt, "image_size": image_size, "track_column": track_column,
             "options": options}  # fmt: skip
 
 
-def _track_column(args, fmt, source):
-    """The input's column of track ids (None: link the detections), from
-    ``--track-column`` or, by default, ``track``, else ``ped_id`` (said in a line)."""
+def _track_column(args):
+    """``--track-column``: a column name, None (``none``: link the detections) or
+    predict_to_file's ``"auto"`` (``track``, else ``ped_id``), which checks it."""
     if args.track_column is not None and args.track_column.lower() == "none":
         return None
-    if fmt != "table":
-        if args.track_column is not None:
-            raise CommandError(
-                f"--track-column {args.track_column} names a column of a tidy table; {fmt} "
-                "input has none (its tracks are the estimator's tracker ids, or linked): "
-                "drop it, or give --track-column none to link the detections."
-            )
-        return "track"
-    columns = table_columns(source)
-    if args.track_column is not None:
-        if args.track_column not in columns:
-            shown = ", ".join(columns[:12]) + (" ..." if len(columns) > 12 else "")
-            raise CommandError(
-                f"{source}: no column {args.track_column!r} for --track-column; its columns "
-                f"are {shown}."
-            )
-        return args.track_column
-    if "track" not in columns and "ped_id" in columns:
-        if not args.quiet:
-            print(
-                f"skcross predict: {source} has no 'track' column; the pedestrian ids of its "
-                "'ped_id' column are the tracks (--track-column none links the detections "
-                "instead).",
-                file=sys.stderr,
-            )
-        return "ped_id"
-    return "track"
+    return args.track_column or "auto"
 
 
 def _image_size(text):

@@ -14,12 +14,12 @@ from pandas.api.types import is_float_dtype, is_integer_dtype
 
 from .._io import atomic_output, output_folder
 from .._parallel import capped_n_jobs
-from ..datasets._formats import ID_COLUMNS, detect_pose_format, iter_pose_videos
+from ..datasets._formats import ID_COLUMNS, detect_pose_format, iter_pose_videos, table_columns
 from ..datasets._mmpose import BOX_COLUMNS
 from ._predict import InputNote, VideoPredictor
 from ._predict_report import RunSummary, declare_coordinates, in_pixels, output_name, write_plots
 
-__all__ = ["output_kind", "predict_to_file"]
+__all__ = ["output_kind", "predict_to_file", "resolve_track_column"]
 
 _SUFFIXES = {".csv": "csv", ".parquet": "parquet", ".pq": "parquet"}
 # output columns of identifiers: integers or text, as the input has them
@@ -39,7 +39,7 @@ def predict_to_file(
     image_size=None,
     save_conf=None,
     coordinates="pixels",
-    track_column="track",
+    track_column="auto",
     chunk_rows=50_000,
     out_format=None,
     smooth=False,
@@ -83,8 +83,11 @@ def predict_to_file(
         Whether ultralytics lines end with the box confidence (default: detected).
     coordinates : str, default="pixels"
         Unit of the input's keypoints (:func:`skcross.to_pixels`).
-    track_column : str or None, default="track"
-        A tidy table's column of track ids; None: :func:`~skcross.tracking.link_tracks`.
+    track_column : str or None, default="auto"
+        A tidy table's column of track ids (one that is not there is an error);
+        None: :func:`~skcross.tracking.link_tracks`. ``"auto"``: the table's
+        ``track`` column, else its ``ped_id`` (said in a note), else linked; the
+        estimator's tracker ids for other formats, else linked.
     chunk_rows : int, default=50_000
         Rows read at a time from a tidy table.
     out_format : {"parquet", "csv"}, optional
@@ -134,6 +137,9 @@ def predict_to_file(
     source, out = Path(source), Path(out)
     format = format or detect_pose_format(source)
     kind = output_kind(out)
+    track_column, note = resolve_track_column(track_column, source, format)
+    if note and verbose >= 1:
+        print(f"skcross predict: {note}", file=sys.stderr)
     id_columns = tuple(dict.fromkeys([*ID_COLUMNS, *([track_column] if track_column else [])]))
 
     def videos(first_loaded=False):
@@ -172,6 +178,38 @@ def predict_to_file(
     summary.format = format
     summary.compiled, summary.layout = predictor.compiled, predictor.layout
     return summary
+
+
+def resolve_track_column(track_column, source, format):
+    """``(column, note)``: the input's column of track ids (None: link the
+    detections) for :func:`predict_to_file`'s ``track_column``, and a note to print
+    when ``"auto"`` takes a table's ``ped_id``."""
+    if track_column is None:
+        return None, None
+    if format != "table":
+        if track_column not in ("auto", "track"):
+            raise ValueError(
+                f"the track column {track_column!r} (--track-column) names a column of a "
+                f"tidy table; {format} input has none (its tracks are the estimator's "
+                "tracker ids, or linked): drop it, or link the detections (track_column=None, "
+                "--track-column none)."
+            )
+        return "track", None
+    columns = table_columns(source)
+    if track_column != "auto":
+        if track_column not in columns:
+            shown = ", ".join(columns[:12]) + (" ..." if len(columns) > 12 else "")
+            raise ValueError(
+                f"{source}: no column {track_column!r} for the track ids (--track-column); "
+                f"its columns are {shown}."
+            )
+        return track_column, None
+    if "track" not in columns and "ped_id" in columns:
+        return "ped_id", (
+            f"{source} has no 'track' column; the pedestrian ids of its 'ped_id' column are "
+            "the tracks (track_column=None, --track-column none, links the detections instead)."
+        )
+    return "track", None
 
 
 def output_kind(out):
