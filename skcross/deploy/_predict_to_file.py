@@ -19,7 +19,7 @@ from ..datasets._mmpose import BOX_COLUMNS
 from ._predict import InputNote, VideoPredictor
 from ._predict_report import RunSummary, declare_coordinates, in_pixels, output_name, write_plots
 
-__all__ = ["output_kind", "predict_to_file", "resolve_track_column"]
+__all__ = ["output_kind", "predict_to_file"]
 
 _SUFFIXES = {".csv": "csv", ".parquet": "parquet", ".pq": "parquet"}
 # output columns of identifiers: integers or text, as the input has them
