@@ -182,10 +182,9 @@ def in_model_layout(X, layout, model_layout, *, source, model="the model"):
     >>> coco18, body25 = layout_columns("coco18"), layout_columns("body25")
     >>> in_model_layout(np.zeros((1, 36)), coco18, coco18, source="poses.csv").shape
     (1, 36)
-    >>> in_model_layout(np.zeros((1, 36)), coco18, body25, source="poses.csv")
-    Traceback (most recent call last):
-    ...
-    ValueError: poses.csv: its coco18 poses cannot be brought to the 'body25' layout the model ...
+    >>> feet = body25.layout.index("l_heel")  # COCO-18 has none: no model reads them
+    >>> in_model_layout(np.ones((1, 36)), coco18, body25, source="poses.csv")[0, 2 * feet:][:2]
+    array([nan, nan])
     """
     if layout.layout == model_layout.layout:
         return X
