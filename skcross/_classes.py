@@ -22,6 +22,8 @@ __all__ = [
     "format_rows",
     "labelled",
     "labels_of",
+    "trusted_states",
+    "usable_rows",
 ]
 
 #: The three crossing states, in the order of the paper's Table I.
@@ -40,6 +42,26 @@ def labelled(labels):
     text (JAAD's mappings leave the rows they do not label empty)."""
     text = labels.astype(str).str.strip()
     return (labels.notna() & (text != "")).to_numpy()
+
+
+def trusted_states(result):
+    """The per-pose ``state`` column of a predict result as a list, None where the
+    pose is not usable (``usable`` not True, NA too: the model still answers, its
+    answer is not to be trusted) when the rows say so: what the summary line and the
+    pictures count as a state."""
+    states = result["state"].tolist()
+    usable = usable_rows(result)
+    if usable is None:
+        return states
+    return [s if ok else None for s, ok in zip(states, usable, strict=True)]
+
+
+def usable_rows(result):
+    """``result``'s ``usable`` column as a bool array (True only where it holds
+    True: NA, NaN or text are not usable), or None without the column."""
+    if "usable" not in result.columns:
+        return None
+    return result["usable"].eq(True).fillna(False).to_numpy(dtype=bool)
 
 
 def labels_of(scores, classes, cause=""):

@@ -298,3 +298,20 @@ def test_a_model_of_a_custom_layout_links_and_converts_the_poses(tmp_path):
     from_file = pd.read_csv(tmp_path / "states.csv")
     assert from_file["track"].tolist() == linked.tolist()
     np.testing.assert_allclose(from_file["p_C"], result["p_C"])
+
+
+def test_a_folder_whose_files_disagree_on_the_track_column_is_refused(jaad_table, tmp_path):
+    from skcross import load_model, predict_to_file
+
+    folder = tmp_path / "tables"
+    folder.mkdir()
+    table = pd.read_csv(jaad_table)
+    table.to_parquet(folder / "a.parquet")  # ped_id only
+    table.assign(track=table["ped_id"]).to_parquet(folder / "b.parquet")
+    with pytest.raises(ValueError, match="some of its files have a 'track' column and some not"):
+        predict_to_file(folder, tmp_path / "out.csv", load_model(), verbose=0)
+    # every file with ped_id alone: ped_id are the tracks, as for one file
+    (folder / "b.parquet").unlink()
+    table.assign(video=table["video"] + "_c").to_parquet(folder / "c.parquet")
+    summary = predict_to_file(folder, tmp_path / "out.csv", load_model(), verbose=0)
+    assert summary.rows == 2 * len(table)

@@ -390,3 +390,23 @@ def test_a_model_of_a_richer_layout_reads_poses_that_lack_only_what_it_does_not_
     assert code == 0, err
     table = pd.read_csv(out)
     assert table["usable"].mean() > 0.5 and set(table["state"]) <= {"C", "NC", "LONG"}
+
+
+def test_the_summary_and_the_pictures_count_an_unusable_pose_as_no_state():
+    from skcross.deploy._predict_report import RunSummary
+
+    usable = pd.array([True, True, pd.NA, False], dtype="boolean")  # NA: not usable either
+    states = ["C", "NC", "LONG", "LONG"]
+    result = pd.DataFrame(
+        {"video": "v", "frame": range(4), "track": 0, "usable": usable, "state": states}
+    ).assign(label="C")
+    summary = RunSummary()
+    summary.add("v", result)
+    line = summary.line()
+    assert "C 1, NC 1, no state 2" in line and "label switches 1" in line
+    assert "accuracy 0.500 (on 'label')" in line  # over the two usable poses
+    from skcross.metrics import plot_state_summary, plot_track_states
+
+    plot_track_states(result)  # a nullable usable column with NA draws
+    ax = plot_state_summary(result)
+    assert [t.get_text() for t in ax.get_legend().get_texts()] == ["C", "NC", "no state"]

@@ -532,18 +532,20 @@ def _check_integers(chunk, column, file):
         )
 
 
-def table_columns(path):
-    """The column names of a tidy table (of its first file, for a folder of Parquet
-    files), read from its header only."""
+def table_columns(path, *, every=True):
+    """The column names of a tidy table, read from its header only; for a folder of
+    Parquet files, those every file has (``every=False``: any file has), in the
+    order the files give them."""
     path = Path(path)
-    if path.is_dir():
-        files = _parquet_files(path)
-        if not files:
-            return []
-        path = files[0]
-    if path.suffix.lower() == ".csv":
-        return _csv_header(path)
-    return list(_parquet_file(path).schema_arrow.names)
+    if not path.is_dir():
+        if path.suffix.lower() == ".csv":
+            return _csv_header(path)
+        return list(_parquet_file(path).schema_arrow.names)
+    names = [list(_parquet_file(file).schema_arrow.names) for file in _parquet_files(path)]
+    ordered = list(dict.fromkeys(c for file in names for c in file))
+    if not every:
+        return ordered
+    return [c for c in ordered if all(c in file for file in names)]
 
 
 def _parquet_file(path):

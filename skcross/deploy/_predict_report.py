@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .._classes import labelled
+from .._classes import labelled, trusted_states
 from .._io import output_folder, write_figure
 from ..pose._coordinates import to_pixels
 
@@ -80,18 +80,19 @@ class RunSummary:
         self.videos += 1
         self.rows += len(result)
         self.usable += int(result["usable"].sum())
+        states = result.assign(state=trusted_states(result))  # an unusable pose: no state
         self.smoothed = "state_smoothed" in result.columns
         column = "state_smoothed" if self.smoothed else "state"
-        for state, count in result[column].value_counts(dropna=False).items():
+        for state, count in states[column].value_counts(dropna=False).items():
             key = "no state" if not isinstance(state, str) else state
             self.states[key] = self.states.get(key, 0) + int(count)
         self.tracks.update((str(video), track) for track in result["track"].tolist())
         label = next((c for c in LABEL_COLUMNS if c in result.columns), None)
         self.label = self.label or label
         for kind in ("state", "state_smoothed")[: 1 + self.smoothed]:
-            self.switches[kind] += label_switches(result, kind)
+            self.switches[kind] += label_switches(states, kind)
             if label is not None:
-                right, answered = _agreement(result[kind], result[label])
+                right, answered = _agreement(states[kind], result[label])
                 self.labelled[kind][0] += right
                 self.labelled[kind][1] += answered
         if self.results is not None:

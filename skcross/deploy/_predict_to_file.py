@@ -204,6 +204,12 @@ def resolve_track_column(track_column, source, format):
                 f"its columns are {shown}."
             )
         return track_column, None
+    if "track" not in columns and "track" in table_columns(source, every=False):
+        raise ValueError(
+            f"{source}: some of its files have a 'track' column and some not: name the "
+            "column of track ids (track_column, --track-column), or None (none) to link "
+            "the detections."
+        )
     if "track" not in columns and "ped_id" in columns:
         return "ped_id", (
             f"{source} has no 'track' column; the pedestrian ids of its 'ped_id' column are "

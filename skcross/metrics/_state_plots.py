@@ -14,7 +14,7 @@ import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.patches import Patch
 
-from .._classes import CLASSES
+from .._classes import CLASSES, trusted_states, usable_rows
 from .._docstrings import fill_doc
 from ..pose._input import flatten_pose_array, keypoint_xy
 from ..pose._layouts import layout_columns
@@ -136,15 +136,6 @@ def plot_skeleton(poses, layout, *, states=None, image=None, ax=None, linewidth=
     return ax
 
 
-def _per_pose_states(result):
-    """The per-pose states of ``result``, None where the pose is not usable (its
-    answer is the model's, not to be trusted) when the rows say so."""
-    states = result["state"].tolist()
-    if "usable" not in result.columns:
-        return states
-    return [s if ok else None for s, ok in zip(states, result["usable"].tolist(), strict=True)]
-
-
 def _strip(ax, frames, states, row, colors):
     """One row of cells, a cell per frame coloured by its state (white: no state)."""
     fill = [colors.get(s, NO_STATE_COLOR) if isinstance(s, str) else "white" for s in states]
@@ -204,11 +195,11 @@ def plot_track_states(result, *, labels=None, ax=None):
     states = [c for c in CLASSES if c in states] + [c for c in states if c not in CLASSES]
     ax = _new_axes(ax, (8, 3.5))
     colors = _colors([*states, *result["state"].tolist(), *(labels or [])])
-    trusted = result["usable"].to_numpy(dtype=bool) if "usable" in result.columns else None
+    trusted = usable_rows(result)
     rows = []
     if labels is not None:
         rows.append(("label", labels))
-    rows.append(("state", _per_pose_states(result)))
+    rows.append(("state", trusted_states(result)))
     if "state_smoothed" in result.columns:
         rows.append(("smoothed", result["state_smoothed"].tolist()))
     rows = rows[::-1]  # the first on top
@@ -426,7 +417,7 @@ def plot_state_summary(results, *, ax=None, max_tracks=40):
 
     table = pd.concat(results, ignore_index=True) if isinstance(results, list) else results
     smoothed = "state_smoothed" in table.columns
-    states = table["state_smoothed"].tolist() if smoothed else _per_pose_states(table)
+    states = table["state_smoothed"].tolist() if smoothed else trusted_states(table)
     keys = table["video"].astype(str) + " / " + table["track"].astype(str)
     state = pd.Series([s if isinstance(s, str) else "no state" for s in states], index=table.index)
     counts = pd.crosstab(keys, state)

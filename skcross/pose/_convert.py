@@ -189,8 +189,7 @@ def in_model_layout(X, layout, model_layout, *, source, model="the model"):
     if layout.layout == model_layout.layout:
         return X
     try:
-        reads = {kp for _, names in model_layout.layout.stable_sources() for kp in names}
-        return _converted(X, layout, model_layout, needed=reads)
+        return _converted(X, layout, model_layout, needed=model_layout.gathered)
     except ValueError as error:
         raise ValueError(
             f"{source}: its {layout.layout.name} poses cannot be brought to the "

@@ -27,6 +27,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from .._classes import labelled
+
 __all__ = [
     "GRID",
     "MARGIN_GRID",
@@ -119,7 +121,7 @@ def jaad_track_table(poses, *, model=None, per_pose="auto", folds=5, label="labe
     # the model's input: the poses in its layout (its fitted selector's, resolved), by name
     resolved = layout_columns("halpe26"), model.named_steps["select"].layout_columns_
     X = in_model_layout(poses, *resolved, source="poses").loc[:, model.feature_names_in_]
-    labels = poses[label].replace("", np.nan)
+    labels = poses[label].where(labelled(poses[label]))  # NaN: no label, as load_pose_table
     classes = ["C", "NC", "LONG"]
     proba = np.full((len(poses), len(classes)), np.nan)
 
