@@ -139,7 +139,12 @@ def _sigint_during_training(tmp_path, *args):
                 pytest.fail(f"training never started: {process.communicate()[1]}")
             time.sleep(0.05)
         process.send_signal(signal.SIGINT)
-        out, err = process.communicate(timeout=120)
+        try:
+            out, err = process.communicate(timeout=120)
+        except subprocess.TimeoutExpired:
+            # still running: SIGABRT makes faulthandler print where each thread is
+            process.send_signal(signal.SIGABRT)
+            pytest.fail(f"no exit 120 s after SIGINT; stacks:\n{process.communicate()[1]}")
     finally:
         if process.poll() is None:
             process.kill()
