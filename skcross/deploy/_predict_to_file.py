@@ -204,7 +204,8 @@ def resolve_track_column(track_column, source, format):
                 f"its columns are {shown}."
             )
         return track_column, None
-    if "track" not in columns and "track" in table_columns(source, every=False):
+    # a folder's files may differ (a single file's columns are all read already)
+    if "track" not in columns and source.is_dir() and "track" in table_columns(source, every=False):
         raise ValueError(
             f"{source}: some of its files have a 'track' column and some not: name the "
             "column of track ids (track_column, --track-column), or None (none) to link "
